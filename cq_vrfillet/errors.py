@@ -1,0 +1,53 @@
+"""The exception tree of cq_vrfillet: every failure is a :class:`VRFilletError`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class VRFilletError(Exception):
+    """Base class of every error raised by cq_vrfillet."""
+
+
+class LawError(VRFilletError, ValueError):
+    """A radius law was given invalid parameters or produced an invalid value."""
+
+
+class SurfaceError(VRFilletError, ValueError):
+    """A surface evaluator was built from invalid data, or could not be evaluated."""
+
+
+class ProjectionError(SurfaceError):
+    """The closest-point projection onto a surface did not converge."""
+
+
+class SelectionError(VRFilletError, ValueError):
+    """The edges or faces given do not make a valid blending configuration."""
+
+
+class SpineError(VRFilletError):
+    """The spine could not be traced.
+
+    Attributes:
+        partial: the part of the spine traced before the failure (a ``Spine``), or None.
+    """
+
+    def __init__(self, message: str, partial: Any = None) -> None:
+        super().__init__(message)
+        self.partial = partial
+
+
+class RefinementError(SpineError):
+    """A predicted spine point could not be refined onto the spine (Sect. 5.2)."""
+
+
+class StepTooSmallError(SpineError):
+    """The march halved its step below the floor without a successful refinement."""
+
+
+class ThetaSingularityError(SpineError):
+    """θ approached a value where the law has no finite radius (f(θ) → 0 without ε)."""
+
+
+class BudgetExceededError(SpineError):
+    """A loop ran out of its budget (samples or iterations)."""
