@@ -1,0 +1,30 @@
+"""cq_vrfillet: variable-radius rolling-ball fillets for CadQuery and build123d.
+
+The radius follows a geometric law r(θ) = c / (f(θ) + ε) of the angle θ between the
+ball's two contact normals.  The numeric core (laws, spine march and trace, planar
+solver) uses numpy and scipy only; OCCT enters through the surface evaluators of
+B-rep faces and the front ends.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from . import laws, planar, surfaces
+from .errors import (BudgetExceededError, LawError, ProjectionError, RefinementError, SelectionError,
+                     SpineError, StepTooSmallError, SurfaceError, ThetaSingularityError, VRFilletError)
+from .follow import MarchOptions
+from .hdtrace import trace_spine_hd
+from .laws import RadiusLaw
+from .march import march_spine
+from .spine import Spine, spine_system
+
+logging.getLogger("cq_vrfillet").addHandler(logging.NullHandler())
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "laws", "planar", "surfaces", "RadiusLaw", "Spine", "MarchOptions", "march_spine", "trace_spine_hd",
+    "spine_system", "VRFilletError", "LawError", "SurfaceError", "ProjectionError", "SelectionError",
+    "SpineError", "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError",
+]

@@ -1,0 +1,287 @@
+"""Curve following shared by the R^3 march and the R^9 trace.
+
+Both methods walk the same solution curve of eqs. 2–9: predict along the tangent
+(the Jacobian's null vector, Sect. 5.1), refine the prediction onto the spine with
+their own corrector, adapt the step from the angle between successive unit tangents
+(Barnhill et al.'s rule, as the paper proposes), halve it when a refinement fails,
+and stop when a foot point leaves its face (the end located by bisection) or the
+spine closes.  An open spine is followed both ways from the start and merged.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, List, Optional, Tuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .errors import (BudgetExceededError, RefinementError, SelectionError, StepTooSmallError,
+                     ThetaSingularityError)
+from .laws import RadiusLaw
+from .spine import Spine, _angle_between, spine_system, spine_tangent
+from .surfaces.base import Surface
+
+log = logging.getLogger("cq_vrfillet")
+
+FloatArray = np.ndarray
+# refine(predicted_state, tangent or None) -> (state, iterations); raises RefinementError
+Refiner = Callable[[FloatArray, Optional[FloatArray]], Tuple[FloatArray, int]]
+
+
+@dataclass(frozen=True)
+class MarchOptions:
+    """Tolerances and budgets of a spine march or trace (lengths in model units).
+
+    Attributes:
+        tol: distance tolerance of the refinement (|R_P − r|, |R_Q − r|, Newton steps).
+        step: first step length; default a fifth of the start radius.
+        max_step: longest step; default twice the start radius.
+        min_step: the floor below which a halved step raises; default 1e-7 · max(1, r0).
+        max_turn: largest angle between successive unit tangents, radians.
+        max_samples: budget of samples for one direction.
+        max_refinements: budget of refinement iterations for one point.
+        max_radius: a radius above this means θ ran into a zero of f; default
+            100 · r0, or just above the law's r_max when it has one.
+        margin: how far past the end of a face the spine goes on, model units.
+        boundary_tol: how precisely the end of an open spine is located (step length).
+    """
+
+    tol: float = 1e-11
+    step: Optional[float] = None
+    max_step: Optional[float] = None
+    min_step: Optional[float] = None
+    max_turn: float = math.radians(4.0)
+    max_samples: int = 20000
+    max_refinements: int = 200
+    max_radius: Optional[float] = None
+    margin: float = 0.0
+    boundary_tol: float = 1e-10
+
+    def resolved(self, r0: float, law: RadiusLaw) -> "MarchOptions":
+        """The options with every default filled in from the start radius."""
+        scale = max(1.0, r0)
+        max_radius = self.max_radius
+        if max_radius is None:
+            max_radius = 100.0 * r0 if law.eps == 0.0 else max(100.0 * r0, 1.01 * law.r_max)
+        return MarchOptions(
+            tol=self.tol * scale,
+            step=self.step if self.step is not None else 0.2 * r0,
+            max_step=self.max_step if self.max_step is not None else 2.0 * r0,
+            min_step=self.min_step if self.min_step is not None else 1e-7 * scale,
+            max_turn=self.max_turn,
+            max_samples=self.max_samples,
+            max_refinements=self.max_refinements,
+            max_radius=max_radius,
+            margin=self.margin,
+            boundary_tol=self.boundary_tol * scale,
+        )
+
+
+def _as_point_and_hint(start: Any) -> Tuple[FloatArray, Optional[FloatArray]]:
+    """A 3-D start point and a direction hint from a point or a B-rep edge."""
+    if hasattr(start, "wrapped") or type(start).__name__.startswith("TopoDS"):
+        from .edges import edge_point_and_tangent
+
+        return edge_point_and_tangent(start)
+    point = np.asarray(start, dtype=float)
+    if point.shape != (3,) or not np.all(np.isfinite(point)):
+        raise SelectionError(f"start must be a finite 3-D point or an edge, got {point.tolist()}")
+    return point, None
+
+
+def seed_state(P: Surface, Q: Surface, law: RadiusLaw, start: Any,
+               on_edge_tol: float = 1e-6) -> Tuple[FloatArray, Optional[FloatArray]]:
+    """An unrefined state near the spine from a start point, and a direction hint.
+
+    A point on both surfaces (a point of their intersection, e.g. on the B-rep edge)
+    is lifted to where the ball would sit if the faces were their tangent planes
+    there: S = M + r0 (n_P + n_Q) / (1 + cos θ0).  Any other point is used as it is.
+    """
+    point, hint = _as_point_and_hint(start)
+    pp = P.project(point)
+    qq = Q.project(point)
+    n_p = P.normal(pp.uv)
+    n_q = Q.normal(qq.uv)
+    theta0 = _angle_between(n_p, n_q)
+    scale = max(1.0, float(np.abs(point).max()))
+    if pp.distance < on_edge_tol * scale and qq.distance < on_edge_tol * scale:
+        r0 = float(law(theta0))
+        if not math.isfinite(r0):
+            raise ThetaSingularityError(
+                f"at the start point {point.tolist()} θ = {theta0:.3g} rad and law {law.name} "
+                f"has no finite radius there; give the law an r_max"
+            )
+        centre = point + r0 * (n_p + n_q) / (1.0 + math.cos(theta0))
+        if hint is None:
+            hint = np.cross(n_p, n_q)
+    else:
+        centre = point
+        if hint is None:
+            hint = np.cross(n_p, n_q)
+    pp = P.project(centre, pp.uv)
+    qq = Q.project(centre, qq.uv)
+    theta = _angle_between(centre - pp.point, centre - qq.point)
+    r = float(law(theta)) if math.isfinite(float(law(theta))) else pp.distance
+    state = np.concatenate([centre, pp.uv, qq.uv, [r, theta]])
+    return state, hint
+
+
+def _inside(P: Surface, Q: Surface, state: FloatArray) -> Tuple[bool, bool]:
+    return P.contains(state[3:5]), Q.contains(state[5:7])
+
+
+class _Walker:
+    """One direction of one spine."""
+
+    def __init__(self, P: Surface, Q: Surface, law: RadiusLaw, refine: Refiner, opts: MarchOptions) -> None:
+        self.P, self.Q, self.law, self.refine, self.opts = P, Q, law, refine, opts
+
+    def tangent(self, state: FloatArray, previous: Optional[FloatArray]) -> FloatArray:
+        _, jac = spine_system(self.P, self.Q, self.law, state)
+        return spine_tangent(jac, previous)
+
+    def _step_to(self, state: FloatArray, tangent: FloatArray, h: float) -> Tuple[FloatArray, int]:
+        new_state, iterations = self.refine(state + h * tangent, tangent)
+        radius = float(new_state[7])
+        if not math.isfinite(radius) or radius > self.opts.max_radius:
+            raise ThetaSingularityError(
+                f"the radius ran away to {radius:.6g} near spine point "
+                f"{np.round(state[:3], 9).tolist()} (θ = {float(state[8]):.4g} rad, last good "
+                f"r = {float(state[7]):.6g}): law {self.law.name} has no finite radius as θ → "
+                f"{float(new_state[8]):.3g}; give the law an r_max (eps) to pass through"
+            )
+        return new_state, iterations
+
+    def walk(self, state0: FloatArray, tangent0: FloatArray, partial: Callable[..., Spine],
+             check_closed: bool) -> Tuple[List[FloatArray], List[FloatArray], List[int], str, bool]:
+        opts = self.opts
+        states, tangents, iterations = [state0], [tangent0], [0]
+        h = float(opts.step)
+        travelled = 0.0
+        while True:
+            if len(states) >= opts.max_samples:
+                raise BudgetExceededError(
+                    f"spine needed more than {opts.max_samples} samples without closing or "
+                    f"leaving a face (last point {np.round(states[-1][:3], 6).tolist()})",
+                    partial(states, tangents, iterations),
+                )
+            state, tangent = states[-1], tangents[-1]
+            try:
+                new_state, n_iter = self._step_to(state, tangent, h)
+                new_tangent = self.tangent(new_state, tangent)
+                turn = _angle_between(tangent[:3], new_tangent[:3])
+                moved = float(np.linalg.norm(new_state[:3] - state[:3]))
+                acceptable = turn <= opts.max_turn and 0.3 * h <= moved <= 3.0 * h
+            except RefinementError as exc:
+                acceptable = False
+                failure: Optional[Exception] = exc
+            else:
+                failure = None
+            if not acceptable:
+                h *= 0.5
+                if h < opts.min_step:
+                    raise StepTooSmallError(
+                        f"the step fell below its floor {opts.min_step:.3g} at spine point "
+                        f"{np.round(state[:3], 9).tolist()} (r = {float(state[7]):.6g}, "
+                        f"θ = {float(state[8]):.6g} rad)" + (f": {failure}" if failure else ""),
+                        partial(states, tangents, iterations),
+                    )
+                continue
+            in_p, in_q = _inside(self.P, self.Q, new_state)
+            if not (in_p and in_q):
+                end_state, end_tangent, n_end = self._locate_end(state, tangent, h)
+                states.append(end_state)
+                tangents.append(end_tangent)
+                iterations.append(n_end)
+                if opts.margin > 0.0:
+                    extra, n_extra = self._step_to(end_state, end_tangent, opts.margin)
+                    states.append(extra)
+                    tangents.append(self.tangent(extra, end_tangent))
+                    iterations.append(n_extra)
+                return states, tangents, iterations, "boundary of P" if not in_p else "boundary of Q", False
+            if check_closed and travelled > 2.0 * h and self._closes(states, tangents[0], new_state, new_tangent, h):
+                if len(states) > 2 and float(np.linalg.norm(states[-1][:3] - states[0][:3])) < 0.3 * h:
+                    del states[-1], tangents[-1], iterations[-1]  # no sliver of a last segment
+                return states, tangents, iterations, "closed", True
+            states.append(new_state)
+            tangents.append(new_tangent)
+            iterations.append(n_iter)
+            travelled += moved
+            if turn < opts.max_turn / 3.0:
+                h = min(1.5 * h, opts.max_step)
+
+    def _closes(self, states: List[FloatArray], start_tangent: FloatArray, new_state: FloatArray, new_tangent: FloatArray,
+                h: float) -> bool:
+        start = states[0][:3]
+        a = states[-1][:3]
+        b = new_state[:3]
+        seg = b - a
+        lam = float(np.clip((start - a) @ seg / max(float(seg @ seg), 1e-300), 0.0, 1.0))
+        gap = float(np.linalg.norm(a + lam * seg - start))
+        if gap > 0.05 * max(h, float(np.linalg.norm(seg))) or lam >= 1.0:
+            return False
+        if float(new_tangent[:3] @ start_tangent[:3]) < 0.5:
+            return False  # passing the start in another direction: a crossing, not a closure
+        return True
+
+    def _locate_end(self, state: FloatArray, tangent: FloatArray, h_out: float) -> Tuple[FloatArray, FloatArray, int]:
+        """The last spine point whose feet are still on their faces, by bisection on the step."""
+        lo, hi = 0.0, h_out
+        best = (state, tangent, 0)
+        budget = 200
+        while hi - lo > self.opts.boundary_tol and budget > 0:
+            budget -= 1
+            mid = 0.5 * (lo + hi)
+            try:
+                trial, n_iter = self._step_to(state, tangent, mid)
+            except RefinementError:
+                hi = mid
+                continue
+            if all(_inside(self.P, self.Q, trial)):
+                lo = mid
+                best = (trial, None, n_iter)
+            else:
+                hi = mid
+        end_state, end_tangent, n_iter = best
+        if end_tangent is None:
+            end_tangent = self.tangent(end_state, tangent)
+        return end_state, end_tangent, n_iter
+
+
+def follow_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, refine_factory: Callable[[MarchOptions], Refiner],
+                 options: MarchOptions, method: str, direction: Optional[ArrayLike] = None) -> Spine:
+    """Seed, refine and follow a spine both ways; the driver of march_spine and trace_spine_hd."""
+    guess, hint = seed_state(P, Q, law, start)
+    if direction is not None:
+        hint = np.asarray(direction, dtype=float)
+    r_guess = float(guess[7]) if math.isfinite(float(guess[7])) else 1.0
+    opts = options.resolved(r_guess, law)
+    refine = refine_factory(opts)
+    state0, n0 = refine(guess, None)
+    walker = _Walker(P, Q, law, refine, opts)
+    tangent0 = walker.tangent(state0, hint)
+
+    def partial(states: List[FloatArray], tangents: List[FloatArray], iterations: List[int]) -> Spine:
+        arr = np.array(states)
+        return Spine(arr[:, :3], arr[:, 3:5], arr[:, 5:7], np.array(tangents)[:, :3], arr[:, 7], arr[:, 8],
+                     False, np.array(iterations, dtype=float), ("failed",), method)
+
+    fwd_states, fwd_tangents, fwd_iters, fwd_end, closed = walker.walk(state0, tangent0, partial, True)
+    fwd_iters[0] = n0
+    if closed:
+        states, tangents, iters, ends = fwd_states, fwd_tangents, fwd_iters, ("closed",)
+    else:
+        back_states, back_tangents, back_iters, back_end, _ = walker.walk(state0, -tangent0, partial, False)
+        states = back_states[:0:-1] + fwd_states
+        tangents = [-t for t in back_tangents[:0:-1]] + fwd_tangents
+        iters = back_iters[:0:-1] + fwd_iters
+        ends = (back_end, fwd_end)
+    arr = np.array(states)
+    tan = np.array(tangents)[:, :3]
+    tan = tan / np.linalg.norm(tan, axis=1, keepdims=True)
+    log.debug("%s spine: %d samples, ends %s", method, len(arr), ends)
+    return Spine(arr[:, :3], arr[:, 3:5], arr[:, 5:7], tan, arr[:, 7], arr[:, 8], closed,
+                 np.array(iters, dtype=float), ends, method)

@@ -1,0 +1,84 @@
+"""The exact spine traced in R^9 (Sect. 4): predictor along the null vector, Newton corrector.
+
+The corrector solves the eight equations of :func:`cq_vrfillet.spine.spine_system`
+together with the hyperplane t · (X − X_pred) = 0 through the prediction, normal to
+the tangent (pseudo-arclength continuation): a square 9 × 9 Newton system.  The
+start point is brought onto the curve by Gauss–Newton (minimum-norm steps).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional, Tuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .errors import RefinementError
+from .follow import MarchOptions, Refiner, follow_spine
+from .laws import RadiusLaw
+from .spine import Spine, spine_system
+from .surfaces.base import Surface
+
+FloatArray = np.ndarray
+
+
+def newton_to_spine(P: Surface, Q: Surface, law: RadiusLaw, predicted: FloatArray,
+                    tangent: Optional[FloatArray], tol: float, max_iterations: int = 30) -> Tuple[FloatArray, int]:
+    """Newton's method on eqs. 2–9, in the hyperplane normal to ``tangent`` when given.
+
+    Returns:
+        The state on the spine, shape (9,), and the iterations spent.
+
+    Raises:
+        RefinementError: no convergence within ``max_iterations``.
+    """
+    state = np.array(predicted, dtype=float)
+    residual = np.inf
+    for iteration in range(1, max_iterations + 1):
+        F, J = spine_system(P, Q, law, state)
+        if not np.all(np.isfinite(F)) or not np.all(np.isfinite(J)):
+            break
+        if tangent is None:
+            delta = -np.linalg.lstsq(J, F, rcond=None)[0]
+        else:
+            A = np.vstack([J, tangent])
+            b = np.append(F, tangent @ (state - predicted))
+            try:
+                delta = -np.linalg.solve(A, b)
+            except np.linalg.LinAlgError:
+                break
+        state = state + delta
+        residual = float(np.abs(delta).max())
+        if residual < tol:
+            F, _ = spine_system(P, Q, law, state)
+            return state, iteration
+    raise RefinementError(
+        f"Newton on the R^9 spine system did not converge near {np.round(state[:3], 9).tolist()} "
+        f"(last step {residual:.3g})"
+    )
+
+
+def trace_spine_hd(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, direction: Optional[ArrayLike] = None,
+                   options: Optional[MarchOptions] = None, **option_values: Any) -> Spine:
+    """Trace the exact spine system of eqs. 2–9 in R^9 by predictor–corrector (Sect. 4).
+
+    Same arguments, stopping rules and result as :func:`cq_vrfillet.march.march_spine`;
+    the corrector is Newton's method on the full system instead of the geometric
+    refinement.
+
+    Example:
+        >>> from cq_vrfillet import laws, surfaces
+        >>> floor = surfaces.Plane.through((0, 0, 0), (0, 0, 1), bounds=(-5, 5, -5, 5))
+        >>> wall = surfaces.Plane.through((0, 0, 0), (1, 0, 0), x_dir=(0, 1, 0), bounds=(-5, 5, 0, 5))
+        >>> len(trace_spine_hd(floor, wall, laws.constant(1.0), (0, 0, 0))) > 2
+        True
+    """
+    opts = options if options is not None else MarchOptions(**option_values)
+
+    def factory(resolved: MarchOptions) -> Refiner:
+        def refine(predicted: FloatArray, tangent: Optional[FloatArray]) -> Tuple[FloatArray, int]:
+            return newton_to_spine(P, Q, law, predicted, tangent, resolved.tol)
+
+        return refine
+
+    return follow_spine(P, Q, law, start, factory, opts, "trace", direction)

@@ -1,0 +1,256 @@
+"""Radius laws r(θ) = c / (f(θ) + ε) of the rolling ball (paper eqs. 1 and 12).
+
+θ is the angle between the two contact normals of the ball, i.e. between S − M and
+S − N (S the ball centre, M and N the contact points), in radians, 0 < θ < π.  A box
+edge of 90° gives θ = π/2; faces meeting almost tangentially give θ → 0.
+
+Every law is an immutable :class:`RadiusLaw`.  The named constructors give the
+paper's geometric constraints (Sect. 3): each keeps one quantity of the ball's cross
+section constant, whatever the angle between the faces.
+
+Example:
+    >>> from cq_vrfillet import laws
+    >>> law = laws.arc_length(1.0, r_max=6.0)
+    >>> round(float(law(1.0)), 6)
+    0.857143
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Optional, Union
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .errors import LawError
+
+__all__ = [
+    "RadiusLaw",
+    "constant",
+    "arc_length",
+    "circular_area",
+    "area",
+    "range_distance",
+    "circular_distance",
+    "power",
+    "chord",
+]
+
+ThetaFunction = Callable[[np.ndarray], np.ndarray]
+Real = Union[float, np.ndarray]
+
+# θ samples on which a law's f is validated: the open interval (0, π).
+_VALIDATION_THETA = np.linspace(0.0, math.pi, 515)[1:-1]
+# Step of the five-point central difference used when no derivative is given.
+_DIFF_STEP = 1e-3
+
+
+class RadiusLaw:
+    """A radius law r(θ) = c / (f(θ) + ε).
+
+    Args:
+        c: the law's constant (a length, or a length times f's unit), c > 0.
+        f: a non-negative function of θ on (0, π), vectorised over numpy arrays.
+        df: the derivative f'(θ); when omitted a five-point central difference is used.
+        eps: the regularisation ε ≥ 0 of the paper's eq. 12 (default 0).
+        r_max: the largest radius the law may give; sets ε = c / r_max.
+            Give at most one of ``eps`` and ``r_max``.
+        name: a short description used in messages and reports.
+
+    Raises:
+        LawError: when c ≤ 0, ε < 0, r_max ≤ 0, both eps and r_max are given, or f is
+            negative or non-finite somewhere on (0, π).
+    """
+
+    __slots__ = ("_c", "_f", "_df", "_eps", "_name")
+
+    def __init__(
+        self,
+        c: float,
+        f: ThetaFunction,
+        df: Optional[ThetaFunction] = None,
+        eps: Optional[float] = None,
+        r_max: Optional[float] = None,
+        name: str = "custom",
+    ) -> None:
+        c = float(c)
+        if not math.isfinite(c) or c <= 0.0:
+            raise LawError(f"radius law {name}: the constant c must be finite and > 0, got {c!r}")
+        if eps is not None and r_max is not None:
+            raise LawError(f"radius law {name}: give eps or r_max, not both (eps={eps!r}, r_max={r_max!r})")
+        if r_max is not None:
+            r_max = float(r_max)
+            if not math.isfinite(r_max) or r_max <= 0.0:
+                raise LawError(f"radius law {name}: r_max must be finite and > 0, got {r_max!r}")
+            eps = c / r_max
+        eps = 0.0 if eps is None else float(eps)
+        if not math.isfinite(eps) or eps < 0.0:
+            raise LawError(f"radius law {name}: eps must be finite and >= 0, got {eps!r}")
+        if not callable(f):
+            raise LawError(f"radius law {name}: f must be callable, got {type(f).__name__}")
+        if df is not None and not callable(df):
+            raise LawError(f"radius law {name}: df must be callable, got {type(df).__name__}")
+        with np.errstate(all="ignore"):
+            values = np.asarray(f(_VALIDATION_THETA), dtype=float)
+        if values.shape != _VALIDATION_THETA.shape:
+            values = np.broadcast_to(values, _VALIDATION_THETA.shape)
+        bad = ~np.isfinite(values) | (values < 0.0)
+        if bad.any():
+            where = float(_VALIDATION_THETA[np.argmax(bad)])
+            raise LawError(
+                f"radius law {name}: f must be finite and >= 0 on (0, pi); "
+                f"f({where:.6g}) = {float(values[np.argmax(bad)])!r}"
+            )
+        object.__setattr__(self, "_c", c)
+        object.__setattr__(self, "_f", f)
+        object.__setattr__(self, "_df", df)
+        object.__setattr__(self, "_eps", eps)
+        object.__setattr__(self, "_name", name)
+
+    def __setattr__(self, key: str, value: object) -> None:
+        raise AttributeError("RadiusLaw is immutable")
+
+    # -- properties ---------------------------------------------------------------
+    @property
+    def c(self) -> float:
+        """The law's constant c."""
+        return self._c
+
+    @property
+    def eps(self) -> float:
+        """The regularisation ε of eq. 12 (0 when none)."""
+        return self._eps
+
+    @property
+    def r_max(self) -> float:
+        """The largest radius the law gives, c / ε (inf when ε = 0)."""
+        return self._c / self._eps if self._eps > 0.0 else math.inf
+
+    @property
+    def name(self) -> str:
+        """A short description of the law, e.g. ``arc_length(L=1)``."""
+        return self._name
+
+    # -- evaluation -----------------------------------------------------------------
+    def f(self, theta: ArrayLike) -> Real:
+        """The law's f(θ), θ in radians."""
+        theta_arr = np.asarray(theta, dtype=float)
+        value = np.asarray(self._f(theta_arr), dtype=float)
+        value = np.broadcast_to(value, theta_arr.shape) if value.shape != theta_arr.shape else value
+        return float(value) if value.ndim == 0 else value
+
+    def df(self, theta: ArrayLike) -> Real:
+        """The derivative f'(θ), analytic when given, else a five-point difference."""
+        theta_arr = np.asarray(theta, dtype=float)
+        if self._df is not None:
+            value = np.asarray(self._df(theta_arr), dtype=float)
+            value = np.broadcast_to(value, theta_arr.shape) if value.shape != theta_arr.shape else value
+        else:
+            h = _DIFF_STEP * np.minimum(1.0, np.minimum(theta_arr, math.pi - theta_arr) * 0.5 + 1e-12)
+            f = self._f
+            value = (
+                -np.asarray(f(theta_arr + 2 * h), dtype=float)
+                + 8 * np.asarray(f(theta_arr + h), dtype=float)
+                - 8 * np.asarray(f(theta_arr - h), dtype=float)
+                + np.asarray(f(theta_arr - 2 * h), dtype=float)
+            ) / (12 * h)
+        return float(value) if value.ndim == 0 else value
+
+    def __call__(self, theta: ArrayLike) -> Real:
+        """The radius r(θ) = c / (f(θ) + ε); inf where f(θ) + ε = 0."""
+        denom = np.asarray(self.f(theta)) + self._eps
+        with np.errstate(divide="ignore", invalid="ignore"):
+            radius = np.where(denom > 0.0, self._c / denom, math.inf)
+        return float(radius) if radius.ndim == 0 else radius
+
+    def dr(self, theta: ArrayLike) -> Real:
+        """dr/dθ = −c f'(θ) / (f(θ) + ε)²."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            denom = np.asarray(self.f(theta)) + self._eps
+            value = -self._c * np.asarray(self.df(theta)) / (denom * denom)
+        return float(value) if np.ndim(value) == 0 else value
+
+    def __repr__(self) -> str:
+        extra = f", eps={self._eps:.6g}" if self._eps > 0.0 else ""
+        return f"RadiusLaw({self._name}{extra})"
+
+
+# -- the paper's constraints (Sect. 3) --------------------------------------------------
+def _positive(value: float, what: str, law: str) -> float:
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        raise LawError(f"radius law {law}: {what} must be finite and > 0, got {value!r}")
+    return value
+
+
+def constant(R: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
+    """Constant radius, r = R."""
+    R = _positive(R, "R", "constant")
+    return RadiusLaw(R, lambda th: np.ones_like(th), lambda th: np.zeros_like(th), eps, r_max, f"constant(R={R:g})")
+
+
+def arc_length(L: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
+    """Constant arc length L of the cross-section arc from M to N: r = L / θ."""
+    L = _positive(L, "L", "arc_length")
+    return RadiusLaw(L, lambda th: th, lambda th: np.ones_like(th), eps, r_max, f"arc_length(L={L:g})")
+
+
+def circular_area(A: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
+    """Constant area A of the circular sector M S N: r = sqrt(2 A / θ)."""
+    A = _positive(A, "A", "circular_area")
+    return RadiusLaw(
+        math.sqrt(2.0 * A), np.sqrt, lambda th: 0.5 / np.sqrt(th), eps, r_max, f"circular_area(A={A:g})"
+    )
+
+
+def area(A: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
+    """Constant area A between the two tangent lines and the arc: r = sqrt(A / (tan(θ/2) − θ/2))."""
+    A = _positive(A, "A", "area")
+
+    def f(th: np.ndarray) -> np.ndarray:
+        return np.sqrt(np.maximum(np.tan(0.5 * th) - 0.5 * th, 0.0))
+
+    def df(th: np.ndarray) -> np.ndarray:
+        g = np.tan(0.5 * th) - 0.5 * th
+        dg = 0.5 / np.cos(0.5 * th) ** 2 - 0.5
+        return dg / (2.0 * np.sqrt(g))
+
+    return RadiusLaw(math.sqrt(A), f, df, eps, r_max, f"area(A={A:g})")
+
+
+def range_distance(D: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
+    """Constant distance D from the tangent lines' intersection O to a contact point: r = D / tan(θ/2)."""
+    D = _positive(D, "D", "range_distance")
+    return RadiusLaw(
+        D, lambda th: np.tan(0.5 * th), lambda th: 0.5 / np.cos(0.5 * th) ** 2, eps, r_max,
+        f"range_distance(D={D:g})",
+    )
+
+
+def circular_distance(Dc: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
+    """Constant distance Dc from O to the ball centre S: r = Dc cos(θ/2)."""
+    Dc = _positive(Dc, "Dc", "circular_distance")
+    return RadiusLaw(
+        Dc, lambda th: 1.0 / np.cos(0.5 * th), lambda th: 0.5 * np.sin(0.5 * th) / np.cos(0.5 * th) ** 2,
+        eps, r_max, f"circular_distance(Dc={Dc:g})",
+    )
+
+
+def power(c: float, p: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
+    """The paper's family r = c / θ^p for any real p (p = 0 constant, p = 1 arc length, p = −1 r = c θ)."""
+    c = _positive(c, "c", "power")
+    p = float(p)
+    if not math.isfinite(p):
+        raise LawError(f"radius law power: the exponent p must be finite, got {p!r}")
+    return RadiusLaw(
+        c, lambda th: th ** p, lambda th: p * th ** (p - 1.0), eps, r_max, f"power(c={c:g}, p={p:g})"
+    )
+
+
+def chord(W: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
+    """Constant distance W between the two contact points (constant width): r = W / (2 sin(θ/2))."""
+    W = _positive(W, "W", "chord")
+    return RadiusLaw(
+        W, lambda th: 2.0 * np.sin(0.5 * th), lambda th: np.cos(0.5 * th), eps, r_max, f"chord(W={W:g})"
+    )

@@ -1,0 +1,197 @@
+"""The spine of a rolling ball: its exact system in R^9 and the traced result.
+
+The unknowns are X = (x, y, z, s, t, u, v, r, θ): the ball centre S, the foot
+parameters (s, t) on P and (u, v) on Q, the radius and the contact angle.  The eight
+equations are the paper's eqs. 2–9 (Sect. 4):
+
+    F1 = |S − P(s,t)|² − r²          F4 = |S − Q(u,v)|² − r²
+    F2 = (S − P)·P_s                 F5 = (S − Q)·Q_u
+    F3 = (S − P)·P_t                 F6 = (S − Q)·Q_v
+    F7 = r (f(θ) + ε) − c            F8 = θ − ∠(S − P, S − Q)
+
+(F2, F3, F5, F6 are the paper's ∂S_P/∂s = 0 … up to the factor −2.)  The spine is the
+solution curve; its tangent is the null vector of the 8 × 9 Jacobian (Sect. 5.1).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Tuple
+
+import numpy as np
+
+from .laws import RadiusLaw
+from .surfaces.base import Surface
+
+FloatArray = np.ndarray
+
+# Gauss–Legendre nodes on [0, 1] for the spine length quadrature.
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_GL_X = 0.5 * (_GL_X + 1.0)
+_GL_W = 0.5 * _GL_W
+
+
+def _angle_between(a: FloatArray, b: FloatArray) -> float:
+    """The angle between two vectors in [0, π], accurate near 0 and π."""
+    return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
+
+
+def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> Tuple[FloatArray, FloatArray]:
+    """Residuals of eqs. 2–9 and their 8 × 9 Jacobian at a state.
+
+    Args:
+        P, Q: the two base surfaces.
+        law: the radius law.
+        state: (x, y, z, s, t, u, v, r, θ), shape (9,).
+
+    Returns:
+        residuals, shape (8,), and jacobian, shape (8, 9).
+    """
+    S = state[0:3]
+    r, theta = float(state[7]), float(state[8])
+    dp = P.derivatives(state[3:5])
+    dq = Q.derivatives(state[5:7])
+    a = S - dp.point
+    b = S - dq.point
+    F = np.empty(8)
+    J = np.zeros((8, 9))
+    F[0] = a @ a - r * r
+    F[1] = a @ dp.du
+    F[2] = a @ dp.dv
+    F[3] = b @ b - r * r
+    F[4] = b @ dq.du
+    F[5] = b @ dq.dv
+    f_val = float(law.f(theta))
+    F[6] = r * (f_val + law.eps) - law.c
+    len_a = float(np.linalg.norm(a))
+    len_b = float(np.linalg.norm(b))
+    a_hat = a / len_a
+    b_hat = b / len_b
+    cross = np.cross(a_hat, b_hat)
+    sin_phi = float(np.linalg.norm(cross))
+    w = float(a_hat @ b_hat)
+    F[7] = theta - math.atan2(sin_phi, w)
+
+    J[0, 0:3] = 2 * a
+    J[0, 3] = -2 * (a @ dp.du)
+    J[0, 4] = -2 * (a @ dp.dv)
+    J[0, 7] = -2 * r
+    J[1, 0:3] = dp.du
+    J[1, 3] = -(dp.du @ dp.du) + a @ dp.duu
+    J[1, 4] = -(dp.dv @ dp.du) + a @ dp.duv
+    J[2, 0:3] = dp.dv
+    J[2, 3] = -(dp.du @ dp.dv) + a @ dp.duv
+    J[2, 4] = -(dp.dv @ dp.dv) + a @ dp.dvv
+    J[3, 0:3] = 2 * b
+    J[3, 5] = -2 * (b @ dq.du)
+    J[3, 6] = -2 * (b @ dq.dv)
+    J[3, 7] = -2 * r
+    J[4, 0:3] = dq.du
+    J[4, 5] = -(dq.du @ dq.du) + b @ dq.duu
+    J[4, 6] = -(dq.dv @ dq.du) + b @ dq.duv
+    J[5, 0:3] = dq.dv
+    J[5, 5] = -(dq.du @ dq.dv) + b @ dq.duv
+    J[5, 6] = -(dq.dv @ dq.dv) + b @ dq.dvv
+    J[6, 7] = f_val + law.eps
+    J[6, 8] = r * float(law.df(theta))
+    # F8 = θ − arccos(w): dF8 = dθ + dw / sin φ.
+    if sin_phi > 1e-300:
+        dw_da = (b_hat - w * a_hat) / len_a
+        dw_db = (a_hat - w * b_hat) / len_b
+        J[7, 0:3] = (dw_da + dw_db) / sin_phi
+        J[7, 3] = -(dw_da @ dp.du) / sin_phi
+        J[7, 4] = -(dw_da @ dp.dv) / sin_phi
+        J[7, 5] = -(dw_db @ dq.du) / sin_phi
+        J[7, 6] = -(dw_db @ dq.dv) / sin_phi
+    J[7, 8] = 1.0
+    return F, J
+
+
+def spine_tangent(jacobian: FloatArray, previous: FloatArray | None = None) -> FloatArray:
+    """The null vector of the 8 × 9 Jacobian, scaled so its spatial part has unit length.
+
+    Oriented to agree with ``previous`` (a 9-vector or a 3-vector) when given.
+    """
+    _, _, vt = np.linalg.svd(jacobian)
+    t = vt[-1]
+    spatial = float(np.linalg.norm(t[:3]))
+    if spatial < 1e-14:
+        t = t / float(np.linalg.norm(t))
+    else:
+        t = t / spatial
+    if previous is not None:
+        prev = np.asarray(previous, dtype=float)
+        if float(t[: prev.size] @ prev) < 0.0:
+            t = -t
+    return t
+
+
+@dataclass(frozen=True)
+class Spine:
+    """A traced spine: samples of the ball centre with its feet, tangent, radius and angle.
+
+    Attributes:
+        points: ball centres S_i, shape (n, 3).
+        foot_p: foot parameters (s_i, t_i) on P, shape (n, 2); periodic ones unwrapped.
+        foot_q: foot parameters (u_i, v_i) on Q, shape (n, 2).
+        tangents: unit spine tangents T_i, shape (n, 3).
+        radius: r_i, shape (n,).
+        theta: θ_i in radians, shape (n,).
+        closed: whether the spine is a closed curve (sample n−1 joins sample 0).
+        refinement_steps: refinement iterations spent on each sample, shape (n,).
+        end_reasons: why each end stopped ("closed", "boundary of P", "boundary of Q").
+        method: "march" (R^3, Sect. 5) or "trace" (R^9, Sect. 4).
+    """
+
+    points: FloatArray
+    foot_p: FloatArray
+    foot_q: FloatArray
+    tangents: FloatArray
+    radius: FloatArray
+    theta: FloatArray
+    closed: bool
+    refinement_steps: FloatArray = field(default_factory=lambda: np.zeros(0))
+    end_reasons: Tuple[str, ...] = ()
+    method: str = "march"
+
+    def __post_init__(self) -> None:
+        for name in ("points", "foot_p", "foot_q", "tangents", "radius", "theta", "refinement_steps"):
+            arr = np.array(getattr(self, name), dtype=float)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    def __len__(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def states(self) -> FloatArray:
+        """The samples as points of R^9: (x, y, z, s, t, u, v, r, θ), shape (n, 9)."""
+        return np.column_stack([self.points, self.foot_p, self.foot_q, self.radius, self.theta])
+
+    def length(self) -> float:
+        """Arc length of the spine from Hermite cubics through the samples and their tangents.
+
+        Accurate to O(h^4) in the sample spacing h: two samplings of one curve agree
+        far below their spacing, which is how march and trace are compared.
+        """
+        pts = self.points
+        tan = self.tangents
+        if self.closed:
+            pts = np.vstack([pts, pts[:1]])
+            tan = np.vstack([tan, tan[:1]])
+        chord = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        p0, p1 = pts[:-1], pts[1:]
+        m0 = tan[:-1] * chord[:, None]
+        m1 = tan[1:] * chord[:, None]
+        x = _GL_X[None, :, None]
+        # derivative of the cubic Hermite segment at the Gauss nodes
+        d = ((6 * x * x - 6 * x) * p0[:, None] + (3 * x * x - 4 * x + 1) * m0[:, None]
+             + (-6 * x * x + 6 * x) * p1[:, None] + (3 * x * x - 2 * x) * m1[:, None])
+        return float(np.sum(np.linalg.norm(d, axis=2) @ _GL_W))
+
+
+def contact_angle(P: Surface, Q: Surface, state: FloatArray) -> float:
+    """θ from a state's geometry: the angle between S − P(s,t) and S − Q(u,v)."""
+    S = state[0:3]
+    return _angle_between(S - P.value(state[3:5]), S - Q.value(state[5:7]))

@@ -1,0 +1,183 @@
+"""Tensor-product B-spline and Bézier surfaces in numpy (rational or not, any degree).
+
+Non-periodic knot vectors, given in full (each knot repeated by its multiplicity),
+the domain being [knots[p], knots[-p-1]] in each direction.  Derivatives come from
+the basis-function derivatives (Piegl & Tiller, The NURBS Book, A2.3) and, for
+rational surfaces, the quotient rule on the homogeneous derivatives (A4.4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Optional, Tuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import SurfaceError
+from .base import Domain, SurfaceBase, SurfaceDerivatives
+
+
+def basis_derivatives(knots: np.ndarray, degree: int, x: np.ndarray,
+                      n_deriv: int) -> Tuple[np.ndarray, np.ndarray]:
+    """Non-zero B-spline basis functions and their derivatives at many parameters.
+
+    Args:
+        knots: full knot vector, shape (n + p + 1,), non-decreasing.
+        degree: the degree p.
+        x: parameters, shape (m,).
+        n_deriv: the highest derivative wanted.
+
+    Returns:
+        span: index i of the knot span of each parameter, shape (m,); the non-zero
+            functions are N_{i−p} … N_i.
+        ders: ders[m, k, j] = k-th derivative of N_{span−p+j}, shape (m, n_deriv + 1, p + 1).
+    """
+    p = degree
+    x = np.asarray(x, dtype=float).ravel()
+    m = x.size
+    n_ctrl = knots.size - p - 1
+    span = np.clip(np.searchsorted(knots, x, side="right") - 1, p, n_ctrl - 1)
+    ndu = np.zeros((m, p + 1, p + 1))
+    ndu[:, 0, 0] = 1.0
+    left = np.zeros((m, p + 1))
+    right = np.zeros((m, p + 1))
+    for j in range(1, p + 1):
+        left[:, j] = x - knots[span + 1 - j]
+        right[:, j] = knots[span + j] - x
+        saved = np.zeros(m)
+        for r in range(j):
+            ndu[:, j, r] = right[:, r + 1] + left[:, j - r]
+            temp = ndu[:, r, j - 1] / ndu[:, j, r]
+            ndu[:, r, j] = saved + right[:, r + 1] * temp
+            saved = left[:, j - r] * temp
+        ndu[:, j, j] = saved
+    ders = np.zeros((m, n_deriv + 1, p + 1))
+    ders[:, 0, :] = ndu[:, :, p]
+    for r in range(p + 1):
+        s1, s2 = 0, 1
+        a = np.zeros((m, 2, p + 1))
+        a[:, 0, 0] = 1.0
+        for k in range(1, n_deriv + 1):
+            d = np.zeros(m)
+            rk, pk = r - k, p - k
+            if pk < 0:
+                break
+            if r >= k:
+                a[:, s2, 0] = a[:, s1, 0] / ndu[:, pk + 1, rk]
+                d = a[:, s2, 0] * ndu[:, rk, pk]
+            j1 = 1 if rk >= -1 else -rk
+            j2 = k - 1 if r - 1 <= pk else p - r
+            for j in range(j1, j2 + 1):
+                a[:, s2, j] = (a[:, s1, j] - a[:, s1, j - 1]) / ndu[:, pk + 1, rk + j]
+                d = d + a[:, s2, j] * ndu[:, rk + j, pk]
+            if r <= pk:
+                a[:, s2, k] = -a[:, s1, k - 1] / ndu[:, pk + 1, r]
+                d = d + a[:, s2, k] * ndu[:, r, pk]
+            ders[:, k, r] = d
+            s1, s2 = s2, s1
+    factor = float(p)
+    for k in range(1, n_deriv + 1):
+        ders[:, k, :] *= factor
+        factor *= p - k
+    return span, ders
+
+
+def _check_knots(knots: np.ndarray, degree: int, n_ctrl: int, direction: str) -> None:
+    if degree < 1:
+        raise SurfaceError(f"B-spline degree in {direction} must be >= 1, got {degree}")
+    if knots.ndim != 1 or knots.size != n_ctrl + degree + 1:
+        raise SurfaceError(
+            f"B-spline knots in {direction}: expected {n_ctrl + degree + 1} knots for "
+            f"{n_ctrl} control points of degree {degree}, got {knots.size}"
+        )
+    if np.any(np.diff(knots) < 0.0) or not np.all(np.isfinite(knots)):
+        raise SurfaceError(f"B-spline knots in {direction} must be finite and non-decreasing")
+    if knots[degree] >= knots[-degree - 1]:
+        raise SurfaceError(f"B-spline knots in {direction} give an empty domain")
+
+
+@dataclass(frozen=True)
+class BSplineSurface(SurfaceBase):
+    """A (rational) tensor-product B-spline surface.
+
+    Args:
+        control_points: shape (nu, nv, 3).
+        knots_u, knots_v: full knot vectors, shapes (nu + pu + 1,), (nv + pv + 1,).
+        degree_u, degree_v: the degrees.
+        weights: shape (nu, nv), positive; None for a polynomial surface.
+    """
+
+    control_points: np.ndarray
+    knots_u: np.ndarray
+    knots_v: np.ndarray
+    degree_u: int
+    degree_v: int
+    weights: Optional[np.ndarray] = None
+    sense: int = 1
+    trim: Any = field(default=None, compare=False, repr=False)
+    _homogeneous: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        cp = np.asarray(self.control_points, dtype=float)
+        if cp.ndim != 3 or cp.shape[2] != 3:
+            raise SurfaceError(f"B-spline control points must have shape (nu, nv, 3), got {cp.shape}")
+        ku = np.asarray(self.knots_u, dtype=float)
+        kv = np.asarray(self.knots_v, dtype=float)
+        _check_knots(ku, int(self.degree_u), cp.shape[0], "u")
+        _check_knots(kv, int(self.degree_v), cp.shape[1], "v")
+        if self.weights is None:
+            w = np.ones(cp.shape[:2])
+        else:
+            w = np.asarray(self.weights, dtype=float)
+            if w.shape != cp.shape[:2] or np.any(w <= 0.0) or not np.all(np.isfinite(w)):
+                raise SurfaceError(f"B-spline weights must be positive with shape {cp.shape[:2]}")
+        object.__setattr__(self, "control_points", cp)
+        object.__setattr__(self, "knots_u", ku)
+        object.__setattr__(self, "knots_v", kv)
+        object.__setattr__(self, "_homogeneous", np.concatenate([cp * w[..., None], w[..., None]], axis=2))
+
+    @staticmethod
+    def bezier(control_points: ArrayLike, weights: Optional[ArrayLike] = None) -> "BSplineSurface":
+        """A tensor-product Bézier patch on [0, 1]², degrees (nu − 1, nv − 1)."""
+        cp = np.asarray(control_points, dtype=float)
+        pu, pv = cp.shape[0] - 1, cp.shape[1] - 1
+        ku = np.r_[np.zeros(pu + 1), np.ones(pu + 1)]
+        kv = np.r_[np.zeros(pv + 1), np.ones(pv + 1)]
+        return BSplineSurface(cp, ku, kv, pu, pv, None if weights is None else np.asarray(weights, float))
+
+    @property
+    def domain(self) -> Domain:
+        pu, pv = self.degree_u, self.degree_v
+        return (float(self.knots_u[pu]), float(self.knots_u[-pu - 1]),
+                float(self.knots_v[pv]), float(self.knots_v[-pv - 1]))
+
+    def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
+        u = np.asarray(u, dtype=float)
+        v = np.asarray(v, dtype=float)
+        shape = np.broadcast(u, v).shape
+        uf = np.broadcast_to(u, shape).ravel()
+        vf = np.broadcast_to(v, shape).ravel()
+        pu, pv = self.degree_u, self.degree_v
+        span_u, nu = basis_derivatives(self.knots_u, pu, uf, 2)
+        span_v, nv = basis_derivatives(self.knots_v, pv, vf, 2)
+        iu = span_u[:, None] - pu + np.arange(pu + 1)
+        iv = span_v[:, None] - pv + np.arange(pv + 1)
+        local = self._homogeneous[iu[:, :, None], iv[:, None, :]]  # (m, pu+1, pv+1, 4)
+        h = np.einsum("mka,mlb,mabd->mkld", nu, nv, local)  # (m, 3, 3, 4) homogeneous partials
+        a, w = h[..., :3], h[..., 3:]
+        s00 = a[:, 0, 0] / w[:, 0, 0]
+        s10 = (a[:, 1, 0] - w[:, 1, 0] * s00) / w[:, 0, 0]
+        s01 = (a[:, 0, 1] - w[:, 0, 1] * s00) / w[:, 0, 0]
+        s20 = (a[:, 2, 0] - 2 * w[:, 1, 0] * s10 - w[:, 2, 0] * s00) / w[:, 0, 0]
+        s11 = (a[:, 1, 1] - w[:, 1, 0] * s01 - w[:, 0, 1] * s10 - w[:, 1, 1] * s00) / w[:, 0, 0]
+        s02 = (a[:, 0, 2] - 2 * w[:, 0, 1] * s01 - w[:, 0, 2] * s00) / w[:, 0, 0]
+        out = shape + (3,)
+        return SurfaceDerivatives(*(x.reshape(out) for x in (s00, s10, s01, s20, s11, s02)))
+
+
+def bezier_surface(control_points: ArrayLike, weights: Optional[ArrayLike] = None) -> BSplineSurface:
+    """A tensor-product Bézier patch on [0, 1]² from its control net, shape (nu, nv, 3)."""
+    return BSplineSurface.bezier(control_points, weights)
+
+

@@ -1,0 +1,170 @@
+"""Surfaces of OCCT faces: ``from_face`` and the OCCT-backed evaluator.
+
+Analytic faces (plane, cylinder, cone, sphere, torus) route to the numpy closed
+forms of :mod:`.analytic` on the face's own ``gp`` frame, so their raw parameters are
+OCCT's; every other face (B-spline, Bézier, revolved, extruded, offset) is evaluated
+by OCCT itself.  Either way the face's boundary is honoured by ``contains`` through
+a 2-D classifier, and the normal follows the face's orientation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Optional, Tuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepTools import BRepTools
+from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
+from OCP.GeomAbs import GeomAbs_SurfaceType
+from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+from OCP.BRep import BRep_Tool
+from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
+from OCP.TopAbs import TopAbs_Orientation, TopAbs_State
+from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
+
+from ..errors import ProjectionError, SurfaceError
+from .analytic import Cone, Cylinder, Frame, Plane, Sphere, Torus
+from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, _newton_from
+
+_ST = GeomAbs_SurfaceType
+
+
+def as_topods_face(face: Any) -> TopoDS_Face:
+    """The ``TopoDS_Face`` of a cq.Face, a build123d Face or a TopoDS_Face."""
+    shape = getattr(face, "wrapped", face)
+    if isinstance(shape, TopoDS_Face):
+        return shape
+    if isinstance(shape, TopoDS_Shape) and not shape.IsNull():
+        from OCP.TopAbs import TopAbs_FACE
+
+        if shape.ShapeType() == TopAbs_FACE:
+            return TopoDS.Face_s(shape)
+    raise SurfaceError(f"expected a face (cq.Face, build123d Face or TopoDS_Face), got {type(face).__name__}")
+
+
+class FaceTrim:
+    """The boundary of a face in its parameter plane (OCCT's 2-D classifier)."""
+
+    def __init__(self, face: TopoDS_Face, tol: float = 1e-9) -> None:
+        self._face = face
+        self._classifier = BRepTopAdaptor_FClass2d(face, tol)
+
+    def contains(self, u: float, v: float, tol: float = 1e-9) -> bool:
+        state = self._classifier.Perform(gp_Pnt2d(u, v), True)
+        return state in (TopAbs_State.TopAbs_IN, TopAbs_State.TopAbs_ON)
+
+
+def _frame(ax3: Any) -> Frame:
+    o = ax3.Location()
+    x = ax3.XDirection()
+    y = ax3.YDirection()
+    z = ax3.Direction()
+    return Frame(np.array(o.Coord()), np.array(x.Coord()), np.array(y.Coord()), np.array(z.Coord()))
+
+
+@dataclass(frozen=True)
+class OCCTSurface(SurfaceBase):
+    """A face's surface evaluated by OCCT (``BRepAdaptor_Surface.D2``), point by point."""
+
+    adaptor: Any = field(repr=False, compare=False)
+    bounds: Domain = (0.0, 1.0, 0.0, 1.0)
+    period_u: Optional[float] = None
+    period_v: Optional[float] = None
+    sense: int = 1
+    trim: Any = field(default=None, compare=False, repr=False)
+
+    @property
+    def domain(self) -> Domain:
+        return self.bounds
+
+    @property
+    def periods(self) -> Tuple[Optional[float], Optional[float]]:
+        return (self.period_u, self.period_v)
+
+    def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
+        u = np.asarray(u, dtype=float)
+        v = np.asarray(v, dtype=float)
+        shape = np.broadcast(u, v).shape
+        uf = np.broadcast_to(u, shape).ravel()
+        vf = np.broadcast_to(v, shape).ravel()
+        out = np.empty((6, uf.size, 3))
+        p = gp_Pnt()
+        d1u, d1v, d2u, d2v, d2uv = gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
+        adaptor = self.adaptor
+        for k in range(uf.size):
+            adaptor.D2(float(uf[k]), float(vf[k]), p, d1u, d1v, d2u, d2v, d2uv)
+            out[0, k] = p.X(), p.Y(), p.Z()
+            out[1, k] = d1u.X(), d1u.Y(), d1u.Z()
+            out[2, k] = d1v.X(), d1v.Y(), d1v.Z()
+            out[3, k] = d2u.X(), d2u.Y(), d2u.Z()
+            out[4, k] = d2uv.X(), d2uv.Y(), d2uv.Z()
+            out[5, k] = d2v.X(), d2v.Y(), d2v.Z()
+        s = shape + (3,)
+        return SurfaceDerivatives(out[0].reshape(s), out[1].reshape(s), out[2].reshape(s),
+                                  out[3].reshape(s), out[4].reshape(s), out[5].reshape(s))
+
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None) -> Projection:
+        """Newton from ``guess``; without one (or on failure) OCCT's projection, polished by Newton."""
+        point = np.asarray(point, dtype=float)
+        start = None if guess is None else tuple(float(x) for x in np.asarray(guess, dtype=float)[:2])
+        result = _newton_from(self, point, *start) if start is not None else None
+        if result is None:
+            surface = BRep_Tool.Surface_s(self.adaptor.Face())
+            umin, umax, vmin, vmax = self.bounds
+            proj = GeomAPI_ProjectPointOnSurf(gp_Pnt(*point.tolist()), surface, umin, umax, vmin, vmax, 1e-9)
+            if proj.NbPoints() == 0:
+                raise ProjectionError(f"OCCT face: projection of point {point.tolist()} found no foot point")
+            u0, v0 = proj.LowerDistanceParameters()
+            result = _newton_from(self, point, u0, v0) or (u0, v0)
+        uv = np.array(result)
+        foot = self._derivatives(uv[0], uv[1]).point
+        return Projection(uv, foot, float(np.linalg.norm(point - foot)))
+
+
+def from_face(face: Any, *, exact_occt: bool = False, trim_tol: float = 1e-9) -> SurfaceBase:
+    """The surface evaluator of a face, its normal following the face's orientation.
+
+    Args:
+        face: a ``cq.Face``, a build123d ``Face`` or a ``TopoDS_Face``.
+        exact_occt: evaluate through OCCT even for analytic faces.
+        trim_tol: the 2-D tolerance of the face-boundary classifier.
+
+    Returns:
+        A numpy closed form for planes, cylinders, cones, spheres and tori, else an
+        :class:`OCCTSurface`; ``contains`` tests the face's trimmed boundary.
+
+    Example:
+        >>> import cadquery as cq
+        >>> top = from_face(cq.Workplane().box(2, 2, 2).faces(">Z").val())
+        >>> top.normal([0.0, 0.0]).round(12).tolist()
+        [0.0, 0.0, 1.0]
+    """
+    topo = as_topods_face(face)
+    adaptor = BRepAdaptor_Surface(topo, True)
+    sense = -1 if topo.Orientation() == TopAbs_Orientation.TopAbs_REVERSED else 1
+    bounds = tuple(float(x) for x in BRepTools.UVBounds_s(topo))
+    trim = FaceTrim(topo, trim_tol)
+    kind = adaptor.GetType()
+    if not exact_occt:
+        if kind == _ST.GeomAbs_Plane:
+            return Plane(_frame(adaptor.Plane().Position()), bounds, sense, trim)
+        if kind == _ST.GeomAbs_Cylinder:
+            cyl = adaptor.Cylinder()
+            return Cylinder(_frame(cyl.Position()), cyl.Radius(), bounds, sense, trim)
+        if kind == _ST.GeomAbs_Cone:
+            cone = adaptor.Cone()
+            return Cone(_frame(cone.Position()), cone.RefRadius(), cone.SemiAngle(), bounds, sense, trim)
+        if kind == _ST.GeomAbs_Sphere:
+            sph = adaptor.Sphere()
+            return Sphere(_frame(sph.Position()), sph.Radius(), bounds, sense, trim)
+        if kind == _ST.GeomAbs_Torus:
+            tor = adaptor.Torus()
+            return Torus(_frame(tor.Position()), tor.MajorRadius(), tor.MinorRadius(), bounds, sense, trim)
+    period_u = adaptor.UPeriod() if adaptor.IsUPeriodic() else None
+    period_v = adaptor.VPeriod() if adaptor.IsVPeriodic() else None
+    return OCCTSurface(adaptor, bounds, period_u, period_v, sense, trim)
+
+
