@@ -11,6 +11,7 @@ solved and the answers are deduplicated as geometric circles.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Union
@@ -262,9 +263,20 @@ def _solve_orientation(
         p, q = np.array(planes[0]), np.array(planes[1])
         rank, _ = alg.rank_and_null(np.array([p, q]), 1e-11)
         if rank <= 1:
+            a, b, c, d = p / np.linalg.norm(p[:3])
+            through_apex = abs(a * apex.x + b * apex.y + c * apex.r + d) <= 1e-11
+            if through_apex and abs(a * a + b * b - c * c) <= 1e-11:
+                # The plane touches the cone along a generator: a line of solutions.
+                direction = np.array([a, b, -c]) / math.sqrt(2.0 * c * c)
+                origin = np.array([apex.x, apex.y, apex.r])
+                description = (f"{where}: the planes of elements 2 and 3 coincide and touch "
+                               "the cone along a generator (cycles tangent at one point)")
+                degs.append(Degeneracy(DegeneracyKind.ONE_PARAMETER_FAMILY, signs, description))
+                return [], [(origin, direction, description)], degs
             degs.append(Degeneracy(DegeneracyKind.UNDERCONSTRAINED, signs,
                                    f"{where}: the planes of elements 2 and 3 coincide "
-                                   "(a two-parameter set, not enumerated)"))
+                                   "(the solutions are the conic cut from the cone of "
+                                   "element 1, not enumerated)"))
         else:
             degs.append(Degeneracy(DegeneracyKind.INTERSECTION_AT_INFINITY, signs,
                                    f"{where}: the planes of elements 2 and 3 are parallel"))

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Union
 
@@ -402,7 +402,10 @@ def merge_translational(
                 cyc = as_cycle(e)
                 slot = _Slot("cycle", (cyc.x / scale, cyc.y / scale, cyc.r / scale), k >= 2)
             slots.append(slot)
-        found, fams, degs, degree = _solve_orientation(slots, signs_t, case, rel_tol)
+        def d_out(d_int: float) -> float:
+            return (-d_int if swapped else d_int) * scale
+
+        found, fams, degs, degree = _solve_orientation(slots, signs_t, case, rel_tol, d_out)
         degrees[signs_t] = degree
         degeneracies.extend(degs)
 
@@ -463,9 +466,16 @@ def _deduplicate(solutions: list[TranslationalSolution], scale: float) -> list[T
 
 
 def _solve_orientation(
-    slots: list[_Slot], signs: tuple[int, ...], case: str, rel_tol: float
+    slots: list[_Slot],
+    signs: tuple[int, ...],
+    case: str,
+    rel_tol: float,
+    d_out: Callable[[float], float],
 ) -> tuple[list[np.ndarray], list, list[Degeneracy], int]:
-    """Solve one orientation in the internal frame; unknowns are (d, x, y, r)."""
+    """Solve one orientation in the internal frame; unknowns are (d, x, y, r).
+
+    ``d_out`` maps an internal translation to the caller's, for the reports.
+    """
     eqn, planes = _plane_polys(slots)
     point = alg.intersect_poly_planes(planes)
     poly, size = _eqn_poly(eqn, point)
@@ -519,12 +529,12 @@ def _solve_orientation(
         special.append(s)
         if rank_m <= 1:
             degs.append(Degeneracy(DegeneracyKind.UNDERCONSTRAINED, signs,
-                                   f"{where}: the three planes coincide at d = {s:.12g}", s))
+                                   f"{where}: the three planes coincide at d = {d_out(s):.12g}", d_out(s)))
         elif rank_m == 3:
             direction = np.append(null[0][:3], 0.0) if null.size else np.zeros(4)
             if abs(_eqn_value(eqn, direction)) <= 1e-10:
                 degs.append(Degeneracy(DegeneracyKind.INTERSECTION_AT_INFINITY, signs,
-                                       f"{where}: the planes meet at infinity at d = {s:.12g}", s))
+                                       f"{where}: the planes meet at infinity at d = {d_out(s):.12g}", d_out(s)))
         else:
             rows = m[np.argsort(-np.linalg.norm(m[:, :3], axis=1))]
             line = None
@@ -541,13 +551,13 @@ def _solve_orientation(
                 def evaluate(t: float, p0=p0, v=v, s=s) -> tuple:
                     return (np.array([s, *(p0 + t * v)]),)
 
-                fams.append(("t", s, evaluate, f"{where}: planes share a line lying on the cone at d = {s:.12g}"))
+                fams.append(("t", s, evaluate, f"{where}: planes share a line lying on the cone at d = {d_out(s):.12g}"))
                 degs.append(Degeneracy(DegeneracyKind.ONE_PARAMETER_FAMILY, signs,
-                                       f"{where}: a one-parameter family at d = {s:.12g}", s))
+                                       f"{where}: a one-parameter family at d = {d_out(s):.12g}", d_out(s)))
             else:
                 degs.append(Degeneracy(DegeneracyKind.REPEATED_ROOT, signs,
-                                       f"{where}: the planes share a line at d = {s:.12g} "
-                                       f"(double root; {len(sols)} solution(s) on it)", s))
+                                       f"{where}: the planes share a line at d = {d_out(s):.12g} "
+                                       f"(double root; {len(sols)} solution(s) on it)", d_out(s)))
                 for u in sols:
                     accept(u)
 
@@ -571,13 +581,13 @@ def _solve_orientation(
             continue
         if any(abs(d - t) <= 1e-7 * (1.0 + abs(t)) for t in seen):
             degs.append(Degeneracy(DegeneracyKind.REPEATED_ROOT, signs,
-                                   f"{where}: repeated root d = {d:.12g}", d))
+                                   f"{where}: repeated root d = {d_out(d):.12g}", d_out(d)))
             continue
         seen.append(d)
         h = np.array([alg.poly_eval(p, d) for p in point])
         if abs(h[3]) <= 1e-14 * max(1.0, float(np.max(np.abs(h[:3])))):
             degs.append(Degeneracy(DegeneracyKind.INTERSECTION_AT_INFINITY, signs,
-                                   f"{where}: root d = {d:.12g} meets the cone at infinity", d))
+                                   f"{where}: root d = {d_out(d):.12g} meets the cone at infinity", d_out(d)))
             continue
         accept(np.array([d, *(h[:3] / h[3])]))
     if len(found) == 0 and not fams and before == 0:
