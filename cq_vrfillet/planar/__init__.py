@@ -9,6 +9,20 @@ imports CadQuery / build123d lazily.
 
 from __future__ import annotations
 
+from cq_vrfillet.planar.apollonius import (
+    ApolloniusFamily,
+    ApolloniusResult,
+    ApolloniusSolution,
+    apollonius,
+)
+from cq_vrfillet.planar.clusters import (
+    PAPER_DEGREE,
+    TranslationalFamily,
+    TranslationalResult,
+    TranslationalSolution,
+    case_name,
+    merge_translational,
+)
 from cq_vrfillet.planar.cyclographic import (
     cone_plane,
     cone_value,
@@ -29,6 +43,8 @@ from cq_vrfillet.planar.elements import (
     as_cycle,
     tangency_residual,
 )
+from cq_vrfillet.planar.results import Degeneracy, DegeneracyKind
+from cq_vrfillet.planar.sketch import solution_edges, to_sketch
 from cq_vrfillet.planar.errors import (
     DegenerateConstructionError,
     ParallelRaysError,
@@ -37,6 +53,20 @@ from cq_vrfillet.planar.errors import (
 )
 
 __all__ = [
+    "apollonius",
+    "ApolloniusSolution",
+    "ApolloniusFamily",
+    "ApolloniusResult",
+    "merge_translational",
+    "TranslationalSolution",
+    "TranslationalFamily",
+    "TranslationalResult",
+    "case_name",
+    "PAPER_DEGREE",
+    "Degeneracy",
+    "DegeneracyKind",
+    "to_sketch",
+    "solution_edges",
     "Point",
     "Ray",
     "Cycle",
