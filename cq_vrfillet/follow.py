@@ -55,7 +55,7 @@ class MarchOptions:
     min_step: Optional[float] = None
     max_turn: float = math.radians(4.0)
     max_samples: int = 20000
-    max_refinements: int = 200
+    max_refinements: int = 100
     max_radius: Optional[float] = None
     margin: float = 0.0
     boundary_tol: float = 1e-10
@@ -133,6 +133,10 @@ def _inside(P: Surface, Q: Surface, state: FloatArray) -> Tuple[bool, bool]:
     return P.contains(state[3:5]), Q.contains(state[5:7])
 
 
+# θ below which a failing step looks for a θ = 0 crossing ahead (radians).
+_SINGULAR_THETA = 0.2
+
+
 class _Walker:
     """One direction of one spine."""
 
@@ -157,8 +161,18 @@ class _Walker:
 
     def walk(self, state0: FloatArray, tangent0: FloatArray, partial: Callable[..., Spine],
              check_closed: bool) -> Tuple[List[FloatArray], List[FloatArray], List[int], str, bool]:
-        opts = self.opts
         states, tangents, iterations = [state0], [tangent0], [0]
+        try:
+            return self._walk(states, tangents, iterations, partial, check_closed)
+        except ThetaSingularityError as exc:
+            if exc.partial is None:
+                exc.partial = partial(states, tangents, iterations)
+            raise
+
+    def _walk(self, states: List[FloatArray], tangents: List[FloatArray], iterations: List[int],
+              partial: Callable[..., Spine], check_closed: bool
+              ) -> Tuple[List[FloatArray], List[FloatArray], List[int], str, bool]:
+        opts = self.opts
         h = float(opts.step)
         travelled = 0.0
         while True:
@@ -169,6 +183,7 @@ class _Walker:
                     partial(states, tangents, iterations),
                 )
             state, tangent = states[-1], tangents[-1]
+            failure: Optional[Exception] = None
             try:
                 new_state, n_iter = self._step_to(state, tangent, h)
                 new_tangent = self.tangent(new_state, tangent)
@@ -177,30 +192,30 @@ class _Walker:
                 acceptable = turn <= opts.max_turn and 0.3 * h <= moved <= 3.0 * h
             except RefinementError as exc:
                 acceptable = False
-                failure: Optional[Exception] = exc
-            else:
-                failure = None
+                failure = exc
             if not acceptable:
-                h *= 0.5
-                if h < opts.min_step:
-                    raise StepTooSmallError(
-                        f"the step fell below its floor {opts.min_step:.3g} at spine point "
-                        f"{np.round(state[:3], 9).tolist()} (r = {float(state[7]):.6g}, "
-                        f"θ = {float(state[8]):.6g} rad)" + (f": {failure}" if failure else ""),
-                        partial(states, tangents, iterations),
-                    )
-                continue
+                crossed = self._cross_singular_point(states, tangents)
+                if crossed is not None:
+                    new_state, new_tangent, n_iter = crossed
+                    moved = float(np.linalg.norm(new_state[:3] - state[:3]))
+                    turn = 0.0
+                else:
+                    h *= 0.5
+                    if h < opts.min_step:
+                        raise StepTooSmallError(
+                            f"the step fell below its floor {opts.min_step:.3g} at spine point "
+                            f"{np.round(state[:3], 9).tolist()} (r = {float(state[7]):.6g}, "
+                            f"θ = {float(state[8]):.6g} rad)" + (f": {failure}" if failure else ""),
+                            partial(states, tangents, iterations),
+                        )
+                    continue
             in_p, in_q = _inside(self.P, self.Q, new_state)
             if not (in_p and in_q):
                 end_state, end_tangent, n_end = self._locate_end(state, tangent, h)
                 states.append(end_state)
                 tangents.append(end_tangent)
                 iterations.append(n_end)
-                if opts.margin > 0.0:
-                    extra, n_extra = self._step_to(end_state, end_tangent, opts.margin)
-                    states.append(extra)
-                    tangents.append(self.tangent(extra, end_tangent))
-                    iterations.append(n_extra)
+                self._overshoot(states, tangents, iterations, h)
                 return states, tangents, iterations, "boundary of P" if not in_p else "boundary of Q", False
             if check_closed and travelled > 2.0 * h and self._closes(states, tangents[0], new_state, new_tangent, h):
                 if len(states) > 2 and float(np.linalg.norm(states[-1][:3] - states[0][:3])) < 0.3 * h:
@@ -212,6 +227,72 @@ class _Walker:
             travelled += moved
             if turn < opts.max_turn / 3.0:
                 h = min(1.5 * h, opts.max_step)
+
+    def _overshoot(self, states: List[FloatArray], tangents: List[FloatArray], iterations: List[int],
+                   h: float) -> None:
+        """Go on past the end of a face for ``margin``, with the usual step control."""
+        remaining = self.opts.margin
+        h = min(h, remaining) if remaining > 0.0 else 0.0
+        while remaining > 1e-12 * max(1.0, self.opts.margin):
+            state, tangent = states[-1], tangents[-1]
+            step = min(h, remaining)
+            try:
+                new_state, n_iter = self._step_to(state, tangent, step)
+                new_tangent = self.tangent(new_state, tangent)
+                ok = _angle_between(tangent[:3], new_tangent[:3]) <= self.opts.max_turn
+            except RefinementError:
+                ok = False
+            if not ok:
+                h *= 0.5
+                if h < self.opts.min_step:
+                    log.debug("overshoot past the face end stopped after %.6g of %.6g",
+                              self.opts.margin - remaining, self.opts.margin)
+                    return
+                continue
+            states.append(new_state)
+            tangents.append(new_tangent)
+            iterations.append(n_iter)
+            remaining -= step
+
+    def _cross_singular_point(self, states: List[FloatArray], tangents: List[FloatArray]
+                              ) -> Optional[Tuple[FloatArray, FloatArray, int]]:
+        """Step over a point where the contact normals coincide (θ = 0), if one is just ahead.
+
+        There the spine system loses rank and a regularised law's spine has a corner (θ
+        behaves like |σ| through it), so tangent steps cannot pass.  The feet move on
+        smoothly, so the jump is predicted on the feet: θ falling linearly to zero within
+        two steps puts the crossing at λ0 steps ahead; the prediction lies the same
+        distance beyond it, refined by the method's own corrector, and accepted when the
+        feet went on forward and θ rose again.
+        """
+        if len(states) < 3 or self.law.eps <= 0.0:
+            return None
+        theta1, theta2 = float(states[-1][8]), float(states[-2][8])
+        if not (theta1 < theta2 and theta1 < _SINGULAR_THETA):
+            return None
+        lam0 = theta1 / (theta2 - theta1)
+        if lam0 > 2.0:
+            return None
+        base, before = states[-1], states[-2]
+        for lam in (2.0 * lam0 + 0.25, 2.0 * lam0 + 0.5, 2.0 * lam0 + 1.0):
+            predicted = base.copy()
+            predicted[3:7] = base[3:7] + lam * (base[3:7] - before[3:7])
+            foot = self.P.value(predicted[3:5])
+            predicted[:3] = foot + float(base[7]) * self.P.normal(predicted[3:5])
+            try:
+                landed, n_iter = self.refine(predicted, None)
+            except RefinementError:
+                continue
+            forward_p = float((landed[3:5] - base[3:5]) @ (base[3:5] - before[3:5]))
+            forward_q = float((landed[5:7] - base[5:7]) @ (base[5:7] - before[5:7]))
+            if forward_p > 0.0 and forward_q > 0.0 and float(landed[8]) > theta1:
+                _, jac = spine_system(self.P, self.Q, self.law, landed)
+                tangent = spine_tangent(jac)
+                if float(tangent[3:7] @ (base[3:7] - before[3:7])) < 0.0:
+                    tangent = -tangent
+                log.debug("crossed a θ = 0 point near %s", np.round(base[:3], 6).tolist())
+                return landed, tangent, n_iter
+        return None
 
     def _closes(self, states: List[FloatArray], start_tangent: FloatArray, new_state: FloatArray, new_tangent: FloatArray,
                 h: float) -> bool:

@@ -49,8 +49,7 @@ def newton_to_spine(P: Surface, Q: Surface, law: RadiusLaw, predicted: FloatArra
                 break
         state = state + delta
         residual = float(np.abs(delta).max())
-        if residual < tol:
-            F, _ = spine_system(P, Q, law, state)
+        if residual < tol and float(np.abs(F).max()) < 1e3 * tol * max(1.0, abs(float(state[7]))):
             return state, iteration
     raise RefinementError(
         f"Newton on the R^9 spine system did not converge near {np.round(state[:3], 9).tolist()} "
@@ -77,7 +76,7 @@ def trace_spine_hd(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, direct
 
     def factory(resolved: MarchOptions) -> Refiner:
         def refine(predicted: FloatArray, tangent: Optional[FloatArray]) -> Tuple[FloatArray, int]:
-            return newton_to_spine(P, Q, law, predicted, tangent, resolved.tol)
+            return newton_to_spine(P, Q, law, predicted, tangent, resolved.tol, resolved.max_refinements)
 
         return refine
 

@@ -35,7 +35,7 @@ FloatArray = np.ndarray
 
 
 def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, tol: float,
-                    max_iterations: int = 200) -> Tuple[FloatArray, int]:
+                    max_iterations: int = 100, max_equidistance_moves: int = 60) -> Tuple[FloatArray, int]:
     """Refine a predicted state onto the spine by Sect. 5.2, steps 1a–2e.
 
     Args:
@@ -45,6 +45,7 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
             parameters seed the projections.
         tol: the distance tolerance of steps 1b and 2b.
         max_iterations: budget of outer iterations (step 2 rounds).
+        max_equidistance_moves: budget of step-1c moves within one round.
 
     Returns:
         The refined state, shape (9,), with r = law(θ) exactly, and the number of
@@ -60,9 +61,9 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
     try:
         for outer in range(1, max_iterations + 1):
             # Step 1: equidistance.
-            for _ in range(max_iterations):
-                foot_p = P.project(centre, uv_p)
-                foot_q = Q.project(centre, uv_q)
+            for _ in range(max_equidistance_moves):
+                foot_p = P.project(centre, uv_p, extend=True)
+                foot_q = Q.project(centre, uv_q, extend=True)
                 uv_p, uv_q = foot_p.uv, foot_q.uv
                 n_p = P.normal(uv_p)
                 n_q = Q.normal(uv_q)
@@ -83,7 +84,7 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
             else:
                 raise RefinementError(
                     f"no equidistant point found near {np.round(centre, 9).tolist()} "
-                    f"within {max_iterations} moves (|R_P − R_Q| = {abs(dist_p - dist_q):.3g})"
+                    f"within {max_equidistance_moves} moves (|R_P − R_Q| = {abs(dist_p - dist_q):.3g})"
                 )
             # Step 2: the constrained radius.
             theta = _angle_between(n_p, n_q)

@@ -123,7 +123,7 @@ class Plane(SurfaceBase):
         dv = np.broadcast_to(f.y_dir, zero.shape)
         return SurfaceDerivatives(f.origin + uu * f.x_dir + vv * f.y_dir, du, dv, zero, zero, zero)
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None) -> Projection:
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
         x, y, _ = self.frame.local(point)
         return _finish(self, point, x, y)
@@ -160,7 +160,7 @@ class Cylinder(SurfaceBase):
             f.origin + r * e + vv * f.z_dir, r * de, np.broadcast_to(f.z_dir, zero.shape), -r * e, zero, zero
         )
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None) -> Projection:
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
         x, y, z = self.frame.local(point)
         return _finish(self, point, _angle(y, x, _guess_u(guess)), z)
@@ -207,7 +207,7 @@ class Cone(SurfaceBase):
             zero,
         )
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None) -> Projection:
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
         x, y, z = self.frame.local(point)
         sa, ca = math.sin(self.semi_angle), math.cos(self.semi_angle)
@@ -263,7 +263,7 @@ class Sphere(SurfaceBase):
             -r * cv * e - r * sv * f.z_dir,
         )
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None) -> Projection:
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
         x, y, z = self.frame.local(point)
         u = _angle(y, x, _guess_u(guess))
@@ -310,7 +310,7 @@ class Torus(SurfaceBase):
             -small * cv * e - small * sv * f.z_dir,
         )
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None) -> Projection:
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
         x, y, z = self.frame.local(point)
         u = _angle(y, x, _guess_u(guess))

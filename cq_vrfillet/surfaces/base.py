@@ -61,7 +61,7 @@ class Surface(Protocol):
 
     def normal(self, uv: ArrayLike) -> FloatArray: ...
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None) -> Projection: ...
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection: ...
 
     def contains(self, uv: ArrayLike, tol: float = 1e-9) -> bool: ...
 
@@ -135,9 +135,13 @@ class SurfaceBase:
         return bool(inside_u and inside_v)
 
     # -- projection ---------------------------------------------------------------------
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None) -> Projection:
-        """The closest point to ``point``: Newton from ``guess``, grid start as fallback."""
-        return newton_project(self, np.asarray(point, dtype=float), guess)
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
+        """The closest point to ``point``: Newton from ``guess``, grid starts as fallback.
+
+        ``extend=True`` lets a local projection (one with a guess) run past the domain
+        on the surface's natural extension, as a march needs.
+        """
+        return newton_project(self, np.asarray(point, dtype=float), guess, extend)
 
 
 def unit_normal(d: SurfaceDerivatives, sense: int) -> FloatArray:
@@ -157,38 +161,63 @@ def _clamp_to_domain(surface: SurfaceBase, u: float, v: float) -> Tuple[float, f
     return u, v
 
 
+def _at_bound(surface: SurfaceBase, u: float, v: float, g_u: float, g_v: float) -> Tuple[bool, bool]:
+    """Which parameters sit on a (non-periodic) domain bound with descent pointing out."""
+    umin, umax, vmin, vmax = surface.domain
+    pu, pv = surface.periods
+    held_u = pu is None and ((u <= umin and g_u > 0.0) or (u >= umax and g_u < 0.0))
+    held_v = pv is None and ((v <= vmin and g_v > 0.0) or (v >= vmax and g_v < 0.0))
+    return held_u, held_v
+
+
 def _newton_from(surface: SurfaceBase, point: FloatArray, u: float, v: float,
-                 max_iter: int = 40) -> Optional[Tuple[float, float]]:
-    """Newton on ½|P(u,v) − X|² from (u, v); None when it does not converge."""
+                 max_iter: int = 40, extend: bool = False) -> Optional[Tuple[float, float]]:
+    """Newton on ½|P(u,v) − X|² from (u, v), within the domain; None when it does not converge.
+
+    A parameter held on a domain bound (the descent direction points out of the
+    domain) is fixed and Newton runs in the other one, so closest points on the
+    boundary of a bounded patch converge too.
+    """
     for _ in range(max_iter):
         d = surface._derivatives(np.array(u), np.array(v))
         diff = d.point - point
         g_u = float(diff @ d.du)
         g_v = float(diff @ d.dv)
-        h_uu = float(d.du @ d.du + diff @ d.duu)
+        e = float(d.du @ d.du)
+        g = float(d.dv @ d.dv)
+        h_uu = e + float(diff @ d.duu)
         h_uv = float(d.du @ d.dv + diff @ d.duv)
-        h_vv = float(d.dv @ d.dv + diff @ d.dvv)
+        h_vv = g + float(diff @ d.dvv)
         det = h_uu * h_vv - h_uv * h_uv
-        if det <= 0.0 or not math.isfinite(det):
+        held_u, held_v = (False, False) if extend else _at_bound(surface, u, v, g_u, g_v)
+        if held_u and held_v:
+            return u, v  # a corner of the domain is the constrained minimum
+        if held_u or held_v:
+            # One-dimensional Newton along the boundary in the free parameter.
+            grad, hess, metric = (g_v, h_vv, g) if held_u else (g_u, h_uu, e)
+            if metric <= 0.0:
+                return None
+            step = -grad / (hess if hess > 0.0 and math.isfinite(hess) else metric)
+            step_u, step_v = (0.0, step) if held_u else (step, 0.0)
+        elif det <= 0.0 or not math.isfinite(det):
             # Not a local minimum model: fall back to a gradient step scaled by the metric.
-            e = float(d.du @ d.du)
-            g = float(d.dv @ d.dv)
             if e <= 0.0 or g <= 0.0:
                 return None
             step_u, step_v = -g_u / e, -g_v / g
         else:
             step_u = -(h_vv * g_u - h_uv * g_v) / det
             step_v = -(h_uu * g_v - h_uv * g_u) / det
-        u_new, v_new = _clamp_to_domain(surface, u + step_u, v + step_v)
-        moved = math.hypot((u_new - u) * math.sqrt(float(d.du @ d.du)),
-                           (v_new - v) * math.sqrt(float(d.dv @ d.dv)))
+        u_new, v_new = (u + step_u, v + step_v) if extend else _clamp_to_domain(surface, u + step_u, v + step_v)
+        moved = math.hypot((u_new - u) * math.sqrt(e), (v_new - v) * math.sqrt(g))
         u, v = u_new, v_new
-        if moved <= 1e-15 * (1.0 + float(np.abs(point).max())):
+        if moved <= 1e-12 * (1.0 + float(np.abs(point).max())):
             return u, v
     return None
 
 
-def _grid_start(surface: SurfaceBase, point: FloatArray, n: int = 24) -> Tuple[float, float]:
+def _grid_starts(surface: SurfaceBase, point: FloatArray, n: int = 24,
+                 count: int = 4) -> list:
+    """Start parameters: the ``count`` grid points nearest to ``point`` and the nearest grid-local minima."""
     umin, umax, vmin, vmax = surface.domain
     if not all(math.isfinite(x) for x in (umin, umax, vmin, vmax)):
         raise ProjectionError(
@@ -198,34 +227,76 @@ def _grid_start(surface: SurfaceBase, point: FloatArray, n: int = 24) -> Tuple[f
     vs = np.linspace(vmin, vmax, n)
     uu, vv = np.meshgrid(us, vs, indexing="ij")
     pts = surface._derivatives(uu, vv).point
-    k = int(np.argmin(np.sum((pts - point) ** 2, axis=-1)))
-    i, j = divmod(k, n)
-    return float(us[i]), float(vs[j])
+    dist2 = np.sum((pts - point) ** 2, axis=-1)
+    # Discrete local minima of the distance (each may lead to a different basin), nearest first.
+    padded = np.pad(dist2, 1, constant_values=np.inf)
+    neighbours = np.min([padded[1 + di:n + 1 + di, 1 + dj:n + 1 + dj]
+                         for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj], axis=0)
+    minima = np.flatnonzero(dist2 <= neighbours)
+    nearest = np.argsort(dist2, axis=None)[:count]
+    order = dict.fromkeys(list(nearest) + list(minima[np.argsort(dist2.ravel()[minima])][:count]))
+    return [(float(us[k // n]), float(vs[k % n])) for k in order]
+
+
+def _grid_start(surface: SurfaceBase, point: FloatArray, n: int = 24) -> Tuple[float, float]:
+    return _grid_starts(surface, point, n, 1)[0]
+
+
+def _minimise_from(surface: SurfaceBase, point: FloatArray, u: float,
+                   v: float) -> Optional[Tuple[float, float]]:
+    """Bounded quasi-Newton on ½|P − X|² (robust where Newton is not, e.g. on a C0 crease)."""
+    from scipy.optimize import minimize
+
+    umin, umax, vmin, vmax = surface.domain
+    pu, pv = surface.periods
+    bounds = [(None, None) if pu is not None else (umin, umax),
+              (None, None) if pv is not None else (vmin, vmax)]
+
+    def objective(x: FloatArray) -> Tuple[float, FloatArray]:
+        d = surface._derivatives(np.array(x[0]), np.array(x[1]))
+        diff = d.point - point
+        return 0.5 * float(diff @ diff), np.array([diff @ d.du, diff @ d.dv])
+
+    res = minimize(objective, [u, v], jac=True, method="L-BFGS-B", bounds=bounds,
+                   options={"ftol": 0.0, "gtol": 1e-14, "maxiter": 500})
+    if not np.all(np.isfinite(res.x)):
+        return None
+    return float(res.x[0]), float(res.x[1])
 
 
 def newton_project(surface: SurfaceBase, point: FloatArray,
-                   guess: Optional[ArrayLike] = None) -> Projection:
-    """Closest point by Newton iteration with a grid-search fallback.
+                   guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
+    """Closest point by Newton iteration, with grid starts and a bounded minimiser as fallback.
+
+    With a ``guess`` the local closest point near it is returned when Newton converges
+    from there; otherwise the nearest of several grid starts' results (the global
+    closest point in all but contrived cases).
 
     Raises:
-        ProjectionError: when neither the guess nor the grid start converges.
+        ProjectionError: when no start converges.
+
+    With ``extend`` and a guess, Newton runs on the surface's natural extension past its
+    domain (a marching foot point may leave the face; the march then stops).
     """
+    def finish(uv_pair: Tuple[float, float]) -> Projection:
+        uv = np.array(uv_pair)
+        foot = surface._derivatives(uv[0], uv[1]).point
+        return Projection(uv, foot, float(np.linalg.norm(point - foot)))
+
     if guess is not None:
         start = tuple(float(x) for x in np.asarray(guess, dtype=float)[:2])
-        from_grid = False
-    else:
-        start = _grid_start(surface, point)
-        from_grid = True
-    while True:
-        result = _newton_from(surface, point, *start)
+        result = _newton_from(surface, point, *start, extend=extend)
         if result is not None:
-            uv = np.array(result)
-            foot = surface._derivatives(uv[0], uv[1]).point
-            return Projection(uv, foot, float(np.linalg.norm(point - foot)))
-        if from_grid:
-            break
-        start = _grid_start(surface, point)
-        from_grid = True
-    raise ProjectionError(
-        f"{type(surface).__name__}: projection of point {point.tolist()} did not converge"
-    )
+            return finish(result)
+    best: Optional[Projection] = None
+    for start in _grid_starts(surface, point):
+        result = _newton_from(surface, point, *start) or _minimise_from(surface, point, *start)
+        if result is not None:
+            candidate = finish(result)
+            if best is None or candidate.distance < best.distance:
+                best = candidate
+    if best is None:
+        raise ProjectionError(
+            f"{type(surface).__name__}: projection of point {point.tolist()} did not converge"
+        )
+    return best

@@ -106,11 +106,11 @@ class OCCTSurface(SurfaceBase):
         return SurfaceDerivatives(out[0].reshape(s), out[1].reshape(s), out[2].reshape(s),
                                   out[3].reshape(s), out[4].reshape(s), out[5].reshape(s))
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None) -> Projection:
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         """Newton from ``guess``; without one (or on failure) OCCT's projection, polished by Newton."""
         point = np.asarray(point, dtype=float)
         start = None if guess is None else tuple(float(x) for x in np.asarray(guess, dtype=float)[:2])
-        result = _newton_from(self, point, *start) if start is not None else None
+        result = _newton_from(self, point, *start, extend=extend) if start is not None else None
         if result is None:
             surface = BRep_Tool.Surface_s(self.adaptor.Face())
             umin, umax, vmin, vmax = self.bounds

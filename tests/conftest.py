@@ -1,0 +1,154 @@
+"""Shared fixtures: the paper's configurations as numpy evaluators and as OCCT faces."""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+import pytest
+
+import cq_vrfillet as vr
+from cq_vrfillet import laws, surfaces
+from cq_vrfillet.spine import _angle_between
+
+INCLINE = math.radians(30.0)
+
+# The radius laws of the paper's Table 1 (c = 1.0) and Table 2 (c = 3.0).
+TABLE_LAWS = {
+    "c*theta": lambda c: laws.power(c, -1.0),
+    "constant": lambda c: laws.constant(c),
+    "c/theta": lambda c: laws.arc_length(c),
+    "c/tan(theta/2)": lambda c: laws.range_distance(c),
+    "c/theta^1.4": lambda c: laws.power(c, 1.4),
+    "c/theta^2": lambda c: laws.power(c, 2.0),
+}
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--runslow", action="store_true", default=False, help="run slow tests")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list) -> None:
+    if config.getoption("--runslow"):
+        return
+    skip = pytest.mark.skip(reason="slow: run with --runslow")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
+
+
+# -- numpy configurations ---------------------------------------------------------------
+@pytest.fixture
+def cylinder_on_inclined_plane():
+    """The paper's Fig. 10: a cylinder of radius 3 standing on a plane inclined by 30°.
+
+    Both normals point away from the material (plate below, cylinder inside), so the
+    ball rolls in the concave corner outside both: a ring-shaped, closed spine.
+    Returns (plate, cylinder, start point on their intersection).
+    """
+    plate = surfaces.Plane.through((0, 0, 0), (math.sin(INCLINE), 0, math.cos(INCLINE)),
+                                   bounds=(-20, 20, -20, 20))
+    cylinder = surfaces.Cylinder(surfaces.Frame.make((0, 0, -10), (0, 0, 1)), 3.0, bounds=(0, 2 * math.pi, 0, 30))
+    return plate, cylinder, np.array([3.0, 0.0, -3.0 * math.tan(INCLINE)])
+
+
+BEZIER_FLOOR = np.array([
+    [[-10 + 20 * i / 3, -10 + 20 * j / 3, z] for j, z in enumerate(row)]
+    for i, row in enumerate([[0.0, 0.8, 0.6, 0.0], [0.5, 1.6, 1.2, 0.4], [0.2, 1.0, 1.4, 0.6], [-0.5, 0.2, 0.4, -0.2]])
+])
+BEZIER_WALL = np.array([
+    [[1.0 + dx, -10 + 20 * i / 3, -6 + 16 * j / 3] for j, dx in enumerate(row)]
+    for i, row in enumerate([[0.0, 0.6, -0.4, 0.3], [0.8, 0.2, 0.5, -0.6], [-0.3, 0.9, 0.1, 0.4], [0.2, -0.5, 0.7, 0.0]])
+])
+
+
+@pytest.fixture
+def bezier_pair():
+    """The paper's Fig. 11: two intersecting bicubic Bézier patches (a floor and a wall).
+
+    Returns (floor, wall, a start point on their intersection).
+    """
+    floor = surfaces.bezier_surface(BEZIER_FLOOR)
+    wall = surfaces.bezier_surface(BEZIER_WALL)
+    return floor, wall, intersection_point(floor, wall, (1.0, 0.0, 0.5))
+
+
+def intersection_point(P, Q, guess) -> np.ndarray:
+    """A point of P ∩ Q near ``guess`` by alternating projections."""
+    x = np.asarray(guess, dtype=float)
+    uv_p = uv_q = None
+    for _ in range(200):
+        pp = P.project(x, uv_p)
+        qq = Q.project(pp.point, uv_q)
+        uv_p, uv_q = pp.uv, qq.uv
+        # move to the intersection of the two tangent planes closest to the current points
+        n_p, n_q = P.normal(uv_p), Q.normal(uv_q)
+        A = np.vstack([n_p, n_q, np.cross(n_p, n_q)])
+        b = np.array([n_p @ pp.point, n_q @ qq.point, np.cross(n_p, n_q) @ pp.point])
+        x_new = np.linalg.solve(A, b)
+        if np.linalg.norm(x_new - x) < 1e-14:
+            break
+        x = x_new
+    return x
+
+
+def two_cylinders(radius_a: float, radius_b: float):
+    """Two cylinders at right angles (axes z and x), normals outward: the concave union edge."""
+    a = surfaces.Cylinder(surfaces.Frame.make((0, 0, -10), (0, 0, 1)), radius_a, bounds=(0, 2 * math.pi, 0, 20))
+    b = surfaces.Cylinder(surfaces.Frame.make((-10, 0, 0), (1, 0, 0)), radius_b, bounds=(0, 2 * math.pi, 0, 20))
+    y = 0.0
+    start = np.array([math.sqrt(radius_a ** 2 - y * y), y, math.sqrt(radius_b ** 2 - y * y)])
+    return a, b, start
+
+
+# -- the measured facts every spine sample must satisfy ---------------------------------
+def spine_defects(P, Q, law, spine) -> dict:
+    """The worst defect of each spine property over all samples (see the issue's list)."""
+    worst = dict(dist_p=0.0, dist_q=0.0, law=0.0, normal_p=0.0, normal_q=0.0, theta=0.0, system=0.0)
+    for i in range(len(spine)):
+        S = spine.points[i]
+        r = float(spine.radius[i])
+        scale = max(1.0, r)
+        to_p = S - P.value(spine.foot_p[i])
+        to_q = S - Q.value(spine.foot_q[i])
+        worst["dist_p"] = max(worst["dist_p"], abs(np.linalg.norm(to_p) - r) / scale)
+        worst["dist_q"] = max(worst["dist_q"], abs(np.linalg.norm(to_q) - r) / scale)
+        worst["law"] = max(worst["law"], abs(r - float(law(spine.theta[i]))) / scale)
+        worst["normal_p"] = max(worst["normal_p"], _angle_between(to_p, P.normal(spine.foot_p[i])))
+        worst["normal_q"] = max(worst["normal_q"], _angle_between(to_q, Q.normal(spine.foot_q[i])))
+        worst["theta"] = max(worst["theta"], abs(_angle_between(to_p, to_q) - float(spine.theta[i])))
+        worst["system"] = max(worst["system"], normalised_system_residual(P, Q, law, spine.states[i]))
+    return worst
+
+
+def normalised_system_residual(P, Q, law, state) -> float:
+    """Eqs. 2–9 at a state, each made dimensionless (distances over max(1, r), cosines, angles)."""
+    F, _ = vr.spine_system(P, Q, law, state)
+    r = float(state[7])
+    scale = max(1.0, r)
+    dp = P.derivatives(state[3:5])
+    dq = Q.derivatives(state[5:7])
+    return max(
+        abs(F[0]) / (2 * r * scale), abs(F[3]) / (2 * r * scale),
+        abs(F[1]) / (np.linalg.norm(dp.du) * scale), abs(F[2]) / (np.linalg.norm(dp.dv) * scale),
+        abs(F[4]) / (np.linalg.norm(dq.du) * scale), abs(F[5]) / (np.linalg.norm(dq.dv) * scale),
+        abs(F[6]) / (law.f(state[8]) + law.eps) / scale, abs(F[7]),
+    )
+
+
+@pytest.fixture
+def check_spine() -> Callable:
+    """Assert every sample of a spine satisfies the spine conditions to 1e-9."""
+
+    def check(P, Q, law, spine, limit: float = 1e-9) -> dict:
+        defects = spine_defects(P, Q, law, spine)
+        bad = {k: v for k, v in defects.items() if not v <= limit}
+        assert not bad, f"spine defects above {limit}: {bad}"
+        # the ball lies on the side the normals point to
+        to_p = spine.points - P.value(spine.foot_p)
+        assert np.all(np.einsum("ij,ij->i", to_p, P.normal(spine.foot_p)) > 0.0)
+        assert np.allclose(np.linalg.norm(spine.tangents, axis=1), 1.0)
+        return defects
+
+    return check
