@@ -86,6 +86,7 @@ class EdgeSurfaces:
         convex: whether the edge is convex (the fillet removes material).
         point: a point of the edge (its parameter midpoint), shape (3,).
         tangent: the edge's unit tangent there, shape (3,).
+        face_p, face_q: the faces P and Q were made from, as oriented in the shape.
     """
 
     P: SurfaceBase
@@ -93,10 +94,17 @@ class EdgeSurfaces:
     convex: bool
     point: FloatArray
     tangent: FloatArray
+    face_p: TopoDS_Face
+    face_q: TopoDS_Face
 
 
-def edge_surfaces(shape: Any, edge: Any) -> EdgeSurfaces:
+def edge_surfaces(shape: Any, edge: Any, *, exact_occt: bool = False) -> EdgeSurfaces:
     """Orient the two faces of a B-rep edge of a solid for a rolling-ball fillet.
+
+    Args:
+        shape: the solid (cq / build123d shape or TopoDS_Shape) the edge belongs to.
+        edge: the edge (cq / build123d Edge or TopoDS_Edge).
+        exact_occt: evaluate the faces through OCCT even when they are analytic.
 
     Raises:
         SelectionError: when the edge does not bound exactly two faces of the shape.
@@ -109,7 +117,7 @@ def edge_surfaces(shape: Any, edge: Any) -> EdgeSurfaces:
             f"edge at {np.round(point, 6).tolist()} bounds {len(faces)} face(s) of the shape; "
             f"a fillet needs exactly two"
         )
-    P, Q = from_face(faces[0]), from_face(faces[1])
+    P, Q = from_face(faces[0], exact_occt=exact_occt), from_face(faces[1], exact_occt=exact_occt)
     oriented = _edge_in_face(faces[0], topo_edge)
     wire_tangent = -tangent if oriented.Orientation() == TopAbs_Orientation.TopAbs_REVERSED else tangent
     n1 = P.normal(P.project(point).uv)
@@ -118,4 +126,4 @@ def edge_surfaces(shape: Any, edge: Any) -> EdgeSurfaces:
     convex = float(n2 @ into_face1) < 0.0
     if convex:
         P, Q = P.reversed(), Q.reversed()
-    return EdgeSurfaces(P, Q, convex, point, tangent)
+    return EdgeSurfaces(P, Q, convex, point, tangent, faces[0], faces[1])
