@@ -258,7 +258,7 @@ def _minimise_from(surface: SurfaceBase, point: FloatArray, u: float,
         return 0.5 * float(diff @ diff), np.array([diff @ d.du, diff @ d.dv])
 
     res = minimize(objective, [u, v], jac=True, method="L-BFGS-B", bounds=bounds,
-                   options={"ftol": 0.0, "gtol": 1e-14, "maxiter": 500})
+                   options={"ftol": 1e-16, "gtol": 1e-13, "maxiter": 500})
     if not np.all(np.isfinite(res.x)):
         return None
     return float(res.x[0]), float(res.x[1])

@@ -9,13 +9,13 @@ rational surfaces, the quotient rule on the homogeneous derivatives (A4.4).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Optional, Tuple
+from typing import Any, List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import SurfaceError
-from .base import Domain, SurfaceBase, SurfaceDerivatives
+from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, newton_project
 
 
 def basis_derivatives(knots: np.ndarray, degree: int, x: np.ndarray,
@@ -174,6 +174,51 @@ class BSplineSurface(SurfaceBase):
         s02 = (a[:, 0, 2] - 2 * w[:, 0, 1] * s01 - w[:, 0, 2] * s00) / w[:, 0, 0]
         out = shape + (3,)
         return SurfaceDerivatives(*(x.reshape(out) for x in (s00, s10, s01, s20, s11, s02)))
+
+
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
+        """The closest point; Newton runs on each smooth piece between C0 knots (creases).
+
+        ``extend=True`` with a guess projects on the natural extension (see
+        :func:`.base.newton_project`), without splitting at creases.
+        """
+        point = np.asarray(point, dtype=float)
+        cuts_u = _crease_cuts(self.knots_u, self.degree_u)
+        cuts_v = _crease_cuts(self.knots_v, self.degree_v)
+        if (len(cuts_u) == 2 and len(cuts_v) == 2) or (extend and guess is not None):
+            return newton_project(self, point, guess, extend)
+        pieces = [_Piece(self, (a, b, c, d)) for a, b in zip(cuts_u, cuts_u[1:]) for c, d in zip(cuts_v, cuts_v[1:])]
+        if guess is not None:
+            g = np.asarray(guess, dtype=float)
+            home = [p for p in pieces if p.bounds[0] <= g[0] <= p.bounds[1] and p.bounds[2] <= g[1] <= p.bounds[3]]
+            if home:
+                local = newton_project(home[0], point, guess)
+                if not any(np.isclose(local.uv[0], home[0].bounds[:2])) and \
+                        not any(np.isclose(local.uv[1], home[0].bounds[2:])):
+                    return local  # an interior critical point of the guess's piece
+        return min((newton_project(p, point) for p in pieces), key=lambda proj: proj.distance)
+
+
+def _crease_cuts(knots: np.ndarray, degree: int) -> List[float]:
+    """Domain ends and the interior knots of multiplicity ≥ degree (where the surface is only C0)."""
+    values, counts = np.unique(knots[degree + 1:-degree - 1], return_counts=True)
+    return [float(knots[degree])] + [float(x) for x in values[counts >= degree]] + [float(knots[-degree - 1])]
+
+
+@dataclass(frozen=True)
+class _Piece(SurfaceBase):
+    """A B-spline surface restricted to one smooth sub-rectangle (for projection only)."""
+
+    surface: BSplineSurface
+    bounds: Domain
+    sense: int = 1
+
+    @property
+    def domain(self) -> Domain:
+        return self.bounds
+
+    def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
+        return self.surface._derivatives(u, v)
 
 
 def bezier_surface(control_points: ArrayLike, weights: Optional[ArrayLike] = None) -> BSplineSurface:
