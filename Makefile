@@ -14,12 +14,15 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(PY) examples/spine_cylinder_plate.py
+	$(PY) examples/law_plots.py
+	$(PY) examples/planar_examples.py
 
 test: $(STAMP)
 	$(PY) -m pytest -q
 
 bench: $(STAMP)
 	$(PY) benchmarks/spine.py
+	$(PY) benchmarks/planar.py
 
 clean:
 	rm -rf out .pytest_cache

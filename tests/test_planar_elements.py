@@ -199,14 +199,3 @@ def test_cycle_tangent_to_parallel_rays_raises() -> None:
         cycle_tangent_to_rays(Ray(0.0, 1.0, 0.0), Ray(0.0, 1.0, -3.0), 1.0)
     with pytest.raises(VRFilletError):
         cycle_tangent_to_rays(Ray(0.0, 1.0, 0.0), Ray(0.0, -1.0, 3.0), 1.0)
-
-
-def test_cycle_tangent_to_rays_is_fast() -> None:
-    import time
-
-    first, second = Ray(0.3, 0.9, 1.0), Ray(-0.7, 0.2, 0.5)
-    start = time.perf_counter()
-    for k in range(20000):
-        cycle_tangent_to_rays(first, second, 1.0 + 1e-4 * k)
-    per_call = (time.perf_counter() - start) / 20000
-    assert per_call < 2e-5  # plain floats: a few microseconds

@@ -1,0 +1,134 @@
+"""The ``vrfillet`` command line.
+
+Subcommands:
+    vrfillet laws [--theta θ ...]          the radius laws and their values at some angles
+    vrfillet spine FILE.step --edge N --law NAME:VALUE[:P] [--r-max R] [--method march|trace]
+                   [--csv OUT.csv]         march (or trace) the spine of edge N of a STEP part;
+                                           a JSON summary on stdout
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from typing import Optional, Sequence
+
+import numpy as np
+
+from . import laws as law_module
+from .errors import LawError, VRFilletError
+
+LAW_NAMES = {
+    "constant": law_module.constant,
+    "arc_length": law_module.arc_length,
+    "circular_area": law_module.circular_area,
+    "area": law_module.area,
+    "range_distance": law_module.range_distance,
+    "circular_distance": law_module.circular_distance,
+    "chord": law_module.chord,
+    "power": law_module.power,
+}
+
+
+def parse_law(spec: str, r_max: Optional[float] = None, eps: Optional[float] = None) -> law_module.RadiusLaw:
+    """A law from ``NAME:VALUE`` (``power:C:P`` for the power family), e.g. ``arc_length:1.0``.
+
+    Raises:
+        LawError: for an unknown name or malformed numbers, naming the spec.
+    """
+    parts = spec.split(":")
+    name = parts[0].strip()
+    if name not in LAW_NAMES:
+        raise LawError(f"unknown law {name!r} in {spec!r}; known: {', '.join(sorted(LAW_NAMES))}")
+    expected = 3 if name == "power" else 2
+    if len(parts) != expected:
+        form = "power:C:P" if name == "power" else f"{name}:VALUE"
+        raise LawError(f"law spec {spec!r} should read {form}")
+    try:
+        values = [float(x) for x in parts[1:]]
+    except ValueError as exc:
+        raise LawError(f"law spec {spec!r}: {exc}") from None
+    return LAW_NAMES[name](*values, eps=eps, r_max=r_max)
+
+
+def _cmd_laws(args: argparse.Namespace) -> int:
+    thetas = args.theta or [math.pi / 6, math.pi / 4, math.pi / 3, math.pi / 2, 2 * math.pi / 3]
+    rows = []
+    for name, make in LAW_NAMES.items():
+        law = make(1.0, 1.0) if name == "power" else make(1.0)
+        rows.append({"law": law.name, "r": {f"{t:.6g}": float(law(t)) for t in thetas}})
+    json.dump(rows, sys.stdout, indent=2)
+    print()
+    return 0
+
+
+def _cmd_spine(args: argparse.Namespace) -> int:
+    import cadquery as cq
+
+    from .edges import edge_surfaces
+    from .hdtrace import trace_spine_hd
+    from .march import march_spine
+
+    law = parse_law(args.law, r_max=args.r_max)
+    shape = cq.importers.importStep(args.file).val()
+    edges = shape.Edges()
+    if not 0 <= args.edge < len(edges):
+        print(f"vrfillet: edge index {args.edge} out of range: the part has {len(edges)} edges", file=sys.stderr)
+        return 2
+    edge = edges[args.edge]
+    setup = edge_surfaces(shape, edge)
+    method = march_spine if args.method == "march" else trace_spine_hd
+    spine = method(setup.P, setup.Q, law, edge)
+    if args.csv:
+        with open(args.csv, "w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["x", "y", "z", "s", "t", "u", "v", "r", "theta"])
+            writer.writerows(np.round(spine.states, 12).tolist())
+    summary = {
+        "edge": args.edge,
+        "convex": setup.convex,
+        "law": law.name,
+        "method": args.method,
+        "samples": len(spine),
+        "closed": spine.closed,
+        "ends": list(spine.end_reasons),
+        "length": spine.length(),
+        "radius": [float(spine.radius.min()), float(spine.radius.max())],
+        "theta": [float(spine.theta.min()), float(spine.theta.max())],
+    }
+    json.dump(summary, sys.stdout, indent=2)
+    print()
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="vrfillet", description="Variable-radius rolling-ball fillets.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_laws = sub.add_parser("laws", help="list the radius laws and their values")
+    p_laws.add_argument("--theta", type=float, action="append", help="an angle in radians (repeatable)")
+    p_laws.set_defaults(run=_cmd_laws)
+    p_spine = sub.add_parser("spine", help="trace the spine of one edge of a STEP part")
+    p_spine.add_argument("file", help="the STEP file")
+    p_spine.add_argument("--edge", type=int, required=True, help="index of the edge in the part's edge list")
+    p_spine.add_argument("--law", required=True, help="NAME:VALUE, or power:C:P")
+    p_spine.add_argument("--r-max", type=float, default=None, help="the law's largest radius (sets ε)")
+    p_spine.add_argument("--method", choices=("march", "trace"), default="march")
+    p_spine.add_argument("--csv", help="write the samples to this CSV file")
+    p_spine.set_defaults(run=_cmd_spine)
+    return parser
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.run(args))
+    except VRFilletError as exc:
+        print(f"vrfillet: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
