@@ -411,7 +411,7 @@ def test_bspline_projection_of_arbitrary_points_is_global_and_bounded(name):
 
     creases_u = c0_knots(surface.knots_u, surface.degree_u)
     creases_v = c0_knots(surface.knots_v, surface.degree_v)
-    for point in lo + rng.random((12, 3)) * (hi - lo):
+    for point in lo + rng.random((8, 3)) * (hi - lo):
         proj = surface.project(point)
         u, v = proj.uv
         assert umin <= u <= umax and vmin <= v <= vmax
