@@ -24,6 +24,7 @@ from OCP.gp import gp_Pnt, gp_Vec
 
 from .errors import SelectionError
 from .surfaces.base import SurfaceBase
+from .vec import cross
 from .surfaces.occt import from_face
 
 FloatArray = np.ndarray
@@ -122,7 +123,7 @@ def edge_surfaces(shape: Any, edge: Any, *, exact_occt: bool = False) -> EdgeSur
     wire_tangent = -tangent if oriented.Orientation() == TopAbs_Orientation.TopAbs_REVERSED else tangent
     n1 = P.normal(P.project(point).uv)
     n2 = Q.normal(Q.project(point).uv)
-    into_face1 = np.cross(n1, wire_tangent)
+    into_face1 = cross(n1, wire_tangent)
     convex = float(n2 @ into_face1) < 0.0
     if convex:
         P, Q = P.reversed(), Q.reversed()

@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike
 from .errors import (BudgetExceededError, RefinementError, SelectionError, StepTooSmallError,
                      ThetaSingularityError)
 from .laws import RadiusLaw
+from .vec import cross
 from .spine import Spine, _angle_between, spine_system, spine_tangent
 from .surfaces.base import Surface
 
@@ -116,11 +117,11 @@ def seed_state(P: Surface, Q: Surface, law: RadiusLaw, start: Any,
             )
         centre = point + r0 * (n_p + n_q) / (1.0 + math.cos(theta0))
         if hint is None:
-            hint = np.cross(n_p, n_q)
+            hint = cross(n_p, n_q)
     else:
         centre = point
         if hint is None:
-            hint = np.cross(n_p, n_q)
+            hint = cross(n_p, n_q)
     pp = P.project(centre, pp.uv)
     qq = Q.project(centre, qq.uv)
     theta = _angle_between(centre - pp.point, centre - qq.point)
@@ -211,7 +212,7 @@ class _Walker:
                     continue
             in_p, in_q = _inside(self.P, self.Q, new_state)
             if not (in_p and in_q):
-                end_state, end_tangent, n_end = self._locate_end(state, tangent, h)
+                end_state, end_tangent, n_end = self._locate_end(state, tangent, h, new_state)
                 states.append(end_state)
                 tangents.append(end_tangent)
                 iterations.append(n_end)
@@ -308,28 +309,54 @@ class _Walker:
             return False  # passing the start in another direction: a crossing, not a closure
         return True
 
-    def _locate_end(self, state: FloatArray, tangent: FloatArray, h_out: float) -> Tuple[FloatArray, FloatArray, int]:
-        """The last spine point whose feet are still on their faces, by bisection on the step."""
-        lo, hi = 0.0, h_out
-        best = (state, tangent, 0)
-        budget = 200
-        while hi - lo > self.opts.boundary_tol and budget > 0:
-            budget -= 1
-            mid = 0.5 * (lo + hi)
+    def _locate_end(self, state: FloatArray, tangent: FloatArray, h_out: float,
+                    outside: FloatArray) -> Tuple[FloatArray, FloatArray, int]:
+        """The last spine point whose feet are still on their faces.
+
+        Between an inside sample and an outside one the feet move almost linearly in
+        their parameter planes, so the fraction where the segment joining them leaves a
+        face (found by bisection on the cheap ``contains``) predicts the step to the end
+        to second order; each prediction is refined and replaces the end of the bracket
+        on its side, until two predictions agree within ``boundary_tol``.  Plain
+        bisection on the step takes over if that does not settle.
+        """
+        tol = self.opts.boundary_tol
+        lo_h, lo_state, lo_iter = 0.0, state, 0
+        hi_h, hi_state = h_out, outside
+        previous = None
+        for _ in range(12):
+            a, b = 0.0, 1.0
+            while (b - a) * (hi_h - lo_h) > 0.05 * tol:
+                m = 0.5 * (a + b)
+                feet = lo_state[3:7] + m * (hi_state[3:7] - lo_state[3:7])
+                if self.P.contains(feet[:2]) and self.Q.contains(feet[2:]):
+                    a = m
+                else:
+                    b = m
+            estimate = lo_h + a * (hi_h - lo_h)
+            try:
+                trial, n_iter = self._step_to(state, tangent, estimate)
+            except RefinementError:
+                break
+            if all(_inside(self.P, self.Q, trial)):
+                lo_h, lo_state, lo_iter = estimate, trial, n_iter
+            else:
+                hi_h, hi_state = estimate, trial
+            if previous is not None and abs(estimate - previous) <= tol:
+                return lo_state, self.tangent(lo_state, tangent), lo_iter
+            previous = estimate
+        while hi_h - lo_h > tol:
+            mid = 0.5 * (lo_h + hi_h)
             try:
                 trial, n_iter = self._step_to(state, tangent, mid)
             except RefinementError:
-                hi = mid
+                hi_h = mid
                 continue
             if all(_inside(self.P, self.Q, trial)):
-                lo = mid
-                best = (trial, None, n_iter)
+                lo_h, lo_state, lo_iter = mid, trial, n_iter
             else:
-                hi = mid
-        end_state, end_tangent, n_iter = best
-        if end_tangent is None:
-            end_tangent = self.tangent(end_state, tangent)
-        return end_state, end_tangent, n_iter
+                hi_h = mid
+        return lo_state, self.tangent(lo_state, tangent), lo_iter
 
 
 def follow_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, refine_factory: Callable[[MarchOptions], Refiner],

@@ -23,6 +23,7 @@ import numpy as np
 
 from .laws import RadiusLaw
 from .surfaces.base import Surface
+from .vec import angle_between, cross as cross3
 
 FloatArray = np.ndarray
 
@@ -32,9 +33,7 @@ _GL_X = 0.5 * (_GL_X + 1.0)
 _GL_W = 0.5 * _GL_W
 
 
-def _angle_between(a: FloatArray, b: FloatArray) -> float:
-    """The angle between two vectors in [0, π], accurate near 0 and π."""
-    return math.atan2(float(np.linalg.norm(np.cross(a, b))), float(a @ b))
+_angle_between = angle_between
 
 
 def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> Tuple[FloatArray, FloatArray]:
@@ -68,7 +67,7 @@ def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> T
     len_b = float(np.linalg.norm(b))
     a_hat = a / len_a
     b_hat = b / len_b
-    cross = np.cross(a_hat, b_hat)
+    cross = cross3(a_hat, b_hat)
     sin_phi = float(np.linalg.norm(cross))
     w = float(a_hat @ b_hat)
     F[7] = theta - math.atan2(sin_phi, w)

@@ -161,3 +161,36 @@ def test_edge_with_one_face_is_rejected():
     face = cq.Workplane().rect(2, 2).extrude(1).faces(">Z").val()
     with pytest.raises(vr.SelectionError, match="bounds 1 face"):
         edge_surfaces(face, face.Edges()[0])
+
+
+@pytest.fixture(scope="module")
+def equal_cylinders_solid() -> cq.Shape:
+    solid = (cq.Workplane("XY").circle(2).extrude(8, both=True)
+             .union(cq.Workplane("YZ").circle(2).extrude(8, both=True)).val())
+    assert solid.isValid()
+    return solid
+
+
+def test_equal_cylinders_union_plain_law_raises_where_normals_coincide(equal_cylinders_solid):
+    edge = _edges_between(equal_cylinders_solid, ("Cylinder", "Cylinder"))[0]
+    setup = edge_surfaces(equal_cylinders_solid, edge)
+    with pytest.raises(vr.ThetaSingularityError, match="r_max"):
+        vr.march_spine(setup.P, setup.Q, laws.arc_length(1.0), edge)
+
+
+def test_equal_cylinders_union_eps_law_runs_to_the_crossing_vertices(equal_cylinders_solid, check_spine):
+    """On the B-rep the faces end at the two points (0, ±2, 0) where the normals coincide:
+    the ε spine runs from one to the other, its feet reaching the faces' ends there."""
+    edge = _edges_between(equal_cylinders_solid, ("Cylinder", "Cylinder"))[0]
+    setup = edge_surfaces(equal_cylinders_solid, edge)
+    law = laws.arc_length(1.0, r_max=4.0)
+    spine = vr.march_spine(setup.P, setup.Q, law, edge)
+    check_spine(setup.P, setup.Q, law, spine)
+    assert not spine.closed
+    crossings = [np.array([0.0, 2.0, 0.0]), np.array([0.0, -2.0, 0.0])]
+    ends = [setup.P.value(spine.foot_p[end]) for end in (0, -1)]
+    for foot in ends:
+        assert min(np.linalg.norm(foot - c) for c in crossings) < 1e-3
+    assert np.linalg.norm(ends[0] - ends[1]) == pytest.approx(4.0, abs=2e-3)
+    assert np.all(spine.theta[[0, -1]] < 1e-3)
+    assert spine.radius.max() == pytest.approx(4.0, abs=1e-3)

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import ProjectionError
+from ..vec import cross
 
 FloatArray = np.ndarray
 Domain = Tuple[float, float, float, float]
@@ -146,9 +147,10 @@ class SurfaceBase:
 
 def unit_normal(d: SurfaceDerivatives, sense: int) -> FloatArray:
     """Oriented unit normal from the first partials."""
-    n = np.cross(d.du, d.dv)
-    length = np.linalg.norm(n, axis=-1, keepdims=True)
-    return sense * n / length
+    n = cross(d.du, d.dv)
+    if n.ndim == 1:
+        return n * (sense / math.sqrt(float(n @ n)))
+    return sense * n / np.linalg.norm(n, axis=-1, keepdims=True)
 
 
 def _clamp_to_domain(surface: SurfaceBase, u: float, v: float) -> Tuple[float, float]:

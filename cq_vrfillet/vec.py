@@ -1,0 +1,31 @@
+"""Small 3-vector kernels for the inner loops (numpy's ``cross`` costs ~30 µs on one pair)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+FloatArray = np.ndarray
+
+
+def cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """a × b for 3-vectors, or row by row for (..., 3) arrays."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    if a.ndim == 1 and b.ndim == 1:
+        a0, a1, a2 = a.tolist()
+        b0, b1, b2 = b.tolist()
+        return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+    a, b = np.broadcast_arrays(a, b)
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+def angle_between(a: FloatArray, b: FloatArray) -> float:
+    """The angle between two 3-vectors in [0, π], accurate near 0 and π (atan2 of |a×b|, a·b)."""
+    a0, a1, a2 = np.asarray(a, dtype=float).tolist()
+    b0, b1, b2 = np.asarray(b, dtype=float).tolist()
+    c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    return math.atan2(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2), a0 * b0 + a1 * b1 + a2 * b2)

@@ -1,0 +1,63 @@
+"""The ``vrfillet`` command: laws listing, spine of a STEP part's edge, law parsing."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import cadquery as cq
+import numpy as np
+import pytest
+
+from cq_vrfillet.cli import main, parse_law
+from cq_vrfillet.errors import LawError
+
+
+def test_parse_law_builds_each_family():
+    assert parse_law("arc_length:2.0")(math.pi / 2) == pytest.approx(2.0 / (math.pi / 2))
+    assert parse_law("power:1.0:1.4")(0.5) == pytest.approx(1.0 / 0.5 ** 1.4)
+    assert parse_law("chord:3", r_max=10).r_max == pytest.approx(10.0)
+
+
+@pytest.mark.parametrize("spec, message", [("bogus:1", "unknown law"), ("power:1", "power:C:P"),
+                                            ("constant:x", "constant:x"), ("arc_length:-1", "L must be")])
+def test_parse_law_names_what_is_wrong(spec, message):
+    with pytest.raises(LawError, match=message):
+        parse_law(spec)
+
+
+def test_spine_of_a_step_box_edge(tmp_path, capsys):
+    """A box 10 x 6 x 4 written to STEP: the spine of a 90° edge with r = L/θ sits at
+    offset r from both faces, r = 2L/π, over the edge's whole length."""
+    path = tmp_path / "box.step"
+    box = cq.Workplane().box(10, 6, 4)
+    cq.exporters.export(box, str(path))
+    shape = cq.importers.importStep(str(path)).val()
+    index = next(i for i, e in enumerate(shape.Edges()) if abs(e.Length() - 6.0) < 1e-9)
+    csv_path = tmp_path / "spine.csv"
+    assert main(["spine", str(path), "--edge", str(index), "--law", "arc_length:1.0", "--csv", str(csv_path)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["convex"] is True
+    assert summary["closed"] is False
+    assert summary["length"] == pytest.approx(6.0, abs=1e-6)
+    assert summary["radius"] == pytest.approx([2 / math.pi] * 2, abs=1e-12)
+    samples = np.loadtxt(csv_path, delimiter=",", skiprows=1)
+    assert samples.shape[0] == summary["samples"] and samples.shape[1] == 9
+
+
+def test_spine_reports_bad_edge_index(tmp_path, capsys):
+    path = tmp_path / "box.step"
+    cq.exporters.export(cq.Workplane().box(1, 1, 1), str(path))
+    assert main(["spine", str(path), "--edge", "99", "--law", "constant:0.1"]) == 2
+    assert "out of range" in capsys.readouterr().err
+
+
+def test_console_script_laws_runs():
+    out = subprocess.run([sys.executable, "-m", "cq_vrfillet.cli", "laws", "--theta", "1.0"],
+                         capture_output=True, text=True, check=True).stdout
+    rows = json.loads(out)
+    assert {row["law"] for row in rows} >= {"arc_length(L=1)", "chord(W=1)"}
+    arc = next(row for row in rows if row["law"] == "arc_length(L=1)")
+    assert arc["r"]["1"] == pytest.approx(1.0)
