@@ -5,6 +5,10 @@ Subcommands:
     vrfillet spine FILE.step --edge N --law NAME:VALUE[:P] [--r-max R] [--method march|trace]
                    [--csv OUT.csv]         march (or trace) the spine of edge N of a STEP part;
                                            a JSON summary on stdout
+    vrfillet check FILE.step [--gap-limit G] [--angle-limit A] [--tangent-angle DEG] [--samples N]
+                                           the continuity report of the tangent edges as JSON;
+                                           exit 0 when within the limits, 1 when one is passed,
+                                           2 when the file cannot be read
 """
 
 from __future__ import annotations
@@ -104,6 +108,29 @@ def _cmd_spine(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_check(args: argparse.Namespace) -> int:
+    import cadquery as cq
+
+    from .check import continuity
+
+    if args.samples < 2:
+        print(f"vrfillet: --samples must be at least 2, got {args.samples}", file=sys.stderr)
+        return 2
+    try:
+        shape = cq.importers.importStep(args.file).val()
+    except Exception as exc:  # cadquery raises ValueError; OCCT may raise its own failures
+        print(f"vrfillet: cannot read STEP file {args.file!r}: {exc}", file=sys.stderr)
+        return 2
+    if not isinstance(shape, cq.Shape) or shape.wrapped.IsNull():
+        print(f"vrfillet: STEP file {args.file!r} holds no shape", file=sys.stderr)
+        return 2
+    report = continuity(shape, tangent_angle=math.radians(args.tangent_angle), samples=args.samples,
+                        gap_limit=args.gap_limit, angle_limit=args.angle_limit)
+    json.dump(report.to_dict(), sys.stdout, indent=2)
+    print()
+    return 0 if report.ok else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vrfillet", description="Variable-radius rolling-ball fillets.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -118,6 +145,14 @@ def build_parser() -> argparse.ArgumentParser:
     p_spine.add_argument("--method", choices=("march", "trace"), default="march")
     p_spine.add_argument("--csv", help="write the samples to this CSV file")
     p_spine.set_defaults(run=_cmd_spine)
+    p_check = sub.add_parser("check", help="continuity (position gap, normal angle) across the tangent edges of a STEP part")
+    p_check.add_argument("file", help="the STEP file")
+    p_check.add_argument("--gap-limit", type=float, default=1e-7, help="largest position gap, model units (1e-7)")
+    p_check.add_argument("--angle-limit", type=float, default=1e-6, help="largest normal angle, radians (1e-6)")
+    p_check.add_argument("--tangent-angle", type=float, default=5.0,
+                         help="edges whose face normals agree within this angle, in degrees, are checked (5)")
+    p_check.add_argument("--samples", type=int, default=32, help="samples per edge (32)")
+    p_check.set_defaults(run=_cmd_check)
     return parser
 
 

@@ -1,0 +1,439 @@
+"""The continuity check: position gap and normal angle across the tangent edges of a B-rep.
+
+A blend face meets its base faces along *tangent edges*: edges shared by two faces
+whose normals agree there.  Along such an edge both faces should reach the same
+points (G0) with the same normal (G1).  :func:`continuity` measures both from the
+B-rep as it is stored, not from the edge's 3-D curve: at each sample parameter t
+of the edge, each face's surface is evaluated *through its own pcurve* of the edge,
+
+    x_F(t) = S_F(c_F(t)),   n_F(t) = ±(∂S_F/∂u × ∂S_F/∂v)/|…|   at c_F(t),
+
+the sign following the face's orientation in the shape (so the two outward normals
+of a solid agree across a tangent edge), and reports
+
+    gap(t)   = |x_F1(t) − x_F2(t)|          (model units)
+    angle(t) = ∠(n_F1(t), n_F2(t))           (radians, atan2 form: exact near 0)
+
+per edge (its maximum over the samples) and worst over the shape.  It reads any
+B-rep, so it judges fillets made by other systems as well as ours::
+
+    import cadquery as cq
+    from cq_vrfillet.check import continuity
+    report = continuity(cq.importers.importStep("part.step").val())
+    report.ok, report.worst_gap, report.worst_angle
+
+An edge is *tangent* when the normals at its parameter midpoint agree within
+``tangent_angle``; other two-face edges are sharp and only counted.  Seam edges (one
+face on both sides), degenerate edges (a cone's apex, a sphere's pole), free edges
+(one face) and non-manifold edges (three faces or more) are skipped and listed.
+
+Edge and face indices are positions in ``TopExp.MapShapes`` order (1-based there,
+0-based here), which is the order of CadQuery's ``shape.Edges()`` / ``shape.Faces()``.
+
+The radius-law residual |r − law(θ)| of our own blend faces, measured on cross
+sections along the blend, will fill :attr:`ContinuityReport.law_residuals` once blend
+faces record their law; for now that section is always empty.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import operator
+from dataclasses import dataclass, field
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
+
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+from OCP.GeomAbs import GeomAbs_SurfaceType
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
+from OCP.TopExp import TopExp
+from OCP.TopoDS import TopoDS, TopoDS_Shape
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
+from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
+
+from .errors import SelectionError
+
+__all__ = ["EdgeContinuity", "SkippedEdge", "ContinuityReport", "continuity", "edge_index"]
+
+log = logging.getLogger("cq_vrfillet")
+
+DEFAULT_TANGENT_ANGLE = math.radians(5.0)
+DEFAULT_SAMPLES = 32
+DEFAULT_GAP_LIMIT = 1e-7
+DEFAULT_ANGLE_LIMIT = 1e-6
+
+_SURFACE_NAMES = {
+    GeomAbs_SurfaceType.GeomAbs_Plane: "plane",
+    GeomAbs_SurfaceType.GeomAbs_Cylinder: "cylinder",
+    GeomAbs_SurfaceType.GeomAbs_Cone: "cone",
+    GeomAbs_SurfaceType.GeomAbs_Sphere: "sphere",
+    GeomAbs_SurfaceType.GeomAbs_Torus: "torus",
+    GeomAbs_SurfaceType.GeomAbs_BezierSurface: "bezier",
+    GeomAbs_SurfaceType.GeomAbs_BSplineSurface: "bspline",
+    GeomAbs_SurfaceType.GeomAbs_SurfaceOfRevolution: "revolution",
+    GeomAbs_SurfaceType.GeomAbs_SurfaceOfExtrusion: "extrusion",
+    GeomAbs_SurfaceType.GeomAbs_OffsetSurface: "offset",
+}
+
+# A normal is undefined where |S_u × S_v| falls below this fraction of |S_u|·|S_v|.
+_SINGULAR_NORMAL = 1e-12
+
+
+@dataclass(frozen=True)
+class EdgeContinuity:
+    """The measured continuity of one tangent edge.
+
+    Attributes:
+        index: the edge's position in the shape's edge list (0-based, MapShapes order).
+        midpoint: the edge's 3-D curve at its parameter midpoint, shape (3,), model units.
+        faces: the positions of its two faces in the shape's face list.
+        surface_types: the two faces' surface kinds ("plane", "cylinder", "torus", ...).
+        max_gap: the largest |x_F1 − x_F2| over the samples, model units.
+        max_angle: the largest angle between the two oriented normals, radians.
+        samples: how many parameters were sampled (a sample at a singular normal
+            counts for the gap only).
+        tolerance: the edge's B-rep tolerance (``BRep_Tool.Tolerance``), model units.
+        same_parameter: whether the edge is flagged SameParameter; when it is not, the
+            two pcurves are sampled at the same fractions of their own ranges.
+    """
+
+    index: int
+    midpoint: Tuple[float, float, float]
+    faces: Tuple[int, int]
+    surface_types: Tuple[str, str]
+    max_gap: float
+    max_angle: float
+    samples: int
+    tolerance: float
+    same_parameter: bool
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {
+            "index": self.index,
+            "midpoint": list(self.midpoint),
+            "faces": list(self.faces),
+            "surface_types": list(self.surface_types),
+            "max_gap": self.max_gap,
+            "max_angle": self.max_angle,
+            "samples": self.samples,
+            "tolerance": self.tolerance,
+            "same_parameter": self.same_parameter,
+        }
+
+
+@dataclass(frozen=True)
+class SkippedEdge:
+    """An edge the check did not measure, and why.
+
+    ``reason`` is one of "seam", "degenerate", "free" (one face), "non-manifold"
+    (three faces or more), or "unevaluable: <message>" when OCCT could not give a
+    pcurve or a surface point.
+    """
+
+    index: int
+    reason: str
+    faces: Tuple[int, ...] = ()
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {"index": self.index, "reason": self.reason, "faces": list(self.faces)}
+
+
+@dataclass(frozen=True)
+class ContinuityReport:
+    """The result of :func:`continuity`.
+
+    Attributes:
+        edges: the measured tangent edges, in edge-index order.
+        skipped: the edges not measured, with their reasons.
+        sharp: how many two-face edges were not tangent (normals apart by more than
+            ``tangent_angle`` at the midpoint).
+        edges_total: how many edges the shape has.
+        edges_considered: how many of them the ``edges`` filter let through.
+        worst_gap, worst_gap_edge: the largest gap over all tangent edges and the
+            index of its edge (0.0 and None when no edge was measured).
+        worst_angle, worst_angle_edge: likewise for the normal angle, radians.
+        gap_limit, angle_limit, tangent_angle, samples: the settings used.
+        law_residuals: the radius-law residuals of blend faces that record their law.
+            Reserved: always empty until blend faces carry their law.
+    """
+
+    edges: Tuple[EdgeContinuity, ...]
+    skipped: Tuple[SkippedEdge, ...]
+    sharp: int
+    edges_total: int
+    edges_considered: int
+    worst_gap: float
+    worst_gap_edge: Optional[int]
+    worst_angle: float
+    worst_angle_edge: Optional[int]
+    gap_limit: float
+    angle_limit: float
+    tangent_angle: float
+    samples: int
+    law_residuals: Tuple[Any, ...] = field(default=())
+
+    @property
+    def ok(self) -> bool:
+        """True when the worst gap and the worst angle are within their limits."""
+        return self.worst_gap <= self.gap_limit and self.worst_angle <= self.angle_limit
+
+    @property
+    def violations(self) -> Tuple[EdgeContinuity, ...]:
+        """The tangent edges whose gap or angle passes a limit."""
+        return tuple(e for e in self.edges if e.max_gap > self.gap_limit or e.max_angle > self.angle_limit)
+
+    def to_dict(self) -> Dict[str, Any]:
+        """A JSON-serialisable view (plain dicts, lists, floats, ints, bools, None)."""
+        return {
+            "ok": self.ok,
+            "worst": {
+                "gap": self.worst_gap,
+                "gap_edge": self.worst_gap_edge,
+                "angle": self.worst_angle,
+                "angle_edge": self.worst_angle_edge,
+            },
+            "limits": {"gap": self.gap_limit, "angle": self.angle_limit},
+            "settings": {"tangent_angle": self.tangent_angle, "samples": self.samples},
+            "counts": {
+                "edges": self.edges_total,
+                "considered": self.edges_considered,
+                "tangent": len(self.edges),
+                "sharp": self.sharp,
+                "skipped": len(self.skipped),
+                "violations": len(self.violations),
+            },
+            "violations": [e.index for e in self.violations],
+            "edges": [e.to_dict() for e in self.edges],
+            "skipped": [s.to_dict() for s in self.skipped],
+            "law_residuals": list(self.law_residuals),
+        }
+
+
+class _FaceEvaluator:
+    """A face's surface with the sign of its oriented normal, built once per face."""
+
+    def __init__(self, face) -> None:
+        self.face = face
+        self.surface = BRepAdaptor_Surface(face, False)
+        self.sign = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
+        self.kind = _SURFACE_NAMES.get(self.surface.GetType(), "other")
+
+    def point_and_normal(self, u: float, v: float) -> Tuple[Tuple[float, float, float], Optional[Tuple[float, float, float]]]:
+        p, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+        self.surface.D1(u, v, p, du, dv)
+        n = du.Crossed(dv)
+        size = n.Magnitude()
+        if size <= _SINGULAR_NORMAL * du.Magnitude() * dv.Magnitude() or size == 0.0:
+            return p.Coord(), None
+        s = self.sign / size
+        return p.Coord(), (n.X() * s, n.Y() * s, n.Z() * s)
+
+
+def _angle(a: Sequence[float], b: Sequence[float]) -> float:
+    """The angle between two unit vectors, atan2(|a×b|, a·b): accurate near 0 and π."""
+    cx = a[1] * b[2] - a[2] * b[1]
+    cy = a[2] * b[0] - a[0] * b[2]
+    cz = a[0] * b[1] - a[1] * b[0]
+    return math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+
+
+def _distance(a: Sequence[float], b: Sequence[float]) -> float:
+    return math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2)
+
+
+def _topods(shape: Any) -> TopoDS_Shape:
+    topo = getattr(shape, "wrapped", shape)
+    if not isinstance(topo, TopoDS_Shape) or topo.IsNull():
+        raise SelectionError(f"expected a shape (cq Shape, build123d Shape or TopoDS_Shape), got {type(shape).__name__}")
+    return topo
+
+
+def edge_index(shape: Any, edge: Any) -> int:
+    """The 0-based position of ``edge`` in ``shape``'s edge list (``shape.Edges()`` order).
+
+    Raises:
+        SelectionError: when the edge is not an edge of the shape.
+    """
+    edge_map = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(_topods(shape), TopAbs_EDGE, edge_map)
+    index = edge_map.FindIndex(_topods(edge))
+    if index == 0:
+        raise SelectionError("the edge is not an edge of the shape")
+    return index - 1
+
+
+def _selected(edges: Optional[Iterable[Any]], edge_map: TopTools_IndexedMapOfShape) -> List[int]:
+    """The 1-based map indices chosen by the ``edges`` filter (all when None)."""
+    count = edge_map.Extent()
+    if edges is None:
+        return list(range(1, count + 1))
+    chosen = set()
+    for item in edges:
+        if hasattr(item, "__index__") and not isinstance(item, bool):   # int, numpy integer
+            position = operator.index(item)
+            if not 0 <= position < count:
+                raise SelectionError(f"edge index {position} out of range: the shape has {count} edges")
+            chosen.add(position + 1)
+        else:
+            index = edge_map.FindIndex(_topods(item))
+            if index == 0:
+                raise SelectionError(f"edge {item!r} is not an edge of the shape")
+            chosen.add(index)
+    return sorted(chosen)
+
+
+def continuity(
+    shape: Any,
+    *,
+    tangent_angle: float = DEFAULT_TANGENT_ANGLE,
+    samples: int = DEFAULT_SAMPLES,
+    gap_limit: float = DEFAULT_GAP_LIMIT,
+    angle_limit: float = DEFAULT_ANGLE_LIMIT,
+    edges: Optional[Iterable[Any]] = None,
+) -> ContinuityReport:
+    """Measure G0 and G1 continuity across every tangent edge of a shape.
+
+    Args:
+        shape: a cq Shape, a build123d Shape or a ``TopoDS_Shape`` (solid, shell,
+            compound, ...), e.g. ``cq.importers.importStep(path).val()``.
+        tangent_angle: edges whose two oriented face normals, at the edge's parameter
+            midpoint, are within this angle (radians) are tangent edges and measured.
+        samples: parameters sampled per edge, evenly over its range, ends included (≥ 2).
+        gap_limit: the largest acceptable position gap, model units.
+        angle_limit: the largest acceptable normal angle, radians.
+        edges: optionally restrict the check to these edges: indices into
+            ``shape.Edges()`` and/or edge objects of the shape.
+
+    Returns:
+        A :class:`ContinuityReport`; ``report.ok`` when no limit is passed.
+
+    Raises:
+        SelectionError: for a non-shape input, a bad edge index or a foreign edge.
+        ValueError: for ``samples`` < 2 or a negative angle or limit.
+    """
+    if int(samples) != samples or samples < 2:
+        raise ValueError(f"samples must be an integer ≥ 2, got {samples!r}")
+    samples = int(samples)
+    for name, value in (("tangent_angle", tangent_angle), ("gap_limit", gap_limit), ("angle_limit", angle_limit)):
+        if not value >= 0.0:
+            raise ValueError(f"{name} must be ≥ 0, got {value!r}")
+
+    topo = _topods(shape)
+    edge_map = TopTools_IndexedMapOfShape()
+    face_map = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(topo, TopAbs_EDGE, edge_map)
+    TopExp.MapShapes_s(topo, TopAbs_FACE, face_map)
+    ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndAncestors_s(topo, TopAbs_EDGE, TopAbs_FACE, ancestors)
+
+    evaluators: Dict[int, _FaceEvaluator] = {}
+
+    def evaluator(face_index: int) -> _FaceEvaluator:
+        if face_index not in evaluators:
+            evaluators[face_index] = _FaceEvaluator(TopoDS.Face_s(face_map.FindKey(face_index)))
+        return evaluators[face_index]
+
+    measured: List[EdgeContinuity] = []
+    skipped: List[SkippedEdge] = []
+    sharp = 0
+    selection = _selected(edges, edge_map)
+    for map_index in selection:
+        index = map_index - 1
+        edge = TopoDS.Edge_s(edge_map.FindKey(map_index))
+        if BRep_Tool.Degenerated_s(edge):
+            skipped.append(SkippedEdge(index, "degenerate"))
+            continue
+        uses = ancestors.FindFromKey(edge) if ancestors.Contains(edge) else []
+        face_indices: List[int] = []
+        for face in uses:
+            fi = face_map.FindIndex(face)
+            if fi not in face_indices:
+                face_indices.append(fi)
+        faces0 = tuple(fi - 1 for fi in face_indices)
+        if any(BRep_Tool.IsClosed_s(edge, TopoDS.Face_s(face_map.FindKey(fi))) for fi in face_indices):
+            skipped.append(SkippedEdge(index, "seam", faces0))
+            continue
+        if len(face_indices) < 2:
+            skipped.append(SkippedEdge(index, "free", faces0))
+            continue
+        if len(face_indices) > 2:
+            skipped.append(SkippedEdge(index, "non-manifold", faces0))
+            continue
+        try:
+            result = _measure_edge(edge, index, face_indices, evaluator, tangent_angle, samples)
+        except Exception as exc:  # OCCT raises Standard_Failure subclasses on broken geometry
+            log.warning("continuity: edge %d could not be evaluated: %s", index, exc)
+            skipped.append(SkippedEdge(index, f"unevaluable: {type(exc).__name__}: {exc}", faces0))
+            continue
+        if result is None:
+            sharp += 1
+        else:
+            measured.append(result)
+
+    worst_gap_edge = max(measured, key=lambda e: e.max_gap, default=None)
+    worst_angle_edge = max(measured, key=lambda e: e.max_angle, default=None)
+    return ContinuityReport(
+        edges=tuple(measured),
+        skipped=tuple(skipped),
+        sharp=sharp,
+        edges_total=edge_map.Extent(),
+        edges_considered=len(selection),
+        worst_gap=worst_gap_edge.max_gap if worst_gap_edge else 0.0,
+        worst_gap_edge=worst_gap_edge.index if worst_gap_edge else None,
+        worst_angle=worst_angle_edge.max_angle if worst_angle_edge else 0.0,
+        worst_angle_edge=worst_angle_edge.index if worst_angle_edge else None,
+        gap_limit=float(gap_limit),
+        angle_limit=float(angle_limit),
+        tangent_angle=float(tangent_angle),
+        samples=samples,
+    )
+
+
+def _measure_edge(edge, index: int, face_indices: List[int], evaluator, tangent_angle: float,
+                  samples: int) -> Optional[EdgeContinuity]:
+    """Sample one two-face edge; None when it is sharp (not tangent at its midpoint)."""
+    first_face, second_face = evaluator(face_indices[0]), evaluator(face_indices[1])
+    pcurves = [BRepAdaptor_Curve2d(edge, f.face) for f in (first_face, second_face)]
+    ranges = [(c.FirstParameter(), c.LastParameter()) for c in pcurves]
+    same_parameter = bool(BRep_Tool.SameParameter_s(edge))
+    if same_parameter:
+        t0, t1 = BRep_Tool.Range_s(edge)
+        ranges = [(t0, t1), (t0, t1)]
+
+    def at(fraction: float):
+        values = []
+        for face, pcurve, (lo, hi) in zip((first_face, second_face), pcurves, ranges):
+            uv = gp_Pnt2d()
+            pcurve.D0(lo + fraction * (hi - lo), uv)
+            values.append(face.point_and_normal(uv.X(), uv.Y()))
+        return values
+
+    # Classify at the midpoint; a singular normal there gets a nearby look.
+    (_, n1), (_, n2) = at(0.5)
+    if n1 is None or n2 is None:
+        (_, n1), (_, n2) = at(0.5 + 1.0 / (4 * samples))
+    if n1 is None or n2 is None or _angle(n1, n2) > tangent_angle:
+        return None
+
+    max_gap = 0.0
+    max_angle = 0.0
+    for k in range(samples):
+        (x1, n1), (x2, n2) = at(k / (samples - 1))
+        max_gap = max(max_gap, _distance(x1, x2))
+        if n1 is not None and n2 is not None:
+            max_angle = max(max_angle, _angle(n1, n2))
+
+    curve = BRepAdaptor_Curve(edge)
+    mid = curve.Value(0.5 * (curve.FirstParameter() + curve.LastParameter()))
+    return EdgeContinuity(
+        index=index,
+        midpoint=tuple(float(c) for c in mid.Coord()),
+        faces=(face_indices[0] - 1, face_indices[1] - 1),
+        surface_types=(first_face.kind, second_face.kind),
+        max_gap=float(max_gap),
+        max_angle=float(max_angle),
+        samples=samples,
+        tolerance=float(BRep_Tool.Tolerance_s(edge)),
+        same_parameter=same_parameter,
+    )
