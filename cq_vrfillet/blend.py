@@ -1,0 +1,189 @@
+"""The blend surface: a rational quadratic arc swept along the linkage curves (Sect. 6.3).
+
+At each β the cross section is the circular arc of eq. 10 from P0 = P(l_P(β)) to
+P2 = Q(l_Q(β)), centred at the contributing circle's centre O(β) (Sect. 6.1): the
+circle in the plane normal to the spine tangent for ``kind="spherical"``, the
+greatest circle through the ball centre for ``kind="circular"``.  Its middle control
+point P1 is where the tangent planes of P at P0 and of Q at P2 meet the arc's plane,
+so the arc leaves each base surface tangentially whatever small error the fitted
+curves carry; its weight is w1 = cos(γ/2), γ the arc's angle (eq. 11).
+
+Along β the three control curves P0, w1·P1, P2 and the weight w1 are interpolated in
+homogeneous form on one knot vector (cubic, periodic for a closed spine), with as
+many samples as it takes for the boundary rows to stay on the base surfaces within
+``tol``: one rational surface, degree 2 across and 3 along.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.interpolate import BSpline, make_interp_spline
+
+from .errors import VRFilletError
+from .surfaces.base import Surface
+from .vec import cross
+
+FloatArray = np.ndarray
+
+
+class BlendError(VRFilletError):
+    """The blend surface could not be built within its tolerance or budget."""
+
+
+class LinkageCurves(Protocol):
+    """The fitted centre and linkage curves of a spine (see :mod:`cq_vrfillet.fit`)."""
+
+    def centre(self, beta: ArrayLike) -> FloatArray: ...
+
+    def linkage_p(self, beta: ArrayLike) -> FloatArray: ...
+
+    def linkage_q(self, beta: ArrayLike) -> FloatArray: ...
+
+
+@dataclass(frozen=True)
+class CrossSections:
+    """Arcs at parameters β: end points, middle control points, weights; shapes (n, 3) and (n,)."""
+
+    beta: FloatArray
+    p0: FloatArray
+    p1: FloatArray
+    p2: FloatArray
+    weight: FloatArray
+    centre: FloatArray
+
+    def evaluate(self, alpha: ArrayLike) -> FloatArray:
+        """Points B(α, β_i) of eq. 11, shape (len(alpha), n, 3)."""
+        a = np.asarray(alpha, dtype=float)[:, None, None]
+        w = self.weight[None, :, None]
+        num = (1 - a) ** 2 * self.p0 + 2 * w * (1 - a) * a * self.p1 + a ** 2 * self.p2
+        den = (1 - a) ** 2 + 2 * w * (1 - a) * a + a ** 2
+        return num / den
+
+
+def cross_sections(P: Surface, Q: Surface, curves: LinkageCurves, beta: ArrayLike) -> CrossSections:
+    """The circular cross sections of the blend at parameters β (Sect. 6.3, eqs. 10–11).
+
+    Raises:
+        BlendError: where the arc degenerates (feet coincide or the tangent planes are
+            parallel in the arc's plane).
+    """
+    beta = np.asarray(beta, dtype=float)
+    centre = curves.centre(beta)
+    uv_p = curves.linkage_p(beta)
+    uv_q = curves.linkage_q(beta)
+    p0 = P.value(uv_p)
+    p2 = Q.value(uv_q)
+    n_p = P.normal(uv_p)
+    n_q = Q.normal(uv_q)
+    to_p0 = p0 - centre
+    to_p2 = p2 - centre
+    plane_normal = cross(to_p0, to_p2)
+    size = np.linalg.norm(plane_normal, axis=1)
+    if np.any(size <= 1e-14 * np.maximum(1.0, np.einsum("ij,ij->i", to_p0, to_p0))):
+        k = int(np.argmin(size))
+        raise BlendError(f"the blend's cross section at β = {beta[k]:.6g} degenerates (its arc has no plane)")
+    plane_normal = plane_normal / size[:, None]
+    # P1: the tangent planes of P at P0 and of Q at P2, cut by the arc's plane.
+    A = np.stack([n_p, n_q, plane_normal], axis=1)
+    b = np.stack([np.einsum("ij,ij->i", n_p, p0), np.einsum("ij,ij->i", n_q, p2),
+                  np.einsum("ij,ij->i", plane_normal, p0)], axis=1)
+    try:
+        p1 = np.linalg.solve(A, b[..., None])[..., 0]
+    except np.linalg.LinAlgError as exc:
+        raise BlendError(f"the tangent planes at the blend's boundaries are parallel: {exc}") from None
+    gamma = np.arctan2(np.linalg.norm(cross(to_p0, to_p2), axis=1), np.einsum("ij,ij->i", to_p0, to_p2))
+    return CrossSections(beta, p0, p1, p2, np.cos(0.5 * gamma), centre)
+
+
+@dataclass(frozen=True)
+class BlendSurface:
+    """A rational B-spline surface: degree 2 in α ∈ [0, 1], cubic in β.
+
+    Attributes:
+        knots: the β knot vector of the three control curves (scipy's full form).
+        poles: control points, shape (3, m, 3): rows P0, P1, P2 along β.
+        weights: shape (3, m).
+        periodic: whether the surface closes on itself in β (a ring blend).
+        degree: the degree in β.
+        boundary_error: largest measured distance of the α = 0 and α = 1 rows from
+            the base surfaces' linkage curves, model units.
+    """
+
+    knots: FloatArray
+    poles: FloatArray
+    weights: FloatArray
+    periodic: bool
+    degree: int
+    boundary_error: float
+
+    def row(self, index: int) -> BSpline:
+        """The homogeneous control curve of row 0, 1 or 2 as a 4-D scipy B-spline."""
+        coeffs = np.concatenate([self.poles[index] * self.weights[index][:, None], self.weights[index][:, None]], 1)
+        return BSpline(self.knots, coeffs, self.degree, extrapolate="periodic" if self.periodic else False)
+
+    def evaluate(self, alpha: ArrayLike, beta: ArrayLike) -> FloatArray:
+        """Points B(α, β) on the grid, shape (len(alpha), len(beta), 3)."""
+        beta = np.asarray(beta, dtype=float)
+        rows = [self.row(i)(beta) for i in range(3)]
+        a = np.asarray(alpha, dtype=float)[:, None, None]
+        basis = [(1 - a) ** 2, 2 * (1 - a) * a, a ** 2]
+        h = sum(b * r[None] for b, r in zip(basis, rows))
+        return h[..., :3] / h[..., 3:]
+
+
+def _interpolate_rows(sections: CrossSections, periodic: bool, degree: int) -> tuple:
+    homog = [np.concatenate([sections.p0, np.ones((len(sections.beta), 1))], 1),
+             np.concatenate([sections.p1 * sections.weight[:, None], sections.weight[:, None]], 1),
+             np.concatenate([sections.p2, np.ones((len(sections.beta), 1))], 1)]
+    data = np.concatenate(homog, axis=1)  # (n, 12)
+    if periodic:
+        data[-1] = data[0]
+        spline = make_interp_spline(sections.beta, data, k=degree, bc_type="periodic")
+    else:
+        spline = make_interp_spline(sections.beta, data, k=degree)
+    coeffs = spline.c.reshape(len(spline.c), 3, 4)
+    weights = coeffs[..., 3].T
+    poles = (coeffs[..., :3] / coeffs[..., 3:]).transpose(1, 0, 2)
+    return spline.t, poles, weights
+
+
+def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic: bool, *,
+                        tol: float = 1e-8, samples: int = 64, max_samples: int = 65536,
+                        degree: int = 3) -> BlendSurface:
+    """Sweep the cross-section arc along the linkage curves into one rational surface.
+
+    Args:
+        P, Q: the base surfaces (normals towards the ball).
+        curves: the fitted centre and linkage curves, parameter β in [0, 1].
+        periodic: whether the spine is closed.
+        tol: how far the boundary rows may stray from P(l_P(β)) and Q(l_Q(β)), model units.
+        samples: the first number of cross sections; doubled until ``tol`` holds.
+        max_samples: the budget of cross sections.
+
+    Raises:
+        BlendError: when ``tol`` is not met within ``max_samples`` cross sections.
+    """
+    n = max(8, int(samples))
+    while True:
+        beta = np.linspace(0.0, 1.0, n + 1)
+        sections = cross_sections(P, Q, curves, beta)
+        knots, poles, weights = _interpolate_rows(sections, periodic, degree)
+        surface = BlendSurface(knots, poles, weights, periodic, degree, math.inf)
+        check = (beta[:-1] + beta[1:]) * 0.5
+        exact = cross_sections(P, Q, curves, check)
+        grid = surface.evaluate([0.0, 1.0], check)
+        error = float(max(np.linalg.norm(grid[0] - exact.p0, axis=1).max(),
+                          np.linalg.norm(grid[1] - exact.p2, axis=1).max()))
+        if error <= tol:
+            return BlendSurface(knots, poles, weights, periodic, degree, error)
+        if 2 * n > max_samples:
+            raise BlendError(
+                f"the blend surface stays {error:.3g} from its linkage curves with {n} cross sections "
+                f"(tolerance {tol:.3g}); raise max_samples or the tolerance"
+            )
+        n *= 2

@@ -1,0 +1,84 @@
+"""numpy B-spline descriptions turned into OCCT geometry (Geom / Geom2d), in one place.
+
+scipy's full knot vectors become OCCT's distinct knots and multiplicities; a periodic
+scipy spline (whose last ``degree`` coefficients repeat its first) becomes an OCCT
+periodic spline on the distinct poles.
+"""
+
+from __future__ import annotations
+
+from typing import Tuple
+
+import numpy as np
+
+from OCP.Geom import Geom_BSplineSurface
+from OCP.Geom2d import Geom2d_BSplineCurve
+from OCP.TColgp import TColgp_Array1OfPnt2d, TColgp_Array2OfPnt
+from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
+from OCP.gp import gp_Pnt, gp_Pnt2d
+
+from .blend import BlendSurface
+
+FloatArray = np.ndarray
+
+
+def occt_knots(knots: FloatArray, degree: int, periodic: bool) -> Tuple[FloatArray, FloatArray, int]:
+    """Distinct knots, multiplicities and the number of distinct poles of a scipy spline.
+
+    For a periodic spline the knots are those of one period, [t_k, t_{len-k-1}].
+    """
+    if periodic:
+        period_knots = knots[degree: len(knots) - degree]
+        values, mults = _distinct(period_knots)
+        n_poles = len(knots) - 2 * degree - 1
+        return values, mults, n_poles
+    values, mults = _distinct(knots)
+    return values, mults, len(knots) - degree - 1
+
+
+def _distinct(knots: FloatArray) -> Tuple[FloatArray, FloatArray]:
+    values = [float(knots[0])]
+    mults = [1]
+    for k in knots[1:]:
+        if abs(float(k) - values[-1]) <= 1e-15 * max(1.0, abs(values[-1])):
+            mults[-1] += 1
+        else:
+            values.append(float(k))
+            mults.append(1)
+    return np.array(values), np.array(mults)
+
+
+def _real_array(values: FloatArray) -> TColStd_Array1OfReal:
+    arr = TColStd_Array1OfReal(1, len(values))
+    for i, x in enumerate(values):
+        arr.SetValue(i + 1, float(x))
+    return arr
+
+
+def _int_array(values: FloatArray) -> TColStd_Array1OfInteger:
+    arr = TColStd_Array1OfInteger(1, len(values))
+    for i, x in enumerate(values):
+        arr.SetValue(i + 1, int(x))
+    return arr
+
+
+def blend_geom_surface(blend: BlendSurface) -> Geom_BSplineSurface:
+    """The OCCT surface of a blend: u = α ∈ [0, 1] (degree 2), v = β (degree 3)."""
+    v_knots, v_mults, n_poles = occt_knots(blend.knots, blend.degree, blend.periodic)
+    poles = TColgp_Array2OfPnt(1, 3, 1, n_poles)
+    weights = TColStd_Array2OfReal(1, 3, 1, n_poles)
+    for i in range(3):
+        for j in range(n_poles):
+            poles.SetValue(i + 1, j + 1, gp_Pnt(*blend.poles[i, j].tolist()))
+            weights.SetValue(i + 1, j + 1, float(blend.weights[i, j]))
+    return Geom_BSplineSurface(poles, weights, _real_array([0.0, 1.0]), _real_array(v_knots),
+                               _int_array([3, 3]), _int_array(v_mults), 2, blend.degree, False, blend.periodic)
+
+
+def geom2d_curve(knots: FloatArray, coefficients: FloatArray, degree: int, periodic: bool) -> Geom2d_BSplineCurve:
+    """An OCCT 2-D B-spline (a pcurve) from a scipy knot vector and (m, 2) coefficients."""
+    values, mults, n_poles = occt_knots(knots, degree, periodic)
+    poles = TColgp_Array1OfPnt2d(1, n_poles)
+    for j in range(n_poles):
+        poles.SetValue(j + 1, gp_Pnt2d(float(coefficients[j, 0]), float(coefficients[j, 1])))
+    return Geom2d_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)

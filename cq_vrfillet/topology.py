@@ -1,0 +1,314 @@
+"""Putting a blend face into a solid: split, drop, cap, sew, check.
+
+For one filleted edge between base faces P and Q:
+
+1. the blend face is made from its rational surface, with its two boundary curves
+   α = 0 (on P) and α = 1 (on Q) — the linkage curves — as edges;
+2. where the edge ends on other faces (an open spine), the blend is cut by those end
+   faces, and the cut curves are found (``BRepAlgoAPI_Section``);
+3. the solid's faces are split along the linkage curves and the cut curves
+   (``BRepAlgoAPI_Splitter``, OCCT's General Fuse);
+4. the strips of P and Q that held the sharp edge are dropped.  At a convex edge the
+   corners of the end faces beyond the cut curves go too; at a concave edge the end
+   faces get caps filling the corner up to the cut curves;
+5. everything is sewn into a shell and made a solid, which must pass
+   ``BRepCheck_Analyzer`` or the call raises.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import List, Optional, Sequence
+
+import numpy as np
+
+from OCP.BRep import BRep_Tool
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Section, BRepAlgoAPI_Splitter
+from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeSolid,
+                                BRepBuilderAPI_MakeWire, BRepBuilderAPI_Sewing)
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.BRepClass3d import BRepClass3d_SolidClassifier
+from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+from OCP.BRepGProp import BRepGProp
+from OCP.GProp import GProp_GProps
+from OCP.Geom import Geom_BSplineSurface
+from OCP.ShapeFix import ShapeFix_Shape, ShapeFix_Solid
+from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_IN, TopAbs_SHELL, TopAbs_SOLID, TopAbs_VERTEX
+from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
+from OCP.TopTools import TopTools_IndexedMapOfShape, TopTools_ListOfShape
+from OCP.gp import gp_Pnt
+
+from .errors import VRFilletError
+
+log = logging.getLogger("cq_vrfillet")
+
+FloatArray = np.ndarray
+
+
+class TopologyError(VRFilletError):
+    """The blend could not be put into the solid (splitting, sewing or validity failed)."""
+
+
+class CornerError(VRFilletError):
+    """The edge ends at a vertex where a corner patch would be needed (not supported yet)."""
+
+
+# -- small OCCT helpers ------------------------------------------------------------------
+def subshapes(shape: TopoDS_Shape, kind) -> List[TopoDS_Shape]:
+    """Distinct sub-shapes of one kind, in OCCT's map order (stable for a given shape)."""
+    shape_map = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(shape, kind, shape_map)
+    cast = {TopAbs_FACE: TopoDS.Face_s, TopAbs_EDGE: TopoDS.Edge_s, TopAbs_VERTEX: TopoDS.Vertex_s}.get(kind)
+    items = [shape_map.FindKey(i) for i in range(1, shape_map.Extent() + 1)]
+    return [cast(s) for s in items] if cast else items
+
+
+def distance(a: TopoDS_Shape, b: TopoDS_Shape) -> float:
+    tool = BRepExtrema_DistShapeShape(a, b)
+    tool.Perform()
+    return float(tool.Value()) if tool.IsDone() else float("inf")
+
+
+def point_vertex(point: FloatArray) -> TopoDS_Vertex:
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+
+    return BRepBuilderAPI_MakeVertex(gp_Pnt(*np.asarray(point, dtype=float).tolist())).Vertex()
+
+
+def volume(shape: TopoDS_Shape, eps: float = 1e-9) -> float:
+    """The volume by adaptive integration (the default Gauss rule is poor on NURBS faces)."""
+    props = GProp_GProps()
+    BRepGProp.VolumeProperties_s(shape, props, eps)
+    return float(props.Mass())
+
+
+def faces_at_vertex(shape: TopoDS_Shape, vertex: TopoDS_Vertex) -> List[TopoDS_Face]:
+    found = []
+    for face in subshapes(shape, TopAbs_FACE):
+        if any(v.IsSame(vertex) for v in subshapes(face, TopAbs_VERTEX)):
+            found.append(face)
+    return found
+
+
+def edges_at_vertex(shape: TopoDS_Shape, vertex: TopoDS_Vertex) -> List[TopoDS_Edge]:
+    return [e for e in subshapes(shape, TopAbs_EDGE)
+            if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX))]
+
+
+# -- the blend face ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class BlendFace:
+    """The untrimmed blend face and its linkage edges (α = 0 on P, α = 1 on Q)."""
+
+    surface: Geom_BSplineSurface
+    face: TopoDS_Face
+    linkage_p: TopoDS_Edge
+    linkage_q: TopoDS_Edge
+
+
+def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7) -> BlendFace:
+    v0, v1 = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
+    face = BRepBuilderAPI_MakeFace(surface, 0.0, 1.0, v0, v1, tol).Face()
+    return BlendFace(surface, face, BRepBuilderAPI_MakeEdge(surface.UIso(0.0)).Edge(),
+                     BRepBuilderAPI_MakeEdge(surface.UIso(1.0)).Edge())
+
+
+def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> TopoDS_Shape:
+    args = TopTools_ListOfShape()
+    args.Append(shape)
+    tool_list = TopTools_ListOfShape()
+    for tool in tools:
+        tool_list.Append(tool)
+    splitter = BRepAlgoAPI_Splitter()
+    splitter.SetArguments(args)
+    splitter.SetTools(tool_list)
+    splitter.SetFuzzyValue(fuzzy)
+    splitter.Build()
+    if not splitter.IsDone():
+        raise TopologyError("splitting the faces along the linkage curves failed (General Fuse not done)")
+    return splitter.Shape()
+
+
+def _section_edges(face_a: TopoDS_Shape, face_b: TopoDS_Shape) -> List[TopoDS_Edge]:
+    section = BRepAlgoAPI_Section(face_a, face_b)
+    section.Build()
+    if not section.IsDone():
+        return []
+    return subshapes(section.Shape(), TopAbs_EDGE)
+
+
+def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str) -> TopoDS_Shape:
+    sewing = BRepBuilderAPI_Sewing(tol)
+    for face in faces:
+        sewing.Add(face)
+    sewing.Perform()
+    sewn = sewing.SewedShape()
+    shells = subshapes(sewn, TopAbs_SHELL)
+    if len(shells) != 1:
+        raise TopologyError(f"{what}: sewing gave {len(shells)} shells instead of one closed shell")
+    maker = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(shells[0]))
+    if not maker.IsDone():
+        raise TopologyError(f"{what}: the sewn shell does not make a solid")
+    fixer = ShapeFix_Solid(maker.Solid())
+    fixer.Perform()
+    solid = fixer.Solid()
+    unify = ShapeUpgrade_UnifySameDomain(solid, True, True, False)
+    unify.Build()
+    solid = unify.Shape()
+    if solid.ShapeType() != TopAbs_SOLID:
+        solids = subshapes(solid, TopAbs_SOLID)
+        if len(solids) != 1:
+            raise TopologyError(f"{what}: the result is not one solid")
+        solid = solids[0]
+    if not BRepCheck_Analyzer(solid).IsValid():
+        fix = ShapeFix_Shape(solid)
+        fix.Perform()
+        solid = fix.Shape()
+        if not BRepCheck_Analyzer(solid).IsValid():
+            raise TopologyError(f"{what}: the filleted solid fails BRepCheck_Analyzer")
+    return solid
+
+
+# -- inserting one blend ----------------------------------------------------------------
+def insert_blend(shape: TopoDS_Shape, edge: TopoDS_Edge, face_p: TopoDS_Face, face_q: TopoDS_Face,
+                 blend: BlendFace, closed: bool, convex: bool, inside_point: FloatArray,
+                 edge_index: int = -1, tol: float = 1e-6) -> TopoDS_Shape:
+    """Replace the sharp edge of ``shape`` by the blend face; returns the new solid.
+
+    Args:
+        shape: the solid.
+        edge: the edge being filleted; face_p, face_q: its two faces.
+        blend: the untrimmed blend face (running past the end faces for an open spine).
+        closed: whether the spine is closed (a ring: no end faces).
+        convex: whether material is removed (else added).
+        inside_point: a point of the blend face well inside the part's extent (a cross
+            section in the middle of the spine), used to pick the kept blend piece.
+        edge_index: the edge's index, for messages.
+        tol: the sewing tolerance.
+
+    Raises:
+        CornerError: when the edge ends at a vertex of more than three faces.
+        TopologyError: when splitting, sewing or the validity check fails.
+    """
+    where = f"edge {edge_index}"
+    tools: List[TopoDS_Shape] = [blend.linkage_p, blend.linkage_q]
+    end_faces: List[TopoDS_Face] = []
+    vertices: List[TopoDS_Vertex] = []
+    if not closed:
+        for vertex in subshapes(edge, TopAbs_VERTEX):
+            others = [f for f in faces_at_vertex(shape, vertex) if not (f.IsSame(face_p) or f.IsSame(face_q))]
+            point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
+            if len(others) != 1:
+                raise CornerError(
+                    f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} faces "
+                    f"meet; a corner patch would be needed there (not supported yet)"
+                )
+            end_faces.append(others[0])
+            vertices.append(vertex)
+            cut = _section_edges(blend.face, _untrimmed_face(others[0], shape))
+            if not cut:
+                raise TopologyError(
+                    f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
+                    f"march the spine with a larger margin"
+                )
+            tools.extend(cut)
+    split = _split(shape, tools, tol * 0.1)
+    edge_mid = _edge_midpoint(edge)
+    kept: List[TopoDS_Face] = []
+    corner_pieces: List[TopoDS_Face] = []
+    for face in subshapes(split, TopAbs_FACE):
+        if distance(face, edge_mid) < tol:
+            continue  # a strip that held the sharp edge
+        if any(distance(face, v) < tol for v in vertices):
+            corner_pieces.append(face)
+            if convex:
+                continue  # the corner of an end face, cut away with the material
+        kept.append(face)
+    blend_piece = blend.face
+    if not closed:
+        pieces = subshapes(_split(blend.face, [_untrimmed_face(f, shape) for f in end_faces], tol * 0.1),
+                           TopAbs_FACE)
+        inside = point_vertex(inside_point)
+        blend_piece = min(pieces, key=lambda f: distance(f, inside))
+        if not convex:
+            kept.extend(_caps(split, end_faces, vertices, blend_piece, edge_mid, tol, where))
+    kept.append(blend_piece)
+    return _sew_solid(kept, tol, where)
+
+
+def _untrimmed_face(face: TopoDS_Face, shape: TopoDS_Shape) -> TopoDS_Face:
+    """A face on the whole surface of ``face`` (bounded to a few times the part's size)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    box = Bnd_Box()
+    BRepBndLib.Add_s(shape, box)
+    xmin, ymin, zmin, xmax, ymax, zmax = box.Get()
+    size = 4.0 * max(xmax - xmin, ymax - ymin, zmax - zmin, 1e-3)
+    surface = BRep_Tool.Surface_s(face)
+    u0, u1, v0, v1 = surface.Bounds()
+    clip = lambda lo, hi: (max(lo, -size), min(hi, size))  # noqa: E731
+    (u0, u1), (v0, v1) = clip(u0, u1), clip(v0, v1)
+    maker = BRepBuilderAPI_MakeFace(surface, u0, u1, v0, v1, 1e-7)
+    if not maker.IsDone():
+        raise TopologyError("could not extend an end face to its whole surface")
+    return maker.Face()
+
+
+def _edge_midpoint(edge: TopoDS_Edge) -> TopoDS_Vertex:
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    curve = BRepAdaptor_Curve(edge)
+    mid = curve.Value(0.5 * (curve.FirstParameter() + curve.LastParameter()))
+    return point_vertex(np.array(mid.Coord()))
+
+
+def _caps(split: TopoDS_Shape, end_faces: Sequence[TopoDS_Face], vertices: Sequence[TopoDS_Vertex],
+          blend_piece: TopoDS_Face, edge_mid: TopoDS_Vertex, tol: float, where: str) -> List[TopoDS_Face]:
+    """At a concave edge: the faces filling each end face's corner up to the blend's cut curve.
+
+    Each cap lies on the end face's surface and is bounded by the blend's cut curve and
+    the two pieces of the end face's boundary between the cut curve and the vertex.
+    """
+    caps = []
+    blend_edges = subshapes(blend_piece, TopAbs_EDGE)
+    for end_face, vertex in zip(end_faces, vertices):
+        surface = BRep_Tool.Surface_s(end_face)
+        arc = [e for e in blend_edges if _on_surface(e, end_face, tol)]
+        sides = [e for e in edges_at_vertex(split, vertex) if _on_surface(e, end_face, tol)
+                 and distance(e, edge_mid) > tol]
+        if len(arc) != 1 or len(sides) != 2:
+            raise TopologyError(f"{where}: could not close the corner at an end face "
+                                f"({len(arc)} cut curves, {len(sides)} sides)")
+        wire = BRepBuilderAPI_MakeWire()
+        for e in (arc[0], *sides):
+            wire.Add(e)
+        if not wire.IsDone():
+            raise TopologyError(f"{where}: the corner cap's boundary does not close")
+        face = BRepBuilderAPI_MakeFace(surface, wire.Wire(), True)
+        if not face.IsDone():
+            raise TopologyError(f"{where}: the corner cap face could not be made")
+        caps.append(face.Face())
+    return caps
+
+
+def _on_surface(edge: TopoDS_Edge, face: TopoDS_Face, tol: float) -> bool:
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+
+    curve = BRepAdaptor_Curve(edge)
+    surface = BRep_Tool.Surface_s(face)
+    for frac in (0.25, 0.5, 0.75):
+        p = curve.Value(curve.FirstParameter() + frac * (curve.LastParameter() - curve.FirstParameter()))
+        proj = GeomAPI_ProjectPointOnSurf(p, surface)
+        if proj.NbPoints() == 0 or proj.LowerDistance() > tol:
+            return False
+    return True
+
+
+def is_inside(solid: TopoDS_Shape, point: FloatArray, tol: float = 1e-7) -> bool:
+    classifier = BRepClass3d_SolidClassifier(solid, gp_Pnt(*np.asarray(point, float).tolist()), tol)
+    return classifier.State() == TopAbs_IN
