@@ -51,3 +51,17 @@ class ThetaSingularityError(SpineError):
 
 class BudgetExceededError(SpineError):
     """A loop ran out of its budget (samples or iterations)."""
+
+
+class FitError(VRFilletError):
+    """The spine and linkage curves could not be fitted within the tolerance (Sect. 6.2).
+
+    Attributes:
+        achieved_error: the smallest worst-case error reached, model units.
+        control_points: the number of control points of that best attempt.
+    """
+
+    def __init__(self, message: str, achieved_error: float = float("nan"), control_points: int = 0) -> None:
+        super().__init__(message)
+        self.achieved_error = achieved_error
+        self.control_points = control_points

@@ -1,0 +1,650 @@
+"""Simultaneous B-spline fit of the centre curve and the two linkage curves (Sect. 6).
+
+Each exact spine state X_i = (S_i, s_i, t_i, u_i, v_i, r_i, θ_i) gives one 7-D data
+point (O_i, s_i, t_i, u_i, v_i): the centre O_i of its contributing circle (Sect. 6.1)
+and its two foot parameters.  All seven coordinates are fitted as one B-spline curve
+of the parameter β ∈ [0, 1] (Sect. 6.2), so that O(β), l_P(β) = (s, t)(β) and
+l_Q(β) = (u, v)(β) keep the point correspondence of the spine:
+
+1. chord-length parameters β_i from the spine points S_i;
+2. open uniform knots (periodic uniform knots for a closed spine: no seam);
+3. least squares for the control points (fewer control points than data points);
+4. the parameters corrected by Newton's method as Plass and Stone (1983) do: every
+   data point is projected onto the current curve and the curve is fitted again;
+5. the number of control points found by bisection (binary search) so that the
+   error stays within the tolerance.
+
+The error is measured in model units, through the surfaces: at the parameter β_i
+where a data point projects, |O(β_i) − O_i|, |P(l_P(β_i)) − P(s_i, t_i)| and
+|Q(l_Q(β_i)) − Q(u_i, v_i)|.  It is measured not only at the data points but also at
+exact spine points half way between them, obtained from the refinement oracle
+:func:`cq_vrfillet.march.refine_to_spine` (a Hermite prediction in R^9, refined);
+where the curve misses one of those by more than the tolerance, the point joins the
+data and the fit is repeated (the paper leaves the data density open).
+
+Closed spines on periodic surfaces: the march unwraps a periodic foot parameter along
+the spine, so around a closed loop it grows by a whole number of periods (2π for the
+foot angle on a cylinder).  That column is fitted as a periodic spline plus a linear
+term: x(β) = p(β) + J β with p periodic (period 1 in β) and J the number of periods
+times the period (:attr:`FittedCurve.drift`).  Hence ``linkage_q(1.0) ==
+linkage_q(0.0) + (J_u, J_v)`` and every derivative agrees at β = 0 and β = 1, so the
+linkage curve on the surface, Q(l_Q(β)), is C2 across the seam.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import sparse
+from scipy.interpolate import BSpline
+from scipy.sparse import linalg as sparse_linalg
+
+from .errors import FitError
+from .laws import RadiusLaw
+from .march import refine_to_spine
+from .spine import Spine, spine_system, spine_tangent
+from .surfaces.base import Surface, wrap_near
+
+log = logging.getLogger("cq_vrfillet")
+
+FloatArray = np.ndarray
+
+DEGREE = 3
+KINDS = ("spherical", "circular")
+# Columns of the 7-D data point.
+CENTRE, FOOT_P, FOOT_Q = slice(0, 3), slice(3, 5), slice(5, 7)
+
+# Budgets (bounded work everywhere).
+_PROJECTION_ITERATIONS = 12
+_DENSIFY_ROUNDS = 14
+_CAP_FRACTION = 0.6  # knot spans (1/m) at least 1/_CAP_FRACTION data intervals wide
+_GROWTH = 1.5  # how fast the control-point cap grows between densification rounds
+
+
+# -- the curve -------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FittedCurve:
+    """A B-spline curve x(β) in R^d, β ∈ [0, 1], open or periodic.
+
+    Attributes:
+        degree: the polynomial degree k (3 unless told).
+        knots: the full knot vector.  Open: length m + k + 1, clamped at 0 and 1.
+            Periodic: the knot vector scipy's ``BSpline(..., extrapolate="periodic")``
+            uses, length m + 2k + 1, uniform with spacing 1/m, t[k] = 0 and t[m+k] = 1.
+        control_points: shape (m, d); for a periodic curve the m distinct control
+            points (scipy's coefficients repeat the first k at the end).
+        periodic: whether the curve is periodic in β with period 1.
+        drift: shape (d,); a linear term added to the spline, x(β) = p(β) + drift · β.
+            Zero for open curves; for a closed spine, the whole periods a periodic
+            surface parameter gains around the loop (see the module docstring).
+        scipy_spline: the ``scipy.interpolate.BSpline`` of p(β) (handles wrap-around).
+    """
+
+    degree: int
+    knots: FloatArray
+    control_points: FloatArray
+    periodic: bool
+    drift: Optional[FloatArray] = None
+    scipy_spline: BSpline = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        k = int(self.degree)
+        if k < 1:
+            raise ValueError(f"degree must be at least 1, got {self.degree}")
+        knots = np.array(self.knots, dtype=float)
+        cps = np.array(self.control_points, dtype=float)
+        if cps.ndim != 2:
+            raise ValueError(f"control_points must have shape (m, d), got {cps.shape}")
+        m, d = cps.shape
+        if knots.ndim != 1 or np.any(np.diff(knots) < 0.0):
+            raise ValueError("knots must be a 1-D array in non-decreasing order")
+        expected = m + 2 * k + 1 if self.periodic else m + k + 1
+        if knots.size != expected:
+            raise ValueError(f"{'periodic' if self.periodic else 'open'} curve with {m} control points and degree "
+                             f"{k} needs {expected} knots, got {knots.size}")
+        if m < k + 1:
+            raise ValueError(f"a degree-{k} curve needs at least {k + 1} control points, got {m}")
+        drift = np.zeros(d) if self.drift is None else np.array(self.drift, dtype=float).reshape(d)
+        for name, arr in (("knots", knots), ("control_points", cps), ("drift", drift)):
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        object.__setattr__(self, "degree", k)
+        if self.periodic:
+            coefficients = np.vstack([cps, cps[:k]])
+            spline = BSpline(knots, coefficients, k, extrapolate="periodic")
+        else:
+            spline = BSpline(knots, cps, k, extrapolate=True)
+        object.__setattr__(self, "scipy_spline", spline)
+
+    @property
+    def dimension(self) -> int:
+        return int(self.control_points.shape[1])
+
+    def __call__(self, beta: ArrayLike, nu: int = 0) -> FloatArray:
+        """Values (nu = 0) or nu-th derivatives with respect to β, shape (n, d).
+
+        Args:
+            beta: parameters, a scalar or shape (n,).  Periodic curves accept any β
+                (β + 1 gives the same point plus ``drift``); open curves are meant
+                for [0, 1] and extrapolate their end polynomials outside it.
+            nu: the order of the derivative, 0 ≤ nu.
+        """
+        b = np.atleast_1d(np.asarray(beta, dtype=float)).ravel()
+        out = np.asarray(self.scipy_spline(b, nu), dtype=float).reshape(b.size, self.dimension)
+        if nu == 0:
+            out = out + b[:, None] * self.drift[None, :]
+        elif nu == 1:
+            out = out + self.drift[None, :]
+        return out
+
+
+def open_uniform_knots(count: int, degree: int = DEGREE) -> FloatArray:
+    """The open uniform (clamped) knot vector on [0, 1] for ``count`` control points, shape (count + degree + 1,)."""
+    return np.concatenate([np.zeros(degree), np.linspace(0.0, 1.0, count - degree + 1), np.ones(degree)])
+
+
+def periodic_uniform_knots(count: int, degree: int = DEGREE) -> FloatArray:
+    """scipy's periodic knot vector for ``count`` distinct control points, period 1, shape (count + 2 degree + 1,)."""
+    return np.arange(-degree, count + degree + 1, dtype=float) / count
+
+
+def _design_matrix(beta: FloatArray, count: int, degree: int, periodic: bool):
+    """The collocation matrix of the basis at β, sparse CSR of shape (n, count), and the knot vector."""
+    if periodic:
+        knots = periodic_uniform_knots(count, degree)
+        x = np.clip(np.mod(beta, 1.0), 0.0, 1.0)
+        full = BSpline.design_matrix(x, knots, degree).tocoo()  # (n, count + degree)
+        # the repeated coefficients are the first ones: fold their columns back
+        matrix = sparse.csr_matrix((full.data, (full.row, full.col % count)), shape=(beta.size, count))
+    else:
+        knots = open_uniform_knots(count, degree)
+        matrix = BSpline.design_matrix(np.clip(beta, 0.0, 1.0), knots, degree).tocsr()
+    return matrix, knots
+
+
+def least_squares_curve(data: ArrayLike, beta: ArrayLike, count: int, periodic: bool,
+                        drift: Optional[ArrayLike] = None, degree: int = DEGREE) -> FittedCurve:
+    """The least-squares B-spline with ``count`` control points on uniform knots (Sect. 6.2).
+
+    Args:
+        data: data points, shape (n, d).
+        beta: their parameters, shape (n,); periodic fits take them modulo 1.
+        count: the number of (distinct) control points m, degree < m.
+        periodic: a closed curve on periodic uniform knots, else open uniform knots.
+        drift: shape (d,); the linear term J of x(β) = p(β) + J β (periodic only).
+
+    Returns:
+        The fitted curve.
+    """
+    data = np.asarray(data, dtype=float)
+    beta = np.asarray(beta, dtype=float)
+    drift_arr = np.zeros(data.shape[1]) if drift is None else np.asarray(drift, dtype=float)
+    matrix, knots = _design_matrix(beta, count, degree, periodic)
+    target = data - beta[:, None] * drift_arr[None, :]
+    # Banded normal equations (sparse LU), then one step of iterative refinement on the
+    # least-squares residual to recover the accuracy the squared condition costs.
+    normal = (matrix.T @ matrix).tocsc()
+    try:
+        factor = sparse_linalg.splu(normal)
+        control = factor.solve(np.asarray(matrix.T @ target))
+        control = control + factor.solve(np.asarray(matrix.T @ (target - matrix @ control)))
+        if not np.all(np.isfinite(control)):
+            raise RuntimeError("non-finite solution")
+    except (RuntimeError, ValueError):  # singular: some knot span holds no data
+        control, *_ = np.linalg.lstsq(matrix.toarray(), target, rcond=None)
+    return FittedCurve(degree, knots, control, periodic, drift_arr if periodic else None)
+
+
+# -- the fit of a spine ----------------------------------------------------------------
+@dataclass(frozen=True)
+class SpineFit:
+    """The fitted centre and linkage curves of one spine (Sect. 6.2).
+
+    Attributes:
+        kind: "spherical" or "circular" (then the centre is the spine point, O = S).
+        curve: the 7-D curve, columns O_x, O_y, O_z, s, t, u, v.
+        params: β_i of the data points after the Plass–Stone correction, shape (n,).
+        centre_error: worst |O(β) − O_exact| over data and check points, model units.
+        linkage_error_p: worst |P(l_P(β)) − P(s, t)_exact|, model units.
+        linkage_error_q: worst |Q(l_Q(β)) − Q(u, v)_exact|, model units.
+        states: the exact spine states fitted (the march's samples plus the added
+            oracle points), in order along the spine, shape (n, 9).
+        tol: the tolerance the fit was made for, model units.
+        checked: how many exact points the error was measured on (data and checks).
+    """
+
+    kind: str
+    curve: FittedCurve
+    params: FloatArray
+    centre_error: float
+    linkage_error_p: float
+    linkage_error_q: float
+    states: FloatArray = field(default_factory=lambda: np.zeros((0, 9)))
+    tol: float = float("nan")
+    checked: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("params", "states"):
+            arr = np.array(getattr(self, name), dtype=float)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+
+    @property
+    def control_point_count(self) -> int:
+        return int(self.curve.control_points.shape[0])
+
+    @property
+    def closed(self) -> bool:
+        return bool(self.curve.periodic)
+
+    @property
+    def error(self) -> float:
+        """The worst of the three errors, model units."""
+        return max(self.centre_error, self.linkage_error_p, self.linkage_error_q)
+
+    def centre(self, beta: ArrayLike, nu: int = 0) -> FloatArray:
+        """O(β) (or its nu-th derivative), shape (n, 3)."""
+        return self.curve(beta, nu)[:, CENTRE]
+
+    def linkage_p(self, beta: ArrayLike, nu: int = 0) -> FloatArray:
+        """l_P(β) = (s(β), t(β)) in P's parameter plane, shape (n, 2)."""
+        return self.curve(beta, nu)[:, FOOT_P]
+
+    def linkage_q(self, beta: ArrayLike, nu: int = 0) -> FloatArray:
+        """l_Q(β) = (u(β), v(β)) in Q's parameter plane, shape (n, 2)."""
+        return self.curve(beta, nu)[:, FOOT_Q]
+
+
+def _centres_of(points: FloatArray, foot_points_p: FloatArray, tangents: FloatArray, kind: str) -> FloatArray:
+    """Sect. 6.1 on arrays: O = S + ((P − S)·T̂) T̂ (spherical) or O = S (circular), shape (n, 3)."""
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    points = np.asarray(points, dtype=float)
+    if kind == "circular":
+        return points.copy()
+    unit = tangents / np.linalg.norm(tangents, axis=1, keepdims=True)
+    along = np.einsum("ij,ij->i", foot_points_p - points, unit)
+    return points + along[:, None] * unit
+
+
+def contributing_centres(spine: Spine, P: Surface, kind: str) -> FloatArray:
+    """The centres O_i of the contributing circles (Sect. 6.1), shape (n, 3).
+
+    Args:
+        spine: the spine samples.
+        P: the first base surface (the one ``spine.foot_p`` lies on).
+        kind: "spherical": the circle lies in the plane through the foot points normal
+            to the spine tangent, O_i = S_i + ((P(s_i, t_i) − S_i) · T̂_i) T̂_i;
+            "circular": the greatest circle of the ball, O_i = S_i.
+    """
+    return _centres_of(spine.points, P.value(spine.foot_p), spine.tangents, kind)
+
+
+class _Pool:
+    """Exact spine states in order along the spine: data points and check points.
+
+    Every interval between consecutive data points holds at most one check point, the
+    oracle point half way along it (Hermite prediction in R^9, refined).
+    """
+
+    def __init__(self, P: Surface, Q: Surface, law: RadiusLaw, kind: str, closed: bool, refine_tol: float) -> None:
+        self.P, self.Q, self.law, self.kind, self.closed, self.refine_tol = P, Q, law, kind, closed, refine_tol
+        self.states: List[FloatArray] = []
+        self.tangents: List[FloatArray] = []
+        self.is_data: List[bool] = []
+        periods = list(P.periods) + list(Q.periods)
+        self.periods: List[Optional[float]] = periods
+        self.oracle_calls = 0
+
+    def tangent9(self, state: FloatArray, orientation: FloatArray) -> FloatArray:
+        _, jac = spine_system(self.P, self.Q, self.law, state)
+        return spine_tangent(jac, orientation[:3])
+
+    def add(self, state: FloatArray, tangent: FloatArray, is_data: bool, at: Optional[int] = None) -> None:
+        at = len(self.states) if at is None else at
+        self.states.insert(at, state)
+        self.tangents.insert(at, tangent)
+        self.is_data.insert(at, is_data)
+
+    def drift(self) -> FloatArray:
+        """Whole periods gained by each column around a closed spine, shape (7,)."""
+        drift = np.zeros(7)
+        if not self.closed:
+            return drift
+        data = [s for s, d in zip(self.states, self.is_data) if d]
+        first, last = data[0], data[-1]
+        for c, period in enumerate(self.periods):
+            if period is not None:
+                drift[3 + c] = period * round((last[3 + c] - first[3 + c]) / period)
+        return drift
+
+    def midpoint(self, a: int, b_state: FloatArray, b_tangent: FloatArray) -> Tuple[FloatArray, FloatArray]:
+        """The exact spine point half way between state a and a following state (oracle)."""
+        xa, ta = self.states[a], self.tangents[a]
+        h = float(np.linalg.norm(b_state[:3] - xa[:3]))
+        predicted = 0.5 * (xa + b_state) + 0.125 * h * (ta - b_tangent)
+        exact, _ = refine_to_spine(self.P, self.Q, self.law, predicted, self.refine_tol)
+        self.oracle_calls += 1
+        for c, period in enumerate(self.periods):  # keep the unwrapped branch of the prediction
+            exact[3 + c] = wrap_near(float(exact[3 + c]), float(predicted[3 + c]), period)
+        tangent = self.tangent9(exact, b_state[:3] - xa[:3])
+        return exact, tangent
+
+    def _successor(self, i: int) -> Tuple[FloatArray, FloatArray]:
+        """The state following record i (across the seam of a closed spine, unwrapped)."""
+        if i + 1 < len(self.states):
+            return self.states[i + 1], self.tangents[i + 1]
+        shifted = self.states[0].copy()
+        shifted[3:7] += self.drift()[3:7]
+        return shifted, self.tangents[0]
+
+    def add_checks(self) -> None:
+        """A check point in every interval between consecutive data points that has none."""
+        i = 0
+        while i < len(self.states):
+            if self.is_data[i]:
+                last = i + 1 >= len(self.states)
+                if last and not self.closed:
+                    break
+                if last or self.is_data[i + 1]:
+                    nxt_state, nxt_tangent = self._successor(i)
+                    mid, tangent = self.midpoint(i, nxt_state, nxt_tangent)
+                    self.add(mid, tangent, False, i + 1)
+                    i += 1
+            i += 1
+
+    def promote(self, data_indices: List[int]) -> None:
+        """Make the check points after the given data points (data numbering) data points."""
+        chosen = set(data_indices)
+        positions = [i for i, is_data in enumerate(self.is_data) if is_data]
+        for count, i in enumerate(positions):
+            if count in chosen and i + 1 < len(self.states) and not self.is_data[i + 1]:
+                self.is_data[i + 1] = True
+
+    def arrays(self) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(states (N, 9), 7-D data points (N, 7), geometric targets (N, 9), is_data (N,))."""
+        states = np.array(self.states)
+        tangents = np.array(self.tangents)[:, :3]
+        foot_p = self.P.value(states[:, 3:5])
+        foot_q = self.Q.value(states[:, 5:7])
+        centres = _centres_of(states[:, :3], foot_p, tangents, self.kind)
+        data = np.column_stack([centres, states[:, 3:7]])
+        targets = np.column_stack([centres, foot_p, foot_q])
+        return states, data, targets, np.array(self.is_data)
+
+
+def _geometry(curve: FittedCurve, beta: FloatArray, P: Surface, Q: Surface) -> Tuple[FloatArray, FloatArray]:
+    """(O, P(l_P), Q(l_Q)) at β and its β-derivative, each shape (n, 9)."""
+    values = curve(beta)
+    slopes = curve(beta, 1)
+    dp = P.derivatives(values[:, FOOT_P])
+    dq = Q.derivatives(values[:, FOOT_Q])
+    geometry = np.column_stack([values[:, CENTRE], dp.point, dq.point])
+    d_geometry = np.column_stack([
+        slopes[:, CENTRE],
+        dp.du * slopes[:, 3:4] + dp.dv * slopes[:, 4:5],
+        dq.du * slopes[:, 5:6] + dq.dv * slopes[:, 6:7],
+    ])
+    return geometry, d_geometry
+
+
+def project_onto_fit(curve: FittedCurve, beta: ArrayLike, targets: ArrayLike, P: Surface, Q: Surface,
+                     max_step: float = 0.02) -> Tuple[FloatArray, FloatArray]:
+    """Newton projection of exact points onto the fitted curves (Plass and Stone 1983).
+
+    Minimises, for each point, |O(β) − O_i|² + |P(l_P(β)) − P_i|² + |Q(l_Q(β)) − Q_i|²
+    over β by Gauss–Newton steps from the given β (the residual is tiny, so this is
+    Newton's method to first order), a fixed number of iterations.
+
+    Args:
+        curve: the fitted 7-D curve.
+        beta: starting parameters, shape (n,).
+        targets: exact (O_i, P_i, Q_i), shape (n, 9), model units.
+        P, Q: the base surfaces.
+        max_step: the largest change of β in one iteration.
+
+    Returns:
+        The parameters, shape (n,), and the errors (|ΔO|, |ΔP|, |ΔQ|), shape (n, 3).
+    """
+    beta = np.array(beta, dtype=float)
+    targets = np.asarray(targets, dtype=float)
+    for _ in range(_PROJECTION_ITERATIONS):
+        geometry, d_geometry = _geometry(curve, beta, P, Q)
+        residual = geometry - targets
+        step = -np.einsum("ij,ij->i", residual, d_geometry) / np.maximum(
+            np.einsum("ij,ij->i", d_geometry, d_geometry), 1e-300)
+        step = np.clip(step, -max_step, max_step)
+        beta = beta + step
+        if not curve.periodic:
+            beta = np.clip(beta, 0.0, 1.0)
+        if float(np.max(np.abs(step), initial=0.0)) < 1e-15:
+            break
+    geometry, _ = _geometry(curve, beta, P, Q)
+    residual = geometry - targets
+    errors = np.column_stack([np.linalg.norm(residual[:, 0:3], axis=1), np.linalg.norm(residual[:, 3:6], axis=1),
+                              np.linalg.norm(residual[:, 6:9], axis=1)])
+    return beta, errors
+
+
+def chord_length_params(points: ArrayLike, closed: bool) -> FloatArray:
+    """β_i ∈ [0, 1] proportional to the chord length along the points, shape (n,).
+
+    A closed polygon includes its closing chord: β_0 = 0 and the last point gets a
+    parameter below 1 (β = 1 is the first point again).
+    """
+    points = np.asarray(points, dtype=float)
+    chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    if closed:
+        chords = np.append(chords, np.linalg.norm(points[0] - points[-1]))
+    total = float(chords.sum())
+    if total <= 0.0:
+        raise FitError("the spine has zero length: nothing to fit", 0.0, 0)
+    return np.concatenate([[0.0], np.cumsum(chords)[: points.shape[0] - 1]]) / total
+
+
+@dataclass
+class _Attempt:
+    curve: FittedCurve
+    params: FloatArray
+    errors: FloatArray  # (N, 3) over all pool points (data then checks, pool order)
+
+    @property
+    def worst(self) -> float:
+        return float(self.errors.max(initial=0.0))
+
+
+def _fit_count(count: int, data: FloatArray, targets: FloatArray, beta0: FloatArray, check_beta: FloatArray,
+               check_targets: FloatArray, closed: bool, drift: FloatArray, P: Surface, Q: Surface,
+               corrections: int) -> Tuple[FittedCurve, FloatArray, FloatArray, FloatArray]:
+    """Least squares with ``count`` control points and Plass–Stone parameter correction.
+
+    Returns the best curve of the rounds, its data parameters, the errors at the data
+    points (n, 3) and at the check points (n_c, 3).
+    """
+    beta = beta0
+    best = None
+    for round_ in range(corrections + 1):
+        curve = least_squares_curve(data, beta, count, closed, drift)
+        projected, errors = project_onto_fit(curve, beta, targets, P, Q)
+        worst = float(errors.max(initial=0.0))
+        if best is None or worst < best[0]:
+            best = (worst, curve, projected, errors)
+        elif worst > 1.5 * best[0]:
+            break  # the correction stopped helping
+        if round_ < corrections:
+            projected = projected.copy()
+            projected[0] = 0.0
+            if not closed:
+                projected[-1] = 1.0
+            beta = projected
+    _, curve, params, errors = best
+    _, check_errors = project_onto_fit(curve, check_beta, check_targets, P, Q)
+    return curve, params, errors, check_errors
+
+
+def _data_gaps(pool: "_Pool") -> FloatArray:
+    """Chord-length parameter widths of the data intervals, shape (n - 1,) or (n,) if closed."""
+    states = np.array([s for s, d in zip(pool.states, pool.is_data) if d])
+    beta = chord_length_params(states[:, :3], pool.closed)
+    return np.diff(np.append(beta, 1.0) if pool.closed else beta)
+
+
+def _count_cap(pool: "_Pool", arrays, max_control_points: int) -> int:
+    """The largest control-point count the data supports: every knot span holds data."""
+    n_data = int(arrays[3].sum())
+    gap = float(_data_gaps(pool).max())
+    cap = min(max_control_points, int(_CAP_FRACTION / gap), n_data - 1)
+    return max(DEGREE + 1, cap)
+
+
+def _wide_intervals(pool: "_Pool", width: float) -> List[int]:
+    """Data intervals (numbered by their first data point) wider than ``width`` in β."""
+    return [int(j) for j in np.flatnonzero(_data_gaps(pool) > width)]
+
+
+def _failing_intervals(is_data: FloatArray, record_error: FloatArray, tol: float, closed: bool) -> List[int]:
+    """Data intervals (numbered by their first data point) holding a point with error > tol."""
+    data_positions = np.flatnonzero(is_data)
+    failing: List[int] = []
+    for j, i in enumerate(data_positions):
+        if j + 1 < len(data_positions):
+            span = record_error[i:data_positions[j + 1] + 1]
+        elif closed:
+            span = np.r_[record_error[i:], record_error[0]]
+        else:
+            continue
+        if float(span.max()) > tol:
+            failing.append(j)
+    return failing
+
+
+def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = "spherical", tol: float = 1e-7,
+              max_control_points: int = 2000, refine_tol: Optional[float] = None,
+              corrections: int = 3) -> SpineFit:
+    """Fit the centre curve and both linkage curves of a spine as one 7-D B-spline (Sect. 6.2).
+
+    Args:
+        P, Q: the base surfaces the spine was traced on (``spine.foot_p`` on P).
+        law: the radius law of the spine (for the refinement oracle).
+        spine: the exact spine samples, e.g. from :func:`cq_vrfillet.march_spine`.
+        kind: "spherical" or "circular" (Sect. 6.1: which contributing circle).
+        tol: the largest admissible error of each of the centre curve and the two
+            linkage curves on their surfaces, model units.
+        max_control_points: the budget of control points; beyond it, FitError.
+        refine_tol: tolerance of the oracle refining added spine points; default
+            1e-12 · max(1, largest radius).
+        corrections: rounds of Plass–Stone parameter correction per trial fit
+            (0: chord-length parameters only).
+
+    Returns:
+        The fit, with the measured errors.
+
+    Raises:
+        FitError: the tolerance cannot be met with at most ``max_control_points``
+            control points (the error carries the best error and its count).
+        RefinementError: an added spine point could not be refined.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    if not tol > 0.0:
+        raise ValueError(f"tol must be positive, got {tol}")
+    n0 = len(spine)
+    if n0 < 2:
+        raise FitError(f"a spine of {n0} sample(s) cannot be fitted", float("nan"), 0)
+    if max_control_points < DEGREE + 1:
+        raise FitError(f"max_control_points = {max_control_points} is below the minimum {DEGREE + 1} "
+                       f"of a degree-{DEGREE} curve", float("inf"), max_control_points)
+    scale = max(1.0, float(np.max(np.abs(spine.radius))))
+    refine_tol = 1e-12 * scale if refine_tol is None else float(refine_tol)
+    closed = bool(spine.closed)
+    pool = _Pool(P, Q, law, kind, closed, refine_tol)
+    for state, tangent in zip(spine.states, spine.tangents):
+        pool.add(np.array(state, dtype=float), pool.tangent9(state, tangent), True)
+    pool.add_checks()
+    max_data = n0 + 4 * max_control_points
+    minimum = DEGREE + 1
+
+    best_failure: Optional[_Attempt] = None
+
+    def evaluate(count: int, arrays) -> _Attempt:
+        states, data_all, targets_all, is_data = arrays
+        data_idx = np.flatnonzero(is_data)
+        check_idx = np.flatnonzero(~is_data)
+        beta0 = chord_length_params(states[data_idx, :3], closed)
+        # a check point follows its data point: start half way to the next parameter
+        position = np.searchsorted(data_idx, check_idx) - 1
+        following = np.append(beta0[1:], 1.0)
+        check_beta = 0.5 * (beta0[position] + following[position])
+        curve, params, errors, check_errors = _fit_count(
+            count, data_all[data_idx], targets_all[data_idx], beta0, check_beta, targets_all[check_idx],
+            closed, pool.drift(), P, Q, corrections)
+        all_errors = np.zeros((states.shape[0], 3))
+        all_errors[data_idx] = errors
+        all_errors[check_idx] = check_errors
+        return _Attempt(curve, params, all_errors)
+
+    result: Optional[_Attempt] = None
+    for round_ in range(_DENSIFY_ROUNDS):
+        arrays = pool.arrays()
+        is_data = arrays[3]
+        n_data = int(is_data.sum())
+        cap = _count_cap(pool, arrays, max_control_points)
+        top = evaluate(cap, arrays)
+        if top.worst <= tol:
+            result = top
+            break
+        if best_failure is None or top.worst < best_failure.worst:
+            best_failure = top
+        if cap >= max_control_points or n_data >= max_data:
+            break
+        # More data where the fit misses, and everywhere the data is too sparse for a
+        # larger count of uniform knots: intervals whose check point or ends fail, and
+        # intervals wider than _CAP_FRACTION knot spans of the next count.
+        target = min(max_control_points, max(cap + 1, int(_GROWTH * cap)))
+        record_error = top.errors.max(axis=1)
+        failing = _failing_intervals(is_data, record_error, tol, closed)
+        log.debug("fit round %d: %d data points, %d control points, error %.3g; %d intervals fail",
+                  round_, n_data, cap, top.worst, len(failing))
+        pool.promote(failing)
+        pool.add_checks()
+        for _ in range(8):
+            wide = _wide_intervals(pool, _CAP_FRACTION / target)
+            if not wide:
+                break
+            pool.promote(wide)
+            pool.add_checks()
+    if result is None:
+        worst = best_failure.worst if best_failure is not None else float("inf")
+        count = best_failure.curve.control_points.shape[0] if best_failure is not None else 0
+        raise FitError(
+            f"the spine cannot be fitted within tol = {tol:.3g} with at most {max_control_points} control "
+            f"points: the best error is {worst:.3g} with {count} control points ({len(spine)} samples, "
+            f"{'closed' if closed else 'open'}, law {law.name})",
+            worst, int(count))
+
+    # Bisection on the number of control points (Sect. 6.2): the smallest passing count.
+    high = result.curve.control_points.shape[0]
+    low = minimum - 1  # "fails" by convention: no curve has fewer than degree + 1 points
+    first = evaluate(minimum, arrays) if minimum < high else result
+    if first.worst <= tol:
+        high, result = minimum, first
+    else:
+        low = minimum
+    while high - low > 1:
+        middle = (low + high) // 2
+        attempt = evaluate(middle, arrays)
+        if attempt.worst <= tol:
+            high, result = middle, attempt
+        else:
+            low = middle
+    errors = result.errors.max(axis=0)
+    states = arrays[0][arrays[3]]
+    log.debug("fit: %d control points for %d data points (%d oracle points), error %.3g",
+              high, states.shape[0], pool.oracle_calls, result.worst)
+    return SpineFit(kind, result.curve, result.params, float(errors[0]), float(errors[1]), float(errors[2]),
+                    states, tol, int(arrays[0].shape[0]))

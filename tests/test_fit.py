@@ -1,0 +1,236 @@
+"""The simultaneous fit of centre and linkage curves (Sect. 6.2) on the paper's cases, numpy evaluators.
+
+The errors are measured here independently of the fit's own measure: at random β the
+fitted feet seed the refinement oracle, which gives an exact spine point near them;
+the exact spine is followed a little both ways from it and the fitted triple
+(O(β), P(l_P(β)), Q(l_Q(β))) is compared with the nearest exact triple, in model units.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import cq_vrfillet as vr
+from cq_vrfillet import laws
+from cq_vrfillet.errors import FitError, VRFilletError
+from cq_vrfillet.fit import (FittedCurve, chord_length_params, contributing_centres, fit_spine,
+                             least_squares_curve, open_uniform_knots, periodic_uniform_knots, project_onto_fit)
+from cq_vrfillet.march import refine_to_spine
+from cq_vrfillet.spine import _angle_between, spine_system, spine_tangent
+
+from conftest import TABLE_LAWS, two_cylinders
+
+TOL = 1e-7
+
+
+# -- the independent measure --------------------------------------------------------------
+def _exact_triple(P, Q, law, state, kind):
+    """(O, P(s,t), Q(u,v)) of an exact state, shape (9,), and its R^9 tangent (9,)."""
+    _, jac = spine_system(P, Q, law, state)
+    t9 = spine_tangent(jac)
+    t = t9[:3] / np.linalg.norm(t9[:3])
+    S = state[:3]
+    foot_p = P.value(state[3:5])
+    centre = S + ((foot_p - S) @ t) * t if kind == "spherical" else S
+    return np.concatenate([centre, foot_p, Q.value(state[5:7])]), t9
+
+
+def distance_to_exact_spine(P, Q, law, fit, beta, kind, h=1e-3):
+    """Per β: the errors (|ΔO|, |ΔP|, |ΔQ|) of the fitted triple from the exact spine, shape (n, 3)."""
+    values = fit.curve(beta)
+    out = []
+    for row in values:
+        fp, fq = row[3:5], row[5:7]
+        n_p, n_q = P.normal(fp), Q.normal(fq)
+        theta = _angle_between(n_p, n_q)
+        r = float(law(theta))
+        S = 0.5 * (P.value(fp) + r * n_p + Q.value(fq) + r * n_q)
+        scale = max(1.0, r)
+        x0, _ = refine_to_spine(P, Q, law, np.concatenate([S, fp, fq, [r, theta]]), 1e-12 * scale)
+        g0, t9 = _exact_triple(P, Q, law, x0, kind)
+        neighbours = []
+        for sign in (-1.0, 1.0):
+            x, _ = refine_to_spine(P, Q, law, x0 + sign * h * t9, 1e-12 * scale)
+            g, _ = _exact_triple(P, Q, law, x, kind)
+            neighbours.append((float((x[:3] - x0[:3]) @ t9[:3]), g))
+        (sm, gm), (sp, gp) = neighbours
+        slope = (gp - gm) / (sp - sm)
+        fitted = np.concatenate([row[:3], P.value(fp), Q.value(fq)])
+        d = fitted - g0
+        sigma = float(d @ slope) / float(slope @ slope)
+        residual = d - sigma * slope
+        out.append([np.linalg.norm(residual[0:3]), np.linalg.norm(residual[3:6]), np.linalg.norm(residual[6:9])])
+    return np.array(out)
+
+
+def _spine(case, law_name):
+    if case == "cylinder_on_inclined_plane":
+        from conftest import INCLINE
+        from cq_vrfillet import surfaces
+
+        P = surfaces.Plane.through((0, 0, 0), (math.sin(INCLINE), 0, math.cos(INCLINE)), bounds=(-20, 20, -20, 20))
+        Q = surfaces.Cylinder(surfaces.Frame.make((0, 0, -10), (0, 0, 1)), 3.0, bounds=(0, 2 * math.pi, 0, 30))
+        start = np.array([3.0, 0.0, -3.0 * math.tan(INCLINE)])
+        c = 1.0
+    elif case == "bezier_pair":
+        from conftest import BEZIER_FLOOR, BEZIER_WALL, intersection_point
+        from cq_vrfillet import surfaces
+
+        P = surfaces.bezier_surface(BEZIER_FLOOR)
+        Q = surfaces.bezier_surface(BEZIER_WALL)
+        start = intersection_point(P, Q, (1.0, 0.0, 0.5))
+        c = 3.0
+    else:
+        P, Q, start = two_cylinders(3.0, 2.0)
+        c = 1.0
+    law = TABLE_LAWS[law_name](c)
+    return P, Q, law, vr.march_spine(P, Q, law, start)
+
+
+_SPINES = {}
+
+
+def spine_of(case, law_name):
+    key = (case, law_name)
+    if key not in _SPINES:
+        _SPINES[key] = _spine(case, law_name)
+    return _SPINES[key]
+
+
+_FAST = [
+    ("cylinder_on_inclined_plane", "constant", "spherical"),
+    ("cylinder_on_inclined_plane", "c/theta^2", "spherical"),
+    ("cylinder_on_inclined_plane", "c*theta", "circular"),
+    ("bezier_pair", "c/theta", "spherical"),
+    ("two_cylinders", "constant", "spherical"),
+    ("two_cylinders", "c*theta", "circular"),
+]
+_ALL = [(case, law, kind) for case in ("cylinder_on_inclined_plane", "bezier_pair", "two_cylinders")
+        for law in TABLE_LAWS for kind in ("spherical", "circular")]
+_SLOW = [pytest.param(*c, marks=pytest.mark.slow) for c in _ALL if c not in _FAST]
+
+
+@pytest.mark.parametrize("case,law_name,kind", _FAST + _SLOW)
+def test_fit_stays_within_tol_of_exact_spine_at_random_beta(case, law_name, kind):
+    P, Q, law, spine = spine_of(case, law_name)
+    fit = fit_spine(P, Q, law, spine, kind=kind, tol=TOL)
+    assert fit.closed == spine.closed
+    assert max(fit.centre_error, fit.linkage_error_p, fit.linkage_error_q) <= TOL
+    rng = np.random.default_rng(7)
+    count = 12 if case == "bezier_pair" else 30
+    beta = rng.uniform(0.0, 1.0, count)
+    errors = distance_to_exact_spine(P, Q, law, fit, beta, kind)
+    assert errors.max() <= TOL, f"worst independent error {errors.max(axis=0)}"
+    # the linkage curves lie in the parameter planes: their feet are on the faces' domains
+    assert fit.linkage_p(beta).shape == (count, 2) and fit.centre(beta).shape == (count, 3)
+
+
+def test_closed_fit_is_c2_across_the_seam_and_gains_one_turn():
+    P, Q, law, spine = spine_of("cylinder_on_inclined_plane", "c/theta")
+    fit = fit_spine(P, Q, law, spine, tol=TOL)
+    curve = fit.curve
+    assert curve.periodic
+    # the foot angle u on the cylinder gains one period around the loop, nothing else does
+    assert abs(abs(curve.drift[5]) - 2 * math.pi) < 1e-12
+    assert np.all(curve.drift[[0, 1, 2, 3, 4, 6]] == 0.0)
+    assert np.allclose(fit.linkage_q(1.0), fit.linkage_q(0.0) + curve.drift[5:7], rtol=0, atol=1e-12)
+    assert np.allclose(fit.centre(1.0), fit.centre(0.0), rtol=0, atol=1e-12)
+    for nu in (1, 2):
+        start, end = curve(0.0, nu)[0], curve(1.0, nu)[0]
+        assert np.all(np.abs(end - start) <= 1e-9 * np.abs(start).max()), nu
+    # and on the surfaces: Q(l_Q(β)) closes with its tangent
+    eps = 1e-6
+    q_before = Q.value(fit.linkage_q(1.0 - eps))[0]
+    q_after = Q.value(fit.linkage_q(eps))[0]
+    q_seam = Q.value(fit.linkage_q(0.0))[0]
+    assert np.linalg.norm(q_before + q_after - 2 * q_seam) < 1e-9
+
+
+def test_bisection_finds_a_near_minimal_count_and_looser_tol_needs_fewer():
+    P, Q, law, spine = spine_of("cylinder_on_inclined_plane", "constant")
+    tight = fit_spine(P, Q, law, spine, tol=1e-7)
+    loose = fit_spine(P, Q, law, spine, tol=1e-5)
+    assert loose.control_point_count < tight.control_point_count
+    assert loose.error <= 1e-5 and tight.error <= 1e-7
+    # the count is near minimal: 80 % of it cannot meet the tolerance
+    with pytest.raises(FitError):
+        fit_spine(P, Q, law, spine, tol=1e-7, max_control_points=int(0.8 * tight.control_point_count))
+
+
+def test_open_fit_spans_the_spine_from_end_to_end():
+    P, Q, law, spine = spine_of("bezier_pair", "c/theta")
+    fit = fit_spine(P, Q, law, spine, kind="circular", tol=TOL)
+    assert not fit.closed
+    assert np.all(fit.curve.knots[:4] == 0.0) and np.all(fit.curve.knots[-4:] == 1.0)
+    assert np.linalg.norm(fit.centre(0.0)[0] - spine.points[0]) <= TOL
+    assert np.linalg.norm(fit.centre(1.0)[0] - spine.points[-1]) <= TOL
+    assert np.linalg.norm(P.value(fit.linkage_p(1.0)[0]) - P.value(spine.foot_p[-1])) <= TOL
+    assert fit.params[0] == pytest.approx(0.0, abs=1e-9) and fit.params[-1] == pytest.approx(1.0, abs=1e-9)
+    assert np.all(np.diff(fit.params) > 0.0)
+
+
+def test_plass_stone_correction_beats_chord_length_parameters():
+    """At one count, projecting the data onto the curve and refitting lowers the error.
+
+    Measured on the march's own samples of a spine whose speed varies (two cylinders,
+    c/θ², where r runs from 0.4 to 2.8), at a count well below the sample count.
+    """
+    P, Q, law, spine = spine_of("two_cylinders", "c/theta^2")
+    states = spine.states
+    data = states[:, :7]
+    targets = np.column_stack([states[:, :3], P.value(states[:, 3:5]), Q.value(states[:, 5:7])])
+    drift = np.zeros(7)
+    for c in (3, 5):  # the foot angles on the two cylinders
+        drift[c] = 2 * math.pi * round((states[-1, c] - states[0, c]) / (2 * math.pi))
+    count = len(spine) // 4
+    beta = chord_length_params(states[:, :3], closed=True)
+    errors = []
+    for _ in range(4):
+        curve = least_squares_curve(data, beta, count, True, drift)
+        beta, error = project_onto_fit(curve, beta, targets, P, Q)
+        beta[0] = 0.0
+        errors.append(error.max())
+    assert errors[-1] < 0.8 * errors[0]
+    assert np.all(np.diff(errors) < 0.0)
+
+
+def test_too_few_control_points_raise_fit_error_with_the_achieved_error():
+    P, Q, law, spine = spine_of("cylinder_on_inclined_plane", "constant")
+    with pytest.raises(FitError) as info:
+        fit_spine(P, Q, law, spine, tol=TOL, max_control_points=20)
+    assert isinstance(info.value, VRFilletError)
+    assert info.value.achieved_error > TOL
+    assert 4 <= info.value.control_points <= 20
+    assert "20" in str(info.value)
+
+
+def test_contributing_centres_lie_in_the_normal_plane_through_the_foot():
+    P, Q, law, spine = spine_of("cylinder_on_inclined_plane", "c/theta")
+    spherical = contributing_centres(spine, P, "spherical")
+    circular = contributing_centres(spine, P, "circular")
+    assert np.array_equal(circular, spine.points)
+    offset = spherical - spine.points
+    # O − S is along T, and P − O is normal to T (Sect. 6.1, Fig. 8)
+    assert np.allclose(np.linalg.norm(np.cross(offset, spine.tangents), axis=1), 0.0, atol=1e-12)
+    along = np.einsum("ij,ij->i", P.value(spine.foot_p) - spherical, spine.tangents)
+    assert np.allclose(along, 0.0, atol=1e-12)
+    with pytest.raises(ValueError):
+        contributing_centres(spine, P, "elliptic")
+
+
+def test_fitted_curve_knots_and_validation():
+    assert open_uniform_knots(6).tolist() == [0, 0, 0, 0, 1 / 3, 2 / 3, 1, 1, 1, 1]
+    periodic = periodic_uniform_knots(5)
+    assert periodic.size == 5 + 7 and periodic[3] == 0.0 and periodic[8] == 1.0
+    cps = np.arange(10.0).reshape(5, 2)
+    with pytest.raises(ValueError, match="non-decreasing"):
+        FittedCurve(3, periodic[::-1], cps, True)
+    with pytest.raises(ValueError, match="knots"):
+        FittedCurve(3, open_uniform_knots(6), cps, False)
+    curve = FittedCurve(3, periodic, cps, True, drift=np.array([1.0, 0.0]))
+    assert np.allclose(curve(0.3 + 1.0), curve(0.3) + [1.0, 0.0])
+    with pytest.raises(ValueError):
+        fit_spine(None, None, laws.constant(1.0), None, kind="elliptic")
