@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 
-from . import laws, planar, surfaces
+from . import check, laws, planar, surfaces
 from .errors import (BudgetExceededError, LawError, ProjectionError, RefinementError, SelectionError,
                      SpineError, StepTooSmallError, SurfaceError, ThetaSingularityError, VRFilletError)
 from .follow import MarchOptions
@@ -18,13 +18,16 @@ from .hdtrace import trace_spine_hd
 from .laws import RadiusLaw
 from .march import march_spine
 from .spine import Spine, spine_system
+from .fillet import vr_fillet
+from .cadquery_plugin import register as _register_cadquery, vrfillet_op
 
 logging.getLogger("cq_vrfillet").addHandler(logging.NullHandler())
+_register_cadquery()
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "laws", "planar", "surfaces", "RadiusLaw", "Spine", "MarchOptions", "march_spine", "trace_spine_hd",
+    "laws", "planar", "surfaces", "check", "vr_fillet", "vrfillet_op", "RadiusLaw", "Spine", "MarchOptions", "march_spine", "trace_spine_hd",
     "spine_system", "VRFilletError", "LawError", "SurfaceError", "ProjectionError", "SelectionError",
     "SpineError", "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError",
 ]

@@ -173,14 +173,30 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str) -> TopoDS_Sh
 
 
 # -- inserting one blend ----------------------------------------------------------------
-def insert_blend(shape: TopoDS_Shape, edge: TopoDS_Edge, face_p: TopoDS_Face, face_q: TopoDS_Face,
+def chain_end_vertices(chain: Sequence[TopoDS_Edge]) -> List[TopoDS_Vertex]:
+    """The vertices that bound an edge chain (each used by one edge of it); none for a loop."""
+    ends: List[TopoDS_Vertex] = []
+    counts: List[int] = []
+    for edge in chain:
+        for vertex in subshapes(edge, TopAbs_VERTEX):
+            for k, known in enumerate(ends):
+                if known.IsSame(vertex):
+                    counts[k] += 1
+                    break
+            else:
+                ends.append(vertex)
+                counts.append(1 if not BRep_Tool.IsClosed_s(edge) else 2)
+    return [v for v, c in zip(ends, counts) if c == 1]
+
+
+def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: TopoDS_Face, face_q: TopoDS_Face,
                  blend: BlendFace, closed: bool, convex: bool, inside_point: FloatArray,
                  edge_index: int = -1, tol: float = 1e-6) -> TopoDS_Shape:
-    """Replace the sharp edge of ``shape`` by the blend face; returns the new solid.
+    """Replace a sharp edge (or a tangent chain of edges) of ``shape`` by the blend face.
 
     Args:
         shape: the solid.
-        edge: the edge being filleted; face_p, face_q: its two faces.
+        chain: the edges being filleted, one spine's worth; face_p, face_q: their two faces.
         blend: the untrimmed blend face (running past the end faces for an open spine).
         closed: whether the spine is closed (a ring: no end faces).
         convex: whether material is removed (else added).
@@ -198,7 +214,7 @@ def insert_blend(shape: TopoDS_Shape, edge: TopoDS_Edge, face_p: TopoDS_Face, fa
     end_faces: List[TopoDS_Face] = []
     vertices: List[TopoDS_Vertex] = []
     if not closed:
-        for vertex in subshapes(edge, TopAbs_VERTEX):
+        for vertex in chain_end_vertices(chain):
             others = [f for f in faces_at_vertex(shape, vertex) if not (f.IsSame(face_p) or f.IsSame(face_q))]
             point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
             if len(others) != 1:
@@ -216,11 +232,11 @@ def insert_blend(shape: TopoDS_Shape, edge: TopoDS_Edge, face_p: TopoDS_Face, fa
                 )
             tools.extend(cut)
     split = _split(shape, tools, tol * 0.1)
-    edge_mid = _edge_midpoint(edge)
+    mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = []
     corner_pieces: List[TopoDS_Face] = []
     for face in subshapes(split, TopAbs_FACE):
-        if distance(face, edge_mid) < tol:
+        if any(distance(face, mid) < tol for mid in mids):
             continue  # a strip that held the sharp edge
         if any(distance(face, v) < tol for v in vertices):
             corner_pieces.append(face)
@@ -234,9 +250,11 @@ def insert_blend(shape: TopoDS_Shape, edge: TopoDS_Edge, face_p: TopoDS_Face, fa
         inside = point_vertex(inside_point)
         blend_piece = min(pieces, key=lambda f: distance(f, inside))
         if not convex:
-            kept.extend(_caps(split, end_faces, vertices, blend_piece, edge_mid, tol, where))
+            kept.extend(_caps(split, end_faces, vertices, blend_piece, mids, tol, where))
     kept.append(blend_piece)
-    return _sew_solid(kept, tol, where)
+    solid = _sew_solid(kept, tol, where)
+    sharpen_pcurves(solid, inside_point, tol)
+    return solid
 
 
 def _untrimmed_face(face: TopoDS_Face, shape: TopoDS_Shape) -> TopoDS_Face:
@@ -267,7 +285,7 @@ def _edge_midpoint(edge: TopoDS_Edge) -> TopoDS_Vertex:
 
 
 def _caps(split: TopoDS_Shape, end_faces: Sequence[TopoDS_Face], vertices: Sequence[TopoDS_Vertex],
-          blend_piece: TopoDS_Face, edge_mid: TopoDS_Vertex, tol: float, where: str) -> List[TopoDS_Face]:
+          blend_piece: TopoDS_Face, mids: Sequence[TopoDS_Vertex], tol: float, where: str) -> List[TopoDS_Face]:
     """At a concave edge: the faces filling each end face's corner up to the blend's cut curve.
 
     Each cap lies on the end face's surface and is bounded by the blend's cut curve and
@@ -279,7 +297,7 @@ def _caps(split: TopoDS_Shape, end_faces: Sequence[TopoDS_Face], vertices: Seque
         surface = BRep_Tool.Surface_s(end_face)
         arc = [e for e in blend_edges if _on_surface(e, end_face, tol)]
         sides = [e for e in edges_at_vertex(split, vertex) if _on_surface(e, end_face, tol)
-                 and distance(e, edge_mid) > tol]
+                 and all(distance(e, mid) > tol for mid in mids)]
         if len(arc) != 1 or len(sides) != 2:
             raise TopologyError(f"{where}: could not close the corner at an end face "
                                 f"({len(arc)} cut curves, {len(sides)} sides)")
@@ -312,3 +330,70 @@ def _on_surface(edge: TopoDS_Edge, face: TopoDS_Face, tol: float) -> bool:
 def is_inside(solid: TopoDS_Shape, point: FloatArray, tol: float = 1e-7) -> bool:
     classifier = BRepClass3d_SolidClassifier(solid, gp_Pnt(*np.asarray(point, float).tolist()), tol)
     return classifier.State() == TopAbs_IN
+
+
+def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, samples: int = 65,
+                    max_samples: int = 1025, target: float = 1e-9) -> None:
+    """Give the base faces exact pcurves of the blend's boundary edges.
+
+    The splitter computes the pcurves of the linkage edges on the base faces by an
+    approximate projection (errors near 1e-7).  ``target`` stays at 1e-9: pcurves
+    with thousands of spans make OCCT's adaptive area and volume integration
+    (``BRepGProp`` with an ``eps``) wrong by 1e-5 relative, while the plain rule and
+    a mesh still agree.  Each is replaced by an interpolating
+    2-D B-spline through exact closest-point projections of the edge's 3-D curve, in
+    the edge's own parameter, with as many points as it takes to stay within
+    ``target`` of the curve; the old pcurve picks the right periodic branch.
+    """
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
+    from scipy.interpolate import make_interp_spline
+
+    from .occt_geometry import geom2d_curve
+    from .surfaces.occt import from_face
+
+    inside = point_vertex(inside_point)
+    faces = subshapes(solid, TopAbs_FACE)
+    blend_faces = [f for f in faces if distance(f, inside) < tol
+                   and BRep_Tool.Surface_s(f).DynamicType().Name() == "Geom_BSplineSurface"]
+    if not blend_faces:
+        return
+    blend_face = blend_faces[0]
+    builder = BRep_Builder()
+    for edge in subshapes(blend_face, TopAbs_EDGE):
+        if BRep_Tool.IsClosed_s(edge, blend_face):
+            continue  # the blend's own seam
+        for face in faces:
+            if face.IsSame(blend_face) or not any(e.IsSame(edge) for e in subshapes(face, TopAbs_EDGE)):
+                continue
+            curve = BRepAdaptor_Curve(edge)
+            old = BRepAdaptor_Curve2d(edge, face)
+            t0, t1 = curve.FirstParameter(), curve.LastParameter()
+            o0, o1 = old.FirstParameter(), old.LastParameter()
+            surface = from_face(face)
+            probe = np.linspace(0.0, 1.0, 17)
+            old_error = max(
+                float(np.linalg.norm(np.array(curve.Value(t0 + f * (t1 - t0)).Coord())
+                                     - surface.value([old.Value(o0 + f * (o1 - o0)).X(),
+                                                      old.Value(o0 + f * (o1 - o0)).Y()])))
+                for f in probe)
+            if old_error <= target:
+                continue
+            n = samples
+            while True:
+                ts = np.linspace(t0, t1, n)
+                uv = []
+                for k, t in enumerate(ts):
+                    guess = old.Value(o0 + (o1 - o0) * k / (n - 1))
+                    point = np.array(curve.Value(float(t)).Coord())
+                    uv.append(surface.project(point, (guess.X(), guess.Y()), extend=True).uv)
+                uv = np.array(uv)
+                spline = make_interp_spline(ts, uv, k=3)
+                mids = 0.5 * (ts[:-1] + ts[1:])
+                exact = np.array([np.array(curve.Value(float(t)).Coord()) for t in mids])
+                error = float(np.linalg.norm(surface.value(spline(mids)) - exact, axis=1).max())
+                if error <= target or 2 * n > max_samples:
+                    break
+                n = 2 * n - 1
+            pcurve = geom2d_curve(spline.t, spline.c, 3, False)
+            builder.UpdateEdge(edge, pcurve, face, max(error, BRep_Tool.Tolerance_s(edge)))

@@ -1,0 +1,233 @@
+"""The one core operation: ``vr_fillet(shape, edges, law, kind, tol)``.
+
+For each selected edge: orient its two faces for the ball (convex or concave), march
+the spine (past the face ends by a margin), fit centre and linkage curves together,
+sweep the cross-section arc into the blend surface, and put the blend into the solid.
+The caller's shape is never modified: every stage builds new OCCT shapes.  The result
+is a valid solid (``BRepCheck_Analyzer``) or the call raises a :class:`VRFilletError`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from typing import Any, Iterable, List, Optional, Sequence
+
+import numpy as np
+
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID, TopAbs_VERTEX
+from OCP.TopoDS import TopoDS_Edge, TopoDS_Shape
+
+from .blend import build_blend_surface
+from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
+from .errors import SelectionError, VRFilletError
+from .fit import fit_spine
+from .laws import RadiusLaw
+from .march import march_spine
+from .occt_geometry import blend_geom_surface
+from .topology import CornerError, TopologyError, distance, insert_blend, make_blend_face, point_vertex, subshapes, volume
+
+log = logging.getLogger("cq_vrfillet")
+
+KINDS = ("spherical", "circular")
+
+
+@dataclass(frozen=True)
+class BlendRecord:
+    """What was made for one edge: the law, the spine, the fit, for reports and checks."""
+
+    edge_index: int
+    law: RadiusLaw
+    kind: str
+    convex: bool
+    spine: Any
+    fit: Any
+    blend: Any
+
+
+def _topods(shape: Any) -> TopoDS_Shape:
+    topo = getattr(shape, "wrapped", shape)
+    if not isinstance(topo, TopoDS_Shape) or topo.IsNull():
+        raise SelectionError(f"vr_fillet needs a solid (cq / build123d shape or TopoDS_Shape), got {type(shape).__name__}")
+    return topo
+
+
+def _single_solid(topo: TopoDS_Shape) -> TopoDS_Shape:
+    if topo.ShapeType() == TopAbs_SOLID:
+        return topo
+    solids = subshapes(topo, TopAbs_SOLID)
+    if len(solids) != 1:
+        raise SelectionError(f"vr_fillet works on one solid; the shape holds {len(solids)}")
+    return solids[0]
+
+
+def _edge_index(solid: TopoDS_Shape, edge: TopoDS_Edge) -> int:
+    for i, candidate in enumerate(subshapes(solid, TopAbs_EDGE)):
+        if candidate.IsSame(edge):
+            return i
+    return -1
+
+
+def _find_image(solid: TopoDS_Shape, original: TopoDS_Edge, tol: float) -> TopoDS_Edge:
+    """The edge of a (re-built) solid that is the given original edge, by its geometry."""
+    for candidate in subshapes(solid, TopAbs_EDGE):
+        if candidate.IsSame(original):
+            return candidate
+    mid = point_vertex(edge_point_and_tangent(original, 0.5)[0])
+    ends = [point_vertex(edge_point_and_tangent(original, f)[0]) for f in (0.0, 1.0)]
+    for candidate in subshapes(solid, TopAbs_EDGE):
+        if distance(candidate, mid) < tol and all(distance(candidate, e) < tol for e in ends):
+            return candidate
+    raise TopologyError("an edge selected for filleting was consumed by an earlier blend of the same call")
+
+
+def _shared_vertex(a: TopoDS_Edge, b: TopoDS_Edge):
+    for va in subshapes(a, TopAbs_VERTEX):
+        for vb in subshapes(b, TopAbs_VERTEX):
+            if va.IsSame(vb):
+                return va
+    return None
+
+
+def _same_faces(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge) -> bool:
+    from .edges import faces_of_edge
+
+    fa, fb = faces_of_edge(solid, a), faces_of_edge(solid, b)
+    return len(fa) == len(fb) == 2 and all(any(x.IsSame(y) for y in fb) for x in fa)
+
+
+def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence[int]) -> List[List[int]]:
+    """Group the selected edges into spines: edges meeting at a vertex between the same two
+    faces continue one spine (a tangent chain, e.g. a ring split at a seam); edges meeting
+    between different faces need a corner patch and raise."""
+    from OCP.BRep import BRep_Tool
+
+    parent = list(range(len(edges)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for a in range(len(edges)):
+        for b in range(a + 1, len(edges)):
+            vertex = _shared_vertex(edges[a], edges[b])
+            if vertex is None:
+                continue
+            if _same_faces(solid, edges[a], edges[b]):
+                parent[root(b)] = root(a)
+                continue
+            p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
+            raise CornerError(
+                f"edges {indices[a]} and {indices[b]} meet at the vertex at {p}: a corner patch "
+                f"would be needed there (not supported yet); fillet them in separate calls"
+            )
+    groups: dict = {}
+    for i in range(len(edges)):
+        groups.setdefault(root(i), []).append(i)
+    return list(groups.values())
+
+
+def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "spherical", tol: float = 1e-7,
+              *, margin: Optional[float] = None, records: Optional[List[BlendRecord]] = None,
+              **march_options: Any) -> TopoDS_Shape:
+    """Variable-radius rolling-ball fillet of edges of a solid.
+
+    Args:
+        shape: the solid (cq / build123d shape or TopoDS_Shape); never modified.
+        edges: edges of that solid (cq / build123d Edges or TopoDS_Edges).
+        law: the radius law r(θ).
+        kind: "spherical" (cross sections normal to the spine) or "circular" (the
+            great circle through the ball centre and its contact points).
+        tol: the fitting and blend-surface tolerance, model units.
+        margin: how far the spine goes past the ends of its faces before the end
+            faces trim it; default twice the largest radius near the edge's middle.
+        records: a list to which a :class:`BlendRecord` per edge is appended.
+        **march_options: passed to :func:`cq_vrfillet.march_spine` (``max_turn`` ...).
+
+    Returns:
+        The new solid as a ``TopoDS_Shape``.
+
+    Raises:
+        SelectionError, CornerError, SpineError, FitError, BlendError, TopologyError:
+            each naming the edge (by its index in the solid's edge list).
+
+    Example:
+        >>> import cadquery as cq
+        >>> from cq_vrfillet import laws
+        >>> box = cq.Workplane().box(10, 6, 4).val()
+        >>> new = vr_fillet(box, [box.Edges()[0]], laws.arc_length(1.0))
+        >>> from OCP.BRepCheck import BRepCheck_Analyzer; BRepCheck_Analyzer(new).IsValid()
+        True
+    """
+    if not isinstance(law, RadiusLaw):
+        raise SelectionError(f"law must be a cq_vrfillet RadiusLaw, got {type(law).__name__}")
+    if kind not in KINDS:
+        raise SelectionError(f"kind must be one of {KINDS}, got {kind!r}")
+    if not (tol > 0.0 and math.isfinite(tol)):
+        raise SelectionError(f"tol must be finite and > 0, got {tol!r}")
+    solid = _single_solid(_topods(shape))
+    topo_edges = [as_topods_edge(e) for e in edges]
+    if not topo_edges:
+        raise SelectionError("vr_fillet: no edges selected")
+    indices = [_edge_index(solid, e) for e in topo_edges]
+    for e, i in zip(topo_edges, indices):
+        if i < 0:
+            p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
+            raise SelectionError(f"the edge at {p} is not an edge of the shape")
+    chains = _chains(solid, topo_edges, indices)
+    original_volume = volume(solid)
+    current = solid
+    for chain in chains:
+        chain_edges = [_find_image(current, topo_edges[i], 1e-6) for i in chain]
+        edge = chain_edges[0]
+        index = indices[chain[0]]
+        where = f"edge {index}" if len(chain) == 1 else f"edges {[indices[i] for i in chain]}"
+        try:
+            setup = edge_surfaces(current, edge)
+            r_mid = float(law(_theta_at(setup)))
+            run_past = margin if margin is not None else 2.0 * r_mid
+            spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
+            # the boundary gap adds the fit's error and the surface's: a third of tol each
+            fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=tol / 3.0)
+            blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=tol / 3.0)
+        except VRFilletError as exc:
+            exc.args = (f"{where}: {exc.args[0] if exc.args else exc}",) + tuple(exc.args[1:])
+            raise
+        face = make_blend_face(blend_geom_surface(blend))
+        inside = _inside_point(blend, fit, edge)
+        before = volume(current)
+        current = insert_blend(current, chain_edges, setup.face_p, setup.face_q, face, spine.closed,
+                               setup.convex, inside, index)
+        after = volume(current)
+        if (after >= before) if setup.convex else (after <= before):
+            raise TopologyError(
+                f"{where}: the volume went from {before:.9g} to {after:.9g}, the wrong way for a "
+                f"{'convex' if setup.convex else 'concave'} edge"
+            )
+        if records is not None:
+            records.append(BlendRecord(index, law, kind, setup.convex, spine, fit, blend))
+        log.debug("%s filleted: %d spine samples, volume %.9g -> %.9g", where, len(spine), before, after)
+    if not BRepCheck_Analyzer(current).IsValid():
+        raise TopologyError("the filleted solid fails BRepCheck_Analyzer")
+    log.debug("vr_fillet: volume %.9g -> %.9g", original_volume, volume(current))
+    return current
+
+
+def _theta_at(setup: Any) -> float:
+    from .vec import angle_between
+
+    n_p = setup.P.normal(setup.P.project(setup.point).uv)
+    n_q = setup.Q.normal(setup.Q.project(setup.point).uv)
+    return angle_between(n_p, n_q)
+
+
+def _inside_point(blend: Any, fit: Any, edge: TopoDS_Edge) -> np.ndarray:
+    """A point of the blend's middle cross section nearest the edge's midpoint."""
+    mid = edge_point_and_tangent(edge, 0.5)[0]
+    beta = np.linspace(0.0, 1.0, 2001)
+    centres = fit.centre(beta)
+    best = float(beta[int(np.argmin(np.linalg.norm(centres - mid, axis=1)))])
+    return blend.evaluate([0.5], [best])[0, 0]
