@@ -6,7 +6,10 @@ and its two foot parameters.  All seven coordinates are fitted as one B-spline c
 of the parameter β ∈ [0, 1] (Sect. 6.2), so that O(β), l_P(β) = (s, t)(β) and
 l_Q(β) = (u, v)(β) keep the point correspondence of the spine:
 
-1. chord-length parameters β_i from the spine points S_i;
+1. chord-length parameters β_i, the chords measured between the data points as the
+   geometry they stand for, (O_i, P(s_i, t_i), Q(u_i, v_i)) in R^9, model units (a
+   chord of the parameter-space coordinates would mix units; a chord of the spine
+   points alone under-weights where the ball turns fast and its feet sweep far);
 2. open uniform knots (periodic uniform knots for a closed spine: no seam);
 3. least squares for the control points (fewer control points than data points);
 4. the parameters corrected by Newton's method as Plass and Stone (1983) do: every
@@ -20,7 +23,8 @@ where a data point projects, |O(β_i) − O_i|, |P(l_P(β_i)) − P(s_i, t_i)| a
 exact spine points half way between them, obtained from the refinement oracle
 :func:`cq_vrfillet.march.refine_to_spine` (a Hermite prediction in R^9, refined);
 where the curve misses one of those by more than the tolerance, the point joins the
-data and the fit is repeated (the paper leaves the data density open).
+data and the fit is repeated (the paper leaves the data density open).  The sampled
+error is held to 0.8 tol, a margin for the error between the samples.
 
 Closed spines on periodic surfaces: the march unwraps a periodic foot parameter along
 the spine, so around a closed loop it grows by a whole number of periods (2π for the
@@ -63,6 +67,9 @@ CENTRE, FOOT_P, FOOT_Q = slice(0, 3), slice(3, 5), slice(5, 7)
 _PROJECTION_ITERATIONS = 12
 _DENSIFY_ROUNDS = 14
 _CAP_FRACTION = 0.6  # knot spans (1/m) at least 1/_CAP_FRACTION data intervals wide
+# The sampled error (data and check points) is held to this fraction of tol, so that the
+# error between samples, which the samples only bound to second order, stays within tol.
+_SAMPLED_FRACTION = 0.8
 _GROWTH = 1.5  # how fast the control-point cap grows between densification rounds
 
 
@@ -434,6 +441,10 @@ def project_onto_fit(curve: FittedCurve, beta: ArrayLike, targets: ArrayLike, P:
 def chord_length_params(points: ArrayLike, closed: bool) -> FloatArray:
     """β_i ∈ [0, 1] proportional to the chord length along the points, shape (n,).
 
+    Args:
+        points: shape (n, D), any dimension (fit_spine passes the (O, P, Q) triples, D = 9).
+        closed: whether the polygon closes.
+
     A closed polygon includes its closing chord: β_0 = 0 and the last point gets a
     parameter below 1 (β = 1 is the first point again).
     """
@@ -488,9 +499,11 @@ def _fit_count(count: int, data: FloatArray, targets: FloatArray, beta0: FloatAr
 
 
 def _data_gaps(pool: "_Pool") -> FloatArray:
-    """Chord-length parameter widths of the data intervals, shape (n - 1,) or (n,) if closed."""
-    states = np.array([s for s, d in zip(pool.states, pool.is_data) if d])
-    beta = chord_length_params(states[:, :3], pool.closed)
+    """Chord-length parameter widths of the data intervals, shape (n - 1,) or (n,) if closed.
+
+    The chords are those of the fit: between the geometric triples (O, P, Q), R^9.
+    """
+    beta = chord_length_params(pool.arrays()[2][np.array(pool.is_data)], pool.closed)
     return np.diff(np.append(beta, 1.0) if pool.closed else beta)
 
 
@@ -568,6 +581,7 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
     pool.add_checks()
     max_data = n0 + 4 * max_control_points
     minimum = DEGREE + 1
+    target_error = _SAMPLED_FRACTION * tol
 
     best_failure: Optional[_Attempt] = None
 
@@ -575,7 +589,7 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
         states, data_all, targets_all, is_data = arrays
         data_idx = np.flatnonzero(is_data)
         check_idx = np.flatnonzero(~is_data)
-        beta0 = chord_length_params(states[data_idx, :3], closed)
+        beta0 = chord_length_params(targets_all[data_idx], closed)
         # a check point follows its data point: start half way to the next parameter
         position = np.searchsorted(data_idx, check_idx) - 1
         following = np.append(beta0[1:], 1.0)
@@ -595,7 +609,7 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
         n_data = int(is_data.sum())
         cap = _count_cap(pool, arrays, max_control_points)
         top = evaluate(cap, arrays)
-        if top.worst <= tol:
+        if top.worst <= target_error:
             result = top
             break
         if best_failure is None or top.worst < best_failure.worst:
@@ -607,7 +621,7 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
         # intervals wider than _CAP_FRACTION knot spans of the next count.
         target = min(max_control_points, max(cap + 1, int(_GROWTH * cap)))
         record_error = top.errors.max(axis=1)
-        failing = _failing_intervals(is_data, record_error, tol, closed)
+        failing = _failing_intervals(is_data, record_error, target_error, closed)
         log.debug("fit round %d: %d data points, %d control points, error %.3g; %d intervals fail",
                   round_, n_data, cap, top.worst, len(failing))
         pool.promote(failing)
@@ -631,14 +645,14 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
     high = result.curve.control_points.shape[0]
     low = minimum - 1  # "fails" by convention: no curve has fewer than degree + 1 points
     first = evaluate(minimum, arrays) if minimum < high else result
-    if first.worst <= tol:
+    if first.worst <= target_error:
         high, result = minimum, first
     else:
         low = minimum
     while high - low > 1:
         middle = (low + high) // 2
         attempt = evaluate(middle, arrays)
-        if attempt.worst <= tol:
+        if attempt.worst <= target_error:
             high, result = middle, attempt
         else:
             low = middle
