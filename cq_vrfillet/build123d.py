@@ -33,7 +33,7 @@ def vr_fillet(objects: Union[bd.Edge, Iterable[bd.Edge]], law: RadiusLaw, kind: 
     target = context._obj if context is not None else edges[0].topo_parent
     if target is None:
         raise SelectionError("vr_fillet: nothing to fillet (the edges belong to no part)")
-    result = bd.Part(_core_vr_fillet(target, edges, law, kind=kind, tol=tol, **options))
+    solid = bd.Solid(_core_vr_fillet(target, edges, law, kind=kind, tol=tol, **options))
     if context is not None:
-        context._add_to_context(result, mode=bd.Mode.REPLACE)
-    return result
+        context._add_to_context(solid, mode=bd.Mode.REPLACE)
+    return bd.Part(bd.Compound([solid]).wrapped)

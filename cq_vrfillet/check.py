@@ -43,6 +43,8 @@ import operator
 from dataclasses import dataclass, field
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
+import numpy as np
+
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
 from OCP.GeomAbs import GeomAbs_SurfaceType
@@ -437,3 +439,84 @@ def _measure_edge(edge, index: int, face_indices: List[int], evaluator, tangent_
         tolerance=float(BRep_Tool.Tolerance_s(edge)),
         same_parameter=same_parameter,
     )
+
+
+# -- the radius law on blend faces ------------------------------------------------------
+@dataclass(frozen=True)
+class LawResidual:
+    """How well one blend face keeps a radius law, measured from its geometry alone.
+
+    At each sampled cross section β the arc's end points M = B(0, β) and N = B(1, β)
+    carry the face's normals; the ball centre S is where the two normal lines meet,
+    r = |S − M| and θ the angle between the normals.  ``law`` is the worst
+    |r − law(θ)| / r; ``skew`` the worst distance between the two normal
+    lines (zero when they meet), model units.
+    """
+
+    face: int
+    sections: int
+    law: float
+    skew: float
+    radius: Tuple[float, float]
+    theta: Tuple[float, float]
+
+    def to_dict(self) -> Dict[str, Any]:
+        return {"face": self.face, "sections": self.sections, "law": self.law, "skew": self.skew,
+                "radius": list(self.radius), "theta": list(self.theta)}
+
+
+def blend_faces(shape: Any) -> List[int]:
+    """Indices (in ``shape.Faces()`` order) of faces made by cq_vrfillet: rational B-spline
+    surfaces of degree 2 with three poles across (the arc of eq. 10) and u in [0, 1]."""
+    from OCP.Geom import Geom_BSplineSurface
+
+    topo = _topods(shape)
+    face_map = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(topo, TopAbs_FACE, face_map)
+    found = []
+    for i in range(1, face_map.Extent() + 1):
+        surface = BRep_Tool.Surface_s(TopoDS.Face_s(face_map.FindKey(i)))
+        if isinstance(surface, Geom_BSplineSurface) or surface.DynamicType().Name() == "Geom_BSplineSurface":
+            bs = surface if isinstance(surface, Geom_BSplineSurface) else Geom_BSplineSurface.DownCast(surface)
+            if bs.UDegree() == 2 and bs.NbUPoles() == 3 and abs(bs.UKnot(1)) < 1e-12 and abs(bs.UKnot(2) - 1) < 1e-12:
+                found.append(i - 1)
+    return found
+
+
+def law_residuals(shape: Any, law: Any, faces: Optional[Iterable[int]] = None,
+                  sections: int = 33) -> List[LawResidual]:
+    """The radius-law residual of blend faces (default: every face :func:`blend_faces` finds)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepTools import BRepTools
+    from OCP.GeomLProp import GeomLProp_SLProps
+
+    topo = _topods(shape)
+    face_map = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(topo, TopAbs_FACE, face_map)
+    chosen = list(faces) if faces is not None else blend_faces(shape)
+    results = []
+    for index in chosen:
+        face = TopoDS.Face_s(face_map.FindKey(index + 1))
+        surface = BRep_Tool.Surface_s(face)
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+        worst_law = worst_skew = 0.0
+        radii, thetas = [], []
+        for v in np.linspace(v0, v1, sections):
+            ends = []
+            for u in (0.0, 1.0):
+                props = GeomLProp_SLProps(surface, u, float(v), 1, 1e-12)
+                n = props.Normal()
+                ends.append((np.array(props.Value().Coord()), np.array([n.X(), n.Y(), n.Z()])))
+            (m, n_m), (p, n_n) = ends
+            A = np.column_stack([n_m, -n_n])
+            (a, b), *_ = np.linalg.lstsq(A, p - m, rcond=None)
+            s_m, s_n = m + a * n_m, p + b * n_n
+            radius = 0.5 * (abs(a) + abs(b))
+            theta = float(np.arctan2(np.linalg.norm(np.cross(n_m, n_n)), float(n_m @ n_n)))
+            worst_skew = max(worst_skew, float(np.linalg.norm(s_m - s_n)))
+            worst_law = max(worst_law, abs(radius - float(law(theta))) / radius)
+            radii.append(radius)
+            thetas.append(theta)
+        results.append(LawResidual(index, sections, worst_law, worst_skew, (min(radii), max(radii)),
+                                   (min(thetas), max(thetas))))
+    return results

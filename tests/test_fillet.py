@@ -1,0 +1,216 @@
+"""The filleted solid: validity, volumes, continuity, the law on the blend, front ends, STEP."""
+
+from __future__ import annotations
+
+import math
+
+import cadquery as cq
+import numpy as np
+import pytest
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+from OCP.BRepTools import BRepTools
+from OCP.GeomAbs import GeomAbs_SurfaceType
+
+import cq_vrfillet as vr
+from cq_vrfillet import laws
+from cq_vrfillet.check import blend_faces, continuity, law_residuals
+from cq_vrfillet.topology import CornerError, volume
+
+GAP, ANGLE, LAW = 1e-7, 1e-6, 1e-7
+
+
+def box_edge():
+    return cq.Workplane().box(10, 6, 4).edges(">Z and >X")
+
+
+def top_ring():
+    return cq.Workplane().circle(3).extrude(5).edges(">Z")
+
+
+def l_block_inner_edge():
+    block = cq.Workplane("XZ").polyline([(0, 0), (8, 0), (8, 2), (2, 2), (2, 6), (0, 6)]).close().extrude(-5)
+    return block.edges(cq.selectors.NearestToPointSelector((2, 2.5, 2)))
+
+
+def cylinder_on_plate_ring():
+    plate = cq.Workplane().box(40, 40, 4).translate((0, 0, -2)).rotate((0, 0, 0), (0, 1, 0), 30)
+    part = plate.union(cq.Workplane().circle(3).extrude(20).translate((0, 0, -10)))
+    return part.edges("%ELLIPSE").edges(cq.selectors.NearestToPointSelector((0, 0, 0)))
+
+
+def two_cylinder_rings():
+    part = (cq.Workplane("XY").circle(3).extrude(10, both=True)
+            .union(cq.Workplane("YZ").circle(2).extrude(10, both=True)))
+    return part.edges("%BSPLINE")
+
+
+def _assert_good_blend(result: cq.Shape, law, convex: bool, before: float) -> None:
+    assert result.isValid()
+    after = volume(result.wrapped)
+    assert (after < before) if convex else (after > before)
+    report = continuity(result)
+    assert report.edges, "the blend's boundaries are tangent edges and must be checked"
+    assert report.worst_gap <= GAP, report.to_dict()["worst"]
+    assert report.worst_angle <= ANGLE, report.to_dict()["worst"]
+    residuals = law_residuals(result, law)
+    assert residuals, "the blend face is found on the result"
+    assert max(r.law for r in residuals) <= LAW
+    assert max(r.skew for r in residuals) <= 1e-6
+
+
+def _occt_blend_distance(ours: cq.Shape, theirs: cq.Shape) -> float:
+    """Largest distance from points of our blend faces to OCCT's fillet faces."""
+    occ_faces = [f for f in theirs.Faces()
+                 if BRepAdaptor_Surface(f.wrapped).GetType() not in (GeomAbs_SurfaceType.GeomAbs_Plane,)]
+    worst = 0.0
+    for index in blend_faces(ours):
+        face = ours.Faces()[index]
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(face.wrapped)
+        surface = BRepAdaptor_Surface(face.wrapped)
+        for u in np.linspace(u0, u1, 5):
+            for v in np.linspace(v0, v1, 9):
+                vertex = BRepBuilderAPI_MakeVertex(surface.Value(u, v)).Vertex()
+                worst = max(worst, min(BRepExtrema_DistShapeShape(vertex, f.wrapped).Value() for f in occ_faces))
+    return worst
+
+
+@pytest.mark.parametrize("make, convex", [(box_edge, True), (top_ring, True), (l_block_inner_edge, False)],
+                         ids=["box-edge", "cylinder-top-ring", "concave-L-edge"])
+def test_constant_law_matches_occt_fillet(make, convex):
+    law = laws.constant(1.0)
+    before = volume(make().findSolid().wrapped)
+    ours = make().vrfillet(law).val()
+    _assert_good_blend(ours, law, convex, before)
+    theirs = make().fillet(1.0).val()
+    assert volume(ours.wrapped) == pytest.approx(volume(theirs.wrapped), rel=1e-6)
+    assert _occt_blend_distance(ours, theirs) <= 1e-5
+
+
+@pytest.mark.parametrize("kind", ["spherical", "circular"])
+@pytest.mark.parametrize("law", [laws.arc_length(1.0), laws.chord(1.5), laws.power(1.0, 2.0, r_max=3.0)],
+                         ids=["arc-length", "chord", "power2-rmax"])
+def test_variable_laws_on_a_box_edge(law, kind):
+    before = volume(box_edge().findSolid().wrapped)
+    result = box_edge().vrfillet(law, kind=kind).val()
+    _assert_good_blend(result, law, True, before)
+    # a 90° edge has θ = π/2 everywhere: the removed section is (1 − π/4) r² over the length 6
+    r = float(law(math.pi / 2))
+    assert volume(result.wrapped) == pytest.approx(before - (1 - math.pi / 4) * r * r * 6.0, rel=1e-8)
+
+
+@pytest.mark.parametrize("law", [laws.power(1.0, -1.0), laws.constant(1.0), laws.arc_length(1.0),
+                                 laws.range_distance(1.0), laws.power(1.0, 1.4), laws.power(1.0, 2.0)],
+                         ids=["c*theta", "constant", "c/theta", "c/tan", "c/theta^1.4", "c/theta^2"])
+def test_cylinder_on_inclined_plate_ring_blend(law):
+    before = volume(cylinder_on_plate_ring().findSolid().wrapped)
+    result = cylinder_on_plate_ring().vrfillet(law).val()
+    _assert_good_blend(result, law, False, before)
+    assert len(blend_faces(result)) == 1
+
+
+def test_constant_ring_on_inclined_plate_is_the_rolling_ball_envelope():
+    """Every point of a constant-radius blend is at distance r from the ball's spine.
+    (OCCT's own fillet of this edge strays from it by ~3e-3, so it is no reference here.)"""
+    from cq_vrfillet.edges import edge_surfaces
+
+    selection = cylinder_on_plate_ring()
+    edge = selection.val()
+    setup = edge_surfaces(selection.findSolid(), edge)
+    spine = vr.march_spine(setup.P, setup.Q, laws.constant(1.0), edge, max_turn=math.radians(0.25))
+    result = cylinder_on_plate_ring().vrfillet(laws.constant(1.0)).val()
+    face = result.Faces()[blend_faces(result)[0]]
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face.wrapped)
+    surface = BRepAdaptor_Surface(face.wrapped)
+    from scipy.interpolate import make_interp_spline
+    from scipy.optimize import minimize_scalar
+
+    closed = np.vstack([spine.points, spine.points[:1]])
+    arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))]
+    curve = make_interp_spline(arc, closed, k=3, bc_type="periodic")
+    worst = 0.0
+    for u in np.linspace(u0, u1, 7):
+        for v in np.linspace(v0, v1, 40):
+            p = np.array(surface.Value(u, v).Coord())
+            k = int(np.argmin(np.linalg.norm(spine.points - p, axis=1)))
+            lo, hi = arc[max(k - 1, 0)], arc[min(k + 1, len(arc) - 1)]
+            best = minimize_scalar(lambda x: float(np.linalg.norm(curve(x) - p)), bounds=(lo, hi),
+                                   method="bounded", options={"xatol": 1e-12}).fun
+            worst = max(worst, abs(best - 1.0))
+    assert worst < 1e-6
+
+
+@pytest.mark.parametrize("law", [laws.constant(0.5), laws.arc_length(1.0, r_max=8.0)], ids=["constant", "arc-eps"])
+def test_two_cylinders_rings_are_tangent_chains(law):
+    selection = two_cylinder_rings()
+    assert len(selection.vals()) == 6  # two rings, split at the cylinders' seams into 4 and 2 edges
+    before = volume(selection.findSolid().wrapped)
+    result = two_cylinder_rings().vrfillet(law).val()
+    _assert_good_blend(result, law, False, before)
+    assert len(blend_faces(result)) == 2
+
+
+def test_input_shape_and_workplane_are_unchanged():
+    selection = box_edge()
+    solid = selection.findSolid()
+    snapshot = (volume(solid.wrapped), len(solid.Faces()), len(solid.Edges()), BRepTools.Write_s  and
+                _brep_text(solid))
+    stack = list(selection.objects)
+    selection.vrfillet(laws.arc_length(1.0))
+    assert (volume(solid.wrapped), len(solid.Faces()), len(solid.Edges()), _brep_text(solid)) == snapshot
+    assert selection.objects == stack
+
+
+def _brep_text(shape: cq.Shape) -> str:
+    import io
+    import tempfile
+
+    with tempfile.NamedTemporaryFile(suffix=".brep") as handle:
+        BRepTools.Write_s(shape.wrapped, handle.name)
+        return open(handle.name).read()
+
+
+def test_step_round_trip_keeps_validity_faces_and_volume(tmp_path):
+    result = cylinder_on_plate_ring().vrfillet(laws.arc_length(1.0))
+    path = tmp_path / "ring.step"
+    cq.exporters.export(result, str(path))
+    back = cq.importers.importStep(str(path)).val()
+    assert back.isValid()
+    assert len(back.Faces()) == len(result.val().Faces())
+    assert volume(back.wrapped) == pytest.approx(volume(result.val().wrapped), rel=1e-6)
+    assert continuity(back).worst_gap <= GAP
+
+
+def test_invoke_form_and_build123d_front_ends():
+    import build123d as bd
+
+    law = laws.arc_length(1.0)
+    via_method = box_edge().vrfillet(law).val()
+    via_invoke = box_edge().invoke(vr.vrfillet_op(law)).val()
+    assert volume(via_invoke.wrapped) == pytest.approx(volume(via_method.wrapped), rel=1e-12)
+
+    from cq_vrfillet.build123d import vr_fillet as bd_vr_fillet
+
+    with bd.BuildPart() as builder:
+        bd.Box(10, 6, 4)
+        edge = builder.edges().filter_by(bd.Axis.Y).sort_by(bd.Axis.Z)[-1]
+        bd_vr_fillet(edge, law)
+    assert builder.part.is_valid
+    # (build123d's .volume uses OCCT's plain Gauss rule, ~1e-6 off on NURBS faces: integrate adaptively)
+    assert volume(builder.part.wrapped) == pytest.approx(volume(via_method.wrapped), rel=1e-9)
+
+    box = bd.Box(10, 6, 4)
+    algebra = bd_vr_fillet(box.edges().filter_by(bd.Axis.Y).sort_by(bd.Axis.Z)[-1], law)
+    assert algebra.is_valid
+    assert volume(algebra.wrapped) == pytest.approx(volume(builder.part.wrapped), rel=1e-9)
+
+
+def test_errors_name_what_is_wrong():
+    with pytest.raises(vr.SelectionError, match="no edges selected"):
+        cq.Workplane().box(2, 2, 2).vrfillet(laws.constant(0.2))
+    with pytest.raises(CornerError, match="meet at the vertex"):
+        cq.Workplane().box(4, 4, 4).edges(">Z").vrfillet(laws.constant(0.5))
+    with pytest.raises(vr.SelectionError, match="kind"):
+        box_edge().vrfillet(laws.constant(0.5), kind="elliptic")
+    assert issubclass(CornerError, vr.VRFilletError)
