@@ -5,6 +5,8 @@ Subcommands:
     vrfillet spine FILE.step --edge N --law NAME:VALUE[:P] [--r-max R] [--method march|trace]
                    [--csv OUT.csv]         march (or trace) the spine of edge N of a STEP part;
                                            a JSON summary on stdout
+    vrfillet fillet IN.step --edges SELECTOR --law NAME:VALUE[:P] [--kind K] -o OUT.step
+    vrfillet check FILE.step [--law NAME:VALUE]   continuity report (JSON); exit 1 past a limit
     vrfillet check FILE.step [--gap-limit G] [--angle-limit A] [--tangent-angle DEG] [--samples N]
                                            the continuity report of the tangent edges as JSON;
                                            exit 0 when within the limits, 1 when one is passed,
@@ -126,9 +128,55 @@ def _cmd_check(args: argparse.Namespace) -> int:
         return 2
     report = continuity(shape, tangent_angle=math.radians(args.tangent_angle), samples=args.samples,
                         gap_limit=args.gap_limit, angle_limit=args.angle_limit)
-    json.dump(report.to_dict(), sys.stdout, indent=2)
+    out = report.to_dict()
+    ok = report.ok
+    if args.law:
+        from .check import law_residuals
+
+        law = parse_law(args.law, r_max=args.r_max)
+        residuals = law_residuals(shape, law)
+        out["law_residuals"] = [r.to_dict() for r in residuals]
+        out["law"] = {"law": law.name, "limit": args.law_limit,
+                      "worst": max((r.law for r in residuals), default=0.0), "blend_faces": len(residuals)}
+        ok = ok and all(r.law <= args.law_limit for r in residuals)
+        out["ok"] = ok
+    json.dump(out, sys.stdout, indent=2)
     print()
-    return 0 if report.ok else 1
+    return 0 if ok else 1
+
+
+def _cmd_fillet(args: argparse.Namespace) -> int:
+    import cadquery as cq
+
+    from .fillet import vr_fillet
+
+    law = parse_law(args.law, r_max=args.r_max)
+    try:
+        part = cq.importers.importStep(args.file)
+    except Exception as exc:
+        print(f"vrfillet: cannot read STEP file {args.file!r}: {exc}", file=sys.stderr)
+        return 2
+    selection = part.edges(args.edges)
+    edges = selection.vals()
+    if not edges:
+        print(f"vrfillet: the selector {args.edges!r} selects no edge of {args.file!r}", file=sys.stderr)
+        return 2
+    from .check import continuity
+    from .topology import volume
+
+    solid = part.findSolid()
+    result = cq.Shape.cast(vr_fillet(solid, edges, law, kind=args.kind, tol=args.tol))
+    cq.exporters.export(cq.Workplane().add(result), args.output)
+    report = continuity(result)
+    summary = {
+        "input": args.file, "output": args.output, "edges": len(edges), "law": law.name, "kind": args.kind,
+        "valid": result.isValid(), "faces": len(result.Faces()),
+        "volume": {"before": volume(solid.wrapped), "after": volume(result.wrapped)},
+        "worst_gap": report.worst_gap, "worst_angle": report.worst_angle,
+    }
+    json.dump(summary, sys.stdout, indent=2)
+    print()
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -152,7 +200,19 @@ def build_parser() -> argparse.ArgumentParser:
     p_check.add_argument("--tangent-angle", type=float, default=5.0,
                          help="edges whose face normals agree within this angle, in degrees, are checked (5)")
     p_check.add_argument("--samples", type=int, default=32, help="samples per edge (32)")
+    p_check.add_argument("--law", help="also measure this radius law (NAME:VALUE) on the blend faces")
+    p_check.add_argument("--r-max", type=float, default=None, help="the law's r_max (sets ε)")
+    p_check.add_argument("--law-limit", type=float, default=1e-7, help="largest relative law residual (1e-7)")
     p_check.set_defaults(run=_cmd_check)
+    p_fillet = sub.add_parser("fillet", help="variable-radius fillet of edges of a STEP part")
+    p_fillet.add_argument("file", help="the STEP file to read")
+    p_fillet.add_argument("--edges", required=True, help="a CadQuery edge selector, e.g. '|Z' or '>Z and >X'")
+    p_fillet.add_argument("--law", required=True, help="NAME:VALUE, or power:C:P")
+    p_fillet.add_argument("--r-max", type=float, default=None, help="the law's largest radius (sets ε)")
+    p_fillet.add_argument("--kind", choices=("spherical", "circular"), default="spherical")
+    p_fillet.add_argument("--tol", type=float, default=1e-7, help="fitting tolerance, model units")
+    p_fillet.add_argument("-o", "--output", required=True, help="the STEP file to write")
+    p_fillet.set_defaults(run=_cmd_fillet)
     return parser
 
 

@@ -61,3 +61,31 @@ def test_console_script_laws_runs():
     assert {row["law"] for row in rows} >= {"arc_length(L=1)", "chord(W=1)"}
     arc = next(row for row in rows if row["law"] == "arc_length(L=1)")
     assert arc["r"]["1"] == pytest.approx(1.0)
+
+
+def test_fillet_then_check_a_step_box(tmp_path, capsys):
+    """`vrfillet fillet` on a STEP box's four vertical edges with a chord law, then
+    `vrfillet check --law` on the result: valid, the removed volume of four 90° blends
+    (r = W / (2 sin(π/4))), tangent boundaries, and the law kept on every blend face."""
+    source, target = tmp_path / "box.step", tmp_path / "filleted.step"
+    cq.exporters.export(cq.Workplane().box(20, 20, 5), str(source))
+    assert main(["fillet", str(source), "--edges", "|Z", "--law", "chord:3", "-o", str(target)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    r = 3 / (2 * math.sin(math.pi / 4))
+    assert summary["valid"] and summary["edges"] == 4
+    assert summary["volume"]["after"] == pytest.approx(2000 - 4 * (1 - math.pi / 4) * r * r * 5, rel=1e-8)
+    assert main(["check", str(target), "--law", "chord:3"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] and report["law"]["blend_faces"] == 4
+    assert report["law"]["worst"] < 1e-7
+    # the same part judged against a law it does not follow fails the check
+    assert main(["check", str(target), "--law", "chord:3.1"]) == 1
+    capsys.readouterr()
+
+
+def test_fillet_reports_an_empty_selection(tmp_path, capsys):
+    source = tmp_path / "box.step"
+    cq.exporters.export(cq.Workplane().box(2, 2, 2), str(source))
+    assert main(["fillet", str(source), "--edges", "%CIRCLE", "--law", "constant:0.2", "-o",
+                 str(tmp_path / "x.step")]) == 2
+    assert "selects no edge" in capsys.readouterr().err
