@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 
-from . import check, laws, planar, surfaces
+from . import laws, planar, surfaces
 from .errors import (BudgetExceededError, LawError, ProjectionError, RefinementError, SelectionError,
                      SpineError, StepTooSmallError, SurfaceError, ThetaSingularityError, VRFilletError)
 from .follow import MarchOptions
@@ -18,11 +18,17 @@ from .hdtrace import trace_spine_hd
 from .laws import RadiusLaw
 from .march import march_spine
 from .spine import Spine, spine_system
-from .fillet import vr_fillet
-from .cadquery_plugin import register as _register_cadquery, vrfillet_op
+
+try:  # the OCCT side: the fillet, its check and the CadQuery method
+    from . import check
+    from .cadquery_plugin import register as _register_cadquery, vrfillet_op
+    from .fillet import vr_fillet
+except ImportError as _missing:  # pragma: no cover - without OCP/cadquery the numeric core still works
+    logging.getLogger("cq_vrfillet").debug("OCCT front ends unavailable: %s", _missing)
+else:
+    _register_cadquery()
 
 logging.getLogger("cq_vrfillet").addHandler(logging.NullHandler())
-_register_cadquery()
 
 __version__ = "0.1.0"
 

@@ -19,11 +19,25 @@ def example3():
 
 
 def test_planar_core_does_not_import_occt() -> None:
+    """With OCP and cadquery made unimportable, the planar solver (and the numeric core)
+    still imports and solves; importing the package merely skips the OCCT front ends."""
     import subprocess
 
-    code = "import sys, cq_vrfillet.planar as p; p.merge_translational; print('OCP' in sys.modules)"
+    code = (
+        "import sys\n"
+        "class Block:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] in ('OCP', 'cadquery', 'build123d'):\n"
+        "            raise ImportError('blocked ' + name)\n"
+        "sys.meta_path.insert(0, Block())\n"
+        "import cq_vrfillet.planar as p\n"
+        "from cq_vrfillet.planar import Cycle, Ray\n"
+        "r = p.merge_translational(Ray(0.0, 1.0, 0.0), [Cycle(0.0, 110.0, 10.0), Cycle(-8.0, 75.0, 18.0)],"
+        " [Cycle(0.0, 22.0, 10.0), Cycle(35.0, 30.0, 18.0)])\n"
+        "print(len(r.solutions) > 0, 'OCP' in sys.modules)\n"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    assert out.stdout.strip() == "True False"
 
 
 def test_cadquery_sketch(example3) -> None:
