@@ -16,6 +16,10 @@ demo: $(STAMP)
 	$(PY) examples/spine_cylinder_plate.py
 	$(PY) examples/law_plots.py
 	$(PY) examples/planar_examples.py
+	$(PY) examples/fig10_cylinder_plate.py
+	$(PY) examples/fig11_bezier.py
+	$(PY) examples/fig12_two_cylinders.py
+	$(PY) examples/bracket.py
 
 test: $(STAMP)
 	$(PY) -m pytest -q
