@@ -11,7 +11,7 @@ from __future__ import annotations
 import logging
 
 from . import laws, planar, surfaces
-from .errors import (BudgetExceededError, LawError, ProjectionError, RefinementError, SelectionError,
+from .errors import (BallFitError, BudgetExceededError, LawError, ProjectionError, RefinementError, SelectionError,
                      SpineError, StepTooSmallError, SurfaceError, ThetaSingularityError, VRFilletError)
 from .follow import MarchOptions
 from .hdtrace import trace_spine_hd
@@ -35,5 +35,5 @@ __version__ = "0.1.0"
 __all__ = [
     "laws", "planar", "surfaces", "check", "vr_fillet", "vrfillet_op", "RadiusLaw", "Spine", "MarchOptions", "march_spine", "trace_spine_hd",
     "spine_system", "VRFilletError", "LawError", "SurfaceError", "ProjectionError", "SelectionError",
-    "SpineError", "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError",
+    "SpineError", "BallFitError", "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError",
 ]

@@ -65,3 +65,7 @@ class FitError(VRFilletError):
         super().__init__(message)
         self.achieved_error = achieved_error
         self.control_points = control_points
+
+
+class BallFitError(SpineError):
+    """The ball does not fit: a contact point leaves its face before the edge ends."""

@@ -22,7 +22,7 @@ from OCP.TopoDS import TopoDS_Edge, TopoDS_Shape
 
 from .blend import build_blend_surface
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
-from .errors import SelectionError, VRFilletError
+from .errors import BallFitError, SelectionError, VRFilletError
 from .fit import fit_spine
 from .laws import RadiusLaw
 from .march import march_spine
@@ -130,6 +130,44 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
     return list(groups.values())
 
 
+def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoDS_Edge]:
+    """Extend a selection along its tangent chain, as OCCT's fillet does: edges that
+    continue it at a vertex between the same two faces (a ring split at seams) join it."""
+    from .topology import chain_end_vertices, edges_at_vertex
+
+    chain = list(chain)
+    for _ in range(len(subshapes(solid, TopAbs_EDGE))):
+        grown = False
+        for vertex in chain_end_vertices(chain):
+            for candidate in edges_at_vertex(solid, vertex):
+                if any(candidate.IsSame(e) for e in chain):
+                    continue
+                if _same_faces(solid, candidate, chain[0]):
+                    chain.append(candidate)
+                    grown = True
+        if not grown:
+            return chain
+    return chain
+
+
+def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: str) -> None:
+    """Each end of an open chain must meet exactly one more face (the one that trims the blend)."""
+    from OCP.BRep import BRep_Tool
+
+    from .edges import faces_of_edge
+    from .topology import chain_end_vertices, faces_at_vertex
+
+    own = faces_of_edge(solid, chain[0])
+    for vertex in chain_end_vertices(chain):
+        others = [f for f in faces_at_vertex(solid, vertex) if not any(f.IsSame(g) for g in own)]
+        if len(others) != 1:
+            p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
+            raise CornerError(
+                f"{where} ends at the vertex at {p} where {len(others) + 2} faces meet; a corner patch "
+                f"would be needed there (not supported yet)"
+            )
+
+
 def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "spherical", tol: float = 1e-7,
               *, margin: Optional[float] = None, records: Optional[List[BlendRecord]] = None,
               **march_options: Any) -> TopoDS_Shape:
@@ -182,14 +220,17 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     current = solid
     for chain in chains:
         chain_edges = [_find_image(current, topo_edges[i], 1e-6) for i in chain]
-        edge = chain_edges[0]
         index = indices[chain[0]]
         where = f"edge {index}" if len(chain) == 1 else f"edges {[indices[i] for i in chain]}"
+        chain_edges = _complete_chain(current, chain_edges)
+        _check_chain_ends(current, chain_edges, where)
+        edge = chain_edges[0]
         try:
             setup = edge_surfaces(current, edge)
             r_mid = float(law(_theta_at(setup)))
             run_past = margin if margin is not None else 2.0 * r_mid
             spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
+            _check_ball_fits(current, chain_edges, spine, run_past)
             # the boundary gap adds the fit's error and the surface's: a third of tol each
             fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=tol / 3.0)
             blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=tol / 3.0)
@@ -214,6 +255,33 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         raise TopologyError("the filleted solid fails BRepCheck_Analyzer")
     log.debug("vr_fillet: volume %.9g -> %.9g", original_volume, volume(current))
     return current
+
+
+def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: Any, margin: float) -> None:
+    """The spine must close with a closed chain, and end at the chain's end vertices otherwise."""
+    from OCP.BRep import BRep_Tool
+
+    from .topology import chain_end_vertices
+
+    ends = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in chain_end_vertices(chain)]
+    if spine.closed:
+        return
+    if not ends:
+        raise BallFitError(
+            f"the ball does not fit: the edge is a closed loop but a contact point leaves its face "
+            f"({', '.join(spine.end_reasons)}) near {np.round(spine.points[-1], 6).tolist()} with radius "
+            f"{float(spine.radius[-1]):.6g}; the faces are narrower than the fillet there — use a smaller law",
+            spine,
+        )
+    for k in (0, -1):
+        reach = 1.5 * float(spine.radius[k]) + margin + 1e-6
+        if min(np.linalg.norm(spine.points[k] - e) for e in ends) > reach * 2.0:
+            raise BallFitError(
+                f"the ball does not fit: a contact point leaves its face ({spine.end_reasons[0 if k == 0 else -1]}) "
+                f"near {np.round(spine.points[k], 6).tolist()} (radius {float(spine.radius[k]):.6g}) before the "
+                f"edge ends; the neighbouring face is narrower than the fillet — use a smaller law",
+                spine,
+            )
 
 
 def _theta_at(setup: Any) -> float:

@@ -140,16 +140,20 @@ def _section_edges(face_a: TopoDS_Shape, face_b: TopoDS_Shape) -> List[TopoDS_Ed
     return subshapes(section.Shape(), TopAbs_EDGE)
 
 
-def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str) -> TopoDS_Shape:
+def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1) -> TopoDS_Shape:
     sewing = BRepBuilderAPI_Sewing(tol)
     for face in faces:
         sewing.Add(face)
     sewing.Perform()
     sewn = sewing.SewedShape()
     shells = subshapes(sewn, TopAbs_SHELL)
-    if len(shells) != 1:
-        raise TopologyError(f"{what}: sewing gave {len(shells)} shells instead of one closed shell")
+    if len(shells) != shells_expected:
+        raise TopologyError(f"{what}: sewing gave {len(shells)} shells where the solid had {shells_expected}")
+    # the outer shell first (most faces), inner voids after it
+    shells.sort(key=lambda shell: -len(subshapes(shell, TopAbs_FACE)))
     maker = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(shells[0]))
+    for void in shells[1:]:
+        maker.Add(TopoDS.Shell_s(void))
     if not maker.IsDone():
         raise TopologyError(f"{what}: the sewn shell does not make a solid")
     fixer = ShapeFix_Solid(maker.Solid())
@@ -252,7 +256,12 @@ def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: Topo
         if not convex:
             kept.extend(_caps(split, end_faces, vertices, blend_piece, mids, tol, where))
     kept.append(blend_piece)
-    solid = _sew_solid(kept, tol, where)
+    # a part read from STEP carries its own (often much larger) edge tolerances: sewing
+    # must accept the gaps its untouched edges already have
+    from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
+
+    part_tol = ShapeAnalysis_ShapeTolerance().Tolerance(shape, 1, TopAbs_EDGE)
+    solid = _sew_solid(kept, max(tol, 1.1 * part_tol), where, len(subshapes(shape, TopAbs_SHELL)))
     sharpen_pcurves(solid, inside_point, tol)
     return solid
 

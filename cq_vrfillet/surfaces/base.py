@@ -263,6 +263,14 @@ def _minimise_from(surface: SurfaceBase, point: FloatArray, u: float,
                    options={"ftol": 1e-16, "gtol": 1e-13, "maxiter": 500})
     if not np.all(np.isfinite(res.x)):
         return None
+    # L-BFGS-B stops on its own criteria (they vary with rounding); polish with Newton
+    # from its answer when that converges, which it does away from creases.
+    polished = _newton_from(surface, point, float(res.x[0]), float(res.x[1]), max_iter=8)
+    if polished is not None:
+        d_new = surface._derivatives(np.array(polished[0]), np.array(polished[1])).point - point
+        d_old = surface._derivatives(np.array(res.x[0]), np.array(res.x[1])).point - point
+        if float(d_new @ d_new) <= float(d_old @ d_old):
+            return polished
     return float(res.x[0]), float(res.x[1])
 
 
