@@ -181,7 +181,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             great circle through the ball centre and its contact points).
         tol: the fitting and blend-surface tolerance, model units.
         margin: how far the spine goes past the ends of its faces before the end
-            faces trim it; default twice the largest radius near the edge's middle.
+            faces trim it; default the radius at the edge's middle.
         records: a list to which a :class:`BlendRecord` per edge is appended.
         **march_options: passed to :func:`cq_vrfillet.march_spine` (``max_turn`` ...).
 
@@ -228,7 +228,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         try:
             setup = edge_surfaces(current, edge)
             r_mid = float(law(_theta_at(setup)))
-            run_past = margin if margin is not None else 2.0 * r_mid
+            run_past = margin if margin is not None else r_mid
             spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
             _check_ball_fits(current, chain_edges, spine, run_past)
             # the boundary gap adds the fit's error and the surface's: a third of tol each

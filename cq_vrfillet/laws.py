@@ -102,6 +102,8 @@ class RadiusLaw:
                 f"radius law {name}: f must be finite and >= 0 on (0, pi); "
                 f"f({where:.6g}) = {float(values[np.argmax(bad)])!r}"
             )
+        if eps > 0.0 and name.endswith(")") and "r_max" not in name:
+            name = f"{name[:-1]}, r_max={c / eps:g})"  # say the regularisation in every message
         object.__setattr__(self, "_c", c)
         object.__setattr__(self, "_f", f)
         object.__setattr__(self, "_df", df)

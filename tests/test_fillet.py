@@ -214,3 +214,35 @@ def test_errors_name_what_is_wrong():
     with pytest.raises(vr.SelectionError, match="kind"):
         box_edge().vrfillet(laws.constant(0.5), kind="elliptic")
     assert issubclass(CornerError, vr.VRFilletError)
+
+
+@pytest.fixture(scope="module")
+def part_11752():
+    """The real machined part of shared/parts (1018 faces, an outer shell and two voids)."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "shared" / "parts" / "11752.stp"
+    if not path.exists():
+        pytest.skip(f"{path} not found")
+    return cq.importers.importStep(str(path)).findSolid()
+
+
+def _blend_edge_indices(shape: cq.Shape) -> list:
+    """Edges bounding our blend faces (the part's own tangent edges are not ours to judge)."""
+    blend = [shape.Faces()[i] for i in blend_faces(shape)]
+    return [i for i, e in enumerate(shape.Edges()) if any(any(e.isSame(x) for x in f.Edges()) for f in blend)]
+
+
+@pytest.mark.parametrize("index, convex", [(6, False), (325, True)], ids=["concave-ring", "convex-ring"])
+def test_real_step_part_edge(part_11752, index, convex):
+    """Fillet a sharp plane/cylinder edge of a part written by another CAD system."""
+    edge = part_11752.Edges()[index]
+    law = laws.chord(0.3)
+    before = volume(part_11752.wrapped)
+    result = cq.Shape.cast(vr.vr_fillet(part_11752, [edge], law))
+    assert result.isValid()
+    assert (volume(result.wrapped) < before) if convex else (volume(result.wrapped) > before)
+    report = continuity(result, edges=_blend_edge_indices(result))
+    assert report.edges and report.worst_gap <= GAP and report.worst_angle <= ANGLE
+    assert max(r.law for r in law_residuals(result, law)) <= LAW
+    assert len(part_11752.Faces()) == 1018  # the input is untouched
