@@ -91,6 +91,20 @@ def _shared_vertex(a: TopoDS_Edge, b: TopoDS_Edge):
     return None
 
 
+def _tangent_at(a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any, angle: float = 1e-3) -> bool:
+    """Whether two edges sharing ``vertex`` continue each other tangentially there."""
+    from OCP.BRep import BRep_Tool
+
+    point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
+    directions = []
+    for edge in (a, b):
+        near = [edge_point_and_tangent(edge, f) for f in (0.0, 1.0)]
+        p, t = min(near, key=lambda pt: float(np.linalg.norm(pt[0] - point)))
+        directions.append(t)
+    cross = np.linalg.norm(np.cross(directions[0], directions[1]))
+    return bool(cross < angle)
+
+
 def _same_faces(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge) -> bool:
     from .edges import faces_of_edge
 
@@ -120,6 +134,12 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
                 parent[root(b)] = root(a)
                 continue
             p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
+            if _tangent_at(edges[a], edges[b], vertex):
+                raise CornerError(
+                    f"edges {indices[a]} and {indices[b]} continue each other tangentially at {p} but between "
+                    f"different faces: a blend that passes from one pair of faces to another is not "
+                    f"supported yet; fillet them in separate calls"
+                )
             raise CornerError(
                 f"edges {indices[a]} and {indices[b]} meet at the vertex at {p}: a corner patch "
                 f"would be needed there (not supported yet); fillet them in separate calls"

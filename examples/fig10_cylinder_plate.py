@@ -41,14 +41,7 @@ from cq_vrfillet import laws  # noqa: E402
 from _render import render_panels  # noqa: E402
 from _report import OUT, measure, summary_line, write_json  # noqa: E402
 
-TABLE_1 = [
-    ("r = 1.0 θ", laws.power(1.0, -1.0)),
-    ("r = 1.0", laws.constant(1.0)),
-    ("r = 1.0 / θ", laws.arc_length(1.0)),
-    ("r = 1.0 / tan(θ/2)", laws.range_distance(1.0)),
-    ("r = 1.0 / θ^1.4", laws.power(1.0, 1.4)),
-    ("r = 1.0 / θ^2", laws.power(1.0, 2.0)),
-]
+from spine_cylinder_plate import TABLE_1  # noqa: E402  (the paper's Table 1 laws, shared)
 
 
 def build_part() -> cq.Workplane:

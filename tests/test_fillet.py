@@ -246,3 +246,14 @@ def test_real_step_part_edge(part_11752, index, convex):
     assert report.edges and report.worst_gap <= GAP and report.worst_angle <= ANGLE
     assert max(r.law for r in law_residuals(result, law)) <= LAW
     assert len(part_11752.Faces()) == 1018  # the input is untouched
+
+
+def test_tangent_chain_across_faces_is_refused_with_its_reason():
+    """A rounded box's top loop: lines and arcs continuing each other tangentially between
+    the top and different side faces; refused (not yet supported), and said so, not as a corner."""
+    rounded = cq.Workplane().box(20, 20, 5).edges("|Z").fillet(3)
+    with pytest.raises(CornerError, match="continue each other tangentially"):
+        rounded.faces(">Z").edges().vrfillet(laws.constant(0.5))
+    # one edge of that loop alone ends at vertices of three faces each: a valid blend
+    result = rounded.faces(">Z").edges("%LINE").edges(">X").vrfillet(laws.constant(0.5)).val()
+    assert result.isValid()

@@ -110,10 +110,6 @@ class Plane(SurfaceBase):
         """The plane through ``origin`` whose natural normal X × Y is ``normal``."""
         return Plane(Frame.make(origin, normal, x_dir), bounds)
 
-    @property
-    def domain(self) -> Domain:
-        return self.bounds
-
     def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
         f = self.frame
         uu = np.asarray(u)[..., None]
@@ -138,18 +134,11 @@ class Cylinder(SurfaceBase):
     bounds: Domain = (0.0, TWO_PI, -INF, INF)
     sense: int = 1
     trim: Any = field(default=None, compare=False, repr=False)
+    PERIODS = (TWO_PI, None)  # class constant (not a field): the parameters' periods
 
     def __post_init__(self) -> None:
         if not (self.radius > 0.0 and math.isfinite(self.radius)):
             raise SurfaceError(f"Cylinder radius must be finite and > 0, got {self.radius!r}")
-
-    @property
-    def domain(self) -> Domain:
-        return self.bounds
-
-    @property
-    def periods(self) -> Tuple[Optional[float], Optional[float]]:
-        return (TWO_PI, None)
 
     def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
         f, r = self.frame, self.radius
@@ -176,20 +165,13 @@ class Cone(SurfaceBase):
     bounds: Domain = (0.0, TWO_PI, -INF, INF)
     sense: int = 1
     trim: Any = field(default=None, compare=False, repr=False)
+    PERIODS = (TWO_PI, None)  # class constant (not a field): the parameters' periods
 
     def __post_init__(self) -> None:
         if not (self.radius >= 0.0 and math.isfinite(self.radius)):
             raise SurfaceError(f"Cone reference radius must be finite and >= 0, got {self.radius!r}")
         if not (0.0 < abs(self.semi_angle) < 0.5 * math.pi):
             raise SurfaceError(f"Cone semi-angle must satisfy 0 < |a| < pi/2, got {self.semi_angle!r}")
-
-    @property
-    def domain(self) -> Domain:
-        return self.bounds
-
-    @property
-    def periods(self) -> Tuple[Optional[float], Optional[float]]:
-        return (TWO_PI, None)
 
     def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
         f = self.frame
@@ -236,18 +218,11 @@ class Sphere(SurfaceBase):
     bounds: Domain = (0.0, TWO_PI, -0.5 * math.pi, 0.5 * math.pi)
     sense: int = 1
     trim: Any = field(default=None, compare=False, repr=False)
+    PERIODS = (TWO_PI, None)  # class constant (not a field): the parameters' periods
 
     def __post_init__(self) -> None:
         if not (self.radius > 0.0 and math.isfinite(self.radius)):
             raise SurfaceError(f"Sphere radius must be finite and > 0, got {self.radius!r}")
-
-    @property
-    def domain(self) -> Domain:
-        return self.bounds
-
-    @property
-    def periods(self) -> Tuple[Optional[float], Optional[float]]:
-        return (TWO_PI, None)
 
     def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
         f, r = self.frame, self.radius
@@ -280,20 +255,13 @@ class Torus(SurfaceBase):
     bounds: Domain = (0.0, TWO_PI, 0.0, TWO_PI)
     sense: int = 1
     trim: Any = field(default=None, compare=False, repr=False)
+    PERIODS = (TWO_PI, TWO_PI)  # class constant (not a field): the parameters' periods
 
     def __post_init__(self) -> None:
         if not (self.minor_radius > 0.0 and math.isfinite(self.minor_radius)):
             raise SurfaceError(f"Torus minor radius must be finite and > 0, got {self.minor_radius!r}")
         if not math.isfinite(self.major_radius):
             raise SurfaceError(f"Torus major radius must be finite, got {self.major_radius!r}")
-
-    @property
-    def domain(self) -> Domain:
-        return self.bounds
-
-    @property
-    def periods(self) -> Tuple[Optional[float], Optional[float]]:
-        return (TWO_PI, TWO_PI)
 
     def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
         f, big, small = self.frame, self.major_radius, self.minor_radius

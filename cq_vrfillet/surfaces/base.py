@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import NamedTuple, Optional, Protocol, Tuple, runtime_checkable
+from typing import ClassVar, NamedTuple, Optional, Protocol, Tuple, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -95,13 +95,17 @@ class SurfaceBase:
 
     # sense and trim are declared by each subclass as dataclass fields (last, with defaults).
 
+    PERIODS: ClassVar[Tuple[Optional[float], Optional[float]]] = (None, None)
+
     @property
-    def domain(self) -> Domain:  # pragma: no cover - overridden
-        raise NotImplementedError
+    def domain(self) -> Domain:
+        """The parameter box (umin, umax, vmin, vmax): the ``bounds`` field by default."""
+        return self.bounds  # type: ignore[attr-defined]
 
     @property
     def periods(self) -> Tuple[Optional[float], Optional[float]]:
-        return (None, None)
+        """The periods of u and v (None where not periodic)."""
+        return self.PERIODS
 
     # -- evaluation -------------------------------------------------------------------
     def derivatives(self, uv: ArrayLike) -> SurfaceDerivatives:
