@@ -235,6 +235,8 @@ def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: Topo
                     f"march the spine with a larger margin"
                 )
             tools.extend(cut)
+            if not convex:
+                tools.extend(_missing_cap_sides(shape, others[0], vertex, cut, (face_p, face_q), tol, where))
     split = _split(shape, tools, tol * 0.1)
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = []
@@ -264,6 +266,50 @@ def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: Topo
     solid = _sew_solid(kept, max(tol, 1.1 * part_tol), where, len(subshapes(shape, TopAbs_SHELL)))
     sharpen_pcurves(solid, inside_point, tol)
     return solid
+
+
+def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoDS_Vertex,
+                       cut: Sequence[TopoDS_Edge], base_faces: Sequence[TopoDS_Face], tol: float,
+                       where: str) -> List[TopoDS_Edge]:
+    """At a concave edge: the sides of an end cap that are not edges of the solid yet.
+
+    The cap closes the added material on the end face's surface, from the vertex to the
+    blend's cut curve.  Where the end face does not reach along a base face that far (a
+    rib's toe on a wider plate) the side runs across the base face: it is the section of
+    the end face's surface with that face, trimmed to the vertex and the cut curve's end,
+    and it must split the base face too.
+    """
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
+
+    corner = np.array(BRep_Tool.Pnt_s(vertex).Coord())
+    ends = []
+    for edge in cut:
+        curve = BRepAdaptor_Curve(edge)
+        ends += [np.array(curve.Value(curve.FirstParameter()).Coord()), np.array(curve.Value(curve.LastParameter()).Coord())]
+    sides = []
+    for base in base_faces:
+        end = min(ends, key=lambda p: distance(base, point_vertex(p)))
+        end_vertex = point_vertex(end)
+        existing = [e for e in edges_at_vertex(base, vertex) if distance(e, end_vertex) < tol]
+        if existing:
+            continue
+        section = [e for e in _section_edges(_untrimmed_face(end_face, shape), base)
+                   if distance(e, vertex) < tol and distance(e, end_vertex) < tol]
+        if not section:
+            raise TopologyError(f"{where}: the end cap's side across a base face could not be found")
+        curve = BRep_Tool.Curve_s(section[0], 0.0, 1.0)
+        params = []
+        for p in (corner, end):
+            projector = GeomAPI_ProjectPointOnCurve(gp_Pnt(*p.tolist()), curve)
+            if projector.NbPoints() == 0:
+                raise TopologyError(f"{where}: the end cap's side does not pass the cut curve's end")
+            params.append(projector.LowerDistanceParameter())
+        maker = BRepBuilderAPI_MakeEdge(curve, min(params), max(params))
+        if not maker.IsDone():
+            raise TopologyError(f"{where}: the end cap's side could not be made")
+        sides.append(maker.Edge())
+    return sides
 
 
 def _untrimmed_face(face: TopoDS_Face, shape: TopoDS_Shape) -> TopoDS_Face:
@@ -305,8 +351,11 @@ def _caps(split: TopoDS_Shape, end_faces: Sequence[TopoDS_Face], vertices: Seque
     for end_face, vertex in zip(end_faces, vertices):
         surface = BRep_Tool.Surface_s(end_face)
         arc = [e for e in blend_edges if _on_surface(e, end_face, tol)]
-        sides = [e for e in edges_at_vertex(split, vertex) if _on_surface(e, end_face, tol)
-                 and all(distance(e, mid) > tol for mid in mids)]
+        corner = point_vertex(np.array(BRep_Tool.Pnt_s(vertex).Coord()))
+        arc_ends = subshapes(arc[0], TopAbs_VERTEX) if len(arc) == 1 else []
+        sides = [e for e in subshapes(split, TopAbs_EDGE)
+                 if _ends_at(e, corner, tol) and any(_ends_at(e, a, tol) for a in arc_ends)
+                 and _on_surface(e, end_face, tol) and all(distance(e, mid) > tol for mid in mids)]
         if len(arc) != 1 or len(sides) != 2:
             raise TopologyError(f"{where}: could not close the corner at an end face "
                                 f"({len(arc)} cut curves, {len(sides)} sides)")
@@ -320,6 +369,11 @@ def _caps(split: TopoDS_Shape, end_faces: Sequence[TopoDS_Face], vertices: Seque
             raise TopologyError(f"{where}: the corner cap face could not be made")
         caps.append(face.Face())
     return caps
+
+
+def _ends_at(edge: TopoDS_Edge, point: TopoDS_Vertex, tol: float) -> bool:
+    """Whether one of the edge's vertices lies at ``point`` (the split may have renewed it)."""
+    return any(distance(v, point) < tol for v in subshapes(edge, TopAbs_VERTEX))
 
 
 def _on_surface(edge: TopoDS_Edge, face: TopoDS_Face, tol: float) -> bool:

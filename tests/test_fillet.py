@@ -257,3 +257,21 @@ def test_tangent_chain_across_faces_is_refused_with_its_reason():
     # one edge of that loop alone ends at vertices of three faces each: a valid blend
     result = rounded.faces(">Z").edges("%LINE").edges(">X").vrfillet(laws.constant(0.5)).val()
     assert result.isValid()
+
+
+def rib_toe():
+    """A triangular rib standing on a wider plate: the concave edge at the rib's toe ends on the
+    rib's side faces, which do not reach along the plate as far as the blend does."""
+    plate = cq.Workplane().box(40, 30, 5).translate((0, 0, 2.5))
+    rib = cq.Workplane("XZ").polyline([(-5, 5), (15, 5), (-5, 20)]).close().extrude(3).translate((0, 1.5, 0))
+    return plate.union(rib).edges(cq.selectors.NearestToPointSelector((15, 0, 5)))
+
+
+@pytest.mark.parametrize("law", [laws.constant(1.0), laws.chord(1.5)], ids=["constant", "chord"])
+def test_concave_edge_whose_end_faces_stop_short(law):
+    before = volume(rib_toe().findSolid().wrapped)
+    result = rib_toe().vrfillet(law).val()
+    _assert_good_blend(result, law, False, before)
+    if law.name.startswith("constant"):
+        theirs = rib_toe().fillet(1.0).val()
+        assert volume(result.wrapped) == pytest.approx(volume(theirs.wrapped), rel=1e-6)
