@@ -177,8 +177,19 @@ def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: 
     from .edges import faces_of_edge
     from .topology import chain_end_vertices, faces_at_vertex
 
+    from .topology import edges_at_vertex
+
     own = faces_of_edge(solid, chain[0])
     for vertex in chain_end_vertices(chain):
+        last = next(e for e in chain if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
+        for other in edges_at_vertex(solid, vertex):
+            if any(other.IsSame(e) for e in chain) or not _tangent_at(last, other, vertex):
+                continue
+            p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
+            raise CornerError(
+                f"{where} continues tangentially into another edge at {p} (a tangent chain across "
+                f"faces): a blend that passes from one pair of faces to another is not supported yet"
+            )
         others = [f for f in faces_at_vertex(solid, vertex) if not any(f.IsSame(g) for g in own)]
         if len(others) != 1:
             p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()

@@ -254,9 +254,9 @@ def test_tangent_chain_across_faces_is_refused_with_its_reason():
     rounded = cq.Workplane().box(20, 20, 5).edges("|Z").fillet(3)
     with pytest.raises(CornerError, match="continue each other tangentially"):
         rounded.faces(">Z").edges().vrfillet(laws.constant(0.5))
-    # one edge of that loop alone ends at vertices of three faces each: a valid blend
-    result = rounded.faces(">Z").edges("%LINE").edges(">X").vrfillet(laws.constant(0.5)).val()
-    assert result.isValid()
+    # one edge of that loop alone would end abruptly where its chain goes on: refused too
+    with pytest.raises(CornerError, match="continues tangentially"):
+        rounded.faces(">Z").edges("%LINE").edges(">X").vrfillet(laws.constant(0.5))
 
 
 def rib_toe():
