@@ -149,6 +149,14 @@ class SurfaceBase:
         return newton_project(self, np.asarray(point, dtype=float), guess, extend)
 
 
+def flat_parameters(u: ArrayLike, v: ArrayLike) -> Tuple[tuple, FloatArray, FloatArray]:
+    """The broadcast shape of (u, v) and both flattened to 1-D, for per-point evaluators."""
+    u = np.asarray(u, dtype=float)
+    v = np.asarray(v, dtype=float)
+    shape = np.broadcast(u, v).shape
+    return shape, np.broadcast_to(u, shape).ravel(), np.broadcast_to(v, shape).ravel()
+
+
 def unit_normal(d: SurfaceDerivatives, sense: int) -> FloatArray:
     """Oriented unit normal from the first partials."""
     n = cross(d.du, d.dv)

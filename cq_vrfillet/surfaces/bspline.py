@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import SurfaceError
-from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, newton_project
+from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, flat_parameters, newton_project
 
 
 def basis_derivatives(knots: np.ndarray, degree: int, x: np.ndarray,
@@ -153,11 +153,7 @@ class BSplineSurface(SurfaceBase):
                 float(self.knots_v[pv]), float(self.knots_v[-pv - 1]))
 
     def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
-        u = np.asarray(u, dtype=float)
-        v = np.asarray(v, dtype=float)
-        shape = np.broadcast(u, v).shape
-        uf = np.broadcast_to(u, shape).ravel()
-        vf = np.broadcast_to(v, shape).ravel()
+        shape, uf, vf = flat_parameters(u, v)
         pu, pv = self.degree_u, self.degree_v
         span_u, nu = basis_derivatives(self.knots_u, pu, uf, 2)
         span_v, nv = basis_derivatives(self.knots_v, pv, vf, 2)

@@ -27,7 +27,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 
 from ..errors import ProjectionError, SurfaceError
 from .analytic import Cone, Cylinder, Frame, Plane, Sphere, Torus
-from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, _newton_from
+from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, _newton_from, flat_parameters
 
 _ST = GeomAbs_SurfaceType
 
@@ -85,11 +85,7 @@ class OCCTSurface(SurfaceBase):
         return (self.period_u, self.period_v)
 
     def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
-        u = np.asarray(u, dtype=float)
-        v = np.asarray(v, dtype=float)
-        shape = np.broadcast(u, v).shape
-        uf = np.broadcast_to(u, shape).ravel()
-        vf = np.broadcast_to(v, shape).ravel()
+        shape, uf, vf = flat_parameters(u, v)
         out = np.empty((6, uf.size, 3))
         p = gp_Pnt()
         d1u, d1v, d2u, d2v, d2uv = gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
