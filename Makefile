@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench fuzz clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -27,6 +27,10 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/spine.py
 	$(PY) benchmarks/planar.py
+
+FUZZ_CASES ?= 2000
+fuzz: $(STAMP)
+	$(PY) benchmarks/fuzz.py -n $(FUZZ_CASES)
 
 clean:
 	rm -rf out .pytest_cache

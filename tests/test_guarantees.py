@@ -1,0 +1,183 @@
+"""The guarantees of issue 6: the input is never changed, results scale with the part,
+STEP round trips keep them, and no law makes the work unbounded."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import cadquery as cq
+import pytest
+
+import cq_vrfillet as vr
+from cq_vrfillet import laws
+from cq_vrfillet.check import blend_faces
+from cq_vrfillet.topology import volume
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import fuzz_cases as fc  # noqa: E402
+
+BUDGET = 60.0  # seconds: past this a call counts as a hang
+
+# the input's BRep text changes under a fillet of anything but plane/plane edges: the General
+# Fuse and the sewing add pcurves to the caller's shared edges (tests/regressions/)
+CHANGES_INPUT = pytest.mark.xfail(
+    reason="library bug: vr_fillet adds pcurves to the input's edges (BRep text hash changes); "
+           "reproducer tests/regressions/cylinder_plate-e37f12069b.json", strict=False)
+
+# a ball far larger than the box edge's faces gives back a shell instead of raising
+SHELL_RETURNED = pytest.mark.xfail(
+    reason="library bug: vr_fillet returns a TopAbs_SHELL (not a solid) when the ball does not fit "
+           "the faces of a box edge; reproducer tests/regressions/box-1c2390949b.json", strict=False)
+
+
+def _state(selection: cq.Workplane):
+    """Everything a caller could observe of a selection: its solid and its stack."""
+    solid = selection.findSolid()
+    return (fc.snapshot(solid), [id(o) for o in selection.objects],
+            [fc.snapshot(o) if isinstance(o, cq.Shape) else repr(o) for o in selection.objects])
+
+
+def box_edge():
+    return cq.Workplane().box(10, 6, 4).edges(">Z and >X")
+
+
+def box_top_loop():
+    return cq.Workplane().box(4, 4, 4).edges(">Z")
+
+
+def ring_on_inclined_plate():
+    plate = cq.Workplane().box(30, 30, 4).translate((0, 0, -2)).rotate((0, 0, 0), (0, 1, 0), 25)
+    part = plate.union(cq.Workplane().circle(3).extrude(20).translate((0, 0, -10)))
+    return part.edges("%ELLIPSE").edges(cq.selectors.NearestToPointSelector((0, 0, 0)))
+
+
+CALLS = [
+    pytest.param(box_edge, laws.arc_length(1.0), None, id="box-edge-valid"),
+    pytest.param(box_edge, laws.constant(50.0), vr.VRFilletError, id="box-edge-ball-too-big", marks=SHELL_RETURNED),
+    pytest.param(box_top_loop, laws.constant(0.5), vr.VRFilletError, id="box-corner-refused"),
+    pytest.param(box_edge, laws.chord(1.0), vr.SelectionError, id="box-edge-bad-kind"),
+    pytest.param(ring_on_inclined_plate, laws.chord(1.5), None, id="ring-valid", marks=CHANGES_INPUT),
+    pytest.param(ring_on_inclined_plate, laws.constant(40.0), vr.VRFilletError, id="ring-ball-too-big",
+                 marks=CHANGES_INPUT),
+]
+
+
+@pytest.mark.parametrize("make, law, raises", CALLS)
+def test_input_and_stack_unchanged(make, law, raises):
+    selection = make()
+    before = _state(selection)
+    kind = "elliptic" if raises is vr.SelectionError else "spherical"
+    if raises is None:
+        selection.vrfillet(law, kind=kind)
+    else:
+        with pytest.raises(raises):
+            selection.vrfillet(law, kind=kind)
+    assert _state(selection) == before
+
+
+@SHELL_RETURNED
+def test_a_ball_too_big_for_the_faces_raises():
+    with pytest.raises(vr.BallFitError):
+        box_edge().vrfillet(laws.constant(50.0))
+
+
+def test_core_call_leaves_its_arguments_unchanged():
+    solid = cq.Workplane().box(10, 6, 4).val()
+    edge = solid.Edges()[0]
+    before, edge_before = fc.snapshot(solid), fc.brep_hash(edge.wrapped)
+    vr.vr_fillet(solid, [edge], laws.arc_length(1.0))
+    with pytest.raises(vr.SelectionError):
+        vr.vr_fillet(solid, [edge], laws.arc_length(1.0), kind="elliptic")
+    with pytest.raises(vr.VRFilletError):
+        vr.vr_fillet(solid, solid.Edges()[:3], laws.constant(0.5))
+    assert fc.snapshot(solid) == before and fc.brep_hash(edge.wrapped) == edge_before
+
+
+# -- scale invariance ------------------------------------------------------------------------
+SCALE_CASES = [
+    pytest.param({"family": "box", "dims": {"lx": 10, "ly": 6, "lz": 4}, "focus": False, "picks": [0],
+                  "law": {"name": "arc_length", "c": 1.5, "r0": 0.955}, "kind": "spherical"}, id="box-arc-length"),
+    pytest.param({"family": "wedge", "dims": {"width": 12, "height": 5, "depth": 6, "a1": 60, "a2": 110},
+                  "focus": False, "picks": [2], "law": {"name": "power", "c": 1.2, "p": 1.4, "r0": 0.6},
+                  "kind": "circular"}, id="wedge-power"),
+    pytest.param({"family": "cylinder_plate", "dims": {"plate": 30, "thickness": 4, "incline": 25, "radius": 3,
+                                                       "height": 10},
+                  "focus": True, "picks": [0], "law": {"name": "area", "c": 0.4, "r0": 1.0, "r_max": 3.0},
+                  "kind": "spherical"}, id="ring-area-rmax"),
+]
+
+
+def _fillet_at(case, scale):
+    case = {**case, "scale": scale}
+    solid = fc.build_part(case)
+    return cq.Shape.cast(vr.vr_fillet(solid, fc.select_edges(case, solid), fc.make_law(case["law"], scale),
+                                      kind=case["kind"]))
+
+
+@pytest.mark.parametrize("case", SCALE_CASES)
+def test_same_result_at_every_scale(case):
+    unit = _fillet_at(case, 1.0)
+    assert unit.isValid()
+    v1, blends = volume(unit.wrapped), len(blend_faces(unit))
+    assert blends >= 1
+    for scale in (0.01, 100.0):
+        scaled = _fillet_at(case, scale)
+        assert scaled.isValid(), scale
+        assert len(blend_faces(scaled)) == blends, scale
+        assert volume(scaled.wrapped) / scale ** 3 == pytest.approx(v1, rel=1e-6), scale
+        assert len(scaled.Faces()) == len(unit.Faces()), scale
+
+
+# -- STEP round trip -------------------------------------------------------------------------
+@pytest.mark.parametrize("case", SCALE_CASES + [
+    pytest.param({"family": "star_polygon", "dims": {"gaps": [1, 1.5, 1, 2, 1.2], "radii": [6, 3, 7, 4, 6.5],
+                                                     "height": 5},
+                  "focus": False, "picks": [1], "law": {"name": "chord", "c": 1.2, "r0": 0.85},
+                  "kind": "spherical"}, id="star-chord"),
+])
+def test_step_round_trip_keeps_validity_and_volume(case, tmp_path):
+    result = _fillet_at(case, 1.0)
+    path = tmp_path / "result.step"
+    cq.exporters.export(cq.Workplane().add(result), str(path))
+    back = cq.importers.importStep(str(path)).findSolid()
+    assert back.isValid()
+    assert len(back.Faces()) == len(result.Faces())
+    assert volume(back.wrapped) == pytest.approx(volume(result.wrapped), rel=1e-6)
+
+
+# -- bounded work ----------------------------------------------------------------------------
+def _near_flat_edge():
+    """A block whose bottom bends by 1.1° at x = 10: θ ≈ 0.02 rad along that edge."""
+    profile = [(0, 0), (10, 0), (20, 0.2), (20, 5), (0, 5)]
+    part = cq.Workplane("XZ").polyline(profile).close().extrude(-6)
+    return part.edges(cq.selectors.NearestToPointSelector((10, 3, 0)))
+
+
+BOUNDED = [
+    pytest.param(box_edge, laws.constant(1e4), id="huge-constant"),
+    pytest.param(box_edge, laws.arc_length(1e4), id="huge-arc-length"),
+    pytest.param(box_edge, laws.constant(1e-5), id="tiny-constant"),
+    pytest.param(box_edge, laws.chord(1e-5), id="tiny-chord"),
+    pytest.param(_near_flat_edge, laws.arc_length(0.5), id="theta-to-0-arc-length"),
+    pytest.param(_near_flat_edge, laws.power(0.05, 2.5), id="theta-to-0-power"),
+    pytest.param(_near_flat_edge, laws.range_distance(0.05), id="theta-to-0-range"),
+    pytest.param(_near_flat_edge, laws.constant(0.5), id="theta-to-0-constant"),
+]
+
+
+@pytest.mark.parametrize("make, law", BOUNDED)
+def test_bounded_work_ends_in_a_named_error_or_a_valid_solid(make, law):
+    selection = make()
+    start = time.perf_counter()
+    try:
+        result = selection.vrfillet(law).val()
+    except vr.VRFilletError as exc:
+        assert str(exc), "a named error says what went wrong"
+        result = None
+    seconds = time.perf_counter() - start
+    assert seconds < BUDGET, f"{seconds:.1f} s"
+    if result is not None:
+        assert fc.judge_result(result.wrapped, law) is None
