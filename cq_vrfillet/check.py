@@ -486,7 +486,6 @@ def blend_faces(shape: Any) -> List[int]:
 def law_residuals(shape: Any, law: Any, faces: Optional[Iterable[int]] = None,
                   sections: int = 33) -> List[LawResidual]:
     """The radius-law residual of blend faces (default: every face :func:`blend_faces` finds)."""
-    from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.BRepTools import BRepTools
     from OCP.GeomLProp import GeomLProp_SLProps
 

@@ -38,9 +38,8 @@ linkage curve on the surface, Q(l_Q(β)), is C2 across the seam.
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike

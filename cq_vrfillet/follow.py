@@ -125,7 +125,9 @@ def seed_state(P: Surface, Q: Surface, law: RadiusLaw, start: Any,
     pp = P.project(centre, pp.uv)
     qq = Q.project(centre, qq.uv)
     theta = _angle_between(centre - pp.point, centre - qq.point)
-    r = float(law(theta)) if math.isfinite(float(law(theta))) else pp.distance
+    r = float(law(theta))
+    if not math.isfinite(r):
+        r = pp.distance  # θ at a zero of f: start from the distance, the march will say more
     state = np.concatenate([centre, pp.uv, qq.uv, [r, theta]])
     return state, hint
 

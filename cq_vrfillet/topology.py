@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import List, Optional, Sequence
+from typing import List, Sequence
 
 import numpy as np
 
@@ -28,15 +28,14 @@ from OCP.BRepAlgoAPI import BRepAlgoAPI_Section, BRepAlgoAPI_Splitter
 from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeSolid,
                                 BRepBuilderAPI_MakeWire, BRepBuilderAPI_Sewing)
 from OCP.BRepCheck import BRepCheck_Analyzer
-from OCP.BRepClass3d import BRepClass3d_SolidClassifier
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepGProp import BRepGProp
 from OCP.GProp import GProp_GProps
 from OCP.Geom import Geom_BSplineSurface
 from OCP.ShapeFix import ShapeFix_Shape, ShapeFix_Solid
 from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_IN, TopAbs_SHELL, TopAbs_SOLID, TopAbs_VERTEX
-from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID, TopAbs_VERTEX
+from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
 from OCP.TopTools import TopTools_IndexedMapOfShape, TopTools_ListOfShape
 from OCP.gp import gp_Pnt
@@ -240,14 +239,11 @@ def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: Topo
     split = _split(shape, tools, tol * 0.1)
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = []
-    corner_pieces: List[TopoDS_Face] = []
     for face in subshapes(split, TopAbs_FACE):
         if any(distance(face, mid) < tol for mid in mids):
             continue  # a strip that held the sharp edge
-        if any(distance(face, v) < tol for v in vertices):
-            corner_pieces.append(face)
-            if convex:
-                continue  # the corner of an end face, cut away with the material
+        if convex and any(distance(face, v) < tol for v in vertices):
+            continue  # the corner of an end face, cut away with the material
         kept.append(face)
     blend_piece = blend.face
     if not closed:
@@ -388,11 +384,6 @@ def _on_surface(edge: TopoDS_Edge, face: TopoDS_Face, tol: float) -> bool:
         if proj.NbPoints() == 0 or proj.LowerDistance() > tol:
             return False
     return True
-
-
-def is_inside(solid: TopoDS_Shape, point: FloatArray, tol: float = 1e-7) -> bool:
-    classifier = BRepClass3d_SolidClassifier(solid, gp_Pnt(*np.asarray(point, float).tolist()), tol)
-    return classifier.State() == TopAbs_IN
 
 
 def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, samples: int = 65,
