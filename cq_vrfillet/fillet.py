@@ -105,6 +105,30 @@ def _tangent_at(a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any, angle: float = 1e-3
     return bool(cross < angle)
 
 
+def _continues_across(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any) -> bool:
+    """Whether b continues a tangentially at ``vertex`` along one common face (the other
+    face changes there, tangent-continuously: a rounded box's top loop)."""
+    from .edges import faces_of_edge
+
+    if not any(v.IsSame(vertex) for v in subshapes(a, TopAbs_VERTEX)) or \
+            not any(v.IsSame(vertex) for v in subshapes(b, TopAbs_VERTEX)):
+        return False
+    if not _tangent_at(a, b, vertex):
+        return False
+    fa, fb = faces_of_edge(solid, a), faces_of_edge(solid, b)
+    return len(fa) == len(fb) == 2 and sum(any(x.IsSame(y) for y in fb) for x in fa) == 1
+
+
+def _common_face(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge]):
+    from .edges import faces_of_edge
+
+    candidates = faces_of_edge(solid, chain[0])
+    for face in candidates:
+        if all(any(face.IsSame(f) for f in faces_of_edge(solid, e)) for e in chain):
+            return face
+    return None
+
+
 def _same_faces(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge) -> bool:
     from .edges import faces_of_edge
 
@@ -130,7 +154,7 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
             vertex = _shared_vertex(edges[a], edges[b])
             if vertex is None:
                 continue
-            if _same_faces(solid, edges[a], edges[b]):
+            if _same_faces(solid, edges[a], edges[b]) or _continues_across(solid, edges[a], edges[b], vertex):
                 parent[root(b)] = root(a)
                 continue
             p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
@@ -162,7 +186,8 @@ def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoD
             for candidate in edges_at_vertex(solid, vertex):
                 if any(candidate.IsSame(e) for e in chain):
                     continue
-                if _same_faces(solid, candidate, chain[0]):
+                if _same_faces(solid, candidate, chain[0]) or _continues_across(solid, candidate, chain[0], vertex) \
+                        or any(_continues_across(solid, candidate, e, vertex) for e in chain):
                     chain.append(candidate)
                     grown = True
         if not grown:
@@ -254,6 +279,10 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         index = indices[chain[0]]
         where = f"edge {index}" if len(chain) == 1 else f"edges {[indices[i] for i in chain]}"
         chain_edges = _complete_chain(current, chain_edges)
+        if not all(_same_faces(current, chain_edges[0], e) for e in chain_edges[1:]):
+            current = _fillet_loop_across(current, chain_edges, law, kind, tol, where, index, records,
+                                          march_options)
+            continue
         _check_chain_ends(current, chain_edges, where)
         edge = chain_edges[0]
         try:
@@ -286,6 +315,51 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         raise TopologyError("the filleted solid fails BRepCheck_Analyzer")
     log.debug("vr_fillet: volume %.9g -> %.9g", original_volume, volume(current))
     return current
+
+
+def _fillet_loop_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: RadiusLaw, kind: str,
+                        tol: float, where: str, index: int, records: Optional[List[BlendRecord]],
+                        march_options: dict) -> TopoDS_Shape:
+    """A closed tangent chain along one face whose other face changes tangent-continuously
+    from edge to edge (a rounded box's top loop): one spine segment and one blend face per
+    edge, each running exactly up to where its foot crosses onto the next face."""
+    from .topology import chain_end_vertices, insert_blend_loop
+
+    if chain_end_vertices(chain):
+        raise CornerError(f"{where}: an open tangent chain across faces is not supported yet "
+                          f"(closed loops are)")
+    common = _common_face(current, chain)
+    if common is None:
+        raise CornerError(f"{where}: the tangent chain has no face in common along it; not supported yet")
+    blends, insides, convexity = [], [], set()
+    for edge in chain:
+        try:
+            setup = edge_surfaces(current, edge)
+            P, Q = (setup.P, setup.Q) if setup.face_p.IsSame(common) else (setup.Q, setup.P)
+            spine = march_spine(P, Q, law, edge, margin=0.0, **march_options)
+            if spine.closed:
+                raise BallFitError("a segment of the chain closed on itself", spine)
+            # the segments' ends, where the blend meets the next face, need a tighter fit to
+            # keep the normal angle there within 1e-6 rad (measured: 2.8e-6 at tol / 3)
+            fit = fit_spine(P, Q, law, spine, kind=kind, tol=tol / 30.0)
+            blend = build_blend_surface(P, Q, fit, False, tol=tol / 30.0)
+        except VRFilletError as exc:
+            exc.args = (f"{where}: {exc.args[0] if exc.args else exc}",) + tuple(exc.args[1:])
+            raise
+        convexity.add(setup.convex)
+        blends.append(make_blend_face(blend_geom_surface(blend)))
+        insides.append(_inside_point(blend, fit, edge))
+        if records is not None:
+            records.append(BlendRecord(index, law, kind, setup.convex, spine, fit, blend))
+    if len(convexity) != 1:
+        raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
+    convex = convexity.pop()
+    before = volume(current)
+    result = insert_blend_loop(current, chain, blends, insides, index)
+    after = volume(result)
+    if (after >= before) if convex else (after <= before):
+        raise TopologyError(f"{where}: the volume went from {before:.9g} to {after:.9g}, the wrong way")
+    return result
 
 
 def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: Any, margin: float) -> None:

@@ -308,6 +308,27 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
     return sides
 
 
+def insert_blend_loop(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
+                      inside_points: Sequence[FloatArray], edge_index: int = -1,
+                      tol: float = 1e-6) -> TopoDS_Shape:
+    """Replace a closed tangent chain by consecutive blend faces meeting at cross sections."""
+    from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
+
+    where = f"edge {edge_index}"
+    tools: List[TopoDS_Shape] = []
+    for blend in blends:
+        tools += [blend.linkage_p, blend.linkage_q]
+    split = _split(shape, tools, tol * 0.1)
+    mids = [_edge_midpoint(edge) for edge in chain]
+    kept = [f for f in subshapes(split, TopAbs_FACE) if not any(distance(f, mid) < tol for mid in mids)]
+    kept += [blend.face for blend in blends]
+    part_tol = ShapeAnalysis_ShapeTolerance().Tolerance(shape, 1, TopAbs_EDGE)
+    solid = _sew_solid(kept, max(tol, 1.1 * part_tol), where, len(subshapes(shape, TopAbs_SHELL)))
+    for point in inside_points:
+        sharpen_pcurves(solid, point, tol)
+    return solid
+
+
 def _untrimmed_face(face: TopoDS_Face, shape: TopoDS_Shape) -> TopoDS_Face:
     """A face on the whole surface of ``face`` (bounded to a few times the part's size)."""
     from OCP.Bnd import Bnd_Box

@@ -248,15 +248,19 @@ def test_real_step_part_edge(part_11752, index, convex):
     assert len(part_11752.Faces()) == 1018  # the input is untouched
 
 
-def test_tangent_chain_across_faces_is_refused_with_its_reason():
-    """A rounded box's top loop: lines and arcs continuing each other tangentially between
-    the top and different side faces; refused (not yet supported), and said so, not as a corner."""
+def test_open_tangent_chain_across_faces_is_refused_with_its_reason():
+    """One edge of a rounded box's top loop alone would end abruptly where its chain goes on
+    onto the next side face: refused, and said so (closed loops are filleted whole)."""
     rounded = cq.Workplane().box(20, 20, 5).edges("|Z").fillet(3)
-    with pytest.raises(CornerError, match="continue each other tangentially"):
-        rounded.faces(">Z").edges().vrfillet(laws.constant(0.5))
-    # one edge of that loop alone would end abruptly where its chain goes on: refused too
-    with pytest.raises(CornerError, match="continues tangentially"):
-        rounded.faces(">Z").edges("%LINE").edges(">X").vrfillet(laws.constant(0.5))
+    selection = rounded.faces(">Z").edges("%LINE").edges(">X")
+    # the selection is completed along its tangent chain, as OCCT's fillet does: the whole loop
+    result = selection.vrfillet(laws.constant(0.5)).val()
+    assert result.isValid() and len(blend_faces(result)) == 8
+    # with only two vertical edges rounded, the chain from the +X top edge runs over both arcs
+    # onto the ±Y edges and ends at sharp corners: an open chain across faces, still refused
+    half_rounded = cq.Workplane().box(30, 20, 10).edges("|Z and >X").fillet(3)
+    with pytest.raises(CornerError, match="open tangent chain across faces"):
+        half_rounded.faces(">Z").edges(">X").vrfillet(laws.constant(0.5))
 
 
 def rib_toe():
@@ -275,3 +279,22 @@ def test_concave_edge_whose_end_faces_stop_short(law):
     if law.name.startswith("constant"):
         theirs = rib_toe().fillet(1.0).val()
         assert volume(result.wrapped) == pytest.approx(volume(theirs.wrapped), rel=1e-6)
+
+
+def rounded_box_top_loop():
+    return cq.Workplane().box(20, 20, 5).edges("|Z").fillet(3).faces(">Z").edges()
+
+
+@pytest.mark.parametrize("law", [laws.constant(0.5), laws.arc_length(1.0, r_max=3.0)], ids=["constant", "arc-eps"])
+def test_closed_tangent_chain_across_faces(law):
+    """A rounded box's top loop: lines and arcs continuing each other along the top face while
+    the side face changes (plane, cylinder, plane, ...): one blend face per edge, meeting
+    tangentially where the side faces meet."""
+    before = volume(rounded_box_top_loop().findSolid().wrapped)
+    result = rounded_box_top_loop().vrfillet(law).val()
+    _assert_good_blend(result, law, True, before)
+    assert len(blend_faces(result)) == 8
+    if law.name.startswith("constant"):
+        theirs = rounded_box_top_loop().fillet(0.5).val()
+        assert volume(result.wrapped) == pytest.approx(volume(theirs.wrapped), rel=1e-6)
+        assert _occt_blend_distance(result, theirs) <= 1e-5
