@@ -18,7 +18,7 @@ import numpy as np
 
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID, TopAbs_VERTEX
-from OCP.TopoDS import TopoDS_Edge, TopoDS_Shape
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
 
 from .blend import build_blend_surface
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
@@ -272,6 +272,13 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
             raise SelectionError(f"the edge at {p} is not an edge of the shape")
     chains = _chains(solid, topo_edges, indices)
+    # Work on a deep copy: OCCT's splitting, sewing and fixing may update shared edges and
+    # vertices (tolerances, pcurves) in place, and the caller's shape must stay as it was.
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+
+    copier = BRepBuilderAPI_Copy(solid, True, False)
+    solid = copier.Shape()
+    topo_edges = [TopoDS.Edge_s(copier.Modified(e).First()) for e in topo_edges]
     original_volume = volume(solid)
     current = solid
     for chain in chains:
@@ -290,10 +297,12 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             r_mid = float(law(_theta_at(setup)))
             run_past = margin if margin is not None else r_mid
             spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
-            _check_ball_fits(current, chain_edges, spine, run_past)
+            _check_ball_fits(current, chain_edges, spine, run_past, setup)
             # the boundary gap adds the fit's error and the surface's: a third of tol each
-            fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=tol / 3.0)
-            blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=tol / 3.0)
+            # the law residual is held relative to r: small radii need a finer absolute fit
+            local_tol = tol / 3.0 * min(1.0, float(spine.radius.min()))
+            fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
+            blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=local_tol)
         except VRFilletError as exc:
             exc.args = (f"{where}: {exc.args[0] if exc.args else exc}",) + tuple(exc.args[1:])
             raise
@@ -311,8 +320,8 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         if records is not None:
             records.append(BlendRecord(index, law, kind, setup.convex, spine, fit, blend))
         log.debug("%s filleted: %d spine samples, volume %.9g -> %.9g", where, len(spine), before, after)
-    if not BRepCheck_Analyzer(current).IsValid():
-        raise TopologyError("the filleted solid fails BRepCheck_Analyzer")
+    if current.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(current).IsValid():
+        raise TopologyError("the filleted result is not a valid solid (BRepCheck_Analyzer)")
     log.debug("vr_fillet: volume %.9g -> %.9g", original_volume, volume(current))
     return current
 
@@ -341,8 +350,9 @@ def _fillet_loop_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law
                 raise BallFitError("a segment of the chain closed on itself", spine)
             # the segments' ends, where the blend meets the next face, need a tighter fit to
             # keep the normal angle there within 1e-6 rad (measured: 2.8e-6 at tol / 3)
-            fit = fit_spine(P, Q, law, spine, kind=kind, tol=tol / 30.0)
-            blend = build_blend_surface(P, Q, fit, False, tol=tol / 30.0)
+            local_tol = tol / 30.0 * min(1.0, float(spine.radius.min()))
+            fit = fit_spine(P, Q, law, spine, kind=kind, tol=local_tol)
+            blend = build_blend_surface(P, Q, fit, False, tol=local_tol)
         except VRFilletError as exc:
             exc.args = (f"{where}: {exc.args[0] if exc.args else exc}",) + tuple(exc.args[1:])
             raise
@@ -362,11 +372,24 @@ def _fillet_loop_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law
     return result
 
 
-def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: Any, margin: float) -> None:
-    """The spine must close with a closed chain, and end at the chain's end vertices otherwise."""
+def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: Any, margin: float,
+                     setup: Any = None) -> None:
+    """The spine must close with a closed chain, and end at the chain's end vertices otherwise;
+    at the middle of the edge both contact points must lie on their faces."""
     from OCP.BRep import BRep_Tool
 
     from .topology import chain_end_vertices
+
+    if setup is not None:
+        mid = setup.point
+        k = int(np.argmin(np.linalg.norm(spine.points - mid, axis=1)))
+        if not (setup.P.contains(spine.foot_p[k]) and setup.Q.contains(spine.foot_q[k])):
+            raise BallFitError(
+                f"the ball does not fit: with radius {float(spine.radius[k]):.6g} at the middle of the edge "
+                f"(at {np.round(mid, 6).tolist()}) a contact point already lies outside its face; "
+                f"the faces there are narrower than the fillet — use a smaller law",
+                spine,
+            )
 
     ends = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in chain_end_vertices(chain)]
     if spine.closed:

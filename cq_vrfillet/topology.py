@@ -170,7 +170,7 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
         fix = ShapeFix_Shape(solid)
         fix.Perform()
         solid = fix.Shape()
-        if not BRepCheck_Analyzer(solid).IsValid():
+        if solid.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(solid).IsValid():
             raise TopologyError(f"{what}: the filleted solid fails BRepCheck_Analyzer")
     return solid
 
