@@ -328,6 +328,7 @@ class Outcome:
             found = [f"changed input {self.changed}"]
             if self.call.startswith("failure: "):
                 inner = self.message.split(f"(the call itself: {self.call} ", 1)[-1]
+                inner = inner[:-1] if inner.endswith(")") else inner
                 found.append(_signature(self.call[len("failure: "):], inner))
             return found
         return [_signature(self.detail, self.message)]

@@ -1,0 +1,89 @@
+"""Fixed-seed fuzz sample (issue 6): every case ends as a valid solid or a named error.
+
+The cases come from ``tests/fuzz_cases.py`` (hypothesis, seed 0, no database, no
+shrinking), 200 of them, run two at a time on the machine's cores.  A failure is saved
+as a reproducer under ``tests/regressions/``.  A failure whose every signature is
+that of an *open* reproducer (a known library bug, reported, not yet fixed) is counted
+and printed as "known bug" but does not fail this test; any other failure does.
+``make fuzz`` (``benchmarks/fuzz.py``) runs 2000+ cases with the same classification.
+"""
+
+from __future__ import annotations
+
+import collections
+import multiprocessing
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import fuzz_cases as fc  # noqa: E402
+
+CI_CASES = 200
+CI_SEED = 0
+
+
+def _run(case):
+    return fc.run_case(case)
+
+
+def run_many(cases, workers=None):
+    """Run cases in worker processes (each case in one process, timed there)."""
+    workers = workers or min(2, os.cpu_count() or 1)
+    if workers <= 1:
+        return [_run(c) for c in cases]
+    context = multiprocessing.get_context("fork" if sys.platform != "win32" else "spawn")
+    with context.Pool(workers, maxtasksperchild=50) as pool:
+        return pool.map(_run, cases, chunksize=1)
+
+
+def summarise(outcomes, known):
+    counts = collections.Counter()
+    unknown = []
+    for o in outcomes:
+        if o.kind == "failure" and set(o.signatures) <= set(known):
+            counts[f"known bug: {', '.join(o.signatures)}"] += 1
+        else:
+            counts[o.label] += 1
+            if o.kind == "failure":
+                unknown.append(o)
+    return counts, unknown
+
+
+def test_fixed_seed_fuzz_sample():
+    cases = fc.sample_cases(CI_CASES, seed=CI_SEED)
+    assert len(cases) >= CI_CASES
+    outcomes = run_many(cases)
+    counts, unknown = summarise(outcomes, fc.open_signatures())
+    for o in unknown:
+        print("reproducer written:", fc.save_reproducer(o))
+    total = sum(o.seconds for o in outcomes)
+    print(f"\nfuzz sample: {len(outcomes)} cases, {total:.0f} s of fillet calls, slowest "
+          f"{max(o.seconds for o in outcomes):.1f} s")
+    for label, n in sorted(counts.items()):
+        print(f"  {n:4d}  {label}")
+    # the calls that made a solid (valid, or valid but for a known input-change bug)
+    made = sum(o.kind == "valid" or o.call == "valid" for o in outcomes)
+    print(f"  ({made} calls made a valid solid)")
+    assert made >= len(outcomes) // 5, "the sample must exercise real fillets, not only errors"
+    assert not unknown, "\n".join(f"{o.label}: {o.message[:300]} case={o.case}" for o in unknown)
+
+
+REPRODUCERS = sorted(fc.REGRESSIONS.glob("*.json"))
+
+
+def test_regression_directory_replays_with_zero_files():
+    """The replay test below is parametrised over the files; this one runs when there are none."""
+    assert fc.REGRESSIONS.is_dir() or not REPRODUCERS
+
+
+@pytest.mark.parametrize("path", REPRODUCERS, ids=[p.stem for p in REPRODUCERS])
+def test_reproducer_replays(path):
+    record = fc.load_reproducer(path)
+    outcome = fc.run_case(record["case"])
+    if outcome.kind == "failure" and record.get("status") == "open":
+        pytest.xfail(f"open library bug ({path.name}): {outcome.label}: {outcome.message[:200]}")
+    assert outcome.kind in ("valid", "named error"), f"{outcome.label}: {outcome.message}"
