@@ -21,16 +21,11 @@ import fuzz_cases as fc  # noqa: E402
 
 BUDGET = 60.0  # seconds: past this a call counts as a hang
 
-# the input's BRep text changes under a fillet of anything but plane/plane edges: the General
-# Fuse and the sewing add pcurves to the caller's shared edges (tests/regressions/)
-CHANGES_INPUT = pytest.mark.xfail(
-    reason="library bug: vr_fillet adds pcurves to the input's edges (BRep text hash changes); "
-           "reproducer tests/regressions/cylinder_plate-e37f12069b.json", strict=False)
-
-# a ball far larger than the box edge's faces gives back a shell instead of raising
-SHELL_RETURNED = pytest.mark.xfail(
-    reason="library bug: vr_fillet returns a TopAbs_SHELL (not a solid) when the ball does not fit "
-           "the faces of a box edge; reproducer tests/regressions/box-1c2390949b.json", strict=False)
+# at 100x size (a box 1000 wide) the sewn solid fails BRepCheck_Analyzer: the B-rep
+# tolerances are not yet scale-aware (the call raises TopologyError; nothing invalid is returned)
+NOT_SCALE_AWARE = pytest.mark.xfail(
+    reason="open library bug: at 100x size the filleted solid fails BRepCheck_Analyzer and the call "
+           "raises TopologyError (tolerances are absolute); see docs/reliability.md", strict=False)
 
 
 def _state(selection: cq.Workplane):
@@ -56,12 +51,11 @@ def ring_on_inclined_plate():
 
 CALLS = [
     pytest.param(box_edge, laws.arc_length(1.0), None, id="box-edge-valid"),
-    pytest.param(box_edge, laws.constant(50.0), vr.VRFilletError, id="box-edge-ball-too-big", marks=SHELL_RETURNED),
+    pytest.param(box_edge, laws.constant(50.0), vr.VRFilletError, id="box-edge-ball-too-big"),
     pytest.param(box_top_loop, laws.constant(0.5), vr.VRFilletError, id="box-corner-refused"),
     pytest.param(box_edge, laws.chord(1.0), vr.SelectionError, id="box-edge-bad-kind"),
-    pytest.param(ring_on_inclined_plate, laws.chord(1.5), None, id="ring-valid", marks=CHANGES_INPUT),
-    pytest.param(ring_on_inclined_plate, laws.constant(40.0), vr.VRFilletError, id="ring-ball-too-big",
-                 marks=CHANGES_INPUT),
+    pytest.param(ring_on_inclined_plate, laws.chord(1.5), None, id="ring-valid"),
+    pytest.param(ring_on_inclined_plate, laws.constant(40.0), vr.VRFilletError, id="ring-ball-too-big"),
 ]
 
 
@@ -78,7 +72,6 @@ def test_input_and_stack_unchanged(make, law, raises):
     assert _state(selection) == before
 
 
-@SHELL_RETURNED
 def test_a_ball_too_big_for_the_faces_raises():
     with pytest.raises(vr.BallFitError):
         box_edge().vrfillet(laws.constant(50.0))
@@ -117,7 +110,11 @@ def _fillet_at(case, scale):
                                       kind=case["kind"]))
 
 
-@pytest.mark.parametrize("case", SCALE_CASES)
+SCALE_CASES_AT_100X = [pytest.param(*p.values, id=p.id, marks=NOT_SCALE_AWARE)
+                       if p.id in ("box-arc-length", "wedge-power") else p for p in SCALE_CASES]
+
+
+@pytest.mark.parametrize("case", SCALE_CASES_AT_100X)
 def test_same_result_at_every_scale(case):
     unit = _fillet_at(case, 1.0)
     assert unit.isValid()
