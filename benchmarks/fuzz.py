@@ -42,9 +42,11 @@ def main(argv=None) -> int:
           f"{args.workers} worker(s)", flush=True)
     known = fc.open_signatures()
     outcomes = []
-    context = multiprocessing.get_context("fork" if sys.platform != "win32" else "spawn")
+    # spawn, never fork: a forked child of a process whose BLAS/OCCT threads hold locks can
+    # deadlock (seen here: both workers asleep on a futex, the run hung)
+    context = multiprocessing.get_context("spawn")
     with context.Pool(args.workers, maxtasksperchild=50) as pool:
-        for k, outcome in enumerate(pool.imap_unordered(_run, cases, chunksize=1), 1):
+        for k, outcome in enumerate(pool.imap_unordered(fc.run_case, cases, chunksize=1), 1):
             outcomes.append(outcome)
             if k % 100 == 0:
                 print(f"  {k}/{len(cases)} cases, {time.time() - start:.0f} s", flush=True)

@@ -35,9 +35,11 @@ def run_many(cases, workers=None):
     workers = workers or min(2, os.cpu_count() or 1)
     if workers <= 1:
         return [_run(c) for c in cases]
-    context = multiprocessing.get_context("fork" if sys.platform != "win32" else "spawn")
+    # spawn, never fork: a forked child of a process whose BLAS/OCCT threads hold locks can
+    # deadlock (seen here: both workers asleep on a futex, the run hung)
+    context = multiprocessing.get_context("spawn")
     with context.Pool(workers, maxtasksperchild=50) as pool:
-        return pool.map(_run, cases, chunksize=1)
+        return pool.map(fc.run_case, cases, chunksize=1)
 
 
 def summarise(outcomes, known):
