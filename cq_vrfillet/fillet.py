@@ -304,7 +304,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
             blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=local_tol)
         except VRFilletError as exc:
-            exc.args = (f"{where}: {exc.args[0] if exc.args else exc}",) + tuple(exc.args[1:])
+            _prefix(exc, where)
             raise
         face = make_blend_face(blend_geom_surface(blend))
         inside = _inside_point(blend, fit, edge)
@@ -312,11 +312,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         current = insert_blend(current, chain_edges, setup.face_p, setup.face_q, face, spine.closed,
                                setup.convex, inside, index)
         after = volume(current)
-        if (after >= before) if setup.convex else (after <= before):
-            raise TopologyError(
-                f"{where}: the volume went from {before:.9g} to {after:.9g}, the wrong way for a "
-                f"{'convex' if setup.convex else 'concave'} edge"
-            )
+        _check_volume_moved(before, after, setup.convex, where)
         if records is not None:
             records.append(BlendRecord(index, law, kind, setup.convex, spine, fit, blend))
         log.debug("%s filleted: %d spine samples, volume %.9g -> %.9g", where, len(spine), before, after)
@@ -354,7 +350,7 @@ def _fillet_loop_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law
             fit = fit_spine(P, Q, law, spine, kind=kind, tol=local_tol)
             blend = build_blend_surface(P, Q, fit, False, tol=local_tol)
         except VRFilletError as exc:
-            exc.args = (f"{where}: {exc.args[0] if exc.args else exc}",) + tuple(exc.args[1:])
+            _prefix(exc, where)
             raise
         convexity.add(setup.convex)
         blends.append(make_blend_face(blend_geom_surface(blend)))
@@ -366,10 +362,22 @@ def _fillet_loop_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law
     convex = convexity.pop()
     before = volume(current)
     result = insert_blend_loop(current, chain, blends, insides, index)
-    after = volume(result)
-    if (after >= before) if convex else (after <= before):
-        raise TopologyError(f"{where}: the volume went from {before:.9g} to {after:.9g}, the wrong way")
+    _check_volume_moved(before, volume(result), convex, where)
     return result
+
+
+def _prefix(exc: VRFilletError, where: str) -> None:
+    """Say which edge an error is about, keeping its type and its other arguments."""
+    exc.args = (f"{where}: {exc.args[0] if exc.args else exc}",) + tuple(exc.args[1:])
+
+
+def _check_volume_moved(before: float, after: float, convex: bool, where: str) -> None:
+    """A convex blend removes material and a concave one adds it; anything else is a defect."""
+    if (after >= before) if convex else (after <= before):
+        raise TopologyError(
+            f"{where}: the volume went from {before:.9g} to {after:.9g}, the wrong way for a "
+            f"{'convex' if convex else 'concave'} edge"
+        )
 
 
 def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: Any, margin: float,

@@ -36,6 +36,28 @@ _GL_W = 0.5 * _GL_W
 _angle_between = angle_between
 
 
+def _offset_rows(F: FloatArray, J: FloatArray, row: int, to_centre: FloatArray, d, col: int, r: float) -> None:
+    """Residuals and Jacobian rows of one r-offset: |S − X|² − r², (S − X)·X_u, (S − X)·X_v.
+
+    ``to_centre`` is S − X(u, v), ``d`` the surface's derivatives there, ``col`` the column
+    of its first parameter in the state (x, y, z, s, t, u, v, r, θ).
+    """
+    a = to_centre
+    F[row] = a @ a - r * r
+    F[row + 1] = a @ d.du
+    F[row + 2] = a @ d.dv
+    J[row, 0:3] = 2 * a
+    J[row, col] = -2 * (a @ d.du)
+    J[row, col + 1] = -2 * (a @ d.dv)
+    J[row, 7] = -2 * r
+    J[row + 1, 0:3] = d.du
+    J[row + 1, col] = -(d.du @ d.du) + a @ d.duu
+    J[row + 1, col + 1] = -(d.dv @ d.du) + a @ d.duv
+    J[row + 2, 0:3] = d.dv
+    J[row + 2, col] = -(d.du @ d.dv) + a @ d.duv
+    J[row + 2, col + 1] = -(d.dv @ d.dv) + a @ d.dvv
+
+
 def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> Tuple[FloatArray, FloatArray]:
     """Residuals of eqs. 2–9 and their 8 × 9 Jacobian at a state.
 
@@ -55,12 +77,6 @@ def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> T
     b = S - dq.point
     F = np.empty(8)
     J = np.zeros((8, 9))
-    F[0] = a @ a - r * r
-    F[1] = a @ dp.du
-    F[2] = a @ dp.dv
-    F[3] = b @ b - r * r
-    F[4] = b @ dq.du
-    F[5] = b @ dq.dv
     f_val = float(law.f(theta))
     F[6] = r * (f_val + law.eps) - law.c
     len_a = float(np.linalg.norm(a))
@@ -72,26 +88,8 @@ def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> T
     w = float(a_hat @ b_hat)
     F[7] = theta - math.atan2(sin_phi, w)
 
-    J[0, 0:3] = 2 * a
-    J[0, 3] = -2 * (a @ dp.du)
-    J[0, 4] = -2 * (a @ dp.dv)
-    J[0, 7] = -2 * r
-    J[1, 0:3] = dp.du
-    J[1, 3] = -(dp.du @ dp.du) + a @ dp.duu
-    J[1, 4] = -(dp.dv @ dp.du) + a @ dp.duv
-    J[2, 0:3] = dp.dv
-    J[2, 3] = -(dp.du @ dp.dv) + a @ dp.duv
-    J[2, 4] = -(dp.dv @ dp.dv) + a @ dp.dvv
-    J[3, 0:3] = 2 * b
-    J[3, 5] = -2 * (b @ dq.du)
-    J[3, 6] = -2 * (b @ dq.dv)
-    J[3, 7] = -2 * r
-    J[4, 0:3] = dq.du
-    J[4, 5] = -(dq.du @ dq.du) + b @ dq.duu
-    J[4, 6] = -(dq.dv @ dq.du) + b @ dq.duv
-    J[5, 0:3] = dq.dv
-    J[5, 5] = -(dq.du @ dq.dv) + b @ dq.duv
-    J[5, 6] = -(dq.dv @ dq.dv) + b @ dq.dvv
+    _offset_rows(F, J, 0, a, dp, 3, r)  # eqs. 2–4: the r-offset of P, unknowns s, t
+    _offset_rows(F, J, 3, b, dq, 5, r)  # eqs. 5–7: the r-offset of Q, unknowns u, v
     J[6, 7] = f_val + law.eps
     J[6, 8] = r * float(law.df(theta))
     # F8 = θ − arccos(w): dF8 = dθ + dw / sin φ.
