@@ -6,7 +6,7 @@ in algebra mode it fillets the part the edges belong to and returns the new Part
 
 from __future__ import annotations
 
-from typing import Any, Iterable, Union
+from typing import Any, Iterable, Optional, Union
 
 import build123d as bd
 
@@ -16,7 +16,7 @@ from .laws import RadiusLaw
 
 
 def vr_fillet(objects: Union[bd.Edge, Iterable[bd.Edge]], law: RadiusLaw, kind: str = "spherical",
-              tol: float = 1e-7, **options: Any) -> bd.Part:
+              tol: Optional[float] = None, **options: Any) -> bd.Part:
     """Variable-radius fillet of edges, in BuildPart or algebra mode.
 
     Example:

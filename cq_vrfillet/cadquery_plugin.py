@@ -7,7 +7,7 @@ and returning ``self.newObject([...])`` as ``Workplane.fillet`` does.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 import cadquery as cq
 
@@ -16,14 +16,15 @@ from .fillet import vr_fillet
 from .laws import RadiusLaw
 
 
-def vrfillet(self: cq.Workplane, law: RadiusLaw, kind: str = "spherical", tol: float = 1e-7,
+def vrfillet(self: cq.Workplane, law: RadiusLaw, kind: str = "spherical", tol: Optional[float] = None,
              **options: Any) -> cq.Workplane:
     """Variable-radius fillet of the selected edges of the solid on the stack.
 
     Args:
         law: the radius law, e.g. ``cq_vrfillet.laws.arc_length(1.0)``.
         kind: "spherical" or "circular".
-        tol: the blend's fitting tolerance (model units).
+        tol: the blend's fitting tolerance (model units); default
+            :func:`cq_vrfillet.fillet.default_tolerance` of the solid.
         **options: passed to :func:`cq_vrfillet.fillet.vr_fillet`.
 
     Returns:
@@ -43,7 +44,7 @@ def vrfillet(self: cq.Workplane, law: RadiusLaw, kind: str = "spherical", tol: f
     return self.newObject([cq.Shape.cast(result)])
 
 
-def vrfillet_op(law: RadiusLaw, kind: str = "spherical", tol: float = 1e-7, **options: Any) -> Callable[[cq.Workplane], cq.Workplane]:
+def vrfillet_op(law: RadiusLaw, kind: str = "spherical", tol: Optional[float] = None, **options: Any) -> Callable[[cq.Workplane], cq.Workplane]:
     """The functional form for ``Workplane.invoke``: ``wp.edges("|Z").invoke(vrfillet_op(law))``."""
 
     def apply(workplane: cq.Workplane) -> cq.Workplane:

@@ -210,7 +210,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_fillet.add_argument("--law", required=True, help="NAME:VALUE, or power:C:P")
     p_fillet.add_argument("--r-max", type=float, default=None, help="the law's largest radius (sets ε)")
     p_fillet.add_argument("--kind", choices=("spherical", "circular"), default="spherical")
-    p_fillet.add_argument("--tol", type=float, default=1e-7, help="fitting tolerance, model units")
+    p_fillet.add_argument("--tol", type=float, default=None,
+                          help="fitting tolerance, model units (default 1e-7, or 1e-10 of the part's size if larger)")
     p_fillet.add_argument("-o", "--output", required=True, help="the STEP file to write")
     p_fillet.set_defaults(run=_cmd_fillet)
     return parser

@@ -47,6 +47,32 @@ class BlendRecord:
     blend: Any
 
 
+#: the default tolerance, OCCT's confusion distance; the floor relative to the part's size
+DEFAULT_TOL = 1e-7
+RELATIVE_TOL_FLOOR = 1e-10
+
+
+def default_tolerance(shape: Any) -> float:
+    """The fitting tolerance used when none is given: ``max(1e-7, 1e-10 · size)``.
+
+    ``size`` is the diagonal of the shape's bounding box.  Parts up to 1000 units across
+    get OCCT's absolute 1e-7; larger parts get a tolerance that grows with them, since an
+    absolute 1e-7 on a part 30 000 units across asks for 3e-12 relative accuracy, below
+    what a fit of double-precision spine samples reaches.  Scaling a part by k then scales
+    every blend by k, to within the tolerance.
+    """
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    box = Bnd_Box()
+    BRepBndLib.Add_s(_topods(shape), box)
+    if box.IsVoid():
+        return DEFAULT_TOL
+    xmin, ymin, zmin, xmax, ymax, zmax = box.Get()
+    size = math.dist((xmin, ymin, zmin), (xmax, ymax, zmax))
+    return max(DEFAULT_TOL, RELATIVE_TOL_FLOOR * size)
+
+
 def _topods(shape: Any) -> TopoDS_Shape:
     topo = getattr(shape, "wrapped", shape)
     if not isinstance(topo, TopoDS_Shape) or topo.IsNull():
@@ -224,7 +250,7 @@ def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: 
             )
 
 
-def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "spherical", tol: float = 1e-7,
+def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "spherical", tol: Optional[float] = None,
               *, margin: Optional[float] = None, records: Optional[List[BlendRecord]] = None,
               **march_options: Any) -> TopoDS_Shape:
     """Variable-radius rolling-ball fillet of edges of a solid.
@@ -235,7 +261,8 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         law: the radius law r(θ).
         kind: "spherical" (cross sections normal to the spine) or "circular" (the
             great circle through the ball centre and its contact points).
-        tol: the fitting and blend-surface tolerance, model units.
+        tol: the fitting and blend-surface tolerance, model units; default
+            :func:`default_tolerance` of the solid (1e-7, or 1e-10 of its size if larger).
         margin: how far the spine goes past the ends of its faces before the end
             faces trim it; default the radius at the edge's middle.
         records: a list to which a :class:`BlendRecord` per edge is appended.
@@ -260,9 +287,11 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         raise SelectionError(f"law must be a cq_vrfillet RadiusLaw, got {type(law).__name__}")
     if kind not in KINDS:
         raise SelectionError(f"kind must be one of {KINDS}, got {kind!r}")
+    solid = _single_solid(_topods(shape))
+    if tol is None:
+        tol = default_tolerance(solid)
     if not (tol > 0.0 and math.isfinite(tol)):
         raise SelectionError(f"tol must be finite and > 0, got {tol!r}")
-    solid = _single_solid(_topods(shape))
     topo_edges = [as_topods_edge(e) for e in edges]
     if not topo_edges:
         raise SelectionError("vr_fillet: no edges selected")

@@ -140,7 +140,15 @@ def _section_edges(face_a: TopoDS_Shape, face_b: TopoDS_Shape) -> List[TopoDS_Ed
 
 
 def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1) -> TopoDS_Shape:
-    sewing = BRepBuilderAPI_Sewing(tol)
+    # the faces' edges carry their own tolerances, and sewing must accept the gaps they
+    # already declare: a part read from STEP has edges far looser than ours, and OCCT
+    # approximates a section curve to a tolerance that grows with the part's size
+    from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
+
+    measure = ShapeAnalysis_ShapeTolerance()
+    for face in faces:
+        measure.AddTolerance(face, TopAbs_EDGE)
+    sewing = BRepBuilderAPI_Sewing(max(tol, 1.1 * measure.GlobalTolerance(1)))
     for face in faces:
         sewing.Add(face)
     sewing.Perform()
@@ -254,12 +262,7 @@ def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: Topo
         if not convex:
             kept.extend(_caps(split, end_faces, vertices, blend_piece, mids, tol, where))
     kept.append(blend_piece)
-    # a part read from STEP carries its own (often much larger) edge tolerances: sewing
-    # must accept the gaps its untouched edges already have
-    from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
-
-    part_tol = ShapeAnalysis_ShapeTolerance().Tolerance(shape, 1, TopAbs_EDGE)
-    solid = _sew_solid(kept, max(tol, 1.1 * part_tol), where, len(subshapes(shape, TopAbs_SHELL)))
+    solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)))
     sharpen_pcurves(solid, inside_point, tol)
     return solid
 
@@ -312,8 +315,6 @@ def insert_blend_loop(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends:
                       inside_points: Sequence[FloatArray], edge_index: int = -1,
                       tol: float = 1e-6) -> TopoDS_Shape:
     """Replace a closed tangent chain by consecutive blend faces meeting at cross sections."""
-    from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
-
     where = f"edge {edge_index}"
     tools: List[TopoDS_Shape] = []
     for blend in blends:
@@ -322,8 +323,7 @@ def insert_blend_loop(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends:
     mids = [_edge_midpoint(edge) for edge in chain]
     kept = [f for f in subshapes(split, TopAbs_FACE) if not any(distance(f, mid) < tol for mid in mids)]
     kept += [blend.face for blend in blends]
-    part_tol = ShapeAnalysis_ShapeTolerance().Tolerance(shape, 1, TopAbs_EDGE)
-    solid = _sew_solid(kept, max(tol, 1.1 * part_tol), where, len(subshapes(shape, TopAbs_SHELL)))
+    solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)))
     for point in inside_points:
         sharpen_pcurves(solid, point, tol)
     return solid

@@ -21,13 +21,6 @@ import fuzz_cases as fc  # noqa: E402
 
 BUDGET = 60.0  # seconds: past this a call counts as a hang
 
-# at 100x size (a box 1000 wide) the sewn solid fails BRepCheck_Analyzer: the B-rep
-# tolerances are not yet scale-aware (the call raises TopologyError; nothing invalid is returned)
-NOT_SCALE_AWARE = pytest.mark.xfail(
-    reason="open library bug: at 100x size the filleted solid fails BRepCheck_Analyzer and the call "
-           "raises TopologyError (tolerances are absolute); see docs/reliability.md", strict=False)
-
-
 def _state(selection: cq.Workplane):
     """Everything a caller could observe of a selection: its solid and its stack."""
     solid = selection.findSolid()
@@ -110,22 +103,51 @@ def _fillet_at(case, scale):
                                       kind=case["kind"]))
 
 
-SCALE_CASES_AT_100X = [pytest.param(*p.values, id=p.id, marks=NOT_SCALE_AWARE)
-                       if p.id in ("box-arc-length", "wedge-power") else p for p in SCALE_CASES]
+def _blend_points(shape: cq.Shape, n: int = 5):
+    """Points of the blend faces on an n × n grid of their parameters."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepTools import BRepTools
+
+    points = []
+    faces = shape.Faces()
+    for index in blend_faces(shape):
+        topo = faces[index].wrapped
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(topo)
+        surface = BRep_Tool.Surface_s(topo)
+        for a in range(n):
+            for b in range(n):
+                u = u0 + (u1 - u0) * (a + 0.5) / n
+                v = v0 + (v1 - v0) * (b + 0.5) / n
+                points.append(surface.Value(u, v).Coord())
+    return points
 
 
-@pytest.mark.parametrize("case", SCALE_CASES_AT_100X)
-def test_same_result_at_every_scale(case):
+@pytest.mark.parametrize("case", SCALE_CASES)
+@pytest.mark.parametrize("scale", [0.001, 1000.0])
+def test_same_result_at_every_scale(case, scale):
+    """The part at 0.001x and 1000x gives the unit result scaled: validity, topology,
+    volume, continuity, and the blend faces themselves (the scaled blend's points,
+    brought back to unit size, lie on the unit blend to 1e-6 of the part's size)."""
+    from cq_vrfillet.check import continuity
+    from cq_vrfillet.topology import distance, point_vertex
+
     unit = _fillet_at(case, 1.0)
     assert unit.isValid()
     v1, blends = volume(unit.wrapped), len(blend_faces(unit))
     assert blends >= 1
-    for scale in (0.01, 100.0):
-        scaled = _fillet_at(case, scale)
-        assert scaled.isValid(), scale
-        assert len(blend_faces(scaled)) == blends, scale
-        assert volume(scaled.wrapped) / scale ** 3 == pytest.approx(v1, rel=1e-6), scale
-        assert len(scaled.Faces()) == len(unit.Faces()), scale
+    scaled = _fillet_at(case, scale)
+    assert scaled.isValid()
+    assert len(blend_faces(scaled)) == blends
+    assert len(scaled.Faces()) == len(unit.Faces())
+    assert volume(scaled.wrapped) / scale ** 3 == pytest.approx(v1, rel=1e-6)
+    report = continuity(scaled)
+    assert report.worst_gap <= 1e-6 * 30.0 * scale
+    assert report.worst_angle <= 1e-5
+    # measured at unit size: OCCT's extrema lose points on faces a few 1e-3 across
+    targets = [unit.Faces()[index].wrapped for index in blend_faces(unit)]
+    for point in _blend_points(scaled):
+        there = point_vertex([x / scale for x in point])
+        assert min(distance(face, there) for face in targets) <= 1e-6 * 30.0
 
 
 # -- STEP round trip -------------------------------------------------------------------------
