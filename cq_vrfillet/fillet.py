@@ -309,7 +309,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     solid = copier.Shape()
     topo_edges = [TopoDS.Edge_s(copier.Modified(e).First()) for e in topo_edges]
     original_volume = volume(solid)
-    current = solid
+    current, current_volume = solid, original_volume
     for chain in chains:
         chain_edges = [_find_image(current, topo_edges[i], 1e-6) for i in chain]
         index = indices[chain[0]]
@@ -318,6 +318,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         if not all(_same_faces(current, chain_edges[0], e) for e in chain_edges[1:]):
             current = _fillet_loop_across(current, chain_edges, law, kind, tol, where, index, records,
                                           march_options)
+            current_volume = volume(current)
             continue
         _check_chain_ends(current, chain_edges, where)
         edge = chain_edges[0]
@@ -337,17 +338,17 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             raise
         face = make_blend_face(blend_geom_surface(blend))
         inside = _inside_point(blend, fit, edge)
-        before = volume(current)
+        before = current_volume
         current = insert_blend(current, chain_edges, setup.face_p, setup.face_q, face, spine.closed,
                                setup.convex, inside, index)
-        after = volume(current)
+        after = current_volume = volume(current)
         _check_volume_moved(before, after, setup.convex, where)
         if records is not None:
             records.append(BlendRecord(index, law, kind, setup.convex, spine, fit, blend))
         log.debug("%s filleted: %d spine samples, volume %.9g -> %.9g", where, len(spine), before, after)
     if current.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(current).IsValid():
         raise TopologyError("the filleted result is not a valid solid (BRepCheck_Analyzer)")
-    log.debug("vr_fillet: volume %.9g -> %.9g", original_volume, volume(current))
+    log.debug("vr_fillet: volume %.9g -> %.9g", original_volume, current_volume)
     return current
 
 

@@ -38,7 +38,7 @@ from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID, Top
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
 from OCP.TopTools import TopTools_IndexedMapOfShape, TopTools_ListOfShape
-from OCP.gp import gp_Pnt
+from OCP.gp import gp_Pnt, gp_Pnt2d
 
 from .errors import VRFilletError
 
@@ -132,7 +132,10 @@ def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> 
 
 
 def _section_edges(face_a: TopoDS_Shape, face_b: TopoDS_Shape) -> List[TopoDS_Edge]:
-    section = BRepAlgoAPI_Section(face_a, face_b)
+    # approximated: without it OCCT returns the walked polyline (a degree-1 curve of a
+    # thousand poles), which makes every later sewing, projection and volume slow
+    section = BRepAlgoAPI_Section(face_a, face_b, False)
+    section.Approximation(True)
     section.Build()
     if not section.IsDone():
         return []
@@ -407,6 +410,45 @@ def _on_surface(edge: TopoDS_Edge, face: TopoDS_Face, tol: float) -> bool:
     return True
 
 
+def _planar_pcurve(edge: TopoDS_Edge, face: TopoDS_Face, target: float = 1e-9):
+    """The exact pcurve of a B-spline edge lying on a plane, or None.
+
+    A plane is an affine map of its parameters, so the pcurve of a (rational) B-spline
+    curve on it is the same B-spline with its poles expressed in the plane's frame:
+    same knots, weights and parameter, no sampling.  None when the face is not a plane
+    or the curve strays from it by more than ``target``.
+    """
+    from OCP.Geom import Geom_Plane, Geom_TrimmedCurve
+    from OCP.Geom2d import Geom2d_BSplineCurve
+    from OCP.GeomConvert import GeomConvert
+    from OCP.TColgp import TColgp_Array1OfPnt2d
+
+    surface = BRep_Tool.Surface_s(face)
+    if not isinstance(surface, Geom_Plane):
+        return None
+    curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)  # located: in the frame of the face's surface
+    first, last = BRep_Tool.Range_s(edge)
+    if curve is None or curve.DynamicType().Name() != "Geom_BSplineCurve":
+        return None
+    spline = GeomConvert.CurveToBSplineCurve_s(Geom_TrimmedCurve(curve, first, last))
+    if abs(spline.FirstParameter() - first) > 1e-12 or abs(spline.LastParameter() - last) > 1e-12:
+        return None
+    frame = surface.Position()
+    origin = np.array(frame.Location().Coord())
+    x_axis, y_axis, normal = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))
+    poles2d = TColgp_Array1OfPnt2d(1, spline.NbPoles())
+    for i in range(1, spline.NbPoles() + 1):
+        offset = np.array(spline.Pole(i).Coord()) - origin
+        if abs(float(offset @ normal)) > target:
+            return None
+        poles2d.SetValue(i, gp_Pnt2d(float(offset @ x_axis), float(offset @ y_axis)))
+    if spline.IsRational():
+        return Geom2d_BSplineCurve(poles2d, spline.Weights(), spline.Knots(), spline.Multiplicities(),
+                                   spline.Degree(), spline.IsPeriodic())
+    return Geom2d_BSplineCurve(poles2d, spline.Knots(), spline.Multiplicities(), spline.Degree(),
+                               spline.IsPeriodic())
+
+
 def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, samples: int = 65,
                     max_samples: int = 1025, target: float = 1e-9) -> None:
     """Give the base faces exact pcurves of the blend's boundary edges.
@@ -453,6 +495,10 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
                                                       old.Value(o0 + f * (o1 - o0)).Y()])))
                 for f in probe)
             if old_error <= target:
+                continue
+            planar = _planar_pcurve(edge, face)
+            if planar is not None:
+                builder.UpdateEdge(edge, planar, face, BRep_Tool.Tolerance_s(edge))
                 continue
             n = samples
             while True:
