@@ -47,10 +47,11 @@ from scipy import sparse
 from scipy.interpolate import BSpline
 from scipy.sparse import linalg as sparse_linalg
 
-from .errors import FitError
+from .errors import FitError, RefinementError
 from .laws import RadiusLaw
+from .hdtrace import newton_to_spine_batch
 from .march import refine_to_spine
-from .spine import Spine, spine_system, spine_tangent
+from .spine import Spine, spine_system, spine_system_batch, spine_tangent, spine_tangents_batch
 from .surfaces.base import Surface, wrap_near
 
 log = logging.getLogger("cq_vrfillet")
@@ -329,17 +330,38 @@ class _Pool:
                 drift[3 + c] = period * round((last[3 + c] - first[3 + c]) / period)
         return drift
 
-    def midpoint(self, a: int, b_state: FloatArray, b_tangent: FloatArray) -> Tuple[FloatArray, FloatArray]:
-        """The exact spine point half way between state a and a following state (oracle)."""
+    def _prediction(self, a: int, b_state: FloatArray, b_tangent: FloatArray) -> Tuple[FloatArray, FloatArray]:
+        """The Hermite prediction half way from state a to a following state, and the
+        mean tangent there (the normal of its Newton hyperplane)."""
         xa, ta = self.states[a], self.tangents[a]
         h = float(np.linalg.norm(b_state[:3] - xa[:3]))
         predicted = 0.5 * (xa + b_state) + 0.125 * h * (ta - b_tangent)
-        exact, _ = refine_to_spine(self.P, self.Q, self.law, predicted, self.refine_tol)
-        self.oracle_calls += 1
+        normal = ta + b_tangent
+        return predicted, normal / np.linalg.norm(normal)
+
+    def midpoints(self, starts: List[int], b_states: List[FloatArray],
+                  b_tangents: List[FloatArray]) -> List[Tuple[FloatArray, FloatArray]]:
+        """The exact spine points half way along many intervals (the oracle): from state
+        ``a`` to the following state ``b`` of each.
+
+        The Hermite predictions are close, so Newton on eqs. 2–9 (all of them in one
+        batched solve) lands in 2 to 3 quadratic steps, where the geometric refinement
+        takes several linear rounds of projections; it remains the fallback for any
+        prediction Newton does not bring in.
+        """
+        pairs = [self._prediction(a, b, t) for a, b, t in zip(starts, b_states, b_tangents)]
+        predicted = np.array([p for p, _ in pairs])
+        normals = np.array([n for _, n in pairs])
+        exact, converged = newton_to_spine_batch(self.P, self.Q, self.law, predicted, normals, self.refine_tol)
+        for k in np.flatnonzero(~converged):
+            exact[k], _ = refine_to_spine(self.P, self.Q, self.law, predicted[k], self.refine_tol)
+        self.oracle_calls += len(starts)
         for c, period in enumerate(self.periods):  # keep the unwrapped branch of the prediction
-            exact[3 + c] = wrap_near(float(exact[3 + c]), float(predicted[3 + c]), period)
-        tangent = self.tangent9(exact, b_state[:3] - xa[:3])
-        return exact, tangent
+            exact[:, 3 + c] = wrap_near(exact[:, 3 + c], predicted[:, 3 + c], period)
+        chords = np.array([b[:3] - self.states[a][:3] for a, b in zip(starts, b_states)])
+        _, jacobians = spine_system_batch(self.P, self.Q, self.law, exact)
+        tangents = spine_tangents_batch(jacobians, chords)
+        return list(zip(exact, tangents))
 
     def _successor(self, i: int) -> Tuple[FloatArray, FloatArray]:
         """The state following record i (across the seam of a closed spine, unwrapped)."""
@@ -351,18 +373,21 @@ class _Pool:
 
     def add_checks(self) -> None:
         """A check point in every interval between consecutive data points that has none."""
-        i = 0
-        while i < len(self.states):
-            if self.is_data[i]:
-                last = i + 1 >= len(self.states)
-                if last and not self.closed:
-                    break
-                if last or self.is_data[i + 1]:
-                    nxt_state, nxt_tangent = self._successor(i)
-                    mid, tangent = self.midpoint(i, nxt_state, nxt_tangent)
-                    self.add(mid, tangent, False, i + 1)
-                    i += 1
-            i += 1
+        starts = []
+        for i in range(len(self.states)):
+            if not self.is_data[i]:
+                continue
+            last = i + 1 >= len(self.states)
+            if last and not self.closed:
+                break
+            if last or self.is_data[i + 1]:
+                starts.append(i)
+        if not starts:
+            return
+        following = [self._successor(i) for i in starts]
+        found = self.midpoints(starts, [s for s, _ in following], [t for _, t in following])
+        for i, (mid, tangent) in zip(reversed(starts), reversed(found)):
+            self.add(mid, tangent, False, i + 1)
 
     def promote(self, data_indices: List[int]) -> None:
         """Make the check points after the given data points (data numbering) data points."""

@@ -105,6 +105,84 @@ def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> T
     return F, J
 
 
+def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    return np.einsum("ij,ij->i", a, b)
+
+
+def _offset_rows_batch(F: FloatArray, J: FloatArray, row: int, a: FloatArray, d, col: int, r: FloatArray) -> None:
+    """:func:`_offset_rows` for n states at once: F (n, 8), J (n, 8, 9), a (n, 3)."""
+    F[:, row] = _dot(a, a) - r * r
+    F[:, row + 1] = _dot(a, d.du)
+    F[:, row + 2] = _dot(a, d.dv)
+    J[:, row, 0:3] = 2 * a
+    J[:, row, col] = -2 * F[:, row + 1]
+    J[:, row, col + 1] = -2 * F[:, row + 2]
+    J[:, row, 7] = -2 * r
+    J[:, row + 1, 0:3] = d.du
+    J[:, row + 1, col] = -_dot(d.du, d.du) + _dot(a, d.duu)
+    J[:, row + 1, col + 1] = -_dot(d.dv, d.du) + _dot(a, d.duv)
+    J[:, row + 2, 0:3] = d.dv
+    J[:, row + 2, col] = -_dot(d.du, d.dv) + _dot(a, d.duv)
+    J[:, row + 2, col + 1] = -_dot(d.dv, d.dv) + _dot(a, d.dvv)
+
+
+def spine_system_batch(P: Surface, Q: Surface, law: RadiusLaw, states: FloatArray) -> Tuple[FloatArray, FloatArray]:
+    """:func:`spine_system` at n states at once (one vectorised surface evaluation each).
+
+    Args:
+        states: shape (n, 9).
+
+    Returns:
+        residuals, shape (n, 8), and jacobians, shape (n, 8, 9).
+    """
+    states = np.asarray(states, dtype=float)
+    n = states.shape[0]
+    S = states[:, 0:3]
+    r, theta = states[:, 7], states[:, 8]
+    dp = P.derivatives(states[:, 3:5])
+    dq = Q.derivatives(states[:, 5:7])
+    a = S - dp.point
+    b = S - dq.point
+    F = np.empty((n, 8))
+    J = np.zeros((n, 8, 9))
+    f_val = np.asarray(law.f(theta), dtype=float)
+    F[:, 6] = r * (f_val + law.eps) - law.c
+    len_a = np.linalg.norm(a, axis=1)
+    len_b = np.linalg.norm(b, axis=1)
+    a_hat = a / len_a[:, None]
+    b_hat = b / len_b[:, None]
+    sin_phi = np.linalg.norm(cross3(a_hat, b_hat), axis=1)
+    w = _dot(a_hat, b_hat)
+    F[:, 7] = theta - np.arctan2(sin_phi, w)
+    _offset_rows_batch(F, J, 0, a, dp, 3, r)
+    _offset_rows_batch(F, J, 3, b, dq, 5, r)
+    J[:, 6, 7] = f_val + law.eps
+    J[:, 6, 8] = r * np.asarray(law.df(theta), dtype=float)
+    safe = np.where(sin_phi > 1e-300, sin_phi, np.inf)
+    dw_da = (b_hat - w[:, None] * a_hat) / len_a[:, None] / safe[:, None]
+    dw_db = (a_hat - w[:, None] * b_hat) / len_b[:, None] / safe[:, None]
+    J[:, 7, 0:3] = dw_da + dw_db
+    J[:, 7, 3] = -_dot(dw_da, dp.du)
+    J[:, 7, 4] = -_dot(dw_da, dp.dv)
+    J[:, 7, 5] = -_dot(dw_db, dq.du)
+    J[:, 7, 6] = -_dot(dw_db, dq.dv)
+    J[:, 7, 8] = 1.0
+    return F, J
+
+
+def spine_tangents_batch(jacobians: FloatArray, previous: FloatArray) -> FloatArray:
+    """:func:`spine_tangent` of n Jacobians (n, 8, 9), oriented along ``previous`` (n, k)."""
+    _, _, vt = np.linalg.svd(jacobians)
+    t = vt[:, -1, :]
+    spatial = np.linalg.norm(t[:, :3], axis=1)
+    scale = np.where(spatial < 1e-14, np.linalg.norm(t, axis=1), spatial)
+    t = t / scale[:, None]
+    k = previous.shape[1]
+    flip = _dot(t[:, :k], previous) < 0.0
+    t[flip] *= -1.0
+    return t
+
+
 def spine_tangent(jacobian: FloatArray, previous: FloatArray | None = None) -> FloatArray:
     """The null vector of the 8 × 9 Jacobian, scaled so its spatial part has unit length.
 

@@ -182,3 +182,36 @@ def test_two_equal_cylinders_eps_law_passes_through(method, r_max, check_spine):
     assert spine.points[:, 1].min() < -(2.0 + 0.85 * r_max)
     assert spine.points[:, 1].max() > 2.0 + 0.85 * r_max
     assert spine.radius.max() <= r_max
+
+
+# -- the batched system and Newton (the fit's oracle) -------------------------------------
+@pytest.mark.parametrize("pair", ["cylinder_on_inclined_plane", "bezier_pair"])
+def test_batched_system_and_newton_agree_with_one_at_a_time(pair, request):
+    """spine_system_batch gives each row's residuals and Jacobian as spine_system does; the
+    batched tangents are null vectors; batched Newton from perturbed samples lands on the
+    spine where the one-at-a-time Newton does."""
+    from cq_vrfillet.hdtrace import newton_to_spine, newton_to_spine_batch
+    from cq_vrfillet.spine import spine_system, spine_system_batch, spine_tangents_batch
+
+    P, Q, start = request.getfixturevalue(pair)
+    law = laws.arc_length(1.0) if pair == "cylinder_on_inclined_plane" else laws.power(3.0, 1.4)
+    spine = vr.march_spine(P, Q, law, start)
+    states = spine.states[:: max(1, len(spine) // 12)]
+    rng = np.random.default_rng(3)
+    off = states + 1e-3 * rng.standard_normal(states.shape)  # off the spine: nonzero residuals
+    F, J = spine_system_batch(P, Q, law, off)
+    for k, state in enumerate(off):
+        f1, j1 = spine_system(P, Q, law, state)
+        assert np.allclose(F[k], f1, rtol=1e-12, atol=1e-12)
+        assert np.allclose(J[k], j1, rtol=1e-12, atol=1e-12)
+    _, J_on = spine_system_batch(P, Q, law, states)
+    tangents = spine_tangents_batch(J_on, spine.tangents[:: max(1, len(spine) // 12)])
+    assert np.abs(np.einsum("nij,nj->ni", J_on, tangents)).max() < 1e-9
+    assert np.allclose(np.linalg.norm(tangents[:, :3], axis=1), 1.0)
+    normals = tangents / np.linalg.norm(tangents, axis=1)[:, None]
+    batch, converged = newton_to_spine_batch(P, Q, law, off, normals, 1e-12)
+    assert converged.all()
+    assert np.abs(spine_system_batch(P, Q, law, batch)[0]).max() < 1e-9
+    for k in range(len(off)):
+        single, _ = newton_to_spine(P, Q, law, off[k], normals[k], 1e-12)
+        assert np.allclose(batch[k], single, atol=1e-9)
