@@ -206,7 +206,7 @@ def chain_end_vertices(chain: Sequence[TopoDS_Edge]) -> List[TopoDS_Vertex]:
 def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: TopoDS_Face, face_q: TopoDS_Face,
                  blend: BlendFace, closed: bool, convex: bool, inside_point: FloatArray,
                  edge_index: int = -1, tol: float = 1e-6) -> TopoDS_Shape:
-    """Replace a sharp edge (or a tangent chain of edges) of ``shape`` by the blend face.
+    """Replace a sharp edge (or a tangent chain of edges between two faces) by one blend face.
 
     Args:
         shape: the solid.
@@ -223,22 +223,56 @@ def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: Topo
         CornerError: when the edge ends at a vertex of more than three faces.
         TopologyError: when splitting, sewing or the validity check fails.
     """
+    return insert_blend_chain(shape, chain, [blend], [inside_point], [0] * len(chain), closed, convex,
+                              edge_index, tol)
+
+
+def insert_blend_loop(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
+                      inside_points: Sequence[FloatArray], edge_index: int = -1,
+                      tol: float = 1e-6) -> TopoDS_Shape:
+    """Replace a closed tangent chain by consecutive blend faces (one per edge, in the
+    chain's order) meeting at cross sections."""
+    return insert_blend_chain(shape, chain, blends, inside_points, list(range(len(chain))), True, True,
+                              edge_index, tol)
+
+
+def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
+                       inside_points: Sequence[FloatArray], owners: Sequence[int], closed: bool, convex: bool,
+                       edge_index: int = -1, tol: float = 1e-6) -> TopoDS_Shape:
+    """Replace a tangent chain of edges by blend faces meeting each other at cross sections.
+
+    ``owners[i]`` is the index of the blend that replaces ``chain[i]``: one blend for a
+    chain between the same two faces, one per edge for a chain whose other face changes
+    from edge to edge.  An open chain's ends are trimmed by the one further face at each
+    end vertex, on the blend that owns the end edge; ``convex`` says whether material is
+    removed there (the end face's corner goes) or added (a cap closes it).  Each blend
+    keeps the piece nearest its inside point.
+    """
+    from .edges import faces_of_edge
+
     where = f"edge {edge_index}"
-    tools: List[TopoDS_Shape] = [blend.linkage_p, blend.linkage_q]
-    end_faces: List[TopoDS_Face] = []
+    tools: List[TopoDS_Shape] = []
+    for blend in blends:
+        tools += [blend.linkage_p, blend.linkage_q]
+    trims: List[List[TopoDS_Face]] = [[] for _ in blends]  # the end faces trimming each blend
+    ends: List[List[TopoDS_Vertex]] = [[] for _ in blends]
     vertices: List[TopoDS_Vertex] = []
     if not closed:
         for vertex in chain_end_vertices(chain):
-            others = [f for f in faces_at_vertex(shape, vertex) if not (f.IsSame(face_p) or f.IsSame(face_q))]
+            k = next(i for i, e in enumerate(chain) if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
+            own = faces_of_edge(shape, chain[k])
+            others = [f for f in faces_at_vertex(shape, vertex) if not any(f.IsSame(g) for g in own)]
             point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
             if len(others) != 1:
                 raise CornerError(
                     f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} faces "
                     f"meet; a corner patch would be needed there (not supported yet)"
                 )
-            end_faces.append(others[0])
+            blend = owners[k]
+            trims[blend].append(others[0])
+            ends[blend].append(vertex)
             vertices.append(vertex)
-            cut = _section_edges(blend.face, _untrimmed_face(others[0], shape))
+            cut = _section_edges(blends[blend].face, _untrimmed_face(others[0], shape))
             if not cut:
                 raise TopologyError(
                     f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
@@ -246,7 +280,7 @@ def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: Topo
                 )
             tools.extend(cut)
             if not convex:
-                tools.extend(_missing_cap_sides(shape, others[0], vertex, cut, (face_p, face_q), tol, where))
+                tools.extend(_missing_cap_sides(shape, others[0], vertex, cut, own, tol, where))
     split = _split(shape, tools, tol * 0.1)
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = []
@@ -256,17 +290,19 @@ def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: Topo
         if convex and any(distance(face, v) < tol for v in vertices):
             continue  # the corner of an end face, cut away with the material
         kept.append(face)
-    blend_piece = blend.face
-    if not closed:
-        pieces = subshapes(_split(blend.face, [_untrimmed_face(f, shape) for f in end_faces], tol * 0.1),
-                           TopAbs_FACE)
-        inside = point_vertex(inside_point)
-        blend_piece = min(pieces, key=lambda f: distance(f, inside))
-        if not convex:
-            kept.extend(_caps(split, end_faces, vertices, blend_piece, mids, tol, where))
-    kept.append(blend_piece)
+    for blend, inside_point, end_faces, end_vertices in zip(blends, inside_points, trims, ends):
+        piece = blend.face
+        if end_faces:
+            pieces = subshapes(_split(blend.face, [_untrimmed_face(f, shape) for f in end_faces], tol * 0.1),
+                               TopAbs_FACE)
+            inside = point_vertex(inside_point)
+            piece = min(pieces, key=lambda f: distance(f, inside))
+            if not convex:
+                kept.extend(_caps(split, end_faces, end_vertices, piece, mids, tol, where))
+        kept.append(piece)
     solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)))
-    sharpen_pcurves(solid, inside_point, tol)
+    for point in inside_points:
+        sharpen_pcurves(solid, point, tol)
     return solid
 
 
@@ -312,24 +348,6 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
             raise TopologyError(f"{where}: the end cap's side could not be made")
         sides.append(maker.Edge())
     return sides
-
-
-def insert_blend_loop(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
-                      inside_points: Sequence[FloatArray], edge_index: int = -1,
-                      tol: float = 1e-6) -> TopoDS_Shape:
-    """Replace a closed tangent chain by consecutive blend faces meeting at cross sections."""
-    where = f"edge {edge_index}"
-    tools: List[TopoDS_Shape] = []
-    for blend in blends:
-        tools += [blend.linkage_p, blend.linkage_q]
-    split = _split(shape, tools, tol * 0.1)
-    mids = [_edge_midpoint(edge) for edge in chain]
-    kept = [f for f in subshapes(split, TopAbs_FACE) if not any(distance(f, mid) < tol for mid in mids)]
-    kept += [blend.face for blend in blends]
-    solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)))
-    for point in inside_points:
-        sharpen_pcurves(solid, point, tol)
-    return solid
 
 
 def _untrimmed_face(face: TopoDS_Face, shape: TopoDS_Shape) -> TopoDS_Face:
