@@ -221,25 +221,26 @@ def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoD
     return chain
 
 
-def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: str) -> None:
-    """Each end of an open chain must meet exactly one more face (the one that trims the blend)."""
+def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: str, across: bool = False) -> None:
+    """Each end of an open chain must meet exactly one more face (the one that trims the blend).
+
+    ``across``: the chain's other face changes from edge to edge, so each end is judged
+    with the faces of the chain's edge that ends there."""
     from OCP.BRep import BRep_Tool
 
     from .edges import faces_of_edge
-    from .topology import chain_end_vertices, faces_at_vertex
+    from .topology import chain_end_vertices, edges_at_vertex, faces_at_vertex
 
-    from .topology import edges_at_vertex
-
-    own = faces_of_edge(solid, chain[0])
     for vertex in chain_end_vertices(chain):
         last = next(e for e in chain if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
+        own = faces_of_edge(solid, last if across else chain[0])
         for other in edges_at_vertex(solid, vertex):
             if any(other.IsSame(e) for e in chain) or not _tangent_at(last, other, vertex):
                 continue
             p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
             raise CornerError(
-                f"{where} continues tangentially into another edge at {p} (a tangent chain across "
-                f"faces): a blend that passes from one pair of faces to another is not supported yet"
+                f"{where} continues tangentially at {p} into an edge that shares neither of its faces: "
+                f"a blend that passes onto two new faces at once is not supported yet"
             )
         others = [f for f in faces_at_vertex(solid, vertex) if not any(f.IsSame(g) for g in own)]
         if len(others) != 1:
@@ -316,8 +317,8 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         where = f"edge {index}" if len(chain) == 1 else f"edges {[indices[i] for i in chain]}"
         chain_edges = _complete_chain(current, chain_edges)
         if not all(_same_faces(current, chain_edges[0], e) for e in chain_edges[1:]):
-            current = _fillet_loop_across(current, chain_edges, law, kind, tol, where, index, records,
-                                          march_options)
+            current = _fillet_chain_across(current, chain_edges, law, kind, tol, where, index, records,
+                                           margin, march_options)
             current_volume = volume(current)
             continue
         _check_chain_ends(current, chain_edges, where)
@@ -352,28 +353,45 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     return current
 
 
-def _fillet_loop_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: RadiusLaw, kind: str,
-                        tol: float, where: str, index: int, records: Optional[List[BlendRecord]],
-                        march_options: dict) -> TopoDS_Shape:
-    """A closed tangent chain along one face whose other face changes tangent-continuously
-    from edge to edge (a rounded box's top loop): one spine segment and one blend face per
-    edge, each running exactly up to where its foot crosses onto the next face."""
-    from .topology import chain_end_vertices, insert_blend_loop
+def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: RadiusLaw, kind: str,
+                         tol: float, where: str, index: int, records: Optional[List[BlendRecord]],
+                         margin: Optional[float], march_options: dict) -> TopoDS_Shape:
+    """A tangent chain along one face whose other face changes tangent-continuously from
+    edge to edge (a rounded box's top loop, or part of it): one spine segment and one
+    blend face per edge, each running exactly up to where its foot crosses onto the next
+    face.  At the ends of an open chain the end segments run on past the end vertex by
+    ``margin`` and the end faces trim them, as for a single edge."""
+    from dataclasses import replace
 
-    if chain_end_vertices(chain):
-        raise CornerError(f"{where}: an open tangent chain across faces is not supported yet "
-                          f"(closed loops are)")
+    from OCP.BRep import BRep_Tool
+
+    from .topology import chain_end_vertices, insert_blend_chain
+
     common = _common_face(current, chain)
     if common is None:
         raise CornerError(f"{where}: the tangent chain has no face in common along it; not supported yet")
+    if chain_end_vertices(chain):
+        _check_chain_ends(current, chain, where, across=True)
+    ends = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in chain_end_vertices(chain)]
     blends, insides, convexity = [], [], set()
     for edge in chain:
+        vertices = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in subshapes(edge, TopAbs_VERTEX)]
+        outer = [p for p in vertices if any(np.linalg.norm(p - e) < 1e-9 for e in ends)]
         try:
             setup = edge_surfaces(current, edge)
-            P, Q = (setup.P, setup.Q) if setup.face_p.IsSame(common) else (setup.Q, setup.P)
-            spine = march_spine(P, Q, law, edge, margin=0.0, **march_options)
+            if not setup.face_p.IsSame(common):  # P is the common face along the chain
+                setup = replace(setup, P=setup.Q, Q=setup.P, face_p=setup.face_q, face_q=setup.face_p)
+            P, Q = setup.P, setup.Q
+            run_past = 0.0
+            if outer:
+                run_past = margin if margin is not None else float(law(_theta_at(setup)))
+            spine = march_spine(P, Q, law, edge, margin=run_past, **march_options)
             if spine.closed:
                 raise BallFitError("a segment of the chain closed on itself", spine)
+            if outer:
+                inner = [p for p in vertices if not any(np.linalg.norm(p - o) < 1e-9 for o in outer)]
+                spine = _trim_past_join(P, Q, spine, outer[0], inner[0] if inner else None)
+            _check_ball_fits(current, [edge], spine, run_past, setup)
             # the segments' ends, where the blend meets the next face, need a tighter fit to
             # keep the normal angle there within 1e-6 rad (measured: 2.8e-6 at tol / 3)
             local_tol = tol / 30.0 * min(1.0, float(spine.radius.min()))
@@ -391,9 +409,36 @@ def _fillet_loop_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law
         raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
     convex = convexity.pop()
     before = volume(current)
-    result = insert_blend_loop(current, chain, blends, insides, index)
+    result = insert_blend_chain(current, chain, blends, insides, list(range(len(chain))), not ends, convex, index)
     _check_volume_moved(before, volume(result), convex, where)
     return result
+
+
+def _trim_past_join(P: Any, Q: Any, spine: Any, outer: np.ndarray, inner: Optional[np.ndarray]) -> Any:
+    """An end segment of a chain across faces, marched with a margin at both ends: drop
+    the overshoot at its inner end (the join with the next segment), keeping the sample
+    where the foot crosses onto the next face.  The inner end is the spine end nearer the
+    segment's inner vertex than its outer one."""
+    from dataclasses import replace
+
+    if inner is None or len(spine) < 3:
+        return spine
+    first, last = spine.points[0], spine.points[-1]
+    at_start = np.linalg.norm(first - inner) - np.linalg.norm(first - outer) < \
+        np.linalg.norm(last - inner) - np.linalg.norm(last - outer)
+
+    def inside(k: int) -> bool:
+        return bool(P.contains(spine.foot_p[k], 1e-8) and Q.contains(spine.foot_q[k], 1e-8))
+
+    order = range(len(spine)) if at_start else range(len(spine) - 1, -1, -1)
+    keep = next((k for k in order if inside(k)), None)
+    if keep is None:
+        return spine
+    cut = slice(keep, None) if at_start else slice(0, keep + 1)
+    return replace(spine, points=spine.points[cut], foot_p=spine.foot_p[cut], foot_q=spine.foot_q[cut],
+                   tangents=spine.tangents[cut], radius=spine.radius[cut], theta=spine.theta[cut],
+                   refinement_steps=spine.refinement_steps[cut] if len(spine.refinement_steps) else
+                   spine.refinement_steps)
 
 
 def _prefix(exc: VRFilletError, where: str) -> None:

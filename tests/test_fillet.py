@@ -248,19 +248,53 @@ def test_real_step_part_edge(part_11752, index, convex):
     assert len(part_11752.Faces()) == 1018  # the input is untouched
 
 
-def test_open_tangent_chain_across_faces_is_refused_with_its_reason():
-    """One edge of a rounded box's top loop alone would end abruptly where its chain goes on
-    onto the next side face: refused, and said so (closed loops are filleted whole)."""
+def test_one_edge_of_a_tangent_loop_fillets_the_whole_loop():
+    """The selection is completed along its tangent chain, as OCCT's fillet does: one top edge
+    of a rounded box gives the whole top loop."""
     rounded = cq.Workplane().box(20, 20, 5).edges("|Z").fillet(3)
-    selection = rounded.faces(">Z").edges("%LINE").edges(">X")
-    # the selection is completed along its tangent chain, as OCCT's fillet does: the whole loop
-    result = selection.vrfillet(laws.constant(0.5)).val()
+    result = rounded.faces(">Z").edges("%LINE").edges(">X").vrfillet(laws.constant(0.5)).val()
     assert result.isValid() and len(blend_faces(result)) == 8
-    # with only two vertical edges rounded, the chain from the +X top edge runs over both arcs
-    # onto the ±Y edges and ends at sharp corners: an open chain across faces, still refused
-    half_rounded = cq.Workplane().box(30, 20, 10).edges("|Z and >X").fillet(3)
-    with pytest.raises(CornerError, match="open tangent chain across faces"):
-        half_rounded.faces(">Z").edges(">X").vrfillet(laws.constant(0.5))
+
+
+def half_rounded_top_chain():
+    """A box with one vertical edge rounded: its top edges at +Y and +X continue each other
+    over the arc along the top face while the side face changes (plane, cylinder, plane),
+    and the chain ends at two sharp corners, where the -X and -Y faces trim it."""
+    return cq.Workplane().box(20, 14, 6).edges("|Z and >X and >Y").fillet(3.0).edges(">Z and >Y")
+
+
+def boss_foot_chain():
+    """A boss with its two front vertical edges rounded, standing on a plate flush with the
+    plate's back face: the concave foot runs side, arc, front, arc, side and ends at the
+    back face."""
+    plate = cq.Workplane().box(30, 20, 4)
+    boss = cq.Workplane().box(10, 8, 6).translate((0, 6, 5)).edges("|Z and <Y").fillet(2.0)
+    return plate.union(boss).edges(cq.selectors.BoxSelector((-6, 1, 1.9), (6, 11, 2.1)))
+
+
+@pytest.mark.parametrize("law", [laws.constant(1.0), laws.arc_length(1.2), laws.chord(1.5)],
+                         ids=["constant", "arc-length", "chord"])
+@pytest.mark.parametrize("make, convex, segments", [(half_rounded_top_chain, True, 3), (boss_foot_chain, False, 5)],
+                         ids=["convex-top", "concave-foot"])
+def test_open_tangent_chain_across_faces(make, convex, segments, law, tmp_path):
+    """An open chain whose other face changes from edge to edge: one blend per edge, meeting
+    tangentially at the joins, the end segments trimmed by the end faces (convex) or capped
+    on them (concave); with a constant law the same solid as OCCT's fillet of the chain."""
+    selection = make()
+    assert len(selection.vals()) == (1 if convex else segments)  # the convex selection is completed
+    before = volume(selection.findSolid().wrapped)
+    result = selection.vrfillet(law).val()
+    _assert_good_blend(result, law, convex, before)
+    assert len(blend_faces(result)) == segments
+    if law.name.startswith("constant"):
+        theirs = make().fillet(1.0).val()
+        assert len(result.Faces()) == len(theirs.Faces())
+        assert volume(result.wrapped) == pytest.approx(volume(theirs.wrapped), rel=1e-6)
+        assert _occt_blend_distance(result, theirs) <= 1e-5
+    path = tmp_path / "chain.step"
+    cq.exporters.export(cq.Workplane().add(result), str(path))
+    back = cq.importers.importStep(str(path)).val()
+    assert back.isValid() and volume(back.wrapped) == pytest.approx(volume(result.wrapped), rel=1e-9)
 
 
 def rib_toe():
