@@ -314,7 +314,10 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     for chain in chains:
         chain_edges = [_find_image(current, topo_edges[i], 1e-6) for i in chain]
         index = indices[chain[0]]
-        where = f"edge {index}" if len(chain) == 1 else f"edges {[indices[i] for i in chain]}"
+        # as a user finds it: the index in the solid's edge list and the edge's midpoint
+        at = np.round(edge_point_and_tangent(topo_edges[chain[0]])[0], 6).tolist()
+        where = (f"edge {index} (midpoint {at})" if len(chain) == 1
+                 else f"edges {[indices[i] for i in chain]} (edge {index} has its midpoint at {at})")
         chain_edges = _complete_chain(current, chain_edges)
         if not all(_same_faces(current, chain_edges[0], e) for e in chain_edges[1:]):
             current = _fillet_chain_across(current, chain_edges, law, kind, tol, where, index, records,
