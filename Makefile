@@ -27,6 +27,9 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/spine.py
 	$(PY) benchmarks/planar.py
+	$(PY) benchmarks/vs_occt.py
+	$(PY) benchmarks/scaling.py
+	$(PY) benchmarks/memory.py
 
 FUZZ_CASES ?= 2000
 fuzz: $(STAMP)

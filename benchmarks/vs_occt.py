@@ -1,12 +1,12 @@
 """vr_fillet against OCCT's BRepFilletAPI_MakeFillet on the same edges of the same solids.
 
-Two sections, each timed as medians of repeated runs in this one process (the two
-sides of a row run alternately, so a shared machine's load falls on both alike):
+Two sections, each timed as medians of repeated runs in this one process, ours and
+then OCCT's for each row, so a shared machine's load falls on both alike:
 
 1. Constant law: ``vr_fillet(solid, edges, laws.constant(R))`` against
    ``BRepFilletAPI_MakeFillet`` with ``Add(R, edge)``.  Columns: the medians, their
-   ratio, the share of our time spent in march + fit + blend surface (from a profile
-   of one run; the rest is B-rep work: sections, splitting, sewing, checks), the
+   ratio, the share of our time spent in march + fit + blend surface (timed inside
+   the same runs; the rest is B-rep work: sections, splitting, sewing, checks), the
    largest distance from our blend faces to OCCT's fillet faces, and our continuity
    check (worst gap and normal angle over the result's tangent edges).
 2. θ laws: ``laws.arc_length(L)`` and ``laws.chord(W)`` against OCCT's variable fillet
@@ -32,15 +32,13 @@ Issue 5 carries the target (ratio ≤ 1); this measures where we are.
 from __future__ import annotations
 
 import argparse
-import cProfile
 import math
-import pstats
 import statistics
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Sequence, Tuple
 
 import numpy as np
 
@@ -65,6 +63,7 @@ from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec  # noqa: E402
 
 from cq_vrfillet import laws  # noqa: E402
 from cq_vrfillet.check import blend_faces, continuity  # noqa: E402
+from cq_vrfillet import fillet as fillet_module  # noqa: E402
 from cq_vrfillet.fillet import vr_fillet  # noqa: E402
 from cq_vrfillet.laws import RadiusLaw  # noqa: E402
 from test_fillet import (box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe, top_ring,  # noqa: E402
@@ -75,8 +74,7 @@ import fig11_bezier  # noqa: E402
 
 Prepared = Tuple[TopoDS_Shape, List[TopoDS_Edge]]
 
-NUMERIC = ("march.py", "fit.py", "blend.py")
-NUMERIC_FUNCTIONS = ("march_spine", "fit_spine", "build_blend_surface")
+NUMERIC_STAGES = ("march_spine", "fit_spine", "build_blend_surface")
 
 
 class OcctFailed(Exception):
@@ -135,38 +133,61 @@ CASES = [
 
 # -- timing ---------------------------------------------------------------------------
 
-def median_times(first: Callable[[], object], second: Callable[[], object], repeats: int):
-    """Medians of alternating runs of two callables, and their last results; a raising
-    second callable gives NaN and its exception instead of a result."""
-    t_first, t_second = [], []
-    result_first = result_second = None
+class StageClock:
+    """Seconds spent in the numeric stages during vr_fillet calls: while active, the names
+    ``vr_fillet`` calls (``march_spine``, ``fit_spine``, ``build_blend_surface`` in
+    ``cq_vrfillet.fillet``) are wrapped by timers, so the timed runs give the share
+    themselves, with no profiler's overhead.  ``seconds`` stays 0 if a stage is renamed."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._saved: Dict[str, Callable] = {}
+
+    def _timed(self, fn: Callable) -> Callable:
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.seconds += time.perf_counter() - t0
+        return timed
+
+    def __enter__(self) -> "StageClock":
+        for name in NUMERIC_STAGES:
+            if hasattr(fillet_module, name):
+                self._saved[name] = getattr(fillet_module, name)
+                setattr(fillet_module, name, self._timed(self._saved[name]))
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for name, fn in self._saved.items():
+            setattr(fillet_module, name, fn)
+
+
+def time_runs(fn: Callable[[], object], repeats: int):
+    """Median seconds of ``repeats`` runs, the median share of the numeric stages, the last result."""
+    times, shares, result = [], [], None
+    for _ in range(repeats):
+        with StageClock() as clock:
+            t0 = time.perf_counter()
+            result = fn()
+            seconds = time.perf_counter() - t0
+        times.append(seconds)
+        shares.append(clock.seconds / seconds)
+    return statistics.median(times), statistics.median(shares), result
+
+
+def time_occt(fn: Callable[[], object], repeats: int):
+    """Median seconds of OCCT runs and the last result, or NaN and the exception it raised."""
+    times, result = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        result_first = first()
-        t_first.append(time.perf_counter() - t0)
-        if isinstance(result_second, Exception):
-            continue
-        t0 = time.perf_counter()
         try:
-            result_second = second()
+            result = fn()
         except Exception as exc:  # OCCT's StdFail_NotDone and friends
-            result_second = exc
-            continue
-        t_second.append(time.perf_counter() - t0)
-    second_median = statistics.median(t_second) if t_second else math.nan
-    return statistics.median(t_first), result_first, second_median, result_second
-
-
-def numeric_share(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], law: RadiusLaw) -> float:
-    """Share of one vr_fillet run spent in march_spine, fit_spine and build_blend_surface."""
-    profile = cProfile.Profile()
-    profile.enable()
-    vr_fillet(solid, edges, law)
-    profile.disable()
-    stats = pstats.Stats(profile).stats
-    total = sum(v[3] for k, v in stats.items() if k[2] == "vr_fillet")
-    numeric = sum(v[3] for k, v in stats.items() if k[0].endswith(NUMERIC) and k[2] in NUMERIC_FUNCTIONS)
-    return numeric / total if total else math.nan
+            return math.nan, exc
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), result
 
 
 # -- OCCT's fillets ---------------------------------------------------------------------
@@ -311,9 +332,8 @@ def constant_section(cases: Sequence[Case], repeats: int) -> None:
     for case in cases:
         solid, edges = case.prepare()
         law = laws.constant(case.radius)
-        t_ours, ours, t_occt, theirs = median_times(lambda: vr_fillet(solid, edges, law),
-                                                    lambda: occt_constant(solid, edges, case.radius), repeats)
-        share = numeric_share(solid, edges, law)
+        t_ours, share, ours = time_runs(lambda: vr_fillet(solid, edges, law), repeats)
+        t_occt, theirs = time_occt(lambda: occt_constant(solid, edges, case.radius), repeats)
         if isinstance(theirs, Exception):
             occt_columns = f"{'OCCT failed':>8s} {'':>10s} {share:8.0%} {'':>9s}"
         else:
@@ -333,12 +353,15 @@ def theta_section(cases: Sequence[Case], repeats: int) -> None:
         solid, edges = case.prepare()
         for law in case.theta_laws:
             records: list = []
-            vr_fillet(solid, edges, law, records=records)
-            spines = [record.spine for record in records]
-            plan = radius_plan(solid, edges, spines)
+
+            def ours_run():
+                records.clear()
+                return vr_fillet(solid, edges, law, records=records)
+
+            t_ours, _, ours = time_runs(ours_run, repeats)
+            plan = radius_plan(solid, edges, [record.spine for record in records])
             radii = [r for pairs in plan.values() for _, r in pairs]
-            t_ours, ours, t_occt, theirs = median_times(lambda: vr_fillet(solid, edges, law),
-                                                        lambda: occt_variable(solid, edges, plan), repeats)
+            t_occt, theirs = time_occt(lambda: occt_variable(solid, edges, plan), repeats)
             head = f"{case.name:24s} {law.name:22s} {min(radii):6.3f}-{max(radii):6.3f} {t_ours:8.3f}"
             if isinstance(theirs, Exception):
                 print(f"{head} {'OCCT failed':>19s} {'':>9s} {_continuity(ours)} ({type(theirs).__name__})",

@@ -142,6 +142,44 @@ def _section_edges(face_a: TopoDS_Shape, face_b: TopoDS_Shape) -> List[TopoDS_Ed
     return subshapes(section.Shape(), TopAbs_EDGE)
 
 
+def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> List[TopoDS_Edge]:
+    """The curves where the untrimmed blend crosses the surface of an end face.
+
+    Intersected as geometry (``GeomInt_IntSS``: a few milliseconds, where the B-rep
+    section of the two faces costs a hundred), each curve made an edge whose tolerance
+    bounds its distance to both surfaces, measured through the intersection's own
+    pcurves; the B-rep section remains the fallback.
+    """
+    import math
+
+    from OCP.BRep import BRep_Builder
+    from OCP.GeomInt import GeomInt_IntSS
+
+    end_surface = BRep_Tool.Surface_s(end_face)
+    intersection = GeomInt_IntSS(blend.surface, end_surface, 1e-7, True, True, True)
+    edges: List[TopoDS_Edge] = []
+    if intersection.IsDone():
+        builder = BRep_Builder()
+        for i in range(1, intersection.NbLines() + 1):
+            curve = intersection.Line(i)
+            t0, t1 = curve.FirstParameter(), curve.LastParameter()
+            if not (math.isfinite(t0) and math.isfinite(t1)) or not \
+                    (intersection.HasLineOnS1(i) and intersection.HasLineOnS2(i)):
+                edges = []
+                break
+            deviation = 0.0
+            for t in np.linspace(t0, t1, 33):
+                point = curve.Value(float(t))
+                for surface, pcurve in ((blend.surface, intersection.LineOnS1(i)),
+                                        (end_surface, intersection.LineOnS2(i))):
+                    uv = pcurve.Value(float(t))
+                    deviation = max(deviation, point.Distance(surface.Value(uv.X(), uv.Y())))
+            edge = BRepBuilderAPI_MakeEdge(curve).Edge()
+            builder.UpdateEdge(edge, max(2.0 * deviation, 1e-7))
+            edges.append(edge)
+    return edges or _section_edges(blend.face, _untrimmed_face(end_face, shape))
+
+
 def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1) -> TopoDS_Shape:
     # the faces' edges carry their own tolerances, and sewing must accept the gaps they
     # already declare: a part read from STEP has edges far looser than ours, and OCCT
@@ -272,7 +310,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             trims[blend].append(others[0])
             ends[blend].append(vertex)
             vertices.append(vertex)
-            cut = _section_edges(blends[blend].face, _untrimmed_face(others[0], shape))
+            cut = _cut_edges(blends[blend], others[0], shape)
             if not cut:
                 raise TopologyError(
                     f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
