@@ -162,7 +162,7 @@ def tolerance_series(repeats: int, size: float) -> None:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5, help="runs per median (default 5)")
+    parser.add_argument("--repeats", type=int, default=9, help="runs per median (default 9)")
     parser.add_argument("--quick", action="store_true", help="one run per median")
     parser.add_argument("--sizes", type=float, nargs="+", default=list(SIZES),
                         help="multiples of the base length (default 1 2 4; the sector's angle must stay below 9)")

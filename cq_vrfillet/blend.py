@@ -143,13 +143,37 @@ def _interpolate_rows(sections: CrossSections, periodic: bool, degree: int) -> t
     data = np.concatenate(homog, axis=1)  # (n, 12)
     if periodic:
         data[-1] = data[0]
-        spline = make_interp_spline(sections.beta, data, k=degree, bc_type="periodic")
+        knots, coefficients = periodic_interpolation(sections.beta, data, degree)
     else:
         spline = make_interp_spline(sections.beta, data, k=degree)
-    coeffs = spline.c.reshape(len(spline.c), 3, 4)
+        knots, coefficients = spline.t, spline.c
+    coeffs = coefficients.reshape(len(coefficients), 3, 4)
     weights = coeffs[..., 3].T
     poles = (coeffs[..., :3] / coeffs[..., 3:]).transpose(1, 0, 2)
-    return spline.t, poles, weights
+    return knots, poles, weights
+
+
+def periodic_interpolation(x: FloatArray, data: FloatArray, degree: int) -> tuple:
+    """The periodic spline through (x_i, data_i), data[-1] == data[0], in scipy's layout
+    (knots t, coefficients c with the last ``degree`` repeating the first).
+
+    On uniform parameters a periodic cubic's interpolation matrix is circulant, with
+    (1, 4, 1) / 6 around its diagonal, so the coefficients come from one FFT division
+    (O(n log n), exact to rounding); scipy's general periodic solver, which this
+    replaces there, is kept for anything else.
+    """
+    x = np.asarray(x, dtype=float)
+    m = len(x) - 1
+    h = (x[-1] - x[0]) / m
+    if degree != 3 or m < 4 or not np.allclose(np.diff(x), h, rtol=1e-12, atol=0.0):
+        spline = make_interp_spline(x, data, k=degree, bc_type="periodic")
+        return spline.t, spline.c
+    kernel = np.zeros(m)
+    kernel[0], kernel[1], kernel[-1] = 4.0 / 6.0, 1.0 / 6.0, 1.0 / 6.0
+    unique = np.real(np.fft.ifft(np.fft.fft(data[:-1], axis=0) / np.fft.fft(kernel)[:, None], axis=0))
+    unique = np.roll(unique, 1, axis=0)
+    knots = x[0] + h * np.arange(-3, m + 4)
+    return knots, np.concatenate([unique, unique[:3]])
 
 
 def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic: bool, *,

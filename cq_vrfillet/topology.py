@@ -71,6 +71,20 @@ def distance(a: TopoDS_Shape, b: TopoDS_Shape) -> float:
     return float(tool.Value()) if tool.IsDone() else float("inf")
 
 
+def _touches(face: TopoDS_Shape, vertex: TopoDS_Shape, tol: float) -> bool:
+    """Whether a vertex lies within tol of a face; a bounding-box test first, since the
+    exact distance to a B-spline face costs milliseconds."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    box = Bnd_Box()
+    BRepBndLib.Add_s(face, box, False)
+    box.Enlarge(tol)
+    if box.IsOut(BRep_Tool.Pnt_s(TopoDS.Vertex_s(vertex))):
+        return False
+    return distance(face, vertex) < tol
+
+
 def point_vertex(point: FloatArray) -> TopoDS_Vertex:
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
 
@@ -323,9 +337,9 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = []
     for face in subshapes(split, TopAbs_FACE):
-        if any(distance(face, mid) < tol for mid in mids):
+        if any(_touches(face, mid, tol) for mid in mids):
             continue  # a strip that held the sharp edge
-        if convex and any(distance(face, v) < tol for v in vertices):
+        if convex and any(_touches(face, v, tol) for v in vertices):
             continue  # the corner of an end face, cut away with the material
         kept.append(face)
     for blend, inside_point, end_faces, end_vertices in zip(blends, inside_points, trims, ends):
@@ -527,8 +541,8 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
 
     inside = point_vertex(inside_point)
     faces = subshapes(solid, TopAbs_FACE)
-    blend_faces = [f for f in faces if distance(f, inside) < tol
-                   and BRep_Tool.Surface_s(f).DynamicType().Name() == "Geom_BSplineSurface"]
+    blend_faces = [f for f in faces if BRep_Tool.Surface_s(f).DynamicType().Name() == "Geom_BSplineSurface"
+                   and _touches(f, inside, tol)]
     if not blend_faces:
         return
     blend_face = blend_faces[0]
@@ -559,12 +573,9 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
             n = samples
             while True:
                 ts = np.linspace(t0, t1, n)
-                uv = []
-                for k, t in enumerate(ts):
-                    guess = old.Value(o0 + (o1 - o0) * k / (n - 1))
-                    point = np.array(curve.Value(float(t)).Coord())
-                    uv.append(surface.project(point, (guess.X(), guess.Y()), extend=True).uv)
-                uv = np.array(uv)
+                guesses = np.array([old.Value(o0 + (o1 - o0) * k / (n - 1)).Coord() for k in range(n)])
+                points = np.array([curve.Value(float(t)).Coord() for t in ts])
+                uv = surface.project_points(points, guesses, extend=True)
                 spline = make_interp_spline(ts, uv, k=3)
                 mids = 0.5 * (ts[:-1] + ts[1:])
                 exact = np.array([np.array(curve.Value(float(t)).Coord()) for t in mids])

@@ -234,3 +234,24 @@ def test_fitted_curve_knots_and_validation():
     assert np.allclose(curve(0.3 + 1.0), curve(0.3) + [1.0, 0.0])
     with pytest.raises(ValueError):
         fit_spine(None, None, laws.constant(1.0), None, kind="elliptic")
+
+
+@pytest.mark.parametrize("n", [5, 9, 64, 257])
+def test_periodic_interpolation_by_fft_matches_scipy(n):
+    """The circulant (FFT) periodic cubic through uniform samples is scipy's periodic
+    interpolating spline: same knots, same coefficients, and it passes through the data."""
+    from scipy.interpolate import BSpline, make_interp_spline
+
+    from cq_vrfillet.blend import periodic_interpolation
+
+    x = np.linspace(0.0, 1.0, n)
+    rng = np.random.default_rng(n)
+    data = rng.standard_normal((n, 12))
+    data[-1] = data[0]
+    knots, coefficients = periodic_interpolation(x, data, 3)
+    reference = make_interp_spline(x, data, k=3, bc_type="periodic")
+    assert np.allclose(knots, reference.t, atol=1e-14)
+    assert np.allclose(coefficients, reference.c, atol=1e-10)
+    ours = BSpline(knots, coefficients, 3, extrapolate="periodic")
+    assert np.abs(ours(x) - data).max() < 1e-12
+    assert np.abs(ours(0.0, 2) - ours(1.0, 2)).max() < 1e-9  # C2 across the seam

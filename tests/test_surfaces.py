@@ -201,6 +201,23 @@ def test_analytic_projection_of_surface_points_is_identity(analytic_pair):
         assert_close(proj.point, p, 1e-12, what=name)
 
 
+def test_projecting_many_points_agrees_with_one_at_a_time(analytic_pair):
+    """project_points (a closed form on the whole array for planes and cylinders, one
+    projection each elsewhere) gives what project gives point by point, on the branch of
+    each point's guess."""
+    name, _, surface, samples, offset = analytic_pair
+    found = list(_offset_points(surface, samples, offset))
+    points = np.array([p for _, p in found])
+    guesses = np.array([(u + 0.01 + 2 * math.pi * (k % 2), v) for k, ((u, v), _) in enumerate(found)])
+    if all(period is None for period in surface.periods):
+        guesses[:, 0] -= 2 * math.pi * (np.arange(len(found)) % 2)
+    many = surface.project_points(points, guesses, extend=True)
+    assert many.shape == (len(found), 2)
+    for k, point in enumerate(points):
+        one = surface.project(point, guesses[k], extend=True)
+        assert_close(many[k], one.uv, 1e-9, what=f"{name} point {k}")
+
+
 def test_cone_projection_from_inside_near_axis_picks_global_minimum():
     # A point near the axis of a wide cone: the closest generator may be on the opposite side.
     ax3 = make_ax3(True)

@@ -124,6 +124,10 @@ class Plane(SurfaceBase):
         x, y, _ = self.frame.local(point)
         return _finish(self, point, x, y)
 
+    def project_points(self, points: ArrayLike, guesses: ArrayLike, extend: bool = False) -> np.ndarray:
+        d = np.asarray(points, dtype=float) - self.frame.origin
+        return np.column_stack([d @ self.frame.x_dir, d @ self.frame.y_dir])
+
 
 @dataclass(frozen=True)
 class Cylinder(SurfaceBase):
@@ -153,6 +157,11 @@ class Cylinder(SurfaceBase):
         point = np.asarray(point, dtype=float)
         x, y, z = self.frame.local(point)
         return _finish(self, point, _angle(y, x, _guess_u(guess)), z)
+
+    def project_points(self, points: ArrayLike, guesses: ArrayLike, extend: bool = False) -> np.ndarray:
+        d = np.asarray(points, dtype=float) - self.frame.origin
+        u = np.arctan2(d @ self.frame.y_dir, d @ self.frame.x_dir)
+        return np.column_stack([wrap_near(u, np.asarray(guesses, dtype=float)[:, 0], TWO_PI), d @ self.frame.z_dir])
 
 
 @dataclass(frozen=True)

@@ -148,6 +148,14 @@ class SurfaceBase:
         """
         return newton_project(self, np.asarray(point, dtype=float), guess, extend)
 
+    def project_points(self, points: ArrayLike, guesses: ArrayLike, extend: bool = False) -> FloatArray:
+        """The parameters of the closest points to many points (n, 3), each from its guess
+        (n, 2); shape (n, 2).  One :meth:`project` each here; analytic surfaces override
+        it with their closed form on the whole array."""
+        points = np.asarray(points, dtype=float)
+        guesses = np.asarray(guesses, dtype=float)
+        return np.array([self.project(p, g, extend=extend).uv for p, g in zip(points, guesses)]).reshape(-1, 2)
+
 
 def flat_parameters(u: ArrayLike, v: ArrayLike) -> Tuple[tuple, FloatArray, FloatArray]:
     """The broadcast shape of (u, v) and both flattened to 1-D, for per-point evaluators."""
