@@ -288,6 +288,19 @@ def insert_blend_loop(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends:
                               edge_index, tol)
 
 
+@dataclass(frozen=True)
+class _ChainEnd:
+    """One end of an open chain: its vertex, the end face there, the blend that owns the
+    end edge, the middle of the blend's cut curve, and whether the end face covers the
+    corner between the vertex and that curve."""
+
+    vertex: TopoDS_Vertex
+    face: TopoDS_Face
+    blend: int
+    arc_mid: TopoDS_Vertex
+    covered: bool
+
+
 def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
                        inside_points: Sequence[FloatArray], owners: Sequence[int], closed: bool, convex: bool,
                        edge_index: int = -1, tol: float = 1e-6) -> TopoDS_Shape:
@@ -296,9 +309,10 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     ``owners[i]`` is the index of the blend that replaces ``chain[i]``: one blend for a
     chain between the same two faces, one per edge for a chain whose other face changes
     from edge to edge.  An open chain's ends are trimmed by the one further face at each
-    end vertex, on the blend that owns the end edge; ``convex`` says whether material is
-    removed there (the end face's corner goes) or added (a cap closes it).  Each blend
-    keeps the piece nearest its inside point.
+    end vertex, on the blend that owns the end edge: where the end face covers the corner
+    between the vertex and the cut curve that corner goes, and where it does not a cap on
+    the end face's surface fills it, whichever way the material moves.  Each blend keeps
+    the piece nearest its inside point.  ``convex`` is kept for the callers' records.
     """
     from .edges import faces_of_edge
 
@@ -306,9 +320,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     tools: List[TopoDS_Shape] = []
     for blend in blends:
         tools += [blend.linkage_p, blend.linkage_q]
-    trims: List[List[TopoDS_Face]] = [[] for _ in blends]  # the end faces trimming each blend
-    ends: List[List[TopoDS_Vertex]] = [[] for _ in blends]
-    vertices: List[TopoDS_Vertex] = []
+    ends: List[_ChainEnd] = []
     if not closed:
         for vertex in chain_end_vertices(chain):
             k = next(i for i, e in enumerate(chain) if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
@@ -320,37 +332,42 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                     f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} faces "
                     f"meet; a corner patch would be needed there (not supported yet)"
                 )
-            blend = owners[k]
-            trims[blend].append(others[0])
-            ends[blend].append(vertex)
-            vertices.append(vertex)
-            cut = _cut_edges(blends[blend], others[0], shape)
+            cut = _cut_edges(blends[owners[k]], others[0], shape)
             if not cut:
                 raise TopologyError(
                     f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
                     f"march the spine with a larger margin"
                 )
+            # the end face either covers the corner between the vertex and the cut curve (a
+            # box's side at a convex edge, a pocket's floor at a concave one: that corner
+            # piece goes) or does not reach it (a plate under a boss's convex edge, an
+            # L-block's side at its concave edge: a cap on the end face's surface fills it)
+            arc_mid = _edge_midpoint(min(cut, key=lambda e: distance(e, vertex)))
+            end = _ChainEnd(vertex, others[0], owners[k], arc_mid, _touches(others[0], arc_mid, tol))
+            ends.append(end)
             tools.extend(cut)
-            if not convex:
-                tools.extend(_missing_cap_sides(shape, others[0], vertex, cut, own, tol, where))
+            if not end.covered:
+                tools.extend(_missing_cap_sides(shape, end.face, vertex, cut, own, tol, where))
     split = _split(shape, tools, tol * 0.1)
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = []
     for face in subshapes(split, TopAbs_FACE):
         if any(_touches(face, mid, tol) for mid in mids):
             continue  # a strip that held the sharp edge
-        if convex and any(_touches(face, v, tol) for v in vertices):
-            continue  # the corner of an end face, cut away with the material
+        if any(end.covered and _touches(face, end.vertex, tol) and _touches(face, end.arc_mid, tol) for end in ends):
+            continue  # the corner of an end face, cut away or covered by the blend
         kept.append(face)
-    for blend, inside_point, end_faces, end_vertices in zip(blends, inside_points, trims, ends):
+    for index, (blend, inside_point) in enumerate(zip(blends, inside_points)):
+        mine = [end for end in ends if end.blend == index]
         piece = blend.face
-        if end_faces:
-            pieces = subshapes(_split(blend.face, [_untrimmed_face(f, shape) for f in end_faces], tol * 0.1),
+        if mine:
+            pieces = subshapes(_split(blend.face, [_untrimmed_face(end.face, shape) for end in mine], tol * 0.1),
                                TopAbs_FACE)
             inside = point_vertex(inside_point)
             piece = min(pieces, key=lambda f: distance(f, inside))
-            if not convex:
-                kept.extend(_caps(split, end_faces, end_vertices, piece, mids, tol, where))
+            open_ends = [end for end in mine if not end.covered]
+            kept.extend(_caps(split, [end.face for end in open_ends], [end.vertex for end in open_ends], piece,
+                              mids, tol, where))
         kept.append(piece)
     solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)))
     for point in inside_points:

@@ -297,6 +297,36 @@ def test_open_tangent_chain_across_faces(make, convex, segments, law, tmp_path):
     assert back.isValid() and volume(back.wrapped) == pytest.approx(volume(result.wrapped), rel=1e-9)
 
 
+def boss_corner():
+    """A boss's convex vertical edge: at its foot the end face is the plate's top, which
+    does not reach under the boss, so the corner the blend opens there needs a cap."""
+    solid = (cq.Workplane().box(30, 30, 5, centered=(True, True, False))
+             .union(cq.Workplane().workplane(offset=5).rect(4, 6).extrude(3)))
+    return solid.edges("|Z").edges(cq.selectors.NearestToPointSelector((2, 3, 6.5)))
+
+
+def pocket_corner():
+    """A pocket's concave vertical edge: at its foot the end face is the pocket's floor,
+    which covers the corner the added material sits on, so that corner of the floor goes."""
+    block = cq.Workplane().box(30, 30, 10).faces(">Z").workplane().rect(10, 8).cutBlind(-4)
+    return block.edges("|Z").edges(cq.selectors.NearestToPointSelector((5, 4, 3)))
+
+
+@pytest.mark.parametrize("law", [laws.constant(1.0), laws.chord(1.0)], ids=["constant", "chord"])
+@pytest.mark.parametrize("make, convex", [(boss_corner, True), (pocket_corner, False)], ids=["boss", "pocket"])
+def test_end_face_that_does_not_cover_the_corner_or_covers_it(make, convex, law):
+    """Whether the end face is capped or cut follows from whether it covers the corner
+    between the vertex and the blend's cut curve, not from the edge's convexity."""
+    before = volume(make().findSolid().wrapped)
+    result = make().vrfillet(law).val()
+    _assert_good_blend(result, law, convex, before)
+    if law.name.startswith("constant"):
+        theirs = make().fillet(1.0).val()
+        assert len(result.Faces()) == len(theirs.Faces())
+        assert volume(result.wrapped) == pytest.approx(volume(theirs.wrapped), rel=1e-6)
+        assert _occt_blend_distance(result, theirs) <= 1e-5
+
+
 def rib_toe():
     """A triangular rib standing on a wider plate: the concave edge at the rib's toe ends on the
     rib's side faces, which do not reach along the plate as far as the blend does."""
