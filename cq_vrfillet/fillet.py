@@ -331,6 +331,11 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             r_mid = float(law(_theta_at(setup)))
             run_past = margin if margin is not None else r_mid
             spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
+            for _ in range(4):  # an end face at a slant needs the spine to run on further
+                if spine.closed or _clears_end_faces(current, chain_edges, spine, setup):
+                    break
+                run_past *= 2.0
+                spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
             _check_ball_fits(current, chain_edges, spine, run_past, setup)
             # the boundary gap adds the fit's error and the surface's: a third of tol each
             # the law residual is held relative to r: small radii need a finer absolute fit
@@ -496,6 +501,40 @@ def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: A
                 f"edge ends; the neighbouring face is narrower than the fillet — use a smaller law",
                 spine,
             )
+
+
+def _clears_end_faces(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: Any, setup: Any) -> bool:
+    """Whether both contact points at each end of an open spine lie beyond the end face
+    there (on the far side of its surface from the edge's middle), so the blend crosses
+    it whole.  The margin is measured from where the first foot leaves its face; an end
+    face at a slant to the edge needs the other foot carried further than that."""
+    from OCP.BRep import BRep_Tool
+
+    from .surfaces.occt import from_face
+    from .topology import chain_end_vertices, faces_at_vertex
+    from .edges import faces_of_edge
+
+    own = faces_of_edge(solid, chain[0])
+    for vertex in chain_end_vertices(chain):
+        others = [f for f in faces_at_vertex(solid, vertex) if not any(f.IsSame(g) for g in own)]
+        if len(others) != 1:
+            return True  # a corner: refused later, with its own message
+        try:
+            end = from_face(others[0])
+        except VRFilletError:
+            return True
+        corner = np.array(BRep_Tool.Pnt_s(vertex).Coord())
+        k = 0 if np.linalg.norm(spine.points[0] - corner) < np.linalg.norm(spine.points[-1] - corner) else -1
+
+        def side(point: np.ndarray) -> float:
+            foot = end.project(point)
+            return float(end.normal(foot.uv) @ (point - foot.point))
+
+        inside = side(setup.point)
+        for foot in (setup.P.value(spine.foot_p[k]), setup.Q.value(spine.foot_q[k])):
+            if side(foot) * inside > 0.0:
+                return False
+    return True
 
 
 def _theta_at(setup: Any) -> float:
