@@ -234,8 +234,43 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
         fix.Perform()
         solid = fix.Shape()
         if solid.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(solid).IsValid():
-            raise TopologyError(f"{what}: the filleted solid fails BRepCheck_Analyzer")
+            raise TopologyError(f"{what}: the filleted solid fails BRepCheck_Analyzer "
+                                f"({_what_fails(solid, sewing)})")
     return solid
+
+
+def _what_fails(shape: TopoDS_Shape, sewing: BRepBuilderAPI_Sewing) -> str:
+    """Which sub-shapes of an invalid result fail, and where: for the error message."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    def where(edge: TopoDS_Shape) -> str:
+        curve = BRepAdaptor_Curve(TopoDS.Edge_s(edge))
+        a = np.round(curve.Value(curve.FirstParameter()).Coord(), 4).tolist()
+        b = np.round(curve.Value(curve.LastParameter()).Coord(), 4).tolist()
+        return f"from {a} to {b}"
+
+    if sewing.NbFreeEdges():
+        return (f"the sewn shell is open: {sewing.NbFreeEdges()} free edge(s), the first "
+                f"{where(sewing.FreeEdge(1))}")
+    analyzer = BRepCheck_Analyzer(shape)
+    problems = []
+    for kind, name in ((TopAbs_EDGE, "edge"), (TopAbs_FACE, "face"), (TopAbs_SHELL, "shell")):
+        for k, sub in enumerate(subshapes(shape, kind)):
+            result = analyzer.Result(sub)
+            if result is None:
+                continue
+            statuses = {str(x).split(".")[-1].replace("BRepCheck_", "") for x in result.Status()}
+            result.InitContextIterator()
+            while result.MoreShapeInContext():
+                statuses |= {str(x).split(".")[-1].replace("BRepCheck_", "") for x in result.StatusOnShape()}
+                result.NextShapeInContext()
+            statuses.discard("NoError")
+            if statuses:
+                at = f" {where(sub)}" if kind == TopAbs_EDGE else ""
+                problems.append(f"{name} {k}{at}: {', '.join(sorted(statuses))}")
+    if not problems:
+        return "no sub-shape names its fault"
+    return "; ".join(problems[:3]) + (f"; and {len(problems) - 3} more" if len(problems) > 3 else "")
 
 
 # -- inserting one blend ----------------------------------------------------------------
