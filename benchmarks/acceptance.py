@@ -25,8 +25,9 @@ import cq_vrfillet as vr  # noqa: E402
 from cq_vrfillet import laws  # noqa: E402
 from cq_vrfillet.check import continuity, law_residuals  # noqa: E402
 from cq_vrfillet.topology import volume  # noqa: E402
-from test_fillet import (_occt_blend_distance, box_edge, cylinder_on_plate_ring, l_block_inner_edge,  # noqa: E402
-                         top_ring, two_cylinder_rings)
+from test_fillet import (_occt_blend_distance, boss_corner, boss_foot_chain, box_edge,  # noqa: E402
+                         cylinder_on_plate_ring, half_rounded_top_chain, l_block_inner_edge, pocket_corner,
+                         rib_toe, rounded_box_top_loop, top_ring, two_cylinder_rings)
 
 CASES = [
     ("box edge", box_edge, laws.constant(1.0)),
@@ -43,6 +44,15 @@ CASES = [
     ("cylinder on 30° plate", cylinder_on_plate_ring, laws.power(1.0, 2.0)),
     ("two cylinders R3 ∪ R2", two_cylinder_rings, laws.constant(0.5)),
     ("two cylinders R3 ∪ R2", two_cylinder_rings, laws.arc_length(1.0, r_max=8.0)),
+    ("rib toe (concave)", rib_toe, laws.constant(1.0)),
+    ("rib toe (concave)", rib_toe, laws.chord(1.5)),
+    ("boss corner (convex, capped)", boss_corner, laws.constant(1.0)),
+    ("pocket corner (concave, cut)", pocket_corner, laws.constant(1.0)),
+    ("rounded box top loop", rounded_box_top_loop, laws.constant(0.5)),
+    ("open chain across faces (convex)", half_rounded_top_chain, laws.constant(1.0)),
+    ("open chain across faces (convex)", half_rounded_top_chain, laws.arc_length(1.2)),
+    ("open chain across faces (concave)", boss_foot_chain, laws.constant(1.0)),
+    ("open chain across faces (concave)", boss_foot_chain, laws.chord(1.5)),
 ]
 
 
