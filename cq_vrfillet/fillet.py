@@ -17,7 +17,7 @@ from typing import Any, Iterable, List, Optional, Sequence
 import numpy as np
 
 from OCP.BRepCheck import BRepCheck_Analyzer
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID, TopAbs_VERTEX
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
 
 from .blend import build_blend_surface
@@ -357,8 +357,31 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         log.debug("%s filleted: %d spine samples, volume %.9g -> %.9g", where, len(spine), before, after)
     if current.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(current).IsValid():
         raise TopologyError("the filleted result is not a valid solid (BRepCheck_Analyzer)")
+    _check_blend_continuity(current, tol)
     log.debug("vr_fillet: volume %.9g -> %.9g", original_volume, current_volume)
     return current
+
+
+def _check_blend_continuity(solid: TopoDS_Shape, tol: float) -> None:
+    """The blends must meet their neighbours within the continuity limits of issue 3
+    (gap 1e-7, normal angle 1e-6 rad at the default tolerance, growing with ``tol``);
+    a result that does not is never returned."""
+    from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, blend_faces, continuity
+
+    faces = subshapes(solid, TopAbs_FACE)
+    edges = [e for i in blend_faces(solid) for e in subshapes(faces[i], TopAbs_EDGE)]
+    if not edges:
+        return
+    looser = max(1.0, tol / DEFAULT_TOL)
+    report = continuity(solid, edges=edges, gap_limit=DEFAULT_GAP_LIMIT * looser,
+                        angle_limit=DEFAULT_ANGLE_LIMIT * looser)
+    if not report.ok:
+        raise TopologyError(
+            f"a blend meets its neighbour beyond the continuity limits: gap {report.worst_gap:.3g} "
+            f"(limit {report.gap_limit:.3g}) at edge {report.worst_gap_edge}, normal angle "
+            f"{report.worst_angle:.3g} rad (limit {report.angle_limit:.3g}) at edge {report.worst_angle_edge} "
+            f"of the result; nothing is returned"
+        )
 
 
 def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: RadiusLaw, kind: str,
