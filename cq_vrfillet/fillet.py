@@ -12,7 +12,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable, List, Optional, Sequence
+from typing import Any, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -27,7 +27,8 @@ from .fit import fit_spine
 from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface
-from .topology import CornerError, TopologyError, distance, insert_blend, make_blend_face, point_vertex, subshapes, volume
+from .topology import (CornerError, TopologyError, distance, insert_blend_chain, make_blend_face, point_vertex,
+                       subshapes, volume)
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -306,60 +307,139 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     # vertices (tolerances, pcurves) in place, and the caller's shape must stay as it was.
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 
+    shape_in, edges_in = solid, topo_edges
     copier = BRepBuilderAPI_Copy(solid, True, False)
     solid = copier.Shape()
     topo_edges = [TopoDS.Edge_s(copier.Modified(e).First()) for e in topo_edges]
     original_volume = volume(solid)
-    current, current_volume = solid, original_volume
+    args = (law, kind, tol, margin, march_options)
+    current = None
+    if len(chains) > 1:
+        current = _fillet_chains_at_once(solid, chains, topo_edges, indices, original_volume, records, args)
+        if current is None:  # not independent, or the joint insertion failed: one at a time
+            solid = BRepBuilderAPI_Copy(shape_in, True, False).Shape()
+            topo_edges = [_find_image(solid, e, 1e-6) for e in edges_in]
+    if current is None:
+        current = _fillet_chains_in_turn(solid, chains, topo_edges, indices, original_volume, records, args)
+    if current.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(current).IsValid():
+        raise TopologyError("the filleted result is not a valid solid (BRepCheck_Analyzer)")
+    _check_blend_continuity(current, tol)
+    log.debug("vr_fillet: %d chain(s) filleted, volume before %.9g", len(chains), original_volume)
+    return current
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """One chain between the same two faces, its blend made and ready to insert."""
+
+    chain: List[TopoDS_Edge]
+    face: Any
+    inside: np.ndarray
+    closed: bool
+    convex: bool
+    index: int
+    where: str
+    record: BlendRecord
+
+
+def _where(chain: Sequence[int], topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int]) -> Tuple[int, str]:
+    """The chain's first edge index, and how messages name the chain: as a user finds it,
+    by the index in the solid's edge list and the edge's midpoint."""
+    index = indices[chain[0]]
+    at = np.round(edge_point_and_tangent(topo_edges[chain[0]])[0], 6).tolist()
+    where = (f"edge {index} (midpoint {at})" if len(chain) == 1
+             else f"edges {[indices[i] for i in chain]} (edge {index} has its midpoint at {at})")
+    return index, where
+
+
+def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, where: str,
+             args: tuple) -> _Prepared:
+    """March, fit and sweep the blend of a chain between the same two faces."""
+    law, kind, tol, margin, march_options = args
+    _check_chain_ends(current, chain_edges, where)
+    edge = chain_edges[0]
+    try:
+        setup = edge_surfaces(current, edge)
+        r_mid = float(law(_theta_at(setup)))
+        run_past = margin if margin is not None else r_mid
+        spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
+        for _ in range(4):  # an end face at a slant needs the spine to run on further
+            if spine.closed or _clears_end_faces(current, chain_edges, spine, setup):
+                break
+            run_past *= 2.0
+            spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
+        _check_ball_fits(current, chain_edges, spine, run_past, setup)
+        # the boundary gap adds the fit's error and the surface's: a third of tol each
+        # the law residual is held relative to r: small radii need a finer absolute fit
+        local_tol = tol / 3.0 * min(1.0, float(spine.radius.min()))
+        fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
+        blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=local_tol)
+    except VRFilletError as exc:
+        _prefix(exc, where)
+        raise
+    face = make_blend_face(blend_geom_surface(blend))
+    return _Prepared(chain_edges, face, _inside_point(blend, fit, edge), spine.closed, setup.convex, index, where,
+                     BlendRecord(index, law, kind, setup.convex, spine, fit, blend))
+
+
+def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]], topo_edges: Sequence[TopoDS_Edge],
+                           indices: Sequence[int], current_volume: float, records: Optional[List[BlendRecord]],
+                           args: tuple) -> TopoDS_Shape:
+    """Each chain made and put into the solid in turn, each on the solid the last one left."""
+    law, kind, tol, margin, march_options = args
     for chain in chains:
-        chain_edges = [_find_image(current, topo_edges[i], 1e-6) for i in chain]
-        index = indices[chain[0]]
-        # as a user finds it: the index in the solid's edge list and the edge's midpoint
-        at = np.round(edge_point_and_tangent(topo_edges[chain[0]])[0], 6).tolist()
-        where = (f"edge {index} (midpoint {at})" if len(chain) == 1
-                 else f"edges {[indices[i] for i in chain]} (edge {index} has its midpoint at {at})")
-        chain_edges = _complete_chain(current, chain_edges)
+        chain_edges = _complete_chain(current, [_find_image(current, topo_edges[i], 1e-6) for i in chain])
+        index, where = _where(chain, topo_edges, indices)
         if not all(_same_faces(current, chain_edges[0], e) for e in chain_edges[1:]):
             current = _fillet_chain_across(current, chain_edges, law, kind, tol, where, index, records,
                                            margin, march_options)
             current_volume = volume(current)
             continue
-        _check_chain_ends(current, chain_edges, where)
-        edge = chain_edges[0]
-        try:
-            setup = edge_surfaces(current, edge)
-            r_mid = float(law(_theta_at(setup)))
-            run_past = margin if margin is not None else r_mid
-            spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
-            for _ in range(4):  # an end face at a slant needs the spine to run on further
-                if spine.closed or _clears_end_faces(current, chain_edges, spine, setup):
-                    break
-                run_past *= 2.0
-                spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
-            _check_ball_fits(current, chain_edges, spine, run_past, setup)
-            # the boundary gap adds the fit's error and the surface's: a third of tol each
-            # the law residual is held relative to r: small radii need a finer absolute fit
-            local_tol = tol / 3.0 * min(1.0, float(spine.radius.min()))
-            fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
-            blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=local_tol)
-        except VRFilletError as exc:
-            _prefix(exc, where)
-            raise
-        face = make_blend_face(blend_geom_surface(blend))
-        inside = _inside_point(blend, fit, edge)
+        made = _prepare(current, chain_edges, index, where, args)
         before = current_volume
-        current = insert_blend(current, chain_edges, setup.face_p, setup.face_q, face, spine.closed,
-                               setup.convex, inside, index)
+        current = insert_blend_chain(current, made.chain, [made.face], [made.inside], [0] * len(made.chain),
+                                     made.closed, made.convex, index)
         after = current_volume = volume(current)
-        _check_volume_moved(before, after, setup.convex, where)
+        _check_volume_moved(before, after, made.convex, where)
         if records is not None:
-            records.append(BlendRecord(index, law, kind, setup.convex, spine, fit, blend))
-        log.debug("%s filleted: %d spine samples, volume %.9g -> %.9g", where, len(spine), before, after)
-    if current.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(current).IsValid():
-        raise TopologyError("the filleted result is not a valid solid (BRepCheck_Analyzer)")
-    _check_blend_continuity(current, tol)
-    log.debug("vr_fillet: volume %.9g -> %.9g", original_volume, current_volume)
+            records.append(made.record)
+        log.debug("%s filleted: %d spine samples, volume %.9g -> %.9g", where, len(made.record.spine), before, after)
     return current
+
+
+def _fillet_chains_at_once(solid: TopoDS_Shape, chains: Sequence[Sequence[int]], topo_edges: Sequence[TopoDS_Edge],
+                           indices: Sequence[int], before: float, records: Optional[List[BlendRecord]],
+                           args: tuple) -> Optional[TopoDS_Shape]:
+    """Chains that do not meet (each between the same two faces, all convex or all
+    concave) put into the solid by one split and one sew: the B-rep work on the whole
+    solid is done once instead of once per chain.  None when the chains are not of that
+    kind or the joint insertion fails (blends that overlap, say), for the caller to
+    insert them one at a time."""
+    made: List[_Prepared] = []
+    for chain in chains:
+        chain_edges = _complete_chain(solid, [_find_image(solid, topo_edges[i], 1e-6) for i in chain])
+        if not all(_same_faces(solid, chain_edges[0], e) for e in chain_edges[1:]):
+            return None
+        index, where = _where(chain, topo_edges, indices)
+        made.append(_prepare(solid, chain_edges, index, where, args))
+    if len({m.convex for m in made}) != 1:
+        return None
+    edges, faces, insides, owners = [], [], [], []
+    for k, m in enumerate(made):
+        edges += m.chain
+        owners += [k] * len(m.chain)
+        faces.append(m.face)
+        insides.append(m.inside)
+    try:
+        result = insert_blend_chain(solid, edges, faces, insides, owners, all(m.closed for m in made),
+                                    made[0].convex, made[0].index)
+        _check_volume_moved(before, volume(result), made[0].convex, made[0].where)
+    except (TopologyError, CornerError) as exc:
+        log.debug("joint insertion of %d chains failed (%s); inserting them in turn", len(made), exc)
+        return None
+    if records is not None:
+        records.extend(m.record for m in made)
+    return result
 
 
 def _check_blend_continuity(solid: TopoDS_Shape, tol: float) -> None:

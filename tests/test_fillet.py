@@ -362,3 +362,33 @@ def test_closed_tangent_chain_across_faces(law):
         theirs = rounded_box_top_loop().fillet(0.5).val()
         assert volume(result.wrapped) == pytest.approx(volume(theirs.wrapped), rel=1e-6)
         assert _occt_blend_distance(result, theirs) <= 1e-5
+
+
+@pytest.mark.parametrize("law", [laws.constant(1.0), laws.chord(1.5)], ids=["constant", "chord"])
+def test_chains_filleted_at_once_equal_chains_filleted_in_turn(law, caplog):
+    """Several chains of one call go into the solid by one split and one sew; the result
+    is the solid that filleting them one call at a time gives (volume, faces, blends)."""
+    import logging
+
+    def part():
+        return cq.Workplane().box(20, 14, 6).faces(">Z").workplane().rect(8, 6).cutBlind(-3)
+
+    solid = part().val()
+    # of the vertical edges, the box's 4 convex corners (the pocket's 4 are concave)
+    convex = [e for e in solid.Edges() if e.geomType() == "LINE" and abs(e.tangentAt(0.5).z) > 0.99
+              and abs(e.Center().x) > 5]
+    assert len(convex) == 4
+    before = volume(solid.wrapped)
+    with caplog.at_level(logging.DEBUG, logger="cq_vrfillet"):
+        together = cq.Shape.cast(vr.vr_fillet(solid, convex, law))
+    assert "inserting them in turn" not in caplog.text
+    assert together.isValid() and volume(together.wrapped) < before
+    one_by_one = solid
+    for edge in convex:
+        mine = min(one_by_one.Edges(), key=lambda e: (e.Center() - edge.Center()).Length)
+        one_by_one = cq.Shape.cast(vr.vr_fillet(one_by_one, [mine], law))
+    assert len(together.Faces()) == len(one_by_one.Faces())
+    assert len(blend_faces(together)) == len(blend_faces(one_by_one)) == 4
+    assert volume(together.wrapped) == pytest.approx(volume(one_by_one.wrapped), rel=1e-9)
+    report = continuity(together)
+    assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
