@@ -398,7 +398,7 @@ def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]
         made = _prepare(current, chain_edges, index, where, args)
         before = current_volume
         current = insert_blend_chain(current, made.chain, [made.face], [made.inside], [0] * len(made.chain),
-                                     made.closed, made.convex, index)
+                                     made.closed, made.convex, index, where=where)
         after = current_volume = volume(current)
         _check_volume_moved(before, after, made.convex, where)
         if records is not None:
@@ -520,7 +520,8 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
         raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
     convex = convexity.pop()
     before = volume(current)
-    result = insert_blend_chain(current, chain, blends, insides, list(range(len(chain))), not ends, convex, index)
+    result = insert_blend_chain(current, chain, blends, insides, list(range(len(chain))), not ends, convex, index,
+                                where=where)
     _check_volume_moved(before, volume(result), convex, where)
     return result
 

@@ -338,7 +338,7 @@ class _ChainEnd:
 
 def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
                        inside_points: Sequence[FloatArray], owners: Sequence[int], closed: bool, convex: bool,
-                       edge_index: int = -1, tol: float = 1e-6) -> TopoDS_Shape:
+                       edge_index: int = -1, tol: float = 1e-6, where: str = "") -> TopoDS_Shape:
     """Replace a tangent chain of edges by blend faces meeting each other at cross sections.
 
     ``owners[i]`` is the index of the blend that replaces ``chain[i]``: one blend for a
@@ -351,7 +351,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     """
     from .edges import faces_of_edge
 
-    where = f"edge {edge_index}"
+    where = where or f"edge {edge_index}"  # how messages name the chain
     tools: List[TopoDS_Shape] = []
     for blend in blends:
         tools += [blend.linkage_p, blend.linkage_q]
