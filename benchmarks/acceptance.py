@@ -11,7 +11,6 @@ Run: ``python benchmarks/acceptance.py`` (it prints the table recorded in docs/b
 
 from __future__ import annotations
 
-import math
 import sys
 import tempfile
 import time

@@ -222,30 +222,23 @@ def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoD
     return chain
 
 
-def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: str, across: bool = False) -> None:
-    """Each end of an open chain must meet exactly one more face (the one that trims the blend).
-
-    ``across``: the chain's other face changes from edge to edge, so each end is judged
-    with the faces of the chain's edge that ends there."""
+def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: str) -> None:
+    """Each end of an open chain must meet exactly one more face (the one that trims the
+    blend), and must not go on tangentially into an edge the chain could not take."""
     from OCP.BRep import BRep_Tool
 
-    from .edges import faces_of_edge
-    from .topology import chain_end_vertices, edges_at_vertex, faces_at_vertex
+    from .topology import chain_end, chain_end_vertices, edges_at_vertex
 
     for vertex in chain_end_vertices(chain):
-        last = next(e for e in chain if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
-        own = faces_of_edge(solid, last if across else chain[0])
+        k, _, others = chain_end(solid, chain, vertex)
+        p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
         for other in edges_at_vertex(solid, vertex):
-            if any(other.IsSame(e) for e in chain) or not _tangent_at(last, other, vertex):
-                continue
-            p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
-            raise CornerError(
-                f"{where} continues tangentially at {p} into an edge that shares neither of its faces: "
-                f"a blend that passes onto two new faces at once is not supported yet"
-            )
-        others = [f for f in faces_at_vertex(solid, vertex) if not any(f.IsSame(g) for g in own)]
+            if not any(other.IsSame(e) for e in chain) and _tangent_at(chain[k], other, vertex):
+                raise CornerError(
+                    f"{where} continues tangentially at {p} into an edge that shares neither of its faces: "
+                    f"a blend that passes onto two new faces at once is not supported yet"
+                )
         if len(others) != 1:
-            p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
             raise CornerError(
                 f"{where} ends at the vertex at {p} where {len(others) + 2} faces meet; a corner patch "
                 f"would be needed there (not supported yet)"
@@ -398,7 +391,7 @@ def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]
         made = _prepare(current, chain_edges, index, where, args)
         before = current_volume
         current = insert_blend_chain(current, made.chain, [made.face], [made.inside], [0] * len(made.chain),
-                                     made.closed, made.convex, index, where=where)
+                                     made.closed, index, where=where)
         after = current_volume = volume(current)
         _check_volume_moved(before, after, made.convex, where)
         if records is not None:
@@ -432,7 +425,7 @@ def _fillet_chains_at_once(solid: TopoDS_Shape, chains: Sequence[Sequence[int]],
         insides.append(m.inside)
     try:
         result = insert_blend_chain(solid, edges, faces, insides, owners, all(m.closed for m in made),
-                                    made[0].convex, made[0].index)
+                                    made[0].index, where=made[0].where)
         _check_volume_moved(before, volume(result), made[0].convex, made[0].where)
     except (TopologyError, CornerError) as exc:
         log.debug("joint insertion of %d chains failed (%s); inserting them in turn", len(made), exc)
@@ -476,13 +469,13 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
 
     from OCP.BRep import BRep_Tool
 
-    from .topology import chain_end_vertices, insert_blend_chain
+    from .topology import chain_end_vertices
 
     common = _common_face(current, chain)
     if common is None:
         raise CornerError(f"{where}: the tangent chain has no face in common along it; not supported yet")
     if chain_end_vertices(chain):
-        _check_chain_ends(current, chain, where, across=True)
+        _check_chain_ends(current, chain, where)
     ends = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in chain_end_vertices(chain)]
     blends, insides, convexity = [], [], set()
     for edge in chain:
@@ -520,7 +513,7 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
         raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
     convex = convexity.pop()
     before = volume(current)
-    result = insert_blend_chain(current, chain, blends, insides, list(range(len(chain))), not ends, convex, index,
+    result = insert_blend_chain(current, chain, blends, insides, list(range(len(chain))), not ends, index,
                                 where=where)
     _check_volume_moved(before, volume(result), convex, where)
     return result
@@ -615,12 +608,10 @@ def _clears_end_faces(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: 
     from OCP.BRep import BRep_Tool
 
     from .surfaces.occt import from_face
-    from .topology import chain_end_vertices, faces_at_vertex
-    from .edges import faces_of_edge
+    from .topology import chain_end, chain_end_vertices
 
-    own = faces_of_edge(solid, chain[0])
     for vertex in chain_end_vertices(chain):
-        others = [f for f in faces_at_vertex(solid, vertex) if not any(f.IsSame(g) for g in own)]
+        _, _, others = chain_end(solid, chain, vertex)
         if len(others) != 1:
             return True  # a corner: refused later, with its own message
         try:

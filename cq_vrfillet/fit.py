@@ -47,7 +47,7 @@ from scipy import sparse
 from scipy.interpolate import BSpline
 from scipy.sparse import linalg as sparse_linalg
 
-from .errors import FitError, RefinementError
+from .errors import FitError
 from .laws import RadiusLaw
 from .hdtrace import newton_to_spine_batch
 from .march import refine_to_spine

@@ -1,25 +1,25 @@
-"""Putting a blend face into a solid: split, drop, cap, sew, check.
+"""Putting blend faces into a solid: cut, split, drop, cap, sew, check.
 
-For one filleted edge between base faces P and Q:
+For one tangent chain of filleted edges (or several chains that do not meet):
 
-1. the blend face is made from its rational surface, with its two boundary curves
+1. each blend face is made from its rational surface, with its two boundary curves
    α = 0 (on P) and α = 1 (on Q) — the linkage curves — as edges;
-2. where the edge ends on other faces (an open spine), the blend is cut by those end
-   faces, and the cut curves are found (``BRepAlgoAPI_Section``);
+2. where a chain ends on other faces (an open spine), the blend is cut by those end
+   faces' surfaces (``GeomInt_IntSS``; the B-rep section as fallback);
 3. the solid's faces are split along the linkage curves and the cut curves
    (``BRepAlgoAPI_Splitter``, OCCT's General Fuse);
-4. the strips of P and Q that held the sharp edge are dropped.  At a convex edge the
-   corners of the end faces beyond the cut curves go too; at a concave edge the end
-   faces get caps filling the corner up to the cut curves;
+4. the strips of P and Q that held the sharp edge are dropped.  Where an end face
+   covers the corner between the vertex and the cut curve that corner goes too; where
+   it does not, a cap on the end face's surface fills it;
 5. everything is sewn into a shell and made a solid, which must pass
-   ``BRepCheck_Analyzer`` or the call raises.
+   ``BRepCheck_Analyzer`` or the call raises, saying what fails and where.
 """
 
 from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import List, Sequence
+from typing import List, Sequence, Tuple
 
 import numpy as np
 
@@ -290,37 +290,17 @@ def chain_end_vertices(chain: Sequence[TopoDS_Edge]) -> List[TopoDS_Vertex]:
     return [v for v, c in zip(ends, counts) if c == 1]
 
 
-def insert_blend(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], face_p: TopoDS_Face, face_q: TopoDS_Face,
-                 blend: BlendFace, closed: bool, convex: bool, inside_point: FloatArray,
-                 edge_index: int = -1, tol: float = 1e-6) -> TopoDS_Shape:
-    """Replace a sharp edge (or a tangent chain of edges between two faces) by one blend face.
+def chain_end(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], vertex: TopoDS_Vertex
+              ) -> Tuple[int, List[TopoDS_Face], List[TopoDS_Face]]:
+    """At an end vertex of a chain: the index of the chain's edge ending there, that
+    edge's two faces, and the other faces at the vertex (one, the end face, unless the
+    vertex is a corner)."""
+    from .edges import faces_of_edge
 
-    Args:
-        shape: the solid.
-        chain: the edges being filleted, one spine's worth; face_p, face_q: their two faces.
-        blend: the untrimmed blend face (running past the end faces for an open spine).
-        closed: whether the spine is closed (a ring: no end faces).
-        convex: whether material is removed (else added).
-        inside_point: a point of the blend face well inside the part's extent (a cross
-            section in the middle of the spine), used to pick the kept blend piece.
-        edge_index: the edge's index, for messages.
-        tol: the sewing tolerance.
-
-    Raises:
-        CornerError: when the edge ends at a vertex of more than three faces.
-        TopologyError: when splitting, sewing or the validity check fails.
-    """
-    return insert_blend_chain(shape, chain, [blend], [inside_point], [0] * len(chain), closed, convex,
-                              edge_index, tol)
-
-
-def insert_blend_loop(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
-                      inside_points: Sequence[FloatArray], edge_index: int = -1,
-                      tol: float = 1e-6) -> TopoDS_Shape:
-    """Replace a closed tangent chain by consecutive blend faces (one per edge, in the
-    chain's order) meeting at cross sections."""
-    return insert_blend_chain(shape, chain, blends, inside_points, list(range(len(chain))), True, True,
-                              edge_index, tol)
+    k = next(i for i, e in enumerate(chain) if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
+    own = faces_of_edge(shape, chain[k])
+    others = [f for f in faces_at_vertex(shape, vertex) if not any(f.IsSame(g) for g in own)]
+    return k, own, others
 
 
 @dataclass(frozen=True)
@@ -337,7 +317,7 @@ class _ChainEnd:
 
 
 def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
-                       inside_points: Sequence[FloatArray], owners: Sequence[int], closed: bool, convex: bool,
+                       inside_points: Sequence[FloatArray], owners: Sequence[int], closed: bool,
                        edge_index: int = -1, tol: float = 1e-6, where: str = "") -> TopoDS_Shape:
     """Replace a tangent chain of edges by blend faces meeting each other at cross sections.
 
@@ -347,10 +327,8 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     end vertex, on the blend that owns the end edge: where the end face covers the corner
     between the vertex and the cut curve that corner goes, and where it does not a cap on
     the end face's surface fills it, whichever way the material moves.  Each blend keeps
-    the piece nearest its inside point.  ``convex`` is kept for the callers' records.
+    the piece nearest its inside point.
     """
-    from .edges import faces_of_edge
-
     where = where or f"edge {edge_index}"  # how messages name the chain
     tools: List[TopoDS_Shape] = []
     for blend in blends:
@@ -358,9 +336,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     ends: List[_ChainEnd] = []
     if not closed:
         for vertex in chain_end_vertices(chain):
-            k = next(i for i, e in enumerate(chain) if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
-            own = faces_of_edge(shape, chain[k])
-            others = [f for f in faces_at_vertex(shape, vertex) if not any(f.IsSame(g) for g in own)]
+            k, own, others = chain_end(shape, chain, vertex)
             point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
             if len(others) != 1:
                 raise CornerError(

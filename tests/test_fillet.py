@@ -163,7 +163,6 @@ def test_input_shape_and_workplane_are_unchanged():
 
 
 def _brep_text(shape: cq.Shape) -> str:
-    import io
     import tempfile
 
     with tempfile.NamedTemporaryFile(suffix=".brep") as handle:

@@ -18,7 +18,7 @@ from cq_vrfillet import laws, surfaces
 from cq_vrfillet.edges import edge_surfaces
 from cq_vrfillet.surfaces.occt import OCCTSurface
 
-from conftest import BEZIER_FLOOR, BEZIER_WALL, TABLE_LAWS, intersection_point, two_cylinders
+from conftest import BEZIER_FLOOR, BEZIER_WALL, TABLE_LAWS, two_cylinders
 
 FINE = dict(max_turn=math.radians(2.0))
 

@@ -27,7 +27,7 @@ from OCP.Geom import (Geom_BezierSurface, Geom_BSplineSurface, Geom_ConicalSurfa
                       Geom_Plane, Geom_SphericalSurface, Geom_ToroidalSurface)
 from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.GeomLProp import GeomLProp_SLProps
-from OCP.gp import gp_Ax1, gp_Ax3, gp_Dir, gp_Pnt, gp_Trsf, gp_Vec
+from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Vec
 from OCP.TColgp import TColgp_Array2OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
 from OCP.TopAbs import TopAbs_Orientation, TopAbs_State
