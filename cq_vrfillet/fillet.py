@@ -408,15 +408,15 @@ def _fillet_chains_at_once(solid: TopoDS_Shape, chains: Sequence[Sequence[int]],
     solid is done once instead of once per chain.  None when the chains are not of that
     kind or the joint insertion fails (blends that overlap, say), for the caller to
     insert them one at a time."""
-    made: List[_Prepared] = []
-    for chain in chains:
-        chain_edges = _complete_chain(solid, [_find_image(solid, topo_edges[i], 1e-6) for i in chain])
-        if not all(_same_faces(solid, chain_edges[0], e) for e in chain_edges[1:]):
-            return None
-        index, where = _where(chain, topo_edges, indices)
-        made.append(_prepare(solid, chain_edges, index, where, args))
-    if len({m.convex for m in made}) != 1:
+    completed = [_complete_chain(solid, [_find_image(solid, topo_edges[i], 1e-6) for i in chain]) for chain in chains]
+    if not all(_same_faces(solid, c[0], e) for c in completed for e in c[1:]):
         return None
+    try:  # mixed convexity is decided before any blend is made
+        if len({edge_surfaces(solid, c[0]).convex for c in completed}) != 1:
+            return None
+    except VRFilletError:
+        return None  # let the chains be judged one at a time, each with its own message
+    made = [_prepare(solid, c, *_where(chain, topo_edges, indices), args) for chain, c in zip(chains, completed)]
     edges, faces, insides, owners = [], [], [], []
     for k, m in enumerate(made):
         edges += m.chain
