@@ -11,8 +11,9 @@ from __future__ import annotations
 import logging
 
 from . import laws, planar, surfaces
-from .errors import (BallFitError, BudgetExceededError, LawError, ProjectionError, RefinementError, SelectionError,
-                     SpineError, StepTooSmallError, SurfaceError, ThetaSingularityError, VRFilletError)
+from .errors import (BallFitError, BlendError, BudgetExceededError, CornerError, FitError, LawError, ProjectionError,
+                     RefinementError, SelectionError, SpineError, StepTooSmallError, SurfaceError,
+                     ThetaSingularityError, TopologyError, VRFilletError)
 from .follow import MarchOptions
 from .hdtrace import trace_spine_hd
 from .laws import RadiusLaw
@@ -36,4 +37,5 @@ __all__ = [
     "laws", "planar", "surfaces", "check", "vr_fillet", "vrfillet_op", "RadiusLaw", "Spine", "MarchOptions", "march_spine", "trace_spine_hd",
     "spine_system", "VRFilletError", "LawError", "SurfaceError", "ProjectionError", "SelectionError",
     "SpineError", "BallFitError", "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError",
+    "FitError", "BlendError", "TopologyError", "CornerError",
 ]

@@ -24,15 +24,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline, make_interp_spline
 
-from .errors import VRFilletError
+from .errors import BlendError
 from .surfaces.base import Surface
 from .vec import cross
 
 FloatArray = np.ndarray
-
-
-class BlendError(VRFilletError):
-    """The blend surface could not be built within its tolerance or budget."""
 
 
 class LinkageCurves(Protocol):

@@ -69,3 +69,15 @@ class FitError(VRFilletError):
 
 class BallFitError(SpineError):
     """The ball does not fit: a contact point leaves its face before the edge ends."""
+
+
+class BlendError(VRFilletError):
+    """The blend surface could not be built within its tolerance or budget."""
+
+
+class TopologyError(VRFilletError):
+    """The blend could not be put into the solid (splitting, sewing or validity failed)."""
+
+
+class CornerError(VRFilletError):
+    """The edge ends at a vertex where a corner patch would be needed (not supported yet)."""

@@ -40,19 +40,11 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Ve
 from OCP.TopTools import TopTools_IndexedMapOfShape, TopTools_ListOfShape
 from OCP.gp import gp_Pnt, gp_Pnt2d
 
-from .errors import VRFilletError
+from .errors import CornerError, TopologyError
 
 log = logging.getLogger("cq_vrfillet")
 
 FloatArray = np.ndarray
-
-
-class TopologyError(VRFilletError):
-    """The blend could not be put into the solid (splitting, sewing or validity failed)."""
-
-
-class CornerError(VRFilletError):
-    """The edge ends at a vertex where a corner patch would be needed (not supported yet)."""
 
 
 # -- small OCCT helpers ------------------------------------------------------------------

@@ -391,3 +391,17 @@ def test_chains_filleted_at_once_equal_chains_filleted_in_turn(law, caplog):
     assert volume(together.wrapped) == pytest.approx(volume(one_by_one.wrapped), rel=1e-9)
     report = continuity(together)
     assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
+
+
+def test_blends_past_the_continuity_limits_are_not_returned():
+    """vr_fillet's last check: a blend fitted to a loose tolerance passes the limits that
+    tolerance allows, and fails the default ones (measured gap and angle above them)."""
+    from cq_vrfillet.fillet import _check_blend_continuity
+
+    selection = cylinder_on_plate_ring()
+    loose = cq.Shape.cast(vr.vr_fillet(selection.findSolid(), selection.vals(), laws.arc_length(1.0), tol=1e-3))
+    report = continuity(loose)
+    assert report.worst_gap > GAP or report.worst_angle > ANGLE  # a real defect at the default limits
+    _check_blend_continuity(loose.wrapped, 1e-3)  # within what tol = 1e-3 allows
+    with pytest.raises(vr.TopologyError, match="beyond the continuity limits"):
+        _check_blend_continuity(loose.wrapped, 1e-7)

@@ -200,3 +200,19 @@ def test_bounded_work_ends_in_a_named_error_or_a_valid_solid(make, law):
     assert seconds < BUDGET, f"{seconds:.1f} s"
     if result is not None:
         assert fc.judge_result(result.wrapped, law) is None
+
+
+def test_every_error_is_a_vrfillet_error_importable_from_the_package():
+    """The error tree of issue 6: each kind a subclass of VRFilletError, all importable
+    from cq_vrfillet itself, as a user writing ``except`` clauses needs them."""
+    kinds = ["LawError", "SurfaceError", "ProjectionError", "SelectionError", "SpineError", "BallFitError",
+             "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError", "FitError",
+             "BlendError", "TopologyError", "CornerError"]
+    for name in kinds:
+        kind = getattr(vr, name)
+        assert issubclass(kind, vr.VRFilletError) and kind is not vr.VRFilletError, name
+        assert name in vr.__all__
+    from cq_vrfillet import blend, topology
+
+    assert topology.TopologyError is vr.TopologyError and topology.CornerError is vr.CornerError
+    assert blend.BlendError is vr.BlendError
