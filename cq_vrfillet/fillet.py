@@ -363,16 +363,23 @@ def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, 
             spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
         _check_ball_fits(current, chain_edges, spine, run_past, setup)
         # the boundary gap adds the fit's error and the surface's: a third of tol each
-        # the law residual is held relative to r: small radii need a finer absolute fit
-        local_tol = tol / 3.0 * min(1.0, float(spine.radius.min()))
-        fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
-        blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=local_tol)
+        face, inside, record = _sweep(setup, law, kind, spine, tol / 3.0, edge, index)
     except VRFilletError as exc:
         _prefix(exc, where)
         raise
+    return _Prepared(chain_edges, face, inside, spine.closed, setup.convex, index, where, record)
+
+
+def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: TopoDS_Edge,
+           index: int) -> Tuple[Any, np.ndarray, BlendRecord]:
+    """Fit a spine and sweep its blend face: the face, a point of its middle cross
+    section, and the record.  ``tol`` is held relative to the radius below r = 1: the
+    law residual is relative, so small radii need a finer absolute fit."""
+    local_tol = tol * min(1.0, float(spine.radius.min()))
+    fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
+    blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=local_tol)
     face = make_blend_face(blend_geom_surface(blend))
-    return _Prepared(chain_edges, face, _inside_point(blend, fit, edge), spine.closed, setup.convex, index, where,
-                     BlendRecord(index, law, kind, setup.convex, spine, fit, blend))
+    return face, _inside_point(blend, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
 
 
 def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]], topo_edges: Sequence[TopoDS_Edge],
@@ -384,9 +391,8 @@ def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]
         chain_edges = _complete_chain(current, [_find_image(current, topo_edges[i], 1e-6) for i in chain])
         index, where = _where(chain, topo_edges, indices)
         if not all(_same_faces(current, chain_edges[0], e) for e in chain_edges[1:]):
-            current = _fillet_chain_across(current, chain_edges, law, kind, tol, where, index, records,
-                                           margin, march_options)
-            current_volume = volume(current)
+            current, current_volume = _fillet_chain_across(current, current_volume, chain_edges, law, kind, tol,
+                                                           where, index, records, margin, march_options)
             continue
         made = _prepare(current, chain_edges, index, where, args)
         before = current_volume
@@ -457,14 +463,15 @@ def _check_blend_continuity(solid: TopoDS_Shape, tol: float) -> None:
         )
 
 
-def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: RadiusLaw, kind: str,
-                         tol: float, where: str, index: int, records: Optional[List[BlendRecord]],
-                         margin: Optional[float], march_options: dict) -> TopoDS_Shape:
+def _fillet_chain_across(current: TopoDS_Shape, before: float, chain: Sequence[TopoDS_Edge], law: RadiusLaw,
+                         kind: str, tol: float, where: str, index: int, records: Optional[List[BlendRecord]],
+                         margin: Optional[float], march_options: dict) -> Tuple[TopoDS_Shape, float]:
     """A tangent chain along one face whose other face changes tangent-continuously from
     edge to edge (a rounded box's top loop, or part of it): one spine segment and one
     blend face per edge, each running exactly up to where its foot crosses onto the next
     face.  At the ends of an open chain the end segments run on past the end vertex by
-    ``margin`` and the end faces trim them, as for a single edge."""
+    ``margin`` and the end faces trim them, as for a single edge.  ``before`` is the
+    solid's volume; returns the new solid and its volume."""
     from dataclasses import replace
 
     from OCP.BRep import BRep_Tool
@@ -474,8 +481,7 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
     common = _common_face(current, chain)
     if common is None:
         raise CornerError(f"{where}: the tangent chain has no face in common along it; not supported yet")
-    if chain_end_vertices(chain):
-        _check_chain_ends(current, chain, where)
+    _check_chain_ends(current, chain, where)
     ends = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in chain_end_vertices(chain)]
     blends, insides, convexity = [], [], set()
     for edge in chain:
@@ -498,25 +504,22 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
             _check_ball_fits(current, [edge], spine, run_past, setup)
             # the segments' ends, where the blend meets the next face, need a tighter fit to
             # keep the normal angle there within 1e-6 rad (measured: 2.8e-6 at tol / 3)
-            local_tol = tol / 30.0 * min(1.0, float(spine.radius.min()))
-            fit = fit_spine(P, Q, law, spine, kind=kind, tol=local_tol)
-            blend = build_blend_surface(P, Q, fit, False, tol=local_tol)
+            face, inside, record = _sweep(setup, law, kind, spine, tol / 30.0, edge, index)
         except VRFilletError as exc:
             _prefix(exc, where)
             raise
         convexity.add(setup.convex)
-        blends.append(make_blend_face(blend_geom_surface(blend)))
-        insides.append(_inside_point(blend, fit, edge))
+        blends.append(face)
+        insides.append(inside)
         if records is not None:
-            records.append(BlendRecord(index, law, kind, setup.convex, spine, fit, blend))
+            records.append(record)
     if len(convexity) != 1:
         raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
-    convex = convexity.pop()
-    before = volume(current)
     result = insert_blend_chain(current, chain, blends, insides, list(range(len(chain))), not ends, index,
                                 where=where)
-    _check_volume_moved(before, volume(result), convex, where)
-    return result
+    after = volume(result)
+    _check_volume_moved(before, after, convexity.pop(), where)
+    return result, after
 
 
 def _trim_past_join(P: Any, Q: Any, spine: Any, outer: np.ndarray, inner: Optional[np.ndarray]) -> Any:
