@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+import zlib
 
 import numpy as np
 import pytest
@@ -296,7 +297,7 @@ def bspline_pair(name, rational):
     ku = full_knots(ul, uh, pu, iu)
     kv = full_knots(vl, vh, pv, iv)
     nu, nv = len(ku) - pu - 1, len(kv) - pv - 1
-    seed = hash(name) % 1000 + (7 if rational else 0)
+    seed = zlib.crc32(name.encode()) % 1000 + (7 if rational else 0)  # hash() changes per process
     cp = control_net(nu, nv, seed)
     weights = np.random.default_rng(seed + 1).uniform(0.5, 2.0, (nu, nv)) if rational else None
     geom = occ_bspline(cp, ku, kv, pu, pv, weights)
