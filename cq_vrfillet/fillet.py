@@ -300,24 +300,27 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     # vertices (tolerances, pcurves) in place, and the caller's shape must stay as it was.
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
 
-    shape_in, edges_in = solid, topo_edges
     copier = BRepBuilderAPI_Copy(solid, True, False)
     solid = copier.Shape()
     topo_edges = [TopoDS.Edge_s(copier.Modified(e).First()) for e in topo_edges]
     original_volume = volume(solid)
+    current, current_volume = solid, original_volume
     args = (law, kind, tol, margin, march_options)
-    current = None
-    if len(chains) > 1:
-        current = _fillet_chains_at_once(solid, chains, topo_edges, indices, original_volume, records, args)
-        if current is None:  # not independent, or the joint insertion failed: one at a time
-            solid = BRepBuilderAPI_Copy(shape_in, True, False).Shape()
-            topo_edges = [_find_image(solid, e, 1e-6) for e in edges_in]
-    if current is None:
-        current = _fillet_chains_in_turn(solid, chains, topo_edges, indices, original_volume, records, args)
+    first_record = len(records) if records is not None else 0
+    for group in _groups(solid, chains, topo_edges):
+        done = None
+        if len(group) > 1:
+            done = _fillet_chains_at_once(current, group, topo_edges, indices, current_volume, records, args)
+        if done is None:  # a single chain, or the joint insertion failed: one at a time
+            done = _fillet_chains_in_turn(current, group, topo_edges, indices, current_volume, records, args)
+        current, current_volume = done
+    if records is not None:  # in the order of the chains, whatever order they went in
+        position = {indices[i]: k for k, chain in enumerate(chains) for i in chain}
+        records[first_record:] = sorted(records[first_record:], key=lambda r: position.get(r.edge_index, len(chains)))
     if current.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(current).IsValid():
         raise TopologyError("the filleted result is not a valid solid (BRepCheck_Analyzer)")
     _check_blend_continuity(current, tol)
-    log.debug("vr_fillet: %d chain(s) filleted, volume before %.9g", len(chains), original_volume)
+    log.debug("vr_fillet: %d chain(s) filleted, volume %.9g -> %.9g", len(chains), original_volume, current_volume)
     return current
 
 
@@ -384,8 +387,9 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
 
 def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]], topo_edges: Sequence[TopoDS_Edge],
                            indices: Sequence[int], current_volume: float, records: Optional[List[BlendRecord]],
-                           args: tuple) -> TopoDS_Shape:
-    """Each chain made and put into the solid in turn, each on the solid the last one left."""
+                           args: tuple) -> Tuple[TopoDS_Shape, float]:
+    """Each chain made and put into the solid in turn, each on the solid the last one
+    left; the result and its volume."""
     law, kind, tol, margin, march_options = args
     for chain in chains:
         chain_edges = _complete_chain(current, [_find_image(current, topo_edges[i], 1e-6) for i in chain])
@@ -403,25 +407,52 @@ def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]
         if records is not None:
             records.append(made.record)
         log.debug("%s filleted: %d spine samples, volume %.9g -> %.9g", where, len(made.record.spine), before, after)
-    return current
+    return current, current_volume
 
 
-def _fillet_chains_at_once(solid: TopoDS_Shape, chains: Sequence[Sequence[int]], topo_edges: Sequence[TopoDS_Edge],
-                           indices: Sequence[int], before: float, records: Optional[List[BlendRecord]],
-                           args: tuple) -> Optional[TopoDS_Shape]:
-    """Chains that do not meet (each between the same two faces, all convex or all
-    concave) put into the solid by one split and one sew: the B-rep work on the whole
-    solid is done once instead of once per chain.  None when the chains are not of that
-    kind or the joint insertion fails (blends that overlap, say), for the caller to
-    insert them one at a time."""
-    completed = [_complete_chain(solid, [_find_image(solid, topo_edges[i], 1e-6) for i in chain]) for chain in chains]
-    if not all(_same_faces(solid, c[0], e) for c in completed for e in c[1:]):
-        return None
-    try:  # mixed convexity is decided before any blend is made
-        if len({edge_surfaces(solid, c[0]).convex for c in completed}) != 1:
-            return None
-    except VRFilletError:
-        return None  # let the chains be judged one at a time, each with its own message
+def _groups(solid: TopoDS_Shape, chains: Sequence[Sequence[int]],
+            topo_edges: Sequence[TopoDS_Edge]) -> List[List[Sequence[int]]]:
+    """The order in which the chains go into the solid, as groups inserted together.
+
+    Chains between the same two faces go in two groups, the convex ones and the concave
+    ones (a joint insertion checks that the volume moved one way); a chain whose other
+    face changes along it, or whose faces cannot be judged here (its own call will say
+    why), goes alone.  The chains do not meet (``_chains`` refused those that do), so
+    the order does not change the result.
+    """
+    convex: List[Sequence[int]] = []
+    concave: List[Sequence[int]] = []
+    alone: List[List[Sequence[int]]] = []
+    for chain in chains:
+        completed = _complete_chain(solid, [topo_edges[i] for i in chain])
+        if not all(_same_faces(solid, completed[0], e) for e in completed[1:]):
+            alone.append([chain])
+            continue
+        try:
+            (convex if edge_surfaces(solid, completed[0]).convex else concave).append(chain)
+        except VRFilletError:
+            alone.append([chain])
+    return [group for group in (convex, concave) if group] + alone
+
+
+def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
+                           topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int], before: float,
+                           records: Optional[List[BlendRecord]], args: tuple) -> Optional[Tuple[TopoDS_Shape, float]]:
+    """Chains that do not meet, each between the same two faces and all of one convexity,
+    put into the solid by one split and one sew: the B-rep work on the whole solid is
+    done once instead of once per chain.  The result and its volume; None when the joint
+    insertion fails (blends that overlap, say), for the caller to insert the chains one
+    at a time into ``current``, which this leaves as it was (it works on a copy)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+
+    copier = BRepBuilderAPI_Copy(current, True, False)
+    solid = copier.Shape()
+
+    def image(edge: TopoDS_Edge) -> TopoDS_Edge:
+        found = _find_image(current, edge, 1e-6)
+        return TopoDS.Edge_s(copier.Modified(found).First())
+
+    completed = [_complete_chain(solid, [image(topo_edges[i]) for i in chain]) for chain in chains]
     made = [_prepare(solid, c, *_where(chain, topo_edges, indices), args) for chain, c in zip(chains, completed)]
     edges, faces, insides, owners = [], [], [], []
     for k, m in enumerate(made):
@@ -432,13 +463,15 @@ def _fillet_chains_at_once(solid: TopoDS_Shape, chains: Sequence[Sequence[int]],
     try:
         result = insert_blend_chain(solid, edges, faces, insides, owners, all(m.closed for m in made),
                                     made[0].index, where=made[0].where)
-        _check_volume_moved(before, volume(result), made[0].convex, made[0].where)
+        after = volume(result)
+        _check_volume_moved(before, after, made[0].convex, made[0].where)
     except (TopologyError, CornerError) as exc:
         log.debug("joint insertion of %d chains failed (%s); inserting them in turn", len(made), exc)
         return None
     if records is not None:
         records.extend(m.record for m in made)
-    return result
+    log.debug("%d chains inserted together, volume %.9g -> %.9g", len(made), before, after)
+    return result, after
 
 
 def _check_blend_continuity(solid: TopoDS_Shape, tol: float) -> None:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
-from typing import List, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -30,6 +30,7 @@ from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepGProp import BRepGProp
+from OCP.BRepLib import BRepLib
 from OCP.GProp import GProp_GProps
 from OCP.Geom import Geom_BSplineSurface
 from OCP.ShapeFix import ShapeFix_Shape, ShapeFix_Solid
@@ -210,9 +211,13 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
         maker.Add(TopoDS.Shell_s(void))
     if not maker.IsDone():
         raise TopologyError(f"{what}: the sewn shell does not make a solid")
-    fixer = ShapeFix_Solid(maker.Solid())
-    fixer.Perform()
-    solid = fixer.Solid()
+    solid = maker.Solid()
+    # a sewn shell is coherent, so only its sense can be wrong: turn it so that the matter
+    # is inside (cheap), and leave the general ShapeFix_Solid to shells that are not
+    if not BRepLib.OrientClosedSolid_s(solid):
+        fixer = ShapeFix_Solid(solid)
+        fixer.Perform()
+        solid = fixer.Solid()
     unify = ShapeUpgrade_UnifySameDomain(solid, True, True, False)
     unify.Build()
     solid = unify.Shape()
@@ -373,8 +378,8 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                               mids, tol, where))
         kept.append(piece)
     solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)))
-    for point in inside_points:
-        sharpen_pcurves(solid, point, tol)
+    for blend, point in zip(blends, inside_points):
+        sharpen_pcurves(solid, point, tol, surface=blend.surface)
     return solid
 
 
@@ -539,8 +544,35 @@ def _planar_pcurve(edge: TopoDS_Edge, face: TopoDS_Face, target: float = 1e-9):
                                spline.IsPeriodic())
 
 
+def _same_spline(a: Geom_BSplineSurface, b: Geom_BSplineSurface) -> bool:
+    """Whether two B-spline surfaces are one surface, as far as a cheap look tells: the same
+    pole counts, knot counts and corner poles (a blend surface keeps its own through
+    sewing, so equality here is exact)."""
+    nu, nv = a.NbUPoles(), a.NbVPoles()
+    if (nu, nv, a.NbUKnots(), a.NbVKnots()) != (b.NbUPoles(), b.NbVPoles(), b.NbUKnots(), b.NbVKnots()):
+        return False
+    return all(a.Pole(i, j).IsEqual(b.Pole(i, j), 0.0) for i, j in ((1, 1), (nu, nv), (1, nv), (nu, 1)))
+
+
+def _blend_face(faces: Sequence[TopoDS_Face], inside: TopoDS_Vertex, tol: float,
+                surface: Optional[Geom_BSplineSurface]):
+    """The face of a solid that is a given blend: found by its surface when known (exact and
+    cheap), else as the B-spline face through the blend's inside point; None if neither."""
+    splines = []
+    for face in faces:
+        geometry = BRep_Tool.Surface_s(face)
+        if geometry.DynamicType().Name() == "Geom_BSplineSurface":
+            splines.append((face, geometry))
+    if surface is not None:
+        for face, geometry in splines:
+            if _same_spline(geometry, surface):
+                return face
+    return next((face for face, _ in splines if _touches(face, inside, tol)), None)
+
+
 def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, samples: int = 65,
-                    max_samples: int = 1025, target: float = 1e-9) -> None:
+                    max_samples: int = 1025, target: float = 1e-9,
+                    surface: Optional[Geom_BSplineSurface] = None) -> None:
     """Give the base faces exact pcurves of the blend's boundary edges.
 
     The splitter computes the pcurves of the linkage edges on the base faces by an
@@ -559,13 +591,10 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
     from .occt_geometry import geom2d_curve
     from .surfaces.occt import from_face
 
-    inside = point_vertex(inside_point)
     faces = subshapes(solid, TopAbs_FACE)
-    blend_faces = [f for f in faces if BRep_Tool.Surface_s(f).DynamicType().Name() == "Geom_BSplineSurface"
-                   and _touches(f, inside, tol)]
-    if not blend_faces:
+    blend_face = _blend_face(faces, point_vertex(inside_point), tol, surface)
+    if blend_face is None:
         return
-    blend_face = blend_faces[0]
     builder = BRep_Builder()
     for edge in subshapes(blend_face, TopAbs_EDGE):
         if BRep_Tool.IsClosed_s(edge, blend_face):
@@ -577,12 +606,12 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
             old = BRepAdaptor_Curve2d(edge, face)
             t0, t1 = curve.FirstParameter(), curve.LastParameter()
             o0, o1 = old.FirstParameter(), old.LastParameter()
-            surface = from_face(face)
+            base = from_face(face)
             probe = np.linspace(0.0, 1.0, 17)
             old_error = max(
                 float(np.linalg.norm(np.array(curve.Value(t0 + f * (t1 - t0)).Coord())
-                                     - surface.value([old.Value(o0 + f * (o1 - o0)).X(),
-                                                      old.Value(o0 + f * (o1 - o0)).Y()])))
+                                     - base.value([old.Value(o0 + f * (o1 - o0)).X(),
+                                                   old.Value(o0 + f * (o1 - o0)).Y()])))
                 for f in probe)
             if old_error <= target:
                 continue
@@ -595,11 +624,11 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
                 ts = np.linspace(t0, t1, n)
                 guesses = np.array([old.Value(o0 + (o1 - o0) * k / (n - 1)).Coord() for k in range(n)])
                 points = np.array([curve.Value(float(t)).Coord() for t in ts])
-                uv = surface.project_points(points, guesses, extend=True)
+                uv = base.project_points(points, guesses, extend=True)
                 spline = make_interp_spline(ts, uv, k=3)
                 mids = 0.5 * (ts[:-1] + ts[1:])
                 exact = np.array([np.array(curve.Value(float(t)).Coord()) for t in mids])
-                error = float(np.linalg.norm(surface.value(spline(mids)) - exact, axis=1).max())
+                error = float(np.linalg.norm(base.value(spline(mids)) - exact, axis=1).max())
                 if error <= target or 2 * n > max_samples:
                     break
                 n = 2 * n - 1

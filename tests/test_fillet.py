@@ -393,6 +393,35 @@ def test_chains_filleted_at_once_equal_chains_filleted_in_turn(law, caplog):
     assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
 
 
+def test_convex_and_concave_chains_go_in_as_two_groups(caplog):
+    """A box's four convex vertical edges and its pocket's four concave ones in one call:
+    two joint insertions (the convex group, then the concave one), giving the solid that
+    filleting the eight edges one call at a time gives."""
+    import logging
+
+    solid = cq.Workplane().box(20, 14, 6).faces(">Z").workplane().rect(8, 6).cutBlind(-3).val()
+    vertical = [e for e in solid.Edges() if e.geomType() == "LINE" and abs(e.tangentAt(0.5).z) > 0.99]
+    assert len(vertical) == 8
+    law = laws.chord(1.5)
+    records = []
+    with caplog.at_level(logging.DEBUG, logger="cq_vrfillet"):
+        together = cq.Shape.cast(vr.vr_fillet(solid, vertical, law, records=records))
+    assert "inserting them in turn" not in caplog.text
+    assert caplog.text.count("4 chains inserted together") == 2
+    assert [r.edge_index for r in records] == [solid.Edges().index(e) for e in vertical]  # the caller's order
+    assert sum(r.convex for r in records) == 4
+    one_by_one = solid
+    for edge in vertical:
+        mine = min(one_by_one.Edges(), key=lambda e: (e.Center() - edge.Center()).Length)
+        one_by_one = cq.Shape.cast(vr.vr_fillet(one_by_one, [mine], law))
+    assert together.isValid()
+    assert len(together.Faces()) == len(one_by_one.Faces())
+    assert len(blend_faces(together)) == len(blend_faces(one_by_one)) == 8
+    assert volume(together.wrapped) == pytest.approx(volume(one_by_one.wrapped), rel=1e-9)
+    report = continuity(together)
+    assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
+
+
 def test_blends_past_the_continuity_limits_are_not_returned():
     """vr_fillet's last check: a blend fitted to a loose tolerance passes the limits that
     tolerance allows, and fails the default ones (measured gap and angle above them)."""
