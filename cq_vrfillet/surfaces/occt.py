@@ -3,7 +3,8 @@
 Analytic faces (plane, cylinder, cone, sphere, torus) route to the numpy closed
 forms of :mod:`.analytic` on the face's own ``gp`` frame, so their raw parameters are
 OCCT's; every other face (B-spline, Bézier, revolved, extruded, offset) is evaluated
-by OCCT itself.  Either way the face's boundary is honoured by ``contains`` through
+by OCCT itself, point by point, except that a B-spline or Bézier face evaluates
+batches of points through its polynomial patches (:mod:`.patches`).  Either way the face's boundary is honoured by ``contains`` through
 a 2-D classifier, and the normal follows the face's orientation.
 """
 
@@ -28,6 +29,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 from ..errors import ProjectionError, SurfaceError
 from .analytic import Cone, Cylinder, Frame, Plane, Sphere, Torus
 from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, _newton_from, flat_parameters
+from .patches import PolynomialPatches
 
 _ST = GeomAbs_SurfaceType
 
@@ -75,6 +77,7 @@ class OCCTSurface(SurfaceBase):
     period_v: Optional[float] = None
     sense: int = 1
     trim: Any = field(default=None, compare=False, repr=False)
+    patches: Any = field(default=None, compare=False, repr=False)
 
     @property
     def domain(self) -> Domain:
@@ -86,6 +89,10 @@ class OCCTSurface(SurfaceBase):
 
     def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
         shape, uf, vf = flat_parameters(u, v)
+        s = shape + (3,)
+        if self.patches is not None and uf.size >= _BATCH:
+            uf, vf = self.patches.wrap(uf, vf)
+            return SurfaceDerivatives(*(x.reshape(s) for x in self.patches.surface.derivatives(uf, vf)))
         out = np.empty((6, uf.size, 3))
         p = gp_Pnt()
         d1u, d1v, d2u, d2v, d2uv = gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
@@ -98,7 +105,6 @@ class OCCTSurface(SurfaceBase):
             out[3, k] = d2u.X(), d2u.Y(), d2u.Z()
             out[4, k] = d2uv.X(), d2uv.Y(), d2uv.Z()
             out[5, k] = d2v.X(), d2v.Y(), d2v.Z()
-        s = shape + (3,)
         return SurfaceDerivatives(out[0].reshape(s), out[1].reshape(s), out[2].reshape(s),
                                   out[3].reshape(s), out[4].reshape(s), out[5].reshape(s))
 
@@ -118,6 +124,80 @@ class OCCTSurface(SurfaceBase):
         uv = np.array(result)
         foot = self._derivatives(uv[0], uv[1]).point
         return Projection(uv, foot, float(np.linalg.norm(point - foot)))
+
+
+# from this many points on, a B-spline face is evaluated by its polynomial patches in
+# numpy (one call: ~0.2 ms for 200 points, where OCCT point by point takes ~2 ms);
+# a single point is cheaper through OCCT
+_BATCH = 3
+
+
+@dataclass(frozen=True)
+class _Patches:
+    """The polynomial patches of a face's B-spline (or Bézier) surface, and how raw
+    parameters wrap into the patches' domain on a periodic surface."""
+
+    surface: PolynomialPatches
+    start_u: float
+    start_v: float
+    period_u: Optional[float]
+    period_v: Optional[float]
+
+    def wrap(self, u: np.ndarray, v: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        if self.period_u is not None:
+            u = self.start_u + np.mod(u - self.start_u, self.period_u)
+        if self.period_v is not None:
+            v = self.start_v + np.mod(v - self.start_v, self.period_v)
+        return u, v
+
+
+def _patches_of(topo: TopoDS_Face, adaptor: Any) -> Optional[_Patches]:
+    """The polynomial patches of a B-spline or Bézier face, checked against OCCT's own
+    evaluation at a few points; None for other faces or when they do not agree."""
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.GeomConvert import GeomConvert
+
+    if adaptor.GetType() not in (_ST.GeomAbs_BSplineSurface, _ST.GeomAbs_BezierSurface):
+        return None
+    geometry = BRep_Tool.Surface_s(topo)  # with the face's location applied
+    spline = GeomConvert.SurfaceToBSplineSurface_s(geometry)
+    if not isinstance(spline, Geom_BSplineSurface):
+        return None
+    spline = spline.Copy()
+    periods = [None, None]
+    starts = [spline.UKnot(1), spline.VKnot(1)]
+    if spline.IsUPeriodic():
+        periods[0] = spline.UPeriod()
+        spline.SetUNotPeriodic()
+    if spline.IsVPeriodic():
+        periods[1] = spline.VPeriod()
+        spline.SetVNotPeriodic()
+    nu, nv = spline.NbUPoles(), spline.NbVPoles()
+    poles = np.array([[spline.Pole(i, j).Coord() for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+    weights = None
+    if spline.IsURational() or spline.IsVRational():
+        weights = np.array([[spline.Weight(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+    knots_u, knots_v = spline.UKnotSequence(), spline.VKnotSequence()
+    patches = _Patches(
+        PolynomialPatches(poles, [knots_u.Value(i) for i in range(1, knots_u.Length() + 1)],
+                          [knots_v.Value(i) for i in range(1, knots_v.Length() + 1)],
+                          spline.UDegree(), spline.VDegree(), weights),
+        starts[0], starts[1], periods[0], periods[1])
+    # the same surface as OCCT evaluates, at the raw parameters, or not used at all
+    umin, umax, vmin, vmax = BRepTools.UVBounds_s(topo)
+    grid = np.linspace(0.0, 1.0, 5)
+    uu, vv = np.meshgrid(umin + grid * (umax - umin), vmin + grid * (vmax - vmin))
+    mine = patches.surface.derivatives(*patches.wrap(uu.ravel(), vv.ravel()))
+    p, d1u, d1v = gp_Pnt(), gp_Vec(), gp_Vec()
+    scale = max(1.0, float(np.abs(poles).max()))
+    for k, (a, b) in enumerate(zip(uu.ravel(), vv.ravel())):
+        adaptor.D1(float(a), float(b), p, d1u, d1v)
+        error = max(np.abs(np.array(p.Coord()) - mine[0][k]).max(),
+                    np.abs(np.array(d1u.Coord()) - mine[1][k]).max() / max(1.0, np.abs(mine[1][k]).max()),
+                    np.abs(np.array(d1v.Coord()) - mine[2][k]).max() / max(1.0, np.abs(mine[2][k]).max()))
+        if error > 1e-10 * scale:
+            return None
+    return patches
 
 
 def from_face(face: Any, *, exact_occt: bool = False, trim_tol: float = 1e-9) -> SurfaceBase:
@@ -161,6 +241,7 @@ def from_face(face: Any, *, exact_occt: bool = False, trim_tol: float = 1e-9) ->
             return Torus(_frame(tor.Position()), tor.MajorRadius(), tor.MinorRadius(), bounds, sense, trim)
     period_u = adaptor.UPeriod() if adaptor.IsUPeriodic() else None
     period_v = adaptor.VPeriod() if adaptor.IsVPeriodic() else None
-    return OCCTSurface(adaptor, bounds, period_u, period_v, sense, trim)
+    patches = None if exact_occt else _patches_of(topo, adaptor)
+    return OCCTSurface(adaptor, bounds, period_u, period_v, sense, trim, patches)
 
 
