@@ -187,7 +187,8 @@ def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> 
     return edges or _section_edges(blend.face, _untrimmed_face(end_face, shape))
 
 
-def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1) -> TopoDS_Shape:
+def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1,
+               unify: bool = True) -> TopoDS_Shape:
     # the faces' edges carry their own tolerances, and sewing must accept the gaps they
     # already declare: a part read from STEP has edges far looser than ours, and OCCT
     # approximates a section curve to a tolerance that grows with the part's size
@@ -218,9 +219,10 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
         fixer = ShapeFix_Solid(solid)
         fixer.Perform()
         solid = fixer.Solid()
-    unify = ShapeUpgrade_UnifySameDomain(solid, True, True, False)
-    unify.Build()
-    solid = unify.Shape()
+    if unify:
+        unifier = ShapeUpgrade_UnifySameDomain(solid, True, True, False)
+        unifier.Build()
+        solid = unifier.Shape()
     if solid.ShapeType() != TopAbs_SOLID:
         solids = subshapes(solid, TopAbs_SOLID)
         if len(solids) != 1:
@@ -365,6 +367,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
         if any(end.covered and _touches(face, end.vertex, tol) and _touches(face, end.arc_mid, tol) for end in ends):
             continue  # the corner of an end face, cut away or covered by the blend
         kept.append(face)
+    capped = False
     for index, (blend, inside_point) in enumerate(zip(blends, inside_points)):
         mine = [end for end in ends if end.blend == index]
         piece = blend.face
@@ -374,10 +377,13 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             inside = point_vertex(inside_point)
             piece = min(pieces, key=lambda f: distance(f, inside))
             open_ends = [end for end in mine if not end.covered]
+            capped = capped or bool(open_ends)
             kept.extend(_caps(split, [end.face for end in open_ends], [end.vertex for end in open_ends], piece,
                               mids, tol, where))
         kept.append(piece)
-    solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)))
+    # a cap lies on its end face's surface, beside what is left of that face: the two are
+    # merged into one face; without caps no two faces of the result share a surface
+    solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped)
     for blend, point in zip(blends, inside_points):
         sharpen_pcurves(solid, point, tol, surface=blend.surface)
     return solid
