@@ -48,6 +48,12 @@ class BlendRecord:
     blend: Any
 
 
+#: the march's largest turn between samples in vr_fillet, radians (march_spine's own
+#: default is 4°, as the paper's tables count samples): the samples only seed the fit,
+#: whose error is checked against exact spine points between them, so denser samples
+#: buy no accuracy, and a wider turn halves the march on curved spines
+MARCH_TURN = math.radians(10.0)
+
 #: the default tolerance, OCCT's confusion distance; the floor relative to the part's size
 DEFAULT_TOL = 1e-7
 RELATIVE_TOL_FLOOR = 1e-10
@@ -261,7 +267,8 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         margin: how far the spine goes past the ends of its faces before the end
             faces trim it; default the radius at the edge's middle.
         records: a list to which a :class:`BlendRecord` per edge is appended.
-        **march_options: passed to :func:`cq_vrfillet.march_spine` (``max_turn`` ...).
+        **march_options: passed to :func:`cq_vrfillet.march_spine` (``max_turn`` ...;
+            ``max_turn`` defaults to :data:`MARCH_TURN` here).
 
     Returns:
         The new solid as a ``TopoDS_Shape``.
@@ -305,6 +312,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     topo_edges = [TopoDS.Edge_s(copier.Modified(e).First()) for e in topo_edges]
     original_volume = volume(solid)
     current, current_volume = solid, original_volume
+    march_options = {"max_turn": MARCH_TURN, **march_options}
     args = (law, kind, tol, margin, march_options)
     first_record = len(records) if records is not None else 0
     for group in _groups(solid, chains, topo_edges):
