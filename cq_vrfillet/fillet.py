@@ -27,6 +27,7 @@ from .fit import fit_spine
 from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface
+from .revolved import ring_curves
 from .topology import (CornerError, TopologyError, distance, insert_blend_chain, make_blend_face, point_vertex,
                        subshapes, volume)
 
@@ -37,7 +38,11 @@ KINDS = ("spherical", "circular")
 
 @dataclass(frozen=True)
 class BlendRecord:
-    """What was made for one edge: the law, the spine, the fit, for reports and checks."""
+    """What was made for one edge: the law, the spine, the fit, for reports and checks.
+
+    ``fit`` is the :class:`cq_vrfillet.fit.SpineFit`, or for a ring between coaxial
+    surfaces of revolution the exact :class:`cq_vrfillet.revolved.RingCurves`.
+    """
 
     edge_index: int
     law: RadiusLaw
@@ -387,7 +392,10 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     section, and the record.  ``tol`` is held relative to the radius below r = 1: the
     law residual is relative, so small radii need a finer absolute fit."""
     local_tol = tol * min(1.0, float(spine.radius.min()))
-    fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
+    # a ring between coaxial surfaces of revolution has its curves in closed form: no fit
+    fit = ring_curves(setup.P, setup.Q, spine, local_tol)
+    if fit is None:
+        fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
     blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=local_tol)
     face = make_blend_face(blend_geom_surface(blend))
     return face, _inside_point(blend, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)

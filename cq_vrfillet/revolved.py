@@ -1,0 +1,160 @@
+"""Rings between coaxial surfaces of revolution: the spine's curves in closed form.
+
+When P and Q are both surfaces of revolution about one axis — planes perpendicular to
+it, cylinders, cones, spheres and tori on it — the whole configuration is invariant
+under rotation about the axis.  A closed spine is then a circle about the axis, the
+contact normals make the same angle θ everywhere, so r = r(θ) is constant whatever the
+law, and the contact curves are the circles through one sample's contact points.  The
+centre and linkage curves are then known exactly, and the blend surface is swept along
+them directly (Sect. 6.3) instead of along curves fitted to marched samples (Sect. 6.2):
+the fit, most of the cost of a ring, is not needed.
+
+The marched spine decides: the exact curves are used only if every sample lies on the
+circle through the first one (to ``tol``), so a pair that merely looks coaxial falls
+back to the fit of the general case.  (The blend stays the usual cubic-along rational
+surface rather than an exact rational torus: OCCT's plain Gauss volume rule, behind
+CadQuery's ``Volume()``, is off by 1e-4 relative on rational quadratic circles.)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .spine import Spine
+from .surfaces.analytic import Cone, Cylinder, Plane, Sphere, Torus
+from .surfaces.base import Surface
+
+FloatArray = np.ndarray
+
+
+@dataclass(frozen=True)
+class RingCurves:
+    """The exact centre and linkage curves of a ring about an axis, β ∈ [0, 1) once round.
+
+    Attributes:
+        P, Q: the base surfaces.
+        origin, axis: a point of the axis and its unit direction, shape (3,) each.
+        centre0, foot_p0, foot_q0: the ball centre and contact points at β = 0.
+        turn: +1 or −1, the sense of rotation about ``axis`` in which β grows (that of
+            the marched spine).
+        radius: the ball's radius (constant), model units.
+    """
+
+    P: Surface
+    Q: Surface
+    origin: FloatArray
+    axis: FloatArray
+    centre0: FloatArray
+    foot_p0: FloatArray
+    foot_q0: FloatArray
+    guess_p: FloatArray
+    guess_q: FloatArray
+    turn: float
+    radius: float
+
+    def _rotated(self, point: FloatArray, beta: ArrayLike) -> FloatArray:
+        """``point`` turned about the axis by 2πβ (Rodrigues), shape (len(beta), 3)."""
+        angle = self.turn * 2.0 * math.pi * np.atleast_1d(np.asarray(beta, dtype=float))
+        offset = point - self.origin
+        along = (offset @ self.axis) * self.axis
+        radial = offset - along
+        ortho = np.cross(self.axis, radial)
+        return (self.origin + along + np.cos(angle)[:, None] * radial + np.sin(angle)[:, None] * ortho)
+
+    def centre(self, beta: ArrayLike) -> FloatArray:
+        return self._rotated(self.centre0, beta)
+
+    def linkage_p(self, beta: ArrayLike) -> FloatArray:
+        points = self._rotated(self.foot_p0, beta)
+        return self.P.project_points(points, np.tile(self.guess_p, (len(points), 1)), extend=True)
+
+    def linkage_q(self, beta: ArrayLike) -> FloatArray:
+        points = self._rotated(self.foot_q0, beta)
+        return self.Q.project_points(points, np.tile(self.guess_q, (len(points), 1)), extend=True)
+
+
+def _axis_of(surface: Surface) -> Tuple[Optional[FloatArray], Optional[FloatArray]]:
+    """A point of the surface's axis of revolution and its direction (either None when
+    any will do: a plane fixes only the direction, a sphere only a point); (None, None)
+    when the surface is not one of the analytic surfaces of revolution."""
+    if isinstance(surface, Plane):
+        return None, surface.frame.z_dir
+    if isinstance(surface, (Cylinder, Cone, Torus)):
+        return surface.frame.origin, surface.frame.z_dir
+    if isinstance(surface, Sphere):
+        return surface.frame.origin, None
+    return None, None
+
+
+def common_axis(P: Surface, Q: Surface, tol: float) -> Optional[Tuple[FloatArray, FloatArray]]:
+    """The axis (a point, a unit direction) about which both surfaces are surfaces of
+    revolution, or None."""
+    (point_p, dir_p), (point_q, dir_q) = _axis_of(P), _axis_of(Q)
+    known_p = point_p is not None or dir_p is not None
+    known_q = point_q is not None or dir_q is not None
+    if not (known_p and known_q):
+        return None
+    directions = [d for d in (dir_p, dir_q) if d is not None]
+    points = [p for p in (point_p, point_q) if p is not None]
+    if not points:
+        return None  # two planes
+    if len(directions) == 2 and float(np.linalg.norm(np.cross(directions[0], directions[1]))) > 1e-12:
+        return None
+    if directions:
+        axis = np.asarray(directions[0], dtype=float)
+    elif float(np.linalg.norm(points[0] - points[1])) > tol:
+        axis = points[1] - points[0]  # two spheres: the line through their centres
+    else:
+        return None  # concentric spheres do not meet
+    axis = axis / np.linalg.norm(axis)
+    origin = np.asarray(points[0], dtype=float)
+    for p in points[1:]:
+        offset = p - origin
+        if float(np.linalg.norm(offset - (offset @ axis) * axis)) > tol:
+            return None
+    return origin, axis
+
+
+def ring_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optional[RingCurves]:
+    """The exact curves of a closed spine between coaxial surfaces of revolution, or None.
+
+    Args:
+        P, Q: the base surfaces, normals towards the ball.
+        spine: the marched spine (closed).
+        tol: how far any sample may lie from the circle through the first, model units.
+
+    Returns:
+        The curves, or None when the surfaces are not coaxial surfaces of revolution or
+        the spine is not that circle.
+    """
+    if not spine.closed or len(spine) < 4:
+        return None
+    axis = common_axis(P, Q, tol)
+    if axis is None:
+        return None
+    origin, direction = axis
+    offsets = spine.points - origin
+    heights = offsets @ direction
+    radial = offsets - heights[:, None] * direction
+    distances = np.linalg.norm(radial, axis=1)
+    if distances[0] <= tol or np.ptp(heights) > tol or np.ptp(distances) > tol or np.ptp(spine.radius) > tol:
+        return None
+    on_p, on_q = P.value(spine.foot_p[0]), Q.value(spine.foot_q[0])
+    meridian = np.cross(direction, radial[0] / distances[0])  # normal of the meridian plane
+    if max(abs(float((x - origin) @ meridian)) for x in (on_p, on_q)) > tol:
+        return None  # the contact points are not in the centre's meridian plane
+    turn = 1.0 if float((spine.points[1] - spine.points[0]) @ meridian) >= 0.0 else -1.0
+    curves = RingCurves(P, Q, origin, direction, spine.points[0], on_p, on_q,
+                        np.asarray(spine.foot_p[0], dtype=float), np.asarray(spine.foot_q[0], dtype=float),
+                        turn, float(spine.radius[0]))
+    # the contact circles must lie on their surfaces (they do on a surface of revolution)
+    beta = np.linspace(0.0, 1.0, 17)
+    for surface, uv, foot in ((P, curves.linkage_p(beta), on_p), (Q, curves.linkage_q(beta), on_q)):
+        if float(np.linalg.norm(surface.value(uv) - curves._rotated(foot, beta), axis=1).max()) > tol:
+            return None
+    return curves

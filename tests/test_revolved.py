@@ -1,0 +1,128 @@
+"""Rings between coaxial surfaces of revolution: exact curves instead of a fit.
+
+A cylinder's top ring, a boss's foot on a plate, a cone's rim and a sphere on a
+cylinder are invariant under rotation about one axis: their spines are circles and
+their blends tori.  ``vr_fillet`` sweeps those blends along the closed-form curves of
+:func:`cq_vrfillet.revolved.ring_curves`; the tests check that the result is the one the
+general path (march, fit, sweep) gives, that it meets OCCT's constant fillet (an exact
+torus), and that pairs which are not coaxial are left to the fit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import cadquery as cq
+import cq_vrfillet as vr
+from cq_vrfillet import fillet as fillet_module
+from cq_vrfillet import laws
+from cq_vrfillet.check import blend_faces, continuity, law_residuals
+from cq_vrfillet.edges import edge_surfaces
+from cq_vrfillet.revolved import RingCurves, common_axis, ring_curves
+from cq_vrfillet.topology import volume
+from test_fillet import ANGLE, GAP, cylinder_on_plate_ring, top_ring
+
+
+def boss_foot_ring():
+    """A cylinder standing on a plate: the concave ring at its foot."""
+    part = cq.Workplane().box(20, 20, 4).union(cq.Workplane().workplane(offset=2).circle(3).extrude(6))
+    return part.edges(cq.selectors.NearestToPointSelector((3, 0, 2)))
+
+
+def cone_rim():
+    """A cone frustum's top rim: a cone against the plane perpendicular to its axis."""
+    return cq.Workplane().add(cq.Solid.makeCone(5, 3, 6)).edges(cq.selectors.NearestToPointSelector((3, 0, 6)))
+
+
+def sphere_on_cylinder():
+    """A ball sunk into a cylinder's top on its axis: the concave sphere-plane ring."""
+    part = cq.Workplane().circle(5).extrude(4).union(cq.Workplane().sphere(3).translate((0, 0, 5)))
+    ring = [e for e in part.edges("%CIRCLE").vals() if e.IsClosed() and abs(e.radius() - math.sqrt(8.0)) < 1e-6]
+    return part.newObject(ring)
+
+
+RINGS = {"top ring": (top_ring, True), "boss foot": (boss_foot_ring, False), "cone rim": (cone_rim, True),
+         "sphere on cylinder": (sphere_on_cylinder, False)}
+
+
+def _fit_only(monkeypatch):
+    monkeypatch.setattr(fillet_module, "ring_curves", lambda *args: None)
+
+
+@pytest.mark.parametrize("name", list(RINGS))
+@pytest.mark.parametrize("law", [laws.constant(0.8), laws.chord(1.2)], ids=["constant", "chord"])
+def test_ring_uses_exact_curves_and_equals_the_fitted_ring(name, law, monkeypatch):
+    """The ring's blend is swept along the exact curves (no fit); it is a valid solid whose
+    blend meets its faces tangentially with r = law(θ), and its volume equals the general
+    path's (march, fit, sweep) to 1e-9 relative."""
+    make, convex = RINGS[name]
+    selection = make()
+    solid = selection.findSolid()
+    before = volume(solid.wrapped)
+    records = []
+    ours = cq.Shape.cast(vr.vr_fillet(solid, selection.vals(), law, records=records))
+    assert isinstance(records[0].fit, RingCurves)
+    assert ours.isValid() and len(blend_faces(ours)) == 1
+    assert (volume(ours.wrapped) < before) if convex else (volume(ours.wrapped) > before)
+    report = continuity(ours)
+    assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
+    assert max(r.law for r in law_residuals(ours, law)) <= 1e-9
+    _fit_only(monkeypatch)
+    fitted_records = []
+    fitted = cq.Shape.cast(vr.vr_fillet(solid, selection.vals(), law, records=fitted_records))
+    assert not isinstance(fitted_records[0].fit, RingCurves)
+    assert volume(ours.wrapped) == pytest.approx(volume(fitted.wrapped), rel=1e-9)
+
+
+@pytest.mark.parametrize("name", ["top ring", "boss foot"])
+def test_ring_matches_occt_torus(name):
+    """With a constant law the ring is OCCT's torus fillet: volume to 1e-9 relative, also by
+    the plain Gauss rule behind CadQuery's ``Volume()``, and the same face count."""
+    make, _ = RINGS[name]
+    selection = make()
+    ours = cq.Shape.cast(vr.vr_fillet(selection.findSolid(), selection.vals(), laws.constant(1.0)))
+    theirs = make().fillet(1.0).val()
+    assert len(ours.Faces()) == len(theirs.Faces())
+    assert volume(ours.wrapped) == pytest.approx(volume(theirs.wrapped), rel=1e-9)
+    assert ours.Volume() == pytest.approx(theirs.Volume(), rel=1e-8)
+
+
+def test_curves_lie_on_their_surfaces_and_circle_the_axis():
+    """The exact curves: contact circles on P and Q, centres at distance r from both, all
+    on one circle about the common axis."""
+    selection = top_ring()
+    setup = edge_surfaces(selection.findSolid().wrapped, selection.val().wrapped)
+    spine = vr.march_spine(setup.P, setup.Q, laws.arc_length(1.0), selection.val().wrapped)
+    curves = ring_curves(setup.P, setup.Q, spine, 1e-9)
+    assert curves is not None
+    beta = np.linspace(0.0, 1.0, 101)
+    centres = curves.centre(beta)
+    to_p = centres - setup.P.value(curves.linkage_p(beta))
+    to_q = centres - setup.Q.value(curves.linkage_q(beta))
+    r = laws.arc_length(1.0)(math.pi / 2.0)
+    assert np.abs(np.linalg.norm(to_p, axis=1) - r).max() < 1e-12
+    assert np.abs(np.linalg.norm(to_q, axis=1) - r).max() < 1e-12
+    assert np.abs(np.hypot(centres[:, 0], centres[:, 1]) - (3.0 - r)).max() < 1e-12
+    assert np.ptp(centres[:, 2]) < 1e-12
+    # β runs the way the marched spine does
+    assert float((curves.centre([0.01])[0] - centres[0]) @ (spine.points[1] - spine.points[0])) > 0.0
+
+
+def test_pairs_that_are_not_coaxial_are_fitted():
+    """A cylinder on a plate inclined by 30° has no common axis; two crossing cylinders
+    neither: both go to the fit."""
+    selection = cylinder_on_plate_ring()
+    setup = edge_surfaces(selection.findSolid().wrapped, selection.val().wrapped)
+    assert common_axis(setup.P, setup.Q, 1e-9) is None
+    records = []
+    vr.vr_fillet(selection.findSolid(), selection.vals(), laws.constant(1.0), records=records)
+    assert not isinstance(records[0].fit, RingCurves)
+    cylinders = cq.Workplane().circle(3).extrude(10, both=True).union(
+        cq.Workplane("YZ").circle(2).extrude(10, both=True))
+    for face_a, face_b in [(cylinders.faces("%CYLINDER").vals()[0], cylinders.faces("%CYLINDER").vals()[-1])]:
+        from cq_vrfillet.surfaces import from_face
+
+        assert common_axis(from_face(face_a), from_face(face_b), 1e-9) is None
