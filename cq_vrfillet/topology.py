@@ -37,6 +37,7 @@ from OCP.ShapeFix import ShapeFix_Shape, ShapeFix_Solid
 from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopExp import TopExp
+from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
 from OCP.TopTools import TopTools_IndexedMapOfShape, TopTools_ListOfShape
 from OCP.gp import gp_Pnt, gp_Pnt2d
@@ -183,6 +184,9 @@ def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> 
                     deviation = max(deviation, point.Distance(surface.Value(uv.X(), uv.Y())))
             edge = BRepBuilderAPI_MakeEdge(curve).Edge()
             builder.UpdateEdge(edge, max(2.0 * deviation, 1e-7))
+            # its pcurve on the blend's surface, for trimming the blend without a split
+            builder.UpdateEdge(edge, intersection.LineOnS1(i), blend.surface, TopLoc_Location(),
+                               max(2.0 * deviation, 1e-7))
             edges.append(edge)
     return edges or _section_edges(blend.face, _untrimmed_face(end_face, shape))
 
@@ -313,6 +317,7 @@ class _ChainEnd:
     blend: int
     arc_mid: TopoDS_Vertex
     covered: bool
+    cut: Tuple[TopoDS_Edge, ...]
 
 
 def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
@@ -353,7 +358,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             # piece goes) or does not reach it (a plate under a boss's convex edge, an
             # L-block's side at its concave edge: a cap on the end face's surface fills it)
             arc_mid = _edge_midpoint(min(cut, key=lambda e: distance(e, vertex)))
-            end = _ChainEnd(vertex, others[0], owners[k], arc_mid, _touches(others[0], arc_mid, tol))
+            end = _ChainEnd(vertex, others[0], owners[k], arc_mid, _touches(others[0], arc_mid, tol), tuple(cut))
             ends.append(end)
             tools.extend(cut)
             if not end.covered:
@@ -372,10 +377,12 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
         mine = [end for end in ends if end.blend == index]
         piece = blend.face
         if mine:
-            pieces = subshapes(_split(blend.face, [_untrimmed_face(end.face, shape) for end in mine], tol * 0.1),
-                               TopAbs_FACE)
-            inside = point_vertex(inside_point)
-            piece = min(pieces, key=lambda f: distance(f, inside))
+            piece = _trimmed_blend(blend, [end.cut for end in mine], inside_point)
+            if piece is None:  # the cut curves' pcurves do not bound a face: split by the end faces
+                pieces = subshapes(_split(blend.face, [_untrimmed_face(end.face, shape) for end in mine],
+                                          tol * 0.1), TopAbs_FACE)
+                inside = point_vertex(inside_point)
+                piece = min(pieces, key=lambda f: distance(f, inside))
             open_ends = [end for end in mine if not end.covered]
             capped = capped or bool(open_ends)
             kept.extend(_caps(split, [end.face for end in open_ends], [end.vertex for end in open_ends], piece,
@@ -387,6 +394,89 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     for blend, point in zip(blends, inside_points):
         sharpen_pcurves(solid, point, tol, surface=blend.surface)
     return solid
+
+
+def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], inside_point: FloatArray,
+                   ) -> Optional[TopoDS_Face]:
+    """The piece of the blend between its cut curves, built from their pcurves.
+
+    The blend's parameters are α ∈ [0, 1] across and β along; each end's cut curve
+    crosses the strip from α = 0 to α = 1.  The piece that holds the inside point is
+    bounded by the cut curve on either side of it (or the blend's own end section where
+    one side has none) and the two linkage iso-lines between them.  None when a cut
+    curve has no pcurve on the blend or does not cross the strip, or the face built is
+    not valid: the caller then splits the blend by the end faces instead.
+    """
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepLib import BRepLib
+    from OCP.Geom2d import Geom2d_Line
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+    from OCP.gp import gp_Dir2d
+
+    surface = blend.surface
+    projector = GeomAPI_ProjectPointOnSurf(gp_Pnt(*np.asarray(inside_point, dtype=float).tolist()), surface)
+    if projector.NbPoints() == 0:
+        return None
+    beta_in = projector.LowerDistanceParameters()[1]
+    location = TopLoc_Location()
+    crossings = []  # (β at α = 0, β at α = 1, edge, whether its parameter runs from α = 0)
+    for cut in cuts:
+        candidates = []
+        for edge in cut:
+            pcurve = BRep_Tool.CurveOnSurface_s(edge, surface, location, 0.0, 0.0)
+            if pcurve is None:
+                return None
+            first, last = BRep_Tool.Range_s(edge)
+            a, b = pcurve.Value(first), pcurve.Value(last)
+            if min(abs(a.X()), abs(a.X() - 1.0)) > 1e-6 or min(abs(b.X()), abs(b.X() - 1.0)) > 1e-6 \
+                    or abs(abs(a.X() - b.X()) - 1.0) > 1e-6:
+                return None  # it does not cross the strip from side to side
+            forward = a.X() < b.X()
+            beta_p, beta_q = (a.Y(), b.Y()) if forward else (b.Y(), a.Y())
+            candidates.append((beta_p, beta_q, edge, forward))
+        if len(candidates) != 1:
+            return None
+        crossings.append(candidates[0])
+    v_first, v_last = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
+    below = [c for c in crossings if max(c[0], c[1]) < beta_in]
+    above = [c for c in crossings if min(c[0], c[1]) > beta_in]
+    if len(below) + len(above) != len(crossings) or len(below) > 1 or len(above) > 1:
+        return None
+    builder = BRep_Builder()
+
+    def section(beta: float) -> Tuple[float, float, TopoDS_Edge, bool]:
+        """The blend's own cross section at β (its end where no cut curve bounds it)."""
+        edge = BRepBuilderAPI_MakeEdge(surface.VIso(beta), 0.0, 1.0).Edge()
+        builder.UpdateEdge(edge, Geom2d_Line(gp_Pnt2d(0.0, beta), gp_Dir2d(1.0, 0.0)), surface, location, 1e-7)
+        return beta, beta, edge, True
+
+    low = below[0] if below else section(v_first)
+    high = above[0] if above else section(v_last)
+
+    def linkage(alpha: float, beta0: float, beta1: float) -> TopoDS_Edge:
+        edge = BRepBuilderAPI_MakeEdge(surface.UIso(alpha), beta0, beta1).Edge()
+        builder.UpdateEdge(edge, Geom2d_Line(gp_Pnt2d(alpha, 0.0), gp_Dir2d(0.0, 1.0)), surface, location, 1e-7)
+        return edge
+
+    if not (low[0] < high[0] and low[1] < high[1]):
+        return None
+    # counter-clockwise in (α, β): along the low cut to α = 1, up the Q side, back along
+    # the high cut to α = 0, down the P side
+    right = linkage(1.0, low[1], high[1])
+    left = linkage(0.0, low[0], high[0])
+    wire = BRepBuilderAPI_MakeWire()
+    for edge, reverse in ((low[2], not low[3]), (right, False), (high[2], high[3]), (left, True)):
+        wire.Add(TopoDS.Edge_s(edge.Reversed()) if reverse else edge)
+    if not wire.IsDone():
+        return None
+    maker = BRepBuilderAPI_MakeFace(surface, wire.Wire(), True)
+    if not maker.IsDone():
+        return None
+    face = maker.Face()
+    BRepLib.SameParameter_s(face, 1e-7)
+    if not BRepCheck_Analyzer(face).IsValid():
+        return None
+    return face
 
 
 def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoDS_Vertex,
