@@ -422,6 +422,31 @@ def test_convex_and_concave_chains_go_in_as_two_groups(caplog):
     assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
 
 
+@pytest.mark.parametrize("part", ["box edge", "rib toe", "boss corner"])
+def test_blend_trimmed_by_its_cut_curves_equals_the_split_blend(part, monkeypatch):
+    """An open blend is trimmed by its cut curves' pcurves into a face; splitting it by
+    the end faces instead (the fallback) gives the same solid: valid, the same faces,
+    the same volume to 1e-9 and both within the continuity limits."""
+    from cq_vrfillet import topology
+
+    selection = {"box edge": box_edge, "rib toe": rib_toe, "boss corner": boss_corner}[part]()
+    solid, edges = selection.findSolid(), selection.vals()
+    law = laws.chord(1.5)
+    calls = []
+    trim = topology._trimmed_blend
+    monkeypatch.setattr(topology, "_trimmed_blend", lambda *args: calls.append(trim(*args)) or calls[-1])
+    trimmed = cq.Shape.cast(vr.vr_fillet(solid, edges, law))
+    assert calls and all(face is not None for face in calls)  # the direct trim was taken
+    monkeypatch.setattr(topology, "_trimmed_blend", lambda *args: None)
+    split = cq.Shape.cast(vr.vr_fillet(solid, edges, law))
+    assert trimmed.isValid() and split.isValid()
+    assert len(trimmed.Faces()) == len(split.Faces())
+    assert volume(trimmed.wrapped) == pytest.approx(volume(split.wrapped), rel=1e-9)
+    for result in (trimmed, split):
+        report = continuity(result)
+        assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
+
+
 def test_blends_past_the_continuity_limits_are_not_returned():
     """vr_fillet's last check: a blend fitted to a loose tolerance passes the limits that
     tolerance allows, and fails the default ones (measured gap and angle above them)."""
