@@ -436,6 +436,8 @@ def _groups(solid: TopoDS_Shape, chains: Sequence[Sequence[int]],
     why), goes alone.  The chains do not meet (``_chains`` refused those that do), so
     the order does not change the result.
     """
+    if len(chains) == 1:
+        return [list(chains)]
     convex: List[Sequence[int]] = []
     concave: List[Sequence[int]] = []
     alone: List[List[Sequence[int]]] = []
