@@ -10,7 +10,15 @@ l_Q(β) = (u, v)(β) keep the point correspondence of the spine:
    geometry they stand for, (O_i, P(s_i, t_i), Q(u_i, v_i)) in R^9, model units (a
    chord of the parameter-space coordinates would mix units; a chord of the spine
    points alone under-weights where the ball turns fast and its feet sweep far);
-2. open uniform knots (periodic uniform knots for a closed spine: no seam);
+2. open uniform knots (periodic uniform knots for a closed spine: no seam), except
+   where a foot crosses a knot line of its surface across which the surface is less
+   than C3 (a knot of multiplicity ≥ degree − 2): the ball's centre, an offset of the
+   surface, is only C1 there, and uniform knots would converge as h² instead of h⁴.
+   Those crossings are found exactly (the refinement oracle in the hyperplane of the
+   crossed parameter), join the data with their parameter held fixed, and carry a
+   double knot (C1; triple, C0, where the surface is only C1, or where a spherical
+   centre moves off the spine point because the radius changes); the knots between
+   them stay uniform piece by piece (:func:`breakpoint_knots`);
 3. least squares for the control points (fewer control points than data points);
 4. the parameters corrected by Newton's method as Plass and Stone (1983) do: every
    data point is projected onto the current curve and the curve is fitted again;
@@ -71,6 +79,12 @@ _CAP_FRACTION = 0.6  # knot spans (1/m) at least 1/_CAP_FRACTION data intervals 
 # error between samples, which the samples only bound to second order, stays within tol.
 _SAMPLED_FRACTION = 0.8
 _GROWTH = 1.5  # how fast the control-point cap grows between densification rounds
+# A base surface less than C^_SMOOTH across a knot line makes the spine less than C2
+# where a foot crosses it: a fit knot goes there (see knot_lines).
+_SMOOTH = 3
+_SAME_POINT = 1e-9  # fractions of a chord this close to a record are that record
+_RADIUS_RATE = 1e-9  # |r dr/ds| above which a spherical centre kinks at a crossing
+_MERGE_BETA = 1e-6  # breaks this close in β make one knot
 
 
 # -- the curve -------------------------------------------------------------------------
@@ -82,7 +96,9 @@ class FittedCurve:
         degree: the polynomial degree k (3 unless told).
         knots: the full knot vector.  Open: length m + k + 1, clamped at 0 and 1.
             Periodic: the knot vector scipy's ``BSpline(..., extrapolate="periodic")``
-            uses, length m + 2k + 1, uniform with spacing 1/m, t[k] = 0 and t[m+k] = 1.
+            uses, length m + 2k + 1, t[k] = 0 and t[m+k] = 1, periodically extended
+            (t[i + m] = t[i] + 1).  Uniform (spacing 1/m) unless the spine crosses knot
+            lines (:func:`breakpoint_knots`).
         control_points: shape (m, d); for a periodic curve the m distinct control
             points (scipy's coefficients repeat the first k at the end).
         periodic: whether the curve is periodic in β with period 1.
@@ -160,23 +176,100 @@ def periodic_uniform_knots(count: int, degree: int = DEGREE) -> FloatArray:
     return np.arange(-degree, count + degree + 1, dtype=float) / count
 
 
-def _design_matrix(beta: FloatArray, count: int, degree: int, periodic: bool):
-    """The collocation matrix of the basis at β, sparse CSR of shape (n, count), and the knot vector."""
+def breakpoint_knots(count: int, breaks: ArrayLike, multiplicities: ArrayLike, periodic: bool,
+                     degree: int = DEGREE) -> FloatArray:
+    """The knot vector of ``count`` control points with given knots at ``breaks`` and uniform ones between.
+
+    Each break β_j is a knot of multiplicity μ_j (the curve is C^(degree − μ_j) there);
+    the pieces between breaks (and the ends, or the seam β = 0 of a periodic curve) share
+    the remaining knot spans, each piece uniform inside, by repeatedly giving one more
+    span to the piece whose spans are widest: one more control point never takes a span
+    from a piece.
+
+    Args:
+        count: the number of (distinct) control points m.
+        breaks: β_j, shape (K,), increasing, in (0, 1) (periodic: in [0, 1)).
+        multiplicities: μ_j, shape (K,), 1 ≤ μ_j ≤ degree.
+        periodic: scipy's periodic layout (length m + 2 degree + 1, t[degree] = 0,
+            t[m + degree] = 1), else clamped at 0 and 1 (length m + degree + 1).
+
+    Returns:
+        The full knot vector; without breaks :func:`open_uniform_knots` or
+        :func:`periodic_uniform_knots`.
+
+    Raises:
+        ValueError: ``count`` is below :func:`minimum_count` or the breaks are not
+            increasing inside the interval.
+    """
+    breaks = np.asarray(breaks, dtype=float).reshape(-1)
+    mult = np.asarray(multiplicities, dtype=int).reshape(-1)
+    if breaks.size == 0:
+        return periodic_uniform_knots(count, degree) if periodic else open_uniform_knots(count, degree)
+    if mult.shape != breaks.shape or np.any(mult < 1) or np.any(mult > degree):
+        raise ValueError(f"multiplicities must be one in 1..{degree} per break, got {mult.tolist()}")
+    low_ok = breaks[0] >= 0.0 if periodic else breaks[0] > 0.0
+    if not (low_ok and breaks[-1] < 1.0 and np.all(np.diff(breaks) > 0.0)):
+        raise ValueError(f"breaks must increase inside (0, 1), got {breaks.tolist()}")
+    if count < minimum_count(mult, periodic, degree):
+        raise ValueError(f"{count} control points are too few for {breaks.size} breaks "
+                         f"(at least {minimum_count(mult, periodic, degree)})")
+    at_seam = bool(periodic and breaks[0] == 0.0)
+    seam_mult = int(mult[0]) if at_seam else 1
+    inner, inner_mult = (breaks[1:], mult[1:]) if at_seam else (breaks, mult)
+    bounds = np.concatenate([[0.0], inner, [1.0]])
+    lengths = np.diff(bounds)
     if periodic:
-        knots = periodic_uniform_knots(count, degree)
+        spans = count - (seam_mult - 1) - int(np.sum(inner_mult - 1))
+    else:
+        spans = count - degree - int(np.sum(inner_mult - 1))
+    pieces = np.ones(lengths.size, dtype=int)
+    for _ in range(spans - lengths.size):  # the widest spans split first
+        pieces[int(np.argmax(lengths / pieces))] += 1
+    inside: List[float] = []  # knots in (0, 1) with their multiplicity
+    for j, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
+        inside.extend(np.linspace(lo, hi, pieces[j] + 1)[1:-1].tolist())
+        if j < inner.size:
+            inside.extend([float(inner[j])] * int(inner_mult[j]))
+    if not periodic:
+        return np.concatenate([np.zeros(degree + 1), inside, np.ones(degree + 1)])
+    circle = np.concatenate([np.zeros(seam_mult), inside])  # the m knots of [0, 1)
+    m = circle.size
+    return np.concatenate([circle[m - degree:] - 1.0, circle, circle[:degree + 1] + 1.0])
+
+
+def minimum_count(multiplicities: ArrayLike, periodic: bool, degree: int = DEGREE) -> int:
+    """The fewest control points :func:`breakpoint_knots` takes for breaks of these multiplicities.
+
+    One knot span per piece: open, degree + (K + 1) + Σ(μ_j − 1); periodic, (K + 1) +
+    Σ(μ_j − 1) (one piece fewer if a break is at the seam, so this bounds it from above),
+    and never below degree + 1.
+    """
+    mult = np.asarray(multiplicities, dtype=int).reshape(-1)
+    extra = int(np.sum(mult - 1)) + mult.size + 1
+    return max(degree + 1, extra + (0 if periodic else degree))
+
+
+def _design_matrix(beta: FloatArray, count: int, degree: int, periodic: bool, knots: Optional[FloatArray] = None):
+    """The collocation matrix of the basis at β, sparse CSR of shape (n, count), and the knot vector.
+
+    ``knots`` is the full knot vector (:func:`breakpoint_knots`); uniform knots when None.
+    """
+    if periodic:
+        knots = periodic_uniform_knots(count, degree) if knots is None else knots
         x = np.clip(np.mod(beta, 1.0), 0.0, 1.0)
         full = BSpline.design_matrix(x, knots, degree).tocoo()  # (n, count + degree)
         # the repeated coefficients are the first ones: fold their columns back
         matrix = sparse.csr_matrix((full.data, (full.row, full.col % count)), shape=(beta.size, count))
     else:
-        knots = open_uniform_knots(count, degree)
+        knots = open_uniform_knots(count, degree) if knots is None else knots
         matrix = BSpline.design_matrix(np.clip(beta, 0.0, 1.0), knots, degree).tocsr()
     return matrix, knots
 
 
 def least_squares_curve(data: ArrayLike, beta: ArrayLike, count: int, periodic: bool,
-                        drift: Optional[ArrayLike] = None, degree: int = DEGREE) -> FittedCurve:
-    """The least-squares B-spline with ``count`` control points on uniform knots (Sect. 6.2).
+                        drift: Optional[ArrayLike] = None, degree: int = DEGREE,
+                        knots: Optional[ArrayLike] = None) -> FittedCurve:
+    """The least-squares B-spline with ``count`` control points (Sect. 6.2), uniform knots unless given.
 
     Args:
         data: data points, shape (n, d).
@@ -184,6 +277,8 @@ def least_squares_curve(data: ArrayLike, beta: ArrayLike, count: int, periodic: 
         count: the number of (distinct) control points m, degree < m.
         periodic: a closed curve on periodic uniform knots, else open uniform knots.
         drift: shape (d,); the linear term J of x(β) = p(β) + J β (periodic only).
+        knots: the full knot vector for ``count`` control points, e.g. from
+            :func:`breakpoint_knots`; None: open or periodic uniform knots.
 
     Returns:
         The fitted curve.
@@ -191,7 +286,8 @@ def least_squares_curve(data: ArrayLike, beta: ArrayLike, count: int, periodic: 
     data = np.asarray(data, dtype=float)
     beta = np.asarray(beta, dtype=float)
     drift_arr = np.zeros(data.shape[1]) if drift is None else np.asarray(drift, dtype=float)
-    matrix, knots = _design_matrix(beta, count, degree, periodic)
+    matrix, knots = _design_matrix(beta, count, degree, periodic,
+                                   None if knots is None else np.asarray(knots, dtype=float))
     target = data - beta[:, None] * drift_arr[None, :]
     # Banded normal equations (sparse LU), then one step of iterative refinement on the
     # least-squares residual to recover the accuracy the squared condition costs.
@@ -250,6 +346,17 @@ class SpineFit:
         return bool(self.curve.periodic)
 
     @property
+    def breaks(self) -> FloatArray:
+        """β of the fit's knots of multiplicity > 1, where the spine is only C1 (or C0),
+        shape (K,): where a foot crosses a knot line of its surface (see :func:`knot_lines`)."""
+        curve = self.curve
+        k = curve.degree
+        inside = curve.knots[k:-k] if curve.periodic else curve.knots[k + 1:-k - 1]
+        values, counts = np.unique(inside, return_counts=True)
+        keep = (counts > 1) & (values < 1.0) & ((values > 0.0) | curve.periodic)
+        return values[keep]
+
+    @property
     def error(self) -> float:
         """The worst of the three errors, model units."""
         return max(self.centre_error, self.linkage_error_p, self.linkage_error_q)
@@ -304,6 +411,7 @@ class _Pool:
         self.states: List[FloatArray] = []
         self.tangents: List[FloatArray] = []
         self.is_data: List[bool] = []
+        self.multiplicity: List[int] = []  # > 0: a data point on a knot line, a fit knot there
         periods = list(P.periods) + list(Q.periods)
         self.periods: List[Optional[float]] = periods
         self.oracle_calls = 0
@@ -312,11 +420,13 @@ class _Pool:
         _, jac = spine_system(self.P, self.Q, self.law, state)
         return spine_tangent(jac, orientation[:3])
 
-    def add(self, state: FloatArray, tangent: FloatArray, is_data: bool, at: Optional[int] = None) -> None:
+    def add(self, state: FloatArray, tangent: FloatArray, is_data: bool, at: Optional[int] = None,
+            multiplicity: int = 0) -> None:
         at = len(self.states) if at is None else at
         self.states.insert(at, state)
         self.tangents.insert(at, tangent)
         self.is_data.insert(at, is_data)
+        self.multiplicity.insert(at, multiplicity)
 
     def drift(self) -> FloatArray:
         """Whole periods gained by each column around a closed spine, shape (7,)."""
@@ -371,6 +481,102 @@ class _Pool:
         shifted[3:7] += self.drift()[3:7]
         return shifted, self.tangents[0]
 
+    def insert_crossings(self, lines: List[Tuple[int, float, int]]) -> int:
+        """Exact spine states where a foot crosses a knot line, added as data points.
+
+        Each crossing between two consecutive records (across the seam of a closed
+        spine too) is predicted by the cubic Hermite interpolant in R^9 at the linear
+        fraction of the crossed column, and brought onto the spine by Newton on eqs. 2–9
+        in the hyperplane where that column equals the knot: the exact crossing.  The
+        record carries the fit knot's multiplicity (a crossing Newton does not bring in
+        is left out, and that stretch of the spine is fitted on uniform knots).
+
+        Args:
+            lines: (column 3..6 of the state, raw parameter of the knot line, fit knot
+                multiplicity), e.g. from :func:`knot_lines`.
+
+        Returns:
+            How many records were added.
+        """
+        count = len(self.states)
+        intervals = count if self.closed else count - 1
+        if not lines or intervals < 1:
+            return 0
+        following = [self._successor(i) for i in range(intervals)]
+        xa, ta = np.array(self.states[:intervals]), np.array(self.tangents[:intervals])
+        xb, tb = np.array([x for x, _ in following]), np.array([t for _, t in following])
+        found = []  # (interval, column, knot value on the unwrapped branch, multiplicity)
+        for column, value, multiplicity in lines:
+            a, b = xa[:, column], xb[:, column]
+            lo, hi = np.minimum(a, b), np.maximum(a, b)
+            period = self.periods[column - 3]
+            shifted = np.full(intervals, value) if period is None else value + period * np.floor((hi - value) / period)
+            for i in np.flatnonzero((lo < shifted) & (shifted < hi)):
+                found.append((int(i), column, float(shifted[i]), int(multiplicity)))
+            # a record on the line (a march that starts on a knot line) is the crossing itself
+            near = np.abs(wrap_near(a, value, period) - value) <= _SAME_POINT * max(1.0, abs(value))
+            for i in np.flatnonzero(near):
+                own = self._knot_multiplicity(int(multiplicity), self.states[i], self.tangents[i])
+                self.multiplicity[i] = max(self.multiplicity[i], own)
+        if not found:
+            return 0
+        index = np.array([f[0] for f in found])
+        column = np.array([f[1] for f in found])
+        value = np.array([f[2] for f in found])
+        rows = np.arange(len(found))
+        fraction = (value - xa[index, column]) / (xb[index, column] - xa[index, column])
+        h = np.linalg.norm(xb[index, :3] - xa[index, :3], axis=1)[:, None]
+        tau = fraction[:, None]
+        predicted = ((2 * tau ** 3 - 3 * tau ** 2 + 1) * xa[index] + (tau ** 3 - 2 * tau ** 2 + tau) * h * ta[index]
+                     + (3 * tau ** 2 - 2 * tau ** 3) * xb[index] + (tau ** 3 - tau ** 2) * h * tb[index])
+        predicted[rows, column] = value
+        normals = np.zeros_like(predicted)
+        normals[rows, column] = 1.0
+        exact, converged = newton_to_spine_batch(self.P, self.Q, self.law, predicted, normals, self.refine_tol)
+        for c, period in enumerate(self.periods):
+            exact[:, 3 + c] = wrap_near(exact[:, 3 + c], predicted[:, 3 + c], period)
+        chords = xb[index, :3] - xa[index, :3]
+        along = np.einsum("ij,ij->i", exact[:, :3] - xa[index, :3], chords) / np.maximum(
+            np.einsum("ij,ij->i", chords, chords), 1e-300)
+        near = np.linalg.norm(exact[:, :3] - predicted[:, :3], axis=1) <= h[:, 0]
+        good = converged & near & (along > 0.0) & (along < 1.0)
+        for k in np.flatnonzero(~good):
+            log.debug("fit: a foot's crossing of the knot line %.9g (state column %d) between records %d and %d "
+                      "did not converge; fitted on uniform knots there", value[k], column[k], index[k], index[k] + 1)
+        keep = np.flatnonzero(good)
+        if keep.size == 0:
+            return 0
+        _, jacobians = spine_system_batch(self.P, self.Q, self.law, exact[keep])
+        tangents = spine_tangents_batch(jacobians, chords[keep])
+        added = 0
+        # the last interval first, and inside one the farthest crossing first: the
+        # records keep their order along the spine
+        order = sorted(range(keep.size), key=lambda j: (index[keep[j]], along[keep[j]]), reverse=True)
+        previous: Optional[Tuple[int, float]] = None
+        for j in order:
+            k = keep[j]
+            i, sigma = int(index[k]), float(along[k])
+            multiplicity = self._knot_multiplicity(int(found[k][3]), exact[k], tangents[j])
+            if sigma <= _SAME_POINT or sigma >= 1.0 - _SAME_POINT:  # on a record already
+                at = i if sigma <= _SAME_POINT else (i + 1) % count
+                self.multiplicity[at] = max(self.multiplicity[at], multiplicity)
+                continue
+            if previous is not None and previous[0] == i and previous[1] - sigma <= _SAME_POINT:
+                self.multiplicity[i + 1] = max(self.multiplicity[i + 1], multiplicity)  # two lines at one point
+                continue
+            self.add(exact[k], tangents[j], True, i + 1, multiplicity)
+            previous = (i, sigma)
+            added += 1
+        return added
+
+    def _knot_multiplicity(self, multiplicity: int, state: FloatArray, tangent: FloatArray) -> int:
+        """The fit knot's multiplicity at a crossing, one more for a spherical fit where the
+        radius changes along the spine: the centre O = S + ((P − S)·T̂) T̂ is offset from S
+        by r dr/ds along T̂, so the jump of the curvature of S reaches O's first derivative."""
+        if self.kind == "spherical" and abs(float(state[7]) * float(tangent[7])) > _RADIUS_RATE:
+            return min(DEGREE, multiplicity + 1)
+        return multiplicity
+
     def add_checks(self) -> None:
         """A check point in every interval between consecutive data points that has none."""
         starts = []
@@ -397,8 +603,9 @@ class _Pool:
             if count in chosen and i + 1 < len(self.states) and not self.is_data[i + 1]:
                 self.is_data[i + 1] = True
 
-    def arrays(self) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """(states (N, 9), 7-D data points (N, 7), geometric targets (N, 9), is_data (N,))."""
+    def arrays(self) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """(states (N, 9), 7-D data points (N, 7), geometric targets (N, 9), is_data (N,),
+        fit knot multiplicity at each record (N,), 0 where it is no knot)."""
         states = np.array(self.states)
         tangents = np.array(self.tangents)[:, :3]
         foot_p = self.P.value(states[:, 3:5])
@@ -406,7 +613,116 @@ class _Pool:
         centres = _centres_of(states[:, :3], foot_p, tangents, self.kind)
         data = np.column_stack([centres, states[:, 3:7]])
         targets = np.column_stack([centres, foot_p, foot_q])
-        return states, data, targets, np.array(self.is_data)
+        return states, data, targets, np.array(self.is_data), np.array(self.multiplicity, dtype=int)
+
+
+# -- where the spine loses smoothness --------------------------------------------------
+def knot_lines(surface: Surface) -> Tuple[List[Tuple[float, int]], List[Tuple[float, int]]]:
+    """The interior knot lines of a surface across which it is less than C3, per direction.
+
+    Where a foot point crosses such a line the ball centre, an offset of the surface,
+    is one order less smooth still: across a C2 line (a knot of multiplicity ≥ degree
+    − 2) the spine is only C1, and a cubic fit on uniform knots converges as h² there
+    instead of h⁴.  Numpy B-splines give the lines from their knot vectors (a knot of
+    multiplicity μ is C^(degree − μ)); OCCT-backed faces from the intervals of
+    continuity of their untrimmed surface (B-splines, Béziers, extrusions and
+    revolutions of B-spline curves, offsets); analytic surfaces have none.
+
+    Returns:
+        (u_lines, v_lines), each a list of (raw parameter, continuity c), 0 ≤ c ≤ 2,
+        in increasing order.
+    """
+    if hasattr(surface, "knots_u") and hasattr(surface, "degree_u"):
+        return (_bspline_lines(surface.knots_u, int(surface.degree_u)),
+                _bspline_lines(surface.knots_v, int(surface.degree_v)))
+    adaptor = getattr(surface, "adaptor", None)
+    if adaptor is not None and hasattr(adaptor, "NbUIntervals"):
+        return _occt_lines(adaptor)
+    return [], []
+
+
+def _bspline_lines(knots: ArrayLike, degree: int) -> List[Tuple[float, int]]:
+    """Interior knots of multiplicity μ ≥ degree − 2, with their continuity degree − μ."""
+    knots = np.asarray(knots, dtype=float)
+    values, counts = np.unique(knots, return_counts=True)
+    keep = (values > knots[degree]) & (values < knots[-degree - 1]) & (degree - counts < _SMOOTH)
+    return [(float(x), max(0, degree - int(mu))) for x, mu in zip(values[keep], counts[keep])]
+
+
+def _occt_lines(adaptor) -> Tuple[List[Tuple[float, int]], List[Tuple[float, int]]]:
+    """Knot lines of an OCCT-backed face: the interval ends of C1, C2 and C3 continuity of
+    its untrimmed surface (the march runs past the face's own bounds), and the seam of a
+    periodic B-spline direction, which those intervals leave out.
+
+    OCP is imported here only, and only for a surface that is OCCT-backed already.
+    """
+    from OCP.GeomAbs import GeomAbs_Shape
+    from OCP.GeomAdaptor import GeomAdaptor_Surface
+    from OCP.TColStd import TColStd_Array1OfReal
+
+    untrimmed = GeomAdaptor_Surface(adaptor.Surface().Surface())
+    orders = (GeomAbs_Shape.GeomAbs_C1, GeomAbs_Shape.GeomAbs_C2, GeomAbs_Shape.GeomAbs_C3)
+
+    def direction(count, fill, seam: Optional[Tuple[float, int]]) -> List[Tuple[float, int]]:
+        lines: List[Tuple[float, int]] = [] if seam is None or seam[1] >= _SMOOTH else [seam]
+        for continuity, order in enumerate(orders):  # a break of C^(c+1) intervals is C^c at most
+            n = int(count(order))
+            ends = TColStd_Array1OfReal(1, n + 1)
+            fill(ends, order)
+            for i in range(2, n + 1):
+                x = float(ends.Value(i))
+                if not any(abs(x - known) <= 1e-12 * max(1.0, abs(x)) for known, _ in lines):
+                    lines.append((x, continuity))
+        return sorted(lines)
+
+    seam_u, seam_v = _occt_seams(untrimmed)
+    return (direction(untrimmed.NbUIntervals, untrimmed.UIntervals, seam_u),
+            direction(untrimmed.NbVIntervals, untrimmed.VIntervals, seam_v))
+
+
+def _occt_seams(surface) -> Tuple[Optional[Tuple[float, int]], Optional[Tuple[float, int]]]:
+    """(parameter, continuity) of the seam of each periodic B-spline direction of an OCCT
+    surface (a B-spline, or the extrusion or revolution of a periodic B-spline curve),
+    None elsewhere.  A periodic interpolation (``GeomAPI_Interpolate``, CadQuery's
+    ``spline(periodic=True)``) leaves a knot of multiplicity 2 there: C1 only."""
+    from OCP.GeomAbs import GeomAbs_CurveType, GeomAbs_SurfaceType
+
+    def of_curve(curve) -> Optional[Tuple[float, int]]:
+        if not curve.IsPeriodic():
+            return None
+        first = curve.FirstUKnotIndex()
+        return float(curve.Knot(first)), int(curve.Degree()) - int(curve.Multiplicity(first))
+
+    kind = surface.GetType()
+    if kind == GeomAbs_SurfaceType.GeomAbs_BSplineSurface:
+        spline = surface.BSpline()
+        seams: List[Optional[Tuple[float, int]]] = [None, None]
+        if spline.IsUPeriodic():
+            first = spline.FirstUKnotIndex()
+            seams[0] = (float(spline.UKnot(first)), int(spline.UDegree()) - int(spline.UMultiplicity(first)))
+        if spline.IsVPeriodic():
+            first = spline.FirstVKnotIndex()
+            seams[1] = (float(spline.VKnot(first)), int(spline.VDegree()) - int(spline.VMultiplicity(first)))
+        return seams[0], seams[1]
+    if kind in (GeomAbs_SurfaceType.GeomAbs_SurfaceOfExtrusion, GeomAbs_SurfaceType.GeomAbs_SurfaceOfRevolution):
+        basis = surface.BasisCurve()
+        if basis.GetType() != GeomAbs_CurveType.GeomAbs_BSplineCurve:
+            return None, None
+        seam = of_curve(basis.BSpline())
+        # the basis curve runs along u on an extrusion, along v on a revolution
+        return (seam, None) if kind == GeomAbs_SurfaceType.GeomAbs_SurfaceOfExtrusion else (None, seam)
+    return None, None
+
+
+def _crossing_lines(P: Surface, Q: Surface) -> List[Tuple[int, float, int]]:
+    """The knot lines of both base surfaces as (state column, raw parameter, fit knot
+    multiplicity): across a C^c line the spine is C^(c − 1), a cubic knot of
+    multiplicity degree + 1 − c (2 for a C2 line), at most degree."""
+    out: List[Tuple[int, float, int]] = []
+    for first, surface in ((3, P), (5, Q)):
+        for offset, lines in enumerate(knot_lines(surface)):
+            out.extend((first + offset, x, min(DEGREE, DEGREE + 1 - c)) for x, c in lines)
+    return out
 
 
 def _geometry(curve: FittedCurve, beta: FloatArray, P: Surface, Q: Surface) -> Tuple[FloatArray, FloatArray]:
@@ -495,16 +811,22 @@ class _Attempt:
 
 def _fit_count(count: int, data: FloatArray, targets: FloatArray, beta0: FloatArray, check_beta: FloatArray,
                check_targets: FloatArray, closed: bool, drift: FloatArray, P: Surface, Q: Surface,
-               corrections: int) -> Tuple[FittedCurve, FloatArray, FloatArray, FloatArray]:
+               corrections: int, break_rows: FloatArray, break_multiplicities: FloatArray,
+               ) -> Tuple[FittedCurve, FloatArray, FloatArray, FloatArray]:
     """Least squares with ``count`` control points and Plass–Stone parameter correction.
+
+    The data rows ``break_rows`` lie where the spine loses smoothness: the knot vector
+    has knots of ``break_multiplicities`` at their parameters, which stay put through
+    the correction rounds as the ends do.
 
     Returns the best curve of the rounds, its data parameters, the errors at the data
     points (n, 3) and at the check points (n_c, 3).
     """
     beta = beta0
+    knots = breakpoint_knots(count, *_merged_breaks(beta0[break_rows], break_multiplicities), closed)
     best = None
     for round_ in range(corrections + 1):
-        curve = least_squares_curve(data, beta, count, closed, drift)
+        curve = least_squares_curve(data, beta, count, closed, drift, knots=knots)
         projected, errors = project_onto_fit(curve, beta, targets, P, Q)
         worst = float(errors.max(initial=0.0))
         if best is None or worst < best[0]:
@@ -516,10 +838,26 @@ def _fit_count(count: int, data: FloatArray, targets: FloatArray, beta0: FloatAr
             projected[0] = 0.0
             if not closed:
                 projected[-1] = 1.0
+            projected[break_rows] = beta0[break_rows]
             beta = projected
     _, curve, params, errors = best
     _, check_errors = project_onto_fit(curve, check_beta, check_targets, P, Q)
     return curve, params, errors, check_errors
+
+
+def _merged_breaks(beta: FloatArray, multiplicities: FloatArray) -> Tuple[FloatArray, FloatArray]:
+    """Breaks closer than _MERGE_BETA in β as one knot of the larger multiplicity (a foot
+    that passes a knot-grid vertex crosses two lines almost at once), shapes (K',)."""
+    if beta.size < 2:
+        return beta, multiplicities
+    keep_beta, keep_mult = [float(beta[0])], [int(multiplicities[0])]
+    for b, mu in zip(beta[1:], multiplicities[1:]):
+        if b - keep_beta[-1] < _MERGE_BETA:
+            keep_mult[-1] = max(keep_mult[-1], int(mu))
+        else:
+            keep_beta.append(float(b))
+            keep_mult.append(int(mu))
+    return np.array(keep_beta), np.array(keep_mult)
 
 
 def _data_gaps(pool: "_Pool") -> FloatArray:
@@ -531,12 +869,12 @@ def _data_gaps(pool: "_Pool") -> FloatArray:
     return np.diff(np.append(beta, 1.0) if pool.closed else beta)
 
 
-def _count_cap(pool: "_Pool", arrays, max_control_points: int) -> int:
+def _count_cap(pool: "_Pool", arrays, max_control_points: int, minimum: int) -> int:
     """The largest control-point count the data supports: every knot span holds data."""
     n_data = int(arrays[3].sum())
     gap = float(_data_gaps(pool).max())
     cap = min(max_control_points, int(_CAP_FRACTION / gap), n_data - 1)
-    return max(DEGREE + 1, cap)
+    return max(minimum, cap)
 
 
 def _wide_intervals(pool: "_Pool", width: float) -> List[int]:
@@ -602,25 +940,39 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
     pool = _Pool(P, Q, law, kind, closed, refine_tol)
     for state, tangent in zip(spine.states, spine.tangents):
         pool.add(np.array(state, dtype=float), pool.tangent9(state, tangent), True)
+    # fit knots where a foot crosses a knot line of its surface (Sect. 6.2 leaves the knots open)
+    crossings = pool.insert_crossings(_crossing_lines(P, Q))
+    if not closed:  # a crossing on an end record is no interior knot
+        pool.multiplicity[0] = pool.multiplicity[-1] = 0
     pool.add_checks()
-    max_data = n0 + 4 * max_control_points
-    minimum = DEGREE + 1
+    break_multiplicities = [mu for mu in pool.multiplicity if mu > 0]
+    minimum = minimum_count(break_multiplicities, closed)
+    if minimum > max_control_points:  # more crossings than the budget: uniform knots after all
+        log.debug("fit: %d knot-line crossings need %d control points, over the budget of %d; uniform knots",
+                  len(break_multiplicities), minimum, max_control_points)
+        pool.multiplicity = [0] * len(pool.multiplicity)
+        break_multiplicities, minimum = [], DEGREE + 1
+    if break_multiplicities:
+        log.debug("fit: %d fit knots where feet cross knot lines (%d exact points added)",
+                  len(break_multiplicities), crossings)
+    max_data = n0 + crossings + 4 * max_control_points
     target_error = _SAMPLED_FRACTION * tol
 
     best_failure: Optional[_Attempt] = None
 
     def evaluate(count: int, arrays) -> _Attempt:
-        states, data_all, targets_all, is_data = arrays
+        states, data_all, targets_all, is_data, multiplicity = arrays
         data_idx = np.flatnonzero(is_data)
         check_idx = np.flatnonzero(~is_data)
         beta0 = chord_length_params(targets_all[data_idx], closed)
+        break_rows = np.flatnonzero(multiplicity[data_idx] > 0)
         # a check point follows its data point: start half way to the next parameter
         position = np.searchsorted(data_idx, check_idx) - 1
         following = np.append(beta0[1:], 1.0)
         check_beta = 0.5 * (beta0[position] + following[position])
         curve, params, errors, check_errors = _fit_count(
             count, data_all[data_idx], targets_all[data_idx], beta0, check_beta, targets_all[check_idx],
-            closed, pool.drift(), P, Q, corrections)
+            closed, pool.drift(), P, Q, corrections, break_rows, multiplicity[data_idx][break_rows])
         all_errors = np.zeros((states.shape[0], 3))
         all_errors[data_idx] = errors
         all_errors[check_idx] = check_errors
@@ -631,7 +983,7 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
         arrays = pool.arrays()
         is_data = arrays[3]
         n_data = int(is_data.sum())
-        cap = _count_cap(pool, arrays, max_control_points)
+        cap = _count_cap(pool, arrays, max_control_points, minimum)
         top = evaluate(cap, arrays)
         if top.worst <= target_error:
             result = top
@@ -667,7 +1019,7 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
 
     # Bisection on the number of control points (Sect. 6.2): the smallest passing count.
     high = result.curve.control_points.shape[0]
-    low = minimum - 1  # "fails" by convention: no curve has fewer than degree + 1 points
+    low = minimum - 1  # "fails" by convention: no knot vector has fewer control points
     first = evaluate(minimum, arrays) if minimum < high else result
     if first.worst <= target_error:
         high, result = minimum, first

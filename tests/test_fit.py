@@ -1,4 +1,6 @@
-"""The simultaneous fit of centre and linkage curves (Sect. 6.2) on the paper's cases, numpy evaluators.
+"""The simultaneous fit of centre and linkage curves (Sect. 6.2) on the paper's cases, numpy evaluators,
+and its knots where a foot crosses a knot line of a B-spline base surface (numpy walls
+and floors, and an OCCT wall filleted by vr_fillet).
 
 The errors are measured here independently of the fit's own measure: at random β the
 fitted feet seed the refinement oracle, which gives an exact spine point near them;
@@ -16,12 +18,15 @@ import pytest
 import cq_vrfillet as vr
 from cq_vrfillet import laws
 from cq_vrfillet.errors import FitError, VRFilletError
-from cq_vrfillet.fit import (FittedCurve, chord_length_params, contributing_centres, fit_spine,
-                             least_squares_curve, open_uniform_knots, periodic_uniform_knots, project_onto_fit)
+from cq_vrfillet import fit as fit_module
+from cq_vrfillet.fit import (FittedCurve, breakpoint_knots, chord_length_params, contributing_centres, fit_spine,
+                             knot_lines, least_squares_curve, minimum_count, open_uniform_knots,
+                             periodic_uniform_knots, project_onto_fit)
 from cq_vrfillet.march import refine_to_spine
 from cq_vrfillet.spine import _angle_between, spine_system, spine_tangent
 
 from conftest import TABLE_LAWS, two_cylinders
+from wavy_wall import numpy_wavy_corner, numpy_wavy_floor_and_cylinder, occt_wavy_wall
 
 TOL = 1e-7
 
@@ -255,3 +260,173 @@ def test_periodic_interpolation_by_fft_matches_scipy(n):
     ours = BSpline(knots, coefficients, 3, extrapolate="periodic")
     assert np.abs(ours(x) - data).max() < 1e-12
     assert np.abs(ours(0.0, 2) - ours(1.0, 2)).max() < 1e-9  # C2 across the seam
+
+
+# -- knots where a foot crosses a knot line ------------------------------------------------
+def test_breakpoint_knots_hold_each_break_with_its_multiplicity_and_uniform_pieces_between():
+    assert np.array_equal(breakpoint_knots(9, [], [], False), open_uniform_knots(9))
+    assert np.array_equal(breakpoint_knots(9, [], [], True), periodic_uniform_knots(9))
+    # open: 10 control points, a double knot at 0.3 and 6 spans shared 2 : 4 by the widest-first rule
+    assert np.allclose(breakpoint_knots(10, [0.3], [2], False),
+                       [0, 0, 0, 0, 0.15, 0.3, 0.3, 0.475, 0.65, 0.825, 1, 1, 1, 1])
+    assert minimum_count([2, 3], False) == 3 + 3 + 3 and minimum_count([2, 2], True) == 5
+    with pytest.raises(ValueError, match="too few"):
+        breakpoint_knots(8, [0.3, 0.6], [2, 3], False)
+    with pytest.raises(ValueError, match="increase"):
+        breakpoint_knots(12, [0.6, 0.3], [2, 2], False)
+    # one more control point never takes a span from a piece, and the widest span shrinks
+    def spans(count):
+        knots = breakpoint_knots(count, [0.2, 0.7], [2, 2], False)
+        return [np.count_nonzero((knots > lo) & (knots < hi)) + 1 for lo, hi in ((0, 0.2), (0.2, 0.7), (0.7, 1))]
+
+    for count in range(9, 30):
+        assert all(a <= b for a, b in zip(spans(count), spans(count + 1)))
+        assert sum(spans(count + 1)) == sum(spans(count)) + 1
+    rng = np.random.default_rng(3)
+    for periodic, breaks in ((False, [0.3, 0.55]), (True, [0.3, 0.55]), (True, [0.0, 0.55])):
+        count = 14
+        knots = breakpoint_knots(count, breaks, [2, 2], periodic)
+        curve = FittedCurve(3, knots, rng.standard_normal((count, 2)), periodic)
+        for b in breaks:  # C1 at a double knot, with a jump of the second derivative
+            left, right = b - 1e-12, b + 1e-12
+            assert np.abs(curve(left, 1) - curve(right, 1)).max() < 1e-6
+            assert np.abs(curve(left, 2) - curve(right, 2)).max() > 1e-3
+        if periodic:  # every derivative closes across the seam unless a break is there
+            for nu in ((0,) if breaks[0] == 0.0 else (0, 1, 2)):
+                assert np.allclose(curve(0.0, nu), curve(1.0, nu), atol=1e-9)
+
+
+def test_knot_lines_are_the_knots_where_a_surface_is_less_than_c3():
+    floor, wall, _ = numpy_wavy_corner()
+    assert knot_lines(floor) == ([], [])
+    lines_u, lines_v = knot_lines(wall)  # a cubic with simple knots: C2 at each
+    interior = np.unique(wall.knots_u[4:-4])
+    assert [x for x, _ in lines_u] == interior.tolist() and {c for _, c in lines_u} == {2}
+    assert lines_v == []
+    # an OCCT face: the wave of degree 5 is C2 at its knots (multiplicity 3), extruded along v
+    solid, edge = occt_wavy_wall(periods=2, degree=5)
+    from cq_vrfillet.edges import edge_surfaces
+
+    setup = edge_surfaces(solid.wrapped, edge.wrapped)
+    wave = setup.P if knot_lines(setup.P)[0] else setup.Q
+    lines_u, lines_v = knot_lines(wave)
+    assert len(lines_u) == 9 and {c for _, c in lines_u} == {2} and lines_v == []
+
+
+def _fit_counts(P, Q, law, spine, tols, kind="spherical", uniform=False):
+    """The fit at each tol, on knots at the crossings or (uniform=True) on uniform knots only."""
+    saved = fit_module._crossing_lines
+    if uniform:
+        fit_module._crossing_lines = lambda P, Q: []
+    try:
+        return [fit_spine(P, Q, law, spine, kind=kind, tol=tol) for tol in tols]
+    finally:
+        fit_module._crossing_lines = saved
+
+
+def _check_breaks_on_knot_lines(fit, surface, columns):
+    """Each double (or triple) knot of the fit lies where the fitted foot is on a knot line;
+    returns the knots' multiplicities."""
+    lines = np.array([x for x, _ in knot_lines(surface)[0]])
+    breaks = fit.breaks
+    assert breaks.size > 0
+    feet = fit.curve(breaks)[:, columns]
+    assert np.abs(feet[:, None] - lines[None, :]).min(axis=1).max() < 1e-6
+    knots = np.round(fit.curve.knots, 14)
+    return [int(np.count_nonzero(knots == b)) for b in np.round(breaks, 14)]
+
+
+def test_wavy_wall_fit_has_knots_at_the_crossings_and_converges_at_the_cubic_rate():
+    """A floor and a wall that is a cubic B-spline, C2 at its knots: the spine is C1 where the
+    wall foot crosses them.  With knots there the count grows like tol^(-1/4), on uniform
+    knots like tol^(-1/2) (measured: 57, 90, 137 for 1e-5, 1e-6, 1e-7; uniform 560 at 1e-6)."""
+    floor, wall, start = numpy_wavy_corner()
+    law = laws.constant(1.0)
+    spine = vr.march_spine(floor, wall, law, start)
+    tols = (1e-5, 1e-6, 1e-7)
+    fits = _fit_counts(floor, wall, law, spine, tols)
+    counts = [f.control_point_count for f in fits]
+    for f, tol in zip(fits, tols):
+        assert f.error <= tol
+    (uniform,) = _fit_counts(floor, wall, law, spine, (1e-6,), uniform=True)
+    assert uniform.error <= 1e-6
+    assert counts[1] < uniform.control_point_count / 3
+    # h^4: 100x tighter costs 100^(1/4) = 3.2x the count; h^2 would cost 10x
+    assert counts[2] / counts[0] < 100 ** 0.3
+    assert set(_check_breaks_on_knot_lines(fits[1], wall, 5)) == {2}  # column 5: the wall foot's u
+    rng = np.random.default_rng(11)
+    errors = distance_to_exact_spine(floor, wall, law, fits[1], rng.uniform(0.0, 1.0, 30), "spherical")
+    assert errors.max() <= 1e-6, errors.max(axis=0)
+    # and where it matters most, either side of each knot
+    near = np.concatenate([fits[1].breaks - 1e-4, fits[1].breaks + 1e-4])
+    assert distance_to_exact_spine(floor, wall, law, fits[1], near, "spherical").max() <= 1e-6
+
+
+@pytest.mark.parametrize("kind", ["spherical", "circular"])
+def test_variable_radius_over_the_wavy_wall_keeps_the_cubic_rate(kind):
+    """The floor tilted by 20°: θ and with it r = 1.5/θ change along the wave.  The
+    spherical centre O = S + r r' T̂ then kinks where the curvature of S jumps, and gets
+    a triple knot (a double one at the two crests, where r' = 0); the circular centre
+    O = S a double one."""
+    floor, wall, start = numpy_wavy_corner(tilt=math.radians(20.0))
+    law = laws.arc_length(1.5)
+    spine = vr.march_spine(floor, wall, law, start)
+    assert np.ptp(spine.radius) > 0.02
+    fits = _fit_counts(floor, wall, law, spine, (1e-5, 1e-7), kind=kind)
+    assert all(f.error <= tol for f, tol in zip(fits, (1e-5, 1e-7)))
+    assert fits[1].control_point_count / fits[0].control_point_count < 100 ** 0.3
+    multiplicities = _check_breaks_on_knot_lines(fits[1], wall, 5)
+    if kind == "circular":
+        assert set(multiplicities) == {2}
+    else:
+        assert set(multiplicities) == {2, 3} and multiplicities.count(2) <= 2
+    errors = distance_to_exact_spine(floor, wall, law, fits[1], np.random.default_rng(5).uniform(0, 1, 12), kind)
+    assert errors.max() <= 1e-7, errors.max(axis=0)
+
+
+def test_closed_spine_over_a_wavy_floor_has_knots_at_the_crossings():
+    """A cylinder on a floor that is a cubic B-spline in x: the closed spine crosses the
+    floor's knot lines 22 times; measured 79 control points at 1e-5 (uniform: 363) and
+    119 at 1e-6."""
+    floor, cylinder, start = numpy_wavy_floor_and_cylinder(wave=6.0, amp=0.15)
+    law = laws.constant(1.0)
+    spine = vr.march_spine(floor, cylinder, law, start)
+    assert spine.closed
+    fit, tight = _fit_counts(floor, cylinder, law, spine, (1e-5, 1e-6))
+    (uniform,) = _fit_counts(floor, cylinder, law, spine, (1e-5,), uniform=True)
+    assert fit.closed and tight.closed and fit.error <= 1e-5 and tight.error <= 1e-6
+    assert fit.control_point_count < uniform.control_point_count / 3
+    assert set(_check_breaks_on_knot_lines(tight, floor, 3)) == {2}  # column 3: the floor foot's s
+    curve = tight.curve
+    assert abs(abs(curve.drift[5]) - 2 * math.pi) < 1e-12  # one turn round the cylinder
+    assert np.allclose(tight.centre(1.0), tight.centre(0.0), rtol=0, atol=1e-12)
+    errors = distance_to_exact_spine(floor, cylinder, law, tight, np.random.default_rng(2).uniform(0, 1, 20),
+                                     "spherical")
+    assert errors.max() <= 1e-6, errors.max(axis=0)
+
+
+def test_vr_fillet_of_a_wavy_occt_wall_is_valid_and_tangent():
+    """The top edge of a block whose side is a degree-5 B-spline wave (``GeomAPI_PointsToBSpline``,
+    C2 at its 9 interior knots): the fit finds the knots through the OCCT face and the
+    fillet is a valid solid meeting its faces within the continuity limits of its tol.
+
+    At tol = 1e-5: at the default tol the blend surface and the base faces' pcurves,
+    sampled on uniform parameters, need thousands of sections across the C1 knots."""
+    import cadquery as cq
+
+    from cq_vrfillet.check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, continuity
+    from cq_vrfillet.fillet import DEFAULT_TOL
+
+    solid, edge = occt_wavy_wall(periods=2, degree=5)
+    tol = 1e-5
+    records = []
+    result = vr.vr_fillet(solid, [edge], laws.arc_length(1.0), tol=tol, records=records)
+    assert cq.Shape.cast(result).isValid()
+    (record,) = records
+    assert record.fit.breaks.size == 9
+    assert record.fit.error <= tol
+    assert record.fit.control_point_count < 200  # measured 119; on uniform knots 506
+    looser = tol / DEFAULT_TOL
+    report = continuity(result, gap_limit=DEFAULT_GAP_LIMIT * looser, angle_limit=DEFAULT_ANGLE_LIMIT * looser)
+    assert report.ok, (report.worst_gap, report.worst_angle)
+    assert report.edges  # the blend's tangent edges were measured
