@@ -16,7 +16,6 @@ from typing import Any, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
 
@@ -29,7 +28,7 @@ from .march import march_spine
 from .occt_geometry import blend_geom_surface
 from .revolved import ring_curves
 from .topology import (CornerError, TopologyError, distance, insert_blend_chain, make_blend_face, point_vertex,
-                       subshapes, volume)
+                       subshapes, valid_where_changed, volume_change)
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -315,25 +314,26 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     copier = BRepBuilderAPI_Copy(solid, True, False)
     solid = copier.Shape()
     topo_edges = [TopoDS.Edge_s(copier.Modified(e).First()) for e in topo_edges]
-    original_volume = volume(solid)
-    current, current_volume = solid, original_volume
+    current = solid
     march_options = {"max_turn": MARCH_TURN, **march_options}
     args = (law, kind, tol, margin, march_options)
     first_record = len(records) if records is not None else 0
     for group in _groups(solid, chains, topo_edges):
         done = None
         if len(group) > 1:
-            done = _fillet_chains_at_once(current, group, topo_edges, indices, current_volume, records, args)
+            done = _fillet_chains_at_once(current, group, topo_edges, indices, records, args)
         if done is None:  # a single chain, or the joint insertion failed: one at a time
-            done = _fillet_chains_in_turn(current, group, topo_edges, indices, current_volume, records, args)
-        current, current_volume = done
+            done = _fillet_chains_in_turn(current, group, topo_edges, indices, records, args)
+        current = done
     if records is not None:  # in the order of the chains, whatever order they went in
         position = {indices[i]: k for k, chain in enumerate(chains) for i in chain}
         records[first_record:] = sorted(records[first_record:], key=lambda r: position.get(r.edge_index, len(chains)))
-    if current.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(current).IsValid():
+    # each insertion left a closed, coherent shell; what changed since the input (the
+    # blends' pcurves were sharpened after their insertion's check) must pass the check
+    if current.ShapeType() != TopAbs_SOLID or not valid_where_changed(current, solid):
         raise TopologyError("the filleted result is not a valid solid (BRepCheck_Analyzer)")
     _check_blend_continuity(current, tol)
-    log.debug("vr_fillet: %d chain(s) filleted, volume %.9g -> %.9g", len(chains), original_volume, current_volume)
+    log.debug("vr_fillet: %d chain(s) filleted", len(chains))
     return current
 
 
@@ -402,28 +402,26 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
 
 
 def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]], topo_edges: Sequence[TopoDS_Edge],
-                           indices: Sequence[int], current_volume: float, records: Optional[List[BlendRecord]],
-                           args: tuple) -> Tuple[TopoDS_Shape, float]:
-    """Each chain made and put into the solid in turn, each on the solid the last one
-    left; the result and its volume."""
+                           indices: Sequence[int], records: Optional[List[BlendRecord]],
+                           args: tuple) -> TopoDS_Shape:
+    """Each chain made and put into the solid in turn, each on the solid the last one left."""
     law, kind, tol, margin, march_options = args
     for chain in chains:
         chain_edges = _complete_chain(current, [_find_image(current, topo_edges[i], 1e-6) for i in chain])
         index, where = _where(chain, topo_edges, indices)
         if not all(_same_faces(current, chain_edges[0], e) for e in chain_edges[1:]):
-            current, current_volume = _fillet_chain_across(current, current_volume, chain_edges, law, kind, tol,
+            current = _fillet_chain_across(current, chain_edges, law, kind, tol,
                                                            where, index, records, margin, march_options)
             continue
         made = _prepare(current, chain_edges, index, where, args)
-        before = current_volume
+        before = current
         current = insert_blend_chain(current, made.chain, [made.face], [made.inside], [0] * len(made.chain),
                                      made.closed, index, where=where)
-        after = current_volume = volume(current)
-        _check_volume_moved(before, after, made.convex, where)
+        change = _check_volume_moved(before, current, made.convex, where, made.inside)
         if records is not None:
             records.append(made.record)
-        log.debug("%s filleted: %d spine samples, volume %.9g -> %.9g", where, len(made.record.spine), before, after)
-    return current, current_volume
+        log.debug("%s filleted: %d spine samples, volume change %.9g", where, len(made.record.spine), change)
+    return current
 
 
 def _groups(solid: TopoDS_Shape, chains: Sequence[Sequence[int]],
@@ -454,11 +452,11 @@ def _groups(solid: TopoDS_Shape, chains: Sequence[Sequence[int]],
 
 
 def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
-                           topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int], before: float,
-                           records: Optional[List[BlendRecord]], args: tuple) -> Optional[Tuple[TopoDS_Shape, float]]:
+                           topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int],
+                           records: Optional[List[BlendRecord]], args: tuple) -> Optional[TopoDS_Shape]:
     """Chains that do not meet, each between the same two faces and all of one convexity,
     put into the solid by one split and one sew: the B-rep work on the whole solid is
-    done once instead of once per chain.  The result and its volume; None when the joint
+    done once instead of once per chain.  The result; None when the joint
     insertion fails (blends that overlap, say), for the caller to insert the chains one
     at a time into ``current``, which this leaves as it was (it works on a copy)."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
@@ -481,15 +479,14 @@ def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]
     try:
         result = insert_blend_chain(solid, edges, faces, insides, owners, all(m.closed for m in made),
                                     made[0].index, where=made[0].where)
-        after = volume(result)
-        _check_volume_moved(before, after, made[0].convex, made[0].where)
+        change = _check_volume_moved(solid, result, made[0].convex, made[0].where, made[0].inside)
     except (TopologyError, CornerError) as exc:
         log.debug("joint insertion of %d chains failed (%s); inserting them in turn", len(made), exc)
         return None
     if records is not None:
         records.extend(m.record for m in made)
-    log.debug("%d chains inserted together, volume %.9g -> %.9g", len(made), before, after)
-    return result, after
+    log.debug("%d chains inserted together, volume change %.9g", len(made), change)
+    return result
 
 
 def _check_blend_continuity(solid: TopoDS_Shape, tol: float) -> None:
@@ -514,15 +511,14 @@ def _check_blend_continuity(solid: TopoDS_Shape, tol: float) -> None:
         )
 
 
-def _fillet_chain_across(current: TopoDS_Shape, before: float, chain: Sequence[TopoDS_Edge], law: RadiusLaw,
+def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: RadiusLaw,
                          kind: str, tol: float, where: str, index: int, records: Optional[List[BlendRecord]],
-                         margin: Optional[float], march_options: dict) -> Tuple[TopoDS_Shape, float]:
+                         margin: Optional[float], march_options: dict) -> TopoDS_Shape:
     """A tangent chain along one face whose other face changes tangent-continuously from
     edge to edge (a rounded box's top loop, or part of it): one spine segment and one
     blend face per edge, each running exactly up to where its foot crosses onto the next
     face.  At the ends of an open chain the end segments run on past the end vertex by
-    ``margin`` and the end faces trim them, as for a single edge.  ``before`` is the
-    solid's volume; returns the new solid and its volume."""
+    ``margin`` and the end faces trim them, as for a single edge."""
     from dataclasses import replace
 
     from OCP.BRep import BRep_Tool
@@ -568,9 +564,8 @@ def _fillet_chain_across(current: TopoDS_Shape, before: float, chain: Sequence[T
         raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
     result = insert_blend_chain(current, chain, blends, insides, list(range(len(chain))), not ends, index,
                                 where=where)
-    after = volume(result)
-    _check_volume_moved(before, after, convexity.pop(), where)
-    return result, after
+    _check_volume_moved(current, result, convexity.pop(), where, insides[0])
+    return result
 
 
 def _trim_past_join(P: Any, Q: Any, spine: Any, outer: np.ndarray, inner: Optional[np.ndarray]) -> Any:
@@ -605,13 +600,17 @@ def _prefix(exc: VRFilletError, where: str) -> None:
     exc.args = (f"{where}: {exc.args[0] if exc.args else exc}",) + tuple(exc.args[1:])
 
 
-def _check_volume_moved(before: float, after: float, convex: bool, where: str) -> None:
-    """A convex blend removes material and a concave one adds it; anything else is a defect."""
-    if (after >= before) if convex else (after <= before):
+def _check_volume_moved(before: TopoDS_Shape, after: TopoDS_Shape, convex: bool, where: str,
+                        near: np.ndarray) -> float:
+    """A convex blend removes material and a concave one adds it; anything else is a
+    defect.  The change is measured on the faces that changed (near ``near``); returned."""
+    change = volume_change(before, after, near)
+    if (change >= 0.0) if convex else (change <= 0.0):
         raise TopologyError(
-            f"{where}: the volume went from {before:.9g} to {after:.9g}, the wrong way for a "
+            f"{where}: the volume changed by {change:.9g}, the wrong way for a "
             f"{'convex' if convex else 'concave'} edge"
         )
+    return change
 
 
 def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: Any, margin: float,

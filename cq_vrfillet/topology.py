@@ -92,6 +92,40 @@ def volume(shape: TopoDS_Shape, eps: float = 1e-9) -> float:
     return float(props.Mass())
 
 
+def volume_change(before: TopoDS_Shape, after: TopoDS_Shape, near: FloatArray, eps: float = 1e-9) -> float:
+    """The volume of ``after`` minus that of ``before``, integrated over the faces that
+    differ only.
+
+    By the divergence theorem a solid's volume is the sum over its faces of
+    ∫ (x − x0)·n dA / 3, for any point x0; the faces the two solids share contribute
+    alike, so the change is the new faces' sum minus the old faces' sum.  On a part of a
+    thousand faces this is a few faces' work instead of two whole adaptive volumes (a
+    second each).  ``near`` (x0, a point of the change) keeps the sums small, so their
+    difference keeps its relative accuracy.
+    """
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
+    maps = []
+    for shape in (before, after):
+        face_map = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(shape, TopAbs_FACE, face_map)
+        maps.append(face_map)
+    total = 0.0
+    for sign, (mine, other) in ((-1.0, (maps[0], maps[1])), (1.0, (maps[1], maps[0]))):
+        compound = TopoDS_Compound()
+        builder = BRep_Builder()
+        builder.MakeCompound(compound)
+        for i in range(1, mine.Extent() + 1):
+            face = mine.FindKey(i)
+            if not other.Contains(face):
+                builder.Add(compound, face)
+        props = GProp_GProps(gp_Pnt(*np.asarray(near, dtype=float).tolist()))
+        BRepGProp.VolumeProperties_s(compound, props, eps)
+        total += sign * float(props.Mass())
+    return total
+
+
 def faces_at_vertex(shape: TopoDS_Shape, vertex: TopoDS_Vertex) -> List[TopoDS_Face]:
     found = []
     for face in subshapes(shape, TopAbs_FACE):
@@ -137,6 +171,39 @@ def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> 
     if not splitter.IsDone():
         raise TopologyError("splitting the faces along the linkage curves failed (General Fuse not done)")
     return splitter.Shape()
+
+
+def _split_near(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], tol: float
+                ) -> Tuple[TopoDS_Shape, List[TopoDS_Face]]:
+    """Split the faces the tools reach, and only those: the split faces (a compound) and
+    the faces left as they were.
+
+    A face whose bounding box meets no tool's cannot be cut by it, and an edge a tool
+    splits is reached by it from both its faces, so the two stay consistent.  The General
+    Fuse then works on a few faces of a large part instead of all of them.
+    """
+    from OCP.BRep import BRep_Builder
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+    from OCP.TopoDS import TopoDS_Compound
+
+    boxes = []
+    for tool in tools:
+        box = Bnd_Box()
+        BRepBndLib.Add_s(tool, box, False)
+        box.Enlarge(10.0 * tol)
+        boxes.append(box)
+    reached, untouched = [], []
+    for face in subshapes(shape, TopAbs_FACE):
+        box = Bnd_Box()
+        BRepBndLib.Add_s(face, box, False)
+        (reached if any(not box.IsOut(b) for b in boxes) else untouched).append(face)
+    compound = TopoDS_Compound()
+    builder = BRep_Builder()
+    builder.MakeCompound(compound)
+    for face in reached:
+        builder.Add(compound, face)
+    return _split(compound, tools, tol * 0.1), untouched
 
 
 def _section_edges(face_a: TopoDS_Shape, face_b: TopoDS_Shape) -> List[TopoDS_Edge]:
@@ -191,8 +258,23 @@ def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> 
     return edges or _section_edges(blend.face, _untrimmed_face(end_face, shape))
 
 
+def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape) -> bool:
+    """``BRepCheck_Analyzer`` on the faces of ``shape`` that are not faces of ``before``.
+
+    Each face is checked with its wires, edges (3-D curves against pcurves) and
+    vertices; the faces ``before`` had, with their edges, were valid there and are the
+    same shapes here.  That the shell is closed and coherent is for the caller to know
+    (``BRepLib.OrientClosedSolid`` succeeding on the sewn shell says it).  On a part of
+    a thousand faces this is a few faces' check instead of a second.
+    """
+    face_map = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(before, TopAbs_FACE, face_map)
+    return all(face_map.Contains(face) or BRepCheck_Analyzer(face).IsValid()
+               for face in subshapes(shape, TopAbs_FACE))
+
+
 def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1,
-               unify: bool = True) -> TopoDS_Shape:
+               unify: bool = True, before: Optional[TopoDS_Shape] = None) -> TopoDS_Shape:
     # the faces' edges carry their own tolerances, and sewing must accept the gaps they
     # already declare: a part read from STEP has edges far looser than ours, and OCCT
     # approximates a section curve to a tolerance that grows with the part's size
@@ -219,7 +301,8 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
     solid = maker.Solid()
     # a sewn shell is coherent, so only its sense can be wrong: turn it so that the matter
     # is inside (cheap), and leave the general ShapeFix_Solid to shells that are not
-    if not BRepLib.OrientClosedSolid_s(solid):
+    coherent = BRepLib.OrientClosedSolid_s(solid)
+    if not coherent:
         fixer = ShapeFix_Solid(solid)
         fixer.Perform()
         solid = fixer.Solid()
@@ -232,7 +315,9 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
         if len(solids) != 1:
             raise TopologyError(f"{what}: the result is not one solid")
         solid = solids[0]
-    if not BRepCheck_Analyzer(solid).IsValid():
+    # a coherent closed shell, not unified, is checked where it changed; else as a whole
+    local = coherent and not unify and before is not None
+    if not (valid_where_changed(solid, before) if local else BRepCheck_Analyzer(solid).IsValid()):
         fix = ShapeFix_Shape(solid)
         fix.Perform()
         solid = fix.Shape()
@@ -363,9 +448,9 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             tools.extend(cut)
             if not end.covered:
                 tools.extend(_missing_cap_sides(shape, end.face, vertex, cut, own, tol, where))
-    split = _split(shape, tools, tol * 0.1)
+    split, untouched = _split_near(shape, tools, tol)
     mids = [_edge_midpoint(edge) for edge in chain]
-    kept: List[TopoDS_Face] = []
+    kept: List[TopoDS_Face] = list(untouched)
     for face in subshapes(split, TopAbs_FACE):
         if any(_touches(face, mid, tol) for mid in mids):
             continue  # a strip that held the sharp edge
@@ -390,7 +475,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
         kept.append(piece)
     # a cap lies on its end face's surface, beside what is left of that face: the two are
     # merged into one face; without caps no two faces of the result share a surface
-    solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped)
+    solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape)
     for blend, point in zip(blends, inside_points):
         sharpen_pcurves(solid, point, tol, surface=blend.surface)
     return solid
