@@ -26,7 +26,7 @@ from OCP.BRepGProp import BRepGProp_Face
 from OCP.BRepTools import BRepTools
 from OCP.Geom import (Geom_BezierSurface, Geom_BSplineSurface, Geom_ConicalSurface, Geom_CylindricalSurface,
                       Geom_Plane, Geom_SphericalSurface, Geom_ToroidalSurface)
-from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
 from OCP.GeomLProp import GeomLProp_SLProps
 from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Vec
 from OCP.TColgp import TColgp_Array2OfPnt
@@ -292,12 +292,13 @@ BSPLINE_CASES = {
 }
 
 
-def bspline_pair(name, rational):
+def bspline_pair(name, rational, seed=None):
     pu, pv, (ul, uh), iu, (vl, vh), iv = BSPLINE_CASES[name]
     ku = full_knots(ul, uh, pu, iu)
     kv = full_knots(vl, vh, pv, iv)
     nu, nv = len(ku) - pu - 1, len(kv) - pv - 1
-    seed = zlib.crc32(name.encode()) % 1000 + (7 if rational else 0)  # hash() changes per process
+    if seed is None:
+        seed = zlib.crc32(name.encode()) % 1000 + (7 if rational else 0)  # hash() changes per process
     cp = control_net(nu, nv, seed)
     weights = np.random.default_rng(seed + 1).uniform(0.5, 2.0, (nu, nv)) if rational else None
     geom = occ_bspline(cp, ku, kv, pu, pv, weights)
@@ -422,27 +423,220 @@ def test_bspline_projection_of_arbitrary_points_is_global_and_bounded(name):
     lo, hi = net.min(0) - 1.0, net.max(0) + 1.0
     rng = np.random.default_rng(42)
     on_boundary = 0
-
-    def c0_knots(knots, degree):
-        values, counts = np.unique(knots[degree + 1:-degree - 1], return_counts=True)
-        return values[counts >= degree]
-
-    creases_u = c0_knots(surface.knots_u, surface.degree_u)
-    creases_v = c0_knots(surface.knots_v, surface.degree_v)
     for point in lo + rng.random((8, 3)) * (hi - lo):
         proj = surface.project(point)
         u, v = proj.uv
         assert umin <= u <= umax and vmin <= v <= vmax
         assert proj.distance <= _brute_force_closest(surface, point) + 1e-9
-        d = surface.derivatives(proj.uv)
-        diff = point - proj.point
-        # KKT: the gradient vanishes in every parameter not held on a bound or a C0 crease.
-        for g, x, a, b, creases in ((diff @ d.du, u, umin, umax, creases_u),
-                                    (diff @ d.dv, v, vmin, vmax, creases_v)):
-            if a < x < b and np.min(np.abs(creases - x), initial=np.inf) > 1e-9:
-                assert abs(g) < 1e-8 * max(1.0, np.linalg.norm(diff)), (name, point, proj)
+        # KKT on each smooth piece holding the foot, with that piece's one-sided derivatives.
+        assert_optimal_on_each_piece(geom, surface, point, proj, what=f"{name} {point}")
         on_boundary += not (umin < u < umax and vmin < v < vmax)
     assert on_boundary > 0
+
+
+# ======================================================================================
+# Projection across C0 creases: random creased surfaces against OCCT, piece by piece
+# ======================================================================================
+def crease_cuts(knots, degree):
+    """The domain ends and the interior knots of multiplicity >= degree (C0 creases)."""
+    values, counts = np.unique(knots[degree + 1:-degree - 1], return_counts=True)
+    return [knots[degree], *values[counts >= degree], knots[-degree - 1]]
+
+
+def creased_bspline(seed):
+    """A random (rational or not) B-spline surface with C0 creases, and its OCCT twin.
+
+    Degrees 1..5 each way; one or two creases (multiplicity = degree, the most OCCT
+    allows inside) in u, none to two in v, and a smooth knot (multiplicity < degree)
+    now and then; a random domain.
+    """
+    rng = np.random.default_rng(seed)
+    degrees = [int(x) for x in rng.integers(1, 6, 2)]
+    knots = []
+    for k, degree in enumerate(degrees):
+        n_creases = int(rng.integers(1, 3)) if k == 0 else int(rng.integers(0, 3))
+        fracs = np.sort(rng.choice(np.linspace(0.2, 0.8, 7), n_creases, replace=False))
+        interior = [(float(f), degree) for f in fracs]
+        if degree > 1 and rng.random() < 0.5:
+            interior.append((float(rng.choice([0.1, 0.45, 0.9])), int(rng.integers(1, degree))))
+        interior.sort()
+        lo = float(rng.uniform(-2.0, 2.0))
+        knots.append(full_knots(lo, lo + float(rng.uniform(0.5, 5.0)), degree, interior))
+    ku, kv = knots
+    pu, pv = degrees
+    nu, nv = len(ku) - pu - 1, len(kv) - pv - 1
+    cp = control_net(nu, nv, seed)
+    weights = rng.uniform(0.5, 2.0, (nu, nv)) if rng.random() < 0.5 else None
+    return occ_bspline(cp, ku, kv, pu, pv, weights), S.BSplineSurface(cp, ku, kv, pu, pv, weights)
+
+
+def _pieces(surface):
+    cuts_u = crease_cuts(surface.knots_u, surface.degree_u)
+    cuts_v = crease_cuts(surface.knots_v, surface.degree_v)
+    return [(a, b, c, d) for a, b in zip(cuts_u, cuts_u[1:]) for c, d in zip(cuts_v, cuts_v[1:])]
+
+
+def occ_closest_point(geom, surface, point):
+    """The closest point by OCCT, knot span by knot span: the nearest of the orthogonal
+    projections inside each polynomial cell (GeomAPI_ProjectPointOnSurf on its bounds),
+    those on each cell edge (GeomAPI_ProjectPointOnCurve on quarters of the iso-curve
+    segment: on a whole one it can miss a minimum) and the cell corners.
+
+    Returns (distance, foot (3,), ambiguous): ambiguous when another foot farther than
+    1e-6 is within 1e-7 of the same distance.
+    """
+    pnt = gp_Pnt(*map(float, point))
+    knots_u, knots_v = np.unique(surface.knots_u), np.unique(surface.knots_v)
+    feet = [geom.Value(u, v).Coord() for u in knots_u for v in knots_v]
+    for a, b in zip(knots_u, knots_u[1:]):
+        for c, d in zip(knots_v, knots_v[1:]):
+            proj = GeomAPI_ProjectPointOnSurf(pnt, geom, a, b, c, d, 1e-12)
+            feet += [proj.Point(k).Coord() for k in range(1, proj.NbPoints() + 1)]
+    for isos, knots in (([geom.UIso(u) for u in knots_u], knots_v), ([geom.VIso(v) for v in knots_v], knots_u)):
+        quarters = np.unique(np.linspace(knots[:-1], knots[1:], 5))  # each span in four
+        for iso in isos:
+            feet += [iso.Value(t).Coord() for t in quarters]
+            for lo, hi in zip(quarters, quarters[1:]):
+                proj = GeomAPI_ProjectPointOnCurve(pnt, iso, lo, hi)
+                feet += [proj.Point(k).Coord() for k in range(1, proj.NbPoints() + 1)]
+    feet = np.array(feet)
+    dist = np.linalg.norm(feet - point, axis=1)
+    best = int(np.argmin(dist))
+    rivals = (dist <= dist[best] + 1e-7) & (np.linalg.norm(feet - feet[best], axis=1) > 1e-6)
+    return float(dist[best]), feet[best], bool(rivals.any())
+
+
+def assert_closest(geom, surface, point, proj, what=""):
+    """The projection is a point of the patch and no farther than OCCT's closest point (to
+    TOL), at the same foot when that is unique."""
+    umin, umax, vmin, vmax = surface.domain
+    assert umin <= proj.uv[0] <= umax and vmin <= proj.uv[1] <= vmax, what
+    assert_close(surface.value(proj.uv), proj.point, 1e-14, what=what)
+    assert proj.distance == pytest.approx(np.linalg.norm(point - proj.point), abs=1e-14), what
+    distance, foot, ambiguous = occ_closest_point(geom, surface, point)
+    assert proj.distance <= distance + TOL, f"{what}: {proj.distance} > OCCT's {distance}"
+    if not ambiguous and proj.distance >= distance - TOL:
+        assert_close(proj.point, foot, what=what)
+
+
+def assert_optimal_on_each_piece(geom, surface, point, proj, tol=1e-9, what=""):
+    """First-order conditions of ½|S(u,v) − X|² at the result on every piece that holds it,
+    with that piece's own (one-sided) derivatives from OCCT's LocalD1: zero gradient in a
+    parameter inside the piece, and on a piece edge a gradient pointing out of the piece.
+    A closest point on a crease is the closest point of both pieces, so both must agree."""
+    u, v = proj.uv
+    knots_u, knots_v = np.unique(surface.knots_u), np.unique(surface.knots_v)
+    holding = 0
+    for a, b, c, d in _pieces(surface):
+        eps_u, eps_v = 1e-12 * (b - a), 1e-12 * (d - c)
+        if not (a - eps_u <= u <= b + eps_u and c - eps_v <= v <= d + eps_v):
+            continue
+        holding += 1
+        p, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+        # LocalD1 takes the span (1-based knot indices k, k + 1) to evaluate the polynomial of.
+        span_u = np.clip(np.searchsorted(knots_u, u, side="right"), *np.searchsorted(knots_u, [a, b]) + [1, 0])
+        span_v = np.clip(np.searchsorted(knots_v, v, side="right"), *np.searchsorted(knots_v, [c, d]) + [1, 0])
+        geom.LocalD1(float(u), float(v), int(span_u), int(span_u) + 1, int(span_v), int(span_v) + 1, p, du, dv)
+        diff = np.array(p.Coord()) - point
+        assert_close(p.Coord(), proj.point, 1e-12, what=f"{what} foot")
+        for name, partial, x, lo, hi, eps in (("u", du, u, a, b, eps_u), ("v", dv, v, c, d, eps_v)):
+            partial = np.array(partial.Coord())
+            grad = float(diff @ partial)
+            bound = tol * np.linalg.norm(partial) * max(1.0, np.linalg.norm(diff))
+            where = f"{what}: d/d{name} = {grad:.3e} on piece {(a, b, c, d)} at uv={proj.uv}"
+            if x <= lo + eps:
+                assert grad >= -bound, where + " points into the piece at its lower edge"
+            elif x >= hi - eps:
+                assert grad <= bound, where + " points into the piece at its upper edge"
+            else:
+                assert abs(grad) <= bound, where + " is not zero inside the piece"
+    assert holding, f"{what}: uv={proj.uv} lies on no piece"
+
+
+def crease_probe_points(surface, rng, per_crease=4):
+    """Points off the surface near its creases: parameters on a crease or just either side
+    of it (1e-4 to 5e-2 of the domain), offset along the normal and sideways."""
+    umin, umax, vmin, vmax = surface.domain
+    creases = [(0, x) for x in crease_cuts(surface.knots_u, surface.degree_u)[1:-1]] + \
+              [(1, x) for x in crease_cuts(surface.knots_v, surface.degree_v)[1:-1]]
+    lows, spans = np.array([umin, vmin]), np.array([umax - umin, vmax - vmin])
+    for axis, crease in creases:
+        for side in rng.choice([0.0, -1e-4, 1e-4, -1e-2, 1e-2, -5e-2, 5e-2], per_crease, replace=False):
+            uv = lows + rng.random(2) * spans
+            uv[axis] = crease + side * spans[axis]
+            nudged = uv.copy()
+            nudged[axis] += (1e-9 if side >= 0 else -1e-9) * spans[axis]  # the normal of one side
+            normal = surface.normal(nudged)
+            yield uv, surface.value(uv) + rng.uniform(-1.5, 1.5) * normal + 0.1 * rng.standard_normal(3)
+
+
+def sweep_creased_projections(seeds):
+    """Project points near the creases of ``creased_bspline(seed)`` for each seed, without
+    and with a guess by the crease; the number of points checked."""
+    checked = 0
+    for seed in seeds:
+        geom, surface = creased_bspline(seed)
+        rng = np.random.default_rng(1000 + seed)
+        for k, (uv, point) in enumerate(crease_probe_points(surface, rng)):
+            what = f"seed {seed} point {k} {point.tolist()}"
+            proj = surface.project(point)
+            assert_optimal_on_each_piece(geom, surface, point, proj, what=what)
+            assert_closest(geom, surface, point, proj, what=what)
+            # From a guess by the crease: a critical point of the guess's piece.
+            local = surface.project(point, guess=uv)
+            assert_optimal_on_each_piece(geom, surface, point, local, what=what + " with a guess")
+            checked += 1
+    return checked
+
+
+def test_bspline_pieces_are_one_sided_at_a_crease():
+    # Split at the crease u = 0.4 only, each piece evaluates its own polynomial there and
+    # past it: OCCT's LocalD2 on the piece's span, not the neighbour's.
+    geom, surface, _, _ = bspline_pair("deg2x3", True, seed=328)
+    left, right = surface._pieces
+    assert (left.bounds[1], right.bounds[0]) == (0.4, 0.4)
+    knots_v = np.unique(surface.knots_v)
+    for u, v in [(0.4, -1.0), (0.4, 0.3), (0.4, 0.75), (0.4, 2.5), (0.41, 1.0), (0.39, 2.0)]:
+        span_v = int(np.clip(np.searchsorted(knots_v, v, side="right"), 1, len(knots_v) - 1))
+        for piece, span_u in ((left, 1), (right, 2)):
+            p, d1u, d1v, d2u, d2v, d2uv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
+            geom.LocalD2(u, v, span_u, span_u + 1, span_v, span_v + 1, p, d1u, d1v, d2u, d2v, d2uv)
+            occ = np.array([p.Coord(), d1u.Coord(), d1v.Coord(), d2u.Coord(), d2uv.Coord(), d2v.Coord()])
+            assert_close(ours_d2(piece, u, v), occ, what=f"piece {piece.bounds} at {(u, v)}")
+    at_crease = (ours_d2(left, 0.4, 0.3), ours_d2(right, 0.4, 0.3))
+    assert_close(at_crease[0][0], at_crease[1][0], 1e-14, what="C0")
+    assert np.abs(at_crease[0][1] - at_crease[1][1]).max() > 0.1  # a crease: du jumps
+
+
+def test_projection_near_creases_is_global_and_optimal_on_each_piece():
+    # ~7 s.  Before the pieces had one-sided derivatives, seeds 2, 4 and 7 failed here and
+    # 28 of the seeds 0-199; with those alone, 4 of the 200 still did: two where L-BFGS-B's
+    # unpolished answer won by an ulp, two where no grid start lay in the basin (a short
+    # knot span; a narrow one against the patch edge).
+    assert sweep_creased_projections(range(8)) >= 60
+
+
+@pytest.mark.slow
+def test_projection_near_creases_wide_sweep():
+    assert sweep_creased_projections(range(8, 400)) >= 3000
+
+
+def test_projection_on_the_surface_that_failed_with_pythonhashseed_6():
+    # Before fc66be3 the B-spline cases were seeded with hash(name): with PYTHONHASHSEED=6
+    # "deg2x3" (rational) drew seed 328, and the second of its arbitrary points projected
+    # to u = 0.3931 beside the crease u = 0.4 with the u-gradient 1e-7: Newton from the grid
+    # start on the crease saw the other piece's derivatives and wandered off, and the
+    # L-BFGS-B fallback's unpolished answer won by a rounding of the distance.
+    geom, surface, us, vs = bspline_pair("deg2x3", True, seed=328)
+    net = surface.value(np.stack(np.meshgrid(us, vs), -1).reshape(-1, 2))
+    lo, hi = net.min(0) - 1.0, net.max(0) + 1.0
+    points = lo + np.random.default_rng(42).random((8, 3)) * (hi - lo)
+    assert_close(points[1], (4.786431618745558, -1.4393563650930474, 4.6519341516071915), 1e-15)
+    for k, point in enumerate(points):
+        proj = surface.project(point)
+        assert_optimal_on_each_piece(geom, surface, point, proj, what=f"point {k}")
+        assert_closest(geom, surface, point, proj, what=f"point {k}")
+    assert surface.project(points[1]).uv[0] == pytest.approx(0.393127341864658, abs=1e-12)
 
 
 def test_projection_onto_patch_edge_and_corner():

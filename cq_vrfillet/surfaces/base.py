@@ -148,6 +148,13 @@ class SurfaceBase:
         """
         return newton_project(self, np.asarray(point, dtype=float), guess, extend)
 
+    def _grid_parameters(self, n: int) -> Tuple[FloatArray, FloatArray]:
+        """The u and v samples of the grid a projection without a guess starts from:
+        ``n`` each, uniform over the (finite) domain.  B-splines add samples in every
+        knot span."""
+        umin, umax, vmin, vmax = self.domain
+        return np.linspace(umin, umax, n), np.linspace(vmin, vmax, n)
+
     def project_points(self, points: ArrayLike, guesses: ArrayLike, extend: bool = False) -> FloatArray:
         """The parameters of the closest points to many points (n, 3), each from its guess
         (n, 2); shape (n, 2).  One :meth:`project` each here; analytic surfaces override
@@ -238,30 +245,43 @@ def _newton_from(surface: SurfaceBase, point: FloatArray, u: float, v: float,
 
 
 def _grid_starts(surface: SurfaceBase, point: FloatArray, n: int = 24,
-                 count: int = 4) -> list:
-    """Start parameters: the ``count`` grid points nearest to ``point`` and the nearest grid-local minima."""
+                 count: int = 4) -> Tuple[list, list]:
+    """Start parameters from a grid (see ``_grid_parameters``): the ``count`` grid points
+    nearest to ``point`` and the ``count`` nearest grid-local minima; then, apart, the
+    ``count`` nearest minima along the grid's edges not among those."""
     umin, umax, vmin, vmax = surface.domain
     if not all(math.isfinite(x) for x in (umin, umax, vmin, vmax)):
         raise ProjectionError(
             f"{type(surface).__name__}: a projection without a starting guess needs a finite domain"
         )
-    us = np.linspace(umin, umax, n)
-    vs = np.linspace(vmin, vmax, n)
+    us, vs = surface._grid_parameters(n)
     uu, vv = np.meshgrid(us, vs, indexing="ij")
     pts = surface._derivatives(uu, vv).point
     dist2 = np.sum((pts - point) ** 2, axis=-1)
     # Discrete local minima of the distance (each may lead to a different basin), nearest first.
+    n_u, n_v = dist2.shape
     padded = np.pad(dist2, 1, constant_values=np.inf)
-    neighbours = np.min([padded[1 + di:n + 1 + di, 1 + dj:n + 1 + dj]
+    neighbours = np.min([padded[1 + di:n_u + 1 + di, 1 + dj:n_v + 1 + dj]
                          for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj], axis=0)
     minima = np.flatnonzero(dist2 <= neighbours)
+    # And those along each edge of the grid: a closest point on the boundary (in a narrow
+    # basin against it) need not be a minimum of the whole grid.
+    flat = dist2.ravel()
+    index = np.arange(flat.size).reshape(n_u, n_v)
+    edge_minima = []
+    for edge in (index[0], index[-1], index[:, 0], index[:, -1]):
+        line = np.pad(flat[edge], 1, constant_values=np.inf)
+        edge_minima.extend(edge[(line[1:-1] <= line[:-2]) & (line[1:-1] <= line[2:])])
+    edge_minima = np.array(edge_minima, dtype=int)
     nearest = np.argsort(dist2, axis=None)[:count]
-    order = dict.fromkeys(list(nearest) + list(minima[np.argsort(dist2.ravel()[minima])][:count]))
-    return [(float(us[k // n]), float(vs[k % n])) for k in order]
+    order = dict.fromkeys(list(nearest) + list(minima[np.argsort(flat[minima])][:count]))
+    on_edges = [k for k in edge_minima[np.argsort(flat[edge_minima])][:count] if k not in order]
+    return ([(float(us[k // n_v]), float(vs[k % n_v])) for k in order],
+            [(float(us[k // n_v]), float(vs[k % n_v])) for k in on_edges])
 
 
 def _grid_start(surface: SurfaceBase, point: FloatArray, n: int = 24) -> Tuple[float, float]:
-    return _grid_starts(surface, point, n, 1)[0]
+    return _grid_starts(surface, point, n, 1)[0][0]
 
 
 def _minimise_from(surface: SurfaceBase, point: FloatArray, u: float,
@@ -284,12 +304,14 @@ def _minimise_from(surface: SurfaceBase, point: FloatArray, u: float,
     if not np.all(np.isfinite(res.x)):
         return None
     # L-BFGS-B stops on its own criteria (they vary with rounding); polish with Newton
-    # from its answer when that converges, which it does away from creases.
+    # from its answer when that converges, which it does away from creases.  The polished
+    # point is kept unless it is farther by more than rounding: L-BFGS-B's unconverged
+    # answer can be nearer by an ulp, and then won over converged Newton answers.
     polished = _newton_from(surface, point, float(res.x[0]), float(res.x[1]), max_iter=8)
     if polished is not None:
         d_new = surface._derivatives(np.array(polished[0]), np.array(polished[1])).point - point
         d_old = surface._derivatives(np.array(res.x[0]), np.array(res.x[1])).point - point
-        if float(d_new @ d_new) <= float(d_old @ d_old):
+        if float(d_new @ d_new) <= float(d_old @ d_old) * (1.0 + 1e-12):
             return polished
     return float(res.x[0]), float(res.x[1])
 
@@ -318,15 +340,13 @@ def newton_project(surface: SurfaceBase, point: FloatArray,
         result = _newton_from(surface, point, *start, extend=extend)
         if result is not None:
             return finish(result)
-    best: Optional[Projection] = None
-    for start in _grid_starts(surface, point):
-        result = _newton_from(surface, point, *start) or _minimise_from(surface, point, *start)
-        if result is not None:
-            candidate = finish(result)
-            if best is None or candidate.distance < best.distance:
-                best = candidate
-    if best is None:
+    starts, edge_starts = _grid_starts(surface, point)
+    results = [_newton_from(surface, point, *start) or _minimise_from(surface, point, *start) for start in starts]
+    # The edge minima are a second look, by Newton only (the minimiser costs much there and finds little).
+    results += [_newton_from(surface, point, *start) for start in edge_starts]
+    candidates = [finish(result) for result in results if result is not None]
+    if not candidates:
         raise ProjectionError(
             f"{type(surface).__name__}: projection of point {point.tolist()} did not converge"
         )
-    return best
+    return min(candidates, key=lambda candidate: candidate.distance)

@@ -18,8 +18,22 @@ from ..errors import SurfaceError
 from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, flat_parameters, newton_project
 
 
-def basis_derivatives(knots: np.ndarray, degree: int, x: np.ndarray,
-                      n_deriv: int) -> Tuple[np.ndarray, np.ndarray]:
+def piece_spans(knots: np.ndarray, degree: int, lo: float, hi: float) -> Tuple[int, int]:
+    """The first and last knot spans of the piece [lo, hi] between two knots.
+
+    Evaluating with the span clipped to these (see :func:`basis_derivatives`) gives the
+    piece's own polynomials up to and at both its ends: at a C0 knot the derivatives
+    are the one-sided ones of the piece's side (the left piece at its right end takes
+    the span ending there, ``searchsorted(side='left')``), not those of its neighbour.
+    """
+    n_ctrl = knots.size - degree - 1
+    first = int(np.searchsorted(knots, lo, side="right")) - 1
+    last = int(np.searchsorted(knots, hi, side="left")) - 1
+    return max(first, degree), min(last, n_ctrl - 1)
+
+
+def basis_derivatives(knots: np.ndarray, degree: int, x: np.ndarray, n_deriv: int,
+                      spans: Optional[Tuple[int, int]] = None) -> Tuple[np.ndarray, np.ndarray]:
     """Non-zero B-spline basis functions and their derivatives at many parameters.
 
     Args:
@@ -27,6 +41,9 @@ def basis_derivatives(knots: np.ndarray, degree: int, x: np.ndarray,
         degree: the degree p.
         x: parameters, shape (m,).
         n_deriv: the highest derivative wanted.
+        spans: the first and last knot span to use (from :func:`piece_spans`); by
+            default the whole domain's, each parameter taking the span it starts
+            (the right-hand one at a knot).
 
     Returns:
         span: index i of the knot span of each parameter, shape (m,); the non-zero
@@ -36,8 +53,8 @@ def basis_derivatives(knots: np.ndarray, degree: int, x: np.ndarray,
     p = degree
     x = np.asarray(x, dtype=float).ravel()
     m = x.size
-    n_ctrl = knots.size - p - 1
-    span = np.clip(np.searchsorted(knots, x, side="right") - 1, p, n_ctrl - 1)
+    first, last = (p, knots.size - p - 2) if spans is None else spans
+    span = np.clip(np.searchsorted(knots, x, side="right") - 1, first, last)
     ndu = np.zeros((m, p + 1, p + 1))
     ndu[:, 0, 0] = 1.0
     left = np.zeros((m, p + 1))
@@ -117,6 +134,7 @@ class BSplineSurface(SurfaceBase):
     sense: int = 1
     trim: Any = field(default=None, compare=False, repr=False)
     _homogeneous: np.ndarray = field(init=False, repr=False, compare=False)
+    _pieces: Tuple["_Piece", ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         cp = np.asarray(self.control_points, dtype=float)
@@ -136,6 +154,11 @@ class BSplineSurface(SurfaceBase):
         object.__setattr__(self, "knots_u", ku)
         object.__setattr__(self, "knots_v", kv)
         object.__setattr__(self, "_homogeneous", np.concatenate([cp * w[..., None], w[..., None]], axis=2))
+        cuts_u = _crease_cuts(ku, int(self.degree_u))
+        cuts_v = _crease_cuts(kv, int(self.degree_v))
+        pieces = () if len(cuts_u) == 2 and len(cuts_v) == 2 else tuple(
+            _Piece(self, (a, b, c, d)) for a, b in zip(cuts_u, cuts_u[1:]) for c, d in zip(cuts_v, cuts_v[1:]))
+        object.__setattr__(self, "_pieces", pieces)
 
     @staticmethod
     def bezier(control_points: ArrayLike, weights: Optional[ArrayLike] = None) -> "BSplineSurface":
@@ -153,10 +176,16 @@ class BSplineSurface(SurfaceBase):
                 float(self.knots_v[pv]), float(self.knots_v[-pv - 1]))
 
     def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
+        return self._derivatives_on_spans(u, v, None, None)
+
+    def _derivatives_on_spans(self, u: np.ndarray, v: np.ndarray, spans_u: Optional[Tuple[int, int]],
+                              spans_v: Optional[Tuple[int, int]]) -> SurfaceDerivatives:
+        """Point and partials with the knot spans limited to ``spans_u`` × ``spans_v``
+        (None: the whole domain), as :func:`basis_derivatives` takes them."""
         shape, uf, vf = flat_parameters(u, v)
         pu, pv = self.degree_u, self.degree_v
-        span_u, nu = basis_derivatives(self.knots_u, pu, uf, 2)
-        span_v, nv = basis_derivatives(self.knots_v, pv, vf, 2)
+        span_u, nu = basis_derivatives(self.knots_u, pu, uf, 2, spans_u)
+        span_v, nv = basis_derivatives(self.knots_v, pv, vf, 2, spans_v)
         iu = span_u[:, None] - pu + np.arange(pu + 1)
         iv = span_v[:, None] - pv + np.arange(pv + 1)
         local = self._homogeneous[iu[:, :, None], iv[:, None, :]]  # (m, pu+1, pv+1, 4)
@@ -171,19 +200,25 @@ class BSplineSurface(SurfaceBase):
         out = shape + (3,)
         return SurfaceDerivatives(*(x.reshape(out) for x in (s00, s10, s01, s20, s11, s02)))
 
+    def _grid_parameters(self, n: int) -> Tuple[np.ndarray, np.ndarray]:
+        umin, umax, vmin, vmax = self.domain
+        return span_samples(self.knots_u, umin, umax, n), span_samples(self.knots_v, vmin, vmax, n)
 
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         """The closest point; Newton runs on each smooth piece between C0 knots (creases).
 
-        ``extend=True`` with a guess projects on the natural extension (see
-        :func:`.base.newton_project`), without splitting at creases.
+        Each piece is evaluated as its own polynomial surface, with one-sided derivatives
+        at its edges, so Newton and its bound test see that piece; the nearest of the
+        pieces' closest points is the closest point.  Pieces are tried nearest control
+        box first, and one whose box is no nearer than the best foot so far is skipped
+        (a piece lies in the hull of its control points).  ``extend=True`` with a guess
+        projects on the natural extension (see :func:`.base.newton_project`), without
+        splitting at creases.
         """
         point = np.asarray(point, dtype=float)
-        cuts_u = _crease_cuts(self.knots_u, self.degree_u)
-        cuts_v = _crease_cuts(self.knots_v, self.degree_v)
-        if (len(cuts_u) == 2 and len(cuts_v) == 2) or (extend and guess is not None):
+        pieces = self._pieces
+        if not pieces or (extend and guess is not None):
             return newton_project(self, point, guess, extend)
-        pieces = [_Piece(self, (a, b, c, d)) for a, b in zip(cuts_u, cuts_u[1:]) for c, d in zip(cuts_v, cuts_v[1:])]
         if guess is not None:
             g = np.asarray(guess, dtype=float)
             home = [p for p in pieces if p.bounds[0] <= g[0] <= p.bounds[1] and p.bounds[2] <= g[1] <= p.bounds[3]]
@@ -192,7 +227,23 @@ class BSplineSurface(SurfaceBase):
                 if not any(np.isclose(local.uv[0], home[0].bounds[:2])) and \
                         not any(np.isclose(local.uv[1], home[0].bounds[2:])):
                     return local  # an interior critical point of the guess's piece
-        return min((newton_project(p, point) for p in pieces), key=lambda proj: proj.distance)
+        best: Optional[Projection] = None
+        for box_distance, piece in sorted(((p.box_distance(point), p) for p in pieces), key=lambda bp: bp[0]):
+            if best is not None and box_distance >= best.distance:
+                break
+            candidate = newton_project(piece, point)
+            if best is None or candidate.distance < best.distance:
+                best = candidate
+        return best
+
+
+def span_samples(knots: np.ndarray, lo: float, hi: float, n: int, per_span: int = 4) -> np.ndarray:
+    """Parameters on [lo, hi]: ``n`` uniform ones and ``per_span`` intervals of every knot span
+    in it, so that a short span (where the surface may turn fast) is sampled too; sorted."""
+    inner = np.unique(knots[(knots > lo) & (knots < hi)])
+    ends = np.r_[lo, inner, hi]
+    in_spans = np.linspace(ends[:-1], ends[1:], per_span + 1).ravel()
+    return np.unique(np.r_[np.linspace(lo, hi, n), in_spans])
 
 
 def _crease_cuts(knots: np.ndarray, degree: int) -> List[float]:
@@ -203,18 +254,44 @@ def _crease_cuts(knots: np.ndarray, degree: int) -> List[float]:
 
 @dataclass(frozen=True)
 class _Piece(SurfaceBase):
-    """A B-spline surface restricted to one smooth sub-rectangle (for projection only)."""
+    """A B-spline surface restricted to one smooth sub-rectangle (for projection only).
+
+    Evaluated on its own knot spans only: on its edges it gives the one-sided
+    derivatives of its side of a crease, and past them its polynomial extension.
+    """
 
     surface: BSplineSurface
     bounds: Domain
     sense: int = 1
+    _spans: Tuple[Tuple[int, int], Tuple[int, int]] = field(init=False, repr=False, compare=False)
+    _box: Tuple[np.ndarray, np.ndarray] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        s = self.surface
+        umin, umax, vmin, vmax = self.bounds
+        (first_u, last_u), (first_v, last_v) = spans = (piece_spans(s.knots_u, s.degree_u, umin, umax),
+                                                        piece_spans(s.knots_v, s.degree_v, vmin, vmax))
+        net = s.control_points[first_u - s.degree_u:last_u + 1, first_v - s.degree_v:last_v + 1].reshape(-1, 3)
+        object.__setattr__(self, "_spans", spans)
+        object.__setattr__(self, "_box", (net.min(axis=0), net.max(axis=0)))
+
+    def box_distance(self, point: np.ndarray) -> float:
+        """The distance from ``point`` to the bounding box of the piece's control points,
+        a lower bound of its distance to the piece (positive weights keep it in their hull)."""
+        lo, hi = self._box
+        return float(np.linalg.norm(np.maximum(lo - point, 0.0) + np.maximum(point - hi, 0.0)))
 
     @property
     def domain(self) -> Domain:
         return self.bounds
 
+    def _grid_parameters(self, n: int) -> Tuple[np.ndarray, np.ndarray]:
+        umin, umax, vmin, vmax = self.bounds
+        s = self.surface
+        return span_samples(s.knots_u, umin, umax, n), span_samples(s.knots_v, vmin, vmax, n)
+
     def _derivatives(self, u: np.ndarray, v: np.ndarray) -> SurfaceDerivatives:
-        return self.surface._derivatives(u, v)
+        return self.surface._derivatives_on_spans(u, v, *self._spans)
 
 
 def bezier_surface(control_points: ArrayLike, weights: Optional[ArrayLike] = None) -> BSplineSurface:
