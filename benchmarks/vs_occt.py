@@ -112,6 +112,20 @@ def _bezier(index: int) -> Callable[[], Prepared]:
     return prepare
 
 
+PART_11752 = ROOT.parent / "shared" / "parts" / "11752.stp"
+
+
+def _real_part_rims(count: int) -> Callable[[], Prepared]:
+    """The first ``count`` hole rims (a plane against a perpendicular cylinder, radius > 1)
+    of the real part 11752.stp (1018 faces), as tests/test_real_part.py picks them."""
+    def prepare() -> Prepared:
+        from test_real_part import _rims
+
+        part = cq.importers.importStep(str(PART_11752)).val()
+        return part.wrapped, [e.wrapped for e in _rims(part, count)]
+    return prepare
+
+
 CASES = [
     Case("box edge", lambda: _selected(box_edge()), 1.0, (laws.arc_length(1.0), laws.chord(1.5)), quick=True),
     Case("cylinder top ring", lambda: _selected(top_ring()), 1.0),
@@ -129,6 +143,9 @@ CASES = [
     Case("Bézier B1 ∩ B2", _bezier(15), 3.0, (laws.arc_length(3.0), laws.chord(3.0)), quick=True),
     Case("Bézier wall/plane", _bezier(12), 1.0, (laws.arc_length(1.0), laws.chord(1.5))),
 ]
+if PART_11752.exists():  # the shared real part, where it is present
+    CASES += [Case("11752.stp, 1 hole rim", _real_part_rims(1), 0.3),
+              Case("11752.stp, 10 hole rims", _real_part_rims(10), 0.3)]
 
 
 # -- timing ---------------------------------------------------------------------------
@@ -376,8 +393,11 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3, help="runs per median (default 3)")
     parser.add_argument("--quick", action="store_true", help="three cases, one run each")
     parser.add_argument("--section", choices=("constant", "theta", "both"), default="both")
+    parser.add_argument("--case", action="append", help="only the cases whose names contain this (repeatable)")
     args = parser.parse_args(argv)
     cases = [c for c in CASES if c.quick] if args.quick else CASES
+    if args.case:
+        cases = [c for c in cases if any(part in c.name for part in args.case)]
     repeats = 1 if args.quick else args.repeats
     start = time.perf_counter()
     if args.section in ("constant", "both"):

@@ -172,6 +172,59 @@ def periodic_interpolation(x: FloatArray, data: FloatArray, degree: int) -> tupl
     return knots, np.concatenate([unique, unique[:3]])
 
 
+def piecewise_sites(breaks: FloatArray, n: int, periodic: bool) -> tuple:
+    """Interpolation sites on [0, 1], uniform in each piece between ``breaks`` (about n in
+    all, at least 4 a piece, both ends and every break included), and a cubic knot
+    vector for them: the sites as knots, double at each break (C1), less the knot after
+    each break and, open, the not-a-knot ones next to the ends, so that there are as many
+    coefficients as sites (periodic: as distinct sites)."""
+    breaks = np.asarray(breaks, dtype=float)
+    at_seam = bool(periodic and breaks[0] == 0.0)
+    inner = breaks[1:] if at_seam else breaks
+    bounds = np.concatenate([[0.0], inner, [1.0]])
+    sites, inside = [0.0], []
+    for j, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
+        x = np.linspace(lo, hi, max(4, int(math.ceil(n * (hi - lo)))) + 1)
+        sites.extend(x[1:].tolist())
+        interior = x[1:-1].tolist()
+        inside.extend(interior[1:] if (j > 0 or at_seam) else interior)  # C2 over a piece's first two spans
+        if j < inner.size:
+            inside.extend([float(hi)] * 2)
+    k = 3
+    if not periodic:
+        inside = inside[1:-1]  # not-a-knot at both ends
+        return np.array(sites), np.concatenate([np.zeros(k + 1), inside, np.ones(k + 1)])
+    circle = np.concatenate([[0.0] * (2 if at_seam else 1), inside])
+    m = circle.size
+    return np.array(sites), np.concatenate([circle[m - k:] - 1.0, circle, circle[:k + 1] + 1.0])
+
+
+def _interpolate_rows_on(sections: CrossSections, periodic: bool, knots: FloatArray) -> tuple:
+    """:func:`_interpolate_rows` on a given cubic knot vector (:func:`piecewise_sites`)."""
+    from scipy import sparse
+    from scipy.sparse import linalg as sparse_linalg
+
+    k = 3
+    homog = [np.concatenate([sections.p0, np.ones((len(sections.beta), 1))], 1),
+             np.concatenate([sections.p1 * sections.weight[:, None], sections.weight[:, None]], 1),
+             np.concatenate([sections.p2, np.ones((len(sections.beta), 1))], 1)]
+    data = np.concatenate(homog, axis=1)  # (n, 12)
+    x = sections.beta
+    if periodic:
+        x, data = x[:-1], data[:-1]  # β = 1 is β = 0
+        m = len(knots) - 2 * k - 1
+        full = BSpline.design_matrix(x, knots, k).tocoo()
+        matrix = sparse.csr_matrix((full.data, (full.row, full.col % m)), shape=(x.size, m))
+    else:
+        matrix = BSpline.design_matrix(x, knots, k).tocsr()
+    unique = sparse_linalg.splu(matrix.tocsc()).solve(data)
+    coefficients = np.vstack([unique, unique[:k]]) if periodic else unique
+    coeffs = coefficients.reshape(len(coefficients), 3, 4)
+    weights = coeffs[..., 3].T
+    poles = (coeffs[..., :3] / coeffs[..., 3:]).transpose(1, 0, 2)
+    return knots, poles, weights
+
+
 def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic: bool, *,
                         tol: float = 1e-8, samples: int = 64, max_samples: int = 65536,
                         degree: int = 3) -> BlendSurface:
@@ -189,10 +242,19 @@ def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic:
         BlendError: when ``tol`` is not met within ``max_samples`` cross sections.
     """
     n = max(8, int(samples))
+    # where the fit has C1 (or C0) knots the cross sections are only C1: sample each piece
+    # between them on its own and keep double knots there (interpolating across them
+    # converges as h^2 instead of h^4)
+    breaks = np.asarray(getattr(curves, "breaks", ()), dtype=float)
     while True:
-        beta = np.linspace(0.0, 1.0, n + 1)
-        sections = cross_sections(P, Q, curves, beta)
-        knots, poles, weights = _interpolate_rows(sections, periodic, degree)
+        if breaks.size and degree == 3:
+            beta, knots = piecewise_sites(breaks, n, periodic)
+            sections = cross_sections(P, Q, curves, beta)
+            knots, poles, weights = _interpolate_rows_on(sections, periodic, knots)
+        else:
+            beta = np.linspace(0.0, 1.0, n + 1)
+            sections = cross_sections(P, Q, curves, beta)
+            knots, poles, weights = _interpolate_rows(sections, periodic, degree)
         surface = BlendSurface(knots, poles, weights, periodic, degree, math.inf)
         check = (beta[:-1] + beta[1:]) * 0.5
         exact = cross_sections(P, Q, curves, check)

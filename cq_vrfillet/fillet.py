@@ -16,6 +16,7 @@ from typing import Any, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
 
@@ -28,7 +29,7 @@ from .march import march_spine
 from .occt_geometry import blend_geom_surface
 from .revolved import ring_curves
 from .topology import (CornerError, TopologyError, distance, insert_blend_chain, make_blend_face, point_vertex,
-                       subshapes, valid_where_changed, volume_change)
+                       subshapes, volume)
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -328,9 +329,8 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     if records is not None:  # in the order of the chains, whatever order they went in
         position = {indices[i]: k for k, chain in enumerate(chains) for i in chain}
         records[first_record:] = sorted(records[first_record:], key=lambda r: position.get(r.edge_index, len(chains)))
-    # each insertion left a closed, coherent shell; what changed since the input (the
-    # blends' pcurves were sharpened after their insertion's check) must pass the check
-    if current.ShapeType() != TopAbs_SOLID or not valid_where_changed(current, solid):
+    # each insertion checked what it changed; the result is checked whole, once
+    if current.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(current).IsValid():
         raise TopologyError("the filleted result is not a valid solid (BRepCheck_Analyzer)")
     _check_blend_continuity(current, tol)
     log.debug("vr_fillet: %d chain(s) filleted", len(chains))
@@ -603,8 +603,10 @@ def _prefix(exc: VRFilletError, where: str) -> None:
 def _check_volume_moved(before: TopoDS_Shape, after: TopoDS_Shape, convex: bool, where: str,
                         near: np.ndarray) -> float:
     """A convex blend removes material and a concave one adds it; anything else is a
-    defect.  The change is measured on the faces that changed (near ``near``); returned."""
-    change = volume_change(before, after, near)
+    defect.  The change (returned) is the difference of the two whole volumes: OCCT's
+    splitting and sewing may update shared faces in place, so a sum over the faces that
+    differ cannot be trusted (it went wrong on the bracket)."""
+    change = volume(after) - volume(before)
     if (change >= 0.0) if convex else (change <= 0.0):
         raise TopologyError(
             f"{where}: the volume changed by {change:.9g}, the wrong way for a "

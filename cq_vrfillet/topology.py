@@ -92,40 +92,6 @@ def volume(shape: TopoDS_Shape, eps: float = 1e-9) -> float:
     return float(props.Mass())
 
 
-def volume_change(before: TopoDS_Shape, after: TopoDS_Shape, near: FloatArray, eps: float = 1e-9) -> float:
-    """The volume of ``after`` minus that of ``before``, integrated over the faces that
-    differ only.
-
-    By the divergence theorem a solid's volume is the sum over its faces of
-    ∫ (x − x0)·n dA / 3, for any point x0; the faces the two solids share contribute
-    alike, so the change is the new faces' sum minus the old faces' sum.  On a part of a
-    thousand faces this is a few faces' work instead of two whole adaptive volumes (a
-    second each).  ``near`` (x0, a point of the change) keeps the sums small, so their
-    difference keeps its relative accuracy.
-    """
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Compound
-
-    maps = []
-    for shape in (before, after):
-        face_map = TopTools_IndexedMapOfShape()
-        TopExp.MapShapes_s(shape, TopAbs_FACE, face_map)
-        maps.append(face_map)
-    total = 0.0
-    for sign, (mine, other) in ((-1.0, (maps[0], maps[1])), (1.0, (maps[1], maps[0]))):
-        compound = TopoDS_Compound()
-        builder = BRep_Builder()
-        builder.MakeCompound(compound)
-        for i in range(1, mine.Extent() + 1):
-            face = mine.FindKey(i)
-            if not other.Contains(face):
-                builder.Add(compound, face)
-        props = GProp_GProps(gp_Pnt(*np.asarray(near, dtype=float).tolist()))
-        BRepGProp.VolumeProperties_s(compound, props, eps)
-        total += sign * float(props.Mass())
-    return total
-
-
 def faces_at_vertex(shape: TopoDS_Shape, vertex: TopoDS_Vertex) -> List[TopoDS_Face]:
     found = []
     for face in subshapes(shape, TopAbs_FACE):
@@ -777,12 +743,19 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
     if blend_face is None:
         return
     builder = BRep_Builder()
+    from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
+
+    ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndAncestors_s(solid, TopAbs_EDGE, TopAbs_FACE, ancestors)
     for edge in subshapes(blend_face, TopAbs_EDGE):
-        if BRep_Tool.IsClosed_s(edge, blend_face):
+        if BRep_Tool.IsClosed_s(edge, blend_face) or not ancestors.Contains(edge):
             continue  # the blend's own seam
-        for face in faces:
-            if face.IsSame(blend_face) or not any(e.IsSame(edge) for e in subshapes(face, TopAbs_EDGE)):
-                continue
+        neighbours = []
+        for face in ancestors.FindFromKey(edge):
+            if not face.IsSame(blend_face) and not any(face.IsSame(f) for f in neighbours):
+                neighbours.append(face)
+        for face in neighbours:
+            face = TopoDS.Face_s(face)
             curve = BRepAdaptor_Curve(edge)
             old = BRepAdaptor_Curve2d(edge, face)
             t0, t1 = curve.FirstParameter(), curve.LastParameter()

@@ -430,3 +430,4 @@ def test_vr_fillet_of_a_wavy_occt_wall_is_valid_and_tangent():
     report = continuity(result, gap_limit=DEFAULT_GAP_LIMIT * looser, angle_limit=DEFAULT_ANGLE_LIMIT * looser)
     assert report.ok, (report.worst_gap, report.worst_angle)
     assert report.edges  # the blend's tangent edges were measured
+
