@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import SurfaceError
 from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, flat_parameters, newton_project
+from .patches import rational_partials
 
 
 def piece_spans(knots: np.ndarray, degree: int, lo: float, hi: float) -> Tuple[int, int]:
@@ -190,15 +191,8 @@ class BSplineSurface(SurfaceBase):
         iv = span_v[:, None] - pv + np.arange(pv + 1)
         local = self._homogeneous[iu[:, :, None], iv[:, None, :]]  # (m, pu+1, pv+1, 4)
         h = np.einsum("mka,mlb,mabd->mkld", nu, nv, local)  # (m, 3, 3, 4) homogeneous partials
-        a, w = h[..., :3], h[..., 3:]
-        s00 = a[:, 0, 0] / w[:, 0, 0]
-        s10 = (a[:, 1, 0] - w[:, 1, 0] * s00) / w[:, 0, 0]
-        s01 = (a[:, 0, 1] - w[:, 0, 1] * s00) / w[:, 0, 0]
-        s20 = (a[:, 2, 0] - 2 * w[:, 1, 0] * s10 - w[:, 2, 0] * s00) / w[:, 0, 0]
-        s11 = (a[:, 1, 1] - w[:, 1, 0] * s01 - w[:, 0, 1] * s10 - w[:, 1, 1] * s00) / w[:, 0, 0]
-        s02 = (a[:, 0, 2] - 2 * w[:, 0, 1] * s01 - w[:, 0, 2] * s00) / w[:, 0, 0]
         out = shape + (3,)
-        return SurfaceDerivatives(*(x.reshape(out) for x in (s00, s10, s01, s20, s11, s02)))
+        return SurfaceDerivatives(*(x.reshape(out) for x in rational_partials(h)))
 
     def _grid_parameters(self, n: int) -> Tuple[np.ndarray, np.ndarray]:
         umin, umax, vmin, vmax = self.domain
