@@ -29,7 +29,7 @@ from .march import march_spine
 from .occt_geometry import blend_geom_surface
 from .revolved import ring_curves
 from .topology import (CornerError, TopologyError, distance, insert_blend_chain, make_blend_face, point_vertex,
-                       subshapes, volume)
+                       subshapes)
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -414,10 +414,9 @@ def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]
                                                            where, index, records, margin, march_options)
             continue
         made = _prepare(current, chain_edges, index, where, args)
-        before = current
-        current = insert_blend_chain(current, made.chain, [made.face], [made.inside], [0] * len(made.chain),
-                                     made.closed, index, where=where)
-        change = _check_volume_moved(before, current, made.convex, where, made.inside)
+        current, change = insert_blend_chain(current, made.chain, [made.face], [made.inside],
+                                             [0] * len(made.chain), made.closed, index, where=where)
+        _check_volume_moved(change, made.convex, where)
         if records is not None:
             records.append(made.record)
         log.debug("%s filleted: %d spine samples, volume change %.9g", where, len(made.record.spine), change)
@@ -477,9 +476,9 @@ def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]
         faces.append(m.face)
         insides.append(m.inside)
     try:
-        result = insert_blend_chain(solid, edges, faces, insides, owners, all(m.closed for m in made),
-                                    made[0].index, where=made[0].where)
-        change = _check_volume_moved(solid, result, made[0].convex, made[0].where, made[0].inside)
+        result, change = insert_blend_chain(solid, edges, faces, insides, owners, all(m.closed for m in made),
+                                            made[0].index, where=made[0].where)
+        _check_volume_moved(change, made[0].convex, made[0].where)
     except (TopologyError, CornerError) as exc:
         log.debug("joint insertion of %d chains failed (%s); inserting them in turn", len(made), exc)
         return None
@@ -562,9 +561,9 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
             records.append(record)
     if len(convexity) != 1:
         raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
-    result = insert_blend_chain(current, chain, blends, insides, list(range(len(chain))), not ends, index,
+    result, change = insert_blend_chain(current, chain, blends, insides, list(range(len(chain))), not ends, index,
                                 where=where)
-    _check_volume_moved(current, result, convexity.pop(), where, insides[0])
+    _check_volume_moved(change, convexity.pop(), where)
     return result
 
 
@@ -600,19 +599,14 @@ def _prefix(exc: VRFilletError, where: str) -> None:
     exc.args = (f"{where}: {exc.args[0] if exc.args else exc}",) + tuple(exc.args[1:])
 
 
-def _check_volume_moved(before: TopoDS_Shape, after: TopoDS_Shape, convex: bool, where: str,
-                        near: np.ndarray) -> float:
+def _check_volume_moved(change: float, convex: bool, where: str) -> None:
     """A convex blend removes material and a concave one adds it; anything else is a
-    defect.  The change (returned) is the difference of the two whole volumes: OCCT's
-    splitting and sewing may update shared faces in place, so a sum over the faces that
-    differ cannot be trusted (it went wrong on the bracket)."""
-    change = volume(after) - volume(before)
+    defect.  ``change`` comes from the insertion (:func:`insert_blend_chain`)."""
     if (change >= 0.0) if convex else (change <= 0.0):
         raise TopologyError(
             f"{where}: the volume changed by {change:.9g}, the wrong way for a "
             f"{'convex' if convex else 'concave'} edge"
         )
-    return change
 
 
 def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: Any, margin: float,

@@ -139,19 +139,17 @@ def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> 
     return splitter.Shape()
 
 
-def _split_near(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], tol: float
-                ) -> Tuple[TopoDS_Shape, List[TopoDS_Face]]:
-    """Split the faces the tools reach, and only those: the split faces (a compound) and
-    the faces left as they were.
+def _reached(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], tol: float
+             ) -> Tuple[List[TopoDS_Face], List[TopoDS_Face]]:
+    """The faces the tools reach (their bounding boxes meet), and the others.
 
     A face whose bounding box meets no tool's cannot be cut by it, and an edge a tool
-    splits is reached by it from both its faces, so the two stay consistent.  The General
-    Fuse then works on a few faces of a large part instead of all of them.
+    splits is reached by it from both its faces, so splitting the reached faces alone
+    keeps them consistent with the rest: the General Fuse then works on a few faces of
+    a large part instead of all of them.
     """
-    from OCP.BRep import BRep_Builder
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
-    from OCP.TopoDS import TopoDS_Compound
 
     boxes = []
     for tool in tools:
@@ -164,12 +162,33 @@ def _split_near(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], tol: float
         box = Bnd_Box()
         BRepBndLib.Add_s(face, box, False)
         (reached if any(not box.IsOut(b) for b in boxes) else untouched).append(face)
+    return reached, untouched
+
+
+def _compound(shapes: Sequence[TopoDS_Shape]) -> TopoDS_Shape:
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Compound
+
     compound = TopoDS_Compound()
     builder = BRep_Builder()
     builder.MakeCompound(compound)
-    for face in reached:
-        builder.Add(compound, face)
-    return _split(compound, tools, tol * 0.1), untouched
+    for shape in shapes:
+        builder.Add(compound, shape)
+    return compound
+
+
+def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e-9) -> float:
+    """Σ ∫ (x − x0)·n dA / 3 over faces (oriented as in their solid), x0 = ``near``: by the
+    divergence theorem a closed solid's volume for any x0, and for the faces a change
+    replaces, that change's share (adaptive rule, relative error ``eps`` a face).
+    Raises what OCCT's adaptive rule raises."""
+    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+
+    # one face at a time about the one point: BRepGProp.VolumeProperties on an open set
+    # of faces takes its own reference and is not additive (one face alone gives 0)
+    point = gp_Pnt(*np.asarray(near, dtype=float).tolist())
+    return float(sum(BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), point, eps).Mass()
+                     for face in faces))
 
 
 def _section_edges(face_a: TopoDS_Shape, face_b: TopoDS_Shape) -> List[TopoDS_Edge]:
@@ -373,8 +392,9 @@ class _ChainEnd:
 
 def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
                        inside_points: Sequence[FloatArray], owners: Sequence[int], closed: bool,
-                       edge_index: int = -1, tol: float = 1e-6, where: str = "") -> TopoDS_Shape:
-    """Replace a tangent chain of edges by blend faces meeting each other at cross sections.
+                       edge_index: int = -1, tol: float = 1e-6, where: str = "") -> Tuple[TopoDS_Shape, float]:
+    """Replace a tangent chain of edges by blend faces meeting each other at cross sections;
+    the new solid and its volume less the old one's.
 
     ``owners[i]`` is the index of the blend that replaces ``chain[i]``: one blend for a
     chain between the same two faces, one per edge for a chain whose other face changes
@@ -414,7 +434,17 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             tools.extend(cut)
             if not end.covered:
                 tools.extend(_missing_cap_sides(shape, end.face, vertex, cut, own, tol, where))
-    split, untouched = _split_near(shape, tools, tol)
+    reached, untouched = _reached(shape, tools, tol)
+    near = np.asarray(inside_points[0], dtype=float)
+    # the reached faces' share of the volume, taken before OCCT's split and sewing (which
+    # may update faces in place): the change is the new faces' share less this one
+    try:
+        old_share: Optional[float] = faces_volume(reached, near)
+    except Exception as exc:  # noqa: BLE001 - OCCT's adaptive rule trips on some faces: whole volumes then
+        if not _raised_by_occt(exc):
+            raise
+        old_share = None
+    split = _split(_compound(reached), tools, tol * 0.1)
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = list(untouched)
     for face in subshapes(split, TopAbs_FACE):
@@ -444,7 +474,35 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape)
     for blend, point in zip(blends, inside_points):
         sharpen_pcurves(solid, point, tol, surface=blend.surface)
-    return solid
+    return solid, _volume_change(shape, solid, untouched, old_share, near)
+
+
+def _volume_change(before: TopoDS_Shape, after: TopoDS_Shape, untouched: Sequence[TopoDS_Face],
+                   old_share: Optional[float], near: FloatArray) -> float:
+    """The volume of ``after`` less that of ``before``: the share of the faces that are not
+    the untouched ones, less the reached faces' share taken before the change.  When an
+    untouched face did not come through as itself (sewing rebuilt it) or a share could not
+    be integrated, the difference of the two whole volumes."""
+    face_map = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(after, TopAbs_FACE, face_map)
+    untouched_map = TopTools_IndexedMapOfShape()
+    for face in untouched:
+        untouched_map.Add(face)
+    if old_share is not None and all(face_map.Contains(face) for face in untouched):
+        new = [TopoDS.Face_s(face_map.FindKey(i)) for i in range(1, face_map.Extent() + 1)
+               if not untouched_map.Contains(face_map.FindKey(i))]
+        try:
+            return faces_volume(new, near) - old_share
+        except Exception as exc:  # noqa: BLE001 - OCCT's own failures only, as above
+            if not _raised_by_occt(exc):
+                raise
+    log.debug("volume change from the two whole volumes")
+    return volume(after) - volume(before)
+
+
+def _raised_by_occt(exc: BaseException) -> bool:
+    """Whether an exception is OCCT's (``Standard_Failure`` and kin, as OCP raises them)."""
+    return type(exc).__module__.startswith("OCP")
 
 
 def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], inside_point: FloatArray,

@@ -447,6 +447,30 @@ def test_blend_trimmed_by_its_cut_curves_equals_the_split_blend(part, monkeypatc
         assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
 
 
+@pytest.mark.parametrize("part", ["box edge", "top ring", "rib toe", "boss corner", "pocket corner", "L edge"])
+def test_volume_change_from_the_changed_faces_equals_the_whole_volumes(part, monkeypatch):
+    """Each insertion measures its volume change on the faces it changed, the reached faces
+    integrated before the split; that equals the difference of the two whole volumes
+    (to 1e-7 of the change), and has the sign the edge's convexity says."""
+    from cq_vrfillet import fillet as fillet_module
+
+    selection = {"box edge": box_edge, "top ring": top_ring, "rib toe": rib_toe, "boss corner": boss_corner,
+                 "pocket corner": pocket_corner, "L edge": l_block_inner_edge}[part]()
+    measured = []
+    insert = fillet_module.insert_blend_chain
+
+    def spy(shape, *args, **kwargs):
+        solid, change = insert(shape, *args, **kwargs)
+        measured.append((change, volume(solid) - volume(shape)))
+        return solid, change
+
+    monkeypatch.setattr(fillet_module, "insert_blend_chain", spy)
+    vr.vr_fillet(selection.findSolid(), selection.vals(), laws.chord(1.5))
+    assert measured
+    for local, whole in measured:
+        assert local == pytest.approx(whole, rel=1e-7)
+
+
 def test_blends_past_the_continuity_limits_are_not_returned():
     """vr_fillet's last check: a blend fitted to a loose tolerance passes the limits that
     tolerance allows, and fails the default ones (measured gap and angle above them)."""

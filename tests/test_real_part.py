@@ -3,13 +3,16 @@
 Hole rims (a plane against a perpendicular cylinder) and sharp plane/plane edges are
 filleted in the imported solid.  Each result must be a valid solid whose blends meet
 their faces within the continuity limits, survive a STEP round trip, and move material
-the way the edge's convexity says.  (OCCT's own fillet of these rims returns a solid
+the way the edge's convexity says; for a rim, exactly the ring Pappus's theorem gives.  (OCCT's own fillet of these rims returns a solid
 whose volume is 5177 mm³ too large; see docs/performance.md.)
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
+
+import numpy as np
 
 import pytest
 
@@ -19,7 +22,7 @@ from cq_vrfillet import laws
 from cq_vrfillet.check import blend_faces, continuity
 from cq_vrfillet.edges import edge_surfaces
 from cq_vrfillet.revolved import RingCurves
-from cq_vrfillet.topology import volume
+from cq_vrfillet.topology import faces_volume, subshapes, volume
 
 PART = Path("/work/shared/parts/11752.stp")
 GAP, ANGLE = 1e-7, 1e-6
@@ -47,22 +50,42 @@ def _rims(part, count):
     return rims
 
 
-def test_hole_rims(part, tmp_path):
-    """Three rims in one call: a valid solid with three ring blends, the volume change of
-    the rims filleted one call each, the blends within the continuity limits, and the same
-    solid after a STEP round trip."""
+def _volume_change(before, after, near):
+    """Volume of ``after`` less ``before``, each summed face by face about one point near
+    the change (``topology.faces_volume``): the faces far away nearly cancel, where the
+    difference of two whole adaptive volumes of this 4.6e6 mm³ part is only good to
+    about 1e-2 mm³."""
+    from OCP.TopAbs import TopAbs_FACE
+
+    return (faces_volume(subshapes(after, TopAbs_FACE), near)
+            - faces_volume(subshapes(before, TopAbs_FACE), near))
+
+
+def test_hole_rims_remove_the_ring_pappus_gives(part, tmp_path):
+    """Three rims in one call: a valid solid with three ring blends, each rim removing the
+    ring Pappus's theorem gives for the section r²(1 − π/4) about the axis (to 2e-5),
+    the blends within the continuity limits, and the same solid after a STEP round trip."""
     rims = _rims(part, 3)
     assert len(rims) == 3
+    r = 0.3
     records = []
-    result = cq.Shape.cast(vr.vr_fillet(part, rims, laws.constant(0.3), records=records))
+    result = cq.Shape.cast(vr.vr_fillet(part, rims, laws.constant(r), records=records))
     assert result.isValid() and len(result.Faces()) == len(part.Faces()) + 3
     assert len(blend_faces(result)) == 3 and all(isinstance(rec.fit, RingCurves) for rec in records)
-    # each rim moved material its own way (hole rims convex, boss feet concave), and the
-    # total is the sum of what the rims do one at a time
-    change = volume(result.wrapped) - volume(part.wrapped)
-    one_at_a_time = sum(volume(vr.vr_fillet(part, [rim], laws.constant(0.3))) - volume(part.wrapped)
-                        for rim in rims)
-    assert change == pytest.approx(one_at_a_time, rel=1e-4)  # whole-volume differences of a 4.6e6 mm³ part
+    spandrel = r * r * (1.0 - math.pi / 4.0)
+    offset = (10.0 - 3.0 * math.pi) / (3.0 * (4.0 - math.pi)) * r  # the section's centroid from the corner
+    expected = 0.0
+    for edge, record in zip(rims, records):  # records come in the caller's order
+        rel = record.spine.points - record.fit.origin
+        spine_radius = float(np.linalg.norm(rel - np.outer(rel @ record.fit.axis, record.fit.axis), axis=1).mean())
+        hole = spine_radius > edge.radius()  # the ball outside the cylinder: a hole's rim
+        centroid = edge.radius() + offset if hole else edge.radius() - offset
+        assert record.convex
+        expected -= 2.0 * math.pi * centroid * spandrel
+    change = _volume_change(part.wrapped, result.wrapped, np.array(rims[0].Center().toTuple()))
+    # measured 4e-6: the 1018 faces on either side, summed about one rim, do not cancel to
+    # the last digit (each rim alone, about its own centre, meets Pappus to 1e-8)
+    assert change == pytest.approx(expected, rel=2e-5)
     faces, edges = result.Faces(), result.Edges()
     report = continuity(result, edges=[edges.index(x) for i in blend_faces(result) for x in faces[i].Edges()])
     assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
@@ -70,7 +93,6 @@ def test_hole_rims(part, tmp_path):
     cq.exporters.export(cq.Workplane().add(result), str(path))
     back = cq.importers.importStep(str(path)).val()
     assert back.isValid() and len(back.Faces()) == len(result.Faces())
-    # every face is new after the round trip: compare whole volumes (to their integration's accuracy)
     assert volume(back.wrapped) == pytest.approx(volume(result.wrapped), rel=1e-7)
 
 
