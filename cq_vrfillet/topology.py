@@ -497,7 +497,12 @@ def _volume_change(before: TopoDS_Shape, after: TopoDS_Shape, untouched: Sequenc
             if not _raised_by_occt(exc):
                 raise
     log.debug("volume change from the two whole volumes")
-    return volume(after) - volume(before)
+    try:
+        return volume(after) - volume(before)
+    except Exception as exc:  # noqa: BLE001 - an OCCT failure becomes a named one
+        if not _raised_by_occt(exc):
+            raise
+        raise TopologyError(f"the volume of the filleted solid could not be integrated ({exc})") from exc
 
 
 def _raised_by_occt(exc: BaseException) -> bool:
@@ -793,6 +798,7 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
     from scipy.interpolate import make_interp_spline
 
+    from .blend import piecewise_sites
     from .occt_geometry import geom2d_curve
     from .surfaces.occt import from_face
 
@@ -800,6 +806,11 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
     blend_face = _blend_face(faces, point_vertex(inside_point), tol, surface)
     if blend_face is None:
         return
+    blend_surface = BRep_Tool.Surface_s(blend_face)
+    c1_knots = any(blend_surface.VMultiplicity(i) >= blend_surface.VDegree() - 1
+                   for i in range(2, blend_surface.NbVKnots()))
+    if c1_knots:  # long boundaries over a wavy B-spline wall need more points, piece by piece
+        max_samples = max(max_samples, 4097)
     builder = BRep_Builder()
     from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
 
@@ -825,7 +836,12 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
                                      - base.value([old.Value(o0 + f * (o1 - o0)).X(),
                                                    old.Value(o0 + f * (o1 - o0)).Y()])))
                 for f in probe)
-            if old_error <= target:
+            # only a blend fitted with C1 knots (a foot crossing a B-spline face's knot
+            # lines) has boundary curves that are C1 there; elsewhere a curve's C2
+            # intervals come from approximations, and piecewise pcurves on them trip
+            # OCCT's volume integration
+            breaks = _c1_breaks(curve, t0, t1) if c1_knots else np.zeros(0)
+            if old_error <= target and not breaks.size:  # 17 probes miss the splitter's misses at C1 knots
                 continue
             planar = _planar_pcurve(edge, face)
             if planar is not None:
@@ -833,11 +849,16 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
                 continue
             n = samples
             while True:
-                ts = np.linspace(t0, t1, n)
-                guesses = np.array([old.Value(o0 + (o1 - o0) * k / (n - 1)).Coord() for k in range(n)])
+                knots = None
+                if breaks.size:  # the edge's curve is C1 there: sample and interpolate piece by piece
+                    fractions, knots = piecewise_sites((breaks - t0) / (t1 - t0), n - 1, False)
+                    ts, knots = t0 + fractions * (t1 - t0), t0 + knots * (t1 - t0)
+                else:
+                    ts = np.linspace(t0, t1, n)
+                guesses = np.array([old.Value(o0 + (o1 - o0) * (t - t0) / (t1 - t0)).Coord() for t in ts])
                 points = np.array([curve.Value(float(t)).Coord() for t in ts])
                 uv = base.project_points(points, guesses, extend=True)
-                spline = make_interp_spline(ts, uv, k=3)
+                spline = make_interp_spline(ts, uv, k=3, t=knots)
                 mids = 0.5 * (ts[:-1] + ts[1:])
                 exact = np.array([np.array(curve.Value(float(t)).Coord()) for t in mids])
                 error = float(np.linalg.norm(base.value(spline(mids)) - exact, axis=1).max())
@@ -846,3 +867,19 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
                 n = 2 * n - 1
             pcurve = geom2d_curve(spline.t, spline.c, 3, False)
             builder.UpdateEdge(edge, pcurve, face, max(error, BRep_Tool.Tolerance_s(edge)))
+
+
+def _c1_breaks(curve, t0: float, t1: float) -> FloatArray:
+    """The parameters inside (t0, t1) where an edge's 3-D curve is less than C2 (a blend
+    boundary has double knots where the fit has them), shape (K,)."""
+    from OCP.GeomAbs import GeomAbs_Shape
+    from OCP.TColStd import TColStd_Array1OfReal
+
+    n = curve.NbIntervals(GeomAbs_Shape.GeomAbs_C2)
+    if n <= 1:
+        return np.zeros(0)
+    ends = TColStd_Array1OfReal(1, n + 1)
+    curve.Intervals(ends, GeomAbs_Shape.GeomAbs_C2)
+    x = np.array([ends.Value(i) for i in range(2, n + 1)])
+    margin = 1e-9 * (t1 - t0)
+    return x[(x > t0 + margin) & (x < t1 - margin)]

@@ -431,3 +431,21 @@ def test_vr_fillet_of_a_wavy_occt_wall_is_valid_and_tangent():
     assert report.ok, (report.worst_gap, report.worst_angle)
     assert report.edges  # the blend's tangent edges were measured
 
+
+
+def test_vr_fillet_of_a_wavy_occt_wall_at_the_default_tolerance():
+    """The same wall at the default tol (one wave): the blend is swept piece by piece
+    between the fit's C1 knots and the base faces' pcurves are interpolated piece by piece
+    across them, so the result is valid and within the default continuity limits (it
+    raised FitError before the fit had knots at the crossings)."""
+    import cadquery as cq
+
+    from cq_vrfillet.check import continuity
+
+    solid, edge = occt_wavy_wall(periods=1, degree=5)
+    records = []
+    result = cq.Shape.cast(vr.vr_fillet(solid, [edge], laws.arc_length(1.0), records=records))
+    assert result.isValid()
+    assert records[0].fit.breaks.size > 0
+    report = continuity(result)
+    assert report.ok and report.edges, (report.worst_gap, report.worst_angle)
