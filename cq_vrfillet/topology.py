@@ -5,14 +5,16 @@ For one tangent chain of filleted edges (or several chains that do not meet):
 1. each blend face is made from its rational surface, with its two boundary curves
    α = 0 (on P) and α = 1 (on Q) — the linkage curves — as edges;
 2. where a chain ends on other faces (an open spine), the blend is cut by those end
-   faces' surfaces (``GeomInt_IntSS``; the B-rep section as fallback);
-3. the solid's faces are split along the linkage curves and the cut curves
-   (``BRepAlgoAPI_Splitter``, OCCT's General Fuse);
+   faces' surfaces (``GeomInt_IntSS``; the B-rep section as fallback) and trimmed to
+   the piece between its cut curves, built from their pcurves on the blend;
+3. the faces the linkage and cut curves reach are split along them
+   (``BRepAlgoAPI_Splitter``, OCCT's General Fuse); the other faces stay as they are;
 4. the strips of P and Q that held the sharp edge are dropped.  Where an end face
    covers the corner between the vertex and the cut curve that corner goes too; where
    it does not, a cap on the end face's surface fills it;
 5. everything is sewn into a shell and made a solid, which must pass
-   ``BRepCheck_Analyzer`` or the call raises, saying what fails and where.
+   ``BRepCheck_Analyzer`` where it changed or the call raises, saying what fails and
+   where; the volume change is measured on the faces that changed.
 """
 
 from __future__ import annotations
