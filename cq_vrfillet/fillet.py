@@ -428,16 +428,18 @@ def _groups(solid: TopoDS_Shape, chains: Sequence[Sequence[int]],
     """The order in which the chains go into the solid, as groups inserted together.
 
     Chains between the same two faces go in two groups, the convex ones and the concave
-    ones (a joint insertion checks that the volume moved one way); a chain whose other
-    face changes along it, or whose faces cannot be judged here (its own call will say
-    why), goes alone.  The chains do not meet (``_chains`` refused those that do), so
-    the order does not change the result.
+    ones (a joint insertion checks that the volume moved one way).  A chain whose other
+    face changes along it goes alone, after the groups; a chain whose faces cannot be
+    judged here goes alone before them, so that its error comes first.  The chains do
+    not meet (``_chains`` refused those that do), so the order does not change the
+    result.
     """
     if len(chains) == 1:
         return [list(chains)]
     convex: List[Sequence[int]] = []
     concave: List[Sequence[int]] = []
     alone: List[List[Sequence[int]]] = []
+    refused: List[List[Sequence[int]]] = []
     for chain in chains:
         completed = _complete_chain(solid, [topo_edges[i] for i in chain])
         if not all(_same_faces(solid, completed[0], e) for e in completed[1:]):
@@ -446,8 +448,8 @@ def _groups(solid: TopoDS_Shape, chains: Sequence[Sequence[int]],
         try:
             (convex if edge_surfaces(solid, completed[0]).convex else concave).append(chain)
         except VRFilletError:
-            alone.append([chain])
-    return [group for group in (convex, concave) if group] + alone
+            refused.append([chain])  # first: its own call says why, before any work on the others
+    return refused + [group for group in (convex, concave) if group] + alone
 
 
 def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
