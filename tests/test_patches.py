@@ -118,3 +118,19 @@ def test_forced_patch_gives_one_sided_derivatives_at_a_crease():
     assert np.linalg.norm(left - slope_left) < 1e-4 * np.linalg.norm(left)
     assert np.linalg.norm(right - slope_right) < 1e-4 * np.linalg.norm(right)
     assert np.linalg.norm(left - right) > 1e-2 * np.linalg.norm(left)  # a real crease
+
+
+def test_extruded_spline_face_evaluates_through_patches():
+    """A B-spline curve extruded (a wall of ``tests/wavy_wall.py``) converts to a B-spline
+    surface of degree 1 along the extrusion: batches through its patches equal OCCT's
+    evaluation, inside the face and a little beyond it."""
+    from wavy_wall import occt_wavy_wall
+
+    solid, _ = occt_wavy_wall(periods=1, degree=5)
+    face = next(f.wrapped for f in solid.Faces() if f.geomType() == "EXTRUSION")
+    fast, exact = from_face(face), from_face(face, exact_occt=True)
+    assert fast.patches is not None
+    u0, u1, v0, v1 = fast.domain
+    rng = np.random.default_rng(13)
+    uv = np.column_stack([rng.uniform(u0, u1, 100), rng.uniform(v0 - 0.5, v1 + 0.5, 100)])
+    _assert_same(fast.derivatives(uv), _pointwise(exact, uv), 10.0)

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.BRepTools import BRepTools
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
-from OCP.GeomAbs import GeomAbs_SurfaceType
+from OCP.GeomAbs import GeomAbs_CurveType, GeomAbs_SurfaceType
 from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.BRep import BRep_Tool
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
@@ -157,10 +157,25 @@ def _patches_of(topo: TopoDS_Face, adaptor: Any) -> Optional[_Patches]:
     from OCP.Geom import Geom_BSplineSurface
     from OCP.GeomConvert import GeomConvert
 
-    if adaptor.GetType() not in (_ST.GeomAbs_BSplineSurface, _ST.GeomAbs_BezierSurface):
+    kind = adaptor.GetType()
+    if kind not in (_ST.GeomAbs_BSplineSurface, _ST.GeomAbs_BezierSurface, _ST.GeomAbs_SurfaceOfExtrusion):
         return None
     geometry = BRep_Tool.Surface_s(topo)  # with the face's location applied
-    spline = GeomConvert.SurfaceToBSplineSurface_s(geometry)
+    if kind == _ST.GeomAbs_SurfaceOfExtrusion:
+        # an extruded B-spline (or Bézier) curve is a B-spline surface of degree 1 along the
+        # extrusion; it is infinite there, so convert the piece over the face (the patch
+        # is linear in v, and so is its polynomial extension)
+        from OCP.Geom import Geom_RectangularTrimmedSurface
+
+        if adaptor.BasisCurve().GetType() not in (GeomAbs_CurveType.GeomAbs_BSplineCurve,
+                                                  GeomAbs_CurveType.GeomAbs_BezierCurve):
+            return None
+        umin, umax, vmin, vmax = BRepTools.UVBounds_s(topo)
+        geometry = Geom_RectangularTrimmedSurface(geometry, vmin, vmax, False)
+    try:
+        spline = GeomConvert.SurfaceToBSplineSurface_s(geometry)
+    except Exception:  # noqa: BLE001 - OCCT refuses some surfaces: evaluate them point by point
+        return None
     if not isinstance(spline, Geom_BSplineSurface):
         return None
     spline = spline.Copy()
