@@ -174,7 +174,9 @@ def _patches_of(topo: TopoDS_Face, adaptor: Any) -> Optional[_Patches]:
         geometry = Geom_RectangularTrimmedSurface(geometry, vmin, vmax, False)
     try:
         spline = GeomConvert.SurfaceToBSplineSurface_s(geometry)
-    except Exception:  # noqa: BLE001 - OCCT refuses some surfaces: evaluate them point by point
+    except Exception as exc:  # noqa: BLE001 - OCCT refuses some surfaces: evaluate them point by point
+        if not type(exc).__module__.startswith("OCP"):
+            raise
         return None
     if not isinstance(spline, Geom_BSplineSurface):
         return None
