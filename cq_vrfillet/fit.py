@@ -766,9 +766,12 @@ def project_onto_fit(curve: FittedCurve, beta: ArrayLike, targets: ArrayLike, P:
         step = -np.einsum("ij,ij->i", residual, d_geometry) / np.maximum(
             np.einsum("ij,ij->i", d_geometry, d_geometry), 1e-300)
         step = np.clip(step, -max_step, max_step)
-        beta = beta + step
+        moved = beta + step
         if not curve.periodic:
-            beta = np.clip(beta, 0.0, 1.0)
+            moved = np.clip(moved, 0.0, 1.0)
+        # converged when no point moves any more; an end point pressed against β = 0 or 1
+        # keeps asking for a step it cannot take, which is no reason to iterate on
+        step, beta = moved - beta, moved
         if float(np.max(np.abs(step), initial=0.0)) < 1e-15:
             break
     geometry, _ = _geometry(curve, beta, P, Q)
