@@ -132,21 +132,28 @@ class BlendSurface:
         return h[..., :3] / h[..., 3:]
 
 
+def _homogeneous_rows(sections: CrossSections) -> FloatArray:
+    """The three control rows (P0, 1), (w1·P1, w1), (P2, 1) side by side, shape (n, 12)."""
+    ones = np.ones((len(sections.beta), 1))
+    return np.concatenate([sections.p0, ones, sections.p1 * sections.weight[:, None], sections.weight[:, None],
+                           sections.p2, ones], axis=1)
+
+
+def _poles_and_weights(coefficients: FloatArray) -> tuple:
+    """Poles (3, m, 3) and weights (3, m) from interpolated homogeneous rows (m, 12)."""
+    coeffs = coefficients.reshape(len(coefficients), 3, 4)
+    return (coeffs[..., :3] / coeffs[..., 3:]).transpose(1, 0, 2), coeffs[..., 3].T
+
+
 def _interpolate_rows(sections: CrossSections, periodic: bool, degree: int) -> tuple:
-    homog = [np.concatenate([sections.p0, np.ones((len(sections.beta), 1))], 1),
-             np.concatenate([sections.p1 * sections.weight[:, None], sections.weight[:, None]], 1),
-             np.concatenate([sections.p2, np.ones((len(sections.beta), 1))], 1)]
-    data = np.concatenate(homog, axis=1)  # (n, 12)
+    data = _homogeneous_rows(sections)  # (n, 12)
     if periodic:
         data[-1] = data[0]
         knots, coefficients = periodic_interpolation(sections.beta, data, degree)
     else:
         spline = make_interp_spline(sections.beta, data, k=degree)
         knots, coefficients = spline.t, spline.c
-    coeffs = coefficients.reshape(len(coefficients), 3, 4)
-    weights = coeffs[..., 3].T
-    poles = (coeffs[..., :3] / coeffs[..., 3:]).transpose(1, 0, 2)
-    return knots, poles, weights
+    return (knots, *_poles_and_weights(coefficients))
 
 
 def periodic_interpolation(x: FloatArray, data: FloatArray, degree: int) -> tuple:
@@ -205,10 +212,7 @@ def _interpolate_rows_on(sections: CrossSections, periodic: bool, knots: FloatAr
     from scipy.sparse import linalg as sparse_linalg
 
     k = 3
-    homog = [np.concatenate([sections.p0, np.ones((len(sections.beta), 1))], 1),
-             np.concatenate([sections.p1 * sections.weight[:, None], sections.weight[:, None]], 1),
-             np.concatenate([sections.p2, np.ones((len(sections.beta), 1))], 1)]
-    data = np.concatenate(homog, axis=1)  # (n, 12)
+    data = _homogeneous_rows(sections)  # (n, 12)
     x = sections.beta
     if periodic:
         x, data = x[:-1], data[:-1]  # β = 1 is β = 0
@@ -219,10 +223,7 @@ def _interpolate_rows_on(sections: CrossSections, periodic: bool, knots: FloatAr
         matrix = BSpline.design_matrix(x, knots, k).tocsr()
     unique = sparse_linalg.splu(matrix.tocsc()).solve(data)
     coefficients = np.vstack([unique, unique[:k]]) if periodic else unique
-    coeffs = coefficients.reshape(len(coefficients), 3, 4)
-    weights = coeffs[..., 3].T
-    poles = (coeffs[..., :3] / coeffs[..., 3:]).transpose(1, 0, 2)
-    return knots, poles, weights
+    return (knots, *_poles_and_weights(coefficients))
 
 
 def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic: bool, *,

@@ -81,3 +81,9 @@ class TopologyError(VRFilletError):
 
 class CornerError(VRFilletError):
     """The edge ends at a vertex where a corner patch would be needed (not supported yet)."""
+
+
+def raised_by_occt(exc: BaseException) -> bool:
+    """Whether an exception is OCCT's own (``Standard_Failure`` and kin, as OCP raises them),
+    as opposed to a defect of ours that must not be taken for one."""
+    return type(exc).__module__.startswith("OCP")

@@ -44,7 +44,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Ve
 from OCP.TopTools import TopTools_IndexedMapOfShape, TopTools_ListOfShape
 from OCP.gp import gp_Pnt, gp_Pnt2d
 
-from .errors import CornerError, TopologyError
+from .errors import CornerError, TopologyError, raised_by_occt
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -443,7 +443,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     try:
         old_share: Optional[float] = faces_volume(reached, near)
     except Exception as exc:  # noqa: BLE001 - OCCT's adaptive rule trips on some faces: whole volumes then
-        if not _raised_by_occt(exc):
+        if not raised_by_occt(exc):
             raise
         old_share = None
     split = _split(_compound(reached), tools, tol * 0.1)
@@ -496,20 +496,15 @@ def _volume_change(before: TopoDS_Shape, after: TopoDS_Shape, untouched: Sequenc
         try:
             return faces_volume(new, near) - old_share
         except Exception as exc:  # noqa: BLE001 - OCCT's own failures only, as above
-            if not _raised_by_occt(exc):
+            if not raised_by_occt(exc):
                 raise
     log.debug("volume change from the two whole volumes")
     try:
         return volume(after) - volume(before)
     except Exception as exc:  # noqa: BLE001 - an OCCT failure becomes a named one
-        if not _raised_by_occt(exc):
+        if not raised_by_occt(exc):
             raise
         raise TopologyError(f"the volume of the filleted solid could not be integrated ({exc})") from exc
-
-
-def _raised_by_occt(exc: BaseException) -> bool:
-    """Whether an exception is OCCT's (``Standard_Failure`` and kin, as OCP raises them)."""
-    return type(exc).__module__.startswith("OCP")
 
 
 def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], inside_point: FloatArray,
@@ -524,7 +519,6 @@ def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], insi
     not valid: the caller then splits the blend by the end faces instead.
     """
     from OCP.BRep import BRep_Builder
-    from OCP.BRepLib import BRepLib
     from OCP.Geom2d import Geom2d_Line
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.gp import gp_Dir2d

@@ -26,7 +26,7 @@ from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 from OCP.TopAbs import TopAbs_Orientation, TopAbs_State
 from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 
-from ..errors import ProjectionError, SurfaceError
+from ..errors import ProjectionError, SurfaceError, raised_by_occt
 from .analytic import Cone, Cylinder, Frame, Plane, Sphere, Torus
 from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, _newton_from, flat_parameters
 from .patches import PolynomialPatches
@@ -175,7 +175,7 @@ def _patches_of(topo: TopoDS_Face, adaptor: Any) -> Optional[_Patches]:
     try:
         spline = GeomConvert.SurfaceToBSplineSurface_s(geometry)
     except Exception as exc:  # noqa: BLE001 - OCCT refuses some surfaces: evaluate them point by point
-        if not type(exc).__module__.startswith("OCP"):
+        if not raised_by_occt(exc):
             raise
         return None
     if not isinstance(spline, Geom_BSplineSurface):
