@@ -16,11 +16,12 @@ from typing import Any, List, Tuple
 import numpy as np
 
 from OCP.BRepAdaptor import BRepAdaptor_Curve
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_Orientation
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_Orientation
 from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape
 from OCP.gp import gp_Pnt, gp_Vec
 
+from .adjacency import adjacency
 from .errors import SelectionError
 from .surfaces.base import SurfaceBase
 from .vec import cross
@@ -51,21 +52,7 @@ def edge_point_and_tangent(edge: Any, fraction: float = 0.5) -> Tuple[FloatArray
 
 def faces_of_edge(shape: Any, edge: Any) -> List[TopoDS_Face]:
     """The faces of ``shape`` bounded by ``edge``, each as it is oriented in the shape."""
-    topo_shape = getattr(shape, "wrapped", shape)
-    target = as_topods_edge(edge)
-    faces: List[TopoDS_Face] = []
-    explorer = TopExp_Explorer(topo_shape, TopAbs_FACE)
-    while explorer.More():
-        face = TopoDS.Face_s(explorer.Current())
-        edges = TopExp_Explorer(face, TopAbs_EDGE)
-        while edges.More():
-            if edges.Current().IsSame(target):
-                if not any(face.IsSame(f) for f in faces):
-                    faces.append(face)
-                break
-            edges.Next()
-        explorer.Next()
-    return faces
+    return adjacency(getattr(shape, "wrapped", shape)).faces_of_edge(as_topods_edge(edge))
 
 
 def _edge_in_face(face: TopoDS_Face, edge: TopoDS_Edge) -> TopoDS_Edge:

@@ -16,11 +16,11 @@ from typing import Any, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
 
 from .blend import build_blend_surface
+from .adjacency import adjacency
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
 from .errors import BallFitError, SelectionError, VRFilletError
 from .fit import fit_spine
@@ -29,7 +29,7 @@ from .march import march_spine
 from .occt_geometry import blend_geom_surface
 from .revolved import ring_curves
 from .topology import (CornerError, TopologyError, distance, insert_blend_chain, make_blend_face, point_vertex,
-                       subshapes)
+                       shells_closed, subshapes)
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -102,23 +102,32 @@ def _single_solid(topo: TopoDS_Shape) -> TopoDS_Shape:
 
 
 def _edge_index(solid: TopoDS_Shape, edge: TopoDS_Edge) -> int:
-    for i, candidate in enumerate(subshapes(solid, TopAbs_EDGE)):
-        if candidate.IsSame(edge):
-            return i
-    return -1
+    return adjacency(solid).edge_index(edge)
 
 
 def _find_image(solid: TopoDS_Shape, original: TopoDS_Edge, tol: float) -> TopoDS_Edge:
-    """The edge of a (re-built) solid that is the given original edge, by its geometry."""
-    for candidate in subshapes(solid, TopAbs_EDGE):
-        if candidate.IsSame(original):
-            return candidate
+    """The edge of a (re-built) solid that is the given original edge, by its geometry:
+    itself if the solid still has it, else an edge through the original's middle and
+    ends (looked for among the edges at vertices by those ends first, then among all)."""
+    table = adjacency(solid)
+    index = table.edge_index(original)
+    if index >= 0:
+        return TopoDS.Edge_s(table.edges.FindKey(index + 1))
     mid = point_vertex(edge_point_and_tangent(original, 0.5)[0])
-    ends = [point_vertex(edge_point_and_tangent(original, f)[0]) for f in (0.0, 1.0)]
-    for candidate in subshapes(solid, TopAbs_EDGE):
-        if distance(candidate, mid) < tol and all(distance(candidate, e) < tol for e in ends):
-            return candidate
-    raise TopologyError("an edge selected for filleting was consumed by an earlier blend of the same call")
+    end_points = [edge_point_and_tangent(original, f)[0] for f in (0.0, 1.0)]
+    ends = [point_vertex(p) for p in end_points]
+
+    def image(candidates: Iterable[TopoDS_Edge]) -> Optional[TopoDS_Edge]:
+        for candidate in candidates:
+            if distance(candidate, mid) < tol and all(distance(candidate, e) < tol for e in ends):
+                return candidate
+        return None
+
+    at_ends = [e for v in table.vertices_near(end_points[0], tol) for e in table.edges_at_vertex(v)]
+    found = image(at_ends) or image(subshapes(solid, TopAbs_EDGE))
+    if found is None:
+        raise TopologyError("an edge selected for filleting was consumed by an earlier blend of the same call")
+    return found
 
 
 def _shared_vertex(a: TopoDS_Edge, b: TopoDS_Edge):
@@ -329,8 +338,9 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     if records is not None:  # in the order of the chains, whatever order they went in
         position = {indices[i]: k for k, chain in enumerate(chains) for i in chain}
         records[first_record:] = sorted(records[first_record:], key=lambda r: position.get(r.edge_index, len(chains)))
-    # each insertion checked what it changed; the result is checked whole, once
-    if current.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(current).IsValid():
+    # each insertion checked where it changed the solid it was given (faces, edges and
+    # vertices, see valid_where_changed); what is left is the result as a whole shell
+    if current.ShapeType() != TopAbs_SOLID or not shells_closed(current):
         raise TopologyError("the filleted result is not a valid solid (BRepCheck_Analyzer)")
     _check_blend_continuity(current, tol)
     log.debug("vr_fillet: %d chain(s) filleted", len(chains))

@@ -44,6 +44,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Ve
 from OCP.TopTools import TopTools_IndexedMapOfShape, TopTools_ListOfShape
 from OCP.gp import gp_Pnt, gp_Pnt2d
 
+from .adjacency import adjacency
 from .errors import CornerError, TopologyError, raised_by_occt
 
 log = logging.getLogger("cq_vrfillet")
@@ -95,16 +96,11 @@ def volume(shape: TopoDS_Shape, eps: float = 1e-9) -> float:
 
 
 def faces_at_vertex(shape: TopoDS_Shape, vertex: TopoDS_Vertex) -> List[TopoDS_Face]:
-    found = []
-    for face in subshapes(shape, TopAbs_FACE):
-        if any(v.IsSame(vertex) for v in subshapes(face, TopAbs_VERTEX)):
-            found.append(face)
-    return found
+    return adjacency(shape).faces_at_vertex(vertex)
 
 
 def edges_at_vertex(shape: TopoDS_Shape, vertex: TopoDS_Vertex) -> List[TopoDS_Edge]:
-    return [e for e in subshapes(shape, TopAbs_EDGE)
-            if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX))]
+    return adjacency(shape).edges_at_vertex(vertex)
 
 
 # -- the blend face ---------------------------------------------------------------------
@@ -245,19 +241,52 @@ def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> 
     return edges or _section_edges(blend.face, _untrimmed_face(end_face, shape))
 
 
-def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape) -> bool:
-    """``BRepCheck_Analyzer`` on the faces of ``shape`` that are not faces of ``before``.
+def changed_region(shape: TopoDS_Shape, before: TopoDS_Shape) -> List[TopoDS_Face]:
+    """The faces of ``shape`` that are not faces of ``before``, and the faces that share
+    a vertex with one of them: every face whose edges or vertices an operation between
+    the two could have touched, including OCCT's updates in place (tolerances, pcurves)
+    of the edges and vertices on the border of what it rebuilt."""
+    before_faces = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(before, TopAbs_FACE, before_faces)
+    table = adjacency(shape)
+    region = TopTools_IndexedMapOfShape()
+    for face in subshapes(shape, TopAbs_FACE):
+        if before_faces.Contains(face):
+            continue
+        region.Add(face)
+        for vertex in subshapes(face, TopAbs_VERTEX):
+            for neighbour in table.faces_at_vertex(vertex):
+                region.Add(neighbour)
+    return [TopoDS.Face_s(region.FindKey(i)) for i in range(1, region.Extent() + 1)]
 
-    Each face is checked with its wires, edges (3-D curves against pcurves) and
-    vertices; the faces ``before`` had, with their edges, were valid there and are the
-    same shapes here.  That the shell is closed and coherent is for the caller to know
-    (``BRepLib.OrientClosedSolid`` succeeding on the sewn shell says it).  On a part of
-    a thousand faces this is a few faces' check instead of a second.
+
+def shells_closed(shape: TopoDS_Shape) -> bool:
+    """Whether every shell of ``shape`` is closed (each edge between two of its faces)
+    and coherently oriented: ``BRepCheck_Shell``, the part of the analyzer's check that
+    is about the whole shell, costs milliseconds on a part of a thousand faces."""
+    from OCP.BRepCheck import BRepCheck_NoError, BRepCheck_Shell
+
+    for shell in subshapes(shape, TopAbs_SHELL):
+        check = BRepCheck_Shell(TopoDS.Shell_s(shell))
+        if check.Closed(False) != BRepCheck_NoError or check.Orientation(False) != BRepCheck_NoError:
+            return False
+    return True
+
+
+def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape) -> bool:
+    """``BRepCheck_Analyzer`` where ``shape`` differs from ``before``, and its shells whole.
+
+    The faces checked are :func:`changed_region`'s, each with its wires, edges (3-D
+    curves against pcurves) and vertices; the other faces, with all their edges and
+    vertices, are the shapes ``before`` had, untouched.  So a valid ``before`` gives a
+    valid ``shape`` when this holds; an invalid one stays as invalid as it was away from
+    the change, which is not this check's business (nor OCCT's own fillet's).  On a part
+    of a thousand faces this is a few faces' check instead of half a second.
     """
-    face_map = TopTools_IndexedMapOfShape()
-    TopExp.MapShapes_s(before, TopAbs_FACE, face_map)
-    return all(face_map.Contains(face) or BRepCheck_Analyzer(face).IsValid()
-               for face in subshapes(shape, TopAbs_FACE))
+    if shape.ShapeType() != TopAbs_SOLID or not shells_closed(shape):
+        return False
+    region = changed_region(shape, before)
+    return not region or BRepCheck_Analyzer(_compound(region)).IsValid()
 
 
 def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1,
@@ -302,8 +331,8 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
         if len(solids) != 1:
             raise TopologyError(f"{what}: the result is not one solid")
         solid = solids[0]
-    # a coherent closed shell, not unified, is checked where it changed; else as a whole
-    local = coherent and not unify and before is not None
+    # a coherent closed shell is checked where it changed; else as a whole
+    local = coherent and before is not None
     if not (valid_where_changed(solid, before) if local else BRepCheck_Analyzer(solid).IsValid()):
         fix = ShapeFix_Shape(solid)
         fix.Perform()
@@ -808,19 +837,13 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
     if c1_knots:  # long boundaries over a wavy B-spline wall need more points, piece by piece
         max_samples = max(max_samples, 4097)
     builder = BRep_Builder()
-    from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape
-
-    ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
-    TopExp.MapShapesAndAncestors_s(solid, TopAbs_EDGE, TopAbs_FACE, ancestors)
+    table = adjacency(solid)
     for edge in subshapes(blend_face, TopAbs_EDGE):
-        if BRep_Tool.IsClosed_s(edge, blend_face) or not ancestors.Contains(edge):
+        if BRep_Tool.IsClosed_s(edge, blend_face):
             continue  # the blend's own seam
-        neighbours = []
-        for face in ancestors.FindFromKey(edge):
-            if not face.IsSame(blend_face) and not any(face.IsSame(f) for f in neighbours):
-                neighbours.append(face)
-        for face in neighbours:
-            face = TopoDS.Face_s(face)
+        for face in table.faces_of_edge(edge):
+            if face.IsSame(blend_face):
+                continue
             curve = BRepAdaptor_Curve(edge)
             old = BRepAdaptor_Curve2d(edge, face)
             t0, t1 = curve.FirstParameter(), curve.LastParameter()

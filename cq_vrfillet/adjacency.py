@@ -1,0 +1,105 @@
+"""Which faces an edge bounds, which edges meet at a vertex: OCCT's ancestor maps of a
+shape, built once and kept for the few shapes in use.
+
+A part read from STEP has a thousand faces; asking "the faces of this edge" by
+exploring the whole shape costs milliseconds each time, and a fillet asks it dozens of
+times per chain.  The maps answer in microseconds.  They are kept for the last few
+shapes asked about (the cache holds those shapes, so an address cannot be reused while
+its entry lives) and are valid as long as the shape's topology is not changed in place,
+which nothing in this package does to a shape after it has been built.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import List, Optional
+
+import numpy as np
+
+from OCP.BRep import BRep_Tool
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
+from OCP.TopExp import TopExp
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
+from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape, TopTools_ListOfShape
+
+_KEPT = 8  # shapes whose maps are kept
+
+
+def list_items(shapes: TopTools_ListOfShape) -> List[TopoDS_Shape]:
+    """The shapes of an OCCT list.  Python's iteration over a ``TopTools_ListOfShape``
+    costs about 0.2 ms whatever its length; ``First``/``Last``, or popping a copy, cost
+    microseconds."""
+    count = shapes.Size()
+    if count <= 2:
+        return [] if count == 0 else [shapes.First()] if count == 1 else [shapes.First(), shapes.Last()]
+    rest = TopTools_ListOfShape()
+    rest.Assign(shapes)
+    items = []
+    while not rest.IsEmpty():
+        items.append(rest.First())
+        rest.RemoveFirst()
+    return items
+
+
+class Adjacency:
+    """The ancestor maps of one shape.
+
+    Lists come in OCCT's exploration order of the shape, the order a ``TopExp_Explorer``
+    over the whole shape meets them (so the first face of an edge is the one an explorer
+    finds first), each sub-shape once, as it is oriented in the shape.
+    """
+
+    def __init__(self, shape: TopoDS_Shape) -> None:
+        self.shape = shape
+        self.edges = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(shape, TopAbs_EDGE, self.edges)
+        self._edge_faces = TopTools_IndexedDataMapOfShapeListOfShape()
+        TopExp.MapShapesAndUniqueAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, self._edge_faces)
+        self._vertex_edges = TopTools_IndexedDataMapOfShapeListOfShape()
+        TopExp.MapShapesAndUniqueAncestors_s(shape, TopAbs_VERTEX, TopAbs_EDGE, self._vertex_edges)
+        self._vertex_faces = TopTools_IndexedDataMapOfShapeListOfShape()
+        TopExp.MapShapesAndUniqueAncestors_s(shape, TopAbs_VERTEX, TopAbs_FACE, self._vertex_faces)
+        self._vertex_points: Optional[np.ndarray] = None
+
+    @staticmethod
+    def _listed(data_map: TopTools_IndexedDataMapOfShapeListOfShape, key: TopoDS_Shape, cast) -> List:
+        index = data_map.FindIndex(key)
+        return [cast(s) for s in list_items(data_map.FindFromIndex(index))] if index else []
+
+    def faces_of_edge(self, edge: TopoDS_Edge) -> List[TopoDS_Face]:
+        return self._listed(self._edge_faces, edge, TopoDS.Face_s)
+
+    def edges_at_vertex(self, vertex: TopoDS_Vertex) -> List[TopoDS_Edge]:
+        return self._listed(self._vertex_edges, vertex, TopoDS.Edge_s)
+
+    def faces_at_vertex(self, vertex: TopoDS_Vertex) -> List[TopoDS_Face]:
+        return self._listed(self._vertex_faces, vertex, TopoDS.Face_s)
+
+    def edge_index(self, edge: TopoDS_Shape) -> int:
+        """The edge's index in the shape's edge list (``subshapes`` order), -1 if not there."""
+        return self.edges.FindIndex(edge) - 1
+
+    def vertices_near(self, point: np.ndarray, tol: float) -> List[TopoDS_Vertex]:
+        """The shape's vertices whose points lie within ``tol`` of ``point``."""
+        if self._vertex_points is None:
+            self._vertex_points = np.array([BRep_Tool.Pnt_s(TopoDS.Vertex_s(self._vertex_edges.FindKey(i))).Coord()
+                                            for i in range(1, self._vertex_edges.Extent() + 1)]).reshape(-1, 3)
+        close = np.flatnonzero(np.linalg.norm(self._vertex_points - np.asarray(point, dtype=float), axis=1) < tol)
+        return [TopoDS.Vertex_s(self._vertex_edges.FindKey(int(i) + 1)) for i in close]
+
+
+_cache: "OrderedDict[int, Adjacency]" = OrderedDict()
+
+
+def adjacency(shape: TopoDS_Shape) -> Adjacency:
+    """The maps of ``shape``, from the cache when it was asked about lately."""
+    key = hash(shape)  # OCCT's hash of the TShape and location
+    found = _cache.get(key)
+    if found is not None and found.shape.IsEqual(shape):
+        _cache.move_to_end(key)
+        return found
+    made = Adjacency(shape)
+    _cache[key] = made
+    while len(_cache) > _KEPT:
+        _cache.popitem(last=False)
+    return made
