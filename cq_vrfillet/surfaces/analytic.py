@@ -86,7 +86,7 @@ def _guess_u(guess: Optional[ArrayLike]) -> Optional[float]:
 
 
 def _finish(surface: SurfaceBase, point: np.ndarray, u: float, v: float) -> Projection:
-    foot = surface._derivatives(np.array(u), np.array(v)).point
+    foot = surface._point_derivatives(u, v).point
     return Projection(np.array([u, v]), foot, float(np.linalg.norm(point - foot)))
 
 

@@ -88,6 +88,7 @@ class SurfaceBase:
 
     Subclasses implement ``_derivatives(u, v)`` on float arrays of one shape and set
     ``domain`` and ``periods``; analytic surfaces override ``project`` with a closed form.
+    One parameter pair goes through ``_point_derivatives``, which remembers the last one.
     """
 
     def _derivatives(self, u: FloatArray, v: FloatArray) -> SurfaceDerivatives:  # pragma: no cover
@@ -111,7 +112,31 @@ class SurfaceBase:
     def derivatives(self, uv: ArrayLike) -> SurfaceDerivatives:
         """Point and partials up to second order at uv, shape (2,) or (n, 2)."""
         uv = np.asarray(uv, dtype=float)
+        if uv.shape == (2,):
+            return self._point_derivatives(float(uv[0]), float(uv[1]))
         return self._derivatives(uv[..., 0], uv[..., 1])
+
+    def _point_derivatives(self, u: float, v: float) -> SurfaceDerivatives:
+        """Point and partials at one parameter pair, each shape (3,) and read-only.
+
+        A march asks for one pair several times running (a projection's last Newton
+        iterate, its foot point, the normal there, the next projection's start, the
+        tangent's system), so the last pair's result is kept: a memo of a pure function,
+        which changes what a call costs and nothing it returns.  It is one attribute
+        replaced whole, outside the dataclass fields (``replace`` and ``==`` ignore it).
+        """
+        last = self.__dict__.get("_last_point")
+        if last is not None and last[0] == u and last[1] == v:
+            return last[2]
+        d = self._evaluate_point(u, v)
+        for part in d:
+            part.flags.writeable = False
+        object.__setattr__(self, "_last_point", (u, v, d))
+        return d
+
+    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+        """``_derivatives`` at one pair, uncached; subclasses may give a faster single-point form."""
+        return self._derivatives(np.array(u), np.array(v))
 
     def value(self, uv: ArrayLike) -> FloatArray:
         """The point P(u, v), shape (..., 3)."""
@@ -208,7 +233,7 @@ def _newton_from(surface: SurfaceBase, point: FloatArray, u: float, v: float,
     boundary of a bounded patch converge too.
     """
     for _ in range(max_iter):
-        d = surface._derivatives(np.array(u), np.array(v))
+        d = surface._point_derivatives(u, v)
         diff = d.point - point
         g_u = float(diff @ d.du)
         g_v = float(diff @ d.dv)
@@ -295,7 +320,7 @@ def _minimise_from(surface: SurfaceBase, point: FloatArray, u: float,
               (None, None) if pv is not None else (vmin, vmax)]
 
     def objective(x: FloatArray) -> Tuple[float, FloatArray]:
-        d = surface._derivatives(np.array(x[0]), np.array(x[1]))
+        d = surface._point_derivatives(float(x[0]), float(x[1]))
         diff = d.point - point
         return 0.5 * float(diff @ diff), np.array([diff @ d.du, diff @ d.dv])
 
@@ -309,8 +334,8 @@ def _minimise_from(surface: SurfaceBase, point: FloatArray, u: float,
     # answer can be nearer by an ulp, and then won over converged Newton answers.
     polished = _newton_from(surface, point, float(res.x[0]), float(res.x[1]), max_iter=8)
     if polished is not None:
-        d_new = surface._derivatives(np.array(polished[0]), np.array(polished[1])).point - point
-        d_old = surface._derivatives(np.array(res.x[0]), np.array(res.x[1])).point - point
+        d_new = surface._point_derivatives(*polished).point - point
+        d_old = surface._point_derivatives(float(res.x[0]), float(res.x[1])).point - point
         if float(d_new @ d_new) <= float(d_old @ d_old) * (1.0 + 1e-12):
             return polished
     return float(res.x[0]), float(res.x[1])
@@ -332,7 +357,7 @@ def newton_project(surface: SurfaceBase, point: FloatArray,
     """
     def finish(uv_pair: Tuple[float, float]) -> Projection:
         uv = np.array(uv_pair)
-        foot = surface._derivatives(uv[0], uv[1]).point
+        foot = surface._point_derivatives(*uv_pair).point
         return Projection(uv, foot, float(np.linalg.norm(point - foot)))
 
     if guess is not None:
