@@ -99,6 +99,7 @@ def adjacency(shape: TopoDS_Shape) -> Adjacency:
         _cache.move_to_end(key)
         return found
     made = Adjacency(shape)
+    _cache.pop(key, None)  # a shape of the same hash (turned the other way) goes: the new one is newest
     _cache[key] = made
     while len(_cache) > _KEPT:
         _cache.popitem(last=False)

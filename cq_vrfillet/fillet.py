@@ -341,7 +341,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     # each insertion checked where it changed the solid it was given (faces, edges and
     # vertices, see valid_where_changed); what is left is the result as a whole shell
     if current.ShapeType() != TopAbs_SOLID or not shells_closed(current):
-        raise TopologyError("the filleted result is not a valid solid (BRepCheck_Analyzer)")
+        raise TopologyError("the filleted result is not one solid of closed, coherent shells (BRepCheck_Shell)")
     _check_blend_continuity(current, tol)
     log.debug("vr_fillet: %d chain(s) filleted", len(chains))
     return current

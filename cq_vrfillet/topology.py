@@ -137,29 +137,60 @@ def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> 
     return splitter.Shape()
 
 
+def _tool_boxes(tools: Sequence[TopoDS_Shape], tol: float, pieces: int = 24) -> FloatArray:
+    """Boxes around the tools, (n, 6) rows of xmin, ymin, zmin, xmax, ymax, zmax: an edge
+    in ``pieces`` boxes along its parameter (each holds its piece of curve, from the
+    curve's poles where it has them), any other shape in one box; enlarged by 10 tol."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BndLib import BndLib_Add3dCurve
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.BRepBndLib import BRepBndLib
+
+    rows = []
+    for tool in tools:
+        if tool.ShapeType() == TopAbs_EDGE and not BRep_Tool.Degenerated_s(TopoDS.Edge_s(tool)):
+            curve = BRepAdaptor_Curve(TopoDS.Edge_s(tool))
+            ends = np.linspace(curve.FirstParameter(), curve.LastParameter(), pieces + 1)
+            for a, b in zip(ends[:-1], ends[1:]):
+                box = Bnd_Box()
+                BndLib_Add3dCurve.Add_s(curve, float(a), float(b), 0.0, box)
+                rows.append(box.Get())
+        else:
+            box = Bnd_Box()
+            BRepBndLib.Add_s(tool, box, False)
+            rows.append(box.Get())
+    boxes = np.array(rows, dtype=float).reshape(-1, 6)
+    return boxes + np.array([-1, -1, -1, 1, 1, 1]) * 10.0 * tol
+
+
 def _reached(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], tol: float
              ) -> Tuple[List[TopoDS_Face], List[TopoDS_Face]]:
-    """The faces the tools reach (their bounding boxes meet), and the others.
+    """The faces the tools reach (a face's bounding box meets a box around a piece of a
+    tool), and the others.
 
-    A face whose bounding box meets no tool's cannot be cut by it, and an edge a tool
-    splits is reached by it from both its faces, so splitting the reached faces alone
-    keeps them consistent with the rest: the General Fuse then works on a few faces of
-    a large part instead of all of them.
+    A face whose box meets none of a tool's boxes cannot be cut by it, and an edge a
+    tool splits is reached by it from both its faces (the split point lies in both
+    faces' boxes and in one of the tool's), so splitting the reached faces alone keeps
+    them consistent with the rest: the General Fuse then works on a few faces of a
+    large part instead of all of them.  Boxes along the tools, not one box each, keep a
+    hole's rim from reaching every face inside the hole.
     """
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
 
-    boxes = []
-    for tool in tools:
-        box = Bnd_Box()
-        BRepBndLib.Add_s(tool, box, False)
-        box.Enlarge(10.0 * tol)
-        boxes.append(box)
-    reached, untouched = [], []
-    for face in subshapes(shape, TopAbs_FACE):
+    pieces = _tool_boxes(tools, tol)
+    faces = subshapes(shape, TopAbs_FACE)
+    rows = []
+    for face in faces:
         box = Bnd_Box()
         BRepBndLib.Add_s(face, box, False)
-        (reached if any(not box.IsOut(b) for b in boxes) else untouched).append(face)
+        rows.append(box.Get())
+    boxes = np.array(rows, dtype=float).reshape(-1, 6)
+    meets = np.all(boxes[:, None, :3] <= pieces[None, :, 3:], axis=2) & \
+        np.all(pieces[None, :, :3] <= boxes[:, None, 3:], axis=2)
+    hit = meets.any(axis=1)
+    reached = [f for f, h in zip(faces, hit) if h]
+    untouched = [f for f, h in zip(faces, hit) if not h]
     return reached, untouched
 
 
@@ -241,13 +272,15 @@ def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> 
     return edges or _section_edges(blend.face, _untrimmed_face(end_face, shape))
 
 
-def changed_region(shape: TopoDS_Shape, before: TopoDS_Shape) -> List[TopoDS_Face]:
+def changed_region(shape: TopoDS_Shape, before: TopoDS_Shape,
+                   before_faces: Optional[TopTools_IndexedMapOfShape] = None) -> List[TopoDS_Face]:
     """The faces of ``shape`` that are not faces of ``before``, and the faces that share
     a vertex with one of them: every face whose edges or vertices an operation between
     the two could have touched, including OCCT's updates in place (tolerances, pcurves)
     of the edges and vertices on the border of what it rebuilt."""
-    before_faces = TopTools_IndexedMapOfShape()
-    TopExp.MapShapes_s(before, TopAbs_FACE, before_faces)
+    if before_faces is None:
+        before_faces = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(before, TopAbs_FACE, before_faces)
     table = adjacency(shape)
     region = TopTools_IndexedMapOfShape()
     for face in subshapes(shape, TopAbs_FACE):
@@ -273,27 +306,60 @@ def shells_closed(shape: TopoDS_Shape) -> bool:
     return True
 
 
+def _shells_keep_their_sense(shape: TopoDS_Shape, before_faces: TopTools_IndexedMapOfShape) -> bool:
+    """Whether each shell of ``shape`` has a face of ``before`` in it turned as it was
+    there: a coherent shell is then as much the right way out (outer shell or void) as
+    in ``before``."""
+    from OCP.TopExp import TopExp_Explorer
+
+    for shell in subshapes(shape, TopAbs_SHELL):
+        explorer = TopExp_Explorer(shell, TopAbs_FACE)
+        while explorer.More():
+            index = before_faces.FindIndex(explorer.Current())
+            if index:
+                if explorer.Current().Orientation() != before_faces.FindKey(index).Orientation():
+                    return False
+                break
+            explorer.Next()
+        else:
+            return False  # no face of before: nothing to judge its sense by
+    return True
+
+
 def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape) -> bool:
     """``BRepCheck_Analyzer`` where ``shape`` differs from ``before``, and its shells whole.
 
     The faces checked are :func:`changed_region`'s, each with its wires, edges (3-D
     curves against pcurves) and vertices; the other faces, with all their edges and
-    vertices, are the shapes ``before`` had, untouched.  So a valid ``before`` gives a
-    valid ``shape`` when this holds; an invalid one stays as invalid as it was away from
-    the change, which is not this check's business (nor OCCT's own fillet's).  On a part
-    of a thousand faces this is a few faces' check instead of half a second.
+    vertices, are the shapes ``before`` had, untouched.  The shells must be closed and
+    coherent (:func:`shells_closed`), and each the right way out: that is known when a
+    face of ``before`` in it is turned as it was (else ``BRepCheck_Solid`` decides, which
+    classifies the shells against each other: tens of milliseconds on a large part).
+    So a valid ``before`` gives a valid ``shape`` when this holds; an invalid one stays
+    as invalid as it was away from the change, which is not this check's business (nor
+    OCCT's own fillet's).  On a part of a thousand faces this is a few faces' check
+    instead of half a second.  A shape that is not one solid is not valid here.
     """
+    from OCP.BRepCheck import BRepCheck_NoError, BRepCheck_Solid
+
     if shape.ShapeType() != TopAbs_SOLID or not shells_closed(shape):
         return False
-    region = changed_region(shape, before)
+    before_faces = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(before, TopAbs_FACE, before_faces)
+    if not _shells_keep_their_sense(shape, before_faces):
+        check = BRepCheck_Solid(TopoDS.Solid_s(shape))
+        check.Minimum()
+        if any(status != BRepCheck_NoError for status in check.Status()):
+            return False
+    region = changed_region(shape, before, before_faces)
     return not region or BRepCheck_Analyzer(_compound(region)).IsValid()
 
 
-def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1,
-               unify: bool = True, before: Optional[TopoDS_Shape] = None) -> TopoDS_Shape:
-    # the faces' edges carry their own tolerances, and sewing must accept the gaps they
-    # already declare: a part read from STEP has edges far looser than ours, and OCCT
-    # approximates a section curve to a tolerance that grows with the part's size
+def _sewing(faces: Sequence[TopoDS_Face], tol: float) -> BRepBuilderAPI_Sewing:
+    """The faces sewn.  The faces' edges carry their own tolerances, and sewing must
+    accept the gaps they already declare: a part read from STEP has edges far looser
+    than ours, and OCCT approximates a section curve to a tolerance that grows with the
+    part's size."""
     from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
 
     measure = ShapeAnalysis_ShapeTolerance()
@@ -303,11 +369,123 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
     for face in faces:
         sewing.Add(face)
     sewing.Perform()
-    sewn = sewing.SewedShape()
-    shells = subshapes(sewn, TopAbs_SHELL)
+    return sewing
+
+
+def _oriented_like(fixed: Sequence[Tuple[TopoDS_Face, int]], loose: Sequence[TopoDS_Face]
+                   ) -> Optional[List[Tuple[TopoDS_Face, int]]]:
+    """The ``loose`` faces turned so that each shell they make with the ``fixed`` faces
+    of a group is coherent (each edge between two faces runs opposite ways in them),
+    going out from the fixed faces across shared edges; with each, the group it joins.
+    ``fixed`` need only hold the faces that share edges with loose ones.  None where
+    that is contradictory (a face agrees with one neighbour and not another, or joins
+    two groups) or a loose face is not reached."""
+    from OCP.TopExp import TopExp_Explorer
+
+    def edges_of(face: TopoDS_Face) -> dict:
+        runs: dict = {}
+        explorer = TopExp_Explorer(face, TopAbs_EDGE)
+        while explorer.More():
+            edge = explorer.Current()
+            runs.setdefault(hash(edge), []).append((edge, edge.Orientation()))
+            explorer.Next()
+        # a seam runs both ways in its face: it orients nothing
+        return {k: v[0] for k, v in runs.items() if len(v) == 1}
+
+    settled: dict = {}  # edge hash -> (edge, its orientation in the face that settled it, group)
+    for face, group in fixed:
+        for key, (edge, sense) in edges_of(face).items():
+            settled.setdefault(key, (edge, sense, group))
+    pending = {k: (face, edges_of(face)) for k, face in enumerate(loose)}
+    done: dict = {}
+    while pending:
+        progress = False
+        for k in list(pending):
+            face, runs = pending[k]
+            met = [(sense == settled[key][1], settled[key][2]) for key, (edge, sense) in runs.items()
+                   if key in settled and edge.IsSame(settled[key][0])]
+            if not met:
+                continue
+            if len(set(met)) > 1:
+                return None
+            same_way, group = met[0]
+            if same_way:  # runs the same way as its neighbour: turn it
+                face = TopoDS.Face_s(face.Reversed())
+                runs = edges_of(face)
+            for key, (edge, sense) in runs.items():
+                settled.setdefault(key, (edge, sense, group))
+            done[k] = (face, group)
+            del pending[k]
+            progress = True
+        if not progress:
+            return None
+    return [done[k] for k in range(len(loose))]
+
+
+def _region_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: Sequence[TopoDS_Face],
+                  tol: float) -> Tuple[Optional[TopoDS_Shape], BRepBuilderAPI_Sewing]:
+    """The solid whose shells are ``before``'s untouched faces, as they are, and the faces
+    of the changed region sewn among themselves and turned to match: sewing a few faces
+    instead of a part's thousand.  The General Fuse keeps the edges it does not split,
+    so the region meets the untouched faces along edges they already share.  None when
+    a shell so made is not closed and coherent (the caller sews everything then)."""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepCheck import BRepCheck_NoError, BRepCheck_Shell
+    from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
+
+    sewing = _sewing(region, tol)
+    # the untouched faces as oriented in the solid, by shell (all shells are rebuilt
+    # forward, so their faces keep the orientation they had in the solid)
+    shell_maps = []
+    for shell in subshapes(before, TopAbs_SHELL):
+        shell_map = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(shell, TopAbs_FACE, shell_map)
+        shell_maps.append(shell_map)
+    groups: List[List[TopoDS_Face]] = [[] for _ in shell_maps]
+    group_of = {}
+    for face in untouched:
+        k = next((k for k, shell_map in enumerate(shell_maps) if shell_map.Contains(face)), -1)
+        if k < 0:
+            return None, sewing
+        groups[k].append(face)
+        group_of[hash(face)] = k
+    if not all(groups):
+        return None, sewing
+    sewn = [TopoDS.Face_s(f) for f in subshapes(sewing.SewedShape(), TopAbs_FACE)]
+    table = adjacency(before)
+    border = TopTools_IndexedMapOfShape()
+    for face in sewn:
+        for edge in subshapes(face, TopAbs_EDGE):
+            for neighbour in table.faces_of_edge(edge):
+                if hash(neighbour) in group_of:
+                    border.Add(neighbour)
+    fixed = [(TopoDS.Face_s(border.FindKey(i)), group_of[hash(border.FindKey(i))])
+             for i in range(1, border.Extent() + 1)]
+    oriented = _oriented_like(fixed, sewn)
+    if oriented is None:
+        return None, sewing
+    builder = BRep_Builder()
+    solid = TopoDS_Solid()
+    builder.MakeSolid(solid)
+    for k, faces in enumerate(groups):
+        shell = TopoDS_Shell()
+        builder.MakeShell(shell)
+        for face in faces + [f for f, group in oriented if group == k]:
+            builder.Add(shell, face)
+        check = BRepCheck_Shell(shell)
+        if check.Closed(False) != BRepCheck_NoError or check.Orientation(False) != BRepCheck_NoError:
+            return None, sewing
+        shell.Closed(True)
+        builder.Add(solid, shell)
+    return solid, sewing
+
+
+def _solid_of(sewing: BRepBuilderAPI_Sewing, what: str, shells_expected: int) -> Tuple[TopoDS_Shape, bool]:
+    """The solid of the sewn shells, the outer one first (most faces), turned so that the
+    matter is inside; and whether the shells were coherent (else ShapeFix_Solid made it)."""
+    shells = subshapes(sewing.SewedShape(), TopAbs_SHELL)
     if len(shells) != shells_expected:
         raise TopologyError(f"{what}: sewing gave {len(shells)} shells where the solid had {shells_expected}")
-    # the outer shell first (most faces), inner voids after it
     shells.sort(key=lambda shell: -len(subshapes(shell, TopAbs_FACE)))
     maker = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(shells[0]))
     for void in shells[1:]:
@@ -322,6 +500,22 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
         fixer = ShapeFix_Solid(solid)
         fixer.Perform()
         solid = fixer.Solid()
+    return solid, coherent
+
+
+def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1,
+               unify: bool = True, before: Optional[TopoDS_Shape] = None,
+               untouched: int = 0) -> TopoDS_Shape:
+    """The faces made one solid and checked.  When the first ``untouched`` faces are faces
+    of ``before`` that nothing changed, only the others are sewn, and joined to those as
+    they are; failing that, all are sewn together."""
+    solid = None
+    coherent = True
+    if untouched and before is not None:
+        solid, sewing = _region_solid(before, faces[:untouched], faces[untouched:], tol)
+    if solid is None:
+        sewing = _sewing(faces, tol)
+        solid, coherent = _solid_of(sewing, what, shells_expected)
     if unify:
         unifier = ShapeUpgrade_UnifySameDomain(solid, True, True, False)
         unifier.Build()
@@ -502,7 +696,8 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
         kept.append(piece)
     # a cap lies on its end face's surface, beside what is left of that face: the two are
     # merged into one face; without caps no two faces of the result share a surface
-    solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape)
+    solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape,
+                       untouched=len(untouched))
     for blend, point in zip(blends, inside_points):
         sharpen_pcurves(solid, point, tol, surface=blend.surface)
     return solid, _volume_change(shape, solid, untouched, old_share, near)

@@ -367,8 +367,6 @@ def test_a_fault_far_from_the_change_is_not_reported():
     assert valid_where_changed(after, holed)
 
 
-@pytest.mark.xfail(strict=True, reason="valid_where_changed checks faces and shells, not the solid's shells "
-                                       "as a whole: a void shell of the wrong sense passes")
 def test_a_void_of_the_wrong_sense_is_caught():
     """A box with a cubic void, one face of the void rebuilt, and the void's shell turned
     (matter inside the void): the analyzer of the whole solid refuses it."""
