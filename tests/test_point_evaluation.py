@@ -74,3 +74,21 @@ def test_point_memo_is_read_only_and_per_surface():
     assert np.array_equal(patch.reversed().normal([0.7, 0.2]), -patch.normal([0.7, 0.2]))
     assert _relative_gap(patch._derivatives(np.array([0.3]), np.array([0.6])),
                          [x[None] for x in patch.derivatives([0.3, 0.6])]) < RELATIVE
+
+
+def _analytic_surfaces():
+    frame = S.Frame.make((1.0, -2.0, 0.5), (0.3, -0.4, 0.87), (1.0, 0.2, 0.0))
+    left_handed = S.Frame.make((0.0, 1.0, 2.0), (0.0, 0.6, 0.8), (1.0, 0.0, 0.0), y_dir=(0.0, -0.8, 0.6))
+    return [S.Plane(frame), S.Cylinder(frame, 2.5), S.Cone(frame, 1.5, 0.4), S.Cone(left_handed, 2.0, -0.7),
+            S.Sphere(frame, 3.0), S.Torus(frame, 4.0, 1.25), S.Torus(left_handed, 4.0, 1.25).reversed()]
+
+
+@pytest.mark.parametrize("surface", _analytic_surfaces(), ids=lambda s: type(s).__name__)
+def test_analytic_scalar_forms_match_the_vectorised_ones(surface):
+    rng = np.random.default_rng(11)
+    for u, v in np.column_stack([rng.uniform(-7.0, 7.0, 40), rng.uniform(-3.0, 3.0, 40)]):
+        batched = surface._derivatives(np.array(u), np.array(v))
+        assert _relative_gap(batched, surface._evaluate_point(float(u), float(v))) < 1e-14, (u, v)
+        normal = surface.normal([u, v])
+        d = surface._derivatives(np.array([u]), np.array([v]))
+        assert np.allclose(normal, S.base.unit_normal(d, surface.sense)[0], rtol=0.0, atol=1e-14)

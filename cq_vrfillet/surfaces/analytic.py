@@ -12,6 +12,8 @@ so a face's raw parameters mean the same here and in OCCT:
 
 with e(u) = cos u X + sin u Y.  Projections are closed forms; the periodic angle is
 returned as the representative nearest the guess, which unwraps it along a march.
+A single point, as a march asks for, is evaluated in scalar arithmetic: the point and
+its partials as combinations of the frame's O, X, Y, Z (:meth:`Frame.combine`).
 """
 
 from __future__ import annotations
@@ -45,6 +47,12 @@ class Frame:
     x_dir: np.ndarray
     y_dir: np.ndarray
     z_dir: np.ndarray
+    _basis: np.ndarray = field(init=False, repr=False, compare=False)  # rows O, X, Y, Z
+
+    def __post_init__(self) -> None:
+        basis = np.array([self.origin, self.x_dir, self.y_dir, self.z_dir], dtype=float)
+        basis.setflags(write=False)
+        object.__setattr__(self, "_basis", basis)
 
     @staticmethod
     def make(origin: ArrayLike = (0, 0, 0), z_dir: ArrayLike = (0, 0, 1),
@@ -73,8 +81,15 @@ class Frame:
 
     def local(self, point: np.ndarray) -> Tuple[float, float, float]:
         """Coordinates of a point in the frame."""
-        d = point - self.origin
-        return float(d @ self.x_dir), float(d @ self.y_dir), float(d @ self.z_dir)
+        x, y, z = (self._basis[1:] @ (point - self.origin)).tolist()
+        return x, y, z
+
+    def combine(self, coefficients: list) -> np.ndarray:
+        """Rows c_O O + c_X X + c_Y Y + c_Z Z, one for each (c_O, c_X, c_Y, c_Z); shape (rows, 3).
+
+        c_O is 1 for a point and 0 for a vector of the frame.
+        """
+        return np.array(coefficients) @ self._basis
 
 
 def _zeros_like_points(u: np.ndarray) -> np.ndarray:
@@ -87,7 +102,11 @@ def _guess_u(guess: Optional[ArrayLike]) -> Optional[float]:
 
 def _finish(surface: SurfaceBase, point: np.ndarray, u: float, v: float) -> Projection:
     foot = surface._point_derivatives(u, v).point
-    return Projection(np.array([u, v]), foot, float(np.linalg.norm(point - foot)))
+    gap = point - foot
+    return Projection(np.array([u, v]), foot, math.sqrt(float(gap @ gap)))
+
+
+_NO_VECTOR = (0.0, 0.0, 0.0, 0.0)
 
 
 def _angle(y: float, x: float, guess: Optional[float]) -> float:
@@ -118,6 +137,10 @@ class Plane(SurfaceBase):
         du = np.broadcast_to(f.x_dir, zero.shape)
         dv = np.broadcast_to(f.y_dir, zero.shape)
         return SurfaceDerivatives(f.origin + uu * f.x_dir + vv * f.y_dir, du, dv, zero, zero, zero)
+
+    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+        return SurfaceDerivatives(*self.frame.combine([
+            (1.0, u, v, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), _NO_VECTOR, _NO_VECTOR, _NO_VECTOR]))
 
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
@@ -152,6 +175,15 @@ class Cylinder(SurfaceBase):
         return SurfaceDerivatives(
             f.origin + r * e + vv * f.z_dir, r * de, np.broadcast_to(f.z_dir, zero.shape), -r * e, zero, zero
         )
+
+    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+        r, c, s = self.radius, math.cos(u), math.sin(u)
+        return SurfaceDerivatives(*self.frame.combine([
+            (1.0, r * c, r * s, v),  # O + R e + v Z
+            (0.0, -r * s, r * c, 0.0),  # R e'
+            (0.0, 0.0, 0.0, 1.0),  # Z
+            (0.0, -r * c, -r * s, 0.0),  # −R e
+            _NO_VECTOR, _NO_VECTOR]))
 
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
@@ -197,6 +229,18 @@ class Cone(SurfaceBase):
             sa * de,
             zero,
         )
+
+    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+        sa, ca = math.sin(self.semi_angle), math.cos(self.semi_angle)
+        c, s = math.cos(u), math.sin(u)
+        rho = self.radius + v * sa
+        return SurfaceDerivatives(*self.frame.combine([
+            (1.0, rho * c, rho * s, v * ca),  # O + ρ e + v cos a Z
+            (0.0, -rho * s, rho * c, 0.0),  # ρ e'
+            (0.0, sa * c, sa * s, ca),  # sin a e + cos a Z
+            (0.0, -rho * c, -rho * s, 0.0),  # −ρ e
+            (0.0, -sa * s, sa * c, 0.0),  # sin a e'
+            _NO_VECTOR]))
 
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
@@ -247,6 +291,17 @@ class Sphere(SurfaceBase):
             -r * cv * e - r * sv * f.z_dir,
         )
 
+    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+        c, s = math.cos(u), math.sin(u)
+        rc, rs = self.radius * math.cos(v), self.radius * math.sin(v)
+        return SurfaceDerivatives(*self.frame.combine([
+            (1.0, rc * c, rc * s, rs),  # O + R cos v e + R sin v Z
+            (0.0, -rc * s, rc * c, 0.0),  # R cos v e'
+            (0.0, -rs * c, -rs * s, rc),  # −R sin v e + R cos v Z
+            (0.0, -rc * c, -rc * s, 0.0),  # −R cos v e
+            (0.0, rs * s, -rs * c, 0.0),  # −R sin v e'
+            (0.0, -rc * c, -rc * s, -rs)]))  # −R cos v e − R sin v Z
+
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
         x, y, z = self.frame.local(point)
@@ -286,6 +341,18 @@ class Torus(SurfaceBase):
             -small * sv * de,
             -small * cv * e - small * sv * f.z_dir,
         )
+
+    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+        c, s = math.cos(u), math.sin(u)
+        rc, rs = self.minor_radius * math.cos(v), self.minor_radius * math.sin(v)
+        rho = self.major_radius + rc
+        return SurfaceDerivatives(*self.frame.combine([
+            (1.0, rho * c, rho * s, rs),  # O + ρ e + r sin v Z
+            (0.0, -rho * s, rho * c, 0.0),  # ρ e'
+            (0.0, -rs * c, -rs * s, rc),  # −r sin v e + r cos v Z
+            (0.0, -rho * c, -rho * s, 0.0),  # −ρ e
+            (0.0, rs * s, -rs * c, 0.0),  # −r sin v e'
+            (0.0, -rc * c, -rc * s, -rs)]))  # −r cos v e − r sin v Z
 
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
