@@ -232,16 +232,15 @@ def _newton_from(surface: SurfaceBase, point: FloatArray, u: float, v: float,
     domain) is fixed and Newton runs in the other one, so closest points on the
     boundary of a bounded patch converge too.
     """
+    converged = 1e-12 * (1.0 + float(np.abs(point).max()))
     for _ in range(max_iter):
         d = surface._point_derivatives(u, v)
         diff = d.point - point
-        g_u = float(diff @ d.du)
-        g_v = float(diff @ d.dv)
-        e = float(d.du @ d.du)
-        g = float(d.dv @ d.dv)
-        h_uu = e + float(diff @ d.duu)
-        h_uv = float(d.du @ d.dv + diff @ d.duv)
-        h_vv = g + float(diff @ d.dvv)
+        # the gradient (diff · S_u, diff · S_v), diff · the second partials, and the metric
+        partials = np.array(d[1:])
+        g_u, g_v, c_uu, c_uv, c_vv = (partials @ diff).tolist()
+        (e, f), (_, g) = (partials[:2] @ partials[:2].T).tolist()
+        h_uu, h_uv, h_vv = e + c_uu, f + c_uv, g + c_vv
         det = h_uu * h_vv - h_uv * h_uv
         held_u, held_v = (False, False) if extend else _at_bound(surface, u, v, g_u, g_v)
         if held_u and held_v:
@@ -264,7 +263,7 @@ def _newton_from(surface: SurfaceBase, point: FloatArray, u: float, v: float,
         u_new, v_new = (u + step_u, v + step_v) if extend else _clamp_to_domain(surface, u + step_u, v + step_v)
         moved = math.hypot((u_new - u) * math.sqrt(e), (v_new - v) * math.sqrt(g))
         u, v = u_new, v_new
-        if moved <= 1e-12 * (1.0 + float(np.abs(point).max())):
+        if moved <= converged:
             return u, v
     return None
 
