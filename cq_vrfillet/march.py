@@ -5,7 +5,8 @@ Each predicted centre S' is refined without the R^9 system (Sect. 5.2):
 1. make S' equidistant from P and Q: project it onto both (1a), compare the signed
    distances R_P, R_Q (1b) and move it along the nearer surface's normal by
    (R_P − R_Q) / (1 − cos θ), which equalises the distances to the two tangent
-   planes (1c, Fig. 7), until |R_P − R_Q| < tol (1d);
+   planes, and project it again onto the farther one only (1c, Fig. 7), until
+   |R_P − R_Q| < tol (1d);
 2. take the law's radius r(θ) at the angle θ between the contact normals (2a); stop
    when both distances equal it (2b); otherwise put S' at the centre of the circle of
    radius r(θ) in the plane E = (S', P*, Q*) touching the lines where E cuts the two
@@ -60,13 +61,19 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
     uv_q = guess[5:7]
     try:
         for outer in range(1, max_iterations + 1):
-            # Step 1: equidistance.
+            # Step 1: equidistance.  1a projects S' onto both surfaces; after a 1c move
+            # along one surface's normal only onto the other: S' stayed on the normal
+            # line of its foot on the first, which is still the closest point there.
+            project_p = project_q = True
             for _ in range(max_equidistance_moves):
-                foot_p = P.project(centre, uv_p, extend=True)
-                foot_q = Q.project(centre, uv_q, extend=True)
-                uv_p, uv_q = foot_p.uv, foot_q.uv
-                n_p = P.normal(uv_p)
-                n_q = Q.normal(uv_q)
+                if project_p:
+                    foot_p = P.project(centre, uv_p, extend=True)
+                    uv_p = foot_p.uv
+                    n_p = P.normal(uv_p)
+                if project_q:
+                    foot_q = Q.project(centre, uv_q, extend=True)
+                    uv_q = foot_q.uv
+                    n_q = Q.normal(uv_q)
                 dist_p = float((centre - foot_p.point) @ n_p)
                 dist_q = float((centre - foot_q.point) @ n_q)
                 cos_theta = float(n_p @ n_q)
@@ -77,7 +84,9 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
                         f"contact normals are parallel at {np.round(centre, 9).tolist()}: "
                         f"θ = 0, no plane E for the refinement"
                     )
-                if dist_p > dist_q:
+                project_p = dist_p > dist_q  # then S' moves along n_q, and P* with it
+                project_q = not project_p
+                if project_p:
                     centre = centre + (dist_p - dist_q) / (1.0 - cos_theta) * n_q
                 else:
                     centre = centre + (dist_q - dist_p) / (1.0 - cos_theta) * n_p
