@@ -46,6 +46,7 @@ linkage curve on the surface, Q(l_Q(β)), is C2 across the seam.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 from typing import List, Optional, Tuple
 
@@ -848,6 +849,19 @@ def _fit_count(count: int, data: FloatArray, targets: FloatArray, beta0: FloatAr
     return curve, params, errors, check_errors
 
 
+def _power_law_count(low: int, low_error: float, high: int, high_error: float, target: float) -> Optional[int]:
+    """The count between ``low`` (failing) and ``high`` (passing) where the power law
+    error ∝ count^-k through both meets ``target``, rounded up and kept strictly inside
+    the bracket; None when the errors give no decreasing law."""
+    if not (math.isfinite(low_error) and low_error > high_error > 0.0 and target > 0.0):
+        return None
+    slope = (math.log(high_error) - math.log(low_error)) / (math.log(high) - math.log(low))
+    count = math.exp(math.log(low) + (math.log(target) - math.log(low_error)) / slope)
+    if not math.isfinite(count):
+        return None
+    return min(high - 1, max(low + 1, int(math.ceil(count))))
+
+
 def _merged_breaks(beta: FloatArray, multiplicities: FloatArray) -> Tuple[FloatArray, FloatArray]:
     """Breaks closer than _MERGE_BETA in β as one knot of the larger multiplicity (a foot
     that passes a knot-grid vertex crosses two lines almost at once), shapes (K',)."""
@@ -1020,21 +1034,30 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
             f"{'closed' if closed else 'open'}, law {law.name})",
             worst, int(count))
 
-    # Bisection on the number of control points (Sect. 6.2): the smallest passing count.
+    # The smallest passing number of control points, bracketed as by the bisection of
+    # Sect. 6.2, each trial placed where the error's power law through the bracket's
+    # ends meets the target (a bisection step after three trials on one side).
     high = result.curve.control_points.shape[0]
     low = minimum - 1  # "fails" by convention: no knot vector has fewer control points
+    low_error = math.inf
     first = evaluate(minimum, arrays) if minimum < high else result
     if first.worst <= target_error:
         high, result = minimum, first
     else:
-        low = minimum
+        low, low_error = minimum, first.worst
+    sides: List[bool] = []  # whether each trial passed
     while high - low > 1:
-        middle = (low + high) // 2
+        # the law through the ends is off when three trials in a row fell on one side
+        wandering = len(sides) >= 3 and len(set(sides[-3:])) == 1
+        middle = None if wandering else _power_law_count(low, low_error, high, result.worst, target_error)
+        if middle is None:
+            middle = (low + high) // 2
         attempt = evaluate(middle, arrays)
-        if attempt.worst <= target_error:
+        sides.append(attempt.worst <= target_error)
+        if sides[-1]:
             high, result = middle, attempt
         else:
-            low = middle
+            low, low_error = middle, attempt.worst
     errors = result.errors.max(axis=0)
     states = arrays[0][arrays[3]]
     log.debug("fit: %d control points for %d data points (%d oracle points), error %.3g",

@@ -165,6 +165,45 @@ def test_bisection_finds_a_near_minimal_count_and_looser_tol_needs_fewer():
         fit_spine(P, Q, law, spine, tol=1e-7, max_control_points=int(0.8 * tight.control_point_count))
 
 
+@pytest.mark.parametrize("k", [2.0, 4.0, 5.5])
+def test_the_count_search_lands_where_an_exact_power_law_meets_the_target(k):
+    """Errors that fall as count^-k exactly: the trial is the first count that meets the
+    target, from the bracket's ends alone; it always stays strictly inside the bracket."""
+    def error(n: float) -> float:
+        return 3.0 * n ** -k
+
+    for low, high, wanted in ((4, 400, 57.3), (10, 30, 11.2), (7, 9, 8.6), (5, 2000, 1999.5)):
+        trial = fit_module._power_law_count(low, error(low), high, error(high), error(wanted))
+        assert trial == min(high - 1, math.ceil(wanted))
+        assert error(trial) <= error(wanted) * (1 + 1e-12) or trial == high - 1
+    # no decreasing law through the ends: the caller bisects
+    assert fit_module._power_law_count(4, 1e-3, 40, 1e-3, 1e-4) is None
+    assert fit_module._power_law_count(4, math.inf, 40, 1e-3, 1e-4) is None
+
+
+def test_the_count_search_needs_fewer_trial_fits_than_bisection(monkeypatch):
+    """On the cylinder on the inclined plane, the power-law search and plain bisection
+    (the law switched off) end on counts that both pass, with fewer trial fits for the
+    search."""
+    P, Q, law, spine = spine_of("cylinder_on_inclined_plane", "constant")
+    original = fit_module._fit_count
+    trials = []
+
+    def counting(count, *args, **kwargs):
+        trials[-1] += 1
+        return original(count, *args, **kwargs)
+
+    monkeypatch.setattr(fit_module, "_fit_count", counting)
+    fits = []
+    for search in (fit_module._power_law_count, lambda *args: None):
+        monkeypatch.setattr(fit_module, "_power_law_count", search)
+        trials.append(0)
+        fits.append(fit_spine(P, Q, law, spine, tol=1e-7))
+    assert all(fit.error <= 1e-7 for fit in fits)
+    assert abs(fits[0].control_point_count - fits[1].control_point_count) <= 0.05 * fits[1].control_point_count
+    assert trials[0] < trials[1]
+
+
 def test_open_fit_spans_the_spine_from_end_to_end():
     P, Q, law, spine = spine_of("bezier_pair", "c/theta")
     fit = fit_spine(P, Q, law, spine, kind="circular", tol=TOL)
