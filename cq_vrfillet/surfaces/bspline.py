@@ -285,7 +285,10 @@ class BSplineSurface(SurfaceBase):
         iu = span_u[:, None] - pu + np.arange(pu + 1)
         iv = span_v[:, None] - pv + np.arange(pv + 1)
         local = self._homogeneous[iu[:, :, None], iv[:, None, :]]  # (m, pu+1, pv+1, 4)
-        h = np.einsum("mka,mlb,mabd->mkld", nu, nv, local)  # (m, 3, 3, 4) homogeneous partials
+        # h[m, k, l] = Σ_a Σ_b nu[m, k, a] nv[m, l, b] local[m, a, b]: two batched matrix
+        # products (a three-operand einsum is some twenty times slower)
+        along_u = np.matmul(nu, local.reshape(uf.size, pu + 1, -1)).reshape(uf.size, 3, pv + 1, 4)
+        h = np.matmul(nv[:, None], along_u)  # (m, 3, 3, 4) homogeneous partials
         out = shape + (3,)
         return SurfaceDerivatives(*(x.reshape(out) for x in rational_partials(h)))
 
