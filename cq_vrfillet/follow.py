@@ -303,9 +303,11 @@ class _Walker:
         a = states[-1][:3]
         b = new_state[:3]
         seg = b - a
-        lam = float(np.clip((start - a) @ seg / max(float(seg @ seg), 1e-300), 0.0, 1.0))
-        gap = float(np.linalg.norm(a + lam * seg - start))
-        if gap > 0.05 * max(h, float(np.linalg.norm(seg))) or lam >= 1.0:
+        seg_sq = float(seg @ seg)
+        lam = min(max(float((start - a) @ seg) / max(seg_sq, 1e-300), 0.0), 1.0)
+        to_start = a + lam * seg - start
+        gap = math.sqrt(float(to_start @ to_start))
+        if gap > 0.05 * max(h, math.sqrt(seg_sq)) or lam >= 1.0:
             return False
         if float(new_tangent[:3] @ start_tangent[:3]) < 0.5:
             return False  # passing the start in another direction: a crossing, not a closure

@@ -36,26 +36,26 @@ _GL_W = 0.5 * _GL_W
 _angle_between = angle_between
 
 
-def _offset_rows(F: FloatArray, J: FloatArray, row: int, to_centre: FloatArray, d, col: int, r: float) -> None:
+def _offset_rows(F: FloatArray, J: FloatArray, row: int, to_centre: FloatArray, partials: FloatArray,
+                 col: int, r: float) -> None:
     """Residuals and Jacobian rows of one r-offset: |S − X|² − r², (S − X)·X_u, (S − X)·X_v.
 
-    ``to_centre`` is S − X(u, v), ``d`` the surface's derivatives there, ``col`` the column
-    of its first parameter in the state (x, y, z, s, t, u, v, r, θ).
+    ``to_centre`` is S − X(u, v), ``partials`` the surface's (X_u, X_v, X_uu, X_uv, X_vv)
+    there, shape (5, 3); ``col`` the column of its first parameter in the state
+    (x, y, z, s, t, u, v, r, θ).
     """
+    # The rows, a = S − X, over the columns (x, y, z), (u, v) at col and r:
+    #   row      2a    −2 a·X_u             −2 a·X_v             −2r
+    #   row + 1  X_u   a·X_uu − X_u·X_u     a·X_uv − X_u·X_v
+    #   row + 2  X_v   a·X_uv − X_u·X_v     a·X_vv − X_v·X_v
     a = to_centre
-    F[row] = a @ a - r * r
-    F[row + 1] = a @ d.du
-    F[row + 2] = a @ d.dv
+    a_u, a_v, a_uu, a_uv, a_vv = (partials @ a).tolist()
+    (e, f), (_, g) = (partials[:2] @ partials[:2].T).tolist()
+    F[row:row + 3] = float(a @ a) - r * r, a_u, a_v
     J[row, 0:3] = 2 * a
-    J[row, col] = -2 * (a @ d.du)
-    J[row, col + 1] = -2 * (a @ d.dv)
+    J[row + 1:row + 3, 0:3] = partials[:2]
+    J[row:row + 3, col:col + 2] = ((-2 * a_u, -2 * a_v), (-e + a_uu, -f + a_uv), (-f + a_uv, -g + a_vv))
     J[row, 7] = -2 * r
-    J[row + 1, 0:3] = d.du
-    J[row + 1, col] = -(d.du @ d.du) + a @ d.duu
-    J[row + 1, col + 1] = -(d.dv @ d.du) + a @ d.duv
-    J[row + 2, 0:3] = d.dv
-    J[row + 2, col] = -(d.du @ d.dv) + a @ d.duv
-    J[row + 2, col + 1] = -(d.dv @ d.dv) + a @ d.dvv
 
 
 def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> Tuple[FloatArray, FloatArray]:
@@ -73,23 +73,25 @@ def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> T
     r, theta = float(state[7]), float(state[8])
     dp = P.derivatives(state[3:5])
     dq = Q.derivatives(state[5:7])
+    partials_p = np.array(dp[1:])  # (P_s, P_t, P_ss, P_st, P_tt)
+    partials_q = np.array(dq[1:])
     a = S - dp.point
     b = S - dq.point
     F = np.empty(8)
     J = np.zeros((8, 9))
     f_val = float(law.f(theta))
     F[6] = r * (f_val + law.eps) - law.c
-    len_a = float(np.linalg.norm(a))
-    len_b = float(np.linalg.norm(b))
+    len_a = math.sqrt(float(a @ a))
+    len_b = math.sqrt(float(b @ b))
     a_hat = a / len_a
     b_hat = b / len_b
-    cross = cross3(a_hat, b_hat)
-    sin_phi = float(np.linalg.norm(cross))
+    c0, c1, c2 = cross3(a_hat, b_hat).tolist()
+    sin_phi = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
     w = float(a_hat @ b_hat)
     F[7] = theta - math.atan2(sin_phi, w)
 
-    _offset_rows(F, J, 0, a, dp, 3, r)  # eqs. 2–4: the r-offset of P, unknowns s, t
-    _offset_rows(F, J, 3, b, dq, 5, r)  # eqs. 5–7: the r-offset of Q, unknowns u, v
+    _offset_rows(F, J, 0, a, partials_p, 3, r)  # eqs. 2–4: the r-offset of P, unknowns s, t
+    _offset_rows(F, J, 3, b, partials_q, 5, r)  # eqs. 5–7: the r-offset of Q, unknowns u, v
     J[6, 7] = f_val + law.eps
     J[6, 8] = r * float(law.df(theta))
     # F8 = θ − arccos(w): dF8 = dθ + dw / sin φ.
@@ -97,10 +99,8 @@ def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> T
         dw_da = (b_hat - w * a_hat) / len_a
         dw_db = (a_hat - w * b_hat) / len_b
         J[7, 0:3] = (dw_da + dw_db) / sin_phi
-        J[7, 3] = -(dw_da @ dp.du) / sin_phi
-        J[7, 4] = -(dw_da @ dp.dv) / sin_phi
-        J[7, 5] = -(dw_db @ dq.du) / sin_phi
-        J[7, 6] = -(dw_db @ dq.dv) / sin_phi
+        J[7, 3:5] = (partials_p[:2] @ dw_da) / -sin_phi
+        J[7, 5:7] = (partials_q[:2] @ dw_db) / -sin_phi
     J[7, 8] = 1.0
     return F, J
 
@@ -190,9 +190,9 @@ def spine_tangent(jacobian: FloatArray, previous: FloatArray | None = None) -> F
     """
     _, _, vt = np.linalg.svd(jacobian)
     t = vt[-1]
-    spatial = float(np.linalg.norm(t[:3]))
+    spatial = math.sqrt(float(t[:3] @ t[:3]))
     if spatial < 1e-14:
-        t = t / float(np.linalg.norm(t))
+        t = t / math.sqrt(float(t @ t))
     else:
         t = t / spatial
     if previous is not None:
