@@ -489,7 +489,7 @@ def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]
         insides.append(m.inside)
     try:
         result, change = insert_blend_chain(solid, edges, faces, insides, owners, all(m.closed for m in made),
-                                            made[0].index, where=made[0].where)
+                                            made[0].index, where=made[0].where, apart=True)
         _check_volume_moved(change, made[0].convex, made[0].where)
     except (TopologyError, CornerError) as exc:
         log.debug("joint insertion of %d chains failed (%s); inserting them in turn", len(made), exc)

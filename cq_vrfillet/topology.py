@@ -617,7 +617,8 @@ class _ChainEnd:
 
 def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
                        inside_points: Sequence[FloatArray], owners: Sequence[int], closed: bool,
-                       edge_index: int = -1, tol: float = 1e-6, where: str = "") -> Tuple[TopoDS_Shape, float]:
+                       edge_index: int = -1, tol: float = 1e-6, where: str = "",
+                       apart: bool = False) -> Tuple[TopoDS_Shape, float]:
     """Replace a tangent chain of edges by blend faces meeting each other at cross sections;
     the new solid and its volume less the old one's.
 
@@ -627,7 +628,8 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     end vertex, on the blend that owns the end edge: where the end face covers the corner
     between the vertex and the cut curve that corner goes, and where it does not a cap on
     the end face's surface fills it, whichever way the material moves.  Each blend keeps
-    the piece nearest its inside point.
+    the piece nearest its inside point.  ``apart``: the blends are of chains that do not
+    meet, so none may reach into the strip another removes (TopologyError if one does).
     """
     where = where or f"edge {edge_index}"  # how messages name the chain
     tools: List[TopoDS_Shape] = []
@@ -661,23 +663,30 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                 tools.extend(_missing_cap_sides(shape, end.face, vertex, cut, own, tol, where))
     reached, untouched = _reached(shape, tools, tol)
     near = np.asarray(inside_points[0], dtype=float)
-    # the reached faces' share of the volume, taken before OCCT's split and sewing (which
-    # may update faces in place): the change is the new faces' share less this one
-    try:
-        old_share: Optional[float] = faces_volume(reached, near)
-    except Exception as exc:  # noqa: BLE001 - OCCT's adaptive rule trips on some faces: whole volumes then
-        if not raised_by_occt(exc):
-            raise
-        old_share = None
+    # The volume change.  Without caps it is the blends' share less the dropped pieces'
+    # (the kept pieces of the split faces keep their surfaces, boundaries and sides of
+    # the matter, so their shares cancel): no large face is integrated.  Caps are merged
+    # into their end faces, so with caps it is the new faces' share less the reached
+    # faces', this one taken before OCCT's split and sewing (which may update faces in
+    # place).  Where OCCT's adaptive rule trips, the two whole volumes.
+    capping = any(not end.covered for end in ends)
+    old_share = _share(reached, near) if capping else None
     split = _split(_compound(reached), tools, tol * 0.1)
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = list(untouched)
+    dropped: List[TopoDS_Face] = []
     for face in subshapes(split, TopAbs_FACE):
-        if any(_touches(face, mid, tol) for mid in mids):
-            continue  # a strip that held the sharp edge
-        if any(end.covered and _touches(face, end.vertex, tol) and _touches(face, end.arc_mid, tol) for end in ends):
-            continue  # the corner of an end face, cut away or covered by the blend
-        kept.append(face)
+        strip_of = [owners[i] for i, mid in enumerate(mids) if _touches(face, mid, tol)]
+        if strip_of:
+            dropped.append(face)  # a strip that held the sharp edge
+            if apart:
+                _check_apart(face, strip_of[0], blends, tol, where)
+        elif any(end.covered and _touches(face, end.vertex, tol) and _touches(face, end.arc_mid, tol)
+                 for end in ends):
+            dropped.append(face)  # the corner of an end face, cut away or covered by the blend
+        else:
+            kept.append(face)
+    dropped_share = None if capping else _share(dropped, near)
     capped = False
     for index, (blend, inside_point) in enumerate(zip(blends, inside_points)):
         mine = [end for end in ends if end.blend == index]
@@ -698,9 +707,51 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     # merged into one face; without caps no two faces of the result share a surface
     solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape,
                        untouched=len(untouched))
-    for blend, point in zip(blends, inside_points):
-        sharpen_pcurves(solid, point, tol, surface=blend.surface)
+    untouched_map = TopTools_IndexedMapOfShape()
+    for face in untouched:
+        untouched_map.Add(face)
+    changed = [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
+    blend_faces = [_blend_face(changed, point_vertex(point), tol, blend.surface)
+                   for blend, point in zip(blends, inside_points)]
+    for blend, point, face in zip(blends, inside_points, blend_faces):
+        sharpen_pcurves(solid, point, tol, surface=blend.surface, blend_face=face)
+    if dropped_share is not None and not capped and all(face is not None for face in blend_faces):
+        blends_share = _share(blend_faces, near)
+        if blends_share is not None:
+            return solid, blends_share - dropped_share
     return solid, _volume_change(shape, solid, untouched, old_share, near)
+
+
+def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], tol: float, where: str) -> None:
+    """A strip that held a sharp edge is bounded by that edge and its own blend's
+    linkage curve; another blend's linkage curve on it means the two blends overlap (two
+    rims closer than their fillets are wide, say): the joint insertion raises, and the
+    chains go in one at a time, where the second sees the face the first left."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    box = Bnd_Box()
+    BRepBndLib.Add_s(strip, box, False)
+    box.Enlarge(tol)
+    for k, blend in enumerate(blends):
+        if k == owner:
+            continue
+        for linkage in (blend.linkage_p, blend.linkage_q):
+            other = Bnd_Box()
+            BRepBndLib.Add_s(linkage, other, False)
+            if not box.IsOut(other) and distance(strip, linkage) < tol:
+                raise TopologyError(f"{where}: two blends of one call overlap on a face (each reaches into the "
+                                    f"strip the other removes)")
+
+
+def _share(faces: Sequence[TopoDS_Face], near: FloatArray) -> Optional[float]:
+    """:func:`faces_volume`, or None where OCCT's adaptive rule trips on a face."""
+    try:
+        return faces_volume(faces, near)
+    except Exception as exc:  # noqa: BLE001 - OCCT's own failures only
+        if not raised_by_occt(exc):
+            raise
+        return None
 
 
 def _volume_change(before: TopoDS_Shape, after: TopoDS_Shape, untouched: Sequence[TopoDS_Face],
@@ -1002,7 +1053,7 @@ def _blend_face(faces: Sequence[TopoDS_Face], inside: TopoDS_Vertex, tol: float,
 
 def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, samples: int = 65,
                     max_samples: int = 1025, target: float = 1e-9,
-                    surface: Optional[Geom_BSplineSurface] = None) -> None:
+                    surface: Optional[Geom_BSplineSurface] = None, blend_face: Optional[TopoDS_Face] = None) -> None:
     """Give the base faces exact pcurves of the blend's boundary edges.
 
     The splitter computes the pcurves of the linkage edges on the base faces by an
@@ -1012,7 +1063,9 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
     a mesh still agree.  Each is replaced by an interpolating
     2-D B-spline through exact closest-point projections of the edge's 3-D curve, in
     the edge's own parameter, with as many points as it takes to stay within
-    ``target`` of the curve; the old pcurve picks the right periodic branch.
+    ``target`` of the curve; the old pcurve picks the right periodic branch.  The blend
+    is ``blend_face`` when the caller has found it, else looked for among the solid's
+    faces by ``surface`` (or as the B-spline face through ``inside_point``).
     """
     from OCP.BRep import BRep_Builder
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
@@ -1022,8 +1075,8 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
     from .occt_geometry import geom2d_curve
     from .surfaces.occt import from_face
 
-    faces = subshapes(solid, TopAbs_FACE)
-    blend_face = _blend_face(faces, point_vertex(inside_point), tol, surface)
+    if blend_face is None:
+        blend_face = _blend_face(subshapes(solid, TopAbs_FACE), point_vertex(inside_point), tol, surface)
     if blend_face is None:
         return
     blend_surface = BRep_Tool.Surface_s(blend_face)

@@ -20,7 +20,7 @@ import cadquery as cq
 import cq_vrfillet as vr
 from cq_vrfillet import laws
 from cq_vrfillet.check import blend_faces, continuity
-from cq_vrfillet.edges import edge_surfaces
+from cq_vrfillet.edges import edge_surfaces, faces_of_edge
 from cq_vrfillet.revolved import RingCurves
 from cq_vrfillet.topology import faces_volume, subshapes, volume
 
@@ -35,16 +35,24 @@ def part():
     return cq.importers.importStep(str(PART)).val()
 
 
-def _rims(part, count):
-    """Closed circles between a plane and a cylinder perpendicular to it (hole or boss rims)."""
-    rims = []
+def _rims(part, count, apart=True, convex=None):
+    """Closed circles between a plane and a cylinder perpendicular to it (hole or boss
+    rims), of the given convexity if one is given; with ``apart``, none sharing a face
+    with one chosen before (two rims of one narrow annulus are closer than two fillets
+    of r = 0.3 are wide)."""
+    rims, faces = [], []
     for edge in part.Edges():
         if edge.geomType() != "CIRCLE" or not edge.IsClosed():
             continue
         setup = edge_surfaces(part.wrapped, edge.wrapped)
         kinds = {type(setup.P).__name__, type(setup.Q).__name__}
-        if kinds == {"Plane", "Cylinder"} and edge.radius() > 1.0:
-            rims.append(edge)
+        if kinds != {"Plane", "Cylinder"} or edge.radius() <= 1.0 or convex not in (None, setup.convex):
+            continue
+        mine = [setup.face_p, setup.face_q]
+        if apart and any(f.IsSame(g) for f in mine for g in faces):
+            continue
+        rims.append(edge)
+        faces += mine
         if len(rims) == count:
             break
     return rims
@@ -65,7 +73,7 @@ def test_hole_rims_remove_the_ring_pappus_gives(part, tmp_path):
     """Three rims in one call: a valid solid with three ring blends, each rim removing the
     ring Pappus's theorem gives for the section r²(1 − π/4) about the axis (to 2e-5),
     the blends within the continuity limits, and the same solid after a STEP round trip."""
-    rims = _rims(part, 3)
+    rims = _rims(part, 3, convex=True)
     assert len(rims) == 3
     r = 0.3
     records = []
@@ -94,6 +102,23 @@ def test_hole_rims_remove_the_ring_pappus_gives(part, tmp_path):
     back = cq.importers.importStep(str(path)).val()
     assert back.isValid() and len(back.Faces()) == len(result.Faces())
     assert volume(back.wrapped) == pytest.approx(volume(result.wrapped), rel=1e-7)
+
+
+def test_rims_closer_than_their_fillets_are_refused_by_name(part):
+    """Two rims of one annulus 0.5 wide (a bore's and its counterbore's, 11752.stp's
+    edges 2 and 3) with fillets 0.3 wide each: the blends would overlap on the annulus.
+    The call raises BallFitError naming the second edge, which the first one's fillet
+    left too narrow, instead of returning a solid whose blends cross; each alone fits."""
+    edges = part.Edges()
+    pair = [edges[2], edges[3]]
+    annulus = [f for f in faces_of_edge(part.wrapped, pair[0].wrapped)
+               if any(f.IsSame(g) for g in faces_of_edge(part.wrapped, pair[1].wrapped))]
+    assert len(annulus) == 1  # the two rims bound one plane face
+    assert abs(pair[1].radius() - pair[0].radius()) < 2 * 0.3  # narrower than two fillets
+    with pytest.raises(vr.BallFitError, match="edge 3"):
+        vr.vr_fillet(part, pair, laws.constant(0.3))
+    for edge in pair:
+        assert cq.Shape.cast(vr.vr_fillet(part, [edge], laws.constant(0.3))).isValid()
 
 
 def test_sharp_plane_edges(part):
