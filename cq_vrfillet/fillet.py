@@ -227,7 +227,7 @@ def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoD
     from .topology import chain_end_vertices, edges_at_vertex
 
     chain = list(chain)
-    for _ in range(len(subshapes(solid, TopAbs_EDGE))):
+    for _ in range(adjacency(solid).edges.Extent()):  # each round adds an edge, or it is done
         grown = False
         for vertex in chain_end_vertices(chain):
             for candidate in edges_at_vertex(solid, vertex):
