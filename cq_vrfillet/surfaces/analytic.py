@@ -106,7 +106,7 @@ def _finish(surface: SurfaceBase, point: np.ndarray, u: float, v: float) -> Proj
     return Projection(np.array([u, v]), foot, math.sqrt(float(gap @ gap)))
 
 
-_NO_VECTOR = (0.0, 0.0, 0.0, 0.0)
+_ZERO_VECTOR = (0.0, 0.0, 0.0, 0.0)  # (c_O, c_X, c_Y, c_Z) of the zero vector, for Frame.combine
 
 
 def _angle(y: float, x: float, guess: Optional[float]) -> float:
@@ -140,7 +140,10 @@ class Plane(SurfaceBase):
 
     def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
         return SurfaceDerivatives(*self.frame.combine([
-            (1.0, u, v, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), _NO_VECTOR, _NO_VECTOR, _NO_VECTOR]))
+            (1.0, u, v, 0.0),  # O + u X + v Y
+            (0.0, 1.0, 0.0, 0.0),  # X
+            (0.0, 0.0, 1.0, 0.0),  # Y
+            _ZERO_VECTOR, _ZERO_VECTOR, _ZERO_VECTOR]))
 
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
@@ -183,7 +186,7 @@ class Cylinder(SurfaceBase):
             (0.0, -r * s, r * c, 0.0),  # R e'
             (0.0, 0.0, 0.0, 1.0),  # Z
             (0.0, -r * c, -r * s, 0.0),  # −R e
-            _NO_VECTOR, _NO_VECTOR]))
+            _ZERO_VECTOR, _ZERO_VECTOR]))
 
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
@@ -240,7 +243,7 @@ class Cone(SurfaceBase):
             (0.0, sa * c, sa * s, ca),  # sin a e + cos a Z
             (0.0, -rho * c, -rho * s, 0.0),  # −ρ e
             (0.0, -sa * s, sa * c, 0.0),  # sin a e'
-            _NO_VECTOR]))
+            _ZERO_VECTOR]))
 
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
