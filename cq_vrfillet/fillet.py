@@ -27,9 +27,9 @@ from .fit import fit_spine
 from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface
-from .revolved import ring_curves
-from .topology import (CornerError, TopologyError, distance, insert_blend_chain, make_blend_face, point_vertex,
-                       shells_closed, subshapes)
+from .revolved import common_axis, ring_curves
+from .topology import (CornerError, TopologyError, chain_end_vertices, distance, insert_blend_chain, make_blend_face,
+                       point_vertex, shells_closed, subshapes)
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -58,6 +58,11 @@ class BlendRecord:
 #: whose error is checked against exact spine points between them, so denser samples
 #: buy no accuracy, and a wider turn halves the march on curved spines
 MARCH_TURN = math.radians(10.0)
+
+#: the same for a closed chain between coaxial surfaces of revolution (a hole's rim, a
+#: boss's foot), with no cap on the step: its centre and contact curves are circles in
+#: closed form (revolved.py), and the samples only confirm that the spine is that circle
+RING_TURN = math.radians(20.0)
 
 #: the default tolerance, OCCT's confusion distance; the floor relative to the part's size
 DEFAULT_TOL = 1e-7
@@ -267,7 +272,7 @@ def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: 
 
 def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "spherical", tol: Optional[float] = None,
               *, margin: Optional[float] = None, records: Optional[List[BlendRecord]] = None,
-              **march_options: Any) -> TopoDS_Shape:
+              **user_options: Any) -> TopoDS_Shape:
     """Variable-radius rolling-ball fillet of edges of a solid.
 
     Args:
@@ -281,8 +286,9 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         margin: how far the spine goes past the ends of its faces before the end
             faces trim it; default the radius at the edge's middle.
         records: a list to which a :class:`BlendRecord` per edge is appended.
-        **march_options: passed to :func:`cq_vrfillet.march_spine` (``max_turn`` ...;
-            ``max_turn`` defaults to :data:`MARCH_TURN` here).
+        **user_options: passed to :func:`cq_vrfillet.march_spine` (``max_turn`` ...;
+            ``max_turn`` defaults to :data:`MARCH_TURN` here, and for a closed chain
+            between coaxial surfaces of revolution to :data:`RING_TURN` with no step cap).
 
     Returns:
         The new solid as a ``TopoDS_Shape``.
@@ -325,8 +331,9 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     solid = copier.Shape()
     topo_edges = [TopoDS.Edge_s(copier.Modified(e).First()) for e in topo_edges]
     current = solid
-    march_options = {"max_turn": MARCH_TURN, **march_options}
-    args = (law, kind, tol, margin, march_options)
+    march_options = {"max_turn": MARCH_TURN, **user_options}
+    ring_options = {**march_options, "max_turn": RING_TURN, "max_step": math.inf, **user_options}
+    args = (law, kind, tol, margin, march_options, ring_options)
     first_record = len(records) if records is not None else 0
     for group in _groups(solid, chains, topo_edges):
         done = None
@@ -374,11 +381,13 @@ def _where(chain: Sequence[int], topo_edges: Sequence[TopoDS_Edge], indices: Seq
 def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, where: str,
              args: tuple) -> _Prepared:
     """March, fit and sweep the blend of a chain between the same two faces."""
-    law, kind, tol, margin, march_options = args
+    law, kind, tol, margin, march_options, ring_options = args
     _check_chain_ends(current, chain_edges, where)
     edge = chain_edges[0]
     try:
         setup = edge_surfaces(current, edge)
+        if not chain_end_vertices(chain_edges) and common_axis(setup.P, setup.Q, tol) is not None:
+            march_options = ring_options
         r_mid = float(law(_theta_at(setup)))
         run_past = margin if margin is not None else r_mid
         spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
@@ -415,7 +424,7 @@ def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]
                            indices: Sequence[int], records: Optional[List[BlendRecord]],
                            args: tuple) -> TopoDS_Shape:
     """Each chain made and put into the solid in turn, each on the solid the last one left."""
-    law, kind, tol, margin, march_options = args
+    law, kind, tol, margin, march_options, _ = args
     for chain in chains:
         chain_edges = _complete_chain(current, [_find_image(current, topo_edges[i], 1e-6) for i in chain])
         index, where = _where(chain, topo_edges, indices)

@@ -77,6 +77,28 @@ def test_ring_uses_exact_curves_and_equals_the_fitted_ring(name, law, monkeypatc
     assert volume(ours.wrapped) == pytest.approx(volume(fitted.wrapped), rel=1e-9)
 
 
+def test_rings_march_with_the_ring_turn_and_the_callers_turn_wins():
+    """A closed chain between coaxial surfaces marches with RING_TURN and no step cap:
+    each sample still on the spine (equal distances r to both faces), fewer samples than
+    at MARCH_TURN; a max_turn the caller passes is the one used."""
+    selection = top_ring()
+    solid = selection.findSolid()
+    counts = {}
+    for label, options in (("ring", {}), ("caller", {"max_turn": fillet_module.MARCH_TURN})):
+        records = []
+        vr.vr_fillet(solid, selection.vals(), laws.constant(0.8), records=records, **options)
+        spine = records[0].spine
+        setup = edge_surfaces(solid.wrapped, selection.val().wrapped)
+        for k in range(len(spine)):
+            for surface, foot in ((setup.P, spine.foot_p[k]), (setup.Q, spine.foot_q[k])):
+                assert abs(np.linalg.norm(spine.points[k] - surface.value(foot)) - spine.radius[k]) < 1e-9
+        turns = np.degrees(np.arccos(np.clip(np.sum(spine.tangents[1:] * spine.tangents[:-1], axis=1), -1, 1)))
+        counts[label] = (len(spine), float(turns.max()))
+    assert counts["ring"][0] < counts["caller"][0]
+    assert counts["caller"][1] <= math.degrees(fillet_module.MARCH_TURN) + 1e-9
+    assert counts["ring"][1] <= math.degrees(fillet_module.RING_TURN) + 1e-9
+
+
 @pytest.mark.parametrize("name", ["top ring", "boss foot"])
 def test_ring_matches_occt_torus(name):
     """With a constant law the ring is OCCT's torus fillet: volume to 1e-9 relative, also by
