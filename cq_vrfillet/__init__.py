@@ -11,8 +11,8 @@ from __future__ import annotations
 import logging
 
 from . import laws, planar, surfaces
-from .errors import (BallFitError, BlendError, BudgetExceededError, CornerError, FitError, LawError, ProjectionError,
-                     RefinementError, SelectionError, SpineError, StepTooSmallError, SurfaceError,
+from .errors import (BallFitError, BlendError, BudgetExceededError, CornerError, FitError, LawError, OverlapError,
+                     ProjectionError, RefinementError, SelectionError, SpineError, StepTooSmallError, SurfaceError,
                      ThetaSingularityError, TopologyError, VRFilletError)
 from .follow import MarchOptions
 from .hdtrace import trace_spine_hd
@@ -36,6 +36,6 @@ __version__ = "0.1.0"
 __all__ = [
     "laws", "planar", "surfaces", "check", "vr_fillet", "vrfillet_op", "RadiusLaw", "Spine", "MarchOptions", "march_spine", "trace_spine_hd",
     "spine_system", "VRFilletError", "LawError", "SurfaceError", "ProjectionError", "SelectionError",
-    "SpineError", "BallFitError", "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError",
+    "SpineError", "BallFitError", "OverlapError", "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError",
     "FitError", "BlendError", "TopologyError", "CornerError",
 ]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Tuple
 
 
 class VRFilletError(Exception):
@@ -69,6 +69,19 @@ class FitError(VRFilletError):
 
 class BallFitError(SpineError):
     """The ball does not fit: a contact point leaves its face before the edge ends."""
+
+
+class OverlapError(BallFitError):
+    """Two fillets of one call would overlap: a face between their edges is narrower
+    than the two together (each blend reaches into the strip the other removes).
+
+    Attributes:
+        blends: the positions, among the call's blends inserted together, of the two.
+    """
+
+    def __init__(self, message: str, blends: Tuple[int, int] = (-1, -1)) -> None:
+        super().__init__(message)
+        self.blends = blends
 
 
 class BlendError(VRFilletError):

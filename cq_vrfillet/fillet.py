@@ -4,7 +4,10 @@ For each selected edge: orient its two faces for the ball (convex or concave), m
 the spine (past the face ends by a margin), fit centre and linkage curves together,
 sweep the cross-section arc into the blend surface, and put the blend into the solid.
 The caller's shape is never modified: every stage builds new OCCT shapes.  The result
-is a valid solid (``BRepCheck_Analyzer``) or the call raises a :class:`VRFilletError`.
+is a valid solid (``BRepCheck_Analyzer``) or the call raises a :class:`VRFilletError`:
+what each insertion made is checked with the faces around it, the shells whole, and
+the faces it did not touch are the caller's own (a fault there, far from the fillets,
+is the caller's as it was; ``BRepCheck_Analyzer`` of the input tells).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
 from .blend import build_blend_surface
 from .adjacency import adjacency
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
-from .errors import BallFitError, SelectionError, VRFilletError
+from .errors import BallFitError, OverlapError, SelectionError, VRFilletError
 from .fit import fit_spine
 from .laws import RadiusLaw
 from .march import march_spine
@@ -500,6 +503,11 @@ def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]
         result, change = insert_blend_chain(solid, edges, faces, insides, owners, all(m.closed for m in made),
                                             made[0].index, where=made[0].where, apart=True)
         _check_volume_moved(change, made[0].convex, made[0].where)
+    except OverlapError as exc:  # one at a time would not help: the second ball would roll onto the first blend
+        a, b = (made[k] for k in sorted(exc.blends))
+        raise OverlapError(f"{a.where} and {b.where}: their fillets would overlap on a face between them (each "
+                           f"reaches into the strip the other removes): the faces there are narrower than the two "
+                           f"fillets together — use a smaller law", exc.blends) from None
     except (TopologyError, CornerError) as exc:
         log.debug("joint insertion of %d chains failed (%s); inserting them in turn", len(made), exc)
         return None

@@ -45,7 +45,7 @@ from OCP.TopTools import TopTools_IndexedMapOfShape, TopTools_ListOfShape
 from OCP.gp import gp_Pnt, gp_Pnt2d
 
 from .adjacency import adjacency
-from .errors import CornerError, TopologyError, raised_by_occt
+from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -629,7 +629,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     between the vertex and the cut curve that corner goes, and where it does not a cap on
     the end face's surface fills it, whichever way the material moves.  Each blend keeps
     the piece nearest its inside point.  ``apart``: the blends are of chains that do not
-    meet, so none may reach into the strip another removes (TopologyError if one does).
+    meet, so none may reach into the strip another removes (OverlapError if one does).
     """
     where = where or f"edge {edge_index}"  # how messages name the chain
     tools: List[TopoDS_Shape] = []
@@ -725,8 +725,8 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
 def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], tol: float, where: str) -> None:
     """A strip that held a sharp edge is bounded by that edge and its own blend's
     linkage curve; another blend's linkage curve on it means the two blends overlap (two
-    rims closer than their fillets are wide, say): the joint insertion raises, and the
-    chains go in one at a time, where the second sees the face the first left."""
+    rims closer than their fillets are wide, two edges of a face narrower than both
+    fillets): OverlapError, naming the two blends by their positions."""
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
 
@@ -740,8 +740,8 @@ def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], to
             other = Bnd_Box()
             BRepBndLib.Add_s(linkage, other, False)
             if not box.IsOut(other) and distance(strip, linkage) < tol:
-                raise TopologyError(f"{where}: two blends of one call overlap on a face (each reaches into the "
-                                    f"strip the other removes)")
+                raise OverlapError(f"{where}: two blends of one call overlap on a face (each reaches into the "
+                                   f"strip the other removes)", (owner, k))
 
 
 def _share(faces: Sequence[TopoDS_Face], near: FloatArray) -> Optional[float]:

@@ -295,6 +295,30 @@ def judge_result(result, law) -> Optional[str]:
     worst = max(r.law for r in residuals)
     if not worst <= LAW:
         return f"law residual {worst:.3g} > {LAW:g}"
+    crossing = crossing_blends(shape)
+    if crossing:
+        return f"blend faces {crossing[0]} and {crossing[1]} cross each other"
+    return None
+
+
+def crossing_blends(shape) -> Optional[tuple]:
+    """Two blend faces (indices in ``shape.Faces()``) that share no edge yet meet: the
+    blends of a call must not cross (a solid can pass BRepCheck_Analyzer with its blends
+    through each other); None when no two do."""
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+
+    from cq_vrfillet.check import blend_faces
+
+    faces = shape.Faces()
+    ours = blend_faces(shape)
+    for k, i in enumerate(ours):
+        for j in ours[k + 1:]:
+            if any(a.isSame(b) for a in faces[i].Edges() for b in faces[j].Edges()):
+                continue  # neighbours in a chain meet along their common section
+            tool = BRepExtrema_DistShapeShape(faces[i].wrapped, faces[j].wrapped)
+            tool.Perform()
+            if tool.IsDone() and tool.Value() < 1e-7:
+                return (i, j)
     return None
 
 

@@ -393,6 +393,33 @@ def test_chains_filleted_at_once_equal_chains_filleted_in_turn(law, caplog):
     assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
 
 
+@pytest.mark.parametrize("radius, overlap", [(1.135, True), (0.9, False)])
+def test_fillets_wider_together_than_the_face_between_them_are_refused(radius, overlap):
+    """The top and bottom edges of a box's front face, 2 high: fillets of 1.135 each
+    would overlap on it by 0.27, and the call raises OverlapError (a BallFitError)
+    naming both edges, where it once returned a valid-looking solid with blends through
+    each other; fillets of 0.9 leave 0.2 between their contact lines, and the result's
+    blend faces are apart (measured)."""
+    from fuzz_cases import crossing_blends
+
+    box = cq.Workplane().box(10, 6, 2)
+    pair = box.edges("|X").edges("<Y").vals()
+    assert len(pair) == 2
+    solid = box.val()
+    if overlap:
+        with pytest.raises(vr.OverlapError) as raised:
+            vr.vr_fillet(solid, pair, laws.constant(radius))
+        assert isinstance(raised.value, vr.BallFitError)
+        indices = [solid.Edges().index(e) for e in pair]
+        assert all(f"edge {i} " in str(raised.value) for i in indices)
+        return
+    result = cq.Shape.cast(vr.vr_fillet(solid, pair, laws.constant(radius)))
+    assert result.isValid() and len(blend_faces(result)) == 2
+    assert crossing_blends(result) is None
+    assert volume(result.wrapped) == pytest.approx(volume(solid.wrapped) - 2 * 10 * radius ** 2 * (1 - math.pi / 4),
+                                                   rel=1e-7)
+
+
 def test_convex_and_concave_chains_go_in_as_two_groups(caplog):
     """A box's four convex vertical edges and its pocket's four concave ones in one call:
     two joint insertions (the convex group, then the concave one), giving the solid that
