@@ -107,15 +107,15 @@ def test_hole_rims_remove_the_ring_pappus_gives(part, tmp_path):
 def test_rims_closer_than_their_fillets_are_refused_by_name(part):
     """Two rims of one annulus 0.5 wide (a bore's and its counterbore's, 11752.stp's
     edges 2 and 3) with fillets 0.3 wide each: the blends would overlap on the annulus.
-    The call raises BallFitError naming the second edge, which the first one's fillet
-    left too narrow, instead of returning a solid whose blends cross; each alone fits."""
+    The call raises OverlapError (a BallFitError) naming both edges, instead of
+    returning a solid whose blends cross; each alone fits."""
     edges = part.Edges()
     pair = [edges[2], edges[3]]
     annulus = [f for f in faces_of_edge(part.wrapped, pair[0].wrapped)
                if any(f.IsSame(g) for g in faces_of_edge(part.wrapped, pair[1].wrapped))]
     assert len(annulus) == 1  # the two rims bound one plane face
     assert abs(pair[1].radius() - pair[0].radius()) < 2 * 0.3  # narrower than two fillets
-    with pytest.raises(vr.BallFitError, match="edge 3"):
+    with pytest.raises(vr.OverlapError, match=r"edge 2 .* and edge 3 "):
         vr.vr_fillet(part, pair, laws.constant(0.3))
     for edge in pair:
         assert cq.Shape.cast(vr.vr_fillet(part, [edge], laws.constant(0.3))).isValid()
