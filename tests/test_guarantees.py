@@ -206,7 +206,7 @@ def test_every_error_is_a_vrfillet_error_importable_from_the_package():
     """The error tree of issue 6: each kind a subclass of VRFilletError, all importable
     from cq_vrfillet itself, as a user writing ``except`` clauses needs them."""
     kinds = ["LawError", "SurfaceError", "ProjectionError", "SelectionError", "SpineError", "BallFitError",
-             "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError", "FitError",
+             "OverlapError", "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError", "FitError",
              "BlendError", "TopologyError", "CornerError"]
     for name in kinds:
         kind = getattr(vr, name)
@@ -215,4 +215,5 @@ def test_every_error_is_a_vrfillet_error_importable_from_the_package():
     from cq_vrfillet import blend, topology
 
     assert topology.TopologyError is vr.TopologyError and topology.CornerError is vr.CornerError
+    assert issubclass(vr.OverlapError, vr.BallFitError)  # an overlap is a ball that does not fit
     assert blend.BlendError is vr.BlendError
