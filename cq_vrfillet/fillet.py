@@ -22,8 +22,8 @@ import numpy as np
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
 
-from .blend import build_blend_surface
 from .adjacency import adjacency
+from .blend import build_blend_surface
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
 from .errors import BallFitError, OverlapError, SelectionError, VRFilletError
 from .fit import fit_spine
@@ -335,7 +335,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     topo_edges = [TopoDS.Edge_s(copier.Modified(e).First()) for e in topo_edges]
     current = solid
     march_options = {"max_turn": MARCH_TURN, **user_options}
-    ring_options = {**march_options, "max_turn": RING_TURN, "max_step": math.inf, **user_options}
+    ring_options = {"max_turn": RING_TURN, "max_step": math.inf, **user_options}
     args = (law, kind, tol, margin, march_options, ring_options)
     first_record = len(records) if records is not None else 0
     for group in _groups(solid, chains, topo_edges):

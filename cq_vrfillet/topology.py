@@ -430,7 +430,6 @@ def _region_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region
     so the region meets the untouched faces along edges they already share.  None when
     a shell so made is not closed and coherent (the caller sews everything then)."""
     from OCP.BRep import BRep_Builder
-    from OCP.BRepCheck import BRepCheck_NoError, BRepCheck_Shell
     from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 
     sewing = _sewing(region, tol)
@@ -472,12 +471,9 @@ def _region_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region
         builder.MakeShell(shell)
         for face in faces + [f for f, group in oriented if group == k]:
             builder.Add(shell, face)
-        check = BRepCheck_Shell(shell)
-        if check.Closed(False) != BRepCheck_NoError or check.Orientation(False) != BRepCheck_NoError:
-            return None, sewing
         shell.Closed(True)
         builder.Add(solid, shell)
-    return solid, sewing
+    return (solid if shells_closed(solid) else None), sewing
 
 
 def _solid_of(sewing: BRepBuilderAPI_Sewing, what: str, shells_expected: int) -> Tuple[TopoDS_Shape, bool]:
