@@ -420,6 +420,29 @@ def test_fillets_wider_together_than_the_face_between_them_are_refused(radius, o
                                                    rel=1e-7)
 
 
+@pytest.mark.parametrize("radius, overlap", [(1.2, True), (0.9, False)])
+def test_a_convex_and_a_concave_fillet_wider_than_the_riser_between_them(radius, overlap):
+    """A step 2 high: its top edge convex, its foot concave, so the two go in as two
+    groups and the joint test does not see them together. At r = 1.2 the second one
+    finds the riser the first left too narrow and raises BallFitError naming its edge;
+    at 0.9 the result is valid and its blend faces are apart (measured)."""
+    from fuzz_cases import crossing_blends
+
+    part = cq.Workplane().box(10, 10, 2).translate((0, 0, 1)).union(
+        cq.Workplane().box(10, 5, 2).translate((0, 2.5, 3)))
+    solid = part.val()
+    top = part.edges(cq.selectors.NearestToPointSelector((0, 0, 4))).val()
+    foot = part.edges(cq.selectors.NearestToPointSelector((0, 0, 2))).val()
+    if overlap:
+        with pytest.raises(vr.BallFitError, match=f"edge {solid.Edges().index(foot)} "):
+            vr.vr_fillet(solid, [top, foot], laws.constant(radius))
+        return
+    result = cq.Shape.cast(vr.vr_fillet(solid, [top, foot], laws.constant(radius)))
+    assert result.isValid() and len(blend_faces(result)) == 2
+    assert crossing_blends(result) is None
+    assert volume(result.wrapped) == pytest.approx(volume(solid.wrapped), rel=1e-9)  # one removes what one adds
+
+
 def test_convex_and_concave_chains_go_in_as_two_groups(caplog):
     """A box's four convex vertical edges and its pocket's four concave ones in one call:
     two joint insertions (the convex group, then the concave one), giving the solid that
