@@ -298,7 +298,9 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
 
     Raises:
         SelectionError, CornerError, SpineError, FitError, BlendError, TopologyError:
-            each naming the edge (by its index in the solid's edge list).
+            each naming the edge (by its index in the solid's edge list); among the
+            SpineErrors, BallFitError for a radius the faces cannot hold, and its
+            OverlapError, naming both edges, for two fillets that would overlap.
 
     Example:
         >>> import cadquery as cq
