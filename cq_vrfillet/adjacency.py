@@ -6,7 +6,9 @@ exploring the whole shape costs milliseconds each time, and a fillet asks it doz
 times per chain.  The maps answer in microseconds.  They are kept for the last few
 shapes asked about (the cache holds those shapes, so an address cannot be reused while
 its entry lives) and are valid as long as the shape's topology is not changed in place,
-which nothing in this package does to a shape after it has been built.
+which nothing in this package does to a shape after it has been built.  ``vr_fillet``
+empties the cache as it starts and ends (:func:`forget`): a caller's shape is not held
+after the call, nor trusted from an earlier one.
 """
 
 from __future__ import annotations
@@ -104,3 +106,8 @@ def adjacency(shape: TopoDS_Shape) -> Adjacency:
     while len(_cache) > _KEPT:
         _cache.popitem(last=False)
     return made
+
+
+def forget() -> None:
+    """Empty the cache (the shapes it holds are let go)."""
+    _cache.clear()

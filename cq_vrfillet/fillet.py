@@ -12,6 +12,7 @@ is the caller's as it was; ``BRepCheck_Analyzer`` of the input tells).
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from dataclasses import dataclass
@@ -22,7 +23,7 @@ import numpy as np
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
 
-from .adjacency import adjacency
+from .adjacency import adjacency, forget
 from .blend import build_blend_surface
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
 from .errors import BallFitError, OverlapError, SelectionError, VRFilletError
@@ -273,6 +274,19 @@ def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: 
             )
 
 
+def _forgetting_adjacency(function):
+    """``function`` run with the adjacency cache empty as it starts and ends."""
+    @functools.wraps(function)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        forget()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            forget()
+    return run
+
+
+@_forgetting_adjacency
 def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "spherical", tol: Optional[float] = None,
               *, margin: Optional[float] = None, records: Optional[List[BlendRecord]] = None,
               **user_options: Any) -> TopoDS_Shape:

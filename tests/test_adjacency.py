@@ -419,3 +419,24 @@ def test_shells_closed_of_a_shell_with_a_face_turned():
     faces = subshapes(_box(), TopAbs_FACE)
     turned = _solid(_shell([faces[0].Reversed()] + faces[1:]))
     assert not shells_closed(turned) and not BRepCheck_Analyzer(turned).IsValid()
+
+
+def test_vr_fillet_lets_the_callers_shape_go_and_does_not_trust_old_maps(monkeypatch):
+    """vr_fillet empties the cache as it starts and ends: no shape of the call (the
+    caller's included) is held after it, and maps made before it (of a shape a caller
+    might since have changed in place) are not used in it."""
+    box = cq.Workplane().box(6, 4, 2).val()
+    stale = adjacency(box.wrapped)
+    assert adjacency_module._cache
+    seen = []
+    original = adjacency_module.Adjacency.__init__
+
+    def recording(self, shape):
+        seen.append(shape)
+        original(self, shape)
+
+    monkeypatch.setattr(adjacency_module.Adjacency, "__init__", recording)
+    vr.vr_fillet(box, [box.Edges()[0]], laws.constant(0.5))
+    assert not adjacency_module._cache
+    assert any(shape.IsEqual(box.wrapped) for shape in seen)  # rebuilt in the call, not the stale one
+    assert adjacency(box.wrapped) is not stale
