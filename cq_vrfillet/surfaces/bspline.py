@@ -5,14 +5,13 @@ the domain being [knots[p], knots[-p-1]] in each direction.  Derivatives come fr
 the basis-function derivatives (Piegl & Tiller, The NURBS Book, A2.3) and, for
 rational surfaces, the quotient rule on the homogeneous derivatives (A4.4).  A single
 point, as a march asks for, is evaluated on its knot span's power-basis polynomial
-(:class:`_SpanPolynomials`), a few microseconds where the recursion takes a hundred.
+(:meth:`PolynomialPatches.point_derivatives`), a few microseconds where the recursion
+takes a hundred.
 """
 
 from __future__ import annotations
 
-from bisect import bisect_right
 from dataclasses import dataclass, field
-from math import factorial
 from typing import Any, List, Optional, Tuple
 
 import numpy as np
@@ -20,7 +19,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import SurfaceError
 from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, flat_parameters, newton_project
-from .patches import rational_partials
+from .patches import PolynomialPatches, rational_partials
 
 
 def piece_spans(knots: np.ndarray, degree: int, lo: float, hi: float) -> Tuple[int, int]:
@@ -105,92 +104,6 @@ def basis_derivatives(knots: np.ndarray, degree: int, x: np.ndarray, n_deriv: in
     return span, ders
 
 
-def _span_taylor(knots: np.ndarray, degree: int) -> Tuple[np.ndarray, ...]:
-    """The knot spans of non-zero length and the basis functions' power form on each.
-
-    Returns:
-        starts: each span's first knot, shape (n_spans,).
-        centres: its midpoint, shape (n_spans,).
-        lengths: the span lengths h, shape (n_spans,).
-        spans: the knot-span index of each (as :func:`basis_derivatives` numbers them).
-        taylor: ``taylor[i, k, j]`` is the coefficient of s^k, s = (x − centre) / h, of
-            the j-th non-zero function N_{spans[i]−p+j} on span i: its k-th derivative
-            at the centre times h^k / k! (exact, the basis being polynomial on the span;
-            about the centre |s| ≤ ½ on the span, which keeps the powers small);
-            shape (n_spans, p + 1, p + 1).
-    """
-    p = degree
-    breaks = np.unique(knots[p:knots.size - p])
-    starts, lengths = breaks[:-1], np.diff(breaks)
-    centres = starts + 0.5 * lengths
-    spans, ders = basis_derivatives(knots, p, centres, p)
-    orders = np.arange(p + 1)
-    scale = lengths[:, None] ** orders / np.array([float(factorial(k)) for k in orders])
-    return starts, centres, lengths, spans, ders * scale[:, :, None]
-
-
-class _SpanPolynomials:
-    """A surface's power-basis polynomial on each knot-span pair, for single points.
-
-    On span pair (i, j) the homogeneous surface (w·S, w) is Σ c[i][j][k, l] s^k t^l in
-    the span's local coordinates s, t ∈ [−½, ½] about its centre.  One point is then a span search (the
-    right-hand span at a knot, the end spans beyond the domain: the natural extension,
-    as in :func:`basis_derivatives`), two short monomial rows and two small matrix
-    products.  A polynomial surface keeps only the three Cartesian coordinates.
-    """
-
-    def __init__(self, surface: "BSplineSurface") -> None:
-        pu, pv = surface.degree_u, surface.degree_v
-        starts_u, centres_u, lengths_u, spans_u, taylor_u = _span_taylor(surface.knots_u, pu)
-        starts_v, centres_v, lengths_v, spans_v, taylor_v = _span_taylor(surface.knots_v, pv)
-        weights = surface._homogeneous[..., 3]
-        self.rational = bool(np.any(weights != weights.flat[0]))
-        net = surface._homogeneous if self.rational else surface._homogeneous[..., :3] / weights.flat[0]
-        rows = (spans_u - pu)[:, None] + np.arange(pu + 1)  # (n_spans_u, pu + 1)
-        cols = (spans_v - pv)[:, None] + np.arange(pv + 1)
-        blocks = net[rows[:, None, :, None], cols[None, :, None, :]]  # (n_u, n_v, pu + 1, pv + 1, dim)
-        self.coefficients = np.einsum("ika,jlb,ijabd->ijkld", taylor_u, taylor_v, blocks, optimize=True)
-        self.degrees = (pu, pv)
-        self.starts = (starts_u.tolist(), starts_v.tolist())
-        self.centres = (centres_u.tolist(), centres_v.tolist())
-        self.lengths = (lengths_u.tolist(), lengths_v.tolist())
-        self.spans = (spans_u.tolist(), spans_v.tolist())
-
-    def piece_range(self, direction: int, spans: Tuple[int, int]) -> Tuple[int, int]:
-        """The polynomials (first, last index) of the knot spans ``spans`` (see :func:`piece_spans`)."""
-        index = self.spans[direction]
-        return index.index(spans[0]), index.index(spans[1])
-
-    def derivatives(self, u: float, v: float, range_u: Optional[Tuple[int, int]] = None,
-                    range_v: Optional[Tuple[int, int]] = None) -> SurfaceDerivatives:
-        """Point and partials at (u, v), each shape (3,); ``range_u``/``range_v`` (from
-        :meth:`piece_range`) limit the spans as :func:`basis_derivatives` does."""
-        pu, pv = self.degrees
-        i, along_u = _monomial_rows(u, self.starts[0], self.centres[0], self.lengths[0], pu, range_u)
-        j, along_v = _monomial_rows(v, self.starts[1], self.centres[1], self.lengths[1], pv, range_v)
-        patch = self.coefficients[i, j]  # (pu + 1, pv + 1, dim)
-        h = np.array(along_v) @ (np.array(along_u) @ patch.reshape(pu + 1, -1)).reshape(3, pv + 1, -1)
-        # h[a, b] = ∂^(a+b) / ∂u^a ∂v^b, a, b ≤ 2
-        if self.rational:
-            return SurfaceDerivatives(*(x[0] for x in rational_partials(h[None])))
-        return SurfaceDerivatives(h[0, 0], h[1, 0], h[0, 1], h[2, 0], h[1, 1], h[0, 2])
-
-
-def _monomial_rows(x: float, starts: List[float], centres: List[float], lengths: List[float], degree: int,
-                   bounds: Optional[Tuple[int, int]]) -> Tuple[int, List[List[float]]]:
-    """The span of x and the rows s^k, d(s^k)/dx, d²(s^k)/dx² (k = 0 … degree)."""
-    first, last = (0, len(starts) - 1) if bounds is None else bounds
-    i = min(max(bisect_right(starts, x) - 1, first), last)
-    h = lengths[i]
-    s = (x - centres[i]) / h
-    powers = [1.0]
-    for _ in range(degree):
-        powers.append(powers[-1] * s)
-    first_derivative = [0.0] + [k * powers[k - 1] / h for k in range(1, degree + 1)]
-    second_derivative = [0.0, 0.0] + [k * (k - 1) * powers[k - 2] / (h * h) for k in range(2, degree + 1)]
-    return i, [powers, first_derivative, second_derivative]
-
-
 def _check_knots(knots: np.ndarray, degree: int, n_ctrl: int, direction: str) -> None:
     if degree < 1:
         raise SurfaceError(f"B-spline degree in {direction} must be >= 1, got {degree}")
@@ -226,7 +139,7 @@ class BSplineSurface(SurfaceBase):
     trim: Any = field(default=None, compare=False, repr=False)
     _homogeneous: np.ndarray = field(init=False, repr=False, compare=False)
     _pieces: Tuple["_Piece", ...] = field(init=False, repr=False, compare=False)
-    _polynomials: _SpanPolynomials = field(init=False, repr=False, compare=False)
+    _polynomials: PolynomialPatches = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         cp = np.asarray(self.control_points, dtype=float)
@@ -246,7 +159,8 @@ class BSplineSurface(SurfaceBase):
         object.__setattr__(self, "knots_u", ku)
         object.__setattr__(self, "knots_v", kv)
         object.__setattr__(self, "_homogeneous", np.concatenate([cp * w[..., None], w[..., None]], axis=2))
-        object.__setattr__(self, "_polynomials", _SpanPolynomials(self))
+        object.__setattr__(self, "_polynomials", PolynomialPatches(cp, ku, kv, int(self.degree_u), int(self.degree_v),
+                                                                   None if self.weights is None else w))
         cuts_u = _crease_cuts(ku, int(self.degree_u))
         cuts_v = _crease_cuts(kv, int(self.degree_v))
         pieces = () if len(cuts_u) == 2 and len(cuts_v) == 2 else tuple(
@@ -272,7 +186,7 @@ class BSplineSurface(SurfaceBase):
         return self._derivatives_on_spans(u, v, None, None)
 
     def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
-        return self._polynomials.derivatives(u, v)
+        return SurfaceDerivatives(*self._polynomials.point_derivatives(u, v))
 
     def _derivatives_on_spans(self, u: np.ndarray, v: np.ndarray, spans_u: Optional[Tuple[int, int]],
                               spans_v: Optional[Tuple[int, int]]) -> SurfaceDerivatives:
@@ -366,8 +280,10 @@ class _Piece(SurfaceBase):
                                                         piece_spans(s.knots_v, s.degree_v, vmin, vmax))
         net = s.control_points[first_u - s.degree_u:last_u + 1, first_v - s.degree_v:last_v + 1].reshape(-1, 3)
         object.__setattr__(self, "_spans", spans)
-        object.__setattr__(self, "_polynomial_ranges", (s._polynomials.piece_range(0, spans[0]),
-                                                        s._polynomials.piece_range(1, spans[1])))
+        # the patches that start at the first and last knot span's first knots
+        object.__setattr__(self, "_polynomial_ranges", tuple(
+            (s._polynomials.patch_of(k, float(knots[first])), s._polynomials.patch_of(k, float(knots[last])))
+            for k, (knots, (first, last)) in enumerate(((s.knots_u, spans[0]), (s.knots_v, spans[1])))))
         object.__setattr__(self, "_box", (net.min(axis=0), net.max(axis=0)))
 
     def box_distance(self, point: np.ndarray) -> float:
@@ -389,7 +305,7 @@ class _Piece(SurfaceBase):
         return self.surface._derivatives_on_spans(u, v, *self._spans)
 
     def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
-        return self.surface._polynomials.derivatives(u, v, *self._polynomial_ranges)
+        return SurfaceDerivatives(*self.surface._polynomials.point_derivatives(u, v, *self._polynomial_ranges))
 
 
 def bezier_surface(control_points: ArrayLike, weights: Optional[ArrayLike] = None) -> BSplineSurface:

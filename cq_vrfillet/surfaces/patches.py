@@ -1,18 +1,20 @@
 """A (rational) B-spline surface as polynomial patches, for fast batched evaluation.
 
 On each knot span pair the surface's homogeneous form is a polynomial of degree
-(p, q) in the local coordinates s = (u − u_i) / h_i and t = (v − v_j) / k_j, both in
-[0, 1].  Its power-basis coefficients are the scaled Taylor coefficients of the basis
-functions at the span's start (exact: the basis is polynomial on the span), computed
-once.  Evaluating many points is then a span search, a gather and two small tensor
-contractions, with none of the per-degree loops of the Cox–de Boor recursion; the
-rational partials follow by the quotient rule (Piegl & Tiller, A4.4).
+(p, q) in the local coordinates s = (u − c_i) / h_i and t = (v − d_j) / k_j about the
+span's centre (c_i, d_j), both in [−½, ½] on the span, which keeps the powers small.
+Its power-basis coefficients are the scaled Taylor coefficients of the basis functions
+at the centre (exact: the basis is polynomial on the span), computed once.  Evaluating many points is then a span search, a gather and two small tensor
+contractions, with none of the per-degree loops of the Cox–de Boor recursion; one
+point, as a march asks for, the same in scalar arithmetic.  The rational partials
+follow by the quotient rule (Piegl & Tiller, A4.4).
 """
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from math import factorial
-from typing import Optional, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -28,7 +30,8 @@ def _span_coefficients(knots: FloatArray, degree: int) -> Tuple[FloatArray, Floa
         starts: the spans' first knots, shape (n_spans,).
         lengths: their lengths, shape (n_spans,).
         coefficients: ``coefficients[i, k, j]`` is the coefficient of s^k of basis
-            function N_j on span i, s ∈ [0, 1]; shape (n_spans, degree + 1, n_ctrl).
+            function N_j on span i, s = (x − centre) / length ∈ [−½, ½]; shape
+            (n_spans, degree + 1, n_ctrl).
     """
     p = degree
     n_ctrl = knots.size - p - 1
@@ -38,10 +41,9 @@ def _span_coefficients(knots: FloatArray, degree: int) -> Tuple[FloatArray, Floa
     lengths = ends - starts
     basis = BSpline(knots, np.eye(n_ctrl), p, extrapolate=True)
     coefficients = np.empty((starts.size, p + 1, n_ctrl))
-    # the Taylor coefficients at a span's start, from inside the span: scipy evaluates
-    # at x with the knot interval t[l] <= x < t[l+1], so a point at the start is in it
-    for k in range(p + 1):
-        coefficients[:, k, :] = basis(starts, nu=k) * (lengths[:, None] ** k / factorial(k))
+    centres = starts + 0.5 * lengths
+    for k in range(p + 1):  # the Taylor coefficients at each span's centre
+        coefficients[:, k, :] = basis(centres, nu=k) * (lengths[:, None] ** k / factorial(k))
     return starts, lengths, coefficients
 
 
@@ -72,19 +74,56 @@ class PolynomialPatches:
             self._patches = self._patches / w.flat[0]  # constant weights: a polynomial surface
         self.degree_u, self.degree_v = int(degree_u), int(degree_v)
 
+        self._centres_u = self._starts_u + 0.5 * self._lengths_u
+        self._centres_v = self._starts_v + 0.5 * self._lengths_v
+        self._starts_lists = (self._starts_u.tolist(), self._starts_v.tolist())
+        self._centres_lists = (self._centres_u.tolist(), self._centres_v.tolist())
+        self._lengths_lists = (self._lengths_u.tolist(), self._lengths_v.tolist())
+
     @property
     def patch_count(self) -> Tuple[int, int]:
         return self._patches.shape[0], self._patches.shape[1]
 
+    @property
+    def rational(self) -> bool:
+        """Whether the weights differ (equal weights make a polynomial surface)."""
+        return self._rational
+
+    def patch_of(self, direction: int, x: float) -> int:
+        """The index along u (``direction`` 0) or v (1) of the patch holding x (the
+        right-hand one at a breakpoint, the end ones beyond the domain)."""
+        starts = self._starts_lists[direction]
+        return min(max(bisect_right(starts, x) - 1, 0), len(starts) - 1)
+
+    def point_derivatives(self, u: float, v: float, bounds_u: Optional[Tuple[int, int]] = None,
+                          bounds_v: Optional[Tuple[int, int]] = None) -> Tuple[FloatArray, ...]:
+        """Point and partials (S, Su, Sv, Suu, Suv, Svv) at one parameter pair, each shape
+        (3,), as :meth:`derivatives` gives them: scalar monomial rows and two small
+        products, a few microseconds where the batched form's array set-up costs tens.
+        ``bounds_u``/``bounds_v`` (first, last patch index) keep the patch within a
+        piece of the surface (one-sided derivatives at its edges, its own polynomial
+        past them)."""
+        i, rows_u = _monomial_rows(u, self._starts_lists[0], self._centres_lists[0], self._lengths_lists[0],
+                                   self.degree_u, bounds_u)
+        j, rows_v = _monomial_rows(v, self._starts_lists[1], self._centres_lists[1], self._lengths_lists[1],
+                                   self.degree_v, bounds_v)
+        patch = self._patches[i, j]  # (p + 1, q + 1, 4)
+        p1, q1 = patch.shape[:2]
+        h = np.array(rows_v) @ (np.array(rows_u) @ patch.reshape(p1, q1 * 4)).reshape(3, q1, 4)
+        # h[a, b] = ∂^(a+b) (w·S, w) / ∂u^a ∂v^b, a, b ≤ 2
+        if not self._rational:
+            return h[0, 0, :3], h[1, 0, :3], h[0, 1, :3], h[2, 0, :3], h[1, 1, :3], h[0, 2, :3]
+        return tuple(x[0] for x in rational_partials(h[None]))
+
     @staticmethod
-    def _monomials(x: FloatArray, starts: FloatArray, lengths: FloatArray, degree: int,
+    def _monomials(x: FloatArray, starts: FloatArray, centres: FloatArray, lengths: FloatArray, degree: int,
                    span: Optional[FloatArray]) -> Tuple[FloatArray, FloatArray]:
         """Span index of each parameter and the monomials' values and first two
         derivatives with respect to the parameter (not s), shape (m, 3, degree + 1)."""
         if span is None:
             span = np.clip(np.searchsorted(starts, x, side="right") - 1, 0, starts.size - 1)
         h = lengths[span]
-        s = (x - starts[span]) / h
+        s = (x - centres[span]) / h
         powers = np.arange(degree + 1)
         values = np.zeros((x.size, 3, degree + 1))
         values[:, 0] = s[:, None] ** powers
@@ -108,9 +147,9 @@ class PolynomialPatches:
         patch edge)."""
         u = np.asarray(u, dtype=float).ravel()
         v = np.asarray(v, dtype=float).ravel()
-        iu, mu = self._monomials(u, self._starts_u, self._lengths_u, self.degree_u,
+        iu, mu = self._monomials(u, self._starts_u, self._centres_u, self._lengths_u, self.degree_u,
                                  None if span_u is None else np.asarray(span_u, dtype=int).ravel())
-        iv, mv = self._monomials(v, self._starts_v, self._lengths_v, self.degree_v,
+        iv, mv = self._monomials(v, self._starts_v, self._centres_v, self._lengths_v, self.degree_v,
                                  None if span_v is None else np.asarray(span_v, dtype=int).ravel())
         patches = self._patches[iu, iv]  # (m, p + 1, q + 1, 4)
         m, p1, q1 = patches.shape[:3]
@@ -122,6 +161,22 @@ class PolynomialPatches:
             a = h[..., :3]
             return a[:, 0, 0], a[:, 1, 0], a[:, 0, 1], a[:, 2, 0], a[:, 1, 1], a[:, 0, 2]
         return rational_partials(h)
+
+
+def _monomial_rows(x: float, starts: List[float], centres: List[float], lengths: List[float], degree: int,
+                   bounds: Optional[Tuple[int, int]]) -> Tuple[int, List[List[float]]]:
+    """The patch of x (within ``bounds``, the first and last patch, if given) and the
+    rows s^k, d(s^k)/dx, d²(s^k)/dx² for k = 0 … degree, s = (x − centre) / length."""
+    first, last = (0, len(starts) - 1) if bounds is None else bounds
+    i = min(max(bisect_right(starts, x) - 1, first), last)
+    h = lengths[i]
+    s = (x - centres[i]) / h
+    powers = [1.0]
+    for _ in range(degree):
+        powers.append(powers[-1] * s)
+    first_derivative = [0.0] + [k * powers[k - 1] / h for k in range(1, degree + 1)]
+    second_derivative = [0.0, 0.0][:degree + 1] + [k * (k - 1) * powers[k - 2] / (h * h) for k in range(2, degree + 1)]
+    return i, [powers, first_derivative, second_derivative]
 
 
 def rational_partials(h: FloatArray) -> Tuple[FloatArray, ...]:
