@@ -54,6 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import sparse
 from scipy.interpolate import BSpline
+from scipy.linalg import cho_solve_banded, cholesky_banded
 from scipy.sparse import linalg as sparse_linalg
 
 from .errors import FitError
@@ -250,21 +251,30 @@ def minimum_count(multiplicities: ArrayLike, periodic: bool, degree: int = DEGRE
     return max(degree + 1, extra + (0 if periodic else degree))
 
 
-def _design_matrix(beta: FloatArray, count: int, degree: int, periodic: bool, knots: Optional[FloatArray] = None):
-    """The collocation matrix of the basis at β, sparse CSR of shape (n, count), and the knot vector.
-
-    ``knots`` is the full knot vector (:func:`breakpoint_knots`); uniform knots when None.
-    """
+def _collocation(beta: FloatArray, count: int, degree: int, periodic: bool,
+                 knots: Optional[FloatArray] = None) -> Tuple[FloatArray, FloatArray, FloatArray]:
+    """The nonzero basis values at β: row i holds ``values[i]`` (shape (n, degree + 1)) in
+    the consecutive columns ``first[i] + p`` (modulo ``count`` when periodic), and the knot
+    vector; ``knots`` the full knot vector (:func:`breakpoint_knots`), uniform when None."""
     if periodic:
         knots = periodic_uniform_knots(count, degree) if knots is None else knots
         x = np.clip(np.mod(beta, 1.0), 0.0, 1.0)
-        full = BSpline.design_matrix(x, knots, degree).tocoo()  # (n, count + degree)
-        # the repeated coefficients are the first ones: fold their columns back
-        matrix = sparse.csr_matrix((full.data, (full.row, full.col % count)), shape=(beta.size, count))
     else:
         knots = open_uniform_knots(count, degree) if knots is None else knots
-        matrix = BSpline.design_matrix(np.clip(beta, 0.0, 1.0), knots, degree).tocsr()
-    return matrix, knots
+        x = np.clip(beta, 0.0, 1.0)
+    full = BSpline.design_matrix(x, knots, degree)  # CSR, degree + 1 consecutive columns a row
+    return full.data.reshape(beta.size, degree + 1), full.indices[::degree + 1].astype(np.intp), knots
+
+
+def _design_matrix(values: FloatArray, first: FloatArray, count: int, periodic: bool):
+    """The collocation matrix of :func:`_collocation`'s rows, sparse CSR of shape (n, count)
+    (a periodic curve's repeated coefficients are the first ones: their columns fold back)."""
+    n, k1 = values.shape
+    columns = first[:, None] + np.arange(k1)
+    if periodic:
+        columns = columns % count
+    rows = np.repeat(np.arange(n), k1)
+    return sparse.csr_matrix((values.ravel(), (rows, columns.ravel())), shape=(n, count))
 
 
 def least_squares_curve(data: ArrayLike, beta: ArrayLike, count: int, periodic: bool,
@@ -287,21 +297,129 @@ def least_squares_curve(data: ArrayLike, beta: ArrayLike, count: int, periodic: 
     data = np.asarray(data, dtype=float)
     beta = np.asarray(beta, dtype=float)
     drift_arr = np.zeros(data.shape[1]) if drift is None else np.asarray(drift, dtype=float)
-    matrix, knots = _design_matrix(beta, count, degree, periodic,
-                                   None if knots is None else np.asarray(knots, dtype=float))
+    values, first, knots = _collocation(beta, count, degree, periodic,
+                                        None if knots is None else np.asarray(knots, dtype=float))
     target = data - beta[:, None] * drift_arr[None, :]
-    # Banded normal equations (sparse LU), then one step of iterative refinement on the
-    # least-squares residual to recover the accuracy the squared condition costs.
-    normal = (matrix.T @ matrix).tocsc()
-    try:
-        factor = sparse_linalg.splu(normal)
-        control = factor.solve(np.asarray(matrix.T @ target))
-        control = control + factor.solve(np.asarray(matrix.T @ (target - matrix @ control)))
-        if not np.all(np.isfinite(control)):
-            raise RuntimeError("non-finite solution")
-    except (RuntimeError, ValueError):  # singular: some knot span holds no data
-        control, *_ = np.linalg.lstsq(matrix.toarray(), target, rcond=None)
+    banded = not periodic or count >= 2 * degree + 1
+    control = _banded_least_squares(values, first, target, count, periodic) if banded else None
+    if control is None:
+        # Not positive definite numerically, or too few periodic control points for the
+        # bands: the normal equations by sparse LU, one step of iterative refinement,
+        # and least squares of the whole matrix if that is singular too.
+        matrix = _design_matrix(values, first, count, periodic)
+        normal = (matrix.T @ matrix).tocsc()
+        try:
+            factor = sparse_linalg.splu(normal)
+            control = factor.solve(np.asarray(matrix.T @ target))
+            control = control + factor.solve(np.asarray(matrix.T @ (target - matrix @ control)))
+            if not np.all(np.isfinite(control)):
+                raise RuntimeError("non-finite solution")
+        except (RuntimeError, ValueError):  # singular: some knot span holds no data
+            control, *_ = np.linalg.lstsq(matrix.toarray(), target, rcond=None)
     return FittedCurve(degree, knots, control, periodic, drift_arr if periodic else None)
+
+
+def _normal_bands(values: FloatArray, first: FloatArray, count: int, periodic: bool) -> FloatArray:
+    """The bands of N = BᵀB from the collocation rows, shape (degree + 1, count).
+
+    Row i of B holds the degree + 1 basis values ``values[i]`` in the consecutive
+    columns ``first[i] + p`` (taken modulo ``count`` when periodic), so N has bandwidth
+    ``degree`` (cyclically when periodic): ``bands[d, j] = N[j − d, j]`` (row index
+    modulo ``count``), each a sum over the rows.
+    """
+    k1 = values.shape[1]
+    bands = np.empty((k1, count))
+    for d in range(k1):
+        products = values[:, :k1 - d] * values[:, d:]
+        cols = first[:, None] + np.arange(d, k1)
+        if periodic:
+            cols = cols % count
+        bands[d] = np.bincount(cols.ravel(), products.ravel(), minlength=count)
+    return bands
+
+
+def _banded_least_squares(values: FloatArray, first: FloatArray, target: FloatArray, count: int,
+                          periodic: bool) -> Optional[FloatArray]:
+    """Least squares on the banded normal equations, control points of shape (count, d).
+
+    The open curve's N is banded: ``cholesky_banded``.  The periodic curve's is banded
+    but for its corners (the last ``degree`` columns touch the first): its leading
+    block A (count − degree unknowns) is banded and positive definite as N is, so the
+    solve is A's banded Cholesky and the degree × degree Schur complement of the rest.
+    Either way one step of iterative refinement on the least-squares residual follows,
+    as for the sparse LU this replaces (the same solution to rounding, without the
+    sparse products' set-up).  None when N is not numerically positive definite (a
+    knot span without data): the caller solves as before.
+    """
+    n, dim = target.shape
+    k1 = values.shape[1]
+    degree = k1 - 1
+    bands = _normal_bands(values, first, count, periodic)
+    columns = first[:, None] + np.arange(k1)
+    if periodic:
+        columns = columns % count
+    slots = (columns[:, :, None] * dim + np.arange(dim)).ravel()
+
+    def transposed_product(y: FloatArray) -> FloatArray:  # Bᵀy, shape (count, dim)
+        return np.bincount(slots, (values[:, :, None] * y[:, None, :]).ravel(),
+                           minlength=count * dim).reshape(count, dim)
+
+    try:
+        if not periodic:
+            factor = cholesky_banded(bands[::-1], lower=False, check_finite=False)
+
+            def solve(rhs: FloatArray) -> FloatArray:
+                return cho_solve_banded((factor, False), rhs, check_finite=False)
+        else:
+            solve = _cyclic_solver(bands, count, degree)
+    except np.linalg.LinAlgError:
+        return None
+    control = solve(transposed_product(target))
+    fitted = np.einsum("ik,ikd->id", values, control[columns])
+    control = control + solve(transposed_product(target - fitted))
+    return control if np.all(np.isfinite(control)) else None
+
+
+def _cyclic_solver(bands: FloatArray, count: int, degree: int):
+    """A solver of N x = b for the cyclically banded positive definite N of
+    :func:`_normal_bands` (count ≥ 2 degree + 1, so no two bands share an entry).
+
+    N = [[A, B], [Bᵀ, C]] with A the leading count − degree unknowns: A is banded, B
+    nonzero only in its first and last ``degree`` rows, and x_2 solves the Schur
+    complement C − BᵀA⁻¹B.
+
+    Raises:
+        numpy.linalg.LinAlgError: A or the complement is not positive definite.
+    """
+    m, k = count, degree
+    inner = m - k
+
+    def entry(a: int, b: int) -> float:
+        d = (b - a) % m
+        if d <= k:
+            return float(bands[d, b])
+        d = (a - b) % m
+        return float(bands[d, a]) if d <= k else 0.0
+
+    upper = bands[::-1, :inner].copy()  # upper form of A: row k − d holds N[j − d, j]
+    for d in range(1, k + 1):
+        upper[k - d, :d] = 0.0  # the entries wrapping round the corner belong to B
+    factor = cholesky_banded(upper, lower=False, check_finite=False)
+    border = np.zeros((inner, k))
+    for c in range(k):
+        for a in list(range(k)) + list(range(inner - k, inner)):
+            border[a, c] = entry(a, inner + c)
+    corner = np.array([[entry(inner + r, inner + c) for c in range(k)] for r in range(k)])
+    solved_border = cho_solve_banded((factor, False), border, check_finite=False)
+    schur = np.linalg.cholesky(corner - border.T @ solved_border)
+
+    def solve(rhs: FloatArray) -> FloatArray:
+        y = cho_solve_banded((factor, False), rhs[:inner], check_finite=False)
+        tail = rhs[inner:] - border.T @ y
+        x2 = np.linalg.solve(schur.T, np.linalg.solve(schur, tail))
+        return np.vstack([y - solved_border @ x2, x2])
+
+    return solve
 
 
 # -- the fit of a spine ----------------------------------------------------------------
