@@ -62,6 +62,7 @@ class Adjacency:
         self._vertex_faces = TopTools_IndexedDataMapOfShapeListOfShape()
         TopExp.MapShapesAndUniqueAncestors_s(shape, TopAbs_VERTEX, TopAbs_FACE, self._vertex_faces)
         self._vertex_points: Optional[np.ndarray] = None
+        self._faces: Optional[TopTools_IndexedMapOfShape] = None
 
     @staticmethod
     def _listed(data_map: TopTools_IndexedDataMapOfShapeListOfShape, key: TopoDS_Shape, cast) -> List:
@@ -80,6 +81,18 @@ class Adjacency:
     def edge_index(self, edge: TopoDS_Shape) -> int:
         """The edge's index in the shape's edge list (``subshapes`` order), -1 if not there."""
         return self.edges.FindIndex(edge) - 1
+
+    @property
+    def faces(self) -> TopTools_IndexedMapOfShape:
+        """The shape's faces in ``subshapes`` order (mapped when first asked for)."""
+        if self._faces is None:
+            self._faces = TopTools_IndexedMapOfShape()
+            TopExp.MapShapes_s(self.shape, TopAbs_FACE, self._faces)
+        return self._faces
+
+    def face_index(self, face: TopoDS_Shape) -> int:
+        """The face's index in the shape's face list (``subshapes`` order), -1 if not there."""
+        return self.faces.FindIndex(face) - 1
 
     def vertices_near(self, point: np.ndarray, tol: float) -> List[TopoDS_Vertex]:
         """The shape's vertices whose points lie within ``tol`` of ``point``."""

@@ -329,41 +329,57 @@ def continuity(
     ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
     TopExp.MapShapesAndAncestors_s(topo, TopAbs_EDGE, TopAbs_FACE, ancestors)
 
+    def faces_of(edge) -> List[Tuple[int, Any]]:
+        indices: List[int] = []
+        for face in (ancestors.FindFromKey(edge) if ancestors.Contains(edge) else []):
+            fi = face_map.FindIndex(face) - 1
+            if fi not in indices:
+                indices.append(fi)
+        return [(fi, TopoDS.Face_s(face_map.FindKey(fi + 1))) for fi in indices]
+
+    selection = [(m - 1, TopoDS.Edge_s(edge_map.FindKey(m))) for m in _selected(edges, edge_map)]
+    return _report(selection, faces_of, edge_map.Extent(), tangent_angle, samples, gap_limit, angle_limit)
+
+
+def edges_continuity(edges: Sequence[Tuple[int, Any]], faces_of, edges_total: int, *,
+                     tangent_angle: float = DEFAULT_TANGENT_ANGLE, samples: int = DEFAULT_SAMPLES,
+                     gap_limit: float = DEFAULT_GAP_LIMIT, angle_limit: float = DEFAULT_ANGLE_LIMIT
+                     ) -> ContinuityReport:
+    """:func:`continuity` of some edges of a shape whose maps the caller has: ``edges``
+    as (index in the shape's edge list, TopoDS_Edge) pairs, ``faces_of(edge)`` its
+    faces in the shape as (index in the face list, TopoDS_Face) pairs, each face once.
+    For a filleted part of a thousand faces, the few edges of its blends are measured
+    without mapping the whole part again."""
+    return _report(edges, faces_of, edges_total, tangent_angle, int(samples), gap_limit, angle_limit)
+
+
+def _report(selection: Sequence[Tuple[int, Any]], faces_of, edges_total: int, tangent_angle: float,
+            samples: int, gap_limit: float, angle_limit: float) -> ContinuityReport:
+    """The report over the selected (index, edge) pairs; ``faces_of`` as in :func:`edges_continuity`."""
     evaluators: Dict[int, _FaceEvaluator] = {}
-
-    def evaluator(face_index: int) -> _FaceEvaluator:
-        if face_index not in evaluators:
-            evaluators[face_index] = _FaceEvaluator(TopoDS.Face_s(face_map.FindKey(face_index)))
-        return evaluators[face_index]
-
     measured: List[EdgeContinuity] = []
     skipped: List[SkippedEdge] = []
     sharp = 0
-    selection = _selected(edges, edge_map)
-    for map_index in selection:
-        index = map_index - 1
-        edge = TopoDS.Edge_s(edge_map.FindKey(map_index))
+    for index, edge in selection:
         if BRep_Tool.Degenerated_s(edge):
             skipped.append(SkippedEdge(index, "degenerate"))
             continue
-        uses = ancestors.FindFromKey(edge) if ancestors.Contains(edge) else []
-        face_indices: List[int] = []
-        for face in uses:
-            fi = face_map.FindIndex(face)
-            if fi not in face_indices:
-                face_indices.append(fi)
-        faces0 = tuple(fi - 1 for fi in face_indices)
-        if any(BRep_Tool.IsClosed_s(edge, TopoDS.Face_s(face_map.FindKey(fi))) for fi in face_indices):
+        faces = faces_of(edge)
+        for fi, face in faces:
+            if fi not in evaluators:
+                evaluators[fi] = _FaceEvaluator(face)
+        faces0 = tuple(fi for fi, _ in faces)
+        if any(BRep_Tool.IsClosed_s(edge, face) for _, face in faces):
             skipped.append(SkippedEdge(index, "seam", faces0))
             continue
-        if len(face_indices) < 2:
+        if len(faces) < 2:
             skipped.append(SkippedEdge(index, "free", faces0))
             continue
-        if len(face_indices) > 2:
+        if len(faces) > 2:
             skipped.append(SkippedEdge(index, "non-manifold", faces0))
             continue
         try:
-            result = _measure_edge(edge, index, face_indices, evaluator, tangent_angle, samples)
+            result = _measure_edge(edge, index, faces0, evaluators.__getitem__, tangent_angle, samples)
         except Exception as exc:  # OCCT raises Standard_Failure subclasses on broken geometry
             log.warning("continuity: edge %d could not be evaluated: %s", index, exc)
             skipped.append(SkippedEdge(index, f"unevaluable: {type(exc).__name__}: {exc}", faces0))
@@ -379,7 +395,7 @@ def continuity(
         edges=tuple(measured),
         skipped=tuple(skipped),
         sharp=sharp,
-        edges_total=edge_map.Extent(),
+        edges_total=edges_total,
         edges_considered=len(selection),
         worst_gap=worst_gap_edge.max_gap if worst_gap_edge else 0.0,
         worst_gap_edge=worst_gap_edge.index if worst_gap_edge else None,
@@ -392,7 +408,7 @@ def continuity(
     )
 
 
-def _measure_edge(edge, index: int, face_indices: List[int], evaluator, tangent_angle: float,
+def _measure_edge(edge, index: int, face_indices: Sequence[int], evaluator, tangent_angle: float,
                   samples: int) -> Optional[EdgeContinuity]:
     """Sample one two-face edge; None when it is sharp (not tangent at its midpoint)."""
     first_face, second_face = evaluator(face_indices[0]), evaluator(face_indices[1])
@@ -431,7 +447,7 @@ def _measure_edge(edge, index: int, face_indices: List[int], evaluator, tangent_
     return EdgeContinuity(
         index=index,
         midpoint=tuple(float(c) for c in mid.Coord()),
-        faces=(face_indices[0] - 1, face_indices[1] - 1),
+        faces=(face_indices[0], face_indices[1]),
         surface_types=(first_face.kind, second_face.kind),
         max_gap=float(max_gap),
         max_angle=float(max_angle),
@@ -468,19 +484,21 @@ class LawResidual:
 def blend_faces(shape: Any) -> List[int]:
     """Indices (in ``shape.Faces()`` order) of faces made by cq_vrfillet: rational B-spline
     surfaces of degree 2 with three poles across (the arc of eq. 10) and u in [0, 1]."""
-    from OCP.Geom import Geom_BSplineSurface
-
     topo = _topods(shape)
     face_map = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(topo, TopAbs_FACE, face_map)
-    found = []
-    for i in range(1, face_map.Extent() + 1):
-        surface = BRep_Tool.Surface_s(TopoDS.Face_s(face_map.FindKey(i)))
-        if isinstance(surface, Geom_BSplineSurface) or surface.DynamicType().Name() == "Geom_BSplineSurface":
-            bs = surface if isinstance(surface, Geom_BSplineSurface) else Geom_BSplineSurface.DownCast(surface)
-            if bs.UDegree() == 2 and bs.NbUPoles() == 3 and abs(bs.UKnot(1)) < 1e-12 and abs(bs.UKnot(2) - 1) < 1e-12:
-                found.append(i - 1)
-    return found
+    return [i - 1 for i in range(1, face_map.Extent() + 1) if is_blend_face(TopoDS.Face_s(face_map.FindKey(i)))]
+
+
+def is_blend_face(face: Any) -> bool:
+    """Whether a face is one :func:`blend_faces` counts as ours."""
+    from OCP.Geom import Geom_BSplineSurface
+
+    surface = BRep_Tool.Surface_s(TopoDS.Face_s(_topods(face)))
+    if isinstance(surface, Geom_BSplineSurface) or surface.DynamicType().Name() == "Geom_BSplineSurface":
+        bs = surface if isinstance(surface, Geom_BSplineSurface) else Geom_BSplineSurface.DownCast(surface)
+        return bs.UDegree() == 2 and bs.NbUPoles() == 3 and abs(bs.UKnot(1)) < 1e-12 and abs(bs.UKnot(2) - 1) < 1e-12
+    return False
 
 
 def law_residuals(shape: Any, law: Any, faces: Optional[Iterable[int]] = None,

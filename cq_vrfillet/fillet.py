@@ -20,8 +20,10 @@ from typing import Any, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SOLID, TopAbs_VERTEX
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID, TopAbs_VERTEX
+from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
+from OCP.TopTools import TopTools_IndexedMapOfShape
 
 from .adjacency import adjacency, forget
 from .blend import build_blend_surface
@@ -33,7 +35,7 @@ from .march import march_spine
 from .occt_geometry import blend_geom_surface
 from .revolved import common_axis, ring_curves
 from .topology import (CornerError, TopologyError, chain_end_vertices, distance, insert_blend_chain, make_blend_face,
-                       point_vertex, shells_closed, subshapes)
+                       point_vertex, subshapes)
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -342,13 +344,6 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
             raise SelectionError(f"the edge at {p} is not an edge of the shape")
     chains = _chains(solid, topo_edges, indices)
-    # Work on a deep copy: OCCT's splitting, sewing and fixing may update shared edges and
-    # vertices (tolerances, pcurves) in place, and the caller's shape must stay as it was.
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
-
-    copier = BRepBuilderAPI_Copy(solid, True, False)
-    solid = copier.Shape()
-    topo_edges = [TopoDS.Edge_s(copier.Modified(e).First()) for e in topo_edges]
     current = solid
     march_options = {"max_turn": MARCH_TURN, **user_options}
     ring_options = {"max_turn": RING_TURN, "max_step": math.inf, **user_options}
@@ -365,10 +360,11 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         position = {indices[i]: k for k, chain in enumerate(chains) for i in chain}
         records[first_record:] = sorted(records[first_record:], key=lambda r: position.get(r.edge_index, len(chains)))
     # each insertion checked where it changed the solid it was given (faces, edges and
-    # vertices, see valid_where_changed); what is left is the result as a whole shell
-    if current.ShapeType() != TopAbs_SOLID or not shells_closed(current):
-        raise TopologyError("the filleted result is not one solid of closed, coherent shells (BRepCheck_Shell)")
-    _check_blend_continuity(current, tol)
+    # vertices) and its shells whole, closed and coherent (valid_where_changed), or the
+    # whole solid; each built on the last one's solid, so the result is checked
+    if current.ShapeType() != TopAbs_SOLID:
+        raise TopologyError("the filleted result is not one solid")
+    _check_blend_continuity(current, tol, solid)
     log.debug("vr_fillet: %d chain(s) filleted", len(chains))
     return current
 
@@ -497,17 +493,11 @@ def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]
     put into the solid by one split and one sew: the B-rep work on the whole solid is
     done once instead of once per chain.  The result; None when the joint
     insertion fails (blends that overlap, say), for the caller to insert the chains one
-    at a time into ``current``, which this leaves as it was (it works on a copy)."""
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
-
-    copier = BRepBuilderAPI_Copy(current, True, False)
-    solid = copier.Shape()
-
-    def image(edge: TopoDS_Edge) -> TopoDS_Edge:
-        found = _find_image(current, edge, 1e-6)
-        return TopoDS.Edge_s(copier.Modified(found).First())
-
-    completed = [_complete_chain(solid, [image(topo_edges[i]) for i in chain]) for chain in chains]
+    at a time into ``current``, which this leaves as it was (an insertion does not
+    change the solid it is given)."""
+    solid = current
+    completed = [_complete_chain(solid, [_find_image(current, topo_edges[i], 1e-6) for i in chain])
+                 for chain in chains]
     made = [_prepare(solid, c, *_where(chain, topo_edges, indices), args) for chain, c in zip(chains, completed)]
     edges, faces, insides, owners = [], [], [], []
     for k, m in enumerate(made):
@@ -533,19 +523,29 @@ def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]
     return result
 
 
-def _check_blend_continuity(solid: TopoDS_Shape, tol: float) -> None:
+def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shape) -> None:
     """The blends must meet their neighbours within the continuity limits of issue 3
     (gap 1e-7, normal angle 1e-6 rad at the default tolerance, growing with ``tol``);
-    a result that does not is never returned."""
-    from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, blend_faces, continuity
+    a result that does not is never returned.  The blends are among the faces
+    ``before`` did not have; their edges are measured through the result's cached maps."""
+    from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
 
-    faces = subshapes(solid, TopAbs_FACE)
-    edges = [e for i in blend_faces(solid) for e in subshapes(faces[i], TopAbs_EDGE)]
-    if not edges:
+    table = adjacency(solid)
+    old = adjacency(before).faces
+    faces = table.faces
+    blends = [TopoDS.Face_s(faces.FindKey(i)) for i in range(1, faces.Extent() + 1)
+              if not old.Contains(faces.FindKey(i)) and is_blend_face(faces.FindKey(i))]
+    edges = TopTools_IndexedMapOfShape()
+    for face in blends:
+        TopExp.MapShapes_s(face, TopAbs_EDGE, edges)
+    if not edges.Extent():
         return
+    selection = sorted((table.edge_index(edges.FindKey(i)), TopoDS.Edge_s(edges.FindKey(i)))
+                       for i in range(1, edges.Extent() + 1))
     looser = max(1.0, tol / DEFAULT_TOL)
-    report = continuity(solid, edges=edges, gap_limit=DEFAULT_GAP_LIMIT * looser,
-                        angle_limit=DEFAULT_ANGLE_LIMIT * looser)
+    report = edges_continuity(selection, lambda edge: [(table.face_index(f), f) for f in table.faces_of_edge(edge)],
+                              table.edges.Extent(), gap_limit=DEFAULT_GAP_LIMIT * looser,
+                              angle_limit=DEFAULT_ANGLE_LIMIT * looser)
     if not report.ok:
         raise TopologyError(
             f"a blend meets its neighbour beyond the continuity limits: gap {report.worst_gap:.3g} "

@@ -131,6 +131,7 @@ def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> 
     splitter.SetArguments(args)
     splitter.SetTools(tool_list)
     splitter.SetFuzzyValue(fuzzy)
+    splitter.SetNonDestructive(True)  # the faces may be the caller's: OCCT must not update them in place
     splitter.Build()
     if not splitter.IsDone():
         raise TopologyError("splitting the faces along the linkage curves failed (General Fuse not done)")
@@ -225,6 +226,7 @@ def _section_edges(face_a: TopoDS_Shape, face_b: TopoDS_Shape) -> List[TopoDS_Ed
     # thousand poles), which makes every later sewing, projection and volume slow
     section = BRepAlgoAPI_Section(face_a, face_b, False)
     section.Approximation(True)
+    section.SetNonDestructive(True)  # the faces may be the caller's
     section.Build()
     if not section.IsDone():
         return []

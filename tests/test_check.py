@@ -132,6 +132,28 @@ def test_occt_fillet_of_two_crossing_cylinders():
     assert_within_edge_tolerance(report)
 
 
+def test_edges_continuity_through_the_adjacency_maps_measures_as_continuity_does():
+    """The path vr_fillet's last check takes (edges and their faces from the result's
+    cached maps) and the public one (the shape mapped anew) give the same report on
+    OCCT's fillet of two crossing cylinders: seams, violations, every measured edge."""
+    from cq_vrfillet.adjacency import adjacency
+    from OCP.TopoDS import TopoDS
+
+    from cq_vrfillet.check import edges_continuity
+
+    solid = two_cylinders()
+    filleted = solid.fillet(0.5, crossing_edges(solid))
+    topo = filleted.wrapped
+    table = adjacency(topo)
+    chosen = [i for i, e in enumerate(filleted.Edges()) if i % 2 == 0]  # half of them
+    pairs = [(i, TopoDS.Edge_s(table.edges.FindKey(i + 1))) for i in chosen]
+    mapped = edges_continuity(pairs, lambda e: [(table.face_index(f), f) for f in table.faces_of_edge(e)],
+                              table.edges.Extent())
+    public = continuity(filleted, edges=chosen)
+    assert mapped.edges and mapped.skipped and mapped.violations  # measured, seams, defects
+    assert mapped == public
+
+
 def test_step_round_trip_measures_the_same(tmp_path):
     solid = cylinder_on_inclined_plate()
     filleted = solid.fillet(1.0, crossing_edges(solid))

@@ -527,9 +527,10 @@ def test_blends_past_the_continuity_limits_are_not_returned():
     from cq_vrfillet.fillet import _check_blend_continuity
 
     selection = cylinder_on_plate_ring()
-    loose = cq.Shape.cast(vr.vr_fillet(selection.findSolid(), selection.vals(), laws.arc_length(1.0), tol=1e-3))
+    part = selection.findSolid()
+    loose = cq.Shape.cast(vr.vr_fillet(part, selection.vals(), laws.arc_length(1.0), tol=1e-3))
     report = continuity(loose)
     assert report.worst_gap > GAP or report.worst_angle > ANGLE  # a real defect at the default limits
-    _check_blend_continuity(loose.wrapped, 1e-3)  # within what tol = 1e-3 allows
+    _check_blend_continuity(loose.wrapped, 1e-3, part.wrapped)  # within what tol = 1e-3 allows
     with pytest.raises(vr.TopologyError, match="beyond the continuity limits"):
-        _check_blend_continuity(loose.wrapped, 1e-7)
+        _check_blend_continuity(loose.wrapped, 1e-7, part.wrapped)

@@ -82,6 +82,44 @@ def test_core_call_leaves_its_arguments_unchanged():
     assert fc.snapshot(solid) == before and fc.brep_hash(edge.wrapped) == edge_before
 
 
+# Parts on which OCCT's Boolean tools, left to update their arguments in place, changed
+# the caller's solid (found by the fuzz run once vr_fillet stopped deep-copying the
+# part): the edges and vertices where the split meets the faces it keeps have their
+# tolerances raised; the section that finds a cap's side does the same.
+IN_PLACE_CASES = [
+    pytest.param({"family": "convex_polygon", "dims": {"gaps": [1.0, 1.0, 1.0], "height": 2.0, "rx": 3.0, "ry": 3.0},
+                  "focus": False, "picks": [0], "law": {"name": "constant", "r0": 1.0, "c": 1.0},
+                  "kind": "spherical", "scale": 1.0}, None, id="prism-edge"),
+    pytest.param({"family": "cone_plate", "dims": {"plate": 20.0, "thickness": 2.0, "incline": 0.0, "radius": 1.5,
+                                                   "height": 6.0, "top_ratio": 0.2},
+                  "focus": False, "picks": [0], "law": {"name": "constant", "r0": 1.0, "c": 1.0},
+                  "kind": "spherical", "scale": 1.0}, None, id="cone-on-plate"),
+    pytest.param({"family": "star_polygon", "dims": {"gaps": [2.255, 1.0204, 2.9567, 1.4594, 2.4364, 1.6455, 2.1364,
+                                                              2.6421],
+                                                     "radii": [4.7602, 3.1578, 5.854, 7.0452, 5.804, 6.0029, 7.4996,
+                                                               3.6701], "height": 3.6985},
+                  "focus": True, "picks": [71], "law": {"name": "area", "r0": 1.0, "c": 0.214602, "r_max": 2.8266},
+                  "kind": "circular", "scale": 1.0}, vr.TopologyError, id="star-cap-side-section"),
+]
+
+
+@pytest.mark.parametrize("case, raises", IN_PLACE_CASES)
+def test_occt_tools_do_not_update_the_callers_solid_in_place(case, raises):
+    """The BRep text of the caller's solid (every tolerance, curve and pcurve) is the same
+    after the call, whether it returns a solid or raises."""
+    solid = fc.build_part(case)
+    edges = fc.select_edges(case, solid)
+    law = fc.make_law(case["law"], case["scale"])
+    before = fc.brep_hash(solid.wrapped)
+    if raises is None:
+        result = vr.vr_fillet(solid, edges, law, kind=case["kind"])
+        assert fc.judge_result(result, law) is None
+    else:
+        with pytest.raises(raises):
+            vr.vr_fillet(solid, edges, law, kind=case["kind"])
+    assert fc.brep_hash(solid.wrapped) == before
+
+
 # -- scale invariance ------------------------------------------------------------------------
 SCALE_CASES = [
     pytest.param({"family": "box", "dims": {"lx": 10, "ly": 6, "lz": 4}, "focus": False, "picks": [0],
