@@ -61,7 +61,7 @@ from .errors import FitError
 from .laws import RadiusLaw
 from .hdtrace import newton_to_spine_batch
 from .march import refine_to_spine
-from .spine import Spine, spine_system, spine_system_batch, spine_tangent, spine_tangents_batch
+from .spine import Spine, spine_system_batch, spine_tangents_batch
 from .surfaces.base import Surface, wrap_near
 
 log = logging.getLogger("cq_vrfillet")
@@ -535,10 +535,6 @@ class _Pool:
         self.periods: List[Optional[float]] = periods
         self.oracle_calls = 0
 
-    def tangent9(self, state: FloatArray, orientation: FloatArray) -> FloatArray:
-        _, jac = spine_system(self.P, self.Q, self.law, state)
-        return spine_tangent(jac, orientation[:3])
-
     def add(self, state: FloatArray, tangent: FloatArray, is_data: bool, at: Optional[int] = None,
             multiplicity: int = 0) -> None:
         at = len(self.states) if at is None else at
@@ -559,14 +555,18 @@ class _Pool:
                 drift[3 + c] = period * round((last[3 + c] - first[3 + c]) / period)
         return drift
 
-    def _prediction(self, a: int, b_state: FloatArray, b_tangent: FloatArray) -> Tuple[FloatArray, FloatArray]:
-        """The Hermite prediction half way from state a to a following state, and the
-        mean tangent there (the normal of its Newton hyperplane)."""
-        xa, ta = self.states[a], self.tangents[a]
-        h = float(np.linalg.norm(b_state[:3] - xa[:3]))
-        predicted = 0.5 * (xa + b_state) + 0.125 * h * (ta - b_tangent)
-        normal = ta + b_tangent
-        return predicted, normal / np.linalg.norm(normal)
+    def _predictions(self, starts: List[int], b_states: List[FloatArray],
+                     b_tangents: List[FloatArray]) -> Tuple[FloatArray, FloatArray]:
+        """The Hermite predictions half way from each state ``starts[j]`` to its following
+        state, and the mean tangents there (the normals of their Newton hyperplanes),
+        each shape (n, 9)."""
+        xa = np.array([self.states[a] for a in starts])
+        ta = np.array([self.tangents[a] for a in starts])
+        xb, tb = np.array(b_states), np.array(b_tangents)
+        h = np.linalg.norm(xb[:, :3] - xa[:, :3], axis=1)
+        predicted = 0.5 * (xa + xb) + 0.125 * h[:, None] * (ta - tb)
+        normals = ta + tb
+        return predicted, normals / np.linalg.norm(normals, axis=1, keepdims=True)
 
     def midpoints(self, starts: List[int], b_states: List[FloatArray],
                   b_tangents: List[FloatArray]) -> List[Tuple[FloatArray, FloatArray]]:
@@ -578,9 +578,7 @@ class _Pool:
         takes several linear rounds of projections; it remains the fallback for any
         prediction Newton does not bring in.
         """
-        pairs = [self._prediction(a, b, t) for a, b, t in zip(starts, b_states, b_tangents)]
-        predicted = np.array([p for p, _ in pairs])
-        normals = np.array([n for _, n in pairs])
+        predicted, normals = self._predictions(starts, b_states, b_tangents)
         exact, converged = newton_to_spine_batch(self.P, self.Q, self.law, predicted, normals, self.refine_tol)
         for k in np.flatnonzero(~converged):
             exact[k], _ = refine_to_spine(self.P, self.Q, self.law, predicted[k], self.refine_tol)
@@ -1073,8 +1071,10 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
     refine_tol = 1e-12 * scale if refine_tol is None else float(refine_tol)
     closed = bool(spine.closed)
     pool = _Pool(P, Q, law, kind, closed, refine_tol)
-    for state, tangent in zip(spine.states, spine.tangents):
-        pool.add(np.array(state, dtype=float), pool.tangent9(state, tangent), True)
+    states = spine.states
+    _, jacobians = spine_system_batch(P, Q, law, states)  # the R^9 tangents, oriented as the march's
+    for state, tangent in zip(states, spine_tangents_batch(jacobians, spine.tangents)):
+        pool.add(state, tangent, True)
     # fit knots where a foot crosses a knot line of its surface (Sect. 6.2 leaves the knots open)
     crossings = pool.insert_crossings(_crossing_lines(P, Q))
     if not closed:  # a crossing on an end record is no interior knot

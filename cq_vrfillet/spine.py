@@ -170,23 +170,73 @@ def spine_system_batch(P: Surface, Q: Surface, law: RadiusLaw, states: FloatArra
     return F, J
 
 
-def spine_tangents_batch(jacobians: FloatArray, previous: FloatArray) -> FloatArray:
-    """:func:`spine_tangent` of n Jacobians (n, 8, 9), oriented along ``previous`` (n, k)."""
+# The null vector by a 9 × 9 solve is kept when its residual |J t| is below this, relative
+# to |J| |t|, and the orientation row is not nearly orthogonal to it; else the SVD's.
+_NULL_RESIDUAL = 1e-13
+_ORIENTATION_COSINE = 1e-3
+
+
+def _scaled_tangents(t: FloatArray) -> FloatArray:
+    """Null vectors (n, 9) scaled so their spatial parts have unit length (whole vector
+    unit length where the spatial part vanishes), as :func:`spine_tangent` gives them."""
+    t = t / np.linalg.norm(t, axis=1, keepdims=True)
+    spatial = np.linalg.norm(t[:, :3], axis=1)
+    return t / np.where(spatial < 1e-14, 1.0, spatial)[:, None]
+
+
+def _svd_tangents(jacobians: FloatArray, previous: FloatArray) -> FloatArray:
+    """The tangents from the batched SVD (the last right singular vectors)."""
     _, _, vt = np.linalg.svd(jacobians)
     t = vt[:, -1, :]
     spatial = np.linalg.norm(t[:, :3], axis=1)
-    scale = np.where(spatial < 1e-14, np.linalg.norm(t, axis=1), spatial)
-    t = t / scale[:, None]
+    t = t / np.where(spatial < 1e-14, np.linalg.norm(t, axis=1), spatial)[:, None]
     k = previous.shape[1]
     flip = _dot(t[:, :k], previous) < 0.0
     t[flip] *= -1.0
     return t
 
 
+def spine_tangents_batch(jacobians: FloatArray, previous: FloatArray) -> FloatArray:
+    """:func:`spine_tangent` of n Jacobians (n, 8, 9), oriented along ``previous`` (n, k).
+
+    The null vector t solves the square system [J; pᵀ] t = e_9, p the orientation
+    padded to 9: J t = 0 and p · t = 1 > 0, so it comes oriented (one batched 9 × 9
+    solve, a fraction of the batched SVD's cost).  Where J's null space is not one
+    line, or p is nearly orthogonal to it, that system is ill-conditioned: its residual
+    or its angle to p says so, and those rows take the SVD.
+    """
+    jacobians = np.asarray(jacobians, dtype=float)
+    previous = np.asarray(previous, dtype=float)
+    n, k = jacobians.shape[0], previous.shape[1]
+    system = np.zeros((n, 9, 9))
+    system[:, :8] = jacobians
+    system[:, 8, :k] = previous
+    rhs = np.zeros((n, 9))
+    rhs[:, 8] = 1.0
+    try:
+        t = np.linalg.solve(system, rhs[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        return _svd_tangents(jacobians, previous)
+    with np.errstate(all="ignore"):
+        size = np.linalg.norm(t, axis=1)
+        residual = np.linalg.norm(np.einsum("nij,nj->ni", jacobians, t), axis=1)
+        scale = np.linalg.norm(jacobians.reshape(n, -1), axis=1) * size
+        cosine = 1.0 / (np.linalg.norm(previous, axis=1) * size)  # p · t = 1
+        good = np.isfinite(size) & (residual <= _NULL_RESIDUAL * scale) & (cosine >= _ORIENTATION_COSINE)
+    out = np.empty((n, 9))
+    if np.any(good):
+        out[good] = _scaled_tangents(t[good])
+    if not np.all(good):
+        out[~good] = _svd_tangents(jacobians[~good], previous[~good])
+    return out
+
+
 def spine_tangent(jacobian: FloatArray, previous: FloatArray | None = None) -> FloatArray:
     """The null vector of the 8 × 9 Jacobian, scaled so its spatial part has unit length.
 
-    Oriented to agree with ``previous`` (a 9-vector or a 3-vector) when given.
+    Oriented to agree with ``previous`` (a 9-vector or a 3-vector) when given.  (One
+    SVD: for a single matrix it costs no more than the 9 × 9 solve of
+    :func:`spine_tangents_batch`, whose gain is in the batch.)
     """
     _, _, vt = np.linalg.svd(jacobian)
     t = vt[-1]
