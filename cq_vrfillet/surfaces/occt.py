@@ -108,6 +108,15 @@ class OCCTSurface(SurfaceBase):
         return SurfaceDerivatives(out[0].reshape(s), out[1].reshape(s), out[2].reshape(s),
                                   out[3].reshape(s), out[4].reshape(s), out[5].reshape(s))
 
+    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+        """One ``D2`` at (u, v): the loop of :meth:`_derivatives` without its array set-up
+        (broadcasting and reshaping cost several times the evaluation), the same numbers."""
+        p = gp_Pnt()
+        d1u, d1v, d2u, d2v, d2uv = gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
+        self.adaptor.D2(u, v, p, d1u, d1v, d2u, d2v, d2uv)
+        return SurfaceDerivatives(np.array(p.Coord()), np.array(d1u.Coord()), np.array(d1v.Coord()),
+                                  np.array(d2u.Coord()), np.array(d2uv.Coord()), np.array(d2v.Coord()))
+
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         """Newton from ``guess``; without one (or on failure) OCCT's projection, polished by Newton."""
         point = np.asarray(point, dtype=float)
@@ -122,7 +131,7 @@ class OCCTSurface(SurfaceBase):
             u0, v0 = proj.LowerDistanceParameters()
             result = _newton_from(self, point, u0, v0) or (u0, v0)
         uv = np.array(result)
-        foot = self._derivatives(uv[0], uv[1]).point
+        foot = self._point_derivatives(float(uv[0]), float(uv[1])).point
         return Projection(uv, foot, float(np.linalg.norm(point - foot)))
 
 
