@@ -328,12 +328,15 @@ class _Walker:
         lo_h, lo_state, lo_iter = 0.0, state, 0
         hi_h, hi_state = h_out, outside
         previous = None
+        P, Q = self.P, self.Q
         for _ in range(12):
             a, b = 0.0, 1.0
+            # the feet on the segment in floats: lo + m (hi − lo), as the arrays would give it
+            s0, t0, u0, v0 = lo_state[3:7].tolist()
+            ds, dt, du, dv = (hi_state[3:7] - lo_state[3:7]).tolist()
             while (b - a) * (hi_h - lo_h) > 0.05 * tol:
                 m = 0.5 * (a + b)
-                feet = lo_state[3:7] + m * (hi_state[3:7] - lo_state[3:7])
-                if self.P.contains(feet[:2]) and self.Q.contains(feet[2:]):
+                if P.contains((s0 + m * ds, t0 + m * dt)) and Q.contains((u0 + m * du, v0 + m * dv)):
                     a = m
                 else:
                     b = m

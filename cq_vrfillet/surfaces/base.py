@@ -154,7 +154,7 @@ class SurfaceBase:
     # -- domain -------------------------------------------------------------------------
     def contains(self, uv: ArrayLike, tol: float = 1e-9) -> bool:
         """Whether (u, v) lies on the face: its trim when it has one, else its domain box."""
-        u, v = (float(x) for x in np.asarray(uv, dtype=float)[:2])
+        u, v = float(uv[0]), float(uv[1])  # a pair of floats or an array (..., 2 or more)
         trim = getattr(self, "trim", None)
         if trim is not None:
             return bool(trim.contains(u, v, tol))

@@ -47,6 +47,9 @@ def as_topods_face(face: Any) -> TopoDS_Face:
     raise SurfaceError(f"expected a face (cq.Face, build123d Face or TopoDS_Face), got {type(face).__name__}")
 
 
+_ON_FACE = (TopAbs_State.TopAbs_IN, TopAbs_State.TopAbs_ON)
+
+
 class FaceTrim:
     """The boundary of a face in its parameter plane (OCCT's 2-D classifier)."""
 
@@ -55,8 +58,7 @@ class FaceTrim:
         self._classifier = BRepTopAdaptor_FClass2d(face, tol)
 
     def contains(self, u: float, v: float, tol: float = 1e-9) -> bool:
-        state = self._classifier.Perform(gp_Pnt2d(u, v), True)
-        return state in (TopAbs_State.TopAbs_IN, TopAbs_State.TopAbs_ON)
+        return self._classifier.Perform(gp_Pnt2d(u, v), True) in _ON_FACE
 
 
 def _frame(ax3: Any) -> Frame:
