@@ -534,6 +534,11 @@ class _Pool:
         periods = list(P.periods) + list(Q.periods)
         self.periods: List[Optional[float]] = periods
         self.oracle_calls = 0
+        # the states' geometry (states, data points, targets) as arrays, with the count of
+        # additions it was computed at: only add() changes the states, and the fit asks for
+        # the arrays again after each promotion (a change of is_data alone)
+        self._additions = 0
+        self._geometry: Optional[Tuple[int, FloatArray, FloatArray, FloatArray]] = None
 
     def add(self, state: FloatArray, tangent: FloatArray, is_data: bool, at: Optional[int] = None,
             multiplicity: int = 0) -> None:
@@ -542,6 +547,7 @@ class _Pool:
         self.tangents.insert(at, tangent)
         self.is_data.insert(at, is_data)
         self.multiplicity.insert(at, multiplicity)
+        self._additions += 1
 
     def drift(self) -> FloatArray:
         """Whole periods gained by each column around a closed spine, shape (7,)."""
@@ -722,14 +728,20 @@ class _Pool:
 
     def arrays(self) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """(states (N, 9), 7-D data points (N, 7), geometric targets (N, 9), is_data (N,),
-        fit knot multiplicity at each record (N,), 0 where it is no knot)."""
-        states = np.array(self.states)
-        tangents = np.array(self.tangents)[:, :3]
-        foot_p = self.P.value(states[:, 3:5])
-        foot_q = self.Q.value(states[:, 5:7])
-        centres = _centres_of(states[:, :3], foot_p, tangents, self.kind)
-        data = np.column_stack([centres, states[:, 3:7]])
-        targets = np.column_stack([centres, foot_p, foot_q])
+        fit knot multiplicity at each record (N,), 0 where it is no knot).  The first three
+        are computed once per set of states, read-only."""
+        if self._geometry is None or self._geometry[0] != self._additions:
+            states = np.array(self.states)
+            tangents = np.array(self.tangents)[:, :3]
+            foot_p = self.P.value(states[:, 3:5])
+            foot_q = self.Q.value(states[:, 5:7])
+            centres = _centres_of(states[:, :3], foot_p, tangents, self.kind)
+            data = np.column_stack([centres, states[:, 3:7]])
+            targets = np.column_stack([centres, foot_p, foot_q])
+            for arr in (states, data, targets):
+                arr.setflags(write=False)
+            self._geometry = (self._additions, states, data, targets)
+        _, states, data, targets = self._geometry
         return states, data, targets, np.array(self.is_data), np.array(self.multiplicity, dtype=int)
 
 
