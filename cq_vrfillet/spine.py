@@ -36,26 +36,37 @@ _GL_W = 0.5 * _GL_W
 _angle_between = angle_between
 
 
-def _offset_rows(F: FloatArray, J: FloatArray, row: int, to_centre: FloatArray, partials: FloatArray,
-                 col: int, r: float) -> None:
+def _dot3(a, b) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _offset_rows(S: Tuple[float, float, float], d, col: int, r: float) -> Tuple[list, list, Tuple[float, ...]]:
     """Residuals and Jacobian rows of one r-offset: |S − X|² − r², (S − X)·X_u, (S − X)·X_v.
 
-    ``to_centre`` is S − X(u, v), ``partials`` the surface's (X_u, X_v, X_uu, X_uv, X_vv)
-    there, shape (5, 3); ``col`` the column of its first parameter in the state
-    (x, y, z, s, t, u, v, r, θ).
+    ``d`` is the surface's point and partials (X, X_u, X_v, X_uu, X_uv, X_vv) at the
+    foot; ``col`` the column of its first parameter in the state (x, y, z, s, t, u, v,
+    r, θ).  Returns the three residuals, the three rows (lists of 9) and a = S − X, in
+    floats: a few dozen scalar products, where numpy's calls on 3-vectors cost
+    microseconds each.
     """
     # The rows, a = S − X, over the columns (x, y, z), (u, v) at col and r:
     #   row      2a    −2 a·X_u             −2 a·X_v             −2r
     #   row + 1  X_u   a·X_uu − X_u·X_u     a·X_uv − X_u·X_v
     #   row + 2  X_v   a·X_uv − X_u·X_v     a·X_vv − X_v·X_v
-    a = to_centre
-    a_u, a_v, a_uu, a_uv, a_vv = (partials @ a).tolist()
-    (e, f), (_, g) = (partials[:2] @ partials[:2].T).tolist()
-    F[row:row + 3] = float(a @ a) - r * r, a_u, a_v
-    J[row, 0:3] = 2 * a
-    J[row + 1:row + 3, 0:3] = partials[:2]
-    J[row:row + 3, col:col + 2] = ((-2 * a_u, -2 * a_v), (-e + a_uu, -f + a_uv), (-f + a_uv, -g + a_vv))
-    J[row, 7] = -2 * r
+    point, x_u, x_v, x_uu, x_uv, x_vv = (part.tolist() for part in d)
+    a = (S[0] - point[0], S[1] - point[1], S[2] - point[2])
+    a_u, a_v = _dot3(x_u, a), _dot3(x_v, a)
+    a_uu, a_uv, a_vv = _dot3(x_uu, a), _dot3(x_uv, a), _dot3(x_vv, a)
+    e, f, g = _dot3(x_u, x_u), _dot3(x_u, x_v), _dot3(x_v, x_v)
+    rows = [[0.0] * 9 for _ in range(3)]
+    rows[0][0:3] = 2 * a[0], 2 * a[1], 2 * a[2]
+    rows[1][0:3] = x_u
+    rows[2][0:3] = x_v
+    rows[0][col:col + 2] = -2 * a_u, -2 * a_v
+    rows[1][col:col + 2] = -e + a_uu, -f + a_uv
+    rows[2][col:col + 2] = -f + a_uv, -g + a_vv
+    rows[0][7] = -2 * r
+    return [_dot3(a, a) - r * r, a_u, a_v], rows, a
 
 
 def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> Tuple[FloatArray, FloatArray]:
@@ -69,39 +80,37 @@ def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> T
     Returns:
         residuals, shape (8,), and jacobian, shape (8, 9).
     """
-    S = state[0:3]
-    r, theta = float(state[7]), float(state[8])
+    state = np.asarray(state, dtype=float)
+    x, y, z, _, _, _, _, r, theta = state.tolist()
+    S = (x, y, z)
     dp = P.derivatives(state[3:5])
     dq = Q.derivatives(state[5:7])
-    partials_p = np.array(dp[1:])  # (P_s, P_t, P_ss, P_st, P_tt)
-    partials_q = np.array(dq[1:])
-    a = S - dp.point
-    b = S - dq.point
-    F = np.empty(8)
-    J = np.zeros((8, 9))
+    F_p, J_p, a = _offset_rows(S, dp, 3, r)  # eqs. 2–4: the r-offset of P, unknowns s, t
+    F_q, J_q, b = _offset_rows(S, dq, 5, r)  # eqs. 5–7: the r-offset of Q, unknowns u, v
     f_val = float(law.f(theta))
-    F[6] = r * (f_val + law.eps) - law.c
-    len_a = math.sqrt(float(a @ a))
-    len_b = math.sqrt(float(b @ b))
-    a_hat = a / len_a
-    b_hat = b / len_b
-    c0, c1, c2 = cross3(a_hat, b_hat).tolist()
+    len_a = math.sqrt(_dot3(a, a))
+    len_b = math.sqrt(_dot3(b, b))
+    a_hat = (a[0] / len_a, a[1] / len_a, a[2] / len_a)
+    b_hat = (b[0] / len_b, b[1] / len_b, b[2] / len_b)
+    c0 = a_hat[1] * b_hat[2] - a_hat[2] * b_hat[1]
+    c1 = a_hat[2] * b_hat[0] - a_hat[0] * b_hat[2]
+    c2 = a_hat[0] * b_hat[1] - a_hat[1] * b_hat[0]
     sin_phi = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-    w = float(a_hat @ b_hat)
-    F[7] = theta - math.atan2(sin_phi, w)
-
-    _offset_rows(F, J, 0, a, partials_p, 3, r)  # eqs. 2–4: the r-offset of P, unknowns s, t
-    _offset_rows(F, J, 3, b, partials_q, 5, r)  # eqs. 5–7: the r-offset of Q, unknowns u, v
-    J[6, 7] = f_val + law.eps
-    J[6, 8] = r * float(law.df(theta))
+    w = _dot3(a_hat, b_hat)
+    law_row = [0.0] * 9
+    law_row[7] = f_val + law.eps
+    law_row[8] = r * float(law.df(theta))
     # F8 = θ − arccos(w): dF8 = dθ + dw / sin φ.
+    angle_row = [0.0] * 9
     if sin_phi > 1e-300:
-        dw_da = (b_hat - w * a_hat) / len_a
-        dw_db = (a_hat - w * b_hat) / len_b
-        J[7, 0:3] = (dw_da + dw_db) / sin_phi
-        J[7, 3:5] = (partials_p[:2] @ dw_da) / -sin_phi
-        J[7, 5:7] = (partials_q[:2] @ dw_db) / -sin_phi
-    J[7, 8] = 1.0
+        dw_da = [(b_hat[k] - w * a_hat[k]) / len_a for k in range(3)]
+        dw_db = [(a_hat[k] - w * b_hat[k]) / len_b for k in range(3)]
+        angle_row[0:3] = [(dw_da[k] + dw_db[k]) / sin_phi for k in range(3)]
+        angle_row[3:5] = [_dot3(J_p[1], dw_da) / -sin_phi, _dot3(J_p[2], dw_da) / -sin_phi]
+        angle_row[5:7] = [_dot3(J_q[1], dw_db) / -sin_phi, _dot3(J_q[2], dw_db) / -sin_phi]
+    angle_row[8] = 1.0
+    F = np.array(F_p + F_q + [r * (f_val + law.eps) - law.c, theta - math.atan2(sin_phi, w)])
+    J = np.array(J_p + J_q + [law_row, angle_row])
     return F, J
 
 
