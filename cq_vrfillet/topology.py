@@ -233,10 +233,143 @@ def _section_edges(face_a: TopoDS_Shape, face_b: TopoDS_Shape) -> List[TopoDS_Ed
     return subshapes(section.Shape(), TopAbs_EDGE)
 
 
+def _knot_vector(surface: Geom_BSplineSurface, along_u: bool) -> FloatArray:
+    """A B-spline surface's knots in one direction, each repeated by its multiplicity, shape (m,)."""
+    count, knot, multiplicity = ((surface.NbUKnots(), surface.UKnot, surface.UMultiplicity) if along_u else
+                                 (surface.NbVKnots(), surface.VKnot, surface.VMultiplicity))
+    return np.repeat([knot(i) for i in range(1, count + 1)], [multiplicity(i) for i in range(1, count + 1)])
+
+
+def _plane_crossing(surface: Geom_BSplineSurface, plane) -> Optional[Tuple[FloatArray, float, float, float]]:
+    """Where a blend's surface crosses a plane, as one graph β(α) over the whole strip, if
+    it provably does.
+
+    The signed distance to the plane is g(α, β) / w(α, β) with w > 0 the surface's
+    weight and g the B-spline of the coefficients h_ij = w_ij (P_ij − O)·n.  A β span
+    whose coefficients (all α rows) are of one sign holds no zero (convex hull); where
+    the spans that are not lie in one range and the coefficients' differences along β
+    there are of one sign, ∂g/∂β keeps that sign, and where g takes the opposite signs
+    at the range's two ends, for every α, each α has exactly one β on the plane.
+
+    Returns h, shape (nu, nv); the sign of ∂g/∂β (±1); and the β range [β_lo, β_hi]
+    that holds the crossing.  None when the test fails (the caller intersects in general).
+    """
+    if surface.IsUPeriodic() or surface.IsVPeriodic():
+        return None
+    nu, nv = surface.NbUPoles(), surface.NbVPoles()
+    poles = np.array([[surface.Pole(i, j).Coord() for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+    weights = np.array([[surface.Weight(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+    frame = plane.Position()
+    origin, normal = np.array(frame.Location().Coord()), np.array(frame.Direction().Coord())
+    heights = weights * ((poles - origin) @ normal)  # (nu, nv)
+    degree = surface.VDegree()
+    margin = 1e-12 * float(np.abs(heights).max())
+    spans = heights[:, np.arange(nv - degree)[:, None] + np.arange(degree + 1)[None, :]]  # (nu, spans, degree + 1)
+    one_sign = (spans > margin).all(axis=(0, 2)) | (spans < -margin).all(axis=(0, 2))
+    crossed = np.flatnonzero(~one_sign)
+    if not crossed.size:
+        return None
+    lo, hi = int(crossed[0]), int(crossed[-1])
+    rises = np.diff(heights[:, lo:hi + degree + 1], axis=1)
+    sense = 1.0 if (rises > margin).all() else -1.0 if (rises < -margin).all() else 0.0
+    # the first coefficient of span lo and the last of span hi are the values at the
+    # bracket's ends (the surface's clamped ends) or lie in a span of one sign there
+    if not sense or not ((sense * heights[:, lo] < -margin).all() and (sense * heights[:, hi + degree] > margin).all()):
+        return None
+    v_knots = _knot_vector(surface, False)
+    return heights, sense, float(v_knots[lo + degree]), float(v_knots[hi + degree + 1])
+
+
+def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7, target: float = 5e-8,
+                    max_samples: int = 193) -> Optional[TopoDS_Edge]:
+    """The curve where the untrimmed blend crosses a plane, in the blend's parameter α.
+
+    At ``samples`` Chebyshev–Lobatto values of α ∈ [0, 1] the β on the plane is found
+    by safeguarded Newton steps on g(α, β) (see :func:`_plane_crossing`), all α at
+    once; the 3-D points (exact surface points on the plane) and the (α, β) pairs are
+    interpolated by one B-spline of ``degree`` in α, which gives the edge's 3-D curve
+    (its poles are affine combinations of points on the plane, so it lies on the plane)
+    and its pcurve on the blend in the same parameter.  The sample count doubles until
+    the curve and the surface along the pcurve agree within ``target`` halfway between
+    samples; the edge's tolerance is twice that deviation (at least 1e-7), as for
+    :func:`_cut_edges`'s curves.  Few spans of a high degree, not many of a low one:
+    OCCT's General Fuse works span by span (arc lengths, boxes), and 13 samples of
+    degree 7 (6 spans) come within 1.1e-8 on the test suite's blends, where 33 of
+    degree 5 on evenly spaced α (28 spans) cost the split ~10 % more.  None when the
+    crossing is not one graph over the strip, Newton does not settle, or the target is
+    not met: the caller intersects in general.
+    """
+    from OCP.BRep import BRep_Builder
+    from OCP.Geom import Geom_BSplineCurve
+    from OCP.TColgp import TColgp_Array1OfPnt
+    from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
+    from scipy.interpolate import BSpline, make_interp_spline
+
+    from .occt_geometry import geom2d_curve, occt_knots
+
+    surface = blend.surface
+    crossing = _plane_crossing(surface, plane)
+    if crossing is None:
+        return None
+    heights, sense, beta_lo, beta_hi = crossing
+    u_knots = _knot_vector(surface, True)
+    v_knots = _knot_vector(surface, False)
+    frame = plane.Position()
+    origin, normal = np.array(frame.Location().Coord()), np.array(frame.Direction().Coord())
+    n = samples
+    while True:
+        alpha = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n))  # Chebyshev–Lobatto: no end ripple
+        rows = BSpline(u_knots, heights, surface.UDegree())(alpha)  # (n, nv): g(α_k, ·)'s coefficients
+        height = BSpline(v_knots, rows.T, surface.VDegree())
+        slope = height.derivative()
+        low, high = np.full(n, beta_lo), np.full(n, beta_hi)
+        beta = 0.5 * (low + high)
+        for _ in range(100):
+            value = sense * np.diagonal(height(beta))
+            low, high = np.where(value < 0.0, beta, low), np.where(value > 0.0, beta, high)
+            step = beta - value / (sense * np.diagonal(slope(beta)))
+            step = np.where((step >= low) & (step <= high), step, 0.5 * (low + high))
+            moved = float(np.abs(step - beta).max())
+            beta = step
+            if moved <= 1e-14 * (beta_hi - beta_lo):
+                break
+        else:
+            return None
+        points = np.array([surface.Value(float(a), float(b)).Coord() for a, b in zip(alpha, beta)])
+        spline = make_interp_spline(alpha, np.column_stack([points, alpha, beta]), k=degree)
+        halfway = spline(0.5 * (alpha[:-1] + alpha[1:]))
+        on_blend = np.array([surface.Value(float(a), float(b)).Coord() for a, b in halfway[:, 3:]])
+        deviation = max(float(np.linalg.norm(on_blend - halfway[:, :3], axis=1).max()),
+                        float(np.abs((halfway[:, :3] - origin) @ normal).max()))
+        if deviation <= target:
+            break
+        if 2 * n - 1 > max_samples:
+            return None
+        n = 2 * n - 1
+    knots, mults, n_poles = occt_knots(spline.t, degree, False)
+    poles = TColgp_Array1OfPnt(1, n_poles)
+    for j in range(n_poles):
+        poles.SetValue(j + 1, gp_Pnt(*spline.c[j, :3].tolist()))
+    knot_values, knot_mults = TColStd_Array1OfReal(1, len(knots)), TColStd_Array1OfInteger(1, len(knots))
+    for j, (knot, mult) in enumerate(zip(knots, mults)):
+        knot_values.SetValue(j + 1, float(knot))
+        knot_mults.SetValue(j + 1, int(mult))
+    curve = Geom_BSplineCurve(poles, knot_values, knot_mults, degree, False)
+    tolerance = max(2.0 * deviation, 1e-7)
+    edge = BRepBuilderAPI_MakeEdge(curve).Edge()
+    builder = BRep_Builder()
+    builder.UpdateEdge(edge, tolerance)
+    builder.UpdateEdge(edge, geom2d_curve(spline.t, spline.c[:, 3:], degree, False), surface, TopLoc_Location(),
+                       tolerance)
+    return edge
+
+
 def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> List[TopoDS_Edge]:
     """The curves where the untrimmed blend crosses the surface of an end face.
 
-    Intersected as geometry (``GeomInt_IntSS``: a few milliseconds, where the B-rep
+    On a plane that the blend provably crosses once from side to side, the curve
+    computed directly (:func:`_plane_cut_edge`, a fraction of a millisecond).  Else
+    intersected as geometry (``GeomInt_IntSS``: a few milliseconds, where the B-rep
     section of the two faces costs a hundred), each curve made an edge whose tolerance
     bounds its distance to both surfaces, measured through the intersection's own
     pcurves; the B-rep section remains the fallback.
@@ -244,9 +377,14 @@ def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> 
     import math
 
     from OCP.BRep import BRep_Builder
+    from OCP.Geom import Geom_Plane
     from OCP.GeomInt import GeomInt_IntSS
 
     end_surface = BRep_Tool.Surface_s(end_face)
+    if isinstance(end_surface, Geom_Plane):
+        edge = _plane_cut_edge(blend, end_surface)
+        if edge is not None:
+            return [edge]
     intersection = GeomInt_IntSS(blend.surface, end_surface, 1e-7, True, True, True)
     edges: List[TopoDS_Edge] = []
     if intersection.IsDone():

@@ -1,0 +1,122 @@
+"""The B-rep insertion's shortcuts against the general OCCT operations they stand in for.
+
+A blend ending on a plane is cut by a curve computed directly (``_plane_cut_edge``)
+instead of by ``GeomInt_IntSS``: it must be the same curve, with the same ends, and
+an edge tolerance that bounds its true distance to both surfaces.
+"""
+
+from __future__ import annotations
+
+import cadquery as cq
+import numpy as np
+import pytest
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+from OCP.Geom import Geom_Plane
+from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
+from OCP.GeomInt import GeomInt_IntSS
+from OCP.TopLoc import TopLoc_Location
+from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Vec
+from test_fillet import boss_foot_chain, box_edge, l_block_inner_edge, rib_toe
+
+from cq_vrfillet import laws, topology
+from cq_vrfillet.fillet import vr_fillet
+
+
+def slanted_end_edge():
+    """A prism's top edge whose far end face is a plane at 18° to the edge's normal plane:
+    the cut curve is not an iso-line of the blend."""
+    prism = cq.Workplane("XY").polyline([(0, 0), (10, 0), (8, 6), (0, 6)]).close().extrude(4)
+    return prism.edges(cq.selectors.NearestToPointSelector((5, 0, 4)))
+
+
+def _plane_ends(make, law):
+    """The (blend, end plane) pairs an insertion cuts, recorded during ``vr_fillet``."""
+    recorded = []
+    original = topology._cut_edges
+
+    def record(blend, end_face, shape):
+        recorded.append((blend, BRep_Tool.Surface_s(end_face)))
+        return original(blend, end_face, shape)
+
+    topology._cut_edges = record
+    try:
+        wp = make()
+        vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], law)
+    finally:
+        topology._cut_edges = original
+    return [(blend, plane) for blend, plane in recorded if isinstance(plane, Geom_Plane)]
+
+
+CASES = [(box_edge, laws.constant(1.0)), (l_block_inner_edge, laws.constant(1.0)), (rib_toe, laws.chord(1.5)),
+         (boss_foot_chain, laws.constant(1.0)), (slanted_end_edge, laws.constant(1.0)),
+         (slanted_end_edge, laws.arc_length(1.0))]
+
+
+@pytest.mark.parametrize("make, law", CASES, ids=["box", "l-block", "rib-chord", "boss-foot", "slanted",
+                                                  "slanted-arc-length"])
+def test_plane_cut_is_the_intersection_curve(make, law):
+    ends = _plane_ends(make, law)
+    assert len(ends) == 2
+    for blend, plane in ends:
+        edge = topology._plane_cut_edge(blend, plane)
+        assert edge is not None
+        ours = BRepAdaptor_Curve(edge)
+        t0, t1 = ours.FirstParameter(), ours.LastParameter()
+        intersection = GeomInt_IntSS(blend.surface, plane, 1e-7, True, True, True)
+        assert intersection.IsDone() and intersection.NbLines() == 1
+        theirs = intersection.Line(1)
+        # the same curve: every point of ours lies on OCCT's (which is itself within ~1.3e-7)
+        gaps = [GeomAPI_ProjectPointOnCurve(ours.Value(float(t)), theirs).LowerDistance()
+                for t in np.linspace(t0, t1, 101)]
+        assert max(gaps) < 1e-7
+        # the same ends, in either order
+        a, b = (np.array(ours.Value(t).Coord()) for t in (t0, t1))
+        c, d = (np.array(theirs.Value(t).Coord()) for t in (theirs.FirstParameter(), theirs.LastParameter()))
+        assert min(max(np.linalg.norm(a - c), np.linalg.norm(b - d)),
+                   max(np.linalg.norm(a - d), np.linalg.norm(b - c))) < 1e-9
+        # the pcurve on the blend runs from α = 0 to α = 1 in the edge's parameter
+        pcurve = BRep_Tool.CurveOnSurface_s(edge, blend.surface, TopLoc_Location(), 0.0, 0.0)
+        assert pcurve is not None
+        assert pcurve.Value(t0).X() == pytest.approx(0.0, abs=1e-12)
+        assert pcurve.Value(t1).X() == pytest.approx(1.0, abs=1e-12)
+        # the tolerance bounds the true deviation, densely sampled (10x the build's checks)
+        tolerance = BRep_Tool.Tolerance_s(edge)
+        assert tolerance <= 1e-7
+        on_blend, on_plane = 0.0, 0.0
+        for t in np.linspace(t0, t1, 1001):
+            point = ours.Value(float(t))
+            uv = pcurve.Value(float(t))
+            on_blend = max(on_blend, point.Distance(blend.surface.Value(uv.X(), uv.Y())))
+            on_plane = max(on_plane, plane.Pln().Distance(point))
+        assert on_blend < tolerance and on_plane < 1e-12
+
+
+def test_cut_edges_use_the_plane_cut_on_plane_ends():
+    """_cut_edges hands back the direct curve for a plane (its pcurve ends at α = 0, 1
+    exactly; GeomInt_IntSS's are within its tolerance only)."""
+    blend, plane = _plane_ends(box_edge, laws.constant(1.0))[0]
+    face = BRepBuilderAPI_MakeFace(plane, -100.0, 100.0, -100.0, 100.0, 1e-7).Face()
+    edges = topology._cut_edges(blend, face, face)
+    assert len(edges) == 1
+    pcurve = BRep_Tool.CurveOnSurface_s(edges[0], blend.surface, TopLoc_Location(), 0.0, 0.0)
+    first, last = BRep_Tool.Range_s(edges[0])
+    assert (pcurve.Value(first).X(), pcurve.Value(last).X()) == (0.0, 1.0)
+
+
+def test_a_plane_that_does_not_cross_the_strip_once_falls_back():
+    """A plane along the blend (through its middle, containing the edge's direction) meets
+    it along β, not across: not one graph β(α), so the direct cut refuses and GeomInt_IntSS
+    answers; a plane beside the blend crosses nothing."""
+    blend, _ = _plane_ends(box_edge, laws.constant(1.0))[0]
+    surface = blend.surface
+    middle, across, along = gp_Pnt(), gp_Vec(), gp_Vec()
+    surface.D1(0.5, 0.5, middle, across, along)
+    lengthwise = Geom_Plane(gp_Ax3(middle, gp_Dir(across.Crossed(along).Crossed(along))))  # holds n and ∂S/∂β
+    assert topology._plane_crossing(surface, lengthwise) is None
+    assert topology._plane_cut_edge(blend, lengthwise) is None
+    face = BRepBuilderAPI_MakeFace(lengthwise, -100.0, 100.0, -100.0, 100.0, 1e-7).Face()
+    assert topology._cut_edges(blend, face, face)  # GeomInt_IntSS's curve along the blend
+    beside = Geom_Plane(gp_Ax3(gp_Pnt(0.0, 0.0, 100.0), gp_Dir(0.0, 0.0, 1.0)))
+    assert topology._plane_crossing(surface, beside) is None
