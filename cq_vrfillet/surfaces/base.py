@@ -193,6 +193,8 @@ def flat_parameters(u: ArrayLike, v: ArrayLike) -> Tuple[tuple, FloatArray, Floa
     """The broadcast shape of (u, v) and both flattened to 1-D, for per-point evaluators."""
     u = np.asarray(u, dtype=float)
     v = np.asarray(v, dtype=float)
+    if u.shape == v.shape:  # the usual case: no broadcasting to set up
+        return u.shape, u.ravel(), v.ravel()
     shape = np.broadcast(u, v).shape
     return shape, np.broadcast_to(u, shape).ravel(), np.broadcast_to(v, shape).ravel()
 

@@ -120,13 +120,15 @@ class PolynomialPatches:
                    span: Optional[FloatArray]) -> Tuple[FloatArray, FloatArray]:
         """Span index of each parameter and the monomials' values and first two
         derivatives with respect to the parameter (not s), shape (m, 3, degree + 1)."""
-        if span is None:
-            span = np.clip(np.searchsorted(starts, x, side="right") - 1, 0, starts.size - 1)
+        if span is None:  # the last start at or below x, the first and last beyond the ends
+            span = np.searchsorted(starts[1:], x, side="right")
         h = lengths[span]
         s = (x - centres[span]) / h
         powers = np.arange(degree + 1)
         values = np.zeros((x.size, 3, degree + 1))
-        values[:, 0] = s[:, None] ** powers
+        values[:, 0, 0] = 1.0
+        for k in range(1, degree + 1):  # s^k by products, as the single-point rows form them
+            values[:, 0, k] = values[:, 0, k - 1] * s  # (pow with an array of exponents costs twice)
         values[:, 1, 1:] = powers[1:] * values[:, 0, :-1] / h[:, None]
         values[:, 2, 2:] = powers[2:] * (powers[2:] - 1) * values[:, 0, :-2] / (h * h)[:, None]
         return span, values
