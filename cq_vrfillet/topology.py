@@ -138,6 +138,107 @@ def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> 
     return splitter.Shape()
 
 
+def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], tol: float,
+                  target: float = 5e-8, max_spans: int = 256) -> None:
+    """Before the split: each tool edge that lies on the surface of a cylinder, cone,
+    sphere or torus face among ``faces``, and passes inside that face, gets its pcurve
+    there from the closed-form projection.
+
+    The General Fuse would compute it by an approximate projection and then bound its
+    deviation by a particle-swarm search (``GeomLib_CheckCurveOnSurface``): 80 % of the
+    split of a ring's two faces.  The pcurve is a cubic on 4, 8, ... spans fitted by
+    least squares to the projections of the edge's points, as few as keep it within
+    ``target`` of them (a pcurve of as many spans as the edge's curve has knots makes
+    every later volume and check of the face slow: a ring's contact circle needs 4
+    where its curve has 259); the edge's tolerance covers its measured distance from
+    the surface through the pcurve.  A tool needing more than ``max_spans`` is left to
+    the splitter.
+    """
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.BRepTools import BRepTools
+
+    from .occt_geometry import geom2d_curve
+    from .surfaces.analytic import Cone, Cylinder, Sphere, Torus
+    from .surfaces.occt import from_face
+
+    builder = BRep_Builder()
+    curves = []
+    for tool in tools:
+        if tool.ShapeType() != TopAbs_EDGE or BRep_Tool.Degenerated_s(TopoDS.Edge_s(tool)):
+            continue
+        edge = TopoDS.Edge_s(tool)
+        curve = BRepAdaptor_Curve(edge)
+        t0, t1 = curve.FirstParameter(), curve.LastParameter()
+        probe = np.linspace(t0, t1, 9)
+        curves.append((edge, curve, t0, t1, probe, np.array([curve.Value(float(t)).Coord() for t in probe])))
+    for face in faces:
+        surface = from_face(face)
+        if not isinstance(surface, (Cylinder, Cone, Sphere, Torus)):
+            continue  # planes cost the splitter nothing; B-spline faces have no closed form
+        u_min, u_max, v_min, v_max = BRepTools.UVBounds_s(face)
+        for edge, curve, t0, t1, probe, points in curves:
+            uv = surface.project_points(points, np.zeros((len(points), 2)), extend=True)
+            if np.linalg.norm(surface.value(uv) - points, axis=1).max() > 10.0 * tol or \
+                    not any(surface.contains(p) for p in uv):
+                continue  # not on this face
+            pcurve = _fitted_pcurve(surface, curve, t0, t1, target, max_spans, (u_min + u_max, v_min + v_max))
+            if pcurve is not None:
+                spline, deviation = pcurve
+                builder.UpdateEdge(edge, geom2d_curve(spline.t, spline.c, 3, False), face,
+                                   max(deviation, BRep_Tool.Tolerance_s(edge)))
+
+
+def _fitted_pcurve(surface, curve, t0: float, t1: float, target: float, max_spans: int, twice_middle):
+    """The least-squares cubic pcurve of :func:`_give_pcurves` and the edge's distance
+    from the surface through it; None past ``max_spans``.  Its knots are spread as the
+    edge's own are (a contact curve turns fast where its spine does); periodic
+    parameters are unwrapped along the edge and moved by whole periods to the face's
+    middle."""
+    from scipy.interpolate import make_lsq_spline
+
+    ends = _interval_ends(curve, t0, t1)
+    spans = 4
+    while spans <= max_spans:
+        inner = np.interp(np.linspace(0.0, 1.0, spans + 1)[1:-1], np.linspace(0.0, 1.0, len(ends)), ends)
+        knots = np.r_[[t0] * 4, inner, [t1] * 4]
+        breaks = knots[3:-3]  # t0, the inner knots, t1
+        a, b = breaks[:-1], breaks[1:]
+        ts = np.sort(np.r_[breaks, (a[:, None] + (b - a)[:, None] * np.array([0.125, 0.375, 0.625, 0.875])).ravel()])
+        points = np.array([curve.Value(float(t)).Coord() for t in ts])
+        uv = surface.project_points(points, np.zeros((len(ts), 2)), extend=True)
+        for k, period in enumerate(surface.periods):
+            if period:
+                uv[:, k] = np.unwrap(uv[:, k], period=period)
+                uv[:, k] += period * np.round((0.5 * twice_middle[k] - uv[:, k].mean()) / period)
+        try:
+            spline = make_lsq_spline(ts, uv, knots, k=3)
+        except ValueError:  # the samples do not satisfy Schoenberg-Whitney for these knots
+            return None
+        mids = 0.5 * (ts[1:] + ts[:-1])
+        mid_points = np.array([curve.Value(float(t)).Coord() for t in mids])
+        on_surface = surface.value(surface.project_points(mid_points, np.zeros((len(mids), 2)), extend=True))
+        through = surface.value(spline(mids))
+        if np.linalg.norm(through - on_surface, axis=1).max() <= target:
+            deviation = max(float(np.linalg.norm(through - mid_points, axis=1).max()),
+                            float(np.linalg.norm(surface.value(spline(ts)) - points, axis=1).max()))
+            return spline, deviation
+        spans *= 2
+    return None
+
+
+def _interval_ends(curve, t0: float, t1: float) -> FloatArray:
+    """The ends of an edge curve's C2 intervals in [t0, t1] (its knots), ends included."""
+    from OCP.GeomAbs import GeomAbs_Shape
+    from OCP.TColStd import TColStd_Array1OfReal
+
+    n = curve.NbIntervals(GeomAbs_Shape.GeomAbs_C2)
+    values = TColStd_Array1OfReal(1, n + 1)
+    curve.Intervals(values, GeomAbs_Shape.GeomAbs_C2)
+    x = np.array([values.Value(i) for i in range(1, n + 2)])
+    return np.unique(np.clip(np.r_[t0, x, t1], t0, t1))
+
+
 def _tool_boxes(tools: Sequence[TopoDS_Shape], tol: float, pieces: int = 24) -> FloatArray:
     """Boxes around the tools, (n, 6) rows of xmin, ymin, zmin, xmax, ymax, zmax: an edge
     in ``pieces`` boxes along its parameter (each holds its piece of curve, from the
@@ -807,6 +908,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     # place).  Where OCCT's adaptive rule trips, the two whole volumes.
     capping = any(not end.covered for end in ends)
     old_share = _share(reached, near) if capping else None
+    _give_pcurves(reached, tools, tol)
     split = _split(_compound(reached), tools, tol * 0.1)
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = list(untouched)

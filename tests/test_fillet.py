@@ -534,3 +534,53 @@ def test_blends_past_the_continuity_limits_are_not_returned():
     _check_blend_continuity(loose.wrapped, 1e-3, part.wrapped)  # within what tol = 1e-3 allows
     with pytest.raises(vr.TopologyError, match="beyond the continuity limits"):
         _check_blend_continuity(loose.wrapped, 1e-7, part.wrapped)
+
+
+@pytest.mark.parametrize("make, most_spans", [(top_ring, 8), (two_cylinder_rings, 256)], ids=["ring", "two-cylinders"])
+def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, make, most_spans):
+    """Before the General Fuse, the linkage curves get their pcurves on the cylinders
+    they lie on (the splitter's own cost it a particle-swarm search each): a few spans
+    for a ring's contact circle.  Measured through OCCT at 401 parameters against each
+    edge's 3-D curve, each stays within 5e-8 and within the edge's tolerance; the result
+    is the same valid solid (Pappus's volume for the ring)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopoDS import TopoDS
+
+    from cq_vrfillet import topology
+
+    seen = []
+    split = topology._split
+
+    def spy(shape, tools, fuzzy):
+        for face in topology.subshapes(shape, TopAbs_FACE):
+            face = TopoDS.Face_s(face)
+            surface = BRepAdaptor_Surface(face, True)
+            if surface.GetType() != GeomAbs_SurfaceType.GeomAbs_Cylinder:
+                continue
+            for tool in tools:
+                edge = TopoDS.Edge_s(tool)
+                pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0)
+                if pcurve is None:
+                    continue
+                curve, on_face = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face)
+                ts = np.linspace(curve.FirstParameter(), curve.LastParameter(), 401)
+                gap = max(curve.Value(float(t)).Distance(surface.Value(*on_face.Value(float(t)).Coord()))
+                          for t in ts)
+                seen.append((pcurve.NbKnots() - 1, gap, BRep_Tool.Tolerance_s(edge)))
+        return split(shape, tools, fuzzy)
+
+    monkeypatch.setattr(topology, "_split", spy)
+    selection = make()
+    part = selection.findSolid()
+    result = vr.vr_fillet(part, selection.vals(), laws.constant(1.0 if make is top_ring else 0.5))
+    assert seen
+    for spans, gap, tolerance in seen:
+        assert spans <= most_spans and gap <= 5e-8 and gap <= tolerance
+    assert cq.Shape.cast(result).isValid()
+    if make is top_ring:  # Pappus: a square less a quarter disc, its centroid r³/6A inside R − r
+        r, R = 1.0, 3.0
+        area = r * r * (1 - math.pi / 4)
+        removed = 2 * math.pi * ((R - r) * area + r ** 3 / 6)
+        assert volume(result) - volume(part.wrapped) == pytest.approx(-removed, rel=1e-7)
