@@ -1020,6 +1020,42 @@ def _volume_change(before: TopoDS_Shape, after: TopoDS_Shape, untouched: Sequenc
         raise TopologyError(f"the volume of the filleted solid could not be integrated ({exc})") from exc
 
 
+def _blend_parameters(surface: Geom_BSplineSurface, point: FloatArray, tol: float = 1e-9,
+                      ) -> Optional[Tuple[float, float]]:
+    """(α, β) of a point that lies on a blend's surface (its inside point, a point of the
+    middle cross section α = ½), or None if it does not, within ``tol``.
+
+    Gauss–Newton steps on S(α, β) = point from the nearest of the surface's points at
+    α = ½ over its β knots and their midpoints: a few evaluations, where
+    ``GeomAPI_ProjectPointOnSurf`` samples the whole surface first (2 ms on a blend of
+    64 spans).  A point on the surface has one (α, β) there, so this is the projection.
+    """
+    from OCP.gp import gp_Vec
+
+    target = np.asarray(point, dtype=float)
+    x, y, z = target.tolist()
+    knots = [surface.VKnot(i) for i in range(1, surface.NbVKnots() + 1)]
+    v_first, v_last = knots[0], knots[-1]
+    starts = knots + [0.5 * (a + b) for a, b in zip(knots[:-1], knots[1:])]
+
+    def gap(beta: float) -> float:
+        p = surface.Value(0.5, beta)
+        return (p.X() - x) ** 2 + (p.Y() - y) ** 2 + (p.Z() - z) ** 2
+
+    alpha, beta = 0.5, min(starts, key=gap)
+    where, d_alpha, d_beta = gp_Pnt(), gp_Vec(), gp_Vec()
+    for _ in range(30):
+        surface.D1(alpha, beta, where, d_alpha, d_beta)
+        miss = target - np.array(where.Coord())
+        if float(np.linalg.norm(miss)) <= tol:
+            return alpha, beta
+        jacobian = np.array([d_alpha.Coord(), d_beta.Coord()]).T  # (3, 2)
+        step = np.linalg.lstsq(jacobian, miss, rcond=None)[0]
+        alpha = min(max(alpha + float(step[0]), 0.0), 1.0)
+        beta = min(max(beta + float(step[1]), v_first), v_last)
+    return None
+
+
 def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], inside_point: FloatArray,
                    ) -> Optional[TopoDS_Face]:
     """The piece of the blend between its cut curves, built from their pcurves.
@@ -1037,10 +1073,13 @@ def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], insi
     from OCP.gp import gp_Dir2d
 
     surface = blend.surface
-    projector = GeomAPI_ProjectPointOnSurf(gp_Pnt(*np.asarray(inside_point, dtype=float).tolist()), surface)
-    if projector.NbPoints() == 0:
-        return None
-    beta_in = projector.LowerDistanceParameters()[1]
+    found = _blend_parameters(surface, inside_point)
+    if found is None:  # not on the surface: the nearest point, found by OCCT's global search
+        projector = GeomAPI_ProjectPointOnSurf(gp_Pnt(*np.asarray(inside_point, dtype=float).tolist()), surface)
+        if projector.NbPoints() == 0:
+            return None
+        found = projector.LowerDistanceParameters()
+    beta_in = found[1]
     location = TopLoc_Location()
     crossings = []  # (β at α = 0, β at α = 1, edge, whether its parameter runs from α = 0)
     for cut in cuts:

@@ -120,3 +120,41 @@ def test_a_plane_that_does_not_cross_the_strip_once_falls_back():
     assert topology._cut_edges(blend, face, face)  # GeomInt_IntSS's curve along the blend
     beside = Geom_Plane(gp_Ax3(gp_Pnt(0.0, 0.0, 100.0), gp_Dir(0.0, 0.0, 1.0)))
     assert topology._plane_crossing(surface, beside) is None
+
+
+def _trimmed_blend_inputs(make, law):
+    """The (blend, inside point) pairs an insertion trims, recorded during ``vr_fillet``."""
+    recorded = []
+    original = topology._trimmed_blend
+
+    def record(blend, cuts, inside_point):
+        recorded.append((blend, np.asarray(inside_point, dtype=float)))
+        return original(blend, cuts, inside_point)
+
+    topology._trimmed_blend = record
+    try:
+        wp = make()
+        vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], law)
+    finally:
+        topology._trimmed_blend = original
+    return recorded
+
+
+@pytest.mark.parametrize("make, law", CASES[:5], ids=["box", "l-block", "rib-chord", "boss-foot", "slanted"])
+def test_inside_point_parameters_are_the_projection(make, law):
+    """The inside point's (α, β) by local Newton steps are GeomAPI_ProjectPointOnSurf's;
+    a point off the surface gets None (the caller then projects globally)."""
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+
+    inputs = _trimmed_blend_inputs(make, law)
+    assert inputs
+    for blend, inside in inputs:
+        ours = topology._blend_parameters(blend.surface, inside)
+        projector = GeomAPI_ProjectPointOnSurf(gp_Pnt(*inside.tolist()), blend.surface)
+        assert ours is not None and projector.LowerDistance() < 1e-9
+        assert np.allclose(ours, projector.LowerDistanceParameters(), rtol=0.0, atol=1e-12)
+        point, across, along = gp_Pnt(), gp_Vec(), gp_Vec()
+        blend.surface.D1(*ours, point, across, along)
+        normal = np.cross(across.Coord(), along.Coord())
+        off = inside + 1e-3 * normal / np.linalg.norm(normal)
+        assert topology._blend_parameters(blend.surface, off) is None
