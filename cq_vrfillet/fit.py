@@ -134,16 +134,19 @@ class FittedCurve:
                              f"{k} needs {expected} knots, got {knots.size}")
         if m < k + 1:
             raise ValueError(f"a degree-{k} curve needs at least {k + 1} control points, got {m}")
+        if not np.all(np.isfinite(knots)) or not knots[k] < knots[knots.size - k - 1]:
+            raise ValueError("knots must be finite and leave a parameter interval between t[k] and t[-k-1]")
         drift = np.zeros(d) if self.drift is None else np.array(self.drift, dtype=float).reshape(d)
         for name, arr in (("knots", knots), ("control_points", cps), ("drift", drift)):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "degree", k)
+        # the checks above are those of scipy's constructor: construct_fast skips repeating them
         if self.periodic:
             coefficients = np.vstack([cps, cps[:k]])
-            spline = BSpline(knots, coefficients, k, extrapolate="periodic")
+            spline = BSpline.construct_fast(knots, coefficients, k, extrapolate="periodic")
         else:
-            spline = BSpline(knots, cps, k, extrapolate=True)
+            spline = BSpline.construct_fast(knots, cps, k, extrapolate=True)
         object.__setattr__(self, "scipy_spline", spline)
 
     @property
@@ -860,12 +863,14 @@ def _geometry(curve: FittedCurve, beta: FloatArray, P: Surface, Q: Surface) -> T
     slopes = curve(beta, 1)
     dp = P.derivatives(values[:, FOOT_P])
     dq = Q.derivatives(values[:, FOOT_Q])
-    geometry = np.column_stack([values[:, CENTRE], dp.point, dq.point])
-    d_geometry = np.column_stack([
-        slopes[:, CENTRE],
-        dp.du * slopes[:, 3:4] + dp.dv * slopes[:, 4:5],
-        dq.du * slopes[:, 5:6] + dq.dv * slopes[:, 6:7],
-    ])
+    geometry = np.empty((beta.size, 9))
+    geometry[:, CENTRE] = values[:, CENTRE]
+    geometry[:, 3:6] = dp.point
+    geometry[:, 6:9] = dq.point
+    d_geometry = np.empty((beta.size, 9))
+    d_geometry[:, CENTRE] = slopes[:, CENTRE]
+    d_geometry[:, 3:6] = dp.du * slopes[:, 3:4] + dp.dv * slopes[:, 4:5]
+    d_geometry[:, 6:9] = dq.du * slopes[:, 5:6] + dq.dv * slopes[:, 6:7]
     return geometry, d_geometry
 
 

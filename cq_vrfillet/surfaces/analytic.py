@@ -96,6 +96,15 @@ def _zeros_like_points(u: np.ndarray) -> np.ndarray:
     return np.zeros(np.shape(u) + (3,))
 
 
+def _constant_rows(vector: np.ndarray, shape: tuple) -> np.ndarray:
+    """``vector`` repeated to ``shape`` (..., 3), read-only as a broadcast view would be
+    (numpy's ``broadcast_to`` costs a few microseconds of Python a call)."""
+    out = np.empty(shape)
+    out[...] = vector
+    out.flags.writeable = False
+    return out
+
+
 def _guess_u(guess: Optional[ArrayLike]) -> Optional[float]:
     return None if guess is None else float(np.asarray(guess, dtype=float)[0])
 
@@ -134,8 +143,8 @@ class Plane(SurfaceBase):
         uu = np.asarray(u)[..., None]
         vv = np.asarray(v)[..., None]
         zero = _zeros_like_points(u)
-        du = np.broadcast_to(f.x_dir, zero.shape)
-        dv = np.broadcast_to(f.y_dir, zero.shape)
+        du = _constant_rows(f.x_dir, zero.shape)
+        dv = _constant_rows(f.y_dir, zero.shape)
         return SurfaceDerivatives(f.origin + uu * f.x_dir + vv * f.y_dir, du, dv, zero, zero, zero)
 
     def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
@@ -176,7 +185,7 @@ class Cylinder(SurfaceBase):
         vv = np.asarray(v)[..., None]
         zero = _zeros_like_points(u)
         return SurfaceDerivatives(
-            f.origin + r * e + vv * f.z_dir, r * de, np.broadcast_to(f.z_dir, zero.shape), -r * e, zero, zero
+            f.origin + r * e + vv * f.z_dir, r * de, _constant_rows(f.z_dir, zero.shape), -r * e, zero, zero
         )
 
     def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
