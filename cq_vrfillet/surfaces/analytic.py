@@ -154,6 +154,21 @@ class Plane(SurfaceBase):
             (0.0, 0.0, 1.0, 0.0),  # Y
             _ZERO_VECTOR, _ZERO_VECTOR, _ZERO_VECTOR]))
 
+    def normal(self, uv: ArrayLike) -> np.ndarray:
+        """The unit normal; at one parameter pair the same read-only array every time.
+
+        It is ``unit_normal`` of the partials X and Y, which are the same at every (u, v):
+        computed at the first pair asked and kept (a march asks at every projection).
+        """
+        if np.shape(uv) != (2,):
+            return super().normal(uv)
+        n = self.__dict__.get("_unit_normal")
+        if n is None:
+            n = super().normal(uv)
+            n.flags.writeable = False
+            object.__setattr__(self, "_unit_normal", n)
+        return n
+
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         point = np.asarray(point, dtype=float)
         x, y, _ = self.frame.local(point)
