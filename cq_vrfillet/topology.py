@@ -734,10 +734,18 @@ def _solid_of(sewing: BRepBuilderAPI_Sewing, what: str, shells_expected: int) ->
     # is inside (cheap), and leave the general ShapeFix_Solid to shells that are not
     coherent = BRepLib.OrientClosedSolid_s(solid)
     if not coherent:
-        fixer = ShapeFix_Solid(solid)
+        fixer = ShapeFix_Solid(_detached(solid))
         fixer.Perform()
         solid = fixer.Solid()
     return solid, coherent
+
+
+def _detached(shape: TopoDS_Shape) -> TopoDS_Shape:
+    """A deep copy, for ShapeFix: it updates edges and vertices in place, and the faces an
+    insertion leaves untouched are the caller's own (vr_fillet does not copy the part)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+
+    return BRepBuilderAPI_Copy(shape, True, False).Shape()
 
 
 def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1,
@@ -765,7 +773,7 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
     # a coherent closed shell is checked where it changed; else as a whole
     local = coherent and before is not None
     if not (valid_where_changed(solid, before) if local else BRepCheck_Analyzer(solid).IsValid()):
-        fix = ShapeFix_Shape(solid)
+        fix = ShapeFix_Shape(_detached(solid))
         fix.Perform()
         solid = fix.Shape()
         if solid.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(solid).IsValid():

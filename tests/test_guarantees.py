@@ -120,6 +120,26 @@ def test_occt_tools_do_not_update_the_callers_solid_in_place(case, raises):
     assert fc.brep_hash(solid.wrapped) == before
 
 
+def test_the_shapefix_fallback_does_not_change_the_callers_solid(monkeypatch):
+    """When an insertion's local check fails, ShapeFix mends the result; it updates edges
+    and vertices in place, and the untouched faces are the caller's, so it works on a
+    copy.  Forced here on a ring on an inclined plate (without the copy, its input
+    changed): the result is valid and the caller's BRep text the same."""
+    from cq_vrfillet import topology
+
+    monkeypatch.setattr(topology, "valid_where_changed", lambda shape, before: False)
+    case = {"family": "cylinder_plate", "dims": {"plate": 20.0, "thickness": 3.6181, "incline": 38.3834,
+                                                 "radius": 1.5, "height": 6.0},
+            "focus": False, "picks": [83, 83, 83], "law": {"name": "constant", "r0": 1.0, "c": 1.0},
+            "kind": "spherical", "scale": 1.0}
+    solid = fc.build_part(case)
+    law = fc.make_law(case["law"], 1.0)
+    before = fc.brep_hash(solid.wrapped)
+    result = vr.vr_fillet(solid, fc.select_edges(case, solid), law)
+    assert fc.judge_result(result, law) is None
+    assert fc.brep_hash(solid.wrapped) == before
+
+
 # -- scale invariance ------------------------------------------------------------------------
 SCALE_CASES = [
     pytest.param({"family": "box", "dims": {"lx": 10, "ly": 6, "lz": 4}, "focus": False, "picks": [0],
