@@ -1353,7 +1353,7 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
     faces by ``surface`` (or as the B-spline face through ``inside_point``).
     """
     from OCP.BRep import BRep_Builder
-    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from scipy.interpolate import make_interp_spline
 
     from .blend import piecewise_sites
@@ -1381,13 +1381,11 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
             old = BRepAdaptor_Curve2d(edge, face)
             t0, t1 = curve.FirstParameter(), curve.LastParameter()
             o0, o1 = old.FirstParameter(), old.LastParameter()
-            base = from_face(face)
-            probe = np.linspace(0.0, 1.0, 17)
-            old_error = max(
-                float(np.linalg.norm(np.array(curve.Value(t0 + f * (t1 - t0)).Coord())
-                                     - base.value([old.Value(o0 + f * (o1 - o0)).X(),
-                                                   old.Value(o0 + f * (o1 - o0)).Y()])))
-                for f in probe)
+            on_face = BRepAdaptor_Surface(face, False)  # OCCT's own evaluation: 17 probes in microseconds
+            old_error = 0.0
+            for f in np.linspace(0.0, 1.0, 17).tolist():
+                uv = old.Value(o0 + f * (o1 - o0))
+                old_error = max(old_error, curve.Value(t0 + f * (t1 - t0)).Distance(on_face.Value(uv.X(), uv.Y())))
             # only a blend fitted with C1 knots (a foot crossing a B-spline face's knot
             # lines) has boundary curves that are C1 there; elsewhere a curve's C2
             # intervals come from approximations, and piecewise pcurves on them trip
@@ -1399,6 +1397,7 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
             if planar is not None:
                 builder.UpdateEdge(edge, planar, face, BRep_Tool.Tolerance_s(edge))
                 continue
+            base = from_face(face)
             n = samples
             while True:
                 knots = None

@@ -18,7 +18,7 @@ from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
 from OCP.GeomInt import GeomInt_IntSS
 from OCP.TopLoc import TopLoc_Location
 from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Vec
-from test_fillet import boss_foot_chain, box_edge, l_block_inner_edge, rib_toe
+from test_fillet import boss_foot_chain, box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe
 
 from cq_vrfillet import laws, topology
 from cq_vrfillet.fillet import vr_fillet
@@ -158,3 +158,37 @@ def test_inside_point_parameters_are_the_projection(make, law):
         normal = np.cross(across.Coord(), along.Coord())
         off = inside + 1e-3 * normal / np.linalg.norm(normal)
         assert topology._blend_parameters(blend.surface, off) is None
+
+
+@pytest.mark.parametrize("make, law", [CASES[0], CASES[2], (cylinder_on_plate_ring, laws.chord(1.5))],
+                         ids=["box", "rib-chord", "ring-on-plate"])
+def test_blend_boundaries_have_sharp_pcurves_on_the_base_faces(make, law):
+    """After sharpen_pcurves (which probes the splitter's pcurves through OCCT's own
+    surface evaluation) every boundary edge of a blend runs within 1e-9 of its pcurve on
+    each base face it bounds, densely sampled.  On the ring on the plate the splitter's
+    pcurves are 1.3e-8 off, so a probe that missed them would fail this."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+
+    from cq_vrfillet.adjacency import adjacency
+    from cq_vrfillet.check import is_blend_face
+
+    wp = make()
+    result = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], law)
+    blends = [f for f in topology.subshapes(result, TopAbs_FACE) if is_blend_face(f)]
+    assert blends
+    table = adjacency(result)
+    worst = 0.0
+    checked = 0
+    for blend in blends:
+        for edge in topology.subshapes(blend, TopAbs_EDGE):
+            for face in table.faces_of_edge(edge):
+                if any(face.IsSame(b) for b in blends):
+                    continue
+                curve, pcurve = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face)
+                surface = BRepAdaptor_Surface(face, False)
+                for t in np.linspace(curve.FirstParameter(), curve.LastParameter(), 201):
+                    uv = pcurve.Value(float(t))
+                    worst = max(worst, curve.Value(float(t)).Distance(surface.Value(uv.X(), uv.Y())))
+                checked += 1
+    assert checked >= 3 and worst < 1e-9
