@@ -906,6 +906,12 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             tools.extend(cut)
             if not end.covered:
                 tools.extend(_missing_cap_sides(shape, end.face, vertex, cut, own, tol, where))
+    for index, blend in enumerate(blends):  # between two covered ends, the linkage curves without their overhangs
+        mine = [end for end in ends if end.blend == index]
+        if mine and all(end.covered for end in mine):
+            trimmed = _linkages_between(blend, [end.cut for end in mine])
+            if trimmed is not None:
+                tools[2 * index:2 * index + 2] = trimmed
     reached, untouched = _reached(shape, tools, tol)
     near = np.asarray(inside_points[0], dtype=float)
     # The volume change.  Without caps it is the blends' share less the dropped pieces'
@@ -1064,6 +1070,44 @@ def _blend_parameters(surface: Geom_BSplineSurface, point: FloatArray, tol: floa
     return None
 
 
+def _crossing(surface: Geom_BSplineSurface, cut: Sequence[TopoDS_Edge]):
+    """Where one end's cut curve crosses a blend's strip: (β at α = 0, β at α = 1, the
+    edge, whether its parameter runs from α = 0), from its pcurve on the blend; None
+    unless the cut is one edge with a pcurve there running from side to side."""
+    if len(cut) != 1:
+        return None
+    edge = cut[0]
+    pcurve = BRep_Tool.CurveOnSurface_s(edge, surface, TopLoc_Location(), 0.0, 0.0)
+    if pcurve is None:
+        return None
+    first, last = BRep_Tool.Range_s(edge)
+    a, b = pcurve.Value(first), pcurve.Value(last)
+    if min(abs(a.X()), abs(a.X() - 1.0)) > 1e-6 or min(abs(b.X()), abs(b.X() - 1.0)) > 1e-6 \
+            or abs(abs(a.X() - b.X()) - 1.0) > 1e-6:
+        return None  # it does not cross the strip from side to side
+    forward = a.X() < b.X()
+    beta_p, beta_q = (a.Y(), b.Y()) if forward else (b.Y(), a.Y())
+    return beta_p, beta_q, edge, forward
+
+
+def _linkages_between(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]]
+                      ) -> Optional[Tuple[TopoDS_Edge, TopoDS_Edge]]:
+    """A blend's linkage edges cut back to the β range between its two ends' cut curves,
+    or None.  The marched spine runs past the chain's ends, so the whole linkage curves
+    overhang the end faces; the splitter would intersect the overhangs with the faces
+    around them only to throw them away (a quarter of a box edge's split)."""
+    if len(cuts) != 2:
+        return None
+    crossings = [_crossing(blend.surface, cut) for cut in cuts]
+    if any(c is None for c in crossings):
+        return None
+    (p0, q0, *_), (p1, q1, *_) = sorted(crossings, key=lambda c: c[0] + c[1])
+    if not (p0 < p1 and q0 < q1):
+        return None
+    return (BRepBuilderAPI_MakeEdge(blend.surface.UIso(0.0), p0, p1).Edge(),
+            BRepBuilderAPI_MakeEdge(blend.surface.UIso(1.0), q0, q1).Edge())
+
+
 def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], inside_point: FloatArray,
                    ) -> Optional[TopoDS_Face]:
     """The piece of the blend between its cut curves, built from their pcurves.
@@ -1091,22 +1135,10 @@ def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], insi
     location = TopLoc_Location()
     crossings = []  # (β at α = 0, β at α = 1, edge, whether its parameter runs from α = 0)
     for cut in cuts:
-        candidates = []
-        for edge in cut:
-            pcurve = BRep_Tool.CurveOnSurface_s(edge, surface, location, 0.0, 0.0)
-            if pcurve is None:
-                return None
-            first, last = BRep_Tool.Range_s(edge)
-            a, b = pcurve.Value(first), pcurve.Value(last)
-            if min(abs(a.X()), abs(a.X() - 1.0)) > 1e-6 or min(abs(b.X()), abs(b.X() - 1.0)) > 1e-6 \
-                    or abs(abs(a.X() - b.X()) - 1.0) > 1e-6:
-                return None  # it does not cross the strip from side to side
-            forward = a.X() < b.X()
-            beta_p, beta_q = (a.Y(), b.Y()) if forward else (b.Y(), a.Y())
-            candidates.append((beta_p, beta_q, edge, forward))
-        if len(candidates) != 1:
+        crossing = _crossing(surface, cut)
+        if crossing is None:
             return None
-        crossings.append(candidates[0])
+        crossings.append(crossing)
     v_first, v_last = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
     below = [c for c in crossings if max(c[0], c[1]) < beta_in]
     above = [c for c in crossings if min(c[0], c[1]) > beta_in]

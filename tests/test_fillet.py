@@ -584,3 +584,39 @@ def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, m
         area = r * r * (1 - math.pi / 4)
         removed = 2 * math.pi * ((R - r) * area + r ** 3 / 6)
         assert volume(result) - volume(part.wrapped) == pytest.approx(-removed, rel=1e-7)
+
+
+def test_linkage_curves_go_to_the_split_without_their_overhangs(monkeypatch):
+    """The spine runs past a box edge's ends, so the linkage curves overhang the end
+    faces; between two covered ends they go to the General Fuse cut back to the cut
+    curves: each tool linkage edge ends where a cut curve ends (to 1e-7), and the
+    result removes exactly the prism r²(1 − π/4)·6."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.TopoDS import TopoDS
+
+    from cq_vrfillet import topology
+
+    given = []
+    split = topology._split
+
+    def spy(shape, tools, fuzzy):
+        given.append(list(tools))
+        return split(shape, tools, fuzzy)
+
+    monkeypatch.setattr(topology, "_split", spy)
+    selection = box_edge()
+    part = selection.findSolid()
+    result = vr.vr_fillet(part, selection.vals(), laws.constant(1.0))
+
+    def ends(edge):
+        curve = BRepAdaptor_Curve(TopoDS.Edge_s(edge))
+        return [np.array(curve.Value(t).Coord()) for t in (curve.FirstParameter(), curve.LastParameter())]
+
+    (tools,) = given
+    linkages, cuts = tools[:2], tools[2:]
+    assert len(cuts) == 2
+    cut_ends = [p for cut in cuts for p in ends(cut)]
+    for linkage in linkages:
+        for p in ends(linkage):
+            assert min(np.linalg.norm(p - q) for q in cut_ends) < 1e-7
+    assert volume(result) == pytest.approx(volume(part.wrapped) - (1 - math.pi / 4) * 6.0, rel=1e-8)
