@@ -153,14 +153,20 @@ def _tangent_at(a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any, angle: float = 1e-3
     """Whether two edges sharing ``vertex`` continue each other tangentially there."""
     from OCP.BRep import BRep_Tool
 
-    point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.gp import gp_Pnt, gp_Vec
+
+    point = BRep_Tool.Pnt_s(vertex)
     directions = []
     for edge in (a, b):
-        near = [edge_point_and_tangent(edge, f) for f in (0.0, 1.0)]
-        p, t = min(near, key=lambda pt: float(np.linalg.norm(pt[0] - point)))
-        directions.append(t)
-    cross = np.linalg.norm(np.cross(directions[0], directions[1]))
-    return bool(cross < angle)
+        curve = BRepAdaptor_Curve(edge)
+        first, last = curve.FirstParameter(), curve.LastParameter()
+        # the end at the vertex (the nearer end point; either end of a closed edge)
+        t = first if curve.Value(first).Distance(point) <= curve.Value(last).Distance(point) else last
+        p, d1 = gp_Pnt(), gp_Vec()
+        curve.D1(t, p, d1)
+        directions.append(d1)
+    return directions[0].CrossMagnitude(directions[1]) < angle * directions[0].Magnitude() * directions[1].Magnitude()
 
 
 def _continues_across(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any) -> bool:
@@ -171,10 +177,10 @@ def _continues_across(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, verte
     if not any(v.IsSame(vertex) for v in subshapes(a, TopAbs_VERTEX)) or \
             not any(v.IsSame(vertex) for v in subshapes(b, TopAbs_VERTEX)):
         return False
-    if not _tangent_at(a, b, vertex):
-        return False
     fa, fb = faces_of_edge(solid, a), faces_of_edge(solid, b)
-    return len(fa) == len(fb) == 2 and sum(any(x.IsSame(y) for y in fb) for x in fa) == 1
+    if not (len(fa) == len(fb) == 2 and sum(any(x.IsSame(y) for y in fb) for x in fa) == 1):
+        return False
+    return _tangent_at(a, b, vertex)
 
 
 def _common_face(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge]):
@@ -244,8 +250,8 @@ def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoD
             for candidate in edges_at_vertex(solid, vertex):
                 if any(candidate.IsSame(e) for e in chain):
                     continue
-                if _same_faces(solid, candidate, chain[0]) or _continues_across(solid, candidate, chain[0], vertex) \
-                        or any(_continues_across(solid, candidate, e, vertex) for e in chain):
+                if _same_faces(solid, candidate, chain[0]) or \
+                        any(_continues_across(solid, candidate, e, vertex) for e in chain):
                     chain.append(candidate)
                     grown = True
         if not grown:
