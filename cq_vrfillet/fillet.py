@@ -301,7 +301,9 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     """Variable-radius rolling-ball fillet of edges of a solid.
 
     Args:
-        shape: the solid (cq / build123d shape or TopoDS_Shape); never modified.
+        shape: the solid (cq / build123d shape or TopoDS_Shape); never modified.  The
+            result shares with it the faces the fillet leaves untouched, as OCCT's own
+            operations share what they do not change.
         edges: edges of that solid (cq / build123d Edges or TopoDS_Edges).
         law: the radius law r(θ).
         kind: "spherical" (cross sections normal to the spine) or "circular" (the
