@@ -189,6 +189,29 @@ def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], t
                                    max(deviation, BRep_Tool.Tolerance_s(edge)))
 
 
+def _give_planar_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape]) -> None:
+    """Before the split: each B-spline tool edge that lies on the plane of a face among
+    ``faces`` (every pole within 1e-9 of it) gets its exact pcurve there
+    (:func:`_planar_pcurve`), which the General Fuse then uses instead of projecting
+    the edge itself: 6 % of the split of a box edge's four faces, and the pcurves
+    sharpen_pcurves would otherwise check."""
+    from OCP.BRep import BRep_Builder
+    from OCP.Geom import Geom_Plane
+
+    planes = [face for face in faces if isinstance(BRep_Tool.Surface_s(face), Geom_Plane)]
+    if not planes:
+        return
+    builder = BRep_Builder()
+    for tool in tools:
+        if tool.ShapeType() != TopAbs_EDGE or BRep_Tool.Degenerated_s(TopoDS.Edge_s(tool)):
+            continue
+        edge = TopoDS.Edge_s(tool)
+        for face in planes:
+            pcurve = _planar_pcurve(edge, face, whole=True)
+            if pcurve is not None:
+                builder.UpdateEdge(edge, pcurve, face, BRep_Tool.Tolerance_s(edge))
+
+
 def _fitted_pcurve(surface, curve, t0: float, t1: float, target: float, max_spans: int, twice_middle):
     """The least-squares cubic pcurve of :func:`_give_pcurves` and the edge's distance
     from the surface through it; None past ``max_spans``.  Its knots are spread as the
@@ -923,6 +946,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     capping = any(not end.covered for end in ends)
     old_share = _share(reached, near) if capping else None
     _give_pcurves(reached, tools, tol)
+    _give_planar_pcurves(reached, tools)
     split = _split(_compound(reached), tools, tol * 0.1)
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = list(untouched)
@@ -1303,13 +1327,14 @@ def _on_surface(edge: TopoDS_Edge, face: TopoDS_Face, tol: float) -> bool:
     return True
 
 
-def _planar_pcurve(edge: TopoDS_Edge, face: TopoDS_Face, target: float = 1e-9):
+def _planar_pcurve(edge: TopoDS_Edge, face: TopoDS_Face, target: float = 1e-9, whole: bool = False):
     """The exact pcurve of a B-spline edge lying on a plane, or None.
 
     A plane is an affine map of its parameters, so the pcurve of a (rational) B-spline
     curve on it is the same B-spline with its poles expressed in the plane's frame:
     same knots, weights and parameter, no sampling.  None when the face is not a plane
-    or the curve strays from it by more than ``target``.
+    or the curve strays from it by more than ``target``.  ``whole``: of the edge's
+    whole curve (valid on the edge's range too), not of the segment the edge uses.
     """
     from OCP.Geom import Geom_Plane, Geom_TrimmedCurve
     from OCP.Geom2d import Geom2d_BSplineCurve
@@ -1323,9 +1348,12 @@ def _planar_pcurve(edge: TopoDS_Edge, face: TopoDS_Face, target: float = 1e-9):
     first, last = BRep_Tool.Range_s(edge)
     if curve is None or curve.DynamicType().Name() != "Geom_BSplineCurve":
         return None
-    spline = GeomConvert.CurveToBSplineCurve_s(Geom_TrimmedCurve(curve, first, last))
-    if abs(spline.FirstParameter() - first) > 1e-12 or abs(spline.LastParameter() - last) > 1e-12:
-        return None
+    if whole:  # the edge's whole curve (a tool cut back to a range of it): no segment to convert
+        spline = curve
+    else:
+        spline = GeomConvert.CurveToBSplineCurve_s(Geom_TrimmedCurve(curve, first, last))
+        if abs(spline.FirstParameter() - first) > 1e-12 or abs(spline.LastParameter() - last) > 1e-12:
+            return None
     frame = surface.Position()
     origin = np.array(frame.Location().Coord())
     x_axis, y_axis, normal = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))

@@ -192,3 +192,65 @@ def test_blend_boundaries_have_sharp_pcurves_on_the_base_faces(make, law):
                     worst = max(worst, curve.Value(float(t)).Distance(surface.Value(uv.X(), uv.Y())))
                 checked += 1
     assert checked >= 3 and worst < 1e-9
+
+
+def test_tools_on_planes_get_exact_pcurves_before_the_split():
+    """The linkage and cut curves of a box edge lie on the four planes they split; each
+    gets its pcurve there from its own poles, within 1e-12 of its 3-D curve."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
+
+    recorded = []
+    original = topology._split
+
+    def stored_on(edge, face) -> bool:  # BRep_Tool.CurveOnSurface would project onto any plane
+        location = TopLoc_Location()
+        surface = BRep_Tool.Surface_s(face, location)
+        return any(rep.IsCurveOnSurface(surface, location.Predivided(edge.Location()))
+                   for rep in edge.TShape().Curves())
+
+    def record(shape, tools, fuzzy):
+        faces = topology.subshapes(shape, topology.TopAbs_FACE)
+        recorded.extend((tool, face) for tool in tools for face in faces if stored_on(tool, face))
+        return original(shape, tools, fuzzy)
+
+    topology._split = record
+    try:
+        wp = box_edge()
+        vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(1.0))
+    finally:
+        topology._split = original
+    assert len(recorded) == 4  # two linkage curves and two cut curves, each on its plane
+    for edge, face in recorded:
+        curve, pcurve = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face)
+        surface = BRepAdaptor_Surface(face, False)
+        gaps = [curve.Value(float(t)).Distance(surface.Value(pcurve.Value(float(t)).X(), pcurve.Value(float(t)).Y()))
+                for t in np.linspace(curve.FirstParameter(), curve.LastParameter(), 101)]
+        assert max(gaps) < 1e-12
+
+
+@pytest.mark.parametrize("radius", [0.5, 0.9, 1.5])
+def test_rib_toe_whose_linkage_runs_on_past_the_end_faces(radius, monkeypatch):
+    """A concave toe whose end faces stop short: the linkage curve on the plate runs on past
+    them and stays in the plate as internal edges touching the cap's side.  With the
+    splitter's own projected pcurves the plate's wires were judged intersecting at these
+    radii, so the local check failed and ShapeFix had to repair the result (before it
+    worked on a copy, the call raised TopologyError); with exact planar pcurves the
+    insertion passes its own check, and the volume is the material the blend adds."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+
+    checks = []
+    original = topology.valid_where_changed
+
+    def recorded(shape, before):
+        checks.append(original(shape, before))
+        return checks[-1]
+
+    monkeypatch.setattr(topology, "valid_where_changed", recorded)
+    before = topology.volume(rib_toe().findSolid().wrapped)
+    wp = rib_toe()
+    result = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(radius))
+    assert checks == [True]
+    assert BRepCheck_Analyzer(result).IsValid()
+    # a concave fillet adds matter: less than the r x r square section along the 3-wide toe
+    added = topology.volume(result) - before
+    assert 0.0 < added < 3.0 * radius ** 2 * 3.0
