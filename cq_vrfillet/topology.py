@@ -155,8 +155,9 @@ def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], t
     the splitter.
     """
     from OCP.BRep import BRep_Builder
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
     from OCP.BRepTools import BRepTools
+    from OCP.GeomAbs import GeomAbs_SurfaceType
 
     from .occt_geometry import geom2d_curve
     from .surfaces.analytic import Cone, Cylinder, Sphere, Torus
@@ -172,10 +173,14 @@ def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], t
         t0, t1 = curve.FirstParameter(), curve.LastParameter()
         probe = np.linspace(t0, t1, 9)
         curves.append((edge, curve, t0, t1, probe, np.array([curve.Value(float(t)).Coord() for t in probe])))
+    kinds = GeomAbs_SurfaceType
+    curved = (kinds.GeomAbs_Cylinder, kinds.GeomAbs_Cone, kinds.GeomAbs_Sphere, kinds.GeomAbs_Torus)
     for face in faces:
+        if BRepAdaptor_Surface(face, False).GetType() not in curved:
+            continue  # planes have theirs exactly (_give_planar_pcurves); B-spline faces no closed form
         surface = from_face(face)
         if not isinstance(surface, (Cylinder, Cone, Sphere, Torus)):
-            continue  # planes cost the splitter nothing; B-spline faces have no closed form
+            continue
         u_min, u_max, v_min, v_max = BRepTools.UVBounds_s(face)
         for edge, curve, t0, t1, probe, points in curves:
             uv = surface.project_points(points, np.zeros((len(points), 2)), extend=True)
