@@ -595,7 +595,7 @@ def _shells_keep_their_sense(shape: TopoDS_Shape, before_faces: TopTools_Indexed
     return True
 
 
-def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape) -> bool:
+def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape, shells_known: bool = False) -> bool:
     """``BRepCheck_Analyzer`` where ``shape`` differs from ``before``, and its shells whole.
 
     The faces checked are :func:`changed_region`'s, each with its wires, edges (3-D
@@ -608,10 +608,12 @@ def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape) -> bool:
     as invalid as it was away from the change, which is not this check's business (nor
     OCCT's own fillet's).  On a part of a thousand faces this is a few faces' check
     instead of half a second.  A shape that is not one solid is not valid here.
+    ``shells_known``: the caller has just found this shape's shells closed and coherent
+    (:func:`shells_closed`, 6 ms on that part), so that is not asked again.
     """
     from OCP.BRepCheck import BRepCheck_NoError, BRepCheck_Solid
 
-    if shape.ShapeType() != TopAbs_SOLID or not shells_closed(shape):
+    if shape.ShapeType() != TopAbs_SOLID or not (shells_known or shells_closed(shape)):
         return False
     before_faces = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(before, TopAbs_FACE, before_faces)
@@ -786,6 +788,8 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
     coherent = True
     if untouched and before is not None:
         solid, sewing = _region_solid(before, faces[:untouched], faces[untouched:], tol)
+    # the region's solid has passed shells_closed as it is; unifying faces makes another
+    shells_known = solid is not None and not unify
     if solid is None:
         sewing = _sewing(faces, tol)
         solid, coherent = _solid_of(sewing, what, shells_expected)
@@ -800,7 +804,7 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
         solid = solids[0]
     # a coherent closed shell is checked where it changed; else as a whole
     local = coherent and before is not None
-    if not (valid_where_changed(solid, before) if local else BRepCheck_Analyzer(solid).IsValid()):
+    if not (valid_where_changed(solid, before, shells_known) if local else BRepCheck_Analyzer(solid).IsValid()):
         fix = ShapeFix_Shape(_detached(solid))
         fix.Perform()
         solid = fix.Shape()

@@ -263,8 +263,8 @@ def _recording_checks(monkeypatch) -> list:
     calls = []
     check = topology.valid_where_changed
 
-    def recorded(shape, before):
-        answer = check(shape, before)
+    def recorded(shape, before, shells_known=False):
+        answer = check(shape, before, shells_known)
         calls.append((shape, before, answer))
         return answer
 

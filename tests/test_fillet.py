@@ -620,3 +620,24 @@ def test_linkage_curves_go_to_the_split_without_their_overhangs(monkeypatch):
         for p in ends(linkage):
             assert min(np.linalg.norm(p - q) for q in cut_ends) < 1e-7
     assert volume(result) == pytest.approx(volume(part.wrapped) - (1 - math.pi / 4) * 6.0, rel=1e-8)
+
+
+@pytest.mark.parametrize("make, checks", [(box_edge, 1), (rib_toe, 2)], ids=["no-caps", "caps-unified"])
+def test_the_shells_are_checked_once_per_solid_made(monkeypatch, make, checks):
+    """BRepCheck_Shell on a 1018-face part costs 6 ms, so each solid an insertion makes
+    is checked once: the region's solid as it is joined, and again only when the caps'
+    faces have been merged into a new one.  The result is valid either way."""
+    from cq_vrfillet import topology
+
+    calls = []
+    shells_closed = topology.shells_closed
+
+    def spy(shape):
+        calls.append(shape)
+        return shells_closed(shape)
+
+    monkeypatch.setattr(topology, "shells_closed", spy)
+    selection = make()
+    result = vr.vr_fillet(selection.findSolid(), selection.vals(), laws.constant(1.0))
+    assert len(calls) == checks
+    assert cq.Shape.cast(result).isValid() and topology.shells_closed(result)

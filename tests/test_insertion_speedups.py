@@ -241,8 +241,8 @@ def test_rib_toe_whose_linkage_runs_on_past_the_end_faces(radius, monkeypatch):
     checks = []
     original = topology.valid_where_changed
 
-    def recorded(shape, before):
-        checks.append(original(shape, before))
+    def recorded(shape, before, shells_known=False):
+        checks.append(original(shape, before, shells_known))
         return checks[-1]
 
     monkeypatch.setattr(topology, "valid_where_changed", recorded)
