@@ -63,6 +63,21 @@ BEZIER_WALL = np.array([
 ])
 
 
+def bezier_face(net: np.ndarray):
+    """The OCCT face (a ``cq.Face``) of a Bézier surface with the given (n, m, 3) control net."""
+    import cadquery as cq
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+    from OCP.Geom import Geom_BezierSurface
+    from OCP.TColgp import TColgp_Array2OfPnt
+    from OCP.gp import gp_Pnt
+
+    poles = TColgp_Array2OfPnt(1, net.shape[0], 1, net.shape[1])
+    for i in range(net.shape[0]):
+        for j in range(net.shape[1]):
+            poles.SetValue(i + 1, j + 1, gp_Pnt(*net[i, j].tolist()))
+    return cq.Face(BRepBuilderAPI_MakeFace(Geom_BezierSurface(poles), 1e-9).Face())
+
+
 @pytest.fixture
 def bezier_pair():
     """The paper's Fig. 11: two intersecting bicubic Bézier patches (a floor and a wall).

@@ -31,22 +31,28 @@ def slanted_end_edge():
     return prism.edges(cq.selectors.NearestToPointSelector((5, 0, 4)))
 
 
-def _plane_ends(make, law):
-    """The (blend, end plane) pairs an insertion cuts, recorded during ``vr_fillet``."""
-    recorded = []
-    original = topology._cut_edges
+def _calls_to(name, make, law):
+    """The arguments of every call ``vr_fillet`` makes to ``topology.<name>`` on a part."""
+    calls = []
+    original = getattr(topology, name)
 
-    def record(blend, end_face, shape):
-        recorded.append((blend, BRep_Tool.Surface_s(end_face)))
-        return original(blend, end_face, shape)
+    def record(*args):
+        calls.append(args)
+        return original(*args)
 
-    topology._cut_edges = record
+    setattr(topology, name, record)
     try:
         wp = make()
         vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], law)
     finally:
-        topology._cut_edges = original
-    return [(blend, plane) for blend, plane in recorded if isinstance(plane, Geom_Plane)]
+        setattr(topology, name, original)
+    return calls
+
+
+def _plane_ends(make, law):
+    """The (blend, end plane) pairs an insertion cuts, recorded during ``vr_fillet``."""
+    ends = [(blend, BRep_Tool.Surface_s(end_face)) for blend, end_face, _ in _calls_to("_cut_edges", make, law)]
+    return [(blend, plane) for blend, plane in ends if isinstance(plane, Geom_Plane)]
 
 
 CASES = [(box_edge, laws.constant(1.0)), (l_block_inner_edge, laws.constant(1.0)), (rib_toe, laws.chord(1.5)),
@@ -124,20 +130,8 @@ def test_a_plane_that_does_not_cross_the_strip_once_falls_back():
 
 def _trimmed_blend_inputs(make, law):
     """The (blend, inside point) pairs an insertion trims, recorded during ``vr_fillet``."""
-    recorded = []
-    original = topology._trimmed_blend
-
-    def record(blend, cuts, inside_point):
-        recorded.append((blend, np.asarray(inside_point, dtype=float)))
-        return original(blend, cuts, inside_point)
-
-    topology._trimmed_blend = record
-    try:
-        wp = make()
-        vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], law)
-    finally:
-        topology._trimmed_blend = original
-    return recorded
+    return [(blend, np.asarray(inside_point, dtype=float))
+            for blend, _, inside_point in _calls_to("_trimmed_blend", make, law)]
 
 
 @pytest.mark.parametrize("make, law", CASES[:5], ids=["box", "l-block", "rib-chord", "boss-foot", "slanted"])

@@ -16,10 +16,6 @@ import math
 import cadquery as cq
 import numpy as np
 import pytest
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
-from OCP.Geom import Geom_BezierSurface
-from OCP.TColgp import TColgp_Array2OfPnt
-from OCP.gp import gp_Pnt
 
 import cq_vrfillet as vr
 from cq_vrfillet import fit as fit_module
@@ -28,22 +24,14 @@ from cq_vrfillet.edges import edge_surfaces
 from cq_vrfillet.spine import _svd_tangents, spine_system_batch, spine_tangents_batch
 from cq_vrfillet.surfaces.occt import OCCTSurface
 
-from conftest import BEZIER_FLOOR, BEZIER_WALL, INCLINE, normalised_system_residual
-
-
-def _bezier_face(net: np.ndarray) -> cq.Face:
-    poles = TColgp_Array2OfPnt(1, net.shape[0], 1, net.shape[1])
-    for i in range(net.shape[0]):
-        for j in range(net.shape[1]):
-            poles.SetValue(i + 1, j + 1, gp_Pnt(*net[i, j].tolist()))
-    return cq.Face(BRepBuilderAPI_MakeFace(Geom_BezierSurface(poles), 1e-9).Face())
+from conftest import BEZIER_FLOOR, BEZIER_WALL, INCLINE, bezier_face, normalised_system_residual
 
 
 @pytest.fixture(scope="module")
 def occt_bezier_pair():
     """The Fig. 11 patches as OCCT faces, and a start point on their intersection."""
-    floor = surfaces.from_face(_bezier_face(BEZIER_FLOOR))
-    wall = surfaces.from_face(_bezier_face(BEZIER_WALL))
+    floor = surfaces.from_face(bezier_face(BEZIER_FLOOR))
+    wall = surfaces.from_face(bezier_face(BEZIER_WALL))
     from conftest import intersection_point
 
     return floor, wall, intersection_point(floor, wall, (1.0, 0.0, 0.5))

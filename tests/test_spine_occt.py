@@ -8,17 +8,13 @@ import cadquery as cq
 import numpy as np
 import pytest
 from OCP.BRepAdaptor import BRepAdaptor_Surface
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
-from OCP.Geom import Geom_BezierSurface
-from OCP.TColgp import TColgp_Array2OfPnt
-from OCP.gp import gp_Pnt
 
 import cq_vrfillet as vr
 from cq_vrfillet import laws, surfaces
 from cq_vrfillet.edges import edge_surfaces
 from cq_vrfillet.surfaces.occt import OCCTSurface
 
-from conftest import BEZIER_FLOOR, BEZIER_WALL, TABLE_LAWS, two_cylinders
+from conftest import BEZIER_FLOOR, BEZIER_WALL, TABLE_LAWS, bezier_face, two_cylinders
 
 FINE = dict(max_turn=math.radians(2.0))
 
@@ -104,20 +100,12 @@ def test_cylinder_on_plate_faces_match_numpy_case(law_name, exact_occt, cylinder
     assert spine.length() == pytest.approx(reference.length(), abs=1e-6)
 
 
-def _bezier_face(net: np.ndarray) -> cq.Face:
-    poles = TColgp_Array2OfPnt(1, net.shape[0], 1, net.shape[1])
-    for i in range(net.shape[0]):
-        for j in range(net.shape[1]):
-            poles.SetValue(i + 1, j + 1, gp_Pnt(*net[i, j].tolist()))
-    return cq.Face(BRepBuilderAPI_MakeFace(Geom_BezierSurface(poles), 1e-9).Face())
-
-
 @pytest.mark.parametrize("law_name", ["c*theta", "constant", "c/theta^1.4"])
 def test_bezier_faces_match_numpy_patches(law_name, bezier_pair, check_spine):
     floor, wall, start = bezier_pair
     law = TABLE_LAWS[law_name](3.0)
-    occ_floor = surfaces.from_face(_bezier_face(BEZIER_FLOOR))
-    occ_wall = surfaces.from_face(_bezier_face(BEZIER_WALL))
+    occ_floor = surfaces.from_face(bezier_face(BEZIER_FLOOR))
+    occ_wall = surfaces.from_face(bezier_face(BEZIER_WALL))
     assert isinstance(occ_floor, OCCTSurface)
     spine = vr.march_spine(occ_floor, occ_wall, law, start)
     check_spine(occ_floor, occ_wall, law, spine)
