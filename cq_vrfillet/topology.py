@@ -225,7 +225,7 @@ def _fitted_pcurve(surface, curve, t0: float, t1: float, target: float, max_span
     middle."""
     from scipy.interpolate import make_lsq_spline
 
-    ends = _interval_ends(curve, t0, t1)
+    ends = np.r_[t0, _c1_breaks(curve, t0, t1), t1]  # the edge curve's knots, ends included
     spans = 4
     while spans <= max_spans:
         inner = np.interp(np.linspace(0.0, 1.0, spans + 1)[1:-1], np.linspace(0.0, 1.0, len(ends)), ends)
@@ -253,18 +253,6 @@ def _fitted_pcurve(surface, curve, t0: float, t1: float, target: float, max_span
             return spline, deviation
         spans *= 2
     return None
-
-
-def _interval_ends(curve, t0: float, t1: float) -> FloatArray:
-    """The ends of an edge curve's C2 intervals in [t0, t1] (its knots), ends included."""
-    from OCP.GeomAbs import GeomAbs_Shape
-    from OCP.TColStd import TColStd_Array1OfReal
-
-    n = curve.NbIntervals(GeomAbs_Shape.GeomAbs_C2)
-    values = TColStd_Array1OfReal(1, n + 1)
-    curve.Intervals(values, GeomAbs_Shape.GeomAbs_C2)
-    x = np.array([values.Value(i) for i in range(1, n + 2)])
-    return np.unique(np.clip(np.r_[t0, x, t1], t0, t1))
 
 
 def _tool_boxes(tools: Sequence[TopoDS_Shape], tol: float, pieces: int = 24) -> FloatArray:
