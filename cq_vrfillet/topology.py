@@ -171,8 +171,7 @@ def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], t
         edge = TopoDS.Edge_s(tool)
         curve = BRepAdaptor_Curve(edge)
         t0, t1 = curve.FirstParameter(), curve.LastParameter()
-        probe = np.linspace(t0, t1, 9)
-        curves.append((edge, curve, t0, t1, probe, np.array([curve.Value(float(t)).Coord() for t in probe])))
+        curves.append((edge, curve, t0, t1, np.array([curve.Value(float(t)).Coord() for t in np.linspace(t0, t1, 9)])))
     kinds = GeomAbs_SurfaceType
     curved = (kinds.GeomAbs_Cylinder, kinds.GeomAbs_Cone, kinds.GeomAbs_Sphere, kinds.GeomAbs_Torus)
     for face in faces:
@@ -182,7 +181,7 @@ def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], t
         if not isinstance(surface, (Cylinder, Cone, Sphere, Torus)):
             continue
         u_min, u_max, v_min, v_max = BRepTools.UVBounds_s(face)
-        for edge, curve, t0, t1, probe, points in curves:
+        for edge, curve, t0, t1, points in curves:
             uv = surface.project_points(points, np.zeros((len(points), 2)), extend=True)
             if np.linalg.norm(surface.value(uv) - points, axis=1).max() > 10.0 * tol or \
                     not any(surface.contains(p) for p in uv):
