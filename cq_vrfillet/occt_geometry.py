@@ -11,9 +11,9 @@ from typing import Tuple
 
 import numpy as np
 
-from OCP.Geom import Geom_BSplineSurface
+from OCP.Geom import Geom_BSplineCurve, Geom_BSplineSurface
 from OCP.Geom2d import Geom2d_BSplineCurve
-from OCP.TColgp import TColgp_Array1OfPnt2d, TColgp_Array2OfPnt
+from OCP.TColgp import TColgp_Array1OfPnt, TColgp_Array1OfPnt2d, TColgp_Array2OfPnt
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal, TColStd_Array2OfReal
 from OCP.gp import gp_Pnt, gp_Pnt2d
 
@@ -82,3 +82,13 @@ def geom2d_curve(knots: FloatArray, coefficients: FloatArray, degree: int, perio
     for j in range(n_poles):
         poles.SetValue(j + 1, gp_Pnt2d(float(coefficients[j, 0]), float(coefficients[j, 1])))
     return Geom2d_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)
+
+
+def geom_curve(knots: FloatArray, coefficients: FloatArray, degree: int, periodic: bool) -> Geom_BSplineCurve:
+    """An OCCT 3-D B-spline from a scipy knot vector and (m, 3) coefficients (further
+    columns ignored)."""
+    values, mults, n_poles = occt_knots(knots, degree, periodic)
+    poles = TColgp_Array1OfPnt(1, n_poles)
+    for j in range(n_poles):
+        poles.SetValue(j + 1, gp_Pnt(*np.asarray(coefficients[j, :3], dtype=float).tolist()))
+    return Geom_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)

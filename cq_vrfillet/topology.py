@@ -416,12 +416,9 @@ def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7,
     not met: the caller intersects in general.
     """
     from OCP.BRep import BRep_Builder
-    from OCP.Geom import Geom_BSplineCurve
-    from OCP.TColgp import TColgp_Array1OfPnt
-    from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
     from scipy.interpolate import BSpline, make_interp_spline
 
-    from .occt_geometry import geom2d_curve, occt_knots
+    from .occt_geometry import geom2d_curve, geom_curve
 
     surface = blend.surface
     crossing = _plane_crossing(surface, plane)
@@ -462,15 +459,7 @@ def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7,
         if 2 * n - 1 > max_samples:
             return None
         n = 2 * n - 1
-    knots, mults, n_poles = occt_knots(spline.t, degree, False)
-    poles = TColgp_Array1OfPnt(1, n_poles)
-    for j in range(n_poles):
-        poles.SetValue(j + 1, gp_Pnt(*spline.c[j, :3].tolist()))
-    knot_values, knot_mults = TColStd_Array1OfReal(1, len(knots)), TColStd_Array1OfInteger(1, len(knots))
-    for j, (knot, mult) in enumerate(zip(knots, mults)):
-        knot_values.SetValue(j + 1, float(knot))
-        knot_mults.SetValue(j + 1, int(mult))
-    curve = Geom_BSplineCurve(poles, knot_values, knot_mults, degree, False)
+    curve = geom_curve(spline.t, spline.c, degree, False)
     tolerance = max(2.0 * deviation, 1e-7)
     edge = BRepBuilderAPI_MakeEdge(curve).Edge()
     builder = BRep_Builder()
