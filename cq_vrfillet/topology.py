@@ -12,9 +12,12 @@ For one tangent chain of filleted edges (or several chains that do not meet):
 4. the strips of P and Q that held the sharp edge are dropped.  Where an end face
    covers the corner between the vertex and the cut curve that corner goes too; where
    it does not, a cap on the end face's surface fills it;
-5. everything is sewn into a shell and made a solid, which must pass
-   ``BRepCheck_Analyzer`` where it changed or the call raises, saying what fails and
-   where; the volume change is measured on the faces that changed.
+5. without caps, each blend face is bounded by the very edges the split left (the
+   images of its linkage and cut curves), so it shares them with the faces around it
+   and the solid is put together as it is; with caps (or where that fails) the changed
+   faces are sewn.  The solid must pass ``BRepCheck_Analyzer`` where it changed or the
+   call raises, saying what fails and where; the volume change is measured on the
+   faces that changed.
 """
 
 from __future__ import annotations
@@ -121,7 +124,9 @@ def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7) -> BlendFac
                      BRepBuilderAPI_MakeEdge(surface.UIso(1.0)).Edge())
 
 
-def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> TopoDS_Shape:
+def _splitter(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> BRepAlgoAPI_Splitter:
+    """The faces of ``shape`` split along ``tools`` by the General Fuse, with its history
+    (the images of the tools among the edges of the result)."""
     args = TopTools_ListOfShape()
     args.Append(shape)
     tool_list = TopTools_ListOfShape()
@@ -135,7 +140,11 @@ def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> 
     splitter.Build()
     if not splitter.IsDone():
         raise TopologyError("splitting the faces along the linkage curves failed (General Fuse not done)")
-    return splitter.Shape()
+    return splitter
+
+
+def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> TopoDS_Shape:
+    return _splitter(shape, tools, fuzzy).Shape()
 
 
 def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], tol: float,
@@ -676,10 +685,20 @@ def _region_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region
     instead of a part's thousand.  The General Fuse keeps the edges it does not split,
     so the region meets the untouched faces along edges they already share.  None when
     a shell so made is not closed and coherent (the caller sews everything then)."""
+    sewing = _sewing(region, tol)
+    sewn = [TopoDS.Face_s(f) for f in subshapes(sewing.SewedShape(), TopAbs_FACE)]
+    return _assembled(before, untouched, sewn), sewing
+
+
+def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: Sequence[TopoDS_Face]
+               ) -> Optional[TopoDS_Shape]:
+    """The solid whose shells are ``before``'s untouched faces, as they are, and the
+    ``region`` faces, which share their edges with each other and with the untouched
+    faces, turned to match them (:func:`_oriented_like`); None when that is
+    contradictory or a shell so made is not closed and coherent."""
     from OCP.BRep import BRep_Builder
     from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 
-    sewing = _sewing(region, tol)
     # the untouched faces as oriented in the solid, by shell (all shells are rebuilt
     # forward, so their faces keep the orientation they had in the solid)
     shell_maps = []
@@ -692,24 +711,23 @@ def _region_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region
     for face in untouched:
         k = next((k for k, shell_map in enumerate(shell_maps) if shell_map.Contains(face)), -1)
         if k < 0:
-            return None, sewing
+            return None
         groups[k].append(face)
         group_of[hash(face)] = k
     if not all(groups):
-        return None, sewing
-    sewn = [TopoDS.Face_s(f) for f in subshapes(sewing.SewedShape(), TopAbs_FACE)]
+        return None
     table = adjacency(before)
     border = TopTools_IndexedMapOfShape()
-    for face in sewn:
+    for face in region:
         for edge in subshapes(face, TopAbs_EDGE):
             for neighbour in table.faces_of_edge(edge):
                 if hash(neighbour) in group_of:
                     border.Add(neighbour)
     fixed = [(TopoDS.Face_s(border.FindKey(i)), group_of[hash(border.FindKey(i))])
              for i in range(1, border.Extent() + 1)]
-    oriented = _oriented_like(fixed, sewn)
+    oriented = _oriented_like(fixed, region)
     if oriented is None:
-        return None, sewing
+        return None
     builder = BRep_Builder()
     solid = TopoDS_Solid()
     builder.MakeSolid(solid)
@@ -720,7 +738,7 @@ def _region_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region
             builder.Add(shell, face)
         shell.Closed(True)
         builder.Add(solid, shell)
-    return (solid if shells_closed(solid) else None), sewing
+    return solid if shells_closed(solid) else None
 
 
 def _solid_of(sewing: BRepBuilderAPI_Sewing, what: str, shells_expected: int) -> Tuple[TopoDS_Shape, bool]:
@@ -932,7 +950,8 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     old_share = _share(reached, near) if capping else None
     _give_pcurves(reached, tools, tol)
     _give_planar_pcurves(reached, tools)
-    split = _split(_compound(reached), tools, tol * 0.1)
+    splitter = _splitter(_compound(reached), tools, tol * 0.1)
+    split = splitter.Shape()
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = list(untouched)
     dropped: List[TopoDS_Face] = []
@@ -949,31 +968,39 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             kept.append(face)
     dropped_share = None if capping else _share(dropped, near)
     capped = False
-    for index, (blend, inside_point) in enumerate(zip(blends, inside_points)):
-        mine = [end for end in ends if end.blend == index]
-        piece = blend.face
-        if mine:
-            piece = _trimmed_blend(blend, [end.cut for end in mine], inside_point)
-            if piece is None:  # the cut curves' pcurves do not bound a face: split by the end faces
-                pieces = subshapes(_split(blend.face, [_untrimmed_face(end.face, shape) for end in mine],
-                                          tol * 0.1), TopAbs_FACE)
-                inside = point_vertex(inside_point)
-                piece = min(pieces, key=lambda f: distance(f, inside))
-            open_ends = [end for end in mine if not end.covered]
-            capped = capped or bool(open_ends)
-            kept.extend(_caps(split, [end.face for end in open_ends], [end.vertex for end in open_ends], piece,
-                              mids, tol, where))
-        kept.append(piece)
-    # a cap lies on its end face's surface, beside what is left of that face: the two are
-    # merged into one face; without caps no two faces of the result share a surface
-    solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape,
-                       untouched=len(untouched))
-    untouched_map = TopTools_IndexedMapOfShape()
-    for face in untouched:
-        untouched_map.Add(face)
-    changed = [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
-    blend_faces = [_blend_face(changed, point_vertex(point), tol, blend.surface)
-                   for blend, point in zip(blends, inside_points)]
+    # without caps (and unless the blends meet each other at cross sections), each blend
+    # is bounded by the edges the split left, and the solid is put together as it is
+    stitched = None
+    if not capping and (apart or len(blends) == 1):
+        stitched = _stitched_solid(shape, untouched, kept[len(untouched):], blends, splitter, tools, ends, tol)
+    if stitched is not None:
+        solid, blend_faces = stitched
+    else:
+        for index, (blend, inside_point) in enumerate(zip(blends, inside_points)):
+            mine = [end for end in ends if end.blend == index]
+            piece = blend.face
+            if mine:
+                piece = _trimmed_blend(blend, [end.cut for end in mine], inside_point)
+                if piece is None:  # the cut curves' pcurves do not bound a face: split by the end faces
+                    pieces = subshapes(_split(blend.face, [_untrimmed_face(end.face, shape) for end in mine],
+                                              tol * 0.1), TopAbs_FACE)
+                    inside = point_vertex(inside_point)
+                    piece = min(pieces, key=lambda f: distance(f, inside))
+                open_ends = [end for end in mine if not end.covered]
+                capped = capped or bool(open_ends)
+                kept.extend(_caps(split, [end.face for end in open_ends], [end.vertex for end in open_ends], piece,
+                                  mids, tol, where))
+            kept.append(piece)
+        # a cap lies on its end face's surface, beside what is left of that face: the two are
+        # merged into one face; without caps no two faces of the result share a surface
+        solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape,
+                           untouched=len(untouched))
+        untouched_map = TopTools_IndexedMapOfShape()
+        for face in untouched:
+            untouched_map.Add(face)
+        changed = [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
+        blend_faces = [_blend_face(changed, point_vertex(point), tol, blend.surface)
+                       for blend, point in zip(blends, inside_points)]
     for blend, point, face in zip(blends, inside_points, blend_faces):
         sharpen_pcurves(solid, point, tol, surface=blend.surface, blend_face=face)
     if dropped_share is not None and not capped and all(face is not None for face in blend_faces):
@@ -1187,6 +1214,141 @@ def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], insi
     BRepLib.SameParameter_s(face, 1e-7)
     if not BRepCheck_Analyzer(face).IsValid():
         return None
+    return face
+
+
+def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], kept: Sequence[TopoDS_Face],
+                    blends: Sequence[BlendFace], splitter: BRepAlgoAPI_Splitter, tools: Sequence[TopoDS_Shape],
+                    ends: Sequence[_ChainEnd], tol: float) -> Optional[Tuple[TopoDS_Shape, List[TopoDS_Face]]]:
+    """The solid of the untouched faces, the kept pieces of the split faces and the blends
+    bounded by the split's own edges (:func:`_stitched_blend`), and those blend faces; no
+    sewing.  None unless every blend can be so bounded and the solid passes
+    :func:`valid_where_changed`: the caller sews instead."""
+    kept_edges = TopTools_IndexedMapOfShape()
+    for face in kept:
+        TopExp.MapShapes_s(face, TopAbs_EDGE, kept_edges)
+    faces = []
+    for index, blend in enumerate(blends):
+        cuts = [end.cut for end in ends if end.blend == index]
+        face = _stitched_blend(blend, splitter, kept_edges, tools[2 * index:2 * index + 2], cuts, tol)
+        if face is None:
+            return None
+        faces.append(face)
+    solid = _assembled(before, untouched, list(kept) + faces)
+    if solid is None or not valid_where_changed(solid, before, shells_known=True):
+        log.debug("the blends bounded by the split's edges do not make a valid solid; sewing instead")
+        return None
+    # the faces as the solid holds them (turned to match their neighbours)
+    in_solid = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(solid, TopAbs_FACE, in_solid)
+    return solid, [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in faces]
+
+
+def _images(splitter: BRepAlgoAPI_Splitter, edge: TopoDS_Edge, result_edges: TopTools_IndexedMapOfShape
+            ) -> List[TopoDS_Edge]:
+    """The edges of the split's result that a tool edge became (itself when not split),
+    each forward along its curve."""
+    from OCP.TopAbs import TopAbs_FORWARD
+
+    found = [e for e in splitter.Modified(edge)] or [edge]
+    return [TopoDS.Edge_s(e.Oriented(TopAbs_FORWARD)) for e in found if result_edges.Contains(e)]
+
+
+def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edges: TopTools_IndexedMapOfShape,
+                    linkages: Sequence[TopoDS_Edge], cuts: Sequence[Sequence[TopoDS_Edge]], tol: float
+                    ) -> Optional[TopoDS_Face]:
+    """The blend's face bounded by the very edges the split left on the faces around it:
+    the images of its linkage curves and of its cut curves, so that it shares them with
+    the split faces and nothing needs sewing.
+
+    In the blend's parameters (α across, β along) the face runs counter-clockwise: along
+    the low end (its cut curve, or for a closed chain the blend's own seam at the first
+    β) to α = 1, up the Q side (the images of ``linkages[1]``, ordered by β, which is
+    their curve's parameter), back along the high end, down the P side.  Each edge gets
+    its exact pcurve on the blend (the linkage pieces lie on iso-lines α = 0 and 1).
+    None when the pieces do not chain up through shared vertices, when the chain has
+    other than two ends, or a piece is not where its parameters say it is: the caller
+    sews the blend in then.
+    """
+    from OCP.BRep import BRep_Builder
+    from OCP.Geom2d import Geom2d_Line
+    from OCP.TopAbs import TopAbs_REVERSED
+    from OCP.TopoDS import TopoDS_Face as _Face
+    from OCP.TopoDS import TopoDS_Wire
+    from OCP.gp import gp_Dir2d
+
+    surface = blend.surface
+    location = TopLoc_Location()
+    builder = BRep_Builder()
+    v_first, v_last = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
+    sides = []
+    for alpha, linkage in zip((0.0, 1.0), linkages):
+        pieces = sorted(_images(splitter, linkage, result_edges), key=lambda e: BRep_Tool.Range_s(e)[0])
+        if not pieces:
+            return None
+        for before, after in zip(pieces[:-1], pieces[1:]):
+            if not TopExp.LastVertex_s(before).IsSame(TopExp.FirstVertex_s(after)):
+                return None
+        for piece in pieces:  # each still on its iso-line, in its curve's parameter β
+            b0, b1 = BRep_Tool.Range_s(piece)
+            curve = BRep_Tool.Curve_s(piece, 0.0, 1.0)
+            middle = 0.5 * (b0 + b1)
+            if curve is None or curve.Value(middle).Distance(surface.Value(alpha, middle)) > tol:
+                return None
+        sides.append(pieces)
+    ends = []  # (edge, whether it runs from α = 0) at the low and the high end
+    if not cuts:
+        if not surface.IsVClosed():
+            return None
+        seam = BRepBuilderAPI_MakeEdge(surface.VIso(v_first), TopExp.FirstVertex_s(sides[0][0]),
+                                       TopExp.FirstVertex_s(sides[1][0]), 0.0, 1.0)
+        if not seam.IsDone():
+            return None
+        seam_edge = seam.Edge()
+        builder.UpdateEdge(seam_edge, Geom2d_Line(gp_Pnt2d(0.0, v_first), gp_Dir2d(1.0, 0.0)),
+                           Geom2d_Line(gp_Pnt2d(0.0, v_last), gp_Dir2d(1.0, 0.0)), surface, location, 1e-7)
+        ends = [(seam_edge, True), (seam_edge, True)]
+        if not all(TopExp.FirstVertex_s(side[0]).IsSame(TopExp.LastVertex_s(side[-1])) for side in sides):
+            return None
+    elif len(cuts) == 2:
+        crossings = [_crossing(surface, cut) for cut in cuts]
+        if any(c is None for c in crossings):
+            return None
+        for beta_p, beta_q, edge, forward in sorted(crossings, key=lambda c: c[0] + c[1]):
+            images = _images(splitter, edge, result_edges)
+            if len(images) != 1:
+                return None
+            image = images[0]
+            if BRep_Tool.CurveOnSurface_s(image, surface, location, 0.0, 0.0) is None:
+                first, last = BRep_Tool.Range_s(edge)
+                if BRep_Tool.Range_s(image) != (first, last):
+                    return None
+                builder.UpdateEdge(image, BRep_Tool.CurveOnSurface_s(edge, surface, location, first, last),
+                                   surface, location, BRep_Tool.Tolerance_s(image))
+            ends.append((image, forward))
+    else:
+        return None
+    for alpha, side in zip((0.0, 1.0), sides):
+        for piece in side:
+            builder.UpdateEdge(piece, Geom2d_Line(gp_Pnt2d(alpha, 0.0), gp_Dir2d(0.0, 1.0)), surface, location,
+                               BRep_Tool.Tolerance_s(piece))
+    (low, low_forward), (high, high_forward) = ends
+    loop = [TopoDS.Edge_s(low if low_forward else low.Reversed())]
+    loop += sides[1]
+    loop.append(TopoDS.Edge_s(high.Reversed() if high_forward else high))
+    loop += [TopoDS.Edge_s(e.Reversed()) for e in reversed(sides[0])]
+    # the loop must close through shared vertices: each edge ends where the next begins
+    for this, after in zip(loop, loop[1:] + loop[:1]):
+        if not TopExp.LastVertex_s(this, True).IsSame(TopExp.FirstVertex_s(after, True)):
+            return None
+    wire = TopoDS_Wire()
+    builder.MakeWire(wire)
+    for edge in loop:
+        builder.Add(wire, edge)
+    wire.Closed(True)
+    face = _Face()
+    builder.MakeFace(face, surface, location, 1e-7)
+    builder.Add(face, wire)
     return face
 
 

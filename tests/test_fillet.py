@@ -482,6 +482,7 @@ def test_blend_trimmed_by_its_cut_curves_equals_the_split_blend(part, monkeypatc
     selection = {"box edge": box_edge, "rib toe": rib_toe, "boss corner": boss_corner}[part]()
     solid, edges = selection.findSolid(), selection.vals()
     law = laws.chord(1.5)
+    monkeypatch.setattr(topology, "_stitched_solid", lambda *args: None)  # the blend is sewn in
     calls = []
     trim = topology._trimmed_blend
     monkeypatch.setattr(topology, "_trimmed_blend", lambda *args: calls.append(trim(*args)) or calls[-1])
@@ -495,6 +496,47 @@ def test_blend_trimmed_by_its_cut_curves_equals_the_split_blend(part, monkeypatc
     for result in (trimmed, split):
         report = continuity(result)
         assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
+
+
+@pytest.mark.parametrize("part", ["box edge", "top ring", "two rims", "plate ring"])
+def test_blend_bounded_by_the_split_edges_equals_the_sewn_blend(part, monkeypatch):
+    """Without caps a blend face is bounded by the very edges the split left on its base
+    and end faces, and the solid is put together without sewing.  That solid equals the
+    sewn one: both valid, the same faces, each blend sharing its boundary edges with its
+    neighbours (no free edge), the same volume to 1e-9 and both within the continuity
+    limits."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.TopAbs import TopAbs_EDGE
+
+    from cq_vrfillet import topology
+
+    selection = {"box edge": box_edge, "top ring": top_ring,
+                 "two rims": lambda: cq.Workplane().box(30, 12, 4).faces(">Z").workplane()
+                 .pushPoints([(-7, 0), (7, 0)]).hole(3.0).faces(">Z").edges("%CIRCLE"),
+                 "plate ring": cylinder_on_plate_ring}[part]()
+    solid, edges = selection.findSolid(), selection.vals()
+    law = laws.chord(1.0)
+    made = []
+    stitch = topology._stitched_solid
+    monkeypatch.setattr(topology, "_stitched_solid", lambda *args: made.append(stitch(*args)) or made[-1])
+    stitched = cq.Shape.cast(vr.vr_fillet(solid, edges, law))
+    assert made and all(m is not None for m in made)  # no insertion was sewn
+    monkeypatch.setattr(topology, "_stitched_solid", lambda *args: None)
+    sewn = cq.Shape.cast(vr.vr_fillet(solid, edges, law))
+    assert BRepCheck_Analyzer(stitched.wrapped).IsValid() and sewn.isValid()
+    assert len(stitched.Faces()) == len(sewn.Faces())
+    assert volume(stitched.wrapped) == pytest.approx(volume(sewn.wrapped), rel=1e-9)
+    for result in (stitched, sewn):
+        report = continuity(result)
+        assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
+    for _, faces in made:  # each blend's every edge (but its seam) is between it and one other face
+        for face in faces:
+            for edge in topology.subshapes(face, TopAbs_EDGE):
+                if BRep_Tool.IsClosed_s(edge, face):
+                    continue
+                neighbours = topology.adjacency(stitched.wrapped).faces_of_edge(edge)
+                assert len(neighbours) == 2 and any(f.IsSame(face) for f in neighbours)
 
 
 @pytest.mark.parametrize("part", ["box edge", "top ring", "rib toe", "boss corner", "pocket corner", "L edge"])
@@ -551,7 +593,7 @@ def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, m
     from cq_vrfillet import topology
 
     seen = []
-    split = topology._split
+    split = topology._splitter
 
     def spy(shape, tools, fuzzy):
         for face in topology.subshapes(shape, TopAbs_FACE):
@@ -571,7 +613,7 @@ def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, m
                 seen.append((pcurve.NbKnots() - 1, gap, BRep_Tool.Tolerance_s(edge)))
         return split(shape, tools, fuzzy)
 
-    monkeypatch.setattr(topology, "_split", spy)
+    monkeypatch.setattr(topology, "_splitter", spy)
     selection = make()
     part = selection.findSolid()
     result = vr.vr_fillet(part, selection.vals(), laws.constant(1.0 if make is top_ring else 0.5))
@@ -597,13 +639,13 @@ def test_linkage_curves_go_to_the_split_without_their_overhangs(monkeypatch):
     from cq_vrfillet import topology
 
     given = []
-    split = topology._split
+    split = topology._splitter
 
     def spy(shape, tools, fuzzy):
         given.append(list(tools))
         return split(shape, tools, fuzzy)
 
-    monkeypatch.setattr(topology, "_split", spy)
+    monkeypatch.setattr(topology, "_splitter", spy)
     selection = box_edge()
     part = selection.findSolid()
     result = vr.vr_fillet(part, selection.vals(), laws.constant(1.0))

@@ -129,9 +129,15 @@ def test_a_plane_that_does_not_cross_the_strip_once_falls_back():
 
 
 def _trimmed_blend_inputs(make, law):
-    """The (blend, inside point) pairs an insertion trims, recorded during ``vr_fillet``."""
-    return [(blend, np.asarray(inside_point, dtype=float))
-            for blend, _, inside_point in _calls_to("_trimmed_blend", make, law)]
+    """The (blend, inside point) pairs an insertion trims when it sews its blends in (not
+    bounding them by the split's edges), recorded during ``vr_fillet``."""
+    stitched = topology._stitched_solid
+    topology._stitched_solid = lambda *args: None
+    try:
+        calls = _calls_to("_trimmed_blend", make, law)
+    finally:
+        topology._stitched_solid = stitched
+    return [(blend, np.asarray(inside_point, dtype=float)) for blend, _, inside_point in calls]
 
 
 @pytest.mark.parametrize("make, law", CASES[:5], ids=["box", "l-block", "rib-chord", "boss-foot", "slanted"])
@@ -194,7 +200,7 @@ def test_tools_on_planes_get_exact_pcurves_before_the_split():
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
 
     recorded = []
-    original = topology._split
+    original = topology._splitter
 
     def stored_on(edge, face) -> bool:  # BRep_Tool.CurveOnSurface would project onto any plane
         location = TopLoc_Location()
@@ -207,12 +213,12 @@ def test_tools_on_planes_get_exact_pcurves_before_the_split():
         recorded.extend((tool, face) for tool in tools for face in faces if stored_on(tool, face))
         return original(shape, tools, fuzzy)
 
-    topology._split = record
+    topology._splitter = record
     try:
         wp = box_edge()
         vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(1.0))
     finally:
-        topology._split = original
+        topology._splitter = original
     assert len(recorded) == 4  # two linkage curves and two cut curves, each on its plane
     for edge, face in recorded:
         curve, pcurve = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face)
