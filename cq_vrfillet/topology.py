@@ -690,11 +690,12 @@ def _region_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region
     return _assembled(before, untouched, sewn), sewing
 
 
-def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: Sequence[TopoDS_Face]
-               ) -> Optional[TopoDS_Shape]:
-    """The solid whose shells are ``before``'s untouched faces, as they are, and the
-    ``region`` faces, which share their edges with each other and with the untouched
-    faces, turned to match them (:func:`_oriented_like`); None when that is
+def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: Sequence[TopoDS_Face],
+               settled: Sequence[Tuple[TopoDS_Face, int]] = ()) -> Optional[TopoDS_Shape]:
+    """The solid whose shells are ``before``'s untouched faces, as they are, the
+    ``settled`` faces, as they are, each in the shell its index names (the k-th shell of
+    ``before``), and the ``region`` faces, which share their edges with each other and
+    with those, turned to match them (:func:`_oriented_like`); None when that is
     contradictory or a shell so made is not closed and coherent."""
     from OCP.BRep import BRep_Builder
     from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
@@ -714,6 +715,8 @@ def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: S
             return None
         groups[k].append(face)
         group_of[hash(face)] = k
+    for face, k in settled:
+        groups[k].append(face)
     if not all(groups):
         return None
     table = adjacency(before)
@@ -724,7 +727,7 @@ def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: S
                 if hash(neighbour) in group_of:
                     border.Add(neighbour)
     fixed = [(TopoDS.Face_s(border.FindKey(i)), group_of[hash(border.FindKey(i))])
-             for i in range(1, border.Extent() + 1)]
+             for i in range(1, border.Extent() + 1)] + list(settled)
     oriented = _oriented_like(fixed, region)
     if oriented is None:
         return None
@@ -972,7 +975,8 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     # is bounded by the edges the split left, and the solid is put together as it is
     stitched = None
     if not capping and (apart or len(blends) == 1):
-        stitched = _stitched_solid(shape, untouched, kept[len(untouched):], blends, splitter, tools, ends, tol)
+        stitched = _stitched_solid(shape, untouched, reached, kept[len(untouched):], blends, splitter, tools, ends,
+                                   tol)
     if stitched is not None:
         solid, blend_faces = stitched
     else:
@@ -1217,12 +1221,12 @@ def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], insi
     return face
 
 
-def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], kept: Sequence[TopoDS_Face],
-                    blends: Sequence[BlendFace], splitter: BRepAlgoAPI_Splitter, tools: Sequence[TopoDS_Shape],
+def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reached: Sequence[TopoDS_Face],
+                    kept: Sequence[TopoDS_Face], blends: Sequence[BlendFace], splitter: BRepAlgoAPI_Splitter, tools: Sequence[TopoDS_Shape],
                     ends: Sequence[_ChainEnd], tol: float) -> Optional[Tuple[TopoDS_Shape, List[TopoDS_Face]]]:
-    """The solid of the untouched faces, the kept pieces of the split faces and the blends
-    bounded by the split's own edges (:func:`_stitched_blend`), and those blend faces; no
-    sewing.  None unless every blend can be so bounded and the solid passes
+    """The solid of the untouched faces, the kept pieces of the split (``reached``) faces
+    and the blends bounded by the split's own edges (:func:`_stitched_blend`), and those
+    blend faces; no sewing.  None unless every blend can be so bounded and the solid passes
     :func:`valid_where_changed`: the caller sews instead."""
     kept_edges = TopTools_IndexedMapOfShape()
     for face in kept:
@@ -1234,7 +1238,21 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], kept
         if face is None:
             return None
         faces.append(face)
-    solid = _assembled(before, untouched, list(kept) + faces)
+    # the General Fuse turns each piece of a face as the face was: the kept pieces stay as
+    # they are, in their faces' shells (were one turned, its shell would not be coherent)
+    shells = []
+    for shell in subshapes(before, TopAbs_SHELL):
+        shell_map = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(shell, TopAbs_FACE, shell_map)
+        shells.append(shell_map)
+    shell_of = {}
+    for face in reached:
+        k = next((k for k, shell_map in enumerate(shells) if shell_map.Contains(face)), -1)
+        for piece in list(splitter.Modified(face)) or [face]:
+            shell_of[hash(piece)] = k
+    if any(shell_of.get(hash(face), -1) < 0 for face in kept):
+        return None
+    solid = _assembled(before, untouched, faces, [(TopoDS.Face_s(face), shell_of[hash(face)]) for face in kept])
     if solid is None or not valid_where_changed(solid, before, shells_known=True):
         log.debug("the blends bounded by the split's edges do not make a valid solid; sewing instead")
         return None

@@ -498,11 +498,12 @@ def test_blend_trimmed_by_its_cut_curves_equals_the_split_blend(part, monkeypatc
         assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
 
 
-@pytest.mark.parametrize("part", ["box edge", "top ring", "two rims", "plate ring"])
+@pytest.mark.parametrize("part", ["box edge", "top ring", "two rims", "plate ring", "opposite edges"])
 def test_blend_bounded_by_the_split_edges_equals_the_sewn_blend(part, monkeypatch):
     """Without caps a blend face is bounded by the very edges the split left on its base
-    and end faces, and the solid is put together without sewing.  That solid equals the
-    sewn one: both valid, the same faces, each blend sharing its boundary edges with its
+    and end faces, and the solid is put together without sewing (the split's pieces kept
+    as the General Fuse turned them, also where no face is left untouched).  That solid
+    equals the sewn one: both valid, the same faces, each blend sharing its boundary edges with its
     neighbours (no free edge), the same volume to 1e-9 and both within the continuity
     limits."""
     from OCP.BRep import BRep_Tool
@@ -514,7 +515,9 @@ def test_blend_bounded_by_the_split_edges_equals_the_sewn_blend(part, monkeypatc
     selection = {"box edge": box_edge, "top ring": top_ring,
                  "two rims": lambda: cq.Workplane().box(30, 12, 4).faces(">Z").workplane()
                  .pushPoints([(-7, 0), (7, 0)]).hole(3.0).faces(">Z").edges("%CIRCLE"),
-                 "plate ring": cylinder_on_plate_ring}[part]()
+                 "plate ring": cylinder_on_plate_ring,
+                 # the two blends reach all six faces: no face is left untouched to turn others by
+                 "opposite edges": lambda: cq.Workplane().box(10, 6, 4).edges(">Z and >X or <Z and <X")}[part]()
     solid, edges = selection.findSolid(), selection.vals()
     law = laws.chord(1.0)
     made = []
