@@ -910,6 +910,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     for blend in blends:
         tools += [blend.linkage_p, blend.linkage_q]
     ends: List[_ChainEnd] = []
+    sided = False  # a cap's side runs across a base face
     if not closed:
         for vertex in chain_end_vertices(chain):
             k, own, others = chain_end(shape, chain, vertex)
@@ -934,7 +935,9 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             ends.append(end)
             tools.extend(cut)
             if not end.covered:
-                tools.extend(_missing_cap_sides(shape, end.face, vertex, cut, own, tol, where))
+                sides = _missing_cap_sides(shape, end.face, vertex, cut, own, tol, where)
+                tools.extend(sides)
+                sided = sided or bool(sides)
     for index, blend in enumerate(blends):  # between two covered ends, the linkage curves without their overhangs
         mine = [end for end in ends if end.blend == index]
         if mine and all(end.covered for end in mine):
@@ -971,10 +974,11 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             kept.append(face)
     dropped_share = None if capping else _share(dropped, near)
     capped = False
-    # without caps (and unless the blends meet each other at cross sections), each blend
-    # is bounded by the edges the split left, and the solid is put together as it is
+    # unless the blends meet each other at cross sections, each blend is bounded by the
+    # edges the split left, an end face that does not cover its corner grows over it
+    # (the face a cap and it would make), and the solid is put together as it is
     stitched = None
-    if not capping and (apart or len(blends) == 1):
+    if not sided and (apart or len(blends) == 1):
         stitched = _stitched_solid(shape, untouched, reached, kept[len(untouched):], blends, splitter, tools, ends,
                                    tol)
     if stitched is not None:
@@ -1228,16 +1232,10 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reac
     and the blends bounded by the split's own edges (:func:`_stitched_blend`), and those
     blend faces; no sewing.  None unless every blend can be so bounded and the solid passes
     :func:`valid_where_changed`: the caller sews instead."""
+    kept = list(kept)
     kept_edges = TopTools_IndexedMapOfShape()
     for face in kept:
         TopExp.MapShapes_s(face, TopAbs_EDGE, kept_edges)
-    faces = []
-    for index, blend in enumerate(blends):
-        cuts = [end.cut for end in ends if end.blend == index]
-        face = _stitched_blend(blend, splitter, kept_edges, tools[2 * index:2 * index + 2], cuts, tol)
-        if face is None:
-            return None
-        faces.append(face)
     # the General Fuse turns each piece of a face as the face was: the kept pieces stay as
     # they are, in their faces' shells (were one turned, its shell would not be coherent)
     shells = []
@@ -1252,6 +1250,23 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reac
             shell_of[hash(piece)] = k
     if any(shell_of.get(hash(face), -1) < 0 for face in kept):
         return None
+    faces = []
+    for index, blend in enumerate(blends):
+        made = _stitched_blend(blend, splitter, kept_edges, tools[2 * index:2 * index + 2],
+                               [end for end in ends if end.blend == index], tol)
+        if made is None:
+            return None
+        faces.append(made[0])
+        for end, arc in made[1]:  # an end face that does not cover the corner grows over it
+            pieces = {hash(piece) for piece in list(splitter.Modified(end.face)) or [end.face]}
+            grown = [(k, _end_face_with_arc(face, arc, end.vertex, tol)) for k, face in enumerate(kept)
+                     if hash(face) in pieces]
+            grown = [(k, face) for k, face in grown if face is not None]
+            if len(grown) != 1:
+                return None
+            k, face = grown[0]
+            shell_of[hash(face)] = shell_of[hash(kept[k])]
+            kept[k] = face
     solid = _assembled(before, untouched, faces, [(TopoDS.Face_s(face), shell_of[hash(face)]) for face in kept])
     if solid is None or not valid_where_changed(solid, before, shells_known=True):
         log.debug("the blends bounded by the split's edges do not make a valid solid; sewing instead")
@@ -1260,6 +1275,86 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reac
     in_solid = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(solid, TopAbs_FACE, in_solid)
     return solid, [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in faces]
+
+
+def _arc_between(cut: TopoDS_Edge, first: TopoDS_Vertex, last: TopoDS_Vertex) -> Optional[TopoDS_Edge]:
+    """A cut curve made an edge from vertex ``first`` (at its first parameter) to ``last``,
+    with its pcurve on the blend; None if a vertex is not at its end within the vertex's
+    tolerance."""
+    from OCP.BRep import BRep_Builder
+
+    t0, t1 = BRep_Tool.Range_s(cut)
+    curve = BRep_Tool.Curve_s(cut, 0.0, 1.0)
+    if curve is None:
+        return None
+    for vertex, t in ((first, t0), (last, t1)):
+        if BRep_Tool.Pnt_s(vertex).Distance(curve.Value(t)) > BRep_Tool.Tolerance_s(vertex):
+            return None
+    maker = BRepBuilderAPI_MakeEdge(curve, first, last, t0, t1)
+    if not maker.IsDone():
+        return None
+    arc = maker.Edge()
+    builder = BRep_Builder()
+    builder.UpdateEdge(arc, BRep_Tool.Tolerance_s(cut))
+    location = TopLoc_Location()
+    for rep in cut.TShape().Curves():  # its pcurve on the blend's surface
+        if rep.IsCurveOnSurface():
+            builder.UpdateEdge(arc, rep.PCurve(), rep.Surface(), location, BRep_Tool.Tolerance_s(cut))
+    return arc
+
+
+def _end_face_with_arc(face: TopoDS_Face, arc: TopoDS_Edge, corner: TopoDS_Vertex, tol: float
+                       ) -> Optional[TopoDS_Face]:
+    """An end face grown over the corner a cap would fill: the two edges of its boundary
+    that run from the arc's ends to the chain's end vertex (``corner``) replaced by the
+    arc, which gets its pcurve on the face's plane.  This is the face the cap and the end
+    face make when merged, with every other edge as it was; None when the face is not a
+    plane or its boundary does not go so."""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepTools import BRepTools_WireExplorer
+    from OCP.TopAbs import TopAbs_REVERSED, TopAbs_WIRE
+    from OCP.TopoDS import TopoDS_Wire
+
+    pcurve = _planar_pcurve(arc, face)
+    if pcurve is None:
+        return None
+    a, b = TopExp.FirstVertex_s(arc), TopExp.LastVertex_s(arc)
+    wires, found = [], 0
+    for wire in subshapes(face, TopAbs_WIRE):
+        explorer = BRepTools_WireExplorer(TopoDS.Wire_s(wire), face)
+        edges = []
+        while explorer.More():
+            edges.append(explorer.Current())
+            explorer.Next()
+        n = len(edges)
+        for k in range(n):
+            e1, e2 = edges[k], edges[(k + 1) % n]
+            start, middle, end = TopExp.FirstVertex_s(e1, True), TopExp.LastVertex_s(e1, True), \
+                TopExp.LastVertex_s(e2, True)
+            if n > 2 and {start.IsSame(a), start.IsSame(b)} == {True, False} and \
+                    end.IsSame(b if start.IsSame(a) else a) and distance(middle, corner) < tol:
+                found += 1
+                edge = arc if start.IsSame(a) else TopoDS.Edge_s(arc.Oriented(TopAbs_REVERSED))
+                edges = edges[k + 2:] + edges[:k] + [edge] if k + 1 < n else edges[1:k] + [edge]
+                break
+        else:
+            wires.append(wire)
+            continue
+        made = TopoDS_Wire()
+        builder = BRep_Builder()
+        builder.MakeWire(made)
+        for edge in edges:
+            builder.Add(made, edge)
+        made.Closed(True)
+        wires.append(made)
+    if found != 1:
+        return None
+    builder = BRep_Builder()
+    builder.UpdateEdge(arc, pcurve, face, BRep_Tool.Tolerance_s(arc))
+    grown = TopoDS.Face_s(face.EmptyCopied())
+    for wire in wires:
+        builder.Add(grown, wire)
+    return grown
 
 
 def _images(splitter: BRepAlgoAPI_Splitter, edge: TopoDS_Edge, result_edges: TopTools_IndexedMapOfShape
@@ -1273,11 +1368,14 @@ def _images(splitter: BRepAlgoAPI_Splitter, edge: TopoDS_Edge, result_edges: Top
 
 
 def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edges: TopTools_IndexedMapOfShape,
-                    linkages: Sequence[TopoDS_Edge], cuts: Sequence[Sequence[TopoDS_Edge]], tol: float
-                    ) -> Optional[TopoDS_Face]:
+                    linkages: Sequence[TopoDS_Edge], ends: Sequence[_ChainEnd], tol: float
+                    ) -> Optional[Tuple[TopoDS_Face, List[Tuple[_ChainEnd, TopoDS_Edge]]]]:
     """The blend's face bounded by the very edges the split left on the faces around it:
     the images of its linkage curves and of its cut curves, so that it shares them with
-    the split faces and nothing needs sewing.
+    the split faces and nothing needs sewing; and at each end whose face does not cover
+    the corner (where a cap goes), the cut curve made an edge between the linkage
+    pieces' end vertices (the split drops it: it lies on no face yet), for the end face
+    to take (:func:`_end_face_with_arc`).
 
     In the blend's parameters (α across, β along) the face runs counter-clockwise: along
     the low end (its cut curve, or for a closed chain the blend's own seam at the first
@@ -1314,8 +1412,9 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
             if curve is None or curve.Value(middle).Distance(surface.Value(alpha, middle)) > tol:
                 return None
         sides.append(pieces)
-    ends = []  # (edge, whether it runs from α = 0) at the low and the high end
-    if not cuts:
+    ends_made = []  # (edge, whether it runs from α = 0) at the low and the high end
+    arcs: List[Tuple[_ChainEnd, TopoDS_Edge]] = []
+    if not ends:
         if not surface.IsVClosed():
             return None
         seam = BRepBuilderAPI_MakeEdge(surface.VIso(v_first), TopExp.FirstVertex_s(sides[0][0]),
@@ -1325,14 +1424,24 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
         seam_edge = seam.Edge()
         builder.UpdateEdge(seam_edge, Geom2d_Line(gp_Pnt2d(0.0, v_first), gp_Dir2d(1.0, 0.0)),
                            Geom2d_Line(gp_Pnt2d(0.0, v_last), gp_Dir2d(1.0, 0.0)), surface, location, 1e-7)
-        ends = [(seam_edge, True), (seam_edge, True)]
+        ends_made = [(seam_edge, True), (seam_edge, True)]
         if not all(TopExp.FirstVertex_s(side[0]).IsSame(TopExp.LastVertex_s(side[-1])) for side in sides):
             return None
-    elif len(cuts) == 2:
-        crossings = [_crossing(surface, cut) for cut in cuts]
+    elif len(ends) == 2:
+        crossings = [_crossing(surface, end.cut) for end in ends]
         if any(c is None for c in crossings):
             return None
-        for beta_p, beta_q, edge, forward in sorted(crossings, key=lambda c: c[0] + c[1]):
+        ordered = sorted(zip(crossings, ends), key=lambda pair: pair[0][0] + pair[0][1])
+        for at_low, ((beta_p, beta_q, edge, forward), end) in zip((True, False), ordered):
+            if not end.covered:  # the arc between the linkage pieces' vertices there
+                at = (lambda side: TopExp.FirstVertex_s(side[0])) if at_low else \
+                    (lambda side: TopExp.LastVertex_s(side[-1]))
+                arc = _arc_between(edge, *((at(sides[0]), at(sides[1])) if forward else (at(sides[1]), at(sides[0]))))
+                if arc is None:
+                    return None
+                arcs.append((end, arc))
+                ends_made.append((arc, forward))
+                continue
             images = _images(splitter, edge, result_edges)
             if len(images) != 1:
                 return None
@@ -1343,14 +1452,14 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
                     return None
                 builder.UpdateEdge(image, BRep_Tool.CurveOnSurface_s(edge, surface, location, first, last),
                                    surface, location, BRep_Tool.Tolerance_s(image))
-            ends.append((image, forward))
+            ends_made.append((image, forward))
     else:
         return None
     for alpha, side in zip((0.0, 1.0), sides):
         for piece in side:
             builder.UpdateEdge(piece, Geom2d_Line(gp_Pnt2d(alpha, 0.0), gp_Dir2d(0.0, 1.0)), surface, location,
                                BRep_Tool.Tolerance_s(piece))
-    (low, low_forward), (high, high_forward) = ends
+    (low, low_forward), (high, high_forward) = ends_made
     loop = [TopoDS.Edge_s(low if low_forward else low.Reversed())]
     loop += sides[1]
     loop.append(TopoDS.Edge_s(high.Reversed() if high_forward else high))
@@ -1367,7 +1476,7 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     face = _Face()
     builder.MakeFace(face, surface, location, 1e-7)
     builder.Add(face, wire)
-    return face
+    return face, arcs
 
 
 def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoDS_Vertex,

@@ -498,12 +498,15 @@ def test_blend_trimmed_by_its_cut_curves_equals_the_split_blend(part, monkeypatc
         assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
 
 
-@pytest.mark.parametrize("part", ["box edge", "top ring", "two rims", "plate ring", "opposite edges"])
+@pytest.mark.parametrize("part", ["box edge", "top ring", "two rims", "plate ring", "opposite edges", "L edge",
+                                  "boss corner"])
 def test_blend_bounded_by_the_split_edges_equals_the_sewn_blend(part, monkeypatch):
-    """Without caps a blend face is bounded by the very edges the split left on its base
-    and end faces, and the solid is put together without sewing (the split's pieces kept
-    as the General Fuse turned them, also where no face is left untouched).  That solid
-    equals the sewn one: both valid, the same faces, each blend sharing its boundary edges with its
+    """A blend face is bounded by the very edges the split left on its base and end
+    faces, an end face that does not cover its corner takes the blend's cut curve in
+    place of its two edges at the vertex (the face it and a cap make), and the solid is
+    put together without sewing (the split's pieces kept as the General Fuse turned
+    them, also where no face is left untouched).  That solid equals the sewn one, capped
+    and unified: both valid, the same faces, each blend sharing its boundary edges with its
     neighbours (no free edge), the same volume to 1e-9 and both within the continuity
     limits."""
     from OCP.BRep import BRep_Tool
@@ -517,7 +520,9 @@ def test_blend_bounded_by_the_split_edges_equals_the_sewn_blend(part, monkeypatc
                  .pushPoints([(-7, 0), (7, 0)]).hole(3.0).faces(">Z").edges("%CIRCLE"),
                  "plate ring": cylinder_on_plate_ring,
                  # the two blends reach all six faces: no face is left untouched to turn others by
-                 "opposite edges": lambda: cq.Workplane().box(10, 6, 4).edges(">Z and >X or <Z and <X")}[part]()
+                 "opposite edges": lambda: cq.Workplane().box(10, 6, 4).edges(">Z and >X or <Z and <X"),
+                 # ends whose faces do not cover the corner: each end face grows over it
+                 "L edge": l_block_inner_edge, "boss corner": boss_corner}[part]()
     solid, edges = selection.findSolid(), selection.vals()
     law = laws.chord(1.0)
     made = []
