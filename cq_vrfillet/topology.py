@@ -1294,14 +1294,21 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     mids = [_edge_midpoint(edge) for edge in chain]
     kept: List[TopoDS_Face] = list(untouched)
     dropped: List[TopoDS_Face] = []
+    # which pieces go, told by the edges they hold (the split's history, no distances): a
+    # strip holds (a piece of) a chain edge; a covered end face's corner holds the chain's
+    # end vertex and (a piece of) the cut curve there
+    strip_owner = {hash(image): owners[i] for i, edge in enumerate(chain) for image in _pieces(splitter, edge)}
+    corners = [({hash(v) for v in _pieces(splitter, end.vertex)},
+                {hash(image) for cut in end.cut for image in _pieces(splitter, cut)}) for end in ends if end.covered]
     for face in subshapes(split, TopAbs_FACE):
-        strip_of = [owners[i] for i, mid in enumerate(mids) if _touches(face, mid, tol)]
+        edge_keys = {hash(edge) for edge in subshapes(face, TopAbs_EDGE)}
+        strip_of = [strip_owner[key] for key in edge_keys if key in strip_owner]
         if strip_of:
             dropped.append(face)  # a strip that held the sharp edge
             if apart:
                 _check_apart(face, strip_of[0], blends, tol, where)
-        elif any(end.covered and _touches(face, end.vertex, tol) and _touches(face, end.arc_mid, tol)
-                 for end in ends):
+        elif corners and any(cut_keys & edge_keys and vertex_keys & {hash(v) for v in subshapes(face, TopAbs_VERTEX)}
+                             for vertex_keys, cut_keys in corners):
             dropped.append(face)  # the corner of an end face, cut away or covered by the blend
         else:
             kept.append(face)
@@ -1688,6 +1695,11 @@ def _end_face_with_arc(face: TopoDS_Face, arc: TopoDS_Edge, corner: TopoDS_Verte
     for wire in wires:
         builder.Add(grown, wire)
     return grown
+
+
+def _pieces(splitter: BRepAlgoAPI_Splitter, shape: TopoDS_Shape) -> List[TopoDS_Shape]:
+    """What the split made of a sub-shape of its input: its images, or itself."""
+    return list(splitter.Modified(shape)) or [shape]
 
 
 def _images(splitter: BRepAlgoAPI_Splitter, edge: TopoDS_Edge, result_edges: TopTools_IndexedMapOfShape
