@@ -1110,10 +1110,11 @@ def _detached(shape: TopoDS_Shape) -> TopoDS_Shape:
 
 def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1,
                unify: bool = True, before: Optional[TopoDS_Shape] = None,
-               untouched: int = 0) -> TopoDS_Shape:
+               untouched: int = 0, finish=None) -> TopoDS_Shape:
     """The faces made one solid and checked.  When the first ``untouched`` faces are faces
     of ``before`` that nothing changed, only the others are sewn, and joined to those as
-    they are; failing that, all are sewn together."""
+    they are; failing that, all are sewn together.  ``finish(solid)``, when given, runs on
+    the solid before the check (so that the check sees what it changes)."""
     solid = None
     coherent = True
     if untouched and before is not None:
@@ -1132,6 +1133,8 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
         if len(solids) != 1:
             raise TopologyError(f"{what}: the result is not one solid")
         solid = solids[0]
+    if finish is not None:
+        finish(solid)
     # a coherent closed shell is checked where it changed; else as a whole
     local = coherent and before is not None
     if not (valid_where_changed(solid, before, shells_known) if local else BRepCheck_Analyzer(solid).IsValid()):
@@ -1322,7 +1325,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
         stitched = _stitched_solid(shape, untouched, reached, kept[len(untouched):], blends, splitter, tools, ends,
                                    tol)
     if stitched is not None:
-        solid, blend_faces = stitched
+        solid, blend_faces = stitched  # their pcurves on the base faces already sharpened
     else:
         for index, (blend, inside_point) in enumerate(zip(blends, inside_points)):
             mine = [end for end in ends if end.blend == index]
@@ -1341,16 +1344,22 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             kept.append(piece)
         # a cap lies on its end face's surface, beside what is left of that face: the two are
         # merged into one face; without caps no two faces of the result share a surface
-        solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape,
-                           untouched=len(untouched))
         untouched_map = TopTools_IndexedMapOfShape()
         for face in untouched:
             untouched_map.Add(face)
-        changed = [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
-        blend_faces = [_blend_face(changed, point_vertex(point), tol, blend.surface)
-                       for blend, point in zip(blends, inside_points)]
-    for blend, point, face in zip(blends, inside_points, blend_faces):
-        sharpen_pcurves(solid, point, tol, surface=blend.surface, blend_face=face)
+
+        def blends_in(solid: TopoDS_Shape) -> List[Optional[TopoDS_Face]]:
+            changed = [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
+            return [_blend_face(changed, point_vertex(point), tol, blend.surface)
+                    for blend, point in zip(blends, inside_points)]
+
+        def sharpen(solid: TopoDS_Shape) -> None:  # before the check, which then sees them
+            for blend, point, face in zip(blends, inside_points, blends_in(solid)):
+                sharpen_pcurves(solid, point, tol, surface=blend.surface, blend_face=face)
+
+        solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape,
+                           untouched=len(untouched), finish=sharpen)
+        blend_faces = blends_in(solid)
     if dropped_share is not None and not capped and all(face is not None for face in blend_faces):
         blends_share = _share(blend_faces, near)
         if blends_share is not None:
@@ -1570,7 +1579,8 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reac
                     ends: Sequence[_ChainEnd], tol: float) -> Optional[Tuple[TopoDS_Shape, List[TopoDS_Face]]]:
     """The solid of the untouched faces, the kept pieces of the split (``reached``) faces
     and the blends bounded by the split's own edges (:func:`_stitched_blend`), and those
-    blend faces; no sewing.  None unless every blend can be so bounded and the solid passes
+    blend faces; no sewing.  The blends' pcurves on the base faces are sharpened
+    (:func:`sharpen_pcurves`) before the check, so that it sees the solid as returned.  None unless every blend can be so bounded and the solid passes
     :func:`valid_where_changed`: the caller sews instead."""
     kept = list(kept)
     kept_edges = TopTools_IndexedMapOfShape()
@@ -1608,13 +1618,20 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reac
             shell_of[hash(face)] = shell_of[hash(kept[k])]
             kept[k] = face
     solid = _assembled(before, untouched, faces, [(TopoDS.Face_s(face), shell_of[hash(face)]) for face in kept])
-    if solid is None or not valid_where_changed(solid, before, shells_known=True):
-        log.debug("the blends bounded by the split's edges do not make a valid solid; sewing instead")
+    if solid is None:
+        log.debug("the blends bounded by the split's edges do not make a closed shell; sewing instead")
         return None
     # the faces as the solid holds them (turned to match their neighbours)
     in_solid = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(solid, TopAbs_FACE, in_solid)
-    return solid, [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in faces]
+    faces = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in faces]
+    # the check sees the pcurves the solid keeps (the blend face is known: no inside point)
+    for blend, face in zip(blends, faces):
+        sharpen_pcurves(solid, np.zeros(3), tol, surface=blend.surface, blend_face=face)
+    if not valid_where_changed(solid, before, shells_known=True):
+        log.debug("the blends bounded by the split's edges do not make a valid solid; sewing instead")
+        return None
+    return solid, faces
 
 
 def _arc_between(cut: TopoDS_Edge, first: TopoDS_Vertex, last: TopoDS_Vertex) -> Optional[TopoDS_Edge]:

@@ -547,6 +547,40 @@ def test_blend_bounded_by_the_split_edges_equals_the_sewn_blend(part, monkeypatc
                 assert len(neighbours) == 2 and any(f.IsSame(face) for f in neighbours)
 
 
+@pytest.mark.parametrize("sewn", [False, True], ids=["stitched", "sewn"])
+def test_the_check_sees_the_sharpened_pcurves(sewn, monkeypatch):
+    """The insertion's validity check runs after the blend's pcurves on its base faces are
+    sharpened: a sharpening that left an edge flagged as not same-parameter is caught
+    (the result is repaired or refused, never returned invalid), by either way of
+    putting the solid together.  (The final continuity check measures distances: it
+    would not see this.)"""
+    from OCP.BRep import BRep_Builder
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.TopAbs import TopAbs_EDGE
+
+    from cq_vrfillet import topology
+
+    sharpen = topology.sharpen_pcurves
+    spoilt = []
+
+    def spoiling(solid, *args, blend_face=None, **kwargs):
+        sharpen(solid, *args, blend_face=blend_face, **kwargs)
+        edge = topology.subshapes(blend_face, TopAbs_EDGE)[1]  # a linkage edge, on a base face too
+        BRep_Builder().SameParameter(edge, False)
+        spoilt.append(edge)
+
+    monkeypatch.setattr(topology, "sharpen_pcurves", spoiling)
+    if sewn:
+        monkeypatch.setattr(topology, "_stitched_solid", lambda *args: None)
+    selection = box_edge()
+    try:
+        result = vr.vr_fillet(selection.findSolid(), selection.vals(), laws.chord(1.0))
+    except vr.TopologyError:
+        result = None
+    assert spoilt
+    assert result is None or BRepCheck_Analyzer(result).IsValid()
+
+
 @pytest.mark.parametrize("part", ["box edge", "top ring", "rib toe", "boss corner", "pocket corner", "L edge"])
 def test_volume_change_from_the_changed_faces_equals_the_whole_volumes(part, monkeypatch):
     """Each insertion measures its volume change on the faces it changed, the reached faces
