@@ -48,7 +48,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Ve
 from OCP.TopTools import TopTools_IndexedMapOfShape, TopTools_ListOfShape
 from OCP.gp import gp_Pnt, gp_Pnt2d
 
-from .adjacency import adjacency
+from .adjacency import adjacency, list_items
 from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
 
 log = logging.getLogger("cq_vrfillet")
@@ -1596,7 +1596,7 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reac
     shell_of = {}
     for face in reached:
         k = next((k for k, shell_map in enumerate(shells) if shell_map.Contains(face)), -1)
-        for piece in list(splitter.Modified(face)) or [face]:
+        for piece in _pieces(splitter, face):
             shell_of[hash(piece)] = k
     if any(shell_of.get(hash(face), -1) < 0 for face in kept):
         return None
@@ -1608,7 +1608,7 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reac
             return None
         faces.append(made[0])
         for end, arc in made[1]:  # an end face that does not cover the corner grows over it
-            pieces = {hash(piece) for piece in list(splitter.Modified(end.face)) or [end.face]}
+            pieces = {hash(piece) for piece in _pieces(splitter, end.face)}
             grown = [(k, _end_face_with_arc(face, arc, end.vertex, tol)) for k, face in enumerate(kept)
                      if hash(face) in pieces]
             grown = [(k, face) for k, face in grown if face is not None]
@@ -1634,10 +1634,11 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reac
     return solid, faces
 
 
-def _arc_between(cut: TopoDS_Edge, first: TopoDS_Vertex, last: TopoDS_Vertex) -> Optional[TopoDS_Edge]:
+def _arc_between(cut: TopoDS_Edge, first: TopoDS_Vertex, last: TopoDS_Vertex, surface: Geom_BSplineSurface
+                 ) -> Optional[TopoDS_Edge]:
     """A cut curve made an edge from vertex ``first`` (at its first parameter) to ``last``,
-    with its pcurve on the blend; None if a vertex is not at its end within the vertex's
-    tolerance."""
+    with its pcurve on the blend's ``surface``; None if a vertex is not at its end within
+    the vertex's tolerance, or the cut has no pcurve there."""
     from OCP.BRep import BRep_Builder
 
     t0, t1 = BRep_Tool.Range_s(cut)
@@ -1647,16 +1648,15 @@ def _arc_between(cut: TopoDS_Edge, first: TopoDS_Vertex, last: TopoDS_Vertex) ->
     for vertex, t in ((first, t0), (last, t1)):
         if BRep_Tool.Pnt_s(vertex).Distance(curve.Value(t)) > BRep_Tool.Tolerance_s(vertex):
             return None
+    location = TopLoc_Location()
+    pcurve = BRep_Tool.CurveOnSurface_s(cut, surface, location, t0, t1)
     maker = BRepBuilderAPI_MakeEdge(curve, first, last, t0, t1)
-    if not maker.IsDone():
+    if pcurve is None or not maker.IsDone():
         return None
     arc = maker.Edge()
     builder = BRep_Builder()
     builder.UpdateEdge(arc, BRep_Tool.Tolerance_s(cut))
-    location = TopLoc_Location()
-    for rep in cut.TShape().Curves():  # its pcurve on the blend's surface
-        if rep.IsCurveOnSurface():
-            builder.UpdateEdge(arc, rep.PCurve(), rep.Surface(), location, BRep_Tool.Tolerance_s(cut))
+    builder.UpdateEdge(arc, pcurve, surface, location, BRep_Tool.Tolerance_s(cut))
     return arc
 
 
@@ -1716,7 +1716,7 @@ def _end_face_with_arc(face: TopoDS_Face, arc: TopoDS_Edge, corner: TopoDS_Verte
 
 def _pieces(splitter: BRepAlgoAPI_Splitter, shape: TopoDS_Shape) -> List[TopoDS_Shape]:
     """What the split made of a sub-shape of its input: its images, or itself."""
-    return list(splitter.Modified(shape)) or [shape]
+    return list_items(splitter.Modified(shape)) or [shape]
 
 
 def _images(splitter: BRepAlgoAPI_Splitter, edge: TopoDS_Edge, result_edges: TopTools_IndexedMapOfShape
@@ -1725,7 +1725,7 @@ def _images(splitter: BRepAlgoAPI_Splitter, edge: TopoDS_Edge, result_edges: Top
     each forward along its curve."""
     from OCP.TopAbs import TopAbs_FORWARD
 
-    found = [e for e in splitter.Modified(edge)] or [edge]
+    found = _pieces(splitter, edge)
     return [TopoDS.Edge_s(e.Oriented(TopAbs_FORWARD)) for e in found if result_edges.Contains(e)]
 
 
@@ -1798,7 +1798,8 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
             if not end.covered:  # the arc between the linkage pieces' vertices there
                 at = (lambda side: TopExp.FirstVertex_s(side[0])) if at_low else \
                     (lambda side: TopExp.LastVertex_s(side[-1]))
-                arc = _arc_between(edge, *((at(sides[0]), at(sides[1])) if forward else (at(sides[1]), at(sides[0]))))
+                ends_at = (at(sides[0]), at(sides[1])) if forward else (at(sides[1]), at(sides[0]))
+                arc = _arc_between(edge, *ends_at, surface)
                 if arc is None:
                     return None
                 arcs.append((end, arc))
