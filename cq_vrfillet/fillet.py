@@ -35,6 +35,7 @@ from .march import march_spine
 from .occt_geometry import blend_geom_surface
 from .revolved import common_axis, ring_curves
 from .topology import (CornerError, TopologyError, chain_end_vertices, distance, insert_blend_chain, make_blend_face,
+                       with_linkage_pcurves,
                        point_vertex, subshapes)
 
 log = logging.getLogger("cq_vrfillet")
@@ -439,7 +440,7 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     if fit is None:
         fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
     blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=local_tol)
-    face = make_blend_face(blend_geom_surface(blend))
+    face = with_linkage_pcurves(make_blend_face(blend_geom_surface(blend)), fit, setup.face_p, setup.face_q)
     return face, _inside_point(blend, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
 
 

@@ -110,12 +110,17 @@ def edges_at_vertex(shape: TopoDS_Shape, vertex: TopoDS_Vertex) -> List[TopoDS_E
 # -- the blend face ---------------------------------------------------------------------
 @dataclass(frozen=True)
 class BlendFace:
-    """The untrimmed blend face and its linkage edges (α = 0 on P, α = 1 on Q)."""
+    """The untrimmed blend face and its linkage edges (α = 0 on P, α = 1 on Q).
+
+    ``pcurves``: for each linkage edge, None or (the base face, the edge's pcurve there,
+    the tolerance that covers it), from :func:`with_linkage_pcurves`.
+    """
 
     surface: Geom_BSplineSurface
     face: TopoDS_Face
     linkage_p: TopoDS_Edge
     linkage_q: TopoDS_Edge
+    pcurves: Tuple[Optional[tuple], Optional[tuple]] = (None, None)
 
 
 def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7) -> BlendFace:
@@ -123,6 +128,69 @@ def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7) -> BlendFac
     face = BRepBuilderAPI_MakeFace(surface, 0.0, 1.0, v0, v1, tol).Face()
     return BlendFace(surface, face, BRepBuilderAPI_MakeEdge(surface.UIso(0.0)).Edge(),
                      BRepBuilderAPI_MakeEdge(surface.UIso(1.0)).Edge())
+
+
+def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: TopoDS_Face,
+                         max_spans: int = 512) -> BlendFace:
+    """The blend with the pcurves of its linkage edges on curved base faces, from the
+    linkage curves l_P(β), l_Q(β) the blend was swept along (:mod:`cq_vrfillet.fit`).
+
+    The blend's boundary rows are P(l_P(β)) and Q(l_Q(β)) at its cross sections, and
+    its parameter along is that β, so l_P is a pcurve of the edge α = 0 on P as it
+    stands, with no projection: the General Fuse then neither projects the edge itself
+    nor bounds that projection's error by a particle-swarm search (half the split of
+    two Bézier faces).  It is the fit's own cubic on the fit's own knots, clamped at 0
+    and 1 (for a closed spine the periodic spline and its drift together: the same
+    polynomial pieces), found by least squares on samples of l_P, so exact to rounding;
+    closed-form curves (a ring's) get 8 uniform spans.  Each pcurve is measured through
+    OCCT's evaluation of the face at 65 parameters between the blend's cross sections
+    against the edge's curve; the largest distance, doubled, is its tolerance (about
+    the blend's own boundary error, a few 1e-9).  Planes get exact pcurves before the
+    split anyway (:func:`_give_planar_pcurves`): none here; nor past ``max_spans``.
+    """
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepTools import BRepTools
+    from OCP.GeomAbs import GeomAbs_SurfaceType
+    from scipy.interpolate import make_lsq_spline
+
+    from .occt_geometry import geom2d_curve
+
+    fitted = getattr(curves, "curve", None)
+    if fitted is not None and hasattr(fitted, "knots"):
+        inner = np.asarray(fitted.knots, dtype=float)
+        inner = inner[(inner > 1e-12) & (inner < 1.0 - 1e-12)]
+    else:  # closed-form curves (a ring's): smooth, a few spans
+        inner = np.linspace(0.0, 1.0, 9)[1:-1]
+    breaks = np.unique(np.r_[0.0, inner, 1.0])
+    if len(breaks) - 1 > max_spans:
+        return blend
+    knots = np.r_[[0.0] * 4, inner, [1.0] * 4]
+    a, b = breaks[:-1], breaks[1:]
+    ts = np.unique(np.r_[breaks, (a[:, None] + (b - a)[:, None] * np.linspace(0.1, 0.9, 5)).ravel()])
+    probes = (np.arange(65) + 0.381966) / 65.0  # off the blend's cross sections, which lie on its rows
+    made = []
+    for alpha, face, linkage in ((0.0, face_p, curves.linkage_p), (1.0, face_q, curves.linkage_q)):
+        on_face = BRepAdaptor_Surface(face, False)
+        if on_face.GetType() == GeomAbs_SurfaceType.GeomAbs_Plane:
+            made.append(None)
+            continue
+        uv = np.array(linkage(ts), dtype=float)
+        u_min, u_max, v_min, v_max = BRepTools.UVBounds_s(face)
+        for column, (periodic, period, middle) in enumerate(
+                ((on_face.IsUPeriodic(), on_face.UPeriod() if on_face.IsUPeriodic() else 0.0, 0.5 * (u_min + u_max)),
+                 (on_face.IsVPeriodic(), on_face.VPeriod() if on_face.IsVPeriodic() else 0.0, 0.5 * (v_min + v_max)))):
+            if periodic:  # unwrapped along β, then moved by whole periods to the face's middle
+                uv[:, column] = np.unwrap(uv[:, column], period=period)
+                uv[:, column] += period * np.round((middle - uv[:, column].mean()) / period)
+        try:
+            spline = make_lsq_spline(ts, uv, knots, k=3)
+        except ValueError:
+            made.append(None)
+            continue
+        deviation = max(blend.surface.Value(alpha, float(t)).Distance(on_face.Value(float(x), float(y)))
+                        for t, (x, y) in zip(probes, spline(probes)))
+        made.append((face, geom2d_curve(spline.t, spline.c, 3, False), 2.0 * deviation))
+    return BlendFace(blend.surface, blend.face, blend.linkage_p, blend.linkage_q, (made[0], made[1]))
 
 
 def _splitter(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> BRepAlgoAPI_Splitter:
@@ -146,6 +214,27 @@ def _splitter(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) 
 
 def _split(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> TopoDS_Shape:
     return _splitter(shape, tools, fuzzy).Shape()
+
+
+def _give_linkage_pcurves(blends: Sequence[BlendFace], tools: Sequence[TopoDS_Shape],
+                          reached: Sequence[TopoDS_Face], tol: float) -> None:
+    """Before the split: each blend's linkage tool edges (``tools[2i]``, ``tools[2i + 1]``)
+    get the pcurves the blend carries (:func:`with_linkage_pcurves`) on their base faces,
+    where those are among the reached faces and the pcurve is within 10 ``tol``."""
+    from OCP.BRep import BRep_Builder
+
+    reached_map = TopTools_IndexedMapOfShape()
+    for face in reached:
+        reached_map.Add(face)
+    builder = BRep_Builder()
+    for index, blend in enumerate(blends):
+        for side, given in enumerate(blend.pcurves):
+            if given is None:
+                continue
+            face, pcurve, tolerance = given
+            if tolerance <= 10.0 * tol and reached_map.Contains(face):
+                edge = TopoDS.Edge_s(tools[2 * index + side])
+                builder.UpdateEdge(edge, pcurve, face, max(tolerance, BRep_Tool.Tolerance_s(edge)))
 
 
 def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], tol: float,
@@ -192,6 +281,8 @@ def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], t
             continue
         u_min, u_max, v_min, v_max = BRepTools.UVBounds_s(face)
         for edge, curve, t0, t1, points in curves:
+            if BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0) is not None:
+                continue  # a linkage edge with its pcurve from the fit
             uv = surface.project_points(points, np.zeros((len(points), 2)), extend=True)
             if np.linalg.norm(surface.value(uv) - points, axis=1).max() > 10.0 * tol or \
                     not any(surface.contains(p) for p in uv):
@@ -1290,6 +1381,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     # place).  Where OCCT's adaptive rule trips, the two whole volumes.
     capping = any(not end.covered for end in ends)
     old_share = _share(reached, near) if capping else None
+    _give_linkage_pcurves(blends, tools, reached, tol)
     _give_pcurves(reached, tools, tol)
     _give_planar_pcurves(reached, tools)
     splitter = _splitter(_compound(reached), tools, tol * 0.1)
@@ -2033,6 +2125,9 @@ def _blend_face(faces: Sequence[TopoDS_Face], inside: TopoDS_Vertex, tol: float,
     return next((face for face, _ in splines if _touches(face, inside, tol)), None)
 
 
+_OFF_GRID = ((np.arange(65) + 0.381966) / 65.0).tolist()  # probe fractions off any dyadic grid
+
+
 def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, samples: int = 65,
                     max_samples: int = 1025, target: float = 1e-9,
                     surface: Optional[Geom_BSplineSurface] = None, blend_face: Optional[TopoDS_Face] = None) -> None:
@@ -2078,9 +2173,9 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
             old = BRepAdaptor_Curve2d(edge, face)
             t0, t1 = curve.FirstParameter(), curve.LastParameter()
             o0, o1 = old.FirstParameter(), old.LastParameter()
-            on_face = BRepAdaptor_Surface(face, False)  # OCCT's own evaluation: 17 probes in microseconds
+            on_face = BRepAdaptor_Surface(face, False)  # OCCT evaluates the 65 probes fast
             old_error = 0.0
-            for f in np.linspace(0.0, 1.0, 17).tolist():
+            for f in _OFF_GRID:  # between the blend's cross sections, where its rows are exact
                 uv = old.Value(o0 + f * (o1 - o0))
                 old_error = max(old_error, curve.Value(t0 + f * (t1 - t0)).Distance(on_face.Value(uv.X(), uv.Y())))
             # only a blend fitted with C1 knots (a foot crossing a B-spline face's knot
@@ -2088,7 +2183,7 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
             # intervals come from approximations, and piecewise pcurves on them trip
             # OCCT's volume integration
             breaks = _c1_breaks(curve, t0, t1) if c1_knots else np.zeros(0)
-            if old_error <= target and not breaks.size:  # 17 probes miss the splitter's misses at C1 knots
+            if old_error <= target and not breaks.size:  # the probes miss the splitter's misses at C1 knots
                 continue
             planar = _planar_pcurve(edge, face)
             if planar is not None:

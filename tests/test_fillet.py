@@ -620,11 +620,12 @@ def test_blends_past_the_continuity_limits_are_not_returned():
         _check_blend_continuity(loose.wrapped, 1e-7, part.wrapped)
 
 
-@pytest.mark.parametrize("make, most_spans", [(top_ring, 8), (two_cylinder_rings, 256)], ids=["ring", "two-cylinders"])
+@pytest.mark.parametrize("make, most_spans", [(top_ring, 8), (two_cylinder_rings, 512)], ids=["ring", "two-cylinders"])
 def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, make, most_spans):
     """Before the General Fuse, the linkage curves get their pcurves on the cylinders
-    they lie on (the splitter's own cost it a particle-swarm search each): a few spans
-    for a ring's contact circle.  Measured through OCCT at 401 parameters against each
+    they lie on (the splitter's own cost it a particle-swarm search each): the fitted
+    linkage curves l_P, l_Q on the fit's own knots (a few hundred spans for two
+    cylinders), 8 spans for a ring's contact circle.  Measured through OCCT at 401 parameters against each
     edge's 3-D curve, each stays within 5e-8 and within the edge's tolerance; the result
     is the same valid solid (Pappus's volume for the ring)."""
     from OCP.BRep import BRep_Tool
