@@ -1,0 +1,146 @@
+"""The insertion's per-part shortcuts against the OCCT operations they stand in for.
+
+A planar face's volume share is computed in closed form (its plane's distance times
+its area, the area by Green's theorem over its pcurves) instead of by OCCT's adaptive
+rule: on faces with holes, arcs, ellipses and B-spline edges, turned either way, it
+must be OCCT's value to 1e-12, and a face whose pcurves do not close must be left to
+OCCT's rule.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cadquery as cq
+import numpy as np
+import pytest
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve2d
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
+from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+from OCP.GC import GC_MakeCircle
+from OCP.Geom import Geom_Plane
+from OCP.GeomConvert import GeomConvert
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_WIRE
+from OCP.TopoDS import TopoDS
+from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Pnt
+from test_fillet import box_edge, top_ring
+
+from cq_vrfillet import laws, topology
+from cq_vrfillet.fillet import vr_fillet
+
+PART = Path("/work/shared/parts/11752.stp")
+NEAR = np.array([1.5, -2.25, 0.75])  # a reference point off every plane below
+
+
+def occt_share(face, near, eps=1e-9) -> float:
+    """OCCT's adaptive rule for ∫ (x − x0)·n dA / 3 over one face (what faces_volume used)."""
+    return BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*near.tolist()), eps).Mass()
+
+
+def planes_of(shape):
+    return [f for f in topology.subshapes(shape, TopAbs_FACE) if isinstance(BRep_Tool.Surface_s(f), Geom_Plane)]
+
+
+def plate_with_holes(curved: bool = True):
+    """A 20 × 12 × 3 plate with a round hole of radius 1.5 and a slot 5 × 1.6 (lines and
+    arcs) through it and, when ``curved``, an elliptical hole and a spline-bounded pocket:
+    planar faces with holes bounded by every kind of pcurve the closed form takes."""
+    plate = cq.Workplane().rect(20, 12).center(-6, 2).circle(1.5)
+    plate = (plate.center(6, 0).ellipse(2.5, 1.2) if curved else plate).extrude(3)
+    plate = plate.faces(">Z").workplane().center(5.5, -1).slot2D(5, 1.6, 30).cutThruAll()
+    if curved:
+        spline = cq.Workplane().center(-3, -3.5).spline([(0, 0), (2, 1), (3, -0.5), (1, -1.5)], periodic=True)
+        plate = plate.cut(spline.close().extrude(3).translate((0, 0, 1.5)))
+    return plate
+
+
+def rational_disc(left_handed: bool = False):
+    """A disc on a plane tilted out of the axes whose one edge is a rational B-spline (a
+    circle converted), so the rational rule is used; ``left_handed``: the plane's frame is
+    (its Y direction reversed: the parameters' normal is then against the frame's)."""
+    axis = gp_Ax2(gp_Pnt(3.0, -1.0, 2.0), gp_Dir(0.3, -0.4, 0.866))
+    frame = gp_Ax3(axis)
+    if left_handed:
+        frame.YReverse()
+    circle = GeomConvert.CurveToBSplineCurve_s(GC_MakeCircle(axis, 2.5).Value())
+    wire = BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(circle).Edge()).Wire()
+    return BRepBuilderAPI_MakeFace(Geom_Plane(frame), wire, True).Face()
+
+
+def test_planar_share_is_occts_rule_on_faces_with_holes():
+    plate = plate_with_holes().val().wrapped
+    faces = planes_of(plate)
+    holed = [f for f in faces if len(topology.subshapes(f, TopAbs_WIRE)) > 1]
+    assert len(holed) >= 2  # the plate's top and bottom, four holes each
+    kinds = set()
+    for face in faces + [TopoDS.Face_s(f.Reversed()) for f in faces]:
+        share = topology._planar_share(face, NEAR)
+        assert share is not None  # the closed form, not the fallback
+        assert share == pytest.approx(occt_share(face, NEAR), rel=1e-12, abs=1e-12)
+    for face in holed:
+        kinds |= {str(BRepAdaptor_Curve2d(TopoDS.Edge_s(e), face).GetType()).rsplit("_", 1)[-1]
+                  for e in topology.subshapes(face, TopAbs_EDGE)}
+    assert {"Line", "Circle", "Ellipse", "BSplineCurve"} <= kinds
+
+
+def test_a_closed_solids_faces_volume_is_its_volume():
+    """The planes' shares, each about the one point, and the cylinders' by OCCT's rule add
+    up to the plate's volume (OCCT's rule at eps 1e-9 is good to 1e-12 on cylinders, not
+    on the elliptical wall or the pocket's B-spline wall, hence the plate without them)."""
+    plate = plate_with_holes(curved=False).val().wrapped
+    exact = 3.0 * (20.0 * 12.0 - np.pi * 1.5 ** 2 - ((5.0 - 1.6) * 1.6 + np.pi * 0.8 ** 2))
+    assert topology.faces_volume(topology.subshapes(plate, TopAbs_FACE), NEAR) == pytest.approx(exact, rel=1e-12)
+
+
+@pytest.mark.parametrize("left_handed", [False, True])
+def test_planar_share_of_a_rational_edge(left_handed):
+    disc = rational_disc(left_handed)
+    assert BRep_Tool.Surface_s(disc).Position().Direct() != left_handed
+    for face in (disc, TopoDS.Face_s(disc.Reversed())):
+        share = topology._planar_share(face, NEAR)
+        assert share is not None
+        assert share == pytest.approx(occt_share(face, NEAR), rel=1e-12)
+
+
+@pytest.mark.parametrize("make", [box_edge, top_ring])
+def test_planar_shares_of_an_insertion(make, monkeypatch):
+    """The planar faces whose shares an insertion takes (the strips it drops: a box's side
+    with its linkage curve, a ring's annulus bounded by a periodic B-spline)."""
+    seen = []
+    original = topology.faces_volume
+
+    def record(faces, near, eps=1e-9):
+        seen.extend((f, np.asarray(near, dtype=float)) for f in faces)
+        return original(faces, near, eps)
+
+    monkeypatch.setattr(topology, "faces_volume", record)
+    wp = make()
+    vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(1.0))
+    planar = [(f, near) for f, near in seen if isinstance(BRep_Tool.Surface_s(f), Geom_Plane)]
+    assert planar
+    for face, near in planar:
+        far = near + np.array([3.0, -2.0, 5.0])  # off the plane, so the share is not 0
+        for x0 in (near, far):
+            share = topology._planar_share(face, x0)
+            assert share is not None
+            assert share == pytest.approx(occt_share(face, x0), rel=1e-12, abs=1e-13)
+
+
+def test_planar_share_leaves_unclosed_pcurves_to_occt():
+    """11752.stp has planes whose pcurves miss each other at a vertex by 5e-4 mm (edge
+    tolerance 1e-7): their area depends on how the gap is bridged, and OCCT's rule differs
+    from Green's by up to 6e-6.  Those fall back; every other plane agrees to 1e-12."""
+    if not PART.exists():
+        pytest.skip(f"{PART} not present")
+    part = cq.importers.importStep(str(PART)).val().wrapped
+    left = 0
+    for face in planes_of(part):
+        share = topology._planar_share(face, NEAR)
+        reference = occt_share(face, NEAR)
+        if share is None:
+            left += 1
+            assert topology.faces_volume([face], NEAR) == reference
+        else:
+            assert share == pytest.approx(reference, rel=1e-12)
+    assert 4 <= left <= 40  # the faces with gaps, not every face with a B-spline edge
