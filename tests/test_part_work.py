@@ -18,12 +18,19 @@ from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve2d
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
 from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+from OCP.BRepLib import BRepLib
 from OCP.GC import GC_MakeCircle
+from OCP.GCE2d import GCE2d_MakeSegment
 from OCP.Geom import Geom_Plane
+from OCP.Geom2d import Geom2d_Circle
+from OCP.Geom2dAPI import Geom2dAPI_Interpolate
+from OCP.Geom2dConvert import Geom2dConvert
 from OCP.GeomConvert import GeomConvert
+from OCP.TColgp import TColgp_HArray1OfPnt2d
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_WIRE
+from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS
-from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Pnt
+from OCP.gp import gp_Ax2, gp_Ax2d, gp_Ax3, gp_Circ2d, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 from test_fillet import box_edge, top_ring
 
 from cq_vrfillet import laws, topology
@@ -44,15 +51,44 @@ def planes_of(shape):
 
 def plate_with_holes(curved: bool = True):
     """A 20 × 12 × 3 plate with a round hole of radius 1.5 and a slot 5 × 1.6 (lines and
-    arcs) through it and, when ``curved``, an elliptical hole and a spline-bounded pocket:
-    planar faces with holes bounded by every kind of pcurve the closed form takes."""
+    half circles) through it and a notch of radius 1.3 centred on its top side (an arc
+    whose ends are not at multiples of π/2 from its axis); when ``curved`` also an
+    elliptical hole, a tilted elliptical notch and a spline-bounded pocket: planar faces
+    with holes bounded by every kind of pcurve the closed form takes."""
     plate = cq.Workplane().rect(20, 12).center(-6, 2).circle(1.5)
     plate = (plate.center(6, 0).ellipse(2.5, 1.2) if curved else plate).extrude(3)
     plate = plate.faces(">Z").workplane().center(5.5, -1).slot2D(5, 1.6, 30).cutThruAll()
+    plate = plate.cut(cq.Workplane().center(-4, 6).transformed(rotate=(0, 0, 17)).circle(1.3).extrude(3))
     if curved:
+        plate = plate.cut(cq.Workplane().center(10, 3).ellipse(2.0, 1.1, rotation_angle=20).extrude(3))
         spline = cq.Workplane().center(-3, -3.5).spline([(0, 0), (2, 1), (3, -0.5), (1, -1.5)], periodic=True)
         plate = plate.cut(spline.close().extrude(3).translate((0, 0, 1.5)))
     return plate
+
+
+def seam_crossing_face(rational: bool):
+    """A plane face bounded by a chord and an arc of a periodic B-spline pcurve (a circle
+    converted, rational; or a periodic cubic through five points) whose range runs across
+    the end of the spline's period, from 0.55 to 1.3 periods."""
+    plane = Geom_Plane(gp_Ax3(gp_Pnt(3.0, -1.0, 2.0), gp_Dir(0.3, -0.4, 0.866)))
+    if rational:
+        circle = gp_Circ2d(gp_Ax2d(gp_Pnt2d(1.0, 0.5), gp_Dir2d(0.6, 0.8)), 2.5)
+        curve = Geom2dConvert.CurveToBSplineCurve_s(Geom2d_Circle(circle))
+    else:
+        points = TColgp_HArray1OfPnt2d(1, 5)
+        for i, (u, v) in enumerate([(0, 0), (3, 1), (4, 3), (1, 4), (-1, 2)], 1):
+            points.SetValue(i, gp_Pnt2d(u, v))
+        interpolate = Geom2dAPI_Interpolate(points, True, 1e-9)
+        interpolate.Perform()
+        curve = interpolate.Curve()
+    first, period = curve.FirstParameter(), curve.LastParameter() - curve.FirstParameter()
+    a, b = first + 0.55 * period, first + 1.3 * period
+    arc = BRepBuilderAPI_MakeEdge(curve, plane, a, b).Edge()
+    chord = BRepBuilderAPI_MakeEdge(GCE2d_MakeSegment(curve.Value(b), curve.Value(a)).Value(), plane,
+                                    TopExp.LastVertex_s(arc), TopExp.FirstVertex_s(arc)).Edge()
+    for edge in (arc, chord):
+        BRepLib.BuildCurves3d_s(edge)
+    return BRepBuilderAPI_MakeFace(plane, BRepBuilderAPI_MakeWire(arc, chord).Wire(), True).Face()
 
 
 def rational_disc(left_handed: bool = False):
@@ -89,7 +125,7 @@ def test_a_closed_solids_faces_volume_is_its_volume():
     up to the plate's volume (OCCT's rule at eps 1e-9 is good to 1e-12 on cylinders, not
     on the elliptical wall or the pocket's B-spline wall, hence the plate without them)."""
     plate = plate_with_holes(curved=False).val().wrapped
-    exact = 3.0 * (20.0 * 12.0 - np.pi * 1.5 ** 2 - ((5.0 - 1.6) * 1.6 + np.pi * 0.8 ** 2))
+    exact = 3.0 * (20.0 * 12.0 - np.pi * 1.5 ** 2 - ((5.0 - 1.6) * 1.6 + np.pi * 0.8 ** 2) - np.pi * 1.3 ** 2 / 2)
     assert topology.faces_volume(topology.subshapes(plate, TopAbs_FACE), NEAR) == pytest.approx(exact, rel=1e-12)
 
 
@@ -101,6 +137,19 @@ def test_planar_share_of_a_rational_edge(left_handed):
         share = topology._planar_share(face, NEAR)
         assert share is not None
         assert share == pytest.approx(occt_share(face, NEAR), rel=1e-12)
+
+
+@pytest.mark.parametrize("rational", [False, True])
+def test_planar_share_across_a_periodic_pcurves_seam(rational):
+    """OCCT's rule is itself off by 1.4e-12 on the cubic one (Gauss–Legendre of 20 × 12
+    nodes on each knot span, with OCCT's own evaluations, agrees with the closed form to
+    2e-15), hence 1e-11 here."""
+    face = seam_crossing_face(rational)
+    assert BRep_Tool.CurveOnSurface_s(TopoDS.Edge_s(topology.subshapes(face, TopAbs_EDGE)[0]), face, 0.0, 1.0).IsPeriodic()
+    for turned in (face, TopoDS.Face_s(face.Reversed())):
+        share = topology._planar_share(turned, NEAR)
+        assert share is not None
+        assert share == pytest.approx(occt_share(turned, NEAR), rel=1e-11)
 
 
 @pytest.mark.parametrize("make", [box_edge, top_ring])
