@@ -1,5 +1,5 @@
 """Which faces an edge bounds, which edges meet at a vertex: OCCT's ancestor maps of a
-shape, built once and kept for the few shapes in use.
+shape, built once and kept for the few shapes in use; and the faces' bounding boxes.
 
 A part read from STEP has a thousand faces; asking "the faces of this edge" by
 exploring the whole shape costs milliseconds each time, and a fillet asks it dozens of
@@ -9,12 +9,18 @@ its entry lives) and are valid as long as the shape's topology is not changed in
 which nothing in this package does to a shape after it has been built.  ``vr_fillet``
 empties the cache as it starts and ends (:func:`forget`): a caller's shape is not held
 after the call, nor trusted from an earlier one.
+
+A face's bounding box is kept by the face (its TShape and location), for any shape it
+is part of: an insertion leaves most of a part's faces as they were, and the next one
+asks for their boxes again (1018 faces of a STEP part, 7 to 18 µs each).  Kept until
+:func:`forget`, under the same trust: nothing changes a face's geometry or tolerances in
+place once it has been built.
 """
 
 from __future__ import annotations
 
 from collections import OrderedDict
-from typing import List, Optional
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -25,6 +31,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Ve
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape, TopTools_ListOfShape
 
 _KEPT = 8  # shapes whose maps are kept
+_BOXES_KEPT = 200_000  # face boxes kept (a few large parts' worth)
 
 
 def list_items(shapes: TopTools_ListOfShape) -> List[TopoDS_Shape]:
@@ -121,6 +128,33 @@ def adjacency(shape: TopoDS_Shape) -> Adjacency:
     return made
 
 
+_boxes: "OrderedDict[int, Tuple[TopoDS_Shape, Tuple[float, ...]]]" = OrderedDict()
+
+
+def face_boxes(faces: Sequence[TopoDS_Shape]) -> np.ndarray:
+    """The faces' bounding boxes, (n, 6) rows of xmin, ymin, zmin, xmax, ymax, zmax, as
+    ``BRepBndLib.Add`` gives them without triangulation (the edges' and the face's
+    tolerances included); each computed once and then kept (by the face, which the cache
+    holds, so that its address cannot be reused while the entry lives) until
+    :func:`forget`."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    rows = []
+    for face in faces:
+        key = hash(face)  # of the TShape and location: a face turned the other way has the same box
+        found = _boxes.get(key)
+        if found is None or not found[0].IsSame(face):
+            box = Bnd_Box()
+            BRepBndLib.Add_s(face, box, False)
+            found = _boxes[key] = (face, box.Get())
+        rows.append(found[1])
+    while len(_boxes) > _BOXES_KEPT:
+        _boxes.popitem(last=False)
+    return np.array(rows, dtype=float).reshape(-1, 6)
+
+
 def forget() -> None:
-    """Empty the cache (the shapes it holds are let go)."""
+    """Empty the caches (the shapes they hold are let go)."""
     _cache.clear()
+    _boxes.clear()

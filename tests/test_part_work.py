@@ -1,5 +1,10 @@
 """The insertion's per-part shortcuts against the OCCT operations they stand in for.
 
+The faces' bounding boxes are kept from one insertion to the next (the untouched faces
+come through as themselves): a kept box must be the box OCCT computes afresh, for each
+placement of a face, and the faces an insertion reaches must be those every pair of
+face and tool piece gives.
+
 A planar face's volume share is computed in closed form (its plane's distance times
 its area, the area by Green's theorem over its pcurves) instead of by OCCT's adaptive
 rule: on faces with holes, arcs, ellipses and B-spline edges, turned either way, it
@@ -14,7 +19,9 @@ from pathlib import Path
 import cadquery as cq
 import numpy as np
 import pytest
-from OCP.BRep import BRep_Tool
+from OCP.Bnd import Bnd_Box
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepAdaptor import BRepAdaptor_Curve2d
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
 from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
@@ -30,14 +37,32 @@ from OCP.TColgp import TColgp_HArray1OfPnt2d
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_WIRE
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS
-from OCP.gp import gp_Ax2, gp_Ax2d, gp_Ax3, gp_Circ2d, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
+from OCP.TopLoc import TopLoc_Location
+from OCP.gp import gp_Ax1, gp_Ax2, gp_Ax2d, gp_Ax3, gp_Circ2d, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d, gp_Trsf, gp_Vec
 from test_fillet import box_edge, top_ring
 
-from cq_vrfillet import laws, topology
+from cq_vrfillet import adjacency, laws, topology
 from cq_vrfillet.fillet import vr_fillet
 
 PART = Path("/work/shared/parts/11752.stp")
 NEAR = np.array([1.5, -2.25, 0.75])  # a reference point off every plane below
+
+
+def fresh_boxes(faces) -> np.ndarray:
+    rows = []
+    for face in faces:
+        box = Bnd_Box()
+        BRepBndLib.Add_s(face, box, False)
+        rows.append(box.Get())
+    return np.array(rows).reshape(-1, 6)
+
+
+def hole_and_boss():
+    """A plate with a hole and a boss: their rims are a convex chain and a concave one,
+    which vr_fillet puts in by two insertions, the second into the first's result."""
+    plate = cq.Workplane().box(30, 20, 4).faces(">Z").workplane().center(-7, 0).hole(5)
+    part = plate.union(cq.Workplane().center(7, 0).circle(3).extrude(6).translate((0, 0, 2)))
+    return part.val().wrapped, [e.wrapped for e in part.edges("%CIRCLE").vals() if abs(e.Center().z - 2) < 1e-6]
 
 
 def occt_share(face, near, eps=1e-9) -> float:
@@ -193,3 +218,99 @@ def test_planar_share_leaves_unclosed_pcurves_to_occt():
         else:
             assert share == pytest.approx(reference, rel=1e-12)
     assert 4 <= left <= 40  # the faces with gaps, not every face with a B-spline edge
+
+
+def test_kept_face_boxes_are_fresh_ones(monkeypatch):
+    """Each insertion's faces: the boxes it uses are OCCT's boxes of them now, and the second
+    insertion finds the faces the first left untouched kept."""
+    kept_before = []
+    original = topology._reached
+
+    def check(shape, tools, tol):
+        faces = topology.subshapes(shape, TopAbs_FACE)
+        kept_before.append(sum(hash(f) in adjacency._boxes for f in faces))
+        reached = original(shape, tools, tol)
+        assert np.array_equal(adjacency.face_boxes(faces), fresh_boxes(faces))
+        return reached
+
+    monkeypatch.setattr(topology, "_reached", check)
+    solid, rims = hole_and_boss()
+    vr_fillet(solid, rims, laws.constant(0.8))
+    assert len(kept_before) == 2 and kept_before[0] == 0 and kept_before[1] >= 4
+    assert not adjacency._boxes  # let go when the call ends
+
+
+def test_face_boxes_are_kept_by_placement():
+    """A moved copy of a solid has the same TShapes in another location: its faces get
+    their own boxes, and each face turned the other way the same box."""
+    solid = plate_with_holes(curved=False).val().wrapped
+    move = gp_Trsf()
+    move.SetRotation(gp_Ax1(gp_Pnt(1, 2, 3), gp_Dir(0.2, 0.9, 0.4)), 0.7)
+    moved = solid.Moved(TopLoc_Location(move))
+    adjacency.forget()
+    try:
+        for shape in (solid, moved, solid):
+            faces = topology.subshapes(shape, TopAbs_FACE)
+            assert np.array_equal(adjacency.face_boxes(faces), fresh_boxes(faces))
+            turned = [TopoDS.Face_s(f.Reversed()) for f in faces]
+            assert np.array_equal(adjacency.face_boxes(turned), fresh_boxes(faces))
+    finally:
+        adjacency.forget()
+
+
+def test_face_boxes_are_trusted_until_forget():
+    """The cache trusts a face not to change in place: a tolerance raised in place is seen
+    only after :func:`adjacency.forget` (which vr_fillet calls as it starts and ends)."""
+    solid = cq.Workplane().box(2, 3, 4).val().wrapped
+    face = topology.subshapes(solid, TopAbs_FACE)[0]
+    adjacency.forget()
+    try:
+        before = adjacency.face_boxes([face])
+        for edge in topology.subshapes(face, TopAbs_EDGE):
+            BRep_Builder().UpdateEdge(TopoDS.Edge_s(edge), 0.25)
+        assert np.array_equal(adjacency.face_boxes([face]), before)
+        adjacency.forget()
+        assert np.array_equal(adjacency.face_boxes([face]), fresh_boxes([face]))
+        assert not np.array_equal(fresh_boxes([face]), before)
+    finally:
+        adjacency.forget()
+
+
+def _runs_of_pieces(rng, lengths, step=0.5, half=0.3):
+    """Pieces in runs as ``_tool_boxes`` lays them (consecutive along a tool), each run
+    straight along a random axis; and for each run a small box beside its last piece
+    only, past the run's end."""
+    pieces, beside = [], []
+    for length in lengths:
+        axis = np.eye(3)[rng.integers(3)] * rng.choice([-1.0, 1.0])
+        centres = rng.uniform(-10, 10, 3) + step * np.arange(length)[:, None] * axis
+        pieces += [np.r_[c - half, c + half] for c in centres]
+        tip = centres[-1] + 0.25 * axis
+        beside.append(np.r_[tip - 0.05, tip + 0.05])
+    return np.array(pieces), np.array(beside)
+
+
+def test_reached_faces_are_those_of_every_pair():
+    """``_boxes_meet`` (each run of a tool's pieces tried first as one box) against the (faces
+    × pieces) comparison: on random boxes about runs of pieces (the last run shorter than
+    the rest, a box beside each run's last piece alone) and on the real part's faces and
+    rim tools."""
+    rng = np.random.default_rng(5)
+    pieces, beside = _runs_of_pieces(rng, [24] * 5 + [10])
+    low = rng.uniform(-12, 12, (2000, 3))
+    boxes = np.r_[np.c_[low, low + rng.uniform(0.05, 1.0, (2000, 3))], beside]
+    cases = [(boxes, pieces)]
+    if PART.exists():
+        part = cq.importers.importStep(str(PART)).val()
+        from test_real_part import _rims
+
+        tools = []
+        for rim in _rims(part, 4):
+            tools += [rim.wrapped, topology._edge_midpoint(rim.wrapped)]
+        cases.append((fresh_boxes(topology.subshapes(part.wrapped, TopAbs_FACE)), topology._tool_boxes(tools, 1e-6)))
+    assert topology._boxes_meet(beside, pieces).all()
+    for faces, tools in cases:
+        every_pair = (np.all(faces[:, None, :3] <= tools[None, :, 3:], axis=2)
+                      & np.all(tools[None, :, :3] <= faces[:, None, 3:], axis=2)).any(axis=1)
+        assert 0 < every_pair.sum() < len(faces)
+        assert np.array_equal(topology._boxes_meet(faces, tools), every_pair)
