@@ -296,27 +296,49 @@ def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], t
                                    max(deviation, BRep_Tool.Tolerance_s(edge)))
 
 
-def _give_planar_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape]) -> None:
+def _give_planar_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], target: float = 1e-9,
+                         near: float = 0.01) -> None:
     """Before the split: each B-spline tool edge that lies on the plane of a face among
-    ``faces`` (every pole within 1e-9 of it) gets its exact pcurve there
-    (:func:`_planar_pcurve`), which the General Fuse then uses instead of projecting
-    the edge itself: 6 % of the split of a box edge's four faces, and the pcurves
-    sharpen_pcurves would otherwise check."""
+    ``faces`` (every pole within ``target`` of it) and comes near that face gets its
+    exact pcurve there (:func:`_planar_pcurve`), which the General Fuse then uses
+    instead of projecting the edge itself: 6 % of the split of a box edge's four faces,
+    and the pcurves sharpen_pcurves would otherwise check.
+
+    Near: the face's box meets the edge's, enlarged by ``near`` times its diagonal.  The
+    General Fuse pairs an edge only with the faces whose boxes its own meets (within
+    tolerances and the fuzzy value, far below that margin), so a face the edge does not
+    come near needs no pcurve of it: a part's coplanar faces (four end faces of
+    11752.stp on each of two planes) took three pcurves of each rim's linkage they never
+    use.  The edge's poles are read once for all its planes (a rim's linkage has 256).
+    """
     from OCP.BRep import BRep_Builder
+    from OCP.BRepBndLib import BRepBndLib
+    from OCP.Bnd import Bnd_Box
     from OCP.Geom import Geom_Plane
 
     planes = [face for face in faces if isinstance(BRep_Tool.Surface_s(face), Geom_Plane)]
     if not planes:
         return
+    plane_boxes = face_boxes(planes)
     builder = BRep_Builder()
     for tool in tools:
         if tool.ShapeType() != TopAbs_EDGE or BRep_Tool.Degenerated_s(TopoDS.Edge_s(tool)):
             continue
         edge = TopoDS.Edge_s(tool)
-        for face in planes:
-            pcurve = _planar_pcurve(edge, face, whole=True)
+        spline = _edge_spline(edge, whole=True)
+        if spline is None:
+            continue
+        box = Bnd_Box()
+        BRepBndLib.Add_s(edge, box, False)
+        box.Enlarge(near * box.SquareExtent() ** 0.5)
+        close = np.flatnonzero(_boxes_meet(plane_boxes, np.array([box.Get()])))
+        if not close.size:
+            continue
+        poles = _poles(spline)
+        for k in close:
+            pcurve = _pcurve_on_plane(spline, poles, BRep_Tool.Surface_s(planes[k]), target)
             if pcurve is not None:
-                builder.UpdateEdge(edge, pcurve, face, BRep_Tool.Tolerance_s(edge))
+                builder.UpdateEdge(edge, pcurve, planes[k], BRep_Tool.Tolerance_s(edge))
 
 
 def _fitted_pcurve(surface, curve, t0: float, t1: float, target: float, max_spans: int, twice_middle):
@@ -2258,33 +2280,53 @@ def _planar_pcurve(edge: TopoDS_Edge, face: TopoDS_Face, target: float = 1e-9, w
     or the curve strays from it by more than ``target``.  ``whole``: of the edge's
     whole curve (valid on the edge's range too), not of the segment the edge uses.
     """
-    from OCP.Geom import Geom_Plane, Geom_TrimmedCurve
-    from OCP.Geom2d import Geom2d_BSplineCurve
-    from OCP.GeomConvert import GeomConvert
-    from OCP.TColgp import TColgp_Array1OfPnt2d
+    from OCP.Geom import Geom_Plane
 
     surface = BRep_Tool.Surface_s(face)
     if not isinstance(surface, Geom_Plane):
         return None
+    spline = _edge_spline(edge, whole)
+    return None if spline is None else _pcurve_on_plane(spline, _poles(spline), surface, target)
+
+
+def _edge_spline(edge: TopoDS_Edge, whole: bool):
+    """The edge's B-spline curve, located (in the frame of the faces' surfaces): its whole
+    curve, or (not ``whole``) the segment it uses, converted with the same parameter;
+    None for a curve of another kind or a segment whose parameter moved."""
+    from OCP.Geom import Geom_TrimmedCurve
+    from OCP.GeomConvert import GeomConvert
+
     curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)  # located: in the frame of the face's surface
-    first, last = BRep_Tool.Range_s(edge)
     if curve is None or curve.DynamicType().Name() != "Geom_BSplineCurve":
         return None
     if whole:  # the edge's whole curve (a tool cut back to a range of it): no segment to convert
-        spline = curve
-    else:
-        spline = GeomConvert.CurveToBSplineCurve_s(Geom_TrimmedCurve(curve, first, last))
-        if abs(spline.FirstParameter() - first) > 1e-12 or abs(spline.LastParameter() - last) > 1e-12:
-            return None
-    frame = surface.Position()
-    origin = np.array(frame.Location().Coord())
+        return curve
+    first, last = BRep_Tool.Range_s(edge)
+    spline = GeomConvert.CurveToBSplineCurve_s(Geom_TrimmedCurve(curve, first, last))
+    if abs(spline.FirstParameter() - first) > 1e-12 or abs(spline.LastParameter() - last) > 1e-12:
+        return None
+    return spline
+
+
+def _poles(spline) -> FloatArray:
+    """A B-spline curve's poles, shape (n, 3)."""
+    return np.array([spline.Pole(i).Coord() for i in range(1, spline.NbPoles() + 1)], dtype=float).reshape(-1, 3)
+
+
+def _pcurve_on_plane(spline, poles: FloatArray, plane, target: float):
+    """:func:`_planar_pcurve` of a B-spline with poles ``poles`` (n, 3) on a Geom_Plane, or
+    None when a pole lies farther than ``target`` from it."""
+    from OCP.Geom2d import Geom2d_BSplineCurve
+    from OCP.TColgp import TColgp_Array1OfPnt2d
+
+    frame = plane.Position()
     x_axis, y_axis, normal = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))
-    poles2d = TColgp_Array1OfPnt2d(1, spline.NbPoles())
-    for i in range(1, spline.NbPoles() + 1):
-        offset = np.array(spline.Pole(i).Coord()) - origin
-        if abs(float(offset @ normal)) > target:
-            return None
-        poles2d.SetValue(i, gp_Pnt2d(float(offset @ x_axis), float(offset @ y_axis)))
+    offsets = poles - np.array(frame.Location().Coord())
+    if np.abs(offsets @ normal).max() > target:
+        return None
+    poles2d = TColgp_Array1OfPnt2d(1, len(poles))
+    for i, (u, v) in enumerate(zip((offsets @ x_axis).tolist(), (offsets @ y_axis).tolist()), 1):
+        poles2d.SetValue(i, gp_Pnt2d(u, v))
     if spline.IsRational():
         return Geom2d_BSplineCurve(poles2d, spline.Weights(), spline.Knots(), spline.Multiplicities(),
                                    spline.Degree(), spline.IsPeriodic())

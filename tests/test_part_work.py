@@ -65,6 +65,16 @@ def hole_and_boss():
     return part.val().wrapped, [e.wrapped for e in part.edges("%CIRCLE").vals() if abs(e.Center().z - 2) < 1e-6]
 
 
+def two_blocks_with_holes():
+    """Two blocks on a base, a hole down through each: the holes' rims are filleted by one
+    insertion whose reached faces include the two blocks' coplanar tops, each far from the
+    other rim."""
+    base = cq.Workplane().box(40, 12, 4)
+    part = base.union(cq.Workplane().pushPoints([(-12, 0), (12, 0)]).box(12, 10, 6).translate((0, 0, 5)))
+    part = part.faces(">Z").workplane().pushPoints([(-12, 0), (12, 0)]).hole(4)
+    return part.val().wrapped, [e.wrapped for e in part.edges("%CIRCLE").vals() if abs(e.Center().z - 8) < 1e-6]
+
+
 def occt_share(face, near, eps=1e-9) -> float:
     """OCCT's adaptive rule for ∫ (x − x0)·n dA / 3 over one face (what faces_volume used)."""
     return BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*near.tolist()), eps).Mass()
@@ -127,6 +137,68 @@ def rational_disc(left_handed: bool = False):
     circle = GeomConvert.CurveToBSplineCurve_s(GC_MakeCircle(axis, 2.5).Value())
     wire = BRepBuilderAPI_MakeWire(BRepBuilderAPI_MakeEdge(circle).Edge()).Wire()
     return BRepBuilderAPI_MakeFace(Geom_Plane(frame), wire, True).Face()
+
+
+def _stored_pcurve(edge, face):
+    """The pcurve the edge stores for the face's surface (not one OCCT would project on the
+    fly for a plane), or None."""
+    location = TopLoc_Location()
+    surface = BRep_Tool.Surface_s(face, location)
+    location = location.Predivided(edge.Location())
+    for representation in edge.TShape().Curves():
+        if representation.IsCurveOnSurface(surface, location):
+            return representation.PCurve()
+    return None
+
+
+def _selected(make):
+    wp = make()
+    return wp.findSolid().wrapped, [e.wrapped for e in wp.vals()]
+
+
+@pytest.mark.parametrize("make", [two_blocks_with_holes, hole_and_boss, lambda: _selected(box_edge)],
+                         ids=["coplanar tops", "hole and boss", "box edge"])
+def test_planar_pcurves_given_where_the_edge_comes(make, monkeypatch):
+    """Every linkage edge gets its exact pcurve (the same poles as ``_planar_pcurve``
+    gives) on each plane it lies on and whose face's box meets its own; a coplanar face
+    whose box lies farther from it than a tenth of its size gets none (the other block's
+    top)."""
+    pairs = {"near": 0, "far": 0}
+    original = topology._give_planar_pcurves
+
+    def check(faces, tools):
+        original(faces, tools)
+        boxes = fresh_boxes(faces)
+        for tool in tools:
+            edge = TopoDS.Edge_s(tool)
+            exact = [topology._planar_pcurve(edge, face, whole=True) for face in faces]
+            edge_box = fresh_boxes([edge])
+            margin = 0.1 * np.linalg.norm(edge_box[0, 3:] - edge_box[0, :3])
+            near = topology._boxes_meet(boxes, edge_box)
+            not_far = topology._boxes_meet(boxes, edge_box + margin * np.array([-1, -1, -1, 1, 1, 1]))
+            for face, pcurve, meets, close in zip(faces, exact, near, not_far):
+                if pcurve is None:
+                    continue
+                stored = _stored_pcurve(edge, face)
+                given = stored is not None and stored.NbPoles() == pcurve.NbPoles() and all(
+                    stored.Pole(i).IsEqual(pcurve.Pole(i), 0.0) for i in range(1, pcurve.NbPoles() + 1))
+                if meets:
+                    pairs["near"] += 1
+                    assert given
+                    curve, plane = BRep_Tool.Curve_s(edge, 0.0, 1.0), BRep_Tool.Surface_s(face)
+                    for t in np.linspace(curve.FirstParameter(), curve.LastParameter(), 7):
+                        uv = stored.Value(float(t))
+                        assert plane.Value(uv.X(), uv.Y()).Distance(curve.Value(float(t))) < 1e-9
+                elif not close:
+                    pairs["far"] += 1
+                    assert not given
+
+    monkeypatch.setattr(topology, "_give_planar_pcurves", check)
+    solid, edges = make()
+    vr_fillet(solid, edges, laws.constant(0.8))
+    assert pairs["near"] >= 1
+    if make is two_blocks_with_holes:
+        assert pairs["far"] == 2  # each rim's linkage on the other block's top
 
 
 def test_planar_share_is_occts_rule_on_faces_with_holes():
