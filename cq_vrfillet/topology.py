@@ -307,8 +307,8 @@ def _give_planar_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Sh
     Near: the face's box meets the edge's, enlarged by ``near`` times its diagonal.  The
     General Fuse pairs an edge only with the faces whose boxes its own meets (within
     tolerances and the fuzzy value, far below that margin), so a face the edge does not
-    come near needs no pcurve of it: a part's coplanar faces (four end faces of
-    11752.stp on each of two planes) took three pcurves of each rim's linkage they never
+    come near needs no pcurve of it: coplanar faces (11752.stp's end faces at
+    x = ±573.88) took 24 of the 36 pcurves given on its 10 hole rims, which they never
     use.  The edge's poles are read once for all its planes (a rim's linkage has 256).
     """
     from OCP.BRep import BRep_Builder
@@ -463,7 +463,7 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
     divergence theorem a closed solid's volume for any x0, and for the faces a change
     replaces, that change's share.  A plane's share is closed-form
     (:func:`_planar_share`); the other faces' come from OCCT's adaptive rule (relative
-    error ``eps`` a face), as does a plane's bounded by a curve of another kind.
+    error ``eps`` a face), as do the planes the closed form leaves (:func:`_signed_area`).
     Raises what OCCT's adaptive rule raises."""
     from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
 
@@ -521,7 +521,7 @@ def _signed_area(face: TopoDS_Face, closure: float = 1e-12) -> Optional[float]:
     edges of tolerance 1e-7), the loop's area depends on how the gap is bridged, and
     OCCT's rule bridges it its own way (its result then differs by up to 6e-6); the
     boundary counts as closed when g times the face's size is at most ``closure`` of its
-    area, where the two agree to 1e-13 on the part's 380 planes.
+    area (432 of the part's 452 planes are, and there the two agree to 1e-13).
     """
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d
     from OCP.GeomAbs import GeomAbs_CurveType
