@@ -597,7 +597,8 @@ def _bspline_swept(spline, t0: float, t1: float, centre: FloatArray, rel: float 
                    max_nodes: int = 64) -> Optional[float]:
     """∫ (p − centre) × p' dt over [t0, t1] of a 2-D B-spline, Gauss–Legendre on each span
     between its knots.  A polynomial spline of degree k makes the integrand a polynomial
-    of degree 2k − 1, which k + 1 nodes a span integrate exactly.  A rational one's is
+    of degree 2k − 1, which k + 1 nodes a span integrate exactly (so does a rational one
+    whose weights are equal to 1e-14).  A rational one's is
     not: from 2k + 2 nodes a span, doubled until two rules agree to ``rel`` of the
     integral of its magnitude (a circle's three 120° spans need 24), the finer rule's
     value; None past ``max_nodes`` or where the range leaves a non-periodic spline's."""
@@ -620,7 +621,11 @@ def _bspline_swept(spline, t0: float, t1: float, centre: FloatArray, rel: float 
     rational = spline.IsRational()
     if rational:
         weights = np.array([spline.Weight(i) for i in range(1, count + 1)])
-        poles = np.c_[poles * weights[:, None], weights]
+        # weights equal but for rounding (a box edge's linkage: 1 ± 4e-16) make the
+        # polynomial spline of the same poles, within 2 × that spread of the curve's size
+        rational = bool(np.ptp(weights) > 1e-14 * weights.max())
+        if rational:
+            poles = np.c_[poles * weights[:, None], weights]
     curve = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else False)
     breaks = np.unique(knots[degree:count + 1])
     if periodic:  # the knots of every period the range meets
