@@ -365,13 +365,13 @@ def _runs_of_pieces(rng, lengths, step=0.5, half=0.3):
 def test_reached_faces_are_those_of_every_pair():
     """``_boxes_meet`` (each run of a tool's pieces tried first as one box) against the (faces
     × pieces) comparison: on random boxes about runs of pieces (the last run shorter than
-    the rest, a box beside each run's last piece alone) and on the real part's faces and
-    rim tools."""
+    the rest, a box beside each run's last piece alone; few enough boxes to be compared at
+    once) and on the real part's faces and rim tools."""
     rng = np.random.default_rng(5)
     pieces, beside = _runs_of_pieces(rng, [24] * 5 + [10])
     low = rng.uniform(-12, 12, (2000, 3))
     boxes = np.r_[np.c_[low, low + rng.uniform(0.05, 1.0, (2000, 3))], beside]
-    cases = [(boxes, pieces)]
+    cases = [(boxes, pieces), (boxes[-60:], pieces)]  # the runs, and every pair at once
     if PART.exists():
         part = cq.importers.importStep(str(PART)).val()
         from test_real_part import _rims
