@@ -571,7 +571,8 @@ def _signed_area(face: TopoDS_Face, closure: float = 1e-12) -> Optional[float]:
             ou, ov = ou - cu, ov - cv
             (xu, xv), (yu, yv) = conic.XAxis().Direction().Coord(), conic.YAxis().Direction().Coord()
             swept = (a * (ou * xv - ov * xu) * (math.cos(t1) - math.cos(t0))
-                     + b * (ou * yv - ov * yu) * (math.sin(t1) - math.sin(t0)) + a * b * (xu * yv - xv * yu) * (t1 - t0))
+                     + b * (ou * yv - ov * yu) * (math.sin(t1) - math.sin(t0))
+                     + a * b * (xu * yv - xv * yu) * (t1 - t0))
         elif kind == kinds.GeomAbs_BSplineCurve:
             swept = _bspline_swept(curve.BSpline(), t0, t1, np.array([cu, cv]))
             if swept is None:

@@ -242,7 +242,8 @@ def test_planar_share_across_a_periodic_pcurves_seam(rational):
     nodes on each knot span, with OCCT's own evaluations, agrees with the closed form to
     2e-15), hence 1e-11 here."""
     face = seam_crossing_face(rational)
-    assert BRep_Tool.CurveOnSurface_s(TopoDS.Edge_s(topology.subshapes(face, TopAbs_EDGE)[0]), face, 0.0, 1.0).IsPeriodic()
+    arc = TopoDS.Edge_s(topology.subshapes(face, TopAbs_EDGE)[0])
+    assert BRep_Tool.CurveOnSurface_s(arc, face, 0.0, 1.0).IsPeriodic()
     for turned in (face, TopoDS.Face_s(face.Reversed())):
         share = topology._planar_share(turned, NEAR)
         assert share is not None
