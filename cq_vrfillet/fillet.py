@@ -35,8 +35,7 @@ from .march import march_spine
 from .occt_geometry import blend_geom_surface
 from .revolved import common_axis, ring_curves
 from .topology import (CornerError, TopologyError, chain_end_vertices, distance, insert_blend_chain, make_blend_face,
-                       with_linkage_pcurves,
-                       point_vertex, subshapes)
+                       point_vertex, subshapes, with_linkage_pcurves)
 
 log = logging.getLogger("cq_vrfillet")
 

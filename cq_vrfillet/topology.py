@@ -1892,12 +1892,14 @@ def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], insi
 
 
 def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reached: Sequence[TopoDS_Face],
-                    kept: Sequence[TopoDS_Face], blends: Sequence[BlendFace], splitter: BRepAlgoAPI_Splitter, tools: Sequence[TopoDS_Shape],
-                    ends: Sequence[_ChainEnd], tol: float) -> Optional[Tuple[TopoDS_Shape, List[TopoDS_Face]]]:
+                    kept: Sequence[TopoDS_Face], blends: Sequence[BlendFace], splitter: BRepAlgoAPI_Splitter,
+                    tools: Sequence[TopoDS_Shape], ends: Sequence[_ChainEnd], tol: float
+                    ) -> Optional[Tuple[TopoDS_Shape, List[TopoDS_Face]]]:
     """The solid of the untouched faces, the kept pieces of the split (``reached``) faces
     and the blends bounded by the split's own edges (:func:`_stitched_blend`), and those
     blend faces; no sewing.  The blends' pcurves on the base faces are sharpened
-    (:func:`sharpen_pcurves`) before the check, so that it sees the solid as returned.  None unless every blend can be so bounded and the solid passes
+    (:func:`sharpen_pcurves`) before the check, so that it sees the solid as returned.
+    None unless every blend can be so bounded and the solid passes
     :func:`valid_where_changed`: the caller sews instead."""
     kept = list(kept)
     kept_edges = TopTools_IndexedMapOfShape()
@@ -2067,8 +2069,6 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     """
     from OCP.BRep import BRep_Builder
     from OCP.Geom2d import Geom2d_Line
-    from OCP.TopAbs import TopAbs_REVERSED
-    from OCP.TopoDS import TopoDS_Face as _Face
     from OCP.TopoDS import TopoDS_Wire
     from OCP.gp import gp_Dir2d
 
@@ -2153,7 +2153,7 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     for edge in loop:
         builder.Add(wire, edge)
     wire.Closed(True)
-    face = _Face()
+    face = TopoDS_Face()
     builder.MakeFace(face, surface, location, 1e-7)
     builder.Add(face, wire)
     return face, arcs
