@@ -1,23 +1,25 @@
-"""Putting blend faces into a solid: cut, split, drop, cap, sew, check.
+"""Putting blend faces into a solid: cut, split, drop, bound, check.
 
 For one tangent chain of filleted edges (or several chains that do not meet):
 
 1. each blend face is made from its rational surface, with its two boundary curves
-   α = 0 (on P) and α = 1 (on Q) — the linkage curves — as edges;
+   α = 0 (on P) and α = 1 (on Q) — the linkage curves — as edges, which carry their
+   pcurves on curved base faces from the fit (``with_linkage_pcurves``);
 2. where a chain ends on other faces (an open spine), the blend is cut by those end
-   faces' surfaces (``GeomInt_IntSS``; the B-rep section as fallback) and trimmed to
-   the piece between its cut curves, built from their pcurves on the blend;
+   faces' surfaces (the exact crossing on a plane, else ``GeomInt_IntSS``; the B-rep
+   section as fallback);
 3. the faces the linkage and cut curves reach are split along them
    (``BRepAlgoAPI_Splitter``, OCCT's General Fuse); the other faces stay as they are;
-4. the strips of P and Q that held the sharp edge are dropped.  Where an end face
-   covers the corner between the vertex and the cut curve that corner goes too; where
-   it does not, a cap on the end face's surface fills it;
-5. without caps, each blend face is bounded by the very edges the split left (the
-   images of its linkage and cut curves), so it shares them with the faces around it
-   and the solid is put together as it is; with caps (or where that fails) the changed
-   faces are sewn.  The solid must pass ``BRepCheck_Analyzer`` where it changed or the
-   call raises, saying what fails and where; the volume change is measured on the
-   faces that changed.
+4. the strips of P and Q that held the sharp edge are dropped (told by the split's
+   history).  Where an end face covers the corner between the vertex and the cut
+   curve that corner goes too; where it does not, the end face grows over it;
+5. each blend face is bounded by the very edges the split left (the images of its
+   linkage and cut curves), so it shares them with the faces around it and the solid
+   is put together as it is.  Where that fails, where a cap's side runs across a base
+   face, or where a chain's blends meet each other, the blend is trimmed by its cut
+   curves, caps fill the open corners, and the changed faces are sewn.  The solid must
+   pass ``BRepCheck_Analyzer`` where it changed or the call raises, saying what fails
+   and where; the volume change is measured on the faces that changed.
 """
 
 from __future__ import annotations
