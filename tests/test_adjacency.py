@@ -30,7 +30,8 @@ import cq_vrfillet as vr
 from cq_vrfillet import adjacency as adjacency_module
 from cq_vrfillet import laws, topology
 from cq_vrfillet.adjacency import adjacency, list_items
-from cq_vrfillet.topology import _compound, changed_region, shells_closed, subshapes, valid_where_changed
+from cq_vrfillet.region_check import changed_region
+from cq_vrfillet.topology import _compound, shells_closed, subshapes, valid_where_changed
 
 PART = Path("/work/shared/parts/11752.stp")
 

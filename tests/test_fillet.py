@@ -712,7 +712,7 @@ def test_the_shells_are_checked_once_per_solid_made(monkeypatch, make, checks):
     """BRepCheck_Shell on a 1018-face part costs 6 ms, so each solid an insertion makes
     is checked once: the region's solid as it is joined, and again only when the caps'
     faces have been merged into a new one.  The result is valid either way."""
-    from cq_vrfillet import topology
+    from cq_vrfillet import region_check, topology
 
     calls = []
     shells_closed = topology.shells_closed
@@ -722,6 +722,7 @@ def test_the_shells_are_checked_once_per_solid_made(monkeypatch, make, checks):
         return shells_closed(shape)
 
     monkeypatch.setattr(topology, "shells_closed", spy)
+    monkeypatch.setattr(region_check, "shells_closed", spy)
     selection = make()
     result = vr.vr_fillet(selection.findSolid(), selection.vals(), laws.constant(1.0))
     assert len(calls) == checks

@@ -41,7 +41,7 @@ from OCP.TopLoc import TopLoc_Location
 from OCP.gp import gp_Ax1, gp_Ax2, gp_Ax2d, gp_Ax3, gp_Circ2d, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d, gp_Trsf
 from test_fillet import box_edge, top_ring
 
-from cq_vrfillet import adjacency, laws, topology
+from cq_vrfillet import adjacency, laws, topology, volumes
 from cq_vrfillet.fillet import vr_fillet
 
 PART = Path("/work/shared/parts/11752.stp")
@@ -208,7 +208,7 @@ def test_planar_share_is_occts_rule_on_faces_with_holes():
     assert len(holed) >= 2  # the plate's top and bottom, four holes each
     kinds = set()
     for face in faces + [TopoDS.Face_s(f.Reversed()) for f in faces]:
-        share = topology._planar_share(face, NEAR)
+        share = volumes._planar_share(face, NEAR)
         assert share is not None  # the closed form, not the fallback
         assert share == pytest.approx(occt_share(face, NEAR), rel=1e-12, abs=1e-12)
     for face in holed:
@@ -231,7 +231,7 @@ def test_planar_share_of_a_rational_edge(left_handed):
     disc = rational_disc(left_handed)
     assert BRep_Tool.Surface_s(disc).Position().Direct() != left_handed
     for face in (disc, TopoDS.Face_s(disc.Reversed())):
-        share = topology._planar_share(face, NEAR)
+        share = volumes._planar_share(face, NEAR)
         assert share is not None
         assert share == pytest.approx(occt_share(face, NEAR), rel=1e-12)
 
@@ -245,7 +245,7 @@ def test_planar_share_across_a_periodic_pcurves_seam(rational):
     arc = TopoDS.Edge_s(topology.subshapes(face, TopAbs_EDGE)[0])
     assert BRep_Tool.CurveOnSurface_s(arc, face, 0.0, 1.0).IsPeriodic()
     for turned in (face, TopoDS.Face_s(face.Reversed())):
-        share = topology._planar_share(turned, NEAR)
+        share = volumes._planar_share(turned, NEAR)
         assert share is not None
         assert share == pytest.approx(occt_share(turned, NEAR), rel=1e-11)
 
@@ -269,7 +269,7 @@ def test_planar_shares_of_an_insertion(make, monkeypatch):
     for face, near in planar:
         far = near + np.array([3.0, -2.0, 5.0])  # off the plane, so the share is not 0
         for x0 in (near, far):
-            share = topology._planar_share(face, x0)
+            share = volumes._planar_share(face, x0)
             assert share is not None
             assert share == pytest.approx(occt_share(face, x0), rel=1e-12, abs=1e-13)
 
@@ -283,7 +283,7 @@ def test_planar_share_leaves_unclosed_pcurves_to_occt():
     part = cq.importers.importStep(str(PART)).val().wrapped
     left = 0
     for face in planes_of(part):
-        share = topology._planar_share(face, NEAR)
+        share = volumes._planar_share(face, NEAR)
         reference = occt_share(face, NEAR)
         if share is None:
             left += 1

@@ -25,7 +25,9 @@ from OCP.gp import gp_Ax2, gp_Circ, gp_Dir, gp_Pnt
 
 import cq_vrfillet as vr
 from cq_vrfillet import laws
-from cq_vrfillet.topology import _compound, _region_checks, _surface_at, _wires, changed_region, subshapes, valid_where_changed
+from cq_vrfillet.brep import compound as _compound
+from cq_vrfillet.brep import subshapes
+from cq_vrfillet.region_check import _region_checks, _surface_at, _wires, changed_region, valid_where_changed
 
 from test_adjacency import _center, _contains, _face_at, _new_faces, _recording_checks, _shift_pcurve, \
     _with_face_rebuilt
