@@ -671,6 +671,55 @@ def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, m
         assert volume(result) - volume(part.wrapped) == pytest.approx(-removed, rel=1e-7)
 
 
+def test_linkage_edges_reach_the_split_with_their_fitted_pcurves_on_bezier_faces(monkeypatch):
+    """On Bézier faces (no closed-form projection) the linkage curves reach the General
+    Fuse with the fitted l_P, l_Q as their pcurves, so that it projects nothing itself:
+    measured through OCCT at 401 parameters, each edge lies within its tolerance (and
+    5e-8) of its face through its pcurve.  The result is valid within the limits."""
+    import sys
+    from pathlib import Path
+
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopoDS import TopoDS
+
+    from cq_vrfillet import topology
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    import fig11_bezier
+
+    seen = []
+    split = topology._splitter
+
+    def spy(shape, tools, fuzzy):
+        for face in topology.subshapes(shape, TopAbs_FACE):
+            face = TopoDS.Face_s(face)
+            surface = BRepAdaptor_Surface(face, False)
+            if surface.GetType() != GeomAbs_SurfaceType.GeomAbs_BezierSurface:
+                continue
+            for tool in tools[:2]:  # the linkage edges
+                edge = TopoDS.Edge_s(tool)
+                if BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0) is None:
+                    continue
+                curve, on_face = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face)
+                ts = np.linspace(curve.FirstParameter(), curve.LastParameter(), 401)
+                gap = max(curve.Value(float(t)).Distance(surface.Value(*on_face.Value(float(t)).Coord()))
+                          for t in ts)
+                seen.append((gap, BRep_Tool.Tolerance_s(edge)))
+        return split(shape, tools, fuzzy)
+
+    monkeypatch.setattr(topology, "_splitter", spy)
+    part = fig11_bezier.build_part().val()
+    result = cq.Shape.cast(vr.vr_fillet(part, [part.Edges()[15]], laws.constant(3.0)))  # B1 ∩ B2
+    assert len(seen) == 2  # each linkage edge, on its own Bézier face
+    for gap, tolerance in seen:
+        assert gap <= 5e-8 and gap <= tolerance
+    assert result.isValid()
+    report = continuity(result)
+    assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
+
+
 def test_linkage_curves_go_to_the_split_without_their_overhangs(monkeypatch):
     """The spine runs past a box edge's ends, so the linkage curves overhang the end
     faces; between two covered ends they go to the General Fuse cut back to the cut
