@@ -809,11 +809,12 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
         finish(solid)
     # a coherent closed shell is checked where it changed; else as a whole
     local = coherent and before is not None
-    if not (valid_where_changed(solid, before, shells_known) if local else BRepCheck_Analyzer(solid).IsValid()):
+    if not (valid_where_changed(solid, before, shells_known) if local else
+            BRepCheck_Analyzer(solid, True, True).IsValid()):
         fix = ShapeFix_Shape(_detached(solid))
         fix.Perform()
         solid = fix.Shape()
-        if solid.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(solid).IsValid():
+        if solid.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(solid, True, True).IsValid():
             raise TopologyError(f"{what}: the filleted solid fails BRepCheck_Analyzer "
                                 f"({_what_fails(solid, sewing)})")
     return solid
