@@ -1028,8 +1028,9 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                     for blend, point in zip(blends, inside_points)]
 
         def sharpen(solid: TopoDS_Shape) -> None:  # before the check, which then sees them
-            for blend, point, face in zip(blends, inside_points, blends_in(solid)):
-                sharpen_pcurves(solid, point, tol, surface=blend.surface, blend_face=face)
+            for face in blends_in(solid):
+                if face is not None:
+                    sharpen_pcurves(solid, face)
 
         solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape,
                            untouched=len(untouched), finish=sharpen)
@@ -1301,9 +1302,8 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reac
     in_solid = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(solid, TopAbs_FACE, in_solid)
     faces = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in faces]
-    # the check sees the pcurves the solid keeps (the blend face is known: no inside point)
-    for blend, face in zip(blends, faces):
-        sharpen_pcurves(solid, np.zeros(3), tol, surface=blend.surface, blend_face=face)
+    for face in faces:  # before the check, which then sees the pcurves the solid keeps
+        sharpen_pcurves(solid, face)
     if not valid_where_changed(solid, before, shells_known=True):
         log.debug("the blends bounded by the split's edges do not make a valid solid; sewing instead")
         return None
@@ -1730,9 +1730,8 @@ def _blend_face(faces: Sequence[TopoDS_Face], inside: TopoDS_Vertex, tol: float,
 _OFF_GRID = ((np.arange(65) + 0.381966) / 65.0).tolist()  # probe fractions off any dyadic grid
 
 
-def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, samples: int = 65,
-                    max_samples: int = 1025, target: float = 1e-9,
-                    surface: Optional[Geom_BSplineSurface] = None, blend_face: Optional[TopoDS_Face] = None) -> None:
+def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int = 65,
+                    max_samples: int = 1025, target: float = 1e-9) -> None:
     """Give the base faces exact pcurves of the blend's boundary edges.
 
     The splitter computes the pcurves of the linkage edges on the base faces by an
@@ -1742,9 +1741,8 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
     a mesh still agree.  Each is replaced by an interpolating
     2-D B-spline through exact closest-point projections of the edge's 3-D curve, in
     the edge's own parameter, with as many points as it takes to stay within
-    ``target`` of the curve; the old pcurve picks the right periodic branch.  The blend
-    is ``blend_face`` when the caller has found it, else looked for among the solid's
-    faces by ``surface`` (or as the B-spline face through ``inside_point``).
+    ``target`` of the curve; the old pcurve picks the right periodic branch.
+    ``blend_face`` is the blend's face as ``solid`` holds it.
     """
     from OCP.BRep import BRep_Builder
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
@@ -1754,10 +1752,6 @@ def sharpen_pcurves(solid: TopoDS_Shape, inside_point: FloatArray, tol: float, s
     from .occt_geometry import geom2d_curve
     from .surfaces.occt import from_face
 
-    if blend_face is None:
-        blend_face = _blend_face(subshapes(solid, TopAbs_FACE), point_vertex(inside_point), tol, surface)
-    if blend_face is None:
-        return
     blend_surface = BRep_Tool.Surface_s(blend_face)
     c1_knots = any(blend_surface.VMultiplicity(i) >= blend_surface.VDegree() - 1
                    for i in range(2, blend_surface.NbVKnots()))

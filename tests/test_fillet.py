@@ -563,8 +563,8 @@ def test_the_check_sees_the_sharpened_pcurves(sewn, monkeypatch):
     sharpen = topology.sharpen_pcurves
     spoilt = []
 
-    def spoiling(solid, *args, blend_face=None, **kwargs):
-        sharpen(solid, *args, blend_face=blend_face, **kwargs)
+    def spoiling(solid, blend_face, *args, **kwargs):
+        sharpen(solid, blend_face, *args, **kwargs)
         edge = topology.subshapes(blend_face, TopAbs_EDGE)[1]  # a linkage edge, on a base face too
         BRep_Builder().SameParameter(edge, False)
         spoilt.append(edge)
