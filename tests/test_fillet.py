@@ -620,14 +620,11 @@ def test_blends_past_the_continuity_limits_are_not_returned():
         _check_blend_continuity(loose.wrapped, 1e-7, part.wrapped)
 
 
-@pytest.mark.parametrize("make, most_spans", [(top_ring, 8), (two_cylinder_rings, 512)], ids=["ring", "two-cylinders"])
-def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, make, most_spans):
-    """Before the General Fuse, the linkage curves get their pcurves on the cylinders
-    they lie on (the splitter's own cost it a particle-swarm search each): the fitted
-    linkage curves l_P, l_Q on the fit's own knots (a few hundred spans for two
-    cylinders), 8 spans for a ring's contact circle.  Measured through OCCT at 401 parameters against each
-    edge's 3-D curve, each stays within 5e-8 and within the edge's tolerance; the result
-    is the same valid solid (Pappus's volume for the ring)."""
+def _pcurves_given_to_the_split(monkeypatch, surface_type, linkages_only: bool = False) -> list:
+    """A list that fills, as ``vr_fillet`` runs, with (pcurve, gap, tolerance) for every
+    tool edge (or only the linkage edges, the first two) that reaches the General Fuse
+    with a pcurve on a face of ``surface_type``: the gap is the largest distance from the
+    edge's curve to the face through the pcurve, measured through OCCT at 401 parameters."""
     from OCP.BRep import BRep_Tool
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
     from OCP.TopAbs import TopAbs_FACE
@@ -641,10 +638,10 @@ def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, m
     def spy(shape, tools, fuzzy):
         for face in topology.subshapes(shape, TopAbs_FACE):
             face = TopoDS.Face_s(face)
-            surface = BRepAdaptor_Surface(face, True)
-            if surface.GetType() != GeomAbs_SurfaceType.GeomAbs_Cylinder:
+            surface = BRepAdaptor_Surface(face, False)
+            if surface.GetType() != surface_type:
                 continue
-            for tool in tools:
+            for tool in tools[:2] if linkages_only else tools:
                 edge = TopoDS.Edge_s(tool)
                 pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0)
                 if pcurve is None:
@@ -653,16 +650,28 @@ def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, m
                 ts = np.linspace(curve.FirstParameter(), curve.LastParameter(), 401)
                 gap = max(curve.Value(float(t)).Distance(surface.Value(*on_face.Value(float(t)).Coord()))
                           for t in ts)
-                seen.append((pcurve.NbKnots() - 1, gap, BRep_Tool.Tolerance_s(edge)))
+                seen.append((pcurve, gap, BRep_Tool.Tolerance_s(edge)))
         return split(shape, tools, fuzzy)
 
     monkeypatch.setattr(topology, "_splitter", spy)
+    return seen
+
+
+@pytest.mark.parametrize("make, most_spans", [(top_ring, 8), (two_cylinder_rings, 512)], ids=["ring", "two-cylinders"])
+def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, make, most_spans):
+    """Before the General Fuse, the linkage curves get their pcurves on the cylinders
+    they lie on (the splitter's own cost it a particle-swarm search each): the fitted
+    linkage curves l_P, l_Q on the fit's own knots (a few hundred spans for two
+    cylinders), 8 spans for a ring's contact circle.  Measured through OCCT at 401 parameters against each
+    edge's 3-D curve, each stays within 5e-8 and within the edge's tolerance; the result
+    is the same valid solid (Pappus's volume for the ring)."""
+    seen = _pcurves_given_to_the_split(monkeypatch, GeomAbs_SurfaceType.GeomAbs_Cylinder)
     selection = make()
     part = selection.findSolid()
     result = vr.vr_fillet(part, selection.vals(), laws.constant(1.0 if make is top_ring else 0.5))
     assert seen
-    for spans, gap, tolerance in seen:
-        assert spans <= most_spans and gap <= 5e-8 and gap <= tolerance
+    for pcurve, gap, tolerance in seen:
+        assert pcurve.NbKnots() - 1 <= most_spans and gap <= 5e-8 and gap <= tolerance
     assert cq.Shape.cast(result).isValid()
     if make is top_ring:  # Pappus: a square less a quarter disc, its centroid r³/6A inside R − r
         r, R = 1.0, 3.0
@@ -679,41 +688,14 @@ def test_linkage_edges_reach_the_split_with_their_fitted_pcurves_on_bezier_faces
     import sys
     from pathlib import Path
 
-    from OCP.BRep import BRep_Tool
-    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
-    from OCP.TopAbs import TopAbs_FACE
-    from OCP.TopoDS import TopoDS
-
-    from cq_vrfillet import topology
-
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
     import fig11_bezier
 
-    seen = []
-    split = topology._splitter
-
-    def spy(shape, tools, fuzzy):
-        for face in topology.subshapes(shape, TopAbs_FACE):
-            face = TopoDS.Face_s(face)
-            surface = BRepAdaptor_Surface(face, False)
-            if surface.GetType() != GeomAbs_SurfaceType.GeomAbs_BezierSurface:
-                continue
-            for tool in tools[:2]:  # the linkage edges
-                edge = TopoDS.Edge_s(tool)
-                if BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0) is None:
-                    continue
-                curve, on_face = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face)
-                ts = np.linspace(curve.FirstParameter(), curve.LastParameter(), 401)
-                gap = max(curve.Value(float(t)).Distance(surface.Value(*on_face.Value(float(t)).Coord()))
-                          for t in ts)
-                seen.append((gap, BRep_Tool.Tolerance_s(edge)))
-        return split(shape, tools, fuzzy)
-
-    monkeypatch.setattr(topology, "_splitter", spy)
+    seen = _pcurves_given_to_the_split(monkeypatch, GeomAbs_SurfaceType.GeomAbs_BezierSurface, linkages_only=True)
     part = fig11_bezier.build_part().val()
     result = cq.Shape.cast(vr.vr_fillet(part, [part.Edges()[15]], laws.constant(3.0)))  # B1 ∩ B2
     assert len(seen) == 2  # each linkage edge, on its own Bézier face
-    for gap, tolerance in seen:
+    for _, gap, tolerance in seen:
         assert gap <= 5e-8 and gap <= tolerance
     assert result.isValid()
     report = continuity(result)
