@@ -227,7 +227,7 @@ def _interpolate_rows_on(sections: CrossSections, periodic: bool, knots: FloatAr
 
 
 def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic: bool, *,
-                        tol: float = 1e-8, samples: int = 64, max_samples: int = 65536,
+                        tol: float = 1e-8, samples: int = 8, max_samples: int = 65536,
                         degree: int = 3) -> BlendSurface:
     """Sweep the cross-section arc along the linkage curves into one rational surface.
 
