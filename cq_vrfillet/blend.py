@@ -236,7 +236,9 @@ def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic:
         curves: the fitted centre and linkage curves, parameter β in [0, 1].
         periodic: whether the spine is closed.
         tol: how far the boundary rows may stray from P(l_P(β)) and Q(l_Q(β)), model units.
-        samples: the first number of cross sections; doubled until ``tol`` holds.
+        samples: the first number of cross sections.  While ``tol`` does not hold, the
+            next number is what the error's h^4 decay predicts for an eighth of ``tol``
+            (:func:`_predicted_sections`), within the budget.
         max_samples: the budget of cross sections.
 
     Raises:
@@ -264,9 +266,20 @@ def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic:
                           np.linalg.norm(grid[1] - exact.p2, axis=1).max()))
         if error <= tol:
             return BlendSurface(knots, poles, weights, periodic, degree, error)
-        if 2 * n > max_samples:
+        if n >= max_samples:
             raise BlendError(
                 f"the blend surface stays {error:.3g} from its linkage curves with {n} cross sections "
                 f"(tolerance {tol:.3g}); raise max_samples or the tolerance"
             )
-        n *= 2
+        n = min(max_samples, _predicted_sections(n, error, tol))
+
+
+def _predicted_sections(n: int, error: float, tol: float) -> int:
+    """The number of cross sections at which an interpolation ``error`` at ``n`` that
+    decays as h^4 (cubic interpolation of smooth rows) falls to an eighth of ``tol``:
+    the margin keeps the rows as far inside the tolerance as doubling from 64 sections
+    used to (the volumes of rings agree with OCCT's tori to 1e-9 with it, not without),
+    and a straight blend keeps its first 8 sections where doubling kept 65."""
+    if not math.isfinite(error):
+        return 2 * n
+    return max(n + 1, int(math.ceil(n * (8.0 * error / tol) ** 0.25)))

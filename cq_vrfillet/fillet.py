@@ -355,7 +355,11 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     current = solid
     march_options = {"max_turn": MARCH_TURN, **user_options}
     ring_options = {"max_turn": RING_TURN, "max_step": math.inf, **user_options}
-    args = (law, kind, tol, margin, march_options, ring_options)
+    # the blend surface's rows are held to the default tolerance at least: under a loose
+    # ``tol`` the fit is loose, but rows that also stray from the linkage curves by it
+    # leave edges the insertion cannot close (a ring at tol = 1e-3: an open shell)
+    row_tol = min(tol, default_tolerance(solid))
+    args = (law, kind, tol, margin, march_options, ring_options, row_tol)
     first_record = len(records) if records is not None else 0
     for group in _groups(solid, chains, topo_edges):
         done = None
@@ -404,7 +408,7 @@ def _where(chain: Sequence[int], topo_edges: Sequence[TopoDS_Edge], indices: Seq
 def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, where: str,
              args: tuple) -> _Prepared:
     """March, fit and sweep the blend of a chain between the same two faces."""
-    law, kind, tol, margin, march_options, ring_options = args
+    law, kind, tol, margin, march_options, ring_options, row_tol = args
     _check_chain_ends(current, chain_edges, where)
     edge = chain_edges[0]
     try:
@@ -421,7 +425,7 @@ def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, 
             spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
         _check_ball_fits(current, chain_edges, spine, run_past, setup)
         # the boundary gap adds the fit's error and the surface's: a third of tol each
-        face, inside, record = _sweep(setup, law, kind, spine, tol / 3.0, edge, index)
+        face, inside, record = _sweep(setup, law, kind, spine, tol / 3.0, edge, index, row_tol / 3.0)
     except VRFilletError as exc:
         _prefix(exc, where)
         raise
@@ -429,16 +433,18 @@ def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, 
 
 
 def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: TopoDS_Edge,
-           index: int) -> Tuple[Any, np.ndarray, BlendRecord]:
+           index: int, row_tol: float) -> Tuple[Any, np.ndarray, BlendRecord]:
     """Fit a spine and sweep its blend face: the face, a point of its middle cross
     section, and the record.  ``tol`` is held relative to the radius below r = 1: the
-    law residual is relative, so small radii need a finer absolute fit."""
-    local_tol = tol * min(1.0, float(spine.radius.min()))
+    law residual is relative, so small radii need a finer absolute fit; ``row_tol`` (at
+    most ``tol``) likewise holds the surface's rows to the linkage curves."""
+    scale = min(1.0, float(spine.radius.min()))
+    local_tol = tol * scale
     # a ring between coaxial surfaces of revolution has its curves in closed form: no fit
     fit = ring_curves(setup.P, setup.Q, spine, local_tol)
     if fit is None:
         fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
-    blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=local_tol)
+    blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=min(local_tol, row_tol * scale))
     face = with_linkage_pcurves(make_blend_face(blend_geom_surface(blend)), fit, setup.face_p, setup.face_q)
     return face, _inside_point(blend, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
 
@@ -447,12 +453,12 @@ def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]
                            indices: Sequence[int], records: Optional[List[BlendRecord]],
                            args: tuple) -> TopoDS_Shape:
     """Each chain made and put into the solid in turn, each on the solid the last one left."""
-    law, kind, tol, margin, march_options, _ = args
+    law, kind, tol, margin, march_options, _, row_tol = args
     for chain in chains:
         chain_edges = _complete_chain(current, [_find_image(current, topo_edges[i], 1e-6) for i in chain])
         index, where = _where(chain, topo_edges, indices)
         if not all(_same_faces(current, chain_edges[0], e) for e in chain_edges[1:]):
-            current = _fillet_chain_across(current, chain_edges, law, kind, tol,
+            current = _fillet_chain_across(current, chain_edges, law, kind, tol, row_tol,
                                                            where, index, records, margin, march_options)
             continue
         made = _prepare(current, chain_edges, index, where, args)
@@ -564,7 +570,8 @@ def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shap
 
 
 def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: RadiusLaw,
-                         kind: str, tol: float, where: str, index: int, records: Optional[List[BlendRecord]],
+                         kind: str, tol: float, row_tol: float, where: str, index: int,
+                         records: Optional[List[BlendRecord]],
                          margin: Optional[float], march_options: dict) -> TopoDS_Shape:
     """A tangent chain along one face whose other face changes tangent-continuously from
     edge to edge (a rounded box's top loop, or part of it): one spine segment and one
@@ -603,7 +610,7 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
             _check_ball_fits(current, [edge], spine, run_past, setup)
             # the segments' ends, where the blend meets the next face, need a tighter fit to
             # keep the normal angle there within 1e-6 rad (measured: 2.8e-6 at tol / 3)
-            face, inside, record = _sweep(setup, law, kind, spine, tol / 30.0, edge, index)
+            face, inside, record = _sweep(setup, law, kind, spine, tol / 30.0, edge, index, row_tol / 30.0)
         except VRFilletError as exc:
             _prefix(exc, where)
             raise

@@ -605,17 +605,23 @@ def test_volume_change_from_the_changed_faces_equals_the_whole_volumes(part, mon
         assert local == pytest.approx(whole, rel=1e-7)
 
 
-def test_blends_past_the_continuity_limits_are_not_returned():
-    """vr_fillet's last check: a blend fitted to a loose tolerance passes the limits that
-    tolerance allows, and fails the default ones (measured gap and angle above them)."""
+def test_blends_past_the_continuity_limits_are_not_returned(monkeypatch):
+    """vr_fillet's last check: a blend whose surface rows are held only to a loose
+    tolerance passes the limits that tolerance allows, and fails the default ones
+    (measured gap and angle above them)."""
+    from cq_vrfillet import fillet
     from cq_vrfillet.fillet import _check_blend_continuity
 
     selection = cylinder_on_plate_ring()
     part = selection.findSolid()
-    loose = cq.Shape.cast(vr.vr_fillet(part, selection.vals(), laws.arc_length(1.0), tol=1e-3))
+    # a loose tol alone no longer gives such a blend: the rows keep the default tolerance
+    fitted = cq.Shape.cast(vr.vr_fillet(part, selection.vals(), laws.arc_length(1.0), tol=1e-4))
+    assert continuity(fitted).worst_gap <= GAP and continuity(fitted).worst_angle <= ANGLE
+    monkeypatch.setattr(fillet, "default_tolerance", lambda solid: 1e-4)  # rows to 1e-4 as well
+    loose = cq.Shape.cast(vr.vr_fillet(part, selection.vals(), laws.arc_length(1.0), tol=1e-4))
     report = continuity(loose)
     assert report.worst_gap > GAP or report.worst_angle > ANGLE  # a real defect at the default limits
-    _check_blend_continuity(loose.wrapped, 1e-3, part.wrapped)  # within what tol = 1e-3 allows
+    _check_blend_continuity(loose.wrapped, 1e-4, part.wrapped)  # within what tol = 1e-4 allows
     with pytest.raises(vr.TopologyError, match="beyond the continuity limits"):
         _check_blend_continuity(loose.wrapped, 1e-7, part.wrapped)
 

@@ -164,21 +164,25 @@ def test_inside_point_parameters_are_the_projection(make, law):
                          ids=["box", "rib-chord", "ring-on-plate"])
 def test_blend_boundaries_have_sharp_pcurves_on_the_base_faces(make, law):
     """After sharpen_pcurves (which probes the splitter's pcurves through OCCT's own
-    surface evaluation) every boundary edge of a blend runs within 1e-9 of its pcurve on
-    each base face it bounds, densely sampled.  On the ring on the plate the splitter's
-    pcurves are 1.3e-8 off, so a probe that missed them would fail this."""
+    surface evaluation) every boundary edge's pcurve on each base face it bounds runs
+    within 1e-9 of the feet of the edge's curve on that face, densely sampled, and the
+    curve itself within the blend's tolerance of the face (a boundary row of the blend
+    on a curved face is an interpolation that leaves it by up to 2e-9 here, no pcurve
+    can mend that).  On the ring on the plate the splitter's pcurves are 1.3e-8 off, so
+    a probe that missed them would fail this."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
 
     from cq_vrfillet.adjacency import adjacency
     from cq_vrfillet.check import is_blend_face
+    from cq_vrfillet.surfaces.occt import from_face
 
     wp = make()
     result = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], law)
     blends = [f for f in topology.subshapes(result, TopAbs_FACE) if is_blend_face(f)]
     assert blends
     table = adjacency(result)
-    worst = 0.0
+    worst = off_face = 0.0
     checked = 0
     for blend in blends:
         for edge in topology.subshapes(blend, TopAbs_EDGE):
@@ -187,11 +191,18 @@ def test_blend_boundaries_have_sharp_pcurves_on_the_base_faces(make, law):
                     continue
                 curve, pcurve = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face)
                 surface = BRepAdaptor_Surface(face, False)
-                for t in np.linspace(curve.FirstParameter(), curve.LastParameter(), 201):
-                    uv = pcurve.Value(float(t))
-                    worst = max(worst, curve.Value(float(t)).Distance(surface.Value(uv.X(), uv.Y())))
+                ts = np.linspace(curve.FirstParameter(), curve.LastParameter(), 201)
+                on_curve = np.array([curve.Value(float(t)).Coord() for t in ts])
+                given = np.array([pcurve.Value(float(t)).Coord() for t in ts])
+                feet = from_face(face).project_points(on_curve, given, extend=True)
+                for uv, foot, point in zip(given, feet, on_curve):
+                    at = np.array(surface.Value(*uv).Coord())
+                    exact = np.array(surface.Value(*foot).Coord())
+                    worst = max(worst, float(np.linalg.norm(at - exact)))
+                    off_face = max(off_face, float(np.linalg.norm(point - exact)))
                 checked += 1
     assert checked >= 3 and worst < 1e-9
+    assert off_face < 1e-7
 
 
 def test_tools_on_planes_get_exact_pcurves_before_the_split():
