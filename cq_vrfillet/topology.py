@@ -1741,8 +1741,14 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
     a mesh still agree.  Each is replaced by an interpolating
     2-D B-spline through exact closest-point projections of the edge's 3-D curve, in
     the edge's own parameter, with as many points as it takes to stay within
-    ``target`` of the curve; the old pcurve picks the right periodic branch.
+    ``target`` of those feet; the old pcurve picks the right periodic branch.
     ``blend_face`` is the blend's face as ``solid`` holds it.
+
+    A pcurve is measured against the feet of the curve on the face, not against the
+    curve: a blend's boundary row on a curved face is an interpolation that leaves the
+    face by a little (a ring's by 3.6e-9 on its cylinder), which no pcurve mends, and
+    measured against the curve a sharp pcurve would be redone with 65, 129, 257 and
+    513 points in vain.  The edge's tolerance covers the curve's distance from the face.
     """
     from OCP.BRep import BRep_Builder
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
@@ -1771,8 +1777,10 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
             o0, o1 = old.FirstParameter(), old.LastParameter()
             on_face = BRepAdaptor_Surface(face, False)  # OCCT evaluates the 65 probes fast
             old_error = 0.0
+            probe_uv = []
             for f in _OFF_GRID:  # between the blend's cross sections, where its rows are exact
                 uv = old.Value(o0 + f * (o1 - o0))
+                probe_uv.append(uv.Coord())
                 old_error = max(old_error, curve.Value(t0 + f * (t1 - t0)).Distance(on_face.Value(uv.X(), uv.Y())))
             # only a blend fitted with C1 knots (a foot crossing a B-spline face's knot
             # lines) has boundary curves that are C1 there; elsewhere a curve's C2
@@ -1786,6 +1794,12 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
                 builder.UpdateEdge(edge, planar, face, BRep_Tool.Tolerance_s(edge))
                 continue
             base = from_face(face)
+            if not breaks.size:  # the old pcurve may hit the feet of a curve that leaves the face
+                probes = np.array([curve.Value(t0 + f * (t1 - t0)).Coord() for f in _OFF_GRID])
+                probe_uv = np.array(probe_uv)
+                feet = base.value(base.project_points(probes, probe_uv, extend=True))
+                if float(np.linalg.norm(base.value(probe_uv) - feet, axis=1).max()) <= target:
+                    continue
             n = samples
             while True:
                 knots = None
@@ -1800,12 +1814,16 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
                 spline = make_interp_spline(ts, uv, k=3, t=knots)
                 mids = 0.5 * (ts[:-1] + ts[1:])
                 exact = np.array([np.array(curve.Value(float(t)).Coord()) for t in mids])
-                error = float(np.linalg.norm(base.value(spline(mids)) - exact, axis=1).max())
+                given = spline(mids)
+                at = base.value(given)
+                feet = base.value(base.project_points(exact, given, extend=True))
+                error = float(np.linalg.norm(at - feet, axis=1).max())  # the pcurve's own miss
                 if error <= target or 2 * n > max_samples:
                     break
                 n = 2 * n - 1
             pcurve = geom2d_curve(spline.t, spline.c, 3, False)
-            builder.UpdateEdge(edge, pcurve, face, max(error, BRep_Tool.Tolerance_s(edge)))
+            gap = float(np.linalg.norm(at - exact, axis=1).max())  # and the curve's distance from the face
+            builder.UpdateEdge(edge, pcurve, face, max(gap, BRep_Tool.Tolerance_s(edge)))
 
 
 def _c1_breaks(curve, t0: float, t1: float) -> FloatArray:

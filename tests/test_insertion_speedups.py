@@ -18,7 +18,7 @@ from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
 from OCP.GeomInt import GeomInt_IntSS
 from OCP.TopLoc import TopLoc_Location
 from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Vec
-from test_fillet import boss_foot_chain, box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe
+from test_fillet import boss_foot_chain, box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe, top_ring
 
 from cq_vrfillet import laws, topology
 from cq_vrfillet.fillet import vr_fillet
@@ -203,6 +203,43 @@ def test_blend_boundaries_have_sharp_pcurves_on_the_base_faces(make, law):
                 checked += 1
     assert checked >= 3 and worst < 1e-9
     assert off_face < 1e-7
+
+
+def test_a_pcurve_that_hits_the_feet_is_kept_though_the_curve_leaves_the_face(monkeypatch):
+    """A ring's contact circle on its cylinder: the blend's boundary row leaves the
+    cylinder by a few 1e-9 (an interpolation), and the pcurve the fit gave (8 spans) hits
+    the row's feet to 1e-9.  The sharpening keeps it: measured against the row itself it
+    would miss by the row's own distance, and be redone with 65 to 513 points in vain."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from OCP.GeomAbs import GeomAbs_SurfaceType
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+
+    from cq_vrfillet.adjacency import adjacency
+    from cq_vrfillet.check import is_blend_face
+    from cq_vrfillet.surfaces.occt import from_face
+
+    wp = top_ring()
+    result = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(1.0))
+    (blend,) = [f for f in topology.subshapes(result, TopAbs_FACE) if is_blend_face(f)]
+    table = adjacency(result)
+    seen = 0
+    for edge in topology.subshapes(blend, TopAbs_EDGE):
+        for face in table.faces_of_edge(edge):
+            surface = BRepAdaptor_Surface(face, False)
+            if face.IsSame(blend) or surface.GetType() != GeomAbs_SurfaceType.GeomAbs_Cylinder:
+                continue
+            curve, pcurve = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face)
+            assert pcurve.NbKnots() <= 9  # the fit's 8 spans, not a re-projection
+            ts = np.linspace(curve.FirstParameter(), curve.LastParameter(), 1001)
+            on_curve = np.array([curve.Value(float(t)).Coord() for t in ts])
+            given = np.array([pcurve.Value(float(t)).Coord() for t in ts])
+            base = from_face(face)
+            feet = base.value(base.project_points(on_curve, given, extend=True))
+            assert np.linalg.norm(base.value(given) - feet, axis=1).max() < 1e-9
+            off = np.linalg.norm(on_curve - feet, axis=1).max()
+            assert 1e-9 < off < BRep_Tool.Tolerance_s(edge)  # the row leaves the face; the edge covers it
+            seen += 1
+    assert seen >= 1
 
 
 def test_tools_on_planes_get_exact_pcurves_before_the_split():
