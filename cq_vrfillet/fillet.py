@@ -33,7 +33,7 @@ from .fit import fit_spine
 from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface
-from .revolved import common_axis, ring_curves
+from .revolved import common_axis, ring_curves, ring_spine
 from .topology import (CornerError, TopologyError, chain_end_vertices, distance, insert_blend_chain, make_blend_face,
                        point_vertex, subshapes, with_linkage_pcurves)
 
@@ -413,11 +413,15 @@ def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, 
     edge = chain_edges[0]
     try:
         setup = edge_surfaces(current, edge)
+        spine = None
         if not chain_end_vertices(chain_edges) and common_axis(setup.P, setup.Q, tol) is not None:
             march_options = ring_options
+            # a ring's spine is one refined point turned about the axis (no march)
+            spine = ring_spine(setup.P, setup.Q, law, edge, tol, **march_options)
         r_mid = float(law(_theta_at(setup)))
         run_past = margin if margin is not None else r_mid
-        spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
+        if spine is None:
+            spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
         for _ in range(4):  # an end face at a slant needs the spine to run on further
             if spine.closed or _clears_end_faces(current, chain_edges, spine, setup):
                 break

@@ -9,7 +9,10 @@ centre and linkage curves are then known exactly, and the blend surface is swept
 them directly (Sect. 6.3) instead of along curves fitted to marched samples (Sect. 6.2):
 the fit, most of the cost of a ring, is not needed.
 
-The marched spine decides: the exact curves are used only if every sample lies on the
+The spine itself needs no march either (:func:`ring_spine`): one point refined onto it
+by the march's own procedure (Sect. 5.2), turned about the axis, gives every sample,
+each exact to rounding, as OCCT's fillet makes a ring's torus from one section.  The
+samples then decide: the exact curves are used only if every sample lies on the
 circle through the first one (to ``tol``), so a pair that merely looks coaxial falls
 back to the fit of the general case.  (The blend stays the usual cubic-along rational
 surface rather than an exact rational torus: OCCT's plain Gauss volume rule, behind
@@ -20,11 +23,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Any, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .errors import VRFilletError
+from .laws import RadiusLaw
 from .spine import Spine
 from .surfaces.analytic import Cone, Cylinder, Plane, Sphere, Torus
 from .surfaces.base import Surface
@@ -60,11 +65,7 @@ class RingCurves:
     def _rotated(self, point: FloatArray, beta: ArrayLike) -> FloatArray:
         """``point`` turned about the axis by 2πβ (Rodrigues), shape (len(beta), 3)."""
         angle = self.turn * 2.0 * math.pi * np.atleast_1d(np.asarray(beta, dtype=float))
-        offset = point - self.origin
-        along = (offset @ self.axis) * self.axis
-        radial = offset - along
-        ortho = np.cross(self.axis, radial)
-        return (self.origin + along + np.cos(angle)[:, None] * radial + np.sin(angle)[:, None] * ortho)
+        return _turned(point, self.origin, self.axis, angle)
 
     def centre(self, beta: ArrayLike) -> FloatArray:
         return self._rotated(self.centre0, beta)
@@ -76,6 +77,16 @@ class RingCurves:
     def linkage_q(self, beta: ArrayLike) -> FloatArray:
         points = self._rotated(self.foot_q0, beta)
         return self.Q.project_points(points, np.tile(self.guess_q, (len(points), 1)), extend=True)
+
+
+def _turned(point: FloatArray, origin: FloatArray, axis: FloatArray, angle: FloatArray) -> FloatArray:
+    """``point`` (or a direction, with ``origin`` zero) turned about the axis through
+    ``origin`` along the unit ``axis`` by each of ``angle`` (radians), shape (len(angle), 3)."""
+    offset = np.asarray(point, dtype=float) - origin
+    along = (offset @ axis) * axis
+    radial = offset - along
+    ortho = np.cross(axis, radial)
+    return origin + along + np.cos(angle)[:, None] * radial + np.sin(angle)[:, None] * ortho
 
 
 def _axis_of(surface: Surface) -> Tuple[Optional[FloatArray], Optional[FloatArray]]:
@@ -158,3 +169,73 @@ def ring_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optional[Ri
         if float(np.linalg.norm(surface.value(uv) - curves._rotated(foot, beta), axis=1).max()) > tol:
             return None
     return curves
+
+
+def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: float, *, max_turn: float,
+               **march_options: Any) -> Optional[Spine]:
+    """The closed spine of a ring between coaxial surfaces of revolution, without a march.
+
+    The configuration is invariant under rotation about the common axis, so the spine
+    is the circle of one of its points.  That point is the march's: the start seeded
+    and refined onto the spine by Sect. 5.2 (:func:`cq_vrfillet.march.refine_to_spine`)
+    with the march's tolerance; the samples are it and its contact points turned by
+    2πk/n, n = ⌈2π / max_turn⌉ (at least 8), the feet found on P and Q by projection
+    and checked to lie on them.  The spine runs the way the start's direction hint
+    (the edge's tangent) points, as the march would.
+
+    Args:
+        P, Q: the base surfaces, normals towards the ball.
+        law: the radius law.
+        start: the B-rep edge (or a point of it), as :func:`cq_vrfillet.march_spine` takes.
+        axis_tol: the tolerance of :func:`common_axis`.
+        max_turn: the largest angle between successive samples, radians.
+        **march_options: :class:`cq_vrfillet.follow.MarchOptions` fields (``tol`` ...).
+
+    Returns:
+        The spine (closed, ``method`` "ring"), or None when the surfaces have no common
+        axis, the refined point lies on it, a turned foot leaves its face or its
+        surface, or the refinement fails: the march then decides.
+    """
+    from .follow import MarchOptions, seed_state
+    from .march import refine_to_spine
+
+    axis = common_axis(P, Q, axis_tol)
+    if axis is None:
+        return None
+    origin, direction = axis
+    fields = MarchOptions.__dataclass_fields__
+    try:
+        guess, hint = seed_state(P, Q, law, start)
+        r_guess = float(guess[7]) if math.isfinite(float(guess[7])) else 1.0
+        options = MarchOptions(**{k: v for k, v in march_options.items() if k in fields}).resolved(r_guess, law)
+        state, steps = refine_to_spine(P, Q, law, guess, options.tol, options.max_refinements)
+    except VRFilletError:
+        return None
+    centre = state[:3]
+    offset = centre - origin
+    radial = offset - (offset @ direction) * direction
+    if float(np.linalg.norm(radial)) <= axis_tol:
+        return None
+    forward = np.cross(direction, radial)
+    turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
+    n = max(8, int(math.ceil(2.0 * math.pi / max_turn - 1e-9)))
+    angle = turn * 2.0 * math.pi * np.arange(n) / n
+    points = _turned(centre, origin, direction, angle)
+    tangents = _turned(turn * forward / np.linalg.norm(forward), np.zeros(3), direction, angle)
+    feet = []
+    scale = max(1.0, float(np.abs(centre).max()))
+    for surface, uv0 in ((P, state[3:5]), (Q, state[5:7])):
+        on_surface = _turned(surface.value(uv0), origin, direction, angle)
+        uv = np.array(surface.project_points(on_surface, np.tile(uv0, (n, 1)), extend=True), dtype=float)
+        if float(np.linalg.norm(surface.value(uv) - on_surface, axis=1).max()) > 10.0 * options.tol * scale:
+            return None
+        for column, period in enumerate(surface.periods):
+            if period is not None:  # unwrapped, as the march gives them
+                uv[:, column] = np.unwrap(uv[:, column], period=period)
+        if not all(surface.contains(pair) for pair in uv):
+            return None
+        feet.append(uv)
+    steps_taken = np.zeros(n)
+    steps_taken[0] = steps
+    return Spine(points, feet[0], feet[1], tangents, np.full(n, state[7]), np.full(n, state[8]), True,
+                 steps_taken, ("closed",), "ring")

@@ -21,7 +21,7 @@ from cq_vrfillet import fillet as fillet_module
 from cq_vrfillet import laws
 from cq_vrfillet.check import blend_faces, continuity, law_residuals
 from cq_vrfillet.edges import edge_surfaces
-from cq_vrfillet.revolved import RingCurves, common_axis, ring_curves
+from cq_vrfillet.revolved import RingCurves, common_axis, ring_curves, ring_spine
 from cq_vrfillet.topology import volume
 from test_fillet import ANGLE, GAP, cylinder_on_plate_ring, top_ring
 
@@ -49,7 +49,9 @@ RINGS = {"top ring": (top_ring, True), "boss foot": (boss_foot_ring, False), "co
 
 
 def _fit_only(monkeypatch):
+    """The general path: the spine marched, the curves fitted."""
     monkeypatch.setattr(fillet_module, "ring_curves", lambda *args: None)
+    monkeypatch.setattr(fillet_module, "ring_spine", lambda *args, **kwargs: None)
 
 
 @pytest.mark.parametrize("name", list(RINGS))
@@ -64,7 +66,7 @@ def test_ring_uses_exact_curves_and_equals_the_fitted_ring(name, law, monkeypatc
     before = volume(solid.wrapped)
     records = []
     ours = cq.Shape.cast(vr.vr_fillet(solid, selection.vals(), law, records=records))
-    assert isinstance(records[0].fit, RingCurves)
+    assert isinstance(records[0].fit, RingCurves) and records[0].spine.method == "ring"
     assert ours.isValid() and len(blend_faces(ours)) == 1
     assert (volume(ours.wrapped) < before) if convex else (volume(ours.wrapped) > before)
     report = continuity(ours)
@@ -73,7 +75,7 @@ def test_ring_uses_exact_curves_and_equals_the_fitted_ring(name, law, monkeypatc
     _fit_only(monkeypatch)
     fitted_records = []
     fitted = cq.Shape.cast(vr.vr_fillet(solid, selection.vals(), law, records=fitted_records))
-    assert not isinstance(fitted_records[0].fit, RingCurves)
+    assert not isinstance(fitted_records[0].fit, RingCurves) and fitted_records[0].spine.method == "march"
     assert volume(ours.wrapped) == pytest.approx(volume(fitted.wrapped), rel=1e-9)
 
 
@@ -148,3 +150,52 @@ def test_pairs_that_are_not_coaxial_are_fitted():
         from cq_vrfillet.surfaces import from_face
 
         assert common_axis(from_face(face_a), from_face(face_b), 1e-9) is None
+
+
+@pytest.mark.parametrize("name", list(RINGS))
+@pytest.mark.parametrize("law", [laws.constant(0.8), laws.chord(1.2)], ids=["constant", "chord"])
+def test_ring_spine_is_the_marched_spine(name, law, check_spine):
+    """The spine turned about the axis from one refined point: every sample satisfies the
+    spine conditions to 1e-9, there are ⌈2π / RING_TURN⌉ of them, and it is the circle the
+    march traces (every marched sample on it to 1e-9, the same r and θ, the same way
+    round)."""
+    make, _ = RINGS[name]
+    selection = make()
+    solid, edge = selection.findSolid().wrapped, selection.val().wrapped
+    setup = edge_surfaces(solid, edge)
+    turn = fillet_module.RING_TURN
+    spine = ring_spine(setup.P, setup.Q, law, edge, 1e-7, max_turn=turn)
+    assert spine is not None and spine.closed and spine.method == "ring"
+    assert len(spine) == math.ceil(2.0 * math.pi / turn - 1e-9)
+    check_spine(setup.P, setup.Q, law, spine)
+    marched = vr.march_spine(setup.P, setup.Q, law, edge, max_turn=turn, max_step=math.inf)
+    assert marched.closed
+    origin, axis = common_axis(setup.P, setup.Q, 1e-7)
+
+    def height_and_distance(points):
+        offset = points - origin
+        height = offset @ axis
+        return height, np.linalg.norm(offset - height[:, None] * axis, axis=1)
+
+    h_ring, d_ring = height_and_distance(spine.points)
+    h_march, d_march = height_and_distance(marched.points)
+    assert np.ptp(h_ring) < 1e-12 and np.ptp(d_ring) < 1e-12
+    assert np.abs(h_march - h_ring[0]).max() < 1e-9 and np.abs(d_march - d_ring[0]).max() < 1e-9
+    assert np.abs(marched.radius - spine.radius[0]).max() < 1e-9
+    assert np.abs(marched.theta - spine.theta[0]).max() < 1e-9
+    assert float(spine.tangents[0] @ marched.tangents[0]) > 0.99
+
+
+def test_ring_spine_declines_where_a_foot_falls_into_a_hole():
+    """A blind hole in the cylinder's top face where the ball's foot passes: the turned
+    feet leave the face, so ring_spine declines, and the march finds the hole's edge
+    too (its spine does not close)."""
+    part = cq.Workplane().circle(3).extrude(5).faces(">Z").workplane().center(2.0, 0.0).hole(0.4, 1.0)
+    edge = part.edges(cq.selectors.NearestToPointSelector((3, 0, 5))).val().wrapped
+    solid = part.findSolid().wrapped
+    setup = edge_surfaces(solid, edge)
+    law = laws.constant(1.0)
+    assert common_axis(setup.P, setup.Q, 1e-7) is not None
+    assert ring_spine(setup.P, setup.Q, law, edge, 1e-7, max_turn=fillet_module.RING_TURN) is None
+    marched = vr.march_spine(setup.P, setup.Q, law, edge, max_turn=fillet_module.RING_TURN, max_step=math.inf)
+    assert not marched.closed
