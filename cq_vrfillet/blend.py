@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -43,7 +43,8 @@ class LinkageCurves(Protocol):
 
 @dataclass(frozen=True)
 class CrossSections:
-    """Arcs at parameters β: end points, middle control points, weights; shapes (n, 3) and (n,)."""
+    """Arcs at parameters β: end points, middle control points, weights, ball centres and
+    the base surfaces' unit normals at the end points; shapes (n, 3) and (n,)."""
 
     beta: FloatArray
     p0: FloatArray
@@ -51,6 +52,8 @@ class CrossSections:
     p2: FloatArray
     weight: FloatArray
     centre: FloatArray
+    normal_p: FloatArray
+    normal_q: FloatArray
 
     def evaluate(self, alpha: ArrayLike) -> FloatArray:
         """Points B(α, β_i) of eq. 11, shape (len(alpha), n, 3)."""
@@ -93,7 +96,7 @@ def cross_sections(P: Surface, Q: Surface, curves: LinkageCurves, beta: ArrayLik
     except np.linalg.LinAlgError as exc:
         raise BlendError(f"the tangent planes at the blend's boundaries are parallel: {exc}") from None
     gamma = np.arctan2(np.linalg.norm(cross(to_p0, to_p2), axis=1), np.einsum("ij,ij->i", to_p0, to_p2))
-    return CrossSections(beta, p0, p1, p2, np.cos(0.5 * gamma), centre)
+    return CrossSections(beta, p0, p1, p2, np.cos(0.5 * gamma), centre, n_p, n_q)
 
 
 @dataclass(frozen=True)
@@ -261,25 +264,53 @@ def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic:
         surface = BlendSurface(knots, poles, weights, periodic, degree, math.inf)
         check = (beta[:-1] + beta[1:]) * 0.5
         exact = cross_sections(P, Q, curves, check)
-        grid = surface.evaluate([0.0, 1.0], check)
-        error = float(max(np.linalg.norm(grid[0] - exact.p0, axis=1).max(),
-                          np.linalg.norm(grid[1] - exact.p2, axis=1).max()))
-        if error <= tol:
+        error, turn = _boundary_errors(surface, exact)
+        # the rows within tol of the linkage curves, and the normals across the two
+        # boundaries within 10 tol over the arc's tangent length (the continuity check's
+        # 1e-6 rad at the default tolerance); half of each, as the largest miss between
+        # these midpoints runs up to 1.5 times theirs
+        reach = float(np.minimum(np.linalg.norm(exact.p1 - exact.p0, axis=1),
+                                 np.linalg.norm(exact.p1 - exact.p2, axis=1)).min())
+        turn_tol = 10.0 * tol / max(reach, 1e-300)
+        miss = max(error / tol, turn / turn_tol)
+        if miss <= 0.5:
             return BlendSurface(knots, poles, weights, periodic, degree, error)
         if n >= max_samples:
             raise BlendError(
-                f"the blend surface stays {error:.3g} from its linkage curves with {n} cross sections "
-                f"(tolerance {tol:.3g}); raise max_samples or the tolerance"
+                f"the blend surface stays {error:.3g} from its linkage curves (tolerance {tol:.3g}) and its "
+                f"normals {turn:.3g} rad off the base faces' (tolerance {turn_tol:.3g}) with {n} cross "
+                f"sections; raise max_samples or the tolerance"
             )
-        n = min(max_samples, _predicted_sections(n, error, tol))
+        # positions converge as h^4, the normals (a derivative) as h^3
+        n = min(max_samples, max(_predicted_sections(n, error, tol), _predicted_sections(n, turn, turn_tol, 3)))
 
 
-def _predicted_sections(n: int, error: float, tol: float) -> int:
+def _boundary_errors(surface: BlendSurface, exact: CrossSections) -> Tuple[float, float]:
+    """At the parameters of ``exact``: the largest distance of the boundary rows from the
+    exact arcs' end points, and the largest angle between the surface's normals along
+    its two boundaries and the base surfaces' there (radians, either sense)."""
+    rows = [surface.row(i) for i in range(3)]
+    h0, h1, h2 = (row(exact.beta) for row in rows)
+    p0, p1, p2 = (h[:, :3] / h[:, 3:] for h in (h0, h1, h2))
+    error = float(max(np.linalg.norm(p0 - exact.p0, axis=1).max(), np.linalg.norm(p2 - exact.p2, axis=1).max()))
+    turn = 0.0
+    for row, end, middle, normal in ((rows[0], p0, p1, exact.normal_p), (rows[2], p2, p1, exact.normal_q)):
+        along = row.derivative()(exact.beta)[:, :3]  # the boundary rows have weight 1
+        across = cross(middle - end, along)
+        turn = max(turn, float(np.minimum(_angles(across, normal), _angles(-across, normal)).max()))
+    return error, turn
+def _angles(a: FloatArray, b: FloatArray) -> FloatArray:
+    """The angles between the rows of a and b, shape (n,), radians."""
+    return np.arctan2(np.linalg.norm(cross(a, b), axis=1), np.einsum("ij,ij->i", a, b))
+
+
+def _predicted_sections(n: int, error: float, tol: float, order: int = 4) -> int:
     """The number of cross sections at which an interpolation ``error`` at ``n`` that
-    decays as h^4 (cubic interpolation of smooth rows) falls to an eighth of ``tol``:
-    the margin keeps the rows as far inside the tolerance as doubling from 64 sections
-    used to (the volumes of rings agree with OCCT's tori to 1e-9 with it, not without),
-    and a straight blend keeps its first 8 sections where doubling kept 65."""
+    decays as h^order (4 for the cubic rows' positions, 3 for their slopes) falls to an
+    eighth of ``tol``, and never fewer than n + 1: the margin keeps the rows as far
+    inside the tolerance as doubling from 64 sections used to (the volumes of rings
+    agree with OCCT's tori to 1e-9 with it, not without), and a straight blend keeps its
+    first 8 sections where doubling kept 65."""
     if not math.isfinite(error):
         return 2 * n
-    return max(n + 1, int(math.ceil(n * (8.0 * error / tol) ** 0.25)))
+    return max(n + 1, int(math.ceil(n * (8.0 * error / tol) ** (1.0 / order))))
