@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import Tuple
 
 import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv
 
 from .laws import RadiusLaw
 from .surfaces.base import Surface
@@ -185,6 +186,11 @@ _NULL_RESIDUAL = 1e-13
 _ORIENTATION_COSINE = 1e-3
 
 
+_E9 = np.zeros(9)
+_E9[8] = 1.0
+_E9.setflags(write=False)
+
+
 def _scaled_tangents(t: FloatArray) -> FloatArray:
     """Null vectors (n, 9) scaled so their spatial parts have unit length (whole vector
     unit length where the spatial part vanishes), as :func:`spine_tangent` gives them."""
@@ -243,10 +249,17 @@ def spine_tangents_batch(jacobians: FloatArray, previous: FloatArray) -> FloatAr
 def spine_tangent(jacobian: FloatArray, previous: FloatArray | None = None) -> FloatArray:
     """The null vector of the 8 × 9 Jacobian, scaled so its spatial part has unit length.
 
-    Oriented to agree with ``previous`` (a 9-vector or a 3-vector) when given.  (One
-    SVD: for a single matrix it costs no more than the 9 × 9 solve of
-    :func:`spine_tangents_batch`, whose gain is in the batch.)
+    Oriented to agree with ``previous`` (a 9-vector or a 3-vector) when given.  Then it
+    is the solution of the square system [J; pᵀ] t = e_9 (p the orientation padded to
+    9), as :func:`spine_tangents_batch` takes it: one 9 × 9 solve, a fifth of the SVD's
+    cost, kept when its residual and its angle to p show a well-posed system; else, and
+    without ``previous``, the SVD's last right singular vector.
     """
+    if previous is not None:
+        prev = np.asarray(previous, dtype=float)
+        t = _solved_null_vector(jacobian, prev)
+        if t is not None:
+            return t
     _, _, vt = np.linalg.svd(jacobian)
     t = vt[-1]
     spatial = math.sqrt(float(t[:3] @ t[:3]))
@@ -255,10 +268,34 @@ def spine_tangent(jacobian: FloatArray, previous: FloatArray | None = None) -> F
     else:
         t = t / spatial
     if previous is not None:
-        prev = np.asarray(previous, dtype=float)
         if float(t[: prev.size] @ prev) < 0.0:
             t = -t
     return t
+
+
+def _solved_null_vector(jacobian: FloatArray, previous: FloatArray) -> FloatArray | None:
+    """The null vector t of J with p · t = 1 from one 9 × 9 solve, scaled as
+    :func:`spine_tangent` gives it; None where the system is ill-posed (J's null space
+    not one line, or p nearly orthogonal to it: the tests of :func:`spine_tangents_batch`)."""
+    system = np.zeros((9, 9))
+    system[:8] = jacobian
+    system[8, :previous.size] = previous
+    # LAPACK's dgesv directly: numpy's solve is the same routine behind ~5 µs of set-up
+    _, _, t, info = _dgesv(system, _E9)
+    if info != 0:
+        return None
+    size = math.sqrt(float(t @ t))
+    if not math.isfinite(size):
+        return None
+    residual = jacobian @ t
+    entries = jacobian.ravel()
+    if float(residual @ residual) > (_NULL_RESIDUAL * size) ** 2 * float(entries @ entries):
+        return None
+    if 1.0 / (math.sqrt(float(previous @ previous)) * size) < _ORIENTATION_COSINE:
+        return None
+    t = t / size
+    spatial = math.sqrt(float(t[:3] @ t[:3]))
+    return t / spatial if spatial >= 1e-14 else t
 
 
 @dataclass(frozen=True)
