@@ -13,7 +13,8 @@ so a face's raw parameters mean the same here and in OCCT:
 with e(u) = cos u X + sin u Y.  Projections are closed forms; the periodic angle is
 returned as the representative nearest the guess, which unwraps it along a march.
 A single point, as a march asks for, is evaluated in scalar arithmetic: the point and
-its partials as combinations of the frame's O, X, Y, Z (:meth:`Frame.combine`).
+its partials as combinations of the frame's O, X, Y, Z (:meth:`Frame.point`,
+:meth:`Frame.vector`), in floats for the scalar loops and as arrays from those.
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import SurfaceError
-from .base import TWO_PI, Domain, Projection, SurfaceBase, SurfaceDerivatives, wrap_near
+from .base import (TWO_PI, Domain, PointFloats, Projection, SurfaceBase, SurfaceDerivatives, Vec3,
+                   derivatives_from_floats, wrap_near)
 
 INF = math.inf
 
@@ -48,11 +50,13 @@ class Frame:
     y_dir: np.ndarray
     z_dir: np.ndarray
     _basis: np.ndarray = field(init=False, repr=False, compare=False)  # rows O, X, Y, Z
+    _rows: Tuple[Vec3, Vec3, Vec3, Vec3] = field(init=False, repr=False, compare=False)  # the same, floats
 
     def __post_init__(self) -> None:
         basis = np.array([self.origin, self.x_dir, self.y_dir, self.z_dir], dtype=float)
         basis.setflags(write=False)
         object.__setattr__(self, "_basis", basis)
+        object.__setattr__(self, "_rows", tuple(tuple(row) for row in basis.tolist()))
 
     @staticmethod
     def make(origin: ArrayLike = (0, 0, 0), z_dir: ArrayLike = (0, 0, 1),
@@ -79,17 +83,23 @@ class Frame:
         s = np.sin(u)[..., None]
         return c * self.x_dir + s * self.y_dir, -s * self.x_dir + c * self.y_dir
 
-    def local(self, point: np.ndarray) -> Tuple[float, float, float]:
-        """Coordinates of a point in the frame."""
-        x, y, z = (self._basis[1:] @ (point - self.origin)).tolist()
-        return x, y, z
+    def local(self, point: ArrayLike) -> Vec3:
+        """Coordinates of a point (an array (3,) or three floats) in the frame."""
+        (o0, o1, o2), (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = self._rows
+        p0, p1, p2 = point.tolist() if isinstance(point, np.ndarray) else point
+        d0, d1, d2 = p0 - o0, p1 - o1, p2 - o2
+        return x0 * d0 + x1 * d1 + x2 * d2, y0 * d0 + y1 * d1 + y2 * d2, z0 * d0 + z1 * d1 + z2 * d2
 
-    def combine(self, coefficients: list) -> np.ndarray:
-        """Rows c_O O + c_X X + c_Y Y + c_Z Z, one for each (c_O, c_X, c_Y, c_Z); shape (rows, 3).
+    def vector(self, c_x: float, c_y: float, c_z: float) -> Vec3:
+        """c_X X + c_Y Y + c_Z Z as floats."""
+        _, (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = self._rows
+        return c_x * x0 + c_y * y0 + c_z * z0, c_x * x1 + c_y * y1 + c_z * z1, c_x * x2 + c_y * y2 + c_z * z2
 
-        c_O is 1 for a point and 0 for a vector of the frame.
-        """
-        return np.array(coefficients) @ self._basis
+    def point(self, c_x: float, c_y: float, c_z: float) -> Vec3:
+        """O + c_X X + c_Y Y + c_Z Z as floats."""
+        o0, o1, o2 = self._rows[0]
+        v0, v1, v2 = self.vector(c_x, c_y, c_z)
+        return o0 + v0, o1 + v1, o2 + v2
 
 
 def _zeros_like_points(u: np.ndarray) -> np.ndarray:
@@ -105,8 +115,11 @@ def _constant_rows(vector: np.ndarray, shape: tuple) -> np.ndarray:
     return out
 
 
-def _guess_u(guess: Optional[ArrayLike]) -> Optional[float]:
-    return None if guess is None else float(np.asarray(guess, dtype=float)[0])
+def _guess_pair(guess: Optional[ArrayLike]) -> Optional[Tuple[float, float]]:
+    if guess is None:
+        return None
+    u, v = np.asarray(guess, dtype=float)[:2].tolist()
+    return u, v
 
 
 def _finish(surface: SurfaceBase, point: np.ndarray, u: float, v: float) -> Projection:
@@ -115,7 +128,29 @@ def _finish(surface: SurfaceBase, point: np.ndarray, u: float, v: float) -> Proj
     return Projection(np.array([u, v]), foot, math.sqrt(float(gap @ gap)))
 
 
-_ZERO_VECTOR = (0.0, 0.0, 0.0, 0.0)  # (c_O, c_X, c_Y, c_Z) of the zero vector, for Frame.combine
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class _ClosedForm(SurfaceBase):
+    """What the closed forms share: a projection from the point's frame coordinates
+    (``_closest_parameters``), and a single point in floats (``_evaluate_point_floats``)."""
+
+    def _closest_parameters(self, local: Vec3, guess: Optional[Tuple[float, float]]) -> Tuple[float, float]:
+        raise NotImplementedError  # pragma: no cover
+
+    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+        return derivatives_from_floats(self._point_derivative_floats(u, v))
+
+    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
+        point = np.asarray(point, dtype=float)
+        u, v = self._closest_parameters(self.frame.local(point), _guess_pair(guess))  # type: ignore[attr-defined]
+        return _finish(self, point, u, v)
+
+    def _foot_and_normal(self, point: Vec3, guess: Tuple[float, float],
+                         extend: bool = False) -> Tuple[Tuple[float, float], Vec3, Vec3]:
+        u, v = self._closest_parameters(self.frame.local(point), guess)  # type: ignore[attr-defined]
+        return (u, v), self._point_derivative_floats(u, v)[0], self._normal_floats(u, v)
 
 
 def _angle(y: float, x: float, guess: Optional[float]) -> float:
@@ -124,7 +159,7 @@ def _angle(y: float, x: float, guess: Optional[float]) -> float:
 
 
 @dataclass(frozen=True)
-class Plane(SurfaceBase):
+class Plane(_ClosedForm):
     """P(u, v) = O + u X + v Y."""
 
     frame: Frame
@@ -147,12 +182,10 @@ class Plane(SurfaceBase):
         dv = _constant_rows(f.y_dir, zero.shape)
         return SurfaceDerivatives(f.origin + uu * f.x_dir + vv * f.y_dir, du, dv, zero, zero, zero)
 
-    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
-        return SurfaceDerivatives(*self.frame.combine([
-            (1.0, u, v, 0.0),  # O + u X + v Y
-            (0.0, 1.0, 0.0, 0.0),  # X
-            (0.0, 0.0, 1.0, 0.0),  # Y
-            _ZERO_VECTOR, _ZERO_VECTOR, _ZERO_VECTOR]))
+    def _evaluate_point_floats(self, u: float, v: float) -> PointFloats:
+        f = self.frame
+        _, x, y, _ = f._rows
+        return f.point(u, v, 0.0), x, y, _ZERO3, _ZERO3, _ZERO3  # O + u X + v Y, X, Y
 
     def normal(self, uv: ArrayLike) -> np.ndarray:
         """The unit normal; at one parameter pair the same read-only array every time.
@@ -169,10 +202,8 @@ class Plane(SurfaceBase):
             object.__setattr__(self, "_unit_normal", n)
         return n
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
-        point = np.asarray(point, dtype=float)
-        x, y, _ = self.frame.local(point)
-        return _finish(self, point, x, y)
+    def _closest_parameters(self, local: Vec3, guess: Optional[Tuple[float, float]]) -> Tuple[float, float]:
+        return local[0], local[1]
 
     def project_points(self, points: ArrayLike, guesses: ArrayLike, extend: bool = False) -> np.ndarray:
         d = np.asarray(points, dtype=float) - self.frame.origin
@@ -180,7 +211,7 @@ class Plane(SurfaceBase):
 
 
 @dataclass(frozen=True)
-class Cylinder(SurfaceBase):
+class Cylinder(_ClosedForm):
     """P(u, v) = O + R e(u) + v Z; u periodic with period 2π."""
 
     frame: Frame
@@ -203,19 +234,17 @@ class Cylinder(SurfaceBase):
             f.origin + r * e + vv * f.z_dir, r * de, _constant_rows(f.z_dir, zero.shape), -r * e, zero, zero
         )
 
-    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
-        r, c, s = self.radius, math.cos(u), math.sin(u)
-        return SurfaceDerivatives(*self.frame.combine([
-            (1.0, r * c, r * s, v),  # O + R e + v Z
-            (0.0, -r * s, r * c, 0.0),  # R e'
-            (0.0, 0.0, 0.0, 1.0),  # Z
-            (0.0, -r * c, -r * s, 0.0),  # −R e
-            _ZERO_VECTOR, _ZERO_VECTOR]))
+    def _evaluate_point_floats(self, u: float, v: float) -> PointFloats:
+        f, r, c, s = self.frame, self.radius, math.cos(u), math.sin(u)
+        return (f.point(r * c, r * s, v),  # O + R e + v Z
+                f.vector(-r * s, r * c, 0.0),  # R e'
+                f._rows[3],  # Z
+                f.vector(-r * c, -r * s, 0.0),  # −R e
+                _ZERO3, _ZERO3)
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
-        point = np.asarray(point, dtype=float)
-        x, y, z = self.frame.local(point)
-        return _finish(self, point, _angle(y, x, _guess_u(guess)), z)
+    def _closest_parameters(self, local: Vec3, guess: Optional[Tuple[float, float]]) -> Tuple[float, float]:
+        x, y, z = local
+        return _angle(y, x, None if guess is None else guess[0]), z
 
     def project_points(self, points: ArrayLike, guesses: ArrayLike, extend: bool = False) -> np.ndarray:
         d = np.asarray(points, dtype=float) - self.frame.origin
@@ -224,7 +253,7 @@ class Cylinder(SurfaceBase):
 
 
 @dataclass(frozen=True)
-class Cone(SurfaceBase):
+class Cone(_ClosedForm):
     """P(u, v) = O + (R + v sin a) e(u) + v cos a Z; a the semi-angle, |a| < π/2."""
 
     frame: Frame
@@ -257,24 +286,24 @@ class Cone(SurfaceBase):
             zero,
         )
 
-    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+    def _evaluate_point_floats(self, u: float, v: float) -> PointFloats:
+        f = self.frame
         sa, ca = math.sin(self.semi_angle), math.cos(self.semi_angle)
         c, s = math.cos(u), math.sin(u)
         rho = self.radius + v * sa
-        return SurfaceDerivatives(*self.frame.combine([
-            (1.0, rho * c, rho * s, v * ca),  # O + ρ e + v cos a Z
-            (0.0, -rho * s, rho * c, 0.0),  # ρ e'
-            (0.0, sa * c, sa * s, ca),  # sin a e + cos a Z
-            (0.0, -rho * c, -rho * s, 0.0),  # −ρ e
-            (0.0, -sa * s, sa * c, 0.0),  # sin a e'
-            _ZERO_VECTOR]))
+        return (f.point(rho * c, rho * s, v * ca),  # O + ρ e + v cos a Z
+                f.vector(-rho * s, rho * c, 0.0),  # ρ e'
+                f.vector(sa * c, sa * s, ca),  # sin a e + cos a Z
+                f.vector(-rho * c, -rho * s, 0.0),  # −ρ e
+                f.vector(-sa * s, sa * c, 0.0),  # sin a e'
+                _ZERO3)
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
-        point = np.asarray(point, dtype=float)
-        x, y, z = self.frame.local(point)
+    def _closest_parameters(self, local: Vec3, guess: Optional[Tuple[float, float]]) -> Tuple[float, float]:
+        x, y, z = local
         sa, ca = math.sin(self.semi_angle), math.cos(self.semi_angle)
         rho_p = math.hypot(x, y)
-        u0 = _angle(y, x, _guess_u(guess))
+        guess_u = None if guess is None else guess[0]
+        u0 = _angle(y, x, guess_u)
         best = None
         # Both nappes: the meridian half-plane at u holds the point at (rho_p, z),
         # the one at u + π at (−rho_p, z); the generator there is (R + v sin a, v cos a).
@@ -284,13 +313,13 @@ class Cone(SurfaceBase):
             if best is None or gap < best[0] - 1e-15:
                 best = (gap, u, v)
         _, u, v = best
-        if guess is not None:
-            u = wrap_near(u, _guess_u(guess), TWO_PI)
-        return _finish(self, point, u, v)
+        if guess_u is not None:
+            u = wrap_near(u, guess_u, TWO_PI)
+        return u, v
 
 
 @dataclass(frozen=True)
-class Sphere(SurfaceBase):
+class Sphere(_ClosedForm):
     """P(u, v) = O + R cos v e(u) + R sin v Z, v in [−π/2, π/2]."""
 
     frame: Frame
@@ -318,26 +347,25 @@ class Sphere(SurfaceBase):
             -r * cv * e - r * sv * f.z_dir,
         )
 
-    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+    def _evaluate_point_floats(self, u: float, v: float) -> PointFloats:
+        f = self.frame
         c, s = math.cos(u), math.sin(u)
         rc, rs = self.radius * math.cos(v), self.radius * math.sin(v)
-        return SurfaceDerivatives(*self.frame.combine([
-            (1.0, rc * c, rc * s, rs),  # O + R cos v e + R sin v Z
-            (0.0, -rc * s, rc * c, 0.0),  # R cos v e'
-            (0.0, -rs * c, -rs * s, rc),  # −R sin v e + R cos v Z
-            (0.0, -rc * c, -rc * s, 0.0),  # −R cos v e
-            (0.0, rs * s, -rs * c, 0.0),  # −R sin v e'
-            (0.0, -rc * c, -rc * s, -rs)]))  # −R cos v e − R sin v Z
+        return (f.point(rc * c, rc * s, rs),  # O + R cos v e + R sin v Z
+                f.vector(-rc * s, rc * c, 0.0),  # R cos v e'
+                f.vector(-rs * c, -rs * s, rc),  # −R sin v e + R cos v Z
+                f.vector(-rc * c, -rc * s, 0.0),  # −R cos v e
+                f.vector(rs * s, -rs * c, 0.0),  # −R sin v e'
+                f.vector(-rc * c, -rc * s, -rs))  # −R cos v e − R sin v Z
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
-        point = np.asarray(point, dtype=float)
-        x, y, z = self.frame.local(point)
-        u = _angle(y, x, _guess_u(guess))
-        return _finish(self, point, u, math.atan2(z, math.hypot(x, y)))
+    def _closest_parameters(self, local: Vec3, guess: Optional[Tuple[float, float]]) -> Tuple[float, float]:
+        x, y, z = local
+        u = _angle(y, x, None if guess is None else guess[0])
+        return u, math.atan2(z, math.hypot(x, y))
 
 
 @dataclass(frozen=True)
-class Torus(SurfaceBase):
+class Torus(_ClosedForm):
     """P(u, v) = O + (R + r cos v) e(u) + r sin v Z; both parameters periodic."""
 
     frame: Frame
@@ -369,23 +397,22 @@ class Torus(SurfaceBase):
             -small * cv * e - small * sv * f.z_dir,
         )
 
-    def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
+    def _evaluate_point_floats(self, u: float, v: float) -> PointFloats:
+        f = self.frame
         c, s = math.cos(u), math.sin(u)
         rc, rs = self.minor_radius * math.cos(v), self.minor_radius * math.sin(v)
         rho = self.major_radius + rc
-        return SurfaceDerivatives(*self.frame.combine([
-            (1.0, rho * c, rho * s, rs),  # O + ρ e + r sin v Z
-            (0.0, -rho * s, rho * c, 0.0),  # ρ e'
-            (0.0, -rs * c, -rs * s, rc),  # −r sin v e + r cos v Z
-            (0.0, -rho * c, -rho * s, 0.0),  # −ρ e
-            (0.0, rs * s, -rs * c, 0.0),  # −r sin v e'
-            (0.0, -rc * c, -rc * s, -rs)]))  # −r cos v e − r sin v Z
+        return (f.point(rho * c, rho * s, rs),  # O + ρ e + r sin v Z
+                f.vector(-rho * s, rho * c, 0.0),  # ρ e'
+                f.vector(-rs * c, -rs * s, rc),  # −r sin v e + r cos v Z
+                f.vector(-rho * c, -rho * s, 0.0),  # −ρ e
+                f.vector(rs * s, -rs * c, 0.0),  # −r sin v e'
+                f.vector(-rc * c, -rc * s, -rs))  # −r cos v e − r sin v Z
 
-    def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
-        point = np.asarray(point, dtype=float)
-        x, y, z = self.frame.local(point)
-        u = _angle(y, x, _guess_u(guess))
+    def _closest_parameters(self, local: Vec3, guess: Optional[Tuple[float, float]]) -> Tuple[float, float]:
+        x, y, z = local
+        u = _angle(y, x, None if guess is None else guess[0])
         v = math.atan2(z, math.hypot(x, y) - self.major_radius)
         if guess is not None:
-            v = wrap_near(v, float(np.asarray(guess, dtype=float)[1]), TWO_PI)
-        return _finish(self, point, u, v)
+            v = wrap_near(v, guess[1], TWO_PI)
+        return u, v

@@ -21,6 +21,9 @@ from ..vec import cross
 
 FloatArray = np.ndarray
 Domain = Tuple[float, float, float, float]
+Vec3 = Tuple[float, float, float]
+# a point and its partials (P, P_u, P_v, P_uu, P_uv, P_vv) as tuples of floats
+PointFloats = Tuple[Vec3, Vec3, Vec3, Vec3, Vec3, Vec3]
 
 TWO_PI = 2.0 * math.pi
 
@@ -138,6 +141,43 @@ class SurfaceBase:
         """``_derivatives`` at one pair, uncached; subclasses may give a faster single-point form."""
         return self._derivatives(np.array(u), np.array(v))
 
+    def _point_derivative_floats(self, u: float, v: float) -> PointFloats:
+        """:meth:`_point_derivatives` as six (x, y, z) tuples of floats, for the scalar
+        loops (Newton projection, the march's refinement), where numpy's calls on
+        3-vectors cost more than the arithmetic.  The last pair's result is kept, as there.
+        """
+        last = self.__dict__.get("_last_floats")
+        if last is not None and last[0] == u and last[1] == v:
+            return last[2]
+        d = self._evaluate_point_floats(u, v)
+        object.__setattr__(self, "_last_floats", (u, v, d))
+        return d
+
+    def _evaluate_point_floats(self, u: float, v: float) -> PointFloats:
+        """The floats of :meth:`_point_derivatives`; evaluators with a scalar form give
+        it here and build ``_evaluate_point`` from it (:func:`derivatives_from_floats`)."""
+        return tuple(tuple(part.tolist()) for part in self._point_derivatives(u, v))  # type: ignore[return-value]
+
+    def _foot_and_normal(self, point: Vec3, guess: Tuple[float, float],
+                         extend: bool = False) -> Tuple[Tuple[float, float], Vec3, Vec3]:
+        """:meth:`project` from ``guess`` and :meth:`normal` at the foot, in floats:
+        the foot parameters, the foot point and the unit normal there.
+
+        A trusted fast path for the march's refinement (one point, a guess always
+        given); the same numbers as ``project`` and ``normal`` up to rounding.  Here it
+        calls them; evaluators with a scalar projection override it.
+        """
+        foot = self.project(np.array(point), np.array(guess), extend=extend)
+        u, v = foot.uv.tolist()
+        return (u, v), tuple(foot.point.tolist()), self._normal_floats(u, v)  # type: ignore[return-value]
+
+    def _normal_floats(self, u: float, v: float) -> Vec3:
+        """The unit normal at (u, v) as floats: :func:`unit_normal` in scalar arithmetic."""
+        _, (a0, a1, a2), (b0, b1, b2), *_ = self._point_derivative_floats(u, v)
+        n0, n1, n2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+        scale = self.sense / math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)  # type: ignore[attr-defined]
+        return n0 * scale, n1 * scale, n2 * scale
+
     def value(self, uv: ArrayLike) -> FloatArray:
         """The point P(u, v), shape (..., 3)."""
         return self.derivatives(uv).point
@@ -189,6 +229,11 @@ class SurfaceBase:
         return np.array([self.project(p, g, extend=extend).uv for p, g in zip(points, guesses)]).reshape(-1, 2)
 
 
+def derivatives_from_floats(d: PointFloats) -> SurfaceDerivatives:
+    """The arrays (3,) of a point's derivatives given as floats (one array, six row views)."""
+    return SurfaceDerivatives(*np.array(d))
+
+
 def flat_parameters(u: ArrayLike, v: ArrayLike) -> Tuple[tuple, FloatArray, FloatArray]:
     """The broadcast shape of (u, v) and both flattened to 1-D, for per-point evaluators."""
     u = np.asarray(u, dtype=float)
@@ -235,13 +280,20 @@ def _newton_from(surface: SurfaceBase, point: FloatArray, u: float, v: float,
     boundary of a bounded patch converge too.
     """
     converged = 1e-12 * (1.0 + float(np.abs(point).max()))
+    x0, y0, z0 = point.tolist()
     for _ in range(max_iter):
-        d = surface._point_derivatives(u, v)
-        diff = d.point - point
+        # in floats: numpy's calls on 3-vectors cost more than this arithmetic
+        (px, py, pz), s_u, s_v, s_uu, s_uv, s_vv = surface._point_derivative_floats(u, v)
+        dx, dy, dz = px - x0, py - y0, pz - z0
         # the gradient (diff · S_u, diff · S_v), diff · the second partials, and the metric
-        partials = np.array(d[1:])
-        g_u, g_v, c_uu, c_uv, c_vv = (partials @ diff).tolist()
-        (e, f), (_, g) = (partials[:2] @ partials[:2].T).tolist()
+        g_u = s_u[0] * dx + s_u[1] * dy + s_u[2] * dz
+        g_v = s_v[0] * dx + s_v[1] * dy + s_v[2] * dz
+        c_uu = s_uu[0] * dx + s_uu[1] * dy + s_uu[2] * dz
+        c_uv = s_uv[0] * dx + s_uv[1] * dy + s_uv[2] * dz
+        c_vv = s_vv[0] * dx + s_vv[1] * dy + s_vv[2] * dz
+        e = s_u[0] * s_u[0] + s_u[1] * s_u[1] + s_u[2] * s_u[2]
+        f = s_u[0] * s_v[0] + s_u[1] * s_v[1] + s_u[2] * s_v[2]
+        g = s_v[0] * s_v[0] + s_v[1] * s_v[1] + s_v[2] * s_v[2]
         h_uu, h_uv, h_vv = e + c_uu, f + c_uv, g + c_vv
         det = h_uu * h_vv - h_uv * h_uv
         held_u, held_v = (False, False) if extend else _at_bound(surface, u, v, g_u, g_v)

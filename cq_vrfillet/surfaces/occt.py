@@ -28,7 +28,8 @@ from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 
 from ..errors import ProjectionError, SurfaceError, raised_by_occt
 from .analytic import Cone, Cylinder, Frame, Plane, Sphere, Torus
-from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, _newton_from, flat_parameters
+from .base import (Domain, PointFloats, Projection, SurfaceBase, SurfaceDerivatives, Vec3, _newton_from,
+                   derivatives_from_floats, flat_parameters)
 from .patches import PolynomialPatches
 
 _ST = GeomAbs_SurfaceType
@@ -111,13 +112,26 @@ class OCCTSurface(SurfaceBase):
                                   out[3].reshape(s), out[4].reshape(s), out[5].reshape(s))
 
     def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
-        """One ``D2`` at (u, v): the loop of :meth:`_derivatives` without its array set-up
-        (broadcasting and reshaping cost several times the evaluation), the same numbers."""
+        """One ``D2`` at (u, v) (:meth:`_evaluate_point_floats`) as arrays: the loop of
+        :meth:`_derivatives` without its array set-up, the same numbers."""
+        return derivatives_from_floats(self._point_derivative_floats(u, v))
+
+    def _evaluate_point_floats(self, u: float, v: float) -> PointFloats:
+        """One ``D2`` at (u, v), its point and partials read as tuples of floats."""
         p = gp_Pnt()
         d1u, d1v, d2u, d2v, d2uv = gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
         self.adaptor.D2(u, v, p, d1u, d1v, d2u, d2v, d2uv)
-        return SurfaceDerivatives(np.array(p.Coord()), np.array(d1u.Coord()), np.array(d1v.Coord()),
-                                  np.array(d2u.Coord()), np.array(d2uv.Coord()), np.array(d2v.Coord()))
+        return p.Coord(), d1u.Coord(), d1v.Coord(), d2u.Coord(), d2uv.Coord(), d2v.Coord()
+
+    def _foot_and_normal(self, point: Vec3, guess: Tuple[float, float],
+                         extend: bool = False) -> Tuple[Tuple[float, float], Vec3, Vec3]:
+        """:meth:`project` from ``guess`` and the normal there, in floats (Newton's answer
+        when it converges, else :meth:`project`'s fallback)."""
+        result = _newton_from(self, np.array(point), guess[0], guess[1], extend=extend)
+        if result is None:
+            return super()._foot_and_normal(point, guess, extend)
+        u, v = result
+        return (u, v), self._point_derivative_floats(u, v)[0], self._normal_floats(u, v)
 
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         """Newton from ``guess``; without one (or on failure) OCCT's projection, polished by Newton."""
