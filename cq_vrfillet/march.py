@@ -19,7 +19,7 @@ The step direction is the spatial part of the R^9 tangent (Sect. 5.1).
 from __future__ import annotations
 
 import math
-from typing import Any, Optional, Tuple
+from typing import Any, Callable, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -56,9 +56,11 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
         RefinementError: when the budget runs out, a projection fails, or the
             normals become parallel (θ = 0, no plane E).
     """
-    centre = np.array(guess[:3], dtype=float)
-    uv_p = guess[3:5]
-    uv_q = guess[5:7]
+    # In floats throughout: numpy's calls on 3-vectors cost more than this arithmetic.
+    x, y, z, s, t, u, v = np.asarray(guess, dtype=float)[:7].tolist()
+    centre = (x, y, z)
+    uv_p, uv_q = (s, t), (u, v)
+    project_onto_p, project_onto_q = _foot_and_normal_of(P), _foot_and_normal_of(Q)
     try:
         for outer in range(1, max_iterations + 1):
             # Step 1: equidistance.  1a projects S' onto both surfaces; after a 1c move
@@ -67,16 +69,12 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
             project_p = project_q = True
             for _ in range(max_equidistance_moves):
                 if project_p:
-                    foot_p = P.project(centre, uv_p, extend=True)
-                    uv_p = foot_p.uv
-                    n_p = P.normal(uv_p)
+                    uv_p, foot_p, n_p = project_onto_p(centre, uv_p)
                 if project_q:
-                    foot_q = Q.project(centre, uv_q, extend=True)
-                    uv_q = foot_q.uv
-                    n_q = Q.normal(uv_q)
-                dist_p = float((centre - foot_p.point) @ n_p)
-                dist_q = float((centre - foot_q.point) @ n_q)
-                cos_theta = float(n_p @ n_q)
+                    uv_q, foot_q, n_q = project_onto_q(centre, uv_q)
+                dist_p = _dot3(_minus3(centre, foot_p), n_p)
+                dist_q = _dot3(_minus3(centre, foot_q), n_q)
+                cos_theta = _dot3(n_p, n_q)
                 if abs(dist_p - dist_q) < tol:
                     break
                 if 1.0 - cos_theta < 1e-15:
@@ -87,9 +85,9 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
                 project_p = dist_p > dist_q  # then S' moves along n_q, and P* with it
                 project_q = not project_p
                 if project_p:
-                    centre = centre + (dist_p - dist_q) / (1.0 - cos_theta) * n_q
+                    centre = _along3(centre, (dist_p - dist_q) / (1.0 - cos_theta), n_q)
                 else:
-                    centre = centre + (dist_q - dist_p) / (1.0 - cos_theta) * n_p
+                    centre = _along3(centre, (dist_q - dist_p) / (1.0 - cos_theta), n_p)
             else:
                 raise RefinementError(
                     f"no equidistant point found near {np.round(centre, 9).tolist()} "
@@ -101,7 +99,7 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
             if not math.isfinite(radius):
                 raise RefinementError(f"law {law.name} has no finite radius at θ = {theta:.6g} rad")
             if abs(dist_p - radius) < tol and abs(dist_q - radius) < tol:
-                return np.concatenate([centre, uv_p, uv_q, [radius, theta]]), outer
+                return np.array([*centre, *uv_p, *uv_q, radius, theta]), outer
             centre = _circle_centre_in_plane_e(centre, n_p, n_q, dist_p, dist_q, radius)
     except (ProjectionError, PlanarError) as exc:
         raise RefinementError(f"refinement near {np.round(centre, 9).tolist()} failed: {exc}") from exc
@@ -111,8 +109,42 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
     )
 
 
-def _circle_centre_in_plane_e(centre: FloatArray, n_p: FloatArray, n_q: FloatArray,
-                              dist_p: float, dist_q: float, radius: float) -> FloatArray:
+Vec3 = Tuple[float, float, float]
+
+
+def _dot3(a: Vec3, b: Vec3) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _minus3(a: Vec3, b: Vec3) -> Vec3:
+    return a[0] - b[0], a[1] - b[1], a[2] - b[2]
+
+
+def _along3(a: Vec3, length: float, direction: Vec3) -> Vec3:
+    """a + length · direction."""
+    return a[0] + length * direction[0], a[1] + length * direction[1], a[2] + length * direction[2]
+
+
+def _foot_and_normal_of(surface: Surface) -> Callable[[Vec3, Tuple[float, float]], Tuple[Tuple[float, float], Vec3, Vec3]]:
+    """Step 1a for one surface: S' ↦ (foot parameters, foot point, unit normal there), in
+    floats, from the foot's last parameters.  The evaluators' own scalar path
+    (``SurfaceBase._foot_and_normal``) where they have one, else ``project`` and ``normal``."""
+    fast = getattr(surface, "_foot_and_normal", None)
+    if fast is not None:
+        return lambda centre, guess: fast(centre, guess, True)
+
+    def foot_and_normal(centre: Vec3, guess: Tuple[float, float]) -> Tuple[Tuple[float, float], Vec3, Vec3]:
+        foot = surface.project(np.array(centre), np.array(guess), extend=True)
+        u, v = foot.uv.tolist()
+        n0, n1, n2 = surface.normal(foot.uv).tolist()
+        p0, p1, p2 = foot.point.tolist()
+        return (u, v), (p0, p1, p2), (n0, n1, n2)
+
+    return foot_and_normal
+
+
+def _circle_centre_in_plane_e(centre: Vec3, n_p: Vec3, n_q: Vec3,
+                              dist_p: float, dist_q: float, radius: float) -> Vec3:
     """Step 2d: the centre of the circle of radius r in E touching L_P and L_Q.
 
     E is spanned at S' by the contact normals; in its frame (e1 = n_P, e2 ⟂ e1) the
@@ -121,14 +153,14 @@ def _circle_centre_in_plane_e(centre: FloatArray, n_p: FloatArray, n_q: FloatArr
     both rays.
     """
     e1 = n_p
-    cos_theta = float(n_q @ e1)
-    e2 = n_q - cos_theta * e1
-    sin_theta = float(np.linalg.norm(e2))
+    cos_theta = _dot3(n_q, e1)
+    e2 = _along3(n_q, -cos_theta, e1)
+    sin_theta = math.sqrt(_dot3(e2, e2))
     if sin_theta < 1e-15:
         raise RefinementError("contact normals are parallel: θ = 0, no plane E")
-    e2 = e2 / sin_theta
+    e2 = (e2[0] / sin_theta, e2[1] / sin_theta, e2[2] / sin_theta)
     cycle = cycle_tangent_to_rays(Ray(1.0, 0.0, dist_p), Ray(cos_theta, sin_theta, dist_q), radius)
-    return centre + cycle.x * e1 + cycle.y * e2
+    return _along3(_along3(centre, cycle.x, e1), cycle.y, e2)
 
 
 def march_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, direction: Optional[ArrayLike] = None,

@@ -1,0 +1,264 @@
+"""The march's scalar fast paths agree with the reference computations on real surfaces.
+
+Each per-sample shortcut of the R^3 march is compared with the computation it
+replaces: the tangent's 9 × 9 solve with the SVD's null vector, the floats of a
+single-point evaluation with the batched arrays (and, for OCCT faces, with OCCT's own
+``D2``), the float Newton projection with a numpy Newton written as the arrays gave
+it, ``_foot_and_normal`` with ``project`` + ``normal``, and the refinement in floats
+with the same refinement through ``project`` + ``normal`` (a surface without the fast
+path).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import cq_vrfillet as vr
+from cq_vrfillet import laws, surfaces
+from cq_vrfillet.march import refine_to_spine
+from cq_vrfillet.spine import spine_system, spine_tangent
+from conftest import BEZIER_FLOOR, BEZIER_WALL, INCLINE, bezier_face, intersection_point
+
+
+def _analytic_surfaces():
+    frame = surfaces.Frame.make((0.3, -0.2, 0.5), (0.2, 0.4, 1.0), (1.0, 0.1, 0.0))
+    left = surfaces.Frame(frame.origin, frame.x_dir, -frame.y_dir, frame.z_dir)  # a left-handed gp_Ax3
+    return [
+        surfaces.Plane(frame),
+        surfaces.Cylinder(frame, 2.5),
+        surfaces.Cylinder(left, 2.5, sense=-1),
+        surfaces.Cone(frame, 1.5, 0.4),
+        surfaces.Sphere(frame, 3.0),
+        surfaces.Torus(frame, 4.0, 1.2),
+        surfaces.Torus(left, 4.0, 1.2, sense=-1),
+    ]
+
+
+def _occt_faces():
+    """Evaluators of real OCCT faces: Bézier (patches), the same exactly by OCCT, and
+    analytic faces of a cadquery solid through ``from_face``."""
+    import cadquery as cq
+
+    floor = bezier_face(BEZIER_FLOOR)
+    solid = cq.Workplane().cylinder(4.0, 2.0).faces(">Z").workplane().sphere(1.0).val()
+    return ([surfaces.from_face(floor), surfaces.from_face(floor, exact_occt=True)]
+            + [surfaces.from_face(face) for face in solid.Faces()])
+
+
+SURFACES = _analytic_surfaces()
+
+
+def _parameters(surface, rng, n=12):
+    umin, umax, vmin, vmax = surface.domain
+    umin, umax = (umin, umax) if math.isfinite(umin) else (-3.0, 3.0)
+    vmin, vmax = (vmin, vmax) if math.isfinite(vmin) else (-3.0, 3.0)
+    return np.column_stack([rng.uniform(umin, umax, n), rng.uniform(vmin, vmax, n)])
+
+
+def _gap(reference, fast) -> float:
+    return max(float(np.abs(np.asarray(a) - np.asarray(b)).max()) for a, b in zip(reference, fast))
+
+
+@pytest.fixture(scope="module")
+def occt_faces():
+    return _occt_faces()
+
+
+def _all(occt_faces):
+    return SURFACES + occt_faces
+
+
+def test_point_floats_match_the_batched_arrays(occt_faces):
+    rng = np.random.default_rng(1)
+    for surface in _all(occt_faces):
+        for u, v in _parameters(surface, rng):
+            batched = surface._derivatives(np.array([u]), np.array([v]))
+            floats = surface._point_derivative_floats(float(u), float(v))
+            assert _gap([part[0] for part in batched], floats) < 1e-13, (surface, u, v)
+            assert _gap(floats, surface._point_derivatives(float(u), float(v))) == 0.0
+
+
+def test_analytic_faces_match_occt_d2(occt_faces):
+    """The closed forms of ``from_face`` against OCCT's own evaluation of the same face."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.gp import gp_Pnt, gp_Vec
+
+    rng = np.random.default_rng(2)
+    checked = 0
+    for surface in occt_faces:
+        if type(surface).__name__ == "OCCTSurface":
+            continue
+        adaptor = BRepAdaptor_Surface(surface.trim._face, True)
+        for u, v in _parameters(surface, rng, 6):
+            p, d1u, d1v, d2u, d2v, d2uv = gp_Pnt(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec(), gp_Vec()
+            adaptor.D2(float(u), float(v), p, d1u, d1v, d2u, d2v, d2uv)
+            occt = [x.Coord() for x in (p, d1u, d1v, d2u, d2uv, d2v)]
+            assert _gap(occt, surface._point_derivative_floats(float(u), float(v))) < 1e-12
+            checked += 1
+    assert checked >= 12
+
+
+def _numpy_newton(surface, point, u, v, max_iter=40):
+    """Reference: the unbounded (``extend``) Newton of ``_newton_from`` on numpy arrays."""
+    converged = 1e-12 * (1.0 + float(np.abs(point).max()))
+    for _ in range(max_iter):
+        d = surface._derivatives(np.array(u), np.array(v))
+        diff = d.point - point
+        partials = np.array(d[1:])
+        g_u, g_v, c_uu, c_uv, c_vv = partials @ diff
+        (e, f), (_, g) = partials[:2] @ partials[:2].T
+        h_uu, h_uv, h_vv = e + c_uu, f + c_uv, g + c_vv
+        det = h_uu * h_vv - h_uv * h_uv
+        step_u = -(h_vv * g_u - h_uv * g_v) / det
+        step_v = -(h_uu * g_v - h_uv * g_u) / det
+        moved = math.hypot(step_u * math.sqrt(e), step_v * math.sqrt(g))
+        u, v = u + step_u, v + step_v
+        if moved <= converged:
+            return u, v
+    return None
+
+
+def test_float_newton_matches_numpy_newton(occt_faces):
+    from cq_vrfillet.surfaces.base import _newton_from
+
+    rng = np.random.default_rng(3)
+    compared = 0
+    for surface in [s for s in occt_faces if type(s).__name__ == "OCCTSurface"] + [surfaces.bezier_surface(BEZIER_WALL)]:
+        for u, v in _parameters(surface, rng, 10):
+            d = surface._derivatives(np.array(u), np.array(v))
+            n = np.cross(d.du, d.dv)
+            point = d.point + 0.7 * n / np.linalg.norm(n) + 0.05 * d.du
+            start = (float(u) + 0.02, float(v) - 0.02)
+            reference = _numpy_newton(surface, point, *start)
+            fast = _newton_from(surface, point, *start, extend=True)
+            assert (reference is None) == (fast is None)
+            if reference is not None:
+                assert max(abs(reference[0] - fast[0]), abs(reference[1] - fast[1])) < 1e-12
+                compared += 1
+    assert compared >= 20
+
+
+def test_foot_and_normal_matches_project_and_normal(occt_faces):
+    rng = np.random.default_rng(4)
+    for surface in _all(occt_faces):
+        for u, v in _parameters(surface, rng, 8):
+            d = surface._derivatives(np.array(u), np.array(v))
+            normal = surface.normal(np.array([u, v]))
+            point = d.point + 0.3 * normal + 0.01 * d.du
+            guess = (float(u), float(v))
+            foot = surface.project(point, np.array(guess), extend=True)
+            uv, foot_point, foot_normal = surface._foot_and_normal(tuple(point.tolist()), guess, True)
+            assert _gap([foot.uv, foot.point, surface.normal(foot.uv)], [uv, foot_point, foot_normal]) < 1e-13
+            # and it is a closest point: the gap is along the normal
+            gap = point - np.array(foot_point)
+            assert np.linalg.norm(gap - (gap @ np.array(foot_normal)) * np.array(foot_normal)) < 1e-9
+
+
+class _WithoutFastPath:
+    """A surface seen only through the Protocol (no ``_foot_and_normal``)."""
+
+    def __init__(self, surface):
+        self._surface = surface
+
+    def __getattr__(self, name):
+        if name == "_foot_and_normal":
+            raise AttributeError(name)
+        return getattr(self._surface, name)
+
+
+def _cases():
+    plate = surfaces.Plane.through((0, 0, 0), (math.sin(INCLINE), 0, math.cos(INCLINE)), bounds=(-20, 20, -20, 20))
+    cylinder = surfaces.Cylinder(surfaces.Frame.make((0, 0, -10), (0, 0, 1)), 3.0, bounds=(0, 2 * math.pi, 0, 30))
+    yield plate, cylinder, np.array([3.0, 0.0, -3.0 * math.tan(INCLINE)]), laws.arc_length(1.0)
+    floor, wall = surfaces.bezier_surface(BEZIER_FLOOR), surfaces.bezier_surface(BEZIER_WALL)
+    yield floor, wall, intersection_point(floor, wall, (1, 0, 0.5)), laws.range_distance(3.0)
+    floor_face = surfaces.from_face(bezier_face(BEZIER_FLOOR))
+    wall_face = surfaces.from_face(bezier_face(BEZIER_WALL))
+    yield floor_face, wall_face, intersection_point(floor_face, wall_face, (1, 0, 0.5)), laws.constant(3.0)
+
+
+@pytest.mark.parametrize("case", range(3))
+def test_refinement_in_floats_matches_project_and_normal(case):
+    P, Q, start, law = list(_cases())[case]
+    spine = vr.march_spine(P, Q, law, start)
+    rng = np.random.default_rng(5)
+    for state, tangent in zip(spine.states[::2], spine.tangents[::2]):
+        predicted = state + np.r_[0.2 * tangent + rng.normal(scale=0.02, size=3), np.zeros(6)]
+        fast, n_fast = refine_to_spine(P, Q, law, predicted, 1e-11)
+        reference, n_reference = refine_to_spine(_WithoutFastPath(P), _WithoutFastPath(Q), law, predicted, 1e-11)
+        assert n_fast == n_reference
+        assert np.abs(fast - reference).max() < 1e-12
+
+
+@pytest.mark.parametrize("case", range(3))
+def test_tangent_by_solve_matches_the_svd(case):
+    P, Q, start, law = list(_cases())[case]
+    spine = vr.march_spine(P, Q, law, start)
+    for state, tangent in zip(spine.states, spine.tangents):
+        _, jac = spine_system(P, Q, law, state)
+        _, _, vt = np.linalg.svd(jac)
+        reference = vt[-1] / np.linalg.norm(vt[-1][:3])
+        reference = reference if reference[:3] @ tangent > 0.0 else -reference
+        assert np.abs(spine_tangent(jac, tangent) - reference).max() < 1e-12
+        # the orientation is the SVD's rule: against a 9-vector, or the reverse
+        assert np.abs(spine_tangent(jac, -np.r_[tangent, np.zeros(6)]) + reference).max() < 1e-12
+
+
+def test_tangent_falls_back_to_the_svd_when_the_orientation_is_orthogonal():
+    P, Q, start, law = list(_cases())[0]
+    spine = vr.march_spine(P, Q, law, start)
+    _, jac = spine_system(P, Q, law, spine.states[3])
+    _, _, vt = np.linalg.svd(jac)
+    null = vt[-1]
+    orthogonal = np.cross(null[:3], [0.3, -0.2, 0.9])  # p · t = 0 on the spatial part
+    t = spine_tangent(jac, orthogonal)
+    reference = null / np.linalg.norm(null[:3])
+    reference = -reference if reference[:3] @ orthogonal < 0.0 else reference
+    assert np.abs(t - reference).max() < 1e-12
+    assert np.linalg.norm(jac @ t) < 1e-12 * np.linalg.norm(jac)
+
+
+class _ArraysOnly:
+    """A surface seen only through ``derivatives`` (no scalar form of a single point)."""
+
+    def __init__(self, surface):
+        self._surface = surface
+
+    def __getattr__(self, name):
+        if name == "_point_derivative_floats":
+            raise AttributeError(name)
+        return getattr(self._surface, name)
+
+
+@pytest.mark.parametrize("case", range(3))
+def test_spine_system_from_floats_matches_the_arrays(case):
+    P, Q, start, law = list(_cases())[case]
+    spine = vr.march_spine(P, Q, law, start)
+    for state in spine.states:
+        F, J = spine_system(P, Q, law, state)
+        F_ref, J_ref = spine_system(_ArraysOnly(P), _ArraysOnly(Q), law, state)
+        assert np.abs(F - F_ref).max() < 1e-13 and np.abs(J - J_ref).max() < 1e-13
+
+
+def test_face_trim_state_test_matches_the_classifier(occt_faces):
+    """``contains`` compares the classifier's state by value: the same answers as the
+    enum objects, inside, outside and on the boundary of real faces."""
+    from OCP.gp import gp_Pnt2d
+    from OCP.TopAbs import TopAbs_State
+
+    rng = np.random.default_rng(6)
+    answers = set()
+    for surface in occt_faces:
+        trim = surface.trim
+        umin, umax, vmin, vmax = surface.domain
+        us = np.r_[rng.uniform(umin - 0.3, umax + 0.3, 30), umin, umax, umin - 1e-12, umax + 1e-7]
+        vs = np.r_[rng.uniform(vmin - 0.3, vmax + 0.3, 30), vmin, vmax, 0.5 * (vmin + vmax), vmax + 1e-7]
+        for u, v in zip(us.tolist(), vs.tolist()):
+            state = trim._classifier.Perform(gp_Pnt2d(u, v), True)
+            expected = state in (TopAbs_State.TopAbs_IN, TopAbs_State.TopAbs_ON)
+            assert trim.contains(u, v) == expected
+            answers.add(expected)
+    assert answers == {True, False}
