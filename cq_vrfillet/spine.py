@@ -45,7 +45,7 @@ def _offset_rows(S: Tuple[float, float, float], d, col: int, r: float) -> Tuple[
     """Residuals and Jacobian rows of one r-offset: |S − X|² − r², (S − X)·X_u, (S − X)·X_v.
 
     ``d`` is the surface's point and partials (X, X_u, X_v, X_uu, X_uv, X_vv) at the
-    foot; ``col`` the column of its first parameter in the state (x, y, z, s, t, u, v,
+    foot, as floats (:func:`_point_floats`); ``col`` the column of its first parameter in the state (x, y, z, s, t, u, v,
     r, θ).  Returns the three residuals, the three rows (lists of 9) and a = S − X, in
     floats: a few dozen scalar products, where numpy's calls on 3-vectors cost
     microseconds each.
@@ -54,7 +54,7 @@ def _offset_rows(S: Tuple[float, float, float], d, col: int, r: float) -> Tuple[
     #   row      2a    −2 a·X_u             −2 a·X_v             −2r
     #   row + 1  X_u   a·X_uu − X_u·X_u     a·X_uv − X_u·X_v
     #   row + 2  X_v   a·X_uv − X_u·X_v     a·X_vv − X_v·X_v
-    point, x_u, x_v, x_uu, x_uv, x_vv = (part.tolist() for part in d)
+    point, x_u, x_v, x_uu, x_uv, x_vv = d
     a = (S[0] - point[0], S[1] - point[1], S[2] - point[2])
     a_u, a_v = _dot3(x_u, a), _dot3(x_v, a)
     a_uu, a_uv, a_vv = _dot3(x_uu, a), _dot3(x_uv, a), _dot3(x_vv, a)
@@ -68,6 +68,16 @@ def _offset_rows(S: Tuple[float, float, float], d, col: int, r: float) -> Tuple[
     rows[2][col:col + 2] = -f + a_uv, -g + a_vv
     rows[0][7] = -2 * r
     return [_dot3(a, a) - r * r, a_u, a_v], rows, a
+
+
+def _point_floats(surface: Surface, uv: FloatArray) -> tuple:
+    """A surface's point and partials at one parameter pair as six float triples: the
+    evaluators' own scalar form when they have one, else :meth:`derivatives` converted."""
+    fast = getattr(surface, "_point_derivative_floats", None)
+    if fast is not None:
+        u, v = uv.tolist()
+        return fast(u, v)
+    return tuple(part.tolist() for part in surface.derivatives(uv))
 
 
 def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> Tuple[FloatArray, FloatArray]:
@@ -84,8 +94,8 @@ def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> T
     state = np.asarray(state, dtype=float)
     x, y, z, _, _, _, _, r, theta = state.tolist()
     S = (x, y, z)
-    dp = P.derivatives(state[3:5])
-    dq = Q.derivatives(state[5:7])
+    dp = _point_floats(P, state[3:5])
+    dq = _point_floats(Q, state[5:7])
     F_p, J_p, a = _offset_rows(S, dp, 3, r)  # eqs. 2–4: the r-offset of P, unknowns s, t
     F_q, J_q, b = _offset_rows(S, dq, 5, r)  # eqs. 5–7: the r-offset of Q, unknowns u, v
     f_val = float(law.f(theta))

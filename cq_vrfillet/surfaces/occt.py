@@ -48,7 +48,8 @@ def as_topods_face(face: Any) -> TopoDS_Face:
     raise SurfaceError(f"expected a face (cq.Face, build123d Face or TopoDS_Face), got {type(face).__name__}")
 
 
-_ON_FACE = (TopAbs_State.TopAbs_IN, TopAbs_State.TopAbs_ON)
+# the states' values: comparing the enum objects themselves costs a microsecond a test
+_ON_FACE = frozenset((TopAbs_State.TopAbs_IN.value, TopAbs_State.TopAbs_ON.value))
 
 
 class FaceTrim:
@@ -59,7 +60,7 @@ class FaceTrim:
         self._classifier = BRepTopAdaptor_FClass2d(face, tol)
 
     def contains(self, u: float, v: float, tol: float = 1e-9) -> bool:
-        return self._classifier.Perform(gp_Pnt2d(u, v), True) in _ON_FACE
+        return self._classifier.Perform(gp_Pnt2d(u, v), True).value in _ON_FACE
 
 
 def _frame(ax3: Any) -> Frame:
