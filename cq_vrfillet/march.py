@@ -159,8 +159,31 @@ def _circle_centre_in_plane_e(centre: Vec3, n_p: Vec3, n_q: Vec3,
     if sin_theta < 1e-15:
         raise RefinementError("contact normals are parallel: θ = 0, no plane E")
     e2 = (e2[0] / sin_theta, e2[1] / sin_theta, e2[2] / sin_theta)
+    x, y = _centre_tangent_to_rays(cos_theta, sin_theta, dist_p, dist_q, radius)
+    return _along3(_along3(centre, x, e1), y, e2)
+
+
+def _centre_tangent_to_rays(cos_theta: float, sin_theta: float, dist_p: float, dist_q: float,
+                            radius: float) -> Tuple[float, float]:
+    """The centre of ``cycle_tangent_to_rays(Ray(1, 0, R_P), Ray(cos θ, sin θ, R_Q), r)``.
+
+    The same float operations in the same order (the second ray normalised by
+    hypot(cos θ, sin θ), the 2 × 2 solve by Cramer's rule), so the same bits, without
+    building the two rays and the cycle (a few microseconds each, once a round).
+    """
+    norm = math.hypot(cos_theta, sin_theta)
+    a1, b1, c1 = 1.0, 0.0, dist_p
+    a2, b2, c2 = cos_theta / norm, sin_theta / norm, dist_q / norm
+    det = a1 * b2 - a2 * b1
+    if abs(det) > 1e-14:
+        rhs1 = radius - c1
+        rhs2 = radius - c2
+        x, y = (rhs1 * b2 - rhs2 * b1) / det, (a1 * rhs2 - a2 * rhs1) / det
+        if math.isfinite(x) and math.isfinite(y) and math.isfinite(radius):
+            return x, y
+    # parallel rays or a non-finite value: the planar module raises its error
     cycle = cycle_tangent_to_rays(Ray(1.0, 0.0, dist_p), Ray(cos_theta, sin_theta, dist_q), radius)
-    return _along3(_along3(centre, cycle.x, e1), cycle.y, e2)
+    return cycle.x, cycle.y
 
 
 def march_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, direction: Optional[ArrayLike] = None,

@@ -262,3 +262,36 @@ def test_face_trim_state_test_matches_the_classifier(occt_faces):
             assert trim.contains(u, v) == expected
             answers.add(expected)
     assert answers == {True, False}
+
+
+def test_plane_e_centre_is_the_planar_modules_cycle_bit_for_bit():
+    """Step 2d's centre without the Ray and Cycle objects: the same floats as
+    ``cycle_tangent_to_rays`` on the rays of real refinement rounds (and of random
+    ones), and its errors where the rays are parallel or a value is not finite."""
+    from cq_vrfillet import march
+    from cq_vrfillet.planar import Ray, cycle_tangent_to_rays
+    from cq_vrfillet.planar.errors import PlanarError
+
+    seen = []
+    original = march._centre_tangent_to_rays
+
+    def spy(*args):
+        seen.append(args)
+        return original(*args)
+
+    march._centre_tangent_to_rays = spy
+    try:
+        for P, Q, start, law in _cases():
+            vr.march_spine(P, Q, law, start)
+    finally:
+        march._centre_tangent_to_rays = original
+    rng = np.random.default_rng(7)
+    for theta in rng.uniform(1e-6, math.pi - 1e-6, 200):
+        seen.append((math.cos(theta), math.sin(theta), *rng.normal(size=2), abs(rng.normal()) + 0.1))
+    assert len(seen) > 300
+    for cos_theta, sin_theta, dist_p, dist_q, radius in seen:
+        cycle = cycle_tangent_to_rays(Ray(1.0, 0.0, dist_p), Ray(cos_theta, sin_theta, dist_q), radius)
+        assert original(cos_theta, sin_theta, dist_p, dist_q, radius) == (cycle.x, cycle.y)
+    for bad in [(1.0, 1e-16, 0.5, 0.5, 1.0), (0.5, 0.8, math.inf, 0.5, 1.0), (0.5, 0.8, 0.5, 0.5, math.nan)]:
+        with pytest.raises(PlanarError):
+            original(*bad)
