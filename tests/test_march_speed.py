@@ -295,3 +295,54 @@ def test_plane_e_centre_is_the_planar_modules_cycle_bit_for_bit():
     for bad in [(1.0, 1e-16, 0.5, 0.5, 1.0), (0.5, 0.8, math.inf, 0.5, 1.0), (0.5, 0.8, 0.5, 0.5, math.nan)]:
         with pytest.raises(PlanarError):
             original(*bad)
+
+
+def _benchmark_faces():
+    """The faces of the benchmark solids: planes with holes, cylinders, trimmed Béziers."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+    import vs_occt
+
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    faces = []
+    for case in vs_occt.CASES:
+        if case.name in ("box edge", "cylinder on 30° plate", "bracket, example's 8", "Bézier B1 ∩ B2"):
+            solid, _ = case.prepare()
+            explorer = TopExp_Explorer(getattr(solid, "wrapped", solid), TopAbs_FACE)
+            while explorer.More():
+                faces.append(TopoDS.Face_s(explorer.Current()))
+                explorer.Next()
+    return faces
+
+
+def test_face_trim_clear_squares_answer_as_the_classifier():
+    """Random walks over real faces, inside, across edges and around holes: every
+    answer of ``contains`` (squares remembered along the way) is the classifier's."""
+    from OCP.BRepTools import BRepTools
+    from OCP.gp import gp_Pnt2d
+    from cq_vrfillet.surfaces.occt import FaceTrim, _ON_FACE
+
+    faces = _benchmark_faces()
+    assert len(faces) > 20
+    rng = np.random.default_rng(8)
+    skipped = asked = 0
+    for face in faces:
+        trim = FaceTrim(face)
+        umin, umax, vmin, vmax = BRepTools.UVBounds_s(face)
+        size = max(umax - umin, vmax - vmin)
+        starts = [(rng.uniform(umin, umax), rng.uniform(vmin, vmax), 0.03) for _ in range(3)]
+        starts += [(umin, rng.uniform(vmin, vmax), 0.002), (rng.uniform(umin, umax), vmax, 0.002)]  # along edges
+        for u, v, scale in starts:
+            for step in rng.normal(scale=scale * size, size=(60, 2)):
+                u, v = u + step[0], v + step[1]
+                expected = trim._classifier.Perform(gp_Pnt2d(u, v), True).value in _ON_FACE
+                clear = trim._clear
+                skipped += clear is not None and clear[0] < u < clear[1] and clear[2] < v < clear[3]
+                asked += 1
+                assert trim.contains(u, v) == expected, (face, u, v)
+    assert skipped > asked // 10  # the squares answered a good part of the walk
