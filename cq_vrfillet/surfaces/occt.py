@@ -117,25 +117,23 @@ def _edge_boxes(face: TopoDS_Face) -> tuple:
     from OCP.TopAbs import TopAbs_EDGE
     from OCP.TopExp import TopExp_Explorer
 
-    umin, umax, vmin, vmax = BRepTools.UVBounds_s(face)
-    surface = BRepAdaptor_Surface(face, False)
     boxes = []
-    edge_tol = 0.0
     explorer = TopExp_Explorer(face, TopAbs_EDGE)
     try:
         while explorer.More():
-            edge = TopoDS.Edge_s(explorer.Current())
-            explorer.Next()
             box = Bnd_Box2d()
-            BndLib_Add2dCurve.Add_s(BRepAdaptor_Curve2d(edge, face), 0.0, box)
+            BndLib_Add2dCurve.Add_s(BRepAdaptor_Curve2d(TopoDS.Edge_s(explorer.Current()), face), 0.0, box)
+            explorer.Next()
             if box.IsVoid():
                 return ()
             boxes.append(box.Get())
-            edge_tol = max(edge_tol, BRep_Tool.Tolerance_s(edge))
     except Exception as exc:  # noqa: BLE001 - no curve of an edge: no squares, the classifier answers
         if not raised_by_occt(exc):
             raise
         return ()
+    umin, umax, vmin, vmax = BRepTools.UVBounds_s(face)
+    surface = BRepAdaptor_Surface(face, False)
+    edge_tol = BRep_Tool.MaxTolerance_s(face, TopAbs_EDGE)
     resolution = max(surface.UResolution(edge_tol), surface.VResolution(edge_tol))
     margin = max(1e-4 * max(umax - umin, vmax - vmin), 10.0 * resolution)
     return (umin, umax, vmin, vmax), margin, tuple(boxes)
