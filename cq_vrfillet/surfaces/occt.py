@@ -53,90 +53,14 @@ _ON_FACE = frozenset((TopAbs_State.TopAbs_IN.value, TopAbs_State.TopAbs_ON.value
 
 
 class FaceTrim:
-    """The boundary of a face in its parameter plane (OCCT's 2-D classifier).
-
-    A march asks about feet that move a little at a time, mostly far inside the face;
-    the classifier costs ~3 µs there and up to ~50 µs on faces it classifies exactly.
-    So the last answer "inside" leaves a square around its point clear of the face's
-    boundary: no edge's parameter curve comes into it (each lies in its bounding box,
-    :attr:`_edge_boxes`, kept at a margin), so every point of the square is inside as
-    well, and is answered without the classifier — a memo, which changes what a call
-    costs and nothing it returns.  Near an edge the square is small or none, and the
-    classifier answers.
-    """
+    """The boundary of a face in its parameter plane (OCCT's 2-D classifier)."""
 
     def __init__(self, face: TopoDS_Face, tol: float = 1e-9) -> None:
         self._face = face
         self._classifier = BRepTopAdaptor_FClass2d(face, tol)
-        self._clear: Optional[Tuple[float, float, float, float]] = None  # (umin, umax, vmin, vmax)
-        self._boxes: Any = None  # the edge boxes, found on the first answer "inside"
 
     def contains(self, u: float, v: float, tol: float = 1e-9) -> bool:
-        clear = self._clear
-        if clear is not None and clear[0] < u < clear[1] and clear[2] < v < clear[3]:
-            return True
-        inside = self._classifier.Perform(gp_Pnt2d(u, v), True).value in _ON_FACE
-        if inside:
-            self._clear = self._clear_square(u, v)
-        return inside
-
-    def _clear_square(self, u: float, v: float) -> Optional[Tuple[float, float, float, float]]:
-        """The largest square about (u, v) that keeps within the face's parameter box and
-        away from every edge box by the margin; None when there is none."""
-        if self._boxes is None:
-            self._boxes = _edge_boxes(self._face)
-        if not self._boxes:
-            return None
-        (umin, umax, vmin, vmax), margin, boxes = self._boxes
-        half = min(u - umin, umax - u, v - vmin, vmax - v)
-        for u0, v0, u1, v1 in boxes:
-            # the L∞ distance from (u, v) to the box
-            gap = max(u0 - u, u - u1, v0 - v, v - v1)
-            if gap < half:
-                half = gap
-        half -= margin
-        if half <= 0.0:
-            return None
-        return u - half, u + half, v - half, v + half
-
-
-def _edge_boxes(face: TopoDS_Face) -> tuple:
-    """The face's parameter box, a margin and the bounding box (u0, v0, u1, v1) of each
-    edge's parameter curve on it; () when a curve has none.
-
-    The boxes hold the curves (exactly for lines and conics, by the poles for B-splines,
-    OCCT's ``BndLib_Add2dCurve``), so they hold the classifier's polygon too (its chords
-    lie in the hull of each edge's curve); the margin keeps clear of the classifier's
-    tolerances (the edges' own, in parameter units) and of the gaps between edges'
-    ends, with room to spare: 1e-4 of the parameter box, or ten times the largest edge
-    tolerance's parameter resolution, whichever is larger.
-    """
-    from OCP.Bnd import Bnd_Box2d
-    from OCP.BndLib import BndLib_Add2dCurve
-    from OCP.BRepAdaptor import BRepAdaptor_Curve2d
-    from OCP.TopAbs import TopAbs_EDGE
-    from OCP.TopExp import TopExp_Explorer
-
-    boxes = []
-    explorer = TopExp_Explorer(face, TopAbs_EDGE)
-    try:
-        while explorer.More():
-            box = Bnd_Box2d()
-            BndLib_Add2dCurve.Add_s(BRepAdaptor_Curve2d(TopoDS.Edge_s(explorer.Current()), face), 0.0, box)
-            explorer.Next()
-            if box.IsVoid():
-                return ()
-            boxes.append(box.Get())
-    except Exception as exc:  # noqa: BLE001 - no curve of an edge: no squares, the classifier answers
-        if not raised_by_occt(exc):
-            raise
-        return ()
-    umin, umax, vmin, vmax = BRepTools.UVBounds_s(face)
-    surface = BRepAdaptor_Surface(face, False)
-    edge_tol = BRep_Tool.MaxTolerance_s(face, TopAbs_EDGE)
-    resolution = max(surface.UResolution(edge_tol), surface.VResolution(edge_tol))
-    margin = max(1e-4 * max(umax - umin, vmax - vmin), 10.0 * resolution)
-    return (umin, umax, vmin, vmax), margin, tuple(boxes)
+        return self._classifier.Perform(gp_Pnt2d(u, v), True).value in _ON_FACE
 
 
 def _frame(ax3: Any) -> Frame:
