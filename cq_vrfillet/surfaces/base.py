@@ -91,7 +91,9 @@ class SurfaceBase:
 
     Subclasses implement ``_derivatives(u, v)`` on float arrays of one shape and set
     ``domain`` and ``periods``; analytic surfaces override ``project`` with a closed form.
-    One parameter pair goes through ``_point_derivatives``, which remembers the last one.
+    One parameter pair goes through ``_point_derivatives`` (arrays) or
+    ``_point_derivative_floats`` (tuples of floats, for the scalar loops of Newton and
+    the march), each remembering the last one.
     """
 
     def _derivatives(self, u: FloatArray, v: FloatArray) -> SurfaceDerivatives:  # pragma: no cover
