@@ -70,14 +70,13 @@ def _offset_rows(S: Tuple[float, float, float], d, col: int, r: float) -> Tuple[
     return [_dot3(a, a) - r * r, a_u, a_v], rows, a
 
 
-def _point_floats(surface: Surface, uv: FloatArray) -> tuple:
-    """A surface's point and partials at one parameter pair as six float triples: the
-    evaluators' own scalar form when they have one, else :meth:`derivatives` converted."""
+def _point_floats(surface: Surface, u: float, v: float) -> tuple:
+    """A surface's point and partials at (u, v) as six float triples: the evaluators'
+    own scalar form when they have one, else :meth:`derivatives` converted."""
     fast = getattr(surface, "_point_derivative_floats", None)
     if fast is not None:
-        u, v = uv.tolist()
         return fast(u, v)
-    return tuple(part.tolist() for part in surface.derivatives(uv))
+    return tuple(part.tolist() for part in surface.derivatives(np.array([u, v])))
 
 
 def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> Tuple[FloatArray, FloatArray]:
@@ -91,11 +90,10 @@ def spine_system(P: Surface, Q: Surface, law: RadiusLaw, state: FloatArray) -> T
     Returns:
         residuals, shape (8,), and jacobian, shape (8, 9).
     """
-    state = np.asarray(state, dtype=float)
-    x, y, z, _, _, _, _, r, theta = state.tolist()
+    x, y, z, s, t, u, v, r, theta = np.asarray(state, dtype=float).tolist()
     S = (x, y, z)
-    dp = _point_floats(P, state[3:5])
-    dq = _point_floats(Q, state[5:7])
+    dp = _point_floats(P, s, t)
+    dq = _point_floats(Q, u, v)
     F_p, J_p, a = _offset_rows(S, dp, 3, r)  # eqs. 2–4: the r-offset of P, unknowns s, t
     F_q, J_q, b = _offset_rows(S, dq, 5, r)  # eqs. 5–7: the r-offset of Q, unknowns u, v
     f_val = float(law.f(theta))
