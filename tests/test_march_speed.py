@@ -23,7 +23,7 @@ from cq_vrfillet.spine import spine_system, spine_tangent
 from conftest import BEZIER_FLOOR, BEZIER_WALL, INCLINE, bezier_face, intersection_point
 
 
-def _analytic_surfaces():
+def _numpy_surfaces():
     frame = surfaces.Frame.make((0.3, -0.2, 0.5), (0.2, 0.4, 1.0), (1.0, 0.1, 0.0))
     left = surfaces.Frame(frame.origin, frame.x_dir, -frame.y_dir, frame.z_dir)  # a left-handed gp_Ax3
     return [
@@ -34,7 +34,21 @@ def _analytic_surfaces():
         surfaces.Sphere(frame, 3.0),
         surfaces.Torus(frame, 4.0, 1.2),
         surfaces.Torus(left, 4.0, 1.2, sense=-1),
+        surfaces.bezier_surface(BEZIER_WALL),
+        surfaces.bezier_surface(BEZIER_FLOOR, np.linspace(0.5, 2.0, 16).reshape(4, 4)),  # rational
+        _creased_bspline(),
+        _creased_bspline()._pieces[1],  # one smooth piece, its own polynomial past its edges
     ]
+
+
+def _creased_bspline():
+    """A bicubic B-spline with a triple knot in u (a C0 crease: two smooth pieces)."""
+    rng = np.random.default_rng(0)
+    knots_u = np.r_[np.zeros(4), 0.4, 0.4, 0.4, np.ones(4)]
+    knots_v = np.r_[np.zeros(4), 0.5, np.ones(4)]
+    net = np.stack(np.meshgrid(np.linspace(0, 6, 7), np.linspace(0, 5, 5), indexing="ij"), axis=-1)
+    net = np.concatenate([net, rng.uniform(-0.5, 0.5, (7, 5, 1))], axis=-1)
+    return surfaces.BSplineSurface(net, knots_u, knots_v, 3, 3)
 
 
 def _occt_faces():
@@ -48,7 +62,7 @@ def _occt_faces():
             + [surfaces.from_face(face) for face in solid.Faces()])
 
 
-SURFACES = _analytic_surfaces()
+SURFACES = _numpy_surfaces()
 
 
 def _parameters(surface, rng, n=12):

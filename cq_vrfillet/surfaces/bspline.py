@@ -18,7 +18,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import SurfaceError
-from .base import Domain, Projection, SurfaceBase, SurfaceDerivatives, flat_parameters, newton_project
+from .base import (Domain, PointFloats, Projection, SurfaceBase, SurfaceDerivatives, Vec3, _newton_from,
+                   flat_parameters, newton_project)
 from .patches import PolynomialPatches, rational_partials
 
 
@@ -188,6 +189,21 @@ class BSplineSurface(SurfaceBase):
     def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
         return SurfaceDerivatives(*self._polynomials.point_derivatives(u, v))
 
+    def _evaluate_point_floats(self, u: float, v: float) -> PointFloats:
+        return self._polynomials.point_derivative_floats(u, v)
+
+    def _foot_and_normal(self, point: Vec3, guess: Tuple[float, float],
+                         extend: bool = False) -> Tuple[Tuple[float, float], Vec3, Vec3]:
+        """:meth:`project` from ``guess`` and the normal there, in floats: with ``extend``
+        Newton on the natural extension when it converges (as :meth:`project` takes
+        it), else :meth:`project` itself."""
+        if extend:
+            result = _newton_from(self, np.array(point), guess[0], guess[1], extend=True)
+            if result is not None:
+                u, v = result
+                return (u, v), self._point_derivative_floats(u, v)[0], self._normal_floats(u, v)
+        return super()._foot_and_normal(point, guess, extend)
+
     def _derivatives_on_spans(self, u: np.ndarray, v: np.ndarray, spans_u: Optional[Tuple[int, int]],
                               spans_v: Optional[Tuple[int, int]]) -> SurfaceDerivatives:
         """Point and partials with the knot spans limited to ``spans_u`` × ``spans_v``
@@ -306,6 +322,9 @@ class _Piece(SurfaceBase):
 
     def _evaluate_point(self, u: float, v: float) -> SurfaceDerivatives:
         return SurfaceDerivatives(*self.surface._polynomials.point_derivatives(u, v, *self._polynomial_ranges))
+
+    def _evaluate_point_floats(self, u: float, v: float) -> PointFloats:
+        return self.surface._polynomials.point_derivative_floats(u, v, *self._polynomial_ranges)
 
 
 def bezier_surface(control_points: ArrayLike, weights: Optional[ArrayLike] = None) -> BSplineSurface:

@@ -103,17 +103,31 @@ class PolynomialPatches:
         ``bounds_u``/``bounds_v`` (first, last patch index) keep the patch within a
         piece of the surface (one-sided derivatives at its edges, its own polynomial
         past them)."""
+        h = self._homogeneous_partials(u, v, bounds_u, bounds_v)
+        if not self._rational:
+            return h[0, 0, :3], h[1, 0, :3], h[0, 1, :3], h[2, 0, :3], h[1, 1, :3], h[0, 2, :3]
+        return tuple(x[0] for x in rational_partials(h[None]))
+
+    def point_derivative_floats(self, u: float, v: float, bounds_u: Optional[Tuple[int, int]] = None,
+                                bounds_v: Optional[Tuple[int, int]] = None) -> tuple:
+        """:meth:`point_derivatives` as six (x, y, z) tuples of floats (one conversion of
+        the homogeneous partials, where six arrays cost a conversion each)."""
+        h = self._homogeneous_partials(u, v, bounds_u, bounds_v)
+        if self._rational:
+            return tuple(tuple(x[0]) for x in np.array(rational_partials(h[None])).tolist())
+        (h00, h01, h02), (h10, h11, _), (h20, _, _) = h[..., :3].tolist()
+        return tuple(h00), tuple(h10), tuple(h01), tuple(h20), tuple(h11), tuple(h02)
+
+    def _homogeneous_partials(self, u: float, v: float, bounds_u: Optional[Tuple[int, int]],
+                              bounds_v: Optional[Tuple[int, int]]) -> FloatArray:
+        """h[a, b] = ∂^(a+b) (w·S, w) / ∂u^a ∂v^b at one pair, a, b ≤ 2, shape (3, 3, 4)."""
         i, rows_u = _monomial_rows(u, self._starts_lists[0], self._centres_lists[0], self._lengths_lists[0],
                                    self.degree_u, bounds_u)
         j, rows_v = _monomial_rows(v, self._starts_lists[1], self._centres_lists[1], self._lengths_lists[1],
                                    self.degree_v, bounds_v)
         patch = self._patches[i, j]  # (p + 1, q + 1, 4)
         p1, q1 = patch.shape[:2]
-        h = np.array(rows_v) @ (np.array(rows_u) @ patch.reshape(p1, q1 * 4)).reshape(3, q1, 4)
-        # h[a, b] = ∂^(a+b) (w·S, w) / ∂u^a ∂v^b, a, b ≤ 2
-        if not self._rational:
-            return h[0, 0, :3], h[1, 0, :3], h[0, 1, :3], h[2, 0, :3], h[1, 1, :3], h[0, 2, :3]
-        return tuple(x[0] for x in rational_partials(h[None]))
+        return np.array(rows_v) @ (np.array(rows_u) @ patch.reshape(p1, q1 * 4)).reshape(3, q1, 4)
 
     @staticmethod
     def _monomials(x: FloatArray, starts: FloatArray, centres: FloatArray, lengths: FloatArray, degree: int,
