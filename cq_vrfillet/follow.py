@@ -321,26 +321,41 @@ class _Walker:
         their parameter planes, so the fraction where the segment joining them leaves a
         face (found by bisection on the cheap ``contains``) predicts the step to the end
         to second order; each prediction is refined and replaces the end of the bracket
-        on its side, until two predictions agree within ``boundary_tol``.  Plain
-        bisection on the step takes over if that does not settle.
+        on its side, until two predictions agree within ``boundary_tol``.  After the
+        first, each bisection starts from a window about the last prediction (1e-6 of
+        the step, then ten times the square of the last move over the step), if the
+        window brackets the crossing: the classifier calls are most of a march's cost
+        near a trimmed face.  Plain bisection on the step takes over if that does not
+        settle.
         """
         tol = self.opts.boundary_tol
         lo_h, lo_state, lo_iter = 0.0, state, 0
         hi_h, hi_state = h_out, outside
         previous = None
+        spread = 0.0  # how far the next prediction is expected from the last
         P, Q = self.P, self.Q
         for _ in range(12):
             a, b = 0.0, 1.0
             # the feet on the segment in floats: lo + m (hi − lo), as the arrays would give it
             s0, t0, u0, v0 = lo_state[3:7].tolist()
             ds, dt, du, dv = (hi_state[3:7] - lo_state[3:7]).tolist()
-            while (b - a) * (hi_h - lo_h) > 0.05 * tol:
+
+            def on_faces(m: float) -> bool:
+                return P.contains((s0 + m * ds, t0 + m * dt)) and Q.contains((u0 + m * du, v0 + m * dv))
+
+            span = hi_h - lo_h
+            if previous is not None and span > 0.0:  # bisect around the last prediction, if it brackets the crossing
+                near_a = max(0.0, (previous - lo_h - 4.0 * spread) / span)
+                near_b = min(1.0, (previous - lo_h + 4.0 * spread) / span)
+                if near_a < near_b and (near_a == 0.0 or on_faces(near_a)) and (near_b == 1.0 or not on_faces(near_b)):
+                    a, b = near_a, near_b
+            while (b - a) * span > 0.05 * tol:
                 m = 0.5 * (a + b)
-                if P.contains((s0 + m * ds, t0 + m * dt)) and Q.contains((u0 + m * du, v0 + m * dv)):
+                if on_faces(m):
                     a = m
                 else:
                     b = m
-            estimate = lo_h + a * (hi_h - lo_h)
+            estimate = lo_h + a * span
             try:
                 trial, n_iter = self._step_to(state, tangent, estimate)
             except RefinementError:
@@ -351,6 +366,13 @@ class _Walker:
                 hi_h, hi_state = estimate, trial
             if previous is not None and abs(estimate - previous) <= tol:
                 return lo_state, self.tangent(lo_state, tangent), lo_iter
+            # the feet's straight-line model errs to second order, so the next prediction
+            # moves by about the square of this move over the step (after the first, try
+            # 1e-6 of the step); a window that does not bracket the crossing is not used
+            if previous is not None and span > 0.0:
+                spread = max(10.0 * (estimate - previous) ** 2 / span, 0.05 * tol)
+            else:
+                spread = max(1e-6 * span, 0.05 * tol)
             previous = estimate
         while hi_h - lo_h > tol:
             mid = 0.5 * (lo_h + hi_h)

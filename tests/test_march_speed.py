@@ -309,3 +309,42 @@ def test_plane_e_centre_is_the_planar_modules_cycle_bit_for_bit():
     for bad in [(1.0, 1e-16, 0.5, 0.5, 1.0), (0.5, 0.8, math.inf, 0.5, 1.0), (0.5, 0.8, 0.5, 0.5, math.nan)]:
         with pytest.raises(PlanarError):
             original(*bad)
+
+
+def _trimmed_edges():
+    """Open spines that end where a foot leaves its face: a box edge, an L block's
+    concave edge, and the Fig. 11 part's B1 ∩ B2 (a foot leaves a trimmed Bézier face)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "examples"))
+    import fig11_bezier
+    from test_fillet import box_edge, l_block_inner_edge
+
+    cases = []
+    for make in (box_edge, l_block_inner_edge):
+        wp = make()
+        cases.append((wp.findSolid().wrapped, wp.val().wrapped, 1.0))
+    solid = fig11_bezier.build_part().val()
+    cases.append((solid.wrapped, solid.Edges()[15].wrapped, 3.0))
+    return cases
+
+
+@pytest.mark.parametrize("index", range(3), ids=["box edge", "L edge", "Bézier B1 ∩ B2"])
+def test_the_located_end_is_where_a_foot_leaves_its_face(index):
+    """The end search bisects in a window about its last prediction: the end it finds
+    must still be where a foot leaves its face, to the search's tolerance.  At each end
+    both feet are inside their faces, and moving the feet on along the last step by 1e-8
+    of it (a hundred times the tolerance) takes one of them out."""
+    from cq_vrfillet.edges import edge_surfaces
+
+    solid, edge, radius = _trimmed_edges()[index]
+    setup = edge_surfaces(solid, edge)
+    spine = vr.march_spine(setup.P, setup.Q, laws.constant(radius), edge, max_turn=math.radians(10.0))
+    assert not spine.closed
+    for end, before in ((-1, -2), (0, 1)):
+        feet = np.r_[spine.foot_p[end], spine.foot_q[end]]
+        step = feet - np.r_[spine.foot_p[before], spine.foot_q[before]]
+        assert setup.P.contains(feet[:2]) and setup.Q.contains(feet[2:])
+        on = feet + 1e-8 * step
+        assert not (setup.P.contains(on[:2]) and setup.Q.contains(on[2:]))
