@@ -34,9 +34,10 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
     """Σ ∫ (x − x0)·n dA / 3 over faces (oriented as in their solid), x0 = ``near``: by the
     divergence theorem a closed solid's volume for any x0, and for the faces a change
     replaces, that change's share.  A plane's share is closed-form
-    (:func:`_planar_share`); the other faces' come from OCCT's adaptive rule (relative
-    error ``eps`` a face), as do the planes the closed form leaves (:func:`_signed_area`).
-    Raises what OCCT's adaptive rule raises."""
+    (:func:`_planar_share`), a cylinder's a 1-D rule on its pcurves refined until it
+    holds (:func:`_curved_share`); the other faces'
+    come from OCCT's adaptive rule (relative error ``eps`` a face), as do the faces the
+    others leave.  Raises what OCCT's adaptive rule raises."""
     from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
 
     # one face at a time about the one point: BRepGProp.VolumeProperties on an open set
@@ -46,6 +47,8 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
     total = 0.0
     for face in faces:
         share = _planar_share(face, x0)
+        if share is None:
+            share = _curved_share(face, x0)
         if share is None:
             share = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), point, eps).Mass()
         total += share
@@ -95,12 +98,25 @@ def _signed_area(face: TopoDS_Face, closure: float = 1e-12) -> Optional[float]:
     boundary counts as closed when g times the face's size is at most ``closure`` of its
     area (432 of the part's 452 planes are, and there the two agree to 1e-13).
     """
+    boundary = _boundary(face)
+    if boundary is None:
+        return None
+    pieces, ends = boundary
+    area = _swept_area(pieces, ends)
+    return area if area is not None and _closes(ends, area, closure) else None
+
+
+def _boundary(face: TopoDS_Face) -> Optional[Tuple[list, dict]]:
+    """A face's edges' pcurves as the face orients them: (pcurve adaptor, sense along the
+    face's boundary, its first and last points) for each, and for each vertex (by hash)
+    the pcurves' ends at it, each with 1 where the boundary leaves the vertex there and
+    -1 where it arrives.  None for an internal, external or degenerated edge, a face
+    without edges, or a boundary whose pieces do not leave each vertex as often as they
+    arrive at it."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d
-    from OCP.GeomAbs import GeomAbs_CurveType
     from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
     from OCP.TopExp import TopExp_Explorer
 
-    kinds = GeomAbs_CurveType
     pieces = []  # (pcurve, sense along the face's boundary, its first and last points)
     ends = {}  # a vertex's hash: the pcurves' ends at it
     balance = collections.Counter()  # a vertex's hash: boundary pieces leaving it less those arriving
@@ -119,12 +135,21 @@ def _signed_area(face: TopoDS_Face, closure: float = 1e-12) -> Optional[float]:
                                        (TopExp.LastVertex_s(edge, True), end, -1)):
             if vertex.IsNull():
                 return None
-            ends.setdefault(hash(vertex), []).append(point)
+            ends.setdefault(hash(vertex), []).append((point, leaving))
             balance[hash(vertex)] += leaving
         pieces.append((curve, sense, first, last))
     if not pieces or any(balance.values()):
         return None  # no boundary, or one that does not close
-    cu, cv = next(iter(ends.values()))[0]  # the centre: a point of the boundary
+    return pieces, ends
+
+
+def _swept_area(pieces: list, ends: dict) -> Optional[float]:
+    """½ ∮ (u dv − v du) over :func:`_boundary`'s pieces, about a point of the boundary;
+    None for a pcurve of a kind not integrated here, or a zero area."""
+    from OCP.GeomAbs import GeomAbs_CurveType
+
+    kinds = GeomAbs_CurveType
+    cu, cv = next(iter(ends.values()))[0][0]  # the centre: a point of the boundary
     twice = 0.0  # ∮ (p − centre) × dp
     for curve, sense, (u0, v0), (u1, v1) in pieces:
         kind, t0, t1 = curve.GetType(), curve.FirstParameter(), curve.LastParameter()
@@ -149,12 +174,16 @@ def _signed_area(face: TopoDS_Face, closure: float = 1e-12) -> Optional[float]:
             return None
         twice += sense * swept
     area = 0.5 * twice
-    if not area:
-        return None
-    corners = np.array([point for points in ends.values() for point in points])
-    gap = max(math.dist(points[0], point) for points in ends.values() for point in points[1:])
+    return area if area else None
+
+
+def _closes(ends: dict, area: float, closure: float) -> bool:
+    """Whether the pcurves' ends at each vertex lie within a gap g of each other such that
+    g times the domain's size is at most ``closure`` of its ``area``."""
+    corners = np.array([point for points in ends.values() for point, _ in points])
+    gap = max(math.dist(points[0][0], point) for points in ends.values() for point, _ in points[1:])
     size = max(float(np.ptp(corners, axis=0).max()), math.sqrt(abs(area)))
-    return area if gap * size <= closure * abs(area) else None
+    return gap * size <= closure * abs(area)
 
 
 @functools.lru_cache(maxsize=None)
@@ -175,6 +204,42 @@ def _bspline_swept(spline, t0: float, t1: float, centre: FloatArray, rel: float 
     not: from 2k + 2 nodes a span, doubled until two rules agree to ``rel`` of the
     integral of its magnitude (a circle's three 120° spans need 24), the finer rule's
     value; None past ``max_nodes`` or where the range leaves a non-periodic spline's."""
+    spans = _bspline_spans(spline, t0, t1, centre)
+    if spans is None:
+        return None
+    points, degree, rational = spans
+
+    def rule(nodes_per_span: int) -> Tuple[float, float]:
+        value, slope, weights_ = points(nodes_per_span)
+        integrand = (value[:, 0] * slope[:, 1] - value[:, 1] * slope[:, 0]) * weights_
+        return float(integrand.sum()), float(np.abs(integrand).sum())
+
+    if not rational:
+        return rule(degree + 1)[0]
+    return _refined(rule, 2 * degree + 2, rel, max_nodes)
+
+
+def _refined(rule, nodes: int, rel: float, max_nodes: int, floor: float = 0.0) -> Optional[float]:
+    """``rule(nodes)`` → (integral, integral of its magnitude) from ``nodes``, the nodes
+    doubled until two rules agree to ``rel`` of the magnitude, or of ``floor`` where that
+    is larger (a piece whose integrand is round-off, such as F dv along a line of nearly
+    constant v): the finer rule's value; None past ``max_nodes``."""
+    coarse, _ = rule(nodes)
+    while nodes < max_nodes:  # the nodes doubled until two rules agree
+        nodes *= 2
+        fine, magnitude = rule(nodes)
+        if abs(fine - coarse) <= rel * max(magnitude, floor):
+            return fine
+        coarse = fine
+    return None
+
+
+def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
+    """A 2-D B-spline's points about ``centre`` and its first derivatives at Gauss–Legendre
+    nodes on each span between its knots in [t0, t1]: ``points(n)`` gives (p − centre,
+    p', weights), shapes (m, 2), (m, 2), (m,), for n nodes a span; with the spline's
+    degree and whether it is rational (weights equal to 1e-14 are not).  None where the
+    range leaves a non-periodic spline's."""
     from scipy.interpolate import BSpline
 
     periodic = spline.IsPeriodic()
@@ -207,7 +272,7 @@ def _bspline_swept(spline, t0: float, t1: float, centre: FloatArray, rel: float 
         breaks = (breaks[None, :] + period * shifts[:, None]).ravel()
     breaks = np.unique(np.r_[t0, breaks[(breaks > t0) & (breaks < t1)], t1])
 
-    def rule(nodes_per_span: int) -> Tuple[float, float]:
+    def points(nodes_per_span: int) -> Tuple[FloatArray, FloatArray, FloatArray]:
         nodes, weights_ = _gauss_legendre(nodes_per_span)
         half = 0.5 * np.diff(breaks)[:, None]
         t = ((0.5 * (breaks[1:] + breaks[:-1]))[:, None] + half * nodes).ravel()
@@ -215,17 +280,155 @@ def _bspline_swept(spline, t0: float, t1: float, centre: FloatArray, rel: float 
         if rational:  # p = h / w, p' = (h' w − h w') / w²
             w, dw = value[:, 2:], slope[:, 2:]
             value, slope = value[:, :2] / w, (slope[:, :2] * w - value[:, :2] * dw) / w ** 2
-        integrand = (value[:, 0] * slope[:, 1] - value[:, 1] * slope[:, 0]) * (half * weights_).ravel()
-        return float(integrand.sum()), float(np.abs(integrand).sum())
+        return value, slope, (half * weights_).ravel()
 
-    if not rational:
-        return rule(degree + 1)[0]
-    nodes = 2 * degree + 2
-    coarse, _ = rule(nodes)
-    while nodes < max_nodes:  # the nodes doubled until two rules agree
-        nodes *= 2
-        fine, magnitude = rule(nodes)
-        if abs(fine - coarse) <= rel * magnitude:
-            return fine
-        coarse = fine
-    return None
+    return points, degree, rational
+
+
+# -- curved faces ---------------------------------------------------------------------------
+def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, rel: float = 1e-14
+                  ) -> Optional[float]:
+    """A cylinder's ∫ (x − x0)·n dA / 3 by Green's theorem in its parameter plane: with
+    f(u, v) = (S − x0)·(S_u × S_v) and F = ∫ f du, the integral of f over the face's domain
+    is ∮ F dv over its pcurves as the face orients them (so, as for :func:`_signed_area`,
+    a face turned the other way gives the opposite sign).
+
+    On S = C + R (cos u X + sin u Y) + v Z, f = R (−(c·X×Z) sin u + (c·Y×Z) cos u + s R)
+    with c = C − x0 and s = (X × Y)·Z (±1: the frame may be left-handed), so F is
+    closed-form; along a line F dv is closed-form or zero where it runs along v or u, and
+    left out along a B-spline within a band of v whose bound on ∫ F dv is at most
+    ``closure`` of the integral of |F dv| over the face (a cut at one height, but for
+    rounding);
+    along the other pcurves (lines, circles, ellipses, B-splines) a
+    Gauss–Legendre rule on each span doubled until two rules agree to ``rel`` of the
+    integral of |F dv| over the face.  OCCT's adaptive rule (BRepGProp_Vinert at eps 1e-9)
+    costs 23 ms on the cylinder a 30° plate cuts (two pcurves of 510 spans).
+
+    None for another surface, a location that scales, a pcurve of another kind, a rule
+    that does not settle, or a boundary that does not close: where the pcurves' ends at a
+    vertex lie more than ``closure`` of the domain's size apart (F dv then depends on how
+    the gap is bridged).
+    """
+    from OCP.Geom import Geom_CylindricalSurface
+
+    surface = BRep_Tool.Surface_s(face)  # located: in the frame the face is placed in
+    if not isinstance(surface, Geom_CylindricalSurface) or \
+            abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15:
+        return None
+    boundary = _boundary(face)
+    if boundary is None:
+        return None
+    pieces, ends = boundary
+    corners = np.array([point for points in ends.values() for point, _ in points])
+    # a seam's vertex is met at both ends of the period: each end against the nearest end
+    # where the boundary goes the other way
+    gap = max(min(math.dist(point, other) for other, sense in points if sense != leaving)
+              for points in ends.values() for point, leaving in points)
+    if gap > closure * float(np.ptp(corners, axis=0).max()):
+        return None
+    twice = _cylinder_green(surface, pieces, corners, near, rel, closure)
+    return None if twice is None else twice / 3.0
+
+
+def _cylinder_green(surface, pieces: list, corners: FloatArray, near: FloatArray, rel: float, closure: float
+                    ) -> Optional[float]:
+    """∮ F dv on a cylinder (:func:`_curved_share`) over :func:`_boundary`'s pieces, whose
+    ends are ``corners``."""
+    from OCP.Bnd import Bnd_Box2d
+    from OCP.BndLib import BndLib_Add2dCurve
+    from OCP.GeomAbs import GeomAbs_CurveType
+
+    kinds = GeomAbs_CurveType
+    frame = surface.Position()
+    radius = surface.Radius()
+    x, y, z = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))
+    c = np.array(frame.Location().Coord()) - near
+    ca, cb = float(c @ np.cross(x, z)), float(c @ np.cross(y, z))
+    s = float(np.cross(x, y) @ z)
+
+    def inner(u: FloatArray) -> FloatArray:  # F(u) = ∫ f du
+        return radius * (ca * np.cos(u) + cb * np.sin(u) + s * radius * u)
+
+    # the size of ∮ |F dv| over the face: the floor of each piece's rule
+    floor = radius * (abs(ca) + abs(cb) + radius * float(np.abs(corners[:, 0]).max())) * float(np.ptp(corners[:, 1]))
+    total = 0.0
+    for curve, sense, first, last in pieces:
+        kind, t0, t1 = curve.GetType(), curve.FirstParameter(), curve.LastParameter()
+        if kind == kinds.GeomAbs_Line:
+            line = curve.Line()
+            (ou, ov), (du, dv) = line.Location().Coord(), line.Direction().Coord()
+            if dv == 0.0:
+                continue  # along u: dv = 0
+            if du == 0.0:  # along v: F is constant there
+                total += sense * float(inner(np.array([ou]))[0]) * dv * (t1 - t0)
+                continue
+            points = _line_points(ou, ov, du, dv, t0, t1)
+            degree = 1
+        elif kind in (kinds.GeomAbs_Circle, kinds.GeomAbs_Ellipse):
+            points = _conic_points(curve, kind == kinds.GeomAbs_Circle, t0, t1)
+            degree = 2
+        elif kind == kinds.GeomAbs_BSplineCurve:
+            # along u at one v but for rounding, within a band of height e: F dv = F dδ
+            # with |δ| ≤ e, which integrates by parts to at most e (2 max |F| + max |f| Δu),
+            # as small a part of the whole as a gap let through
+            box = Bnd_Box2d()
+            BndLib_Add2dCurve.Add_s(curve, 0.0, box)
+            u_low, v_low, u_high, v_high = box.Get()
+            most_f = radius * (abs(ca) + abs(cb) + radius)
+            most_F = radius * (abs(ca) + abs(cb) + radius * max(abs(u_low), abs(u_high)))
+            if (v_high - v_low) * (2.0 * most_F + most_f * (u_high - u_low)) <= closure * floor:
+                continue
+            spans = _bspline_spans(curve.BSpline(), t0, t1, np.zeros(2))
+            if spans is None:
+                return None
+            points, degree, _ = spans
+        else:
+            return None
+
+        def rule(nodes_per_span: int, points=points) -> Tuple[float, float]:
+            value, slope, weights = points(nodes_per_span)
+            integrand = inner(value[:, 0]) * slope[:, 1] * weights
+            return float(integrand.sum()), float(np.abs(integrand).sum())
+
+        along = _refined(rule, 2 * degree + 2, rel, 256, floor)
+        if along is None:
+            return None
+        total += sense * along
+    return total
+
+
+def _line_points(ou: float, ov: float, du: float, dv: float, t0: float, t1: float):
+    """A 2-D line's points and slopes at Gauss–Legendre nodes on [t0, t1] (cut in four):
+    ``points(n)`` as for :func:`_bspline_spans`."""
+    breaks = np.linspace(t0, t1, 5)
+
+    def points(nodes_per_span: int) -> Tuple[FloatArray, FloatArray, FloatArray]:
+        t, weights = _nodes_on(breaks, nodes_per_span)
+        value = np.c_[ou + t * du, ov + t * dv]
+        return value, np.broadcast_to(np.array([du, dv]), value.shape), weights
+
+    return points
+
+
+def _conic_points(curve, circle: bool, t0: float, t1: float):
+    """A 2-D circle's or ellipse's points and slopes at Gauss–Legendre nodes on [t0, t1]
+    (cut in pieces of at most a quarter turn): ``points(n)`` as for :func:`_bspline_spans`."""
+    conic = curve.Circle() if circle else curve.Ellipse()
+    a, b = (conic.Radius(),) * 2 if circle else (conic.MajorRadius(), conic.MinorRadius())
+    o = np.array(conic.Location().Coord())
+    x, y = np.array(conic.XAxis().Direction().Coord()), np.array(conic.YAxis().Direction().Coord())
+    breaks = np.linspace(t0, t1, max(2, int(math.ceil(abs(t1 - t0) / (0.5 * math.pi))) + 1))
+
+    def points(nodes_per_span: int) -> Tuple[FloatArray, FloatArray, FloatArray]:
+        t, weights = _nodes_on(breaks, nodes_per_span)
+        cos, sin = np.cos(t)[:, None], np.sin(t)[:, None]
+        return o + a * cos * x + b * sin * y, -a * sin * x + b * cos * y, weights
+
+    return points
+
+
+def _nodes_on(breaks: FloatArray, nodes_per_span: int) -> Tuple[FloatArray, FloatArray]:
+    """Gauss–Legendre nodes and weights, ``nodes_per_span`` on each interval between ``breaks``."""
+    nodes, weights = _gauss_legendre(nodes_per_span)
+    half = 0.5 * np.diff(breaks)[:, None]
+    return ((0.5 * (breaks[1:] + breaks[:-1]))[:, None] + half * nodes).ravel(), (half * weights).ravel()

@@ -1,0 +1,124 @@
+"""The shortcuts in the per-insertion checks against the computations they stand in for,
+on real parts.
+
+A cylinder's volume share, ∫ (x − x0)·n dA / 3, comes from Green's theorem over its
+pcurves (``volumes._curved_share``) instead of OCCT's adaptive rule: on the cylinders
+of 11752.stp, on those the insertions of the benchmark parts integrate (a hole's wall
+cut by a blend's linkage curve of 510 spans), turned either way and about points off
+their axes, it must be OCCT's value at a tight tolerance (eps 1e-12) to 1e-11, and the
+B-spline cuts it leaves out as lying at one height must not change it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cadquery as cq
+import numpy as np
+import pytest
+from OCP.BRep import BRep_Tool
+from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+from OCP.Geom import Geom_CylindricalSurface
+from OCP.TopAbs import TopAbs_FACE
+from OCP.TopoDS import TopoDS
+from OCP.gp import gp_Pnt
+from test_fillet import cylinder_on_plate_ring, top_ring
+
+from cq_vrfillet import laws, topology, volumes
+from cq_vrfillet.fillet import vr_fillet
+
+PART = Path("/work/shared/parts/11752.stp")
+NEAR = np.array([1.5, -2.25, 0.75])
+
+
+def occt_share(face, near, eps=1e-12) -> float:
+    """OCCT's adaptive rule for ∫ (x − x0)·n dA / 3 over one face, at a tight tolerance."""
+    return BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*near.tolist()), eps).Mass()
+
+
+def cylinders_of(faces):
+    return [f for f in faces if isinstance(BRep_Tool.Surface_s(f), Geom_CylindricalSurface)]
+
+
+def _shares_taken(make, radius: float):
+    """The faces (and reference points) whose shares an insertion into ``make()`` takes."""
+    seen = []
+    original = topology.faces_volume
+
+    def record(faces, near, eps=1e-9):
+        seen.extend((f, np.asarray(near, dtype=float)) for f in faces)
+        return original(faces, near, eps)
+
+    wp = make()
+    topology.faces_volume = record
+    try:
+        vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(radius))
+    finally:
+        topology.faces_volume = original
+    return seen
+
+
+def _bspline_cut_integrated(face) -> bool:
+    """Whether the cylinder's share integrates a B-spline pcurve by the rule (one that is
+    not left out as lying at one height)."""
+    calls = []
+    original = volumes._bspline_spans
+
+    def spy(*args, **kwargs):
+        calls.append(args)
+        return original(*args, **kwargs)
+
+    volumes._bspline_spans = spy
+    try:
+        volumes._curved_share(face, NEAR)
+    finally:
+        volumes._bspline_spans = original
+    return bool(calls)
+
+
+@pytest.mark.parametrize("make", [cylinder_on_plate_ring, top_ring])
+def test_cylinder_shares_of_an_insertion_are_occts_rule(make):
+    """The hole's wall the 30° plate's ring cuts (pcurves of 510 spans, integrated by the
+    rule) and the ring's top cylinder (cut at one height: closed form)."""
+    cylinders = [(f, near) for f, near in _shares_taken(make, 1.0) if cylinders_of([f])]
+    assert cylinders
+    integrated = 0
+    for face, near in cylinders:
+        integrated += _bspline_cut_integrated(face)
+        for turned in (face, TopoDS.Face_s(face.Reversed())):
+            for x0 in (near, near + np.array([3.0, -2.0, 5.0])):
+                share = volumes._curved_share(turned, x0)
+                assert share is not None  # the closed form, not the fallback
+                assert share == pytest.approx(occt_share(turned, x0), rel=1e-11)
+    assert integrated == (1 if make is cylinder_on_plate_ring else 0)
+
+
+@pytest.mark.parametrize("make", [cylinder_on_plate_ring, top_ring])
+def test_a_cut_at_one_height_left_out_does_not_change_the_share(make):
+    """A B-spline cut whose poles' heights differ by rounding is left out of ∮ F dv; with
+    nothing left out (closure 0) the rule integrates it, to the same share."""
+    for face, near in _shares_taken(make, 1.0):
+        if cylinders_of([face]):
+            fast = volumes._curved_share(face, near)
+            full = volumes._curved_share(face, near, closure=0.0)
+            if full is not None:  # closure 0 also refuses a gap of rounding
+                assert fast == pytest.approx(full, rel=1e-13, abs=1e-13)
+
+
+def test_cylinder_shares_of_the_real_part_are_occts_rule():
+    """Every cylinder of 11752.stp (holes, bosses, rounds): the closed form agrees with
+    OCCT's rule to 1e-11 where it is taken, on 42 of the 72; the other 30 have pcurves
+    that miss each other at a vertex by 3e-9 to 5e-3 (more than 1e-12 of their size)
+    and are left to OCCT's rule."""
+    if not PART.exists():
+        pytest.skip(f"{PART} not present")
+    part = cq.importers.importStep(str(PART)).val().wrapped
+    cylinders = cylinders_of(topology.subshapes(part, TopAbs_FACE))
+    assert len(cylinders) >= 50
+    taken = 0
+    for face in cylinders:
+        share = volumes._curved_share(face, NEAR)
+        if share is not None:
+            taken += 1
+            assert share == pytest.approx(occt_share(face, NEAR), rel=1e-11, abs=1e-9)
+    assert taken >= 40
