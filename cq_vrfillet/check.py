@@ -52,7 +52,7 @@ from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
-from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
+from OCP.gp import gp_Pnt, gp_Vec
 
 from .errors import SelectionError
 
@@ -220,16 +220,21 @@ class _FaceEvaluator:
         self.surface = BRepAdaptor_Surface(face, False)
         self.sign = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
         self.kind = _SURFACE_NAMES.get(self.surface.GetType(), "other")
+        self._d1 = gp_Pnt(), gp_Vec(), gp_Vec()  # D1's outputs, written over at each call
 
     def point_and_normal(self, u: float, v: float) -> Tuple[Tuple[float, float, float], Optional[Tuple[float, float, float]]]:
-        p, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+        p, du, dv = self._d1
         self.surface.D1(u, v, p, du, dv)
-        n = du.Crossed(dv)
-        size = n.Magnitude()
-        if size <= _SINGULAR_NORMAL * du.Magnitude() * dv.Magnitude() or size == 0.0:
+        # gp_Vec's Crossed and Magnitude in Python floats, the same operations in the same
+        # order (a third of the calls into OCCT: 4080 evaluations a box edge's 30 fillets)
+        (ux, uy, uz), (vx, vy, vz) = du.Coord(), dv.Coord()
+        nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+        size = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if size <= _SINGULAR_NORMAL * math.sqrt(ux * ux + uy * uy + uz * uz) * math.sqrt(vx * vx + vy * vy + vz * vz) \
+                or size == 0.0:
             return p.Coord(), None
         s = self.sign / size
-        return p.Coord(), (n.X() * s, n.Y() * s, n.Z() * s)
+        return p.Coord(), (nx * s, ny * s, nz * s)
 
 
 def _angle(a: Sequence[float], b: Sequence[float]) -> float:
@@ -419,12 +424,13 @@ def _measure_edge(edge, index: int, face_indices: Sequence[int], evaluator, tang
         t0, t1 = BRep_Tool.Range_s(edge)
         ranges = [(t0, t1), (t0, t1)]
 
+    sides = list(zip((first_face, second_face), pcurves, ranges))
+
     def at(fraction: float):
         values = []
-        for face, pcurve, (lo, hi) in zip((first_face, second_face), pcurves, ranges):
-            uv = gp_Pnt2d()
-            pcurve.D0(lo + fraction * (hi - lo), uv)
-            values.append(face.point_and_normal(uv.X(), uv.Y()))
+        for face, pcurve, (lo, hi) in sides:
+            u, v = pcurve.Value(lo + fraction * (hi - lo)).Coord()
+            values.append(face.point_and_normal(u, v))
         return values
 
     # Classify at the midpoint; a singular normal there gets a nearby look.

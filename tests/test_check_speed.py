@@ -24,7 +24,7 @@ from OCP.TopoDS import TopoDS
 from OCP.gp import gp_Pnt
 from test_fillet import cylinder_on_plate_ring, top_ring
 
-from cq_vrfillet import laws, topology, volumes
+from cq_vrfillet import check, laws, topology, volumes
 from cq_vrfillet.fillet import vr_fillet
 
 PART = Path("/work/shared/parts/11752.stp")
@@ -122,3 +122,55 @@ def test_cylinder_shares_of_the_real_part_are_occts_rule():
             taken += 1
             assert share == pytest.approx(occt_share(face, NEAR), rel=1e-11, abs=1e-9)
     assert taken >= 40
+
+
+# -- the continuity check's evaluations ------------------------------------------------------
+def _reference_point_and_normal(evaluator, u: float, v: float):
+    """The point and oriented unit normal as gp_Vec computes them (what the check used)."""
+    from OCP.gp import gp_Pnt, gp_Vec
+
+    p, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+    evaluator.surface.D1(u, v, p, du, dv)
+    n = du.Crossed(dv)
+    size = n.Magnitude()
+    if size <= check._SINGULAR_NORMAL * du.Magnitude() * dv.Magnitude() or size == 0.0:
+        return p.Coord(), None
+    s = evaluator.sign / size
+    return p.Coord(), (n.X() * s, n.Y() * s, n.Z() * s)
+
+
+def _filleted(make, radius: float):
+    wp = make()
+    return vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(radius))
+
+
+@pytest.mark.parametrize("shape", ["ring", "plate", "part"])
+def test_the_continuity_checks_normals_are_gp_vecs(shape):
+    """On every face of a filleted ring, a filleted cylinder on a 30° plate (blends,
+    planes, cylinders) and 11752.stp, turned either way, on a grid over each face's
+    parameter box, its edges taken in: the same points as OCCT's, and normals within
+    1e-15 of gp_Vec's cross product and magnitude (the same operations in Python floats)."""
+    from OCP.BRepTools import BRepTools
+
+    if shape == "part":
+        if not PART.exists():
+            pytest.skip(f"{PART} not present")
+        solid = cq.importers.importStep(str(PART)).val().wrapped
+    else:
+        result = _filleted(top_ring if shape == "ring" else cylinder_on_plate_ring, 1.0)
+        solid = getattr(result, "wrapped", result)
+    faces = topology.subshapes(solid, TopAbs_FACE)
+    worst = 0.0
+    for face in faces[:300]:
+        for turned in (face, TopoDS.Face_s(face.Reversed())):
+            evaluator = check._FaceEvaluator(turned)
+            u0, u1, v0, v1 = BRepTools.UVBounds_s(turned)
+            for u in np.linspace(u0, u1, 7):
+                for v in np.linspace(v0, v1, 7):
+                    (p, n), (p_ref, n_ref) = evaluator.point_and_normal(u, v), \
+                        _reference_point_and_normal(evaluator, float(u), float(v))
+                    assert p == p_ref
+                    assert (n is None) == (n_ref is None)
+                    if n is not None:
+                        worst = max(worst, float(np.abs(np.subtract(n, n_ref)).max()))
+    assert worst <= 1e-15
