@@ -36,16 +36,27 @@ def changed_region(shape: TopoDS_Shape, before: TopoDS_Shape,
     if before_faces is None:
         before_faces = TopTools_IndexedMapOfShape()
         TopExp.MapShapes_s(before, TopAbs_FACE, before_faces)
+    return _changed_region(shape, before_faces)[0]
+
+
+def _changed_region(shape: TopoDS_Shape, before_faces: TopTools_IndexedMapOfShape
+                    ) -> Tuple[List[TopoDS_Face], TopTools_IndexedMapOfShape]:
+    """:func:`changed_region`, and the vertices of the new faces (the border)."""
     table = adjacency(shape)
+    faces = table.faces  # the shape's faces in subshapes order, mapped once for the shape
     region = TopTools_IndexedMapOfShape()
-    for face in subshapes(shape, TopAbs_FACE):
+    border = TopTools_IndexedMapOfShape()
+    for index in range(1, faces.Extent() + 1):  # (two calls a face: 0.75 ms on a part of 1024)
+        face = faces.FindKey(index)
         if before_faces.Contains(face):
             continue
         region.Add(face)
-        for vertex in subshapes(face, TopAbs_VERTEX):
-            for neighbour in table.faces_at_vertex(vertex):
+        seen = border.Extent()
+        TopExp.MapShapes_s(face, TopAbs_VERTEX, border)
+        for k in range(seen + 1, border.Extent() + 1):  # its vertices not met before, in its order
+            for neighbour in table.faces_at_vertex(border.FindKey(k)):
                 region.Add(neighbour)
-    return [TopoDS.Face_s(region.FindKey(i)) for i in range(1, region.Extent() + 1)]
+    return [TopoDS.Face_s(region.FindKey(i)) for i in range(1, region.Extent() + 1)], border
 
 
 def shells_closed(shape: TopoDS_Shape) -> bool:
@@ -165,11 +176,7 @@ def _region_checks(shape: TopoDS_Shape, before: TopoDS_Shape, before_faces: TopT
     from a face of ``before`` (:func:`_kept_wires`): its new wires with the outer wire and
     the kept wires near them (:func:`_meeting`) on one face, and its other kept wires in its
     context; when its outer wire is new, those other wires must also lie inside it."""
-    region = changed_region(shape, before, before_faces)
-    border = TopTools_IndexedMapOfShape()  # the vertices of the new faces
-    for face in region:
-        if not before_faces.Contains(face):
-            TopExp.MapShapes_s(face, TopAbs_VERTEX, border)
+    region, border = _changed_region(shape, before_faces)  # border: the vertices of the new faces
     checks = _RegionChecks([], [], [])
     parents = None
     for face in region:

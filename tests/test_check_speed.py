@@ -19,7 +19,7 @@ import pytest
 from OCP.BRep import BRep_Tool
 from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
 from OCP.Geom import Geom_CylindricalSurface
-from OCP.TopAbs import TopAbs_FACE
+from OCP.TopAbs import TopAbs_FACE, TopAbs_VERTEX
 from OCP.TopoDS import TopoDS
 from OCP.gp import gp_Pnt
 from test_fillet import cylinder_on_plate_ring, top_ring
@@ -174,3 +174,78 @@ def test_the_continuity_checks_normals_are_gp_vecs(shape):
                     if n is not None:
                         worst = max(worst, float(np.abs(np.subtract(n, n_ref)).max()))
     assert worst <= 1e-15
+
+
+# -- the region the local check looks at ----------------------------------------------------
+def _reference_region(shape, before):
+    """changed_region as it was computed: each face of ``shape`` by ``subshapes``, the new
+    ones with the faces at each of their vertices (an ancestor map of the whole shape)."""
+    from OCP.TopAbs import TopAbs_VERTEX
+    from OCP.TopExp import TopExp
+    from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
+
+    before_faces = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(before, TopAbs_FACE, before_faces)
+    at_vertex = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndUniqueAncestors_s(shape, TopAbs_VERTEX, TopAbs_FACE, at_vertex)
+    region = TopTools_IndexedMapOfShape()
+    for face in topology.subshapes(shape, TopAbs_FACE):
+        if before_faces.Contains(face):
+            continue
+        region.Add(face)
+        for vertex in topology.subshapes(face, TopAbs_VERTEX):
+            for neighbour in at_vertex.FindFromKey(vertex):
+                region.Add(neighbour)
+    return [region.FindKey(i) for i in range(1, region.Extent() + 1)]
+
+
+@pytest.mark.parametrize("make", ["box", "bracket", "part"])
+def test_the_changed_region_is_the_reference_one(make, monkeypatch):
+    """The faces each insertion's local check looks at (a box edge; the bracket's eight
+    edges, two insertions; a hole rim of 11752.stp, whose 1018 faces the region is picked
+    from): the same faces, in the same order, as the per-face exploration gives, and the
+    check's verdict is the whole analyzer's."""
+    import sys
+
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from test_adjacency import _recording_checks
+
+    from cq_vrfillet.region_check import _changed_region, changed_region
+
+    calls = _recording_checks(monkeypatch)
+    if make == "box":
+        from test_fillet import box_edge
+        wp = box_edge()
+        solid, edges, radius = wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], 1.0
+    elif make == "bracket":
+        sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "examples"))
+        import bracket
+        part = bracket.bracket()
+        solid, radius = part.val().wrapped, 2.0 ** 0.5
+        edges = [part.edges(bracket.Near(p)).val().wrapped for p in bracket.EDGES.values()]
+    else:
+        if not PART.exists():
+            pytest.skip(f"{PART} not present")
+        from test_real_part import _rims
+        part = cq.importers.importStep(str(PART)).val()
+        solid, edges, radius = part.wrapped, [e.wrapped for e in _rims(part, 1)], 0.3
+    vr_fillet(solid, edges, laws.constant(radius))
+    assert calls
+    for shape, before, answer in calls:
+        region = changed_region(shape, before)
+        reference = _reference_region(shape, before)
+        assert len(region) == len(reference) and all(a.IsEqual(b) for a, b in zip(region, reference))
+        border = _changed_region(shape, _face_map(before))[1]
+        new_vertices = {hash(v) for f in reference if not _face_map(before).Contains(f)
+                        for v in topology.subshapes(f, TopAbs_VERTEX)}
+        assert border.Extent() == len(new_vertices)
+        assert answer == BRepCheck_Analyzer(shape).IsValid()
+
+
+def _face_map(shape):
+    from OCP.TopExp import TopExp
+    from OCP.TopTools import TopTools_IndexedMapOfShape
+
+    faces = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(shape, TopAbs_FACE, faces)
+    return faces
