@@ -35,9 +35,9 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
     divergence theorem a closed solid's volume for any x0, and for the faces a change
     replaces, that change's share.  A plane's share is closed-form
     (:func:`_planar_share`), a cylinder's a 1-D rule on its pcurves refined until it
-    holds (:func:`_curved_share`); the other faces'
-    come from OCCT's adaptive rule (relative error ``eps`` a face), as do the faces the
-    others leave.  Raises what OCCT's adaptive rule raises."""
+    holds (:func:`_curved_share`); the other faces' come from OCCT's adaptive rule
+    (relative error ``eps`` a face), as do the planes and cylinders those leave.  Raises
+    what OCCT's adaptive rule raises."""
     from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
 
     # one face at a time about the one point: BRepGProp.VolumeProperties on an open set
@@ -286,8 +286,8 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
 
 
 # -- curved faces ---------------------------------------------------------------------------
-def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, rel: float = 1e-14
-                  ) -> Optional[float]:
+def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, rel: float = 1e-14,
+                  many: int = 128) -> Optional[float]:
     """A cylinder's ∫ (x − x0)·n dA / 3 by Green's theorem in its parameter plane: with
     f(u, v) = (S − x0)·(S_u × S_v) and F = ∫ f du, the integral of f over the face's domain
     is ∮ F dv over its pcurves as the face orients them (so, as for :func:`_signed_area`,
@@ -296,46 +296,61 @@ def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
     On S = C + R (cos u X + sin u Y) + v Z, f = R (−(c·X×Z) sin u + (c·Y×Z) cos u + s R)
     with c = C − x0 and s = (X × Y)·Z (±1: the frame may be left-handed), so F is
     closed-form; along a line F dv is closed-form or zero where it runs along v or u, and
-    left out along a B-spline within a band of v whose bound on ∫ F dv is at most
-    ``closure`` of the integral of |F dv| over the face (a cut at one height, but for
-    rounding);
-    along the other pcurves (lines, circles, ellipses, B-splines) a
-    Gauss–Legendre rule on each span doubled until two rules agree to ``rel`` of the
-    integral of |F dv| over the face.  OCCT's adaptive rule (BRepGProp_Vinert at eps 1e-9)
+    a B-spline whose bound on |∫ F dv| (max |F| times its poles' variation in v) is at
+    most ``closure`` of the integral of |F dv| over the face is left out (a cut at one
+    height, but for rounding); along the other pcurves (lines, circles, ellipses,
+    B-splines) a Gauss–Legendre rule on each span doubled until two rules agree to
+    ``rel`` of the integral of |F dv| over the face.  OCCT's adaptive rule (BRepGProp_Vinert at eps 1e-9)
     costs 23 ms on the cylinder a 30° plate cuts (two pcurves of 510 spans).
 
-    None for another surface, a location that scales, a pcurve of another kind, a rule
-    that does not settle, or a boundary that does not close: where the pcurves' ends at a
-    vertex lie more than ``closure`` of the domain's size apart (F dv then depends on how
-    the gap is bridged).
+    Only where a pcurve is a B-spline of at least ``many`` poles (a blend's linkage), or
+    on any cylinder for ``many`` 0: OCCT's rule takes 0.2 ms on a cylinder bounded by
+    lines and a 65-pole cut, no more than this.  None there, and for another surface, a location that scales, a pcurve
+    of another kind, a rule that does not settle, or a boundary that does not close:
+    where the pcurves' ends at a vertex lie more than ``closure`` of the domain's size
+    apart (F dv then depends on how the gap is bridged).
     """
+    from OCP.BRepTools import BRepTools
     from OCP.Geom import Geom_CylindricalSurface
 
     surface = BRep_Tool.Surface_s(face)  # located: in the frame the face is placed in
     if not isinstance(surface, Geom_CylindricalSurface) or \
-            abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15:
+            abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15 or \
+            not (many <= 0 or _long_pcurve(face, many)):
         return None
     boundary = _boundary(face)
     if boundary is None:
         return None
     pieces, ends = boundary
-    corners = np.array([point for points in ends.values() for point, _ in points])
     # a seam's vertex is met at both ends of the period: each end against the nearest end
     # where the boundary goes the other way
     gap = max(min(math.dist(point, other) for other, sense in points if sense != leaving)
               for points in ends.values() for point, leaving in points)
-    if gap > closure * float(np.ptp(corners, axis=0).max()):
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)  # the domain's size (a loop of one edge has one corner)
+    if gap > closure * max(u1 - u0, v1 - v0):
         return None
-    twice = _cylinder_green(surface, pieces, corners, near, rel, closure)
+    twice = _cylinder_green(surface, pieces, (u0, u1, v0, v1), near, rel, closure)
     return None if twice is None else twice / 3.0
 
 
-def _cylinder_green(surface, pieces: list, corners: FloatArray, near: FloatArray, rel: float, closure: float
-                    ) -> Optional[float]:
-    """∮ F dv on a cylinder (:func:`_curved_share`) over :func:`_boundary`'s pieces, whose
-    ends are ``corners``."""
-    from OCP.Bnd import Bnd_Box2d
-    from OCP.BndLib import BndLib_Add2dCurve
+def _long_pcurve(face: TopoDS_Face, many: int) -> bool:
+    """Whether one of the face's pcurves is a B-spline of at least ``many`` poles."""
+    from OCP.Geom2d import Geom2d_BSplineCurve
+    from OCP.TopExp import TopExp_Explorer
+
+    explorer = TopExp_Explorer(face, TopAbs_EDGE)
+    while explorer.More():
+        pcurve = BRep_Tool.CurveOnSurface_s(TopoDS.Edge_s(explorer.Current()), face, 0.0, 1.0)
+        explorer.Next()
+        if isinstance(pcurve, Geom2d_BSplineCurve) and pcurve.NbPoles() >= many:
+            return True
+    return False
+
+
+def _cylinder_green(surface, pieces: list, bounds: Tuple[float, float, float, float], near: FloatArray,
+                    rel: float, closure: float) -> Optional[float]:
+    """∮ F dv on a cylinder (:func:`_curved_share`) over :func:`_boundary`'s pieces, in
+    the domain ``bounds`` (u0, u1, v0, v1)."""
     from OCP.GeomAbs import GeomAbs_CurveType
 
     kinds = GeomAbs_CurveType
@@ -350,7 +365,8 @@ def _cylinder_green(surface, pieces: list, corners: FloatArray, near: FloatArray
         return radius * (ca * np.cos(u) + cb * np.sin(u) + s * radius * u)
 
     # the size of ∮ |F dv| over the face: the floor of each piece's rule
-    floor = radius * (abs(ca) + abs(cb) + radius * float(np.abs(corners[:, 0]).max())) * float(np.ptp(corners[:, 1]))
+    u0, u1, v0, v1 = bounds
+    floor = radius * (abs(ca) + abs(cb) + radius * max(abs(u0), abs(u1))) * (v1 - v0)
     total = 0.0
     for curve, sense, first, last in pieces:
         kind, t0, t1 = curve.GetType(), curve.FirstParameter(), curve.LastParameter()
@@ -368,17 +384,16 @@ def _cylinder_green(surface, pieces: list, corners: FloatArray, near: FloatArray
             points = _conic_points(curve, kind == kinds.GeomAbs_Circle, t0, t1)
             degree = 2
         elif kind == kinds.GeomAbs_BSplineCurve:
-            # along u at one v but for rounding, within a band of height e: F dv = F dδ
-            # with |δ| ≤ e, which integrates by parts to at most e (2 max |F| + max |f| Δu),
-            # as small a part of the whole as a gap let through
-            box = Bnd_Box2d()
-            BndLib_Add2dCurve.Add_s(curve, 0.0, box)
-            u_low, v_low, u_high, v_high = box.Get()
-            most_f = radius * (abs(ca) + abs(cb) + radius)
-            most_F = radius * (abs(ca) + abs(cb) + radius * max(abs(u_low), abs(u_high)))
-            if (v_high - v_low) * (2.0 * most_F + most_f * (u_high - u_low)) <= closure * floor:
+            # along u at one v but for rounding: |∫ F dv| ≤ max |F| times the curve's
+            # variation in v, at most its poles' (positive weights), and the curve lies in
+            # its poles' hull; left out when that is as small a part of the whole as a gap
+            # let through
+            spline = curve.BSpline()
+            poles = np.array([spline.Pole(i).Coord() for i in range(1, spline.NbPoles() + 1)])
+            most_F = radius * (abs(ca) + abs(cb) + radius * float(np.abs(poles[:, 0]).max()))
+            if most_F * float(np.abs(np.diff(poles[:, 1])).sum()) <= closure * floor:
                 continue
-            spans = _bspline_spans(curve.BSpline(), t0, t1, np.zeros(2))
+            spans = _bspline_spans(spline, t0, t1, np.zeros(2))
             if spans is None:
                 return None
             points, degree, _ = spans

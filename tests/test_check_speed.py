@@ -2,11 +2,13 @@
 on real parts.
 
 A cylinder's volume share, ∫ (x − x0)·n dA / 3, comes from Green's theorem over its
-pcurves (``volumes._curved_share``) instead of OCCT's adaptive rule: on the cylinders
-of 11752.stp, on those the insertions of the benchmark parts integrate (a hole's wall
-cut by a blend's linkage curve of 510 spans), turned either way and about points off
-their axes, it must be OCCT's value at a tight tolerance (eps 1e-12) to 1e-11, and the
-B-spline cuts it leaves out as lying at one height must not change it.
+pcurves (``volumes._curved_share``) instead of OCCT's adaptive rule where a pcurve is a
+long B-spline (a hole's wall cut by a blend's linkage curve of 510 spans).  Taken on
+every cylinder (``many=0``): on the cylinders of 11752.stp, on those the insertions of
+the benchmark parts integrate, and on cylinders bounded by oblique lines, circles and
+B-splines, turned either way and about points off their axes, it must be OCCT's value
+at a tight tolerance (eps 1e-12) to 1e-11, and the B-spline cuts it leaves out as lying
+at one height must not change it.
 """
 
 from __future__ import annotations
@@ -70,7 +72,7 @@ def _bspline_cut_integrated(face) -> bool:
 
     volumes._bspline_spans = spy
     try:
-        volumes._curved_share(face, NEAR)
+        volumes._curved_share(face, NEAR, many=0)
     finally:
         volumes._bspline_spans = original
     return bool(calls)
@@ -79,15 +81,17 @@ def _bspline_cut_integrated(face) -> bool:
 @pytest.mark.parametrize("make", [cylinder_on_plate_ring, top_ring])
 def test_cylinder_shares_of_an_insertion_are_occts_rule(make):
     """The hole's wall the 30° plate's ring cuts (pcurves of 510 spans, integrated by the
-    rule) and the ring's top cylinder (cut at one height: closed form)."""
+    rule; the one cylinder taken by default) and the ring's top cylinder (cut at one
+    height by a pcurve of 65 poles: closed form, left to OCCT by default)."""
     cylinders = [(f, near) for f, near in _shares_taken(make, 1.0) if cylinders_of([f])]
     assert cylinders
     integrated = 0
     for face, near in cylinders:
         integrated += _bspline_cut_integrated(face)
+        assert (volumes._curved_share(face, near) is None) == (make is top_ring)
         for turned in (face, TopoDS.Face_s(face.Reversed())):
             for x0 in (near, near + np.array([3.0, -2.0, 5.0])):
-                share = volumes._curved_share(turned, x0)
+                share = volumes._curved_share(turned, x0, many=0)
                 assert share is not None  # the closed form, not the fallback
                 assert share == pytest.approx(occt_share(turned, x0), rel=1e-11)
     assert integrated == (1 if make is cylinder_on_plate_ring else 0)
@@ -99,8 +103,8 @@ def test_a_cut_at_one_height_left_out_does_not_change_the_share(make):
     nothing left out (closure 0) the rule integrates it, to the same share."""
     for face, near in _shares_taken(make, 1.0):
         if cylinders_of([face]):
-            fast = volumes._curved_share(face, near)
-            full = volumes._curved_share(face, near, closure=0.0)
+            fast = volumes._curved_share(face, near, many=0)
+            full = volumes._curved_share(face, near, closure=0.0, many=0)
             if full is not None:  # closure 0 also refuses a gap of rounding
                 assert fast == pytest.approx(full, rel=1e-13, abs=1e-13)
 
@@ -117,7 +121,7 @@ def test_cylinder_shares_of_the_real_part_are_occts_rule():
     assert len(cylinders) >= 50
     taken = 0
     for face in cylinders:
-        share = volumes._curved_share(face, NEAR)
+        share = volumes._curved_share(face, NEAR, many=0)
         if share is not None:
             taken += 1
             assert share == pytest.approx(occt_share(face, NEAR), rel=1e-11, abs=1e-9)
@@ -249,3 +253,61 @@ def _face_map(shape):
     faces = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(shape, TopAbs_FACE, faces)
     return faces
+
+
+def _patch_on_cylinder(pcurves):
+    """A face on a cylinder of radius 2.5 (axis through (1, -2, 0.5) along (0.3, 0.4, 0.866),
+    a frame turned off the world's), bounded by the given closed loop of 2-D curves in its
+    (u, v) plane, each with its range."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
+    from OCP.BRepLib import BRepLib
+    from OCP.Geom import Geom_CylindricalSurface
+    from OCP.gp import gp_Ax3, gp_Dir
+
+    surface = Geom_CylindricalSurface(gp_Ax3(gp_Pnt(1.0, -2.0, 0.5), gp_Dir(0.3, 0.4, 0.866)), 2.5)
+    wire = BRepBuilderAPI_MakeWire()
+    for curve, t0, t1 in pcurves:
+        wire.Add(BRepBuilderAPI_MakeEdge(curve, surface, t0, t1).Edge())
+    face = BRepBuilderAPI_MakeFace(surface, wire.Wire(), True).Face()
+    BRepLib.BuildCurves3d_s(face)
+    return face
+
+
+def _segment(a, b):
+    from OCP.GCE2d import GCE2d_MakeSegment
+    from OCP.gp import gp_Pnt2d
+
+    segment = GCE2d_MakeSegment(gp_Pnt2d(*a), gp_Pnt2d(*b)).Value()
+    return segment, segment.FirstParameter(), segment.LastParameter()
+
+
+@pytest.mark.parametrize("loop", ["parallelogram", "disc", "spline"])
+def test_cylinder_shares_along_oblique_pcurves_are_occts_rule(loop):
+    """Cylinder faces bounded by pcurves that run across both u and v: a parallelogram
+    of oblique lines (a strip wound round like a helix), a disc (a circle in (u, v)), and
+    a periodic B-spline loop; turned either way, about points on and off the axis."""
+    from OCP.Geom2d import Geom2d_Circle
+    from OCP.Geom2dAPI import Geom2dAPI_Interpolate
+    from OCP.TColgp import TColgp_HArray1OfPnt2d
+    from OCP.gp import gp_Ax2d, gp_Dir2d, gp_Pnt2d
+
+    if loop == "parallelogram":
+        corners = [(0.3, -1.0), (4.1, 0.2), (4.1, 2.9), (0.3, 1.7)]
+        face = _patch_on_cylinder([_segment(corners[k], corners[(k + 1) % 4]) for k in range(4)])
+    elif loop == "disc":
+        circle = Geom2d_Circle(gp_Ax2d(gp_Pnt2d(2.0, 1.0), gp_Dir2d(0.6, 0.8)), 0.9)
+        face = _patch_on_cylinder([(circle, 0.0, 2.0 * np.pi)])
+    else:
+        points = TColgp_HArray1OfPnt2d(1, 5)
+        for k, (u, v) in enumerate([(1.0, 0.0), (2.5, 0.7), (3.2, 2.0), (1.8, 2.6), (0.7, 1.3)]):
+            points.SetValue(k + 1, gp_Pnt2d(u, v))
+        interpolate = Geom2dAPI_Interpolate(points, True, 1e-9)
+        interpolate.Perform()
+        spline = interpolate.Curve()
+        face = _patch_on_cylinder([(spline, spline.FirstParameter(), spline.LastParameter())])
+    for turned in (face, TopoDS.Face_s(face.Reversed())):
+        for x0 in (np.array([1.0, -2.0, 0.5]), NEAR, np.array([-4.0, 6.0, 9.0])):
+            share = volumes._curved_share(turned, x0, many=0)
+            assert share is not None
+            assert share == pytest.approx(occt_share(turned, x0), rel=1e-11)
+    assert abs(volumes._curved_share(face, NEAR, many=0)) > 0.1
