@@ -207,7 +207,7 @@ def _bspline_swept(spline, t0: float, t1: float, centre: FloatArray, rel: float 
     spans = _bspline_spans(spline, t0, t1, centre)
     if spans is None:
         return None
-    points, degree, rational = spans
+    points, degree, rational, _ = spans
 
     def rule(nodes_per_span: int) -> Tuple[float, float]:
         value, slope, weights_ = points(nodes_per_span)
@@ -238,8 +238,9 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
     """A 2-D B-spline's points about ``centre`` and its first derivatives at Gauss–Legendre
     nodes on each span between its knots in [t0, t1]: ``points(n)`` gives (p − centre,
     p', weights), shapes (m, 2), (m, 2), (m,), for n nodes a span; with the spline's
-    degree and whether it is rational (weights equal to 1e-14 are not).  None where the
-    range leaves a non-periodic spline's."""
+    degree, whether it is rational (weights equal to 1e-14 are not) and its poles about
+    ``centre`` (of one period), shape (count, 2).  None where the range leaves a
+    non-periodic spline's."""
     from scipy.interpolate import BSpline
 
     periodic = spline.IsPeriodic()
@@ -255,7 +256,7 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
         if t0 < low - span or t1 > high + span:
             return None
         t0, t1 = max(t0, low), min(t1, high)
-    poles = np.array([spline.Pole(i).Coord() for i in range(1, count + 1)]) - centre
+    poles = cartesian = np.array([spline.Pole(i).Coord() for i in range(1, count + 1)]) - centre
     rational = spline.IsRational()
     if rational:
         weights = np.array([spline.Weight(i) for i in range(1, count + 1)])
@@ -282,7 +283,7 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
             value, slope = value[:, :2] / w, (slope[:, :2] * w - value[:, :2] * dw) / w ** 2
         return value, slope, (half * weights_).ravel()
 
-    return points, degree, rational
+    return points, degree, rational, cartesian
 
 
 # -- curved faces ---------------------------------------------------------------------------
@@ -389,14 +390,15 @@ def _cylinder_green(surface, pieces: list, bounds: Tuple[float, float, float, fl
             # its poles' hull; left out when that is as small a part of the whole as a gap
             # let through
             spline = curve.BSpline()
-            poles = np.array([spline.Pole(i).Coord() for i in range(1, spline.NbPoles() + 1)])
-            most_F = radius * (abs(ca) + abs(cb) + radius * float(np.abs(poles[:, 0]).max()))
-            if most_F * float(np.abs(np.diff(poles[:, 1])).sum()) <= closure * floor:
-                continue
             spans = _bspline_spans(spline, t0, t1, np.zeros(2))
             if spans is None:
                 return None
-            points, degree, _ = spans
+            points, degree, _, poles = spans
+            # (a periodic one's range may run through parts of several periods)
+            periods = math.ceil((t1 - t0) / spline.Period()) + 1 if spline.IsPeriodic() else 1
+            most_F = radius * (abs(ca) + abs(cb) + radius * float(np.abs(poles[:, 0]).max()))
+            if most_F * periods * float(np.abs(np.diff(poles[:, 1])).sum()) <= closure * floor:
+                continue
         else:
             return None
 

@@ -61,20 +61,20 @@ def _shares_taken(make, radius: float):
 
 
 def _bspline_cut_integrated(face) -> bool:
-    """Whether the cylinder's share integrates a B-spline pcurve by the rule (one that is
-    not left out as lying at one height)."""
+    """Whether the cylinder's share integrates a pcurve by the refined rule (a B-spline not
+    left out as lying at one height: these cylinders' lines run along u or v)."""
     calls = []
-    original = volumes._bspline_spans
+    original = volumes._refined
 
     def spy(*args, **kwargs):
         calls.append(args)
         return original(*args, **kwargs)
 
-    volumes._bspline_spans = spy
+    volumes._refined = spy
     try:
         volumes._curved_share(face, NEAR, many=0)
     finally:
-        volumes._bspline_spans = original
+        volumes._refined = original
     return bool(calls)
 
 
