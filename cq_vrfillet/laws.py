@@ -161,6 +161,9 @@ class RadiusLaw:
 
     def __call__(self, theta: ArrayLike) -> Real:
         """The radius r(θ) = c / (f(θ) + ε); inf where f(θ) + ε = 0."""
+        if type(theta) is float:  # the march's one angle at a time: no array machinery (a third of the cost)
+            denom = self.f(theta) + self._eps
+            return self._c / denom if denom > 0.0 else math.inf
         denom = np.asarray(self.f(theta)) + self._eps
         with np.errstate(divide="ignore", invalid="ignore"):
             radius = np.where(denom > 0.0, self._c / denom, math.inf)

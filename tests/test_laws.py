@@ -200,6 +200,19 @@ def test_float_and_array_evaluation(law):
 
 
 @pytest.mark.parametrize("law", ALL_LAWS, ids=LAW_IDS)
+def test_a_float_angle_takes_the_array_path_s_value_bit_for_bit(law):
+    """A float θ skips the array machinery (the march asks one angle at a time): the
+    same radius as a 0-d array gives, bit for bit, on (0, π), at its ends, past them
+    and at NaN (inf wherever f + ε is not positive)."""
+    thetas = np.r_[np.linspace(1e-9, math.pi - 1e-9, 97), 0.0, math.pi, -0.5, 4.0, np.nan]
+    for theta in thetas:
+        with np.errstate(all="ignore"):  # f itself, outside (0, π), on both paths
+            fast, slow = law(float(theta)), law(np.asarray(theta))
+        assert isinstance(fast, float)
+        assert fast == slow or (math.isnan(fast) and math.isnan(slow)), (theta, fast, slow)
+
+
+@pytest.mark.parametrize("law", ALL_LAWS, ids=LAW_IDS)
 def test_dr_matches_finite_difference(law):
     th = np.linspace(0.15, 2.9, 25)
     h = 1e-5
