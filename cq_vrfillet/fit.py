@@ -903,13 +903,15 @@ def project_onto_fit(curve: FittedCurve, beta: ArrayLike, targets: ArrayLike, P:
         moved = beta + step
         if not curve.periodic:
             moved = np.clip(moved, 0.0, 1.0)
-        # converged when no point moves any more; an end point pressed against β = 0 or 1
-        # keeps asking for a step it cannot take, which is no reason to iterate on
-        step, beta = moved - beta, moved
-        if float(np.max(np.abs(step), initial=0.0)) < 1e-15:
+        # converged when no point moves any more (by less than 1e-15: round-off), and then
+        # the residual just measured is the one at β; an end point pressed against β = 0
+        # or 1 keeps asking for a step it cannot take, which is no reason to iterate on
+        if float(np.max(np.abs(moved - beta), initial=0.0)) < 1e-15:
             break
-    geometry, _ = _geometry(curve, beta, P, Q)
-    residual = geometry - targets
+        beta = moved
+    else:  # out of iterations: the residual where the last step landed
+        geometry, _ = _geometry(curve, beta, P, Q)
+        residual = geometry - targets
     errors = np.column_stack([np.linalg.norm(residual[:, 0:3], axis=1), np.linalg.norm(residual[:, 3:6], axis=1),
                               np.linalg.norm(residual[:, 6:9], axis=1)])
     return beta, errors
