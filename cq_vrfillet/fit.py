@@ -1050,6 +1050,58 @@ def _failing_intervals(is_data: FloatArray, record_error: FloatArray, tol: float
     return failing
 
 
+def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimate: Optional[Tuple[int, float]],
+                            target_error: float) -> "_Attempt":
+    """The fit of the smallest passing number of control points, from a passing one.
+
+    Bracketed as by the bisection of Sect. 6.2, each trial placed where the error's
+    power law through the bracket's ends meets the target (a bisection step after three
+    trials on one side).  Until a trial fails, the bracket's lower end is only the
+    convention below the minimum count, and the law runs through ``estimate`` instead:
+    (count, error) of a failing fit on part of the data, a guess at the law, not an end
+    of the bracket.  Without a usable estimate the first trial is the minimum count.
+    Either way the search ends on a passing count whose predecessor fails (or on the
+    minimum), so where the error falls with the count both land on the same count.
+
+    Args:
+        evaluate: the trial fit of a count, an :class:`_Attempt`.
+        minimum: the fewest control points the knot vector takes.
+        passing: an attempt that meets ``target_error``.
+        estimate: (count, worst error) of a failing attempt on fewer data, or None.
+        target_error: the sampled error to meet, model units.
+    """
+    result = passing
+    high = result.curve.control_points.shape[0]
+    low = minimum - 1  # "fails" by convention: no knot vector has fewer control points
+    low_error = math.inf
+    if estimate is not None and not (minimum <= estimate[0] < high
+                                     and _power_law_count(*estimate, high, result.worst, target_error) is not None):
+        estimate = None
+    if estimate is None:
+        first = evaluate(minimum) if minimum < high else result
+        if first.worst <= target_error:
+            high, result = minimum, first
+        else:
+            low, low_error = minimum, first.worst
+    sides: List[bool] = []  # whether each trial passed
+    while high - low > 1:
+        # the law through the ends is off when three trials in a row fell on one side
+        wandering = len(sides) >= 3 and len(set(sides[-3:])) == 1
+        middle = None if wandering else _power_law_count(low, low_error, high, result.worst, target_error)
+        if middle is None and not wandering and estimate is not None and estimate[0] < high:
+            middle = _power_law_count(*estimate, high, result.worst, target_error)
+            middle = None if middle is None else min(high - 1, max(low + 1, middle))
+        if middle is None:  # the minimum first while no trial has failed
+            middle = minimum if math.isinf(low_error) else (low + high) // 2
+        attempt = evaluate(middle)
+        sides.append(attempt.worst <= target_error)
+        if sides[-1]:
+            high, result = middle, attempt
+        else:
+            low, low_error = middle, attempt.worst
+    return result
+
+
 def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = "spherical", tol: float = 1e-7,
               max_control_points: int = 2000, refine_tol: Optional[float] = None,
               corrections: int = 3) -> SpineFit:
@@ -1113,6 +1165,7 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
     target_error = _SAMPLED_FRACTION * tol
 
     best_failure: Optional[_Attempt] = None
+    last_failure: Optional[_Attempt] = None  # the failing attempt of the last densification round
 
     def evaluate(count: int, arrays) -> _Attempt:
         states, data_all, targets_all, is_data, multiplicity = arrays
@@ -1144,6 +1197,7 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
             break
         if best_failure is None or top.worst < best_failure.worst:
             best_failure = top
+        last_failure = top
         if cap >= max_control_points or n_data >= max_data:
             break
         # More data where the fit misses, and everywhere the data is too sparse for a
@@ -1171,30 +1225,13 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
             f"{'closed' if closed else 'open'}, law {law.name})",
             worst, int(count))
 
-    # The smallest passing number of control points, bracketed as by the bisection of
-    # Sect. 6.2, each trial placed where the error's power law through the bracket's
-    # ends meets the target (a bisection step after three trials on one side).
+    # the last failing densification round's count fell short of the target on part of
+    # this data: an estimate of the error's law for the count search
+    estimate = None
+    if last_failure is not None:
+        estimate = (last_failure.curve.control_points.shape[0], last_failure.worst)
+    result = _smallest_passing_count(lambda count: evaluate(count, arrays), minimum, result, estimate, target_error)
     high = result.curve.control_points.shape[0]
-    low = minimum - 1  # "fails" by convention: no knot vector has fewer control points
-    low_error = math.inf
-    first = evaluate(minimum, arrays) if minimum < high else result
-    if first.worst <= target_error:
-        high, result = minimum, first
-    else:
-        low, low_error = minimum, first.worst
-    sides: List[bool] = []  # whether each trial passed
-    while high - low > 1:
-        # the law through the ends is off when three trials in a row fell on one side
-        wandering = len(sides) >= 3 and len(set(sides[-3:])) == 1
-        middle = None if wandering else _power_law_count(low, low_error, high, result.worst, target_error)
-        if middle is None:
-            middle = (low + high) // 2
-        attempt = evaluate(middle, arrays)
-        sides.append(attempt.worst <= target_error)
-        if sides[-1]:
-            high, result = middle, attempt
-        else:
-            low, low_error = middle, attempt.worst
     errors = result.errors.max(axis=0)
     states = arrays[0][arrays[3]]
     log.debug("fit: %d control points for %d data points (%d oracle points), error %.3g",

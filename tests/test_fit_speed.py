@@ -1,0 +1,147 @@
+"""The fit's fast paths against the reference computations they replace, on real cases.
+
+The benchmark's cylinder on a 30° plate and two cylinders (analytic faces of OCCT
+solids, through vr_fillet's own set-up) and the Fig. 11 Bézier pair as OCCT faces: the
+count search started from the densification's estimate against the search from the
+minimum count, and the projection that keeps its converged iterate's residual against
+the one that evaluates the curves once more.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cq_vrfillet as vr
+from cq_vrfillet import fillet as fillet_module
+from cq_vrfillet import fit as fit_module
+from cq_vrfillet import laws, surfaces
+
+from conftest import BEZIER_FLOOR, BEZIER_WALL, bezier_face, intersection_point
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import vs_occt  # noqa: E402
+
+_BENCHMARKS = ("cylinder on 30° plate", "two cylinders R3 ∪ R2")
+_CALLS: dict = {}
+
+
+def _fit_calls(name: str) -> list:
+    """The (args, kwargs) of each fit_spine call vr_fillet makes on a benchmark case
+    (or the Fig. 11 Bézier pair, OCCT faces, at tol 1e-7)."""
+    if name not in _CALLS:
+        if name == "Bézier pair":
+            floor = surfaces.from_face(bezier_face(BEZIER_FLOOR))
+            wall = surfaces.from_face(bezier_face(BEZIER_WALL))
+            law = laws.arc_length(3.0)
+            spine = vr.march_spine(floor, wall, law, intersection_point(floor, wall, (1.0, 0.0, 0.5)))
+            _CALLS[name] = [((floor, wall, law, spine), {"tol": 1e-7})]
+        else:
+            case = next(c for c in vs_occt.CASES if c.name == name)
+            solid, edges = case.prepare()
+            calls = []
+            original = fillet_module.fit_spine
+
+            def recording(*args, **kwargs):
+                calls.append((args, kwargs))
+                return original(*args, **kwargs)
+
+            fillet_module.fit_spine = recording
+            try:
+                vr.vr_fillet(solid, edges, laws.constant(case.radius))
+            finally:
+                fillet_module.fit_spine = original
+            _CALLS[name] = calls
+    return _CALLS[name]
+
+
+def _counting(monkeypatch) -> list:
+    """The control-point counts of the trial fits, in order, as fit_spine makes them."""
+    original = fit_module._fit_count
+    counts: list = []
+
+    def counting(count, *args, **kwargs):
+        counts.append(count)
+        return original(count, *args, **kwargs)
+
+    monkeypatch.setattr(fit_module, "_fit_count", counting)
+    return counts
+
+
+@pytest.mark.parametrize("name", _BENCHMARKS + ("Bézier pair",))
+def test_count_search_from_the_estimate_ends_on_the_count_of_the_search_from_the_minimum(name, monkeypatch):
+    """The search started from the last failing densification round and the reference
+    search (the minimum count first) give the same fit bit for bit, with fewer trials,
+    none of them at the minimum count; the count passes and one fewer fails."""
+    counts = _counting(monkeypatch)
+    original = fit_module._smallest_passing_count
+    for args, kwargs in _fit_calls(name):
+        counts.clear()
+        fast = fit_module.fit_spine(*args, **kwargs)
+        fast_trials = list(counts)
+
+        def from_the_minimum(evaluate, minimum, passing, estimate, target_error):
+            return original(evaluate, minimum, passing, None, target_error)
+
+        monkeypatch.setattr(fit_module, "_smallest_passing_count", from_the_minimum)
+        counts.clear()
+        reference = fit_module.fit_spine(*args, **kwargs)
+        reference_trials = list(counts)
+        monkeypatch.setattr(fit_module, "_smallest_passing_count", original)
+
+        assert fast.control_point_count == reference.control_point_count
+        assert np.array_equal(fast.curve.control_points, reference.curve.control_points)
+        assert np.array_equal(fast.params, reference.params)
+        assert fast.error == reference.error <= 0.8 * fast.tol
+        assert len(fast_trials) < len(reference_trials)
+        minimum = fit_module.minimum_count([], fast.closed)
+        assert minimum in reference_trials and minimum not in fast_trials
+        # the search ended on a boundary: one control point fewer fails
+        assert fast.control_point_count - 1 in fast_trials
+
+
+def _projection_reference(curve, beta, targets, P, Q, max_step=0.02):
+    """project_onto_fit as it was: iterate until no point moves, then evaluate the curves
+    and surfaces once more where the last step landed."""
+    beta = np.array(beta, dtype=float)
+    for _ in range(fit_module._PROJECTION_ITERATIONS):
+        geometry, d_geometry = fit_module._geometry(curve, beta, P, Q)
+        residual = geometry - targets
+        step = -np.einsum("ij,ij->i", residual, d_geometry) / np.maximum(
+            np.einsum("ij,ij->i", d_geometry, d_geometry), 1e-300)
+        moved = beta + np.clip(step, -max_step, max_step)
+        if not curve.periodic:
+            moved = np.clip(moved, 0.0, 1.0)
+        step, beta = moved - beta, moved
+        if float(np.max(np.abs(step), initial=0.0)) < 1e-15:
+            break
+    residual = fit_module._geometry(curve, beta, P, Q)[0] - targets
+    return beta, np.column_stack([np.linalg.norm(residual[:, 3 * j:3 * j + 3], axis=1) for j in range(3)])
+
+
+@pytest.mark.parametrize("name", _BENCHMARKS + ("Bézier pair",))
+def test_projection_keeps_its_converged_residual_and_agrees_with_one_more_evaluation(name):
+    """From chord-length parameters (the fit's first round) and from the fit's own
+    parameters pushed off by 1e-3: the parameters agree with the reference's to 1e-15,
+    so the errors to what 1e-15 in β moves the curves (and the rounding of the model's
+    size), and the errors returned are those at the parameters returned."""
+    (P, Q, law, spine), kwargs = _fit_calls(name)[0]
+    fitted = fit_module.fit_spine(P, Q, law, spine, **kwargs)
+    states = fitted.states
+    centres = fitted.centre(fitted.params)  # near the data centres: the O rows' targets
+    targets = np.column_stack([centres, P.value(states[:, 3:5]), Q.value(states[:, 5:7])])
+    size = float(np.abs(targets).max())
+    speed = float(np.abs(fit_module._geometry(fitted.curve, fitted.params, P, Q)[1]).max())  # |d(O, P, Q)/dβ|
+    chord = fit_module.chord_length_params(targets, fitted.closed)
+    pushed = np.clip(fitted.params + 1e-3 * np.sin(np.arange(fitted.params.size)), 0.0, 1.0)
+    for start in (chord, pushed):
+        beta, errors = fit_module.project_onto_fit(fitted.curve, start, targets, P, Q)
+        ref_beta, ref_errors = _projection_reference(fitted.curve, start, targets, P, Q)
+        assert float(np.abs(beta - ref_beta).max()) < 1e-15
+        assert float(np.abs(errors - ref_errors).max()) <= 2e-15 * speed + 1e-15 * size
+        residual = fit_module._geometry(fitted.curve, beta, P, Q)[0] - targets
+        again = np.column_stack([np.linalg.norm(residual[:, 3 * j:3 * j + 3], axis=1) for j in range(3)])
+        assert np.array_equal(errors, again)
