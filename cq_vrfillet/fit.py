@@ -87,6 +87,7 @@ _SMOOTH = 3
 _SAME_POINT = 1e-9  # fractions of a chord this close to a record are that record
 _RADIUS_RATE = 1e-9  # |r dr/ds| above which a spherical centre kinks at a crossing
 _MERGE_BETA = 1e-6  # breaks this close in β make one knot
+_CSR_ROWS = 300  # data points from which the least squares' products with B go through scipy's CSR
 
 
 # -- the curve -------------------------------------------------------------------------
@@ -361,11 +362,22 @@ def _banded_least_squares(values: FloatArray, first: FloatArray, target: FloatAr
     columns = first[:, None] + np.arange(k1)
     if periodic:
         columns = columns % count
-    slots = (columns[:, :, None] * dim + np.arange(dim)).ravel()
+    if n >= _CSR_ROWS:
+        # B as CSR (k1 entries a row, in distinct columns: count ≥ 2 degree + 1 when
+        # periodic); its transpose is the same arrays read as CSC.  Both products run in
+        # scipy's loops, at twice numpy's speed once the constructors' cost is paid.
+        matrix = sparse.csr_matrix((values.ravel(), columns.ravel(), np.arange(0, n * k1 + 1, k1)),
+                                   shape=(n, count))
+        transposed_product, product = matrix.T.__matmul__, matrix.__matmul__
+    else:
+        slots = (columns[:, :, None] * dim + np.arange(dim)).ravel()
 
-    def transposed_product(y: FloatArray) -> FloatArray:  # Bᵀy, shape (count, dim)
-        return np.bincount(slots, (values[:, :, None] * y[:, None, :]).ravel(),
-                           minlength=count * dim).reshape(count, dim)
+        def transposed_product(y: FloatArray) -> FloatArray:  # Bᵀy, shape (count, dim)
+            return np.bincount(slots, (values[:, :, None] * y[:, None, :]).ravel(),
+                               minlength=count * dim).reshape(count, dim)
+
+        def product(control: FloatArray) -> FloatArray:  # Bc, shape (n, dim)
+            return np.einsum("ik,ikd->id", values, control[columns])
 
     try:
         if not periodic:
@@ -378,8 +390,7 @@ def _banded_least_squares(values: FloatArray, first: FloatArray, target: FloatAr
     except np.linalg.LinAlgError:
         return None
     control = solve(transposed_product(target))
-    fitted = np.einsum("ik,ikd->id", values, control[columns])
-    control = control + solve(transposed_product(target - fitted))
+    control = control + solve(transposed_product(target - product(control)))
     return control if np.all(np.isfinite(control)) else None
 
 
@@ -414,12 +425,15 @@ def _cyclic_solver(bands: FloatArray, count: int, degree: int):
             border[a, c] = entry(a, inner + c)
     corner = np.array([[entry(inner + r, inner + c) for c in range(k)] for r in range(k)])
     solved_border = cho_solve_banded((factor, False), border, check_finite=False)
-    schur = np.linalg.cholesky(corner - border.T @ solved_border)
+    schur = corner - border.T @ solved_border
+    np.linalg.cholesky(schur)  # raises where the complement is not positive definite
+    # the degree × degree complement's inverse once, a product a solve (two solves of
+    # its Cholesky factor cost more in numpy's call overhead than in arithmetic)
+    schur_inverse = np.linalg.inv(schur)
 
     def solve(rhs: FloatArray) -> FloatArray:
         y = cho_solve_banded((factor, False), rhs[:inner], check_finite=False)
-        tail = rhs[inner:] - border.T @ y
-        x2 = np.linalg.solve(schur.T, np.linalg.solve(schur, tail))
+        x2 = schur_inverse @ (rhs[inner:] - border.T @ y)
         return np.vstack([y - solved_border @ x2, x2])
 
     return solve

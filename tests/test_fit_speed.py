@@ -145,3 +145,35 @@ def test_projection_keeps_its_converged_residual_and_agrees_with_one_more_evalua
         residual = fit_module._geometry(fitted.curve, beta, P, Q)[0] - targets
         again = np.column_stack([np.linalg.norm(residual[:, 3 * j:3 * j + 3], axis=1) for j in range(3)])
         assert np.array_equal(errors, again)
+
+
+def _fit_data(name: str):
+    """A benchmark fit's data: the 7-D points of its exact states, their fitted parameters,
+    the fitted count and knots, the closed spine's drift."""
+    (P, Q, law, spine), kwargs = _fit_calls(name)[0]
+    fitted = fit_module.fit_spine(P, Q, law, spine, **kwargs)
+    states = fitted.states
+    data = np.column_stack([fitted.centre(fitted.params), states[:, 3:7]])
+    drift = fitted.curve.drift
+    return data - fitted.params[:, None] * drift[None, :], fitted.params, fitted.curve
+
+
+@pytest.mark.parametrize("name", _BENCHMARKS + ("Bézier pair",))
+def test_least_squares_products_through_csr_equal_numpys_and_dense_least_squares(name, monkeypatch):
+    """The products with B through scipy's CSR (from _CSR_ROWS data points) and through
+    numpy's bincount and einsum, both ways on the same real data (492 to 1167 points, the
+    cyclic bands and their Schur complement where the spine is closed, the open bands on
+    the Bézier pair's), against each other and against dense least squares."""
+    target, beta, curve = _fit_data(name)
+    count = curve.control_points.shape[0]
+    values, first, _ = fit_module._collocation(beta, count, 3, curve.periodic, curve.knots)
+    solutions = []
+    for rows in (0, 10 ** 9):  # CSR always, numpy always
+        monkeypatch.setattr(fit_module, "_CSR_ROWS", rows)
+        solutions.append(fit_module._banded_least_squares(values, first, target, count, curve.periodic))
+    assert solutions[0] is not None and solutions[1] is not None
+    matrix = fit_module._design_matrix(values, first, count, curve.periodic).toarray()
+    reference, *_ = np.linalg.lstsq(matrix, target, rcond=None)
+    scale = float(np.abs(reference).max())
+    assert float(np.abs(solutions[0] - solutions[1]).max()) <= 1e-15 * scale
+    assert float(np.abs(solutions[0] - reference).max()) <= 1e-13 * scale
