@@ -571,25 +571,26 @@ class _Pool:
         drift = np.zeros(7)
         if not self.closed:
             return drift
-        data = [s for s, d in zip(self.states, self.is_data) if d]
-        first, last = data[0], data[-1]
+        first = next(s for s, d in zip(self.states, self.is_data) if d)
+        last = next(s for s, d in zip(reversed(self.states), reversed(self.is_data)) if d)
         for c, period in enumerate(self.periods):
             if period is not None:
                 drift[3 + c] = period * round((last[3 + c] - first[3 + c]) / period)
         return drift
 
     def _predictions(self, starts: List[int], b_states: List[FloatArray],
-                     b_tangents: List[FloatArray]) -> Tuple[FloatArray, FloatArray]:
+                     b_tangents: List[FloatArray]) -> Tuple[FloatArray, FloatArray, FloatArray]:
         """The Hermite predictions half way from each state ``starts[j]`` to its following
         state, and the mean tangents there (the normals of their Newton hyperplanes),
-        each shape (n, 9)."""
+        each shape (n, 9), and the chords between the spine points, shape (n, 3)."""
         xa = np.array([self.states[a] for a in starts])
         ta = np.array([self.tangents[a] for a in starts])
         xb, tb = np.array(b_states), np.array(b_tangents)
-        h = np.linalg.norm(xb[:, :3] - xa[:, :3], axis=1)
+        chords = xb[:, :3] - xa[:, :3]
+        h = np.linalg.norm(chords, axis=1)
         predicted = 0.5 * (xa + xb) + 0.125 * h[:, None] * (ta - tb)
         normals = ta + tb
-        return predicted, normals / np.linalg.norm(normals, axis=1, keepdims=True)
+        return predicted, normals / np.linalg.norm(normals, axis=1, keepdims=True), chords
 
     def midpoints(self, starts: List[int], b_states: List[FloatArray],
                   b_tangents: List[FloatArray]) -> List[Tuple[FloatArray, FloatArray]]:
@@ -601,14 +602,13 @@ class _Pool:
         takes several linear rounds of projections; it remains the fallback for any
         prediction Newton does not bring in.
         """
-        predicted, normals = self._predictions(starts, b_states, b_tangents)
+        predicted, normals, chords = self._predictions(starts, b_states, b_tangents)
         exact, converged = newton_to_spine_batch(self.P, self.Q, self.law, predicted, normals, self.refine_tol)
         for k in np.flatnonzero(~converged):
             exact[k], _ = refine_to_spine(self.P, self.Q, self.law, predicted[k], self.refine_tol)
         self.oracle_calls += len(starts)
         for c, period in enumerate(self.periods):  # keep the unwrapped branch of the prediction
             exact[:, 3 + c] = wrap_near(exact[:, 3 + c], predicted[:, 3 + c], period)
-        chords = np.array([b[:3] - self.states[a][:3] for a, b in zip(starts, b_states)])
         _, jacobians = spine_system_batch(self.P, self.Q, self.law, exact)
         tangents = spine_tangents_batch(jacobians, chords)
         return list(zip(exact, tangents))
@@ -926,8 +926,8 @@ def project_onto_fit(curve: FittedCurve, beta: ArrayLike, targets: ArrayLike, P:
     else:  # out of iterations: the residual where the last step landed
         geometry, _ = _geometry(curve, beta, P, Q)
         residual = geometry - targets
-    errors = np.column_stack([np.linalg.norm(residual[:, 0:3], axis=1), np.linalg.norm(residual[:, 3:6], axis=1),
-                              np.linalg.norm(residual[:, 6:9], axis=1)])
+    blocks = residual.reshape(-1, 3, 3)  # rows of (ΔO, ΔP, ΔQ)
+    errors = np.sqrt(np.einsum("ijk,ijk->ij", blocks, blocks))
     return beta, errors
 
 

@@ -127,7 +127,7 @@ def test_projection_keeps_its_converged_residual_and_agrees_with_one_more_evalua
     """From chord-length parameters (the fit's first round) and from the fit's own
     parameters pushed off by 1e-3: the parameters agree with the reference's to 1e-15,
     so the errors to what 1e-15 in β moves the curves (and the rounding of the model's
-    size), and the errors returned are those at the parameters returned."""
+    size), and the errors returned are those at the parameters returned (to rounding)."""
     (P, Q, law, spine), kwargs = _fit_calls(name)[0]
     fitted = fit_module.fit_spine(P, Q, law, spine, **kwargs)
     states = fitted.states
@@ -144,7 +144,7 @@ def test_projection_keeps_its_converged_residual_and_agrees_with_one_more_evalua
         assert float(np.abs(errors - ref_errors).max()) <= 2e-15 * speed + 1e-15 * size
         residual = fit_module._geometry(fitted.curve, beta, P, Q)[0] - targets
         again = np.column_stack([np.linalg.norm(residual[:, 3 * j:3 * j + 3], axis=1) for j in range(3)])
-        assert np.array_equal(errors, again)
+        assert np.allclose(errors, again, rtol=1e-14, atol=0.0)
 
 
 def _fit_data(name: str):
@@ -177,3 +177,4 @@ def test_least_squares_products_through_csr_equal_numpys_and_dense_least_squares
     scale = float(np.abs(reference).max())
     assert float(np.abs(solutions[0] - solutions[1]).max()) <= 1e-15 * scale
     assert float(np.abs(solutions[0] - reference).max()) <= 1e-13 * scale
+
