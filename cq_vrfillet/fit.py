@@ -266,8 +266,36 @@ def _collocation(beta: FloatArray, count: int, degree: int, periodic: bool,
     else:
         knots = open_uniform_knots(count, degree) if knots is None else knots
         x = np.clip(beta, 0.0, 1.0)
-    full = BSpline.design_matrix(x, knots, degree)  # CSR, degree + 1 consecutive columns a row
-    return full.data.reshape(beta.size, degree + 1), full.indices[::degree + 1].astype(np.intp), knots
+    values, first = _basis_rows(x, knots, degree)
+    return values, first, knots
+
+
+def _basis_rows(x: FloatArray, knots: FloatArray, degree: int) -> Tuple[FloatArray, FloatArray]:
+    """The degree + 1 nonzero B-spline basis values at each x, shape (n, degree + 1), and
+    the index of the first of them, shape (n,): the rows of scipy's
+    ``BSpline.design_matrix(x, knots, degree)`` without building its sparse matrix.
+
+    The knot span t[j] ≤ x < t[j + 1] (the last nonempty one at the right end), then the
+    Cox–de Boor triangle on all x at once (de Boor's BSPLVB, the recurrence scipy's
+    evaluator uses).  Every denominator spans the nonempty knot span, so none is zero.
+    """
+    n = x.size
+    last = knots.size - degree - 2  # the last span with a basis function
+    span = np.clip(np.searchsorted(knots, x, side="right") - 1, degree, last)
+    basis = np.zeros((degree + 1, n))
+    basis[0] = 1.0
+    left = np.empty((degree + 1, n))
+    right = np.empty((degree + 1, n))
+    for j in range(1, degree + 1):
+        left[j] = x - knots[span + 1 - j]
+        right[j] = knots[span + j] - x
+        saved = np.zeros(n)
+        for r in range(j):
+            term = basis[r] / (right[r + 1] + left[j - r])
+            basis[r] = saved + right[r + 1] * term
+            saved = left[j - r] * term
+        basis[j] = saved
+    return np.ascontiguousarray(basis.T), span - degree
 
 
 def _design_matrix(values: FloatArray, first: FloatArray, count: int, periodic: bool):

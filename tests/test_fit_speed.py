@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.interpolate import BSpline
 
 import cq_vrfillet as vr
 from cq_vrfillet import fillet as fillet_module
@@ -178,3 +179,18 @@ def test_least_squares_products_through_csr_equal_numpys_and_dense_least_squares
     assert float(np.abs(solutions[0] - solutions[1]).max()) <= 1e-15 * scale
     assert float(np.abs(solutions[0] - reference).max()) <= 1e-13 * scale
 
+
+@pytest.mark.parametrize("name", _BENCHMARKS + ("Bézier pair",))
+def test_basis_rows_equal_scipys_design_matrix(name):
+    """At a benchmark fit's parameters (and at 0 and 1): the fit's own knots, and knots of
+    multiplicity 2 and 3 at data parameters (the x on a multiple knot itself)."""
+    _, beta, curve = _fit_data(name)
+    x = np.concatenate([[0.0, 1.0], np.clip(np.mod(beta, 1.0), 0.0, 1.0) if curve.periodic else beta])
+    count = curve.control_points.shape[0]
+    breaks = np.sort(beta[[len(beta) // 5, len(beta) // 2]])
+    for knots in (curve.knots, fit_module.breakpoint_knots(count, breaks, [2, 3], curve.periodic)):
+        values, first = fit_module._basis_rows(x, knots, 3)
+        reference = BSpline.design_matrix(x, knots, 3)
+        assert np.array_equal(first, reference.indices[::4])
+        assert float(np.abs(values - reference.data.reshape(-1, 4)).max()) <= 1e-15
+        assert np.allclose(values.sum(axis=1), 1.0, rtol=0.0, atol=1e-15)  # a partition of unity
