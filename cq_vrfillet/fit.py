@@ -171,6 +171,17 @@ class FittedCurve:
             out = out + self.drift[None, :]
         return out
 
+    def values_and_slopes(self, beta: FloatArray) -> Tuple[FloatArray, FloatArray]:
+        """x(β) and x'(β), each shape (n, d), at parameters already a 1-D float array:
+        ``self(beta)`` and ``self(beta, 1)`` without their conversions (a trusted fast
+        path for the projection, which asks for both at every iteration)."""
+        values = self.scipy_spline(beta)
+        slopes = self.scipy_spline(beta, 1)
+        if self.periodic:  # an open curve's drift is zero
+            values += beta[:, None] * self.drift[None, :]
+            slopes += self.drift[None, :]
+        return values, slopes
+
 
 def open_uniform_knots(count: int, degree: int = DEGREE) -> FloatArray:
     """The open uniform (clamped) knot vector on [0, 1] for ``count`` control points, shape (count + degree + 1,)."""
@@ -901,8 +912,7 @@ def _crossing_lines(P: Surface, Q: Surface) -> List[Tuple[int, float, int]]:
 
 def _geometry(curve: FittedCurve, beta: FloatArray, P: Surface, Q: Surface) -> Tuple[FloatArray, FloatArray]:
     """(O, P(l_P), Q(l_Q)) at β and its β-derivative, each shape (n, 9)."""
-    values = curve(beta)
-    slopes = curve(beta, 1)
+    values, slopes = curve.values_and_slopes(beta)
     dp = P.derivatives(values[:, FOOT_P])
     dq = Q.derivatives(values[:, FOOT_Q])
     geometry = np.empty((beta.size, 9))

@@ -194,3 +194,16 @@ def test_basis_rows_equal_scipys_design_matrix(name):
         assert np.array_equal(first, reference.indices[::4])
         assert float(np.abs(values - reference.data.reshape(-1, 4)).max()) <= 1e-15
         assert np.allclose(values.sum(axis=1), 1.0, rtol=0.0, atol=1e-15)  # a partition of unity
+
+
+@pytest.mark.parametrize("name", _BENCHMARKS + ("Bézier pair",))
+def test_values_and_slopes_equal_the_curves_own_evaluation(name):
+    """The projection's fast path against ``curve(β)`` and ``curve(β, 1)`` on a benchmark
+    fit's curve (periodic with a drift on the closed spines, open on the Bézier pair's), at
+    its parameters and past the seam of a periodic one."""
+    _, beta, curve = _fit_data(name)
+    at = np.concatenate([beta, beta + 1.0]) if curve.periodic else beta
+    values, slopes = curve.values_and_slopes(at)
+    assert np.array_equal(values, curve(at)) and np.array_equal(slopes, curve(at, 1))
+    if curve.periodic:
+        assert np.any(curve.drift != 0.0)  # the drift term is exercised
