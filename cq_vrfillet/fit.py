@@ -758,15 +758,11 @@ class _Pool:
 
     def add_checks(self) -> None:
         """A check point in every interval between consecutive data points that has none."""
-        starts = []
-        for i in range(len(self.states)):
-            if not self.is_data[i]:
-                continue
-            last = i + 1 >= len(self.states)
-            if last and not self.closed:
-                break
-            if last or self.is_data[i + 1]:
-                starts.append(i)
+        is_data = np.array(self.is_data, dtype=bool)
+        # data followed by data; the last record is followed across the seam when closed,
+        # by nothing when open
+        unchecked = is_data & np.append(is_data[1:], self.closed)
+        starts = np.flatnonzero(unchecked).tolist()
         if not starts:
             return
         following = [self._successor(i) for i in starts]
@@ -1089,17 +1085,15 @@ def _wide_intervals(pool: "_Pool", width: float) -> List[int]:
 def _failing_intervals(is_data: FloatArray, record_error: FloatArray, tol: float, closed: bool) -> List[int]:
     """Data intervals (numbered by their first data point) holding a point with error > tol."""
     data_positions = np.flatnonzero(is_data)
-    failing: List[int] = []
-    for j, i in enumerate(data_positions):
-        if j + 1 < len(data_positions):
-            span = record_error[i:data_positions[j + 1] + 1]
-        elif closed:
-            span = np.r_[record_error[i:], record_error[0]]
-        else:
-            continue
-        if float(span.max()) > tol:
-            failing.append(j)
-    return failing
+    if data_positions.size == 0:
+        return []
+    # the worst from each data point up to the next one (the last's up to the end), then
+    # with the next data point itself: record 0 across the seam of a closed spine
+    worst = np.maximum.reduceat(record_error, data_positions)
+    worst = np.maximum(worst, record_error[np.append(data_positions[1:], 0)])
+    if not closed:
+        worst = worst[:-1]
+    return np.flatnonzero(worst > tol).tolist()
 
 
 def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimate: Optional[Tuple[int, float]],

@@ -207,3 +207,56 @@ def test_values_and_slopes_equal_the_curves_own_evaluation(name):
     assert np.array_equal(values, curve(at)) and np.array_equal(slopes, curve(at, 1))
     if curve.periodic:
         assert np.any(curve.drift != 0.0)  # the drift term is exercised
+
+
+def _failing_intervals_reference(is_data, record_error, tol, closed):
+    """_failing_intervals as it was: a loop over the data intervals."""
+    positions = np.flatnonzero(is_data)
+    failing = []
+    for j, i in enumerate(positions):
+        if j + 1 < len(positions):
+            span = record_error[i:positions[j + 1] + 1]
+        elif closed:
+            span = np.r_[record_error[i:], record_error[0]]
+        else:
+            continue
+        if float(span.max()) > tol:
+            failing.append(j)
+    return failing
+
+
+@pytest.mark.parametrize("name", _BENCHMARKS + ("Bézier pair",))
+def test_failing_intervals_and_check_points_of_the_densification_rounds(name, monkeypatch):
+    """Each densification round's failing intervals as the loop found them, at the round's
+    target and at the quartiles of its errors; and after every round each interval between
+    consecutive data points holds exactly one check point (across the seam when closed,
+    none after an open spine's last data point)."""
+    original = fit_module._failing_intervals
+    rounds = []
+
+    def recording(is_data, record_error, tol, closed):
+        rounds.append((np.array(is_data), np.array(record_error), tol, closed))
+        return original(is_data, record_error, tol, closed)
+
+    add_checks = fit_module._Pool.add_checks
+    layouts = []
+
+    def checking(pool):
+        add_checks(pool)
+        layouts.append((np.array(pool.is_data), pool.closed))
+
+    monkeypatch.setattr(fit_module, "_failing_intervals", recording)
+    monkeypatch.setattr(fit_module._Pool, "add_checks", checking)
+    (P, Q, law, spine), kwargs = _fit_calls(name)[0]
+    fit_module.fit_spine(P, Q, law, spine, **kwargs)
+    assert rounds and layouts
+    for is_data, record_error, tol, closed in rounds:
+        for level in [tol, *np.quantile(record_error, [0.25, 0.5, 0.75])]:
+            assert original(is_data, record_error, level, closed) == _failing_intervals_reference(
+                is_data, record_error, level, closed)
+    for is_data, closed in layouts:
+        assert is_data[0]
+        between = np.diff(np.flatnonzero(np.append(is_data, True) if closed else is_data)) - 1
+        assert np.all(between == 1)
+        if not closed:
+            assert is_data[-1]
