@@ -592,7 +592,8 @@ class _Pool:
         self.oracle_calls = 0
         # the states' geometry (states, data points, targets) as arrays, with the count of
         # additions it was computed at: only add() changes the states, and the fit asks for
-        # the arrays again after each promotion (a change of is_data alone)
+        # the arrays again after each promotion (a change of is_data alone); add_checks
+        # puts its new rows in when the arrays were current
         self._additions = 0
         self._geometry: Optional[Tuple[int, FloatArray, FloatArray, FloatArray]] = None
 
@@ -767,8 +768,17 @@ class _Pool:
             return
         following = [self._successor(i) for i in starts]
         found = self.midpoints(starts, [s for s, _ in following], [t for _, t in following])
+        current = self._geometry is not None and self._geometry[0] == self._additions
         for i, (mid, tangent) in zip(reversed(starts), reversed(found)):
             self.add(mid, tangent, False, i + 1)
+        if current:  # the new rows' geometry only, put in after their starts
+            rows = np.array([mid for mid, _ in found])
+            new = (rows,) + self._rows_geometry(rows, np.array([tangent for _, tangent in found]))
+            at = np.array(starts) + 1
+            arrays = [np.insert(old, at, added, axis=0) for old, added in zip(self._geometry[1:], new)]
+            for arr in arrays:
+                arr.setflags(write=False)
+            self._geometry = (self._additions, *arrays)
 
     def promote(self, data_indices: List[int]) -> None:
         """Make the check points after the given data points (data numbering) data points."""
@@ -784,17 +794,20 @@ class _Pool:
         are computed once per set of states, read-only."""
         if self._geometry is None or self._geometry[0] != self._additions:
             states = np.array(self.states)
-            tangents = np.array(self.tangents)[:, :3]
-            foot_p = self.P.value(states[:, 3:5])
-            foot_q = self.Q.value(states[:, 5:7])
-            centres = _centres_of(states[:, :3], foot_p, tangents, self.kind)
-            data = np.column_stack([centres, states[:, 3:7]])
-            targets = np.column_stack([centres, foot_p, foot_q])
+            data, targets = self._rows_geometry(states, np.array(self.tangents))
             for arr in (states, data, targets):
                 arr.setflags(write=False)
             self._geometry = (self._additions, states, data, targets)
         _, states, data, targets = self._geometry
         return states, data, targets, np.array(self.is_data), np.array(self.multiplicity, dtype=int)
+
+    def _rows_geometry(self, states: FloatArray, tangents: FloatArray) -> Tuple[FloatArray, FloatArray]:
+        """The 7-D data points (n, 7) and geometric targets (n, 9) of states (n, 9) with
+        their R^9 tangents (n, 9), row by row (add_checks computes only its new rows)."""
+        foot_p = self.P.value(states[:, 3:5])
+        foot_q = self.Q.value(states[:, 5:7])
+        centres = _centres_of(states[:, :3], foot_p, tangents[:, :3], self.kind)
+        return np.column_stack([centres, states[:, 3:7]]), np.column_stack([centres, foot_p, foot_q])
 
 
 # -- where the spine loses smoothness --------------------------------------------------

@@ -260,3 +260,27 @@ def test_failing_intervals_and_check_points_of_the_densification_rounds(name, mo
         assert np.all(between == 1)
         if not closed:
             assert is_data[-1]
+
+
+@pytest.mark.parametrize("name", _BENCHMARKS + ("Bézier pair",))
+def test_pool_arrays_grown_by_add_checks_equal_arrays_built_afresh(name, monkeypatch):
+    """After each add_checks of a fit that found its arrays current and put only the new
+    rows in: the states, data points and targets equal those built from all the records."""
+    add_checks = fit_module._Pool.add_checks
+    compared = []
+
+    def checking(pool):
+        add_checks(pool)
+        if pool._geometry is not None and pool._geometry[0] == pool._additions:
+            states = np.array(pool.states)
+            data, targets = pool._rows_geometry(states, np.array(pool.tangents))
+            grown = pool._geometry[1:]
+            assert np.array_equal(grown[0], states)
+            for mine, afresh in zip(grown[1:], (data, targets)):
+                assert float(np.abs(mine - afresh).max()) <= 1e-15 * max(1.0, float(np.abs(afresh).max()))
+            compared.append(states.shape[0])
+
+    monkeypatch.setattr(fit_module._Pool, "add_checks", checking)
+    (P, Q, law, spine), kwargs = _fit_calls(name)[0]
+    fit_module.fit_spine(P, Q, law, spine, **kwargs)
+    assert len(compared) >= 2  # the densification's rounds grew the arrays
