@@ -547,6 +547,10 @@ def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7,
                 break
         else:
             return None
+        if n == samples:
+            section = _cross_section_on_plane(surface, float(np.median(beta)), origin, normal)
+            if section is not None:
+                return section
         points = np.array([surface.Value(float(a), float(b)).Coord() for a, b in zip(alpha, beta)])
         spline = make_interp_spline(alpha, np.column_stack([points, alpha, beta]), k=degree)
         halfway = spline(0.5 * (alpha[:-1] + alpha[1:]))
@@ -564,6 +568,36 @@ def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7,
     builder = BRep_Builder()
     builder.UpdateEdge(edge, tolerance)
     builder.UpdateEdge(edge, geom2d_curve(spline.t, spline.c[:, 3:], degree, False), surface, TopLoc_Location(),
+                       tolerance)
+    return edge
+
+
+def _cross_section_on_plane(surface: Geom_BSplineSurface, beta: float, origin: FloatArray, normal: FloatArray,
+                            tolerance: float = 1e-7) -> Optional[TopoDS_Edge]:
+    """The blend's cross section at ``beta`` as an edge, if it lies on the plane through
+    ``origin`` with unit ``normal`` (every pole of the iso-line within round-off of it); else None.
+
+    Where a plane holds a whole cross section (a box's end face across a straight edge,
+    the ball's rolling plane there) that iso-line is the crossing, and exactly: a
+    rational quadratic arc on the blend in its parameter α, so its pcurve there is the
+    line β = ``beta``.  (It is the one crossing when :func:`_plane_crossing` has shown
+    that every α has one β on the plane.)  The interpolated curve of
+    :func:`_plane_cut_edge` comes within ~1e-8 of it with 13 poles of degree 7; the
+    General Fuse splits faces by 3 poles of degree 2 faster.  The edge's tolerance is
+    the 1e-7 the interpolated curve gets at least.
+    """
+    from OCP.BRep import BRep_Builder
+    from OCP.Geom2d import Geom2d_Line
+    from OCP.gp import gp_Dir2d
+
+    section = surface.VIso(beta)
+    poles = np.array([section.Pole(i).Coord() for i in range(1, section.NbPoles() + 1)])
+    if np.abs((poles - origin) @ normal).max() > 1e-12 * max(1.0, float(np.abs(poles).max())):
+        return None
+    edge = BRepBuilderAPI_MakeEdge(section, 0.0, 1.0).Edge()
+    builder = BRep_Builder()
+    builder.UpdateEdge(edge, tolerance)
+    builder.UpdateEdge(edge, Geom2d_Line(gp_Pnt2d(0.0, beta), gp_Dir2d(1.0, 0.0)), surface, TopLoc_Location(),
                        tolerance)
     return edge
 

@@ -1,0 +1,163 @@
+"""The insertion's fast paths (topology.py) against the reference paths they replace, on the
+test parts and on the real part 11752.stp: the same faces, the same volume to round-off,
+valid solids, and continuity no worse.
+
+- A blend ending on a plane that holds one of its cross sections is cut by that
+  iso-line of the blend (``_cross_section_on_plane``), where the reference interpolates
+  the crossing (``_plane_cut_edge``'s degree-7 curve).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cadquery as cq
+import numpy as np
+import pytest
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.TopAbs import TopAbs_FACE
+from OCP.TopLoc import TopLoc_Location
+from test_fillet import boss_foot_chain, box_edge, l_block_inner_edge, rib_toe
+from test_insertion_speedups import _plane_ends, slanted_end_edge
+
+from cq_vrfillet import laws, topology
+from cq_vrfillet.check import continuity
+from cq_vrfillet.edges import edge_surfaces
+from cq_vrfillet.fillet import vr_fillet
+from cq_vrfillet.topology import faces_volume, subshapes, volume
+
+PART = Path("/work/shared/parts/11752.stp")
+
+SECTION_CASES = [(box_edge, laws.constant(1.0)), (l_block_inner_edge, laws.constant(1.0)),
+                 (rib_toe, laws.chord(1.5)), (boss_foot_chain, laws.constant(1.0))]
+SECTION_IDS = ["box", "l-block", "rib-chord", "boss-foot"]
+
+
+def _without_sections(monkeypatch):
+    """The reference path: every plane cut interpolated."""
+    monkeypatch.setattr(topology, "_cross_section_on_plane", lambda *args, **kwargs: None)
+
+
+def _compare(fast, reference, near_volume=None):
+    """The two results of one call: valid, the same number of faces, the same volume, and
+    continuity no worse (to round-off)."""
+    assert BRepCheck_Analyzer(fast, True, True).IsValid()
+    assert BRepCheck_Analyzer(reference, True, True).IsValid()
+    assert len(subshapes(fast, TopAbs_FACE)) == len(subshapes(reference, TopAbs_FACE))
+    v_fast, v_ref = volume(fast), volume(reference)
+    assert v_fast == pytest.approx(v_ref, rel=1e-9, abs=0.0)
+    fast_report, ref_report = continuity(fast), continuity(reference)
+    assert fast_report.worst_gap <= ref_report.worst_gap + 1e-12
+    assert fast_report.worst_angle <= ref_report.worst_angle + 1e-12
+    return v_fast, v_ref
+
+
+@pytest.mark.parametrize("make, law", SECTION_CASES, ids=SECTION_IDS)
+def test_cross_section_cut_is_the_interpolated_cut(make, law, monkeypatch):
+    """Where the plane holds a cross section the cut is that iso-line: within the
+    interpolated curve's own error of it (its target 5e-8), exactly on the blend through
+    its pcurve and on the plane to round-off, from α = 0 to α = 1 in the same parameter."""
+    ends = _plane_ends(make, law)
+    assert len(ends) == 2
+    for blend, plane in ends:
+        fast = topology._plane_cut_edge(blend, plane)
+        with monkeypatch.context() as patched:
+            _without_sections(patched)
+            reference = topology._plane_cut_edge(blend, plane)
+        fast_curve, ref_curve = BRep_Tool.Curve_s(fast, 0.0, 1.0), BRep_Tool.Curve_s(reference, 0.0, 1.0)
+        assert (fast_curve.Degree(), fast_curve.NbPoles()) == (2, 3)  # the rational quadratic arc
+        assert ref_curve.NbPoles() > 3
+        assert BRep_Tool.Range_s(fast) == BRep_Tool.Range_s(reference) == (0.0, 1.0)
+        ts = np.linspace(0.0, 1.0, 1001)
+        gaps = [fast_curve.Value(float(t)).Distance(ref_curve.Value(float(t))) for t in ts]
+        assert max(gaps) < 5e-8  # the same curve in the same parameter, to the reference's error
+        pcurve = BRep_Tool.CurveOnSurface_s(fast, blend.surface, TopLoc_Location(), 0.0, 0.0)
+        on_blend = max(fast_curve.Value(float(t)).Distance(blend.surface.Value(pcurve.Value(float(t)).X(),
+                                                                               pcurve.Value(float(t)).Y()))
+                       for t in ts)
+        on_plane = max(plane.Pln().Distance(fast_curve.Value(float(t))) for t in ts)
+        assert on_blend < 1e-12 and on_plane < 1e-12
+        assert BRep_Tool.Tolerance_s(fast) == BRep_Tool.Tolerance_s(reference) == 1e-7
+
+
+def test_a_slanted_end_plane_holds_no_cross_section():
+    """An end plane at 18° to the edge's normal plane crosses the blend obliquely: the
+    iso-line test refuses it, and the curve is interpolated."""
+    ends = _plane_ends(slanted_end_edge, laws.constant(1.0))
+    curves = [BRep_Tool.Curve_s(topology._plane_cut_edge(blend, plane), 0.0, 1.0) for blend, plane in ends]
+    assert sorted(c.NbPoles() for c in curves)[1] > 3
+    slanted = [(blend, plane) for (blend, plane), c in zip(ends, curves) if c.NbPoles() > 3]
+    blend, plane = slanted[0]
+    frame = plane.Position()
+    origin, normal = np.array(frame.Location().Coord()), np.array(frame.Direction().Coord())
+    v0, v1 = blend.surface.VKnot(1), blend.surface.VKnot(blend.surface.NbVKnots())
+    assert all(topology._cross_section_on_plane(blend.surface, float(b), origin, normal) is None
+               for b in np.linspace(v0, v1, 41))
+
+
+@pytest.mark.parametrize("make, law", SECTION_CASES, ids=SECTION_IDS)
+def test_cross_section_cuts_give_the_reference_solid(make, law, monkeypatch):
+    wp = make()
+    solid, edges = wp.findSolid().wrapped, [e.wrapped for e in wp.vals()]
+    fast = vr_fillet(solid, edges, law)
+    _without_sections(monkeypatch)
+    reference = vr_fillet(solid, edges, law)
+    _compare(fast, reference)
+
+
+@pytest.fixture(scope="module")
+def part():
+    if not PART.exists():
+        pytest.skip(f"{PART} not present")
+    return cq.importers.importStep(str(PART)).val()
+
+
+def test_cross_section_cuts_on_the_real_part(part, monkeypatch):
+    """11752.stp's first two straight plane/plane edges (5 long or more) that end on one
+    plane each (11.1 long, concave): both cuts are iso-lines, and the solid is the
+    reference's."""
+    import cq_vrfillet as vr
+
+    taken = []
+    original = topology._cross_section_on_plane
+
+    def recorded(*args, **kwargs):
+        made = original(*args, **kwargs)
+        taken.append(made is not None)
+        return made
+
+    compared = 0
+    for edge in part.Edges():
+        if compared == 2:
+            break
+        if edge.geomType() != "LINE" or edge.Length() < 5.0:
+            continue
+        setup = edge_surfaces(part.wrapped, edge.wrapped)
+        if {type(setup.P).__name__, type(setup.Q).__name__} != {"Plane"}:
+            continue
+        taken.clear()
+        with monkeypatch.context() as patched:
+            patched.setattr(topology, "_cross_section_on_plane", recorded)
+            try:
+                fast = vr_fillet(part.wrapped, [edge.wrapped], laws.chord(1.0))
+            except vr.CornerError:
+                continue  # ends where more faces meet
+        assert taken == [True, True]
+        with monkeypatch.context() as patched:
+            _without_sections(patched)
+            reference = vr_fillet(part.wrapped, [edge.wrapped], laws.chord(1.0))
+        assert BRepCheck_Analyzer(fast, True, True).IsValid()
+        assert len(subshapes(fast, TopAbs_FACE)) == len(subshapes(reference, TopAbs_FACE))
+        # the volume about a point near the change: far faces cancel (the whole adaptive
+        # volume of this 4.6e6 mm³ part is good to ~1e-2 mm³ only); summed over 1018
+        # faces it is good to a few 1e-9 mm³ (the changed faces' sum and the whole sum
+        # differ by 1.9e-9 on one result), where the two changes differ by 1.4e-9
+        near = np.array(BRepAdaptor_Curve(edge.wrapped).Value(0.0).Coord())
+        before = faces_volume(subshapes(part.wrapped, TopAbs_FACE), near)
+        change = faces_volume(subshapes(fast, TopAbs_FACE), near) - before
+        reference_change = faces_volume(subshapes(reference, TopAbs_FACE), near) - before
+        assert change == pytest.approx(reference_change, rel=0.0, abs=1e-8)  # of 1.19 mm³
+        compared += 1
+    assert compared == 2
