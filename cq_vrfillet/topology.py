@@ -288,7 +288,8 @@ def _give_planar_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Sh
     ``faces`` (every pole within ``target`` of it) and comes near that face gets its
     exact pcurve there (:func:`_planar_pcurve`), which the General Fuse then uses
     instead of projecting the edge itself: 6 % of the split of a box edge's four faces,
-    and the pcurves sharpen_pcurves would otherwise check.
+    and the pcurves sharpen_pcurves would otherwise check.  So does a straight linkage
+    made a line (:func:`_straight_linkage`, :func:`_line_on_plane`).
 
     Near: the face's box meets the edge's, enlarged by ``near`` times its diagonal.  The
     General Fuse pairs an edge only with the faces whose boxes its own meets (within
@@ -300,7 +301,7 @@ def _give_planar_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Sh
     from OCP.BRep import BRep_Builder
     from OCP.BRepBndLib import BRepBndLib
     from OCP.Bnd import Bnd_Box
-    from OCP.Geom import Geom_Plane
+    from OCP.Geom import Geom_Line, Geom_Plane
 
     planes = [face for face in faces if isinstance(BRep_Tool.Surface_s(face), Geom_Plane)]
     if not planes:
@@ -312,7 +313,8 @@ def _give_planar_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Sh
             continue
         edge = TopoDS.Edge_s(tool)
         spline = _edge_spline(edge, whole=True)
-        if spline is None:
+        line = None if spline is not None else BRep_Tool.Curve_s(edge, 0.0, 1.0)
+        if spline is None and (line is None or not isinstance(line, Geom_Line)):
             continue
         box = Bnd_Box()
         BRepBndLib.Add_s(edge, box, False)
@@ -320,9 +322,11 @@ def _give_planar_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Sh
         close = np.flatnonzero(_boxes_meet(plane_boxes, np.array([box.Get()])))
         if not close.size:
             continue
-        poles = _poles(spline)
+        poles = _poles(spline) if spline is not None else None
         for k in close:
-            pcurve = _pcurve_on_plane(spline, poles, BRep_Tool.Surface_s(planes[k]), target)
+            plane = BRep_Tool.Surface_s(planes[k])
+            pcurve = (_pcurve_on_plane(spline, poles, plane, target) if spline is not None else
+                      _line_on_plane(line, BRep_Tool.Range_s(edge), plane, target))
             if pcurve is not None:
                 builder.UpdateEdge(edge, pcurve, planes[k], BRep_Tool.Tolerance_s(edge))
 
@@ -987,6 +991,13 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             trimmed = _linkages_between(blend, [end.cut for end in mine])
             if trimmed is not None:
                 tools[2 * index:2 * index + 2] = trimmed
+    # straight linkage curves as lines, each with its parameter's map from the blend's β
+    # (where the blend gives a pcurve from the fit, on a curved face, that is in β: kept)
+    along: List[Tuple[float, float]] = [(1.0, 0.0)] * (2 * len(blends))
+    for k in range(2 * len(blends)):
+        straight = None if blends[k // 2].pcurves[k % 2] is not None else _straight_linkage(TopoDS.Edge_s(tools[k]))
+        if straight is not None:
+            tools[k], along[k] = straight[0], straight[1:]
     reached, untouched = _reached(shape, tools, tol)
     near = np.asarray(inside_points[0], dtype=float)
     # The volume change.  Without caps it is the blends' share less the dropped pieces'
@@ -1031,7 +1042,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     stitched = None
     if not sided and (apart or len(blends) == 1):
         stitched = _stitched_solid(shape, untouched, reached, kept[len(untouched):], blends, splitter, tools, ends,
-                                   tol)
+                                   tol, along)
     if stitched is not None:
         solid, blend_faces = stitched  # their pcurves on the base faces already sharpened
     else:
@@ -1210,6 +1221,59 @@ def _linkages_between(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]]
             BRepBuilderAPI_MakeEdge(blend.surface.UIso(1.0), q0, q1).Edge())
 
 
+def _straight_linkage(edge: TopoDS_Edge) -> Optional[Tuple[TopoDS_Edge, float, float]]:
+    """A linkage edge whose curve is a straight segment run at constant speed (a
+    straight edge's blend between planes), as an edge on a ``Geom_Line``, with the map
+    of its parameter t = ``scale`` β + ``shift`` from the blend's β; None for any other.
+
+    The curve is a line run at constant speed exactly when its weights are equal and
+    its poles lie at their Greville abscissae mapped affinely onto the chord; here to
+    round-off (1e-12 of its size).  The General Fuse intersects a line with the planes,
+    and with the cut arcs, in closed form: a box edge's split of its four faces costs
+    about a quarter less than with the 9-pole cubic.  The edge keeps the range it had,
+    mapped, and its tolerance.
+    """
+    from OCP.BRep import BRep_Builder
+    from OCP.Geom import Geom_Line
+    from OCP.gp import gp_Dir
+
+    curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+    if curve is None or curve.DynamicType().Name() != "Geom_BSplineCurve" or curve.IsPeriodic():
+        return None
+    n, degree = curve.NbPoles(), curve.Degree()
+    weights = np.array([curve.Weight(i) for i in range(1, n + 1)])
+    if np.abs(weights - weights[0]).max() > 1e-15 * weights[0]:
+        return None
+    poles = _poles(curve)
+    knots = _knot_vector_of_curve(curve)
+    greville = np.array([knots[i + 1:i + degree + 1].mean() for i in range(n)])
+    k0, k1 = curve.FirstParameter(), curve.LastParameter()
+    start, end = poles[0], poles[-1]
+    length = float(np.linalg.norm(end - start))
+    if length <= 0.0 or not (greville[0] == k0 and greville[-1] == k1):
+        return None
+    on_chord = start + np.outer((greville - k0) / (k1 - k0), end - start)
+    if np.linalg.norm(poles - on_chord, axis=1).max() > 1e-12 * max(1.0, float(np.abs(poles).max())):
+        return None
+    scale = length / (k1 - k0)
+    shift = -scale * k0
+    first, last = BRep_Tool.Range_s(edge)
+    line = Geom_Line(gp_Pnt(*start.tolist()), gp_Dir(*((end - start) / length).tolist()))
+    maker = BRepBuilderAPI_MakeEdge(line, scale * first + shift, scale * last + shift)
+    if not maker.IsDone():
+        return None
+    made = maker.Edge()
+    BRep_Builder().UpdateEdge(made, BRep_Tool.Tolerance_s(edge))
+    return made, scale, shift
+
+
+def _knot_vector_of_curve(curve) -> FloatArray:
+    """A B-spline curve's knots, each repeated by its multiplicity, shape (m,)."""
+    count = curve.NbKnots()
+    return np.repeat([curve.Knot(i) for i in range(1, count + 1)],
+                     [curve.Multiplicity(i) for i in range(1, count + 1)])
+
+
 def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], inside_point: FloatArray,
                    ) -> Optional[TopoDS_Face]:
     """The piece of the blend between its cut curves, built from their pcurves.
@@ -1285,15 +1349,19 @@ def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], insi
 
 def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reached: Sequence[TopoDS_Face],
                     kept: Sequence[TopoDS_Face], blends: Sequence[BlendFace], splitter: BRepAlgoAPI_Splitter,
-                    tools: Sequence[TopoDS_Shape], ends: Sequence[_ChainEnd], tol: float
+                    tools: Sequence[TopoDS_Shape], ends: Sequence[_ChainEnd], tol: float,
+                    along: Optional[Sequence[Tuple[float, float]]] = None
                     ) -> Optional[Tuple[TopoDS_Shape, List[TopoDS_Face]]]:
     """The solid of the untouched faces, the kept pieces of the split (``reached``) faces
     and the blends bounded by the split's own edges (:func:`_stitched_blend`), and those
     blend faces; no sewing.  The blends' pcurves on the base faces are sharpened
     (:func:`sharpen_pcurves`) before the check, so that it sees the solid as returned.
     None unless every blend can be so bounded and the solid passes
-    :func:`valid_where_changed`: the caller sews instead."""
+    :func:`valid_where_changed`: the caller sews instead.  ``along``: for each linkage
+    tool, the map (scale, shift) of its parameter from β (:func:`_straight_linkage`),
+    identity when not given."""
     kept = list(kept)
+    along = list(along) if along is not None else [(1.0, 0.0)] * len(tools)
     kept_edges = TopTools_IndexedMapOfShape()
     for face in kept:
         TopExp.MapShapes_s(face, TopAbs_EDGE, kept_edges)
@@ -1314,7 +1382,7 @@ def _stitched_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], reac
     faces = []
     for index, blend in enumerate(blends):
         made = _stitched_blend(blend, splitter, kept_edges, tools[2 * index:2 * index + 2],
-                               [end for end in ends if end.blend == index], tol)
+                               [end for end in ends if end.blend == index], tol, along[2 * index:2 * index + 2])
         if made is None:
             return None
         faces.append(made[0])
@@ -1440,7 +1508,8 @@ def _images(splitter: BRepAlgoAPI_Splitter, edge: TopoDS_Edge, result_edges: Top
 
 
 def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edges: TopTools_IndexedMapOfShape,
-                    linkages: Sequence[TopoDS_Edge], ends: Sequence[_ChainEnd], tol: float
+                    linkages: Sequence[TopoDS_Edge], ends: Sequence[_ChainEnd], tol: float,
+                    along: Sequence[Tuple[float, float]] = ((1.0, 0.0), (1.0, 0.0))
                     ) -> Optional[Tuple[TopoDS_Face, List[Tuple[_ChainEnd, TopoDS_Edge]]]]:
     """The blend's face bounded by the very edges the split left on the faces around it:
     the images of its linkage curves and of its cut curves, so that it shares them with
@@ -1453,7 +1522,9 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     the low end (its cut curve, or for a closed chain the blend's own seam at the first
     β) to α = 1, up the Q side (the images of ``linkages[1]``, ordered by β, which is
     their curve's parameter), back along the high end, down the P side.  Each edge gets
-    its exact pcurve on the blend (the linkage pieces lie on iso-lines α = 0 and 1).
+    its exact pcurve on the blend (the linkage pieces lie on iso-lines α = 0 and 1);
+    a linkage on a line (:func:`_straight_linkage`) has its parameter t = scale β + shift
+    (``along``, one map per side), and its pieces' pcurves run β = (t − shift) / scale.
     None when the pieces do not chain up through shared vertices, when the chain has
     other than two ends, or a piece is not where its parameters say it is: the caller
     sews the blend in then.
@@ -1468,18 +1539,18 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     builder = BRep_Builder()
     v_first, v_last = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
     sides = []
-    for alpha, linkage in zip((0.0, 1.0), linkages):
+    for alpha, linkage, (scale, shift) in zip((0.0, 1.0), linkages, along):
         pieces = sorted(_images(splitter, linkage, result_edges), key=lambda e: BRep_Tool.Range_s(e)[0])
         if not pieces:
             return None
         for before, after in zip(pieces[:-1], pieces[1:]):
             if not TopExp.LastVertex_s(before).IsSame(TopExp.FirstVertex_s(after)):
                 return None
-        for piece in pieces:  # each still on its iso-line, in its curve's parameter β
+        for piece in pieces:  # each still on its iso-line, in its parameter (β, or t = scale β + shift)
             b0, b1 = BRep_Tool.Range_s(piece)
             curve = BRep_Tool.Curve_s(piece, 0.0, 1.0)
             middle = 0.5 * (b0 + b1)
-            if curve is None or curve.Value(middle).Distance(surface.Value(alpha, middle)) > tol:
+            if curve is None or curve.Value(middle).Distance(surface.Value(alpha, (middle - shift) / scale)) > tol:
                 return None
         sides.append(pieces)
     ends_made = []  # (edge, whether it runs from α = 0) at the low and the high end
@@ -1526,10 +1597,13 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
             ends_made.append((image, forward))
     else:
         return None
-    for alpha, side in zip((0.0, 1.0), sides):
+    for alpha, side, (scale, shift) in zip((0.0, 1.0), sides, along):
         for piece in side:
-            builder.UpdateEdge(piece, Geom2d_Line(gp_Pnt2d(alpha, 0.0), gp_Dir2d(0.0, 1.0)), surface, location,
-                               BRep_Tool.Tolerance_s(piece))
+            if (scale, shift) == (1.0, 0.0):
+                pcurve = Geom2d_Line(gp_Pnt2d(alpha, 0.0), gp_Dir2d(0.0, 1.0))
+            else:  # β = (t − shift) / scale along the piece: one linear span
+                pcurve = _iso_segment(alpha, *BRep_Tool.Range_s(piece), scale, shift)
+            builder.UpdateEdge(piece, pcurve, surface, location, BRep_Tool.Tolerance_s(piece))
     (low, low_forward), (high, high_forward) = ends_made
     loop = [TopoDS.Edge_s(low if low_forward else low.Reversed())]
     loop += sides[1]
@@ -1548,6 +1622,23 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     builder.MakeFace(face, surface, location, 1e-7)
     builder.Add(face, wire)
     return face, arcs
+
+
+def _iso_segment(alpha: float, t0: float, t1: float, scale: float, shift: float):
+    """The pcurve (α, (t − shift) / scale) for t in [t0, t1] on a blend: a degree-1
+    B-spline, exact (an affine map of t)."""
+    from OCP.Geom2d import Geom2d_BSplineCurve
+    from OCP.TColgp import TColgp_Array1OfPnt2d
+    from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
+
+    poles = TColgp_Array1OfPnt2d(1, 2)
+    knots = TColStd_Array1OfReal(1, 2)
+    mults = TColStd_Array1OfInteger(1, 2)
+    for i, t in ((1, t0), (2, t1)):
+        poles.SetValue(i, gp_Pnt2d(alpha, (t - shift) / scale))
+        knots.SetValue(i, t)
+        mults.SetValue(i, 2)
+    return Geom2d_BSplineCurve(poles, knots, mults, 1)
 
 
 def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoDS_Vertex,
@@ -1733,6 +1824,25 @@ def _pcurve_on_plane(spline, poles: FloatArray, plane, target: float):
                                    spline.Degree(), spline.IsPeriodic())
     return Geom2d_BSplineCurve(poles2d, spline.Knots(), spline.Multiplicities(), spline.Degree(),
                                spline.IsPeriodic())
+
+
+def _line_on_plane(line, ends: Tuple[float, float], plane, target: float):
+    """The pcurve of a ``Geom_Line`` on a ``Geom_Plane`` it lies in (its points at the
+    parameters ``ends`` within ``target`` of the plane): the 2-D line through its origin's
+    (u, v) along its direction's, in the same parameter (the plane's parameters are
+    lengths along orthonormal axes); else None."""
+    from OCP.Geom2d import Geom2d_Line
+    from OCP.gp import gp_Dir2d
+
+    frame = plane.Position()
+    x_axis, y_axis, normal = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))
+    position = line.Position()
+    origin = np.array(position.Location().Coord()) - np.array(frame.Location().Coord())
+    direction = np.array(position.Direction().Coord())
+    if max(abs(float((origin + t * direction) @ normal)) for t in ends) > target:
+        return None
+    return Geom2d_Line(gp_Pnt2d(float(origin @ x_axis), float(origin @ y_axis)),
+                       gp_Dir2d(float(direction @ x_axis), float(direction @ y_axis)))
 
 
 def _same_spline(a: Geom_BSplineSurface, b: Geom_BSplineSurface) -> bool:

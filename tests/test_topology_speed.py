@@ -5,6 +5,9 @@ valid solids, and continuity no worse.
 - A blend ending on a plane that holds one of its cross sections is cut by that
   iso-line of the blend (``_cross_section_on_plane``), where the reference interpolates
   the crossing (``_plane_cut_edge``'s degree-7 curve).
+- A straight linkage curve run at constant speed goes to the split as a line
+  (``_straight_linkage``), with its parameter's map from the blend's β for the blend's
+  pcurves, where the reference splits by the cubic B-spline.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_FACE
 from OCP.TopLoc import TopLoc_Location
-from test_fillet import boss_foot_chain, box_edge, l_block_inner_edge, rib_toe
+from test_fillet import boss_foot_chain, box_edge, l_block_inner_edge, rib_toe, top_ring
 from test_insertion_speedups import _plane_ends, slanted_end_edge
 
 from cq_vrfillet import laws, topology
@@ -38,6 +41,33 @@ SECTION_IDS = ["box", "l-block", "rib-chord", "boss-foot"]
 def _without_sections(monkeypatch):
     """The reference path: every plane cut interpolated."""
     monkeypatch.setattr(topology, "_cross_section_on_plane", lambda *args, **kwargs: None)
+
+
+def _without_lines(monkeypatch):
+    """The reference path: the linkage curves split as the blend's B-splines."""
+    monkeypatch.setattr(topology, "_straight_linkage", lambda *args, **kwargs: None)
+
+
+def _blend_boundary_lines(solid):
+    """How many of the solid's blend faces' edges lie on lines, and the worst distance
+    between each such edge and its blend through its pcurve (dense samples)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from OCP.Geom import Geom_BSplineSurface, Geom_Line
+
+    count, worst = 0, 0.0
+    for face in subshapes(solid, TopAbs_FACE):
+        if not isinstance(BRep_Tool.Surface_s(face), Geom_BSplineSurface):
+            continue
+        surface = BRepAdaptor_Surface(face, False)
+        for edge in subshapes(face, topology.TopAbs_EDGE):
+            if not isinstance(BRep_Tool.Curve_s(edge, 0.0, 1.0), Geom_Line):
+                continue
+            count += 1
+            curve, pcurve = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face)
+            for t in np.linspace(curve.FirstParameter(), curve.LastParameter(), 201):
+                uv = pcurve.Value(float(t))
+                worst = max(worst, curve.Value(float(t)).Distance(surface.Value(uv.X(), uv.Y())))
+    return count, worst
 
 
 def _compare(fast, reference, near_volume=None):
@@ -107,6 +137,61 @@ def test_cross_section_cuts_give_the_reference_solid(make, law, monkeypatch):
     _compare(fast, reference)
 
 
+LINE_CASES = [(box_edge, laws.constant(1.0)), (l_block_inner_edge, laws.constant(1.0)),
+              (box_edge, laws.arc_length(1.0)), (rib_toe, laws.chord(1.5))]
+
+
+@pytest.mark.parametrize("make, law", LINE_CASES, ids=["box", "l-block", "box-arc-length", "rib-chord"])
+def test_straight_linkages_split_as_lines_give_the_reference_solid(make, law, monkeypatch):
+    """The linkage curves of a straight edge between planes are lines: the blend face is
+    bounded by the split's pieces of them, whose pcurves on it (β an affine map of the
+    line's parameter) stay on its boundary rows to round-off; the solid is the
+    reference's."""
+    wp = make()
+    solid, edges = wp.findSolid().wrapped, [e.wrapped for e in wp.vals()]
+    fast = vr_fillet(solid, edges, law)
+    with monkeypatch.context() as patched:
+        _without_lines(patched)
+        reference = vr_fillet(solid, edges, law)
+    lines, worst = _blend_boundary_lines(fast)
+    assert lines >= 2 and worst < 1e-12
+    assert _blend_boundary_lines(reference)[0] == 0
+    _compare(fast, reference)
+
+
+def test_a_straight_linkage_line_is_the_blend_row():
+    """The line and its map t = scale β + shift give the blend's boundary row α = 0 and
+    α = 1 to round-off over the edge's range; a curved linkage (a ring's) is refused."""
+    wp = box_edge()
+    blends = []
+    original = topology.insert_blend_chain
+
+    def recorded(shape, chain, made, *args, **kwargs):
+        blends.extend(made)
+        return original(shape, chain, made, *args, **kwargs)
+
+    import cq_vrfillet.fillet as fillet
+
+    fillet.insert_blend_chain = recorded
+    try:
+        vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.arc_length(1.0))
+        ring = top_ring()
+        vr_fillet(ring.findSolid().wrapped, [e.wrapped for e in ring.vals()], laws.constant(1.0))
+    finally:
+        fillet.insert_blend_chain = original
+    box_blend, ring_blend = blends
+    for alpha, linkage in ((0.0, box_blend.linkage_p), (1.0, box_blend.linkage_q)):
+        line, scale, shift = topology._straight_linkage(linkage)
+        b0, b1 = BRep_Tool.Range_s(linkage)
+        assert BRep_Tool.Range_s(line) == pytest.approx((scale * b0 + shift, scale * b1 + shift), abs=1e-15)
+        curve = BRep_Tool.Curve_s(line, 0.0, 1.0)
+        gaps = [curve.Value(scale * float(b) + shift).Distance(box_blend.surface.Value(alpha, float(b)))
+                for b in np.linspace(b0, b1, 201)]
+        assert max(gaps) < 1e-12
+    assert topology._straight_linkage(ring_blend.linkage_p) is None
+    assert topology._straight_linkage(ring_blend.linkage_q) is None
+
+
 @pytest.fixture(scope="module")
 def part():
     if not PART.exists():
@@ -114,10 +199,10 @@ def part():
     return cq.importers.importStep(str(PART)).val()
 
 
-def test_cross_section_cuts_on_the_real_part(part, monkeypatch):
+def test_cross_sections_and_lines_on_the_real_part(part, monkeypatch):
     """11752.stp's first two straight plane/plane edges (5 long or more) that end on one
-    plane each (11.1 long, concave): both cuts are iso-lines, and the solid is the
-    reference's."""
+    plane each (11.1 long, concave): both cuts are iso-lines, the linkages lines, and
+    the solid is the reference's (both fast paths off)."""
     import cq_vrfillet as vr
 
     taken = []
@@ -145,8 +230,13 @@ def test_cross_section_cuts_on_the_real_part(part, monkeypatch):
             except vr.CornerError:
                 continue  # ends where more faces meet
         assert taken == [True, True]
+        # a cap's side runs across a base face here: the blend is sewn in, and sewing
+        # keeps one of the two edges along a linkage, the split's line or the blend's row
+        lines, worst = _blend_boundary_lines(fast)
+        assert lines >= 1 and worst < 1e-12  # measured 2.3e-13 and 3.4e-13
         with monkeypatch.context() as patched:
             _without_sections(patched)
+            _without_lines(patched)
             reference = vr_fillet(part.wrapped, [edge.wrapped], laws.chord(1.0))
         assert BRepCheck_Analyzer(fast, True, True).IsValid()
         assert len(subshapes(fast, TopAbs_FACE)) == len(subshapes(reference, TopAbs_FACE))
