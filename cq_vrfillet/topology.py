@@ -1020,6 +1020,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     # strip holds (a piece of) a chain edge; a covered end face's corner holds the chain's
     # end vertex and (a piece of) the cut curve there
     strip_owner = {hash(image): owners[i] for i, edge in enumerate(chain) for image in _pieces(splitter, edge)}
+    linkage_boxes: List[Tuple] = []  # each blend's linkages' boxes, when a strip is first checked
     corners = [({hash(v) for v in _pieces(splitter, end.vertex)},
                 {hash(image) for cut in end.cut for image in _pieces(splitter, cut)}) for end in ends if end.covered]
     for face in subshapes(split, TopAbs_FACE):
@@ -1028,7 +1029,8 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
         if strip_of:
             dropped.append(face)  # a strip that held the sharp edge
             if apart:
-                _check_apart(face, strip_of[0], blends, tol, where)
+                linkage_boxes = linkage_boxes or _linkage_boxes(blends)
+                _check_apart(face, strip_of[0], blends, tol, where, linkage_boxes)
         elif corners and any(cut_keys & edge_keys and vertex_keys & {hash(v) for v in subshapes(face, TopAbs_VERTEX)}
                              for vertex_keys, cut_keys in corners):
             dropped.append(face)  # the corner of an end face, cut away or covered by the blend
@@ -1087,23 +1089,39 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     return solid, _volume_change(shape, solid, untouched, old_share, near)
 
 
-def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], tol: float, where: str) -> None:
+def _linkage_boxes(blends: Sequence[BlendFace]) -> List[Tuple]:
+    """Each blend's two linkage edges' bounding boxes (``BRepBndLib.Add``, no triangulation)."""
+    from OCP.Bnd import Bnd_Box
+    from OCP.BRepBndLib import BRepBndLib
+
+    boxes = []
+    for blend in blends:
+        pair = (Bnd_Box(), Bnd_Box())
+        for linkage, box in zip((blend.linkage_p, blend.linkage_q), pair):
+            BRepBndLib.Add_s(linkage, box, False)
+        boxes.append(pair)
+    return boxes
+
+
+def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], tol: float, where: str,
+                 linkage_boxes: Optional[Sequence[Tuple]] = None) -> None:
     """A strip that held a sharp edge is bounded by that edge and its own blend's
     linkage curve; another blend's linkage curve on it means the two blends overlap (two
     rims closer than their fillets are wide, two edges of a face narrower than both
-    fillets): OverlapError, naming the two blends by their positions."""
+    fillets): OverlapError, naming the two blends by their positions.  ``linkage_boxes``:
+    :func:`_linkage_boxes` of the blends, made once for all strips of an insertion (ten
+    rims' strips boxed the other nine's 256-pole linkages 180 times)."""
     from OCP.Bnd import Bnd_Box
     from OCP.BRepBndLib import BRepBndLib
 
     box = Bnd_Box()
     BRepBndLib.Add_s(strip, box, False)
     box.Enlarge(tol)
+    boxes = linkage_boxes if linkage_boxes is not None else _linkage_boxes(blends)
     for k, blend in enumerate(blends):
         if k == owner:
             continue
-        for linkage in (blend.linkage_p, blend.linkage_q):
-            other = Bnd_Box()
-            BRepBndLib.Add_s(linkage, other, False)
+        for linkage, other in zip((blend.linkage_p, blend.linkage_q), boxes[k]):
             if not box.IsOut(other) and distance(strip, linkage) < tol:
                 raise OverlapError(f"{where}: two blends of one call overlap on a face (each reaches into the "
                                    f"strip the other removes)", (owner, k))
