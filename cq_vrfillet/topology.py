@@ -1258,6 +1258,10 @@ def _straight_linkage(edge: TopoDS_Edge) -> Optional[Tuple[TopoDS_Edge, float, f
     curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
     if curve is None or curve.DynamicType().Name() != "Geom_BSplineCurve" or curve.IsPeriodic():
         return None
+    k0, k1 = curve.FirstParameter(), curve.LastParameter()
+    ends = [np.array(curve.Value(t).Coord()) for t in (k0, 0.5 * (k0 + k1), k1)]
+    if np.linalg.norm(ends[1] - 0.5 * (ends[0] + ends[2])) > 1e-9 * max(1.0, float(np.abs(ends[0]).max())):
+        return None  # its middle is not halfway (a ring's linkage): no need to read its poles
     n, degree = curve.NbPoles(), curve.Degree()
     weights = np.array([curve.Weight(i) for i in range(1, n + 1)])
     if np.abs(weights - weights[0]).max() > 1e-15 * weights[0]:
@@ -1265,7 +1269,6 @@ def _straight_linkage(edge: TopoDS_Edge) -> Optional[Tuple[TopoDS_Edge, float, f
     poles = _poles(curve)
     knots = _knot_vector_of_curve(curve)
     greville = np.array([knots[i + 1:i + degree + 1].mean() for i in range(n)])
-    k0, k1 = curve.FirstParameter(), curve.LastParameter()
     start, end = poles[0], poles[-1]
     length = float(np.linalg.norm(end - start))
     if length <= 0.0 or not (greville[0] == k0 and greville[-1] == k1):
