@@ -70,7 +70,7 @@ def _blend_boundary_lines(solid):
     return count, worst
 
 
-def _compare(fast, reference, near_volume=None):
+def _compare(fast, reference) -> None:
     """The two results of one call: valid, the same number of faces, the same volume, and
     continuity no worse (to round-off)."""
     assert BRepCheck_Analyzer(fast, True, True).IsValid()
@@ -81,7 +81,6 @@ def _compare(fast, reference, near_volume=None):
     fast_report, ref_report = continuity(fast), continuity(reference)
     assert fast_report.worst_gap <= ref_report.worst_gap + 1e-12
     assert fast_report.worst_angle <= ref_report.worst_angle + 1e-12
-    return v_fast, v_ref
 
 
 @pytest.mark.parametrize("make, law", SECTION_CASES, ids=SECTION_IDS)
