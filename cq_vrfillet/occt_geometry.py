@@ -37,21 +37,33 @@ def occt_knots(knots: FloatArray, degree: int, periodic: bool) -> Tuple[FloatArr
 
 
 def _distinct(knots: FloatArray) -> Tuple[FloatArray, FloatArray]:
+    """The distinct knots and their multiplicities: a knot within 1e-15 (relative, at
+    least absolute) of the first of its run repeats it.  Runs are found from each knot's
+    step from the one before; where every knot of each run is also within that of the
+    run's first (always, unless knots creep by steps below it) that is the answer, else
+    the knots are walked one by one."""
+    knots = np.asarray(knots, dtype=float)
+    starts = np.r_[True, np.abs(np.diff(knots)) > 1e-15 * np.maximum(1.0, np.abs(knots[:-1]))]
+    first = np.flatnonzero(starts)
+    run_first = knots[first][np.cumsum(starts) - 1]
+    if np.all(np.abs(knots - run_first) <= 1e-15 * np.maximum(1.0, np.abs(run_first))) and \
+            np.all(np.abs(np.diff(knots[first])) > 1e-15 * np.maximum(1.0, np.abs(knots[first][:-1]))):
+        return knots[first].copy(), np.diff(np.r_[first, len(knots)])
     values = [float(knots[0])]
     mults = [1]
-    for k in knots[1:]:
-        if abs(float(k) - values[-1]) <= 1e-15 * max(1.0, abs(values[-1])):
+    for k in knots[1:].tolist():
+        if abs(k - values[-1]) <= 1e-15 * max(1.0, abs(values[-1])):
             mults[-1] += 1
         else:
-            values.append(float(k))
+            values.append(k)
             mults.append(1)
     return np.array(values), np.array(mults)
 
 
 def _real_array(values: FloatArray) -> TColStd_Array1OfReal:
     arr = TColStd_Array1OfReal(1, len(values))
-    for i, x in enumerate(values):
-        arr.SetValue(i + 1, float(x))
+    for i, x in enumerate(np.asarray(values, dtype=float).tolist(), 1):
+        arr.SetValue(i, x)
     return arr
 
 
@@ -79,8 +91,8 @@ def geom2d_curve(knots: FloatArray, coefficients: FloatArray, degree: int, perio
     """An OCCT 2-D B-spline (a pcurve) from a scipy knot vector and (m, 2) coefficients."""
     values, mults, n_poles = occt_knots(knots, degree, periodic)
     poles = TColgp_Array1OfPnt2d(1, n_poles)
-    for j in range(n_poles):
-        poles.SetValue(j + 1, gp_Pnt2d(float(coefficients[j, 0]), float(coefficients[j, 1])))
+    for j, (x, y) in enumerate(np.asarray(coefficients, dtype=float)[:n_poles, :2].tolist(), 1):
+        poles.SetValue(j, gp_Pnt2d(x, y))
     return Geom2d_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)
 
 

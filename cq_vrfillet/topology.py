@@ -1973,12 +1973,14 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
                     ts, knots = t0 + fractions * (t1 - t0), t0 + knots * (t1 - t0)
                 else:
                     ts = np.linspace(t0, t1, n)
-                guesses = np.array([old.Value(o0 + (o1 - o0) * (t - t0) / (t1 - t0)).Coord() for t in ts])
-                points = np.array([curve.Value(float(t)).Coord() for t in ts])
+                # Python floats in the loops (numpy scalars cost several times as much to
+                # pass and to compute with, for the same values)
+                guesses = np.array([old.Value(o0 + (o1 - o0) * (t - t0) / (t1 - t0)).Coord() for t in ts.tolist()])
+                points = np.array([curve.Value(t).Coord() for t in ts.tolist()])
                 uv = base.project_points(points, guesses, extend=True)
                 spline = make_interp_spline(ts, uv, k=3, t=knots)
                 mids = 0.5 * (ts[:-1] + ts[1:])
-                exact = np.array([np.array(curve.Value(float(t)).Coord()) for t in mids])
+                exact = np.array([curve.Value(t).Coord() for t in mids.tolist()])
                 given = spline(mids)
                 at = base.value(given)
                 feet = base.value(base.project_points(exact, given, extend=True))

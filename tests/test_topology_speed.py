@@ -250,3 +250,32 @@ def test_cross_sections_and_lines_on_the_real_part(part, monkeypatch):
         assert change == pytest.approx(reference_change, rel=0.0, abs=1e-8)  # of 1.19 mm³
         compared += 1
     assert compared == 2
+
+
+def _distinct_one_by_one(knots):
+    """The reference: the knots walked one by one, each compared with its run's first."""
+    values, mults = [float(knots[0])], [1]
+    for k in knots[1:]:
+        if abs(float(k) - values[-1]) <= 1e-15 * max(1.0, abs(values[-1])):
+            mults[-1] += 1
+        else:
+            values.append(float(k))
+            mults.append(1)
+    return np.array(values), np.array(mults)
+
+
+def test_distinct_knots_are_the_one_by_one_walk():
+    """occt_geometry._distinct (runs found at once) gives the one-by-one walk's knots and
+    multiplicities exactly, on clamped, repeated, near-repeated and creeping knots."""
+    from cq_vrfillet.occt_geometry import _distinct
+
+    rng = np.random.default_rng(7)
+    cases = [np.r_[[0.0] * 4, np.sort(rng.random(50)), [1.0] * 4],
+             np.r_[[0.0] * 4, [0.5, 0.5, 0.5 + 1e-16, 0.7], [1.0] * 4],
+             np.r_[[-3.0] * 3, np.repeat(np.linspace(-2.0, 5.0, 9), 2), [6.0] * 3],
+             np.r_[[0.0] * 4, np.cumsum(np.full(10, 4e-16)), [1.0] * 4],  # creeps: walked one by one
+             np.r_[[0.0] * 4, np.linspace(0.0, 1.0, 1030)[1:-1], [1.0] * 4]]
+    cases += [np.sort(rng.choice(np.r_[rng.random(8) * 10.0, 1e-16 * rng.integers(0, 5, 4)], 20)) for _ in range(100)]
+    for knots in cases:
+        (values, mults), (ref_values, ref_mults) = _distinct(knots), _distinct_one_by_one(knots)
+        assert np.array_equal(values, ref_values) and np.array_equal(mults, ref_mults)
