@@ -199,3 +199,31 @@ def test_ring_spine_declines_where_a_foot_falls_into_a_hole():
     assert ring_spine(setup.P, setup.Q, law, edge, 1e-7, max_turn=fillet_module.RING_TURN) is None
     marched = vr.march_spine(setup.P, setup.Q, law, edge, max_turn=fillet_module.RING_TURN, max_step=math.inf)
     assert not marched.closed
+
+
+def test_ring_spine_declines_a_ball_wider_than_a_convex_rim():
+    """A ball of radius 1 on the top rim of a cylinder of radius 0.6: the refined point
+    lies across the axis, touching the far wall (the spine equations hold there too).
+    ring_spine declines, and vr_fillet raises a named error instead of that blend."""
+    selection = cq.Workplane().circle(0.6).extrude(3).edges(">Z")
+    solid, edge = selection.findSolid().wrapped, selection.val().wrapped
+    setup = edge_surfaces(solid, edge)
+    law = laws.constant(1.0)
+    assert common_axis(setup.P, setup.Q, 1e-7) is not None
+    assert ring_spine(setup.P, setup.Q, law, edge, 1e-7, max_turn=fillet_module.RING_TURN) is None
+    with pytest.raises(vr.VRFilletError):
+        vr.vr_fillet(solid, [edge], law)
+
+
+def test_ring_spine_declines_faces_that_meet_tangentially():
+    """Two faces of one cylinder meeting at a circle (a part unioned without cleaning):
+    both feet sit on the edge (θ = 0), there is no ring to roll; ring_spine declines."""
+    part = (cq.Workplane().circle(3).extrude(5).faces(">Z").workplane()
+            .circle(3).extrude(5, combine=True, clean=False))
+    ring = [e for e in part.edges("%CIRCLE").vals() if abs(e.Center().z - 5.0) < 1e-9]
+    assert ring, "the part keeps the circle between its two cylinder faces"
+    solid = part.findSolid().wrapped
+    setup = edge_surfaces(solid, ring[0].wrapped)
+    assert common_axis(setup.P, setup.Q, 1e-7) is not None
+    assert ring_spine(setup.P, setup.Q, laws.constant(0.5), ring[0].wrapped, 1e-7,
+                      max_turn=fillet_module.RING_TURN) is None
