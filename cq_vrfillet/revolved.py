@@ -196,7 +196,7 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
         axis, the refined point lies on it, a turned foot leaves its face or its
         surface, or the refinement fails: the march then decides.
     """
-    from .follow import MarchOptions, seed_state
+    from .follow import MarchOptions, _as_point_and_hint, seed_state
     from .march import refine_to_spine
 
     axis = common_axis(P, Q, axis_tol)
@@ -211,58 +211,46 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
         state, steps = refine_to_spine(P, Q, law, guess, options.tol, options.max_refinements)
     except VRFilletError:
         return None
+    def radial(point: FloatArray) -> FloatArray:
+        offset = np.asarray(point, dtype=float) - origin
+        return offset - (offset @ direction) * direction
+
     centre = state[:3]
-    offset = centre - origin
-    radial = offset - (offset @ direction) * direction
-    if float(np.linalg.norm(radial)) <= axis_tol:
+    foot_p, foot_q = P.value(state[3:5]), Q.value(state[5:7])
+    if float(np.linalg.norm(radial(centre))) <= axis_tol:
         return None
+    if float(np.linalg.norm(foot_p - foot_q)) <= axis_tol:
+        return None  # both feet on the edge: faces that meet tangentially (θ = 0), no ring to roll
     # the ball on the edge's side of the axis: a radius wider than a convex rim puts the
     # refined point across the axis, touching the far wall (the equations hold there
     # too); the march then stops with its own error
-    if float(np.linalg.norm(P.value(state[3:5]) - Q.value(state[5:7]))) <= axis_tol:
-        return None  # both feet on the edge: faces that meet tangentially (θ = 0), no ring to roll
-    seed = np.asarray(guess[:3], dtype=float) if hint is None else _edge_point(start, guess)
-    seed_radial = (seed - origin) - ((seed - origin) @ direction) * direction
-    for point in (centre, P.value(state[3:5]), Q.value(state[5:7])):
-        along = (point - origin) - ((point - origin) @ direction) * direction
-        if float(along @ seed_radial) <= 0.0:
-            return None
-    forward = np.cross(direction, radial)
+    seed = radial(_as_point_and_hint(start)[0])
+    if any(float(radial(point) @ seed) <= 0.0 for point in (centre, foot_p, foot_q)):
+        return None
+    forward = np.cross(direction, radial(centre))
     turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
     n = max(8, int(math.ceil(2.0 * math.pi / max_turn - 1e-9)))
-    angle = turn * 2.0 * math.pi * np.arange(n) / n
-    points = _turned(centre, origin, direction, angle)
-    tangents = _turned(turn * forward / np.linalg.norm(forward), np.zeros(3), direction, angle)
-    feet = []
+    # the feet are found all round at four times the samples (every 5° at the default
+    # turn), each on its surface and on its face: a face that ends between samples (a
+    # hole, a notch) sends the spine back to the march, which finds where
+    fine = turn * 2.0 * math.pi * np.arange(4 * n) / (4 * n)
     scale = max(1.0, float(np.abs(centre).max()))
-    for surface, uv0 in ((P, state[3:5]), (Q, state[5:7])):
-        on_surface = _turned(surface.value(uv0), origin, direction, angle)
-        uv = np.array(surface.project_points(on_surface, np.tile(uv0, (n, 1)), extend=True), dtype=float)
+    feet = []
+    for surface, uv0, foot in ((P, state[3:5], foot_p), (Q, state[5:7], foot_q)):
+        on_surface = _turned(foot, origin, direction, fine)
+        uv = np.array(surface.project_points(on_surface, np.tile(uv0, (len(fine), 1)), extend=True), dtype=float)
         if float(np.linalg.norm(surface.value(uv) - on_surface, axis=1).max()) > 10.0 * options.tol * scale:
+            return None
+        if not all(surface.contains(pair) for pair in uv):
             return None
         for column, period in enumerate(surface.periods):
             if period is not None:  # unwrapped, as the march gives them
                 uv[:, column] = np.unwrap(uv[:, column], period=period)
-        feet.append(uv)
-    # the feet on their faces all round, at four times the samples (every 5° at the
-    # default turn): a face that ends between samples (a hole, a notch) sends it back
-    # to the march, which finds where
-    fine = turn * 2.0 * math.pi * np.arange(4 * n) / (4 * n)
-    for surface, uv0 in ((P, state[3:5]), (Q, state[5:7])):
-        on_surface = _turned(surface.value(uv0), origin, direction, fine)
-        uv = np.array(surface.project_points(on_surface, np.tile(uv0, (len(fine), 1)), extend=True), dtype=float)
-        if not all(surface.contains(pair) for pair in uv):
-            return None
+        feet.append(uv[::4])
+    angle = fine[::4]
+    points = _turned(centre, origin, direction, angle)
+    tangents = _turned(turn * forward / np.linalg.norm(forward), np.zeros(3), direction, angle)
     steps_taken = np.zeros(n)
     steps_taken[0] = steps
     return Spine(points, feet[0], feet[1], tangents, np.full(n, state[7]), np.full(n, state[8]), True,
                  steps_taken, ("closed",), "ring")
-
-
-def _edge_point(start: Any, guess: FloatArray) -> FloatArray:
-    """The 3-D point the march starts from: the start's own point (an edge's), or the
-    seed's centre when the start is a bare point."""
-    from .follow import _as_point_and_hint
-
-    point, _ = _as_point_and_hint(start)
-    return np.asarray(point, dtype=float)
