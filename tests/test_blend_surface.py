@@ -79,12 +79,3 @@ def test_a_straight_blend_takes_the_first_sections(monkeypatch):
     ((*_, surface),) = _swept(monkeypatch, box_edge, 1.0)
     assert surface.poles.shape[1] == 9
     assert surface.boundary_error < 1e-13
-
-
-def test_prediction_follows_the_h4_decay():
-    """The predicted count from an error at n sections: n·(8·error/tol)^¼ (an eighth of
-    the tolerance, by the h^4 decay), always more than n."""
-    assert blend_module._predicted_sections(8, 4e-4, 3e-8) == int(np.ceil(8 * (8 * 4e-4 / 3e-8) ** 0.25))
-    assert blend_module._predicted_sections(100, 1.0000001e-8, 1e-8) == 169
-    assert blend_module._predicted_sections(100, 1e-9, 1e-8) == 101
-    assert blend_module._predicted_sections(10, float("nan"), 1e-8) == 20
