@@ -348,3 +348,25 @@ def test_the_located_end_is_where_a_foot_leaves_its_face(index):
         assert setup.P.contains(feet[:2]) and setup.Q.contains(feet[2:])
         on = feet + 1e-8 * step
         assert not (setup.P.contains(on[:2]) and setup.Q.contains(on[2:]))
+
+
+def test_face_trim_builds_its_classifier_when_first_asked(occt_faces):
+    """from_face builds no classifier until a point is tested; then its answers are those
+    of a classifier built at once, inside, outside and on the boundary."""
+    from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
+    from OCP.gp import gp_Pnt2d
+    from OCP.TopAbs import TopAbs_State
+
+    from cq_vrfillet.surfaces.occt import FaceTrim
+
+    rng = np.random.default_rng(7)
+    for surface in occt_faces:
+        trim = FaceTrim(surface.trim._face)
+        assert trim._built is None
+        eager = BRepTopAdaptor_FClass2d(surface.trim._face, 1e-9)
+        umin, umax, vmin, vmax = surface.domain
+        us, vs = rng.uniform(umin - 0.3, umax + 0.3, 40), rng.uniform(vmin - 0.3, vmax + 0.3, 40)
+        for u, v in zip(us.tolist(), vs.tolist()):
+            state = eager.Perform(gp_Pnt2d(u, v), True)
+            assert trim.contains(u, v) == (state in (TopAbs_State.TopAbs_IN, TopAbs_State.TopAbs_ON))
+        assert trim._built is not None

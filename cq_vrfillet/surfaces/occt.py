@@ -53,11 +53,20 @@ _ON_FACE = frozenset((TopAbs_State.TopAbs_IN.value, TopAbs_State.TopAbs_ON.value
 
 
 class FaceTrim:
-    """The boundary of a face in its parameter plane (OCCT's 2-D classifier)."""
+    """The boundary of a face in its parameter plane (OCCT's 2-D classifier, built when
+    first asked: most evaluators an insertion makes, for pcurves and projections, never
+    test a point, and a classifier of a face with many wires costs a fraction of a ms)."""
 
     def __init__(self, face: TopoDS_Face, tol: float = 1e-9) -> None:
         self._face = face
-        self._classifier = BRepTopAdaptor_FClass2d(face, tol)
+        self._tol = tol
+        self._built: Optional[BRepTopAdaptor_FClass2d] = None
+
+    @property
+    def _classifier(self) -> BRepTopAdaptor_FClass2d:
+        if self._built is None:
+            self._built = BRepTopAdaptor_FClass2d(self._face, self._tol)
+        return self._built
 
     def contains(self, u: float, v: float, tol: float = 1e-9) -> bool:
         return self._classifier.Perform(gp_Pnt2d(u, v), True).value in _ON_FACE
