@@ -26,7 +26,7 @@ from scipy.interpolate import BSpline, make_interp_spline
 
 from .errors import BlendError
 from .surfaces.base import Surface
-from .vec import cross
+from .vec import angles_between, cross
 
 FloatArray = np.ndarray
 
@@ -95,7 +95,7 @@ def cross_sections(P: Surface, Q: Surface, curves: LinkageCurves, beta: ArrayLik
         p1 = np.linalg.solve(A, b[..., None])[..., 0]
     except np.linalg.LinAlgError as exc:
         raise BlendError(f"the tangent planes at the blend's boundaries are parallel: {exc}") from None
-    gamma = np.arctan2(np.linalg.norm(cross(to_p0, to_p2), axis=1), np.einsum("ij,ij->i", to_p0, to_p2))
+    gamma = angles_between(to_p0, to_p2)
     return CrossSections(beta, p0, p1, p2, np.cos(0.5 * gamma), centre, n_p, n_q)
 
 
@@ -239,9 +239,10 @@ def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic:
         curves: the fitted centre and linkage curves, parameter β in [0, 1].
         periodic: whether the spine is closed.
         tol: how far the boundary rows may stray from P(l_P(β)) and Q(l_Q(β)), model units.
-        samples: the first number of cross sections.  While ``tol`` does not hold, the
-            next number is what the error's h^4 decay predicts for an eighth of ``tol``
-            (:func:`_predicted_sections`), within the budget.
+        samples: the first number of cross sections.  Until the rows hold half of
+            ``tol`` and the boundary normals half of 10 tol / |P1 − P0| at the midpoints,
+            the next number is what the errors' decay (h^4, h^3) predicts for an eighth
+            of them (:func:`_predicted_sections`), within the budget.
         max_samples: the budget of cross sections.
 
     Raises:
@@ -296,12 +297,9 @@ def _boundary_errors(surface: BlendSurface, exact: CrossSections) -> Tuple[float
     turn = 0.0
     for row, end, middle, normal in ((rows[0], p0, p1, exact.normal_p), (rows[2], p2, p1, exact.normal_q)):
         along = row.derivative()(exact.beta)[:, :3]  # the boundary rows have weight 1
-        across = cross(middle - end, along)
-        turn = max(turn, float(np.minimum(_angles(across, normal), _angles(-across, normal)).max()))
+        angle = angles_between(cross(middle - end, along), normal)
+        turn = max(turn, float(np.minimum(angle, np.pi - angle).max()))
     return error, turn
-def _angles(a: FloatArray, b: FloatArray) -> FloatArray:
-    """The angles between the rows of a and b, shape (n,), radians."""
-    return np.arctan2(np.linalg.norm(cross(a, b), axis=1), np.einsum("ij,ij->i", a, b))
 
 
 def _predicted_sections(n: int, error: float, tol: float, order: int = 4) -> int:

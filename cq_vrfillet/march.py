@@ -125,7 +125,10 @@ def _along3(a: Vec3, length: float, direction: Vec3) -> Vec3:
     return a[0] + length * direction[0], a[1] + length * direction[1], a[2] + length * direction[2]
 
 
-def _foot_and_normal_of(surface: Surface) -> Callable[[Vec3, Tuple[float, float]], Tuple[Tuple[float, float], Vec3, Vec3]]:
+FootAndNormal = Callable[[Vec3, Tuple[float, float]], Tuple[Tuple[float, float], Vec3, Vec3]]
+
+
+def _foot_and_normal_of(surface: Surface) -> FootAndNormal:
     """Step 1a for one surface: S' ↦ (foot parameters, foot point, unit normal there), in
     floats, from the foot's last parameters.  The evaluators' own scalar path
     (``SurfaceBase._foot_and_normal``) where they have one, else ``project`` and ``normal``."""

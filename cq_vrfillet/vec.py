@@ -29,3 +29,8 @@ def angle_between(a: FloatArray, b: FloatArray) -> float:
     b0, b1, b2 = np.asarray(b, dtype=float).tolist()
     c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
     return math.atan2(math.sqrt(c0 * c0 + c1 * c1 + c2 * c2), a0 * b0 + a1 * b1 + a2 * b2)
+
+
+def angles_between(a: FloatArray, b: FloatArray) -> FloatArray:
+    """:func:`angle_between` row by row for (n, 3) arrays, shape (n,)."""
+    return np.arctan2(np.linalg.norm(cross(a, b), axis=1), np.einsum("ij,ij->i", a, b))
