@@ -56,7 +56,7 @@ from OCP.gp import gp_Pnt, gp_Vec
 
 from .errors import SelectionError
 
-__all__ = ["EdgeContinuity", "SkippedEdge", "ContinuityReport", "continuity", "edge_index"]
+__all__ = ["EdgeContinuity", "SkippedEdge", "ContinuityReport", "continuity", "edge_index", "BallSide", "ball_sides"]
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -543,3 +543,91 @@ def law_residuals(shape: Any, law: Any, faces: Optional[Iterable[int]] = None,
         results.append(LawResidual(index, sections, worst_law, worst_skew, (min(radii), max(radii)),
                                    (min(thetas), max(thetas))))
     return results
+
+
+@dataclass(frozen=True)
+class BallSide:
+    """Whether the balls of one blend face touch its base faces from one side.
+
+    At each interior cross section β the ball centre S and radius r come from the arc's
+    ends M = B(0, β), N = B(1, β) and their normals (as in :class:`LawResidual`); the
+    base face across each contact edge gives, at M (or N), OCCT's principal curvatures
+    (``GeomLProp_SLProps``) taken towards S.  ``worst`` is the largest r·κ: below 1 the
+    ball touches the face from one side, at 1 or more the face bends into the ball and
+    the ball cuts through it (a blend on the wrong branch of the spine equations).
+    ``measured`` counts the (section, contact) pairs that found their base face.
+    """
+
+    face: int
+    worst: float
+    measured: int
+
+
+def ball_sides(shape: Any, faces: Optional[Iterable[int]] = None, sections: int = 7) -> List[BallSide]:
+    """The :class:`BallSide` of blend faces (default: every face :func:`blend_faces` finds)."""
+    from OCP.BRepTools import BRepTools
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
+    from OCP.GeomLProp import GeomLProp_SLProps
+
+    topo = _topods(shape)
+    face_map = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(topo, TopAbs_FACE, face_map)
+    ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
+    TopExp.MapShapesAndAncestors_s(topo, TopAbs_EDGE, TopAbs_FACE, ancestors)
+    chosen = list(faces) if faces is not None else blend_faces(shape)
+    results = []
+    for index in chosen:
+        face = TopoDS.Face_s(face_map.FindKey(index + 1))
+        surface = BRep_Tool.Surface_s(face)
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+        bases = _contact_faces(face, ancestors)
+        worst, measured = -math.inf, 0
+        for v in np.linspace(v0, v1, sections + 2)[1:-1]:
+            ends = []
+            for u in (0.0, 1.0):
+                props = GeomLProp_SLProps(surface, u, float(v), 1, 1e-12)
+                n = props.Normal()
+                ends.append((np.array(props.Value().Coord()), np.array([n.X(), n.Y(), n.Z()])))
+            (m, n_m), (p, n_n) = ends
+            (a, b), *_ = np.linalg.lstsq(np.column_stack([n_m, -n_n]), p - m, rcond=None)
+            centre = 0.5 * (m + a * n_m + p + b * n_n)
+            for side, contact in ((0, m), (1, p)):
+                r = float(np.linalg.norm(centre - contact))
+                towards = (centre - contact) / r
+                for base in bases[side]:
+                    base_surface = BRep_Tool.Surface_s(base)
+                    projection = GeomAPI_ProjectPointOnSurf(gp_Pnt(*contact), base_surface)
+                    if projection.NbPoints() == 0 or projection.LowerDistance() > 1e-6 * max(1.0, r):
+                        continue
+                    s, t = projection.LowerDistanceParameters()
+                    curvature = GeomLProp_SLProps(base_surface, s, t, 2, 1e-9)
+                    if not curvature.IsCurvatureDefined():
+                        continue
+                    normal = curvature.Normal()
+                    sign = float(np.dot([normal.X(), normal.Y(), normal.Z()], towards))
+                    kappa = max(sign * curvature.MaxCurvature(), sign * curvature.MinCurvature())
+                    worst = max(worst, r * kappa)
+                    measured += 1
+                    break
+        results.append(BallSide(index, worst, measured))
+    return results
+
+
+def _contact_faces(blend: Any, ancestors: Any) -> Tuple[List[Any], List[Any]]:
+    """The faces across a blend face's contact edges (its pcurves at u = 0 and u = 1)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d as Curve2d
+
+    found: Tuple[List[Any], List[Any]] = ([], [])
+    edges = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(blend, TopAbs_EDGE, edges)
+    for i in range(1, edges.Extent() + 1):
+        edge = TopoDS.Edge_s(edges.FindKey(i))
+        pcurve = Curve2d(edge, blend)
+        u = pcurve.Value(0.5 * (pcurve.FirstParameter() + pcurve.LastParameter())).X()
+        side = 0 if abs(u) < 1e-7 else 1 if abs(u - 1.0) < 1e-7 else None
+        if side is None or not ancestors.Contains(edge):
+            continue
+        for other in ancestors.FindFromKey(edge):
+            if not other.IsSame(blend) and not any(other.IsSame(f) for f in found[side]):
+                found[side].append(TopoDS.Face_s(other))
+    return found

@@ -28,12 +28,13 @@ from OCP.TopTools import TopTools_IndexedMapOfShape
 from .adjacency import adjacency, forget
 from .blend import build_blend_surface
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
-from .errors import BallFitError, OverlapError, SelectionError, VRFilletError
+from .errors import BallFitError, OverlapError, SelectionError, SpineError, VRFilletError
 from .fit import fit_spine
 from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface
 from .revolved import common_axis, ring_curves, ring_spine
+from .spine import ball_curvature_ratio
 from .topology import (CornerError, TopologyError, chain_end_vertices, distance, insert_blend_chain, make_blend_face,
                        point_vertex, subshapes, with_linkage_pcurves)
 
@@ -421,12 +422,13 @@ def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, 
         r_mid = float(law(_theta_at(setup)))
         run_past = margin if margin is not None else r_mid
         if spine is None:
-            spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
+            spine = _march(current, setup, law, edge, run_past, march_options)
         for _ in range(4):  # an end face at a slant needs the spine to run on further
             if spine.closed or _clears_end_faces(current, chain_edges, spine, setup):
                 break
             run_past *= 2.0
-            spine = march_spine(setup.P, setup.Q, law, edge, margin=run_past, **march_options)
+            spine = _march(current, setup, law, edge, run_past, march_options)
+        _check_ball_sides(current, setup, spine)
         _check_ball_fits(current, chain_edges, spine, run_past, setup)
         # the boundary gap adds the fit's error and the surface's: a third of tol each
         face, inside, record = _sweep(setup, law, kind, spine, tol / 3.0, edge, index, row_tol / 3.0)
@@ -605,12 +607,13 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
             run_past = 0.0
             if outer:
                 run_past = margin if margin is not None else float(law(_theta_at(setup)))
-            spine = march_spine(P, Q, law, edge, margin=run_past, **march_options)
+            spine = _march(current, setup, law, edge, run_past, march_options)
             if spine.closed:
                 raise BallFitError("a segment of the chain closed on itself", spine)
             if outer:
                 inner = [p for p in vertices if not any(np.linalg.norm(p - o) < 1e-9 for o in outer)]
                 spine = _trim_past_join(P, Q, spine, outer[0], inner[0] if inner else None)
+            _check_ball_sides(current, setup, spine)
             _check_ball_fits(current, [edge], spine, run_past, setup)
             # the segments' ends, where the blend meets the next face, need a tighter fit to
             # keep the normal angle there within 1e-6 rad (measured: 2.8e-6 at tol / 3)
@@ -671,6 +674,48 @@ def _check_volume_moved(change: float, convex: bool, where: str) -> None:
             f"{where}: the volume changed by {change:.9g}, the wrong way for a "
             f"{'convex' if convex else 'concave'} edge"
         )
+
+
+def _march(solid: TopoDS_Shape, setup: Any, law: RadiusLaw, edge: TopoDS_Edge, margin: float,
+           march_options: dict) -> Any:
+    """:func:`march_spine` between the edge's faces; a march that fails where its balls
+    already cut through a face (see :func:`_check_ball_sides`) is reported as that."""
+    try:
+        return march_spine(setup.P, setup.Q, law, edge, margin=margin, **march_options)
+    except SpineError as exc:
+        if exc.partial is not None and len(exc.partial):
+            _check_ball_sides(solid, setup, exc.partial, cause=exc)
+        raise
+
+
+#: r·κ at or above this is a ball cutting through its face (1 is the exact limit)
+BALL_SIDE_LIMIT = 1.0 - 1e-9
+
+
+def _check_ball_sides(solid: TopoDS_Shape, setup: Any, spine: Any, cause: Optional[BaseException] = None) -> None:
+    """Each ball of the spine must touch both faces from one side: where a face bends
+    into the ball more tightly than the ball (r·κ ≥ 1, :func:`ball_curvature_ratio`),
+    the spine equations hold but the ball cuts through the face, as a ball wider than
+    a post touches the post's far wall.  Such a blend would pass every check of the
+    solid, so it is refused here."""
+    for label, surface, feet, face in (("P", setup.P, spine.foot_p, setup.face_p),
+                                       ("Q", setup.Q, spine.foot_q, setup.face_q)):
+        ratio = ball_curvature_ratio(surface, feet, spine.points)
+        bad = np.flatnonzero(ratio >= BALL_SIDE_LIMIT)  # NaN (a degenerate foot) compares False
+        if not bad.size:
+            continue
+        k = int(bad[np.argmax(ratio[bad])])
+        r = float(spine.radius[k])
+        error = BallFitError(
+            f"the ball does not fit: at spine point {np.round(spine.points[k], 6).tolist()} the ball of radius "
+            f"{r:.6g} is wider than face {adjacency(solid).face_index(face)} ({type(surface).__name__}, "
+            f"face {label} of the edge) curves there (its radius of curvature towards the ball is "
+            f"{r / float(ratio[k]):.6g}), so the ball would cut through that face — use a smaller law",
+            spine,
+        )
+        if cause is not None:
+            raise error from cause
+        raise error
 
 
 def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: Any, margin: float,

@@ -375,3 +375,32 @@ def contact_angle(P: Surface, Q: Surface, state: FloatArray) -> float:
     """θ from a state's geometry: the angle between S − P(s,t) and S − Q(u,v)."""
     S = state[0:3]
     return _angle_between(S - P.value(state[3:5]), S - Q.value(state[5:7]))
+
+
+def ball_curvature_ratio(surface: Surface, feet: FloatArray, centres: FloatArray) -> FloatArray:
+    """r·κ at each foot: the ball's radius times the face's largest normal curvature
+    towards the ball centre, shape (n,).
+
+    The squared distance from a centre S to the face, |S − P(s,t)|²/2, has at a foot
+    (where S − P is normal to the face) the Hessian I − r·II, with I and II the first
+    and second fundamental forms, II taken along the unit normal towards S.  The foot
+    is a closest point, the ball touching the face from one side, only while that is
+    positive definite, i.e. while r·κ < 1 for both principal curvatures κ (roots of
+    det(II − κ I) = 0).  At a ratio ≥ 1 the face bends into the ball more tightly than
+    the ball itself: the spine equations still hold, but the ball cuts through the face
+    (the far wall of a post narrower than the ball, say).  A degenerate foot (a cone's
+    apex, a sphere's pole) gives NaN.
+    """
+    d = surface.derivatives(np.asarray(feet, dtype=float).reshape(-1, 2))
+    offset = np.asarray(centres, dtype=float).reshape(-1, 3) - d.point
+    r = np.linalg.norm(offset, axis=1)
+    towards = offset / np.where(r > 0.0, r, 1.0)[:, None]
+    e, f, g = _dot(d.du, d.du), _dot(d.du, d.dv), _dot(d.dv, d.dv)
+    l, m, n = _dot(d.duu, towards), _dot(d.duv, towards), _dot(d.dvv, towards)
+    a = e * g - f * f
+    b = e * n - 2.0 * f * m + g * l
+    c = l * n - m * m
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = np.sqrt(np.maximum(b * b - 4.0 * a * c, 0.0))
+        kappa = (b + root) / (2.0 * a)  # a > 0: the larger root
+    return np.where((a > 1e-12 * e * g) & (e * g > 0.0), r * kappa, np.nan)

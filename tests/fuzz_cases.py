@@ -6,11 +6,12 @@ law's constructor and parameters, kind), drawn by the hypothesis strategy
 :func:`cq_vrfillet.vr_fillet` under a time budget and classifies the result:
 
 - ``"valid"``: a solid passing ``BRepCheck_Analyzer`` with blend faces, the continuity
-  check over the blend's edges within ``GAP`` / ``ANGLE`` and the law residual within
-  ``LAW``;
+  check over the blend's edges within ``GAP`` / ``ANGLE``, the law residual within
+  ``LAW``, every ball touching its base faces from one side (r·κ < ``BALL_SIDE``,
+  :func:`cq_vrfillet.check.ball_sides`) and no two blends crossing;
 - ``"named error"``: a :class:`cq_vrfillet.VRFilletError` subclass (its type name kept);
 - ``"failure"``: anything else: another exception, an invalid or non-solid result, a
-  continuity or law violation, a changed input, a hang (> ``HANG_SECONDS``).
+  continuity, law or ball-side violation, crossing blends, a changed input, a hang (> ``HANG_SECONDS``).
 
 Failures are saved as reproducers under ``tests/regressions/`` by :func:`save_reproducer`;
 ``python tests/fuzz_cases.py tests/regressions/<file>.json`` replays one.
@@ -37,6 +38,7 @@ from typing import Any, Dict, List, Optional
 from hypothesis import strategies as st
 
 GAP, ANGLE, LAW = 1e-7, 1e-6, 1e-7
+BALL_SIDE = 1.0 - 1e-6  # r·κ of a ball on its base face (check.ball_sides): at 1 the ball cuts the face
 HANG_SECONDS = 60.0          # a case slower than this is a hang (a failure)
 HARD_STOP_SECONDS = 300.0    # past this the case is interrupted (SIGALRM, main thread only)
 REGRESSIONS = Path(__file__).resolve().parent / "regressions"
@@ -274,7 +276,7 @@ def judge_result(result, law) -> Optional[str]:
     from OCP.BRepCheck import BRepCheck_Analyzer
     from OCP.TopAbs import TopAbs_SOLID
 
-    from cq_vrfillet.check import blend_faces, continuity, law_residuals
+    from cq_vrfillet.check import ball_sides, blend_faces, continuity, law_residuals
 
     if result is None or result.IsNull():
         return "a null shape was returned"
@@ -295,6 +297,11 @@ def judge_result(result, law) -> Optional[str]:
     worst = max(r.law for r in residuals)
     if not worst <= LAW:
         return f"law residual {worst:.3g} > {LAW:g}"
+    for side in ball_sides(shape):
+        if side.measured == 0:
+            return f"blend face {side.face}: no base face was found across its contact edges"
+        if not side.worst < BALL_SIDE:
+            return f"blend face {side.face}: its ball cuts through a base face (r·κ = {side.worst:.6g})"
     crossing = crossing_blends(shape)
     if crossing:
         return f"blend faces {crossing[0]} and {crossing[1]} cross each other"

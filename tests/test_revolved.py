@@ -204,14 +204,15 @@ def test_ring_spine_declines_where_a_foot_falls_into_a_hole():
 def test_ring_spine_declines_a_ball_wider_than_a_convex_rim():
     """A ball of radius 1 on the top rim of a cylinder of radius 0.6: the refined point
     lies across the axis, touching the far wall (the spine equations hold there too).
-    ring_spine declines, and vr_fillet raises a named error instead of that blend."""
+    ring_spine declines, and vr_fillet refuses the ball that cuts through the post
+    (``test_ball_sides.py``) instead of making that blend."""
     selection = cq.Workplane().circle(0.6).extrude(3).edges(">Z")
     solid, edge = selection.findSolid().wrapped, selection.val().wrapped
     setup = edge_surfaces(solid, edge)
     law = laws.constant(1.0)
     assert common_axis(setup.P, setup.Q, 1e-7) is not None
     assert ring_spine(setup.P, setup.Q, law, edge, 1e-7, max_turn=fillet_module.RING_TURN) is None
-    with pytest.raises(vr.VRFilletError):
+    with pytest.raises(vr.BallFitError, match="radius of curvature towards the ball is 0.6"):
         vr.vr_fillet(solid, [edge], law)
 
 
