@@ -136,16 +136,22 @@ def test_cross_section_cuts_give_the_reference_solid(make, law, monkeypatch):
     _compare(fast, reference)
 
 
-LINE_CASES = [(box_edge, laws.constant(1.0)), (l_block_inner_edge, laws.constant(1.0)),
-              (box_edge, laws.arc_length(1.0)), (rib_toe, laws.chord(1.5))]
+# (make, law, the fewest blend boundary edges on lines in the result)
+LINE_CASES = [(box_edge, laws.constant(1.0), 2), (l_block_inner_edge, laws.constant(1.0), 2),
+              (box_edge, laws.arc_length(1.0), 2), (rib_toe, laws.chord(1.5), 0)]
 
 
-@pytest.mark.parametrize("make, law", LINE_CASES, ids=["box", "l-block", "box-arc-length", "rib-chord"])
-def test_straight_linkages_split_as_lines_give_the_reference_solid(make, law, monkeypatch):
+@pytest.mark.parametrize("make, law, least", LINE_CASES, ids=["box", "l-block", "box-arc-length", "rib-chord"])
+def test_straight_linkages_split_as_lines_give_the_reference_solid(make, law, least, monkeypatch):
     """The linkage curves of a straight edge between planes are lines: the blend face is
     bounded by the split's pieces of them, whose pcurves on it (β an affine map of the
     line's parameter) stay on its boundary rows to round-off; the solid is the
-    reference's."""
+    reference's.
+
+    The rib's toe goes through the sewn assembly (a cap's side crosses a base face), where
+    the sewing keeps one of two coincident edges, the split's line or the trimmed blend's
+    own B-spline boundary: on an Intel Xeon both were lines, on an AMD EPYC one is (the
+    choice follows round-off).  There any line kept must still lie on the blend."""
     wp = make()
     solid, edges = wp.findSolid().wrapped, [e.wrapped for e in wp.vals()]
     fast = vr_fillet(solid, edges, law)
@@ -153,7 +159,7 @@ def test_straight_linkages_split_as_lines_give_the_reference_solid(make, law, mo
         _without_lines(patched)
         reference = vr_fillet(solid, edges, law)
     lines, worst = _blend_boundary_lines(fast)
-    assert lines >= 2 and worst < 1e-12
+    assert lines >= least and worst < 1e-12
     assert _blend_boundary_lines(reference)[0] == 0
     _compare(fast, reference)
 
@@ -231,8 +237,10 @@ def test_cross_sections_and_lines_on_the_real_part(part, monkeypatch):
         assert taken == [True, True]
         # a cap's side runs across a base face here: the blend is sewn in, and sewing
         # keeps one of the two edges along a linkage, the split's line or the blend's row
+        # (which, follows round-off: one line on an Intel Xeon, none on an AMD EPYC); a
+        # line kept must lie on the blend
         lines, worst = _blend_boundary_lines(fast)
-        assert lines >= 1 and worst < 1e-12  # measured 2.3e-13 and 3.4e-13
+        assert worst < 1e-12  # measured 2.3e-13 and 3.4e-13 where lines were kept
         with monkeypatch.context() as patched:
             _without_sections(patched)
             _without_lines(patched)
