@@ -1551,14 +1551,10 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     sews the blend in then.
     """
     from OCP.BRep import BRep_Builder
-    from OCP.Geom2d import Geom2d_Line
-    from OCP.TopoDS import TopoDS_Wire
-    from OCP.gp import gp_Dir2d
 
     surface = blend.surface
     location = TopLoc_Location()
     builder = BRep_Builder()
-    v_first, v_last = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
     sides = []
     for alpha, linkage, (scale, shift) in zip((0.0, 1.0), linkages, along):
         pieces = sorted(_images(splitter, linkage, result_edges), key=lambda e: BRep_Tool.Range_s(e)[0])
@@ -1577,15 +1573,9 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     ends_made = []  # (edge, whether it runs from α = 0) at the low and the high end
     arcs: List[Tuple[_ChainEnd, TopoDS_Edge]] = []
     if not ends:
-        if not surface.IsVClosed():
+        seam_edge = closed_blend_seam(surface, TopExp.FirstVertex_s(sides[0][0]), TopExp.FirstVertex_s(sides[1][0]))
+        if seam_edge is None:
             return None
-        seam = BRepBuilderAPI_MakeEdge(surface.VIso(v_first), TopExp.FirstVertex_s(sides[0][0]),
-                                       TopExp.FirstVertex_s(sides[1][0]), 0.0, 1.0)
-        if not seam.IsDone():
-            return None
-        seam_edge = seam.Edge()
-        builder.UpdateEdge(seam_edge, Geom2d_Line(gp_Pnt2d(0.0, v_first), gp_Dir2d(1.0, 0.0)),
-                           Geom2d_Line(gp_Pnt2d(0.0, v_last), gp_Dir2d(1.0, 0.0)), surface, location, 1e-7)
         ends_made = [(seam_edge, True), (seam_edge, True)]
         if not all(TopExp.FirstVertex_s(side[0]).IsSame(TopExp.LastVertex_s(side[-1])) for side in sides):
             return None
@@ -1618,6 +1608,47 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
             ends_made.append((image, forward))
     else:
         return None
+    face = bounded_blend_face(surface, sides, ends_made, along)
+    return None if face is None else (face, arcs)
+
+
+def closed_blend_seam(surface: Geom_BSplineSurface, first_p: TopoDS_Vertex, first_q: TopoDS_Vertex
+                      ) -> Optional[TopoDS_Edge]:
+    """The seam of a blend closed along β: its cross section at the first β, from the
+    vertex on the P side to the one on the Q side, with its two pcurves (β first and
+    last); None where the surface is not closed along β or the edge cannot be made."""
+    from OCP.BRep import BRep_Builder
+    from OCP.Geom2d import Geom2d_Line
+    from OCP.gp import gp_Dir2d
+
+    if not surface.IsVClosed():
+        return None
+    v_first, v_last = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
+    seam = BRepBuilderAPI_MakeEdge(surface.VIso(v_first), first_p, first_q, 0.0, 1.0)
+    if not seam.IsDone():
+        return None
+    seam_edge = seam.Edge()
+    BRep_Builder().UpdateEdge(seam_edge, Geom2d_Line(gp_Pnt2d(0.0, v_first), gp_Dir2d(1.0, 0.0)),
+                              Geom2d_Line(gp_Pnt2d(0.0, v_last), gp_Dir2d(1.0, 0.0)), surface, TopLoc_Location(),
+                              1e-7)
+    return seam_edge
+
+
+def bounded_blend_face(surface: Geom_BSplineSurface, sides: Sequence[Sequence[TopoDS_Edge]],
+                       ends_made: Sequence[Tuple[TopoDS_Edge, bool]],
+                       along: Sequence[Tuple[float, float]] = ((1.0, 0.0), (1.0, 0.0))) -> Optional[TopoDS_Face]:
+    """The blend face bounded counter-clockwise in (α, β) by its low end, the Q side's
+    pieces (``sides[1]``, forward along β), its high end and the P side's pieces
+    reversed; each end an (edge, whether it runs from α = 0).  The pieces get their
+    exact pcurves on the blend (iso-lines α = 0 and 1; ``along`` as in
+    :func:`_stitched_blend`).  None when the loop does not close through shared vertices."""
+    from OCP.BRep import BRep_Builder
+    from OCP.Geom2d import Geom2d_Line
+    from OCP.TopoDS import TopoDS_Wire
+    from OCP.gp import gp_Dir2d
+
+    location = TopLoc_Location()
+    builder = BRep_Builder()
     for alpha, side, (scale, shift) in zip((0.0, 1.0), sides, along):
         for piece in side:
             if (scale, shift) == (1.0, 0.0):
@@ -1642,7 +1673,7 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     face = TopoDS_Face()
     builder.MakeFace(face, surface, location, 1e-7)
     builder.Add(face, wire)
-    return face, arcs
+    return face
 
 
 def _iso_segment(alpha: float, t0: float, t1: float, scale: float, shift: float):
