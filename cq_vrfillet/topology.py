@@ -936,6 +936,11 @@ class _ChainEnd:
     cut: Tuple[TopoDS_Edge, ...]
 
 
+#: closed chains go in with their base faces rebuilt in place (:mod:`cq_vrfillet.in_place`)
+#: before the General Fuse is tried; off, for the tests that compare the two
+IN_PLACE = True
+
+
 def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
                        inside_points: Sequence[FloatArray], owners: Sequence[int], closed: bool,
                        edge_index: int = -1, tol: float = 1e-6, where: str = "",
@@ -953,6 +958,12 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     meet, so none may reach into the strip another removes (OverlapError if one does).
     """
     where = where or f"edge {edge_index}"  # how messages name the chain
+    if closed and IN_PLACE:
+        from .in_place import insert_closed_in_place
+
+        made = insert_closed_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol)
+        if made is not None:
+            return made
     tools: List[TopoDS_Shape] = []
     for blend in blends:
         tools += [blend.linkage_p, blend.linkage_q]

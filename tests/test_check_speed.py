@@ -43,7 +43,9 @@ def cylinders_of(faces):
 
 
 def _shares_taken(make, radius: float):
-    """The faces (and reference points) whose shares an insertion into ``make()`` takes."""
+    """The faces (and reference points) whose shares an insertion into ``make()`` takes,
+    on the General Fuse path (``IN_PLACE`` off: the strips' shares; in place, a ring
+    takes the whole faces' shares before and after, the same cylinders cut the same way)."""
     seen = []
     original = topology.faces_volume
 
@@ -53,10 +55,12 @@ def _shares_taken(make, radius: float):
 
     wp = make()
     topology.faces_volume = record
+    topology.IN_PLACE = False
     try:
         vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(radius))
     finally:
         topology.faces_volume = original
+        topology.IN_PLACE = True
     return seen
 
 

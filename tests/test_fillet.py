@@ -14,7 +14,7 @@ from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
 
 import cq_vrfillet as vr
-from cq_vrfillet import laws
+from cq_vrfillet import laws, topology
 from cq_vrfillet.check import blend_faces, continuity, law_residuals
 from cq_vrfillet.topology import CornerError, volume
 
@@ -508,13 +508,13 @@ def test_blend_bounded_by_the_split_edges_equals_the_sewn_blend(part, monkeypatc
     them, also where no face is left untouched).  That solid equals the sewn one, capped
     and unified: both valid, the same faces, each blend sharing its boundary edges with its
     neighbours (no free edge), the same volume to 1e-9 and both within the continuity
-    limits."""
+    limits.  Closed chains are put in by the General Fuse here (``IN_PLACE`` off): the
+    in-place insertion is compared with it in ``test_in_place.py``."""
     from OCP.BRep import BRep_Tool
     from OCP.BRepCheck import BRepCheck_Analyzer
     from OCP.TopAbs import TopAbs_EDGE
 
-    from cq_vrfillet import topology
-
+    monkeypatch.setattr(topology, "IN_PLACE", False)
     selection = {"box edge": box_edge, "top ring": top_ring,
                  "two rims": lambda: cq.Workplane().box(30, 12, 4).faces(">Z").workplane()
                  .pushPoints([(-7, 0), (7, 0)]).hole(3.0).faces(">Z").edges("%CIRCLE"),
@@ -670,7 +670,9 @@ def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, m
     linkage curves l_P, l_Q on the fit's own knots (a few hundred spans for two
     cylinders), 8 spans for a ring's contact circle.  Measured through OCCT at 401 parameters against each
     edge's 3-D curve, each stays within 5e-8 and within the edge's tolerance; the result
-    is the same valid solid (Pappus's volume for the ring)."""
+    is the same valid solid (Pappus's volume for the ring).  The General Fuse path
+    (``IN_PLACE`` off; the in-place insertion cuts the same pcurves into pieces)."""
+    monkeypatch.setattr(topology, "IN_PLACE", False)
     seen = _pcurves_given_to_the_split(monkeypatch, GeomAbs_SurfaceType.GeomAbs_Cylinder)
     selection = make()
     part = selection.findSolid()

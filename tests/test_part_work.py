@@ -295,7 +295,9 @@ def test_planar_share_leaves_unclosed_pcurves_to_occt():
 
 def test_kept_face_boxes_are_fresh_ones(monkeypatch):
     """Each insertion's faces: the boxes it uses are OCCT's boxes of them now, and the second
-    insertion finds the faces the first left untouched kept."""
+    insertion finds the faces the first left untouched kept (the General Fuse path:
+    ``IN_PLACE`` off, as the in-place insertion of these rings takes no boxes)."""
+    monkeypatch.setattr(topology, "IN_PLACE", False)
     kept_before = []
     original = topology._reached
 

@@ -1,0 +1,520 @@
+"""Closed chains put into the solid in place: the base faces rebuilt around the linkage
+curves, with no General Fuse.
+
+A closed chain (a hole's rim, a post's foot or top, a cylinder through a plate) has no
+ends, so its blend removes, or adds, one strip of each base face: the strip between the
+chain's edges and the linkage curve on that face.  Each base face is rebuilt on its own
+surface, with its other wires as they were:
+
+- a wire made of chain edges only (the rim of a hole in a plate, the disk on top of a
+  post) gives way to the linkage curve, whole;
+- in a wire that also holds other edges (a cylinder's seam, the side lines of a
+  cylinder split in two), each run of chain edges gives way to the piece of the linkage
+  curve between the points where it crosses the edges before and after the run, and
+  those edges are shortened to end there.
+
+The linkage curves are cut into pieces at those crossings and at the blend's own seam
+(its first cross section), so that every face around a piece shares its edge and
+vertices; the blend face is bounded by the pieces (:func:`topology.bounded_blend_face`).
+The General Fuse would have found the same crossings by intersecting every tool edge
+with every face; here they are the crossings of known curves, one extremum each.
+
+Whenever the faces are not of that kind (a wire holds runs of two blends, a shortened
+edge has a face that is not a base face, a crossing is missing, two blends' strips
+could meet, the solid so made is not valid where it changed), :func:`insert_closed_in_place`
+returns None and the caller takes the General Fuse path, which also names what is wrong.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
+from OCP.Bnd import Bnd_Box
+from OCP.GeomAPI import GeomAPI_ExtremaCurveCurve, GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
+from OCP.TopAbs import TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_WIRE
+from OCP.TopExp import TopExp
+from OCP.TopLoc import TopLoc_Location
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex, TopoDS_Wire
+from OCP.TopTools import TopTools_IndexedMapOfShape
+from OCP.gp import gp_Pnt, gp_Vec2d
+
+from .adjacency import adjacency
+from .brep import subshapes
+from .region_check import valid_where_changed
+from .volumes import volume
+
+log = logging.getLogger("cq_vrfillet")
+
+Side = Tuple[int, int]  # (blend, 0 for its P side or 1 for its Q side)
+
+
+def insert_closed_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
+                           near: np.ndarray, tol: float) -> Optional[Tuple[TopoDS_Shape, float]]:
+    """Closed chains replaced by their blends with the base faces rebuilt in place (the
+    module docstring); the new solid and its volume less the old one's, or None for the
+    General Fuse path.  ``blends`` are :class:`topology.BlendFace`; ``owners[i]`` the blend
+    of ``chain[i]``; ``near`` a point near the change (for the volume shares)."""
+    from . import topology as T
+
+    table = adjacency(shape)
+    owner_of = {hash(edge): owners[i] for i, edge in enumerate(chain)}
+    sides_of: Dict[int, set] = {}
+    faces: Dict[int, TopoDS_Face] = {}
+    for i, edge in enumerate(chain):
+        around = table.faces_of_edge(edge)
+        if len(around) != 2:
+            return None
+        for face in around:
+            side = _side_of(face, blends[owners[i]], tol)
+            if side is None:
+                return None
+            faces[hash(face)] = face
+            sides_of.setdefault(hash(face), set()).add((owners[i], side))
+    if any(len({b for b, _ in found}) != len(found) for found in sides_of.values()):
+        return None  # one face on both sides of a blend
+    if not _strips_apart(chain, owners, blends, sides_of, tol):
+        return None
+    base = list(faces.values())
+    tools = [edge for blend in blends for edge in (blend.linkage_p, blend.linkage_q)]
+    T._give_linkage_pcurves(blends, tools, base, tol)
+    T._give_pcurves(base, tools, tol)
+    T._give_planar_pcurves(base, tools)
+
+    # the runs of chain edges in each wire, and where the linkage crosses the edges beside them
+    plans = []  # (face, [(wire, runs or None when the wire is unchanged)])
+    breaks: Dict[Side, List[float]] = {}
+    shorten: Dict[int, Tuple[TopoDS_Edge, Dict[int, Tuple[Side, float, float]]]] = {}
+    for face in base:
+        wires = []
+        forward = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))  # its wires and edges as stored
+        for wire in map(TopoDS.Wire_s, subshapes(forward, TopAbs_WIRE)):
+            edges = _ordered_edges(wire, forward)
+            chain_at = [owner_of.get(hash(edge)) for edge in edges]
+            if all(b is None for b in chain_at):
+                wires.append((wire, None))
+                continue
+            runs = _runs(edges, chain_at, sides_of[hash(face)])
+            if runs is None:
+                return None
+            for run in runs:
+                if run.before is None:
+                    continue
+                for end, (neighbour, vertex) in enumerate(((run.before, run.start), (run.after, run.end))):
+                    crossing = _crossing(blends[run.side[0]], run.side[1], neighbour, vertex, tol)
+                    if crossing is None:
+                        return None
+                    beta, t, gap = crossing
+                    run.betas[end] = beta
+                    breaks.setdefault(run.side, []).append(beta)
+                    known = shorten.setdefault(hash(neighbour), (neighbour, {}))
+                    known[1][hash(vertex)] = (run.side, beta, t, gap)
+            wires.append((wire, runs))
+        plans.append((face, wires))
+    for edge, _ in shorten.values():
+        if any(hash(f) not in faces for f in table.faces_of_edge(edge)):
+            return None  # a shortened edge of a face that stays as it is
+
+    # the linkage curves cut into pieces at those crossings and at each blend's seam
+    pieces: Dict[Side, "_Pieces"] = {}
+    for b, blend in enumerate(blends):
+        for side in (0, 1):
+            made = _cut_linkage(blend, side, breaks.get((b, side), []), tol)
+            if made is None:
+                return None
+            pieces[(b, side)] = made
+    shortened = {}
+    for key, (edge, ends) in shorten.items():
+        new = _shortened(edge, {v: pieces[s].vertex_at(beta) for v, (s, beta, t, gap) in ends.items()},
+                         {v: t for v, (s, beta, t, gap) in ends.items()},
+                         max([gap for (s, beta, t, gap) in ends.values()]), table.faces_of_edge(edge))
+        if new is None:
+            return None
+        shortened[key] = new
+
+    new_faces = []
+    for face, wires in plans:
+        rebuilt = _rebuilt_face(face, wires, pieces, shortened)
+        if rebuilt is None:
+            return None
+        new_faces.append((face, rebuilt))
+    blend_faces = []
+    for b, blend in enumerate(blends):
+        p_side, q_side = pieces[(b, 0)], pieces[(b, 1)]
+        seam = T.closed_blend_seam(blend.surface, p_side.vertices[0], q_side.vertices[0])
+        if seam is None:
+            return None
+        made = T.bounded_blend_face(blend.surface, [p_side.edges, q_side.edges], [(seam, True), (seam, True)])
+        if made is None:
+            return None
+        blend_faces.append(made)
+
+    base_map = TopTools_IndexedMapOfShape()
+    for face in base:
+        base_map.Add(face)
+    untouched = [f for f in subshapes(shape, TopAbs_FACE) if not base_map.Contains(f)]
+    shells = [_face_map(shell) for shell in subshapes(shape, TopAbs_SHELL)]
+    settled = []
+    for old, new in new_faces:
+        k = next((k for k, shell in enumerate(shells) if shell.Contains(old)), -1)
+        if k < 0:
+            return None
+        settled.append((new, k))
+    solid = T._assembled(shape, untouched, blend_faces, settled)
+    if solid is None:
+        log.debug("in place: the rebuilt faces do not make a closed shell; splitting instead")
+        return None
+    in_solid = _face_map(solid)
+    blend_faces = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in blend_faces]
+    for face in blend_faces:
+        T.sharpen_pcurves(solid, face)
+    if not valid_where_changed(solid, shape, shells_known=True):
+        log.debug("in place: the rebuilt faces do not make a valid solid; splitting instead")
+        return None
+    new_share = T._share([new for _, new in new_faces] + blend_faces, near)
+    old_share = T._share(base, near)
+    if new_share is None or old_share is None:
+        return solid, volume(solid) - volume(shape)
+    return solid, new_share - old_share
+
+
+# -- which side, runs, crossings ---------------------------------------------------------
+def _side_of(face: TopoDS_Face, blend, tol: float) -> Optional[int]:
+    """0 when the blend's P linkage lies on the face's surface, 1 for its Q linkage."""
+    surface = BRep_Tool.Surface_s(face)
+    for side, linkage in ((0, blend.linkage_p), (1, blend.linkage_q)):
+        curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
+        t0, t1 = BRep_Tool.Range_s(linkage)
+        point = curve.Value(t0 + 0.381966 * (t1 - t0))
+        projection = GeomAPI_ProjectPointOnSurf(point, surface)
+        if projection.NbPoints() and projection.LowerDistance() <= max(10.0 * tol, BRep_Tool.Tolerance_s(linkage)):
+            return side
+    return None
+
+
+def _ordered_edges(wire: TopoDS_Wire, face: TopoDS_Face) -> List[TopoDS_Edge]:
+    """The wire's edges in the order they run on the face, each oriented as it runs."""
+    explorer = BRepTools_WireExplorer(TopoDS.Wire_s(wire), face)
+    edges = []
+    while explorer.More():
+        edges.append(TopoDS.Edge_s(explorer.Current()))
+        explorer.Next()
+    return edges
+
+
+class _Run:
+    """A run of chain edges of one blend in a wire: its edges as they run, the edges
+    before and after it (None for a wire of chain edges only) and its end vertices."""
+
+    def __init__(self, side: Side, edges: List[TopoDS_Edge], before: Optional[TopoDS_Edge],
+                 after: Optional[TopoDS_Edge]) -> None:
+        self.side, self.edges, self.before, self.after = side, edges, before, after
+        self.start = TopExp.FirstVertex_s(edges[0], True)
+        self.end = TopExp.LastVertex_s(edges[-1], True)
+        self.betas = [0.0, 0.0]  # where the linkage crosses ``before`` and ``after``
+
+
+def _runs(edges: List[TopoDS_Edge], chain_at: List[Optional[int]], sides: set) -> Optional[List[_Run]]:
+    side_of = {b: side for b, side in sides}
+    if all(b is not None for b in chain_at):
+        if len(set(chain_at)) != 1:
+            return None
+        return [_Run((chain_at[0], side_of[chain_at[0]]), edges, None, None)]
+    start = next(k for k, b in enumerate(chain_at) if b is None)  # begin on an edge of no chain
+    edges, chain_at = edges[start:] + edges[:start], chain_at[start:] + chain_at[:start]
+    runs, k, n = [], 0, len(edges)
+    while k < n:
+        if chain_at[k] is None:
+            k += 1
+            continue
+        j = k
+        while j < n and chain_at[j] == chain_at[k]:
+            j += 1
+        if j < n and chain_at[j] is not None:
+            return None  # runs of two blends meet
+        runs.append(_Run((chain_at[k], side_of[chain_at[k]]), edges[k:j], edges[k - 1], edges[j % n]))
+        k = j
+    return runs
+
+
+def _crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex, tol: float
+              ) -> Optional[Tuple[float, float, float]]:
+    """Where the blend's linkage on ``side`` crosses ``edge`` (nearest the edge's end at
+    ``vertex``): (β on the linkage, t on the edge, their distance); None when they do not
+    meet inside the edge."""
+    linkage = blend.linkage_p if side == 0 else blend.linkage_q
+    curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
+    b0, b1 = BRep_Tool.Range_s(linkage)
+    other = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+    if other is None:
+        return None
+    t0, t1 = BRep_Tool.Range_s(edge)
+    extrema = GeomAPI_ExtremaCurveCurve(curve, other, b0, b1, t0, t1)
+    at = BRep_Tool.Pnt_s(vertex)
+    limit = max(10.0 * tol, BRep_Tool.Tolerance_s(linkage), BRep_Tool.Tolerance_s(edge))
+    best = None
+    for k in range(1, extrema.NbExtrema() + 1):
+        gap = extrema.Distance(k)
+        if gap > limit:
+            continue
+        beta, t = extrema.Parameters(k)
+        reach = other.Value(t).Distance(at)
+        if best is None or reach < best[0]:
+            best = (reach, beta, t, gap)
+    if best is None:
+        return None
+    _, beta, t, gap = best
+    margin = 1e-9 * (t1 - t0)
+    if not (t0 + margin < t < t1 - margin):
+        return None
+    return beta, t, gap
+
+
+def _strips_apart(chain, owners, blends, sides_of, tol: float) -> bool:
+    """Whether no two blends on one face could reach each other's strips: the boxes of each
+    blend's chain edges and linkages do not meet (else the General Fuse path, which
+    measures the strips and names an overlap)."""
+    if len(blends) < 2:
+        return True
+    boxes = []
+    for b, blend in enumerate(blends):
+        box = Bnd_Box()
+        for edge in [e for i, e in enumerate(chain) if owners[i] == b] + [blend.linkage_p, blend.linkage_q]:
+            BRepBndLib.Add_s(edge, box, False)
+        box.Enlarge(10.0 * tol)
+        boxes.append(box)
+    shared: Dict[int, List[int]] = {}
+    for found in sides_of.values():
+        for b, _ in found:
+            shared.setdefault(b, [])
+        for b, _ in found:
+            shared[b].extend(c for c, _ in found if c != b)
+    return not any(not boxes[b].IsOut(boxes[c]) for b, others in shared.items() for c in others)
+
+
+# -- the pieces, the shortened edges, the faces -------------------------------------------
+class _Pieces:
+    """A linkage curve cut at its breaks: vertices at each break (the first at the blend's
+    seam, β = the surface's first V knot) and the edges between them, forward along β."""
+
+    def __init__(self, linkage: TopoDS_Edge, betas: List[float], vertices: List[TopoDS_Vertex],
+                 edges: List[TopoDS_Edge], period: float) -> None:
+        self.linkage, self.betas, self.vertices, self.edges, self.period = linkage, betas, vertices, edges, period
+
+    def index(self, beta: float) -> int:
+        first = self.betas[0]
+        wrapped = first + (beta - first) % self.period
+        return int(np.argmin([min(abs(wrapped - b), abs(wrapped - b - self.period)) for b in self.betas]))
+
+    def vertex_at(self, beta: float) -> TopoDS_Vertex:
+        return self.vertices[self.index(beta)]
+
+
+def _cut_linkage(blend, side: int, crossings: List[float], tol: float) -> Optional[_Pieces]:
+    linkage = blend.linkage_p if side == 0 else blend.linkage_q
+    curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
+    surface = blend.surface
+    first, last = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
+    period = last - first
+    betas = [first]
+    for beta in sorted(first + (b - first) % period for b in crossings):
+        apart = min(curve.Value(beta).Distance(curve.Value(b)) for b in betas + [last])
+        if apart > 10.0 * tol:
+            betas.append(beta)
+        elif apart > 1e-3 * tol:
+            return None  # a crossing next to another or to the seam, not at it: no tiny edges
+        # else the same crossing again (a seam before and after its run, a side line of two faces)
+    edge_tol = BRep_Tool.Tolerance_s(linkage)
+    builder = BRep_Builder()
+    vertices = []
+    for beta in betas:
+        vertex = TopoDS_Vertex()
+        builder.MakeVertex(vertex, curve.Value(beta), max(edge_tol, 1e-7))
+        vertices.append(vertex)
+    edges = []
+    for k, beta in enumerate(betas):
+        end = betas[k + 1] if k + 1 < len(betas) else last
+        maker = BRepBuilderAPI_MakeEdge(curve, vertices[k], vertices[(k + 1) % len(betas)], beta, end)
+        if not maker.IsDone():
+            return None
+        edge = maker.Edge()
+        builder.UpdateEdge(edge, edge_tol)
+        edges.append(edge)
+    return _Pieces(linkage, betas, vertices, edges, period)
+
+
+def _shortened(edge: TopoDS_Edge, vertices: Dict[int, TopoDS_Vertex], params: Dict[int, float], gap: float,
+               around: Sequence[TopoDS_Face]) -> Optional[TopoDS_Edge]:
+    """The edge on its own curve and pcurves, its end at each vertex key of ``vertices``
+    moved to that new vertex at the parameter ``params`` gives."""
+    forward = TopoDS.Edge_s(edge.Oriented(TopAbs_FORWARD))
+    t0, t1 = BRep_Tool.Range_s(forward)
+    ends = [TopExp.FirstVertex_s(forward), TopExp.LastVertex_s(forward)]
+    params_at = [t0, t1]
+    for k, vertex in enumerate(ends):
+        if hash(vertex) in vertices:
+            ends[k] = vertices[hash(vertex)]
+            params_at[k] = params[hash(vertex)]
+    if not params_at[0] < params_at[1]:
+        return None
+    curve = BRep_Tool.Curve_s(forward, 0.0, 1.0)
+    tolerance = max(BRep_Tool.Tolerance_s(forward), 2.0 * gap)
+    builder = BRep_Builder()
+    new = TopoDS_Edge()
+    builder.MakeEdge(new, curve, TopLoc_Location(), tolerance)
+    builder.Add(new, ends[0].Oriented(TopAbs_FORWARD))
+    builder.Add(new, ends[1].Oriented(TopAbs_REVERSED))
+    for face in around:
+        face = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))  # a seam's two pcurves as stored
+        location = TopLoc_Location()
+        surface = BRep_Tool.Surface_s(face, location)
+        if BRep_Tool.IsClosed_s(forward, face):
+            pcurves = [BRep_Tool.CurveOnSurface_s(TopoDS.Edge_s(forward.Oriented(o)), face, 0.0, 0.0)
+                       for o in (TopAbs_FORWARD, TopAbs_REVERSED)]
+            if any(p is None for p in pcurves):
+                return None
+            builder.UpdateEdge(new, pcurves[0], pcurves[1], surface, location, tolerance)
+        else:
+            pcurve = BRep_Tool.CurveOnSurface_s(forward, face, 0.0, 0.0)
+            if pcurve is None:
+                return None
+            builder.UpdateEdge(new, pcurve, surface, location, tolerance)
+    builder.Range(new, params_at[0], params_at[1])
+    builder.SameParameter(new, BRep_Tool.SameParameter_s(forward))
+    builder.SameRange(new, BRep_Tool.SameRange_s(forward))
+    return new
+
+
+def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shortened: Dict[int, TopoDS_Edge]
+                  ) -> Optional[TopoDS_Face]:
+    """The face on its own surface with its changed wires rebuilt: each run replaced by
+    the linkage pieces between its crossings (with their pcurves on the face, moved by
+    whole periods into the face's parameter box), the edges beside runs shortened."""
+    builder = BRep_Builder()
+    location = TopLoc_Location()
+    surface = BRep_Tool.Surface_s(face, location)
+    orientation, face = face.Orientation(), TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
+    new = TopoDS_Face()
+    builder.MakeFace(new, surface, location, BRep_Tool.Tolerance_s(face))
+    bounds = BRepTools.UVBounds_s(face)
+    for wire, runs in wires:
+        if runs is None:
+            builder.Add(new, wire)
+            continue
+        loop: List[TopoDS_Edge] = []
+        if runs[0].before is None:  # a wire of chain edges only
+            made = _run_pieces(runs[0], pieces[runs[0].side], None, None)
+            if made is None:
+                return None
+            loop = made
+        else:
+            edges = _ordered_edges(wire, face)
+            first = next(k for k, e in enumerate(edges) if hash(e) not in {hash(x) for r in runs for x in r.edges})
+            edges = edges[first:] + edges[:first]
+            in_run = {hash(x): r for r in runs for x in r.edges}
+            done = set()
+            for edge in edges:
+                run = in_run.get(hash(edge))
+                if run is None:
+                    replaced = shortened.get(hash(edge))
+                    loop.append(edge if replaced is None else TopoDS.Edge_s(replaced.Oriented(edge.Orientation())))
+                elif id(run) not in done:
+                    done.add(id(run))
+                    side = pieces[run.side]
+                    made = _run_pieces(run, side, side.index(run.betas[0]), side.index(run.betas[1]))
+                    if made is None:
+                        return None
+                    loop += made
+        for edge in loop:  # each piece's pcurve on this face
+            if _pcurve_on(edge, face, surface, location, bounds, pieces) is False:
+                return None
+        for this, after in zip(loop, loop[1:] + loop[:1]):
+            if not TopExp.LastVertex_s(this, True).IsSame(TopExp.FirstVertex_s(after, True)):
+                return None
+        rebuilt = TopoDS_Wire()
+        builder.MakeWire(rebuilt)
+        for edge in loop:
+            builder.Add(rebuilt, edge)
+        rebuilt.Closed(True)
+        builder.Add(new, rebuilt)
+    return TopoDS.Face_s(new.Oriented(orientation))
+
+
+def _run_pieces(run: _Run, side: _Pieces, start: Optional[int], end: Optional[int]) -> Optional[List[TopoDS_Edge]]:
+    """The linkage pieces that replace a run, as they run along it: from the vertex
+    ``start`` to ``end`` (indices into the breaks; None for a whole loop)."""
+    n = len(side.edges)
+    ahead = _same_way(run, side)
+    if start is None:
+        start = end = 0
+    if ahead:
+        order = [(start + k) % n for k in range(((end - start) % n) or n)]
+        return [side.edges[k] for k in order]
+    order = [(start - 1 - k) % n for k in range(((start - end) % n) or n)]
+    return [TopoDS.Edge_s(side.edges[k].Reversed()) for k in order]
+
+
+def _same_way(run: _Run, side: _Pieces) -> bool:
+    """Whether the run, as it runs in its wire, goes the way the linkage's β does."""
+    edge = run.edges[len(run.edges) // 2]
+    adaptor = BRepAdaptor_Curve(edge)
+    middle = 0.5 * (adaptor.FirstParameter() + adaptor.LastParameter())
+    point, tangent = gp_Pnt(), _vec()
+    adaptor.D1(middle, point, tangent)
+    if edge.Orientation() == TopAbs_REVERSED:
+        tangent.Reverse()
+    curve = BRep_Tool.Curve_s(side.linkage, 0.0, 1.0)
+    projection = GeomAPI_ProjectPointOnCurve(point, curve)
+    if projection.NbPoints() == 0:
+        return True
+    along = _vec()
+    curve.D1(projection.LowerDistanceParameter(), gp_Pnt(), along)
+    return tangent.Dot(along) > 0.0
+
+
+def _vec():
+    from OCP.gp import gp_Vec
+
+    return gp_Vec()
+
+
+def _pcurve_on(edge: TopoDS_Edge, face: TopoDS_Face, surface, location: TopLoc_Location, bounds,
+               pieces: Dict[Side, _Pieces]) -> Optional[bool]:
+    """A linkage piece's pcurve on the face, from its whole linkage's, moved by whole
+    periods so that the piece's middle lies in the face's parameter box; False when the
+    linkage has none there, None for an edge that is not a piece (it has its own)."""
+    owner = next((p for p in pieces.values() if any(edge.IsSame(e) for e in p.edges)), None)
+    if owner is None:
+        return None
+    whole = BRep_Tool.CurveOnSurface_s(owner.linkage, surface, location, 0.0, 0.0)
+    if whole is None:
+        return False
+    b0, b1 = BRep_Tool.Range_s(edge)
+    middle = whole.Value(0.5 * (b0 + b1))
+    shift = [0.0, 0.0]
+    for k, (periodic, period, lo, hi, value) in enumerate((
+            (surface.IsUPeriodic(), surface.UPeriod() if surface.IsUPeriodic() else 0.0, bounds[0], bounds[1],
+             middle.X()),
+            (surface.IsVPeriodic(), surface.VPeriod() if surface.IsVPeriodic() else 0.0, bounds[2], bounds[3],
+             middle.Y()))):
+        if periodic:
+            shift[k] = period * np.round((0.5 * (lo + hi) - value) / period)
+    pcurve = whole if shift == [0.0, 0.0] else whole.Translated(gp_Vec2d(*shift))
+    BRep_Builder().UpdateEdge(TopoDS.Edge_s(edge.Oriented(TopAbs_FORWARD)), pcurve, surface, location,
+                              BRep_Tool.Tolerance_s(edge))
+    return True
+
+
+def _face_map(shape: TopoDS_Shape) -> TopTools_IndexedMapOfShape:
+    from OCP.TopExp import TopExp as Explorer
+
+    found = TopTools_IndexedMapOfShape()
+    Explorer.MapShapes_s(shape, TopAbs_FACE, found)
+    return found
