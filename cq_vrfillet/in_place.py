@@ -38,7 +38,7 @@ from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
 from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
 from OCP.Bnd import Bnd_Box
-from OCP.GeomAPI import GeomAPI_ExtremaCurveCurve, GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
+from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
 from OCP.TopAbs import TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_WIRE
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
@@ -246,9 +246,12 @@ def _runs(edges: List[TopoDS_Edge], chain_at: List[Optional[int]], sides: set) -
 
 def _crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex, tol: float
               ) -> Optional[Tuple[float, float, float]]:
-    """Where the blend's linkage on ``side`` crosses ``edge`` (nearest the edge's end at
-    ``vertex``): (β on the linkage, t on the edge, their distance); None when they do not
-    meet inside the edge."""
+    """Where the blend's linkage on ``side`` crosses ``edge`` near the edge's end at
+    ``vertex``: (β on the linkage, t on the edge, their distance); None when they do not
+    meet inside the edge.  Found by projecting each curve's point onto the other in turn,
+    from the linkage's point nearest the vertex (the two cross on their face at a good
+    angle, a seam across a ring's contact circle at a right one: a few rounds;
+    ``GeomAPI_ExtremaCurveCurve`` missed a sphere's seam across one)."""
     linkage = blend.linkage_p if side == 0 else blend.linkage_q
     curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
     b0, b1 = BRep_Tool.Range_s(linkage)
@@ -256,21 +259,29 @@ def _crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex, tol: f
     if other is None:
         return None
     t0, t1 = BRep_Tool.Range_s(edge)
-    extrema = GeomAPI_ExtremaCurveCurve(curve, other, b0, b1, t0, t1)
-    at = BRep_Tool.Pnt_s(vertex)
-    limit = max(10.0 * tol, BRep_Tool.Tolerance_s(linkage), BRep_Tool.Tolerance_s(edge))
-    best = None
-    for k in range(1, extrema.NbExtrema() + 1):
-        gap = extrema.Distance(k)
-        if gap > limit:
-            continue
-        beta, t = extrema.Parameters(k)
-        reach = other.Value(t).Distance(at)
-        if best is None or reach < best[0]:
-            best = (reach, beta, t, gap)
-    if best is None:
+
+    def nearest(point: gp_Pnt, on, lo: float, hi: float) -> Optional[float]:
+        projection = GeomAPI_ProjectPointOnCurve(point, on, lo, hi)
+        return projection.LowerDistanceParameter() if projection.NbPoints() else None
+
+    beta = nearest(BRep_Tool.Pnt_s(vertex), curve, b0, b1)
+    t = None
+    for _ in range(30):
+        if beta is None:
+            return None
+        t = nearest(curve.Value(beta), other, t0, t1)
+        if t is None:
+            return None
+        moved = nearest(other.Value(t), curve, b0, b1)
+        if moved is None:
+            return None
+        done = curve.Value(moved).Distance(curve.Value(beta)) <= 1e-3 * tol
+        beta = moved
+        if done:
+            break
+    gap = curve.Value(beta).Distance(other.Value(t))
+    if gap > max(10.0 * tol, BRep_Tool.Tolerance_s(linkage), BRep_Tool.Tolerance_s(edge)):
         return None
-    _, beta, t, gap = best
     margin = 1e-9 * (t1 - t0)
     if not (t0 + margin < t < t1 - margin):
         return None

@@ -1,0 +1,155 @@
+"""Closed chains put in with their base faces rebuilt in place (``cq_vrfillet.in_place``).
+
+Each case is filleted twice, in place and by the General Fuse (``topology.IN_PLACE``
+off), and the two solids compared: both pass the full ``BRepCheck_Analyzer``, have the
+same numbers of faces, edges and vertices, the same volume (to 1e-9 of the change), and
+the in-place insertion's own volume change (the shares of the faces before and after)
+is the difference of the two whole volumes.  Every blend edge is within the continuity
+limits, and a STEP round trip keeps the solid.  A spy confirms the in-place path was
+taken.  Where the strips of two rims could meet, it declines and the General Fuse
+names the overlap.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import cadquery as cq
+import cq_vrfillet as vr
+from cq_vrfillet import in_place, laws, topology
+from cq_vrfillet.check import blend_faces, continuity
+from cq_vrfillet.topology import subshapes, volume
+from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
+from test_fillet import GAP, ANGLE, cylinder_on_plate_ring, top_ring, two_cylinder_rings
+from test_revolved import boss_foot_ring, cone_rim, sphere_on_cylinder
+
+
+def _circles(wp, z):
+    solid = wp.findSolid()
+    return solid, [e for e in solid.Edges() if e.geomType() == "CIRCLE" and abs(e.Center().z - z) < 1e-6]
+
+
+def _selection(make):
+    def made():
+        wp = make()
+        return wp.findSolid(), wp.vals()
+    return made
+
+
+CASES = {
+    "top ring": (_selection(top_ring), laws.constant(1.0)),
+    "boss foot": (_selection(boss_foot_ring), laws.chord(1.2)),
+    "cone rim": (_selection(cone_rim), laws.arc_length(1.0)),
+    "sphere on cylinder": (_selection(sphere_on_cylinder), laws.constant(0.8)),
+    "post top": (lambda: _circles(cq.Workplane().box(10, 10, 2).faces(">Z").workplane().circle(2).extrude(3), 4.0),
+                 laws.constant(1.5)),
+    "hole rim": (lambda: _circles(cq.Workplane().box(10, 10, 6).faces(">Z").workplane().hole(4), 3.0),
+                 laws.constant(1.0)),
+    "four hole rims": (lambda: _circles(cq.Workplane().box(20, 20, 6).faces(">Z").workplane()
+                                        .rarray(8, 8, 2, 2).hole(3), 3.0), laws.circular_area(0.5)),
+    "rims of one hole": (lambda: (lambda s: (s, [e for e in s.Edges() if e.geomType() == "CIRCLE"]))(
+        cq.Workplane().box(10, 10, 6).faces(">Z").workplane().hole(4).findSolid()), laws.constant(0.7)),
+    "plate ring": (_selection(cylinder_on_plate_ring), laws.constant(1.0)),
+    "two cylinders": (_selection(two_cylinder_rings), laws.constant(0.5)),
+}
+
+
+def _counts(shape):
+    return [len(subshapes(shape, kind)) for kind in (TopAbs_FACE, TopAbs_EDGE, TopAbs_VERTEX)]
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_in_place_equals_the_general_fuse(name, monkeypatch, tmp_path):
+    make, law = CASES[name]
+    solid, edges = make()
+    before = volume(solid.wrapped)
+    taken = []
+    original = in_place.insert_closed_in_place
+
+    def spy(*args, **kwargs):
+        made = original(*args, **kwargs)
+        taken.append(made)
+        return made
+
+    monkeypatch.setattr(in_place, "insert_closed_in_place", spy)
+    fast = vr.vr_fillet(solid, edges, law)
+    assert taken and all(made is not None for made in taken), "the in-place path must be taken"
+    with monkeypatch.context() as patched:
+        patched.setattr(topology, "IN_PLACE", False)
+        reference = vr.vr_fillet(solid, edges, law)
+    assert BRepCheck_Analyzer(fast, True, True).IsValid()
+    assert BRepCheck_Analyzer(reference, True, True).IsValid()
+    assert _counts(fast) == _counts(reference)
+    after, expected = volume(fast), volume(reference)
+    assert abs(after - expected) <= 1e-9 * abs(expected - before) + 1e-12 * abs(before)
+    change = sum(made[1] for made in taken)
+    assert change == pytest.approx(after - before, rel=1e-8, abs=1e-9 * abs(before))
+    shape = cq.Shape.cast(fast)
+    assert len(blend_faces(shape)) == len(blend_faces(cq.Shape.cast(reference)))
+    report = continuity(shape)
+    assert report.edges and report.worst_gap <= GAP and report.worst_angle <= ANGLE
+    path = tmp_path / "part.step"
+    cq.exporters.export(cq.Workplane().add(shape), str(path))
+    back = cq.importers.importStep(str(path)).val()
+    assert back.isValid() and len(back.Faces()) == len(shape.Faces())
+    assert volume(back.wrapped) == pytest.approx(after, rel=1e-9)
+    assert volume(solid.wrapped) == before
+
+
+def test_strips_that_could_meet_go_to_the_general_fuse(monkeypatch):
+    """Two holes 4.4 apart with fillets 1.5 wide: their strips' boxes meet on the plate,
+    the in-place insertion declines, and the General Fuse raises the OverlapError."""
+    solid, rims = _circles(cq.Workplane().box(20, 10, 6).faces(">Z").workplane()
+                           .pushPoints([(-2.2, 0), (2.2, 0)]).hole(2.0), 3.0)
+    taken = []
+    original = in_place.insert_closed_in_place
+
+    def spy(*args, **kwargs):
+        made = original(*args, **kwargs)
+        taken.append(made)
+        return made
+
+    monkeypatch.setattr(in_place, "insert_closed_in_place", spy)
+    with pytest.raises(vr.OverlapError):
+        vr.vr_fillet(solid, rims, laws.constant(1.5))
+    assert taken and taken[0] is None
+
+
+def test_a_strip_over_another_hole_is_not_made_in_place(monkeypatch):
+    """A small hole inside the strip a big hole's fillet removes from the plate: rebuilt in
+    place, the plate would keep that hole inside the new rim; the solid so made is not
+    valid where it changed, so the General Fuse decides (as it does with IN_PLACE off)."""
+    plate = cq.Workplane().box(30, 30, 6).faces(">Z").workplane().hole(8)
+    plate = plate.faces(">Z").workplane(centerOption="CenterOfBoundBox").center(4.6, 0).hole(0.4, 2)
+    solid, rims = _circles(plate, 3.0)
+    rims = [e for e in rims if abs(e.radius() - 4.0) < 1e-6]
+    assert len(rims) == 1
+    outcomes = []
+    for flag in (True, False):
+        monkeypatch.setattr(topology, "IN_PLACE", flag)
+        try:
+            result = vr.vr_fillet(solid, rims, laws.constant(1.5))
+            outcomes.append(("valid", BRepCheck_Analyzer(result).IsValid(), _counts(result)))
+        except vr.VRFilletError as exc:
+            outcomes.append((type(exc).__name__,))
+    assert outcomes[0] == outcomes[1]
+
+
+def test_pieces_meet_at_the_seam_and_the_crossings():
+    """The ring's contact curve on the cylinder is cut where the cylinder's seam crosses it
+    and at the blend's seam: two pieces sharing their two vertices; on the top plane one
+    piece... whose edges each of the three faces shares."""
+    solid, edges = _selection(top_ring)()
+    result = vr.vr_fillet(solid, edges, laws.constant(1.0))
+    shape = cq.Shape.cast(result)
+    (index,) = blend_faces(shape)
+    blend = shape.Faces()[index]
+    others = [f for i, f in enumerate(shape.Faces()) if i != index]
+    shared = {f.geomType(): sum(any(e.isSame(x) for x in blend.Edges()) for e in f.Edges()) for f in others}
+    assert shared["PLANE"] >= 1 and shared["CYLINDER"] == 2
+    lengths = [e.Length() for e in blend.Edges()]
+    # the two contact circles (radii 2 and 3) and the seam, a quarter circle of radius 1
+    assert sum(lengths) == pytest.approx(2 * math.pi * 2 + 2 * math.pi * 3 + math.pi / 2, rel=1e-6)
