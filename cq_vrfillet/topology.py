@@ -20,6 +20,10 @@ For one tangent chain of filleted edges (or several chains that do not meet):
    curves, caps fill the open corners, and the changed faces are sewn.  The solid must
    pass ``BRepCheck_Analyzer`` where it changed or the call raises, saying what fails
    and where; the volume change is measured on the faces that changed.
+
+Closed chains (no ends) first go in without the split: their base faces are rebuilt in
+place around the linkage curves (:mod:`cq_vrfillet.in_place`); steps 3–5 run only where
+that declines.
 """
 
 from __future__ import annotations
