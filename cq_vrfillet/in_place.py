@@ -48,7 +48,6 @@ from OCP.gp import gp_Pnt, gp_Vec2d
 
 from .adjacency import adjacency
 from .brep import subshapes
-from .region_check import valid_where_changed
 from .volumes import volume
 
 log = logging.getLogger("cq_vrfillet")
@@ -130,21 +129,23 @@ def insert_closed_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], bl
             if made is None:
                 return None
             pieces[(b, side)] = made
-    shortened = {}
+    shortened, cut_off = {}, {}
     for key, (edge, ends) in shorten.items():
         new = _shortened(edge, {v: pieces[s].vertex_at(beta) for v, (s, beta, t, gap) in ends.items()},
                          {v: t for v, (s, beta, t, gap) in ends.items()},
                          max([gap for (s, beta, t, gap) in ends.values()]), table.faces_of_edge(edge))
         if new is None:
             return None
-        shortened[key] = new
+        shortened[key] = new[0]
+        cut_off[key] = new[1]
 
-    new_faces = []
+    new_faces, strips = [], []
     for face, wires in plans:
-        rebuilt = _rebuilt_face(face, wires, pieces, shortened)
+        rebuilt = _rebuilt_face(face, wires, pieces, shortened, cut_off)
         if rebuilt is None:
             return None
-        new_faces.append((face, rebuilt))
+        new_faces.append((face, rebuilt[0]))
+        strips.append(rebuilt[1])
     blend_faces = []
     for b, blend in enumerate(blends):
         p_side, q_side = pieces[(b, 0)], pieces[(b, 1)]
@@ -175,14 +176,14 @@ def insert_closed_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], bl
     blend_faces = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in blend_faces]
     for face in blend_faces:
         T.sharpen_pcurves(solid, face)
-    if not valid_where_changed(solid, shape, shells_known=True):
+    if not T.valid_where_changed(solid, shape, shells_known=True):  # through topology, where spies look
         log.debug("in place: the rebuilt faces do not make a valid solid; splitting instead")
         return None
-    new_share = T._share([new for _, new in new_faces] + blend_faces, near)
-    old_share = T._share(base, near)
-    if new_share is None or old_share is None:
+    # the change: the blends' shares less the strips' (the faces' other wires cancel)
+    blends_share, strips_share = T._share(blend_faces, near), T._share(strips, near)
+    if blends_share is None or strips_share is None:
         return solid, volume(solid) - volume(shape)
-    return solid, new_share - old_share
+    return solid, blends_share - strips_share
 
 
 # -- which side, runs, crossings ---------------------------------------------------------
@@ -362,26 +363,45 @@ def _cut_linkage(blend, side: int, crossings: List[float], tol: float) -> Option
 
 
 def _shortened(edge: TopoDS_Edge, vertices: Dict[int, TopoDS_Vertex], params: Dict[int, float], gap: float,
-               around: Sequence[TopoDS_Face]) -> Optional[TopoDS_Edge]:
-    """The edge on its own curve and pcurves, its end at each vertex key of ``vertices``
-    moved to that new vertex at the parameter ``params`` gives."""
+               around: Sequence[TopoDS_Face]) -> Optional[Tuple[TopoDS_Edge, Dict[int, TopoDS_Edge]]]:
+    """The edge with its end at each vertex key of ``vertices`` moved to that new vertex,
+    at the parameter ``params`` gives; and at each moved end the piece cut off (forward
+    along the curve, between the old vertex and the new), for the strips.  Both on the edge's
+    own curve and pcurves."""
     forward = TopoDS.Edge_s(edge.Oriented(TopAbs_FORWARD))
     t0, t1 = BRep_Tool.Range_s(forward)
-    ends = [TopExp.FirstVertex_s(forward), TopExp.LastVertex_s(forward)]
-    params_at = [t0, t1]
-    for k, vertex in enumerate(ends):
+    old = [TopExp.FirstVertex_s(forward), TopExp.LastVertex_s(forward)]
+    ends, params_at = list(old), [t0, t1]
+    for k, vertex in enumerate(old):
         if hash(vertex) in vertices:
             ends[k] = vertices[hash(vertex)]
             params_at[k] = params[hash(vertex)]
     if not params_at[0] < params_at[1]:
         return None
-    curve = BRep_Tool.Curve_s(forward, 0.0, 1.0)
     tolerance = max(BRep_Tool.Tolerance_s(forward), 2.0 * gap)
+    shortened = _piece_of(forward, ends[0], ends[1], params_at[0], params_at[1], tolerance, around)
+    if shortened is None:
+        return None
+    cut_off = {}
+    for k, vertex in enumerate(old):
+        if hash(vertex) in vertices:
+            piece = (_piece_of(forward, vertex, ends[0], t0, params_at[0], tolerance, around) if k == 0 else
+                     _piece_of(forward, ends[1], vertex, params_at[1], t1, tolerance, around))
+            if piece is None:
+                return None
+            cut_off[hash(vertex)] = piece
+    return shortened, cut_off
+
+
+def _piece_of(forward: TopoDS_Edge, first: TopoDS_Vertex, last: TopoDS_Vertex, t0: float, t1: float,
+              tolerance: float, around: Sequence[TopoDS_Face]) -> Optional[TopoDS_Edge]:
+    """The part [t0, t1] of an edge, between the given vertices, on its curve and its
+    pcurves on the faces ``around`` (a seam's two)."""
     builder = BRep_Builder()
     new = TopoDS_Edge()
-    builder.MakeEdge(new, curve, TopLoc_Location(), tolerance)
-    builder.Add(new, ends[0].Oriented(TopAbs_FORWARD))
-    builder.Add(new, ends[1].Oriented(TopAbs_REVERSED))
+    builder.MakeEdge(new, BRep_Tool.Curve_s(forward, 0.0, 1.0), TopLoc_Location(), tolerance)
+    builder.Add(new, first.Oriented(TopAbs_FORWARD))
+    builder.Add(new, last.Oriented(TopAbs_REVERSED))
     for face in around:
         face = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))  # a seam's two pcurves as stored
         location = TopLoc_Location()
@@ -397,29 +417,39 @@ def _shortened(edge: TopoDS_Edge, vertices: Dict[int, TopoDS_Vertex], params: Di
             if pcurve is None:
                 return None
             builder.UpdateEdge(new, pcurve, surface, location, tolerance)
-    builder.Range(new, params_at[0], params_at[1])
+    builder.Range(new, t0, t1)
     builder.SameParameter(new, BRep_Tool.SameParameter_s(forward))
     builder.SameRange(new, BRep_Tool.SameRange_s(forward))
     return new
 
 
-def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shortened: Dict[int, TopoDS_Edge]
-                  ) -> Optional[TopoDS_Face]:
+def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shortened: Dict[int, TopoDS_Edge],
+                  cut_off: Dict[int, Dict[int, TopoDS_Edge]]) -> Optional[Tuple[TopoDS_Face, TopoDS_Face]]:
     """The face on its own surface with its changed wires rebuilt: each run replaced by
     the linkage pieces between its crossings (with their pcurves on the face, moved by
-    whole periods into the face's parameter box), the edges beside runs shortened."""
+    whole periods into the face's parameter box), the edges beside runs shortened.
+
+    Also the *strips* the change takes from the face, as one face: a wire of chain edges
+    only with its linkage loop reversed (an annulus); each run with the pieces cut off
+    the edges beside it and its linkage pieces reversed.  Their share (``faces_volume``)
+    is the old face's less the new one's, without the unchanged wires (a plate's 90)
+    and without the cancellation of two large shares of a face far from the reference
+    point (3 rims of 11752.stp: 1.7e-5 of the change from whole faces by OCCT's rule,
+    where trimmed cylinders get no closed form)."""
     builder = BRep_Builder()
     location = TopLoc_Location()
     surface = BRep_Tool.Surface_s(face, location)
     orientation, face = face.Orientation(), TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
-    new = TopoDS_Face()
+    new, strip = TopoDS_Face(), TopoDS_Face()
     builder.MakeFace(new, surface, location, BRep_Tool.Tolerance_s(face))
+    builder.MakeFace(strip, surface, location, BRep_Tool.Tolerance_s(face))
     bounds = BRepTools.UVBounds_s(face)
     for wire, runs in wires:
         if runs is None:
             builder.Add(new, wire)
             continue
         loop: List[TopoDS_Edge] = []
+        strip_loops: List[List[TopoDS_Edge]] = []
         if runs[0].before is None:  # a wire of chain edges only
             made = _run_pieces(runs[0], pieces[runs[0].side], None, None)
             if made is None:
@@ -443,19 +473,41 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
                     if made is None:
                         return None
                     loop += made
+                    tail = cut_off[hash(run.before)][hash(run.start)].Oriented(run.before.Orientation())
+                    head = cut_off[hash(run.after)][hash(run.end)].Oriented(run.after.Orientation())
+                    strip_loops.append([TopoDS.Edge_s(tail)] + run.edges + [TopoDS.Edge_s(head)]
+                                       + [TopoDS.Edge_s(e.Reversed()) for e in reversed(made)])
+        periods = _periods(face)
         for edge in loop:  # each piece's pcurve on this face
-            if _pcurve_on(edge, face, surface, location, bounds, pieces) is False:
+            if _pcurve_on(edge, surface, location, bounds, periods, pieces) is False:
                 return None
-        for this, after in zip(loop, loop[1:] + loop[:1]):
-            if not TopExp.LastVertex_s(this, True).IsSame(TopExp.FirstVertex_s(after, True)):
-                return None
-        rebuilt = TopoDS_Wire()
-        builder.MakeWire(rebuilt)
-        for edge in loop:
-            builder.Add(rebuilt, edge)
-        rebuilt.Closed(True)
+        rebuilt = _closed_wire(loop)
+        if rebuilt is None:
+            return None
         builder.Add(new, rebuilt)
-    return TopoDS.Face_s(new.Oriented(orientation))
+        if not strip_loops:  # the annulus between the old loop and the new
+            builder.Add(strip, wire)
+            builder.Add(strip, rebuilt.Reversed())
+        for strip_loop in strip_loops:
+            made = _closed_wire(strip_loop)
+            if made is None:
+                return None
+            builder.Add(strip, made)
+    return TopoDS.Face_s(new.Oriented(orientation)), TopoDS.Face_s(strip.Oriented(orientation))
+
+
+def _closed_wire(loop: List[TopoDS_Edge]) -> Optional[TopoDS_Wire]:
+    """The edges as one closed wire; None unless each ends where the next begins."""
+    for this, after in zip(loop, loop[1:] + loop[:1]):
+        if not TopExp.LastVertex_s(this, True).IsSame(TopExp.FirstVertex_s(after, True)):
+            return None
+    wire = TopoDS_Wire()
+    builder = BRep_Builder()
+    builder.MakeWire(wire)
+    for edge in loop:
+        builder.Add(wire, edge)
+    wire.Closed(True)
+    return wire
 
 
 def _run_pieces(run: _Run, side: _Pieces, start: Optional[int], end: Optional[int]) -> Optional[List[TopoDS_Edge]]:
@@ -496,7 +548,17 @@ def _vec():
     return gp_Vec()
 
 
-def _pcurve_on(edge: TopoDS_Edge, face: TopoDS_Face, surface, location: TopLoc_Location, bounds,
+def _periods(face: TopoDS_Face) -> Tuple[float, float]:
+    """The face's periods in u and v (0 where not periodic), as its adaptor sees them: a
+    trimmed cylinder (``Geom_RectangularTrimmedSurface``, as STEP files give them) has its
+    basis's period, which the trimmed surface itself does not report."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+
+    adaptor = BRepAdaptor_Surface(face, False)
+    return (adaptor.UPeriod() if adaptor.IsUPeriodic() else 0.0, adaptor.VPeriod() if adaptor.IsVPeriodic() else 0.0)
+
+
+def _pcurve_on(edge: TopoDS_Edge, surface, location: TopLoc_Location, bounds, periods: Tuple[float, float],
                pieces: Dict[Side, _Pieces]) -> Optional[bool]:
     """A linkage piece's pcurve on the face, from its whole linkage's, moved by whole
     periods so that the piece's middle lies in the face's parameter box; False when the
@@ -510,12 +572,9 @@ def _pcurve_on(edge: TopoDS_Edge, face: TopoDS_Face, surface, location: TopLoc_L
     b0, b1 = BRep_Tool.Range_s(edge)
     middle = whole.Value(0.5 * (b0 + b1))
     shift = [0.0, 0.0]
-    for k, (periodic, period, lo, hi, value) in enumerate((
-            (surface.IsUPeriodic(), surface.UPeriod() if surface.IsUPeriodic() else 0.0, bounds[0], bounds[1],
-             middle.X()),
-            (surface.IsVPeriodic(), surface.VPeriod() if surface.IsVPeriodic() else 0.0, bounds[2], bounds[3],
-             middle.Y()))):
-        if periodic:
+    for k, (period, lo, hi, value) in enumerate(((periods[0], bounds[0], bounds[1], middle.X()),
+                                                 (periods[1], bounds[2], bounds[3], middle.Y()))):
+        if period:
             shift[k] = period * np.round((0.5 * (lo + hi) - value) / period)
     pcurve = whole if shift == [0.0, 0.0] else whole.Translated(gp_Vec2d(*shift))
     BRep_Builder().UpdateEdge(TopoDS.Edge_s(edge.Oriented(TopAbs_FORWARD)), pcurve, surface, location,

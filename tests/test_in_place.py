@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 import cadquery as cq
 import cq_vrfillet as vr
+from cq_vrfillet import fillet as fillet_module
 from cq_vrfillet import in_place, laws, topology
 from cq_vrfillet.check import blend_faces, continuity
 from cq_vrfillet.topology import subshapes, volume
@@ -97,6 +99,64 @@ def test_in_place_equals_the_general_fuse(name, monkeypatch, tmp_path):
     assert back.isValid() and len(back.Faces()) == len(shape.Faces())
     assert volume(back.wrapped) == pytest.approx(after, rel=1e-9)
     assert volume(solid.wrapped) == before
+
+
+@pytest.fixture(scope="module")
+def real_part():
+    from test_real_part import PART
+
+    if not PART.exists():
+        pytest.skip(f"{PART} not present")
+    return cq.importers.importStep(str(PART)).val()
+
+
+@pytest.mark.parametrize("count", [1, 3])
+def test_real_part_rims_in_place(real_part, count, monkeypatch):
+    """11752.stp's hole rims: its cylinders are ``Geom_RectangularTrimmedSurface``, whose
+    period only their adaptor reports (the pieces' pcurves are moved by it; the first
+    version left one wire open in UV and fell back).  In place, the same solid as the
+    General Fuse's: valid, the same counts, the volume change to 1e-9 of itself."""
+    from test_real_part import _rims, _volume_change, pappus_change
+
+    rims = _rims(real_part, count)
+    taken = []
+    original = in_place.insert_closed_in_place
+
+    def spy(*args, **kwargs):
+        made = original(*args, **kwargs)
+        taken.append(made)
+        return made
+
+    monkeypatch.setattr(in_place, "insert_closed_in_place", spy)
+    records = []
+    fast = vr.vr_fillet(real_part, rims, laws.constant(0.3), records=records)
+    assert taken and all(made is not None for made in taken)
+    reported = []
+    original_insert = fillet_module.insert_blend_chain
+
+    def insert(*args, **kwargs):
+        made = original_insert(*args, **kwargs)
+        reported.append(made[1])
+        return made
+
+    with monkeypatch.context() as patched:
+        patched.setattr(topology, "IN_PLACE", False)
+        patched.setattr(fillet_module, "insert_blend_chain", insert)
+        reference = vr.vr_fillet(real_part, rims, laws.constant(0.3))
+    assert BRepCheck_Analyzer(fast).IsValid() and _counts(fast) == _counts(reference)
+    # the change the insertion reports (blends less strips) is the General Fuse path's
+    # (its strips are the split's pieces) to 1e-9 (measured 5e-11), and Pappus's to 1e-6
+    # (measured 1e-8 for one rim, 9e-7 for three with a boss's foot among them); the two
+    # solids' face-by-face volumes about one rim agree to their own rounding (the 1018
+    # faces summed about one point: 4e-6 of the change for three rims)
+    change_in_place = sum(made[1] for made in taken)
+    assert change_in_place == pytest.approx(sum(reported), rel=1e-9)
+    assert change_in_place == pytest.approx(pappus_change(rims, records, 0.3), rel=1e-6)
+    near = np.array(rims[0].Center().toTuple())
+    change, expected = _volume_change(real_part.wrapped, fast, near), _volume_change(real_part.wrapped, reference, near)
+    assert change == pytest.approx(expected, rel=2e-5)
+    report = continuity(cq.Shape.cast(fast), edges=None)
+    assert report.worst_gap <= 5e-3  # the part's own tangent edges (4.2e-3 before any fillet)
 
 
 def test_strips_that_could_meet_go_to_the_general_fuse(monkeypatch):

@@ -58,6 +58,22 @@ def _rims(part, count, apart=True, convex=None):
     return rims
 
 
+def pappus_change(rims, records, r: float) -> float:
+    """The volume constant-radius ring fillets of plane/cylinder rims move, by Pappus's
+    theorem: each section r²(1 − π/4) turned about the axis at its centroid's radius,
+    removed at a convex rim and added at a concave one."""
+    spandrel = r * r * (1.0 - math.pi / 4.0)
+    offset = (10.0 - 3.0 * math.pi) / (3.0 * (4.0 - math.pi)) * r  # the section's centroid from the corner
+    expected = 0.0
+    for edge, record in zip(rims, records):  # records come in the caller's order
+        rel = record.spine.points - record.fit.origin
+        spine_radius = float(np.linalg.norm(rel - np.outer(rel @ record.fit.axis, record.fit.axis), axis=1).mean())
+        outside = spine_radius > edge.radius()  # the ball outside the cylinder
+        centroid = edge.radius() + offset if outside else edge.radius() - offset
+        expected += (-1.0 if record.convex else 1.0) * 2.0 * math.pi * centroid * spandrel
+    return expected
+
+
 def _volume_change(before, after, near):
     """Volume of ``after`` less ``before``, each summed face by face about one point near
     the change (``topology.faces_volume``): the faces far away nearly cancel, where the
@@ -80,16 +96,8 @@ def test_hole_rims_remove_the_ring_pappus_gives(part, tmp_path):
     result = cq.Shape.cast(vr.vr_fillet(part, rims, laws.constant(r), records=records))
     assert result.isValid() and len(result.Faces()) == len(part.Faces()) + 3
     assert len(blend_faces(result)) == 3 and all(isinstance(rec.fit, RingCurves) for rec in records)
-    spandrel = r * r * (1.0 - math.pi / 4.0)
-    offset = (10.0 - 3.0 * math.pi) / (3.0 * (4.0 - math.pi)) * r  # the section's centroid from the corner
-    expected = 0.0
-    for edge, record in zip(rims, records):  # records come in the caller's order
-        rel = record.spine.points - record.fit.origin
-        spine_radius = float(np.linalg.norm(rel - np.outer(rel @ record.fit.axis, record.fit.axis), axis=1).mean())
-        hole = spine_radius > edge.radius()  # the ball outside the cylinder: a hole's rim
-        centroid = edge.radius() + offset if hole else edge.radius() - offset
-        assert record.convex
-        expected -= 2.0 * math.pi * centroid * spandrel
+    assert all(record.convex for record in records)
+    expected = pappus_change(rims, records, r)
     change = _volume_change(part.wrapped, result.wrapped, np.array(rims[0].Center().toTuple()))
     # measured 4e-6: the 1018 faces on either side, summed about one rim, do not cancel to
     # the last digit (each rim alone, about its own centre, meets Pappus to 1e-8)
