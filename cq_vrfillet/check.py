@@ -562,6 +562,13 @@ class BallSide:
     worst: float
     measured: int
 
+    def to_dict(self) -> Dict[str, Any]:
+        return {"face": self.face, "worst": self.worst, "measured": self.measured}
+
+
+#: r·κ at which a ball counts as cutting through its base face (1 is the exact limit)
+BALL_SIDE_LIMIT = 1.0 - 1e-6
+
 
 def ball_sides(shape: Any, faces: Optional[Iterable[int]] = None, sections: int = 7) -> List[BallSide]:
     """The :class:`BallSide` of blend faces (default: every face :func:`blend_faces` finds)."""

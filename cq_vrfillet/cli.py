@@ -130,6 +130,13 @@ def _cmd_check(args: argparse.Namespace) -> int:
                         gap_limit=args.gap_limit, angle_limit=args.angle_limit)
     out = report.to_dict()
     ok = report.ok
+    from .check import BALL_SIDE_LIMIT, ball_sides
+
+    sides = ball_sides(shape)  # our blend faces' balls against their base faces
+    out["ball_sides"] = {"limit": BALL_SIDE_LIMIT, "worst": max((b.worst for b in sides), default=0.0),
+                         "blend_faces": [b.to_dict() for b in sides]}
+    ok = ok and all(b.worst < BALL_SIDE_LIMIT for b in sides)
+    out["ok"] = ok
     if args.law:
         from .check import law_residuals
 
@@ -193,7 +200,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_spine.add_argument("--method", choices=("march", "trace"), default="march")
     p_spine.add_argument("--csv", help="write the samples to this CSV file")
     p_spine.set_defaults(run=_cmd_spine)
-    p_check = sub.add_parser("check", help="continuity (position gap, normal angle) across the tangent edges of a STEP part")
+    p_check = sub.add_parser("check", help="continuity (position gap, normal angle) across the tangent edges of a "
+                             "STEP part, and each blend's ball against its base faces")
     p_check.add_argument("file", help="the STEP file")
     p_check.add_argument("--gap-limit", type=float, default=1e-7, help="largest position gap, model units (1e-7)")
     p_check.add_argument("--angle-limit", type=float, default=1e-6, help="largest normal angle, radians (1e-6)")

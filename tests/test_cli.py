@@ -11,6 +11,7 @@ import cadquery as cq
 import numpy as np
 import pytest
 
+import cq_vrfillet as vr
 from cq_vrfillet.cli import main, parse_law
 from cq_vrfillet.errors import LawError
 
@@ -89,3 +90,37 @@ def test_fillet_reports_an_empty_selection(tmp_path, capsys):
     assert main(["fillet", str(source), "--edges", "%CIRCLE", "--law", "constant:0.2", "-o",
                  str(tmp_path / "x.step")]) == 2
     assert "selects no edge" in capsys.readouterr().err
+
+
+def test_check_measures_each_blends_ball_against_its_base_faces(tmp_path, capsys, monkeypatch):
+    """`vrfillet check` reports r·κ for every blend face: 0.5 on a post's rim of radius 2
+    with a ball of radius 1 (ok), and 1/0.6 on the far-wall ring of test_ball_sides.py,
+    written to STEP with the library's refusal switched off (exit 1: the ball cuts
+    through the post, though every edge is tangent)."""
+    from test_ball_sides import _far_wall_ring
+
+    from cq_vrfillet import fillet as fillet_module
+    from cq_vrfillet import laws
+    from cq_vrfillet.edges import edge_surfaces
+
+    good = tmp_path / "good.step"
+    post = cq.Workplane().box(10, 10, 2).faces(">Z").workplane().circle(2).extrude(3)
+    rim = [e for e in post.findSolid().Edges() if e.geomType() == "CIRCLE" and abs(e.Center().z - 4) < 1e-6]
+    cq.exporters.export(cq.Workplane().add(cq.Shape.cast(vr.vr_fillet(post.findSolid(), rim, laws.constant(1.0)))),
+                        str(good))
+    assert main(["check", str(good)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] and report["ball_sides"]["worst"] == pytest.approx(0.5, abs=1e-8)
+    assert [b["measured"] for b in report["ball_sides"]["blend_faces"]] == [14]
+
+    selection = cq.Workplane().circle(0.6).extrude(3).edges(">Z")
+    solid, edge = selection.findSolid().wrapped, selection.val().wrapped
+    wrong = _far_wall_ring(edge_surfaces(solid, edge), 0.6, 1.0, 3.0)
+    monkeypatch.setattr(fillet_module, "ring_spine", lambda *args, **kwargs: wrong)
+    monkeypatch.setattr(fillet_module, "_check_ball_sides", lambda *args, **kwargs: None)
+    bad = tmp_path / "bad.step"
+    cq.exporters.export(cq.Workplane().add(cq.Shape.cast(vr.vr_fillet(solid, [edge], laws.constant(1.0)))), str(bad))
+    assert main(["check", str(bad)]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["worst"]["gap"] <= 1e-7 and report["worst"]["angle"] <= 1e-6  # tangent all the same
+    assert not report["ok"] and report["ball_sides"]["worst"] == pytest.approx(1.0 / 0.6, rel=1e-6)
