@@ -487,6 +487,22 @@ class LawResidual:
                 "radius": list(self.radius), "theta": list(self.theta)}
 
 
+def _section_ends(surface: Any, v: float) -> Tuple[Tuple[np.ndarray, np.ndarray, float], ...]:
+    """A blend's cross section at β = v: for each end M = B(0, v), N = B(1, v) its point,
+    its unit normal and how far along that normal the two normal lines come closest
+    (least squares: where they meet, at the ball centre)."""
+    from OCP.GeomLProp import GeomLProp_SLProps
+
+    ends = []
+    for u in (0.0, 1.0):
+        props = GeomLProp_SLProps(surface, u, v, 1, 1e-12)
+        n = props.Normal()
+        ends.append((np.array(props.Value().Coord()), np.array([n.X(), n.Y(), n.Z()])))
+    (m, n_m), (p, n_n) = ends
+    (a, b), *_ = np.linalg.lstsq(np.column_stack([n_m, -n_n]), p - m, rcond=None)
+    return (m, n_m, float(a)), (p, n_n, float(b))
+
+
 def blend_faces(shape: Any) -> List[int]:
     """Indices (in ``shape.Faces()`` order) of faces made by cq_vrfillet: rational B-spline
     surfaces of degree 2 with three poles across (the arc of eq. 10) and u in [0, 1]."""
@@ -511,7 +527,6 @@ def law_residuals(shape: Any, law: Any, faces: Optional[Iterable[int]] = None,
                   sections: int = 33) -> List[LawResidual]:
     """The radius-law residual of blend faces (default: every face :func:`blend_faces` finds)."""
     from OCP.BRepTools import BRepTools
-    from OCP.GeomLProp import GeomLProp_SLProps
 
     topo = _topods(shape)
     face_map = TopTools_IndexedMapOfShape()
@@ -525,14 +540,7 @@ def law_residuals(shape: Any, law: Any, faces: Optional[Iterable[int]] = None,
         worst_law = worst_skew = 0.0
         radii, thetas = [], []
         for v in np.linspace(v0, v1, sections):
-            ends = []
-            for u in (0.0, 1.0):
-                props = GeomLProp_SLProps(surface, u, float(v), 1, 1e-12)
-                n = props.Normal()
-                ends.append((np.array(props.Value().Coord()), np.array([n.X(), n.Y(), n.Z()])))
-            (m, n_m), (p, n_n) = ends
-            A = np.column_stack([n_m, -n_n])
-            (a, b), *_ = np.linalg.lstsq(A, p - m, rcond=None)
+            (m, n_m, a), (p, n_n, b) = _section_ends(surface, float(v))
             s_m, s_n = m + a * n_m, p + b * n_n
             radius = 0.5 * (abs(a) + abs(b))
             theta = float(np.arctan2(np.linalg.norm(np.cross(n_m, n_n)), float(n_m @ n_n)))
@@ -590,13 +598,7 @@ def ball_sides(shape: Any, faces: Optional[Iterable[int]] = None, sections: int 
         bases = _contact_faces(face, ancestors)
         worst, measured = -math.inf, 0
         for v in np.linspace(v0, v1, sections + 2)[1:-1]:
-            ends = []
-            for u in (0.0, 1.0):
-                props = GeomLProp_SLProps(surface, u, float(v), 1, 1e-12)
-                n = props.Normal()
-                ends.append((np.array(props.Value().Coord()), np.array([n.X(), n.Y(), n.Z()])))
-            (m, n_m), (p, n_n) = ends
-            (a, b), *_ = np.linalg.lstsq(np.column_stack([n_m, -n_n]), p - m, rcond=None)
+            (m, n_m, a), (p, n_n, b) = _section_ends(surface, float(v))
             centre = 0.5 * (m + a * n_m + p + b * n_n)
             for side, contact in ((0, m), (1, p)):
                 r = float(np.linalg.norm(centre - contact))

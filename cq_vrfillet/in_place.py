@@ -48,6 +48,7 @@ from OCP.gp import gp_Pnt, gp_Vec2d
 
 from .adjacency import adjacency
 from .brep import subshapes
+from . import topology as T
 from .volumes import volume
 
 log = logging.getLogger("cq_vrfillet")
@@ -61,8 +62,6 @@ def insert_closed_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], bl
     module docstring); the new solid and its volume less the old one's, or None for the
     General Fuse path.  ``blends`` are :class:`topology.BlendFace`; ``owners[i]`` the blend
     of ``chain[i]``; ``near`` a point near the change (for the volume shares)."""
-    from . import topology as T
-
     table = adjacency(shape)
     owner_of = {hash(edge): owners[i] for i, edge in enumerate(chain)}
     sides_of: Dict[int, set] = {}
@@ -87,36 +86,10 @@ def insert_closed_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], bl
     T._give_pcurves(base, tools, tol)
     T._give_planar_pcurves(base, tools)
 
-    # the runs of chain edges in each wire, and where the linkage crosses the edges beside them
-    plans = []  # (face, [(wire, runs or None when the wire is unchanged)])
-    breaks: Dict[Side, List[float]] = {}
-    shorten: Dict[int, Tuple[TopoDS_Edge, Dict[int, Tuple[Side, float, float]]]] = {}
-    for face in base:
-        wires = []
-        forward = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))  # its wires and edges as stored
-        for wire in map(TopoDS.Wire_s, subshapes(forward, TopAbs_WIRE)):
-            edges = _ordered_edges(wire, forward)
-            chain_at = [owner_of.get(hash(edge)) for edge in edges]
-            if all(b is None for b in chain_at):
-                wires.append((wire, None))
-                continue
-            runs = _runs(edges, chain_at, sides_of[hash(face)])
-            if runs is None:
-                return None
-            for run in runs:
-                if run.before is None:
-                    continue
-                for end, (neighbour, vertex) in enumerate(((run.before, run.start), (run.after, run.end))):
-                    crossing = _crossing(blends[run.side[0]], run.side[1], neighbour, vertex, tol)
-                    if crossing is None:
-                        return None
-                    beta, t, gap = crossing
-                    run.betas[end] = beta
-                    breaks.setdefault(run.side, []).append(beta)
-                    known = shorten.setdefault(hash(neighbour), (neighbour, {}))
-                    known[1][hash(vertex)] = (run.side, beta, t, gap)
-            wires.append((wire, runs))
-        plans.append((face, wires))
+    planned = _plan(base, owner_of, sides_of, blends, tol)
+    if planned is None:
+        return None
+    plans, breaks, shorten = planned
     for edge, _ in shorten.values():
         if any(hash(f) not in faces for f in table.faces_of_edge(edge)):
             return None  # a shortened edge of a face that stays as it is
@@ -184,6 +157,44 @@ def insert_closed_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], bl
     if blends_share is None or strips_share is None:
         return solid, volume(solid) - volume(shape)
     return solid, blends_share - strips_share
+
+
+def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[int, set], blends, tol: float):
+    """For each base face its wires, each with its runs of chain edges (None where none),
+    the breaks of each linkage where it crosses the edges beside a run, and for each such
+    edge where its ends move: (plans, breaks, shorten), or None where a wire holds runs of
+    two blends side by side or a crossing is missing."""
+    plans = []  # (face, [(wire, runs or None when the wire is unchanged)])
+    breaks: Dict[Side, List[float]] = {}
+    # an edge beside a run: (the edge, {vertex key: (side, β, t on the edge, gap)})
+    shorten: Dict[int, Tuple[TopoDS_Edge, Dict[int, Tuple[Side, float, float, float]]]] = {}
+    for face in base:
+        wires = []
+        forward = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))  # its wires and edges as stored
+        for wire in map(TopoDS.Wire_s, subshapes(forward, TopAbs_WIRE)):
+            edges = _ordered_edges(wire, forward)
+            chain_at = [owner_of.get(hash(edge)) for edge in edges]
+            if all(b is None for b in chain_at):
+                wires.append((wire, None))
+                continue
+            runs = _runs(edges, chain_at, sides_of[hash(face)])
+            if runs is None:
+                return None
+            for run in runs:
+                if run.before is None:
+                    continue
+                for end, (neighbour, vertex) in enumerate(((run.before, run.start), (run.after, run.end))):
+                    crossing = _crossing(blends[run.side[0]], run.side[1], neighbour, vertex, tol)
+                    if crossing is None:
+                        return None
+                    beta, t, gap = crossing
+                    run.betas[end] = beta
+                    breaks.setdefault(run.side, []).append(beta)
+                    known = shorten.setdefault(hash(neighbour), (neighbour, {}))
+                    known[1][hash(vertex)] = (run.side, beta, t, gap)
+            wires.append((wire, runs))
+        plans.append((face, wires))
+    return plans, breaks, shorten
 
 
 # -- which side, runs, crossings ---------------------------------------------------------
@@ -481,7 +492,7 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
         for edge in loop:  # each piece's pcurve on this face
             if _pcurve_on(edge, surface, location, bounds, periods, pieces) is False:
                 return None
-        rebuilt = _closed_wire(loop)
+        rebuilt = T.closed_wire(loop)
         if rebuilt is None:
             return None
         builder.Add(new, rebuilt)
@@ -489,25 +500,11 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
             builder.Add(strip, wire)
             builder.Add(strip, rebuilt.Reversed())
         for strip_loop in strip_loops:
-            made = _closed_wire(strip_loop)
+            made = T.closed_wire(strip_loop)
             if made is None:
                 return None
             builder.Add(strip, made)
     return TopoDS.Face_s(new.Oriented(orientation)), TopoDS.Face_s(strip.Oriented(orientation))
-
-
-def _closed_wire(loop: List[TopoDS_Edge]) -> Optional[TopoDS_Wire]:
-    """The edges as one closed wire; None unless each ends where the next begins."""
-    for this, after in zip(loop, loop[1:] + loop[:1]):
-        if not TopExp.LastVertex_s(this, True).IsSame(TopExp.FirstVertex_s(after, True)):
-            return None
-    wire = TopoDS_Wire()
-    builder = BRep_Builder()
-    builder.MakeWire(wire)
-    for edge in loop:
-        builder.Add(wire, edge)
-    wire.Closed(True)
-    return wire
 
 
 def _run_pieces(run: _Run, side: _Pieces, start: Optional[int], end: Optional[int]) -> Optional[List[TopoDS_Edge]]:

@@ -1627,6 +1627,24 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     return None if face is None else (face, arcs)
 
 
+def closed_wire(loop: Sequence[TopoDS_Edge]):
+    """The edges as one closed wire; None unless it closes through shared vertices, each
+    edge ending where the next begins."""
+    from OCP.BRep import BRep_Builder
+    from OCP.TopoDS import TopoDS_Wire
+
+    for this, after in zip(loop, list(loop[1:]) + list(loop[:1])):
+        if not TopExp.LastVertex_s(this, True).IsSame(TopExp.FirstVertex_s(after, True)):
+            return None
+    wire = TopoDS_Wire()
+    builder = BRep_Builder()
+    builder.MakeWire(wire)
+    for edge in loop:
+        builder.Add(wire, edge)
+    wire.Closed(True)
+    return wire
+
+
 def closed_blend_seam(surface: Geom_BSplineSurface, first_p: TopoDS_Vertex, first_q: TopoDS_Vertex
                       ) -> Optional[TopoDS_Edge]:
     """The seam of a blend closed along β: its cross section at the first β, from the
@@ -1659,7 +1677,6 @@ def bounded_blend_face(surface: Geom_BSplineSurface, sides: Sequence[Sequence[To
     :func:`_stitched_blend`).  None when the loop does not close through shared vertices."""
     from OCP.BRep import BRep_Builder
     from OCP.Geom2d import Geom2d_Line
-    from OCP.TopoDS import TopoDS_Wire
     from OCP.gp import gp_Dir2d
 
     location = TopLoc_Location()
@@ -1676,15 +1693,9 @@ def bounded_blend_face(surface: Geom_BSplineSurface, sides: Sequence[Sequence[To
     loop += sides[1]
     loop.append(TopoDS.Edge_s(high.Reversed() if high_forward else high))
     loop += [TopoDS.Edge_s(e.Reversed()) for e in reversed(sides[0])]
-    # the loop must close through shared vertices: each edge ends where the next begins
-    for this, after in zip(loop, loop[1:] + loop[:1]):
-        if not TopExp.LastVertex_s(this, True).IsSame(TopExp.FirstVertex_s(after, True)):
-            return None
-    wire = TopoDS_Wire()
-    builder.MakeWire(wire)
-    for edge in loop:
-        builder.Add(wire, edge)
-    wire.Closed(True)
+    wire = closed_wire(loop)
+    if wire is None:
+        return None
     face = TopoDS_Face()
     builder.MakeFace(face, surface, location, 1e-7)
     builder.Add(face, wire)

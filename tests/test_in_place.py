@@ -59,15 +59,8 @@ CASES = {
 }
 
 
-def _counts(shape):
-    return [len(subshapes(shape, kind)) for kind in (TopAbs_FACE, TopAbs_EDGE, TopAbs_VERTEX)]
-
-
-@pytest.mark.parametrize("name", sorted(CASES))
-def test_in_place_equals_the_general_fuse(name, monkeypatch, tmp_path):
-    make, law = CASES[name]
-    solid, edges = make()
-    before = volume(solid.wrapped)
+def _in_place_calls(monkeypatch) -> list:
+    """What each in-place insertion returns (None where it declines), recorded."""
     taken = []
     original = in_place.insert_closed_in_place
 
@@ -77,6 +70,19 @@ def test_in_place_equals_the_general_fuse(name, monkeypatch, tmp_path):
         return made
 
     monkeypatch.setattr(in_place, "insert_closed_in_place", spy)
+    return taken
+
+
+def _counts(shape):
+    return [len(subshapes(shape, kind)) for kind in (TopAbs_FACE, TopAbs_EDGE, TopAbs_VERTEX)]
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_in_place_equals_the_general_fuse(name, monkeypatch, tmp_path):
+    make, law = CASES[name]
+    solid, edges = make()
+    before = volume(solid.wrapped)
+    taken = _in_place_calls(monkeypatch)
     fast = vr.vr_fillet(solid, edges, law)
     assert taken and all(made is not None for made in taken), "the in-place path must be taken"
     with monkeypatch.context() as patched:
@@ -119,15 +125,7 @@ def test_real_part_rims_in_place(real_part, count, monkeypatch):
     from test_real_part import _rims, _volume_change, pappus_change
 
     rims = _rims(real_part, count)
-    taken = []
-    original = in_place.insert_closed_in_place
-
-    def spy(*args, **kwargs):
-        made = original(*args, **kwargs)
-        taken.append(made)
-        return made
-
-    monkeypatch.setattr(in_place, "insert_closed_in_place", spy)
+    taken = _in_place_calls(monkeypatch)
     records = []
     fast = vr.vr_fillet(real_part, rims, laws.constant(0.3), records=records)
     assert taken and all(made is not None for made in taken)
@@ -164,15 +162,7 @@ def test_strips_that_could_meet_go_to_the_general_fuse(monkeypatch):
     the in-place insertion declines, and the General Fuse raises the OverlapError."""
     solid, rims = _circles(cq.Workplane().box(20, 10, 6).faces(">Z").workplane()
                            .pushPoints([(-2.2, 0), (2.2, 0)]).hole(2.0), 3.0)
-    taken = []
-    original = in_place.insert_closed_in_place
-
-    def spy(*args, **kwargs):
-        made = original(*args, **kwargs)
-        taken.append(made)
-        return made
-
-    monkeypatch.setattr(in_place, "insert_closed_in_place", spy)
+    taken = _in_place_calls(monkeypatch)
     with pytest.raises(vr.OverlapError):
         vr.vr_fillet(solid, rims, laws.constant(1.5))
     assert taken and taken[0] is None
