@@ -487,6 +487,18 @@ class LawResidual:
                 "radius": list(self.radius), "theta": list(self.theta)}
 
 
+def _blend_faces_of(shape: Any, faces: Optional[Iterable[int]]):
+    """(index, face, surface, its parameter box) of the given face indices, or of every
+    face :func:`blend_faces` finds."""
+    from OCP.BRepTools import BRepTools
+
+    face_map = TopTools_IndexedMapOfShape()
+    TopExp.MapShapes_s(_topods(shape), TopAbs_FACE, face_map)
+    for index in (list(faces) if faces is not None else blend_faces(shape)):
+        face = TopoDS.Face_s(face_map.FindKey(index + 1))
+        yield index, face, BRep_Tool.Surface_s(face), BRepTools.UVBounds_s(face)
+
+
 def _section_ends(surface: Any, v: float) -> Tuple[Tuple[np.ndarray, np.ndarray, float], ...]:
     """A blend's cross section at β = v: for each end M = B(0, v), N = B(1, v) its point,
     its unit normal and how far along that normal the two normal lines come closest
@@ -526,17 +538,8 @@ def is_blend_face(face: Any) -> bool:
 def law_residuals(shape: Any, law: Any, faces: Optional[Iterable[int]] = None,
                   sections: int = 33) -> List[LawResidual]:
     """The radius-law residual of blend faces (default: every face :func:`blend_faces` finds)."""
-    from OCP.BRepTools import BRepTools
-
-    topo = _topods(shape)
-    face_map = TopTools_IndexedMapOfShape()
-    TopExp.MapShapes_s(topo, TopAbs_FACE, face_map)
-    chosen = list(faces) if faces is not None else blend_faces(shape)
     results = []
-    for index in chosen:
-        face = TopoDS.Face_s(face_map.FindKey(index + 1))
-        surface = BRep_Tool.Surface_s(face)
-        u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    for index, face, surface, (u0, u1, v0, v1) in _blend_faces_of(shape, faces):
         worst_law = worst_skew = 0.0
         radii, thetas = [], []
         for v in np.linspace(v0, v1, sections):
@@ -580,21 +583,13 @@ BALL_SIDE_LIMIT = 1.0 - 1e-6
 
 def ball_sides(shape: Any, faces: Optional[Iterable[int]] = None, sections: int = 7) -> List[BallSide]:
     """The :class:`BallSide` of blend faces (default: every face :func:`blend_faces` finds)."""
-    from OCP.BRepTools import BRepTools
     from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
     from OCP.GeomLProp import GeomLProp_SLProps
 
-    topo = _topods(shape)
-    face_map = TopTools_IndexedMapOfShape()
-    TopExp.MapShapes_s(topo, TopAbs_FACE, face_map)
     ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
-    TopExp.MapShapesAndAncestors_s(topo, TopAbs_EDGE, TopAbs_FACE, ancestors)
-    chosen = list(faces) if faces is not None else blend_faces(shape)
+    TopExp.MapShapesAndAncestors_s(_topods(shape), TopAbs_EDGE, TopAbs_FACE, ancestors)
     results = []
-    for index in chosen:
-        face = TopoDS.Face_s(face_map.FindKey(index + 1))
-        surface = BRep_Tool.Surface_s(face)
-        u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    for index, face, surface, (u0, u1, v0, v1) in _blend_faces_of(shape, faces):
         bases = _contact_faces(face, ancestors)
         worst, measured = -math.inf, 0
         for v in np.linspace(v0, v1, sections + 2)[1:-1]:
