@@ -1,5 +1,5 @@
-"""Closed chains put into the solid in place: the base faces rebuilt around the linkage
-curves, with no General Fuse.
+"""Chains put into the solid in place: the faces around them rebuilt along the linkage
+and cut curves, with no General Fuse.
 
 A closed chain (a hole's rim, a post's foot or top, a cylinder through a plate) has no
 ends, so its blend removes, or adds, one strip of each base face: the strip between the
@@ -13,16 +13,23 @@ surface, with its other wires as they were:
   curve between the points where it crosses the edges before and after the run, and
   those edges are shortened to end there.
 
-The linkage curves are cut into pieces at those crossings and at the blend's own seam
-(its first cross section), so that every face around a piece shares its edge and
-vertices; the blend face is bounded by the pieces (:func:`topology.bounded_blend_face`).
-The General Fuse would have found the same crossings by intersecting every tool edge
-with every face; here they are the crossings of known curves, one extremum each.
+An open chain whose end faces cover their corners (a box's edge) is put in the same way:
+its base faces' runs end at the edges they share with the end faces, and each end face's
+corner at the chain's end vertex gives way to the cut curve there, the two edges beside
+the corner shortened to the cut's ends (where the cut meets the blend's sides).
+
+The linkage curves are cut into pieces at those crossings and, for a closed chain, at the
+blend's own seam (its first cross section), so that every face around a piece shares its
+edge and vertices; the blend face is bounded by the pieces and its seam or cut curves
+(:func:`topology.bounded_blend_face`).  The General Fuse would have found the same
+crossings by intersecting every tool edge with every face; here they are the crossings of
+known curves.
 
 Whenever the faces are not of that kind (a wire holds runs of two blends, a shortened
-edge has a face that is not a base face, a crossing is missing, two blends' strips
-could meet, the solid so made is not valid where it changed), :func:`insert_closed_in_place`
-returns None and the caller takes the General Fuse path, which also names what is wrong.
+edge has a face that is not rebuilt, a crossing is missing, two blends' strips could
+meet, an end face is also a base face, the solid so made is not valid where it
+changed), :func:`insert_in_place` returns None and the caller takes the General Fuse
+path, which also names what is wrong.
 """
 
 from __future__ import annotations
@@ -38,6 +45,7 @@ from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
 from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
 from OCP.Bnd import Bnd_Box
+from OCP.Geom import Geom_Plane
 from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
 from OCP.TopAbs import TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_WIRE
 from OCP.TopExp import TopExp
@@ -56,13 +64,25 @@ log = logging.getLogger("cq_vrfillet")
 Side = Tuple[int, int]  # (blend, 0 for its P side or 1 for its Q side)
 
 
-def insert_closed_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
-                           near: np.ndarray, tol: float) -> Optional[Tuple[TopoDS_Shape, float]]:
-    """Closed chains replaced by their blends with the base faces rebuilt in place (the
+def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
+                    near: np.ndarray, tol: float, ends: Sequence = ()) -> Optional[Tuple[TopoDS_Shape, float]]:
+    """Chains replaced by their blends with the faces around them rebuilt in place (the
     module docstring); the new solid and its volume less the old one's, or None for the
     General Fuse path.  ``blends`` are :class:`topology.BlendFace`; ``owners[i]`` the blend
-    of ``chain[i]``; ``near`` a point near the change (for the volume shares)."""
+    of ``chain[i]``; ``near`` a point near the change (for the volume shares); ``ends``
+    the open chains' ends (``topology._ChainEnd``), each covered by its end face and cut
+    by one curve, two to a blend (none for closed chains)."""
     table = adjacency(shape)
+    # an open chain's ends: where its cut curve crosses the blend's two sides, by vertex
+    end_at: Dict[int, Tuple[object, Tuple[float, float], TopoDS_Edge, bool]] = {}
+    for end in ends:
+        crossing = T._crossing(blends[end.blend].surface, end.cut)
+        if crossing is None or not end.covered:
+            return None
+        beta_p, beta_q, cut, forward = crossing
+        end_at[hash(end.vertex)] = (end, (beta_p, beta_q), cut, forward)
+    if sorted(end.blend for end in ends) != sorted(b for b in range(len(blends)) for _ in range(2)) and ends:
+        return None  # two ends to each blend of an open chain
     owner_of = {hash(edge): owners[i] for i, edge in enumerate(chain)}
     sides_of: Dict[int, set] = {}
     faces: Dict[int, TopoDS_Face] = {}
@@ -80,33 +100,71 @@ def insert_closed_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], bl
         return None  # one face on both sides of a blend
     if not _strips_apart(chain, owners, blends, sides_of, tol):
         return None
+    if any(hash(end.face) in faces for end in ends):
+        return None  # an end face that is also a base face
     base = list(faces.values())
     tools = [edge for blend in blends for edge in (blend.linkage_p, blend.linkage_q)]
     T._give_linkage_pcurves(blends, tools, base, tol)
     T._give_pcurves(base, tools, tol)
     T._give_planar_pcurves(base, tools)
 
-    planned = _plan(base, owner_of, sides_of, blends, tol)
+    planned = _plan(base, owner_of, sides_of, blends, end_at, tol)
     if planned is None:
         return None
     plans, breaks, shorten = planned
+    # each end face's corner at the chain's end vertex, between the edges it shares with P and Q
+    arcs_of: Dict[int, object] = {}
+    end_faces: Dict[int, List[object]] = {}
+    for end in ends:
+        end_faces.setdefault(hash(end.face), []).append(end)
+    for mine in end_faces.values():  # an end face may hold the ends of several chains
+        face = mine[0].face
+        forward = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
+        corners = []
+        for end in mine:
+            corner = _corner(forward, end, table, sides_of)
+            if corner is None:
+                return None
+            for neighbour, side in ((corner.before, corner.before_side), (corner.after, corner.after_side)):
+                if _register(blends, (end.blend, side), neighbour, end.vertex, end_at, tol, breaks, shorten) is None:
+                    return None
+            arcs_of[hash(end.vertex)] = corner
+            corners.append(corner)
+        wires = []
+        for wire in map(TopoDS.Wire_s, subshapes(forward, TopAbs_WIRE)):
+            here = [c for c in corners if wire.IsSame(c.wire)]
+            wires.append((wire, here or None))
+        plans.append((face, wires))
+    rebuilt_faces = set(faces) | {hash(end.face) for end in ends}
     for edge, _ in shorten.values():
-        if any(hash(f) not in faces for f in table.faces_of_edge(edge)):
+        if any(hash(f) not in rebuilt_faces for f in table.faces_of_edge(edge)):
             return None  # a shortened edge of a face that stays as it is
 
     # the linkage curves cut into pieces at those crossings and at each blend's seam
     pieces: Dict[Side, "_Pieces"] = {}
     for b, blend in enumerate(blends):
         for side in (0, 1):
-            made = _cut_linkage(blend, side, breaks.get((b, side), []), tol)
+            on_planes = all(isinstance(BRep_Tool.Surface_s(faces[key]), Geom_Plane)
+                            for key, found in sides_of.items() if (b, side) in found)
+            made = (_cut_linkage(blend, side, breaks.get((b, side), []), tol) if not ends else
+                    _cut_open_linkage(blend, side, breaks.get((b, side), []), tol, on_planes))
             if made is None:
                 return None
             pieces[(b, side)] = made
+    for key, corner in arcs_of.items():  # the cut curves between the linkage pieces' ends
+        end, betas, cut, forward = end_at[key]
+        at_p = pieces[(end.blend, 0)].vertex_at(betas[0])
+        at_q = pieces[(end.blend, 1)].vertex_at(betas[1])
+        corner.arc = T._arc_between(cut, at_p if forward else at_q, at_q if forward else at_p,
+                                    blends[end.blend].surface)
+        corner.forward = forward
+        if corner.arc is None or not _give_pcurve_on(corner.arc, cut, end.face):
+            return None
     shortened, cut_off = {}, {}
-    for key, (edge, ends) in shorten.items():
-        new = _shortened(edge, {v: pieces[s].vertex_at(beta) for v, (s, beta, t, gap) in ends.items()},
-                         {v: t for v, (s, beta, t, gap) in ends.items()},
-                         max([gap for (s, beta, t, gap) in ends.values()]), table.faces_of_edge(edge))
+    for key, (edge, moved) in shorten.items():
+        new = _shortened(edge, {v: pieces[s].vertex_at(beta) for v, (s, beta, t, gap) in moved.items()},
+                         {v: t for v, (s, beta, t, gap) in moved.items()},
+                         max([gap for (s, beta, t, gap) in moved.values()]), table.faces_of_edge(edge))
         if new is None:
             return None
         shortened[key] = new[0]
@@ -122,16 +180,22 @@ def insert_closed_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], bl
     blend_faces = []
     for b, blend in enumerate(blends):
         p_side, q_side = pieces[(b, 0)], pieces[(b, 1)]
-        seam = T.closed_blend_seam(blend.surface, p_side.vertices[0], q_side.vertices[0])
-        if seam is None:
-            return None
-        made = T.bounded_blend_face(blend.surface, [p_side.edges, q_side.edges], [(seam, True), (seam, True)])
+        if ends:  # bounded by its two cut curves, the lower β first
+            mine = sorted((end_at[hash(end.vertex)] for end in ends if end.blend == b), key=lambda e: sum(e[1]))
+            ends_made = [(arcs_of[hash(e[0].vertex)].arc, e[3]) for e in mine]
+        else:  # by its own seam
+            seam = T.closed_blend_seam(blend.surface, p_side.vertices[0], q_side.vertices[0])
+            if seam is None:
+                return None
+            ends_made = [(seam, True), (seam, True)]
+        made = T.bounded_blend_face(blend.surface, [p_side.edges, q_side.edges], ends_made,
+                                    [p_side.along, q_side.along])
         if made is None:
             return None
         blend_faces.append(made)
 
     base_map = TopTools_IndexedMapOfShape()
-    for face in base:
+    for face in base + [end.face for end in ends]:
         base_map.Add(face)
     untouched = [f for f in subshapes(shape, TopAbs_FACE) if not base_map.Contains(f)]
     shells = [_face_map(shell) for shell in subshapes(shape, TopAbs_SHELL)]
@@ -159,7 +223,8 @@ def insert_closed_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], bl
     return solid, blends_share - strips_share
 
 
-def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[int, set], blends, tol: float):
+def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[int, set], blends, end_at: dict,
+          tol: float):
     """For each base face its wires, each with its runs of chain edges (None where none),
     the breaks of each linkage where it crosses the edges beside a run, and for each such
     edge where its ends move: (plans, breaks, shorten), or None where a wire holds runs of
@@ -183,15 +248,11 @@ def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[
             for run in runs:
                 if run.before is None:
                     continue
-                for end, (neighbour, vertex) in enumerate(((run.before, run.start), (run.after, run.end))):
-                    crossing = _crossing(blends[run.side[0]], run.side[1], neighbour, vertex, tol)
-                    if crossing is None:
+                for k, (neighbour, vertex) in enumerate(((run.before, run.start), (run.after, run.end))):
+                    beta = _register(blends, run.side, neighbour, vertex, end_at, tol, breaks, shorten)
+                    if beta is None:
                         return None
-                    beta, t, gap = crossing
-                    run.betas[end] = beta
-                    breaks.setdefault(run.side, []).append(beta)
-                    known = shorten.setdefault(hash(neighbour), (neighbour, {}))
-                    known[1][hash(vertex)] = (run.side, beta, t, gap)
+                    run.betas[k] = beta
             wires.append((wire, runs))
         plans.append((face, wires))
     return plans, breaks, shorten
@@ -300,6 +361,101 @@ def _crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex, tol: f
     return beta, t, gap
 
 
+def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex, end_at: dict, tol: float,
+              breaks: Dict[Side, List[float]], shorten: dict) -> Optional[float]:
+    """Where the linkage on ``side`` crosses ``neighbour`` near ``vertex``, noted as a break
+    of the linkage and as the new end of ``neighbour`` there; its β, or None.  At an open
+    chain's end vertex the crossing is where the end's cut curve meets the blend's side
+    (exact on a plane), the edge's parameter there by projection."""
+    b, alpha = side
+    if hash(vertex) in end_at:
+        crossing = _end_crossing(blends[b], alpha, neighbour, end_at[hash(vertex)][1][alpha], tol)
+    else:
+        crossing = _crossing(blends[b], alpha, neighbour, vertex, tol)
+    if crossing is None:
+        return None
+    beta, t, gap = crossing
+    breaks.setdefault(side, []).append(beta)
+    known = shorten.setdefault(hash(neighbour), (neighbour, {}))
+    known[1][hash(vertex)] = (side, beta, t, gap)
+    return beta
+
+
+def _end_crossing(blend, side: int, edge: TopoDS_Edge, beta: float, tol: float
+                  ) -> Optional[Tuple[float, float, float]]:
+    """(β, the parameter on ``edge`` of the linkage's point at β, their distance); None
+    when that point is not on the edge, inside it."""
+    linkage = blend.linkage_p if side == 0 else blend.linkage_q
+    point = BRep_Tool.Curve_s(linkage, 0.0, 1.0).Value(beta)
+    other = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+    if other is None:
+        return None
+    t0, t1 = BRep_Tool.Range_s(edge)
+    projection = GeomAPI_ProjectPointOnCurve(point, other, t0, t1)
+    if projection.NbPoints() == 0:
+        return None
+    t, gap = projection.LowerDistanceParameter(), projection.LowerDistance()
+    margin = 1e-9 * (t1 - t0)
+    if gap > max(10.0 * tol, BRep_Tool.Tolerance_s(linkage), BRep_Tool.Tolerance_s(edge)) or \
+            not (t0 + margin < t < t1 - margin):
+        return None
+    return beta, t, gap
+
+
+class _Corner:
+    """An end face's corner at an open chain's end vertex: its wire, the edges before and
+    after the vertex as the wire runs (one shared with P, one with Q) and their sides; the
+    cut curve between them (``arc``, once made) replaces the corner."""
+
+    edges: List[TopoDS_Edge] = []
+
+    def __init__(self, wire: TopoDS_Wire, before: TopoDS_Edge, after: TopoDS_Edge, before_side: int,
+                 after_side: int, vertex: TopoDS_Vertex) -> None:
+        self.wire, self.before, self.after = wire, before, after
+        self.before_side, self.after_side, self.vertex = before_side, after_side, vertex
+        self.arc: Optional[TopoDS_Edge] = None
+        self.forward = True
+
+
+def _corner(face: TopoDS_Face, end, table, sides_of: Dict[int, set]) -> Optional[_Corner]:
+    """The corner of ``face`` (forward) at ``end.vertex``, or None unless one wire runs
+    through the vertex by two edges, each shared with one of the blend's base faces."""
+    found = None
+    for wire in map(TopoDS.Wire_s, subshapes(face, TopAbs_WIRE)):
+        edges = _ordered_edges(wire, face)
+        for k, edge in enumerate(edges):
+            after = edges[(k + 1) % len(edges)]
+            if not TopExp.LastVertex_s(edge, True).IsSame(end.vertex):
+                continue
+            if found is not None:
+                return None
+            sides = []
+            for neighbour in (edge, after):
+                others = [f for f in table.faces_of_edge(neighbour) if not f.IsSame(face)]
+                side = [s for f in others for b, s in sides_of.get(hash(f), ()) if b == end.blend]
+                if len(others) != 1 or len(side) != 1:
+                    return None
+                sides.append(side[0])
+            if sides[0] == sides[1]:
+                return None
+            found = _Corner(wire, edge, after, sides[0], sides[1], end.vertex)
+    return found
+
+
+def _give_pcurve_on(arc: TopoDS_Edge, cut: TopoDS_Edge, face: TopoDS_Face) -> bool:
+    """The cut curve's pcurve on the end face's surface given to its arc edge (a plane's
+    is made when asked); False when there is none."""
+    from OCP.Geom import Geom_Plane
+
+    location = TopLoc_Location()
+    surface = BRep_Tool.Surface_s(face, location)
+    pcurve = BRep_Tool.CurveOnSurface_s(cut, surface, location, 0.0, 0.0)
+    if pcurve is None:
+        return isinstance(BRep_Tool.Surface_s(face), Geom_Plane)
+    BRep_Builder().UpdateEdge(arc, pcurve, surface, location, BRep_Tool.Tolerance_s(arc))
+    return True
+
+
 def _strips_apart(chain, owners, blends, sides_of, tol: float) -> bool:
     """Whether no two blends on one face could reach each other's strips: the boxes of each
     blend's chain edges and linkages do not meet (else the General Fuse path, which
@@ -328,10 +484,14 @@ class _Pieces:
     seam, β = the surface's first V knot) and the edges between them, forward along β."""
 
     def __init__(self, linkage: TopoDS_Edge, betas: List[float], vertices: List[TopoDS_Vertex],
-                 edges: List[TopoDS_Edge], period: float) -> None:
+                 edges: List[TopoDS_Edge], period: Optional[float], along: Tuple[float, float] = (1.0, 0.0)) -> None:
         self.linkage, self.betas, self.vertices, self.edges, self.period = linkage, betas, vertices, edges, period
+        self.along = along  # the pieces' parameter t = scale β + shift (a line's), identity for the linkage's own
+        self.closed = period is not None  # an open linkage has a vertex more than pieces
 
     def index(self, beta: float) -> int:
+        if not self.closed:
+            return int(np.argmin([abs(beta - b) for b in self.betas]))
         first = self.betas[0]
         wrapped = first + (beta - first) % self.period
         return int(np.argmin([min(abs(wrapped - b), abs(wrapped - b - self.period)) for b in self.betas]))
@@ -371,6 +531,44 @@ def _cut_linkage(blend, side: int, crossings: List[float], tol: float) -> Option
         builder.UpdateEdge(edge, edge_tol)
         edges.append(edge)
     return _Pieces(linkage, betas, vertices, edges, period)
+
+
+def _cut_open_linkage(blend, side: int, crossings: List[float], tol: float, on_planes: bool) -> Optional[_Pieces]:
+    """An open chain's linkage curve between its two ends' crossings: one piece; on planes,
+    a straight one is made a line (``topology._straight_linkage``), as the General Fuse
+    path makes it: kept a B-spline, a box edge's solid moved its volume by 4.9e-9 in a
+    STEP round trip (as a line, 5e-14)."""
+    linkage = blend.linkage_p if side == 0 else blend.linkage_q
+    curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
+    betas: List[float] = []
+    for beta in sorted(crossings):
+        if not betas or curve.Value(beta).Distance(curve.Value(betas[-1])) > 1e-3 * tol:
+            betas.append(beta)
+    if len(betas) != 2:
+        return None
+    edge_tol = BRep_Tool.Tolerance_s(linkage)
+    builder = BRep_Builder()
+    vertices = []
+    for beta in betas:
+        vertex = TopoDS_Vertex()
+        builder.MakeVertex(vertex, curve.Value(beta), max(edge_tol, 1e-7))
+        vertices.append(vertex)
+    maker = BRepBuilderAPI_MakeEdge(curve, vertices[0], vertices[1], betas[0], betas[1])
+    if not maker.IsDone():
+        return None
+    edge = maker.Edge()
+    builder.UpdateEdge(edge, edge_tol)
+    along = (1.0, 0.0)
+    straight = T._straight_linkage(edge) if on_planes else None
+    if straight is not None:  # a line, as the General Fuse path gives it
+        line_edge, scale, shift = straight
+        line = BRep_Tool.Curve_s(line_edge, 0.0, 1.0)
+        maker = BRepBuilderAPI_MakeEdge(line, vertices[0], vertices[1], scale * betas[0] + shift, scale * betas[1] + shift)
+        if maker.IsDone():
+            edge = maker.Edge()
+            builder.UpdateEdge(edge, edge_tol)
+            along = (scale, shift)
+    return _Pieces(linkage, betas, vertices, [edge], None, along)
 
 
 def _shortened(edge: TopoDS_Edge, vertices: Dict[int, TopoDS_Vertex], params: Dict[int, float], gap: float,
@@ -472,11 +670,21 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
             edges = edges[first:] + edges[:first]
             in_run = {hash(x): r for r in runs for x in r.edges}
             done = set()
+            corners = [r for r in runs if isinstance(r, _Corner)]
             for edge in edges:
                 run = in_run.get(hash(edge))
                 if run is None:
                     replaced = shortened.get(hash(edge))
                     loop.append(edge if replaced is None else TopoDS.Edge_s(replaced.Oriented(edge.Orientation())))
+                    corner = next((c for c in corners if c.before.IsSame(edge) and
+                                   TopExp.LastVertex_s(edge, True).IsSame(c.vertex)), None)
+                    if corner is not None:  # the cut curve across the corner, from where ``before`` now ends
+                        at = TopExp.LastVertex_s(loop[-1], True)
+                        arc = corner.arc if TopExp.FirstVertex_s(corner.arc).IsSame(at) else corner.arc.Reversed()
+                        loop.append(TopoDS.Edge_s(arc))
+                        tail = cut_off[hash(corner.before)][hash(corner.vertex)].Oriented(corner.before.Orientation())
+                        head = cut_off[hash(corner.after)][hash(corner.vertex)].Oriented(corner.after.Orientation())
+                        strip_loops.append([TopoDS.Edge_s(tail), TopoDS.Edge_s(head), TopoDS.Edge_s(arc.Reversed())])
                 elif id(run) not in done:
                     done.add(id(run))
                     side = pieces[run.side]
@@ -512,6 +720,12 @@ def _run_pieces(run: _Run, side: _Pieces, start: Optional[int], end: Optional[in
     ``start`` to ``end`` (indices into the breaks; None for a whole loop)."""
     n = len(side.edges)
     ahead = _same_way(run, side)
+    if not side.closed:  # vertices 0 and 1 of the one piece
+        if ahead and (start, end) == (0, 1):
+            return list(side.edges)
+        if not ahead and (start, end) == (1, 0):
+            return [TopoDS.Edge_s(side.edges[0].Reversed())]
+        return None
     if start is None:
         start = end = 0
     if ahead:
@@ -563,6 +777,8 @@ def _pcurve_on(edge: TopoDS_Edge, surface, location: TopLoc_Location, bounds, pe
     owner = next((p for p in pieces.values() if any(edge.IsSame(e) for e in p.edges)), None)
     if owner is None:
         return None
+    if owner.along != (1.0, 0.0):  # a line on a plane: OCCT makes its pcurve when asked
+        return isinstance(surface, Geom_Plane)
     whole = BRep_Tool.CurveOnSurface_s(owner.linkage, surface, location, 0.0, 0.0)
     if whole is None:
         return False

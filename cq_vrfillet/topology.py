@@ -21,9 +21,9 @@ For one tangent chain of filleted edges (or several chains that do not meet):
    pass ``BRepCheck_Analyzer`` where it changed or the call raises, saying what fails
    and where; the volume change is measured on the faces that changed.
 
-Closed chains (no ends) first go in without the split: their base faces are rebuilt in
-place around the linkage curves (:mod:`cq_vrfillet.in_place`); steps 3–5 run only where
-that declines.
+Closed chains (no ends), and open ones whose end faces cover their corners, first go in
+without the split: the faces around them are rebuilt in place along the linkage and cut
+curves (:mod:`cq_vrfillet.in_place`); steps 3–5 run only where that declines.
 """
 
 from __future__ import annotations
@@ -940,9 +940,16 @@ class _ChainEnd:
     cut: Tuple[TopoDS_Edge, ...]
 
 
-#: closed chains go in with their base faces rebuilt in place (:mod:`cq_vrfillet.in_place`)
-#: before the General Fuse is tried; off, for the tests that compare the two
+#: closed chains, and open ones whose end faces cover their corners, go in with the faces
+#: around them rebuilt in place (:mod:`cq_vrfillet.in_place`) before the General Fuse is
+#: tried; off, for the tests that compare the two
 IN_PLACE = True
+
+
+def _in_place(shape, chain, blends, owners, inside_points, tol, ends):
+    from . import in_place
+
+    return in_place.insert_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol, ends)
 
 
 def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
@@ -963,9 +970,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     """
     where = where or f"edge {edge_index}"  # how messages name the chain
     if closed and IN_PLACE:
-        from .in_place import insert_closed_in_place
-
-        made = insert_closed_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol)
+        made = _in_place(shape, chain, blends, owners, inside_points, tol, ())
         if made is not None:
             return made
     tools: List[TopoDS_Shape] = []
@@ -1000,6 +1005,10 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                 sides = _missing_cap_sides(shape, end.face, vertex, cut, own, tol, where)
                 tools.extend(sides)
                 sided = sided or bool(sides)
+    if ends and IN_PLACE and not sided and all(end.covered and len(end.cut) == 1 for end in ends):
+        made = _in_place(shape, chain, blends, owners, inside_points, tol, ends)
+        if made is not None:
+            return made
     for index, blend in enumerate(blends):  # between two covered ends, the linkage curves without their overhangs
         mine = [end for end in ends if end.blend == index]
         if mine and all(end.covered for end in mine):

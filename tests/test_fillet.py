@@ -476,9 +476,9 @@ def test_convex_and_concave_chains_go_in_as_two_groups(caplog):
 def test_blend_trimmed_by_its_cut_curves_equals_the_split_blend(part, monkeypatch):
     """An open blend is trimmed by its cut curves' pcurves into a face; splitting it by
     the end faces instead (the fallback) gives the same solid: valid, the same faces,
-    the same volume to 1e-9 and both within the continuity limits."""
-    from cq_vrfillet import topology
-
+    the same volume to 1e-9 and both within the continuity limits.  (The General Fuse
+    path: the in-place insertion, ``IN_PLACE``, is off.)"""
+    monkeypatch.setattr(topology, "IN_PLACE", False)
     selection = {"box edge": box_edge, "rib toe": rib_toe, "boss corner": boss_corner}[part]()
     solid, edges = selection.findSolid(), selection.vals()
     law = laws.chord(1.5)
@@ -714,12 +714,12 @@ def test_linkage_curves_go_to_the_split_without_their_overhangs(monkeypatch):
     """The spine runs past a box edge's ends, so the linkage curves overhang the end
     faces; between two covered ends they go to the General Fuse cut back to the cut
     curves: each tool linkage edge ends where a cut curve ends (to 1e-7), and the
-    result removes exactly the prism r²(1 − π/4)·6."""
+    result removes exactly the prism r²(1 − π/4)·6.  (The General Fuse path: the
+    in-place insertion, ``IN_PLACE``, is off.)"""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
     from OCP.TopoDS import TopoDS
 
-    from cq_vrfillet import topology
-
+    monkeypatch.setattr(topology, "IN_PLACE", False)
     given = []
     split = topology._splitter
 

@@ -1,4 +1,5 @@
-"""Closed chains put in with their base faces rebuilt in place (``cq_vrfillet.in_place``).
+"""Chains put in with the faces around them rebuilt in place (``cq_vrfillet.in_place``):
+closed chains, and open ones whose end faces cover their corners.
 
 Each case is filleted twice, in place and by the General Fuse (``topology.IN_PLACE``
 off), and the two solids compared: both pass the full ``BRepCheck_Analyzer``, have the
@@ -25,7 +26,8 @@ from cq_vrfillet.check import blend_faces, continuity
 from cq_vrfillet.topology import subshapes, volume
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
-from test_fillet import GAP, ANGLE, cylinder_on_plate_ring, top_ring, two_cylinder_rings
+from test_fillet import GAP, ANGLE, box_edge, cylinder_on_plate_ring, top_ring, two_cylinder_rings
+from test_insertion_speedups import slanted_end_edge
 from test_revolved import boss_foot_ring, cone_rim, sphere_on_cylinder
 
 
@@ -56,20 +58,27 @@ CASES = {
         cq.Workplane().box(10, 10, 6).faces(">Z").workplane().hole(4).findSolid()), laws.constant(0.7)),
     "plate ring": (_selection(cylinder_on_plate_ring), laws.constant(1.0)),
     "two cylinders": (_selection(two_cylinder_rings), laws.constant(0.5)),
+    # open chains whose end faces cover their corners
+    "box edge": (_selection(box_edge), laws.constant(1.0)),
+    "box edge, arc length": (_selection(box_edge), laws.arc_length(1.0)),
+    "box's four vertical edges": (_selection(lambda: cq.Workplane().box(10, 8, 5).edges("|Z")), laws.chord(1.2)),
+    "slanted end face": (_selection(slanted_end_edge), laws.constant(1.0)),
+    "cylinder's straight edge": (_selection(lambda: cq.Workplane().box(12, 8, 6).faces(">Z").workplane()
+                                             .center(6, 0).circle(3).cutThruAll().edges("|Z")), laws.constant(0.5)),
 }
 
 
 def _in_place_calls(monkeypatch) -> list:
     """What each in-place insertion returns (None where it declines), recorded."""
     taken = []
-    original = in_place.insert_closed_in_place
+    original = in_place.insert_in_place
 
     def spy(*args, **kwargs):
         made = original(*args, **kwargs)
         taken.append(made)
         return made
 
-    monkeypatch.setattr(in_place, "insert_closed_in_place", spy)
+    monkeypatch.setattr(in_place, "insert_in_place", spy)
     return taken
 
 

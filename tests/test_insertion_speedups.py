@@ -24,6 +24,13 @@ from cq_vrfillet import laws, topology
 from cq_vrfillet.fillet import vr_fillet
 
 
+@pytest.fixture(autouse=True)
+def _general_fuse(monkeypatch):
+    """These are the General Fuse path's own shortcuts: the in-place insertion
+    (``topology.IN_PLACE``, compared with that path in ``test_in_place.py``) is off."""
+    monkeypatch.setattr(topology, "IN_PLACE", False)
+
+
 def slanted_end_edge():
     """A prism's top edge whose far end face is a plane at 18° to the edge's normal plane:
     the cut curve is not an iso-line of the blend."""

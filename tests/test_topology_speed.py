@@ -31,6 +31,14 @@ from cq_vrfillet.edges import edge_surfaces
 from cq_vrfillet.fillet import vr_fillet
 from cq_vrfillet.topology import faces_volume, subshapes, volume
 
+
+@pytest.fixture(autouse=True)
+def _general_fuse(monkeypatch):
+    """These are the General Fuse path's own shortcuts: the in-place insertion
+    (``topology.IN_PLACE``, compared with that path in ``test_in_place.py``) is off."""
+    monkeypatch.setattr(topology, "IN_PLACE", False)
+
+
 PART = Path("/work/shared/parts/11752.stp")
 
 SECTION_CASES = [(box_edge, laws.constant(1.0)), (l_block_inner_edge, laws.constant(1.0)),
