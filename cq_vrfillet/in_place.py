@@ -516,11 +516,7 @@ def _cut_linkage(blend, side: int, crossings: List[float], tol: float) -> Option
         # else the same crossing again (a seam before and after its run, a side line of two faces)
     edge_tol = BRep_Tool.Tolerance_s(linkage)
     builder = BRep_Builder()
-    vertices = []
-    for beta in betas:
-        vertex = TopoDS_Vertex()
-        builder.MakeVertex(vertex, curve.Value(beta), max(edge_tol, 1e-7))
-        vertices.append(vertex)
+    vertices = _vertices_at(curve, betas, edge_tol)
     edges = []
     for k, beta in enumerate(betas):
         end = betas[k + 1] if k + 1 < len(betas) else last
@@ -531,6 +527,17 @@ def _cut_linkage(blend, side: int, crossings: List[float], tol: float) -> Option
         builder.UpdateEdge(edge, edge_tol)
         edges.append(edge)
     return _Pieces(linkage, betas, vertices, edges, period)
+
+
+def _vertices_at(curve, betas: Sequence[float], tolerance: float) -> List[TopoDS_Vertex]:
+    """A vertex at the curve's point at each β (tolerance at least 1e-7)."""
+    builder = BRep_Builder()
+    vertices = []
+    for beta in betas:
+        vertex = TopoDS_Vertex()
+        builder.MakeVertex(vertex, curve.Value(beta), max(tolerance, 1e-7))
+        vertices.append(vertex)
+    return vertices
 
 
 def _cut_open_linkage(blend, side: int, crossings: List[float], tol: float, on_planes: bool) -> Optional[_Pieces]:
@@ -548,11 +555,7 @@ def _cut_open_linkage(blend, side: int, crossings: List[float], tol: float, on_p
         return None
     edge_tol = BRep_Tool.Tolerance_s(linkage)
     builder = BRep_Builder()
-    vertices = []
-    for beta in betas:
-        vertex = TopoDS_Vertex()
-        builder.MakeVertex(vertex, curve.Value(beta), max(edge_tol, 1e-7))
-        vertices.append(vertex)
+    vertices = _vertices_at(curve, betas, edge_tol)
     maker = BRepBuilderAPI_MakeEdge(curve, vertices[0], vertices[1], betas[0], betas[1])
     if not maker.IsDone():
         return None
@@ -563,7 +566,8 @@ def _cut_open_linkage(blend, side: int, crossings: List[float], tol: float, on_p
     if straight is not None:  # a line, as the General Fuse path gives it
         line_edge, scale, shift = straight
         line = BRep_Tool.Curve_s(line_edge, 0.0, 1.0)
-        maker = BRepBuilderAPI_MakeEdge(line, vertices[0], vertices[1], scale * betas[0] + shift, scale * betas[1] + shift)
+        t0, t1 = (scale * beta + shift for beta in betas)
+        maker = BRepBuilderAPI_MakeEdge(line, vertices[0], vertices[1], t0, t1)
         if maker.IsDone():
             edge = maker.Edge()
             builder.UpdateEdge(edge, edge_tol)
