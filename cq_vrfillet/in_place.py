@@ -112,29 +112,9 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     if planned is None:
         return None
     plans, breaks, shorten = planned
-    # each end face's corner at the chain's end vertex, between the edges it shares with P and Q
-    arcs_of: Dict[int, object] = {}
-    end_faces: Dict[int, List[object]] = {}
-    for end in ends:
-        end_faces.setdefault(hash(end.face), []).append(end)
-    for mine in end_faces.values():  # an end face may hold the ends of several chains
-        face = mine[0].face
-        forward = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
-        corners = []
-        for end in mine:
-            corner = _corner(forward, end, table, sides_of)
-            if corner is None:
-                return None
-            for neighbour, side in ((corner.before, corner.before_side), (corner.after, corner.after_side)):
-                if _register(blends, (end.blend, side), neighbour, end.vertex, end_at, tol, breaks, shorten) is None:
-                    return None
-            arcs_of[hash(end.vertex)] = corner
-            corners.append(corner)
-        wires = []
-        for wire in map(TopoDS.Wire_s, subshapes(forward, TopAbs_WIRE)):
-            here = [c for c in corners if wire.IsSame(c.wire)]
-            wires.append((wire, here or None))
-        plans.append((face, wires))
+    arcs_of = _plan_corners(ends, table, sides_of, blends, end_at, tol, plans, breaks, shorten)
+    if arcs_of is None:
+        return None
     rebuilt_faces = set(faces) | {hash(end.face) for end in ends}
     for edge, _ in shorten.values():
         if any(hash(f) not in rebuilt_faces for f in table.faces_of_edge(edge)):
@@ -157,7 +137,6 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         at_q = pieces[(end.blend, 1)].vertex_at(betas[1])
         corner.arc = T._arc_between(cut, at_p if forward else at_q, at_q if forward else at_p,
                                     blends[end.blend].surface)
-        corner.forward = forward
         if corner.arc is None or not _give_pcurve_on(corner.arc, cut, end.face):
             return None
     shortened, cut_off = {}, {}
@@ -256,6 +235,37 @@ def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[
             wires.append((wire, runs))
         plans.append((face, wires))
     return plans, breaks, shorten
+
+
+def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, tol: float, plans: list,
+                  breaks: Dict[Side, List[float]], shorten: dict) -> Optional[Dict[int, "_Corner"]]:
+    """Each end face's corner at an open chain's end vertex, between the edges it shares
+    with P and Q: the end faces added to ``plans``, those edges' new ends to ``breaks`` and
+    ``shorten`` (as :func:`_plan` does for the runs); the corners by end vertex, or None
+    where a corner or a crossing is not found.  An end face may hold several chains' ends."""
+    arcs_of: Dict[int, _Corner] = {}
+    end_faces: Dict[int, List[object]] = {}
+    for end in ends:
+        end_faces.setdefault(hash(end.face), []).append(end)
+    for mine in end_faces.values():
+        face = mine[0].face
+        forward = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
+        corners = []
+        for end in mine:
+            corner = _corner(forward, end, table, sides_of)
+            if corner is None:
+                return None
+            for neighbour, side in ((corner.before, corner.before_side), (corner.after, corner.after_side)):
+                if _register(blends, (end.blend, side), neighbour, end.vertex, end_at, tol, breaks, shorten) is None:
+                    return None
+            arcs_of[hash(end.vertex)] = corner
+            corners.append(corner)
+        wires = []
+        for wire in map(TopoDS.Wire_s, subshapes(forward, TopAbs_WIRE)):
+            here = [c for c in corners if wire.IsSame(c.wire)]
+            wires.append((wire, here or None))
+        plans.append((face, wires))
+    return arcs_of
 
 
 # -- which side, runs, crossings ---------------------------------------------------------
@@ -407,14 +417,12 @@ class _Corner:
     after the vertex as the wire runs (one shared with P, one with Q) and their sides; the
     cut curve between them (``arc``, once made) replaces the corner."""
 
-    edges: List[TopoDS_Edge] = []
-
     def __init__(self, wire: TopoDS_Wire, before: TopoDS_Edge, after: TopoDS_Edge, before_side: int,
                  after_side: int, vertex: TopoDS_Vertex) -> None:
         self.wire, self.before, self.after = wire, before, after
         self.before_side, self.after_side, self.vertex = before_side, after_side, vertex
+        self.edges: List[TopoDS_Edge] = []  # a corner holds no chain edge (a run does)
         self.arc: Optional[TopoDS_Edge] = None
-        self.forward = True
 
 
 def _corner(face: TopoDS_Face, end, table, sides_of: Dict[int, set]) -> Optional[_Corner]:

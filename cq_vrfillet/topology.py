@@ -1493,7 +1493,6 @@ def _end_face_with_arc(face: TopoDS_Face, arc: TopoDS_Edge, corner: TopoDS_Verte
     from OCP.BRep import BRep_Builder
     from OCP.BRepTools import BRepTools_WireExplorer
     from OCP.TopAbs import TopAbs_REVERSED, TopAbs_WIRE
-    from OCP.TopoDS import TopoDS_Wire
 
     pcurve = _planar_pcurve(arc, face)
     if pcurve is None:
@@ -1520,13 +1519,7 @@ def _end_face_with_arc(face: TopoDS_Face, arc: TopoDS_Edge, corner: TopoDS_Verte
         else:
             wires.append(wire)
             continue
-        made = TopoDS_Wire()
-        builder = BRep_Builder()
-        builder.MakeWire(made)
-        for edge in edges:
-            builder.Add(made, edge)
-        made.Closed(True)
-        wires.append(made)
+        wires.append(closed_wire(edges, chained=False))  # as the face's own wire ran, the arc in place
     if found != 1:
         return None
     builder = BRep_Builder()
@@ -1636,14 +1629,14 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     return None if face is None else (face, arcs)
 
 
-def closed_wire(loop: Sequence[TopoDS_Edge]):
-    """The edges as one closed wire; None unless it closes through shared vertices, each
-    edge ending where the next begins."""
+def closed_wire(loop: Sequence[TopoDS_Edge], chained: bool = True):
+    """The edges as one closed wire; with ``chained``, None unless it closes through
+    shared vertices, each edge ending where the next begins."""
     from OCP.BRep import BRep_Builder
     from OCP.TopoDS import TopoDS_Wire
 
     for this, after in zip(loop, list(loop[1:]) + list(loop[:1])):
-        if not TopExp.LastVertex_s(this, True).IsSame(TopExp.FirstVertex_s(after, True)):
+        if chained and not TopExp.LastVertex_s(this, True).IsSame(TopExp.FirstVertex_s(after, True)):
             return None
     wire = TopoDS_Wire()
     builder = BRep_Builder()
