@@ -13,10 +13,17 @@ surface, with its other wires as they were:
   curve between the points where it crosses the edges before and after the run, and
   those edges are shortened to end there.
 
-An open chain whose end faces cover their corners (a box's edge) is put in the same way:
-its base faces' runs end at the edges they share with the end faces, and each end face's
-corner at the chain's end vertex gives way to the cut curve there, the two edges beside
-the corner shortened to the cut's ends (where the cut meets the blend's sides).
+An open chain with one end face at each end (one face at the end vertex besides the
+chain's own two) is put in the same way: its base faces' runs end at the edges they share
+with the end faces, and each end face's corner at the chain's end vertex gives way to the
+cut curve there, the two edges beside the corner shortened to the cut's ends (where the
+cut meets the blend's sides).  The wire is the same whether the end face covers the
+corner (a box's side at a convex edge, a pocket's floor at a concave one: the corner
+goes) or not (a plate under a boss's convex edge, an L-block's side at its concave edge:
+the face grows over it, where the General Fuse path adds a cap); the corner's strip,
+bounded the same way, then runs against the face, and its share counts with the other
+sign.  Only an end face that does not reach the blend's side (a rib's toe, whose cap
+needs sides) is left to the General Fuse.
 
 The linkage curves are cut into pieces at those crossings and, for a closed chain, at the
 blend's own seam (its first cross section), so that every face around a piece shares its
@@ -70,14 +77,14 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     module docstring); the new solid and its volume less the old one's, or None for the
     General Fuse path.  ``blends`` are :class:`topology.BlendFace`; ``owners[i]`` the blend
     of ``chain[i]``; ``near`` a point near the change (for the volume shares); ``ends``
-    the open chains' ends (``topology._ChainEnd``), each covered by its end face and cut
-    by one curve, two to a blend (none for closed chains)."""
+    the open chains' ends (``topology._ChainEnd``), each cut by one curve, two to a blend
+    (none for closed chains)."""
     table = adjacency(shape)
     # an open chain's ends: where its cut curve crosses the blend's two sides, by vertex
     end_at: Dict[int, Tuple[object, Tuple[float, float], TopoDS_Edge, bool]] = {}
     for end in ends:
         crossing = T._crossing(blends[end.blend].surface, end.cut)
-        if crossing is None or not end.covered:
+        if crossing is None:
             return None
         beta_p, beta_q, cut, forward = crossing
         end_at[hash(end.vertex)] = (end, (beta_p, beta_q), cut, forward)

@@ -940,7 +940,7 @@ class _ChainEnd:
     cut: Tuple[TopoDS_Edge, ...]
 
 
-#: closed chains, and open ones whose end faces cover their corners, go in with the faces
+#: closed chains, and open ones whose end faces need no cap's sides, go in with the faces
 #: around them rebuilt in place (:mod:`cq_vrfillet.in_place`) before the General Fuse is
 #: tried; off, for the tests that compare the two
 IN_PLACE = True
@@ -1005,7 +1005,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                 sides = _missing_cap_sides(shape, end.face, vertex, cut, own, tol, where)
                 tools.extend(sides)
                 sided = sided or bool(sides)
-    if ends and IN_PLACE and not sided and all(end.covered and len(end.cut) == 1 for end in ends):
+    if ends and IN_PLACE and not sided and all(len(end.cut) == 1 for end in ends):
         made = _in_place(shape, chain, blends, owners, inside_points, tol, ends)
         if made is not None:
             return made

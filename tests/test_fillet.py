@@ -692,13 +692,17 @@ def test_linkage_edges_reach_the_split_with_their_fitted_pcurves_on_bezier_faces
     """On Bézier faces (no closed-form projection) the linkage curves reach the General
     Fuse with the fitted l_P, l_Q as their pcurves, so that it projects nothing itself:
     measured through OCCT at 401 parameters, each edge lies within its tolerance (and
-    5e-8) of its face through its pcurve.  The result is valid within the limits."""
+    5e-8) of its face through its pcurve.  The result is valid within the limits.  (The
+    General Fuse path: the in-place insertion, ``IN_PLACE``, is off.)"""
     import sys
     from pathlib import Path
+
+    from cq_vrfillet import topology
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
     import fig11_bezier
 
+    monkeypatch.setattr(topology, "IN_PLACE", False)
     seen = _pcurves_given_to_the_split(monkeypatch, GeomAbs_SurfaceType.GeomAbs_BezierSurface, linkages_only=True)
     part = fig11_bezier.build_part().val()
     result = cq.Shape.cast(vr.vr_fillet(part, [part.Edges()[15]], laws.constant(3.0)))  # B1 ∩ B2

@@ -1,5 +1,6 @@
 """Chains put in with the faces around them rebuilt in place (``cq_vrfillet.in_place``):
-closed chains, and open ones whose end faces cover their corners.
+closed chains, and open ones with one end face at each end, whether it covers its
+corner (a box's side) or grows over it (an L-block's side at its concave edge).
 
 Each case is filleted twice, in place and by the General Fuse (``topology.IN_PLACE``
 off), and the two solids compared: both pass the full ``BRepCheck_Analyzer``, have the
@@ -26,7 +27,7 @@ from cq_vrfillet.check import blend_faces, continuity
 from cq_vrfillet.topology import subshapes, volume
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
-from test_fillet import GAP, ANGLE, box_edge, cylinder_on_plate_ring, top_ring, two_cylinder_rings
+from test_fillet import GAP, ANGLE, box_edge, cylinder_on_plate_ring, l_block_inner_edge, top_ring, two_cylinder_rings
 from test_insertion_speedups import slanted_end_edge
 from test_revolved import boss_foot_ring, cone_rim, sphere_on_cylinder
 
@@ -40,6 +41,20 @@ def _selection(make):
     def made():
         wp = make()
         return wp.findSolid(), wp.vals()
+    return made
+
+
+def _bezier(index: int):
+    """Edge ``index`` of the Fig. 11 solid (two bicubic Bézier patches in a box)."""
+    def made():
+        import sys
+        from pathlib import Path
+
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+        import fig11_bezier
+
+        solid = fig11_bezier.build_part().val()
+        return solid, [solid.Edges()[index]]
     return made
 
 
@@ -65,6 +80,15 @@ CASES = {
     "slanted end face": (_selection(slanted_end_edge), laws.constant(1.0)),
     "cylinder's straight edge": (_selection(lambda: cq.Workplane().box(12, 8, 6).faces(">Z").workplane()
                                              .center(6, 0).circle(3).cutThruAll().edges("|Z")), laws.constant(0.5)),
+    # open chains whose end faces do not cover their corners: each grows over its corner
+    "concave L edge": (_selection(l_block_inner_edge), laws.constant(1.0)),
+    "concave L edge, chord": (_selection(l_block_inner_edge), laws.chord(1.5)),
+    "boss's vertical edges": (_selection(lambda: cq.Workplane().box(20, 20, 2).faces(">Z").workplane()
+                                         .rect(6, 4).extrude(3).edges("|Z").edges(">Z")), laws.constant(1.0)),
+    "pocket's vertical edges": (_selection(lambda: cq.Workplane().box(20, 20, 6).faces(">Z").workplane()
+                                           .rect(8, 6).cutBlind(-3).edges("|Z").edges(">Z")), laws.arc_length(1.0)),
+    "Bézier B1 ∩ B2": (_bezier(15), laws.constant(3.0)),
+    "Bézier wall against the top": (_bezier(12), laws.chord(1.5)),
 }
 
 
