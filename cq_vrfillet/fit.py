@@ -80,7 +80,10 @@ _CAP_FRACTION = 0.6  # knot spans (1/m) at least 1/_CAP_FRACTION data intervals 
 # The sampled error (data and check points) is held to this fraction of tol, so that the
 # error between samples, which the samples only bound to second order, stays within tol.
 _SAMPLED_FRACTION = 0.8
-_GROWTH = 1.5  # how fast the control-point cap grows between densification rounds
+_GROWTH = 1.5  # how fast the control-point cap grows at least between densification rounds
+# ... and at most: the count where a cubic's error, ∝ count^-4, meets the target from the
+# round's, with a margin (Sect. 6.2's bisection then searches below it)
+_JUMP, _JUMP_MARGIN = 4.0, 1.1
 # A base surface less than C^_SMOOTH across a knot line makes the spine less than C2
 # where a foot crosses it: a fit knot goes there (see knot_lines).
 _SMOOTH = 3
@@ -1058,6 +1061,16 @@ def _power_law_count(low: int, low_error: float, high: int, high_error: float, t
     return min(high - 1, max(low + 1, int(math.ceil(count))))
 
 
+def _predicted_count(count: int, error: float, target: float) -> int:
+    """The count at which the error of a fit of ``count`` control points, falling as the
+    cubic's count^-(degree + 1), meets ``target``, times _JUMP_MARGIN; at most _JUMP
+    times ``count`` (few control points are not yet in that law's range)."""
+    if not (math.isfinite(error) and error > target > 0.0):
+        return count
+    predicted = count * (error / target) ** (1.0 / (DEGREE + 1)) * _JUMP_MARGIN
+    return int(math.ceil(min(predicted, _JUMP * count)))
+
+
 def _merged_breaks(beta: FloatArray, multiplicities: FloatArray) -> Tuple[FloatArray, FloatArray]:
     """Breaks closer than _MERGE_BETA in β as one knot of the larger multiplicity (a foot
     that passes a knot-grid vertex crosses two lines almost at once), shapes (K',)."""
@@ -1262,7 +1275,7 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
         # More data where the fit misses, and everywhere the data is too sparse for a
         # larger count of uniform knots: intervals whose check point or ends fail, and
         # intervals wider than _CAP_FRACTION knot spans of the next count.
-        target = min(max_control_points, max(cap + 1, int(_GROWTH * cap)))
+        target = min(max_control_points, max(cap + 1, int(_GROWTH * cap), _predicted_count(cap, top.worst, target_error)))
         record_error = top.errors.max(axis=1)
         failing = _failing_intervals(is_data, record_error, target_error, closed)
         log.debug("fit round %d: %d data points, %d control points, error %.3g; %d intervals fail",
