@@ -60,16 +60,40 @@ class Adjacency:
 
     def __init__(self, shape: TopoDS_Shape) -> None:
         self.shape = shape
-        self.edges = TopTools_IndexedMapOfShape()
-        TopExp.MapShapes_s(shape, TopAbs_EDGE, self.edges)
-        self._edge_faces = TopTools_IndexedDataMapOfShapeListOfShape()
-        TopExp.MapShapesAndUniqueAncestors_s(shape, TopAbs_EDGE, TopAbs_FACE, self._edge_faces)
-        self._vertex_edges = TopTools_IndexedDataMapOfShapeListOfShape()
-        TopExp.MapShapesAndUniqueAncestors_s(shape, TopAbs_VERTEX, TopAbs_EDGE, self._vertex_edges)
-        self._vertex_faces = TopTools_IndexedDataMapOfShapeListOfShape()
-        TopExp.MapShapesAndUniqueAncestors_s(shape, TopAbs_VERTEX, TopAbs_FACE, self._vertex_faces)
+        self._edges: Optional[TopTools_IndexedMapOfShape] = None
+        self._ancestors: dict = {}  # (kind, ancestor kind): the map, each made when first asked for
         self._vertex_points: Optional[np.ndarray] = None
         self._faces: Optional[TopTools_IndexedMapOfShape] = None
+
+    @property
+    def edges(self) -> TopTools_IndexedMapOfShape:
+        """The shape's edges in ``subshapes`` order (mapped when first asked for)."""
+        if self._edges is None:
+            self._edges = TopTools_IndexedMapOfShape()
+            TopExp.MapShapes_s(self.shape, TopAbs_EDGE, self._edges)
+        return self._edges
+
+    def _ancestor_map(self, kind, ancestor) -> TopTools_IndexedDataMapOfShapeListOfShape:
+        """Each sub-shape of ``kind`` with its ancestors of kind ``ancestor``; mapped when
+        first asked for (a result's checks ask for edges' faces only: each map of a STEP
+        part of 1018 faces costs about a millisecond)."""
+        found = self._ancestors.get((kind, ancestor))
+        if found is None:
+            found = self._ancestors[(kind, ancestor)] = TopTools_IndexedDataMapOfShapeListOfShape()
+            TopExp.MapShapesAndUniqueAncestors_s(self.shape, kind, ancestor, found)
+        return found
+
+    @property
+    def _edge_faces(self) -> TopTools_IndexedDataMapOfShapeListOfShape:
+        return self._ancestor_map(TopAbs_EDGE, TopAbs_FACE)
+
+    @property
+    def _vertex_edges(self) -> TopTools_IndexedDataMapOfShapeListOfShape:
+        return self._ancestor_map(TopAbs_VERTEX, TopAbs_EDGE)
+
+    @property
+    def _vertex_faces(self) -> TopTools_IndexedDataMapOfShapeListOfShape:
+        return self._ancestor_map(TopAbs_VERTEX, TopAbs_FACE)
 
     @staticmethod
     def _listed(data_map: TopTools_IndexedDataMapOfShapeListOfShape, key: TopoDS_Shape, cast) -> List:

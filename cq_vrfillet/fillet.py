@@ -340,8 +340,9 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     if kind not in KINDS:
         raise SelectionError(f"kind must be one of {KINDS}, got {kind!r}")
     solid = _single_solid(_topods(shape))
+    floor = default_tolerance(solid)  # a box of every face: 5 ms on a STEP part of 1018
     if tol is None:
-        tol = default_tolerance(solid)
+        tol = floor
     if not (tol > 0.0 and math.isfinite(tol)):
         raise SelectionError(f"tol must be finite and > 0, got {tol!r}")
     topo_edges = [as_topods_edge(e) for e in edges]
@@ -359,7 +360,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     # the blend surface's rows are held to the default tolerance at least: under a loose
     # ``tol`` the fit is loose, but rows that also stray from the linkage curves by it
     # leave edges the insertion cannot close (a ring at tol = 1e-3: an open shell)
-    row_tol = min(tol, default_tolerance(solid))
+    row_tol = min(tol, floor)
     args = (law, kind, tol, margin, march_options, ring_options, row_tol)
     first_record = len(records) if records is not None else 0
     for group in _groups(solid, chains, topo_edges):
