@@ -88,8 +88,17 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             return None
         beta_p, beta_q, cut, forward = crossing
         end_at[hash(end.vertex)] = (end, (beta_p, beta_q), cut, forward)
-    if sorted(end.blend for end in ends) != sorted(b for b in range(len(blends)) for _ in range(2)) and ends:
-        return None  # two ends to each blend of an open chain
+    joins = _joins(chain, owners, blends)
+    if joins is None:
+        return None
+    join_at = {key: {b: beta for b, beta in sides} for key, sides in joins.items()}
+    # each blend has two ends (an open chain's ends or joins), or none and its own seam
+    ended = [0] * len(blends)
+    for b in [end.blend for end in ends] + [b for sides in joins.values() for b, _ in sides]:
+        ended[b] += 1
+    if any(count not in (0, 2) or (count == 0 and not blend.surface.IsVClosed())
+           for count, blend in zip(ended, blends)):
+        return None
     owner_of = {hash(edge): owners[i] for i, edge in enumerate(chain)}
     sides_of: Dict[int, set] = {}
     faces: Dict[int, TopoDS_Face] = {}
@@ -105,21 +114,21 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             sides_of.setdefault(hash(face), set()).add((owners[i], side))
     if any(len({b for b, _ in found}) != len(found) for found in sides_of.values()):
         return None  # one face on both sides of a blend
-    if not _strips_apart(chain, owners, blends, sides_of, tol):
+    if not _strips_apart(chain, owners, blends, sides_of, tol, joins):
         return None
-    if any(hash(end.face) in faces for end in ends):
-        return None  # an end face that is also a base face
+    if any((end.blend, side) in sides_of.get(hash(end.face), ()) for end in ends for side in (0, 1)):
+        return None  # an end face that is also a base face of its own blend
     base = list(faces.values())
     tools = [edge for blend in blends for edge in (blend.linkage_p, blend.linkage_q)]
     T._give_linkage_pcurves(blends, tools, base, tol)
     T._give_pcurves(base, tools, tol)
     T._give_planar_pcurves(base, tools)
 
-    planned = _plan(base, owner_of, sides_of, blends, end_at, tol)
+    planned = _plan(base, owner_of, sides_of, blends, end_at, join_at, tol)
     if planned is None:
         return None
     plans, breaks, shorten = planned
-    arcs_of = _plan_corners(ends, table, sides_of, blends, end_at, tol, plans, breaks, shorten)
+    arcs_of = _plan_corners(ends, table, sides_of, blends, end_at, join_at, tol, plans, breaks, shorten)
     if arcs_of is None:
         return None
     rebuilt_faces = set(faces) | {hash(end.face) for end in ends}
@@ -129,12 +138,14 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
 
     # the linkage curves cut into pieces at those crossings and at each blend's seam
     pieces: Dict[Side, "_Pieces"] = {}
+    shared = _join_vertices(joins, blends, shorten)  # (blend, side): {β: the vertex it shares there}
     for b, blend in enumerate(blends):
         for side in (0, 1):
             on_planes = all(isinstance(BRep_Tool.Surface_s(faces[key]), Geom_Plane)
                             for key, found in sides_of.items() if (b, side) in found)
-            made = (_cut_linkage(blend, side, breaks.get((b, side), []), tol) if not ends else
-                    _cut_open_linkage(blend, side, breaks.get((b, side), []), tol, on_planes))
+            mine = breaks.get((b, side), [])
+            made = (_cut_linkage(blend, side, mine, tol) if not ended[b] else
+                    _cut_open_linkage(blend, side, mine, tol, on_planes, shared.get((b, side), {})))
             if made is None:
                 return None
             pieces[(b, side)] = made
@@ -163,12 +174,21 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             return None
         new_faces.append((face, rebuilt[0]))
         strips.append(rebuilt[1])
+    join_edges = {}  # a join's vertex key: the cross section its two blends share there
+    for key, ((a, beta_a), (b, beta_b)) in joins.items():
+        made = _join_edge(blends[a], beta_a, blends[b], beta_b, pieces[(a, 0)].vertex_at(beta_a),
+                          pieces[(a, 1)].vertex_at(beta_a))
+        if made is None:
+            return None
+        join_edges[key] = made
     blend_faces = []
     for b, blend in enumerate(blends):
         p_side, q_side = pieces[(b, 0)], pieces[(b, 1)]
-        if ends:  # bounded by its two cut curves, the lower β first
-            mine = sorted((end_at[hash(end.vertex)] for end in ends if end.blend == b), key=lambda e: sum(e[1]))
-            ends_made = [(arcs_of[hash(e[0].vertex)].arc, e[3]) for e in mine]
+        if ended[b]:  # bounded by its two cut curves or joins, the lower β first
+            mine = [(sum(end_at[hash(end.vertex)][1]) / 2.0, arcs_of[hash(end.vertex)].arc, end_at[hash(end.vertex)][3])
+                    for end in ends if end.blend == b]
+            mine += [(join_at[key][b], join_edges[key], True) for key in joins if b in join_at[key]]
+            ends_made = [(edge, forward) for _, edge, forward in sorted(mine, key=lambda e: e[0])]
         else:  # by its own seam
             seam = T.closed_blend_seam(blend.surface, p_side.vertices[0], q_side.vertices[0])
             if seam is None:
@@ -198,7 +218,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     in_solid = _face_map(solid)
     blend_faces = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in blend_faces]
     for face in blend_faces:
-        T.sharpen_pcurves(solid, face)
+        T.sharpen_pcurves(solid, face, joins=list(join_edges.values()))
     if not T.valid_where_changed(solid, shape, shells_known=True):  # through topology, where spies look
         log.debug("in place: the rebuilt faces do not make a valid solid; splitting instead")
         return None
@@ -210,7 +230,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
 
 
 def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[int, set], blends, end_at: dict,
-          tol: float):
+          join_at: dict, tol: float):
     """For each base face its wires, each with its runs of chain edges (None where none),
     the breaks of each linkage where it crosses the edges beside a run, and for each such
     edge where its ends move: (plans, breaks, shorten), or None where a wire holds runs of
@@ -228,14 +248,17 @@ def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[
             if all(b is None for b in chain_at):
                 wires.append((wire, None))
                 continue
-            runs = _runs(edges, chain_at, sides_of[hash(face)])
+            runs = _runs(edges, chain_at, sides_of[hash(face)], join_at)
             if runs is None:
                 return None
             for run in runs:
-                if run.before is None:
-                    continue
                 for k, (neighbour, vertex) in enumerate(((run.before, run.start), (run.after, run.end))):
-                    beta = _register(blends, run.side, neighbour, vertex, end_at, tol, breaks, shorten)
+                    if neighbour is None:  # a join with the next blend, or a loop of one blend
+                        if hash(vertex) in join_at:
+                            run.betas[k] = join_at[hash(vertex)][run.side[0]]
+                            breaks.setdefault(run.side, []).append(run.betas[k])
+                        continue
+                    beta = _register(blends, run.side, neighbour, vertex, end_at, join_at, tol, breaks, shorten)
                     if beta is None:
                         return None
                     run.betas[k] = beta
@@ -244,8 +267,8 @@ def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[
     return plans, breaks, shorten
 
 
-def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, tol: float, plans: list,
-                  breaks: Dict[Side, List[float]], shorten: dict) -> Optional[Dict[int, "_Corner"]]:
+def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, join_at: dict, tol: float,
+                  plans: list, breaks: Dict[Side, List[float]], shorten: dict) -> Optional[Dict[int, "_Corner"]]:
     """Each end face's corner at an open chain's end vertex, between the edges it shares
     with P and Q: the end faces added to ``plans``, those edges' new ends to ``breaks`` and
     ``shorten`` (as :func:`_plan` does for the runs); the corners by end vertex, or None
@@ -263,10 +286,17 @@ def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, t
             if corner is None:
                 return None
             for neighbour, side in ((corner.before, corner.before_side), (corner.after, corner.after_side)):
-                if _register(blends, (end.blend, side), neighbour, end.vertex, end_at, tol, breaks, shorten) is None:
+                if _register(blends, (end.blend, side), neighbour, end.vertex, end_at, join_at, tol, breaks,
+                             shorten) is None:
                     return None
             arcs_of[hash(end.vertex)] = corner
             corners.append(corner)
+        planned = next((k for k, (known, _) in enumerate(plans) if known.IsSame(face)), None)
+        if planned is not None:  # an end face that is also a base face (of another chain): one plan
+            wires = [(wire, (runs or []) + [c for c in corners if wire.IsSame(c.wire)] or None)
+                     for wire, runs in plans[planned][1]]
+            plans[planned] = (plans[planned][0], wires)
+            continue
         wires = []
         for wire in map(TopoDS.Wire_s, subshapes(forward, TopAbs_WIRE)):
             here = [c for c in corners if wire.IsSame(c.wire)]
@@ -276,6 +306,84 @@ def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, t
 
 
 # -- which side, runs, crossings ---------------------------------------------------------
+def _joins(chain, owners, blends) -> Optional[Dict[int, Tuple[Tuple[int, float], Tuple[int, float]]]]:
+    """Where two blends of a chain across faces meet at a cross section: for each chain
+    vertex between edges of two blends, (blend, β of its end there) for both, by vertex
+    key; the end is the one whose P-side point is the nearer to the vertex (by half at
+    least).  None where that end is not clear or the β range's ends are not knots."""
+    at_vertex: Dict[int, Tuple[TopoDS_Vertex, set]] = {}
+    for edge, owner in zip(chain, owners):
+        for vertex in (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge)):
+            at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(owner)
+    joins = {}
+    for key, (vertex, found) in at_vertex.items():
+        if len(found) < 2:
+            continue
+        if len(found) > 2:
+            return None
+        point = BRep_Tool.Pnt_s(vertex)
+        sides = []
+        for b in sorted(found):
+            surface = blends[b].surface
+            ends = (surface.VKnot(1), surface.VKnot(surface.NbVKnots()))
+            curve = BRep_Tool.Curve_s(blends[b].linkage_p, 0.0, 1.0)
+            near, far = sorted(((curve.Value(beta).Distance(point), beta) for beta in ends))
+            if not near[0] < 0.5 * far[0]:
+                return None
+            sides.append((b, near[1]))
+        joins[key] = tuple(sides)
+    return joins
+
+
+def _join_vertices(joins: dict, blends, shorten: dict) -> Dict[Side, Dict[float, TopoDS_Vertex]]:
+    """At each join, one vertex a side for the two blends' linkage pieces (and the edge
+    between their faces shortened to it): at the middle of the two linkage ends, its
+    tolerance covering them and that edge's end."""
+    builder = BRep_Builder()
+    shared: Dict[Side, Dict[float, TopoDS_Vertex]] = {}
+    for key, ((a, beta_a), (b, beta_b)) in joins.items():
+        for side in (0, 1):
+            ends = [np.array(BRep_Tool.Curve_s(blend.linkage_p if side == 0 else blend.linkage_q, 0.0, 1.0)
+                             .Value(beta).Coord()) for blend, beta in ((blends[a], beta_a), (blends[b], beta_b))]
+            middle = 0.5 * (ends[0] + ends[1])
+            reach = float(np.linalg.norm(ends[0] - ends[1])) / 2.0
+            for edge, moved in shorten.values():  # the edge the two faces share, ending here
+                if key in moved and moved[key][0][1] == side:
+                    curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+                    reach = max(reach, float(np.linalg.norm(np.array(curve.Value(moved[key][2]).Coord()) - middle)))
+            tolerance = max(1e-7, 1.5 * reach, *(BRep_Tool.Tolerance_s(blend.linkage_p if side == 0 else
+                                                                      blend.linkage_q) for blend in (blends[a], blends[b])))
+            vertex = TopoDS_Vertex()
+            builder.MakeVertex(vertex, gp_Pnt(*middle.tolist()), tolerance)
+            shared.setdefault((a, side), {})[beta_a] = vertex
+            shared.setdefault((b, side), {})[beta_b] = vertex
+    return shared
+
+
+def _join_edge(first, beta_first: float, second, beta_second: float, at_p: TopoDS_Vertex, at_q: TopoDS_Vertex
+               ) -> Optional[TopoDS_Edge]:
+    """The cross section two blends share at a join: the first's row at β, from its P side
+    to its Q side, with its pcurves on both blends (their iso-lines there) and a tolerance
+    that covers the second's row."""
+    from OCP.Geom2d import Geom2d_Line
+    from OCP.gp import gp_Dir2d, gp_Pnt2d
+
+    row = first.surface.VIso(beta_first)
+    other = second.surface.VIso(beta_second)
+    gap = max(row.Value(float(a)).Distance(other.Value(float(a))) for a in np.linspace(0.0, 1.0, 17))
+    maker = BRepBuilderAPI_MakeEdge(row, at_p, at_q, 0.0, 1.0)
+    if not maker.IsDone():
+        return None
+    edge = maker.Edge()
+    tolerance = max(1e-7, 1.5 * gap)
+    builder = BRep_Builder()
+    builder.UpdateEdge(edge, tolerance)
+    for blend, beta in ((first, beta_first), (second, beta_second)):
+        builder.UpdateEdge(edge, Geom2d_Line(gp_Pnt2d(0.0, beta), gp_Dir2d(1.0, 0.0)), blend.surface,
+                           TopLoc_Location(), tolerance)
+    return edge
+
+
 def _side_of(face: TopoDS_Face, blend, tol: float) -> Optional[int]:
     """0 when the blend's P linkage lies on the face's surface, 1 for its Q linkage."""
     surface = BRep_Tool.Surface_s(face)
@@ -304,32 +412,46 @@ class _Run:
     before and after it (None for a wire of chain edges only) and its end vertices."""
 
     def __init__(self, side: Side, edges: List[TopoDS_Edge], before: Optional[TopoDS_Edge],
-                 after: Optional[TopoDS_Edge]) -> None:
+                 after: Optional[TopoDS_Edge], group: int = 0) -> None:
         self.side, self.edges, self.before, self.after = side, edges, before, after
+        self.group = group  # runs of one group follow each other through joins
         self.start = TopExp.FirstVertex_s(edges[0], True)
         self.end = TopExp.LastVertex_s(edges[-1], True)
         self.betas = [0.0, 0.0]  # where the linkage crosses ``before`` and ``after``
 
 
-def _runs(edges: List[TopoDS_Edge], chain_at: List[Optional[int]], sides: set) -> Optional[List[_Run]]:
+def _runs(edges: List[TopoDS_Edge], chain_at: List[Optional[int]], sides: set, join_at: dict
+          ) -> Optional[List[_Run]]:
+    """The wire's runs of chain edges, one per blend: a run ends at an edge of no chain (its
+    ``before`` or ``after``) or at a join with the next blend's run (None there, as for a
+    wire that is one blend's loop); runs through joins make one group.  None where runs
+    of two blends meet other than at a join."""
     side_of = {b: side for b, side in sides}
+    n = len(edges)
     if all(b is not None for b in chain_at):
-        if len(set(chain_at)) != 1:
-            return None
-        return [_Run((chain_at[0], side_of[chain_at[0]]), edges, None, None)]
-    start = next(k for k, b in enumerate(chain_at) if b is None)  # begin on an edge of no chain
+        if len(set(chain_at)) == 1:
+            return [_Run((chain_at[0], side_of[chain_at[0]]), edges, None, None)]
+        start = next(k for k in range(n) if chain_at[k] != chain_at[k - 1])  # begin at a join
+    else:
+        start = next(k for k, b in enumerate(chain_at) if b is None)  # begin on an edge of no chain
     edges, chain_at = edges[start:] + edges[:start], chain_at[start:] + chain_at[:start]
-    runs, k, n = [], 0, len(edges)
+    runs, k, group = [], 0, 0
     while k < n:
         if chain_at[k] is None:
             k += 1
+            group += 1
             continue
         j = k
         while j < n and chain_at[j] == chain_at[k]:
             j += 1
-        if j < n and chain_at[j] is not None:
-            return None  # runs of two blends meet
-        runs.append(_Run((chain_at[k], side_of[chain_at[k]]), edges[k:j], edges[k - 1], edges[j % n]))
+        joined_before = chain_at[k - 1] is not None
+        joined_after = chain_at[j % n] is not None
+        for joined, vertex in ((joined_before, TopExp.FirstVertex_s(edges[k], True)),
+                               (joined_after, TopExp.LastVertex_s(edges[j - 1], True))):
+            if joined and not (hash(vertex) in join_at and chain_at[k] in join_at[hash(vertex)]):
+                return None  # runs of two blends meet other than at a join
+        runs.append(_Run((chain_at[k], side_of[chain_at[k]]), edges[k:j], None if joined_before else edges[k - 1],
+                         None if joined_after else edges[j % n], group))
         k = j
     return runs
 
@@ -378,8 +500,8 @@ def _crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex, tol: f
     return beta, t, gap
 
 
-def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex, end_at: dict, tol: float,
-              breaks: Dict[Side, List[float]], shorten: dict) -> Optional[float]:
+def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex, end_at: dict, join_at: dict,
+              tol: float, breaks: Dict[Side, List[float]], shorten: dict) -> Optional[float]:
     """Where the linkage on ``side`` crosses ``neighbour`` near ``vertex``, noted as a break
     of the linkage and as the new end of ``neighbour`` there; its β, or None.  At an open
     chain's end vertex the crossing is where the end's cut curve meets the blend's side
@@ -387,6 +509,8 @@ def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex,
     b, alpha = side
     if hash(vertex) in end_at:
         crossing = _end_crossing(blends[b], alpha, neighbour, end_at[hash(vertex)][1][alpha], tol)
+    elif hash(vertex) in join_at:  # a join: the blend's end row meets the edge between the next faces
+        crossing = _end_crossing(blends[b], alpha, neighbour, join_at[hash(vertex)][b], tol)
     else:
         crossing = _crossing(blends[b], alpha, neighbour, vertex, tol)
     if crossing is None:
@@ -471,10 +595,12 @@ def _give_pcurve_on(arc: TopoDS_Edge, cut: TopoDS_Edge, face: TopoDS_Face) -> bo
     return True
 
 
-def _strips_apart(chain, owners, blends, sides_of, tol: float) -> bool:
+def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict) -> bool:
     """Whether no two blends on one face could reach each other's strips: the boxes of each
     blend's chain edges and linkages do not meet (else the General Fuse path, which
-    measures the strips and names an overlap)."""
+    measures the strips and names an overlap), but for two blends joined at a cross
+    section, which meet there."""
+    joined = {frozenset(b for b, _ in sides) for sides in joins.values()}
     if len(blends) < 2:
         return True
     boxes = []
@@ -490,7 +616,8 @@ def _strips_apart(chain, owners, blends, sides_of, tol: float) -> bool:
             shared.setdefault(b, [])
         for b, _ in found:
             shared[b].extend(c for c, _ in found if c != b)
-    return not any(not boxes[b].IsOut(boxes[c]) for b, others in shared.items() for c in others)
+    return not any(not boxes[b].IsOut(boxes[c]) for b, others in shared.items() for c in others
+                   if frozenset((b, c)) not in joined)
 
 
 # -- the pieces, the shortened edges, the faces -------------------------------------------
@@ -555,11 +682,13 @@ def _vertices_at(curve, betas: Sequence[float], tolerance: float) -> List[TopoDS
     return vertices
 
 
-def _cut_open_linkage(blend, side: int, crossings: List[float], tol: float, on_planes: bool) -> Optional[_Pieces]:
-    """An open chain's linkage curve between its two ends' crossings: one piece; on planes,
-    a straight one is made a line (``topology._straight_linkage``), as the General Fuse
-    path makes it: kept a B-spline, a box edge's solid moved its volume by 4.9e-9 in a
-    STEP round trip (as a line, 5e-14)."""
+def _cut_open_linkage(blend, side: int, crossings: List[float], tol: float, on_planes: bool,
+                      shared: Optional[Dict[float, TopoDS_Vertex]] = None) -> Optional[_Pieces]:
+    """An open chain's linkage curve between its two ends' crossings (or joins): one piece;
+    on planes, a straight one is made a line (``topology._straight_linkage``), as the
+    General Fuse path makes it: kept a B-spline, a box edge's solid moved its volume by
+    4.9e-9 in a STEP round trip (as a line, 5e-14).  At a join the piece ends at the
+    vertex it shares with the next blend's (``shared``, by β)."""
     linkage = blend.linkage_p if side == 0 else blend.linkage_q
     curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
     betas: List[float] = []
@@ -571,6 +700,10 @@ def _cut_open_linkage(blend, side: int, crossings: List[float], tol: float, on_p
     edge_tol = BRep_Tool.Tolerance_s(linkage)
     builder = BRep_Builder()
     vertices = _vertices_at(curve, betas, edge_tol)
+    for k, beta in enumerate(betas):
+        for at, vertex in (shared or {}).items():
+            if abs(at - beta) <= 1e-12:
+                vertices[k] = vertex
     maker = BRepBuilderAPI_MakeEdge(curve, vertices[0], vertices[1], betas[0], betas[1])
     if not maker.IsDone():
         return None
@@ -678,11 +811,18 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
             continue
         loop: List[TopoDS_Edge] = []
         strip_loops: List[List[TopoDS_Edge]] = []
-        if runs[0].before is None:  # a wire of chain edges only
+        if len(runs) == 1 and runs[0].before is None:  # a wire of one blend's chain edges only
             made = _run_pieces(runs[0], pieces[runs[0].side], None, None)
             if made is None:
                 return None
             loop = made
+        elif all(run.before is None and run.after is None for run in runs):  # of several, joined
+            for run in runs:
+                side = pieces[run.side]
+                made = _run_pieces(run, side, side.index(run.betas[0]), side.index(run.betas[1]))
+                if made is None:
+                    return None
+                loop += made
         else:
             edges = _ordered_edges(wire, face)
             first = next(k for k, e in enumerate(edges) if hash(e) not in {hash(x) for r in runs for x in r.edges})
@@ -690,6 +830,7 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
             in_run = {hash(x): r for r in runs for x in r.edges}
             done = set()
             corners = [r for r in runs if isinstance(r, _Corner)]
+            group_edges: Dict[int, Tuple[list, list]] = {}  # a group's chain edges and its pieces so far
             for edge in edges:
                 run = in_run.get(hash(edge))
                 if run is None:
@@ -711,10 +852,18 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
                     if made is None:
                         return None
                     loop += made
-                    tail = cut_off[hash(run.before)][hash(run.start)].Oriented(run.before.Orientation())
+                    chain_edges, linkage = group_edges.setdefault(run.group, ([], []))
+                    chain_edges += run.edges
+                    linkage += made
+                    if run.after is None:
+                        continue  # the group goes on through a join
+                    first = next(r for r in runs if r.group == run.group)
+                    if first.before is None:
+                        return None
+                    tail = cut_off[hash(first.before)][hash(first.start)].Oriented(first.before.Orientation())
                     head = cut_off[hash(run.after)][hash(run.end)].Oriented(run.after.Orientation())
-                    strip_loops.append([TopoDS.Edge_s(tail)] + run.edges + [TopoDS.Edge_s(head)]
-                                       + [TopoDS.Edge_s(e.Reversed()) for e in reversed(made)])
+                    strip_loops.append([TopoDS.Edge_s(tail)] + chain_edges + [TopoDS.Edge_s(head)]
+                                       + [TopoDS.Edge_s(e.Reversed()) for e in reversed(linkage)])
         periods = _periods(face)
         for edge in loop:  # each piece's pcurve on this face
             if _pcurve_on(edge, surface, location, bounds, periods, pieces) is False:

@@ -1955,7 +1955,7 @@ _OFF_GRID = ((np.arange(65) + 0.381966) / 65.0).tolist()  # probe fractions off 
 
 
 def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int = 65,
-                    max_samples: int = 1025, target: float = 1e-9) -> None:
+                    max_samples: int = 1025, target: float = 1e-9, joins: Sequence[TopoDS_Edge] = ()) -> None:
     """Give the base faces exact pcurves of the blend's boundary edges.
 
     The splitter computes the pcurves of the linkage edges on the base faces by an
@@ -1966,7 +1966,9 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
     2-D B-spline through exact closest-point projections of the edge's 3-D curve, in
     the edge's own parameter, with as many points as it takes to stay within
     ``target`` of those feet; the old pcurve picks the right periodic branch.
-    ``blend_face`` is the blend's face as ``solid`` holds it.
+    ``blend_face`` is the blend's face as ``solid`` holds it; ``joins``: edges whose
+    pcurves are exact already (the cross section two blends share at a join, an iso-line
+    on each: the gap between their rows is no pcurve's error, and its tolerance covers it).
 
     A pcurve is measured against the feet of the curve on the face, not against the
     curve: a blend's boundary row on a curved face is an interpolation that leaves the
@@ -1990,8 +1992,8 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
     builder = BRep_Builder()
     table = adjacency(solid)
     for edge in subshapes(blend_face, TopAbs_EDGE):
-        if BRep_Tool.IsClosed_s(edge, blend_face):
-            continue  # the blend's own seam
+        if BRep_Tool.IsClosed_s(edge, blend_face) or any(edge.IsSame(e) for e in joins):
+            continue  # the blend's own seam, or a join
         for face in table.faces_of_edge(edge):
             if face.IsSame(blend_face):
                 continue

@@ -1,6 +1,7 @@
 """Chains put in with the faces around them rebuilt in place (``cq_vrfillet.in_place``):
 closed chains, and open ones with one end face at each end, whether it covers its
-corner (a box's side) or grows over it (an L-block's side at its concave edge).
+corner (a box's side) or grows over it (an L-block's side at its concave edge); chains
+across faces too (a rounded box's top loop), whose blends share cross sections.
 
 Each case is filleted twice, in place and by the General Fuse (``topology.IN_PLACE``
 off), and the two solids compared: both pass the full ``BRepCheck_Analyzer``, have the
@@ -58,6 +59,19 @@ def _bezier(index: int):
     return made
 
 
+def _bracket():
+    """The bracket example's eight edges (convex and concave, open and closed chains; an
+    end face of one chain is a base face of another)."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    import bracket
+
+    part = bracket.bracket()
+    return part.val(), [part.edges(bracket.Near(p)).val() for p in bracket.EDGES.values()]
+
+
 CASES = {
     "top ring": (_selection(top_ring), laws.constant(1.0)),
     "boss foot": (_selection(boss_foot_ring), laws.chord(1.2)),
@@ -89,6 +103,22 @@ CASES = {
                                            .rect(8, 6).cutBlind(-3).edges("|Z").edges(">Z")), laws.arc_length(1.0)),
     "Bézier B1 ∩ B2": (_bezier(15), laws.constant(3.0)),
     "Bézier wall against the top": (_bezier(12), laws.chord(1.5)),
+    # chains across faces: one blend an edge, the blends joined at cross sections
+    "rounded box's top loop": (_selection(lambda: cq.Workplane().box(10, 8, 4).edges("|Z").fillet(1.5).edges(">Z")),
+                               laws.constant(0.8)),
+    "rounded box's bottom loop, chord": (_selection(lambda: cq.Workplane().box(10, 8, 4).edges("|Z").fillet(1.5)
+                                                    .edges("<Z")), laws.chord(1.0)),
+    "three edges of a rounded box's top": (_selection(lambda: (lambda wp: wp.newObject(wp.vals()[:3]))(
+        cq.Workplane().box(10, 8, 4).edges("|Z").fillet(1.5).edges(">Z"))), laws.arc_length(1.0)),
+    "rounded pocket's floor": (_selection(lambda: cq.Workplane().box(20, 16, 6).faces(">Z").workplane().rect(10, 8)
+                                          .cutBlind(-3).edges("|Z").edges(cq.selectors.BoxSelector((-6, -5, -1),
+                                                                                                   (6, 5, 4)))
+                                          .fillet(1.5).faces(cq.selectors.NearestToPointSelector((0, 0, 0)))
+                                          .edges()), laws.constant(0.6)),
+    "bracket's eight edges": (_bracket, laws.constant(2.0 ** 0.5)),
+    "slot's floor": (_selection(lambda: cq.Workplane().box(20, 10, 5).faces(">Z").workplane().slot2D(10, 4)
+                                .cutBlind(-3).faces(cq.selectors.NearestToPointSelector((0, 0, -0.5))).edges()),
+                     laws.constant(0.5)),
 }
 
 
