@@ -1275,7 +1275,8 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
         # More data where the fit misses, and everywhere the data is too sparse for a
         # larger count of uniform knots: intervals whose check point or ends fail, and
         # intervals wider than _CAP_FRACTION knot spans of the next count.
-        target = min(max_control_points, max(cap + 1, int(_GROWTH * cap), _predicted_count(cap, top.worst, target_error)))
+        grown = max(cap + 1, int(_GROWTH * cap), _predicted_count(cap, top.worst, target_error))
+        target = min(max_control_points, grown)
         record_error = top.errors.max(axis=1)
         failing = _failing_intervals(is_data, record_error, target_error, closed)
         log.debug("fit round %d: %d data points, %d control points, error %.3g; %d intervals fail",

@@ -25,6 +25,12 @@ bounded the same way, then runs against the face, and its share counts with the 
 sign.  Only an end face that does not reach the blend's side (a rib's toe, whose cap
 needs sides) is left to the General Fuse.
 
+A chain across faces (a rounded box's top loop: one blend an edge, the other face
+changing from edge to edge) is put in the same way: where two blends join at a cross
+section their linkage pieces share one vertex a side (:func:`_join_vertices`), a run of
+the common face through joins gives way to the blends' pieces in turn, and the join's
+row is one edge of both blends, an iso-line on each (:func:`_join_edge`).
+
 The linkage curves are cut into pieces at those crossings and, for a closed chain, at the
 blend's own seam (its first cross section), so that every face around a piece shares its
 edge and vertices; the blend face is bounded by the pieces and its seam or cut curves
@@ -32,10 +38,11 @@ edge and vertices; the blend face is bounded by the pieces and its seam or cut c
 crossings by intersecting every tool edge with every face; here they are the crossings of
 known curves.
 
-Whenever the faces are not of that kind (a wire holds runs of two blends, a shortened
-edge has a face that is not rebuilt, a crossing is missing, two blends' strips could
-meet, an end face is also a base face, the solid so made is not valid where it
-changed), :func:`insert_in_place` returns None and the caller takes the General Fuse
+Whenever the faces are not of that kind (a wire holds runs of two blends side by side
+other than at a join, a shortened edge has a face that is not rebuilt, a crossing is
+missing, two blends' strips could meet, an end face is also a base face of its own
+blend, the solid so made is not valid where it changed), :func:`insert_in_place`
+returns None and the caller takes the General Fuse
 path, which also names what is wrong.
 """
 
@@ -351,8 +358,8 @@ def _join_vertices(joins: dict, blends, shorten: dict) -> Dict[Side, Dict[float,
                 if key in moved and moved[key][0][1] == side:
                     curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
                     reach = max(reach, float(np.linalg.norm(np.array(curve.Value(moved[key][2]).Coord()) - middle)))
-            tolerance = max(1e-7, 1.5 * reach, *(BRep_Tool.Tolerance_s(blend.linkage_p if side == 0 else
-                                                                      blend.linkage_q) for blend in (blends[a], blends[b])))
+            linkages = [blend.linkage_p if side == 0 else blend.linkage_q for blend in (blends[a], blends[b])]
+            tolerance = max(1e-7, 1.5 * reach, *(BRep_Tool.Tolerance_s(linkage) for linkage in linkages))
             vertex = TopoDS_Vertex()
             builder.MakeVertex(vertex, gp_Pnt(*middle.tolist()), tolerance)
             shared.setdefault((a, side), {})[beta_a] = vertex
