@@ -28,6 +28,8 @@ curves (:mod:`cq_vrfillet.in_place`); steps 3–5 run only where that declines.
 
 from __future__ import annotations
 
+import math
+
 import logging
 from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
@@ -2002,12 +2004,11 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
             t0, t1 = curve.FirstParameter(), curve.LastParameter()
             o0, o1 = old.FirstParameter(), old.LastParameter()
             on_face = BRepAdaptor_Surface(face, False)  # OCCT evaluates the 65 probes fast
-            old_error = 0.0
-            probe_uv = []
-            for f in _OFF_GRID:  # between the blend's cross sections, where its rows are exact
-                uv = old.Value(o0 + f * (o1 - o0))
-                probe_uv.append(uv.Coord())
-                old_error = max(old_error, curve.Value(t0 + f * (t1 - t0)).Distance(on_face.Value(uv.X(), uv.Y())))
+            fractions = np.array(_OFF_GRID)  # between the blend's cross sections, where its rows are exact
+            probes = _each(curve, t0 + fractions * (t1 - t0))
+            probe_uv = _each(old, o0 + fractions * (o1 - o0))
+            old_error = max(math.dist(p, on_face.Value(u, v).Coord())
+                            for p, (u, v) in zip(probes.tolist(), probe_uv.tolist()))
             # only a blend fitted with C1 knots (a foot crossing a B-spline face's knot
             # lines) has boundary curves that are C1 there; elsewhere a curve's C2
             # intervals come from approximations, and piecewise pcurves on them trip
@@ -2021,11 +2022,10 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
                 continue
             base = from_face(face)
             if not breaks.size:  # the old pcurve may hit the feet of a curve that leaves the face
-                probes = np.array([curve.Value(t0 + f * (t1 - t0)).Coord() for f in _OFF_GRID])
-                probe_uv = np.array(probe_uv)
                 feet = base.value(base.project_points(probes, probe_uv, extend=True))
                 if float(np.linalg.norm(base.value(probe_uv) - feet, axis=1).max()) <= target:
                     continue
+            at_t, old_at = _sampler(curve), _sampler(old)  # vectorised where they are B-splines
             n = samples
             while True:
                 knots = None
@@ -2034,14 +2034,12 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
                     ts, knots = t0 + fractions * (t1 - t0), t0 + knots * (t1 - t0)
                 else:
                     ts = np.linspace(t0, t1, n)
-                # Python floats in the loops (numpy scalars cost several times as much to
-                # pass and to compute with, for the same values)
-                guesses = np.array([old.Value(o0 + (o1 - o0) * (t - t0) / (t1 - t0)).Coord() for t in ts.tolist()])
-                points = np.array([curve.Value(t).Coord() for t in ts.tolist()])
+                guesses = old_at(o0 + (o1 - o0) * (ts - t0) / (t1 - t0))
+                points = at_t(ts)
                 uv = base.project_points(points, guesses, extend=True)
                 spline = make_interp_spline(ts, uv, k=3, t=knots)
                 mids = 0.5 * (ts[:-1] + ts[1:])
-                exact = np.array([curve.Value(t).Coord() for t in mids.tolist()])
+                exact = at_t(mids)
                 given = spline(mids)
                 at = base.value(given)
                 feet = base.value(base.project_points(exact, given, extend=True))
@@ -2052,6 +2050,49 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
             pcurve = geom2d_curve(spline.t, spline.c, 3, False)
             gap = float(np.linalg.norm(at - exact, axis=1).max())  # and the curve's distance from the face
             builder.UpdateEdge(edge, pcurve, face, max(gap, BRep_Tool.Tolerance_s(edge)))
+
+
+def _sampler(adaptor):
+    """Points of a curve adaptor (``BRepAdaptor_Curve`` or ``_Curve2d``) at an array of its
+    parameters, shape (n, 3) or (n, 2): by scipy's B-spline evaluation where it is a
+    B-spline without a location (a blend's boundary row, a fitted pcurve), else point by
+    point through OCCT (Python floats: numpy scalars cost several times as much to pass)."""
+    from scipy.interpolate import BSpline
+    from OCP.GeomAbs import GeomAbs_CurveType
+
+    def each(ts: FloatArray) -> FloatArray:
+        return _each(adaptor, ts)
+
+    if adaptor.GetType() != GeomAbs_CurveType.GeomAbs_BSplineCurve:
+        return each
+    trsf = getattr(adaptor, "Trsf", None)
+    if trsf is not None and trsf().Form().name != "gp_Identity":
+        return each
+    spline = adaptor.BSpline()
+    periodic = spline.IsPeriodic()
+    if periodic:
+        spline = spline.Copy()  # one period, not periodic: OCCT's flat knots are then scipy's
+        spline.SetNotPeriodic()
+    degree, count = spline.Degree(), spline.NbPoles()
+    flat = spline.KnotSequence()
+    knots = np.array([flat.Value(i) for i in range(flat.Lower(), flat.Upper() + 1)])
+    poles = np.array([spline.Pole(i).Coord() for i in range(1, count + 1)])
+    rational = spline.IsRational()
+    if rational:
+        weights = np.array([spline.Weight(i) for i in range(1, count + 1)])
+        poles = np.c_[poles * weights[:, None], weights]
+    curve = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else True)
+
+    def vectorised(ts: FloatArray) -> FloatArray:
+        value = curve(np.asarray(ts, dtype=float))
+        return value[:, :-1] / value[:, -1:] if rational else value
+
+    return vectorised
+
+
+def _each(adaptor, ts: FloatArray) -> FloatArray:
+    """A curve adaptor's points at the parameters ``ts``, point by point through OCCT."""
+    return np.array([adaptor.Value(t).Coord() for t in np.asarray(ts, dtype=float).tolist()])
 
 
 def _c1_breaks(curve, t0: float, t1: float) -> FloatArray:
