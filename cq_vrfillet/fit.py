@@ -76,6 +76,7 @@ CENTRE, FOOT_P, FOOT_Q = slice(0, 3), slice(3, 5), slice(5, 7)
 # Budgets (bounded work everywhere).
 _PROJECTION_ITERATIONS = 12
 _DENSIFY_ROUNDS = 14
+_CORRECTION_GAIN = 0.02  # a Plass–Stone round that lowers the worst error by less ends the rounds
 _CAP_FRACTION = 0.6  # knot spans (1/m) at least 1/_CAP_FRACTION data intervals wide
 # The sampled error (data and check points) is held to this fraction of tol, so that the
 # error between samples, which the samples only bound to second order, stays within tol.
@@ -1033,8 +1034,11 @@ def _fit_count(count: int, data: FloatArray, targets: FloatArray, beta0: FloatAr
         projected, errors = project_onto_fit(curve, beta, targets, P, Q)
         worst = float(errors.max(initial=0.0))
         if best is None or worst < best[0]:
+            settled = best is not None and worst > (1.0 - _CORRECTION_GAIN) * best[0]
             best = (worst, curve, projected, errors)
-        elif worst > 1.5 * best[0]:
+            if settled:
+                break  # the correction has done what it does (rounds after it gain a fraction of this)
+        else:
             break  # the correction stopped helping
         if round_ < corrections:
             projected = projected.copy()
