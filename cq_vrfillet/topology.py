@@ -1993,6 +1993,7 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
         max_samples = max(max_samples, 4097)
     builder = BRep_Builder()
     table = adjacency(solid)
+    samplers: dict = {}
     for edge in subshapes(blend_face, TopAbs_EDGE):
         if BRep_Tool.IsClosed_s(edge, blend_face) or any(edge.IsSame(e) for e in joins):
             continue  # the blend's own seam, or a join
@@ -2025,7 +2026,8 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
                 feet = base.value(base.project_points(probes, probe_uv, extend=True))
                 if float(np.linalg.norm(base.value(probe_uv) - feet, axis=1).max()) <= target:
                     continue
-            at_t, old_at = _sampler(curve), _sampler(old)  # vectorised where they are B-splines
+            # vectorised where they are B-splines (a linkage's pieces share one curve: made once)
+            at_t, old_at = _sampler(curve, edge, None, samplers), _sampler(old, edge, face, samplers)
             n = samples
             while True:
                 knots = None
@@ -2046,40 +2048,51 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
                 error = float(np.linalg.norm(at - feet, axis=1).max())  # the pcurve's own miss
                 if error <= target or 2 * n > max_samples:
                     break
+                # the interpolant's miss falls as h^4: straight to the first count of the
+                # doubling sequence (65, 129, 257, ...) where that law meets the target
+                wanted = (n - 1) * (error / target) ** 0.25
                 n = 2 * n - 1
+                while n - 1 < wanted and 2 * n <= max_samples:
+                    n = 2 * n - 1
             pcurve = geom2d_curve(spline.t, spline.c, 3, False)
             gap = float(np.linalg.norm(at - exact, axis=1).max())  # and the curve's distance from the face
             builder.UpdateEdge(edge, pcurve, face, max(gap, BRep_Tool.Tolerance_s(edge)))
 
 
-def _sampler(adaptor):
-    """Points of a curve adaptor (``BRepAdaptor_Curve`` or ``_Curve2d``) at an array of its
-    parameters, shape (n, 3) or (n, 2): by scipy's B-spline evaluation where it is a
-    B-spline without a location (a blend's boundary row, a fitted pcurve), else point by
-    point through OCCT (Python floats: numpy scalars cost several times as much to pass)."""
+def _sampler(adaptor, edge: TopoDS_Edge, face: Optional[TopoDS_Face], made: dict):
+    """Points of an edge's curve (``face`` None) or of its pcurve on ``face`` at an array of
+    parameters, shape (n, 3) or (n, 2), through its adaptor ``adaptor``: by scipy's
+    B-spline evaluation where the curve is a B-spline without a location (a blend's
+    boundary row, a fitted pcurve), else point by point through OCCT.  The evaluators
+    are kept in ``made`` by curve (the pieces of one linkage share theirs)."""
     from scipy.interpolate import BSpline
-    from OCP.GeomAbs import GeomAbs_CurveType
+    from OCP.Geom import Geom_BSplineCurve
+    from OCP.Geom2d import Geom2d_BSplineCurve
 
-    def each(ts: FloatArray) -> FloatArray:
-        return _each(adaptor, ts)
-
-    if adaptor.GetType() != GeomAbs_CurveType.GeomAbs_BSplineCurve:
-        return each
-    trsf = getattr(adaptor, "Trsf", None)
-    if trsf is not None and trsf().Form().name != "gp_Identity":
-        return each
-    spline = adaptor.BSpline()
+    location = TopLoc_Location()
+    if face is None:
+        spline = BRep_Tool.Curve_s(edge, location, 0.0, 1.0)
+    else:
+        spline = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0)
+        location = TopLoc_Location()  # a pcurve has none of its own
+    if not isinstance(spline, (Geom_BSplineCurve, Geom2d_BSplineCurve)) or not location.IsIdentity():
+        return lambda ts: _each(adaptor, ts)
+    found = made.get(id(spline))
+    if found is not None and found[0] is spline:
+        return found[1]
     periodic = spline.IsPeriodic()
     if periodic:
-        spline = spline.Copy()  # one period, not periodic: OCCT's flat knots are then scipy's
-        spline.SetNotPeriodic()
-    degree, count = spline.Degree(), spline.NbPoles()
-    flat = spline.KnotSequence()
+        spline_copy = spline.Copy()  # one period, not periodic: OCCT's flat knots are then scipy's
+        spline_copy.SetNotPeriodic()
+    else:
+        spline_copy = spline
+    degree, count = spline_copy.Degree(), spline_copy.NbPoles()
+    flat = spline_copy.KnotSequence()
     knots = np.array([flat.Value(i) for i in range(flat.Lower(), flat.Upper() + 1)])
-    poles = np.array([spline.Pole(i).Coord() for i in range(1, count + 1)])
-    rational = spline.IsRational()
+    poles = np.array([spline_copy.Pole(i).Coord() for i in range(1, count + 1)])
+    rational = spline_copy.IsRational()
     if rational:
-        weights = np.array([spline.Weight(i) for i in range(1, count + 1)])
+        weights = np.array([spline_copy.Weight(i) for i in range(1, count + 1)])
         poles = np.c_[poles * weights[:, None], weights]
     curve = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else True)
 
@@ -2087,6 +2100,7 @@ def _sampler(adaptor):
         value = curve(np.asarray(ts, dtype=float))
         return value[:, :-1] / value[:, -1:] if rational else value
 
+    made[id(spline)] = (spline, vectorised)  # the curve held: its address is not reused meanwhile
     return vectorised
 
 
