@@ -84,8 +84,9 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     module docstring); the new solid and its volume less the old one's, or None for the
     General Fuse path.  ``blends`` are :class:`topology.BlendFace`; ``owners[i]`` the blend
     of ``chain[i]``; ``near`` a point near the change (for the volume shares); ``ends``
-    the open chains' ends (``topology._ChainEnd``), each cut by one curve, two to a blend
-    (none for closed chains)."""
+    the open chains' ends (``topology._ChainEnd``), each cut by one curve.  Each blend
+    has two ends, of those and of joins with the blends beside it (a chain across faces),
+    or none and its own seam (a closed chain of one blend)."""
     table = adjacency(shape)
     # an open chain's ends: where its cut curve crosses the blend's two sides, by vertex
     end_at: Dict[int, Tuple[object, Tuple[float, float], TopoDS_Edge, bool]] = {}
@@ -145,7 +146,9 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
 
     # the linkage curves cut into pieces at those crossings and at each blend's seam
     pieces: Dict[Side, "_Pieces"] = {}
-    shared = _join_vertices(joins, blends, shorten)  # (blend, side): {β: the vertex it shares there}
+    shared = _join_vertices(joins, blends, shorten, tol)  # (blend, side): {β: the vertex it shares there}
+    if shared is None:
+        return None
     for b, blend in enumerate(blends):
         for side in (0, 1):
             on_planes = all(isinstance(BRep_Tool.Surface_s(faces[key]), Geom_Plane)
@@ -184,7 +187,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     join_edges = {}  # a join's vertex key: the cross section its two blends share there
     for key, ((a, beta_a), (b, beta_b)) in joins.items():
         made = _join_edge(blends[a], beta_a, blends[b], beta_b, pieces[(a, 0)].vertex_at(beta_a),
-                          pieces[(a, 1)].vertex_at(beta_a))
+                          pieces[(a, 1)].vertex_at(beta_a), tol)
         if made is None:
             return None
         join_edges[key] = made
@@ -317,7 +320,7 @@ def _joins(chain, owners, blends) -> Optional[Dict[int, Tuple[Tuple[int, float],
     """Where two blends of a chain across faces meet at a cross section: for each chain
     vertex between edges of two blends, (blend, β of its end there) for both, by vertex
     key; the end is the one whose P-side point is the nearer to the vertex (by half at
-    least).  None where that end is not clear or the β range's ends are not knots."""
+    least).  None where that end is not clear, or three blends meet at a vertex."""
     at_vertex: Dict[int, Tuple[TopoDS_Vertex, set]] = {}
     for edge, owner in zip(chain, owners):
         for vertex in (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge)):
@@ -342,10 +345,11 @@ def _joins(chain, owners, blends) -> Optional[Dict[int, Tuple[Tuple[int, float],
     return joins
 
 
-def _join_vertices(joins: dict, blends, shorten: dict) -> Dict[Side, Dict[float, TopoDS_Vertex]]:
+def _join_vertices(joins: dict, blends, shorten: dict, tol: float) -> Optional[Dict[Side, Dict[float, TopoDS_Vertex]]]:
     """At each join, one vertex a side for the two blends' linkage pieces (and the edge
     between their faces shortened to it): at the middle of the two linkage ends, its
-    tolerance covering them and that edge's end."""
+    tolerance covering them and that edge's end; None where those lie more than 10 tol
+    apart (the two blends' end rows are not one cross section)."""
     builder = BRep_Builder()
     shared: Dict[Side, Dict[float, TopoDS_Vertex]] = {}
     for key, ((a, beta_a), (b, beta_b)) in joins.items():
@@ -358,6 +362,8 @@ def _join_vertices(joins: dict, blends, shorten: dict) -> Dict[Side, Dict[float,
                 if key in moved and moved[key][0][1] == side:
                     curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
                     reach = max(reach, float(np.linalg.norm(np.array(curve.Value(moved[key][2]).Coord()) - middle)))
+            if reach > 5.0 * tol:
+                return None
             linkages = [blend.linkage_p if side == 0 else blend.linkage_q for blend in (blends[a], blends[b])]
             tolerance = max(1e-7, 1.5 * reach, *(BRep_Tool.Tolerance_s(linkage) for linkage in linkages))
             vertex = TopoDS_Vertex()
@@ -367,17 +373,19 @@ def _join_vertices(joins: dict, blends, shorten: dict) -> Dict[Side, Dict[float,
     return shared
 
 
-def _join_edge(first, beta_first: float, second, beta_second: float, at_p: TopoDS_Vertex, at_q: TopoDS_Vertex
-               ) -> Optional[TopoDS_Edge]:
+def _join_edge(first, beta_first: float, second, beta_second: float, at_p: TopoDS_Vertex, at_q: TopoDS_Vertex,
+               tol: float) -> Optional[TopoDS_Edge]:
     """The cross section two blends share at a join: the first's row at β, from its P side
     to its Q side, with its pcurves on both blends (their iso-lines there) and a tolerance
-    that covers the second's row."""
+    that covers the second's row; None where the rows lie more than 10 tol apart."""
     from OCP.Geom2d import Geom2d_Line
     from OCP.gp import gp_Dir2d, gp_Pnt2d
 
     row = first.surface.VIso(beta_first)
     other = second.surface.VIso(beta_second)
     gap = max(row.Value(float(a)).Distance(other.Value(float(a))) for a in np.linspace(0.0, 1.0, 17))
+    if gap > 10.0 * tol:
+        return None
     maker = BRepBuilderAPI_MakeEdge(row, at_p, at_q, 0.0, 1.0)
     if not maker.IsDone():
         return None

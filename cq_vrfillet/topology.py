@@ -1153,10 +1153,17 @@ def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], to
                                    f"strip the other removes)", (owner, k))
 
 
+#: the relative error OCCT's adaptive rule is held to on each face of an insertion's volume
+#: change that has no closed form (a blend): the change is judged by its sign
+#: (``fillet._check_volume_moved``); 1e-8 measured 2e-9 to 9e-9 off on the benchmark's
+#: blends, at a third to a seventh of 1e-9's time
+SHARE_EPS = 1e-8
+
+
 def _share(faces: Sequence[TopoDS_Face], near: FloatArray) -> Optional[float]:
     """:func:`faces_volume`, or None where OCCT's adaptive rule trips on a face."""
     try:
-        return faces_volume(faces, near)
+        return faces_volume(faces, near, SHARE_EPS)
     except Exception as exc:  # noqa: BLE001 - OCCT's own failures only
         if not raised_by_occt(exc):
             raise
