@@ -79,14 +79,18 @@ Side = Tuple[int, int]  # (blend, 0 for its P side or 1 for its Q side)
 
 
 def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
-                    near: np.ndarray, tol: float, ends: Sequence = ()) -> Optional[Tuple[TopoDS_Shape, float]]:
+                    near: np.ndarray, tol: float, ends: Sequence = (), sides: Optional[dict] = None
+                    ) -> Optional[Tuple[TopoDS_Shape, float]]:
     """Chains replaced by their blends with the faces around them rebuilt in place (the
     module docstring); the new solid and its volume less the old one's, or None for the
     General Fuse path.  ``blends`` are :class:`topology.BlendFace`; ``owners[i]`` the blend
     of ``chain[i]``; ``near`` a point near the change (for the volume shares); ``ends``
     the open chains' ends (``topology._ChainEnd``), each cut by one curve.  Each blend
     has two ends, of those and of joins with the blends beside it (a chain across faces),
-    or none and its own seam (a closed chain of one blend)."""
+    or none and its own seam (a closed chain of one blend).  ``sides``: by end vertex key,
+    the cap's sides across a base face where the end face stops short of the blend (a
+    rib's toe: ``topology._missing_cap_sides``), each joining the vertex to the linkage's
+    end there."""
     table = adjacency(shape)
     # an open chain's ends: where its cut curve crosses the blend's two sides, by vertex
     end_at: Dict[int, Tuple[object, Tuple[float, float], TopoDS_Edge, bool]] = {}
@@ -95,7 +99,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         if crossing is None:
             return None
         beta_p, beta_q, cut, forward = crossing
-        end_at[hash(end.vertex)] = (end, (beta_p, beta_q), cut, forward)
+        end_at[hash(end.vertex)] = (end, (beta_p, beta_q), cut, forward, list((sides or {}).get(hash(end.vertex), ())))
     joins = _joins(chain, owners, blends)
     if joins is None:
         return None
@@ -132,11 +136,12 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     T._give_pcurves(base, tools, tol)
     T._give_planar_pcurves(base, tools)
 
-    planned = _plan(base, owner_of, sides_of, blends, end_at, join_at, tol)
+    inserts: Dict[Tuple[int, int], tuple] = {}  # (edge key, vertex key): a cap's side to put in there
+    planned = _plan(base, owner_of, sides_of, blends, end_at, join_at, tol, inserts)
     if planned is None:
         return None
     plans, breaks, shorten = planned
-    arcs_of = _plan_corners(ends, table, sides_of, blends, end_at, join_at, tol, plans, breaks, shorten)
+    arcs_of = _plan_corners(ends, table, sides_of, blends, end_at, join_at, tol, plans, breaks, shorten, inserts)
     if arcs_of is None:
         return None
     rebuilt_faces = set(faces) | {hash(end.face) for end in ends}
@@ -160,13 +165,21 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
                 return None
             pieces[(b, side)] = made
     for key, corner in arcs_of.items():  # the cut curves between the linkage pieces' ends
-        end, betas, cut, forward = end_at[key]
+        end, betas, cut, forward, _ = end_at[key]
         at_p = pieces[(end.blend, 0)].vertex_at(betas[0])
         at_q = pieces[(end.blend, 1)].vertex_at(betas[1])
         corner.arc = T._arc_between(cut, at_p if forward else at_q, at_q if forward else at_p,
                                     blends[end.blend].surface)
         if corner.arc is None or not _give_pcurve_on(corner.arc, cut, end.face):
             return None
+    side_edges: Dict[Tuple[int, int], TopoDS_Edge] = {}  # (edge key, vertex key): the side, from the vertex
+    for (edge_key, vertex_key), (side, beta, template) in inserts.items():
+        end = end_at[vertex_key][0]
+        made = _side_edge(template, TopoDS.Vertex_s(end.vertex.Oriented(TopAbs_FORWARD)),
+                          pieces[side].vertex_at(beta), tol)
+        if made is None:
+            return None
+        side_edges[(edge_key, vertex_key)] = made
     shortened, cut_off = {}, {}
     for key, (edge, moved) in shorten.items():
         new = _shortened(edge, {v: pieces[s].vertex_at(beta) for v, (s, beta, t, gap) in moved.items()},
@@ -179,7 +192,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
 
     new_faces, strips = [], []
     for face, wires in plans:
-        rebuilt = _rebuilt_face(face, wires, pieces, shortened, cut_off)
+        rebuilt = _rebuilt_face(face, wires, pieces, shortened, cut_off, side_edges)
         if rebuilt is None:
             return None
         new_faces.append((face, rebuilt[0]))
@@ -240,7 +253,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
 
 
 def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[int, set], blends, end_at: dict,
-          join_at: dict, tol: float):
+          join_at: dict, tol: float, inserts: dict):
     """For each base face its wires, each with its runs of chain edges (None where none),
     the breaks of each linkage where it crosses the edges beside a run, and for each such
     edge where its ends move: (plans, breaks, shorten), or None where a wire holds runs of
@@ -268,7 +281,8 @@ def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[
                             run.betas[k] = join_at[hash(vertex)][run.side[0]]
                             breaks.setdefault(run.side, []).append(run.betas[k])
                         continue
-                    beta = _register(blends, run.side, neighbour, vertex, end_at, join_at, tol, breaks, shorten)
+                    beta = _register(blends, run.side, neighbour, vertex, end_at, join_at, tol, breaks, shorten,
+                                     inserts)
                     if beta is None:
                         return None
                     run.betas[k] = beta
@@ -278,7 +292,8 @@ def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[
 
 
 def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, join_at: dict, tol: float,
-                  plans: list, breaks: Dict[Side, List[float]], shorten: dict) -> Optional[Dict[int, "_Corner"]]:
+                  plans: list, breaks: Dict[Side, List[float]], shorten: dict, inserts: dict
+                  ) -> Optional[Dict[int, "_Corner"]]:
     """Each end face's corner at an open chain's end vertex, between the edges it shares
     with P and Q: the end faces added to ``plans``, those edges' new ends to ``breaks`` and
     ``shorten`` (as :func:`_plan` does for the runs); the corners by end vertex, or None
@@ -297,7 +312,7 @@ def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, j
                 return None
             for neighbour, side in ((corner.before, corner.before_side), (corner.after, corner.after_side)):
                 if _register(blends, (end.blend, side), neighbour, end.vertex, end_at, join_at, tol, breaks,
-                             shorten) is None:
+                             shorten, inserts) is None:
                     return None
             arcs_of[hash(end.vertex)] = corner
             corners.append(corner)
@@ -516,14 +531,21 @@ def _crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex, tol: f
 
 
 def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex, end_at: dict, join_at: dict,
-              tol: float, breaks: Dict[Side, List[float]], shorten: dict) -> Optional[float]:
+              tol: float, breaks: Dict[Side, List[float]], shorten: dict, inserts: dict) -> Optional[float]:
     """Where the linkage on ``side`` crosses ``neighbour`` near ``vertex``, noted as a break
     of the linkage and as the new end of ``neighbour`` there; its β, or None.  At an open
     chain's end vertex the crossing is where the end's cut curve meets the blend's side
     (exact on a plane), the edge's parameter there by projection."""
     b, alpha = side
     if hash(vertex) in end_at:
-        crossing = _end_crossing(blends[b], alpha, neighbour, end_at[hash(vertex)][1][alpha], tol)
+        beta = end_at[hash(vertex)][1][alpha]
+        crossing = _end_crossing(blends[b], alpha, neighbour, beta, tol)
+        template = None if crossing is not None else _side_to(end_at[hash(vertex)][4], vertex, blends[b], alpha,
+                                                              beta, tol)
+        if template is not None:  # the end face stops short: a cap's side from the vertex, the edge kept
+            breaks.setdefault(side, []).append(beta)
+            inserts[(hash(neighbour), hash(vertex))] = (side, beta, template)
+            return beta
     elif hash(vertex) in join_at:  # a join: the blend's end row meets the edge between the next faces
         crossing = _end_crossing(blends[b], alpha, neighbour, join_at[hash(vertex)][b], tol)
     else:
@@ -535,6 +557,48 @@ def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex,
     known = shorten.setdefault(hash(neighbour), (neighbour, {}))
     known[1][hash(vertex)] = (side, beta, t, gap)
     return beta
+
+
+def _side_to(sides: Sequence[TopoDS_Edge], vertex: TopoDS_Vertex, blend, alpha: int, beta: float, tol: float
+             ) -> Optional[TopoDS_Edge]:
+    """Of a sided end's cap sides, the one from ``vertex`` to the linkage's point at β on
+    side ``alpha`` (each end within 10 tol), or None."""
+    linkage = blend.linkage_p if alpha == 0 else blend.linkage_q
+    point = BRep_Tool.Curve_s(linkage, 0.0, 1.0).Value(beta)
+    corner = BRep_Tool.Pnt_s(vertex)
+    for side in sides:
+        curve = BRep_Tool.Curve_s(side, 0.0, 1.0)
+        t0, t1 = BRep_Tool.Range_s(side)
+        ends = [curve.Value(t0), curve.Value(t1)]
+        reach = max(10.0 * tol, BRep_Tool.Tolerance_s(side))
+        if any(ends[k].Distance(corner) <= reach and ends[1 - k].Distance(point) <= reach for k in (0, 1)):
+            return side
+    return None
+
+
+def _side_edge(template: TopoDS_Edge, vertex: TopoDS_Vertex, at: TopoDS_Vertex, tol: float
+               ) -> Optional[TopoDS_Edge]:
+    """A cap's side made an edge of the solid: on its curve from the chain's end vertex
+    to the linkage piece's vertex there, oriented that way; None where they are not on it."""
+    curve = BRep_Tool.Curve_s(template, 0.0, 1.0)
+    t0, t1 = BRep_Tool.Range_s(template)
+    params = []
+    for v in (vertex, at):
+        projection = GeomAPI_ProjectPointOnCurve(BRep_Tool.Pnt_s(v), curve)
+        if projection.NbPoints() == 0 or projection.LowerDistance() > max(10.0 * tol, BRep_Tool.Tolerance_s(v)):
+            return None
+        params.append(projection.LowerDistanceParameter())
+    if params[0] < params[1]:
+        maker = BRepBuilderAPI_MakeEdge(curve, vertex, at, params[0], params[1])
+        forward = True
+    else:
+        maker = BRepBuilderAPI_MakeEdge(curve, at, vertex, params[1], params[0])
+        forward = False
+    if not maker.IsDone():
+        return None
+    edge = maker.Edge()
+    BRep_Builder().UpdateEdge(edge, max(BRep_Tool.Tolerance_s(template), 1e-7))
+    return edge if forward else TopoDS.Edge_s(edge.Reversed())
 
 
 def _end_crossing(blend, side: int, edge: TopoDS_Edge, beta: float, tol: float
@@ -800,7 +864,8 @@ def _piece_of(forward: TopoDS_Edge, first: TopoDS_Vertex, last: TopoDS_Vertex, t
 
 
 def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shortened: Dict[int, TopoDS_Edge],
-                  cut_off: Dict[int, Dict[int, TopoDS_Edge]]) -> Optional[Tuple[TopoDS_Face, TopoDS_Face]]:
+                  cut_off: Dict[int, Dict[int, TopoDS_Edge]], side_edges: Optional[dict] = None
+                  ) -> Optional[Tuple[TopoDS_Face, TopoDS_Face]]:
     """The face on its own surface with its changed wires rebuilt: each run replaced by
     the linkage pieces between its crossings (with their pcurves on the face, moved by
     whole periods into the face's parameter box), the edges beside runs shortened.
@@ -816,6 +881,27 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
     location = TopLoc_Location()
     surface = BRep_Tool.Surface_s(face, location)
     orientation, face = face.Orientation(), TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
+    side_edges = side_edges or {}
+
+    def into(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> Optional[TopoDS_Edge]:
+        """A cap's side put in where ``edge`` meets ``vertex``, running away from it."""
+        made = side_edges.get((hash(edge), hash(vertex)))
+        return None if made is None else TopoDS.Edge_s(made)
+
+    def tail(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> TopoDS_Edge:
+        """What the change takes beside ``edge`` up to ``vertex``, running towards it: the
+        piece cut off, or a cap's side."""
+        side = into(edge, vertex)
+        if side is not None:
+            return TopoDS.Edge_s(side.Reversed())
+        return TopoDS.Edge_s(cut_off[hash(edge)][hash(vertex)].Oriented(edge.Orientation()))
+
+    def head(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> TopoDS_Edge:
+        """The same from ``vertex`` along ``edge``, running away from it."""
+        side = into(edge, vertex)
+        if side is not None:
+            return side
+        return TopoDS.Edge_s(cut_off[hash(edge)][hash(vertex)].Oriented(edge.Orientation()))
     new, strip = TopoDS_Face(), TopoDS_Face()
     builder.MakeFace(new, surface, location, BRep_Tool.Tolerance_s(face))
     builder.MakeFace(strip, surface, location, BRep_Tool.Tolerance_s(face))
@@ -854,19 +940,27 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
                     corner = next((c for c in corners if c.before.IsSame(edge) and
                                    TopExp.LastVertex_s(edge, True).IsSame(c.vertex)), None)
                     if corner is not None:  # the cut curve across the corner, from where ``before`` now ends
+                        side = into(corner.before, corner.vertex)
+                        if side is not None:  # ``before`` kept: the cap's side from the vertex first
+                            loop.append(side)
                         at = TopExp.LastVertex_s(loop[-1], True)
                         arc = corner.arc if TopExp.FirstVertex_s(corner.arc).IsSame(at) else corner.arc.Reversed()
                         loop.append(TopoDS.Edge_s(arc))
-                        tail = cut_off[hash(corner.before)][hash(corner.vertex)].Oriented(corner.before.Orientation())
-                        head = cut_off[hash(corner.after)][hash(corner.vertex)].Oriented(corner.after.Orientation())
-                        strip_loops.append([TopoDS.Edge_s(tail), TopoDS.Edge_s(head), TopoDS.Edge_s(arc.Reversed())])
+                        side = into(corner.after, corner.vertex)
+                        if side is not None:  # ``after`` kept: back along the cap's side to the vertex
+                            loop.append(TopoDS.Edge_s(side.Reversed()))
+                        strip_loops.append([tail(corner.before, corner.vertex), head(corner.after, corner.vertex),
+                                            TopoDS.Edge_s(arc.Reversed())])
                 elif id(run) not in done:
                     done.add(id(run))
                     side = pieces[run.side]
                     made = _run_pieces(run, side, side.index(run.betas[0]), side.index(run.betas[1]))
                     if made is None:
                         return None
-                    loop += made
+                    first_side = into(run.before, run.start) if run.before is not None else None
+                    last_side = into(run.after, run.end) if run.after is not None else None
+                    loop += ([first_side] if first_side is not None else []) + made + \
+                        ([TopoDS.Edge_s(last_side.Reversed())] if last_side is not None else [])
                     chain_edges, linkage = group_edges.setdefault(run.group, ([], []))
                     chain_edges += run.edges
                     linkage += made
@@ -875,9 +969,7 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
                     first = next(r for r in runs if r.group == run.group)
                     if first.before is None:
                         return None
-                    tail = cut_off[hash(first.before)][hash(first.start)].Oriented(first.before.Orientation())
-                    head = cut_off[hash(run.after)][hash(run.end)].Oriented(run.after.Orientation())
-                    strip_loops.append([TopoDS.Edge_s(tail)] + chain_edges + [TopoDS.Edge_s(head)]
+                    strip_loops.append([tail(first.before, first.start)] + chain_edges + [head(run.after, run.end)]
                                        + [TopoDS.Edge_s(e.Reversed()) for e in reversed(linkage)])
         periods = _periods(face)
         for edge in loop:  # each piece's pcurve on this face

@@ -948,10 +948,11 @@ class _ChainEnd:
 IN_PLACE = True
 
 
-def _in_place(shape, chain, blends, owners, inside_points, tol, ends):
+def _in_place(shape, chain, blends, owners, inside_points, tol, ends, sides=None):
     from . import in_place
 
-    return in_place.insert_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol, ends)
+    return in_place.insert_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol, ends,
+                                    sides or {})
 
 
 def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
@@ -980,6 +981,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
         tools += [blend.linkage_p, blend.linkage_q]
     ends: List[_ChainEnd] = []
     sided = False  # a cap's side runs across a base face
+    end_sides: dict = {}  # an end vertex's key: those sides
     if not closed:
         for vertex in chain_end_vertices(chain):
             k, own, others = chain_end(shape, chain, vertex)
@@ -1007,8 +1009,9 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                 sides = _missing_cap_sides(shape, end.face, vertex, cut, own, tol, where)
                 tools.extend(sides)
                 sided = sided or bool(sides)
-    if ends and IN_PLACE and not sided and all(len(end.cut) == 1 for end in ends):
-        made = _in_place(shape, chain, blends, owners, inside_points, tol, ends)
+                end_sides[hash(vertex)] = sides
+    if ends and IN_PLACE and all(len(end.cut) == 1 for end in ends):
+        made = _in_place(shape, chain, blends, owners, inside_points, tol, ends, end_sides)
         if made is not None:
             return made
     for index, blend in enumerate(blends):  # between two covered ends, the linkage curves without their overhangs

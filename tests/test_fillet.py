@@ -754,9 +754,11 @@ def test_linkage_curves_go_to_the_split_without_their_overhangs(monkeypatch):
 def test_the_shells_are_checked_once_per_solid_made(monkeypatch, make, checks):
     """BRepCheck_Shell on a 1018-face part costs 6 ms, so each solid an insertion makes
     is checked once: the region's solid as it is joined, and again only when the caps'
-    faces have been merged into a new one.  The result is valid either way."""
+    faces have been merged into a new one.  The result is valid either way.  (The
+    General Fuse path: the in-place insertion, ``IN_PLACE``, is off.)"""
     from cq_vrfillet import region_check, topology
 
+    monkeypatch.setattr(topology, "IN_PLACE", False)
     calls = []
     shells_closed = topology.shells_closed
 

@@ -28,7 +28,8 @@ from cq_vrfillet.check import blend_faces, continuity
 from cq_vrfillet.topology import subshapes, volume
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
-from test_fillet import GAP, ANGLE, box_edge, cylinder_on_plate_ring, l_block_inner_edge, top_ring, two_cylinder_rings
+from test_fillet import (GAP, ANGLE, box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe, top_ring,
+                         two_cylinder_rings)
 from test_insertion_speedups import slanted_end_edge
 from test_revolved import boss_foot_ring, cone_rim, sphere_on_cylinder
 
@@ -101,6 +102,8 @@ CASES = {
                                          .rect(6, 4).extrude(3).edges("|Z").edges(">Z")), laws.constant(1.0)),
     "pocket's vertical edges": (_selection(lambda: cq.Workplane().box(20, 20, 6).faces(">Z").workplane()
                                            .rect(8, 6).cutBlind(-3).edges("|Z").edges(">Z")), laws.arc_length(1.0)),
+    "rib toe (a cap's side across the plate)": (_selection(rib_toe), laws.constant(1.0)),
+    "rib toe, chord": (_selection(rib_toe), laws.chord(1.5)),
     "Bézier B1 ∩ B2": (_bezier(15), laws.constant(3.0)),
     "Bézier wall against the top": (_bezier(12), laws.chord(1.5)),
     # chains across faces: one blend an edge, the blends joined at cross sections
