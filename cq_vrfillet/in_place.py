@@ -22,8 +22,11 @@ corner (a box's side at a convex edge, a pocket's floor at a concave one: the co
 goes) or not (a plate under a boss's convex edge, an L-block's side at its concave edge:
 the face grows over it, where the General Fuse path adds a cap); the corner's strip,
 bounded the same way, then runs against the face, and its share counts with the other
-sign.  Only an end face that does not reach the blend's side (a rib's toe, whose cap
-needs sides) is left to the General Fuse.
+sign.  Where the end face stops short of the blend along a base face (a rib's toe on a
+wider plate), the cap's side across that face (``topology._missing_cap_sides``) joins
+the end vertex to the linkage's end: it goes into the base face's wire between the edge
+beside the run, kept whole, and the linkage piece, and into the end face's corner
+before the cut curve.
 
 A chain across faces (a rounded box's top loop: one blend an edge, the other face
 changing from edge to edge) is put in the same way: where two blends join at a cross

@@ -942,9 +942,9 @@ class _ChainEnd:
     cut: Tuple[TopoDS_Edge, ...]
 
 
-#: closed chains, and open ones whose end faces need no cap's sides, go in with the faces
-#: around them rebuilt in place (:mod:`cq_vrfillet.in_place`) before the General Fuse is
-#: tried; off, for the tests that compare the two
+#: chains go in with the faces around them rebuilt in place (:mod:`cq_vrfillet.in_place`)
+#: before the General Fuse is tried (which takes what that declines); off, for the tests
+#: that compare the two
 IN_PLACE = True
 
 
