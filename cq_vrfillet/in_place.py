@@ -96,7 +96,8 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     end there."""
     table = adjacency(shape)
     # an open chain's ends: where its cut curve crosses the blend's two sides, by vertex
-    end_at: Dict[int, Tuple[object, Tuple[float, float], TopoDS_Edge, bool]] = {}
+    # (the end, its cut's β on P and Q, the cut, whether it runs from P, the cap's sides there)
+    end_at: Dict[int, Tuple[object, Tuple[float, float], TopoDS_Edge, bool, List[TopoDS_Edge]]] = {}
     for end in ends:
         crossing = T._crossing(blends[end.blend].surface, end.cut)
         if crossing is None:
@@ -106,10 +107,10 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     joins = _joins(chain, owners, blends)
     if joins is None:
         return None
-    join_at = {key: {b: beta for b, beta in sides} for key, sides in joins.items()}
+    join_at = {key: dict(pair) for key, pair in joins.items()}  # a join's vertex key: {blend: β of its end}
     # each blend has two ends (an open chain's ends or joins), or none and its own seam
     ended = [0] * len(blends)
-    for b in [end.blend for end in ends] + [b for sides in joins.values() for b, _ in sides]:
+    for b in [end.blend for end in ends] + [b for pair in joins.values() for b, _ in pair]:
         ended[b] += 1
     if any(count not in (0, 2) or (count == 0 and not blend.surface.IsVClosed())
            for count, blend in zip(ended, blends)):
@@ -200,31 +201,10 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             return None
         new_faces.append((face, rebuilt[0]))
         strips.append(rebuilt[1])
-    join_edges = {}  # a join's vertex key: the cross section its two blends share there
-    for key, ((a, beta_a), (b, beta_b)) in joins.items():
-        made = _join_edge(blends[a], beta_a, blends[b], beta_b, pieces[(a, 0)].vertex_at(beta_a),
-                          pieces[(a, 1)].vertex_at(beta_a), tol)
-        if made is None:
-            return None
-        join_edges[key] = made
-    blend_faces = []
-    for b, blend in enumerate(blends):
-        p_side, q_side = pieces[(b, 0)], pieces[(b, 1)]
-        if ended[b]:  # bounded by its two cut curves or joins, the lower β first
-            mine = [(sum(end_at[hash(end.vertex)][1]) / 2.0, arcs_of[hash(end.vertex)].arc, end_at[hash(end.vertex)][3])
-                    for end in ends if end.blend == b]
-            mine += [(join_at[key][b], join_edges[key], True) for key in joins if b in join_at[key]]
-            ends_made = [(edge, forward) for _, edge, forward in sorted(mine, key=lambda e: e[0])]
-        else:  # by its own seam
-            seam = T.closed_blend_seam(blend.surface, p_side.vertices[0], q_side.vertices[0])
-            if seam is None:
-                return None
-            ends_made = [(seam, True), (seam, True)]
-        made = T.bounded_blend_face(blend.surface, [p_side.edges, q_side.edges], ends_made,
-                                    [p_side.along, q_side.along])
-        if made is None:
-            return None
-        blend_faces.append(made)
+    made = _bounded_blends(blends, pieces, ends, end_at, arcs_of, joins, join_at, ended, tol)
+    if made is None:
+        return None
+    blend_faces, join_edges = made
 
     base_map = TopTools_IndexedMapOfShape()
     for face in base + [end.face for end in ends]:
@@ -244,7 +224,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     in_solid = _face_map(solid)
     blend_faces = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in blend_faces]
     for face in blend_faces:
-        T.sharpen_pcurves(solid, face, joins=list(join_edges.values()))
+        T.sharpen_pcurves(solid, face, joins=join_edges)
     if not T.valid_where_changed(solid, shape, shells_known=True):  # through topology, where spies look
         log.debug("in place: the rebuilt faces do not make a valid solid; splitting instead")
         return None
@@ -253,6 +233,40 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     if blends_share is None or strips_share is None:
         return solid, volume(solid) - volume(shape)
     return solid, blends_share - strips_share
+
+
+def _bounded_blends(blends, pieces: Dict[Side, "_Pieces"], ends, end_at: dict, arcs_of: dict, joins: dict,
+                    join_at: dict, ended: List[int], tol: float
+                    ) -> Optional[Tuple[List[TopoDS_Face], List[TopoDS_Edge]]]:
+    """Each blend's face, bounded by its linkage pieces and, at each end, its cut curve or
+    the cross section it shares with the next blend at a join (the lower β first), or its
+    own seam; with the joins' edges.  None where an edge or a face cannot be made."""
+    join_edges = {}  # a join's vertex key: the cross section its two blends share there
+    for key, ((a, beta_a), (b, beta_b)) in joins.items():
+        made = _join_edge(blends[a], beta_a, blends[b], beta_b, pieces[(a, 0)].vertex_at(beta_a),
+                          pieces[(a, 1)].vertex_at(beta_a), tol)
+        if made is None:
+            return None
+        join_edges[key] = made
+    blend_faces = []
+    for b, blend in enumerate(blends):
+        p_side, q_side = pieces[(b, 0)], pieces[(b, 1)]
+        if ended[b]:
+            mine = [(sum(end_at[hash(end.vertex)][1]) / 2.0, arcs_of[hash(end.vertex)].arc, end_at[hash(end.vertex)][3])
+                    for end in ends if end.blend == b]
+            mine += [(join_at[key][b], join_edges[key], True) for key in joins if b in join_at[key]]
+            ends_made = [(edge, forward) for _, edge, forward in sorted(mine, key=lambda e: e[0])]
+        else:
+            seam = T.closed_blend_seam(blend.surface, p_side.vertices[0], q_side.vertices[0])
+            if seam is None:
+                return None
+            ends_made = [(seam, True), (seam, True)]
+        made = T.bounded_blend_face(blend.surface, [p_side.edges, q_side.edges], ends_made,
+                                    [p_side.along, q_side.along])
+        if made is None:
+            return None
+        blend_faces.append(made)
+    return blend_faces, list(join_edges.values())
 
 
 def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[int, set], blends, end_at: dict,
