@@ -73,6 +73,10 @@ RING_TURN = math.radians(20.0)
 
 #: the default tolerance, OCCT's confusion distance; the floor relative to the part's size
 DEFAULT_TOL = 1e-7
+
+#: an edge whose faces' normals are closer than this at its midpoint (radians) is smooth:
+#: the faces meet tangentially there, and there is no edge to round
+SMOOTH_THETA = 1e-6
 RELATIVE_TOL_FLOOR = 1e-10
 
 
@@ -138,7 +142,8 @@ def _find_image(solid: TopoDS_Shape, original: TopoDS_Edge, tol: float) -> TopoD
     at_ends = [e for v in table.vertices_near(end_points[0], tol) for e in table.edges_at_vertex(v)]
     found = image(at_ends) or image(subshapes(solid, TopAbs_EDGE))
     if found is None:
-        raise TopologyError("an edge selected for filleting was consumed by an earlier blend of the same call")
+        raise TopologyError("the edge was consumed by an earlier blend of the same call (a blend before it "
+                            "reached the edge and removed it); fillet it in a call of its own, or with a smaller law")
     return found
 
 
@@ -420,7 +425,9 @@ def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, 
             march_options = ring_options
             # a ring's spine is one refined point turned about the axis (no march)
             spine = ring_spine(setup.P, setup.Q, law, edge, tol, **march_options)
-        r_mid = float(law(_theta_at(setup)))
+        theta_mid = _theta_at(setup)
+        _check_sharp(theta_mid)
+        r_mid = float(law(theta_mid))
         run_past = margin if margin is not None else r_mid
         if spine is None:
             spine = _march(current, setup, law, edge, run_past, march_options)
@@ -462,8 +469,12 @@ def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]
     """Each chain made and put into the solid in turn, each on the solid the last one left."""
     law, kind, tol, margin, march_options, _, row_tol = args
     for chain in chains:
-        chain_edges = _complete_chain(current, [_find_image(current, topo_edges[i], 1e-6) for i in chain])
         index, where = _where(chain, topo_edges, indices)
+        try:
+            chain_edges = _complete_chain(current, [_find_image(current, topo_edges[i], 1e-6) for i in chain])
+        except VRFilletError as exc:
+            _prefix(exc, where)
+            raise
         if not all(_same_faces(current, chain_edges[0], e) for e in chain_edges[1:]):
             current = _fillet_chain_across(current, chain_edges, law, kind, tol, row_tol,
                                                            where, index, records, margin, march_options)
@@ -605,9 +616,11 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
             if not setup.face_p.IsSame(common):  # P is the common face along the chain
                 setup = replace(setup, P=setup.Q, Q=setup.P, face_p=setup.face_q, face_q=setup.face_p)
             P, Q = setup.P, setup.Q
+            theta_mid = _theta_at(setup)
+            _check_sharp(theta_mid)
             run_past = 0.0
             if outer:
-                run_past = margin if margin is not None else float(law(_theta_at(setup)))
+                run_past = margin if margin is not None else float(law(theta_mid))
             spine = _march(current, setup, law, edge, run_past, march_options)
             if spine.closed:
                 raise BallFitError("a segment of the chain closed on itself", spine)
@@ -789,6 +802,14 @@ def _clears_end_faces(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: 
             if side(foot) * inside > 0.0:
                 return False
     return True
+
+
+def _check_sharp(theta: float) -> None:
+    """SelectionError for a smooth edge: at its midpoint the faces' normals are less than
+    :data:`SMOOTH_THETA` apart (a rounded box's seam between a side and a round)."""
+    if theta < SMOOTH_THETA:
+        raise SelectionError(f"the edge is smooth: its two faces meet tangentially at its midpoint (their normals "
+                             f"{theta:.2g} rad apart), so there is no sharp edge to round; select a sharp one")
 
 
 def _theta_at(setup: Any) -> float:

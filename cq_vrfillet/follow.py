@@ -18,7 +18,7 @@ from typing import Any, Callable, List, Optional, Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import (BudgetExceededError, RefinementError, SelectionError, StepTooSmallError,
+from .errors import (BudgetExceededError, RefinementError, SelectionError, SpineError, StepTooSmallError,
                      ThetaSingularityError)
 from .laws import RadiusLaw
 from .vec import cross
@@ -148,6 +148,12 @@ class _Walker:
 
     def tangent(self, state: FloatArray, previous: Optional[FloatArray]) -> FloatArray:
         _, jac = spine_system(self.P, self.Q, self.law, state)
+        if not np.all(np.isfinite(jac)):  # a law's dr/dθ at its singularity (a square root at 0, say)
+            raise SpineError(
+                f"at spine point {np.round(state[:3], 9).tolist()} (θ = {float(state[8]):.4g} rad, "
+                f"r = {float(state[7]):.6g}) the spine system has no finite derivative (law {self.law.name}: "
+                f"dr/dθ = {float(self.law.dr(state[8])):.3g}), so there is no direction to march in"
+            )
         return spine_tangent(jac, previous)
 
     def _step_to(self, state: FloatArray, tangent: FloatArray, h: float) -> Tuple[FloatArray, int]:

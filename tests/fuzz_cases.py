@@ -44,6 +44,10 @@ HARD_STOP_SECONDS = 300.0    # past this the case is interrupted (SIGALRM, main 
 REGRESSIONS = Path(__file__).resolve().parent / "regressions"
 
 FAMILIES = ("box", "wedge", "cylinder_plate", "cone_plate", "two_cylinders", "convex_polygon", "star_polygon")
+# parts whose edges make tangent chains across faces (a rounded box's top loop, a slot's
+# rim): drawn by ``benchmarks/fuzz.py --families tangent`` (FAMILIES stays the default,
+# so that runs of one seed compare across sessions)
+TANGENT_FAMILIES = ("rounded_box", "slot_plate")
 LAW_NAMES = ("constant", "arc_length", "circular_area", "area", "range_distance", "circular_distance", "power",
              "chord")
 KINDS = ("spherical", "circular")
@@ -69,6 +73,14 @@ def parts(draw, families=FAMILIES) -> Dict[str, Any]:
                 "radius": draw(_f(1.5, 6)), "height": draw(_f(6, 20))}
         if family == "cone_plate":
             dims["top_ratio"] = draw(_f(0.2, 0.9))
+    elif family == "rounded_box":
+        lx, ly = draw(_f(4, 20)), draw(_f(4, 20))
+        dims = {"lx": lx, "ly": ly, "lz": draw(_f(2, 10)),
+                "round": round(min(lx, ly) / 2 * draw(_f(0.1, 0.9)), 4)}
+    elif family == "slot_plate":
+        length, width = draw(_f(4, 16)), draw(_f(1.5, 6))
+        dims = {"length": length, "width": width, "depth": draw(_f(1, 5)), "through": draw(st.booleans()),
+                "angle": draw(_f(0, 90))}
     elif family == "two_cylinders":
         r1 = draw(_f(2, 6))
         dims = {"r1": r1, "r2": round(r1 * draw(_f(0.3, 0.85)), 4), "angle": draw(_f(35, 90)),
@@ -187,6 +199,16 @@ def build_part(case: Dict[str, Any]):
             cone = cq.Solid.makeCone(r + slope * (-base), top_r, h - base, pnt=cq.Vector(0, 0, base))
             post = cq.Workplane().add(cone)
         wp = plate.union(post)
+    elif family == "rounded_box":
+        wp = cq.Workplane().box(d["lx"], d["ly"], d["lz"]).edges("|Z").fillet(d["round"])
+    elif family == "slot_plate":
+        size = d["length"] + 2 * d["width"] + 4
+        thickness = d["depth"] + 1.0
+        plate = cq.Workplane().box(size, size, thickness)
+        slot = (cq.Workplane().workplane(offset=thickness / 2 - (thickness if d["through"] else d["depth"]))
+                .transformed(rotate=(0, 0, d["angle"])).slot2D(d["length"], d["width"])
+                .extrude(thickness + 1.0))
+        wp = plate.cut(slot)
     elif family == "two_cylinders":
         first = cq.Workplane("XY").circle(d["r1"]).extrude(d["length"] / 2, both=True)
         second = (cq.Workplane("YZ").circle(d["r2"]).extrude(d["length"] / 2, both=True)

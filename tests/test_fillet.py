@@ -772,3 +772,20 @@ def test_the_shells_are_checked_once_per_solid_made(monkeypatch, make, checks):
     result = vr.vr_fillet(selection.findSolid(), selection.vals(), laws.constant(1.0))
     assert len(calls) == checks
     assert cq.Shape.cast(result).isValid() and topology.shells_closed(result)
+
+
+def test_a_smooth_edge_is_refused_by_name():
+    """A rounded box's seam between a flat side and a round: the faces meet tangentially
+    there (θ = 0 at the midpoint), so there is no sharp edge to round.  The call raises a
+    SelectionError naming the edge and the normals' angle (before: the march's SVD of a
+    Jacobian with a law's infinite dr/dθ raised numpy's LinAlgError), and the part stays
+    as it was."""
+    part = cq.Workplane().box(10, 8, 4).edges("|Z").fillet(1.5)
+    solid = part.val()
+    before = volume(solid.wrapped)
+    seam = next(e for e in solid.Edges() if e.geomType() == "LINE" and abs(e.tangentAt(0.5).z) > 0.99)
+    for law in (laws.constant(0.5), laws.area(0.2, r_max=0.9)):
+        with pytest.raises(vr.SelectionError, match="smooth") as info:
+            vr.vr_fillet(solid, [seam], law)
+        assert "rad apart" in str(info.value) and "edge" in str(info.value)
+    assert volume(solid.wrapped) == before and solid.isValid()
