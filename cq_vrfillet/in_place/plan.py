@@ -1,0 +1,379 @@
+"""Planning an in-place insertion (:mod:`cq_vrfillet.in_place`): which side of each blend a
+face lies on, the runs of chain edges in its wires, where the linkage curves cross the
+edges beside them, the end faces' corners, the joins of a chain across faces, and
+where a cap's side goes in."""
+
+from __future__ import annotations
+
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from OCP.BRep import BRep_Tool
+from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepTools import BRepTools_WireExplorer
+from OCP.Bnd import Bnd_Box
+from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
+from OCP.TopAbs import TopAbs_FORWARD, TopAbs_WIRE
+from OCP.TopExp import TopExp
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Vertex, TopoDS_Wire
+from OCP.gp import gp_Pnt
+
+from ..brep import subshapes
+
+
+Side = Tuple[int, int]  # (blend, 0 for its P side or 1 for its Q side)
+
+
+def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[int, set], blends, end_at: dict,
+          join_at: dict, tol: float, inserts: dict):
+    """For each base face its wires, each with its runs of chain edges (None where none),
+    the breaks of each linkage where it crosses the edges beside a run, and for each such
+    edge where its ends move: (plans, breaks, shorten), or None where a wire holds runs of
+    two blends side by side or a crossing is missing."""
+    plans = []  # (face, [(wire, runs or None when the wire is unchanged)])
+    breaks: Dict[Side, List[float]] = {}
+    # an edge beside a run: (the edge, {vertex key: (side, β, t on the edge, gap)})
+    shorten: Dict[int, Tuple[TopoDS_Edge, Dict[int, Tuple[Side, float, float, float]]]] = {}
+    for face in base:
+        wires = []
+        forward = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))  # its wires and edges as stored
+        for wire in map(TopoDS.Wire_s, subshapes(forward, TopAbs_WIRE)):
+            edges = _ordered_edges(wire, forward)
+            chain_at = [owner_of.get(hash(edge)) for edge in edges]
+            if all(b is None for b in chain_at):
+                wires.append((wire, None))
+                continue
+            runs = _runs(edges, chain_at, sides_of[hash(face)], join_at)
+            if runs is None:
+                return None
+            for run in runs:
+                for k, (neighbour, vertex) in enumerate(((run.before, run.start), (run.after, run.end))):
+                    if neighbour is None:  # a join with the next blend, or a loop of one blend
+                        if hash(vertex) in join_at:
+                            run.betas[k] = join_at[hash(vertex)][run.side[0]]
+                            breaks.setdefault(run.side, []).append(run.betas[k])
+                        continue
+                    beta = _register(blends, run.side, neighbour, vertex, end_at, join_at, tol, breaks, shorten,
+                                     inserts)
+                    if beta is None:
+                        return None
+                    run.betas[k] = beta
+            wires.append((wire, runs))
+        plans.append((face, wires))
+    return plans, breaks, shorten
+
+
+def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, join_at: dict, tol: float,
+                  plans: list, breaks: Dict[Side, List[float]], shorten: dict, inserts: dict
+                  ) -> Optional[Dict[int, "_Corner"]]:
+    """Each end face's corner at an open chain's end vertex, between the edges it shares
+    with P and Q: the end faces added to ``plans``, those edges' new ends to ``breaks`` and
+    ``shorten`` (as :func:`_plan` does for the runs); the corners by end vertex, or None
+    where a corner or a crossing is not found.  An end face may hold several chains' ends."""
+    arcs_of: Dict[int, _Corner] = {}
+    end_faces: Dict[int, List[object]] = {}
+    for end in ends:
+        end_faces.setdefault(hash(end.face), []).append(end)
+    for mine in end_faces.values():
+        face = mine[0].face
+        forward = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
+        corners = []
+        for end in mine:
+            corner = _corner(forward, end, table, sides_of)
+            if corner is None:
+                return None
+            for neighbour, side in ((corner.before, corner.before_side), (corner.after, corner.after_side)):
+                if _register(blends, (end.blend, side), neighbour, end.vertex, end_at, join_at, tol, breaks,
+                             shorten, inserts) is None:
+                    return None
+            arcs_of[hash(end.vertex)] = corner
+            corners.append(corner)
+        planned = next((k for k, (known, _) in enumerate(plans) if known.IsSame(face)), None)
+        if planned is not None:  # an end face that is also a base face (of another chain): one plan
+            wires = [(wire, (runs or []) + [c for c in corners if wire.IsSame(c.wire)] or None)
+                     for wire, runs in plans[planned][1]]
+            plans[planned] = (plans[planned][0], wires)
+            continue
+        wires = []
+        for wire in map(TopoDS.Wire_s, subshapes(forward, TopAbs_WIRE)):
+            here = [c for c in corners if wire.IsSame(c.wire)]
+            wires.append((wire, here or None))
+        plans.append((face, wires))
+    return arcs_of
+
+
+# -- which side, runs, crossings ---------------------------------------------------------
+
+
+def _joins(chain, owners, blends) -> Optional[Dict[int, Tuple[Tuple[int, float], Tuple[int, float]]]]:
+    """Where two blends of a chain across faces meet at a cross section: for each chain
+    vertex between edges of two blends, (blend, β of its end there) for both, by vertex
+    key; the end is the one whose P-side point is the nearer to the vertex (by half at
+    least).  None where that end is not clear, or three blends meet at a vertex."""
+    at_vertex: Dict[int, Tuple[TopoDS_Vertex, set]] = {}
+    for edge, owner in zip(chain, owners):
+        for vertex in (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge)):
+            at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(owner)
+    joins = {}
+    for key, (vertex, found) in at_vertex.items():
+        if len(found) < 2:
+            continue
+        if len(found) > 2:
+            return None
+        point = BRep_Tool.Pnt_s(vertex)
+        sides = []
+        for b in sorted(found):
+            surface = blends[b].surface
+            ends = (surface.VKnot(1), surface.VKnot(surface.NbVKnots()))
+            curve = BRep_Tool.Curve_s(blends[b].linkage_p, 0.0, 1.0)
+            near, far = sorted(((curve.Value(beta).Distance(point), beta) for beta in ends))
+            if not near[0] < 0.5 * far[0]:
+                return None
+            sides.append((b, near[1]))
+        joins[key] = tuple(sides)
+    return joins
+
+
+def _side_of(face: TopoDS_Face, blend, tol: float) -> Optional[int]:
+    """0 when the blend's P linkage lies on the face's surface, 1 for its Q linkage."""
+    surface = BRep_Tool.Surface_s(face)
+    for side, linkage in ((0, blend.linkage_p), (1, blend.linkage_q)):
+        curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
+        t0, t1 = BRep_Tool.Range_s(linkage)
+        point = curve.Value(t0 + 0.381966 * (t1 - t0))
+        projection = GeomAPI_ProjectPointOnSurf(point, surface)
+        if projection.NbPoints() and projection.LowerDistance() <= max(10.0 * tol, BRep_Tool.Tolerance_s(linkage)):
+            return side
+    return None
+
+
+def _ordered_edges(wire: TopoDS_Wire, face: TopoDS_Face) -> List[TopoDS_Edge]:
+    """The wire's edges in the order they run on the face, each oriented as it runs."""
+    explorer = BRepTools_WireExplorer(TopoDS.Wire_s(wire), face)
+    edges = []
+    while explorer.More():
+        edges.append(TopoDS.Edge_s(explorer.Current()))
+        explorer.Next()
+    return edges
+
+
+class _Run:
+    """A run of chain edges of one blend in a wire: its edges as they run, the edges
+    before and after it (None for a wire of chain edges only) and its end vertices."""
+
+    def __init__(self, side: Side, edges: List[TopoDS_Edge], before: Optional[TopoDS_Edge],
+                 after: Optional[TopoDS_Edge], group: int = 0) -> None:
+        self.side, self.edges, self.before, self.after = side, edges, before, after
+        self.group = group  # runs of one group follow each other through joins
+        self.start = TopExp.FirstVertex_s(edges[0], True)
+        self.end = TopExp.LastVertex_s(edges[-1], True)
+        self.betas = [0.0, 0.0]  # where the linkage crosses ``before`` and ``after``
+
+
+def _runs(edges: List[TopoDS_Edge], chain_at: List[Optional[int]], sides: set, join_at: dict
+          ) -> Optional[List[_Run]]:
+    """The wire's runs of chain edges, one per blend: a run ends at an edge of no chain (its
+    ``before`` or ``after``) or at a join with the next blend's run (None there, as for a
+    wire that is one blend's loop); runs through joins make one group.  None where runs
+    of two blends meet other than at a join."""
+    side_of = {b: side for b, side in sides}
+    n = len(edges)
+    if all(b is not None for b in chain_at):
+        if len(set(chain_at)) == 1:
+            return [_Run((chain_at[0], side_of[chain_at[0]]), edges, None, None)]
+        start = next(k for k in range(n) if chain_at[k] != chain_at[k - 1])  # begin at a join
+    else:
+        start = next(k for k, b in enumerate(chain_at) if b is None)  # begin on an edge of no chain
+    edges, chain_at = edges[start:] + edges[:start], chain_at[start:] + chain_at[:start]
+    runs, k, group = [], 0, 0
+    while k < n:
+        if chain_at[k] is None:
+            k += 1
+            group += 1
+            continue
+        j = k
+        while j < n and chain_at[j] == chain_at[k]:
+            j += 1
+        joined_before = chain_at[k - 1] is not None
+        joined_after = chain_at[j % n] is not None
+        for joined, vertex in ((joined_before, TopExp.FirstVertex_s(edges[k], True)),
+                               (joined_after, TopExp.LastVertex_s(edges[j - 1], True))):
+            if joined and not (hash(vertex) in join_at and chain_at[k] in join_at[hash(vertex)]):
+                return None  # runs of two blends meet other than at a join
+        runs.append(_Run((chain_at[k], side_of[chain_at[k]]), edges[k:j], None if joined_before else edges[k - 1],
+                         None if joined_after else edges[j % n], group))
+        k = j
+    return runs
+
+
+def _crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex, tol: float
+              ) -> Optional[Tuple[float, float, float]]:
+    """Where the blend's linkage on ``side`` crosses ``edge`` near the edge's end at
+    ``vertex``: (β on the linkage, t on the edge, their distance); None when they do not
+    meet inside the edge.  Found by projecting each curve's point onto the other in turn,
+    from the linkage's point nearest the vertex (the two cross on their face at a good
+    angle, a seam across a ring's contact circle at a right one: a few rounds;
+    ``GeomAPI_ExtremaCurveCurve`` missed a sphere's seam across one)."""
+    linkage = blend.linkage_p if side == 0 else blend.linkage_q
+    curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
+    b0, b1 = BRep_Tool.Range_s(linkage)
+    other = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+    if other is None:
+        return None
+    t0, t1 = BRep_Tool.Range_s(edge)
+
+    def nearest(point: gp_Pnt, on, lo: float, hi: float) -> Optional[float]:
+        projection = GeomAPI_ProjectPointOnCurve(point, on, lo, hi)
+        return projection.LowerDistanceParameter() if projection.NbPoints() else None
+
+    beta = nearest(BRep_Tool.Pnt_s(vertex), curve, b0, b1)
+    t = None
+    for _ in range(30):
+        if beta is None:
+            return None
+        t = nearest(curve.Value(beta), other, t0, t1)
+        if t is None:
+            return None
+        moved = nearest(other.Value(t), curve, b0, b1)
+        if moved is None:
+            return None
+        done = curve.Value(moved).Distance(curve.Value(beta)) <= 1e-3 * tol
+        beta = moved
+        if done:
+            break
+    gap = curve.Value(beta).Distance(other.Value(t))
+    if gap > max(10.0 * tol, BRep_Tool.Tolerance_s(linkage), BRep_Tool.Tolerance_s(edge)):
+        return None
+    margin = 1e-9 * (t1 - t0)
+    if not (t0 + margin < t < t1 - margin):
+        return None
+    return beta, t, gap
+
+
+def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex, end_at: dict, join_at: dict,
+              tol: float, breaks: Dict[Side, List[float]], shorten: dict, inserts: dict) -> Optional[float]:
+    """Where the linkage on ``side`` crosses ``neighbour`` near ``vertex``, noted as a break
+    of the linkage and as the new end of ``neighbour`` there; its β, or None.  At an open
+    chain's end vertex the crossing is where the end's cut curve meets the blend's side
+    (exact on a plane), the edge's parameter there by projection."""
+    b, alpha = side
+    if hash(vertex) in end_at:
+        beta = end_at[hash(vertex)][1][alpha]
+        crossing = _end_crossing(blends[b], alpha, neighbour, beta, tol)
+        template = None if crossing is not None else _side_to(end_at[hash(vertex)][4], vertex, blends[b], alpha,
+                                                              beta, tol)
+        if template is not None:  # the end face stops short: a cap's side from the vertex, the edge kept
+            breaks.setdefault(side, []).append(beta)
+            inserts[(hash(neighbour), hash(vertex))] = (side, beta, template)
+            return beta
+    elif hash(vertex) in join_at:  # a join: the blend's end row meets the edge between the next faces
+        crossing = _end_crossing(blends[b], alpha, neighbour, join_at[hash(vertex)][b], tol)
+    else:
+        crossing = _crossing(blends[b], alpha, neighbour, vertex, tol)
+    if crossing is None:
+        return None
+    beta, t, gap = crossing
+    breaks.setdefault(side, []).append(beta)
+    known = shorten.setdefault(hash(neighbour), (neighbour, {}))
+    known[1][hash(vertex)] = (side, beta, t, gap)
+    return beta
+
+
+def _side_to(sides: Sequence[TopoDS_Edge], vertex: TopoDS_Vertex, blend, alpha: int, beta: float, tol: float
+             ) -> Optional[TopoDS_Edge]:
+    """Of a sided end's cap sides, the one from ``vertex`` to the linkage's point at β on
+    side ``alpha`` (each end within 10 tol), or None."""
+    linkage = blend.linkage_p if alpha == 0 else blend.linkage_q
+    point = BRep_Tool.Curve_s(linkage, 0.0, 1.0).Value(beta)
+    corner = BRep_Tool.Pnt_s(vertex)
+    for side in sides:
+        curve = BRep_Tool.Curve_s(side, 0.0, 1.0)
+        t0, t1 = BRep_Tool.Range_s(side)
+        ends = [curve.Value(t0), curve.Value(t1)]
+        reach = max(10.0 * tol, BRep_Tool.Tolerance_s(side))
+        if any(ends[k].Distance(corner) <= reach and ends[1 - k].Distance(point) <= reach for k in (0, 1)):
+            return side
+    return None
+
+
+def _end_crossing(blend, side: int, edge: TopoDS_Edge, beta: float, tol: float
+                  ) -> Optional[Tuple[float, float, float]]:
+    """(β, the parameter on ``edge`` of the linkage's point at β, their distance); None
+    when that point is not on the edge, inside it."""
+    linkage = blend.linkage_p if side == 0 else blend.linkage_q
+    point = BRep_Tool.Curve_s(linkage, 0.0, 1.0).Value(beta)
+    other = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+    if other is None:
+        return None
+    t0, t1 = BRep_Tool.Range_s(edge)
+    projection = GeomAPI_ProjectPointOnCurve(point, other, t0, t1)
+    if projection.NbPoints() == 0:
+        return None
+    t, gap = projection.LowerDistanceParameter(), projection.LowerDistance()
+    margin = 1e-9 * (t1 - t0)
+    if gap > max(10.0 * tol, BRep_Tool.Tolerance_s(linkage), BRep_Tool.Tolerance_s(edge)) or \
+            not (t0 + margin < t < t1 - margin):
+        return None
+    return beta, t, gap
+
+
+class _Corner:
+    """An end face's corner at an open chain's end vertex: its wire, the edges before and
+    after the vertex as the wire runs (one shared with P, one with Q) and their sides; the
+    cut curve between them (``arc``, once made) replaces the corner."""
+
+    def __init__(self, wire: TopoDS_Wire, before: TopoDS_Edge, after: TopoDS_Edge, before_side: int,
+                 after_side: int, vertex: TopoDS_Vertex) -> None:
+        self.wire, self.before, self.after = wire, before, after
+        self.before_side, self.after_side, self.vertex = before_side, after_side, vertex
+        self.edges: List[TopoDS_Edge] = []  # a corner holds no chain edge (a run does)
+        self.arc: Optional[TopoDS_Edge] = None
+
+
+def _corner(face: TopoDS_Face, end, table, sides_of: Dict[int, set]) -> Optional[_Corner]:
+    """The corner of ``face`` (forward) at ``end.vertex``, or None unless one wire runs
+    through the vertex by two edges, each shared with one of the blend's base faces."""
+    found = None
+    for wire in map(TopoDS.Wire_s, subshapes(face, TopAbs_WIRE)):
+        edges = _ordered_edges(wire, face)
+        for k, edge in enumerate(edges):
+            after = edges[(k + 1) % len(edges)]
+            if not TopExp.LastVertex_s(edge, True).IsSame(end.vertex):
+                continue
+            if found is not None:
+                return None
+            sides = []
+            for neighbour in (edge, after):
+                others = [f for f in table.faces_of_edge(neighbour) if not f.IsSame(face)]
+                side = [s for f in others for b, s in sides_of.get(hash(f), ()) if b == end.blend]
+                if len(others) != 1 or len(side) != 1:
+                    return None
+                sides.append(side[0])
+            if sides[0] == sides[1]:
+                return None
+            found = _Corner(wire, edge, after, sides[0], sides[1], end.vertex)
+    return found
+
+
+def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict) -> bool:
+    """Whether no two blends on one face could reach each other's strips: the boxes of each
+    blend's chain edges and linkages do not meet (else the General Fuse path, which
+    measures the strips and names an overlap), but for two blends joined at a cross
+    section, which meet there."""
+    joined = {frozenset(b for b, _ in sides) for sides in joins.values()}
+    if len(blends) < 2:
+        return True
+    boxes = []
+    for b, blend in enumerate(blends):
+        box = Bnd_Box()
+        for edge in [e for i, e in enumerate(chain) if owners[i] == b] + [blend.linkage_p, blend.linkage_q]:
+            BRepBndLib.Add_s(edge, box, False)
+        box.Enlarge(10.0 * tol)
+        boxes.append(box)
+    shared: Dict[int, List[int]] = {}
+    for found in sides_of.values():
+        for b, _ in found:
+            shared.setdefault(b, [])
+        for b, _ in found:
+            shared[b].extend(c for c, _ in found if c != b)
+    return not any(not boxes[b].IsOut(boxes[c]) for b, others in shared.items() for c in others
+                   if frozenset((b, c)) not in joined)
