@@ -69,9 +69,14 @@ class Adjacency:
     def edges(self) -> TopTools_IndexedMapOfShape:
         """The shape's edges in ``subshapes`` order (mapped when first asked for)."""
         if self._edges is None:
-            self._edges = TopTools_IndexedMapOfShape()
-            TopExp.MapShapes_s(self.shape, TopAbs_EDGE, self._edges)
+            self._edges = self._mapped(TopAbs_EDGE)
         return self._edges
+
+    def _mapped(self, kind) -> TopTools_IndexedMapOfShape:
+        """The shape's sub-shapes of ``kind``, in ``subshapes`` order."""
+        found = TopTools_IndexedMapOfShape()
+        TopExp.MapShapes_s(self.shape, kind, found)
+        return found
 
     def _ancestor_map(self, kind, ancestor) -> TopTools_IndexedDataMapOfShapeListOfShape:
         """Each sub-shape of ``kind`` with its ancestors of kind ``ancestor``; mapped when
@@ -117,8 +122,7 @@ class Adjacency:
     def faces(self) -> TopTools_IndexedMapOfShape:
         """The shape's faces in ``subshapes`` order (mapped when first asked for)."""
         if self._faces is None:
-            self._faces = TopTools_IndexedMapOfShape()
-            TopExp.MapShapes_s(self.shape, TopAbs_FACE, self._faces)
+            self._faces = self._mapped(TopAbs_FACE)
         return self._faces
 
     def face_index(self, face: TopoDS_Shape) -> int:

@@ -7,7 +7,7 @@ periodic spline on the distinct poles.
 
 from __future__ import annotations
 
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -20,6 +20,24 @@ from OCP.gp import gp_Pnt, gp_Pnt2d
 from .blend import BlendSurface
 
 FloatArray = np.ndarray
+
+
+def bspline_curve_arrays(spline) -> Tuple[FloatArray, FloatArray, Optional[FloatArray], int, bool]:
+    """An OCCT B-spline curve (``Geom_BSplineCurve`` or ``Geom2d_BSplineCurve``) the other
+    way, as numpy arrays for scipy: the full (flat) knot vector, the poles (count, dim),
+    the weights (count,) or None when it is not rational, the degree, and whether it is
+    periodic.  A periodic curve is given as one period of a non-periodic copy, whose flat
+    knots are then scipy's (evaluate it with ``extrapolate="periodic"``)."""
+    periodic = spline.IsPeriodic()
+    if periodic:
+        spline = spline.Copy()
+        spline.SetNotPeriodic()
+    degree, count = spline.Degree(), spline.NbPoles()
+    flat = spline.KnotSequence()
+    knots = np.array([flat.Value(i) for i in range(flat.Lower(), flat.Upper() + 1)])
+    poles = np.array([spline.Pole(i).Coord() for i in range(1, count + 1)])
+    weights = np.array([spline.Weight(i) for i in range(1, count + 1)]) if spline.IsRational() else None
+    return knots, poles, weights, degree, periodic
 
 
 def occt_knots(knots: FloatArray, degree: int, periodic: bool) -> Tuple[FloatArray, FloatArray, int]:

@@ -2079,6 +2079,8 @@ def _sampler(adaptor, edge: TopoDS_Edge, face: Optional[TopoDS_Face], made: dict
     from OCP.Geom import Geom_BSplineCurve
     from OCP.Geom2d import Geom2d_BSplineCurve
 
+    from .occt_geometry import bspline_curve_arrays
+
     location = TopLoc_Location()
     if face is None:
         spline = BRep_Tool.Curve_s(edge, location, 0.0, 1.0)
@@ -2090,19 +2092,9 @@ def _sampler(adaptor, edge: TopoDS_Edge, face: Optional[TopoDS_Face], made: dict
     found = made.get(id(spline))
     if found is not None and found[0] is spline:
         return found[1]
-    periodic = spline.IsPeriodic()
-    if periodic:
-        spline_copy = spline.Copy()  # one period, not periodic: OCCT's flat knots are then scipy's
-        spline_copy.SetNotPeriodic()
-    else:
-        spline_copy = spline
-    degree, count = spline_copy.Degree(), spline_copy.NbPoles()
-    flat = spline_copy.KnotSequence()
-    knots = np.array([flat.Value(i) for i in range(flat.Lower(), flat.Upper() + 1)])
-    poles = np.array([spline_copy.Pole(i).Coord() for i in range(1, count + 1)])
-    rational = spline_copy.IsRational()
+    knots, poles, weights, degree, periodic = bspline_curve_arrays(spline)
+    rational = weights is not None
     if rational:
-        weights = np.array([spline_copy.Weight(i) for i in range(1, count + 1)])
         poles = np.c_[poles * weights[:, None], weights]
     curve = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else True)
 

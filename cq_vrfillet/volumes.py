@@ -243,23 +243,19 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
     non-periodic spline's."""
     from scipy.interpolate import BSpline
 
-    periodic = spline.IsPeriodic()
-    if periodic:
-        spline = spline.Copy()  # one period, not periodic: OCCT's flat knots are then scipy's
-        spline.SetNotPeriodic()
-    degree, count = spline.Degree(), spline.NbPoles()
-    flat = spline.KnotSequence()
-    knots = np.array([flat.Value(i) for i in range(flat.Lower(), flat.Upper() + 1)])
+    from .occt_geometry import bspline_curve_arrays
+
+    knots, raw_poles, weights, degree, periodic = bspline_curve_arrays(spline)  # one period when periodic
+    count = raw_poles.shape[0]
     low, high = knots[degree], knots[count]
     if not periodic:
         span = 1e-12 * max(1.0, high - low)
         if t0 < low - span or t1 > high + span:
             return None
         t0, t1 = max(t0, low), min(t1, high)
-    poles = cartesian = np.array([spline.Pole(i).Coord() for i in range(1, count + 1)]) - centre
-    rational = spline.IsRational()
+    poles = cartesian = raw_poles - centre
+    rational = weights is not None
     if rational:
-        weights = np.array([spline.Weight(i) for i in range(1, count + 1)])
         # weights equal but for rounding (a box edge's linkage: 1 ± 4e-16) make the
         # polynomial spline of the same poles, within 2 × that spread of the curve's size
         rational = bool(np.ptp(weights) > 1e-14 * weights.max())
