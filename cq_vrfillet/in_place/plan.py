@@ -205,7 +205,7 @@ def _runs(edges: List[TopoDS_Edge], chain_at: List[Optional[int]], sides: set, j
     return runs
 
 
-def _crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex, tol: float
+def _linkage_crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex, tol: float
               ) -> Optional[Tuple[float, float, float]]:
     """Where the blend's linkage on ``side`` crosses ``edge`` near the edge's end at
     ``vertex``: (β on the linkage, t on the edge, their distance); None when they do not
@@ -268,7 +268,7 @@ def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex,
     elif hash(vertex) in join_at:  # a join: the blend's end row meets the edge between the next faces
         crossing = _end_crossing(blends[b], alpha, neighbour, join_at[hash(vertex)][b], tol)
     else:
-        crossing = _crossing(blends[b], alpha, neighbour, vertex, tol)
+        crossing = _linkage_crossing(blends[b], alpha, neighbour, vertex, tol)
     if crossing is None:
         return None
     beta, t, gap = crossing
