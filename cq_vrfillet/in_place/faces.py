@@ -63,6 +63,7 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
         if side is not None:
             return side
         return TopoDS.Edge_s(cut_off[hash(edge)][hash(vertex)].Oriented(edge.Orientation()))
+
     new, strip = TopoDS_Face(), TopoDS_Face()
     builder.MakeFace(new, surface, location, BRep_Tool.Tolerance_s(face))
     builder.MakeFace(strip, surface, location, BRep_Tool.Tolerance_s(face))
