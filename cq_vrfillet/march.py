@@ -13,12 +13,20 @@ Each predicted centre S' is refined without the R^9 system (Sect. 5.2):
    tangent planes (2c, 2d: the cyclographic construction of :mod:`cq_vrfillet.planar`)
    and go back to 1 (2e).
 
+Step 2 is a fixed-point iteration on the radius, ρ ↦ r(θ(ρ)), which converges
+linearly (the paper saw 4 to 47 rounds).  From the second round on, the radius of 2c
+is extrapolated by the secant through the last two rounds' (R_P, r(θ) − R_P), which
+makes the convergence superlinear; the march hands each point's last secant slope to
+the next point's first round (:class:`RadiusSecant`).  The stopping test of 2b is the
+paper's: a point is only returned where both distances equal r(θ).
+
 The step direction is the spatial part of the R^9 tangent (Sect. 5.1).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any, Callable, Optional, Tuple
 
 import numpy as np
@@ -35,8 +43,39 @@ from .surfaces.base import Surface
 FloatArray = np.ndarray
 
 
+@dataclass
+class RadiusSecant:
+    """The slope dr(θ(ρ))/dρ of step 2's radius map, as the last refinement measured it.
+
+    The map changes slowly along a spine, so one refinement's slope extrapolates the
+    next refinement's first round too.  None: no slope yet (the first round takes
+    r(θ) as the paper does).
+    """
+
+    slope: Optional[float] = None
+
+    def radius(self, distance: float, law_radius: float) -> float:
+        """The radius of step 2c for an equidistant point at ``distance`` whose θ gives
+        ``law_radius``: the fixed point of the map's secant, or r(θ) without a slope."""
+        if self.slope is None:
+            return law_radius
+        return distance + (law_radius - distance) / (1.0 - self.slope)
+
+    def measure(self, before: Optional[Tuple[float, float]], distance: float, law_radius: float) -> None:
+        """Take the slope through the round ``before`` (distance, r(θ)) and this one; a
+        slope of 0.9 or more in size is not extrapolated from (then no slope)."""
+        if before is None or distance == before[0]:
+            return
+        slope = (law_radius - before[1]) / (distance - before[0])
+        self.slope = slope if abs(slope) < _SECANT_SLOPE else None
+
+
+_SECANT_SLOPE = 0.9  # beyond this the map is too steep for its secant's fixed point to be trusted
+
+
 def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, tol: float,
-                    max_iterations: int = 100, max_equidistance_moves: int = 60) -> Tuple[FloatArray, int]:
+                    max_iterations: int = 100, max_equidistance_moves: int = 60,
+                    secant: Optional[RadiusSecant] = None) -> Tuple[FloatArray, int]:
     """Refine a predicted state onto the spine by Sect. 5.2, steps 1a–2e.
 
     Args:
@@ -47,6 +86,8 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
         tol: the distance tolerance of steps 1b and 2b.
         max_iterations: budget of outer iterations (step 2 rounds).
         max_equidistance_moves: budget of step-1c moves within one round.
+        secant: the slope of step 2's radius map from an earlier refinement nearby,
+            updated in place; default a fresh one (the first round takes r(θ)).
 
     Returns:
         The refined state, shape (9,), with r = law(θ) exactly, and the number of
@@ -61,6 +102,8 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
     centre = (x, y, z)
     uv_p, uv_q = (s, t), (u, v)
     project_onto_p, project_onto_q = _foot_and_normal_of(P), _foot_and_normal_of(Q)
+    secant = RadiusSecant() if secant is None else secant
+    before: Optional[Tuple[float, float]] = None  # the last round's (R_P, r(θ))
     try:
         for outer in range(1, max_iterations + 1):
             # Step 1: equidistance.  1a projects S' onto both surfaces; after a 1c move
@@ -100,7 +143,9 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
                 raise RefinementError(f"law {law.name} has no finite radius at θ = {theta:.6g} rad")
             if abs(dist_p - radius) < tol and abs(dist_q - radius) < tol:
                 return np.array([*centre, *uv_p, *uv_q, radius, theta]), outer
-            centre = _circle_centre_in_plane_e(centre, n_p, n_q, dist_p, dist_q, radius)
+            secant.measure(before, dist_p, radius)
+            before = (dist_p, radius)
+            centre = _circle_centre_in_plane_e(centre, n_p, n_q, dist_p, dist_q, secant.radius(dist_p, radius))
     except (ProjectionError, PlanarError) as exc:
         raise RefinementError(f"refinement near {np.round(centre, 9).tolist()} failed: {exc}") from exc
     raise RefinementError(
@@ -223,8 +268,10 @@ def march_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, direction
     opts = options if options is not None else MarchOptions(**option_values)
 
     def factory(resolved: MarchOptions) -> Refiner:
+        secant = RadiusSecant()  # one per march: the radius map's slope changes slowly along the spine
+
         def refine(predicted: FloatArray, tangent: Optional[FloatArray]) -> Tuple[FloatArray, int]:
-            return refine_to_spine(P, Q, law, predicted, resolved.tol, resolved.max_refinements)
+            return refine_to_spine(P, Q, law, predicted, resolved.tol, resolved.max_refinements, secant=secant)
 
         return refine
 

@@ -7,6 +7,7 @@ single-point evaluation with the batched arrays (and, for OCCT faces, with OCCT'
 it, ``_foot_and_normal`` with ``project`` + ``normal``, and the refinement in floats
 with the same refinement through ``project`` + ``normal`` (a surface without the fast
 path).
+The secant on step 2's radius is compared with the paper's plain fixed point.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import pytest
 
 import cq_vrfillet as vr
 from cq_vrfillet import laws, surfaces
-from cq_vrfillet.march import refine_to_spine
+from cq_vrfillet.march import RadiusSecant, refine_to_spine
 from cq_vrfillet.spine import spine_system, spine_tangent
 from conftest import BEZIER_FLOOR, BEZIER_WALL, INCLINE, bezier_face, intersection_point
 
@@ -205,6 +206,57 @@ def test_refinement_in_floats_matches_project_and_normal(case):
         reference, n_reference = refine_to_spine(_WithoutFastPath(P), _WithoutFastPath(Q), law, predicted, 1e-11)
         assert n_fast == n_reference
         assert np.abs(fast - reference).max() < 1e-12
+
+
+class _PaperFixedPoint(RadiusSecant):
+    """Step 2c with r(θ) in every round, as the paper gives it: no slope is ever taken."""
+
+    def measure(self, before, distance, law_radius):
+        pass
+
+
+_VARIABLE_LAWS = [laws.power(1.0, -1.0), laws.arc_length(1.0), laws.range_distance(1.0), laws.power(1.0, 2.0)]
+
+
+@pytest.mark.parametrize("law", _VARIABLE_LAWS, ids=lambda law: law.name)
+def test_the_radius_secant_lands_on_the_paper_fixed_points_in_fewer_rounds(law):
+    P, Q, start, _ = next(_cases())
+    spine = vr.march_spine(P, Q, law, start)
+    rng = np.random.default_rng(7)
+    rounds_plain = rounds_secant = 0
+    for state, tangent in zip(spine.states[::3], spine.tangents[::3]):
+        predicted = state + np.r_[0.2 * tangent + rng.normal(scale=0.02, size=3), np.zeros(6)]
+        plain, n_plain = refine_to_spine(P, Q, law, predicted, 1e-11, secant=_PaperFixedPoint())
+        fast, n_fast = refine_to_spine(P, Q, law, predicted, 1e-11)
+        # both on the spine (eqs. 2-9), the same point of it but for a drift along it:
+        # the refinement does not fix where along the spine it lands
+        for refined in (fast, plain):
+            assert np.abs(spine_system(P, Q, law, refined)[0]).max() < 1e-9
+        along = spine_tangent(spine_system(P, Q, law, plain)[1])[:3]
+        along /= np.linalg.norm(along)
+        apart = fast[:3] - plain[:3]
+        assert np.linalg.norm(apart) < 1e-7
+        assert np.linalg.norm(apart - (apart @ along) * along) < 1e-10
+        rounds_plain += n_plain
+        rounds_secant += n_fast
+    assert rounds_secant < 0.75 * rounds_plain, (rounds_secant, rounds_plain)
+
+
+@pytest.mark.parametrize("case", range(2))
+def test_the_march_with_the_secant_follows_the_plain_marchs_curve(case, monkeypatch):
+    P, Q, start, law = list(_cases())[case]
+    fast = vr.march_spine(P, Q, law, start)
+    monkeypatch.setattr("cq_vrfillet.march.RadiusSecant", _PaperFixedPoint)
+    plain = vr.march_spine(P, Q, law, start)
+    # the same curve: every sample on eqs. 2-9, the same ends (or closed length); the
+    # samples themselves drift apart along the spine, each step starting from its last
+    assert len(fast) == len(plain)
+    for state in fast.states:
+        assert np.abs(spine_system(P, Q, law, state)[0]).max() < 1e-9
+    assert abs(fast.length() - plain.length()) < 1e-9 * fast.length()
+    if not fast.closed:
+        assert np.abs(fast.points[[0, -1]] - plain.points[[0, -1]]).max() < 1e-9
+    assert fast.refinement_steps.mean() < 0.75 * plain.refinement_steps.mean()
 
 
 @pytest.mark.parametrize("case", range(3))
