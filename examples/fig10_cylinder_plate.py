@@ -36,7 +36,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import cadquery as cq  # noqa: E402
 
 import cq_vrfillet as vr  # noqa: E402,F401  (registers Workplane.vrfillet)
-from cq_vrfillet import laws  # noqa: E402
 
 from _render import render_panels  # noqa: E402
 from _report import OUT, measure, summary_line, write_json  # noqa: E402

@@ -174,8 +174,8 @@ def test_planar_pcurves_given_where_the_edge_comes(make, monkeypatch):
             exact = [topology._planar_pcurve(edge, face, whole=True) for face in faces]
             edge_box = fresh_boxes([edge])
             margin = 0.1 * np.linalg.norm(edge_box[0, 3:] - edge_box[0, :3])
-            near = topology._boxes_meet(boxes, edge_box)
-            not_far = topology._boxes_meet(boxes, edge_box + margin * np.array([-1, -1, -1, 1, 1, 1]))
+            near = adjacency.boxes_meet(boxes, edge_box)
+            not_far = adjacency.boxes_meet(boxes, edge_box + margin * np.array([-1, -1, -1, 1, 1, 1]))
             for face, pcurve, meets, close in zip(faces, exact, near, not_far):
                 if pcurve is None:
                     continue
@@ -366,7 +366,7 @@ def _runs_of_pieces(rng, lengths, step=0.5, half=0.3):
 
 
 def test_reached_faces_are_those_of_every_pair():
-    """``_boxes_meet`` (each run of a tool's pieces tried first as one box) against the (faces
+    """``adjacency.boxes_meet`` (each run of a tool's pieces tried first as one box) against the (faces
     × pieces) comparison: on random boxes about runs of pieces (the last run shorter than
     the rest, a box beside each run's last piece alone; few enough boxes to be compared at
     once) and on the real part's faces and rim tools."""
@@ -383,9 +383,9 @@ def test_reached_faces_are_those_of_every_pair():
         for rim in _rims(part, 4):
             tools += [rim.wrapped, topology._edge_midpoint(rim.wrapped)]
         cases.append((fresh_boxes(topology.subshapes(part.wrapped, TopAbs_FACE)), topology._tool_boxes(tools, 1e-6)))
-    assert topology._boxes_meet(beside, pieces).all()
+    assert adjacency.boxes_meet(beside, pieces).all()
     for faces, tools in cases:
         every_pair = (np.all(faces[:, None, :3] <= tools[None, :, 3:], axis=2)
                       & np.all(tools[None, :, :3] <= faces[:, None, 3:], axis=2)).any(axis=1)
         assert 0 < every_pair.sum() < len(faces)
-        assert np.array_equal(topology._boxes_meet(faces, tools), every_pair)
+        assert np.array_equal(adjacency.boxes_meet(faces, tools), every_pair)
