@@ -7,7 +7,7 @@ For one tangent chain of filleted edges (or several chains that do not meet):
    pcurves on curved base faces from the fit (``with_linkage_pcurves``);
 2. where a chain ends on other faces (an open spine), the blend is cut by those end
    faces' surfaces (the exact crossing on a plane, else ``GeomInt_IntSS``; the B-rep
-   section as fallback);
+   section as fallback: :mod:`cq_vrfillet.cuts`);
 3. the faces the linkage and cut curves reach are split along them
    (``BRepAlgoAPI_Splitter``, OCCT's General Fuse); the other faces stay as they are;
 4. the strips of P and Q that held the sharp edge are dropped (told by the split's
@@ -17,9 +17,10 @@ For one tangent chain of filleted edges (or several chains that do not meet):
    linkage and cut curves), so it shares them with the faces around it and the solid
    is put together as it is.  Where that fails, where a cap's side runs across a base
    face, or where a chain's blends meet each other, the blend is trimmed by its cut
-   curves, caps fill the open corners, and the changed faces are sewn.  The solid must
-   pass ``BRepCheck_Analyzer`` where it changed or the call raises, saying what fails
-   and where; the volume change is measured on the faces that changed.
+   curves, caps fill the open corners, and the changed faces are sewn
+   (:mod:`cq_vrfillet.assembly`).  The solid must pass ``BRepCheck_Analyzer`` where it
+   changed or the call raises, saying what fails and where; the volume change is
+   measured on the faces that changed.
 
 Closed chains (no ends), and open ones whose end faces cover their corners, first go in
 without the split: the faces around them are rebuilt in place along the linkage and cut
@@ -36,16 +37,13 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from OCP.BRep import BRep_Tool
-from OCP.BRepAlgoAPI import BRepAlgoAPI_Section, BRepAlgoAPI_Splitter
-from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeSolid,
-                                BRepBuilderAPI_MakeWire, BRepBuilderAPI_Sewing)
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Splitter
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepLib import BRepLib
 from OCP.Geom import Geom_BSplineSurface
-from OCP.ShapeFix import ShapeFix_Shape, ShapeFix_Solid
-from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID, TopAbs_VERTEX
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
@@ -55,9 +53,11 @@ from OCP.gp import gp_Pnt, gp_Pnt2d
 from .adjacency import adjacency, boxes_meet, face_boxes, list_items
 from .brep import compound as _compound
 from .brep import subshapes
-from .region_check import shells_closed, valid_where_changed
+from .region_check import valid_where_changed
 from .volumes import faces_volume, volume
 from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
+from .assembly import _assembled, _sew_solid
+from .cuts import _cut_edges, _section_edges, _untrimmed_face
 from .pcurves import _give_pcurves, _give_planar_pcurves, _planar_pcurve, _poles, sharpen_pcurves
 
 log = logging.getLogger("cq_vrfillet")
@@ -277,458 +277,6 @@ def _reached(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], tol: float
     reached = [f for f, h in zip(faces, hit) if h]
     untouched = [f for f, h in zip(faces, hit) if not h]
     return reached, untouched
-
-
-def _section_edges(face_a: TopoDS_Shape, face_b: TopoDS_Shape) -> List[TopoDS_Edge]:
-    # approximated: without it OCCT returns the walked polyline (a degree-1 curve of a
-    # thousand poles), which makes every later sewing, projection and volume slow
-    section = BRepAlgoAPI_Section(face_a, face_b, False)
-    section.Approximation(True)
-    section.SetNonDestructive(True)  # the faces may be the caller's
-    section.Build()
-    if not section.IsDone():
-        return []
-    return subshapes(section.Shape(), TopAbs_EDGE)
-
-
-def _knot_vector(surface: Geom_BSplineSurface, along_u: bool) -> FloatArray:
-    """A B-spline surface's knots in one direction, each repeated by its multiplicity, shape (m,)."""
-    count, knot, multiplicity = ((surface.NbUKnots(), surface.UKnot, surface.UMultiplicity) if along_u else
-                                 (surface.NbVKnots(), surface.VKnot, surface.VMultiplicity))
-    return np.repeat([knot(i) for i in range(1, count + 1)], [multiplicity(i) for i in range(1, count + 1)])
-
-
-def _plane_crossing(surface: Geom_BSplineSurface, plane) -> Optional[Tuple[FloatArray, float, float, float]]:
-    """Where a blend's surface crosses a plane, as one graph β(α) over the whole strip, if
-    it provably does.
-
-    The signed distance to the plane is g(α, β) / w(α, β) with w > 0 the surface's
-    weight and g the B-spline of the coefficients h_ij = w_ij (P_ij − O)·n.  A β span
-    whose coefficients (all α rows) are of one sign holds no zero (convex hull); where
-    the spans that are not lie in one range and the coefficients' differences along β
-    there are of one sign, ∂g/∂β keeps that sign, and where g takes the opposite signs
-    at the range's two ends, for every α, each α has exactly one β on the plane.
-
-    Returns h, shape (nu, nv); the sign of ∂g/∂β (±1); and the β range [β_lo, β_hi]
-    that holds the crossing.  None when the test fails (the caller intersects in general).
-    """
-    if surface.IsUPeriodic() or surface.IsVPeriodic():
-        return None
-    nu, nv = surface.NbUPoles(), surface.NbVPoles()
-    poles = np.array([[surface.Pole(i, j).Coord() for j in range(1, nv + 1)] for i in range(1, nu + 1)])
-    weights = np.array([[surface.Weight(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
-    frame = plane.Position()
-    origin, normal = np.array(frame.Location().Coord()), np.array(frame.Direction().Coord())
-    heights = weights * ((poles - origin) @ normal)  # (nu, nv)
-    degree = surface.VDegree()
-    margin = 1e-12 * float(np.abs(heights).max())
-    spans = heights[:, np.arange(nv - degree)[:, None] + np.arange(degree + 1)[None, :]]  # (nu, spans, degree + 1)
-    one_sign = (spans > margin).all(axis=(0, 2)) | (spans < -margin).all(axis=(0, 2))
-    crossed = np.flatnonzero(~one_sign)
-    if not crossed.size:
-        return None
-    lo, hi = int(crossed[0]), int(crossed[-1])
-    rises = np.diff(heights[:, lo:hi + degree + 1], axis=1)
-    sense = 1.0 if (rises > margin).all() else -1.0 if (rises < -margin).all() else 0.0
-    # the first coefficient of span lo and the last of span hi are the values at the
-    # bracket's ends (the surface's clamped ends) or lie in a span of one sign there
-    if not sense or not ((sense * heights[:, lo] < -margin).all() and (sense * heights[:, hi + degree] > margin).all()):
-        return None
-    v_knots = _knot_vector(surface, False)
-    return heights, sense, float(v_knots[lo + degree]), float(v_knots[hi + degree + 1])
-
-
-def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7, target: float = 5e-8,
-                    max_samples: int = 193) -> Optional[TopoDS_Edge]:
-    """The curve where the untrimmed blend crosses a plane, in the blend's parameter α.
-
-    At ``samples`` Chebyshev–Lobatto values of α ∈ [0, 1] the β on the plane is found
-    by safeguarded Newton steps on g(α, β) (see :func:`_plane_crossing`), all α at
-    once; the 3-D points (exact surface points on the plane) and the (α, β) pairs are
-    interpolated by one B-spline of ``degree`` in α, which gives the edge's 3-D curve
-    (its poles are affine combinations of points on the plane, so it lies on the plane)
-    and its pcurve on the blend in the same parameter.  The sample count doubles until
-    the curve and the surface along the pcurve agree within ``target`` halfway between
-    samples; the edge's tolerance is twice that deviation (at least 1e-7), as for
-    :func:`_cut_edges`'s curves.  Few spans of a high degree, not many of a low one:
-    OCCT's General Fuse works span by span (arc lengths, boxes), and 13 samples of
-    degree 7 (6 spans) come within 1.1e-8 on the test suite's blends, where 33 of
-    degree 5 on evenly spaced α (28 spans) cost the split ~10 % more.  None when the
-    crossing is not one graph over the strip, Newton does not settle, or the target is
-    not met: the caller intersects in general.
-    """
-    from OCP.BRep import BRep_Builder
-    from scipy.interpolate import BSpline, make_interp_spline
-
-    from .occt_geometry import geom2d_curve, geom_curve
-
-    surface = blend.surface
-    crossing = _plane_crossing(surface, plane)
-    if crossing is None:
-        return None
-    heights, sense, beta_lo, beta_hi = crossing
-    u_knots = _knot_vector(surface, True)
-    v_knots = _knot_vector(surface, False)
-    frame = plane.Position()
-    origin, normal = np.array(frame.Location().Coord()), np.array(frame.Direction().Coord())
-    n = samples
-    while True:
-        alpha = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n))  # Chebyshev–Lobatto: no end ripple
-        rows = BSpline(u_knots, heights, surface.UDegree())(alpha)  # (n, nv): g(α_k, ·)'s coefficients
-        height = BSpline(v_knots, rows.T, surface.VDegree())
-        slope = height.derivative()
-        low, high = np.full(n, beta_lo), np.full(n, beta_hi)
-        beta = 0.5 * (low + high)
-        for _ in range(100):
-            value = sense * np.diagonal(height(beta))
-            low, high = np.where(value < 0.0, beta, low), np.where(value > 0.0, beta, high)
-            step = beta - value / (sense * np.diagonal(slope(beta)))
-            step = np.where((step >= low) & (step <= high), step, 0.5 * (low + high))
-            moved = float(np.abs(step - beta).max())
-            beta = step
-            if moved <= 1e-14 * (beta_hi - beta_lo):
-                break
-        else:
-            return None
-        if n == samples:
-            section = _cross_section_on_plane(surface, float(np.median(beta)), origin, normal)
-            if section is not None:
-                return section
-        points = np.array([surface.Value(float(a), float(b)).Coord() for a, b in zip(alpha, beta)])
-        spline = make_interp_spline(alpha, np.column_stack([points, alpha, beta]), k=degree)
-        halfway = spline(0.5 * (alpha[:-1] + alpha[1:]))
-        on_blend = np.array([surface.Value(float(a), float(b)).Coord() for a, b in halfway[:, 3:]])
-        deviation = max(float(np.linalg.norm(on_blend - halfway[:, :3], axis=1).max()),
-                        float(np.abs((halfway[:, :3] - origin) @ normal).max()))
-        if deviation <= target:
-            break
-        if 2 * n - 1 > max_samples:
-            return None
-        n = 2 * n - 1
-    curve = geom_curve(spline.t, spline.c, degree, False)
-    tolerance = max(2.0 * deviation, 1e-7)
-    edge = BRepBuilderAPI_MakeEdge(curve).Edge()
-    builder = BRep_Builder()
-    builder.UpdateEdge(edge, tolerance)
-    builder.UpdateEdge(edge, geom2d_curve(spline.t, spline.c[:, 3:], degree, False), surface, TopLoc_Location(),
-                       tolerance)
-    return edge
-
-
-def _cross_section_on_plane(surface: Geom_BSplineSurface, beta: float, origin: FloatArray, normal: FloatArray,
-                            tolerance: float = 1e-7) -> Optional[TopoDS_Edge]:
-    """The blend's cross section at ``beta`` as an edge, if it lies on the plane through
-    ``origin`` with unit ``normal`` (every pole of the iso-line within round-off of it); else None.
-
-    Where a plane holds a whole cross section (a box's end face across a straight edge,
-    the ball's rolling plane there) that iso-line is the crossing, and exactly: a
-    rational quadratic arc on the blend in its parameter α, so its pcurve there is the
-    line β = ``beta``.  (It is the one crossing when :func:`_plane_crossing` has shown
-    that every α has one β on the plane.)  The interpolated curve of
-    :func:`_plane_cut_edge` comes within ~1e-8 of it with 13 poles of degree 7; the
-    General Fuse splits faces by 3 poles of degree 2 faster.  The edge's tolerance is
-    the 1e-7 the interpolated curve gets at least.
-    """
-    from OCP.BRep import BRep_Builder
-    from OCP.Geom2d import Geom2d_Line
-    from OCP.gp import gp_Dir2d
-
-    section = surface.VIso(beta)
-    poles = np.array([section.Pole(i).Coord() for i in range(1, section.NbPoles() + 1)])
-    if np.abs((poles - origin) @ normal).max() > 1e-12 * max(1.0, float(np.abs(poles).max())):
-        return None
-    edge = BRepBuilderAPI_MakeEdge(section, 0.0, 1.0).Edge()
-    builder = BRep_Builder()
-    builder.UpdateEdge(edge, tolerance)
-    builder.UpdateEdge(edge, Geom2d_Line(gp_Pnt2d(0.0, beta), gp_Dir2d(1.0, 0.0)), surface, TopLoc_Location(),
-                       tolerance)
-    return edge
-
-
-def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> List[TopoDS_Edge]:
-    """The curves where the untrimmed blend crosses the surface of an end face.
-
-    On a plane that the blend provably crosses once from side to side, the curve
-    computed directly (:func:`_plane_cut_edge`, a fraction of a millisecond).  Else
-    intersected as geometry (``GeomInt_IntSS``: a few milliseconds, where the B-rep
-    section of the two faces costs a hundred), each curve made an edge whose tolerance
-    bounds its distance to both surfaces, measured through the intersection's own
-    pcurves; the B-rep section remains the fallback.
-    """
-    import math
-
-    from OCP.BRep import BRep_Builder
-    from OCP.Geom import Geom_Plane
-    from OCP.GeomInt import GeomInt_IntSS
-
-    end_surface = BRep_Tool.Surface_s(end_face)
-    if isinstance(end_surface, Geom_Plane):
-        edge = _plane_cut_edge(blend, end_surface)
-        if edge is not None:
-            return [edge]
-    intersection = GeomInt_IntSS(blend.surface, end_surface, 1e-7, True, True, True)
-    edges: List[TopoDS_Edge] = []
-    if intersection.IsDone():
-        builder = BRep_Builder()
-        for i in range(1, intersection.NbLines() + 1):
-            curve = intersection.Line(i)
-            t0, t1 = curve.FirstParameter(), curve.LastParameter()
-            if not (math.isfinite(t0) and math.isfinite(t1)) or not \
-                    (intersection.HasLineOnS1(i) and intersection.HasLineOnS2(i)):
-                edges = []
-                break
-            deviation = 0.0
-            for t in np.linspace(t0, t1, 33):
-                point = curve.Value(float(t))
-                for surface, pcurve in ((blend.surface, intersection.LineOnS1(i)),
-                                        (end_surface, intersection.LineOnS2(i))):
-                    uv = pcurve.Value(float(t))
-                    deviation = max(deviation, point.Distance(surface.Value(uv.X(), uv.Y())))
-            edge = BRepBuilderAPI_MakeEdge(curve).Edge()
-            builder.UpdateEdge(edge, max(2.0 * deviation, 1e-7))
-            # its pcurve on the blend's surface, for trimming the blend without a split
-            builder.UpdateEdge(edge, intersection.LineOnS1(i), blend.surface, TopLoc_Location(),
-                               max(2.0 * deviation, 1e-7))
-            edges.append(edge)
-    return edges or _section_edges(blend.face, _untrimmed_face(end_face, shape))
-
-
-def _sewing(faces: Sequence[TopoDS_Face], tol: float) -> BRepBuilderAPI_Sewing:
-    """The faces sewn.  The faces' edges carry their own tolerances, and sewing must
-    accept the gaps they already declare: a part read from STEP has edges far looser
-    than ours, and OCCT approximates a section curve to a tolerance that grows with the
-    part's size."""
-    from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
-
-    measure = ShapeAnalysis_ShapeTolerance()
-    for face in faces:
-        measure.AddTolerance(face, TopAbs_EDGE)
-    sewing = BRepBuilderAPI_Sewing(max(tol, 1.1 * measure.GlobalTolerance(1)))
-    for face in faces:
-        sewing.Add(face)
-    sewing.Perform()
-    return sewing
-
-
-def _oriented_like(fixed: Sequence[Tuple[TopoDS_Face, int]], loose: Sequence[TopoDS_Face]
-                   ) -> Optional[List[Tuple[TopoDS_Face, int]]]:
-    """The ``loose`` faces turned so that each shell they make with the ``fixed`` faces
-    of a group is coherent (each edge between two faces runs opposite ways in them),
-    going out from the fixed faces across shared edges; with each, the group it joins.
-    ``fixed`` need only hold the faces that share edges with loose ones.  None where
-    that is contradictory (a face agrees with one neighbour and not another, or joins
-    two groups) or a loose face is not reached."""
-    from OCP.TopExp import TopExp_Explorer
-
-    def edges_of(face: TopoDS_Face) -> dict:
-        runs: dict = {}
-        explorer = TopExp_Explorer(face, TopAbs_EDGE)
-        while explorer.More():
-            edge = explorer.Current()
-            runs.setdefault(hash(edge), []).append((edge, edge.Orientation()))
-            explorer.Next()
-        # a seam runs both ways in its face: it orients nothing
-        return {k: v[0] for k, v in runs.items() if len(v) == 1}
-
-    settled: dict = {}  # edge hash -> (edge, its orientation in the face that settled it, group)
-    for face, group in fixed:
-        for key, (edge, sense) in edges_of(face).items():
-            settled.setdefault(key, (edge, sense, group))
-    pending = {k: (face, edges_of(face)) for k, face in enumerate(loose)}
-    done: dict = {}
-    while pending:
-        progress = False
-        for k in list(pending):
-            face, runs = pending[k]
-            met = [(sense == settled[key][1], settled[key][2]) for key, (edge, sense) in runs.items()
-                   if key in settled and edge.IsSame(settled[key][0])]
-            if not met:
-                continue
-            if len(set(met)) > 1:
-                return None
-            same_way, group = met[0]
-            if same_way:  # runs the same way as its neighbour: turn it
-                face = TopoDS.Face_s(face.Reversed())
-                runs = edges_of(face)
-            for key, (edge, sense) in runs.items():
-                settled.setdefault(key, (edge, sense, group))
-            done[k] = (face, group)
-            del pending[k]
-            progress = True
-        if not progress:
-            return None
-    return [done[k] for k in range(len(loose))]
-
-
-def _region_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: Sequence[TopoDS_Face],
-                  tol: float) -> Tuple[Optional[TopoDS_Shape], BRepBuilderAPI_Sewing]:
-    """The solid whose shells are ``before``'s untouched faces, as they are, and the faces
-    of the changed region sewn among themselves and turned to match: sewing a few faces
-    instead of a part's thousand.  The General Fuse keeps the edges it does not split,
-    so the region meets the untouched faces along edges they already share.  None when
-    a shell so made is not closed and coherent (the caller sews everything then)."""
-    sewing = _sewing(region, tol)
-    sewn = [TopoDS.Face_s(f) for f in subshapes(sewing.SewedShape(), TopAbs_FACE)]
-    return _assembled(before, untouched, sewn), sewing
-
-
-def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: Sequence[TopoDS_Face],
-               settled: Sequence[Tuple[TopoDS_Face, int]] = ()) -> Optional[TopoDS_Shape]:
-    """The solid whose shells are ``before``'s untouched faces, as they are, the
-    ``settled`` faces, as they are, each in the shell its index names (the k-th shell of
-    ``before``), and the ``region`` faces, which share their edges with each other and
-    with those, turned to match them (:func:`_oriented_like`); None when that is
-    contradictory or a shell so made is not closed and coherent."""
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
-
-    # the untouched faces as oriented in the solid, by shell (all shells are rebuilt
-    # forward, so their faces keep the orientation they had in the solid)
-    shell_maps = []
-    for shell in subshapes(before, TopAbs_SHELL):
-        shell_map = TopTools_IndexedMapOfShape()
-        TopExp.MapShapes_s(shell, TopAbs_FACE, shell_map)
-        shell_maps.append(shell_map)
-    groups: List[List[TopoDS_Face]] = [[] for _ in shell_maps]
-    group_of = {}
-    for face in untouched:
-        k = next((k for k, shell_map in enumerate(shell_maps) if shell_map.Contains(face)), -1)
-        if k < 0:
-            return None
-        groups[k].append(face)
-        group_of[hash(face)] = k
-    for face, k in settled:
-        groups[k].append(face)
-    if not all(groups):
-        return None
-    table = adjacency(before)
-    border = TopTools_IndexedMapOfShape()
-    for face in region:
-        for edge in subshapes(face, TopAbs_EDGE):
-            for neighbour in table.faces_of_edge(edge):
-                if hash(neighbour) in group_of:
-                    border.Add(neighbour)
-    fixed = [(TopoDS.Face_s(border.FindKey(i)), group_of[hash(border.FindKey(i))])
-             for i in range(1, border.Extent() + 1)] + list(settled)
-    oriented = _oriented_like(fixed, region)
-    if oriented is None:
-        return None
-    builder = BRep_Builder()
-    solid = TopoDS_Solid()
-    builder.MakeSolid(solid)
-    for k, faces in enumerate(groups):
-        shell = TopoDS_Shell()
-        builder.MakeShell(shell)
-        for face in faces + [f for f, group in oriented if group == k]:
-            builder.Add(shell, face)
-        shell.Closed(True)
-        builder.Add(solid, shell)
-    return solid if shells_closed(solid) else None
-
-
-def _solid_of(sewing: BRepBuilderAPI_Sewing, what: str, shells_expected: int) -> Tuple[TopoDS_Shape, bool]:
-    """The solid of the sewn shells, the outer one first (most faces), turned so that the
-    matter is inside; and whether the shells were coherent (else ShapeFix_Solid made it)."""
-    shells = subshapes(sewing.SewedShape(), TopAbs_SHELL)
-    if len(shells) != shells_expected:
-        raise TopologyError(f"{what}: sewing gave {len(shells)} shells where the solid had {shells_expected}")
-    shells.sort(key=lambda shell: -len(subshapes(shell, TopAbs_FACE)))
-    maker = BRepBuilderAPI_MakeSolid(TopoDS.Shell_s(shells[0]))
-    for void in shells[1:]:
-        maker.Add(TopoDS.Shell_s(void))
-    if not maker.IsDone():
-        raise TopologyError(f"{what}: the sewn shell does not make a solid")
-    solid = maker.Solid()
-    # a sewn shell is coherent, so only its sense can be wrong: turn it so that the matter
-    # is inside (cheap), and leave the general ShapeFix_Solid to shells that are not
-    coherent = BRepLib.OrientClosedSolid_s(solid)
-    if not coherent:
-        fixer = ShapeFix_Solid(_detached(solid))
-        fixer.Perform()
-        solid = fixer.Solid()
-    return solid, coherent
-
-
-def _detached(shape: TopoDS_Shape) -> TopoDS_Shape:
-    """A deep copy, for ShapeFix: it updates edges and vertices in place, and the faces an
-    insertion leaves untouched are the caller's own (vr_fillet does not copy the part)."""
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
-
-    return BRepBuilderAPI_Copy(shape, True, False).Shape()
-
-
-def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1,
-               unify: bool = True, before: Optional[TopoDS_Shape] = None,
-               untouched: int = 0, finish=None) -> TopoDS_Shape:
-    """The faces made one solid and checked.  When the first ``untouched`` faces are faces
-    of ``before`` that nothing changed, only the others are sewn, and joined to those as
-    they are; failing that, all are sewn together.  ``finish(solid)``, when given, runs on
-    the solid before the check (so that the check sees what it changes)."""
-    solid = None
-    coherent = True
-    if untouched and before is not None:
-        solid, sewing = _region_solid(before, faces[:untouched], faces[untouched:], tol)
-    # the region's solid has passed shells_closed as it is; unifying faces makes another
-    shells_known = solid is not None and not unify
-    if solid is None:
-        sewing = _sewing(faces, tol)
-        solid, coherent = _solid_of(sewing, what, shells_expected)
-    if unify:
-        unifier = ShapeUpgrade_UnifySameDomain(solid, True, True, False)
-        unifier.Build()
-        solid = unifier.Shape()
-    if solid.ShapeType() != TopAbs_SOLID:
-        solids = subshapes(solid, TopAbs_SOLID)
-        if len(solids) != 1:
-            raise TopologyError(f"{what}: the result is not one solid")
-        solid = solids[0]
-    if finish is not None:
-        finish(solid)
-    # a coherent closed shell is checked where it changed; else as a whole
-    local = coherent and before is not None
-    if not (valid_where_changed(solid, before, shells_known) if local else
-            BRepCheck_Analyzer(solid, True, True).IsValid()):
-        fix = ShapeFix_Shape(_detached(solid))
-        fix.Perform()
-        solid = fix.Shape()
-        if solid.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(solid, True, True).IsValid():
-            raise TopologyError(f"{what}: the filleted solid fails BRepCheck_Analyzer "
-                                f"({_what_fails(solid, sewing)})")
-    return solid
-
-
-def _what_fails(shape: TopoDS_Shape, sewing: BRepBuilderAPI_Sewing) -> str:
-    """Which sub-shapes of an invalid result fail, and where: for the error message."""
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-
-    def where(edge: TopoDS_Shape) -> str:
-        curve = BRepAdaptor_Curve(TopoDS.Edge_s(edge))
-        a = np.round(curve.Value(curve.FirstParameter()).Coord(), 4).tolist()
-        b = np.round(curve.Value(curve.LastParameter()).Coord(), 4).tolist()
-        return f"from {a} to {b}"
-
-    if sewing.NbFreeEdges():
-        return (f"the sewn shell is open: {sewing.NbFreeEdges()} free edge(s), the first "
-                f"{where(sewing.FreeEdge(1))}")
-    analyzer = BRepCheck_Analyzer(shape)
-    problems = []
-    for kind, name in ((TopAbs_EDGE, "edge"), (TopAbs_FACE, "face"), (TopAbs_SHELL, "shell")):
-        for k, sub in enumerate(subshapes(shape, kind)):
-            result = analyzer.Result(sub)
-            if result is None:
-                continue
-            statuses = {str(x).split(".")[-1].replace("BRepCheck_", "") for x in result.Status()}
-            result.InitContextIterator()
-            while result.MoreShapeInContext():
-                statuses |= {str(x).split(".")[-1].replace("BRepCheck_", "") for x in result.StatusOnShape()}
-                result.NextShapeInContext()
-            statuses.discard("NoError")
-            if statuses:
-                at = f" {where(sub)}" if kind == TopAbs_EDGE else ""
-                problems.append(f"{name} {k}{at}: {', '.join(sorted(statuses))}")
-    if not problems:
-        return "no sub-shape names its fault"
-    return "; ".join(problems[:3]) + (f"; and {len(problems) - 3} more" if len(problems) > 3 else "")
 
 
 # -- inserting one blend ----------------------------------------------------------------
@@ -1608,25 +1156,6 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
             raise TopologyError(f"{where}: the end cap's side could not be made")
         sides.append(maker.Edge())
     return sides
-
-
-def _untrimmed_face(face: TopoDS_Face, shape: TopoDS_Shape) -> TopoDS_Face:
-    """A face on the whole surface of ``face`` (bounded to a few times the part's size)."""
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
-    box = Bnd_Box()
-    BRepBndLib.Add_s(shape, box)
-    xmin, ymin, zmin, xmax, ymax, zmax = box.Get()
-    size = 4.0 * max(xmax - xmin, ymax - ymin, zmax - zmin, 1e-3)
-    surface = BRep_Tool.Surface_s(face)
-    u0, u1, v0, v1 = surface.Bounds()
-    clip = lambda lo, hi: (max(lo, -size), min(hi, size))  # noqa: E731
-    (u0, u1), (v0, v1) = clip(u0, u1), clip(v0, v1)
-    maker = BRepBuilderAPI_MakeFace(surface, u0, u1, v0, v1, 1e-7)
-    if not maker.IsDone():
-        raise TopologyError("could not extend an end face to its whole surface")
-    return maker.Face()
 
 
 def _edge_midpoint(edge: TopoDS_Edge) -> TopoDS_Vertex:

@@ -28,10 +28,11 @@ from OCP.gp import gp_Pnt, gp_Vec, gp_Vec2d
 
 import cq_vrfillet as vr
 from cq_vrfillet import adjacency as adjacency_module
-from cq_vrfillet import laws, topology
+from cq_vrfillet import assembly, laws, topology
 from cq_vrfillet.adjacency import adjacency, list_items
 from cq_vrfillet.region_check import changed_region
-from cq_vrfillet.topology import _compound, shells_closed, subshapes, valid_where_changed
+from cq_vrfillet.region_check import shells_closed, valid_where_changed
+from cq_vrfillet.topology import _compound, subshapes
 
 PART = Path("/work/shared/parts/11752.stp")
 
@@ -269,7 +270,8 @@ def _recording_checks(monkeypatch) -> list:
         calls.append((shape, before, answer))
         return answer
 
-    monkeypatch.setattr(topology, "valid_where_changed", recorded)
+    monkeypatch.setattr(topology, "valid_where_changed", recorded)  # the in-place path's and the split's
+    monkeypatch.setattr(assembly, "valid_where_changed", recorded)  # the sewn path's
     return calls
 
 

@@ -756,22 +756,22 @@ def test_the_shells_are_checked_once_per_solid_made(monkeypatch, make, checks):
     is checked once: the region's solid as it is joined, and again only when the caps'
     faces have been merged into a new one.  The result is valid either way.  (The
     General Fuse path: the in-place insertion, ``IN_PLACE``, is off.)"""
-    from cq_vrfillet import region_check, topology
+    from cq_vrfillet import assembly, region_check, topology
 
     monkeypatch.setattr(topology, "IN_PLACE", False)
     calls = []
-    shells_closed = topology.shells_closed
+    shells_closed = region_check.shells_closed
 
     def spy(shape):
         calls.append(shape)
         return shells_closed(shape)
 
-    monkeypatch.setattr(topology, "shells_closed", spy)
+    monkeypatch.setattr(assembly, "shells_closed", spy)
     monkeypatch.setattr(region_check, "shells_closed", spy)
     selection = make()
     result = vr.vr_fillet(selection.findSolid(), selection.vals(), laws.constant(1.0))
     assert len(calls) == checks
-    assert cq.Shape.cast(result).isValid() and topology.shells_closed(result)
+    assert cq.Shape.cast(result).isValid() and shells_closed(result)
 
 
 def test_a_smooth_edge_is_refused_by_name():

@@ -20,7 +20,7 @@ from OCP.TopLoc import TopLoc_Location
 from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Vec
 from test_fillet import boss_foot_chain, box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe, top_ring
 
-from cq_vrfillet import laws, topology
+from cq_vrfillet import assembly, cuts, laws, topology
 from cq_vrfillet.fillet import vr_fillet
 
 
@@ -73,7 +73,7 @@ def test_plane_cut_is_the_intersection_curve(make, law):
     ends = _plane_ends(make, law)
     assert len(ends) == 2
     for blend, plane in ends:
-        edge = topology._plane_cut_edge(blend, plane)
+        edge = cuts._plane_cut_edge(blend, plane)
         assert edge is not None
         ours = BRepAdaptor_Curve(edge)
         t0, t1 = ours.FirstParameter(), ours.LastParameter()
@@ -111,7 +111,7 @@ def test_cut_edges_use_the_plane_cut_on_plane_ends():
     exactly; GeomInt_IntSS's are within its tolerance only)."""
     blend, plane = _plane_ends(box_edge, laws.constant(1.0))[0]
     face = BRepBuilderAPI_MakeFace(plane, -100.0, 100.0, -100.0, 100.0, 1e-7).Face()
-    edges = topology._cut_edges(blend, face, face)
+    edges = cuts._cut_edges(blend, face, face)
     assert len(edges) == 1
     pcurve = BRep_Tool.CurveOnSurface_s(edges[0], blend.surface, TopLoc_Location(), 0.0, 0.0)
     first, last = BRep_Tool.Range_s(edges[0])
@@ -127,12 +127,12 @@ def test_a_plane_that_does_not_cross_the_strip_once_falls_back():
     middle, across, along = gp_Pnt(), gp_Vec(), gp_Vec()
     surface.D1(0.5, 0.5, middle, across, along)
     lengthwise = Geom_Plane(gp_Ax3(middle, gp_Dir(across.Crossed(along).Crossed(along))))  # holds n and ∂S/∂β
-    assert topology._plane_crossing(surface, lengthwise) is None
-    assert topology._plane_cut_edge(blend, lengthwise) is None
+    assert cuts._plane_crossing(surface, lengthwise) is None
+    assert cuts._plane_cut_edge(blend, lengthwise) is None
     face = BRepBuilderAPI_MakeFace(lengthwise, -100.0, 100.0, -100.0, 100.0, 1e-7).Face()
-    assert topology._cut_edges(blend, face, face)  # GeomInt_IntSS's curve along the blend
+    assert cuts._cut_edges(blend, face, face)  # GeomInt_IntSS's curve along the blend
     beside = Geom_Plane(gp_Ax3(gp_Pnt(0.0, 0.0, 100.0), gp_Dir(0.0, 0.0, 1.0)))
-    assert topology._plane_crossing(surface, beside) is None
+    assert cuts._plane_crossing(surface, beside) is None
 
 
 def _trimmed_blend_inputs(make, law):
@@ -303,6 +303,7 @@ def test_rib_toe_whose_linkage_runs_on_past_the_end_faces(radius, monkeypatch):
         return checks[-1]
 
     monkeypatch.setattr(topology, "valid_where_changed", recorded)
+    monkeypatch.setattr(assembly, "valid_where_changed", recorded)
     before = topology.volume(rib_toe().findSolid().wrapped)
     wp = rib_toe()
     result = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(radius))

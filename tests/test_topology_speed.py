@@ -1,4 +1,4 @@
-"""The insertion's fast paths (topology.py) against the reference paths they replace, on the
+"""The insertion's fast paths (topology.py, cuts.py) against the reference paths they replace, on the
 test parts and on the real part 11752.stp: the same faces, the same volume to round-off,
 valid solids, and continuity no worse.
 
@@ -25,7 +25,7 @@ from OCP.TopLoc import TopLoc_Location
 from test_fillet import boss_foot_chain, box_edge, l_block_inner_edge, rib_toe, top_ring
 from test_insertion_speedups import _plane_ends, slanted_end_edge
 
-from cq_vrfillet import laws, topology
+from cq_vrfillet import cuts, laws, topology
 from cq_vrfillet.check import continuity
 from cq_vrfillet.edges import edge_surfaces
 from cq_vrfillet.fillet import vr_fillet
@@ -48,7 +48,7 @@ SECTION_IDS = ["box", "l-block", "rib-chord", "boss-foot"]
 
 def _without_sections(monkeypatch):
     """The reference path: every plane cut interpolated."""
-    monkeypatch.setattr(topology, "_cross_section_on_plane", lambda *args, **kwargs: None)
+    monkeypatch.setattr(cuts, "_cross_section_on_plane", lambda *args, **kwargs: None)
 
 
 def _without_lines(monkeypatch):
@@ -99,10 +99,10 @@ def test_cross_section_cut_is_the_interpolated_cut(make, law, monkeypatch):
     ends = _plane_ends(make, law)
     assert len(ends) == 2
     for blend, plane in ends:
-        fast = topology._plane_cut_edge(blend, plane)
+        fast = cuts._plane_cut_edge(blend, plane)
         with monkeypatch.context() as patched:
             _without_sections(patched)
-            reference = topology._plane_cut_edge(blend, plane)
+            reference = cuts._plane_cut_edge(blend, plane)
         fast_curve, ref_curve = BRep_Tool.Curve_s(fast, 0.0, 1.0), BRep_Tool.Curve_s(reference, 0.0, 1.0)
         assert (fast_curve.Degree(), fast_curve.NbPoles()) == (2, 3)  # the rational quadratic arc
         assert ref_curve.NbPoles() > 3
@@ -123,14 +123,14 @@ def test_a_slanted_end_plane_holds_no_cross_section():
     """An end plane at 18° to the edge's normal plane crosses the blend obliquely: the
     iso-line test refuses it, and the curve is interpolated."""
     ends = _plane_ends(slanted_end_edge, laws.constant(1.0))
-    curves = [BRep_Tool.Curve_s(topology._plane_cut_edge(blend, plane), 0.0, 1.0) for blend, plane in ends]
+    curves = [BRep_Tool.Curve_s(cuts._plane_cut_edge(blend, plane), 0.0, 1.0) for blend, plane in ends]
     assert sorted(c.NbPoles() for c in curves)[1] > 3
     slanted = [(blend, plane) for (blend, plane), c in zip(ends, curves) if c.NbPoles() > 3]
     blend, plane = slanted[0]
     frame = plane.Position()
     origin, normal = np.array(frame.Location().Coord()), np.array(frame.Direction().Coord())
     v0, v1 = blend.surface.VKnot(1), blend.surface.VKnot(blend.surface.NbVKnots())
-    assert all(topology._cross_section_on_plane(blend.surface, float(b), origin, normal) is None
+    assert all(cuts._cross_section_on_plane(blend.surface, float(b), origin, normal) is None
                for b in np.linspace(v0, v1, 41))
 
 
@@ -219,7 +219,7 @@ def test_cross_sections_and_lines_on_the_real_part(part, monkeypatch):
     import cq_vrfillet as vr
 
     taken = []
-    original = topology._cross_section_on_plane
+    original = cuts._cross_section_on_plane
 
     def recorded(*args, **kwargs):
         made = original(*args, **kwargs)
@@ -237,7 +237,7 @@ def test_cross_sections_and_lines_on_the_real_part(part, monkeypatch):
             continue
         taken.clear()
         with monkeypatch.context() as patched:
-            patched.setattr(topology, "_cross_section_on_plane", recorded)
+            patched.setattr(cuts, "_cross_section_on_plane", recorded)
             try:
                 fast = vr_fillet(part.wrapped, [edge.wrapped], laws.chord(1.0))
             except vr.CornerError:
