@@ -28,13 +28,13 @@ from OCP.TopTools import TopTools_IndexedMapOfShape
 from .adjacency import adjacency, forget
 from .blend import build_blend_surface
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
-from .errors import BallFitError, OverlapError, SelectionError, SpineError, VRFilletError
+from .errors import BallFitError, OverlapError, RefinementError, SelectionError, SpineError, VRFilletError
 from .fit import fit_spine
 from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface
 from .revolved import common_axis, ring_curves, ring_spine
-from .spine import ball_curvature_ratio
+from .spine import _angle_between, ball_curvature_ratio
 from .topology import (CornerError, TopologyError, chain_end_vertices, distance, insert_blend_chain, make_blend_face,
                        point_vertex, subshapes, with_linkage_pcurves)
 
@@ -699,6 +699,8 @@ def _march(solid: TopoDS_Shape, setup: Any, law: RadiusLaw, edge: TopoDS_Edge, m
     except SpineError as exc:
         if exc.partial is not None and len(exc.partial):
             _check_ball_sides(solid, setup, exc.partial, cause=exc)
+        elif isinstance(exc, RefinementError):  # not even the start point refined
+            _check_ball_sides_at_start(solid, setup, law, exc)
         raise
 
 
@@ -730,6 +732,32 @@ def _check_ball_sides(solid: TopoDS_Shape, setup: Any, spine: Any, cause: Option
         if cause is not None:
             raise error from cause
         raise error
+
+
+def _check_ball_sides_at_start(solid: TopoDS_Shape, setup: Any, law: RadiusLaw, cause: RefinementError) -> None:
+    """Why the start point did not refine, when it is that the ball cannot touch a face
+    from one side there: the ball of the radius the edge's angle asks for, touching a
+    face at the edge's middle, is wider than that face curves towards it (r·κ ≥ 1, as
+    :func:`_check_ball_sides`).  A ring fillet of radius 1 on a cone's top of radius
+    0.3 is such a ball: the refinement circles about the axis."""
+    point = np.asarray(setup.point, dtype=float)
+    feet = [(label, surface, face, surface.project(point).uv)
+            for label, surface, face in (("P", setup.P, setup.face_p), ("Q", setup.Q, setup.face_q))]
+    normals = [surface.normal(uv) for _, surface, _, uv in feet]
+    r = float(law(_angle_between(normals[0], normals[1])))
+    if not math.isfinite(r):
+        return
+    for (label, surface, face, uv), normal in zip(feet, normals):
+        centre = surface.value(uv) + r * normal
+        ratio = float(ball_curvature_ratio(surface, uv[None], centre[None])[0])
+        if ratio >= BALL_SIDE_LIMIT:  # NaN compares False
+            raise BallFitError(
+                f"the ball does not fit: at the middle of the edge a ball of radius {r:.6g}, as the law gives "
+                f"for the faces' angle there, is wider than face "
+                f"{adjacency(solid).face_index(face)} ({type(surface).__name__}, face {label} of the edge) "
+                f"curves (its radius of curvature towards the ball is {r / ratio:.6g}), and no spine point "
+                f"could be found near it — use a smaller law"
+            ) from cause
 
 
 def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: Any, margin: float,

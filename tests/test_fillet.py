@@ -789,3 +789,25 @@ def test_a_smooth_edge_is_refused_by_name():
             vr.vr_fillet(solid, [seam], law)
         assert "rad apart" in str(info.value) and "edge" in str(info.value)
     assert volume(solid.wrapped) == before and solid.isValid()
+
+
+def test_a_ball_wider_than_a_cone_top_is_refused_by_name():
+    """A ring fillet of radius 1 on the top rim of a cone whose top has radius 0.3: at the
+    rim the cone's side curves around the axis with radius 0.3 / cos α, so a ball of
+    radius 1 touching it there cuts through it, and no point of a spine refines (the
+    march circles about the axis).  The call raises a BallFitError naming the cone face
+    and its radius of curvature (before: a RefinementError that its refinement did not
+    converge), and the part stays as it was; a ball that fits (radius 0.2) is made."""
+    cone = cq.Solid.makeCone(1.5, 0.3, 6.0)
+    rim = next(e for e in cone.Edges() if e.geomType() == "CIRCLE" and e.Center().z > 5.9)
+    before = volume(cone.wrapped)
+    curvature = 0.3 / math.cos(math.atan(1.2 / 6.0))  # the side's radius of curvature at the rim
+    with pytest.raises(vr.BallFitError, match="does not fit") as info:
+        vr.vr_fillet(cone, [rim], laws.constant(1.0))
+    message = str(info.value)
+    assert "Cone" in message and "edge" in message
+    stated = float(message.split("radius of curvature towards the ball is ")[1].split(")")[0])
+    assert stated == pytest.approx(curvature, rel=1e-5)
+    assert volume(cone.wrapped) == before and cone.isValid()
+    made = vr.vr_fillet(cone, [rim], laws.constant(0.2))
+    assert cq.Shape.cast(made).isValid() and volume(made) < before
