@@ -209,5 +209,3 @@ def boxes_meet(boxes: FloatArray, pieces: FloatArray, block: int = 24, at_once: 
         if near.size:
             hit[near] = overlap(boxes[near, None, :], run[None, :, :]).any(axis=1)
     return hit
-
-

@@ -270,5 +270,3 @@ def _what_fails(shape: TopoDS_Shape, sewing: BRepBuilderAPI_Sewing) -> str:
     if not problems:
         return "no sub-shape names its fault"
     return "; ".join(problems[:3]) + (f"; and {len(problems) - 3} more" if len(problems) > 3 else "")
-
-

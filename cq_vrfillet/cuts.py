@@ -2,10 +2,12 @@
 
 The blend is made to run past the chain's ends; each end face's surface cuts it along a
 curve from its P side (α = 0) to its Q side (α = 1), which bounds the blend there and
-becomes an edge of the end face.  On a plane the cut is found directly, as the
-cross sections' crossings of the plane interpolated along the blend with their exact
-pcurves (``_plane_cut_edge``); on other surfaces by ``GeomInt_IntSS`` on the two
-surfaces, with the B-rep section of the two faces as the fallback (``_cut_edges``).
+becomes an edge of the end face.  On a plane the cut is found directly: the blend's
+cross section itself where the plane holds one (``_cross_section_on_plane``), else the
+plane's crossings at Chebyshev–Lobatto values of α, interpolated by one B-spline with
+its pcurve on the blend (``_plane_cut_edge``).  On other surfaces ``GeomInt_IntSS``
+intersects the two surfaces, with the B-rep section of the two faces as the fallback
+(``_cut_edges``).
 """
 
 from __future__ import annotations
@@ -263,5 +265,3 @@ def _untrimmed_face(face: TopoDS_Face, shape: TopoDS_Shape) -> TopoDS_Face:
     if not maker.IsDone():
         raise TopologyError("could not extend an end face to its whole surface")
     return maker.Face()
-
-

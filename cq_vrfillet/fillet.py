@@ -104,7 +104,8 @@ def default_tolerance(shape: Any) -> float:
 def _topods(shape: Any) -> TopoDS_Shape:
     topo = getattr(shape, "wrapped", shape)
     if not isinstance(topo, TopoDS_Shape) or topo.IsNull():
-        raise SelectionError(f"vr_fillet needs a solid (cq / build123d shape or TopoDS_Shape), got {type(shape).__name__}")
+        raise SelectionError(f"vr_fillet needs a solid (cq / build123d shape or TopoDS_Shape), "
+                             f"got {type(shape).__name__}")
     return topo
 
 

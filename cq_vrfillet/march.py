@@ -15,7 +15,7 @@ Each predicted centre S' is refined without the R^9 system (Sect. 5.2):
 
 Step 2 is a fixed-point iteration on the radius, ρ ↦ r(θ(ρ)), which converges
 linearly (the paper saw 4 to 47 rounds).  From the second round on, the radius of 2c
-is extrapolated by the secant through the last two rounds' (R_P, r(θ) − R_P), which
+is the fixed point of the map's secant through the last two rounds' (R_P, r(θ)), which
 makes the convergence superlinear; the march hands each point's last secant slope to
 the next point's first round (:class:`RadiusSecant`).  The stopping test of 2b is the
 paper's: a point is only returned where both distances equal r(θ).

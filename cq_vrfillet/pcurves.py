@@ -9,8 +9,9 @@ where a closed form or a short fit does better:
   line's ends (``_give_planar_pcurves``, ``_planar_pcurve``);
 - on a cylinder, cone, sphere or torus, a cubic fitted to the closed-form projections
   of the edge's points, as few spans as keep it within a target (``_give_pcurves``);
-- after a split, the pcurves it left on blend faces and curved faces are measured
-  against the edge's 3-D curve and refitted where they stray (``sharpen_pcurves``).
+- after a split, the pcurves it left on the base faces for a blend's boundary edges
+  are measured against the edge's feet on the face and, where they stray, replaced by
+  interpolants through exact closest points (``sharpen_pcurves``).
 """
 
 from __future__ import annotations

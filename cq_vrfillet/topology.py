@@ -1132,7 +1132,8 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
     ends = []
     for edge in cut:
         curve = BRepAdaptor_Curve(edge)
-        ends += [np.array(curve.Value(curve.FirstParameter()).Coord()), np.array(curve.Value(curve.LastParameter()).Coord())]
+        ends += [np.array(curve.Value(curve.FirstParameter()).Coord()),
+                 np.array(curve.Value(curve.LastParameter()).Coord())]
     sides = []
     for base in base_faces:
         end = min(ends, key=lambda p: distance(base, point_vertex(p)))
@@ -1241,5 +1242,3 @@ def _blend_face(faces: Sequence[TopoDS_Face], inside: TopoDS_Vertex, tol: float,
             if _same_spline(geometry, surface):
                 return face
     return next((face for face, _ in splines if _touches(face, inside, tol)), None)
-
-

@@ -141,7 +141,8 @@ def test_float_newton_matches_numpy_newton(occt_faces):
 
     rng = np.random.default_rng(3)
     compared = 0
-    for surface in [s for s in occt_faces if type(s).__name__ == "OCCTSurface"] + [surfaces.bezier_surface(BEZIER_WALL)]:
+    occt_only = [s for s in occt_faces if type(s).__name__ == "OCCTSurface"]
+    for surface in occt_only + [surfaces.bezier_surface(BEZIER_WALL)]:
         for u, v in _parameters(surface, rng, 10):
             d = surface._derivatives(np.array(u), np.array(v))
             n = np.cross(d.du, d.dv)
