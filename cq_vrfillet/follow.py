@@ -30,6 +30,9 @@ log = logging.getLogger("cq_vrfillet")
 FloatArray = np.ndarray
 # refine(predicted_state, tangent or None) -> (state, iterations); raises RefinementError
 Refiner = Callable[[FloatArray, Optional[FloatArray]], Tuple[FloatArray, int]]
+# tangent(state, previous or None) -> the 9-D tangent as spine_tangent scales it, or None
+# where it does not apply (the null vector of the R^9 Jacobian is taken then)
+Tangent = Callable[[FloatArray, Optional[FloatArray]], Optional[FloatArray]]
 
 
 @dataclass(frozen=True)
@@ -143,10 +146,16 @@ _SINGULAR_THETA = 0.2
 class _Walker:
     """One direction of one spine."""
 
-    def __init__(self, P: Surface, Q: Surface, law: RadiusLaw, refine: Refiner, opts: MarchOptions) -> None:
+    def __init__(self, P: Surface, Q: Surface, law: RadiusLaw, refine: Refiner, opts: MarchOptions,
+                 own_tangent: Optional[Tangent] = None) -> None:
         self.P, self.Q, self.law, self.refine, self.opts = P, Q, law, refine, opts
+        self.own_tangent = own_tangent
 
     def tangent(self, state: FloatArray, previous: Optional[FloatArray]) -> FloatArray:
+        if self.own_tangent is not None:
+            tangent = self.own_tangent(state, previous)
+            if tangent is not None:
+                return tangent
         _, jac = spine_system(self.P, self.Q, self.law, state)
         if not np.all(np.isfinite(jac)):  # a law's dr/dθ at its singularity (a square root at 0, say)
             raise SpineError(
@@ -395,8 +404,11 @@ class _Walker:
 
 
 def follow_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, refine_factory: Callable[[MarchOptions], Refiner],
-                 options: MarchOptions, method: str, direction: Optional[ArrayLike] = None) -> Spine:
-    """Seed, refine and follow a spine both ways; the driver of march_spine and trace_spine_hd."""
+                 options: MarchOptions, method: str, direction: Optional[ArrayLike] = None,
+                 tangent: Optional[Tangent] = None) -> Spine:
+    """Seed, refine and follow a spine both ways; the driver of march_spine and trace_spine_hd.
+    ``tangent``: the method's own step direction where it has one (the march's for a
+    constant radius), else the null vector of the R^9 Jacobian (Sect. 5.1)."""
     guess, hint = seed_state(P, Q, law, start)
     if direction is not None:
         hint = np.asarray(direction, dtype=float)
@@ -404,7 +416,7 @@ def follow_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, refine_fact
     opts = options.resolved(r_guess, law)
     refine = refine_factory(opts)
     state0, n0 = refine(guess, None)
-    walker = _Walker(P, Q, law, refine, opts)
+    walker = _Walker(P, Q, law, refine, opts, tangent)
     tangent0 = walker.tangent(state0, hint)
 
     def partial(states: List[FloatArray], tangents: List[FloatArray], iterations: List[int]) -> Spine:

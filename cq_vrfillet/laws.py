@@ -63,7 +63,7 @@ class RadiusLaw:
             negative or non-finite somewhere on (0, π).
     """
 
-    __slots__ = ("_c", "_f", "_df", "_eps", "_name")
+    __slots__ = ("_c", "_f", "_df", "_eps", "_name", "_constant")
 
     def __init__(
         self,
@@ -102,6 +102,12 @@ class RadiusLaw:
                 f"radius law {name}: f must be finite and >= 0 on (0, pi); "
                 f"f({where:.6g}) = {float(values[np.argmax(bad)])!r}"
             )
+        # constant: f takes one value on (0, π), as sampled (and df, when given, is 0 there)
+        constant = bool(np.all(values == values[0]))
+        if constant and df is not None:
+            with np.errstate(all="ignore"):
+                slopes = np.asarray(df(_VALIDATION_THETA), dtype=float)
+            constant = bool(np.all(slopes == 0.0))
         if eps > 0.0 and name.endswith(")") and "r_max" not in name:
             name = f"{name[:-1]}, r_max={c / eps:g})"  # say the regularisation in every message
         object.__setattr__(self, "_c", c)
@@ -109,6 +115,7 @@ class RadiusLaw:
         object.__setattr__(self, "_df", df)
         object.__setattr__(self, "_eps", eps)
         object.__setattr__(self, "_name", name)
+        object.__setattr__(self, "_constant", constant)
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError("RadiusLaw is immutable")
@@ -128,6 +135,13 @@ class RadiusLaw:
     def r_max(self) -> float:
         """The largest radius the law gives, c / ε (inf when ε = 0)."""
         return self._c / self._eps if self._eps > 0.0 else math.inf
+
+    @property
+    def is_constant(self) -> bool:
+        """Whether the radius does not depend on θ: f takes one value at the 513 angles of
+        (0, π) it is validated on (and f' is 0 there when given), as ``constant(R)``'s.
+        The march then steps along Sect. 5.1's constant-radius tangent, n_P × n_Q."""
+        return self._constant
 
     @property
     def name(self) -> str:

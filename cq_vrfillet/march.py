@@ -157,6 +157,70 @@ def refine_to_spine(P: Surface, Q: Surface, law: RadiusLaw, guess: FloatArray, t
 Vec3 = Tuple[float, float, float]
 
 
+def constant_radius_tangent(P: Surface, Q: Surface, state: FloatArray,
+                            previous: Optional[FloatArray] = None) -> Optional[FloatArray]:
+    """Sect. 5.1's step vector of a constant-radius spine: along n_P × n_Q at the feet.
+
+    The spine of a constant radius r is where the offsets of P and Q by r meet, and an
+    offset's normal is its base surface's, so the spine runs along n_P × n_Q, without
+    the R^9 system.  The rest of the 9-D tangent follows from the offsets too: the
+    centre is S = P(s, t) + r n_P(s, t), so the foot moves with (ṡ, ṫ) solving
+    (P_s + r n_s) ṡ + (P_t + r n_t) ṫ = T, the normal's derivatives by Weingarten's
+    equations (the second fundamental form along n_P); likewise on Q; ṙ = 0 and θ̇ from
+    the normals' rates.
+
+    Args:
+        P, Q: the base surfaces, normals towards the ball.
+        state: a spine point (x, y, z, s, t, u, v, r, θ), shape (9,).
+        previous: a tangent (9,) or direction (3,) to agree with, or None.
+
+    Returns:
+        The tangent, shape (9,), scaled as :func:`cq_vrfillet.spine.spine_tangent`
+        scales the null vector (unit spatial part), or None where the normals are
+        parallel or a foot's offset map is singular (the ball as curved as its face):
+        the caller takes the null vector there.
+    """
+    radius = float(state[7])
+    feet = []
+    for surface, u, v in ((P, float(state[3]), float(state[4])), (Q, float(state[5]), float(state[6]))):
+        _, s_u, s_v, s_uu, s_uv, s_vv = surface._point_derivative_floats(u, v)
+        feet.append((s_u, s_v, s_uu, s_uv, s_vv, surface._normal_floats(u, v)))
+    n_p, n_q = feet[0][5], feet[1][5]
+    t0, t1, t2 = n_p[1] * n_q[2] - n_p[2] * n_q[1], n_p[2] * n_q[0] - n_p[0] * n_q[2], n_p[0] * n_q[1] - n_p[1] * n_q[0]
+    size = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    if size < 1e-12:
+        return None
+    if previous is not None and t0 * previous[0] + t1 * previous[1] + t2 * previous[2] < 0.0:
+        size = -size
+    along = (t0 / size, t1 / size, t2 / size)
+    rates: list = []
+    normal_rates = []
+    for s_u, s_v, s_uu, s_uv, s_vv, n in feet:
+        e, f, g = _dot3(s_u, s_u), _dot3(s_u, s_v), _dot3(s_v, s_v)
+        l, m, k = _dot3(s_uu, n), _dot3(s_uv, n), _dot3(s_vv, n)
+        det = e * g - f * f
+        if not det > 0.0:
+            return None
+        # Weingarten: n_u = a S_u + b S_v, n_v = c S_u + d S_v
+        a, b = (f * m - g * l) / det, (f * l - e * m) / det
+        c, d = (f * k - g * m) / det, (f * m - e * k) / det
+        tu, tv = _dot3(along, s_u), _dot3(along, s_v)
+        alpha, beta = (g * tu - f * tv) / det, (e * tv - f * tu) / det  # T = α S_u + β S_v
+        # the offset's partials in the basis (S_u, S_v): columns (1 + r a, r b), (r c, 1 + r d)
+        m11, m12, m21, m22 = 1.0 + radius * a, radius * c, radius * b, 1.0 + radius * d
+        offset_det = m11 * m22 - m12 * m21
+        if abs(offset_det) < 1e-9:
+            return None
+        du, dv = (alpha * m22 - m12 * beta) / offset_det, (m11 * beta - m21 * alpha) / offset_det
+        rates += [du, dv]
+        cu, cv = a * du + c * dv, b * du + d * dv  # ṅ = cu S_u + cv S_v
+        normal_rates.append(tuple(cu * s_u[i] + cv * s_v[i] for i in range(3)))
+    sin_theta = math.sin(float(state[8]))
+    d_cos = _dot3(normal_rates[0], n_q) + _dot3(n_p, normal_rates[1])
+    theta_rate = -d_cos / sin_theta if sin_theta > 0.0 else 0.0
+    return np.array([*along, *rates, 0.0, theta_rate])
+
+
 def _dot3(a: Vec3, b: Vec3) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
@@ -275,4 +339,10 @@ def march_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, direction
 
         return refine
 
-    return follow_spine(P, Q, law, start, factory, opts, "march", direction)
+    tangent = None
+    if law.is_constant:  # Sect. 5.1: the cross product of the normals, not the R^9 system
+
+        def tangent(state: FloatArray, previous: Optional[FloatArray]) -> Optional[FloatArray]:
+            return constant_radius_tangent(P, Q, state, previous)
+
+    return follow_spine(P, Q, law, start, factory, opts, "march", direction, tangent)

@@ -363,3 +363,16 @@ def test_list_input_and_scalar_valued_f():
     out = flat(np.full((2, 5), 0.7))
     assert out.shape == (2, 5) and np.allclose(out, 1.5)
     assert np.allclose(flat.dr(np.linspace(0.2, 3.0, 7)), 0.0, atol=1e-9)
+
+
+def test_a_law_knows_whether_its_radius_is_constant():
+    """``is_constant``: f takes one value on (0, π), as sampled (the march then steps
+    along Sect. 5.1's n_P × n_Q): constant(R), with or without r_max, power(c, 0) and a
+    custom constant f; not the θ laws nor a custom f whose given derivative is not 0."""
+    assert laws.constant(2.0).is_constant and laws.constant(2.0, r_max=5.0).is_constant
+    assert laws.power(1.0, 0.0).is_constant
+    assert laws.RadiusLaw(1.5, lambda th: np.full_like(th, 2.0)).is_constant
+    assert not laws.RadiusLaw(1.5, lambda th: np.full_like(th, 2.0), lambda th: np.ones_like(th)).is_constant
+    for law in (laws.arc_length(1.0), laws.chord(1.0), laws.area(1.0), laws.circular_area(1.0),
+                laws.range_distance(1.0), laws.circular_distance(1.0), laws.power(1.0, 1.4), laws.power(1.0, -1.0)):
+        assert not law.is_constant, law.name

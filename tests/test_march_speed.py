@@ -19,7 +19,7 @@ import pytest
 
 import cq_vrfillet as vr
 from cq_vrfillet import laws, surfaces
-from cq_vrfillet.march import RadiusSecant, refine_to_spine
+from cq_vrfillet.march import RadiusSecant, constant_radius_tangent, refine_to_spine
 from cq_vrfillet.spine import spine_system, spine_tangent
 from conftest import BEZIER_FLOOR, BEZIER_WALL, INCLINE, bezier_face, intersection_point
 
@@ -207,6 +207,22 @@ def test_refinement_in_floats_matches_project_and_normal(case):
         reference, n_reference = refine_to_spine(_WithoutFastPath(P), _WithoutFastPath(Q), law, predicted, 1e-11)
         assert n_fast == n_reference
         assert np.abs(fast - reference).max() < 1e-12
+
+
+@pytest.mark.parametrize("case", range(3))
+def test_the_constant_radius_tangent_is_the_null_vector(case):
+    """Sect. 5.1's tangent of a constant-radius spine (n_P × n_Q, the feet's rates from
+    the offsets by Weingarten's equations) against the null vector of the R^9 Jacobian,
+    at every sample: the cylinder on the plate, the Bézier pair in numpy and as OCCT
+    faces.  The march steps along it for a constant law."""
+    P, Q, start, _ = list(_cases())[case]
+    law = laws.constant(3.0 if case else 1.0)
+    spine = vr.march_spine(P, Q, law, start)
+    for state, tangent in zip(spine.states, spine.tangents):
+        ours = constant_radius_tangent(P, Q, state, tangent)
+        null = spine_tangent(spine_system(P, Q, law, state)[1], tangent)
+        assert np.abs(ours - null).max() < 1e-9 * max(1.0, np.abs(null).max())
+        assert np.linalg.norm(ours[:3]) == pytest.approx(1.0, abs=1e-12) and ours[7] == 0.0
 
 
 class _PaperFixedPoint(RadiusSecant):
