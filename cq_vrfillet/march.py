@@ -20,7 +20,9 @@ makes the convergence superlinear; the march hands each point's last secant slop
 the next point's first round (:class:`RadiusSecant`).  The stopping test of 2b is the
 paper's: a point is only returned where both distances equal r(θ).
 
-The step direction is the spatial part of the R^9 tangent (Sect. 5.1).
+The step direction is the spatial part of the R^9 tangent (Sect. 5.1); for a law
+whose radius does not depend on θ it is n_P × n_Q, as the paper takes it there
+(:func:`constant_radius_tangent`).
 """
 
 from __future__ import annotations
