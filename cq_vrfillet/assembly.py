@@ -29,6 +29,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
 
 from .adjacency import adjacency
+from .brep import compound as _compound
 from .brep import subshapes
 from .errors import TopologyError
 from .region_check import shells_closed, valid_where_changed
@@ -188,6 +189,16 @@ def _solid_of(sewing: BRepBuilderAPI_Sewing, what: str, shells_expected: int) ->
         fixer.Perform()
         solid = fixer.Solid()
     return solid, coherent
+
+
+def _copied_together(shape: TopoDS_Shape, faces: Sequence[TopoDS_Face]) -> Tuple[TopoDS_Shape, List[TopoDS_Face]]:
+    """Deep copies of ``shape`` and of ``faces``, made by one ``BRepBuilderAPI_Copy``, so
+    that the copies share the sub-shapes the originals share (a face of ``shape`` among
+    ``faces`` is the copy's own face, an edge the split left is shared with its pieces)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
+
+    copier = BRepBuilderAPI_Copy(_compound([shape, *faces]), True, False)
+    return copier.ModifiedShape(shape), [TopoDS.Face_s(copier.ModifiedShape(face)) for face in faces]
 
 
 def _detached(shape: TopoDS_Shape) -> TopoDS_Shape:

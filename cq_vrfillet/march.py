@@ -27,6 +27,7 @@ whose radius does not depend on θ it is n_P × n_Q, as the paper takes it there
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Callable, Optional, Tuple
@@ -341,10 +342,6 @@ def march_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, direction
 
         return refine
 
-    tangent = None
-    if law.is_constant:  # Sect. 5.1: the cross product of the normals, not the R^9 system
-
-        def tangent(state: FloatArray, previous: Optional[FloatArray]) -> Optional[FloatArray]:
-            return constant_radius_tangent(P, Q, state, previous)
-
+    # Sect. 5.1: a constant radius's spine runs along n_P × n_Q, without the R^9 system
+    tangent = functools.partial(constant_radius_tangent, P, Q) if law.is_constant else None
     return follow_spine(P, Q, law, start, factory, opts, "march", direction, tangent)

@@ -56,7 +56,7 @@ from .brep import subshapes
 from .region_check import valid_where_changed
 from .volumes import faces_volume, volume
 from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
-from .assembly import _assembled, _sew_solid
+from .assembly import _assembled, _copied_together, _sew_solid
 from .cuts import _cut_edges, _section_edges, _untrimmed_face
 from .pcurves import _give_pcurves, _give_planar_pcurves, _planar_pcurve, _poles, sharpen_pcurves
 
@@ -473,6 +473,11 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                 kept.extend(_caps(split, [end.face for end in open_ends], [end.vertex for end in open_ends], piece,
                                   mids, tol, where))
             kept.append(piece)
+        # sewing updates in place the edges and vertices it joins, and the untouched faces
+        # and the split's unsplit edges are the caller's: sew copies, made together so that
+        # they share what the originals share (the result then shares no face with ``shape``)
+        before, kept = _copied_together(shape, kept)
+        untouched = kept[:len(untouched)]
         # a cap lies on its end face's surface, beside what is left of that face: the two are
         # merged into one face; without caps no two faces of the result share a surface
         untouched_map = TopTools_IndexedMapOfShape()
@@ -489,7 +494,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                 if face is not None:
                     sharpen_pcurves(solid, face)
 
-        solid = _sew_solid(kept, tol, where, len(subshapes(shape, TopAbs_SHELL)), unify=capped, before=shape,
+        solid = _sew_solid(kept, tol, where, len(subshapes(before, TopAbs_SHELL)), unify=capped, before=before,
                            untouched=len(untouched), finish=sharpen)
         blend_faces = blends_in(solid)
     if dropped_share is not None and not capped and all(face is not None for face in blend_faces):
@@ -1136,7 +1141,11 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
                  np.array(curve.Value(curve.LastParameter()).Coord())]
     sides = []
     for base in base_faces:
-        end = min(ends, key=lambda p: distance(base, point_vertex(p)))
+        # the cut's end on this base face; of several (both ends of a chain cut by one end
+        # face), the one nearest to this corner
+        on_base = [p for p in ends if distance(base, point_vertex(p)) < tol]
+        end = (min(on_base, key=lambda p: float(np.linalg.norm(p - corner))) if on_base else
+               min(ends, key=lambda p: distance(base, point_vertex(p))))
         end_vertex = point_vertex(end)
         existing = [e for e in edges_at_vertex(base, vertex) if distance(e, end_vertex) < tol]
         if existing:
@@ -1178,8 +1187,10 @@ def _caps(split: TopoDS_Shape, end_faces: Sequence[TopoDS_Face], vertices: Seque
     blend_edges = subshapes(blend_piece, TopAbs_EDGE)
     for end_face, vertex in zip(end_faces, vertices):
         surface = BRep_Tool.Surface_s(end_face)
-        arc = [e for e in blend_edges if _on_surface(e, end_face, tol)]
         corner = point_vertex(np.array(BRep_Tool.Pnt_s(vertex).Coord()))
+        arc = [e for e in blend_edges if _on_surface(e, end_face, tol)]
+        if len(arc) > 1:  # both ends of the chain cut by one end face: this corner's cut is the nearer
+            arc = [min(arc, key=lambda e: distance(e, corner))]
         arc_ends = subshapes(arc[0], TopAbs_VERTEX) if len(arc) == 1 else []
         sides = [e for e in subshapes(split, TopAbs_EDGE)
                  if _ends_at(e, corner, tol) and any(_ends_at(e, a, tol) for a in arc_ends)

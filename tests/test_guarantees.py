@@ -141,6 +141,58 @@ def test_the_shapefix_fallback_does_not_change_the_callers_solid(monkeypatch):
     assert fc.brep_hash(solid.wrapped) == before
 
 
+# Open chains whose two ends one end face cuts: a post through an inclined plate, which
+# pokes out below it, filleted where it meets the plate's underside; the edge ends at both
+# sides on the post's own end plane (fuzz cases that raised "the end cap's side across a
+# base face could not be found": both cut curves were taken for each corner).
+BOTH_ENDS_ON_ONE_FACE = [
+    {"family": "cylinder_plate", "dims": {"plate": 21.4217, "thickness": 5.7803, "incline": 22.1516, "radius": 6.0,
+                                          "height": 6.0},
+     "focus": False, "picks": [53], "law": {"name": "constant", "r0": 1.0, "c": 1.0}, "kind": "spherical",
+     "scale": 1.0},
+    {"family": "cone_plate", "dims": {"plate": 36.2501, "thickness": 6.0, "incline": 20.8018, "radius": 4.5467,
+                                      "height": 6.0, "top_ratio": 0.2},
+     "focus": True, "picks": [141], "law": {"name": "constant", "r0": 1.0, "c": 1.0}, "kind": "spherical",
+     "scale": 1.0},
+    # sewn, not stitched: the sewing updates what it joins in place, so it works on copies
+    {"family": "two_cylinders", "dims": {"r1": 2.6708, "r2": 1.689, "angle": 35.8543, "offset": 0.0, "length": 10.0},
+     "focus": True, "picks": [13], "law": {"name": "chord", "r0": 0.0969, "c": 0.137037}, "kind": "spherical",
+     "scale": 1.0},
+]
+
+
+@pytest.mark.parametrize("case", BOTH_ENDS_ON_ONE_FACE, ids=["cylinder post", "cone post", "two cylinders (sewn)"])
+def test_a_chain_whose_two_ends_one_face_cuts(case):
+    """Each corner takes its own cut curve and cap side; the result passes the fuzz's
+    judge (valid, tangent, the law held, the balls on one side, the STEP round trip) and
+    the caller's solid is as it was.  With a constant law, OCCT's fillet of the same edge
+    has as many faces and adds the same volume: to 1e-7 of the change on the cylinder
+    post, within the 30° plate's 5e-6 of the part (docs/blending.md §5) on the cone, whose
+    blend OCCT approximates to 2e-3."""
+    from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
+
+    solid = fc.build_part(case)
+    edges = fc.select_edges(case, solid)
+    law = fc.make_law(case["law"], 1.0)
+    before = fc.brep_hash(solid.wrapped)
+    result = vr.vr_fillet(solid, edges, law)
+    assert fc.judge_result(result, law) is None
+    assert fc.brep_hash(solid.wrapped) == before
+    if case["law"]["name"] != "constant":
+        return
+    maker = BRepFilletAPI_MakeFillet(solid.wrapped)
+    for edge in edges:
+        maker.Add(case["law"]["c"], edge.wrapped)
+    maker.Build()
+    assert maker.IsDone()
+    theirs = maker.Shape()
+    assert len(cq.Shape.cast(result).Faces()) == len(cq.Shape.cast(theirs).Faces())
+    whole = volume(solid.wrapped)
+    ours_change, their_change = volume(result) - whole, volume(theirs) - whole
+    bound = 1e-7 * abs(their_change) if case["family"] == "cylinder_plate" else 5e-6 * whole
+    assert abs(ours_change - their_change) < bound
+
+
 # -- scale invariance ------------------------------------------------------------------------
 SCALE_CASES = [
     pytest.param({"family": "box", "dims": {"lx": 10, "ly": 6, "lz": 4}, "focus": False, "picks": [0],
