@@ -185,7 +185,7 @@ def _solid_of(sewing: BRepBuilderAPI_Sewing, what: str, shells_expected: int) ->
     # is inside (cheap), and leave the general ShapeFix_Solid to shells that are not
     coherent = BRepLib.OrientClosedSolid_s(solid)
     if not coherent:
-        fixer = ShapeFix_Solid(_detached(solid))
+        fixer = ShapeFix_Solid(solid)
         fixer.Perform()
         solid = fixer.Solid()
     return solid, coherent
@@ -201,21 +201,17 @@ def _copied_together(shape: TopoDS_Shape, faces: Sequence[TopoDS_Face]) -> Tuple
     return copier.ModifiedShape(shape), [TopoDS.Face_s(copier.ModifiedShape(face)) for face in faces]
 
 
-def _detached(shape: TopoDS_Shape) -> TopoDS_Shape:
-    """A deep copy, for ShapeFix: it updates edges and vertices in place, and the faces an
-    insertion leaves untouched are the caller's own (vr_fillet does not copy the part)."""
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
-
-    return BRepBuilderAPI_Copy(shape, True, False).Shape()
-
-
 def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expected: int = 1,
                unify: bool = True, before: Optional[TopoDS_Shape] = None,
                untouched: int = 0, finish=None) -> TopoDS_Shape:
     """The faces made one solid and checked.  When the first ``untouched`` faces are faces
     of ``before`` that nothing changed, only the others are sewn, and joined to those as
     they are; failing that, all are sewn together.  ``finish(solid)``, when given, runs on
-    the solid before the check (so that the check sees what it changes)."""
+    the solid before the check (so that the check sees what it changes).
+
+    Sewing, unifying and ShapeFix update the edges and vertices they touch in place, so
+    ``faces`` and ``before`` must not share sub-shapes with the caller's part: the
+    insertion hands copies made together (:func:`_copied_together`)."""
     solid = None
     coherent = True
     if untouched and before is not None:
@@ -240,7 +236,7 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
     local = coherent and before is not None
     if not (valid_where_changed(solid, before, shells_known) if local else
             BRepCheck_Analyzer(solid, True, True).IsValid()):
-        fix = ShapeFix_Shape(_detached(solid))
+        fix = ShapeFix_Shape(solid)
         fix.Perform()
         solid = fix.Shape()
         if solid.ShapeType() != TopAbs_SOLID or not BRepCheck_Analyzer(solid, True, True).IsValid():

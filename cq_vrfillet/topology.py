@@ -473,9 +473,10 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                 kept.extend(_caps(split, [end.face for end in open_ends], [end.vertex for end in open_ends], piece,
                                   mids, tol, where))
             kept.append(piece)
-        # sewing updates in place the edges and vertices it joins, and the untouched faces
-        # and the split's unsplit edges are the caller's: sew copies, made together so that
-        # they share what the originals share (the result then shares no face with ``shape``)
+        # sewing, unifying and ShapeFix update in place the edges and vertices they touch,
+        # and the untouched faces and the split's unsplit edges are the caller's: work on
+        # copies made together, which share what the originals share (the result then
+        # shares no face with ``shape``)
         before, kept = _copied_together(shape, kept)
         untouched = kept[:len(untouched)]
         # a cap lies on its end face's surface, beside what is left of that face: the two are
