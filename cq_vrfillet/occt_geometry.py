@@ -34,9 +34,10 @@ def bspline_curve_arrays(spline) -> Tuple[FloatArray, FloatArray, Optional[Float
         spline.SetNotPeriodic()
     degree, count = spline.Degree(), spline.NbPoles()
     flat = spline.KnotSequence()
-    knots = np.array([flat.Value(i) for i in range(flat.Lower(), flat.Upper() + 1)])
-    poles = np.array([spline.Pole(i).Coord() for i in range(1, count + 1)])
-    weights = np.array([spline.Weight(i) for i in range(1, count + 1)]) if spline.IsRational() else None
+    knot, pole, weight = flat.Value, spline.Pole, spline.Weight
+    knots = np.array([knot(i) for i in range(flat.Lower(), flat.Upper() + 1)])
+    poles = np.array([pole(i).Coord() for i in range(1, count + 1)])
+    weights = np.array([weight(i) for i in range(1, count + 1)]) if spline.IsRational() else None
     return knots, poles, weights, degree, periodic
 
 
@@ -78,17 +79,23 @@ def _distinct(knots: FloatArray) -> Tuple[FloatArray, FloatArray]:
     return np.array(values), np.array(mults)
 
 
+# The arrays are filled element by element (OCP has no bulk copy from numpy): from Python
+# lists, through bound methods, which is about twice as fast as indexing numpy arrays and
+# looking the method up for each element.
+
 def _real_array(values: FloatArray) -> TColStd_Array1OfReal:
     arr = TColStd_Array1OfReal(1, len(values))
+    set_value = arr.SetValue
     for i, x in enumerate(np.asarray(values, dtype=float).tolist(), 1):
-        arr.SetValue(i, x)
+        set_value(i, x)
     return arr
 
 
 def _int_array(values: FloatArray) -> TColStd_Array1OfInteger:
     arr = TColStd_Array1OfInteger(1, len(values))
-    for i, x in enumerate(values):
-        arr.SetValue(i + 1, int(x))
+    set_value = arr.SetValue
+    for i, x in enumerate(np.asarray(values).astype(int).tolist(), 1):
+        set_value(i, x)
     return arr
 
 
@@ -97,10 +104,13 @@ def blend_geom_surface(blend: BlendSurface) -> Geom_BSplineSurface:
     v_knots, v_mults, n_poles = occt_knots(blend.knots, blend.degree, blend.periodic)
     poles = TColgp_Array2OfPnt(1, 3, 1, n_poles)
     weights = TColStd_Array2OfReal(1, 3, 1, n_poles)
-    for i in range(3):
-        for j in range(n_poles):
-            poles.SetValue(i + 1, j + 1, gp_Pnt(*blend.poles[i, j].tolist()))
-            weights.SetValue(i + 1, j + 1, float(blend.weights[i, j]))
+    set_pole, set_weight = poles.SetValue, weights.SetValue
+    rows = zip(np.asarray(blend.poles[:, :n_poles], dtype=float).tolist(),
+               np.asarray(blend.weights[:, :n_poles], dtype=float).tolist())
+    for i, (pole_row, weight_row) in enumerate(rows, 1):
+        for j, (xyz, w) in enumerate(zip(pole_row, weight_row), 1):
+            set_pole(i, j, gp_Pnt(*xyz))
+            set_weight(i, j, w)
     return Geom_BSplineSurface(poles, weights, _real_array([0.0, 1.0]), _real_array(v_knots),
                                _int_array([3, 3]), _int_array(v_mults), 2, blend.degree, False, blend.periodic)
 
@@ -109,8 +119,9 @@ def geom2d_curve(knots: FloatArray, coefficients: FloatArray, degree: int, perio
     """An OCCT 2-D B-spline (a pcurve) from a scipy knot vector and (m, 2) coefficients."""
     values, mults, n_poles = occt_knots(knots, degree, periodic)
     poles = TColgp_Array1OfPnt2d(1, n_poles)
+    set_pole = poles.SetValue
     for j, (x, y) in enumerate(np.asarray(coefficients, dtype=float)[:n_poles, :2].tolist(), 1):
-        poles.SetValue(j, gp_Pnt2d(x, y))
+        set_pole(j, gp_Pnt2d(x, y))
     return Geom2d_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)
 
 
@@ -119,6 +130,7 @@ def geom_curve(knots: FloatArray, coefficients: FloatArray, degree: int, periodi
     columns ignored)."""
     values, mults, n_poles = occt_knots(knots, degree, periodic)
     poles = TColgp_Array1OfPnt(1, n_poles)
-    for j in range(n_poles):
-        poles.SetValue(j + 1, gp_Pnt(*np.asarray(coefficients[j, :3], dtype=float).tolist()))
+    set_pole = poles.SetValue
+    for j, (x, y, z) in enumerate(np.asarray(coefficients, dtype=float)[:n_poles, :3].tolist(), 1):
+        set_pole(j, gp_Pnt(x, y, z))
     return Geom_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)

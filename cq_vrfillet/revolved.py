@@ -33,6 +33,7 @@ from .laws import RadiusLaw
 from .spine import Spine
 from .surfaces.analytic import Cone, Cylinder, Plane, Sphere, Torus
 from .surfaces.base import Surface
+from .vec import cross
 
 FloatArray = np.ndarray
 
@@ -85,7 +86,7 @@ def _turned(point: FloatArray, origin: FloatArray, axis: FloatArray, angle: Floa
     offset = np.asarray(point, dtype=float) - origin
     along = (offset @ axis) * axis
     radial = offset - along
-    ortho = np.cross(axis, radial)
+    ortho = cross(axis, radial)
     return origin + along + np.cos(angle)[:, None] * radial + np.sin(angle)[:, None] * ortho
 
 
