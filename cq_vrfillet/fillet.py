@@ -29,7 +29,7 @@ from .adjacency import adjacency, forget
 from .blend import build_blend_surface
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
 from .errors import BallFitError, OverlapError, RefinementError, SelectionError, SpineError, VRFilletError
-from .fit import fit_spine
+from .fit import fit_spine, straight_fit
 from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface
@@ -455,8 +455,11 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     most ``tol``) likewise holds the surface's rows to the linkage curves."""
     scale = min(1.0, float(spine.radius.min()))
     local_tol = tol * scale
-    # a ring between coaxial surfaces of revolution has its curves in closed form: no fit
+    # a ring between coaxial surfaces of revolution has its curves in closed form, and a
+    # spine between two planes is a line: no fit
     fit = ring_curves(setup.P, setup.Q, spine, local_tol)
+    if fit is None:
+        fit = straight_fit(setup.P, setup.Q, spine, kind, local_tol)
     if fit is None:
         fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
     blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=min(local_tol, row_tol * scale))

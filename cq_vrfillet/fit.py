@@ -1178,6 +1178,50 @@ def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimat
     return result
 
 
+def straight_fit(P: Surface, Q: Surface, spine: Spine, kind: str = "spherical", tol: float = 1e-7
+                 ) -> Optional[SpineFit]:
+    """The exact fit of an open spine between two planes, or None.
+
+    Between two planes the normals do not turn, so θ and with it r(θ) are constant for
+    any law, and the spine is the straight line at distance r from both: the centres
+    (O = S for either kind, the feet being square to the line) and the foot parameters
+    (affine on a plane) are affine in arc length.  The cubic Bézier on β ∈ [0, 1] with
+    its control points at thirds of the chord from the first state's 7-D data point to
+    the last one's is then that line, with β proportional to arc length (the chord-length
+    parameters of :func:`fit_spine`, exact on a line).
+
+    The error is measured, as :func:`fit_spine` measures it, at every sample: each is an
+    exact point of the spine from the march.  Both the spine and the fit are lines, so
+    their distance along an interval is largest at its ends, the samples: no oracle
+    points are needed between them.  None when P or Q is not a plane, the spine is
+    closed or has fewer than two samples, or some sample misses the line by more than
+    ``_SAMPLED_FRACTION`` · ``tol`` (the march then did not find a straight spine, and
+    :func:`fit_spine` takes over).
+    """
+    from .surfaces.analytic import Plane
+
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    if not (isinstance(P, Plane) and isinstance(Q, Plane)) or spine.closed or len(spine) < 2:
+        return None
+    states = spine.states
+    foot_p, foot_q = P.value(states[:, 3:5]), Q.value(states[:, 5:7])
+    centres = _centres_of(states[:, :3], foot_p, spine.tangents, kind)
+    data = np.column_stack([centres, states[:, 3:7]])
+    targets = np.column_stack([centres, foot_p, foot_q])
+    beta = chord_length_params(targets, False)
+    thirds = np.linspace(0.0, 1.0, DEGREE + 1)[:, None]
+    curve = FittedCurve(DEGREE, np.r_[np.zeros(DEGREE + 1), np.ones(DEGREE + 1)],
+                        data[0] + thirds * (data[-1] - data[0]), False)
+    geometry, _ = _geometry(curve, beta, P, Q)
+    blocks = (geometry - targets).reshape(-1, 3, 3)
+    errors = np.sqrt(np.einsum("ijk,ijk->ij", blocks, blocks)).max(axis=0)
+    if float(errors.max()) > _SAMPLED_FRACTION * tol:
+        return None
+    return SpineFit(kind, curve, beta, float(errors[0]), float(errors[1]), float(errors[2]), states, tol,
+                    int(states.shape[0]))
+
+
 def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = "spherical", tol: float = 1e-7,
               max_control_points: int = 2000, refine_tol: Optional[float] = None,
               corrections: int = 3) -> SpineFit:

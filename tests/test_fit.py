@@ -488,3 +488,56 @@ def test_vr_fillet_of_a_wavy_occt_wall_at_the_default_tolerance():
     assert records[0].fit.breaks.size > 0
     report = continuity(result)
     assert report.ok and report.edges, (report.worst_gap, report.worst_angle)
+
+
+# -- a spine between two planes is a line ----------------------------------------------------
+def _planes_at(opening_deg):
+    """A floor z = 0 and a wall through the y axis opening φ from it, normals towards the
+    opening, as in test_spine's two-plane case (bounded so the spine ends at |y| = 4)."""
+    from cq_vrfillet import surfaces
+
+    phi = math.radians(opening_deg)
+    floor = surfaces.Plane.through((0, 0, 0), (0, 0, 1), x_dir=(1, 0, 0), bounds=(-10, 10, -4, 4))
+    wall_normal = np.array([math.sin(phi), 0.0, -math.cos(phi)])
+    wall = surfaces.Plane(surfaces.Frame.make((0, 0, 0), wall_normal, x_dir=(0, 1, 0)), bounds=(-4, 4, -10, 10))
+    if float(np.cross(wall.frame.x_dir, wall.frame.y_dir) @ wall_normal) < 0:
+        wall = wall.reversed()
+    return floor, wall
+
+
+@pytest.mark.parametrize("opening_deg,law,kind", [
+    (90.0, laws.constant(0.7), "spherical"),
+    (60.0, laws.arc_length(1.0), "circular"),
+    (120.0, laws.chord(1.5), "spherical"),
+    (45.0, laws.power(1.0, 1.4), "circular"),
+])
+def test_a_spine_between_two_planes_is_fitted_exactly_by_a_line(opening_deg, law, kind):
+    """The straight fit (4 control points, no oracle) meets the exact spine, measured by the
+    independent measure at random β, and has the iterative fit's end points."""
+    floor, wall = _planes_at(opening_deg)
+    spine = vr.march_spine(floor, wall, law, (0.0, 0.0, 0.0))
+    straight = fit_module.straight_fit(floor, wall, spine, kind, TOL)
+    assert straight is not None and straight.control_point_count == 4
+    assert max(straight.centre_error, straight.linkage_error_p, straight.linkage_error_q) < 1e-12
+    beta = np.random.default_rng(3).uniform(0.0, 1.0, 40)
+    assert distance_to_exact_spine(floor, wall, law, straight, beta, kind).max() < 1e-10
+    iterative = fit_spine(floor, wall, law, spine, kind=kind, tol=TOL)
+    for at in (0.0, 1.0):
+        assert np.allclose(straight.curve(np.array([at]))[0], iterative.curve(np.array([at]))[0], atol=1e-9)
+
+
+def test_the_straight_fit_declines_what_is_not_a_line_between_planes():
+    """A cylinder on a plane, a closed spine, and a plane spine with one sample moved off the
+    line by 1e-5 (more than the tolerance) all go to the iterative fit."""
+    from dataclasses import replace
+
+    P, Q, law, spine = spine_of("cylinder_on_inclined_plane", "constant")
+    assert fit_module.straight_fit(P, Q, spine, "spherical", TOL) is None
+    floor, wall = _planes_at(90.0)
+    law = laws.constant(0.7)
+    straight_spine = vr.march_spine(floor, wall, law, (0.0, 0.0, 0.0))
+    assert fit_module.straight_fit(floor, wall, replace(straight_spine, closed=True), "spherical", TOL) is None
+    moved = straight_spine.points.copy()
+    moved[len(moved) // 2, 0] += 1e-5
+    assert fit_module.straight_fit(floor, wall, replace(straight_spine, points=moved), "circular", TOL) is None
+    assert fit_module.straight_fit(floor, wall, straight_spine, "circular", TOL) is not None
