@@ -245,6 +245,8 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
 
     from .occt_geometry import bspline_curve_arrays
 
+    if not spline.IsPeriodic() and spline.NbPoles() <= _FEW_POLES:
+        return _few_pole_spans(spline, t0, t1, centre)
     knots, raw_poles, weights, degree, periodic = bspline_curve_arrays(spline)  # one period when periodic
     count = raw_poles.shape[0]
     low, high = knots[degree], knots[count]
@@ -278,6 +280,45 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
             w, dw = value[:, 2:], slope[:, 2:]
             value, slope = value[:, :2] / w, (slope[:, :2] * w - value[:, :2] * dw) / w ** 2
         return value, slope, (half * weights_).ravel()
+
+    return points, degree, rational, cartesian
+
+
+#: a B-spline of at most this many poles is evaluated by OCCT node by node
+#: (:func:`_few_pole_spans`): reading it into scipy costs more than its few nodes
+_FEW_POLES = 16
+
+
+def _few_pole_spans(spline, t0: float, t1: float, centre: FloatArray):
+    """:func:`_bspline_spans` for a non-periodic B-spline of few poles (a straight
+    blend's linkage pcurve has four), evaluated by OCCT's ``D1`` at each node."""
+    from OCP.gp import gp_Pnt2d, gp_Vec2d
+
+    degree, count = spline.Degree(), spline.NbPoles()
+    low, high = spline.FirstParameter(), spline.LastParameter()
+    span = 1e-12 * max(1.0, high - low)
+    if t0 < low - span or t1 > high + span:
+        return None
+    t0, t1 = max(t0, low), min(t1, high)
+    pole = spline.Pole
+    cartesian = np.array([pole(i).Coord() for i in range(1, count + 1)]) - centre
+    rational = False
+    if spline.IsRational():  # weights equal but for rounding: the polynomial spline, as above
+        weights = np.array([spline.Weight(i) for i in range(1, count + 1)])
+        rational = bool(np.ptp(weights) > 1e-14 * weights.max())
+    knots = np.array([spline.Knot(i) for i in range(1, spline.NbKnots() + 1)])
+    breaks = np.unique(np.r_[t0, knots[(knots > t0) & (knots < t1)], t1])
+    cu, cv = np.asarray(centre, dtype=float).tolist()
+    at, slope_at = gp_Pnt2d(), gp_Vec2d()
+
+    def points(nodes_per_span: int) -> Tuple[FloatArray, FloatArray, FloatArray]:
+        t, weights_ = _nodes_on(breaks, nodes_per_span)
+        value, slope = np.empty((t.size, 2)), np.empty((t.size, 2))
+        for k, x in enumerate(t.tolist()):
+            spline.D1(x, at, slope_at)
+            value[k] = at.X() - cu, at.Y() - cv
+            slope[k] = slope_at.X(), slope_at.Y()
+        return value, slope, weights_
 
     return points, degree, rational, cartesian
 

@@ -389,3 +389,44 @@ def test_reached_faces_are_those_of_every_pair():
                       & np.all(tools[None, :, :3] <= faces[:, None, 3:], axis=2)).any(axis=1)
         assert 0 < every_pair.sum() < len(faces)
         assert np.array_equal(adjacency.boxes_meet(faces, tools), every_pair)
+
+
+@pytest.mark.parametrize("make", ["polynomial", "rational", "clamped_rational"])
+def test_few_pole_splines_sweep_as_the_scipy_path_does(make, monkeypatch):
+    """A B-spline pcurve of few poles is integrated with OCCT's own evaluations
+    (``_few_pole_spans``); the scipy path, forced on the same curve and range, gives the
+    same ∫ (p − c) × p' dt: a cubic of 6 poles, a rational quadratic (a converted circle
+    arc, not periodic) and a rational cubic with unequal weights, over part of each."""
+    from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_TrimmedCurve
+    from OCP.TColgp import TColgp_Array1OfPnt2d
+    from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
+
+    if make == "rational":
+        arc = Geom2d_TrimmedCurve(Geom2d_Circle(gp_Circ2d(gp_Ax2d(gp_Pnt2d(1.0, 0.5), gp_Dir2d(0.6, 0.8)), 2.5)),
+                                  0.3, 2.9)
+        curve = Geom2dConvert.CurveToBSplineCurve_s(arc)
+    else:
+        points = [(0, 0), (1, 2), (3, 2.5), (4, 0.5), (6, 1), (7, 3)]
+        poles = TColgp_Array1OfPnt2d(1, len(points))
+        for i, (u, v) in enumerate(points, 1):
+            poles.SetValue(i, gp_Pnt2d(u, v))
+        knots, mults = TColStd_Array1OfReal(1, 4), TColStd_Array1OfInteger(1, 4)
+        for i, (k, m) in enumerate([(0.0, 4), (0.3, 1), (0.7, 1), (1.0, 4)], 1):
+            knots.SetValue(i, k)
+            mults.SetValue(i, m)
+        if make == "polynomial":
+            curve = Geom2d_BSplineCurve(poles, knots, mults, 3)
+        else:
+            weights = TColStd_Array1OfReal(1, len(points))
+            for i, w in enumerate([1.0, 0.7, 1.3, 0.9, 1.1, 1.0], 1):
+                weights.SetValue(i, w)
+            curve = Geom2d_BSplineCurve(poles, weights, knots, mults, 3)
+    assert not curve.IsPeriodic() and curve.NbPoles() <= volumes._FEW_POLES
+    first, last = curve.FirstParameter(), curve.LastParameter()
+    t0, t1 = first + 0.1 * (last - first), first + 0.85 * (last - first)
+    centre = np.array([0.4, -0.3])
+    few = volumes._bspline_swept(curve, t0, t1, centre)
+    monkeypatch.setattr(volumes, "_FEW_POLES", 0)
+    many = volumes._bspline_swept(curve, t0, t1, centre)
+    assert few is not None and many is not None
+    assert few == pytest.approx(many, rel=1e-13)
