@@ -1200,8 +1200,6 @@ def straight_fit(P: Surface, Q: Surface, spine: Spine, kind: str = "spherical", 
     """
     from .surfaces.analytic import Plane
 
-    if kind not in KINDS:
-        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
     if not (isinstance(P, Plane) and isinstance(Q, Plane)) or spine.closed or len(spine) < 2:
         return None
     states = spine.states

@@ -256,13 +256,9 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
             return None
         t0, t1 = max(t0, low), min(t1, high)
     poles = cartesian = raw_poles - centre
-    rational = weights is not None
+    rational = weights is not None and _unequal(weights)
     if rational:
-        # weights equal but for rounding (a box edge's linkage: 1 ± 4e-16) make the
-        # polynomial spline of the same poles, within 2 × that spread of the curve's size
-        rational = bool(np.ptp(weights) > 1e-14 * weights.max())
-        if rational:
-            poles = np.c_[poles * weights[:, None], weights]
+        poles = np.c_[poles * weights[:, None], weights]
     curve = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else False)
     breaks = np.unique(knots[degree:count + 1])
     if periodic:  # the knots of every period the range meets
@@ -284,6 +280,13 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
     return points, degree, rational, cartesian
 
 
+def _unequal(weights: FloatArray) -> bool:
+    """Whether a rational spline's weights differ: weights equal but for rounding (a box
+    edge's linkage: 1 ± 4e-16) make the polynomial spline of the same poles, within 2 ×
+    that spread of the curve's size."""
+    return bool(np.ptp(weights) > 1e-14 * weights.max())
+
+
 #: a B-spline of at most this many poles is evaluated by OCCT node by node
 #: (:func:`_few_pole_spans`): reading it into scipy costs more than its few nodes
 _FEW_POLES = 16
@@ -302,10 +305,7 @@ def _few_pole_spans(spline, t0: float, t1: float, centre: FloatArray):
     t0, t1 = max(t0, low), min(t1, high)
     pole = spline.Pole
     cartesian = np.array([pole(i).Coord() for i in range(1, count + 1)]) - centre
-    rational = False
-    if spline.IsRational():  # weights equal but for rounding: the polynomial spline, as above
-        weights = np.array([spline.Weight(i) for i in range(1, count + 1)])
-        rational = bool(np.ptp(weights) > 1e-14 * weights.max())
+    rational = spline.IsRational() and _unequal(np.array([spline.Weight(i) for i in range(1, count + 1)]))
     knots = np.array([spline.Knot(i) for i in range(1, spline.NbKnots() + 1)])
     breaks = np.unique(np.r_[t0, knots[(knots > t0) & (knots < t1)], t1])
     cu, cv = np.asarray(centre, dtype=float).tolist()
