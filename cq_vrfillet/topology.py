@@ -364,7 +364,8 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     sided = False  # a cap's side runs across a base face
     end_sides: dict = {}  # an end vertex's key: those sides
     if not closed:
-        for vertex in chain_end_vertices(chain):
+        end_vertices = chain_end_vertices(chain)
+        for vertex in end_vertices:
             k, own, others = chain_end(shape, chain, vertex)
             point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
             if len(others) != 1:
@@ -372,7 +373,9 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                     f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} faces "
                     f"meet; a corner patch would be needed there (not supported yet)"
                 )
-            cut = _cut_edges(blends[owners[k]], others[0], shape)
+            sharing = [v for v in end_vertices if not v.IsSame(vertex)
+                       and any(f.IsSame(others[0]) for f in chain_end(shape, chain, v)[2])]
+            cut = _own_cuts(_cut_edges(blends[owners[k]], others[0], shape), vertex, sharing)
             if not cut:
                 raise TopologyError(
                     f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
@@ -1118,6 +1121,19 @@ def _iso_segment(alpha: float, t0: float, t1: float, scale: float, shift: float)
         knots.SetValue(i, t)
         mults.SetValue(i, 2)
     return Geom2d_BSplineCurve(poles, knots, mults, 1)
+
+
+def _own_cuts(cut: Sequence[TopoDS_Edge], vertex: TopoDS_Vertex, sharing: Sequence[TopoDS_Vertex]
+              ) -> List[TopoDS_Edge]:
+    """The cut curves of an open chain's end at ``vertex``: where the chain's other end
+    vertices in ``sharing`` are cut by the same end face (a post through an inclined plate,
+    filleted where it meets the plate's underside, ends on both sides on its own end
+    plane), the face cuts the blend at each end, and each end keeps the curves nearer to
+    it than to those vertices.  Each end then has its one curve, and the insertion can
+    rebuild the faces in place instead of splitting them by the General Fuse."""
+    if len(cut) < 2 or not sharing:
+        return list(cut)
+    return [e for e in cut if all(distance(e, vertex) < distance(e, other) for other in sharing)]
 
 
 def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoDS_Vertex,

@@ -73,6 +73,16 @@ def _bracket():
     return part.val(), [part.edges(bracket.Near(p)).val() for p in bracket.EDGES.values()]
 
 
+def _fuzz(case):
+    """A fuzz case's part and its picked edges (tests/fuzz_cases.py)."""
+    def make():
+        import fuzz_cases as fc
+
+        solid = fc.build_part(case)
+        return solid, fc.select_edges(case, solid)
+    return make
+
+
 CASES = {
     "top ring": (_selection(top_ring), laws.constant(1.0)),
     "boss foot": (_selection(boss_foot_ring), laws.chord(1.2)),
@@ -119,6 +129,15 @@ CASES = {
                                           .fillet(1.5).faces(cq.selectors.NearestToPointSelector((0, 0, 0)))
                                           .edges()), laws.constant(0.6)),
     "bracket's eight edges": (_bracket, laws.constant(2.0 ** 0.5)),
+    # open chains whose two ends one end face cuts: each end its own cut curve
+    "post's edge under an inclined plate": (_fuzz(
+        {"family": "cylinder_plate", "dims": {"plate": 21.4217, "thickness": 5.7803, "incline": 22.1516,
+                                              "radius": 6.0, "height": 6.0}, "focus": False, "picks": [53]}),
+        laws.constant(1.0)),
+    "two cylinders' open intersection": (_fuzz(
+        {"family": "two_cylinders", "dims": {"r1": 5.5577, "r2": 3.1373, "angle": 35.0, "offset": 0.0,
+                                             "length": 14.2776}, "focus": False, "picks": [5793]}),
+        laws.constant(1.0)),
     "slot's floor": (_selection(lambda: cq.Workplane().box(20, 10, 5).faces(">Z").workplane().slot2D(10, 4)
                                 .cutBlind(-3).faces(cq.selectors.NearestToPointSelector((0, 0, -0.5))).edges()),
                      laws.constant(0.5)),
