@@ -364,17 +364,16 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     sided = False  # a cap's side runs across a base face
     end_sides: dict = {}  # an end vertex's key: those sides
     if not closed:
-        end_vertices = chain_end_vertices(chain)
-        for vertex in end_vertices:
-            k, own, others = chain_end(shape, chain, vertex)
+        at_ends = [(vertex, chain_end(shape, chain, vertex)) for vertex in chain_end_vertices(chain)]
+        for vertex, (k, own, others) in at_ends:
             point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
             if len(others) != 1:
                 raise CornerError(
                     f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} faces "
                     f"meet; a corner patch would be needed there (not supported yet)"
                 )
-            sharing = [v for v in end_vertices if not v.IsSame(vertex)
-                       and any(f.IsSame(others[0]) for f in chain_end(shape, chain, v)[2])]
+            sharing = [v for v, (_, _, theirs) in at_ends
+                       if not v.IsSame(vertex) and any(f.IsSame(others[0]) for f in theirs)]
             cut = _own_cuts(_cut_edges(blends[owners[k]], others[0], shape), vertex, sharing)
             if not cut:
                 raise TopologyError(
