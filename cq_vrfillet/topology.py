@@ -31,6 +31,7 @@ edges' pcurves are given before either and sharpened after it (:mod:`cq_vrfillet
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
@@ -56,6 +57,7 @@ from .brep import subshapes
 from .region_check import valid_where_changed
 from .volumes import faces_volume, volume
 from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
+from .vec import angle_between
 from .assembly import _assembled, _copied_together, _sew_solid
 from .cuts import _cut_edges, _section_edges, _untrimmed_face
 from .pcurves import _give_pcurves, _give_planar_pcurves, _planar_pcurve, _poles, sharpen_pcurves
@@ -1169,7 +1171,8 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
         section = [e for e in _section_edges(_untrimmed_face(end_face, shape), base)
                    if distance(e, vertex) < tol and distance(e, end_vertex) < tol]
         if not section:
-            raise TopologyError(f"{where}: the end cap's side across a base face could not be found")
+            raise TopologyError(f"{where}: the end cap's side across a base face could not be found: "
+                                f"{_end_overrun(shape, end_face, corner, ends, base_faces, tol)}")
         curve = BRep_Tool.Curve_s(section[0], 0.0, 1.0)
         params = []
         for p in (corner, end):
@@ -1182,6 +1185,34 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
             raise TopologyError(f"{where}: the end cap's side could not be made")
         sides.append(maker.Edge())
     return sides
+
+
+def _end_overrun(shape: TopoDS_Shape, end_face: TopoDS_Face, corner: FloatArray, ends: Sequence[FloatArray],
+                 base_faces: Sequence[TopoDS_Face], tol: float) -> str:
+    """Why an end cap's side could not be found, in words: where the end face's surface
+    cuts the blend outside the end face (an end face narrower than the blend, such as a
+    wedge's narrow top; or one nearly along a base face, such as a polygon's side turned
+    a few degrees), and the angle it meets a base face at when that is small."""
+    from .surfaces.occt import from_face
+
+    table = adjacency(shape)
+    gaps = [distance(end_face, point_vertex(p)) for p in ends]
+    k = int(np.argmax(gaps))
+    said = []
+    if gaps[k] > tol:
+        said.append(f"the end face (face {table.face_index(end_face)}) is narrower than the blend there: its surface "
+                    f"cuts the blend {gaps[k]:.3g} beyond the face, at {np.round(ends[k], 6).tolist()}, so the blend "
+                    f"would run on into the faces beyond it (an end across several faces is not supported yet)")
+    end_surface = from_face(end_face)
+    end_normal = end_surface.normal(end_surface.project(corner).uv)
+    for base in base_faces:
+        surface = from_face(base)
+        angle = math.degrees(angle_between(end_normal, surface.normal(surface.project(corner).uv)))
+        angle = min(angle, 180.0 - angle)
+        if angle < 15.0:
+            said.append(f"it meets face {table.face_index(base)} at {angle:.2g}°, nearly along the blend")
+    return "; ".join(said or ["the end face's surface does not cross that base face between the vertex and the "
+                              "cut curve"]) + " — use a smaller law"
 
 
 def _edge_midpoint(edge: TopoDS_Edge) -> TopoDS_Vertex:

@@ -12,6 +12,7 @@ from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
+from OCP.gp import gp_Pnt
 
 import cq_vrfillet as vr
 from cq_vrfillet import laws, topology
@@ -810,4 +811,36 @@ def test_a_ball_wider_than_a_cone_top_is_refused_by_name():
     assert stated == pytest.approx(curvature, rel=1e-5)
     assert volume(cone.wrapped) == before and cone.isValid()
     made = vr.vr_fillet(cone, [rim], laws.constant(0.2))
+    assert cq.Shape.cast(made).isValid() and volume(made) < before
+
+
+def test_an_end_face_narrower_than_the_blend_is_named_with_where_it_is_overrun():
+    """A wedge's slanted edge ends at a top face 0.5 wide: with radius 1 the top face's
+    plane cuts the blend 1.9 beyond the face, where the blend would run on into the far
+    slanted face.  The TopologyError names that face (the top, by index), the point where
+    the plane cuts the blend (on the top's plane, that far from the face: both measured
+    here) and asks for a smaller law; the part stays as it was, and radius 0.2 is made."""
+    import re
+
+    w, depth, slope = 8.9601, 8.9601, math.radians(25.0)
+    h = 0.5 * (w - 0.5) * math.tan(slope)  # both sides at 25°, the top 0.5 wide
+    x1, x2 = h / math.tan(slope), w - h / math.tan(slope)
+    wedge = cq.Workplane("XZ").polyline([(0, 0), (w, 0), (x2, h), (x1, h)]).close().extrude(-depth).val()
+    edge = next(e for e in wedge.Edges() if e.geomType() == "LINE" and abs(e.Center().y - depth) < 1e-9
+                and 0.1 < e.Center().z < h - 0.1 and e.Center().x > w / 2)
+    before = volume(wedge.wrapped)
+    with pytest.raises(vr.TopologyError, match="narrower than the blend") as info:
+        vr.vr_fillet(wedge, [edge], laws.constant(1.0))
+    message = str(info.value)
+    index = int(re.search(r"the end face \(face (\d+)\)", message).group(1))
+    top = wedge.Faces()[index]
+    assert top.normalAt().z == pytest.approx(1.0) and top.Center().z == pytest.approx(h)
+    gap = float(re.search(r"cuts the blend ([0-9.e+-]+) beyond the face", message).group(1))
+    point = [float(x) for x in re.search(r"beyond the face, at \[([^\]]+)\]", message).group(1).split(",")]
+    assert point[2] == pytest.approx(h, abs=1e-6)
+    measured = BRepExtrema_DistShapeShape(BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex(), top.wrapped)
+    assert measured.Value() == pytest.approx(gap, rel=3e-3) and gap > 1.0  # three digits stated
+    assert "smaller law" in message
+    assert volume(wedge.wrapped) == before and wedge.isValid()
+    made = vr.vr_fillet(wedge, [edge], laws.constant(0.2))
     assert cq.Shape.cast(made).isValid() and volume(made) < before
