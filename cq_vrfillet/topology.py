@@ -382,6 +382,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                     f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
                     f"march the spine with a larger margin"
                 )
+            _check_cut_across(shape, blends[owners[k]], cut, others[0], own, point, where)
             # the end face either covers the corner between the vertex and the cut curve (a
             # box's side at a convex edge, a pocket's floor at a concave one: that corner
             # piece goes) or does not reach it (a plate under a boss's convex edge, an
@@ -1122,6 +1123,43 @@ def _iso_segment(alpha: float, t0: float, t1: float, scale: float, shift: float)
         knots.SetValue(i, t)
         mults.SetValue(i, 2)
     return Geom2d_BSplineCurve(poles, knots, mults, 1)
+
+
+def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoDS_Edge], end_face: TopoDS_Face,
+                      base_faces: Sequence[TopoDS_Face], corner: FloatArray, where: str) -> None:
+    """TopologyError where the end face's surface does not cut the blend from side to side:
+    no cut curve reaches one of the blend's sides (α = 0, on P, or α = 1, on Q) within the
+    reach of its surface.  An end face nearly along a base face (a polygon's side turned a
+    few degrees from the next) cuts the blend along its length instead of across it, and
+    only part of the cross section ends there.  Curves without a pcurve on the blend are
+    not judged."""
+    from .surfaces.occt import from_face
+
+    reached = set()
+    for edge in cut:
+        pcurve = BRep_Tool.CurveOnSurface_s(edge, blend.surface, TopLoc_Location(), 0.0, 0.0)
+        if pcurve is None:
+            return
+        first, last = BRep_Tool.Range_s(edge)
+        for t in (first, last):
+            alpha = pcurve.Value(t).X()
+            reached.update(side for side, at in ((0, 0.0), (1, 1.0)) if abs(alpha - at) <= 1e-6)
+    if reached == {0, 1}:
+        return
+    table = adjacency(shape)
+    end_surface = from_face(end_face)
+    end_normal = end_surface.normal(end_surface.project(corner).uv)
+    angles = []
+    for base in base_faces:
+        surface = from_face(base)
+        angle = math.degrees(angle_between(end_normal, surface.normal(surface.project(corner).uv)))
+        angles.append((min(angle, 180.0 - angle), table.face_index(base)))
+    angle, index = min(angles)
+    raise TopologyError(
+        f"{where}: the end face at {np.round(corner, 6).tolist()} (face {table.face_index(end_face)}) does not cut "
+        f"the blend from side to side: it meets face {index} at {angle:.2g}°, and within the blend's reach its "
+        f"surface crosses {'only one' if reached else 'neither'} of the blend's two sides — use a smaller law"
+    )
 
 
 def _own_cuts(cut: Sequence[TopoDS_Edge], vertex: TopoDS_Vertex, sharing: Sequence[TopoDS_Vertex]
