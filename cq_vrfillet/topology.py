@@ -1155,10 +1155,14 @@ def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoD
         angle = math.degrees(angle_between(end_normal, surface.normal(surface.project(corner).uv)))
         angles.append((min(angle, 180.0 - angle), table.face_index(base)))
     angle, index = min(angles)
+    along = 1.0 / math.tan(math.radians(max(angle, 1e-6)))
     raise TopologyError(
         f"{where}: the end face at {np.round(corner, 6).tolist()} (face {table.face_index(end_face)}) does not cut "
         f"the blend from side to side: it meets face {index} at {angle:.2g}°, and within the blend's reach its "
-        f"surface crosses {'only one' if reached else 'neither'} of the blend's two sides — use a smaller law"
+        f"surface crosses {'only one' if reached else 'neither'} of the blend's two sides.  At that angle a cut "
+        f"across the blend runs about {along:.3g} times the radius along it: pass a larger margin (how far the "
+        f"blend runs past the edge's end; the radius by default) with a law small enough for the end face to "
+        f"hold that cut, or fillet the next edge in the same chain (a corner there: not supported yet)"
     )
 
 

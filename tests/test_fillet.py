@@ -844,3 +844,36 @@ def test_an_end_face_narrower_than_the_blend_is_named_with_where_it_is_overrun()
     assert volume(wedge.wrapped) == before and wedge.isValid()
     made = vr.vr_fillet(wedge, [edge], laws.constant(0.2))
     assert cq.Shape.cast(made).isValid() and volume(made) < before
+
+
+def test_an_end_face_along_the_blend_is_refused_by_name_and_its_advice_works():
+    """A prism's top edge whose end face turns only 3° from the edge's side face: that
+    face's plane cuts the blend along about r / tan 3° = 19 r instead of across it, past
+    the blend's reach.  The TopologyError says so before anything is inserted: it names
+    the end face and the angle (both measured here from the faces), and the length in
+    radii.  Its advice holds: a smaller law with a larger margin (radius 0.2, margin 5:
+    a cut of 3.8 on an end face 5 long) makes a valid, tangent fillet."""
+    import re
+
+    turn = math.radians(3.0)
+    prism = (cq.Workplane().polyline([(0, 0), (10, 0), (10 + 5 * math.cos(turn), 5 * math.sin(turn)), (12, 8), (0, 8)])
+             .close().extrude(4).val())
+    edge = next(e for e in prism.Edges() if abs(e.Center().x - 5) < 1e-9 and abs(e.Center().y) < 1e-9
+                and abs(e.Center().z - 4) < 1e-9)
+    before = volume(prism.wrapped)
+    with pytest.raises(vr.TopologyError, match="does not cut the blend from side to side") as info:
+        vr.vr_fillet(prism, [edge], laws.constant(1.0))
+    message = str(info.value)
+    end, side = (prism.Faces()[int(i)] for i in re.search(r"\(face (\d+)\) does not cut.*meets face (\d+) at",
+                                                           message).groups())
+    measured = math.degrees(math.acos(abs(end.normalAt().dot(side.normalAt()))))
+    assert measured == pytest.approx(3.0, abs=1e-9)
+    assert float(re.search(r"meets face \d+ at ([0-9.]+)°", message).group(1)) == pytest.approx(measured, abs=0.05)
+    assert float(re.search(r"runs about ([0-9.]+) times the radius", message).group(1)) == pytest.approx(
+        1.0 / math.tan(turn), rel=3e-3)
+    assert end.Center().x > 10.0 and side.Center().y == pytest.approx(0.0, abs=1e-9)
+    assert volume(prism.wrapped) == before and prism.isValid()
+    made = cq.Shape.cast(vr.vr_fillet(prism, [edge], laws.constant(0.2), margin=5.0))
+    assert made.isValid() and volume(made.wrapped) < before
+    ours = [e for e in continuity(made).edges if "bspline" in e.surface_types]  # not the prism's own 3° edge
+    assert ours and max(e.max_gap for e in ours) <= 1e-7 and max(e.max_angle for e in ours) <= 1e-6
