@@ -382,7 +382,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                     f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
                     f"march the spine with a larger margin"
                 )
-            _check_cut_across(shape, blends[owners[k]], cut, others[0], own, point, where)
+            _check_cut_across(shape, blends[owners[k]], cut, others[0], own, point, tol, where)
             # the end face either covers the corner between the vertex and the cut curve (a
             # box's side at a convex edge, a pocket's floor at a concave one: that corner
             # piece goes) or does not reach it (a plate under a boss's convex edge, an
@@ -1126,27 +1126,70 @@ def _iso_segment(alpha: float, t0: float, t1: float, scale: float, shift: float)
 
 
 def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoDS_Edge], end_face: TopoDS_Face,
-                      base_faces: Sequence[TopoDS_Face], corner: FloatArray, where: str) -> None:
-    """TopologyError where the end face's surface does not cut the blend from side to side:
-    no cut curve reaches one of the blend's sides (α = 0, on P, or α = 1, on Q) within the
-    reach of its surface.  An end face nearly along a base face (a polygon's side turned a
-    few degrees from the next) cuts the blend along its length instead of across it, and
-    only part of the cross section ends there.  Curves without a pcurve on the blend are
-    not judged."""
-    from .surfaces.occt import from_face
+                      base_faces: Sequence[TopoDS_Face], corner: FloatArray, tol: float, where: str) -> None:
+    """TopologyError where the end face's surface does not end the blend at the vertex:
 
-    reached = set()
-    for edge in cut:
-        pcurve = BRep_Tool.CurveOnSurface_s(edge, blend.surface, TopLoc_Location(), 0.0, 0.0)
-        if pcurve is None:
-            return
-        first, last = BRep_Tool.Range_s(edge)
-        for t in (first, last):
-            alpha = pcurve.Value(t).X()
-            reached.update(side for side, at in ((0, 0.0), (1, 1.0)) if abs(alpha - at) <= 1e-6)
-    if reached == {0, 1}:
+    - no cut curve reaches one of the blend's sides (α = 0, on P, or α = 1, on Q) within
+      the reach of its surface: an end face nearly along a base face (a polygon's side
+      turned a few degrees from the next) cuts the blend along its length instead of
+      across it.  Curves without a pcurve on the blend are not judged;
+    - else, a cut curve ends more than 10 ``tol`` from the end face and from both base
+      faces: the end face is narrower than the blend (a wedge's narrow top), and the
+      blend would run on into the faces beyond it (on the fuzz's valid calls the cut
+      curves end within 1e-10 of one of those faces; on these, 0.02 to 5 away).
+
+    Both would otherwise fail later, as an open sewn shell or a cap's side not found."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    reached = _sides_reached(blend.surface, cut)
+    if reached is None:
         return
     table = adjacency(shape)
+    at = f"{where}: the end face at {np.round(corner, 6).tolist()} (face {table.face_index(end_face)})"
+    if reached != {0, 1}:
+        angle, index = _sharpest_meeting(end_face, base_faces, corner, table)
+        raise TopologyError(
+            f"{at} does not cut the blend from side to side: it meets face {index} at {angle:.2g}°, and within "
+            f"the blend's reach its surface crosses {'only one' if reached else 'neither'} of the blend's two "
+            f"sides.  At that angle a cut across the blend runs about "
+            f"{1.0 / math.tan(math.radians(max(angle, 1e-6))):.3g} times the radius along it: pass a larger margin "
+            f"(how far the blend runs past the edge's end; the radius by default) with a law small enough for the "
+            f"end face to hold that cut, or fillet the next edge in the same chain (a corner there: not supported "
+            f"yet)"
+        )
+    for edge in cut:
+        curve = BRepAdaptor_Curve(edge)
+        for t in (curve.FirstParameter(), curve.LastParameter()):
+            point = np.array(curve.Value(t).Coord())
+            gap = min(distance(face, point_vertex(point)) for face in (end_face, *base_faces))
+            if gap > 10.0 * tol:
+                raise TopologyError(
+                    f"{at} is narrower than the blend there: its surface cuts the blend {gap:.3g} beyond it and the "
+                    f"edge's faces, at {np.round(point, 6).tolist()}, so the blend would run on into the faces "
+                    f"beyond them (an end across several faces is not supported yet) — use a smaller law"
+                )
+
+
+def _sides_reached(surface: Geom_BSplineSurface, cut: Sequence[TopoDS_Edge]) -> Optional[set]:
+    """The blend's sides (0: α = 0, 1: α = 1) the cut curves' ends lie on, by their
+    pcurves on the blend; None when a curve has none."""
+    reached = set()
+    for edge in cut:
+        pcurve = BRep_Tool.CurveOnSurface_s(edge, surface, TopLoc_Location(), 0.0, 0.0)
+        if pcurve is None:
+            return None
+        for t in BRep_Tool.Range_s(edge):
+            alpha = pcurve.Value(t).X()
+            reached.update(side for side, at in ((0, 0.0), (1, 1.0)) if abs(alpha - at) <= 1e-6)
+    return reached
+
+
+def _sharpest_meeting(end_face: TopoDS_Face, base_faces: Sequence[TopoDS_Face], corner: FloatArray, table
+                      ) -> Tuple[float, int]:
+    """The smallest angle, in degrees, between the end face and a base face at the corner
+    (their normals there, either way round), and that base face's index."""
+    from .surfaces.occt import from_face
+
     end_surface = from_face(end_face)
     end_normal = end_surface.normal(end_surface.project(corner).uv)
     angles = []
@@ -1154,16 +1197,7 @@ def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoD
         surface = from_face(base)
         angle = math.degrees(angle_between(end_normal, surface.normal(surface.project(corner).uv)))
         angles.append((min(angle, 180.0 - angle), table.face_index(base)))
-    angle, index = min(angles)
-    along = 1.0 / math.tan(math.radians(max(angle, 1e-6)))
-    raise TopologyError(
-        f"{where}: the end face at {np.round(corner, 6).tolist()} (face {table.face_index(end_face)}) does not cut "
-        f"the blend from side to side: it meets face {index} at {angle:.2g}°, and within the blend's reach its "
-        f"surface crosses {'only one' if reached else 'neither'} of the blend's two sides.  At that angle a cut "
-        f"across the blend runs about {along:.3g} times the radius along it: pass a larger margin (how far the "
-        f"blend runs past the edge's end; the radius by default) with a law small enough for the end face to "
-        f"hold that cut, or fillet the next edge in the same chain (a corner there: not supported yet)"
-    )
+    return min(angles)
 
 
 def _own_cuts(cut: Sequence[TopoDS_Edge], vertex: TopoDS_Vertex, sharing: Sequence[TopoDS_Vertex]
@@ -1235,8 +1269,6 @@ def _end_overrun(shape: TopoDS_Shape, end_face: TopoDS_Face, corner: FloatArray,
     cuts the blend outside the end face (an end face narrower than the blend, such as a
     wedge's narrow top; or one nearly along a base face, such as a polygon's side turned
     a few degrees), and the angle it meets a base face at when that is small."""
-    from .surfaces.occt import from_face
-
     table = adjacency(shape)
     gaps = [distance(end_face, point_vertex(p)) for p in ends]
     k = int(np.argmax(gaps))
@@ -1245,14 +1277,9 @@ def _end_overrun(shape: TopoDS_Shape, end_face: TopoDS_Face, corner: FloatArray,
         said.append(f"the end face (face {table.face_index(end_face)}) is narrower than the blend there: its surface "
                     f"cuts the blend {gaps[k]:.3g} beyond the face, at {np.round(ends[k], 6).tolist()}, so the blend "
                     f"would run on into the faces beyond it (an end across several faces is not supported yet)")
-    end_surface = from_face(end_face)
-    end_normal = end_surface.normal(end_surface.project(corner).uv)
-    for base in base_faces:
-        surface = from_face(base)
-        angle = math.degrees(angle_between(end_normal, surface.normal(surface.project(corner).uv)))
-        angle = min(angle, 180.0 - angle)
-        if angle < 15.0:
-            said.append(f"it meets face {table.face_index(base)} at {angle:.2g}°, nearly along the blend")
+    angle, index = _sharpest_meeting(end_face, base_faces, corner, table)
+    if angle < 15.0:
+        said.append(f"it meets face {index} at {angle:.2g}°, nearly along the blend")
     return "; ".join(said or ["the end face's surface does not cross that base face between the vertex and the "
                               "cut curve"]) + " — use a smaller law"
 

@@ -816,11 +816,14 @@ def test_a_ball_wider_than_a_cone_top_is_refused_by_name():
 
 def test_an_end_face_narrower_than_the_blend_is_named_with_where_it_is_overrun():
     """A wedge's slanted edge ends at a top face 0.5 wide: with radius 1 the top face's
-    plane cuts the blend 1.9 beyond the face, where the blend would run on into the far
-    slanted face.  The TopologyError names that face (the top, by index), the point where
-    the plane cuts the blend (on the top's plane, that far from the face: both measured
-    here) and asks for a smaller law; the part stays as it was, and radius 0.2 is made."""
+    plane cuts the blend beyond the top and the edge's two faces, where the blend would
+    run on into the far slanted face.  The TopologyError says so before anything is
+    inserted: it names the top (by index) and the point where its plane cuts the blend,
+    which lies on that plane, as far from the three faces as it says (both measured
+    here); it asks for a smaller law, and radius 0.2 is made."""
     import re
+
+    from cq_vrfillet.adjacency import adjacency
 
     w, depth, slope = 8.9601, 8.9601, math.radians(25.0)
     h = 0.5 * (w - 0.5) * math.tan(slope)  # both sides at 25°, the top 0.5 wide
@@ -832,14 +835,15 @@ def test_an_end_face_narrower_than_the_blend_is_named_with_where_it_is_overrun()
     with pytest.raises(vr.TopologyError, match="narrower than the blend") as info:
         vr.vr_fillet(wedge, [edge], laws.constant(1.0))
     message = str(info.value)
-    index = int(re.search(r"the end face \(face (\d+)\)", message).group(1))
-    top = wedge.Faces()[index]
+    top = wedge.Faces()[int(re.search(r"\(face (\d+)\) is narrower", message).group(1))]
     assert top.normalAt().z == pytest.approx(1.0) and top.Center().z == pytest.approx(h)
-    gap = float(re.search(r"cuts the blend ([0-9.e+-]+) beyond the face", message).group(1))
-    point = [float(x) for x in re.search(r"beyond the face, at \[([^\]]+)\]", message).group(1).split(",")]
+    gap = float(re.search(r"cuts the blend ([0-9.e+-]+) beyond it", message).group(1))
+    point = [float(x) for x in re.search(r"edge's faces, at \[([^\]]+)\]", message).group(1).split(",")]
     assert point[2] == pytest.approx(h, abs=1e-6)
-    measured = BRepExtrema_DistShapeShape(BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex(), top.wrapped)
-    assert measured.Value() == pytest.approx(gap, rel=3e-3) and gap > 1.0  # three digits stated
+    vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
+    faces = [top.wrapped] + list(adjacency(wedge.wrapped).faces_of_edge(edge.wrapped))
+    measured = min(BRepExtrema_DistShapeShape(vertex, face).Value() for face in faces)
+    assert measured == pytest.approx(gap, rel=3e-3) and gap > 0.1  # three digits stated
     assert "smaller law" in message
     assert volume(wedge.wrapped) == before and wedge.isValid()
     made = vr.vr_fillet(wedge, [edge], laws.constant(0.2))
