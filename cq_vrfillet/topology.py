@@ -1140,6 +1140,8 @@ def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoD
 
     Both would otherwise fail later, as an open sewn shell or a cap's side not found."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.BRepClass import BRepClass_FaceClassifier
+    from OCP.TopAbs import TopAbs_IN, TopAbs_ON
 
     reached = _sides_reached(blend.surface, cut)
     if reached is None:
@@ -1160,8 +1162,16 @@ def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoD
     for edge in cut:
         curve = BRepAdaptor_Curve(edge)
         for t in (curve.FirstParameter(), curve.LastParameter()):
-            point = np.array(curve.Value(t).Coord())
-            gap = min(distance(face, point_vertex(point)) for face in (end_face, *base_faces))
+            at_end = curve.Value(t)
+            # the cut lies on the end face's surface, so the classifier's projection onto it
+            # is the point itself: on the face, or not (a quarter of a distance's cost)
+            if BRepClass_FaceClassifier(end_face, at_end, 10.0 * tol).State() in (TopAbs_IN, TopAbs_ON):
+                continue
+            point = np.array(at_end.Coord())
+            vertex = point_vertex(point)
+            if any(distance(face, vertex) <= 10.0 * tol for face in base_faces):
+                continue
+            gap = min(distance(face, vertex) for face in (end_face, *base_faces))
             if gap > 10.0 * tol:
                 raise TopologyError(
                     f"{at} is narrower than the blend there: its surface cuts the blend {gap:.3g} beyond it and the "
