@@ -977,9 +977,13 @@ def project_onto_fit(curve: FittedCurve, beta: ArrayLike, targets: ArrayLike, P:
     else:  # out of iterations: the residual where the last step landed
         geometry, _ = _geometry(curve, beta, P, Q)
         residual = geometry - targets
-    blocks = residual.reshape(-1, 3, 3)  # rows of (ΔO, ΔP, ΔQ)
-    errors = np.sqrt(np.einsum("ijk,ijk->ij", blocks, blocks))
-    return beta, errors
+    return beta, _triple_errors(residual)
+
+
+def _triple_errors(residual: FloatArray) -> FloatArray:
+    """(|ΔO|, |ΔP|, |ΔQ|) of residuals (n, 9) of the (O, P, Q) triples, shape (n, 3)."""
+    blocks = residual.reshape(-1, 3, 3)
+    return np.sqrt(np.einsum("ijk,ijk->ij", blocks, blocks))
 
 
 def chord_length_params(points: ArrayLike, closed: bool) -> FloatArray:
@@ -1212,8 +1216,7 @@ def straight_fit(P: Surface, Q: Surface, spine: Spine, kind: str = "spherical", 
     curve = FittedCurve(DEGREE, np.r_[np.zeros(DEGREE + 1), np.ones(DEGREE + 1)],
                         data[0] + thirds * (data[-1] - data[0]), False)
     geometry, _ = _geometry(curve, beta, P, Q)
-    blocks = (geometry - targets).reshape(-1, 3, 3)
-    errors = np.sqrt(np.einsum("ijk,ijk->ij", blocks, blocks)).max(axis=0)
+    errors = _triple_errors(geometry - targets).max(axis=0)
     if float(errors.max()) > _SAMPLED_FRACTION * tol:
         return None
     return SpineFit(kind, curve, beta, float(errors[0]), float(errors[1]), float(errors[2]), states, tol,

@@ -1173,11 +1173,16 @@ def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoD
                 continue
             gap = min(distance(face, vertex) for face in (end_face, *base_faces))
             if gap > 10.0 * tol:
-                raise TopologyError(
-                    f"{at} is narrower than the blend there: its surface cuts the blend {gap:.3g} beyond it and the "
-                    f"edge's faces, at {np.round(point, 6).tolist()}, so the blend would run on into the faces "
-                    f"beyond them (an end across several faces is not supported yet) — use a smaller law"
-                )
+                said = _overrun(gap, point, "it and the edge's faces")
+                raise TopologyError(f"{at} {said} — use a smaller law")
+
+
+def _overrun(gap: float, point: FloatArray, beyond: str) -> str:
+    """How an end face narrower than the blend is said: its surface cuts the blend ``gap``
+    beyond ``beyond``, at ``point``."""
+    return (f"is narrower than the blend there: its surface cuts the blend {gap:.3g} beyond {beyond}, at "
+            f"{np.round(point, 6).tolist()}, so the blend would run on into the faces beyond (an end across "
+            f"several faces is not supported yet)")
 
 
 def _sides_reached(surface: Geom_BSplineSurface, cut: Sequence[TopoDS_Edge]) -> Optional[set]:
@@ -1245,8 +1250,9 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
                  np.array(curve.Value(curve.LastParameter()).Coord())]
     sides = []
     for base in base_faces:
-        # the cut's end on this base face; of several (both ends of a chain cut by one end
-        # face), the one nearest to this corner
+        # the cut's end on this base face; of several (more than one cut curve at this end),
+        # the one nearest to this corner (each end of a chain that one end face cuts at both
+        # has its own curve: _own_cuts)
         on_base = [p for p in ends if distance(base, point_vertex(p)) < tol]
         end = (min(on_base, key=lambda p: float(np.linalg.norm(p - corner))) if on_base else
                min(ends, key=lambda p: distance(base, point_vertex(p))))
@@ -1284,9 +1290,7 @@ def _end_overrun(shape: TopoDS_Shape, end_face: TopoDS_Face, corner: FloatArray,
     k = int(np.argmax(gaps))
     said = []
     if gaps[k] > tol:
-        said.append(f"the end face (face {table.face_index(end_face)}) is narrower than the blend there: its surface "
-                    f"cuts the blend {gaps[k]:.3g} beyond the face, at {np.round(ends[k], 6).tolist()}, so the blend "
-                    f"would run on into the faces beyond it (an end across several faces is not supported yet)")
+        said.append(f"the end face (face {table.face_index(end_face)}) {_overrun(gaps[k], ends[k], 'the face')}")
     angle, index = _sharpest_meeting(end_face, base_faces, corner, table)
     if angle < 15.0:
         said.append(f"it meets face {index} at {angle:.2g}°, nearly along the blend")

@@ -251,10 +251,10 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
     count = raw_poles.shape[0]
     low, high = knots[degree], knots[count]
     if not periodic:
-        span = 1e-12 * max(1.0, high - low)
-        if t0 < low - span or t1 > high + span:
+        inside = _within(t0, t1, low, high)
+        if inside is None:
             return None
-        t0, t1 = max(t0, low), min(t1, high)
+        t0, t1 = inside
     poles = cartesian = raw_poles - centre
     rational = weights is not None and _unequal(weights)
     if rational:
@@ -280,6 +280,15 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
     return points, degree, rational, cartesian
 
 
+def _within(t0: float, t1: float, low: float, high: float) -> Optional[Tuple[float, float]]:
+    """[t0, t1] held to a non-periodic spline's range [low, high] (within 1e-12 of its
+    length, rounded onto it), or None where it leaves the range."""
+    span = 1e-12 * max(1.0, high - low)
+    if t0 < low - span or t1 > high + span:
+        return None
+    return max(t0, low), min(t1, high)
+
+
 def _unequal(weights: FloatArray) -> bool:
     """Whether a rational spline's weights differ: weights equal but for rounding (a box
     edge's linkage: 1 ± 4e-16) make the polynomial spline of the same poles, within 2 ×
@@ -298,11 +307,10 @@ def _few_pole_spans(spline, t0: float, t1: float, centre: FloatArray):
     from OCP.gp import gp_Pnt2d, gp_Vec2d
 
     degree, count = spline.Degree(), spline.NbPoles()
-    low, high = spline.FirstParameter(), spline.LastParameter()
-    span = 1e-12 * max(1.0, high - low)
-    if t0 < low - span or t1 > high + span:
+    inside = _within(t0, t1, spline.FirstParameter(), spline.LastParameter())
+    if inside is None:
         return None
-    t0, t1 = max(t0, low), min(t1, high)
+    t0, t1 = inside
     pole = spline.Pole
     cartesian = np.array([pole(i).Coord() for i in range(1, count + 1)]) - centre
     rational = spline.IsRational() and _unequal(np.array([spline.Weight(i) for i in range(1, count + 1)]))
