@@ -34,6 +34,7 @@ from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface
 from .revolved import common_axis, ring_curves, ring_spine
+from .straight import straight_spine
 from .spine import _angle_between, ball_curvature_ratio
 from .topology import (CornerError, TopologyError, chain_end_vertices, distance, insert_blend_chain, make_blend_face,
                        point_vertex, subshapes, with_linkage_pcurves)
@@ -697,7 +698,11 @@ def _check_volume_moved(change: float, convex: bool, where: str) -> None:
 def _march(solid: TopoDS_Shape, setup: Any, law: RadiusLaw, edge: TopoDS_Edge, margin: float,
            march_options: dict) -> Any:
     """:func:`march_spine` between the edge's faces; a march that fails where its balls
-    already cut through a face (see :func:`_check_ball_sides`) is reported as that."""
+    already cut through a face (see :func:`_check_ball_sides`) is reported as that.
+    Between two planes the spine is a line and needs no march (:func:`straight_spine`)."""
+    spine = straight_spine(setup.P, setup.Q, law, edge, margin=margin, **march_options)
+    if spine is not None:
+        return spine
     try:
         return march_spine(setup.P, setup.Q, law, edge, margin=margin, **march_options)
     except SpineError as exc:

@@ -10,8 +10,9 @@ a 2-D classifier, and the normal follows the face's orientation.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
-from typing import Any, Optional, Tuple
+from typing import Any, List, Optional, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -61,6 +62,7 @@ class FaceTrim:
         self._face = face
         self._tol = tol
         self._built: Optional[BRepTopAdaptor_FClass2d] = None
+        self._boundary: Optional[Tuple[list, list, Tuple[float, float, float, float]]] = None
 
     @property
     def _classifier(self) -> BRepTopAdaptor_FClass2d:
@@ -70,6 +72,83 @@ class FaceTrim:
 
     def contains(self, u: float, v: float, tol: float = 1e-9) -> bool:
         return self._classifier.Perform(gp_Pnt2d(u, v), True).value in _ON_FACE
+
+    def crossings(self, origin: Tuple[float, float], rate: Tuple[float, float]) -> Optional[List[float]]:
+        """Where the line origin + λ rate of the parameter plane meets the face's boundary:
+        the λ of every point it has in common with an edge's pcurve, ascending.
+        None when that is not known: an edge runs along the line, or OCCT's intersector
+        fails on a pcurve.  A line's pcurve is met in closed form, any other by
+        ``Geom2dAPI_InterCurveCurve`` with the line trimmed to the face's parameter box.
+        Points where the line only touches the boundary are among them: the caller tells
+        a crossing by the classifier on either side."""
+        if self._boundary is None:
+            self._boundary = _boundary_pieces(self._face)
+        segments, curves, box = self._boundary
+        ou, ov = float(origin[0]), float(origin[1])
+        du, dv = float(rate[0]), float(rate[1])
+        dd = du * du + dv * dv
+        if dd == 0.0:
+            return None
+        unit = math.sqrt(dd)
+        found = []
+        for (au, av), (bu, bv) in segments:  # a few, in floats: numpy's overhead is more
+            eu, ev = bu - au, bv - av
+            wu, wv = au - ou, av - ov
+            length = math.hypot(eu, ev)
+            denom = du * ev - dv * eu  # d × e
+            if abs(denom) <= 1e-12 * length * unit:
+                if abs(du * wv - dv * wu) <= self._tol * unit:
+                    return None  # an edge along the line
+                continue
+            mu = (wu * dv - wv * du) / denom
+            slack = self._tol / max(length, 1e-300)
+            if -slack <= mu <= 1.0 + slack:
+                found.append((wu * ev - wv * eu) / denom)
+        if curves:
+            from OCP.Geom2d import Geom2d_Line, Geom2d_TrimmedCurve
+            from OCP.Geom2dAPI import Geom2dAPI_InterCurveCurve
+            from OCP.gp import gp_Dir2d
+
+            u0, u1, v0, v1 = box
+            reach = math.hypot(u1 - u0, v1 - v0) + math.hypot(ou - (u0 + u1) / 2, ov - (v0 + v1) / 2)
+            line = Geom2d_TrimmedCurve(Geom2d_Line(gp_Pnt2d(ou, ov), gp_Dir2d(du, dv)), -reach, reach)
+            for curve in curves:
+                try:
+                    meeting = Geom2dAPI_InterCurveCurve(line, curve, self._tol)
+                except Exception as exc:  # noqa: BLE001 - OCCT's own failures only
+                    if not raised_by_occt(exc):
+                        raise
+                    return None
+                if meeting.NbSegments() > 0:
+                    return None
+                for i in range(1, meeting.NbPoints() + 1):
+                    pu, pv = meeting.Point(i).Coord()
+                    found.append(((pu - ou) * du + (pv - ov) * dv) / dd)
+        return sorted(found)
+
+
+def _boundary_pieces(face: TopoDS_Face) -> Tuple[list, list, Tuple[float, float, float, float]]:
+    """The face's edges in its parameter plane, for :meth:`FaceTrim.crossings`: the
+    straight ones as segments ((u, v) of each end), the others as trimmed pcurves; and the
+    face's parameter box (u0, u1, v0, v1)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve2d
+    from OCP.Geom2d import Geom2d_TrimmedCurve
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopExp import TopExp_Explorer
+
+    segments, curves = [], []
+    explorer = TopExp_Explorer(face, TopAbs_EDGE)
+    while explorer.More():
+        edge = TopoDS.Edge_s(explorer.Current())
+        explorer.Next()
+        adaptor = BRepAdaptor_Curve2d(edge, face)
+        first, last = adaptor.FirstParameter(), adaptor.LastParameter()
+        if adaptor.GetType() == GeomAbs_CurveType.GeomAbs_Line:
+            segments.append((adaptor.Value(first).Coord(), adaptor.Value(last).Coord()))
+        else:
+            curves.append(Geom2d_TrimmedCurve(BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0), first, last))
+    box = BRepTools.UVBounds_s(face)
+    return segments, curves, tuple(float(x) for x in box)
 
 
 def _frame(ax3: Any) -> Frame:

@@ -1,0 +1,178 @@
+"""The spine between two planes without a march (cq_vrfillet.straight), and the face
+boundary's crossings it reads (FaceTrim.crossings)."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import cadquery as cq
+import numpy as np
+import pytest
+
+import cq_vrfillet as vr
+from cq_vrfillet import fillet as fillet_module
+from cq_vrfillet import laws
+from cq_vrfillet.edges import edge_surfaces
+from cq_vrfillet.fillet import vr_fillet
+from cq_vrfillet.straight import straight_spine
+from cq_vrfillet.volumes import volume
+
+from test_fillet import box_edge
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "examples"))
+
+LAWS = [laws.constant(1.0), laws.arc_length(1.0), laws.chord(1.5), laws.power(1.0, 1.4)]
+# the hole in the top face that the foot line x = 4 of the box's edge (radius 1) crosses
+HOLE_CENTRE, HOLE_RADIUS = (3.8, 1.5), 0.5
+
+
+def _box():
+    solid = cq.Workplane().box(10, 6, 4).val()
+    return solid, cq.Workplane().add(solid).edges(">Z and >X").val()
+
+
+def _holed_box():
+    solid = (cq.Workplane().box(10, 6, 4).faces(">Z").workplane().center(*HOLE_CENTRE)
+             .hole(2.0 * HOLE_RADIUS).val())
+    return solid, cq.Workplane().add(solid).edges(">Z and >X").val()
+
+
+def _l_block():
+    block = cq.Workplane("XZ").polyline([(0, 0), (8, 0), (8, 2), (2, 2), (2, 6), (0, 6)]).close().extrude(-5).val()
+    inner = [e for e in block.Edges() if abs(e.Center().x - 2) < 1e-9 and abs(e.Center().z - 2) < 1e-9]
+    return block, inner[0]
+
+
+def _wedge():
+    """A prism whose top meets a side at 60°: a slanted convex edge, end faces square to it."""
+    solid = cq.Workplane("XZ").polyline([(0, 0), (6, 0), (6, 3), (6 - 3 / math.tan(math.radians(60)), 3 * 1.0)]) \
+        .close().extrude(-5).val()
+    top = [e for e in solid.Edges() if abs(e.Center().z - 3) < 1e-9 and abs(e.Center().x - 6) < 1e-9]
+    return solid, top[0]
+
+
+PARTS = {"box": _box, "holed box": _holed_box, "L block (concave)": _l_block, "wedge": _wedge}
+
+
+@pytest.mark.parametrize("law", LAWS, ids=lambda law: law.name)
+@pytest.mark.parametrize("part", list(PARTS))
+def test_a_spine_between_two_planes_is_the_line_the_march_finds(part, law, check_spine):
+    """Sample by sample the straight spine is the march's (same count, the same points to
+    the classifiers' 1e-9 band in which the march locates its ends), meets the spine
+    conditions to 1e-9, and stops at the same faces' boundaries."""
+    solid, edge = PARTS[part]()
+    setup = edge_surfaces(solid, edge)
+    options = dict(max_turn=math.radians(10.0), margin=1.0)
+    marched = vr.march_spine(setup.P, setup.Q, law, edge, **options)
+    straight = straight_spine(setup.P, setup.Q, law, edge, **options)
+    assert straight is not None and straight.method == "straight" and not straight.closed
+    check_spine(setup.P, setup.Q, law, straight)
+    assert len(straight) == len(marched)
+    assert straight.end_reasons == marched.end_reasons
+    for mine, theirs in ((straight.points, marched.points), (straight.foot_p, marched.foot_p),
+                         (straight.foot_q, marched.foot_q)):
+        assert np.abs(mine - theirs).max() < 2e-9
+    assert np.abs(straight.radius - marched.radius).max() < 1e-12
+
+
+def test_a_hole_across_the_foot_line_ends_the_spine_on_the_hole():
+    """The foot on the top runs along x = 4 into the hole: the spine's end there has its
+    foot on the hole's rim, at the closed-form crossing of the line and the circle."""
+    solid, edge = _holed_box()
+    setup = edge_surfaces(solid, edge)
+    spine = straight_spine(setup.P, setup.Q, laws.constant(1.0), edge)
+    top = setup.P if abs(setup.P.frame.z_dir[2]) > 0.5 else setup.Q
+    feet = top.value(spine.foot_p if top is setup.P else spine.foot_q)
+    # the sample where the foot stops: the last before the run past the end (margin r = 1)
+    ends = [k for k in range(len(spine)) if abs(np.hypot(feet[k, 0] - HOLE_CENTRE[0], feet[k, 1] - HOLE_CENTRE[1])
+                                                 - HOLE_RADIUS) < 1e-9]
+    assert len(ends) == 1
+    y_end = HOLE_CENTRE[1] - math.sqrt(HOLE_RADIUS ** 2 - (4.0 - HOLE_CENTRE[0]) ** 2)
+    assert feet[ends[0], 1] == pytest.approx(y_end, abs=1e-9)
+    assert np.abs(feet[:, 0] - 4.0).max() < 1e-12
+
+
+def test_a_spine_not_between_faces_planes_is_left_to_the_march():
+    plate = cq.Workplane().box(20, 20, 2).faces(">Z").workplane().circle(3).extrude(5).val()
+    rim = [e for e in plate.Edges() if e.geomType() == "CIRCLE" and abs(e.Center().z - 1) < 1e-9][0]
+    setup = edge_surfaces(plate, rim)
+    assert straight_spine(setup.P, setup.Q, laws.constant(1.0), rim) is None
+    # numpy planes have no face boundary to cross
+    floor = vr.surfaces.Plane.through((0, 0, 0), (0, 0, 1), bounds=(-5, 5, -5, 5))
+    wall = vr.surfaces.Plane.through((0, 0, 0), (1, 0, 0), x_dir=(0, 1, 0), bounds=(-5, 5, 0, 5))
+    assert straight_spine(floor, wall, laws.constant(1.0), (0.0, 0.0, 0.0)) is None
+
+
+def _classifier_flips(trim, origin, rate, near, probe=1e-7):
+    inside = [trim.contains(*(np.asarray(origin) + lam * np.asarray(rate)).tolist()) for lam in (near - probe, near + probe)]
+    return inside[0] != inside[1]
+
+
+def test_crossings_are_where_the_classifier_changes_its_mind():
+    """FaceTrim.crossings against the classifier, an independent judge: along random
+    lines over a plate with a round hole and a rounded slot (segments, circles), every
+    crossing has the classifier flip across it, and bisection on the classifier between
+    successive crossings finds no other flip."""
+    plate = (cq.Workplane().box(12, 8, 1).faces(">Z").workplane().center(-3, 1).hole(2.0)
+             .center(6, -2).slot2D(4, 1.5, 30).cutThruAll().val())
+    top = [f for f in plate.Faces() if abs(f.Center().z - 0.5) < 1e-9][0]
+    setup_surface = vr.surfaces.from_face(top)
+    trim = setup_surface.trim
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(40):
+        u0, u1, v0, v1 = setup_surface.domain
+        origin = (rng.uniform(u0, u1), rng.uniform(v0, v1))
+        angle = rng.uniform(0.0, 2.0 * math.pi)
+        rate = (math.cos(angle), math.sin(angle))
+        meetings = trim.crossings(origin, rate)
+        assert meetings is not None
+        for lam in meetings:
+            assert _classifier_flips(trim, origin, rate, lam)
+            checked += 1
+        # between and beyond the crossings the classifier keeps one answer
+        bounds = [-30.0] + list(meetings) + [30.0]
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            if b - a < 1e-5:
+                continue
+            samples = np.linspace(a + 1e-6, b - 1e-6, 25)
+            states = {trim.contains(*(np.asarray(origin) + lam * np.asarray(rate)).tolist()) for lam in samples}
+            assert len(states) == 1
+    assert checked > 100
+
+
+def test_crossings_decline_a_line_along_an_edge():
+    solid, edge = _box()
+    top = edge_surfaces(solid, edge).P
+    u0, u1, v0, v1 = top.domain
+    assert top.trim.crossings((u0, v0), (0.0, 1.0)) is None  # along the edge u = u0
+    assert top.trim.crossings((u0 + 1.0, v0 + 1.0), (0.0, 1.0)) is not None
+
+
+@pytest.mark.parametrize("make", ["box edge", "bracket, example's 8"])
+def test_fillets_with_the_straight_spine_are_the_marched_spine_fillets(make, monkeypatch):
+    """vr_fillet with the straight spine and with the march (the straight spine switched
+    off): both valid, the same faces, the volumes to 1e-12 relative."""
+    if make == "box edge":
+        wp = box_edge()
+        solid, edges, law = wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(1.0)
+    else:
+        import bracket
+        part = bracket.bracket()
+        solid, law = part.val().wrapped, laws.arc_length(math.sqrt(2.0))
+        edges = [part.edges(bracket.Near(p)).val().wrapped for p in bracket.EDGES.values()]
+    records: list = []
+    straight = vr_fillet(solid, edges, law, records=records)
+    methods = [record.spine.method for record in records]
+    assert "straight" in methods and "march" not in methods
+    monkeypatch.setattr(fillet_module, "straight_spine", lambda *args, **kwargs: None)
+    records.clear()
+    marched = vr_fillet(solid, edges, law, records=records)
+    assert [record.spine.method for record in records] == [
+        "march" if method == "straight" else method for method in methods]
+    a, b = cq.Shape.cast(straight), cq.Shape.cast(marched)
+    assert a.isValid() and b.isValid()
+    assert len(a.Faces()) == len(b.Faces())
+    assert volume(straight) == pytest.approx(volume(marched), rel=1e-12)
