@@ -139,6 +139,37 @@ def _inside(P: Surface, Q: Surface, state: FloatArray) -> Tuple[bool, bool]:
     return P.contains(state[3:5]), Q.contains(state[5:7])
 
 
+def _exit_on_segment(P: Surface, Q: Surface, feet: Tuple[float, float, float, float],
+                     rates: Tuple[float, float, float, float], probe: float) -> Optional[float]:
+    """The fraction m ∈ [0, 1] at which the feet on the segment feet + m · rates first leave
+    a face, from the faces' boundaries (:meth:`cq_vrfillet.surfaces.occt.FaceTrim.crossings`),
+    each crossing taken where the classifier finds the foot on its face ``probe`` before
+    it and off it ``probe`` after; None where a face cannot say (no face boundary, a
+    periodic surface, whose feet run unwrapped, an edge along the segment, a crossing the
+    classifier does not confirm) or neither foot leaves within the segment."""
+    best: Optional[float] = None
+    for surface, uv0, rate in ((P, feet[:2], rates[:2]), (Q, feet[2:], rates[2:])):
+        trim = getattr(surface, "trim", None)
+        if trim is None or not hasattr(trim, "crossings") or surface.periods != (None, None):
+            return None
+        meetings = trim.crossings(uv0, rate)
+        if meetings is None:
+            return None
+        for m in meetings:
+            if m < -probe:
+                continue
+            if m > 1.0 + probe:
+                break
+            if trim.contains(uv0[0] + (m + probe) * rate[0], uv0[1] + (m + probe) * rate[1]):
+                continue  # the segment touches the boundary here and goes on on the face
+            if not trim.contains(uv0[0] + (m - probe) * rate[0], uv0[1] + (m - probe) * rate[1]):
+                return None  # off the face already: a crossing the pcurves did not give
+            m = min(max(m, 0.0), 1.0)
+            best = m if best is None else min(best, m)
+            break
+    return best
+
+
 # θ below which a failing step looks for a θ = 0 crossing ahead (radians).
 _SINGULAR_THETA = 0.2
 
@@ -359,7 +390,12 @@ class _Walker:
                 return P.contains((s0 + m * ds, t0 + m * dt)) and Q.contains((u0 + m * du, v0 + m * dv))
 
             span = hi_h - lo_h
-            if previous is not None and span > 0.0:  # bisect around the last prediction, if it brackets the crossing
+            crossing = None
+            if span > 0.0:  # where the faces' boundaries say, when they can
+                crossing = _exit_on_segment(P, Q, (s0, t0, u0, v0), (ds, dt, du, dv), self.opts.min_step / span)
+            if crossing is not None:
+                a = b = crossing
+            elif previous is not None and span > 0.0:  # bisect around the last prediction, if it brackets the crossing
                 near_a = max(0.0, (previous - lo_h - 4.0 * spread) / span)
                 near_b = min(1.0, (previous - lo_h + 4.0 * spread) / span)
                 if near_a < near_b and (near_a == 0.0 or on_faces(near_a)) and (near_b == 1.0 or not on_faces(near_b)):

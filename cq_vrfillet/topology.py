@@ -126,7 +126,7 @@ def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7) -> BlendFac
 
 
 def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: TopoDS_Face,
-                         max_spans: int = 512) -> BlendFace:
+                         max_spans: int = 4096) -> BlendFace:
     """The blend with the pcurves of its linkage edges on curved base faces, from the
     linkage curves l_P(β), l_Q(β) the blend was swept along (:mod:`cq_vrfillet.fit`).
 

@@ -138,6 +138,17 @@ CASES = {
         {"family": "two_cylinders", "dims": {"r1": 5.5577, "r2": 3.1373, "angle": 35.0, "offset": 0.0,
                                              "length": 14.2776}, "focus": False, "picks": [5793]}),
         laws.constant(1.0)),
+    # closed intersections whose fits take more than 512 spans (pcurves from the fit all
+    # the same); round the thin cylinder the linkage's point nearest a seam's vertex lies
+    # far round from where it crosses the seam (found among the curves' extrema)
+    "two cylinders round a thin one": (_fuzz(
+        {"family": "two_cylinders", "dims": {"r1": 2.0, "r2": 0.7824, "angle": 35.0, "offset": 0.0,
+                                             "length": 17.1508}, "focus": False, "picks": [6614]}),
+        laws.constant(1.0)),
+    "two skew cylinders apart": (_fuzz(
+        {"family": "two_cylinders", "dims": {"r1": 5.0313, "r2": 3.4258, "angle": 81.2866, "offset": 1.3504,
+                                             "length": 23.2375}, "focus": False, "picks": [10000]}),
+        laws.constant(1.0)),
     "slot's floor": (_selection(lambda: cq.Workplane().box(20, 10, 5).faces(">Z").workplane().slot2D(10, 4)
                                 .cutBlind(-3).faces(cq.selectors.NearestToPointSelector((0, 0, -0.5))).edges()),
                      laws.constant(0.5)),
@@ -158,6 +169,16 @@ def _in_place_calls(monkeypatch) -> list:
     return taken
 
 
+def _many_spans(shape, most: int = 512) -> bool:
+    """Whether a blend face of the shape has more than ``most`` spans along."""
+    from OCP.BRep import BRep_Tool
+
+    from cq_vrfillet.check import is_blend_face
+
+    return any(is_blend_face(face) and BRep_Tool.Surface_s(face).NbVKnots() - 1 > most
+               for face in subshapes(shape, TopAbs_FACE))
+
+
 def _counts(shape):
     return [len(subshapes(shape, kind)) for kind in (TopAbs_FACE, TopAbs_EDGE, TopAbs_VERTEX)]
 
@@ -176,10 +197,14 @@ def test_in_place_equals_the_general_fuse(name, monkeypatch, tmp_path):
     assert BRepCheck_Analyzer(fast, True, True).IsValid()
     assert BRepCheck_Analyzer(reference, True, True).IsValid()
     assert _counts(fast) == _counts(reference)
+    # OCCT's adaptive rule errs by about 1e-6 of the change on a blend of a few thousand
+    # spans along (2039 round a thin cylinder: a tensor Gauss rule of 16 nodes a span each
+    # way settles where its 8 do not), in the solids' volumes and in the blend's share
+    rel = 1e-5 if _many_spans(fast) else 1e-8
     after, expected = volume(fast), volume(reference)
-    assert abs(after - expected) <= 1e-9 * abs(expected - before) + 1e-12 * abs(before)
+    assert abs(after - expected) <= rel / 10.0 * abs(expected - before) + 1e-12 * abs(before)
     change = sum(made[1] for made in taken)
-    assert change == pytest.approx(after - before, rel=1e-8, abs=1e-9 * abs(before))
+    assert change == pytest.approx(after - before, rel=rel, abs=1e-9 * abs(before))
     shape = cq.Shape.cast(fast)
     assert len(blend_faces(shape)) == len(blend_faces(cq.Shape.cast(reference)))
     report = continuity(shape)
@@ -188,7 +213,7 @@ def test_in_place_equals_the_general_fuse(name, monkeypatch, tmp_path):
     cq.exporters.export(cq.Workplane().add(shape), str(path))
     back = cq.importers.importStep(str(path)).val()
     assert back.isValid() and len(back.Faces()) == len(shape.Faces())
-    assert volume(back.wrapped) == pytest.approx(after, rel=1e-9)
+    assert volume(back.wrapped) == pytest.approx(after, rel=1e-9 if rel < 1e-6 else 1e-5)  # (the rule's error, as above)
     assert volume(solid.wrapped) == before
 
 

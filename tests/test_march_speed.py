@@ -401,22 +401,31 @@ def _trimmed_edges():
 
 @pytest.mark.parametrize("index", range(3), ids=["box edge", "L edge", "Bézier B1 ∩ B2"])
 def test_the_located_end_is_where_a_foot_leaves_its_face(index):
-    """The end search bisects in a window about its last prediction: the end it finds
-    must still be where a foot leaves its face, to the search's tolerance.  At each end
-    both feet are inside their faces, and moving the feet on along the last step by 1e-8
-    of it (a hundred times the tolerance) takes one of them out."""
+    """The end search takes each face's boundary crossing where it can, else bisects its
+    classifiers in a window about its last prediction: either way, at each end both feet
+    are on their faces and one of them lies on its face's boundary, within 1e-8 of the
+    boundary's edges in space (a hundred times the search's tolerance)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.BRepTools import BRepTools
+    from OCP.gp import gp_Pnt
+
     from cq_vrfillet.edges import edge_surfaces
 
     solid, edge, radius = _trimmed_edges()[index]
     setup = edge_surfaces(solid, edge)
     spine = vr.march_spine(setup.P, setup.Q, laws.constant(radius), edge, max_turn=math.radians(10.0))
     assert not spine.closed
-    for end, before in ((-1, -2), (0, 1)):
+
+    def off_boundary(face, point) -> float:
+        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point.tolist())).Vertex()
+        return BRepExtrema_DistShapeShape(vertex, BRepTools.OuterWire_s(face)).Value()
+
+    for end in (0, -1):
         feet = np.r_[spine.foot_p[end], spine.foot_q[end]]
-        step = feet - np.r_[spine.foot_p[before], spine.foot_q[before]]
         assert setup.P.contains(feet[:2]) and setup.Q.contains(feet[2:])
-        on = feet + 1e-8 * step
-        assert not (setup.P.contains(on[:2]) and setup.Q.contains(on[2:]))
+        gaps = [off_boundary(setup.face_p, setup.P.value(feet[:2])), off_boundary(setup.face_q, setup.Q.value(feet[2:]))]
+        assert min(gaps) < 1e-8
 
 
 def test_face_trim_builds_its_classifier_when_first_asked(occt_faces):

@@ -11,7 +11,7 @@ from OCP.BRep import BRep_Tool
 from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepTools import BRepTools_WireExplorer
 from OCP.Bnd import Bnd_Box
-from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
+from OCP.GeomAPI import GeomAPI_ExtremaCurveCurve, GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
 from OCP.TopAbs import TopAbs_FORWARD, TopAbs_WIRE
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Vertex, TopoDS_Wire
@@ -212,7 +212,8 @@ def _linkage_crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex
     meet inside the edge.  Found by projecting each curve's point onto the other in turn,
     from the linkage's point nearest the vertex (the two cross on their face at a good
     angle, a seam across a ring's contact circle at a right one: a few rounds;
-    ``GeomAPI_ExtremaCurveCurve`` missed a sphere's seam across one)."""
+    ``GeomAPI_ExtremaCurveCurve`` missed a sphere's seam across one), and where those
+    settle off a crossing, among the curves' extrema (:func:`_extremal_crossing`)."""
     linkage = blend.linkage_p if side == 0 else blend.linkage_q
     curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
     b0, b1 = BRep_Tool.Range_s(linkage)
@@ -225,7 +226,19 @@ def _linkage_crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex
         projection = GeomAPI_ProjectPointOnCurve(point, on, lo, hi)
         return projection.LowerDistanceParameter() if projection.NbPoints() else None
 
-    beta = nearest(BRep_Tool.Pnt_s(vertex), curve, b0, b1)
+    reach = max(10.0 * tol, BRep_Tool.Tolerance_s(linkage), BRep_Tool.Tolerance_s(edge))
+    margin = 1e-9 * (t1 - t0)
+    found = _alternating_crossing(curve, b0, b1, other, t0, t1, BRep_Tool.Pnt_s(vertex), tol, nearest)
+    if found is None or found[2] > reach or not (t0 + margin < found[1] < t1 - margin):
+        found = _extremal_crossing(curve, b0, b1, other, t0, t1, BRep_Tool.Pnt_s(vertex), reach, margin)
+    return found
+
+
+def _alternating_crossing(curve, b0: float, b1: float, other, t0: float, t1: float, corner: gp_Pnt, tol: float,
+                          nearest) -> Optional[Tuple[float, float, float]]:
+    """:func:`_linkage_crossing`'s alternating projections from the linkage's point nearest
+    ``corner``: (β, t, distance), or None where a projection fails."""
+    beta = nearest(corner, curve, b0, b1)
     t = None
     for _ in range(30):
         if beta is None:
@@ -240,13 +253,26 @@ def _linkage_crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex
         beta = moved
         if done:
             break
-    gap = curve.Value(beta).Distance(other.Value(t))
-    if gap > max(10.0 * tol, BRep_Tool.Tolerance_s(linkage), BRep_Tool.Tolerance_s(edge)):
-        return None
-    margin = 1e-9 * (t1 - t0)
-    if not (t0 + margin < t < t1 - margin):
-        return None
-    return beta, t, gap
+    return beta, t, curve.Value(beta).Distance(other.Value(t))
+
+
+def _extremal_crossing(curve, b0: float, b1: float, other, t0: float, t1: float, corner: gp_Pnt, reach: float,
+                       margin: float) -> Optional[Tuple[float, float, float]]:
+    """Where the alternating projections settle off the crossing (a linkage round a thin
+    cylinder whose point nearest the vertex lies far round it from where it crosses the
+    seam: they stop where the two curves pass closest without meeting), the crossings
+    among the curves' extrema (``GeomAPI_ExtremaCurveCurve``): of those within ``reach``
+    inside the edge, the one nearest ``corner`` along the edge; or None."""
+    extrema = GeomAPI_ExtremaCurveCurve(curve, other, b0, b1, t0, t1)
+    best = None
+    for i in range(1, extrema.NbExtrema() + 1):
+        gap = extrema.Distance(i)
+        beta, t = extrema.Parameters(i)
+        if gap <= reach and t0 + margin < t < t1 - margin:
+            along = other.Value(t).Distance(corner)
+            if best is None or along < best[0]:
+                best = (along, (beta, t, gap))
+    return None if best is None else best[1]
 
 
 def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex, end_at: dict, join_at: dict,
