@@ -97,7 +97,8 @@ def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7,
                     max_samples: int = 193) -> Optional[TopoDS_Edge]:
     """The curve where the untrimmed blend crosses a plane, in the blend's parameter α.
 
-    At ``samples`` Chebyshev–Lobatto values of α ∈ [0, 1] the β on the plane is found
+    Where the plane holds a whole cross section (:func:`_cross_section_on_plane`), that
+    one, through the crossing at α = ½: one Newton solve.  Else at ``samples`` Chebyshev–Lobatto values of α ∈ [0, 1] the β on the plane is found
     by safeguarded Newton steps on g(α, β) (see :func:`_plane_crossing`), all α at
     once; the 3-D points (exact surface points on the plane) and the (α, β) pairs are
     interpolated by one B-spline of ``degree`` in α, which gives the edge's 3-D curve
@@ -126,13 +127,13 @@ def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7,
     v_knots = _knot_vector(surface, False)
     frame = plane.Position()
     origin, normal = np.array(frame.Location().Coord()), np.array(frame.Direction().Coord())
-    n = samples
-    while True:
-        alpha = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n))  # Chebyshev–Lobatto: no end ripple
+
+    def on_plane(alpha: FloatArray) -> Optional[FloatArray]:
+        """The β on the plane at each α, by safeguarded Newton steps; None if they do not settle."""
         rows = BSpline(u_knots, heights, surface.UDegree())(alpha)  # (n, nv): g(α_k, ·)'s coefficients
         height = BSpline(v_knots, rows.T, surface.VDegree())
         slope = height.derivative()
-        low, high = np.full(n, beta_lo), np.full(n, beta_hi)
+        low, high = np.full(alpha.size, beta_lo), np.full(alpha.size, beta_hi)
         beta = 0.5 * (low + high)
         for _ in range(100):
             value = sense * np.diagonal(height(beta))
@@ -142,13 +143,22 @@ def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7,
             moved = float(np.abs(step - beta).max())
             beta = step
             if moved <= 1e-14 * (beta_hi - beta_lo):
-                break
-        else:
+                return beta
+        return None
+
+    # a plane that holds a whole cross section holds the one through its crossing at α = ½
+    middle = on_plane(np.array([0.5]))
+    if middle is None:
+        return None
+    section = _cross_section_on_plane(surface, float(middle[0]), origin, normal)
+    if section is not None:
+        return section
+    n = samples
+    while True:
+        alpha = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n))  # Chebyshev–Lobatto: no end ripple
+        beta = on_plane(alpha)
+        if beta is None:
             return None
-        if n == samples:
-            section = _cross_section_on_plane(surface, float(np.median(beta)), origin, normal)
-            if section is not None:
-                return section
         points = np.array([surface.Value(float(a), float(b)).Coord() for a, b in zip(alpha, beta)])
         spline = make_interp_spline(alpha, np.column_stack([points, alpha, beta]), k=degree)
         halfway = spline(0.5 * (alpha[:-1] + alpha[1:]))
