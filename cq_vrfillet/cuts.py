@@ -98,9 +98,9 @@ def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7,
     """The curve where the untrimmed blend crosses a plane, in the blend's parameter α.
 
     Where the plane holds a whole cross section (:func:`_cross_section_on_plane`), that
-    one, through the crossing at α = ½: one Newton solve.  Else at ``samples`` Chebyshev–Lobatto values of α ∈ [0, 1] the β on the plane is found
-    by safeguarded Newton steps on g(α, β) (see :func:`_plane_crossing`), all α at
-    once; the 3-D points (exact surface points on the plane) and the (α, β) pairs are
+    one, through the crossing at α = ½: one Newton solve.  Else at ``samples``
+    Chebyshev–Lobatto values of α ∈ [0, 1] the β on the plane is found by safeguarded
+    Newton steps on g(α, β) (see :func:`_plane_crossing`), all α at once; the 3-D points (exact surface points on the plane) and the (α, β) pairs are
     interpolated by one B-spline of ``degree`` in α, which gives the edge's 3-D curve
     (its poles are affine combinations of points on the plane, so it lies on the plane)
     and its pcurve on the blend in the same parameter.  The sample count doubles until

@@ -301,6 +301,31 @@ def _centre_tangent_to_rays(cos_theta: float, sin_theta: float, dist_p: float, d
     return cycle.x, cycle.y
 
 
+def refined_start(P: Surface, Q: Surface, law: RadiusLaw, start: Any, march_options: dict
+                  ) -> Optional[Tuple[FloatArray, int, Optional[FloatArray], MarchOptions]]:
+    """The march's first point without its walk: ``start`` seeded
+    (:func:`cq_vrfillet.follow.seed_state`) and refined onto the spine by Sect. 5.2 at the
+    march's tolerance, for the spines in closed form (a ring's, a line between planes).
+
+    Returns:
+        The refined state, the refinement's iterations, the seed's direction hint, and the
+        options (``march_options``' :class:`MarchOptions` fields, others ignored) resolved
+        from the seed's radius; None where seeding or refining fails (the march then says why).
+    """
+    from .errors import VRFilletError
+    from .follow import seed_state
+
+    fields = MarchOptions.__dataclass_fields__
+    try:
+        guess, hint = seed_state(P, Q, law, start)
+        r_guess = float(guess[7]) if math.isfinite(float(guess[7])) else 1.0
+        options = MarchOptions(**{k: v for k, v in march_options.items() if k in fields}).resolved(r_guess, law)
+        state, steps = refine_to_spine(P, Q, law, guess, options.tol, options.max_refinements)
+    except VRFilletError:
+        return None
+    return state, steps, hint, options
+
+
 def march_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, direction: Optional[ArrayLike] = None,
                 options: Optional[MarchOptions] = None, **option_values: Any) -> Spine:
     """March the spine of a rolling ball between two surfaces in R^3 (Sect. 5).

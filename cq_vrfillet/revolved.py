@@ -28,7 +28,6 @@ from typing import Any, Optional, Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import VRFilletError
 from .laws import RadiusLaw
 from .spine import Spine
 from .surfaces.analytic import Cone, Cylinder, Plane, Sphere, Torus
@@ -197,21 +196,17 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
         axis, the refined point lies on it, a turned foot leaves its face or its
         surface, or the refinement fails: the march then decides.
     """
-    from .follow import MarchOptions, _as_point_and_hint, seed_state
-    from .march import refine_to_spine
+    from .follow import _as_point_and_hint
+    from .march import refined_start
 
     axis = common_axis(P, Q, axis_tol)
     if axis is None:
         return None
     origin, direction = axis
-    fields = MarchOptions.__dataclass_fields__
-    try:
-        guess, hint = seed_state(P, Q, law, start)
-        r_guess = float(guess[7]) if math.isfinite(float(guess[7])) else 1.0
-        options = MarchOptions(**{k: v for k, v in march_options.items() if k in fields}).resolved(r_guess, law)
-        state, steps = refine_to_spine(P, Q, law, guess, options.tol, options.max_refinements)
-    except VRFilletError:
+    started = refined_start(P, Q, law, start, march_options)
+    if started is None:
         return None
+    state, steps, hint, options = started
     def radial(point: FloatArray) -> FloatArray:
         offset = np.asarray(point, dtype=float) - origin
         return offset - (offset @ direction) * direction

@@ -21,10 +21,9 @@ from typing import Any, List, Optional, Tuple
 
 import numpy as np
 
-from .errors import VRFilletError
-from .follow import MarchOptions, seed_state
+from .follow import MarchOptions
 from .laws import RadiusLaw
-from .march import refine_to_spine
+from .march import refined_start
 from .spine import Spine
 from .surfaces.analytic import Plane
 from .surfaces.base import Surface
@@ -59,14 +58,10 @@ def straight_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, **march_o
     trims = (P.trim, Q.trim)
     if not all(hasattr(trim, "crossings") for trim in trims):
         return None
-    fields = MarchOptions.__dataclass_fields__
-    try:
-        guess, hint = seed_state(P, Q, law, start)
-        r_guess = float(guess[7]) if math.isfinite(float(guess[7])) else 1.0
-        opts = MarchOptions(**{k: v for k, v in march_options.items() if k in fields}).resolved(r_guess, law)
-        state, steps = refine_to_spine(P, Q, law, guess, opts.tol, opts.max_refinements)
-    except VRFilletError:
+    started = refined_start(P, Q, law, start, march_options)
+    if started is None:
         return None
+    state, steps, hint, opts = started
     radius = float(state[7])
     if not (math.isfinite(radius) and radius <= opts.max_radius):
         return None

@@ -18,6 +18,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Vertex, TopoDS_W
 from OCP.gp import gp_Pnt
 
 from ..brep import subshapes
+from ..errors import raised_by_occt
 
 
 Side = Tuple[int, int]  # (blend, 0 for its P side or 1 for its Q side)
@@ -262,12 +263,17 @@ def _extremal_crossing(curve, b0: float, b1: float, other, t0: float, t1: float,
     cylinder whose point nearest the vertex lies far round it from where it crosses the
     seam: they stop where the two curves pass closest without meeting), the crossings
     among the curves' extrema (``GeomAPI_ExtremaCurveCurve``): of those within ``reach``
-    inside the edge, the one nearest ``corner`` along the edge; or None."""
-    extrema = GeomAPI_ExtremaCurveCurve(curve, other, b0, b1, t0, t1)
+    inside the edge, the one nearest ``corner``; or None (also where OCCT's extrema fail,
+    as on parallel curves)."""
+    try:
+        extrema = GeomAPI_ExtremaCurveCurve(curve, other, b0, b1, t0, t1)
+        found = [(extrema.Distance(i), *extrema.Parameters(i)) for i in range(1, extrema.NbExtrema() + 1)]
+    except Exception as exc:  # noqa: BLE001 - OCCT's own failures only
+        if not raised_by_occt(exc):
+            raise
+        return None
     best = None
-    for i in range(1, extrema.NbExtrema() + 1):
-        gap = extrema.Distance(i)
-        beta, t = extrema.Parameters(i)
+    for gap, beta, t in found:
         if gap <= reach and t0 + margin < t < t1 - margin:
             along = other.Value(t).Distance(corner)
             if best is None or along < best[0]:
