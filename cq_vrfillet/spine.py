@@ -320,8 +320,10 @@ class Spine:
         closed: whether the spine is a closed curve (sample n−1 joins sample 0).
         refinement_steps: refinement iterations spent on each sample, shape (n,).
         end_reasons: why each end stopped ("closed", "boundary of P", "boundary of Q").
-        method: "march" (R^3, Sect. 5), "trace" (R^9, Sect. 4), or "ring" (one marched
-            point turned about the axis of coaxial surfaces: :func:`cq_vrfillet.revolved.ring_spine`).
+        method: "march" (R^3, Sect. 5), "trace" (R^9, Sect. 4), "ring" (one marched
+            point turned about the axis of coaxial surfaces: :func:`cq_vrfillet.revolved.ring_spine`),
+            or "straight" (one marched point moved along the line between two planes:
+            :func:`cq_vrfillet.straight.straight_spine`).
     """
 
     points: FloatArray
