@@ -167,7 +167,10 @@ def _swept_area(pieces: list, ends: dict) -> Optional[float]:
                      + b * (ou * yv - ov * yu) * (math.sin(t1) - math.sin(t0))
                      + a * b * (xu * yv - xv * yu) * (t1 - t0))
         elif kind == kinds.GeomAbs_BSplineCurve:
-            swept = _bspline_swept(curve.BSpline(), t0, t1, np.array([cu, cv]))
+            spline = curve.BSpline()
+            swept = _arc_swept(spline, t0, t1, np.array([cu, cv]))
+            if swept is None:
+                swept = _bspline_swept(spline, t0, t1, np.array([cu, cv]))
             if swept is None:
                 return None
         else:
@@ -175,6 +178,38 @@ def _swept_area(pieces: list, ends: dict) -> Optional[float]:
         twice += sense * swept
     area = 0.5 * twice
     return area if area else None
+
+
+def _arc_swept(spline, t0: float, t1: float, centre: FloatArray, rel: float = 1e-12) -> Optional[float]:
+    """∫ (p − centre) × p' dt over [t0, t1] of a 2-D B-spline that is one circular arc, in
+    closed form: about the circle's centre o it is (o − centre) × (p(t1) − p(t0)) + R² Δφ,
+    Δφ the angle swept from p(t0) to p(t1).  A blend's cross sections are such arcs, and
+    so are their pcurves on an end plane: one rational quadratic span whose legs are
+    equally long and whose middle weight, over the ends', is the cosine of the angle
+    between the chord and a leg (half the arc's angle, under π/2), each to ``rel``.
+    :func:`_bspline_swept` doubles a Gauss rule until it settles there (24 nodes for a
+    third of a circle).  None for any other spline."""
+    if spline.IsPeriodic() or spline.Degree() != 2 or spline.NbPoles() != 3 or spline.NbKnots() != 2 \
+            or not spline.IsRational():
+        return None
+    p0, p1, p2 = (np.array(spline.Pole(i).Coord()) for i in (1, 2, 3))
+    w0, w1, w2 = (spline.Weight(i) for i in (1, 2, 3))
+    leg_a, leg_b, chord = p1 - p0, p2 - p1, p2 - p0
+    la, lb, lc = (float(np.hypot(*v)) for v in (leg_a, leg_b, chord))
+    turn = float(leg_a[0] * leg_b[1] - leg_a[1] * leg_b[0])
+    if abs(w0 - w2) > rel * w0 or abs(la - lb) > rel * max(la, lb) or turn == 0.0 or lc == 0.0:
+        return None
+    cos_half = float(leg_a @ chord) / (la * lc)
+    if abs(w1 / w0 - cos_half) > rel or not 0.0 < cos_half < 1.0:
+        return None
+    radius = la * cos_half / math.sqrt(1.0 - cos_half * cos_half)  # the leg is R tan(half)
+    inward = math.copysign(1.0, turn) * np.array([-leg_a[1], leg_a[0]]) / la  # towards the centre
+    o = p0 + radius * inward
+    q0, q1 = (np.array(spline.Value(t).Coord()) - o for t in (t0, t1))
+    angle = math.atan2(float(q0[0] * q1[1] - q0[1] * q1[0]), float(q0 @ q1))  # |Δφ| < π on one span
+    c = o - np.asarray(centre, dtype=float)
+    step = q1 - q0
+    return float(c[0] * step[1] - c[1] * step[0]) + radius * radius * angle
 
 
 def _closes(ends: dict, area: float, closure: float) -> bool:

@@ -430,3 +430,32 @@ def test_few_pole_splines_sweep_as_the_scipy_path_does(make, monkeypatch):
     many = volumes._bspline_swept(curve, t0, t1, centre)
     assert few is not None and many is not None
     assert few == pytest.approx(many, rel=1e-13)
+
+
+@pytest.mark.parametrize("reverse", [False, True], ids=["counter-clockwise", "clockwise"])
+def test_a_circular_arcs_swept_area_in_closed_form_is_the_gauss_rules(reverse, monkeypatch):
+    """A cross section's pcurve on an end plane is one rational quadratic span of a circle:
+    volumes._arc_swept's closed form, (o − c) × Δp + R² Δφ, equals _bspline_swept's Gauss
+    rule doubled until it settles, to 1e-13, over the whole span and over a part of it,
+    either way round; an ellipse's arc and a polynomial span are left to the rule."""
+    from OCP.Geom2d import Geom2d_Ellipse, Geom2d_TrimmedCurve
+    from OCP.gp import gp_Elips2d
+
+    circle = Geom2d_Circle(gp_Circ2d(gp_Ax2d(gp_Pnt2d(1.0, 0.5), gp_Dir2d(0.6, 0.8)), 2.5))
+    if reverse:
+        circle.Reverse()
+    for start, end in ((0.3, 1.8), (1.0, 3.5)):  # 86° and 143° spans
+        curve = Geom2dConvert.CurveToBSplineCurve_s(Geom2d_TrimmedCurve(circle, start, end))
+        assert curve.NbPoles() == 3 and curve.Degree() == 2 and curve.IsRational()
+        first, last = curve.FirstParameter(), curve.LastParameter()
+        centre = np.array([0.4, -0.3])
+        for t0, t1 in ((first, last), (first + 0.2 * (last - first), first + 0.7 * (last - first))):
+            closed = volumes._arc_swept(curve, t0, t1, centre)
+            rule = volumes._bspline_swept(curve, t0, t1, centre)
+            assert closed is not None and closed == pytest.approx(rule, rel=1e-13)
+    ellipse = Geom2d_Ellipse(gp_Elips2d(gp_Ax2d(gp_Pnt2d(0.0, 0.0), gp_Dir2d(1.0, 0.0)), 3.0, 2.0))
+    curve = Geom2dConvert.CurveToBSplineCurve_s(Geom2d_TrimmedCurve(ellipse, 0.2, 1.5))
+    assert volumes._arc_swept(curve, curve.FirstParameter(), curve.LastParameter(), np.zeros(2)) is None
+    segment = GCE2d_MakeSegment(gp_Pnt2d(0.0, 0.0), gp_Pnt2d(1.0, 2.0)).Value()
+    line = Geom2dConvert.CurveToBSplineCurve_s(segment)
+    assert volumes._arc_swept(line, line.FirstParameter(), line.LastParameter(), np.zeros(2)) is None
