@@ -46,11 +46,12 @@ def _l_block():
 
 
 def _wedge():
-    """A prism whose top meets a side at 60°: a slanted convex edge, end faces square to it."""
-    solid = cq.Workplane("XZ").polyline([(0, 0), (6, 0), (6, 3), (6 - 3 / math.tan(math.radians(60)), 3 * 1.0)]) \
-        .close().extrude(-5).val()
-    top = [e for e in solid.Edges() if abs(e.Center().z - 3) < 1e-9 and abs(e.Center().x - 6) < 1e-9]
-    return solid, top[0]
+    """A prism whose floor meets a slanted side at 60°: an acute convex edge (the spine's
+    θ = 120°), end faces square to it."""
+    top_x = 6.0 - 3.0 / math.tan(math.radians(60.0))
+    solid = cq.Workplane("XZ").polyline([(0, 0), (6, 0), (top_x, 3), (0, 3)]).close().extrude(-5).val()
+    acute = [e for e in solid.Edges() if abs(e.Center().z) < 1e-9 and abs(e.Center().x - 6) < 1e-9]
+    return solid, acute[0]
 
 
 PARTS = {"box": _box, "holed box": _holed_box, "L block (concave)": _l_block, "wedge": _wedge}
