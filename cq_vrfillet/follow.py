@@ -142,31 +142,22 @@ def _inside(P: Surface, Q: Surface, state: FloatArray) -> Tuple[bool, bool]:
 def _exit_on_segment(P: Surface, Q: Surface, feet: Tuple[float, float, float, float],
                      rates: Tuple[float, float, float, float], probe: float) -> Optional[float]:
     """The fraction m ∈ [0, 1] at which the feet on the segment feet + m · rates first leave
-    a face, from the faces' boundaries (:meth:`cq_vrfillet.surfaces.occt.FaceTrim.crossings`),
-    each crossing taken where the classifier finds the foot on its face ``probe`` before
-    it and off it ``probe`` after; None where a face cannot say (no face boundary, a
+    a face, from the faces' boundaries (:meth:`cq_vrfillet.surfaces.occt.FaceTrim.first_exit`:
+    a crossing where the classifier finds the foot on its face ``probe`` before it and
+    off it ``probe`` after); None where a face cannot say (no face boundary, a
     periodic surface, whose feet run unwrapped, an edge along the segment, a crossing the
     classifier does not confirm) or neither foot leaves within the segment."""
     best: Optional[float] = None
     for surface, uv0, rate in ((P, feet[:2], rates[:2]), (Q, feet[2:], rates[2:])):
         trim = getattr(surface, "trim", None)
-        if trim is None or not hasattr(trim, "crossings") or surface.periods != (None, None):
+        if trim is None or not hasattr(trim, "first_exit") or surface.periods != (None, None):
             return None
-        meetings = trim.crossings(uv0, rate)
-        if meetings is None:
+        m = trim.first_exit(uv0, rate, -probe, 1.0 + probe, probe)
+        if m is None:
             return None
-        for m in meetings:
-            if m < -probe:
-                continue
-            if m > 1.0 + probe:
-                break
-            if trim.contains(uv0[0] + (m + probe) * rate[0], uv0[1] + (m + probe) * rate[1]):
-                continue  # the segment touches the boundary here and goes on on the face
-            if not trim.contains(uv0[0] + (m - probe) * rate[0], uv0[1] + (m - probe) * rate[1]):
-                return None  # off the face already: a crossing the pcurves did not give
+        if m != math.inf:
             m = min(max(m, 0.0), 1.0)
             best = m if best is None else min(best, m)
-            break
     return best
 
 

@@ -56,7 +56,7 @@ def straight_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, **march_o
     if not (isinstance(P, Plane) and isinstance(Q, Plane)):
         return None
     trims = (P.trim, Q.trim)
-    if not all(hasattr(trim, "crossings") for trim in trims):
+    if not all(hasattr(trim, "first_exit") for trim in trims):
         return None
     started = refined_start(P, Q, law, start, march_options)
     if started is None:
@@ -106,23 +106,8 @@ def _first_exit(trims: Tuple[Any, Any], feet: List[Tuple[FloatArray, FloatArray]
     confirm an exit ``probe`` either side of it."""
     best: Optional[Tuple[float, str]] = None
     for trim, (uv0, rate), name in zip(trims, feet, ("boundary of P", "boundary of Q")):
-        rate = sense * rate
-        meetings = trim.crossings(uv0.tolist(), rate.tolist())
-        if meetings is None:
-            return None
-        exit_at = None
-        for lam in meetings:
-            if lam <= probe:
-                continue
-            after = uv0 + (lam + probe) * rate
-            if trim.contains(float(after[0]), float(after[1])):
-                continue  # the line touches the boundary here and goes on inside
-            before = uv0 + (lam - probe) * rate
-            if not trim.contains(float(before[0]), float(before[1])):
-                return None  # off the face already: a meeting the pcurves did not give
-            exit_at = lam
-            break
-        if exit_at is None:
+        exit_at = trim.first_exit(uv0.tolist(), (sense * rate).tolist(), probe, math.inf, probe)
+        if exit_at is None or exit_at == math.inf:
             return None
         if best is None or exit_at < best[0]:
             best = (exit_at, name)

@@ -126,6 +126,32 @@ class FaceTrim:
                     found.append(((pu - ou) * du + (pv - ov) * dv) / dd)
         return sorted(found)
 
+    def first_exit(self, origin: Tuple[float, float], rate: Tuple[float, float], after: float, until: float,
+                   probe: float) -> Optional[float]:
+        """The first λ in (after, until] at which the line origin + λ rate leaves the face:
+        a boundary crossing (:meth:`crossings`) with the classifier finding the line on the
+        face at λ − ``probe`` and off it at λ + ``probe`` (a meeting with the line on the face
+        on both sides only touches the boundary).  ``math.inf`` when the line does not
+        leave within the range; None when that is not known: :meth:`crossings` cannot
+        say, or the line is off the face already before a crossing (one the pcurves did
+        not give)."""
+        meetings = self.crossings(origin, rate)
+        if meetings is None:
+            return None
+        ou, ov = float(origin[0]), float(origin[1])
+        du, dv = float(rate[0]), float(rate[1])
+        for lam in meetings:
+            if lam <= after:
+                continue
+            if lam > until:
+                break
+            if self.contains(ou + (lam + probe) * du, ov + (lam + probe) * dv):
+                continue  # the line touches the boundary here and goes on on the face
+            if not self.contains(ou + (lam - probe) * du, ov + (lam - probe) * dv):
+                return None
+            return lam
+        return math.inf
+
 
 def _boundary_pieces(face: TopoDS_Face) -> Tuple[list, list, Tuple[float, float, float, float]]:
     """The face's edges in its parameter plane, for :meth:`FaceTrim.crossings`: the
