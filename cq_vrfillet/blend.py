@@ -67,11 +67,17 @@ class CrossSections:
 def cross_sections(P: Surface, Q: Surface, curves: LinkageCurves, beta: ArrayLike) -> CrossSections:
     """The circular cross sections of the blend at parameters β (Sect. 6.3, eqs. 10–11).
 
+    Curves that give their own sections (a ``sections(beta)`` method: a ring's, whose
+    sections are one section turned, :class:`cq_vrfillet.revolved.RingCurves`) are asked.
+
     Raises:
         BlendError: where the arc degenerates (feet coincide or the tangent planes are
             parallel in the arc's plane).
     """
     beta = np.asarray(beta, dtype=float)
+    own = getattr(curves, "sections", None)
+    if own is not None:
+        return own(beta)
     centre = curves.centre(beta)
     uv_p = curves.linkage_p(beta)
     uv_q = curves.linkage_q(beta)

@@ -67,6 +67,26 @@ class RingCurves:
         angle = self.turn * 2.0 * math.pi * np.atleast_1d(np.asarray(beta, dtype=float))
         return _turned(point, self.origin, self.axis, angle)
 
+    def sections(self, beta: ArrayLike):
+        """The blend's cross sections at β (:func:`cq_vrfillet.blend.cross_sections`): the
+        one at β = 0, found once, turned about the axis (the configuration is invariant
+        under that rotation), its weight the same all round."""
+        from .blend import CrossSections, cross_sections
+
+        first = self.__dict__.get("_first_section")
+        if first is None:  # cached on the frozen instance: the curves do not change
+            first = cross_sections(self.P, self.Q, _AtZero(self), np.zeros(1))
+            object.__setattr__(self, "_first_section", first)
+        beta = np.atleast_1d(np.asarray(beta, dtype=float))
+        angle = self.turn * 2.0 * math.pi * beta
+        zero = np.zeros(3)
+        return CrossSections(beta, *(_turned(points[0], self.origin, self.axis, angle)
+                                     for points in (first.p0, first.p1, first.p2)),
+                             np.full(beta.size, first.weight[0]),
+                             _turned(first.centre[0], self.origin, self.axis, angle),
+                             _turned(first.normal_p[0], zero, self.axis, angle),
+                             _turned(first.normal_q[0], zero, self.axis, angle))
+
     def centre(self, beta: ArrayLike) -> FloatArray:
         return self._rotated(self.centre0, beta)
 
@@ -77,6 +97,22 @@ class RingCurves:
     def linkage_q(self, beta: ArrayLike) -> FloatArray:
         points = self._rotated(self.foot_q0, beta)
         return self.Q.project_points(points, np.tile(self.guess_q, (len(points), 1)), extend=True)
+
+
+@dataclass(frozen=True)
+class _AtZero:
+    """A ring's curves without their own sections, for the one section they turn."""
+
+    ring: RingCurves
+
+    def centre(self, beta: ArrayLike) -> FloatArray:
+        return self.ring.centre(beta)
+
+    def linkage_p(self, beta: ArrayLike) -> FloatArray:
+        return self.ring.linkage_p(beta)
+
+    def linkage_q(self, beta: ArrayLike) -> FloatArray:
+        return self.ring.linkage_q(beta)
 
 
 def _turned(point: FloatArray, origin: FloatArray, axis: FloatArray, angle: FloatArray) -> FloatArray:

@@ -135,6 +135,31 @@ def test_curves_lie_on_their_surfaces_and_circle_the_axis():
     assert float((curves.centre([0.01])[0] - centres[0]) @ (spine.points[1] - spine.points[0])) > 0.0
 
 
+@pytest.mark.parametrize("name", list(RINGS))
+def test_turned_sections_are_the_sections_from_the_surfaces(name):
+    """A ring's cross sections are its first one turned (``RingCurves.sections``); each
+    agrees with the section found from the surfaces at that β (feet projected onto P and
+    Q, normals, the tangent planes' corner): points to 1e-12 of the part's size, weights
+    and normals to 1e-12."""
+    from cq_vrfillet.blend import cross_sections
+    from cq_vrfillet.revolved import _AtZero
+
+    make, _ = RINGS[name]
+    selection = make()
+    setup = edge_surfaces(selection.findSolid().wrapped, selection.val().wrapped)
+    spine = ring_spine(setup.P, setup.Q, laws.chord(1.2), selection.val().wrapped, 1e-9,
+                       max_turn=fillet_module.RING_TURN)
+    curves = ring_curves(setup.P, setup.Q, spine, 1e-9)
+    beta = np.r_[np.linspace(0.0, 1.0, 37), 0.123456789]
+    turned = cross_sections(setup.P, setup.Q, curves, beta)
+    found = cross_sections(setup.P, setup.Q, _AtZero(curves), beta)
+    for field in ("p0", "p1", "p2", "centre"):
+        assert np.abs(getattr(turned, field) - getattr(found, field)).max() < 1e-12 * 10.0
+    for field in ("weight", "normal_p", "normal_q"):
+        assert np.abs(getattr(turned, field) - getattr(found, field)).max() < 1e-12
+    assert np.array_equal(turned.beta, beta)
+
+
 def test_pairs_that_are_not_coaxial_are_fitted():
     """A cylinder on a plate inclined by 30° has no common axis; two crossing cylinders
     neither: both go to the fit."""
