@@ -15,6 +15,7 @@ from __future__ import annotations
 import functools
 import logging
 import math
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Iterable, List, Optional, Sequence, Tuple
 
@@ -33,7 +34,7 @@ from .fit import fit_spine, straight_fit
 from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface
-from .revolved import common_axis, ring_curves, ring_spine
+from .revolved import RingCurves, common_axis, ring_curves, ring_spine
 from .straight import straight_spine
 from .spine import _angle_between, ball_curvature_ratio
 from .topology import (CornerError, TopologyError, chain_end_vertices, distance, insert_blend_chain, make_blend_face,
@@ -465,6 +466,8 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
         fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
     blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=min(local_tol, row_tol * scale))
     face = with_linkage_pcurves(make_blend_face(blend_geom_surface(blend)), fit, setup.face_p, setup.face_q)
+    if isinstance(fit, RingCurves):  # its linkage edges can be those circles (in place)
+        face = dataclasses.replace(face, circles=fit.contact_circles(local_tol))
     return face, _inside_point(blend, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
 
 

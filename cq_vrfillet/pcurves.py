@@ -421,3 +421,50 @@ def _c1_breaks(curve, t0: float, t1: float) -> FloatArray:
     x = np.array([ends.Value(i) for i in range(2, n + 1)])
     margin = 1e-9 * (t1 - t0)
     return x[(x > t0 + margin) & (x < t1 - margin)]
+
+
+def circle_pcurve(face: TopoDS_Face, circle: tuple, target: float = 1e-9):
+    """The exact pcurve on ``face`` of a circle (centre, unit axis, unit direction to its
+    point at t = 0, radius; its parameter t the angle about the axis), or None.
+
+    A circle in a plane is a circle of the plane's parameters (``Geom2d_Circle``, its axes
+    the images of the circle's, so the parameter is the same).  On a surface of
+    revolution about the circle's axis (cylinder, cone, sphere, torus) it is a parallel:
+    u runs with the angle, ±1 a radian, at constant v (``Geom2d_Line``).  Either is
+    checked at 16 points against the circle, to ``target`` times max(1, radius); None
+    when it misses (another surface, another axis)."""
+    from OCP.Geom import Geom_Plane
+    from OCP.Geom2d import Geom2d_Circle, Geom2d_Line
+    from OCP.gp import gp_Ax22d, gp_Dir2d
+
+    from .surfaces.occt import from_face
+
+    centre, axis, x_dir, radius = circle
+    y_dir = np.cross(axis, x_dir)
+
+    def points(t: FloatArray) -> FloatArray:
+        t = np.asarray(t, dtype=float)[:, None]
+        return centre + radius * (np.cos(t) * x_dir + np.sin(t) * y_dir)
+
+    surface = from_face(face)
+    ts = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False) + 0.1
+    if isinstance(BRep_Tool.Surface_s(face), Geom_Plane):
+        uv = surface.project_points(np.array([centre, centre + x_dir, centre + y_dir]), np.zeros((3, 2)), extend=True)
+        du, dv = uv[1] - uv[0], uv[2] - uv[0]
+        if abs(np.hypot(*du) - 1.0) > 1e-12 or abs(np.hypot(*dv) - 1.0) > 1e-12 or abs(float(du @ dv)) > 1e-12:
+            return None  # the circle's plane is not the face's
+        pcurve = Geom2d_Circle(gp_Ax22d(gp_Pnt2d(*uv[0].tolist()), gp_Dir2d(*du.tolist()), gp_Dir2d(*dv.tolist())),
+                               float(radius))
+    else:
+        start = surface.project_points(points(np.array([0.0, 0.5])), np.zeros((2, 2)), extend=True)
+        period = surface.periods[0]
+        if period is None:
+            return None
+        turn = (float(np.unwrap(start[:, 0], period=period)[1]) - float(start[0, 0])) / 0.5
+        if abs(abs(turn) - 1.0) > 1e-9:
+            return None  # u does not run with the circle's angle
+        pcurve = Geom2d_Line(gp_Pnt2d(float(start[0, 0]), float(start[0, 1])), gp_Dir2d(math.copysign(1.0, turn), 0.0))
+    uv = np.array([pcurve.Value(float(t)).Coord() for t in ts])
+    if float(np.linalg.norm(surface.value(uv) - points(ts), axis=1).max()) > target * max(1.0, radius):
+        return None
+    return pcurve

@@ -87,6 +87,20 @@ class RingCurves:
                              _turned(first.normal_p[0], zero, self.axis, angle),
                              _turned(first.normal_q[0], zero, self.axis, angle))
 
+    def contact_circles(self, tol: float) -> Tuple[Optional[tuple], Optional[tuple]]:
+        """The contact circles on P and Q as (centre, unit axis, unit direction to the point
+        at β = 0, radius), the axis turned so that the angle about it is 2πβ; None for a
+        contact point within ``tol`` of the axis (a sphere's pole)."""
+        axis = self.turn * self.axis
+        made = []
+        for foot in (self.foot_p0, self.foot_q0):
+            offset = foot - self.origin
+            centre = self.origin + (offset @ self.axis) * self.axis
+            radial = foot - centre
+            radius = float(np.linalg.norm(radial))
+            made.append(None if radius <= tol else (centre, axis.copy(), radial / radius, radius))
+        return made[0], made[1]
+
     def centre(self, beta: ArrayLike) -> FloatArray:
         return self._rotated(self.centre0, beta)
 

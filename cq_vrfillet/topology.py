@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import logging
 import math
+import dataclasses
 from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
@@ -108,7 +109,10 @@ class BlendFace:
     """The untrimmed blend face and its linkage edges (α = 0 on P, α = 1 on Q).
 
     ``pcurves``: for each linkage edge, None or (the base face, the edge's pcurve there,
-    the tolerance that covers it), from :func:`with_linkage_pcurves`.
+    the tolerance that covers it), from :func:`with_linkage_pcurves`.  ``circles``: for
+    each linkage, None or the circle it is (a ring's contact circle,
+    :meth:`cq_vrfillet.revolved.RingCurves.contact_circles`): (centre, unit axis, unit
+    direction to its point at β = 0, radius), its angle about the axis 2πβ.
     """
 
     surface: Geom_BSplineSurface
@@ -116,6 +120,7 @@ class BlendFace:
     linkage_p: TopoDS_Edge
     linkage_q: TopoDS_Edge
     pcurves: Tuple[Optional[tuple], Optional[tuple]] = (None, None)
+    circles: Tuple[Optional[tuple], Optional[tuple]] = (None, None)
 
 
 def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7) -> BlendFace:
@@ -185,7 +190,7 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
         deviation = max(blend.surface.Value(alpha, float(t)).Distance(on_face.Value(float(x), float(y)))
                         for t, (x, y) in zip(probes, spline(probes)))
         made.append((face, geom2d_curve(spline.t, spline.c, 3, False), 2.0 * deviation))
-    return BlendFace(blend.surface, blend.face, blend.linkage_p, blend.linkage_q, (made[0], made[1]))
+    return dataclasses.replace(blend, pcurves=(made[0], made[1]))
 
 
 def _splitter(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> BRepAlgoAPI_Splitter:
@@ -231,6 +236,43 @@ def _give_linkage_pcurves(blends: Sequence[BlendFace], tools: Sequence[TopoDS_Sh
             if tolerance <= 10.0 * tol and reached_map.Contains(face):
                 edge = TopoDS.Edge_s(tools[2 * index + side])
                 builder.UpdateEdge(edge, pcurve, face, max(tolerance, BRep_Tool.Tolerance_s(edge)))
+
+
+def _circle_linkages(blends: Sequence[BlendFace], tools: List[TopoDS_Shape], along: List[Tuple[float, float]],
+                     reached: Sequence[TopoDS_Face]) -> None:
+    """A ring's linkage tools (``blend.circles``) made the circles they are, t = 2πβ
+    (``along``), each with its exact pcurves on the reached faces it lies on
+    (:func:`cq_vrfillet.pcurves.circle_pcurve`), as the in-place path makes them
+    (:func:`cq_vrfillet.in_place.pieces._cut_linkage`): the two give the same solid.  A
+    linkage that lies on no reached face that way keeps its B-spline."""
+    from OCP.BRep import BRep_Builder
+    from OCP.Geom import Geom_Circle
+    from OCP.gp import gp_Ax2, gp_Dir
+
+    from .pcurves import circle_pcurve
+
+    builder = BRep_Builder()
+    for k in range(2 * len(blends)):  # the linkages come first among the tools
+        tool = tools[k]
+        circle = blends[k // 2].circles[k % 2]
+        if circle is None or along[k] != (1.0, 0.0):
+            continue
+        found = [(face, circle_pcurve(face, circle)) for face in reached]
+        found = [(face, pcurve) for face, pcurve in found if pcurve is not None]
+        if not found:
+            continue
+        centre, axis, x_dir, radius = circle
+        curve = Geom_Circle(gp_Ax2(gp_Pnt(*centre.tolist()), gp_Dir(*axis.tolist()), gp_Dir(*x_dir.tolist())), radius)
+        first, last = BRep_Tool.Range_s(TopoDS.Edge_s(tool))
+        maker = BRepBuilderAPI_MakeEdge(curve, 2.0 * math.pi * first, 2.0 * math.pi * last)
+        if not maker.IsDone():
+            continue
+        edge = maker.Edge()
+        tolerance = BRep_Tool.Tolerance_s(TopoDS.Edge_s(tool))
+        builder.UpdateEdge(edge, tolerance)
+        for face, pcurve in found:
+            builder.UpdateEdge(edge, pcurve, face, tolerance)
+        tools[k], along[k] = edge, (2.0 * math.pi, 0.0)
 
 
 def _tool_boxes(tools: Sequence[TopoDS_Shape], tol: float, pieces: int = 24) -> FloatArray:
@@ -424,6 +466,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     capping = any(not end.covered for end in ends)
     old_share = _share(reached, near) if capping else None
     _give_linkage_pcurves(blends, tools, reached, tol)
+    _circle_linkages(blends, tools, along, reached)  # a ring's: its blend has no ends
     _give_pcurves(reached, tools, tol)
     _give_planar_pcurves(reached, tools)
     splitter = _splitter(_compound(reached), tools, tol * 0.1)

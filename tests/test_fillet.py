@@ -664,15 +664,18 @@ def _pcurves_given_to_the_split(monkeypatch, surface_type, linkages_only: bool =
     return seen
 
 
-@pytest.mark.parametrize("make, most_spans", [(top_ring, 8), (two_cylinder_rings, 512)], ids=["ring", "two-cylinders"])
+@pytest.mark.parametrize("make, most_spans", [(top_ring, 0), (two_cylinder_rings, 512)], ids=["ring", "two-cylinders"])
 def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, make, most_spans):
     """Before the General Fuse, the linkage curves get their pcurves on the cylinders
     they lie on (the splitter's own cost it a particle-swarm search each): the fitted
     linkage curves l_P, l_Q on the fit's own knots (a few hundred spans for two
-    cylinders), 8 spans for a ring's contact circle.  Measured through OCCT at 401 parameters against each
-    edge's 3-D curve, each stays within 5e-8 and within the edge's tolerance; the result
-    is the same valid solid (Pappus's volume for the ring).  The General Fuse path
+    cylinders); a ring's contact circle is that circle (``most_spans`` 0), its pcurve the
+    parallel's line, exact to rounding.  Measured through OCCT at 401 parameters against
+    each edge's 3-D curve, each stays within 5e-8 and within the edge's tolerance; the
+    result is the same valid solid (Pappus's volume for the ring).  The General Fuse path
     (``IN_PLACE`` off; the in-place insertion cuts the same pcurves into pieces)."""
+    from OCP.Geom2d import Geom2d_Line
+
     monkeypatch.setattr(topology, "IN_PLACE", False)
     seen = _pcurves_given_to_the_split(monkeypatch, GeomAbs_SurfaceType.GeomAbs_Cylinder)
     selection = make()
@@ -680,7 +683,10 @@ def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, m
     result = vr.vr_fillet(part, selection.vals(), laws.constant(1.0 if make is top_ring else 0.5))
     assert seen
     for pcurve, gap, tolerance in seen:
-        assert pcurve.NbKnots() - 1 <= most_spans and gap <= 5e-8 and gap <= tolerance
+        if most_spans == 0:
+            assert isinstance(pcurve, Geom2d_Line) and gap <= 1e-12 and gap <= tolerance
+        else:
+            assert pcurve.NbKnots() - 1 <= most_spans and gap <= 5e-8 and gap <= tolerance
     assert cq.Shape.cast(result).isValid()
     if make is top_ring:  # Pappus: a square less a quarter disc, its centroid r³/6A inside R − r
         r, R = 1.0, 3.0

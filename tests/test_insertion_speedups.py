@@ -215,7 +215,8 @@ def test_blend_boundaries_have_sharp_pcurves_on_the_base_faces(make, law):
 
 
 def test_a_pcurve_that_hits_the_feet_is_kept_though_the_curve_leaves_the_face(monkeypatch):
-    """A ring's contact circle on its cylinder: the blend's boundary row leaves the
+    """A ring's contact circle on its cylinder, kept the blend's boundary row (the
+    circle itself, ``BlendFace.circles``, is turned off here): the row leaves the
     cylinder by a few 1e-9 (an interpolation), and the pcurve the fit gave (8 spans) hits
     the row's feet to 1e-9.  The sharpening keeps it: measured against the row itself it
     would miss by the row's own distance, and be redone with 65 to 513 points in vain."""
@@ -227,6 +228,9 @@ def test_a_pcurve_that_hits_the_feet_is_kept_though_the_curve_leaves_the_face(mo
     from cq_vrfillet.check import is_blend_face
     from cq_vrfillet.surfaces.occt import from_face
 
+    from cq_vrfillet.revolved import RingCurves
+
+    monkeypatch.setattr(RingCurves, "contact_circles", lambda self, tol: (None, None))
     wp = top_ring()
     result = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(1.0))
     (blend,) = [f for f in topology.subshapes(result, TopAbs_FACE) if is_blend_face(f)]

@@ -160,6 +160,54 @@ def test_turned_sections_are_the_sections_from_the_surfaces(name):
     assert np.array_equal(turned.beta, beta)
 
 
+@pytest.mark.parametrize("name", list(RINGS))
+def test_ring_linkage_edges_are_its_contact_circles(name):
+    """In the solid, a ring's two linkage edges are its contact circles (``Geom_Circle``,
+    the radii of ``RingCurves.contact_circles``), with exact pcurves on the base faces
+    (a circle on a plane, a parallel's line on a surface of revolution): through them
+    each base face meets the edge's curve to 1e-12 of the part's size at 64 parameters;
+    through its pcurve the blend meets it within the edge's tolerance and 1e-8 (the
+    blend's boundary rows interpolate the circles between cross sections)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from OCP.Geom import Geom_Circle
+    from OCP.Geom2d import Geom2d_Circle, Geom2d_Line
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopoDS import TopoDS
+
+    from cq_vrfillet.adjacency import adjacency
+    from cq_vrfillet.brep import subshapes
+
+    make, _ = RINGS[name]
+    selection = make()
+    records = []
+    result = vr.vr_fillet(selection.findSolid(), selection.vals(), laws.chord(1.2), records=records)
+    radii = sorted(c[3] for c in records[0].fit.contact_circles(1e-9))
+    table = adjacency(result)
+    blend = TopoDS.Face_s(table.faces.FindKey(blend_faces(result)[0] + 1))
+    circles = []
+    for edge in map(TopoDS.Edge_s, subshapes(blend, TopAbs_EDGE)):
+        if BRep_Tool.IsClosed_s(edge, blend):
+            continue  # the blend's seam
+        curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+        assert isinstance(curve, Geom_Circle)
+        circles.append(curve.Radius())
+        adaptor = BRepAdaptor_Curve(edge)
+        ts = np.linspace(adaptor.FirstParameter(), adaptor.LastParameter(), 64)
+        for face in table.faces_of_edge(edge):
+            pcurve = BRepAdaptor_Curve2d(edge, face)
+            on = BRepAdaptor_Surface(face, False)
+            gap = max(adaptor.Value(float(t)).Distance(on.Value(*pcurve.Value(float(t)).Coord())) for t in ts)
+            if face.IsSame(blend):
+                assert gap <= min(1e-8, BRep_Tool.Tolerance_s(edge))
+            else:
+                assert isinstance(BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0), (Geom2d_Circle, Geom2d_Line))
+                assert gap <= 1e-12 * 10.0
+    # each contact circle, whole or in arcs (cut where it crosses a base face's seam)
+    assert all(min(abs(r - c) for c in radii) <= 1e-12 * r for r in circles)
+    assert all(min(abs(r - c) for r in circles) <= 1e-12 * c for c in radii)
+
+
 def test_pairs_that_are_not_coaxial_are_fitted():
     """A cylinder on a plate inclined by 30° has no common axis; two crossing cylinders
     neither: both go to the fit."""

@@ -161,7 +161,8 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             on_planes = all(isinstance(BRep_Tool.Surface_s(faces[key]), Geom_Plane)
                             for key, found in sides_of.items() if (b, side) in found)
             mine = breaks.get((b, side), [])
-            made = (_cut_linkage(blend, side, mine, tol) if not ended[b] else
+            on_faces = [faces[key] for key, found in sides_of.items() if (b, side) in found]
+            made = (_cut_linkage(blend, side, mine, tol, on_faces) if not ended[b] else
                     _cut_open_linkage(blend, side, mine, tol, on_planes, shared.get((b, side), {})))
             if made is None:
                 return None

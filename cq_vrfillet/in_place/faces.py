@@ -41,6 +41,7 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
     builder = BRep_Builder()
     location = TopLoc_Location()
     surface = BRep_Tool.Surface_s(face, location)
+    face_key = hash(face)  # as the pieces know it
     orientation, face = face.Orientation(), TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
     side_edges = side_edges or {}
 
@@ -135,7 +136,7 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
                                        + [TopoDS.Edge_s(e.Reversed()) for e in reversed(linkage)])
         periods = _periods(face)
         for edge in loop:  # each piece's pcurve on this face
-            if _pcurve_on(edge, surface, location, bounds, periods, pieces) is False:
+            if _pcurve_on(edge, surface, location, bounds, periods, pieces, face_key) is False:
                 return None
         rebuilt = T.closed_wire(loop)
         if rebuilt is None:
@@ -207,16 +208,17 @@ def _periods(face: TopoDS_Face) -> Tuple[float, float]:
 
 
 def _pcurve_on(edge: TopoDS_Edge, surface, location: TopLoc_Location, bounds, periods: Tuple[float, float],
-               pieces: Dict[Side, _Pieces]) -> Optional[bool]:
-    """A linkage piece's pcurve on the face, from its whole linkage's, moved by whole
-    periods so that the piece's middle lies in the face's parameter box; False when the
-    linkage has none there, None for an edge that is not a piece (it has its own)."""
+               pieces: Dict[Side, _Pieces], face_key: int) -> Optional[bool]:
+    """A linkage piece's pcurve on the face (``face_key``: its hash), from its whole
+    linkage's (or the circle's the pieces were cut from), moved by whole periods so that
+    the piece's middle lies in the face's parameter box; False when the linkage has none
+    there, None for an edge that is not a piece (it has its own)."""
     owner = next((p for p in pieces.values() if any(edge.IsSame(e) for e in p.edges)), None)
     if owner is None:
         return None
-    if owner.along != (1.0, 0.0):  # a line on a plane: OCCT makes its pcurve when asked
-        return isinstance(surface, Geom_Plane)
-    whole = BRep_Tool.CurveOnSurface_s(owner.linkage, surface, location, 0.0, 0.0)
+    if owner.along != (1.0, 0.0) and face_key not in owner.pcurves:
+        return isinstance(surface, Geom_Plane)  # a line on a plane: OCCT makes its pcurve when asked
+    whole = owner.pcurves.get(face_key) or BRep_Tool.CurveOnSurface_s(owner.linkage, surface, location, 0.0, 0.0)
     if whole is None:
         return False
     b0, b1 = BRep_Tool.Range_s(edge)

@@ -4,6 +4,7 @@ cross sections, and the caps' sides."""
 
 from __future__ import annotations
 
+import math
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -15,9 +16,11 @@ from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Vertex
-from OCP.gp import gp_Pnt
+from OCP.Geom import Geom_Circle
+from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
 
 from .. import topology as T
+from ..pcurves import circle_pcurve
 from .plan import Side
 
 
@@ -122,9 +125,12 @@ class _Pieces:
     seam, β = the surface's first V knot) and the edges between them, forward along β."""
 
     def __init__(self, linkage: TopoDS_Edge, betas: List[float], vertices: List[TopoDS_Vertex],
-                 edges: List[TopoDS_Edge], period: Optional[float], along: Tuple[float, float] = (1.0, 0.0)) -> None:
+                 edges: List[TopoDS_Edge], period: Optional[float], along: Tuple[float, float] = (1.0, 0.0),
+                 pcurves: Optional[Dict[int, object]] = None) -> None:
         self.linkage, self.betas, self.vertices, self.edges, self.period = linkage, betas, vertices, edges, period
-        self.along = along  # the pieces' parameter t = scale β + shift (a line's), identity for the linkage's own
+        # the pieces' parameter t = scale β + shift (a line's, a circle's), identity for the linkage's own
+        self.along = along
+        self.pcurves = pcurves or {}  # by face key: the whole curve's pcurve there (a circle's), if made
         self.closed = period is not None  # an open linkage has a vertex more than pieces
 
     def index(self, beta: float) -> int:
@@ -138,7 +144,14 @@ class _Pieces:
         return self.vertices[self.index(beta)]
 
 
-def _cut_linkage(blend, side: int, crossings: List[float], tol: float) -> Optional[_Pieces]:
+def _cut_linkage(blend, side: int, crossings: List[float], tol: float,
+                 faces: Sequence[TopoDS_Face] = ()) -> Optional[_Pieces]:
+    """A closed linkage curve cut at its crossings (and at the blend's seam).  Where the
+    linkage is a circle (a ring's, ``blend.circles``) and each of ``faces``, the base faces
+    it runs on, takes the circle's exact pcurve (:func:`cq_vrfillet.pcurves.circle_pcurve`),
+    the pieces are arcs of that circle, t = 2πβ: exact in the solid and its STEP file,
+    and OCCT's checks, areas and volumes of a circle are closed forms where those of the
+    blend's 242-span row are not."""
     linkage = blend.linkage_p if side == 0 else blend.linkage_q
     curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
     surface = blend.surface
@@ -154,17 +167,30 @@ def _cut_linkage(blend, side: int, crossings: List[float], tol: float) -> Option
         # else the same crossing again (a seam before and after its run, a side line of two faces)
     edge_tol = BRep_Tool.Tolerance_s(linkage)
     builder = BRep_Builder()
-    vertices = _vertices_at(curve, betas, edge_tol)
+    along, pcurves = (1.0, 0.0), {}
+    circle = blend.circles[side] if faces else None
+    if circle is not None:
+        pcurves = {hash(face): circle_pcurve(face, circle) for face in faces}
+        if all(pcurve is not None for pcurve in pcurves.values()):
+            centre, axis, x_dir, radius = circle
+            curve = Geom_Circle(gp_Ax2(gp_Pnt(*centre.tolist()), gp_Dir(*axis.tolist()), gp_Dir(*x_dir.tolist())),
+                                radius)
+            along = (2.0 * math.pi, 0.0)
+            linkage = BRepBuilderAPI_MakeEdge(curve).Edge()  # the whole circle, for its direction
+        else:
+            pcurves = {}
+    scale = along[0]
+    vertices = _vertices_at(curve, [scale * beta for beta in betas], edge_tol)
     edges = []
     for k, beta in enumerate(betas):
         end = betas[k + 1] if k + 1 < len(betas) else last
-        maker = BRepBuilderAPI_MakeEdge(curve, vertices[k], vertices[(k + 1) % len(betas)], beta, end)
+        maker = BRepBuilderAPI_MakeEdge(curve, vertices[k], vertices[(k + 1) % len(betas)], scale * beta, scale * end)
         if not maker.IsDone():
             return None
         edge = maker.Edge()
         builder.UpdateEdge(edge, edge_tol)
         edges.append(edge)
-    return _Pieces(linkage, betas, vertices, edges, period)
+    return _Pieces(linkage, betas, vertices, edges, period, along, pcurves)
 
 
 def _vertices_at(curve, betas: Sequence[float], tolerance: float) -> List[TopoDS_Vertex]:
