@@ -437,7 +437,7 @@ def circle_pcurve(face: TopoDS_Face, circle: tuple, target: float = 1e-9):
     from OCP.Geom2d import Geom2d_Circle, Geom2d_Line
     from OCP.gp import gp_Ax22d, gp_Dir2d
 
-    from .surfaces.occt import from_face
+    from .surfaces.occt import closed_form
 
     centre, axis, x_dir, radius = circle
     y_dir = np.cross(axis, x_dir)
@@ -446,7 +446,9 @@ def circle_pcurve(face: TopoDS_Face, circle: tuple, target: float = 1e-9):
         t = np.asarray(t, dtype=float)[:, None]
         return centre + radius * (np.cos(t) * x_dir + np.sin(t) * y_dir)
 
-    surface = from_face(face)
+    surface = closed_form(face)
+    if surface is None:
+        return None
     ts = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False) + 0.1
     if isinstance(BRep_Tool.Surface_s(face), Geom_Plane):
         uv = surface.project_points(np.array([centre, centre + x_dir, centre + y_dir]), np.zeros((3, 2)), extend=True)

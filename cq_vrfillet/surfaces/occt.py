@@ -357,6 +357,35 @@ def _patches_of(topo: TopoDS_Face, adaptor: Any) -> Optional[_Patches]:
     return patches
 
 
+def _closed_form(adaptor: BRepAdaptor_Surface, kind, *tail: Any) -> Optional[SurfaceBase]:
+    """The numpy closed form of the adaptor's plane, cylinder, cone, sphere or torus, with
+    ``tail`` (bounds, sense, trim) or the defaults; None for any other surface."""
+    if kind == _ST.GeomAbs_Plane:
+        return Plane(_frame(adaptor.Plane().Position()), *tail)
+    if kind == _ST.GeomAbs_Cylinder:
+        cyl = adaptor.Cylinder()
+        return Cylinder(_frame(cyl.Position()), cyl.Radius(), *tail)
+    if kind == _ST.GeomAbs_Cone:
+        cone = adaptor.Cone()
+        return Cone(_frame(cone.Position()), cone.RefRadius(), cone.SemiAngle(), *tail)
+    if kind == _ST.GeomAbs_Sphere:
+        sph = adaptor.Sphere()
+        return Sphere(_frame(sph.Position()), sph.Radius(), *tail)
+    if kind == _ST.GeomAbs_Torus:
+        tor = adaptor.Torus()
+        return Torus(_frame(tor.Position()), tor.MajorRadius(), tor.MinorRadius(), *tail)
+    return None
+
+
+def closed_form(face: Any) -> Optional[SurfaceBase]:
+    """A plane's, cylinder's, cone's, sphere's or torus's face as its numpy closed form,
+    located, unbounded and untrimmed (the surface, not the face: no parameter box and no
+    classifier, which cost milliseconds on a face of a hundred wires); None for a face
+    of another surface."""
+    adaptor = BRepAdaptor_Surface(as_topods_face(face), True)
+    return _closed_form(adaptor, adaptor.GetType())
+
+
 def from_face(face: Any, *, exact_occt: bool = False, trim_tol: float = 1e-9) -> SurfaceBase:
     """The surface evaluator of a face, its normal following the face's orientation.
 
@@ -382,20 +411,9 @@ def from_face(face: Any, *, exact_occt: bool = False, trim_tol: float = 1e-9) ->
     trim = FaceTrim(topo, trim_tol)
     kind = adaptor.GetType()
     if not exact_occt:
-        if kind == _ST.GeomAbs_Plane:
-            return Plane(_frame(adaptor.Plane().Position()), bounds, sense, trim)
-        if kind == _ST.GeomAbs_Cylinder:
-            cyl = adaptor.Cylinder()
-            return Cylinder(_frame(cyl.Position()), cyl.Radius(), bounds, sense, trim)
-        if kind == _ST.GeomAbs_Cone:
-            cone = adaptor.Cone()
-            return Cone(_frame(cone.Position()), cone.RefRadius(), cone.SemiAngle(), bounds, sense, trim)
-        if kind == _ST.GeomAbs_Sphere:
-            sph = adaptor.Sphere()
-            return Sphere(_frame(sph.Position()), sph.Radius(), bounds, sense, trim)
-        if kind == _ST.GeomAbs_Torus:
-            tor = adaptor.Torus()
-            return Torus(_frame(tor.Position()), tor.MajorRadius(), tor.MinorRadius(), bounds, sense, trim)
+        closed = _closed_form(adaptor, kind, bounds, sense, trim)
+        if closed is not None:
+            return closed
     period_u = adaptor.UPeriod() if adaptor.IsUPeriodic() else None
     period_v = adaptor.VPeriod() if adaptor.IsVPeriodic() else None
     patches = None if exact_occt else _patches_of(topo, adaptor)
