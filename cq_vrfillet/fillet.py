@@ -465,9 +465,11 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     if fit is None:
         fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
     blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=min(local_tol, row_tol * scale))
-    face = with_linkage_pcurves(make_blend_face(blend_geom_surface(blend)), fit, setup.face_p, setup.face_q)
-    if isinstance(fit, RingCurves):  # its linkage edges can be those circles (in place)
+    face = make_blend_face(blend_geom_surface(blend))
+    if isinstance(fit, RingCurves):  # its linkage edges are those circles, with their own pcurves
         face = dataclasses.replace(face, circles=fit.contact_circles(local_tol))
+    if not all(face.circles):  # the fit's linkage curves as pcurves on curved base faces
+        face = with_linkage_pcurves(face, fit, setup.face_p, setup.face_q)
     return face, _inside_point(blend, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
 
 

@@ -72,6 +72,7 @@ from ..brep import subshapes
 from .. import topology as T
 from ..volumes import volume
 from .faces import _face_map, _rebuilt_face
+from ..pcurves import circle_pcurve
 from .pieces import (_Pieces, _cut_linkage, _cut_open_linkage, _give_pcurve_on, _join_edge, _join_vertices,
                      _shortened, _side_edge)
 from .plan import (Side, _joins, _plan, _plan_corners, _side_of, _strips_apart)
@@ -133,8 +134,20 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     if any((end.blend, side) in sides_of.get(hash(end.face), ()) for end in ends for side in (0, 1)):
         return None  # an end face that is also a base face of its own blend
     base = list(faces.values())
-    tools = [edge for blend in blends for edge in (blend.linkage_p, blend.linkage_q)]
-    T._give_linkage_pcurves(blends, tools, base, tol)
+    # a ring's linkage on the faces it runs on: the circle it is, if each takes its pcurve
+    circled: Dict[Side, Dict[int, object]] = {}
+    for b, blend in enumerate(blends):
+        for side, circle in enumerate(blend.circles):
+            if circle is not None and not ended[b]:
+                on = [faces[key] for key, found in sides_of.items() if (b, side) in found]
+                made = {hash(face): circle_pcurve(face, circle) for face in on}
+                if on and all(pcurve is not None for pcurve in made.values()):
+                    circled[(b, side)] = made
+    # the other linkages' pcurves on the base faces, from which their pieces take theirs
+    T._give_linkage_pcurves(blends, [edge for blend in blends for edge in (blend.linkage_p, blend.linkage_q)],
+                            base, tol)
+    tools = [edge for b, blend in enumerate(blends) for side, edge in enumerate((blend.linkage_p, blend.linkage_q))
+             if (b, side) not in circled]
     T._give_pcurves(base, tools, tol)
     T._give_planar_pcurves(base, tools)
 
@@ -161,8 +174,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             on_planes = all(isinstance(BRep_Tool.Surface_s(faces[key]), Geom_Plane)
                             for key, found in sides_of.items() if (b, side) in found)
             mine = breaks.get((b, side), [])
-            on_faces = [faces[key] for key, found in sides_of.items() if (b, side) in found]
-            made = (_cut_linkage(blend, side, mine, tol, on_faces) if not ended[b] else
+            made = (_cut_linkage(blend, side, mine, tol, circled.get((b, side))) if not ended[b] else
                     _cut_open_linkage(blend, side, mine, tol, on_planes, shared.get((b, side), {})))
             if made is None:
                 return None

@@ -20,7 +20,6 @@ from OCP.Geom import Geom_Circle
 from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
 
 from .. import topology as T
-from ..pcurves import circle_pcurve
 from .plan import Side
 
 
@@ -145,13 +144,13 @@ class _Pieces:
 
 
 def _cut_linkage(blend, side: int, crossings: List[float], tol: float,
-                 faces: Sequence[TopoDS_Face] = ()) -> Optional[_Pieces]:
-    """A closed linkage curve cut at its crossings (and at the blend's seam).  Where the
-    linkage is a circle (a ring's, ``blend.circles``) and each of ``faces``, the base faces
-    it runs on, takes the circle's exact pcurve (:func:`cq_vrfillet.pcurves.circle_pcurve`),
-    the pieces are arcs of that circle, t = 2πβ: exact in the solid and its STEP file,
-    and OCCT's checks, areas and volumes of a circle are closed forms where those of the
-    blend's 242-span row are not."""
+                 circle_pcurves: Optional[Dict[int, object]] = None) -> Optional[_Pieces]:
+    """A closed linkage curve cut at its crossings (and at the blend's seam).  Given the
+    exact pcurves of the circle the linkage is (a ring's, ``blend.circles``) on the base
+    faces it runs on, by face key (:func:`cq_vrfillet.pcurves.circle_pcurve`), the pieces
+    are arcs of that circle, t = 2πβ: exact in the solid and its STEP file, and OCCT's
+    checks, areas and volumes of a circle are closed forms where those of the blend's
+    242-span row are not."""
     linkage = blend.linkage_p if side == 0 else blend.linkage_q
     curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
     surface = blend.surface
@@ -167,18 +166,13 @@ def _cut_linkage(blend, side: int, crossings: List[float], tol: float,
         # else the same crossing again (a seam before and after its run, a side line of two faces)
     edge_tol = BRep_Tool.Tolerance_s(linkage)
     builder = BRep_Builder()
-    along, pcurves = (1.0, 0.0), {}
-    circle = blend.circles[side] if faces else None
-    if circle is not None:
-        pcurves = {hash(face): circle_pcurve(face, circle) for face in faces}
-        if all(pcurve is not None for pcurve in pcurves.values()):
-            centre, axis, x_dir, radius = circle
-            curve = Geom_Circle(gp_Ax2(gp_Pnt(*centre.tolist()), gp_Dir(*axis.tolist()), gp_Dir(*x_dir.tolist())),
-                                radius)
-            along = (2.0 * math.pi, 0.0)
-            linkage = BRepBuilderAPI_MakeEdge(curve).Edge()  # the whole circle, for its direction
-        else:
-            pcurves = {}
+    along = (1.0, 0.0)
+    if circle_pcurves:
+        centre, axis, x_dir, radius = blend.circles[side]
+        curve = Geom_Circle(gp_Ax2(gp_Pnt(*centre.tolist()), gp_Dir(*axis.tolist()), gp_Dir(*x_dir.tolist())),
+                            radius)
+        along = (2.0 * math.pi, 0.0)
+        linkage = BRepBuilderAPI_MakeEdge(curve).Edge()  # the whole circle, for its direction
     scale = along[0]
     vertices = _vertices_at(curve, [scale * beta for beta in betas], edge_tol)
     edges = []
@@ -190,7 +184,7 @@ def _cut_linkage(blend, side: int, crossings: List[float], tol: float,
         edge = maker.Edge()
         builder.UpdateEdge(edge, edge_tol)
         edges.append(edge)
-    return _Pieces(linkage, betas, vertices, edges, period, along, pcurves)
+    return _Pieces(linkage, betas, vertices, edges, period, along, circle_pcurves)
 
 
 def _vertices_at(curve, betas: Sequence[float], tolerance: float) -> List[TopoDS_Vertex]:
