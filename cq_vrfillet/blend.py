@@ -126,15 +126,18 @@ class BlendSurface:
     degree: int
     boundary_error: float
 
-    def row(self, index: int) -> BSpline:
-        """The homogeneous control curve of row 0, 1 or 2 as a 4-D scipy B-spline."""
-        coeffs = np.concatenate([self.poles[index] * self.weights[index][:, None], self.weights[index][:, None]], 1)
+    def rows(self) -> BSpline:
+        """The three homogeneous control curves (P0, 1), (w1·P1, w1), (P2, 1) side by side,
+        one 12-D scipy B-spline: columns 4i to 4i + 3 are row i."""
+        coeffs = np.concatenate([np.concatenate([self.poles[i] * self.weights[i][:, None], self.weights[i][:, None]], 1)
+                                 for i in range(3)], 1)
         return BSpline(self.knots, coeffs, self.degree, extrapolate="periodic" if self.periodic else False)
 
     def evaluate(self, alpha: ArrayLike, beta: ArrayLike) -> FloatArray:
         """Points B(α, β) on the grid, shape (len(alpha), len(beta), 3)."""
         beta = np.asarray(beta, dtype=float)
-        rows = [self.row(i)(beta) for i in range(3)]
+        together = self.rows()(beta)
+        rows = [together[:, 4 * i:4 * i + 4] for i in range(3)]
         a = np.asarray(alpha, dtype=float)[:, None, None]
         basis = [(1 - a) ** 2, 2 * (1 - a) * a, a ** 2]
         h = sum(b * r[None] for b, r in zip(basis, rows))
@@ -296,13 +299,13 @@ def _boundary_errors(surface: BlendSurface, exact: CrossSections) -> Tuple[float
     """At the parameters of ``exact``: the largest distance of the boundary rows from the
     exact arcs' end points, and the largest angle between the surface's normals along
     its two boundaries and the base surfaces' there (radians, either sense)."""
-    rows = [surface.row(i) for i in range(3)]
-    h0, h1, h2 = (row(exact.beta) for row in rows)
-    p0, p1, p2 = (h[:, :3] / h[:, 3:] for h in (h0, h1, h2))
+    rows = surface.rows()
+    together, slopes = rows(exact.beta), rows.derivative()(exact.beta)
+    p0, p1, p2 = (together[:, 4 * i:4 * i + 3] / together[:, 4 * i + 3:4 * i + 4] for i in range(3))
     error = float(max(np.linalg.norm(p0 - exact.p0, axis=1).max(), np.linalg.norm(p2 - exact.p2, axis=1).max()))
     turn = 0.0
-    for row, end, middle, normal in ((rows[0], p0, p1, exact.normal_p), (rows[2], p2, p1, exact.normal_q)):
-        along = row.derivative()(exact.beta)[:, :3]  # the boundary rows have weight 1
+    for column, end, middle, normal in ((0, p0, p1, exact.normal_p), (8, p2, p1, exact.normal_q)):
+        along = slopes[:, column:column + 3]  # the boundary rows have weight 1
         angle = angles_between(cross(middle - end, along), normal)
         turn = max(turn, float(np.minimum(angle, np.pi - angle).max()))
     return error, turn

@@ -290,7 +290,7 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
 
     from .blend import piecewise_sites
     from .occt_geometry import geom2d_curve
-    from .surfaces.occt import from_face
+    from .surfaces.occt import closed_form, from_face
 
     blend_surface = BRep_Tool.Surface_s(blend_face)
     c1_knots = any(blend_surface.VMultiplicity(i) >= blend_surface.VDegree() - 1
@@ -310,12 +310,16 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
             old = BRepAdaptor_Curve2d(edge, face)
             t0, t1 = curve.FirstParameter(), curve.LastParameter()
             o0, o1 = old.FirstParameter(), old.LastParameter()
-            on_face = BRepAdaptor_Surface(face, False)  # OCCT evaluates the 65 probes fast
             fractions = np.array(_OFF_GRID)  # between the blend's cross sections, where its rows are exact
-            probes = _each(curve, t0 + fractions * (t1 - t0))
-            probe_uv = _each(old, o0 + fractions * (o1 - o0))
-            old_error = max(math.dist(p, on_face.Value(u, v).Coord())
-                            for p, (u, v) in zip(probes.tolist(), probe_uv.tolist()))
+            probes = _conic_points(curve, t0 + fractions * (t1 - t0))
+            probe_uv = _conic_points(old, o0 + fractions * (o1 - o0))
+            closed = closed_form(face)
+            if closed is not None:  # a plane's, a cylinder's ... points in closed form
+                old_error = float(np.linalg.norm(closed.value(probe_uv) - probes, axis=1).max())
+            else:
+                on_face = BRepAdaptor_Surface(face, False)  # OCCT evaluates the 65 probes fast
+                old_error = max(math.dist(p, on_face.Value(u, v).Coord())
+                                for p, (u, v) in zip(probes.tolist(), probe_uv.tolist()))
             # only a blend fitted with C1 knots (a foot crossing a B-spline face's knot
             # lines) has boundary curves that are C1 there; elsewhere a curve's C2
             # intervals come from approximations, and piecewise pcurves on them trip
@@ -400,6 +404,36 @@ def _sampler(adaptor, edge: TopoDS_Edge, face: Optional[TopoDS_Face], made: dict
 
     made[id(spline)] = (spline, vectorised)  # the curve held: its address is not reused meanwhile
     return vectorised
+
+
+def _conic_points(adaptor, ts: FloatArray) -> FloatArray:
+    """A curve adaptor's points (3-D or 2-D) at the parameters ``ts``: a line's and a
+    circle's in closed form (numpy), a B-spline's of few poles (a cut arc's three) by
+    scipy, any other's point by point through OCCT."""
+    from OCP.GeomAbs import GeomAbs_CurveType
+    from scipy.interpolate import BSpline
+
+    from .occt_geometry import bspline_curve_arrays
+
+    kind = adaptor.GetType()
+    ts = np.asarray(ts, dtype=float)[:, None]
+    if kind == GeomAbs_CurveType.GeomAbs_Line:
+        line = adaptor.Line()
+        return np.array(line.Location().Coord()) + ts * np.array(line.Direction().Coord())
+    if kind == GeomAbs_CurveType.GeomAbs_Circle:
+        circle = adaptor.Circle()
+        x_axis, y_axis = (np.array(axis.Direction().Coord()) for axis in (circle.XAxis(), circle.YAxis()))
+        return np.array(circle.Location().Coord()) + circle.Radius() * (np.cos(ts) * x_axis + np.sin(ts) * y_axis)
+    if kind == GeomAbs_CurveType.GeomAbs_BSplineCurve and adaptor.NbPoles() <= _FEW_POLES:
+        knots, poles, weights, degree, periodic = bspline_curve_arrays(adaptor.BSpline())
+        if weights is not None:
+            poles = np.c_[poles * weights[:, None], weights]
+        value = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else True)(ts[:, 0])
+        return value[:, :-1] / value[:, -1:] if weights is not None else value
+    return _each(adaptor, ts[:, 0])
+
+
+_FEW_POLES = 16  # below this, reading the poles costs less than OCCT's 65 points
 
 
 def _each(adaptor, ts: FloatArray) -> FloatArray:

@@ -316,3 +316,31 @@ def test_rib_toe_whose_linkage_runs_on_past_the_end_faces(radius, monkeypatch):
     # a concave fillet adds matter: less than the r x r square section along the 3-wide toe
     added = topology.volume(result) - before
     assert 0.0 < added < 3.0 * radius ** 2 * 3.0
+
+
+def test_conic_points_in_closed_form_equal_occts_points():
+    """The sharpening's probes of lines, circles and B-splines of few poles (3-D edges and
+    their 2-D pcurves, a ring's result and a box edge's: its cut arcs) in closed form or
+    by scipy equal OCCT's point by point to 1e-13 of the part's size."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
+    from OCP.GeomAbs import GeomAbs_CurveType
+    from OCP.TopAbs import TopAbs_EDGE
+
+    from cq_vrfillet.adjacency import adjacency
+    from cq_vrfillet.pcurves import _conic_points, _each
+
+    kinds = {GeomAbs_CurveType.GeomAbs_Line: 0, GeomAbs_CurveType.GeomAbs_Circle: 0,
+             GeomAbs_CurveType.GeomAbs_BSplineCurve: 0}
+    for wp, radius in ((top_ring(), 1.0), (box_edge(), 1.0)):
+        result = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(radius))
+        table = adjacency(result)
+        for edge in topology.subshapes(result, TopAbs_EDGE):
+            adaptors = [BRepAdaptor_Curve(edge)] + [BRepAdaptor_Curve2d(edge, f) for f in table.faces_of_edge(edge)]
+            for adaptor in adaptors:
+                if adaptor.GetType() not in kinds or (adaptor.GetType() == GeomAbs_CurveType.GeomAbs_BSplineCurve
+                                                      and adaptor.NbPoles() > 16):
+                    continue
+                kinds[adaptor.GetType()] += 1
+                ts = np.linspace(adaptor.FirstParameter(), adaptor.LastParameter(), 23)
+                assert np.abs(_conic_points(adaptor, ts) - _each(adaptor, ts)).max() <= 1e-13 * 20.0
+    assert all(count >= 4 for count in kinds.values())
