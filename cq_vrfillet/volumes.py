@@ -50,9 +50,155 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
         if share is None:
             share = _curved_share(face, x0)
         if share is None:
+            share = _shifted_share(face, x0, eps)
+        if share is None:
             share = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), point, eps).Mass()
         total += share
     return float(total)
+
+
+def _shifted_share(face: TopoDS_Face, x0: FloatArray, eps: float) -> Optional[float]:
+    """A face's share about a point ``x0`` far from it (farther than twice the face's
+    reach from its first vertex), by OCCT's adaptive rule about that vertex, x_f, moved:
+    share(x0) = share(x_f) + (x_f − x0)·A / 3, A = ∫ n dA the face's vector area
+    (:func:`_vector_area`).  About a far point the integrand is large where the share is
+    not, and the rule works ten times as hard for a result whose error, relative to it,
+    is large against the share about the face: the blends of ten hole rims inserted
+    together, about the first one's point, 73 ms against 7.  None where x0 is near or
+    the vector area is not known (then OCCT's rule about x0)."""
+    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+    from OCP.TopAbs import TopAbs_VERTEX
+    from OCP.TopExp import TopExp_Explorer
+
+    explorer = TopExp_Explorer(face, TopAbs_VERTEX)
+    corners = []
+    while explorer.More():
+        corners.append(BRep_Tool.Pnt_s(TopoDS.Vertex_s(explorer.Current())).Coord())
+        explorer.Next()
+    if not corners:
+        return None
+    corners = np.array(corners)
+    x_f = corners[0]
+    reach = float(np.linalg.norm(corners - x_f, axis=1).max())
+    if float(np.linalg.norm(x0 - x_f)) <= 2.0 * max(reach, 1e-300):
+        return None
+    area = _vector_area(face)
+    if area is None:
+        return None
+    local = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*x_f.tolist()), eps).Mass()
+    return float(local + (x_f - x0) @ area / 3.0)
+
+
+def _vector_area(face: TopoDS_Face, rel: float = 1e-14, max_nodes: int = 64) -> Optional[FloatArray]:
+    """∫ n dA over a B-spline face whose boundary runs along iso-lines of its surface (a
+    ring's blend: its two rows and its seam), n its normal as it lies in its solid: by
+    Stokes's theorem ½ ∮ x × dx around the boundary, each piece the surface's own iso
+    curve between the pcurve's ends (the face's domain exactly, not the edges' 3-D
+    curves, which stray from it within their tolerance), as the face orients its edges,
+    by :func:`_bspline_vector_swept`; a seam's two uses cancel.  None for another face,
+    or an edge whose pcurve is no iso-line."""
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
+    from OCP.TopExp import TopExp_Explorer
+
+    surface = BRep_Tool.Surface_s(face)
+    if not isinstance(surface, Geom_BSplineSurface):
+        return None
+    twice = np.zeros(3)
+    explorer = TopExp_Explorer(face, TopAbs_EDGE)
+    while explorer.More():
+        edge = TopoDS.Edge_s(explorer.Current())
+        explorer.Next()
+        if BRep_Tool.Degenerated_s(edge):
+            continue
+        orientation = edge.Orientation()
+        if orientation not in (TopAbs_FORWARD, TopAbs_REVERSED):
+            return None
+        t0, t1 = BRep_Tool.Range_s(edge)
+        pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0)
+        if pcurve is None:
+            return None
+        (u0, v0), (u1, v1) = (pcurve.Value(t).Coord() for t in (t0, t1))
+        middle = pcurve.Value(0.5 * (t0 + t1)).Coord()
+        scale = max(1.0, abs(u0), abs(u1), abs(v0), abs(v1))
+        if abs(u1 - u0) <= 1e-14 * scale and abs(middle[0] - u0) <= 1e-14 * scale:  # along v at this u
+            iso, a, b = surface.UIso(u0), v0, v1
+        elif abs(v1 - v0) <= 1e-14 * scale and abs(middle[1] - v0) <= 1e-14 * scale:  # along u at this v
+            iso, a, b = surface.VIso(v0), u0, u1
+        else:
+            return None
+        if not _straight_pcurve(pcurve, t0, t1):
+            return None
+        swept = _bspline_vector_swept(iso, min(a, b), max(a, b), rel, max_nodes)
+        if swept is None:
+            return None
+        sense = 1.0 if orientation == TopAbs_FORWARD else -1.0
+        twice += (sense if b >= a else -sense) * swept
+    return 0.5 * twice
+
+
+def _straight_pcurve(pcurve, t0: float, t1: float) -> bool:
+    """Whether a pcurve runs straight between its ends (a line, or a degree-1 B-spline of
+    two poles: an iso-line piece as the blends' are made)."""
+    from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
+
+    if isinstance(pcurve, Geom2d_Line):
+        return True
+    return isinstance(pcurve, Geom2d_BSplineCurve) and pcurve.Degree() == 1 and pcurve.NbPoles() == 2
+
+
+def _bspline_vector_swept(spline, t0: float, t1: float, rel: float, max_nodes: int) -> Optional[FloatArray]:
+    """∫ x × x' dt over [t0, t1] of a 3-D B-spline: Gauss–Legendre on each span, from
+    degree + 1 nodes a span (exact for a polynomial spline), doubled for a rational one
+    until two rules agree to ``rel`` of the magnitude; None past ``max_nodes`` or where
+    the range leaves a non-periodic spline's."""
+    from scipy.interpolate import BSpline
+
+    from .occt_geometry import bspline_curve_arrays
+
+    knots, poles, weights, degree, periodic = bspline_curve_arrays(spline)
+    count = poles.shape[0]
+    low, high = knots[degree], knots[count]
+    if not periodic:
+        inside = _within(t0, t1, low, high)
+        if inside is None:
+            return None
+        t0, t1 = inside
+    rational = weights is not None and _unequal(weights)
+    if rational:
+        poles = np.c_[poles * weights[:, None], weights]
+    curve = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else False)
+    breaks = np.unique(knots[degree:count + 1])
+    if periodic:
+        period = high - low
+        shifts = np.arange(np.floor((t0 - low) / period), np.ceil((t1 - low) / period) + 1)
+        breaks = (breaks[None, :] + period * shifts[:, None]).ravel()
+    breaks = np.unique(np.r_[t0, breaks[(breaks > t0) & (breaks < t1)], t1])
+    half = 0.5 * np.diff(breaks)[:, None]
+    middle = 0.5 * (breaks[1:] + breaks[:-1])[:, None]
+
+    def rule(nodes_per_span: int) -> Tuple[FloatArray, float]:
+        nodes, weights_ = _gauss_legendre(nodes_per_span)
+        t = (middle + half * nodes).ravel()
+        value, slope = curve(t), curve(t, nu=1)
+        if rational:
+            w, dw = value[:, 3:], slope[:, 3:]
+            value, slope = value[:, :3] / w, (slope[:, :3] * w - value[:, :3] * dw) / w ** 2
+        integrand = np.cross(value, slope) * (half * weights_).reshape(-1, 1)
+        return integrand.sum(axis=0), float(np.abs(integrand).sum())
+
+    nodes = degree + 1
+    if not rational:
+        return rule(nodes)[0]
+    coarse, _ = rule(2 * nodes)
+    nodes *= 2
+    while nodes < max_nodes:
+        nodes *= 2
+        fine, magnitude = rule(nodes)
+        if float(np.abs(fine - coarse).max()) <= rel * magnitude:
+            return fine
+        coarse = fine
+    return None
 
 
 def _planar_share(face: TopoDS_Face, near: FloatArray) -> Optional[float]:
