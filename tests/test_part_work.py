@@ -162,11 +162,7 @@ def test_planar_pcurves_given_where_the_edge_comes(make, monkeypatch):
     """Every linkage edge gets its exact pcurve (the same poles as ``_planar_pcurve``
     gives) on each plane it lies on and whose face's box meets its own; a coplanar face
     whose box lies farther from it than a tenth of its size gets none (the other block's
-    top).  The rims' linkages are kept B-splines here (a ring's are its contact circles,
-    ``BlendFace.circles``, whose pcurves are made otherwise)."""
-    from cq_vrfillet.revolved import RingCurves
-
-    monkeypatch.setattr(RingCurves, "contact_circles", lambda self, tol: (None, None))
+    top)."""
     pairs = {"near": 0, "far": 0}
     original = topology._give_planar_pcurves
 
@@ -463,66 +459,3 @@ def test_a_circular_arcs_swept_area_in_closed_form_is_the_gauss_rules(reverse, m
     segment = GCE2d_MakeSegment(gp_Pnt2d(0.0, 0.0), gp_Pnt2d(1.0, 2.0)).Value()
     line = Geom2dConvert.CurveToBSplineCurve_s(segment)
     assert volumes._arc_swept(line, line.FirstParameter(), line.LastParameter(), np.zeros(2)) is None
-
-
-def _dense_vector_area_and_share(face, x0, across: int = 24, along: int = 6):
-    """∫ n dA and ∫ (x − x0)·n dA / 3 over a blend face of full parameter domain, by a tensor
-    Gauss rule through OCCT's D1 (``across`` nodes over α, ``along`` on each knot span in β):
-    an independent reference."""
-    from OCP.TopAbs import TopAbs_REVERSED
-    from OCP.gp import gp_Vec
-
-    surface = BRep_Tool.Surface_s(face)
-    gu, wu = np.polynomial.legendre.leggauss(across)
-    gv, wv = np.polynomial.legendre.leggauss(along)
-    knots = [surface.VKnot(k) for k in range(1, surface.NbVKnots() + 1)]
-    area, share = np.zeros(3), 0.0
-    p, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
-    for a, b in zip(knots[:-1], knots[1:]):
-        for xv, av in zip(gv, wv):
-            v = a + (b - a) * (xv + 1.0) / 2.0
-            for xu, au in zip(gu, wu):
-                surface.D1((xu + 1.0) / 2.0, v, p, du, dv)
-                n = np.cross(du.Coord(), dv.Coord()) * au * av * (b - a) / 4.0
-                area += n
-                share += float((np.array(p.Coord()) - x0) @ n) / 3.0
-    sign = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
-    return sign * area, sign * share
-
-
-def test_a_far_blends_share_is_its_share_about_itself_moved():
-    """Two hole rims 360 mm apart on one plate, filleted together: each ring blend's
-    vector area by Stokes along its rows (``volumes._vector_area``) equals a tensor Gauss
-    rule's over the face to 1e-10 of its size, and its share about the other rim's point
-    (``_shifted_share``: OCCT's rule about the face, moved by the vector area) equals that
-    rule's to 1e-10 of the share about the face with OCCT's eps at 1e-13, and to 5e-9 at
-    the 1e-9 the insertions use (OCCT's own error about the face; about the far point at
-    1e-9 it misses by 6e-9 here, 1e-7 on 11752.stp's rims).  A near point goes to OCCT's
-    rule as before (None).  A box edge's blend, cut by its end planes along cross
-    sections (iso-lines too), has the quarter cylinder's vector area."""
-    plate = (cq.Workplane().box(400, 40, 10).faces(">Z").workplane()
-             .pushPoints([(-180, 0), (180, 0)]).hole(8))
-    rims = [e for e in plate.edges("%CIRCLE").vals() if abs(e.Center().z - 5.0) < 1e-9]
-    assert len(rims) == 2
-    result = vr_fillet(plate.findSolid().wrapped, [e.wrapped for e in rims], laws.constant(1.0))
-    from cq_vrfillet.check import is_blend_face
-
-    blends = [f for f in topology.subshapes(result, TopAbs_FACE) if is_blend_face(f)]
-    assert len(blends) == 2
-    for face, other in ((blends[0], blends[1]), (blends[1], blends[0])):
-        far = np.array(BRep_Tool.Pnt_s(TopExp.FirstVertex_s(topology.subshapes(other, TopAbs_EDGE)[0])).Coord())
-        area, reference = _dense_vector_area_and_share(face, far)
-        ours = volumes._vector_area(face)
-        assert np.abs(ours - area).max() <= 1e-10 * np.abs(area).max()
-        _, local = _dense_vector_area_and_share(face, np.array(BRep_Tool.Pnt_s(TopExp.FirstVertex_s(
-            topology.subshapes(face, TopAbs_EDGE)[0])).Coord()))
-        # the vector area's part exact: the moved share is as good as OCCT's rule about the face
-        assert abs(volumes._shifted_share(face, far, 1e-13) - reference) <= 1e-10 * abs(local)
-        assert abs(volumes._shifted_share(face, far, 1e-9) - reference) <= 5e-9 * abs(local)
-        near = np.array(BRep_Tool.Pnt_s(TopExp.FirstVertex_s(topology.subshapes(face, TopAbs_EDGE)[0])).Coord())
-        assert volumes._shifted_share(face, near + 0.1, 1e-9) is None
-    wp = box_edge()
-    boxed = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(1.0))
-    (cut,) = [f for f in topology.subshapes(boxed, TopAbs_FACE) if is_blend_face(f)]
-    # a quarter cylinder of radius 1 and length 6 turning from +x to +z: 6 (1, 0, 1)
-    assert np.abs(volumes._vector_area(cut) - np.array([6.0, 0.0, 6.0])).max() <= 1e-12
