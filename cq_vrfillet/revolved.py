@@ -79,13 +79,18 @@ class RingCurves:
             object.__setattr__(self, "_first_section", first)
         beta = np.atleast_1d(np.asarray(beta, dtype=float))
         angle = self.turn * 2.0 * math.pi * beta
-        zero = np.zeros(3)
-        return CrossSections(beta, *(_turned(points[0], self.origin, self.axis, angle)
-                                     for points in (first.p0, first.p1, first.p2)),
-                             np.full(beta.size, first.weight[0]),
-                             _turned(first.centre[0], self.origin, self.axis, angle),
-                             _turned(first.normal_p[0], zero, self.axis, angle),
-                             _turned(first.normal_q[0], zero, self.axis, angle))
+        # the four points and two directions turned together (Rodrigues), shape (n, 6, 3)
+        vectors = np.array([first.p0[0], first.p1[0], first.p2[0], first.centre[0], first.normal_p[0],
+                            first.normal_q[0]])
+        origins = np.zeros((6, 3))
+        origins[:4] = self.origin
+        offset = vectors - origins
+        along = (offset @ self.axis)[:, None] * self.axis
+        radial = offset - along
+        ortho = cross(np.broadcast_to(self.axis, radial.shape), radial)
+        turned = (origins + along)[None] + np.cos(angle)[:, None, None] * radial + np.sin(angle)[:, None, None] * ortho
+        p0, p1, p2, centre, normal_p, normal_q = (turned[:, k] for k in range(6))
+        return CrossSections(beta, p0, p1, p2, np.full(beta.size, first.weight[0]), centre, normal_p, normal_q)
 
     def contact_circles(self, tol: float) -> Tuple[Optional[tuple], Optional[tuple]]:
         """The contact circles on P and Q as (centre, unit axis, unit direction to the point
