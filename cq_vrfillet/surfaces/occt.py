@@ -360,21 +360,26 @@ def _patches_of(topo: TopoDS_Face, adaptor: Any) -> Optional[_Patches]:
 def _closed_form(adaptor: BRepAdaptor_Surface, kind, *tail: Any) -> Optional[SurfaceBase]:
     """The numpy closed form of the adaptor's plane, cylinder, cone, sphere or torus, with
     ``tail`` (bounds, sense, trim) or the defaults; None for any other surface."""
-    if kind == _ST.GeomAbs_Plane:
-        return Plane(_frame(adaptor.Plane().Position()), *tail)
-    if kind == _ST.GeomAbs_Cylinder:
-        cyl = adaptor.Cylinder()
-        return Cylinder(_frame(cyl.Position()), cyl.Radius(), *tail)
-    if kind == _ST.GeomAbs_Cone:
-        cone = adaptor.Cone()
-        return Cone(_frame(cone.Position()), cone.RefRadius(), cone.SemiAngle(), *tail)
-    if kind == _ST.GeomAbs_Sphere:
-        sph = adaptor.Sphere()
-        return Sphere(_frame(sph.Position()), sph.Radius(), *tail)
-    if kind == _ST.GeomAbs_Torus:
-        tor = adaptor.Torus()
-        return Torus(_frame(tor.Position()), tor.MajorRadius(), tor.MinorRadius(), *tail)
-    return None
+    made = _CLOSED_FORMS.get(kind)
+    if made is None:
+        return None
+    kind_class, reader = made
+    geometry = reader(adaptor)  # gp_Pln, gp_Cylinder, ...: its frame, then its sizes
+    sizes = [getattr(geometry, name)() for name in _SIZES[kind_class]]
+    return kind_class(_frame(geometry.Position()), *sizes, *tail)
+
+
+# each analytic surface kind: its class and the adaptor's reader of its gp_ geometry
+_CLOSED_FORMS = {
+    _ST.GeomAbs_Plane: (Plane, BRepAdaptor_Surface.Plane),
+    _ST.GeomAbs_Cylinder: (Cylinder, BRepAdaptor_Surface.Cylinder),
+    _ST.GeomAbs_Cone: (Cone, BRepAdaptor_Surface.Cone),
+    _ST.GeomAbs_Sphere: (Sphere, BRepAdaptor_Surface.Sphere),
+    _ST.GeomAbs_Torus: (Torus, BRepAdaptor_Surface.Torus),
+}
+# the gp_ geometry's sizes, in the order each class takes them after its frame
+_SIZES = {Plane: (), Cylinder: ("Radius",), Cone: ("RefRadius", "SemiAngle"), Sphere: ("Radius",),
+          Torus: ("MajorRadius", "MinorRadius")}
 
 
 def closed_form(face: Any) -> Optional[SurfaceBase]:
