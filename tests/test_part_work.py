@@ -162,7 +162,11 @@ def test_planar_pcurves_given_where_the_edge_comes(make, monkeypatch):
     """Every linkage edge gets its exact pcurve (the same poles as ``_planar_pcurve``
     gives) on each plane it lies on and whose face's box meets its own; a coplanar face
     whose box lies farther from it than a tenth of its size gets none (the other block's
-    top)."""
+    top).  The rims' linkages are kept B-splines here (a ring's are its contact circles,
+    ``BlendFace.circles``, whose pcurves are made otherwise)."""
+    from cq_vrfillet.revolved import RingCurves
+
+    monkeypatch.setattr(RingCurves, "contact_circles", lambda self, tol: (None, None))
     pairs = {"near": 0, "far": 0}
     original = topology._give_planar_pcurves
 
