@@ -468,8 +468,9 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     face = make_blend_face(blend_geom_surface(blend))
     if isinstance(fit, RingCurves):  # its linkage edges are those circles, with their own pcurves
         face = dataclasses.replace(face, circles=fit.contact_circles(local_tol))
-    if not all(face.circles):  # the fit's linkage curves as pcurves on curved base faces
-        face = with_linkage_pcurves(face, fit, setup.face_p, setup.face_q)
+    if not all(face.circles):  # the linkage curves as pcurves on curved base faces
+        rows = None if isinstance(fit, RingCurves) else (blend.knots, lambda alpha, beta: blend.evaluate([alpha], beta)[0])
+        face = with_linkage_pcurves(face, fit, setup.face_p, setup.face_q, rows=rows)
     return face, _inside_point(blend, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
 
 

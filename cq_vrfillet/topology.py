@@ -131,7 +131,7 @@ def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7) -> BlendFac
 
 
 def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: TopoDS_Face,
-                         max_spans: int = 4096) -> BlendFace:
+                         max_spans: int = 4096, rows=None) -> BlendFace:
     """The blend with the pcurves of its linkage edges on curved base faces, from the
     linkage curves l_P(β), l_Q(β) the blend was swept along (:mod:`cq_vrfillet.fit`).
 
@@ -147,6 +147,14 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
     against the edge's curve; the largest distance, doubled, is its tolerance (about
     the blend's own boundary error, a few 1e-9).  Planes get exact pcurves before the
     split anyway (:func:`_give_planar_pcurves`): none here; nor past ``max_spans``.
+
+    ``rows``: the blend's boundary rows, (knots of its cubic along β, ``points(α, β)``).
+    Given them, on a face with a closed form (a cylinder, a cone, ...) the pcurve is the
+    least-squares cubic on the rows' own knots through the feet of the rows' points
+    (l_P(β) the projections' guesses): between cross sections a row strays from
+    P(l_P(β)) by its interpolation error, along the face as well as off it, and a pcurve
+    of l_P then misses the row's feet by 1–3e-9, which the sharpening (its target 1e-9)
+    rebuilt from hundreds of projections.
     """
     from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.BRepTools import BRepTools
@@ -155,8 +163,13 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
 
     from .occt_geometry import geom2d_curve
 
+    from .surfaces.occt import closed_form
+
     fitted = getattr(curves, "curve", None)
-    if fitted is not None and hasattr(fitted, "knots"):
+    if rows is not None:  # the rows' own knots (a C1 break's twice)
+        inner = np.asarray(rows[0], dtype=float)
+        inner = inner[(inner > 1e-12) & (inner < 1.0 - 1e-12)]
+    elif fitted is not None and hasattr(fitted, "knots"):
         inner = np.asarray(fitted.knots, dtype=float)
         inner = inner[(inner > 1e-12) & (inner < 1.0 - 1e-12)]
     else:  # closed-form curves (a ring's): smooth, a few spans
@@ -175,6 +188,14 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
             made.append(None)
             continue
         uv = np.array(linkage(ts), dtype=float)
+        closed = closed_form(face) if rows is not None else None
+        if closed is not None:  # the feet of the row itself, on the branch of l_P
+            feet = closed.project_points(rows[1](alpha, ts), uv, extend=True)
+            for column, period in enumerate(closed.periods):
+                if period is not None:
+                    feet[:, column] = uv[:, column] + (feet[:, column] - uv[:, column] + 0.5 * period) % period \
+                        - 0.5 * period
+            uv = feet
         u_min, u_max, v_min, v_max = BRepTools.UVBounds_s(face)
         for column, (periodic, period, middle) in enumerate(
                 ((on_face.IsUPeriodic(), on_face.UPeriod() if on_face.IsUPeriodic() else 0.0, 0.5 * (u_min + u_max)),
@@ -183,8 +204,8 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
                 uv[:, column] = np.unwrap(uv[:, column], period=period)
                 uv[:, column] += period * np.round((middle - uv[:, column].mean()) / period)
         try:
-            spline = make_lsq_spline(ts, uv, knots, k=3)
-        except ValueError:
+            spline = make_lsq_spline(ts, uv, knots, k=3, method="norm-eq")  # banded: 10x faster than QR
+        except (ValueError, np.linalg.LinAlgError):  # samples that do not pin these knots
             made.append(None)
             continue
         deviation = max(blend.surface.Value(alpha, float(t)).Distance(on_face.Value(float(x), float(y)))

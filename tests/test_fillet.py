@@ -664,16 +664,17 @@ def _pcurves_given_to_the_split(monkeypatch, surface_type, linkages_only: bool =
     return seen
 
 
-@pytest.mark.parametrize("make, most_spans", [(top_ring, 0), (two_cylinder_rings, 512)], ids=["ring", "two-cylinders"])
+@pytest.mark.parametrize("make, most_spans", [(top_ring, 0), (two_cylinder_rings, None)], ids=["ring", "two-cylinders"])
 def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, make, most_spans):
     """Before the General Fuse, the linkage curves get their pcurves on the cylinders
-    they lie on (the splitter's own cost it a particle-swarm search each): the fitted
-    linkage curves l_P, l_Q on the fit's own knots (a few hundred spans for two
-    cylinders); a ring's contact circle is that circle (``most_spans`` 0), its pcurve the
-    parallel's line, exact to rounding.  Measured through OCCT at 401 parameters against
-    each edge's 3-D curve, each stays within 5e-8 and within the edge's tolerance; the
-    result is the same valid solid (Pappus's volume for the ring).  The General Fuse path
-    (``IN_PLACE`` off; the in-place insertion cuts the same pcurves into pieces)."""
+    they lie on (the splitter's own cost it a particle-swarm search each): cubics through
+    the feet of the blend's boundary rows on the rows' own knots (``most_spans`` None: no
+    more spans than the blend has along, some 870 for two cylinders); a ring's contact
+    circle is that circle (``most_spans`` 0), its pcurve the parallel's line, exact to
+    rounding.  Measured through OCCT at 401 parameters against each edge's 3-D curve,
+    each stays within 5e-8 and within the edge's tolerance; the result is the same valid
+    solid (Pappus's volume for the ring).  The General Fuse path (``IN_PLACE`` off; the
+    in-place insertion cuts the same pcurves into pieces)."""
     from OCP.Geom2d import Geom2d_Line
 
     monkeypatch.setattr(topology, "IN_PLACE", False)
@@ -682,6 +683,14 @@ def test_pcurves_given_before_the_split_lie_on_their_curved_faces(monkeypatch, m
     part = selection.findSolid()
     result = vr.vr_fillet(part, selection.vals(), laws.constant(1.0 if make is top_ring else 0.5))
     assert seen
+    if most_spans is None:  # the blends' spans along
+        from OCP.BRep import BRep_Tool
+        from OCP.TopAbs import TopAbs_FACE
+
+        from cq_vrfillet.check import is_blend_face
+
+        most_spans = max(BRep_Tool.Surface_s(f).NbVKnots() - 1 for f in topology.subshapes(result, TopAbs_FACE)
+                         if is_blend_face(f))
     for pcurve, gap, tolerance in seen:
         if most_spans == 0:
             assert isinstance(pcurve, Geom2d_Line) and gap <= 1e-12 and gap <= tolerance
