@@ -12,10 +12,10 @@ is the caller's as it was; ``BRepCheck_Analyzer`` of the input tells).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import logging
 import math
-import dataclasses
 from dataclasses import dataclass
 from typing import Any, Iterable, List, Optional, Sequence, Tuple
 
@@ -469,7 +469,9 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     if isinstance(fit, RingCurves):  # its linkage edges are those circles, with their own pcurves
         face = dataclasses.replace(face, circles=fit.contact_circles(local_tol))
     if not all(face.circles):  # the linkage curves as pcurves on curved base faces
-        rows = None if isinstance(fit, RingCurves) else (blend.knots, lambda alpha, beta: blend.evaluate([alpha], beta)[0])
+        rows = None
+        if not isinstance(fit, RingCurves):  # the rows' knots and points, whose feet the pcurves go through
+            rows = (blend.knots, lambda alpha, beta: blend.evaluate([alpha], beta)[0])
         face = with_linkage_pcurves(face, fit, setup.face_p, setup.face_q, rows=rows)
     return face, _inside_point(blend, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
 

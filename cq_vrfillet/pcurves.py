@@ -457,6 +457,17 @@ def _c1_breaks(curve, t0: float, t1: float) -> FloatArray:
     return x[(x > t0 + margin) & (x < t1 - margin)]
 
 
+def circle_curve(circle: tuple):
+    """The ``Geom_Circle`` of a circle (centre, unit axis, unit direction to its point at
+    t = 0, radius), its parameter t the angle about the axis."""
+    from OCP.Geom import Geom_Circle
+    from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
+
+    centre, axis, x_dir, radius = circle
+    return Geom_Circle(gp_Ax2(gp_Pnt(*np.asarray(centre, dtype=float).tolist()), gp_Dir(*np.asarray(axis).tolist()),
+                              gp_Dir(*np.asarray(x_dir).tolist())), float(radius))
+
+
 def circle_pcurve(face: TopoDS_Face, circle: tuple, target: float = 1e-9):
     """The exact pcurve on ``face`` of a circle (centre, unit axis, unit direction to its
     point at t = 0, radius; its parameter t the angle about the axis), or None.

@@ -267,10 +267,8 @@ def _circle_linkages(blends: Sequence[BlendFace], tools: List[TopoDS_Shape], alo
     (:func:`cq_vrfillet.in_place.pieces._cut_linkage`): the two give the same solid.  A
     linkage that lies on no reached face that way keeps its B-spline."""
     from OCP.BRep import BRep_Builder
-    from OCP.Geom import Geom_Circle
-    from OCP.gp import gp_Ax2, gp_Dir
 
-    from .pcurves import circle_pcurve
+    from .pcurves import circle_curve, circle_pcurve
 
     builder = BRep_Builder()
     for k in range(2 * len(blends)):  # the linkages come first among the tools
@@ -282,10 +280,8 @@ def _circle_linkages(blends: Sequence[BlendFace], tools: List[TopoDS_Shape], alo
         found = [(face, pcurve) for face, pcurve in found if pcurve is not None]
         if not found:
             continue
-        centre, axis, x_dir, radius = circle
-        curve = Geom_Circle(gp_Ax2(gp_Pnt(*centre.tolist()), gp_Dir(*axis.tolist()), gp_Dir(*x_dir.tolist())), radius)
         first, last = BRep_Tool.Range_s(TopoDS.Edge_s(tool))
-        maker = BRepBuilderAPI_MakeEdge(curve, 2.0 * math.pi * first, 2.0 * math.pi * last)
+        maker = BRepBuilderAPI_MakeEdge(circle_curve(circle), 2.0 * math.pi * first, 2.0 * math.pi * last)
         if not maker.IsDone():
             continue
         edge = maker.Edge()

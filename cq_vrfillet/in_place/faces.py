@@ -218,7 +218,9 @@ def _pcurve_on(edge: TopoDS_Edge, surface, location: TopLoc_Location, bounds, pe
         return None
     if owner.along != (1.0, 0.0) and face_key not in owner.pcurves:
         return isinstance(surface, Geom_Plane)  # a line on a plane: OCCT makes its pcurve when asked
-    whole = owner.pcurves.get(face_key) or BRep_Tool.CurveOnSurface_s(owner.linkage, surface, location, 0.0, 0.0)
+    whole = owner.pcurves.get(face_key)
+    if whole is None:
+        whole = BRep_Tool.CurveOnSurface_s(owner.linkage, surface, location, 0.0, 0.0)
     if whole is None:
         return False
     b0, b1 = BRep_Tool.Range_s(edge)

@@ -16,10 +16,10 @@ from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Vertex
-from OCP.Geom import Geom_Circle
-from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
+from OCP.gp import gp_Pnt
 
 from .. import topology as T
+from ..pcurves import circle_curve
 from .plan import Side
 
 
@@ -168,9 +168,7 @@ def _cut_linkage(blend, side: int, crossings: List[float], tol: float,
     builder = BRep_Builder()
     along = (1.0, 0.0)
     if circle_pcurves:
-        centre, axis, x_dir, radius = blend.circles[side]
-        curve = Geom_Circle(gp_Ax2(gp_Pnt(*centre.tolist()), gp_Dir(*axis.tolist()), gp_Dir(*x_dir.tolist())),
-                            radius)
+        curve = circle_curve(blend.circles[side])
         along = (2.0 * math.pi, 0.0)
         linkage = BRepBuilderAPI_MakeEdge(curve).Edge()  # the whole circle, for its direction
     scale = along[0]
