@@ -375,11 +375,8 @@ def _sampler(adaptor, edge: TopoDS_Edge, face: Optional[TopoDS_Face], made: dict
     B-spline evaluation where the curve is a B-spline without a location (a blend's
     boundary row, a fitted pcurve), else point by point through OCCT.  The evaluators
     are kept in ``made`` by curve (the pieces of one linkage share theirs)."""
-    from scipy.interpolate import BSpline
     from OCP.Geom import Geom_BSplineCurve
     from OCP.Geom2d import Geom2d_BSplineCurve
-
-    from .occt_geometry import bspline_curve_arrays
 
     location = TopLoc_Location()
     if face is None:
@@ -392,18 +389,29 @@ def _sampler(adaptor, edge: TopoDS_Edge, face: Optional[TopoDS_Face], made: dict
     found = made.get(id(spline))
     if found is not None and found[0] is spline:
         return found[1]
+    vectorised = _scipy_points(spline)
+    made[id(spline)] = (spline, vectorised)  # the curve held: its address is not reused meanwhile
+    return vectorised
+
+
+def _scipy_points(spline):
+    """An OCCT B-spline curve (3-D or 2-D) as a function of an array of parameters giving
+    its points, by scipy's evaluation (a rational one's homogeneous poles divided out)."""
+    from scipy.interpolate import BSpline
+
+    from .occt_geometry import bspline_curve_arrays
+
     knots, poles, weights, degree, periodic = bspline_curve_arrays(spline)
     rational = weights is not None
     if rational:
         poles = np.c_[poles * weights[:, None], weights]
     curve = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else True)
 
-    def vectorised(ts: FloatArray) -> FloatArray:
+    def points(ts: FloatArray) -> FloatArray:
         value = curve(np.asarray(ts, dtype=float))
         return value[:, :-1] / value[:, -1:] if rational else value
 
-    made[id(spline)] = (spline, vectorised)  # the curve held: its address is not reused meanwhile
-    return vectorised
+    return points
 
 
 def _conic_points(adaptor, ts: FloatArray) -> FloatArray:
@@ -411,9 +419,6 @@ def _conic_points(adaptor, ts: FloatArray) -> FloatArray:
     circle's in closed form (numpy), a B-spline's of few poles (a cut arc's three) by
     scipy, any other's point by point through OCCT."""
     from OCP.GeomAbs import GeomAbs_CurveType
-    from scipy.interpolate import BSpline
-
-    from .occt_geometry import bspline_curve_arrays
 
     kind = adaptor.GetType()
     ts = np.asarray(ts, dtype=float)[:, None]
@@ -425,11 +430,7 @@ def _conic_points(adaptor, ts: FloatArray) -> FloatArray:
         x_axis, y_axis = (np.array(axis.Direction().Coord()) for axis in (circle.XAxis(), circle.YAxis()))
         return np.array(circle.Location().Coord()) + circle.Radius() * (np.cos(ts) * x_axis + np.sin(ts) * y_axis)
     if kind == GeomAbs_CurveType.GeomAbs_BSplineCurve and adaptor.NbPoles() <= _FEW_POLES:
-        knots, poles, weights, degree, periodic = bspline_curve_arrays(adaptor.BSpline())
-        if weights is not None:
-            poles = np.c_[poles * weights[:, None], weights]
-        value = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else True)(ts[:, 0])
-        return value[:, :-1] / value[:, -1:] if weights is not None else value
+        return _scipy_points(adaptor.BSpline())(ts[:, 0])
     return _each(adaptor, ts[:, 0])
 
 

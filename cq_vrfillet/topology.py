@@ -30,9 +30,9 @@ edges' pcurves are given before either and sharpened after it (:mod:`cq_vrfillet
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
-import dataclasses
 from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
@@ -162,7 +162,7 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
     from scipy.interpolate import make_lsq_spline
 
     from .occt_geometry import geom2d_curve
-
+    from .surfaces.base import wrap_near
     from .surfaces.occt import closed_form
 
     fitted = getattr(curves, "curve", None)
@@ -192,9 +192,7 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
         if closed is not None:  # the feet of the row itself, on the branch of l_P
             feet = closed.project_points(rows[1](alpha, ts), uv, extend=True)
             for column, period in enumerate(closed.periods):
-                if period is not None:
-                    feet[:, column] = uv[:, column] + (feet[:, column] - uv[:, column] + 0.5 * period) % period \
-                        - 0.5 * period
+                feet[:, column] = wrap_near(feet[:, column], uv[:, column], period)
             uv = feet
         u_min, u_max, v_min, v_max = BRepTools.UVBounds_s(face)
         for column, (periodic, period, middle) in enumerate(
