@@ -161,13 +161,15 @@ def test_turned_sections_are_the_sections_from_the_surfaces(name):
 
 
 @pytest.mark.parametrize("name", list(RINGS))
-def test_ring_linkage_edges_are_its_contact_circles(name):
+def test_ring_linkage_edges_are_its_contact_circles(name, tmp_path):
     """In the solid, a ring's two linkage edges are its contact circles (``Geom_Circle``,
     the radii of ``RingCurves.contact_circles``), with exact pcurves on the base faces
     (a circle on a plane, a parallel's line on a surface of revolution): through them
     each base face meets the edge's curve to 1e-12 of the part's size at 64 parameters;
     through its pcurve the blend meets it within the edge's tolerance and 1e-8 (the
-    blend's boundary rows interpolate the circles between cross sections)."""
+    blend's boundary rows interpolate the circles between cross sections).  Through a
+    STEP file they stay circles (the same radii), of a valid solid with the same volume
+    (1e-9)."""
     from OCP.BRep import BRep_Tool
     from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from OCP.Geom import Geom_Circle
@@ -206,6 +208,16 @@ def test_ring_linkage_edges_are_its_contact_circles(name):
     # each contact circle, whole or in arcs (cut where it crosses a base face's seam)
     assert all(min(abs(r - c) for c in radii) <= 1e-12 * r for r in circles)
     assert all(min(abs(r - c) for r in circles) <= 1e-12 * c for c in radii)
+    # a STEP file keeps them circles: read back, a valid solid of the same volume whose
+    # circles include the contact circles' radii
+    path = tmp_path / "ring.step"
+    shape = cq.Shape.cast(result)
+    cq.exporters.export(cq.Workplane().add(shape), str(path))
+    back = cq.importers.importStep(str(path)).val()
+    assert back.isValid() and volume(back.wrapped) == pytest.approx(volume(result), rel=1e-9)
+    read = sorted(e.radius() for e in back.Edges() if e.geomType() == "CIRCLE")
+    written = sorted(e.radius() for e in shape.Edges() if e.geomType() == "CIRCLE")
+    assert len(read) == len(written) and np.allclose(read, written, rtol=1e-9, atol=0.0)
 
 
 def test_pairs_that_are_not_coaxial_are_fitted():
