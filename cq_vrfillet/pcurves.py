@@ -300,6 +300,7 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
     builder = BRep_Builder()
     table = adjacency(solid)
     samplers: dict = {}
+    closed_forms: dict = {}  # by face: its surface in closed form, or None (a face bounds several edges)
     for edge in subshapes(blend_face, TopAbs_EDGE):
         if BRep_Tool.IsClosed_s(edge, blend_face) or any(edge.IsSame(e) for e in joins):
             continue  # the blend's own seam, or a join
@@ -313,7 +314,9 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
             fractions = np.array(_OFF_GRID)  # between the blend's cross sections, where its rows are exact
             probes = _conic_points(curve, t0 + fractions * (t1 - t0))
             probe_uv = _conic_points(old, o0 + fractions * (o1 - o0))
-            closed = closed_form(face)
+            if hash(face) not in closed_forms:
+                closed_forms[hash(face)] = closed_form(face)
+            closed = closed_forms[hash(face)]
             if closed is not None:  # a plane's, a cylinder's ... points in closed form
                 old_error = float(np.linalg.norm(closed.value(probe_uv) - probes, axis=1).max())
             else:
