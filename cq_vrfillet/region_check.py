@@ -92,7 +92,8 @@ def _shells_keep_their_sense(shape: TopoDS_Shape, before_faces: TopTools_Indexed
     return True
 
 
-def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape, shells_known: bool = False) -> bool:
+def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape, shells_known: bool = False,
+                        edges_kept: bool = False) -> bool:
     """``BRepCheck_Analyzer``'s verdict where ``shape`` differs from ``before``, and its shells whole.
 
     The faces looked at are :func:`changed_region`'s: the new faces, and the untouched
@@ -125,6 +126,14 @@ def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape, shells_known:
     is not one solid is not valid here.  ``shells_known``: the caller has just found this
     shape's shells closed and coherent (:func:`shells_closed`, 6 ms on that part), so
     that is not asked again.
+
+    ``edges_kept``: the caller vouches that every edge and vertex of ``before`` that
+    ``shape`` holds is as it was (it made new ones wherever it changed one and updated
+    none in place, as the in-place insertion does: ``tests/test_region_check.py``
+    measures it).  The untouched faces and the kept wires of the new faces then read
+    only what they read in ``before``, so their checks are ``before``'s and are not
+    run: the region is the new faces, and of each only its new wires with the wires
+    near them (on 11752.stp's ten rims, 186 faces and 177 kept hole wires fewer).
     """
     from OCP.BRepCheck import BRepCheck_NoError, BRepCheck_Solid
 
@@ -137,7 +146,7 @@ def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape, shells_known:
         check.Minimum()
         if any(status != BRepCheck_NoError for status in check.Status()):
             return False
-    checks = _region_checks(shape, before, before_faces)
+    checks = _region_checks(shape, before, before_faces, edges_kept)
     # on OCCT's thread pool: the same verdict, 0.6 of the time on a large part's region
     if checks.analysed and not BRepCheck_Analyzer(_compound(checks.analysed), True, True).IsValid():
         return False
@@ -167,16 +176,27 @@ class _RegionChecks:
     inside: List[Tuple[TopoDS_Face, TopoDS_Shape, List[TopoDS_Shape]]]
 
 
-def _region_checks(shape: TopoDS_Shape, before: TopoDS_Shape, before_faces: TopTools_IndexedMapOfShape
-                   ) -> _RegionChecks:
+def _region_checks(shape: TopoDS_Shape, before: TopoDS_Shape, before_faces: TopTools_IndexedMapOfShape,
+                   edges_kept: bool = False) -> _RegionChecks:
     """The checks of :func:`valid_where_changed` for each face of :func:`changed_region`.
 
     A face of few wires is checked whole.  An untouched face: the wires through a vertex of
     a new face, with the outer wire and the wires whose boxes meet theirs.  A new face cut
     from a face of ``before`` (:func:`_kept_wires`): its new wires with the outer wire and
     the kept wires near them (:func:`_meeting`) on one face, and its other kept wires in its
-    context; when its outer wire is new, those other wires must also lie inside it."""
-    region, border = _changed_region(shape, before_faces)  # border: the vertices of the new faces
+    context; when its outer wire is new, those other wires must also lie inside it.
+
+    With ``edges_kept`` (before's edges and vertices as they were) the region is the new
+    faces alone, and a new face's kept wires away from its new ones are not checked in
+    its context: they read the same surface, location, sense, edges and vertices as in
+    the face of ``before`` they come from."""
+    if edges_kept:
+        faces = adjacency(shape).faces
+        region = [TopoDS.Face_s(faces.FindKey(i)) for i in range(1, faces.Extent() + 1)
+                  if not before_faces.Contains(faces.FindKey(i))]
+        border = None
+    else:
+        region, border = _changed_region(shape, before_faces)  # border: the vertices of the new faces
     checks = _RegionChecks([], [], [])
     parents = None
     for face in region:
@@ -207,7 +227,7 @@ def _region_checks(shape: TopoDS_Shape, before: TopoDS_Shape, before_faces: TopT
         chosen, far = _meeting(face, wires, [k for k in range(len(wires)) if k not in kept], outer)
         checks.analysed.append(_with_wires(face, wires, chosen))
         rest = [wires[k] for k in sorted(kept.difference(chosen))]
-        if rest:
+        if rest and not edges_kept:
             checks.in_context.append((face, rest))
         if far:
             checks.inside.append((face, wires[outer], [wires[k] for k in far]))

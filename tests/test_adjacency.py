@@ -265,8 +265,8 @@ def _recording_checks(monkeypatch) -> list:
     calls = []
     check = topology.valid_where_changed
 
-    def recorded(shape, before, shells_known=False):
-        answer = check(shape, before, shells_known)
+    def recorded(shape, before, shells_known=False, edges_kept=False):
+        answer = check(shape, before, shells_known, edges_kept)
         calls.append((shape, before, answer))
         return answer
 

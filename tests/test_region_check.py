@@ -313,3 +313,157 @@ def _face_map(shape: TopoDS_Shape):
     faces = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(shape, TopAbs_FACE, faces)
     return faces
+
+
+# -- the in-place insertion keeps before's edges and vertices ------------------------------------
+_REPRESENTATION_PARTS = ("Curve3D", "PCurve", "PCurve2", "Surface", "Surface2", "Curve", "Polygon3D",
+                         "Polygon", "Polygon2", "Triangulation", "PolygonOnTriangulation", "Continuity",
+                         "Parameter", "Parameter2", "First", "Last")
+
+
+def _representation(rep) -> list:
+    """A curve or point representation of a TShape: its type and whatever of its parts it
+    has, handles as the objects OCP gives (held, so a replaced handle is another object)."""
+    parts = [type(rep).__name__, rep.Location()]
+    for name in _REPRESENTATION_PARTS:
+        method = getattr(rep, name, None)
+        if method is None:
+            continue
+        try:
+            parts.append((name, method()))
+        except Exception:  # noqa: BLE001 - OCCT's "not this kind of representation"
+            parts.append((name, None))
+    return parts
+
+
+def _edge_and_vertex_state(shape: TopoDS_Shape) -> dict:
+    """Every edge's and vertex's TShape data in ``shape``: tolerance, flags, the point of a
+    vertex, and each curve (point) representation (:func:`_representation`)."""
+    state = {}
+    for edge in subshapes(shape, TopAbs_EDGE):
+        tshape = edge.TShape()
+        state[("edge", hash(edge))] = [tshape.Tolerance(), tshape.SameParameter(), tshape.SameRange(),
+                                       tshape.Degenerated(), [_representation(r) for r in tshape.Curves()]]
+    for vertex in subshapes(shape, TopAbs_VERTEX):
+        tshape = vertex.TShape()
+        state[("vertex", hash(vertex))] = [tshape.Tolerance(), tshape.Pnt().Coord(),
+                                           [_representation(r) for r in tshape.Points()]]
+    return state
+
+
+def _same(a, b) -> bool:
+    """Equal states: numbers, flags and enums equal, handles the same objects, locations equal."""
+    if isinstance(a, (list, tuple)):
+        return isinstance(b, (list, tuple)) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, (bool, int, float, str, type(None))) or hasattr(type(a), "__members__"):  # enums too
+        return a == b
+    if hasattr(a, "IsEqual") and type(a).__name__ == "TopLoc_Location":
+        return type(b) is type(a) and a.IsEqual(b)
+    return a is b
+
+
+def _changed_entries(before: dict, after: dict) -> list:
+    return [key for key in before if key not in after or not _same(before[key], after[key])]
+
+
+def test_the_state_snapshot_sees_updates_in_place():
+    """The snapshot below is blind to nothing an update in place does: a pcurve replaced, an
+    edge's or a vertex's tolerance raised, a vertex moved, each shows as a change."""
+    box = cq.Workplane().box(10, 6, 4).val().wrapped
+    before = _edge_and_vertex_state(box)
+    assert _changed_entries(before, _edge_and_vertex_state(box)) == []
+    edge = TopoDS.Edge_s(subshapes(box, TopAbs_EDGE)[0])
+    face = TopoDS.Face_s(next(f for f in subshapes(box, TopAbs_FACE) if _contains(subshapes(f, TopAbs_EDGE), edge)))
+    _shift_pcurve(edge, face, 0.0, 0.0)  # the same curve as a new object
+    assert _changed_entries(before, _edge_and_vertex_state(box)) == [("edge", hash(edge))]
+    box = cq.Workplane().box(10, 6, 4).val().wrapped
+    before = _edge_and_vertex_state(box)
+    edge, vertex = TopoDS.Edge_s(subshapes(box, TopAbs_EDGE)[1]), TopoDS.Vertex_s(subshapes(box, TopAbs_VERTEX)[2])
+    BRep_Builder().UpdateEdge(edge, 2e-7)
+    BRep_Builder().UpdateVertex(vertex, 2e-7)
+    assert sorted(_changed_entries(before, _edge_and_vertex_state(box))) == sorted(
+        [("edge", hash(edge)), ("vertex", hash(vertex))])
+    box = cq.Workplane().box(10, 6, 4).val().wrapped
+    before = _edge_and_vertex_state(box)
+    vertex = TopoDS.Vertex_s(subshapes(box, TopAbs_VERTEX)[3])
+    point = BRep_Tool.Pnt_s(vertex)
+    BRep_Builder().UpdateVertex(vertex, gp_Pnt(point.X() + 1e-9, point.Y(), point.Z()), BRep_Tool.Tolerance_s(vertex))
+    assert _changed_entries(before, _edge_and_vertex_state(box)) == [("vertex", hash(vertex))]
+
+
+def _in_place_cases():
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    import bracket as bracket_example
+    from test_fillet import box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe, top_ring
+
+    def selected(make):
+        def prepare():
+            workplane = make()
+            return workplane.findSolid().wrapped, [e.wrapped for e in workplane.vals()], 1.0
+        return prepare
+
+    def bracket():
+        part = bracket_example.bracket()
+        return (part.val().wrapped, [part.edges(bracket_example.Near(p)).val().wrapped
+                                     for p in bracket_example.EDGES.values()], 1.414)
+
+    return {"box edge": selected(box_edge), "concave L edge": selected(l_block_inner_edge),
+            "rib toe": selected(rib_toe), "cylinder top ring": selected(top_ring),
+            "cylinder on 30° plate": selected(cylinder_on_plate_ring), "bracket's edges": bracket}
+
+
+@pytest.mark.parametrize("case", list(_in_place_cases()))
+def test_an_in_place_insertion_leaves_the_solids_edges_and_vertices_as_they_were(case, monkeypatch):
+    """What ``edges_kept`` vouches for, measured: after ``vr_fillet`` every edge and vertex
+    of the caller's solid holds the same tolerance, flags, point and representations (the
+    same curve and surface objects) as before, so the faces of the result that are the
+    solid's own, and the old wires of its new faces, read what they read there.  And the
+    in-place path's check (``edges_kept``) says what the check of the whole changed region
+    with its neighbours says."""
+    solid, edges, radius = _in_place_cases()[case]()
+    calls = _recording_checks(monkeypatch)
+    state = _edge_and_vertex_state(solid)
+    result = vr.vr_fillet(solid, edges, laws.constant(radius))
+    assert _changed_entries(state, _edge_and_vertex_state(solid)) == []
+    assert BRepCheck_Analyzer(result).IsValid()
+    assert calls, "no insertion was checked"
+    for shape, before, answer in calls:
+        assert answer is True
+        assert valid_where_changed(shape, before, shells_known=True, edges_kept=True)
+        assert valid_where_changed(shape, before, shells_known=True, edges_kept=False)
+
+
+def test_ten_rims_in_place_leave_the_real_parts_edges_as_they_were(part, monkeypatch):
+    """The same on 11752.stp's ten rims, where ``edges_kept`` leaves out the 186 faces round
+    the two 90-wire plates and their 177 old hole wires: the part's edges and vertices are
+    as they were, and the check without ``edges_kept`` agrees."""
+    from test_real_part import _rims
+
+    calls = _recording_checks(monkeypatch)
+    state = _edge_and_vertex_state(part.wrapped)
+    result = vr.vr_fillet(part, _rims(part, 10), laws.constant(0.3))
+    assert _changed_entries(state, _edge_and_vertex_state(part.wrapped)) == []
+    assert BRepCheck_Analyzer(result).IsValid()
+    assert calls
+    for shape, before, answer in calls:
+        assert answer is True and valid_where_changed(shape, before, shells_known=True, edges_kept=False)
+        kept = _region_checks(shape, before, _face_map(before), edges_kept=True)
+        whole = _region_checks(shape, before, _face_map(before))
+        assert len(kept.analysed) < len(whole.analysed) and not kept.in_context
+
+
+def test_with_edges_kept_a_fault_on_a_new_wire_is_still_caught():
+    """``edges_kept`` leaves out only what ``before`` had: the new top's new hole wire
+    crossing an old hole is refused with it too, and a pcurve of the new wire 0.1 off."""
+    before, _, crossing = _oriented_like_valid(_circle_wire, (-15.0, 0.0, 1.0), (-10.0, -3.0, 1.0))
+    after = _new_top(before, extra=crossing)
+    assert not valid_where_changed(after, before, shells_known=True, edges_kept=True)
+    before, after, _ = _oriented_like_valid(_circle_wire, (-15.0, 0.0, 1.0), (0.0, 0.0, 1.0))
+    assert valid_where_changed(after, before, shells_known=True, edges_kept=True)
+    top = _top(after)
+    new_edge = next(e for e in subshapes(top, TopAbs_EDGE) if not _contains(subshapes(before, TopAbs_EDGE), e))
+    _shift_pcurve(new_edge, top, 0.1, 0.1)
+    assert not BRepCheck_Analyzer(top).IsValid()
+    assert not valid_where_changed(after, before, shells_known=True, edges_kept=True)

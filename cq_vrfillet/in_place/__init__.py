@@ -236,7 +236,8 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     blend_faces = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in blend_faces]
     for face in blend_faces:
         T.sharpen_pcurves(solid, face, joins=join_edges)
-    if not T.valid_where_changed(solid, shape, shells_known=True):  # through topology, where spies look
+    # before's edges and vertices are as they were: every piece, shortened edge and face is new
+    if not T.valid_where_changed(solid, shape, shells_known=True, edges_kept=True):  # through topology, where spies look
         log.debug("in place: the rebuilt faces do not make a valid solid; splitting instead")
         return None
     # the change: the blends' shares less the strips' (the faces' other wires cancel)
