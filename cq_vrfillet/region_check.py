@@ -192,13 +192,12 @@ def _region_checks(shape: TopoDS_Shape, before: TopoDS_Shape, before_faces: TopT
     the face of ``before`` they come from."""
     if edges_kept:
         faces = adjacency(shape).faces
-        region = [TopoDS.Face_s(faces.FindKey(i)) for i in range(1, faces.Extent() + 1)
-                  if not before_faces.Contains(faces.FindKey(i))]
+        region = [TopoDS.Face_s(face) for face in (faces.FindKey(i) for i in range(1, faces.Extent() + 1))
+                  if not before_faces.Contains(face)]
         border = None
     else:
         region, border = _changed_region(shape, before_faces)  # border: the vertices of the new faces
     checks = _RegionChecks([], [], [])
-    parents = None
     for face in region:
         wires = _wires(face)
         if len(wires) <= _FEW_WIRES:
@@ -213,9 +212,7 @@ def _region_checks(shape: TopoDS_Shape, before: TopoDS_Shape, before_faces: TopT
             if far:
                 checks.inside.append((face, wires[outer], [wires[k] for k in far]))
             continue
-        if parents is None:
-            parents = [(old, _surface_at(old)) for old in subshapes(before, TopAbs_FACE)]
-        found = _kept_wires(face, wires, parents)
+        found = _kept_wires(face, wires, _parent_candidates(wires, before))
         if found is not None:
             kept, outer = found
             if outer is None:  # the old outer wire is gone: the new one must not be an old hole
@@ -270,6 +267,25 @@ def _edge_key(wire: TopoDS_Shape, edges: TopTools_IndexedMapOfShape) -> Optional
     return tuple(sorted(key))
 
 
+def _parent_candidates(wires: Sequence[TopoDS_Shape], before: TopoDS_Shape
+                       ) -> List[Tuple[TopoDS_Face, Tuple[object, TopLoc_Location]]]:
+    """The faces of ``before`` a new face with these wires could have been cut from, with
+    their surfaces (:func:`_surface_at`): those holding the first edge of one of the
+    wires.  A kept wire's edges are its old face's, so that face is among them; mapping
+    every face of a part of a thousand takes milliseconds."""
+    from OCP.TopoDS import TopoDS_Iterator
+
+    table = adjacency(before)
+    found = TopTools_IndexedMapOfShape()
+    for wire in wires:
+        iterator = TopoDS_Iterator(wire)
+        if iterator.More():
+            for old in table.faces_of_edge(TopoDS.Edge_s(iterator.Value())):
+                found.Add(old)
+    return [(TopoDS.Face_s(found.FindKey(i)), _surface_at(TopoDS.Face_s(found.FindKey(i))))
+            for i in range(1, found.Extent() + 1)]
+
+
 def _kept_wires(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], parents: Sequence[Tuple[TopoDS_Face, tuple]]
                 ) -> Optional[Tuple[set, Optional[int]]]:
     """The wires of a new face that the face of ``before`` it was cut from has too (same
@@ -310,23 +326,35 @@ def _outer_index(face: TopoDS_Face, wires: Sequence[TopoDS_Shape]) -> int:
                 next(k for k, wire in enumerate(wires) if wire.IsSame(outer)))
 
 
-def _pcurve_boxes(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], pieces: Sequence[int] = ()
-                  ) -> List[Optional[List[object]]]:
+def _pcurve_boxes(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], pieces: Sequence[int] = (),
+                  whole: Sequence[int] = ()) -> List[Optional[np.ndarray]]:
     """2-D boxes of the wires' pcurves on the face, as ``BRepCheck_Face`` bounds them
     (``BndLib_Add2dCurve`` on a range of the pcurve): for each wire one box per edge, or
-    for the wires in ``pieces`` one per 32nd of each edge's range; enlarged by 1e-6 of their
-    whole span and 1e-9.  None for a wire with an edge it cannot bound (it meets every
-    box)."""
+    for the wires in ``pieces`` one per 32nd of each edge's range, as rows (u0, v0, u1,
+    v1); enlarged by 1e-6 of their whole span and 1e-9.  None for a wire with an edge it
+    cannot bound (it meets every box).  The wires in ``whole`` (old wires, whose edges
+    have their pcurves) get one box, ``BRepTools.UVBounds`` of the wire: a fifth of the
+    time on a plate of 90 holes."""
     from OCP.Bnd import Bnd_Box2d
     from OCP.BndLib import BndLib_Add2dCurve
     from OCP.BRepAdaptor import BRepAdaptor_Curve2d
+    from OCP.BRepTools import BRepTools
     from OCP.TopoDS import TopoDS_Iterator
 
-    boxes: List[Optional[List[object]]] = []
-    span = Bnd_Box2d()
+    boxes: List[Optional[np.ndarray]] = []
+    whole = set(whole).difference(pieces)
     for k, wire in enumerate(wires):
+        if k in whole:
+            try:
+                u0, u1, v0, v1 = BRepTools.UVBounds_s(face, TopoDS.Wire_s(wire))
+            except Exception:  # noqa: BLE001 - OCCT's failure: the box is not known
+                boxes.append(None)
+                continue
+            finite = all(math.isfinite(x) for x in (u0, u1, v0, v1)) and u0 <= u1 and v0 <= v1
+            boxes.append(np.array([[u0, v0, u1, v1]]) if finite else None)
+            continue
         cuts = np.linspace(0.0, 1.0, 33 if k in pieces else 2)
-        wire_boxes: Optional[List[object]] = []
+        rows: Optional[List[Tuple[float, float, float, float]]] = []
         iterator = TopoDS_Iterator(wire)
         try:
             while iterator.More():
@@ -337,19 +365,27 @@ def _pcurve_boxes(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], pieces: Sequ
                     BndLib_Add2dCurve.Add_s(pcurve, t0 + float(a) * (t1 - t0), t0 + float(b) * (t1 - t0), 0.0, box)
                     if box.IsVoid():
                         raise ValueError("an empty box")
-                    wire_boxes.append(box)
-                    span.Add(box)
+                    rows.append(box.Get())
                 iterator.Next()
         except Exception:  # no pcurve: BRepCheck says so, on the face made with this wire
-            wire_boxes = None
-        boxes.append(wire_boxes or None)
-    if not span.IsVoid():
-        u0, v0, u1, v1 = span.Get()
-        margin = 1e-6 * math.hypot(u1 - u0, v1 - v0) + 1e-9
-        for wire_boxes in boxes:
-            for box in wire_boxes or ():
-                box.Enlarge(margin)
+            rows = None
+        boxes.append(np.array(rows, dtype=float) if rows else None)
+    known = [b for b in boxes if b is not None]
+    if known:
+        every = np.vstack(known)
+        low, high = every[:, :2].min(axis=0), every[:, 2:].max(axis=0)
+        margin = 1e-6 * math.hypot(*(high - low)) + 1e-9
+        for wire_boxes in known:
+            wire_boxes[:, :2] -= margin
+            wire_boxes[:, 2:] += margin
     return boxes
+
+
+def _apart(boxes: np.ndarray, others: np.ndarray) -> np.ndarray:
+    """Whether each box (rows u0, v0, u1, v1) misses each of the others, shape (n, m):
+    ``Bnd_Box2d.IsOut`` on boxes whose gaps are in their bounds (touching is meeting)."""
+    return ((boxes[:, None, 0] > others[None, :, 2]) | (others[None, :, 0] > boxes[:, None, 2]) |
+            (boxes[:, None, 1] > others[None, :, 3]) | (others[None, :, 1] > boxes[:, None, 3]))
 
 
 def _meeting(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], changed: Sequence[int], outer: int
@@ -363,26 +399,25 @@ def _meeting(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], changed: Sequence
     it (BRepCheck_Face classifies a wire by a point of it against a face of the other
     alone); one whose box misses every piece of the outer wire lies wholly inside or
     outside it, and does not hold it (the outer wire's points are outside its box)."""
-    from OCP.Bnd import Bnd_Box2d
-
     outer_changed = outer in changed
-    boxes = _pcurve_boxes(face, wires, pieces=(outer,) if outer_changed else ())
-    hulls: List[Optional[object]] = []
-    for wire_boxes in boxes:
-        hull = None
+    boxes = _pcurve_boxes(face, wires, pieces=(outer,) if outer_changed else (),
+                          whole=set(range(len(wires))).difference(changed))
+    hulls = np.full((len(wires), 4), np.nan)
+    for k, wire_boxes in enumerate(boxes):
         if wire_boxes is not None:
-            hull = Bnd_Box2d()
-            for box in wire_boxes:
-                hull.Add(box)
-        hulls.append(hull)
+            hulls[k] = (*wire_boxes[:, :2].min(axis=0), *wire_boxes[:, 2:].max(axis=0))
+    unknown = np.isnan(hulls[:, 0])
     holes = [c for c in changed if c != outer]
-    chosen = set(changed) | {outer}
-    for k, hull in enumerate(hulls):
-        if k in chosen:
-            continue
-        if hull is None or any(hulls[c] is None or not hull.IsOut(hulls[c]) for c in holes) or \
-                (outer_changed and (boxes[outer] is None or any(not hull.IsOut(box) for box in boxes[outer]))):
-            chosen.add(k)
+    near = unknown.copy()  # a wire without a box meets everything
+    if holes:
+        hole_rows = np.array(holes)
+        near |= unknown[hole_rows].any() | ~_apart(np.nan_to_num(hulls), hulls[hole_rows]).all(axis=1)
+    if outer_changed:
+        if boxes[outer] is None:
+            near[:] = True
+        else:
+            near |= ~_apart(np.nan_to_num(hulls), boxes[outer]).all(axis=1)
+    chosen = set(changed) | {outer} | {int(k) for k in np.flatnonzero(near)}
     far = [k for k in range(len(wires)) if k not in chosen] if outer_changed else []
     return sorted(chosen), far
 
