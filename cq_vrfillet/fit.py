@@ -1020,17 +1020,18 @@ class _Attempt:
 def _fit_count(count: int, data: FloatArray, targets: FloatArray, beta0: FloatArray, check_beta: FloatArray,
                check_targets: FloatArray, closed: bool, drift: FloatArray, P: Surface, Q: Surface,
                corrections: int, break_rows: FloatArray, break_multiplicities: FloatArray,
-               ) -> Tuple[FittedCurve, FloatArray, FloatArray, FloatArray]:
+               start: Optional[FloatArray] = None) -> Tuple[FittedCurve, FloatArray, FloatArray, FloatArray]:
     """Least squares with ``count`` control points and Plass–Stone parameter correction.
 
     The data rows ``break_rows`` lie where the spine loses smoothness: the knot vector
     has knots of ``break_multiplicities`` at their parameters, which stay put through
-    the correction rounds as the ends do.
+    the correction rounds as the ends do.  The first round's parameters are ``start``
+    (default ``beta0``, the chord lengths), with the ends and break rows at ``beta0``'s.
 
     Returns the best curve of the rounds, its data parameters, the errors at the data
     points (n, 3) and at the check points (n_c, 3).
     """
-    beta = beta0
+    beta = beta0 if start is None else _pinned(start, beta0, break_rows, closed)
     knots = breakpoint_knots(count, *_merged_breaks(beta0[break_rows], break_multiplicities), closed)
     best = None
     for round_ in range(corrections + 1):
@@ -1045,15 +1046,21 @@ def _fit_count(count: int, data: FloatArray, targets: FloatArray, beta0: FloatAr
         else:
             break  # the correction stopped helping
         if round_ < corrections:
-            projected = projected.copy()
-            projected[0] = 0.0
-            if not closed:
-                projected[-1] = 1.0
-            projected[break_rows] = beta0[break_rows]
-            beta = projected
+            beta = _pinned(projected, beta0, break_rows, closed)
     _, curve, params, errors = best
     _, check_errors = project_onto_fit(curve, check_beta, check_targets, P, Q)
     return curve, params, errors, check_errors
+
+
+def _pinned(beta: FloatArray, beta0: FloatArray, break_rows: FloatArray, closed: bool) -> FloatArray:
+    """Data parameters with the first (and, when open, the last) at 0 (1) and the break
+    rows at their chord-length parameters, where the knots are."""
+    beta = beta.copy()
+    beta[0] = 0.0
+    if not closed:
+        beta[-1] = 1.0
+    beta[break_rows] = beta0[break_rows]
+    return beta
 
 
 def _power_law_count(low: int, low_error: float, high: int, high_error: float, target: float) -> Optional[int]:
@@ -1144,7 +1151,9 @@ def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimat
     minimum), so where the error falls with the count both land on the same count.
 
     Args:
-        evaluate: the trial fit of a count, an :class:`_Attempt`.
+        evaluate: the trial fit of a count, an :class:`_Attempt`, given the attempt whose
+            parameters it starts from: always ``passing``, so that the fit of a count does
+            not depend on the trials before it.
         minimum: the fewest control points the knot vector takes.
         passing: an attempt that meets ``target_error``.
         estimate: (count, worst error) of a failing attempt on fewer data, or None.
@@ -1158,7 +1167,7 @@ def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimat
                                      and _power_law_count(*estimate, high, result.worst, target_error) is not None):
         estimate = None
     if estimate is None:
-        first = evaluate(minimum) if minimum < high else result
+        first = evaluate(minimum, passing) if minimum < high else result
         if first.worst <= target_error:
             high, result = minimum, first
         else:
@@ -1173,7 +1182,7 @@ def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimat
             middle = None if middle is None else min(high - 1, max(low + 1, middle))
         if middle is None:  # the minimum first while no trial has failed
             middle = minimum if math.isinf(low_error) else (low + high) // 2
-        attempt = evaluate(middle)
+        attempt = evaluate(middle, passing)
         sides.append(attempt.worst <= target_error)
         if sides[-1]:
             high, result = middle, attempt
@@ -1288,19 +1297,22 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
     best_failure: Optional[_Attempt] = None
     last_failure: Optional[_Attempt] = None  # the failing attempt of the last densification round
 
-    def evaluate(count: int, arrays) -> _Attempt:
+    def evaluate(count: int, arrays, start: Optional[_Attempt] = None) -> _Attempt:
         states, data_all, targets_all, is_data, multiplicity = arrays
         data_idx = np.flatnonzero(is_data)
         check_idx = np.flatnonzero(~is_data)
         beta0 = chord_length_params(targets_all[data_idx], closed)
         break_rows = np.flatnonzero(multiplicity[data_idx] > 0)
+        # the parameters to start from: the chord lengths, or a fit's of another count on
+        # the same data (its corrected parameters, near those of this one)
+        first = beta0 if start is None else start.params
         # a check point follows its data point: start half way to the next parameter
         position = np.searchsorted(data_idx, check_idx) - 1
-        following = np.append(beta0[1:], 1.0)
-        check_beta = 0.5 * (beta0[position] + following[position])
+        following = np.append(first[1:], 1.0)
+        check_beta = 0.5 * (first[position] + following[position])
         curve, params, errors, check_errors = _fit_count(
             count, data_all[data_idx], targets_all[data_idx], beta0, check_beta, targets_all[check_idx],
-            closed, pool.drift(), P, Q, corrections, break_rows, multiplicity[data_idx][break_rows])
+            closed, pool.drift(), P, Q, corrections, break_rows, multiplicity[data_idx][break_rows], first)
         all_errors = np.zeros((states.shape[0], 3))
         all_errors[data_idx] = errors
         all_errors[check_idx] = check_errors
@@ -1352,7 +1364,9 @@ def fit_spine(P: Surface, Q: Surface, law: RadiusLaw, spine: Spine, kind: str = 
     estimate = None
     if last_failure is not None:
         estimate = (last_failure.curve.control_points.shape[0], last_failure.worst)
-    result = _smallest_passing_count(lambda count: evaluate(count, arrays), minimum, result, estimate, target_error)
+    # each trial starts from the parameters of the passing fit, on the same data
+    result = _smallest_passing_count(lambda count, start: evaluate(count, arrays, start), minimum, result, estimate,
+                                     target_error)
     high = result.curve.control_points.shape[0]
     errors = result.errors.max(axis=0)
     states = arrays[0][arrays[3]]
