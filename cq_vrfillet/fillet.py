@@ -292,14 +292,19 @@ def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: 
 
 
 def _forgetting_adjacency(function):
-    """``function`` run with the adjacency cache empty as it starts and ends."""
+    """``function`` run with the adjacency cache (and the arrays of the curves made,
+    :func:`cq_vrfillet.occt_geometry.known_arrays`) empty as it starts and ends."""
+    from .occt_geometry import forget_curves
+
     @functools.wraps(function)
     def run(*args: Any, **kwargs: Any) -> Any:
         forget()
+        forget_curves()
         try:
             return function(*args, **kwargs)
         finally:
             forget()
+            forget_curves()
     return run
 
 
@@ -465,7 +470,7 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     if fit is None:
         fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
     blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=min(local_tol, row_tol * scale))
-    face = make_blend_face(blend_geom_surface(blend))
+    face = make_blend_face(blend_geom_surface(blend), blend=blend)
     if isinstance(fit, RingCurves):  # its linkage edges are those circles, with their own pcurves
         face = dataclasses.replace(face, circles=fit.contact_circles(local_tol))
     if not all(face.circles):  # the linkage curves as pcurves on curved base faces

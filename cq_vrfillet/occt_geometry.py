@@ -7,6 +7,7 @@ periodic spline on the distinct poles.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from typing import Optional, Tuple
 
 import numpy as np
@@ -22,12 +23,83 @@ from .blend import BlendSurface
 FloatArray = np.ndarray
 
 
+#: The arrays of the B-spline curves :func:`geom_curve` and :func:`geom2d_curve` made, as
+#: :func:`bspline_curve_arrays` gives them, by the id of the OCP object; the entry holds
+#: the object, so OCP hands that same object back for the curve while it lives (and its
+#: address is not reused).  Reading a linkage's 256 poles back costs 0.3 ms a curve; the
+#: package never changes a curve it made in place.  The newest _KNOWN_KEPT are kept, until
+#: :func:`forget_curves` (each ``vr_fillet`` call's start and end).
+_known: "OrderedDict[int, Tuple[object, tuple]]" = OrderedDict()
+_KNOWN_KEPT = 256
+
+
+def _remember(curve, knots: FloatArray, coefficients: FloatArray, degree: int, periodic: bool,
+              values: FloatArray, mults: FloatArray, n_poles: int, dim: int,
+              weights: Optional[FloatArray] = None) -> None:
+    """Keep a curve's arrays as OCCT holds them (``weights`` for a rational one).  A
+    periodic one only when scipy's are in OCCT's unperiodized form (its poles and one
+    wrap of ``degree``, the knots of one period extended by the period at each end):
+    otherwise it is read back."""
+    coefficients = np.asarray(coefficients, dtype=float)
+    if weights is not None:
+        weights = np.asarray(weights, dtype=float)[:n_poles + degree if periodic else n_poles]
+        if periodic and not np.array_equal(weights[n_poles:], weights[:degree]):
+            return
+    if periodic:
+        flat = np.array(knots, dtype=float)
+        poles = coefficients[:n_poles + degree, :dim]
+        period = float(values[-1] - values[0])
+        n = n_poles
+        atol = 1e-14 * max(1.0, float(np.abs(flat).max()))
+        if not (poles.shape[0] == n + degree and np.array_equal(poles[n:], poles[:degree])
+                and flat.size == n + 2 * degree + 1
+                and np.allclose(flat[:degree], flat[n:n + degree] - period, rtol=0.0, atol=atol)
+                and np.allclose(flat[n + degree + 1:], flat[degree + 1:2 * degree + 1] + period, rtol=0.0,
+                                atol=atol)):
+            return
+    else:
+        flat = np.repeat(np.asarray(values, dtype=float), np.asarray(mults, dtype=int))
+        poles = coefficients[:n_poles, :dim]
+    remember_arrays(curve, flat, poles, degree, periodic, weights)
+
+
+def remember_arrays(curve, knots: FloatArray, poles: FloatArray, degree: int, periodic: bool,
+                    weights: Optional[FloatArray] = None) -> None:
+    """Keep the arrays of a curve made elsewhere, as :func:`known_arrays` gives them (a
+    periodic one's poles with their wrap of ``degree``, its knots unperiodized)."""
+    arrays = [np.array(a, dtype=float) for a in (knots, poles) + (() if weights is None else (weights,))]
+    for a in arrays:
+        a.setflags(write=False)
+    _known[id(curve)] = (curve, (arrays[0], arrays[1], arrays[2] if weights is not None else None, int(degree),
+                                 bool(periodic)))
+    while len(_known) > _KNOWN_KEPT:
+        _known.popitem(last=False)
+
+
+def forget_curves() -> None:
+    """Let go of the curves :func:`known_arrays` holds."""
+    _known.clear()
+
+
+def known_arrays(spline) -> Optional[Tuple[FloatArray, FloatArray, Optional[FloatArray], int, bool]]:
+    """:func:`bspline_curve_arrays` of a curve this module made (read-only arrays), or None."""
+    entry = _known.get(id(spline))
+    return entry[1] if entry is not None and entry[0] is spline else None
+
+
 def bspline_curve_arrays(spline) -> Tuple[FloatArray, FloatArray, Optional[FloatArray], int, bool]:
     """An OCCT B-spline curve (``Geom_BSplineCurve`` or ``Geom2d_BSplineCurve``) the other
     way, as numpy arrays for scipy: the full (flat) knot vector, the poles (count, dim),
     the weights (count,) or None when it is not rational, the degree, and whether it is
     periodic.  A periodic curve is given as one period of a non-periodic copy, whose flat
-    knots are then scipy's (evaluate it with ``extrapolate="periodic"``)."""
+    knots are then scipy's (evaluate it with ``extrapolate="periodic"``).  For a curve
+    this module made, the arrays it was made from (:func:`known_arrays`, read-only)."""
+    known = known_arrays(spline)
+    return known if known is not None else read_curve_arrays(spline)
+
+
+def read_curve_arrays(spline) -> Tuple[FloatArray, FloatArray, Optional[FloatArray], int, bool]:
+    """:func:`bspline_curve_arrays` read from OCCT, a call per knot and pole."""
     periodic = spline.IsPeriodic()
     if periodic:
         spline = spline.Copy()
@@ -115,6 +187,18 @@ def blend_geom_surface(blend: BlendSurface) -> Geom_BSplineSurface:
                                _int_array([3, 3]), _int_array(v_mults), 2, blend.degree, False, blend.periodic)
 
 
+def blend_linkage_curve(surface: Geom_BSplineSurface, blend: BlendSurface, alpha: float):
+    """The iso-curve α = 0 or 1 of a blend's OCCT surface (:func:`blend_geom_surface`):
+    the row of poles and weights of P's or Q's linkage, with its arrays kept
+    (:func:`known_arrays`)."""
+    curve = surface.UIso(alpha)
+    row = 0 if alpha == 0.0 else 2
+    values, mults, n_poles = occt_knots(blend.knots, blend.degree, blend.periodic)
+    _remember(curve, blend.knots, blend.poles[row], blend.degree, blend.periodic, values, mults, n_poles, 3,
+              blend.weights[row] if curve.IsRational() else None)
+    return curve
+
+
 def geom2d_curve(knots: FloatArray, coefficients: FloatArray, degree: int, periodic: bool) -> Geom2d_BSplineCurve:
     """An OCCT 2-D B-spline (a pcurve) from a scipy knot vector and (m, 2) coefficients."""
     values, mults, n_poles = occt_knots(knots, degree, periodic)
@@ -122,7 +206,9 @@ def geom2d_curve(knots: FloatArray, coefficients: FloatArray, degree: int, perio
     set_pole = poles.SetValue
     for j, (x, y) in enumerate(np.asarray(coefficients, dtype=float)[:n_poles, :2].tolist(), 1):
         set_pole(j, gp_Pnt2d(x, y))
-    return Geom2d_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)
+    curve = Geom2d_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)
+    _remember(curve, knots, coefficients, degree, periodic, values, mults, n_poles, 2)
+    return curve
 
 
 def geom_curve(knots: FloatArray, coefficients: FloatArray, degree: int, periodic: bool) -> Geom_BSplineCurve:
@@ -133,4 +219,6 @@ def geom_curve(knots: FloatArray, coefficients: FloatArray, degree: int, periodi
     set_pole = poles.SetValue
     for j, (x, y, z) in enumerate(np.asarray(coefficients, dtype=float)[:n_poles, :3].tolist(), 1):
         set_pole(j, gp_Pnt(x, y, z))
-    return Geom_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)
+    curve = Geom_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)
+    _remember(curve, knots, coefficients, degree, periodic, values, mults, n_poles, 3)
+    return curve

@@ -216,6 +216,11 @@ def _edge_spline(edge: TopoDS_Edge, whole: bool):
 
 def _poles(spline) -> FloatArray:
     """A B-spline curve's poles, shape (n, 3)."""
+    from .occt_geometry import known_arrays
+
+    known = known_arrays(spline)
+    if known is not None and known[1].shape[1] == 3:  # a periodic one's wrap left out
+        return known[1][:known[1].shape[0] - known[3]] if known[4] else known[1]
     return np.array([spline.Pole(i).Coord() for i in range(1, spline.NbPoles() + 1)], dtype=float).reshape(-1, 3)
 
 
@@ -224,6 +229,8 @@ def _pcurve_on_plane(spline, poles: FloatArray, plane, target: float):
     None when a pole lies farther than ``target`` from it."""
     from OCP.Geom2d import Geom2d_BSplineCurve
     from OCP.TColgp import TColgp_Array1OfPnt2d
+
+    from .occt_geometry import known_arrays, remember_arrays
 
     frame = plane.Position()
     x_axis, y_axis, normal = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))
@@ -234,10 +241,17 @@ def _pcurve_on_plane(spline, poles: FloatArray, plane, target: float):
     for i, (u, v) in enumerate(zip((offsets @ x_axis).tolist(), (offsets @ y_axis).tolist()), 1):
         poles2d.SetValue(i, gp_Pnt2d(u, v))
     if spline.IsRational():
-        return Geom2d_BSplineCurve(poles2d, spline.Weights(), spline.Knots(), spline.Multiplicities(),
-                                   spline.Degree(), spline.IsPeriodic())
-    return Geom2d_BSplineCurve(poles2d, spline.Knots(), spline.Multiplicities(), spline.Degree(),
-                               spline.IsPeriodic())
+        planar = Geom2d_BSplineCurve(poles2d, spline.Weights(), spline.Knots(), spline.Multiplicities(),
+                                     spline.Degree(), spline.IsPeriodic())
+    else:
+        planar = Geom2d_BSplineCurve(poles2d, spline.Knots(), spline.Multiplicities(), spline.Degree(),
+                                     spline.IsPeriodic())
+    known = known_arrays(spline)
+    if known is not None:  # the same knots and weights, the poles (a periodic one's wrap too) in the plane
+        knots, poles3d, weights, degree, periodic = known
+        offsets = poles3d - np.array(frame.Location().Coord())
+        remember_arrays(planar, knots, np.c_[offsets @ x_axis, offsets @ y_axis], degree, periodic, weights)
+    return planar
 
 
 def _line_on_plane(line, ends: Tuple[float, float], plane, target: float):

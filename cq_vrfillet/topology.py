@@ -59,6 +59,7 @@ from .region_check import valid_where_changed
 from .volumes import faces_volume, volume
 from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
 from .vec import angle_between
+from .blend import BlendSurface
 from .assembly import _assembled, _copied_together, _sew_solid
 from .cuts import _cut_edges, _section_edges, _untrimmed_face
 from .pcurves import _give_pcurves, _give_planar_pcurves, _planar_pcurve, _poles, sharpen_pcurves
@@ -123,11 +124,17 @@ class BlendFace:
     circles: Tuple[Optional[tuple], Optional[tuple]] = (None, None)
 
 
-def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7) -> BlendFace:
+def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7, blend: Optional[BlendSurface] = None
+                    ) -> BlendFace:
+    """The blend face of its OCCT surface, with its linkage edges, the iso-curves α = 0
+    and 1; ``blend``: the surface's numpy description, whose rows those curves are (kept
+    for reading them back, :func:`cq_vrfillet.occt_geometry.known_arrays`)."""
+    from .occt_geometry import blend_linkage_curve
+
     v0, v1 = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
     face = BRepBuilderAPI_MakeFace(surface, 0.0, 1.0, v0, v1, tol).Face()
-    return BlendFace(surface, face, BRepBuilderAPI_MakeEdge(surface.UIso(0.0)).Edge(),
-                     BRepBuilderAPI_MakeEdge(surface.UIso(1.0)).Edge())
+    curves = [surface.UIso(a) if blend is None else blend_linkage_curve(surface, blend, a) for a in (0.0, 1.0)]
+    return BlendFace(surface, face, BRepBuilderAPI_MakeEdge(curves[0]).Edge(), BRepBuilderAPI_MakeEdge(curves[1]).Edge())
 
 
 def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: TopoDS_Face,

@@ -18,7 +18,8 @@ from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
 from OCP.GeomInt import GeomInt_IntSS
 from OCP.TopLoc import TopLoc_Location
 from OCP.gp import gp_Ax3, gp_Dir, gp_Pnt, gp_Vec
-from test_fillet import boss_foot_chain, box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe, top_ring
+from test_fillet import (boss_foot_chain, box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe, top_ring,
+                         two_cylinder_rings)
 
 from cq_vrfillet import assembly, cuts, laws, topology
 from cq_vrfillet.fillet import vr_fillet
@@ -344,3 +345,43 @@ def test_conic_points_in_closed_form_equal_occts_points():
                 ts = np.linspace(adaptor.FirstParameter(), adaptor.LastParameter(), 23)
                 assert np.abs(_conic_points(adaptor, ts) - _each(adaptor, ts)).max() <= 1e-13 * 20.0
     assert all(count >= 4 for count in kinds.values())
+
+
+def _recorded_known_curves(monkeypatch) -> list:
+    """(curve, arrays) of every B-spline curve whose arrays ``occt_geometry`` keeps, as
+    each is kept."""
+    from cq_vrfillet import occt_geometry
+
+    kept = []
+    remember = occt_geometry.remember_arrays
+
+    def recorded(curve, *args, **kwargs):
+        remember(curve, *args, **kwargs)
+        kept.append((curve, occt_geometry.known_arrays(curve)))
+
+    monkeypatch.setattr(occt_geometry, "remember_arrays", recorded)
+    return kept
+
+
+@pytest.mark.parametrize("make", [box_edge, top_ring, cylinder_on_plate_ring, l_block_inner_edge, two_cylinder_rings],
+                         ids=["box edge", "ring", "30° plate", "L edge", "two cylinders"])
+def test_the_arrays_kept_of_the_curves_made_are_what_occt_holds(make, monkeypatch):
+    """The numpy arrays kept for the B-spline curves the package makes (linkages, their
+    pcurves on planes and surfaces, cut curves; periodic, rational or not) are the knots,
+    poles and weights that reading each curve back from OCCT gives: the same poles and
+    weights, the knots within 2 ulp (OCCT extends a periodic curve's knots by its period
+    itself).  And ``vr_fillet`` lets go of them when it returns."""
+    from cq_vrfillet import occt_geometry
+
+    kept = _recorded_known_curves(monkeypatch)
+    workplane = make()
+    vr_fillet(workplane.findSolid().wrapped, [e.wrapped for e in workplane.vals()], laws.constant(0.5))
+    assert kept, "no curve's arrays were kept"
+    assert not occt_geometry._known
+    for curve, (knots, poles, weights, degree, periodic) in kept:
+        occt = occt_geometry.read_curve_arrays(curve)
+        assert (degree, periodic) == occt[3:]
+        assert knots.shape == occt[0].shape and np.abs(knots - occt[0]).max() <= 4.5e-16 * max(1.0, np.abs(knots).max())
+        assert np.array_equal(poles, occt[1])
+        assert (weights is None) == (occt[2] is None)
+        assert weights is None or np.array_equal(weights, occt[2])
