@@ -647,13 +647,16 @@ class _Pool:
         prediction Newton does not bring in.
         """
         predicted, normals, chords = self._predictions(starts, b_states, b_tangents)
-        exact, converged = newton_to_spine_batch(self.P, self.Q, self.law, predicted, normals, self.refine_tol)
-        for k in np.flatnonzero(~converged):
+        exact, converged, jacobians = newton_to_spine_batch(self.P, self.Q, self.law, predicted, normals,
+                                                            self.refine_tol, jacobians=True)
+        refined = np.flatnonzero(~converged)
+        for k in refined:
             exact[k], _ = refine_to_spine(self.P, self.Q, self.law, predicted[k], self.refine_tol)
         self.oracle_calls += len(starts)
         for c, period in enumerate(self.periods):  # keep the unwrapped branch of the prediction
             exact[:, 3 + c] = wrap_near(exact[:, 3 + c], predicted[:, 3 + c], period)
-        _, jacobians = spine_system_batch(self.P, self.Q, self.law, exact)
+        if refined.size:  # Newton's last Jacobian serves the others (within a step below refine_tol)
+            jacobians[refined] = spine_system_batch(self.P, self.Q, self.law, exact[refined])[1]
         tangents = spine_tangents_batch(jacobians, chords)
         return list(zip(exact, tangents))
 
@@ -716,7 +719,8 @@ class _Pool:
         predicted[rows, column] = value
         normals = np.zeros_like(predicted)
         normals[rows, column] = 1.0
-        exact, converged = newton_to_spine_batch(self.P, self.Q, self.law, predicted, normals, self.refine_tol)
+        exact, converged, jacobians = newton_to_spine_batch(self.P, self.Q, self.law, predicted, normals,
+                                                            self.refine_tol, jacobians=True)
         for c, period in enumerate(self.periods):
             exact[:, 3 + c] = wrap_near(exact[:, 3 + c], predicted[:, 3 + c], period)
         chords = xb[index, :3] - xa[index, :3]
@@ -730,8 +734,7 @@ class _Pool:
         keep = np.flatnonzero(good)
         if keep.size == 0:
             return 0
-        _, jacobians = spine_system_batch(self.P, self.Q, self.law, exact[keep])
-        tangents = spine_tangents_batch(jacobians, chords[keep])
+        tangents = spine_tangents_batch(jacobians[keep], chords[keep])  # Newton's last (converged: within tol)
         added = 0
         # the last interval first, and inside one the farthest crossing first: the
         # records keep their order along the spine

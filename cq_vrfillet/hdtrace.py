@@ -58,13 +58,16 @@ def newton_to_spine(P: Surface, Q: Surface, law: RadiusLaw, predicted: FloatArra
 
 
 def newton_to_spine_batch(P: Surface, Q: Surface, law: RadiusLaw, predicted: FloatArray, normals: FloatArray,
-                          tol: float, max_iterations: int = 8) -> Tuple[FloatArray, np.ndarray]:
+                          tol: float, max_iterations: int = 8, jacobians: bool = False) -> tuple:
     """:func:`newton_to_spine` for n predictions at once, each in the hyperplane through it
     normal to its row of ``normals`` (n, 9); the Newton steps of all n are one batched solve.
 
     Returns:
         The states, shape (n, 9), and which of them converged, shape (n,) bool; the
         others are left at their last iterate for the caller to refine another way.
+        With ``jacobians``, also the Jacobian of eqs. 2–9 at each state's last iterate
+        but one, shape (n, 8, 9): at a converged state's within its last step (below
+        ``tol``), for its tangent without evaluating the system again.
     """
     from .spine import spine_system_batch
 
@@ -72,24 +75,32 @@ def newton_to_spine_batch(P: Surface, Q: Surface, law: RadiusLaw, predicted: Flo
     state = predicted.copy()
     done = np.zeros(len(state), dtype=bool)
     active = np.arange(len(state))
+    last_J = np.full((len(state), 8, 9), np.nan) if jacobians else None
     for _ in range(max_iterations):
         if active.size == 0:
             break
         F, J = spine_system_batch(P, Q, law, state[active])
+        if jacobians:
+            last_J[active] = J
         A = np.concatenate([J, normals[active, None, :]], axis=1)
         b = np.column_stack([F, np.einsum("ij,ij->i", normals[active], state[active] - predicted[active])])
         finite = np.all(np.isfinite(A), axis=(1, 2)) & np.all(np.isfinite(b), axis=1)
-        regular = finite & (np.abs(np.linalg.det(np.where(finite[:, None, None], A, np.eye(9)))) > 1e-300)
+        regular = finite
         delta = np.zeros_like(b)
-        if regular.any():
-            delta[regular] = -np.linalg.solve(A[regular], b[regular][:, :, None])[:, :, 0]
+        try:  # one batched solve; a singular system among them (rare) has each judged by its determinant
+            if regular.any():
+                delta[regular] = -np.linalg.solve(A[regular], b[regular][:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:
+            regular = finite & (np.abs(np.linalg.det(np.where(finite[:, None, None], A, np.eye(9)))) > 1e-300)
+            if regular.any():
+                delta[regular] = -np.linalg.solve(A[regular], b[regular][:, :, None])[:, :, 0]
         state[active] += delta
         step = np.abs(delta).max(axis=1)
         size = np.maximum(1.0, np.abs(state[active, 7]))
         converged = regular & (step < tol) & (np.abs(F).max(axis=1) < 1e3 * tol * size)
         done[active[converged]] = True
         active = active[regular & ~converged]
-    return state, done
+    return (state, done, last_J) if jacobians else (state, done)
 
 
 def trace_spine_hd(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, direction: Optional[ArrayLike] = None,
