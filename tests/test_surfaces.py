@@ -934,3 +934,49 @@ def test_cadquery_and_build123d_import_together_in_a_fresh_process():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "Plane"
+
+
+@pytest.mark.parametrize("extend", [False, True], ids=["in the domain", "extended"])
+def test_batched_projection_onto_a_bezier_face_is_the_one_at_a_time_projection(extend):
+    """``OCCTSurface.project_points`` on a face with polynomial patches (the Fig. 11
+    patches, as OCCT faces of a real solid) runs Newton for all points at once and
+    :meth:`project` for those it leaves (iterates that leave the domain, when not
+    ``extend``): its feet are the one-at-a-time projections' to 1e-10, true critical
+    points of the distance, and the batch leaves only the points near the boundary."""
+    import sys
+    from pathlib import Path
+
+    from cq_vrfillet.surfaces.base import newton_project_batch
+    from cq_vrfillet.surfaces.occt import from_face
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+    import fig11_bezier
+
+    part = fig11_bezier.build_part().val()
+    faces = [f for f in part.Faces() if f.geomType() == "BEZIER"]
+    assert len(faces) == 2
+    rng = np.random.default_rng(7)
+    for face in faces:
+        surface = from_face(face)
+        assert surface.patches is not None
+        umin, umax, vmin, vmax = surface.domain
+        # 300 points up to 0.3 off the face, above parameters that run 5 % past its sides
+        uv = np.column_stack([rng.uniform(umin - 0.05 * (umax - umin), umax + 0.05 * (umax - umin), 300),
+                              rng.uniform(vmin - 0.05 * (vmax - vmin), vmax + 0.05 * (vmax - vmin), 300)])
+        d = surface.derivatives(uv)
+        normal = np.cross(d.du, d.dv)
+        points = d.point + rng.uniform(-0.3, 0.3, (300, 1)) * normal / np.linalg.norm(normal, axis=1, keepdims=True)
+        guesses = uv + rng.normal(0.0, 0.01, uv.shape) * np.array([umax - umin, vmax - vmin])
+        if not extend:
+            guesses = np.clip(guesses, [umin, vmin], [umax, vmax])
+        batched = surface.project_points(points, guesses, extend=extend)
+        one_by_one = np.array([surface.project(p, g, extend=extend).uv for p, g in zip(points, guesses)])
+        assert np.abs(surface.value(batched) - surface.value(one_by_one)).max() < 1e-10
+        _, done = newton_project_batch(surface, points, guesses, extend)
+        inside = np.all((uv > [umin + 0.1 * (umax - umin), vmin + 0.1 * (vmax - vmin)])
+                        & (uv < [umax - 0.1 * (umax - umin), vmax - 0.1 * (vmax - vmin)]), axis=1)
+        assert done[inside].all() and (done.all() if extend else not done.all())
+        feet = surface.derivatives(batched[done])
+        offsets = points[done] - feet.point
+        assert np.abs(np.einsum("ij,ij->i", offsets, feet.du)).max() < 1e-9
+        assert np.abs(np.einsum("ij,ij->i", offsets, feet.dv)).max() < 1e-9

@@ -231,6 +231,57 @@ class SurfaceBase:
         return np.array([self.project(p, g, extend=extend).uv for p, g in zip(points, guesses)]).reshape(-1, 2)
 
 
+def newton_project_batch(surface: SurfaceBase, points: FloatArray, guesses: FloatArray, extend: bool = False,
+                         max_iter: int = 40) -> Tuple[FloatArray, np.ndarray]:
+    """:func:`_newton_from` for many points at once, each from its guess: the same Newton
+    steps on ½|P(u,v) − X|², all points' in one evaluation of the surface an iteration
+    (for surfaces whose batched evaluation is cheap: B-spline patches in numpy).
+
+    Without ``extend``, a point whose iterate leaves a non-periodic side of the domain is
+    not followed (``_newton_from``'s held-bound steps are per point), nor is one whose
+    Newton model is not a minimum or that has not converged in ``max_iter``.
+
+    Returns:
+        The parameters, shape (n, 2), and which converged, shape (n,) bool; the caller
+        projects the others one by one.
+    """
+    uv = np.array(guesses, dtype=float).reshape(-1, 2)
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    converged = 1e-12 * (1.0 + np.abs(points).max(axis=1))
+    done = np.zeros(len(uv), dtype=bool)
+    active = np.flatnonzero(np.all(np.isfinite(uv), axis=1))
+    umin, umax, vmin, vmax = surface.domain
+    pu, pv = surface.periods
+    for _ in range(max_iter):
+        if active.size == 0:
+            break
+        d = surface.derivatives(uv[active])
+        diff = d.point - points[active]
+        g_u, g_v = np.einsum("ij,ij->i", d.du, diff), np.einsum("ij,ij->i", d.dv, diff)
+        e, f, g = (np.einsum("ij,ij->i", a, b) for a, b in ((d.du, d.du), (d.du, d.dv), (d.dv, d.dv)))
+        h_uu = e + np.einsum("ij,ij->i", d.duu, diff)
+        h_uv = f + np.einsum("ij,ij->i", d.duv, diff)
+        h_vv = g + np.einsum("ij,ij->i", d.dvv, diff)
+        det = h_uu * h_vv - h_uv * h_uv
+        good = np.isfinite(det) & (det > 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step_u = -(h_vv * g_u - h_uv * g_v) / det
+            step_v = -(h_uu * g_v - h_uv * g_u) / det
+        new_u, new_v = uv[active, 0] + step_u, uv[active, 1] + step_v
+        if not extend:  # leaving the domain: the per-point projection holds it on the bound
+            if pu is None and math.isfinite(umin):
+                good &= (new_u >= umin) & (new_u <= umax)
+            if pv is None and math.isfinite(vmin):
+                good &= (new_v >= vmin) & (new_v <= vmax)
+        moved = np.hypot(step_u * np.sqrt(e), step_v * np.sqrt(g))
+        kept = active[good]
+        uv[kept, 0], uv[kept, 1] = new_u[good], new_v[good]
+        finished = good & (moved <= converged[active])
+        done[active[finished]] = True
+        active = active[good & ~finished]
+    return uv, done
+
+
 def derivatives_from_floats(d: PointFloats) -> SurfaceDerivatives:
     """The arrays (3,) of a point's derivatives given as floats (one array, six row views)."""
     return SurfaceDerivatives(*np.array(d))

@@ -30,7 +30,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 from ..errors import ProjectionError, SurfaceError, raised_by_occt
 from .analytic import Cone, Cylinder, Frame, Plane, Sphere, Torus
 from .base import (Domain, PointFloats, Projection, SurfaceBase, SurfaceDerivatives, Vec3, _newton_from,
-                   derivatives_from_floats, flat_parameters)
+                   derivatives_from_floats, flat_parameters, newton_project_batch)
 from .patches import PolynomialPatches
 
 _ST = GeomAbs_SurfaceType
@@ -247,6 +247,20 @@ class OCCTSurface(SurfaceBase):
             return super()._foot_and_normal(point, guess, extend)
         u, v = result
         return (u, v), self._point_derivative_floats(u, v)[0], self._normal_floats(u, v)
+
+    def project_points(self, points: ArrayLike, guesses: ArrayLike, extend: bool = False) -> np.ndarray:
+        """:meth:`project` of many points, each from its guess, shape (n, 2).  On a face
+        with polynomial patches, Newton for all of them at once
+        (:func:`~cq_vrfillet.surfaces.base.newton_project_batch`: 1353 projections onto a
+        Bézier wall took 25 ms one by one), and :meth:`project` for those it leaves."""
+        points = np.asarray(points, dtype=float)
+        guesses = np.asarray(guesses, dtype=float)
+        if self.patches is None or len(points) < _BATCH:
+            return super().project_points(points, guesses, extend)
+        uv, done = newton_project_batch(self, points, guesses, extend)
+        for k in np.flatnonzero(~done):
+            uv[k] = self.project(points[k], guesses[k], extend=extend).uv
+        return uv
 
     def project(self, point: ArrayLike, guess: Optional[ArrayLike] = None, extend: bool = False) -> Projection:
         """Newton from ``guess``; without one (or on failure) OCCT's projection, polished by Newton."""
