@@ -56,7 +56,7 @@ from .adjacency import adjacency, boxes_meet, face_boxes, list_items
 from .brep import compound as _compound
 from .brep import subshapes
 from .region_check import valid_where_changed
-from .volumes import faces_volume, volume
+from .volumes import faces_volume, shares_about, volume
 from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
 from .vec import angle_between
 from .blend import BlendSurface
@@ -399,7 +399,7 @@ def _in_place(shape, chain, blends, owners, inside_points, tol, ends, sides=None
     from . import in_place
 
     return in_place.insert_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol, ends,
-                                    sides or {})
+                                    sides or {}, points=inside_points)
 
 
 def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence[BlendFace],
@@ -620,9 +620,14 @@ def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], to
 SHARE_EPS = 1e-8
 
 
-def _share(faces: Sequence[TopoDS_Face], near: FloatArray) -> Optional[float]:
-    """:func:`faces_volume`, or None where OCCT's adaptive rule trips on a face."""
+def _share(faces: Sequence[TopoDS_Face], near: FloatArray, points: Optional[Sequence[FloatArray]] = None
+           ) -> Optional[float]:
+    """:func:`faces_volume`, or None where OCCT's adaptive rule trips on a face; with
+    ``points`` (one a face), each face's share taken about its own point and moved to
+    ``near`` (:func:`cq_vrfillet.volumes.shares_about`)."""
     try:
+        if points is not None:
+            return shares_about(faces, points, near, SHARE_EPS)
         return faces_volume(faces, near, SHARE_EPS)
     except Exception as exc:  # noqa: BLE001 - OCCT's own failures only
         if not raised_by_occt(exc):
@@ -1325,12 +1330,14 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
         existing = [e for e in edges_at_vertex(base, vertex) if distance(e, end_vertex) < tol]
         if existing:
             continue
-        section = [e for e in _section_edges(_untrimmed_face(end_face, shape), base)
-                   if distance(e, vertex) < tol and distance(e, end_vertex) < tol]
-        if not section:
-            raise TopologyError(f"{where}: the end cap's side across a base face could not be found: "
-                                f"{_end_overrun(shape, end_face, corner, ends, base_faces, tol)}")
-        curve = BRep_Tool.Curve_s(section[0], 0.0, 1.0)
+        curve = _planes_side(end_face, base, corner, end, tol)
+        if curve is None:
+            section = [e for e in _section_edges(_untrimmed_face(end_face, shape), base)
+                       if distance(e, vertex) < tol and distance(e, end_vertex) < tol]
+            if not section:
+                raise TopologyError(f"{where}: the end cap's side across a base face could not be found: "
+                                    f"{_end_overrun(shape, end_face, corner, ends, base_faces, tol)}")
+            curve = BRep_Tool.Curve_s(section[0], 0.0, 1.0)
         params = []
         for p in (corner, end):
             projector = GeomAPI_ProjectPointOnCurve(gp_Pnt(*p.tolist()), curve)
@@ -1342,6 +1349,43 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
             raise TopologyError(f"{where}: the end cap's side could not be made")
         sides.append(maker.Edge())
     return sides
+
+
+def _planes_side(end_face: TopoDS_Face, base: TopoDS_Face, corner: FloatArray, end: FloatArray, tol: float):
+    """The line a cap's side runs along where the end face and the base face are planes:
+    their surfaces' line of intersection (``BRepAlgoAPI_Section`` of the two costs a
+    millisecond and more), when it passes within ``tol`` of the corner and of the cut's
+    end and the segment between them lies in the base face (it meets the face's boundary
+    only at its ends, :meth:`~cq_vrfillet.surfaces.occt.FaceTrim.segment_clear`, and its
+    middle is on the face: what the section's one edge through both points says).  None
+    otherwise: the section decides."""
+    from OCP.Geom import Geom_Line, Geom_Plane
+    from OCP.gp import gp_Dir
+
+    from .surfaces.occt import from_face
+
+    planes = [BRep_Tool.Surface_s(face) for face in (end_face, base)]
+    if not all(isinstance(plane, Geom_Plane) for plane in planes):
+        return None
+    normals = [np.array(plane.Position().Direction().Coord()) for plane in planes]
+    along = np.cross(*normals)
+    length = float(np.linalg.norm(along))
+    if length < 1e-9:
+        return None  # parallel planes
+    along /= length
+    for p in (corner, end):  # on both planes, within tol
+        if any(abs(float((p - np.array(plane.Location().Coord())) @ n)) > tol for plane, n in zip(planes, normals)):
+            return None
+    chord = end - corner
+    if float(np.linalg.norm(chord - (chord @ along) * along)) > tol:
+        return None
+    surface = from_face(base)
+    uv = surface.project_points(np.array([corner, end]), np.zeros((2, 2)))
+    if surface.trim is None or surface.trim.segment_clear(tuple(uv[0]), tuple(uv[1]), tol) is not True:
+        return None
+    if not surface.contains(0.5 * (uv[0] + uv[1])):
+        return None
+    return Geom_Line(gp_Pnt(*corner.tolist()), gp_Dir(*along.tolist()))
 
 
 def _end_overrun(shape: TopoDS_Shape, end_face: TopoDS_Face, corner: FloatArray, ends: Sequence[FloatArray],

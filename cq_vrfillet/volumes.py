@@ -529,3 +529,162 @@ def _nodes_on(breaks: FloatArray, nodes_per_span: int) -> Tuple[FloatArray, Floa
     nodes, weights = _gauss_legendre(nodes_per_span)
     half = 0.5 * np.diff(breaks)[:, None]
     return ((0.5 * (breaks[1:] + breaks[:-1]))[:, None] + half * nodes).ravel(), (half * weights).ravel()
+
+
+def vector_area(face: TopoDS_Face, rel: float = 1e-12) -> Optional[FloatArray]:
+    """∫ n dA over a face (as oriented in its solid), shape (3,): by Stokes ½ ∮ x × dx
+    along its boundary as the face's wires run: in closed form along lines, circles and
+    ellipses, by Gauss–Legendre rules on each span of a B-spline (doubled until two agree
+    to ``rel`` of the magnitude where it is rational), and along other curves by rules
+    through their adaptor; a seam's two runs cancel and are left out.  None where a rule
+    does not settle.
+
+    With it a face's share about one point follows from its share about another,
+    ∫ (x − x0)·n dA = ∫ (x − x1)·n dA + (x1 − x0)·∫ n dA: a blend far from the point a
+    joint insertion takes its shares about has its share taken about its own point.
+    """
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+    from OCP.GeomAbs import GeomAbs_CurveType
+    from OCP.TopAbs import TopAbs_REVERSED
+    from OCP.TopExp import TopExp_Explorer
+
+    from .occt_geometry import bspline_curve_arrays
+
+    kinds = GeomAbs_CurveType
+    total = np.zeros(3)
+    explorer = TopExp_Explorer(face, TopAbs_EDGE)
+    while explorer.More():
+        edge = TopoDS.Edge_s(explorer.Current())
+        explorer.Next()
+        if BRep_Tool.IsClosed_s(edge, face) or BRep_Tool.Degenerated_s(edge):
+            continue  # a seam's two runs cancel; a degenerate edge sweeps nothing
+        sign = -1.0 if edge.Orientation() == TopAbs_REVERSED else 1.0
+        curve = BRepAdaptor_Curve(edge)
+        kind, t0, t1 = curve.GetType(), curve.FirstParameter(), curve.LastParameter()
+        if kind == kinds.GeomAbs_Line:
+            line = curve.Line()
+            origin, direction = np.array(line.Location().Coord()), np.array(line.Direction().Coord())
+            piece = np.cross(origin, direction) * (t1 - t0)  # ∫ (o + t d) × d dt
+        elif kind in (kinds.GeomAbs_Circle, kinds.GeomAbs_Ellipse):
+            conic = curve.Circle() if kind == kinds.GeomAbs_Circle else curve.Ellipse()
+            frame = conic.Position()
+            c, x, y = (np.array(v.Coord()) for v in (frame.Location(), frame.XDirection(), frame.YDirection()))
+            a, b = ((conic.Radius(),) * 2 if kind == kinds.GeomAbs_Circle else (conic.MajorRadius(), conic.MinorRadius()))
+
+            def e(t: float) -> FloatArray:
+                return a * math.cos(t) * x + b * math.sin(t) * y
+
+            # x = c + e(t): x × x' = c × e' + a b (x_dir × y_dir)
+            piece = np.cross(c, e(t1) - e(t0)) + a * b * np.cross(x, y) * (t1 - t0)
+        elif kind == kinds.GeomAbs_BSplineCurve:  # (placed by the edge's location)
+            piece = _bspline_sweep_vector(bspline_curve_arrays(curve.BSpline()), t0, t1, rel)
+        else:
+            piece = _adaptor_sweep_vector(curve, t0, t1, rel)
+        if piece is None:
+            return None
+        total += sign * piece
+    return 0.5 * total
+
+
+def _adaptor_sweep_vector(curve, t0: float, t1: float, rel: float, max_nodes: int = 256) -> Optional[FloatArray]:
+    """∫ x × x' dt along any curve through its adaptor, point by point: Gauss–Legendre on
+    eight pieces, the nodes doubled until two rules agree to ``rel`` of the magnitude."""
+    from OCP.gp import gp_Vec
+
+    point, tangent = gp_Pnt(), gp_Vec()
+    breaks = np.linspace(t0, t1, 9)
+
+    def rule(nodes_per_piece: int) -> Tuple[FloatArray, float]:
+        nodes, weights = _gauss_legendre(nodes_per_piece)
+        half = 0.5 * np.diff(breaks)[:, None]
+        ts = ((0.5 * (breaks[1:] + breaks[:-1]))[:, None] + half * nodes).ravel()
+        values, slopes = np.empty((ts.size, 3)), np.empty((ts.size, 3))
+        for k, t in enumerate(ts.tolist()):
+            curve.D1(t, point, tangent)
+            values[k], slopes[k] = point.Coord(), tangent.Coord()
+        integrand = np.cross(values, slopes) * (half * weights).ravel()[:, None]
+        return integrand.sum(axis=0), float(np.linalg.norm(integrand, axis=1).sum())
+
+    nodes = 8
+    coarse, _ = rule(nodes)
+    while nodes < max_nodes:
+        nodes *= 2
+        fine, magnitude = rule(nodes)
+        if float(np.abs(fine - coarse).max()) <= rel * magnitude:
+            return fine
+        coarse = fine
+    return None
+
+
+def _bspline_sweep_vector(arrays, t0: float, t1: float, rel: float, max_nodes: int = 64) -> Optional[FloatArray]:
+    """∫ x × x' dt of a 3-D B-spline (``bspline_curve_arrays``) over [t0, t1]: Gauss–
+    Legendre on each span, from degree + 1 nodes (exact for a polynomial one) doubled
+    until two rules agree to ``rel`` of the integral of |x × x'| (a rational one)."""
+    from scipy.interpolate import BSpline
+
+    knots, poles, weights, degree, periodic = arrays
+    rational = weights is not None and _unequal(weights)
+    coefficients = np.c_[poles * weights[:, None], weights] if rational else poles
+    curve = BSpline(knots, coefficients, degree, extrapolate="periodic" if periodic else False)
+    count = poles.shape[0]
+    low, high = knots[degree], knots[count]
+    breaks = np.unique(knots[degree:count + 1])
+    if periodic:
+        period = high - low
+        shifts = np.arange(np.floor((t0 - low) / period), np.ceil((t1 - low) / period) + 1)
+        breaks = (breaks[None, :] + period * shifts[:, None]).ravel()
+    elif t0 < low - 1e-12 * max(1.0, abs(low)) or t1 > high + 1e-12 * max(1.0, abs(high)):
+        return None
+    breaks = np.unique(np.r_[t0, breaks[(breaks > t0) & (breaks < t1)], t1])
+
+    def rule(nodes_per_span: int) -> Tuple[FloatArray, float]:
+        nodes, node_weights = _gauss_legendre(nodes_per_span)
+        half = 0.5 * np.diff(breaks)[:, None]
+        t = ((0.5 * (breaks[1:] + breaks[:-1]))[:, None] + half * nodes).ravel()
+        w = (half * node_weights).ravel()
+        value, slope = curve(t), curve(t, nu=1)
+        if rational:  # x = h / w, x' = (h' w − h w') / w²
+            h, hw, dh, dw = value[:, :3], value[:, 3:], slope[:, :3], slope[:, 3:]
+            value, slope = h / hw, (dh * hw - h * dw) / hw ** 2
+        integrand = np.cross(value, slope) * w[:, None]
+        return integrand.sum(axis=0), float(np.linalg.norm(integrand, axis=1).sum())
+
+    nodes = degree + 1
+    coarse, _ = rule(nodes)
+    if not rational:
+        return coarse
+    while nodes < max_nodes:
+        nodes *= 2
+        fine, magnitude = rule(nodes)
+        if float(np.abs(fine - coarse).max()) <= rel * magnitude:
+            return fine
+        coarse = fine
+    return None
+
+
+#: a face whose own point lies farther from the common one than this many times its box's
+#: diagonal has its share taken about its own point (:func:`shares_about`)
+FAR = 6.0
+
+
+def shares_about(faces: Sequence[TopoDS_Face], points: Sequence[FloatArray], near: FloatArray,
+                 eps: float = 1e-9) -> float:
+    """Σ of the faces' shares about ``near`` (:func:`faces_volume`); a face far from it
+    (``FAR``) has its share taken about its own point of ``points`` and moved to ``near``
+    by its :func:`vector_area` (about ``near`` itself where that cannot be found).
+    OCCT's adaptive rule works ten times as hard on a blend a metre from the point (ten
+    hole rims of 11752.stp in one insertion), and misses by 1e-7 of its share."""
+    from .adjacency import face_boxes
+
+    x0 = np.asarray(near, dtype=float)
+    total = 0.0
+    for face, point in zip(faces, points):
+        x1 = np.asarray(point, dtype=float)
+        box = face_boxes([face])[0]
+        far = float(np.linalg.norm(x1 - x0)) > FAR * float(np.linalg.norm(box[3:] - box[:3]))
+        area = vector_area(face) if far else None
+        if area is None:
+            total += faces_volume([face], x0, eps)
+        else:
+            total += faces_volume([face], x1, eps) + float((x1 - x0) @ area) / 3.0
+    return float(total)

@@ -385,3 +385,54 @@ def test_the_arrays_kept_of_the_curves_made_are_what_occt_holds(make, monkeypatc
         assert np.array_equal(poles, occt[1])
         assert (weights is None) == (occt[2] is None)
         assert weights is None or np.array_equal(weights, occt[2])
+
+
+def test_a_planar_caps_side_is_the_planes_section(monkeypatch):
+    """At the rib's toe the cap's sides run across the plate along the rib's side planes:
+    the line where the two planes meet (``topology._planes_side``) gives the same side
+    edges as OCCT's section of the two faces, to 1e-12, and the same solid's volume."""
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    made = []
+    sides = topology._missing_cap_sides
+
+    def recorded(*args, **kwargs):
+        made.append(sides(*args, **kwargs))
+        return made[-1]
+
+    monkeypatch.setattr(topology, "_missing_cap_sides", recorded)
+    wp = rib_toe()
+    fast = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(1.0))
+    with monkeypatch.context() as patched:
+        patched.setattr(topology, "_planes_side", lambda *args: None)
+        wp = rib_toe()
+        reference = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(1.0))
+    (ours, theirs) = made[0] + made[1], made[2] + made[3]
+    assert len(ours) == len(theirs) == 2
+
+    def ends(edge):
+        curve = BRepAdaptor_Curve(edge)
+        return sorted([curve.Value(curve.FirstParameter()).Coord(), curve.Value(curve.LastParameter()).Coord()])
+
+    for a, b in zip(ours, theirs):
+        assert BRepAdaptor_Curve(a).GetType().name == "GeomAbs_Line"
+        assert np.abs(np.array(ends(a)) - np.array(ends(b))).max() < 1e-12
+    assert topology.volume(fast) == pytest.approx(topology.volume(reference), rel=1e-12)
+
+
+def test_segment_clear_on_a_plate_with_a_hole():
+    """``FaceTrim.segment_clear`` on the top of a plate with a hole of radius 1 at the
+    origin: a segment across the hole meets its circle; one from a corner of the outer
+    square straight in meets nothing past its end; one along a side meets that side;
+    one continuing a side outward from its corner only touches it there."""
+    from cq_vrfillet.surfaces.occt import from_face
+
+    plate = cq.Workplane().box(10, 10, 2).faces(">Z").workplane().hole(2.0)
+    top = from_face(plate.faces(">Z").val())
+    to_uv = lambda x, y: tuple(top.project_points(np.array([[x, y, 1.0]]), np.zeros((1, 2)))[0])  # noqa: E731
+    trim = top.trim
+    assert trim.segment_clear(to_uv(-3, 0), to_uv(3, 0), 1e-9) is False  # across the hole
+    assert trim.segment_clear(to_uv(-5, -5), to_uv(-3, -3), 1e-9) is True  # in from a corner
+    assert trim.segment_clear(to_uv(-5, -5), to_uv(-5, 2), 1e-9) is False  # along a side
+    assert trim.segment_clear(to_uv(-5, -5), to_uv(-5, -7), 1e-9) is True  # the side's line, off the face
+    assert trim.segment_clear(to_uv(-2, 0.5), to_uv(2, 0.5), 1e-9) is False  # a chord of the hole

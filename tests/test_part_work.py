@@ -39,7 +39,7 @@ from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS
 from OCP.TopLoc import TopLoc_Location
 from OCP.gp import gp_Ax1, gp_Ax2, gp_Ax2d, gp_Ax3, gp_Circ2d, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d, gp_Trsf
-from test_fillet import box_edge, top_ring
+from test_fillet import box_edge, cylinder_on_plate_ring, top_ring, two_cylinder_rings
 
 from cq_vrfillet import adjacency, laws, topology, volumes
 from cq_vrfillet.fillet import vr_fillet
@@ -463,3 +463,75 @@ def test_a_circular_arcs_swept_area_in_closed_form_is_the_gauss_rules(reverse, m
     segment = GCE2d_MakeSegment(gp_Pnt2d(0.0, 0.0), gp_Pnt2d(1.0, 2.0)).Value()
     line = Geom2dConvert.CurveToBSplineCurve_s(segment)
     assert volumes._arc_swept(line, line.FirstParameter(), line.LastParameter(), np.zeros(2)) is None
+
+
+def _filleted(make, law):
+    workplane = make()
+    return vr_fillet(workplane.findSolid().wrapped, [e.wrapped for e in workplane.vals()], law)
+
+
+@pytest.mark.parametrize("make", [box_edge, top_ring, cylinder_on_plate_ring, two_cylinder_rings],
+                         ids=["box edge", "ring", "30° plate", "two cylinders"])
+def test_vector_areas_of_a_closed_solid_sum_to_nothing(make):
+    """``volumes.vector_area`` (½ ∮ x × dx along each face's wires: lines, circles and
+    B-spline linkages, rows and cut curves) over every face of a filleted solid: a closed
+    surface's ∫ n dA vanishes, to 1e-12 of the faces' summed magnitudes; and a plane's is
+    its area along its normal (OCCT's adaptive area at eps 1e-12, to 1e-10)."""
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+
+    solid = _filleted(make, laws.constant(0.5))
+    faces = [TopoDS.Face_s(f) for f in topology.subshapes(solid, TopAbs_FACE)]
+    areas = [volumes.vector_area(face) for face in faces]
+    assert all(a is not None for a in areas)
+    assert np.linalg.norm(np.sum(areas, axis=0)) <= 1e-12 * sum(np.linalg.norm(a) for a in areas)
+    for face, area in zip(faces, areas):
+        surface = BRep_Tool.Surface_s(face)
+        if isinstance(surface, Geom_Plane):
+            props = GProp_GProps()
+            BRepGProp.SurfaceProperties_s(face, props, 1e-12)
+            normal = np.array(surface.Position().Direction().Coord())
+            if face.Orientation().name == "TopAbs_REVERSED":
+                normal = -normal
+            assert np.linalg.norm(area - props.Mass() * normal) <= 1e-10 * max(1.0, props.Mass())
+
+
+@pytest.fixture(scope="module")
+def part_11752():
+    path = Path("/work/shared/parts/11752.stp")
+    if not path.exists():
+        pytest.skip(f"{path} not present")
+    return cq.importers.importStep(str(path)).val()
+
+
+def test_a_far_blends_share_moved_by_its_vector_area_is_its_share(part_11752):
+    """Ten hole rims of 11752.stp, inserted together, take their shares about the first
+    rim's point, up to a metre from the others: each blend far from it (``volumes.FAR``
+    times its size) has its share taken about its own point and moved by its vector
+    area.  That agrees with OCCT's adaptive rule about the far point (at eps 1e-12, ten
+    times as costly there) to 1e-8 of the share, and the two ways agree exactly where a
+    blend is near (the same rule)."""
+    from test_real_part import _rims
+
+    calls = []
+    shares_about = volumes.shares_about
+
+    def recorded(faces, points, near, eps=1e-9):
+        calls.append((list(faces), [np.array(p) for p in points], np.array(near)))
+        return shares_about(faces, points, near, eps)
+
+    with pytest.MonkeyPatch.context() as patched:
+        patched.setattr(topology, "shares_about", recorded)
+        vr_fillet(part_11752, _rims(part_11752, 10), laws.constant(0.3))
+    assert sum(len(faces) for faces, _, _ in calls) == 10  # in two insertions, each about its first rim
+    far = 0
+    for face, point, near in ((f, p, x0) for faces, points, x0 in calls for f, p in zip(faces, points)):
+        box = adjacency.face_boxes([face])[0]
+        moved = shares_about([face], [point], near, topology.SHARE_EPS)
+        reference = volumes.faces_volume([face], near, 1e-12)
+        if np.linalg.norm(point - near) > volumes.FAR * np.linalg.norm(box[3:] - box[:3]):
+            far += 1
+            assert abs(moved - reference) <= 1e-8 * abs(reference)
+        else:
+            assert moved == volumes.faces_volume([face], near, topology.SHARE_EPS)
+    assert far >= 5

@@ -81,8 +81,8 @@ log = logging.getLogger("cq_vrfillet")
 
 
 def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
-                    near: np.ndarray, tol: float, ends: Sequence = (), sides: Optional[dict] = None
-                    ) -> Optional[Tuple[TopoDS_Shape, float]]:
+                    near: np.ndarray, tol: float, ends: Sequence = (), sides: Optional[dict] = None,
+                    points: Optional[Sequence[np.ndarray]] = None) -> Optional[Tuple[TopoDS_Shape, float]]:
     """Chains replaced by their blends with the faces around them rebuilt in place (the
     module docstring); the new solid and its volume less the old one's, or None for the
     General Fuse path.  ``blends`` are :class:`topology.BlendFace`; ``owners[i]`` the blend
@@ -92,7 +92,8 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     or none and its own seam (a closed chain of one blend).  ``sides``: by end vertex key,
     the cap's sides across a base face where the end face stops short of the blend (a
     rib's toe: ``topology._missing_cap_sides``), each joining the vertex to the linkage's
-    end there."""
+    end there.  ``points``: a point of each blend (its inside point), about which its
+    share of the volume change is taken (``near`` for all when not given)."""
     table = adjacency(shape)
     # an open chain's ends: where its cut curve crosses the blend's two sides, by vertex
     # (the end, its cut's β on P and Q, the cut, whether it runs from P, the cap's sides there)
@@ -241,7 +242,10 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         log.debug("in place: the rebuilt faces do not make a valid solid; splitting instead")
         return None
     # the change: the blends' shares less the strips' (the faces' other wires cancel)
-    blends_share, strips_share = T._share(blend_faces, near), T._share(strips, near)
+    # each blend's share about its own point (a joint insertion's blends may lie far apart)
+    own = None if points is None or len(points) != len(blend_faces) else [np.asarray(p, dtype=float) for p in points]
+    blends_share = T._share(blend_faces, near, own)
+    strips_share = T._share(strips, near)
     if blends_share is None or strips_share is None:
         return solid, volume(solid) - volume(shape)
     return solid, blends_share - strips_share

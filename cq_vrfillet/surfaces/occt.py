@@ -126,6 +126,59 @@ class FaceTrim:
                     found.append(((pu - ou) * du + (pv - ov) * dv) / dd)
         return sorted(found)
 
+    def segment_clear(self, start: Tuple[float, float], end: Tuple[float, float], tol: float) -> Optional[bool]:
+        """Whether the segment from ``start`` to ``end`` of the parameter plane meets the
+        face's boundary nowhere but within ``tol`` of its ends: no edge crosses it, none
+        runs along it past its ends (an edge on its line that only touches an end, as a
+        straight side it continues, is no meeting).  None when OCCT's intersector fails."""
+        if self._boundary is None:
+            self._boundary = _boundary_pieces(self._face)
+        segments, curves, _ = self._boundary
+        su, sv = float(start[0]), float(start[1])
+        du, dv = float(end[0]) - su, float(end[1]) - sv
+        length = math.hypot(du, dv)
+        if length <= 2.0 * tol:
+            return None
+        inner = (tol / length, 1.0 - tol / length)  # the segment's λ away from its ends
+        for (au, av), (bu, bv) in segments:
+            eu, ev = bu - au, bv - av
+            wu, wv = au - su, av - sv
+            edge_length = math.hypot(eu, ev)
+            denom = du * ev - dv * eu
+            if abs(denom) <= 1e-12 * length * max(edge_length, 1e-300):  # parallel
+                if abs(du * wv - dv * wu) > tol * length:
+                    continue  # on another line
+                a = (wu * du + wv * dv) / (length * length)  # the edge's ends along the segment
+                b = ((bu - su) * du + (bv - sv) * dv) / (length * length)
+                if min(max(a, b), inner[1]) - max(min(a, b), inner[0]) > 0.0:
+                    return False  # an edge along the segment's inside
+                continue
+            lam = (wu * ev - wv * eu) / denom
+            mu = (wu * dv - wv * du) / denom
+            slack = tol / max(edge_length, 1e-300)
+            if inner[0] < lam < inner[1] and -slack <= mu <= 1.0 + slack:
+                return False
+        if curves:
+            from OCP.Geom2d import Geom2d_TrimmedCurve
+            from OCP.GCE2d import GCE2d_MakeSegment
+            from OCP.Geom2dAPI import Geom2dAPI_InterCurveCurve
+
+            line = GCE2d_MakeSegment(gp_Pnt2d(su, sv), gp_Pnt2d(su + du, sv + dv)).Value()
+            for curve in curves:
+                try:
+                    meeting = Geom2dAPI_InterCurveCurve(line, curve, self._tol)
+                except Exception as exc:  # noqa: BLE001 - OCCT's own failures only
+                    if not raised_by_occt(exc):
+                        raise
+                    return None
+                if meeting.NbSegments() > 0:
+                    return False
+                for i in range(1, meeting.NbPoints() + 1):
+                    pu, pv = meeting.Point(i).Coord()
+                    if inner[0] < ((pu - su) * du + (pv - sv) * dv) / (length * length) < inner[1]:
+                        return False
+        return True
+
     def first_exit(self, origin: Tuple[float, float], rate: Tuple[float, float], after: float, until: float,
                    probe: float) -> Optional[float]:
         """The first λ in (after, until] at which the line origin + λ rate leaves the face:
