@@ -569,7 +569,9 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                            untouched=len(untouched), finish=sharpen)
         blend_faces = blends_in(solid)
     if dropped_share is not None and not capped and all(face is not None for face in blend_faces):
-        blends_share = _share(blend_faces, near)
+        # each blend's share about its own point, as the in-place insertion takes them
+        own = [np.asarray(p, dtype=float) for p in inside_points] if len(inside_points) == len(blend_faces) else None
+        blends_share = _share(blend_faces, near, own)
         if blends_share is not None:
             return solid, blends_share - dropped_share
     return solid, _volume_change(shape, solid, untouched, old_share, near)

@@ -673,7 +673,11 @@ def shares_about(faces: Sequence[TopoDS_Face], points: Sequence[FloatArray], nea
     (``FAR``) has its share taken about its own point of ``points`` and moved to ``near``
     by its :func:`vector_area` (about ``near`` itself where that cannot be found).
     OCCT's adaptive rule works ten times as hard on a blend a metre from the point (ten
-    hole rims of 11752.stp in one insertion), and misses by 1e-7 of its share."""
+    hole rims of 11752.stp in one insertion: 45 ms of shares against 20).  The vector
+    area runs along the edges' curves, which lie within their tolerance of the face (a
+    ring's circles 4e-9 from its rows), so the moved share misses a tensor Gauss rule's
+    by about as much as OCCT's rule about the far point does (1e-6 against 5e-7 mm³ on a
+    share of 1038 mm³, half a metre away): the volume change is judged by its sign."""
     from .adjacency import face_boxes
 
     x0 = np.asarray(near, dtype=float)

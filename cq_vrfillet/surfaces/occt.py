@@ -159,7 +159,6 @@ class FaceTrim:
             if inner[0] < lam < inner[1] and -slack <= mu <= 1.0 + slack:
                 return False
         if curves:
-            from OCP.Geom2d import Geom2d_TrimmedCurve
             from OCP.GCE2d import GCE2d_MakeSegment
             from OCP.Geom2dAPI import Geom2dAPI_InterCurveCurve
 
