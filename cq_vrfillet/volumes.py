@@ -605,7 +605,13 @@ def _adaptor_sweep_vector(curve, t0: float, t1: float, rel: float, max_nodes: in
         integrand = np.cross(values, slopes) * (half * weights).ravel()[:, None]
         return integrand.sum(axis=0), float(np.linalg.norm(integrand, axis=1).sum())
 
-    nodes = 8
+    return _refined_vector(rule, 8, rel, max_nodes)
+
+
+def _refined_vector(rule, nodes: int, rel: float, max_nodes: int) -> Optional[FloatArray]:
+    """:func:`_refined` for a vector integral: ``rule(nodes)`` → (integral, integral of
+    its magnitude), the nodes doubled until two rules agree to ``rel`` of the magnitude
+    in every component; None past ``max_nodes``."""
     coarse, _ = rule(nodes)
     while nodes < max_nodes:
         nodes *= 2
@@ -649,17 +655,9 @@ def _bspline_sweep_vector(arrays, t0: float, t1: float, rel: float, max_nodes: i
         integrand = np.cross(value, slope) * w[:, None]
         return integrand.sum(axis=0), float(np.linalg.norm(integrand, axis=1).sum())
 
-    nodes = degree + 1
-    coarse, _ = rule(nodes)
     if not rational:
-        return coarse
-    while nodes < max_nodes:
-        nodes *= 2
-        fine, magnitude = rule(nodes)
-        if float(np.abs(fine - coarse).max()) <= rel * magnitude:
-            return fine
-        coarse = fine
-    return None
+        return rule(degree + 1)[0]
+    return _refined_vector(rule, degree + 1, rel, max_nodes)
 
 
 #: a face whose own point lies farther from the common one than this many times its box's

@@ -106,24 +106,15 @@ class FaceTrim:
                 found.append((wu * ev - wv * eu) / denom)
         if curves:
             from OCP.Geom2d import Geom2d_Line, Geom2d_TrimmedCurve
-            from OCP.Geom2dAPI import Geom2dAPI_InterCurveCurve
             from OCP.gp import gp_Dir2d
 
             u0, u1, v0, v1 = box
             reach = math.hypot(u1 - u0, v1 - v0) + math.hypot(ou - (u0 + u1) / 2, ov - (v0 + v1) / 2)
             line = Geom2d_TrimmedCurve(Geom2d_Line(gp_Pnt2d(ou, ov), gp_Dir2d(du, dv)), -reach, reach)
-            for curve in curves:
-                try:
-                    meeting = Geom2dAPI_InterCurveCurve(line, curve, self._tol)
-                except Exception as exc:  # noqa: BLE001 - OCCT's own failures only
-                    if not raised_by_occt(exc):
-                        raise
-                    return None
-                if meeting.NbSegments() > 0:
-                    return None
-                for i in range(1, meeting.NbPoints() + 1):
-                    pu, pv = meeting.Point(i).Coord()
-                    found.append(((pu - ou) * du + (pv - ov) * dv) / dd)
+            met = _meetings(line, curves, self._tol)
+            if met is None or met[1]:
+                return None  # OCCT's intersector failed, or an edge runs along the line
+            found.extend(((pu - ou) * du + (pv - ov) * dv) / dd for pu, pv in met[0])
         return sorted(found)
 
     def segment_clear(self, start: Tuple[float, float], end: Tuple[float, float], tol: float) -> Optional[bool]:
@@ -160,22 +151,14 @@ class FaceTrim:
                 return False
         if curves:
             from OCP.GCE2d import GCE2d_MakeSegment
-            from OCP.Geom2dAPI import Geom2dAPI_InterCurveCurve
 
-            line = GCE2d_MakeSegment(gp_Pnt2d(su, sv), gp_Pnt2d(su + du, sv + dv)).Value()
-            for curve in curves:
-                try:
-                    meeting = Geom2dAPI_InterCurveCurve(line, curve, self._tol)
-                except Exception as exc:  # noqa: BLE001 - OCCT's own failures only
-                    if not raised_by_occt(exc):
-                        raise
-                    return None
-                if meeting.NbSegments() > 0:
-                    return False
-                for i in range(1, meeting.NbPoints() + 1):
-                    pu, pv = meeting.Point(i).Coord()
-                    if inner[0] < ((pu - su) * du + (pv - sv) * dv) / (length * length) < inner[1]:
-                        return False
+            met = _meetings(GCE2d_MakeSegment(gp_Pnt2d(su, sv), gp_Pnt2d(su + du, sv + dv)).Value(), curves,
+                            self._tol)
+            if met is None:
+                return None
+            if met[1] or any(inner[0] < ((pu - su) * du + (pv - sv) * dv) / (length * length) < inner[1]
+                             for pu, pv in met[0]):
+                return False
         return True
 
     def first_exit(self, origin: Tuple[float, float], rate: Tuple[float, float], after: float, until: float,
@@ -203,6 +186,26 @@ class FaceTrim:
                 return None
             return lam
         return math.inf
+
+
+def _meetings(line, curves: list, tol: float) -> Optional[Tuple[List[Tuple[float, float]], bool]]:
+    """Where a 2-D line (or segment) meets each of the pcurves ``curves``
+    (``Geom2dAPI_InterCurveCurve`` at ``tol``): the points, and whether some curve runs
+    along it (a segment in common); None when OCCT's intersector fails."""
+    from OCP.Geom2dAPI import Geom2dAPI_InterCurveCurve
+
+    points: List[Tuple[float, float]] = []
+    along = False
+    for curve in curves:
+        try:
+            meeting = Geom2dAPI_InterCurveCurve(line, curve, tol)
+        except Exception as exc:  # noqa: BLE001 - OCCT's own failures only
+            if not raised_by_occt(exc):
+                raise
+            return None
+        along = along or meeting.NbSegments() > 0
+        points.extend(meeting.Point(i).Coord() for i in range(1, meeting.NbPoints() + 1))
+    return points, along
 
 
 def _boundary_pieces(face: TopoDS_Face) -> Tuple[list, list, Tuple[float, float, float, float]]:
