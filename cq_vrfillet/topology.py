@@ -569,9 +569,7 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                            untouched=len(untouched), finish=sharpen)
         blend_faces = blends_in(solid)
     if dropped_share is not None and not capped and all(face is not None for face in blend_faces):
-        # each blend's share about its own point, as the in-place insertion takes them
-        own = [np.asarray(p, dtype=float) for p in inside_points] if len(inside_points) == len(blend_faces) else None
-        blends_share = _share(blend_faces, near, own)
+        blends_share = _share(blend_faces, near, inside_points)  # each about its own point, as in place
         if blends_share is not None:
             return solid, blends_share - dropped_share
     return solid, _volume_change(shape, solid, untouched, old_share, near)
@@ -625,10 +623,10 @@ SHARE_EPS = 1e-8
 def _share(faces: Sequence[TopoDS_Face], near: FloatArray, points: Optional[Sequence[FloatArray]] = None
            ) -> Optional[float]:
     """:func:`faces_volume`, or None where OCCT's adaptive rule trips on a face; with
-    ``points`` (one a face), each face's share taken about its own point and moved to
-    ``near`` (:func:`cq_vrfillet.volumes.shares_about`)."""
+    ``points`` (one a face), each face's share taken about its own point when far and
+    moved to ``near`` (:func:`cq_vrfillet.volumes.shares_about`)."""
     try:
-        if points is not None:
+        if points is not None and len(points) == len(faces):
             return shares_about(faces, points, near, SHARE_EPS)
         return faces_volume(faces, near, SHARE_EPS)
     except Exception as exc:  # noqa: BLE001 - OCCT's own failures only

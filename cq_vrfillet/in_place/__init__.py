@@ -242,9 +242,8 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         log.debug("in place: the rebuilt faces do not make a valid solid; splitting instead")
         return None
     # the change: the blends' shares less the strips' (the faces' other wires cancel)
-    # each blend's share about its own point (a joint insertion's blends may lie far apart)
-    own = None if points is None or len(points) != len(blend_faces) else [np.asarray(p, dtype=float) for p in points]
-    blends_share = T._share(blend_faces, near, own)
+    # each blend's share about its own point when far (a joint insertion's blends may lie apart)
+    blends_share = T._share(blend_faces, near, points)
     strips_share = T._share(strips, near)
     if blends_share is None or strips_share is None:
         return solid, volume(solid) - volume(shape)
