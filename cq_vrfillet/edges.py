@@ -10,6 +10,7 @@ edge tangent as the face's wire runs), the edge is convex when n2 · b1 < 0.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any, List, Tuple
 
@@ -85,6 +86,34 @@ class EdgeSurfaces:
     face_q: TopoDS_Face
 
 
+#: the evaluators :func:`edge_surfaces` made, by face (as oriented): a plate's, with its
+#: boundary classifier once built, serves each of its hole rims in one call.  A solid's
+#: faces do not change once it exists (an insertion makes new ones where it changes one,
+#: and updates none of the given solid's edges in place), so an entry stays right; the
+#: newest _EVALUATORS_KEPT are kept until :func:`forget_evaluators`.
+_evaluators: "OrderedDict[tuple, Tuple[TopoDS_Face, SurfaceBase]]" = OrderedDict()
+_EVALUATORS_KEPT = 64
+
+
+def _evaluator(face: TopoDS_Face, exact_occt: bool) -> SurfaceBase:
+    """:func:`from_face` of a face, made once while it is kept."""
+    key = (hash(face), face.Orientation().value, exact_occt)
+    found = _evaluators.get(key)
+    if found is not None and found[0].IsEqual(face):
+        _evaluators.move_to_end(key)
+        return found[1]
+    made = from_face(face, exact_occt=exact_occt)
+    _evaluators[key] = (face, made)
+    while len(_evaluators) > _EVALUATORS_KEPT:
+        _evaluators.popitem(last=False)
+    return made
+
+
+def forget_evaluators() -> None:
+    """Let go of the kept evaluators (and the faces they hold)."""
+    _evaluators.clear()
+
+
 def edge_surfaces(shape: Any, edge: Any, *, exact_occt: bool = False) -> EdgeSurfaces:
     """Orient the two faces of a B-rep edge of a solid for a rolling-ball fillet.
 
@@ -104,7 +133,7 @@ def edge_surfaces(shape: Any, edge: Any, *, exact_occt: bool = False) -> EdgeSur
             f"edge at {np.round(point, 6).tolist()} bounds {len(faces)} face(s) of the shape; "
             f"a fillet needs exactly two"
         )
-    P, Q = from_face(faces[0], exact_occt=exact_occt), from_face(faces[1], exact_occt=exact_occt)
+    P, Q = _evaluator(faces[0], exact_occt), _evaluator(faces[1], exact_occt)
     oriented = _edge_in_face(faces[0], topo_edge)
     wire_tangent = -tangent if oriented.Orientation() == TopAbs_Orientation.TopAbs_REVERSED else tangent
     n1 = P.normal(P.project(point).uv)

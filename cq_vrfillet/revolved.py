@@ -226,6 +226,22 @@ def ring_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optional[Ri
     return curves
 
 
+def _on_face_all_round(surface: Surface, uv: FloatArray, origin: FloatArray, direction: FloatArray,
+                       foot: FloatArray, tol: float) -> bool:
+    """Whether a foot circle about the axis lies on the face: on a plane (square to the
+    axis), when the circle meets none of the face's edges and one of its points is on
+    it (``FaceTrim.circle_clear``: a plate of 90 hole wires took 144 classifications a
+    rim); else, and where that cannot be said, each of its samples ``uv`` on the face."""
+    trim = getattr(surface, "trim", None)
+    if isinstance(surface, Plane) and hasattr(trim, "circle_clear"):
+        centre_3d = origin + float((foot - origin) @ direction) * direction
+        centre, on_circle = surface.project_points(np.array([centre_3d, foot]), np.zeros((2, 2)))
+        clear = trim.circle_clear(tuple(centre), float(np.linalg.norm(on_circle - centre)), tol)
+        if clear is not None:
+            return clear and surface.contains(uv[0])
+    return all(surface.contains(pair) for pair in uv)
+
+
 def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: float, *, max_turn: float,
                **march_options: Any) -> Optional[Spine]:
     """The closed spine of a ring between coaxial surfaces of revolution, without a march.
@@ -281,9 +297,9 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
     forward = np.cross(direction, radial(centre))
     turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
     n = max(8, int(math.ceil(2.0 * math.pi / max_turn - 1e-9)))
-    # the feet are found all round at four times the samples (every 5° at the default
-    # turn), each on its surface and on its face: a face that ends between samples (a
-    # hole, a notch) sends the spine back to the march, which finds where
+    # the feet are found all round at four times the samples, each on its surface and on
+    # its face (on a plane the whole foot circle: _on_face_all_round): a face that ends
+    # there (a hole, a notch) sends the spine back to the march, which finds where
     fine = turn * 2.0 * math.pi * np.arange(4 * n) / (4 * n)
     scale = max(1.0, float(np.abs(centre).max()))
     feet = []
@@ -292,7 +308,7 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
         uv = np.array(surface.project_points(on_surface, np.tile(uv0, (len(fine), 1)), extend=True), dtype=float)
         if float(np.linalg.norm(surface.value(uv) - on_surface, axis=1).max()) > 10.0 * options.tol * scale:
             return None
-        if not all(surface.contains(pair) for pair in uv):
+        if not _on_face_all_round(surface, uv, origin, direction, foot, options.tol * scale):
             return None
         for column, period in enumerate(surface.periods):
             if period is not None:  # unwrapped, as the march gives them

@@ -313,3 +313,26 @@ def test_ring_spine_declines_faces_that_meet_tangentially():
     assert common_axis(setup.P, setup.Q, 1e-7) is not None
     assert ring_spine(setup.P, setup.Q, laws.constant(0.5), ring[0].wrapped, 1e-7,
                       max_turn=fillet_module.RING_TURN) is None
+
+
+def test_circle_clear_on_a_plate_with_holes():
+    """``FaceTrim.circle_clear`` on the top of a plate with holes of radius 1 at x = 0
+    and x = 3, and a hole of radius 0.02 at (0, 1.6): a circle of radius 1.3 about the
+    first hole meets no edge; one of radius 1.6 passes through the small hole, between
+    144 samples (2.5° apart: 0.07 along the circle, wider than the small hole), and meets
+    it; one of radius 2.5 meets the second hole."""
+    import cadquery as cq
+
+    from cq_vrfillet.surfaces.occt import from_face
+
+    plate = (cq.Workplane().box(12, 8, 2).faces(">Z").workplane()
+             .pushPoints([(0, 0), (3, 0)]).hole(2.0).faces(">Z").workplane().center(0, 1.6).hole(0.04))
+    top = from_face(plate.faces(">Z").val())
+    centre = tuple(top.project_points(np.array([[0.0, 0.0, 1.0]]), np.zeros((1, 2)))[0])
+    trim = top.trim
+    assert trim.circle_clear(centre, 1.3, 1e-9) is True
+    assert trim.circle_clear(centre, 1.6, 1e-9) is False
+    assert trim.circle_clear(centre, 2.5, 1e-9) is False
+    angles = np.linspace(0.0, 2.0 * np.pi, 144, endpoint=False) + np.pi / 144  # 1.25° either side of it
+    samples = np.c_[centre[0] + 1.6 * np.cos(angles), centre[1] + 1.6 * np.sin(angles)]
+    assert all(top.contains(p) for p in samples)  # the samples alone miss the small hole

@@ -63,6 +63,7 @@ class FaceTrim:
         self._tol = tol
         self._built: Optional[BRepTopAdaptor_FClass2d] = None
         self._boundary: Optional[Tuple[list, list, Tuple[float, float, float, float]]] = None
+        self._curve_boxes: Optional[np.ndarray] = None  # the curved edges' 2-D boxes, for circle_clear
 
     @property
     def _classifier(self) -> BRepTopAdaptor_FClass2d:
@@ -161,6 +162,43 @@ class FaceTrim:
                 return False
         return True
 
+    def circle_clear(self, centre: Tuple[float, float], radius: float, tol: float) -> Optional[bool]:
+        """Whether the circle of the parameter plane about ``centre`` meets the face's
+        boundary nowhere (no point of an edge within ``tol`` of it): then it lies on the
+        face or off it all round, as one of its points does.  Straight edges in closed
+        form; curved ones by ``Geom2dAPI_InterCurveCurve``, those whose 2-D boxes (made
+        once, kept with the boundary) come within ``tol`` of the circle's box only.  None
+        when OCCT's intersector fails."""
+        if self._boundary is None:
+            self._boundary = _boundary_pieces(self._face)
+        segments, curves, _ = self._boundary
+        cu, cv = float(centre[0]), float(centre[1])
+        for (au, av), (bu, bv) in segments:
+            eu, ev = bu - au, bv - av
+            along = max(0.0, min(1.0, ((cu - au) * eu + (cv - av) * ev) / max(eu * eu + ev * ev, 1e-300)))
+            nearest = math.hypot(au + along * eu - cu, av + along * ev - cv)
+            farthest = max(math.hypot(au - cu, av - cv), math.hypot(bu - cu, bv - cv))
+            if nearest <= radius + tol and farthest >= radius - tol:
+                return False
+        if curves:
+            from OCP.Geom2d import Geom2d_Circle
+            from OCP.gp import gp_Ax2d, gp_Dir2d
+
+            if self._curve_boxes is None:
+                self._curve_boxes = _curve_boxes(curves)
+            reach = radius + tol
+            boxes = self._curve_boxes
+            close = np.flatnonzero((boxes[:, 0] <= cu + reach) & (boxes[:, 2] >= cu - reach) &
+                                   (boxes[:, 1] <= cv + reach) & (boxes[:, 3] >= cv - reach))
+            if close.size:
+                circle = Geom2d_Circle(gp_Ax2d(gp_Pnt2d(cu, cv), gp_Dir2d(1.0, 0.0)), radius)
+                met = _meetings(circle, [curves[k] for k in close], max(tol, self._tol))
+                if met is None:
+                    return None
+                if met[1] or met[0]:
+                    return False
+        return True
+
     def first_exit(self, origin: Tuple[float, float], rate: Tuple[float, float], after: float, until: float,
                    probe: float) -> Optional[float]:
         """The first λ in (after, until] at which the line origin + λ rate leaves the face:
@@ -186,6 +224,20 @@ class FaceTrim:
                 return None
             return lam
         return math.inf
+
+
+def _curve_boxes(curves: list) -> np.ndarray:
+    """The 2-D boxes of trimmed pcurves (``BndLib_Add2dCurve``), rows (u0, v0, u1, v1)."""
+    from OCP.Bnd import Bnd_Box2d
+    from OCP.BndLib import BndLib_Add2dCurve
+    from OCP.Geom2dAdaptor import Geom2dAdaptor_Curve
+
+    rows = []
+    for curve in curves:
+        box = Bnd_Box2d()
+        BndLib_Add2dCurve.Add_s(Geom2dAdaptor_Curve(curve), 0.0, box)
+        rows.append(box.Get())
+    return np.array(rows, dtype=float).reshape(-1, 4)
 
 
 def _meetings(line, curves: list, tol: float) -> Optional[Tuple[List[Tuple[float, float]], bool]]:
