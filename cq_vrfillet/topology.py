@@ -71,8 +71,10 @@ FloatArray = np.ndarray
 
 # -- small OCCT helpers ------------------------------------------------------------------
 def distance(a: TopoDS_Shape, b: TopoDS_Shape) -> float:
+    """The least distance between two shapes (inf when OCCT cannot say).  The
+    constructor given both shapes computes it (a second ``Perform`` did it all again:
+    1.3 ms a Bézier face and a point)."""
     tool = BRepExtrema_DistShapeShape(a, b)
-    tool.Perform()
     return float(tool.Value()) if tool.IsDone() else float("inf")
 
 
