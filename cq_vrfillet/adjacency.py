@@ -140,22 +140,47 @@ class Adjacency:
         return [TopoDS.Vertex_s(self._vertex_edges.FindKey(int(i) + 1)) for i in close]
 
 
-_cache: "OrderedDict[int, Adjacency]" = OrderedDict()
+_caches: List["ShapeCache"] = []  # every ShapeCache, for forget
+
+
+class ShapeCache:
+    """What was made of a shape, for the shapes asked about lately: by OCCT's hash of the
+    TShape and location (and ``extra``), found again only for a shape equal to the one
+    it was made of (``IsEqual``: TShape, location and orientation; a shape of the same
+    key, turned the other way, replaces it).  The newest ``kept`` are kept, until
+    :func:`forget` empties every cache."""
+
+    def __init__(self, kept: int) -> None:
+        self.kept = kept
+        self._entries: "OrderedDict[tuple, Tuple[TopoDS_Shape, object]]" = OrderedDict()
+        _caches.append(self)
+
+    def get(self, shape: TopoDS_Shape, make, extra: tuple = ()):
+        key = (hash(shape),) + tuple(extra)
+        found = self._entries.get(key)
+        if found is not None and found[0].IsEqual(shape):
+            self._entries.move_to_end(key)
+            return found[1]
+        made = make()
+        self._entries.pop(key, None)  # the new one is newest
+        self._entries[key] = (shape, made)
+        while len(self._entries) > self.kept:
+            self._entries.popitem(last=False)
+        return made
+
+    def clear(self) -> None:
+        self._entries.clear()
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+
+_cache = ShapeCache(_KEPT)
 
 
 def adjacency(shape: TopoDS_Shape) -> Adjacency:
     """The maps of ``shape``, from the cache when it was asked about lately."""
-    key = hash(shape)  # OCCT's hash of the TShape and location
-    found = _cache.get(key)
-    if found is not None and found.shape.IsEqual(shape):
-        _cache.move_to_end(key)
-        return found
-    made = Adjacency(shape)
-    _cache.pop(key, None)  # a shape of the same hash (turned the other way) goes: the new one is newest
-    _cache[key] = made
-    while len(_cache) > _KEPT:
-        _cache.popitem(last=False)
-    return made
+    return _cache.get(shape, lambda: Adjacency(shape))
 
 
 _boxes: "OrderedDict[int, Tuple[TopoDS_Shape, Tuple[float, ...]]]" = OrderedDict()
@@ -186,7 +211,8 @@ def face_boxes(faces: Sequence[TopoDS_Shape]) -> np.ndarray:
 
 def forget() -> None:
     """Empty the caches (the shapes they hold are let go)."""
-    _cache.clear()
+    for cache in _caches:
+        cache.clear()
     _boxes.clear()
 def boxes_meet(boxes: FloatArray, pieces: FloatArray, block: int = 24, at_once: int = 10_000) -> FloatArray:
     """Which of the boxes, (n, 6) rows of xmin, ymin, zmin, xmax, ymax, zmax, meet at least

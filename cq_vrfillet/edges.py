@@ -10,7 +10,6 @@ edge tangent as the face's wire runs), the edge is convex when n2 · b1 < 0.
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any, List, Tuple
 
@@ -22,7 +21,7 @@ from OCP.TopExp import TopExp_Explorer
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape
 from OCP.gp import gp_Pnt, gp_Vec
 
-from .adjacency import adjacency
+from .adjacency import ShapeCache, adjacency
 from .errors import SelectionError
 from .surfaces.base import SurfaceBase
 from .vec import cross
@@ -89,29 +88,15 @@ class EdgeSurfaces:
 #: the evaluators :func:`edge_surfaces` made, by face (as oriented): a plate's, with its
 #: boundary classifier once built, serves each of its hole rims in one call.  A solid's
 #: faces do not change once it exists (an insertion makes new ones where it changes one,
-#: and updates none of the given solid's edges in place), so an entry stays right; the
-#: newest _EVALUATORS_KEPT are kept until :func:`forget_evaluators`.
-_evaluators: "OrderedDict[tuple, Tuple[TopoDS_Face, SurfaceBase]]" = OrderedDict()
-_EVALUATORS_KEPT = 64
+#: and updates none of the given solid's edges in place), so an entry stays right until
+#: :func:`cq_vrfillet.adjacency.forget`.
+_evaluators = ShapeCache(64)
 
 
 def _evaluator(face: TopoDS_Face, exact_occt: bool) -> SurfaceBase:
     """:func:`from_face` of a face, made once while it is kept."""
-    key = (hash(face), face.Orientation().value, exact_occt)
-    found = _evaluators.get(key)
-    if found is not None and found[0].IsEqual(face):
-        _evaluators.move_to_end(key)
-        return found[1]
-    made = from_face(face, exact_occt=exact_occt)
-    _evaluators[key] = (face, made)
-    while len(_evaluators) > _EVALUATORS_KEPT:
-        _evaluators.popitem(last=False)
-    return made
-
-
-def forget_evaluators() -> None:
-    """Let go of the kept evaluators (and the faces they hold)."""
-    _evaluators.clear()
+    return _evaluators.get(face, lambda: from_face(face, exact_occt=exact_occt),
+                           (face.Orientation().value, exact_occt))
 
 
 def edge_surfaces(shape: Any, edge: Any, *, exact_occt: bool = False) -> EdgeSurfaces:

@@ -295,13 +295,11 @@ def _forgetting_adjacency(function):
     """``function`` run with the adjacency cache (and the arrays of the curves made,
     :func:`cq_vrfillet.occt_geometry.known_arrays`, and the faces' evaluators,
     :func:`cq_vrfillet.edges.edge_surfaces`) empty as it starts and ends."""
-    from .edges import forget_evaluators
     from .occt_geometry import forget_curves
 
     def forget_all() -> None:
-        forget()
+        forget()  # the adjacency maps, the face boxes, the setups' evaluators
         forget_curves()
-        forget_evaluators()
 
     @functools.wraps(function)
     def run(*args: Any, **kwargs: Any) -> Any:
