@@ -422,7 +422,9 @@ def _scipy_points(spline):
     rational = weights is not None
     if rational:
         poles = np.c_[poles * weights[:, None], weights]
-    curve = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else True)
+    # the arrays are an OCCT curve's, which holds them valid: scipy's checks are skipped
+    curve = BSpline.construct_fast(np.ascontiguousarray(knots, dtype=float), np.ascontiguousarray(poles, dtype=float),
+                                   int(degree), extrapolate="periodic" if periodic else True)
 
     def points(ts: FloatArray) -> FloatArray:
         value = curve(np.asarray(ts, dtype=float))
@@ -434,8 +436,11 @@ def _scipy_points(spline):
 def _conic_points(adaptor, ts: FloatArray) -> FloatArray:
     """A curve adaptor's points (3-D or 2-D) at the parameters ``ts``: a line's and a
     circle's in closed form (numpy), a B-spline's of few poles (a cut arc's three) by
-    scipy, any other's point by point through OCCT."""
+    scipy (and so a B-spline this package made, whose arrays it keeps: a blend's boundary
+    row), any other's point by point through OCCT."""
     from OCP.GeomAbs import GeomAbs_CurveType
+
+    from .occt_geometry import known_arrays
 
     kind = adaptor.GetType()
     ts = np.asarray(ts, dtype=float)[:, None]
@@ -446,12 +451,14 @@ def _conic_points(adaptor, ts: FloatArray) -> FloatArray:
         circle = adaptor.Circle()
         x_axis, y_axis = (np.array(axis.Direction().Coord()) for axis in (circle.XAxis(), circle.YAxis()))
         return np.array(circle.Location().Coord()) + circle.Radius() * (np.cos(ts) * x_axis + np.sin(ts) * y_axis)
-    if kind == GeomAbs_CurveType.GeomAbs_BSplineCurve and adaptor.NbPoles() <= _FEW_POLES:
-        return _scipy_points(adaptor.BSpline())(ts[:, 0])
+    if kind == GeomAbs_CurveType.GeomAbs_BSplineCurve:
+        spline = adaptor.BSpline()
+        if adaptor.NbPoles() <= _FEW_POLES or known_arrays(spline) is not None:
+            return _scipy_points(spline)(ts[:, 0])
     return _each(adaptor, ts[:, 0])
 
 
-_FEW_POLES = 16  # below this, reading the poles costs less than OCCT's 65 points
+_FEW_POLES = 16  # below this, reading the poles costs less than OCCT's 65 points (ours are not read)
 
 
 def _each(adaptor, ts: FloatArray) -> FloatArray:

@@ -459,11 +459,9 @@ def _cylinder_green(surface, pieces: list, bounds: Tuple[float, float, float, fl
             if du == 0.0:  # along v: F is constant there
                 total += sense * float(inner(np.array([ou]))[0]) * dv * (t1 - t0)
                 continue
-            points = _line_points(ou, ov, du, dv, t0, t1)
-            degree = 1
+            points, start = _line_points(ou, ov, du, dv, t0, t1), 4
         elif kind in (kinds.GeomAbs_Circle, kinds.GeomAbs_Ellipse):
-            points = _conic_points(curve, kind == kinds.GeomAbs_Circle, t0, t1)
-            degree = 2
+            points, start = _conic_points(curve, kind == kinds.GeomAbs_Circle, t0, t1), 6
         elif kind == kinds.GeomAbs_BSplineCurve:
             # along u at one v but for rounding: |∫ F dv| ≤ max |F| times the curve's
             # variation in v, at most its poles' (positive weights), and the curve lies in
@@ -474,6 +472,7 @@ def _cylinder_green(surface, pieces: list, bounds: Tuple[float, float, float, fl
             if spans is None:
                 return None
             points, degree, _, poles = spans
+            start = degree + 1  # its spans are short (a linkage's hundreds): half the nodes agree already
             # (a periodic one's range may run through parts of several periods)
             periods = math.ceil((t1 - t0) / spline.Period()) + 1 if spline.IsPeriodic() else 1
             most_F = radius * (abs(ca) + abs(cb) + radius * float(np.abs(poles[:, 0]).max()))
@@ -487,7 +486,7 @@ def _cylinder_green(surface, pieces: list, bounds: Tuple[float, float, float, fl
             integrand = inner(value[:, 0]) * slope[:, 1] * weights
             return float(integrand.sum()), float(np.abs(integrand).sum())
 
-        along = _refined(rule, 2 * degree + 2, rel, 256, floor)
+        along = _refined(rule, start, rel, 256, floor)
         if along is None:
             return None
         total += sense * along
