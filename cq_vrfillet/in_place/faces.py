@@ -230,10 +230,24 @@ def _pcurve_on(edge: TopoDS_Edge, surface, location: TopLoc_Location, bounds, pe
                                                  (periods[1], bounds[2], bounds[3], middle.Y()))):
         if period:
             shift[k] = period * np.round((0.5 * (lo + hi) - value) / period)
-    pcurve = whole if shift == [0.0, 0.0] else whole.Translated(gp_Vec2d(*shift))
+    pcurve = whole if shift == [0.0, 0.0] else _translated(whole, shift)
     BRep_Builder().UpdateEdge(TopoDS.Edge_s(edge.Oriented(TopAbs_FORWARD)), pcurve, surface, location,
                               BRep_Tool.Tolerance_s(edge))
     return True
+
+
+def _translated(pcurve, shift: List[float]):
+    """A pcurve moved by whole periods; a B-spline whose arrays this package keeps keeps
+    them moved too (the volume shares and the sharpening read them: 875 poles through
+    OCCT a call each took 2 ms)."""
+    from ..occt_geometry import known_arrays, remember_arrays
+
+    moved = pcurve.Translated(gp_Vec2d(*shift))
+    known = known_arrays(pcurve)
+    if known is not None:
+        knots, poles, weights, degree, periodic = known
+        remember_arrays(moved, knots, poles + np.asarray(shift), degree, periodic, weights)
+    return moved
 
 
 def _face_map(shape: TopoDS_Shape) -> TopTools_IndexedMapOfShape:
