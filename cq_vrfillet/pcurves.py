@@ -275,9 +275,13 @@ def _line_on_plane(line, ends: Tuple[float, float], plane, target: float):
 
 _OFF_GRID = ((np.arange(65) + 0.381966) / 65.0).tolist()  # probe fractions off any dyadic grid
 
+#: how far a blend boundary's pcurve on a base face may miss the feet of its 3-D curve
+#: (:func:`sharpen_pcurves`), model units
+PCURVE_TARGET = 1e-9
+
 
 def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int = 65,
-                    max_samples: int = 1025, target: float = 1e-9, joins: Sequence[TopoDS_Edge] = ()) -> None:
+                    max_samples: int = 1025, target: float = PCURVE_TARGET, joins: Sequence[TopoDS_Edge] = ()) -> None:
     """Give the base faces exact pcurves of the blend's boundary edges.
 
     The splitter computes the pcurves of the linkage edges on the base faces by an

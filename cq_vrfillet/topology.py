@@ -166,12 +166,11 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
     rebuilt from hundreds of projections.
     """
     from OCP.BRepAdaptor import BRepAdaptor_Surface
-    from OCP.BRepTools import BRepTools
     from OCP.GeomAbs import GeomAbs_SurfaceType
-    from scipy.interpolate import make_lsq_spline
 
+    from .edges import _evaluator
     from .occt_geometry import geom2d_curve
-    from .surfaces.base import wrap_near
+    from .pcurves import PCURVE_TARGET
     from .surfaces.occt import closed_form
 
     fitted = getattr(curves, "curve", None)
@@ -199,26 +198,77 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
         uv = np.array(linkage(ts), dtype=float)
         closed = closed_form(face) if rows is not None else None
         if closed is not None:  # the feet of the row itself, on the branch of l_P
-            feet = closed.project_points(rows[1](alpha, ts), uv, extend=True)
-            for column, period in enumerate(closed.periods):
-                feet[:, column] = wrap_near(feet[:, column], uv[:, column], period)
-            uv = feet
-        u_min, u_max, v_min, v_max = BRepTools.UVBounds_s(face)
-        for column, (periodic, period, middle) in enumerate(
-                ((on_face.IsUPeriodic(), on_face.UPeriod() if on_face.IsUPeriodic() else 0.0, 0.5 * (u_min + u_max)),
-                 (on_face.IsVPeriodic(), on_face.VPeriod() if on_face.IsVPeriodic() else 0.0, 0.5 * (v_min + v_max)))):
-            if periodic:  # unwrapped along β, then moved by whole periods to the face's middle
-                uv[:, column] = np.unwrap(uv[:, column], period=period)
-                uv[:, column] += period * np.round((middle - uv[:, column].mean()) / period)
-        try:
-            spline = make_lsq_spline(ts, uv, knots, k=3, method="norm-eq")  # banded: 10x faster than QR
-        except (ValueError, np.linalg.LinAlgError):  # samples that do not pin these knots
+            uv = _row_feet(closed, rows[1](alpha, ts), uv)
+        spline = _pcurve_through(face, on_face, ts, uv, knots)
+        if spline is None:  # samples that do not pin these knots
             made.append(None)
             continue
-        deviation = max(blend.surface.Value(alpha, float(t)).Distance(on_face.Value(float(x), float(y)))
-                        for t, (x, y) in zip(probes, spline(probes)))
+        deviation, along = _row_misses(blend.surface, alpha, on_face, probes, spline(probes))
+        if rows is not None and closed is None and along > PCURVE_TARGET:
+            # a B-spline face where l_P's pcurve misses the row's feet by more than the
+            # sharpening's target (a Bézier wall's, which the sharpening rebuilt from
+            # hundreds of projections; a Bézier pair's stays): through the feet instead
+            feet = _row_feet(_evaluator(face, False), rows[1](alpha, ts), uv)
+            spline = _pcurve_through(face, on_face, ts, feet, knots)
+            if spline is None:
+                made.append(None)
+                continue
+            deviation, _ = _row_misses(blend.surface, alpha, on_face, probes, spline(probes))
         made.append((face, geom2d_curve(spline.t, spline.c, 3, False), 2.0 * deviation))
     return dataclasses.replace(blend, pcurves=(made[0], made[1]))
+
+
+def _row_misses(surface, alpha: float, on_face, probes: FloatArray, uv: FloatArray) -> Tuple[float, float]:
+    """How far a blend's boundary row (α = ``alpha`` of its surface) lies from the base
+    face at the pcurve's parameters ``uv`` at ``probes``: the largest distance, and the
+    largest part of it along the face (to first order the distance from the pcurve's point
+    to the foot of the row's: the pcurve's own miss, which no pcurve of the row's feet has)."""
+    from OCP.gp import gp_Vec
+
+    where, d_u, d_v = gp_Pnt(), gp_Vec(), gp_Vec()
+    rows, feet, normals = [], [], []
+    for t, (u, v) in zip(probes.tolist(), uv.tolist()):
+        on_face.D1(u, v, where, d_u, d_v)
+        rows.append(surface.Value(alpha, t).Coord())
+        feet.append(where.Coord())
+        normals.append(d_u.Crossed(d_v).Coord())
+    miss = np.array(rows) - np.array(feet)
+    normals = np.array(normals)
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+    tangential = miss - np.einsum("ij,ij->i", miss, normals)[:, None] * normals
+    return float(np.linalg.norm(miss, axis=1).max()), float(np.linalg.norm(tangential, axis=1).max())
+
+
+def _row_feet(surface, points: FloatArray, uv: FloatArray) -> FloatArray:
+    """The feet of a blend row's points on a base surface (its closed form or evaluator)
+    from the linkage's parameters ``uv``, on their periodic branch, shape (n, 2)."""
+    from .surfaces.base import wrap_near
+
+    feet = surface.project_points(points, uv, extend=True)
+    for column, period in enumerate(surface.periods):
+        feet[:, column] = wrap_near(feet[:, column], uv[:, column], period)
+    return feet
+
+
+def _pcurve_through(face: TopoDS_Face, on_face, ts: FloatArray, uv: FloatArray, knots: FloatArray):
+    """The least-squares cubic on ``knots`` through the parameters ``uv`` at ``ts`` (a
+    periodic parameter unwrapped along them and moved by whole periods to the face's
+    middle), a scipy B-spline; None where the samples do not pin the knots."""
+    from OCP.BRepTools import BRepTools
+    from scipy.interpolate import make_lsq_spline
+
+    uv = np.array(uv, dtype=float)
+    u_min, u_max, v_min, v_max = BRepTools.UVBounds_s(face)
+    for column, (periodic, period, middle) in enumerate(
+            ((on_face.IsUPeriodic(), on_face.UPeriod() if on_face.IsUPeriodic() else 0.0, 0.5 * (u_min + u_max)),
+             (on_face.IsVPeriodic(), on_face.VPeriod() if on_face.IsVPeriodic() else 0.0, 0.5 * (v_min + v_max)))):
+        if periodic:  # unwrapped along β, then moved by whole periods to the face's middle
+            uv[:, column] = np.unwrap(uv[:, column], period=period)
+            uv[:, column] += period * np.round((middle - uv[:, column].mean()) / period)
+    try:
+        return make_lsq_spline(ts, uv, knots, k=3, method="norm-eq")  # banded: 10x faster than QR
+    except (ValueError, np.linalg.LinAlgError):
+        return None
 
 
 def _splitter(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], fuzzy: float) -> BRepAlgoAPI_Splitter:
