@@ -11,6 +11,8 @@ from OCP.BRep import BRep_Tool
 from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepTools import BRepTools_WireExplorer
 from OCP.Bnd import Bnd_Box
+from OCP.Extrema import Extrema_LocateExtPC
+from OCP.GeomAdaptor import GeomAdaptor_Curve
 from OCP.GeomAPI import GeomAPI_ExtremaCurveCurve, GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
 from OCP.TopAbs import TopAbs_FORWARD, TopAbs_WIRE
 from OCP.TopExp import TopExp
@@ -223,7 +225,12 @@ def _linkage_crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex
         return None
     t0, t1 = BRep_Tool.Range_s(edge)
 
-    def nearest(point: gp_Pnt, on, lo: float, hi: float) -> Optional[float]:
+    def nearest(point: gp_Pnt, on, lo: float, hi: float, start: Optional[float] = None) -> Optional[float]:
+        if start is not None:  # from a foot nearby: OCCT's local search (a global projection
+            # samples the whole curve: 0.7 ms on an 872-pole linkage, the local one 0.015)
+            local = Extrema_LocateExtPC(point, GeomAdaptor_Curve(on, lo, hi), start, 1e-12 * (hi - lo))
+            if local.IsDone() and local.IsMin():
+                return local.Point().Parameter()
         projection = GeomAPI_ProjectPointOnCurve(point, on, lo, hi)
         return projection.LowerDistanceParameter() if projection.NbPoints() else None
 
@@ -238,16 +245,17 @@ def _linkage_crossing(blend, side: int, edge: TopoDS_Edge, vertex: TopoDS_Vertex
 def _alternating_crossing(curve, b0: float, b1: float, other, t0: float, t1: float, corner: gp_Pnt, tol: float,
                           nearest) -> Optional[Tuple[float, float, float]]:
     """:func:`_linkage_crossing`'s alternating projections from the linkage's point nearest
-    ``corner``: (β, t, distance), or None where a projection fails."""
+    ``corner``: (β, t, distance), or None where a projection fails.  After the first
+    projection onto each curve, each starts from the last foot on it."""
     beta = nearest(corner, curve, b0, b1)
     t = None
     for _ in range(30):
         if beta is None:
             return None
-        t = nearest(curve.Value(beta), other, t0, t1)
+        t = nearest(curve.Value(beta), other, t0, t1, t)
         if t is None:
             return None
-        moved = nearest(other.Value(t), curve, b0, b1)
+        moved = nearest(other.Value(t), curve, b0, b1, beta)
         if moved is None:
             return None
         done = curve.Value(moved).Distance(curve.Value(beta)) <= 1e-3 * tol
