@@ -198,10 +198,13 @@ def _cross_section_on_plane(surface: Geom_BSplineSurface, beta: float, origin: F
     from OCP.Geom2d import Geom2d_Line
     from OCP.gp import gp_Dir2d
 
+    from .occt_geometry import read_curve_arrays, remember_arrays
+
     section = surface.VIso(beta)
-    poles = np.array([section.Pole(i).Coord() for i in range(1, section.NbPoles() + 1)])
+    knots, poles, weights, degree, periodic = read_curve_arrays(section)
     if np.abs((poles - origin) @ normal).max() > 1e-12 * max(1.0, float(np.abs(poles).max())):
         return None
+    remember_arrays(section, knots, poles, degree, periodic, weights)  # for its planar pcurve and the sharpening
     edge = BRepBuilderAPI_MakeEdge(section, 0.0, 1.0).Edge()
     builder = BRep_Builder()
     builder.UpdateEdge(edge, tolerance)
