@@ -436,3 +436,47 @@ def test_segment_clear_on_a_plate_with_a_hole():
     assert trim.segment_clear(to_uv(-5, -5), to_uv(-5, 2), 1e-9) is False  # along a side
     assert trim.segment_clear(to_uv(-5, -5), to_uv(-5, -7), 1e-9) is True  # the side's line, off the face
     assert trim.segment_clear(to_uv(-2, 0.5), to_uv(2, 0.5), 1e-9) is False  # a chord of the hole
+
+
+@pytest.mark.parametrize("make, radius", [(two_cylinder_rings, 0.5), (cylinder_on_plate_ring, 1.0)],
+                         ids=["two cylinders", "30° plate"])
+def test_the_nearest_point_on_a_kept_linkage_is_the_global_projections(make, radius):
+    """``occt_geometry.nearest_parameter`` on a linkage row whose arrays are kept (OCCT's
+    local search from the nearest knot samples) finds the point ``GeomAPI_ProjectPointOnCurve``
+    finds, by sampling the whole curve: the same distance to 1e-12 and parameter to
+    1e-9, for points near the row (as the crossings' and runs' points lie), off it by up
+    to the radius, and far from it; a circle goes to the global projection."""
+    from OCP.Geom import Geom_Circle
+    from OCP.gp import gp_Ax2
+
+    from cq_vrfillet import occt_geometry
+
+    wp = make()
+    records: list = []
+    vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(radius), records=records)
+    rng = np.random.default_rng(5)
+    checked = 0
+    for record in records:
+        surface = occt_geometry.blend_geom_surface(record.blend)
+        for alpha in (0.0, 1.0):
+            curve = occt_geometry.blend_linkage_curve(surface, record.blend, alpha)
+            assert curve.NbPoles() >= occt_geometry._MANY_POLES and occt_geometry.known_arrays(curve) is not None
+            first, last = curve.FirstParameter(), curve.LastParameter()
+            for t in rng.uniform(first, last, 12):
+                on = np.array(curve.Value(float(t)).Coord())
+                for offset in (1e-9, 0.05 * radius, radius, 20.0 * radius):
+                    point = gp_Pnt(*(on + offset * rng.normal(size=3)).tolist())
+                    found = occt_geometry.nearest_parameter(curve, point, first, last)
+                    reference = GeomAPI_ProjectPointOnCurve(point, curve, first, last)
+                    assert found is not None
+                    distance = curve.Value(found).Distance(point)
+                    assert abs(distance - reference.LowerDistance()) <= 1e-12 * max(1.0, distance)
+                    if offset < radius:  # one nearest point (far away, two may tie)
+                        assert abs(found - reference.LowerDistanceParameter()) <= 1e-9
+                    checked += 1
+    occt_geometry.forget_curves()
+    assert checked == 2 * len(records) * 12 * 4 > 0
+    circle = Geom_Circle(gp_Ax2(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 2.0)
+    point = gp_Pnt(3.0, 1.0, 0.5)
+    found = occt_geometry.nearest_parameter(circle, point, 0.0, 2 * np.pi)
+    assert abs(found - GeomAPI_ProjectPointOnCurve(point, circle, 0.0, 2 * np.pi).LowerDistanceParameter()) <= 1e-12
