@@ -113,51 +113,6 @@ def read_curve_arrays(spline) -> Tuple[FloatArray, FloatArray, Optional[FloatArr
     return knots, poles, weights, degree, periodic
 
 
-#: below this many poles a curve's nearest point is OCCT's global projection's
-#: (:func:`nearest_parameter`): its sampling costs less than reading the samples
-_MANY_POLES = 64
-
-
-def nearest_parameter(curve, point: gp_Pnt, first: float, last: float) -> Optional[float]:
-    """The parameter in [first, last] of the 3-D curve's point nearest ``point``, as
-    ``GeomAPI_ProjectPointOnCurve`` gives it (None where it finds none).
-
-    For a B-spline of many poles whose arrays this module keeps (a linkage row): OCCT's
-    local search (``Extrema_LocateExtPC``) from the two nearest of the curve's points at
-    its knots and half way between them that are nearest their neighbours too, the nearer
-    minimum of the two.  The global projection samples the whole curve itself (0.7 ms on
-    an 872-pole row, the local search 0.015 ms); it remains where the local search does
-    not end on a minimum.
-    """
-    from OCP.Extrema import Extrema_LocateExtPC
-    from OCP.GeomAdaptor import GeomAdaptor_Curve
-    from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
-    from scipy.interpolate import BSpline
-
-    known = known_arrays(curve) if isinstance(curve, Geom_BSplineCurve) and curve.NbPoles() >= _MANY_POLES else None
-    if known is not None and known[1].shape[1] == 3:
-        knots, poles, weights, degree, periodic = known
-        coefficients = poles if weights is None else np.c_[poles * weights[:, None], weights]
-        spline = BSpline.construct_fast(np.ascontiguousarray(knots), np.ascontiguousarray(coefficients), int(degree),
-                                        extrapolate="periodic" if periodic else True)
-        ends = np.unique(np.r_[first, knots[(knots > first) & (knots < last)], last])
-        ts = np.sort(np.r_[ends, 0.5 * (ends[:-1] + ends[1:])])
-        values = spline(ts)
-        points = values if weights is None else values[:, :3] / values[:, 3:]
-        gap = np.linalg.norm(points - np.array(point.Coord()), axis=1)
-        lowest = np.flatnonzero((gap <= np.r_[np.inf, gap[:-1]]) & (gap <= np.r_[gap[1:], np.inf]))
-        adaptor = GeomAdaptor_Curve(curve, first, last)
-        found = []
-        for k in lowest[np.argsort(gap[lowest])[:2]]:
-            local = Extrema_LocateExtPC(point, adaptor, float(ts[k]), 1e-12 * (last - first))
-            if local.IsDone() and local.IsMin():
-                found.append((local.SquareDistance(), local.Point().Parameter()))
-        if found:
-            return min(found)[1]
-    projection = GeomAPI_ProjectPointOnCurve(point, curve, first, last)
-    return projection.LowerDistanceParameter() if projection.NbPoints() else None
-
-
 def occt_knots(knots: FloatArray, degree: int, periodic: bool) -> Tuple[FloatArray, FloatArray, int]:
     """Distinct knots, multiplicities and the number of distinct poles of a scipy spline.
 

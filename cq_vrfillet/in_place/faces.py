@@ -11,6 +11,7 @@ from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.BRepTools import BRepTools
 from OCP.Geom import Geom_Plane
+from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
 from OCP.TopAbs import TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
@@ -19,7 +20,6 @@ from OCP.TopTools import TopTools_IndexedMapOfShape
 from OCP.gp import gp_Pnt, gp_Vec2d
 
 from .. import topology as T
-from ..occt_geometry import nearest_parameter
 from .pieces import _Pieces
 from .plan import Side, _Corner, _Run, _ordered_edges
 
@@ -183,11 +183,11 @@ def _same_way(run: _Run, side: _Pieces) -> bool:
     if edge.Orientation() == TopAbs_REVERSED:
         tangent.Reverse()
     curve = BRep_Tool.Curve_s(side.linkage, 0.0, 1.0)
-    foot = nearest_parameter(curve, point, curve.FirstParameter(), curve.LastParameter())
-    if foot is None:
+    projection = GeomAPI_ProjectPointOnCurve(point, curve)
+    if projection.NbPoints() == 0:
         return True
     along = _vec()
-    curve.D1(foot, gp_Pnt(), along)
+    curve.D1(projection.LowerDistanceParameter(), gp_Pnt(), along)
     return tangent.Dot(along) > 0.0
 
 

@@ -21,7 +21,6 @@ from OCP.gp import gp_Pnt
 
 from ..brep import subshapes
 from ..errors import raised_by_occt
-from ..occt_geometry import nearest_parameter
 
 
 Side = Tuple[int, int]  # (blend, 0 for its P side or 1 for its Q side)
@@ -248,7 +247,7 @@ def _alternating_crossing(curve, b0: float, b1: float, other, t0: float, t1: flo
     """:func:`_linkage_crossing`'s alternating projections from the linkage's point nearest
     ``corner``: (β, t, distance), or None where a projection fails.  After the first
     projection onto each curve, each starts from the last foot on it."""
-    beta = nearest_parameter(curve, corner, b0, b1)
+    beta = nearest(corner, curve, b0, b1)
     t = None
     for _ in range(30):
         if beta is None:
