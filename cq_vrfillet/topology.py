@@ -498,13 +498,15 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
                     f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
                     f"march the spine with a larger margin"
                 )
-            _check_cut_across(shape, blends[owners[k]], cut, others[0], own, point, tol, where)
+            off_end = _check_cut_across(shape, blends[owners[k]], cut, others[0], own, point, tol, where)
             # the end face either covers the corner between the vertex and the cut curve (a
             # box's side at a convex edge, a pocket's floor at a concave one: that corner
             # piece goes) or does not reach it (a plate under a boss's convex edge, an
             # L-block's side at its concave edge: a cap on the end face's surface fills it)
             arc_mid = _edge_midpoint(min(cut, key=lambda e: distance(e, vertex)))
             end = _ChainEnd(vertex, others[0], owners[k], arc_mid, _touches(others[0], arc_mid, tol), tuple(cut))
+            if end.covered:
+                _check_covered_end(shape, end.face, off_end, point, tol, where)
             ends.append(end)
             tools.extend(cut)
             if not end.covered:
@@ -1248,7 +1250,8 @@ def _iso_segment(alpha: float, t0: float, t1: float, scale: float, shift: float)
 
 
 def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoDS_Edge], end_face: TopoDS_Face,
-                      base_faces: Sequence[TopoDS_Face], corner: FloatArray, tol: float, where: str) -> None:
+                      base_faces: Sequence[TopoDS_Face], corner: FloatArray, tol: float, where: str
+                      ) -> List[FloatArray]:
     """TopologyError where the end face's surface does not end the blend at the vertex:
 
     - no cut curve reaches one of the blend's sides (α = 0, on P, or α = 1, on Q) within
@@ -1260,14 +1263,16 @@ def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoD
       blend would run on into the faces beyond it (on the fuzz's valid calls the cut
       curves end within 1e-10 of one of those faces; on these, 0.02 to 5 away).
 
-    Both would otherwise fail later, as an open sewn shell or a cap's side not found."""
+    Both would otherwise fail later, as an open sewn shell or a cap's side not found.
+    Returns the cut curves' ends that lie off the end face (on a base face: where a cap
+    will fill the corner, :func:`_check_covered_end` judges them when none does)."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
     from OCP.BRepClass import BRepClass_FaceClassifier
     from OCP.TopAbs import TopAbs_IN, TopAbs_ON
 
     reached = _sides_reached(blend.surface, cut)
     if reached is None:
-        return
+        return []
     table = adjacency(shape)
     at = f"{where}: the end face at {np.round(corner, 6).tolist()} (face {table.face_index(end_face)})"
     if reached != {0, 1}:
@@ -1281,6 +1286,7 @@ def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoD
             f"end face to hold that cut, or fillet the next edge in the same chain (a corner there: not supported "
             f"yet)"
         )
+    off_end = []
     for edge in cut:
         curve = BRepAdaptor_Curve(edge)
         for t in (curve.FirstParameter(), curve.LastParameter()):
@@ -1290,6 +1296,7 @@ def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoD
             if BRepClass_FaceClassifier(end_face, at_end, 10.0 * tol).State() in (TopAbs_IN, TopAbs_ON):
                 continue
             point = np.array(at_end.Coord())
+            off_end.append(point)
             vertex = point_vertex(point)
             if any(distance(face, vertex) <= 10.0 * tol for face in base_faces):
                 continue
@@ -1297,6 +1304,24 @@ def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoD
             if gap > 10.0 * tol:
                 said = _overrun(gap, point, "it and the edge's faces")
                 raise TopologyError(f"{at} {said} — use a smaller law")
+    return off_end
+
+
+def _check_covered_end(shape: TopoDS_Shape, end_face: TopoDS_Face, off_end: Sequence[FloatArray],
+                       corner: FloatArray, tol: float, where: str) -> None:
+    """TopologyError where the end face covers the corner between the vertex and the cut
+    curve (that corner goes, no cap fills it) but a cut curve ends off the end face, on a
+    base face (``off_end``, from :func:`_check_cut_across`): the end face is narrower than
+    the blend, whose side on that base face would run on past the end face's edge there
+    (a star prism's short side beside its bottom edge's end: the General Fuse left the
+    bottom face unsplit and the sewn shell open)."""
+    table = adjacency(shape)
+    for point in off_end:
+        gap = distance(end_face, point_vertex(point))
+        if gap > 10.0 * tol:
+            said = _overrun(gap, point, "it, along the face the blend runs on")
+            raise TopologyError(f"{where}: the end face at {np.round(corner, 6).tolist()} "
+                                f"(face {table.face_index(end_face)}) {said} — use a smaller law")
 
 
 def _overrun(gap: float, point: FloatArray, beyond: str) -> str:

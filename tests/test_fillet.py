@@ -865,6 +865,37 @@ def test_an_end_face_narrower_than_the_blend_is_named_with_where_it_is_overrun()
     assert cq.Shape.cast(made).isValid() and volume(made) < before
 
 
+def test_an_end_face_that_covers_the_corner_but_not_the_blends_side_is_named():
+    """A prism's bottom edge ends at a side 0.3 wide, beyond which the bottom face goes on
+    round a concave corner.  With radius 1 the side's plane cuts the blend from its top
+    (on the side) to the bottom at y = 1, past the side's far end at y = 0.3 but on the
+    bottom face: the side covers the corner the fillet removes (the cut arc's middle is
+    on it), yet the blend's edge on the bottom would run on past it.  The General Fuse
+    then left the bottom unsplit and ended in "the sewn shell is open"; the TopologyError
+    now names the side, the point (10, 1, 0) and its distance 0.7 from the side, both as
+    the geometry gives them, and radius 0.25, which the side holds, is made."""
+    import re
+
+    part = cq.Workplane("XY").polyline([(0, 0), (10, 0), (10, 0.3), (12, 0.3), (12, 5), (0, 5)]).close() \
+        .extrude(3).val()
+    edge = next(e for e in part.Edges()
+                if abs(e.Center().y) < 1e-9 and abs(e.Center().z) < 1e-9 and abs(e.Center().x - 5.0) < 1e-9)
+    before = volume(part.wrapped)
+    with pytest.raises(vr.TopologyError, match="narrower than the blend") as info:
+        vr.vr_fillet(part, [edge], laws.constant(1.0))
+    message = str(info.value)
+    side = part.Faces()[int(re.search(r"\(face (\d+)\) is narrower", message).group(1))]
+    assert side.normalAt().x == pytest.approx(1.0) and side.Center().x == pytest.approx(10.0)
+    gap = float(re.search(r"cuts the blend ([0-9.e+-]+) beyond it", message).group(1))
+    point = [float(x) for x in re.search(r"runs on, at \[([^\]]+)\]", message).group(1).split(",")]
+    assert point == pytest.approx([10.0, 1.0, 0.0], abs=1e-6)
+    assert gap == pytest.approx(1.0 - 0.3, rel=1e-3)
+    assert "smaller law" in message and "sewn shell" not in message
+    assert volume(part.wrapped) == before and part.isValid()
+    made = vr.vr_fillet(part, [edge], laws.constant(0.25))
+    assert cq.Shape.cast(made).isValid() and volume(made) < before
+
+
 def test_an_end_face_along_the_blend_is_refused_by_name_and_its_advice_works():
     """A prism's top edge whose end face turns only 3° from the edge's side face: that
     face's plane cuts the blend along about r / tan 3° = 19 r instead of across it, past
