@@ -163,7 +163,11 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
     (l_P(β) the projections' guesses): between cross sections a row strays from
     P(l_P(β)) by its interpolation error, along the face as well as off it, and a pcurve
     of l_P then misses the row's feet by 1–3e-9, which the sharpening (its target 1e-9)
-    rebuilt from hundreds of projections.
+    rebuilt from hundreds of projections.  On a face without one (a B-spline's) the
+    pcurve of l_P on the rows' knots stays where it misses the feet by at most that
+    target along the face (the part along the face of the row's distance from it at the
+    probes, to first order that miss: the Bézier pair's), else it goes through the feet
+    too, by Newton on the face's patches (a Bézier wall's).
     """
     from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.GeomAbs import GeomAbs_SurfaceType
@@ -1315,13 +1319,12 @@ def _check_covered_end(shape: TopoDS_Shape, end_face: TopoDS_Face, off_end: Sequ
     the blend, whose side on that base face would run on past the end face's edge there
     (a star prism's short side beside its bottom edge's end: the General Fuse left the
     bottom face unsplit and the sewn shell open)."""
-    table = adjacency(shape)
     for point in off_end:
         gap = distance(end_face, point_vertex(point))
         if gap > 10.0 * tol:
             said = _overrun(gap, point, "it, along the face the blend runs on")
             raise TopologyError(f"{where}: the end face at {np.round(corner, 6).tolist()} "
-                                f"(face {table.face_index(end_face)}) {said} — use a smaller law")
+                                f"(face {adjacency(shape).face_index(end_face)}) {said} — use a smaller law")
 
 
 def _overrun(gap: float, point: FloatArray, beyond: str) -> str:
