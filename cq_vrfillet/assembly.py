@@ -32,7 +32,7 @@ from .adjacency import adjacency
 from .brep import compound as _compound
 from .brep import subshapes
 from .errors import TopologyError
-from .region_check import shells_closed, valid_where_changed
+from .region_check import shells_closed, shells_closed_where_changed, valid_where_changed
 
 
 def _sewing(faces: Sequence[TopoDS_Face], tol: float) -> BRepBuilderAPI_Sewing:
@@ -132,12 +132,14 @@ def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: S
         TopExp.MapShapes_s(shell, TopAbs_FACE, shell_map)
         shell_maps.append(shell_map)
     groups: List[List[TopoDS_Face]] = [[] for _ in shell_maps]
+    kept_maps = [TopTools_IndexedMapOfShape() for _ in shell_maps]
     group_of = {}
     for face in untouched:
         k = next((k for k, shell_map in enumerate(shell_maps) if shell_map.Contains(face)), -1)
         if k < 0:
             return None
         groups[k].append(face)
+        kept_maps[k].Add(face)
         group_of[hash(face)] = k
     for face, k in settled:
         groups[k].append(face)
@@ -165,7 +167,22 @@ def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: S
             builder.Add(shell, face)
         shell.Closed(True)
         builder.Add(solid, shell)
-    return solid if shells_closed(solid) else None
+    # closed and coherent: on a large part, where it changed (before's shells were, away
+    # from the new faces)
+    if sum(shell_map.Extent() for shell_map in shell_maps) < _LARGE_PART_FACES:
+        return solid if shells_closed(solid) else None
+    added: List[List[TopoDS_Face]] = [[] for _ in shell_maps]
+    for face, k in list(settled) + oriented:
+        added[k].append(face)
+    return solid if shells_closed_where_changed(solid, shell_maps, kept_maps, added, table.edges) else None
+
+
+#: from this many faces on, a solid's shells are checked where they changed
+#: (:func:`cq_vrfillet.region_check.shells_closed_where_changed`): BRepCheck_Shell costs
+#: about 7 µs a face (7 ms on 11752.stp's 1018, against 1.3 ms), the count of runs
+#: about 0.3 ms for the dozen faces a fillet changes (on a box it made the assembly
+#: 0.27 → 0.53 ms)
+_LARGE_PART_FACES = 100
 
 
 def _solid_of(sewing: BRepBuilderAPI_Sewing, what: str, shells_expected: int) -> Tuple[TopoDS_Shape, bool]:

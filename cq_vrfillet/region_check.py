@@ -72,6 +72,56 @@ def shells_closed(shape: TopoDS_Shape) -> bool:
     return True
 
 
+def shells_closed_where_changed(solid: TopoDS_Shape, before_shells: Sequence[TopTools_IndexedMapOfShape],
+                                kept: Sequence[TopTools_IndexedMapOfShape], new: Sequence[Sequence[TopoDS_Face]],
+                                before_edges: TopTools_IndexedMapOfShape) -> bool:
+    """:func:`shells_closed` of ``solid``, whose k-th shell is made of faces of the k-th
+    shell of a closed, coherent solid ``before`` (those in ``kept[k]``, as they are in
+    ``before``) and of the faces ``new[k]`` (as they are in ``solid``); ``before_shells[k]``
+    maps that shell's faces as they are in ``before``, ``before_edges`` its edges.
+
+    In ``before`` each edge but a degenerate one was run once each way (by its two
+    faces, or twice by a seam's one face).  The faces that went take their runs of their
+    edges with them and the new faces bring theirs, so only those edges can have lost
+    that: for each, its runs each way in the shell are its runs in ``before`` (one each
+    way if it is an edge of ``before``, else none) less the gone faces' plus the new
+    faces', and they must be one each way again, or none (the edge went with its faces).
+    An edge of another shell of ``before`` counted as this one's can only make that
+    fail.  Only the gone and the new faces are walked; ``BRepCheck_Shell`` walks every
+    face (7 ms on 11752.stp's three shells of 1018 faces).  A shell with an internal or
+    external edge among those is left to :func:`shells_closed`."""
+    from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
+    from OCP.TopExp import TopExp_Explorer
+
+    def count(face: TopoDS_Shape, sign: int, runs: dict) -> bool:
+        explorer = TopExp_Explorer(face, TopAbs_EDGE)
+        while explorer.More():
+            edge = explorer.Current()
+            explorer.Next()
+            orientation = edge.Orientation()
+            if orientation not in (TopAbs_FORWARD, TopAbs_REVERSED):
+                return False
+            entry = runs.setdefault(hash(edge), [edge, 0, 0])
+            entry[1 if orientation == TopAbs_FORWARD else 2] += sign
+        return True
+
+    if len(subshapes(solid, TopAbs_SHELL)) != len(before_shells):
+        return False
+    for faces, kept_map, added in zip(before_shells, kept, new):
+        runs: dict = {}  # an edge's key: [the edge, its runs forward, its runs reversed] in solid less before
+        gone = [faces.FindKey(i) for i in range(1, faces.Extent() + 1) if not kept_map.Contains(faces.FindKey(i))]
+        if not (all(count(face, -1, runs) for face in gone) and all(count(face, 1, runs) for face in added)):
+            return shells_closed(solid)
+        for edge, forward, backward in runs.values():
+            if BRep_Tool.Degenerated_s(TopoDS.Edge_s(edge)):
+                continue
+            if before_edges.Contains(edge):
+                forward, backward = forward + 1, backward + 1
+            if (forward, backward) not in ((1, 1), (0, 0)):
+                return False
+    return True
+
+
 def _shells_keep_their_sense(shape: TopoDS_Shape, before_faces: TopTools_IndexedMapOfShape) -> bool:
     """Whether each shell of ``shape`` has a face of ``before`` in it turned as it was
     there: a coherent shell is then as much the right way out (outer shell or void) as

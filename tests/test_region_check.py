@@ -20,7 +20,7 @@ from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakePolyg
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.BRepTools import BRepTools_ReShape
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
-from OCP.TopoDS import TopoDS, TopoDS_Iterator, TopoDS_Shape, TopoDS_Wire
+from OCP.TopoDS import TopoDS, TopoDS_Iterator, TopoDS_Shape, TopoDS_Shell, TopoDS_Solid, TopoDS_Wire
 from OCP.gp import gp_Ax2, gp_Circ, gp_Dir, gp_Pnt
 
 import cq_vrfillet as vr
@@ -467,3 +467,65 @@ def test_with_edges_kept_a_fault_on_a_new_wire_is_still_caught():
     _shift_pcurve(new_edge, top, 0.1, 0.1)
     assert not BRepCheck_Analyzer(top).IsValid()
     assert not valid_where_changed(after, before, shells_known=True, edges_kept=True)
+
+
+def _recording_shell_checks(monkeypatch) -> list:
+    """The arguments and answer of every ``shells_closed_where_changed`` call."""
+    from cq_vrfillet import assembly, region_check
+
+    calls = []
+    original = region_check.shells_closed_where_changed
+
+    def recorded(*args):
+        answer = original(*args)
+        calls.append((args, answer))
+        return answer
+
+    monkeypatch.setattr(assembly, "shells_closed_where_changed", recorded)
+    return calls
+
+
+def _solid_of_shells(shells) -> TopoDS_Solid:
+    builder, solid = BRep_Builder(), TopoDS_Solid()
+    builder.MakeSolid(solid)
+    for faces in shells:
+        shell = TopoDS_Shell()
+        builder.MakeShell(shell)
+        for face in faces:
+            builder.Add(shell, face)
+        builder.Add(solid, shell)
+    return solid
+
+
+@pytest.mark.parametrize("case", list(_in_place_cases()) + ["ten rims"])
+def test_the_shell_check_where_changed_says_what_the_whole_shell_check_says(case, part, monkeypatch):
+    """The assembly's closed-and-coherent check counts the runs of the edges of the new
+    faces and of the faces that went, instead of walking every face: on six parts and the
+    ten rims of 11752.stp (three shells, 1018 faces) it gives BRepCheck_Shell's verdict
+    on each solid it judged (all closed), and on the same solid with one new face left
+    out (an open shell) or turned over (an incoherent one) it refuses as BRepCheck_Shell
+    does."""
+    from cq_vrfillet.region_check import shells_closed, shells_closed_where_changed
+    from test_real_part import _rims
+
+    from cq_vrfillet import assembly
+
+    calls = _recording_shell_checks(monkeypatch)
+    monkeypatch.setattr(assembly, "_LARGE_PART_FACES", 0)  # the small parts' too (they take BRepCheck_Shell)
+    if case == "ten rims":
+        vr.vr_fillet(part, _rims(part, 10), laws.constant(0.3))
+    else:
+        solid, edges, radius = _in_place_cases()[case]()
+        vr.vr_fillet(solid, edges, laws.constant(radius))
+    assert calls
+    for (solid, before_shells, kept, new, before_edges), answer in calls:
+        assert answer is True and shells_closed(solid)
+        kept_faces = [[TopoDS.Face_s(m.FindKey(i)) for i in range(1, m.Extent() + 1)] for m in kept]
+        for k, added in enumerate(new):
+            for j in range(len(added)):
+                for faces in ([f for i, f in enumerate(added) if i != j],
+                              [f if i != j else TopoDS.Face_s(f.Reversed()) for i, f in enumerate(added)]):
+                    changed = [faces if i == k else list(other) for i, other in enumerate(new)]
+                    broken = _solid_of_shells([kept_faces[i] + changed[i] for i in range(len(kept))])
+                    assert not shells_closed(broken)
+                    assert not shells_closed_where_changed(broken, before_shells, kept, changed, before_edges)
