@@ -583,11 +583,14 @@ def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shap
     ``before`` did not have; their edges are measured through the result's cached maps."""
     from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
 
+    from .brep import compound
+    from .pcurves import faces_of_edge_among
+
     table = adjacency(solid)
     old = adjacency(before).faces
     faces = table.faces
-    blends = [TopoDS.Face_s(faces.FindKey(i)) for i in range(1, faces.Extent() + 1)
-              if not old.Contains(faces.FindKey(i)) and is_blend_face(faces.FindKey(i))]
+    new = [TopoDS.Face_s(faces.FindKey(i)) for i in range(1, faces.Extent() + 1) if not old.Contains(faces.FindKey(i))]
+    blends = [face for face in new if is_blend_face(face)]
     edges = TopTools_IndexedMapOfShape()
     for face in blends:
         TopExp.MapShapes_s(face, TopAbs_EDGE, edges)
@@ -596,7 +599,9 @@ def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shap
     selection = sorted((table.edge_index(edges.FindKey(i)), TopoDS.Edge_s(edges.FindKey(i)))
                        for i in range(1, edges.Extent() + 1))
     looser = max(1.0, tol / DEFAULT_TOL)
-    report = edges_continuity(selection, lambda edge: [(table.face_index(f), f) for f in table.faces_of_edge(edge)],
+    around = adjacency(compound(new))  # the blends' edges lie between new faces: their map, not the whole solid's
+    report = edges_continuity(selection, lambda edge: [(table.face_index(f), f)
+                                                       for f in faces_of_edge_among(solid, around, edge)],
                               table.edges.Extent(), gap_limit=DEFAULT_GAP_LIMIT * looser,
                               angle_limit=DEFAULT_ANGLE_LIMIT * looser)
     if not report.ok:

@@ -17,7 +17,7 @@ where a closed form or a short fit does better:
 from __future__ import annotations
 
 import math
-from typing import Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -275,13 +275,26 @@ def _line_on_plane(line, ends: Tuple[float, float], plane, target: float):
 
 _OFF_GRID = ((np.arange(65) + 0.381966) / 65.0).tolist()  # probe fractions off any dyadic grid
 
+
+def faces_of_edge_among(solid: TopoDS_Shape, around, edge: TopoDS_Edge) -> List[TopoDS_Face]:
+    """The solid's faces at ``edge``: from ``around`` (the adjacency of some of its faces,
+    a change's new faces, or None) where it has the edge between two of them (or as a
+    seam of one), else from the solid's own map.  A blend's edges lie between new faces; on a part of a thousand
+    faces mapping every edge's faces costs 4.4 ms."""
+    if around is not None:
+        found = around.faces_of_edge(edge)
+        if len(found) == 2 or (len(found) == 1 and BRep_Tool.IsClosed_s(edge, found[0])):  # or a seam's one face
+            return found
+    return adjacency(solid).faces_of_edge(edge)
+
 #: how far a blend boundary's pcurve on a base face may miss the feet of its 3-D curve
 #: (:func:`sharpen_pcurves`), model units
 PCURVE_TARGET = 1e-9
 
 
 def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int = 65,
-                    max_samples: int = 1025, target: float = PCURVE_TARGET, joins: Sequence[TopoDS_Edge] = ()) -> None:
+                    max_samples: int = 1025, target: float = PCURVE_TARGET, joins: Sequence[TopoDS_Edge] = (),
+                    around=None) -> None:
     """Give the base faces exact pcurves of the blend's boundary edges.
 
     The splitter computes the pcurves of the linkage edges on the base faces by an
@@ -295,6 +308,8 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
     ``blend_face`` is the blend's face as ``solid`` holds it; ``joins``: edges whose
     pcurves are exact already (the cross section two blends share at a join, an iso-line
     on each: the gap between their rows is no pcurve's error, and its tolerance covers it).
+    ``around``: the new faces' adjacency (:func:`faces_of_edge_among`), where the blend's
+    edges are looked up before the whole solid's.
 
     A pcurve is measured against the feet of the curve on the face, not against the
     curve: a blend's boundary row on a curved face is an interpolation that leaves the
@@ -316,13 +331,12 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
     if c1_knots:  # long boundaries over a wavy B-spline wall need more points, piece by piece
         max_samples = max(max_samples, 4097)
     builder = BRep_Builder()
-    table = adjacency(solid)
     samplers: dict = {}
     closed_forms: dict = {}  # by face: its surface in closed form, or None (a face bounds several edges)
     for edge in subshapes(blend_face, TopAbs_EDGE):
         if BRep_Tool.IsClosed_s(edge, blend_face) or any(edge.IsSame(e) for e in joins):
             continue  # the blend's own seam, or a join
-        for face in table.faces_of_edge(edge):
+        for face in faces_of_edge_among(solid, around, edge):
             if face.IsSame(blend_face):
                 continue
             curve = BRepAdaptor_Curve(edge)

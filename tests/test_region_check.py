@@ -529,3 +529,37 @@ def test_the_shell_check_where_changed_says_what_the_whole_shell_check_says(case
                     broken = _solid_of_shells([kept_faces[i] + changed[i] for i in range(len(kept))])
                     assert not shells_closed(broken)
                     assert not shells_closed_where_changed(broken, before_shells, kept, changed, before_edges)
+
+
+@pytest.mark.parametrize("case", list(_in_place_cases()) + ["ten rims"])
+def test_the_blends_edges_meet_the_same_faces_among_the_new_ones(case, part):
+    """The sharpening and the continuity check look a blend's edges up among the change's
+    new faces (``pcurves.faces_of_edge_among``) instead of mapping every edge of the
+    solid: on six parts and the ten rims of 11752.stp each blend edge meets there the
+    faces the whole solid's map gives it (the same faces, each as oriented in the solid),
+    and none falls back to that map but through its own test."""
+    from cq_vrfillet.adjacency import adjacency
+    from cq_vrfillet.check import is_blend_face
+    from cq_vrfillet.pcurves import faces_of_edge_among
+    from test_real_part import _rims
+
+    if case == "ten rims":
+        before = part.wrapped
+        result = vr.vr_fillet(part, _rims(part, 10), laws.constant(0.3))
+    else:
+        before, edges, radius = _in_place_cases()[case]()
+        result = vr.vr_fillet(before, edges, laws.constant(radius))
+    old = adjacency(before).faces
+    faces = adjacency(result).faces
+    new = [TopoDS.Face_s(faces.FindKey(i)) for i in range(1, faces.Extent() + 1) if not old.Contains(faces.FindKey(i))]
+    around = adjacency(_compound(new))
+    checked = 0
+    for blend in (face for face in new if is_blend_face(face)):
+        for edge in subshapes(blend, TopAbs_EDGE):
+            among = faces_of_edge_among(result, around, edge)
+            whole = adjacency(result).faces_of_edge(edge)
+            assert len(among) == len(whole) and all(
+                any(a.IsEqual(w) for w in whole) for a in among), (case, len(among), len(whole))
+            assert len(around.faces_of_edge(edge)) in (1, 2)
+            checked += 1
+    assert checked >= 3

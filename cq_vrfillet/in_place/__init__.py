@@ -68,6 +68,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
 
 from ..adjacency import adjacency
+from ..brep import compound as _compound
 from ..brep import subshapes
 from .. import topology as T
 from ..volumes import volume
@@ -235,8 +236,11 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         return None
     in_solid = _face_map(solid)
     blend_faces = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in blend_faces]
+    # the blends' edges lie between the new faces: their map, not the whole solid's
+    around = adjacency(_compound(blend_faces + [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(new)))
+                                                for _, new in new_faces]))
     for face in blend_faces:
-        T.sharpen_pcurves(solid, face, joins=join_edges)
+        T.sharpen_pcurves(solid, face, joins=join_edges, around=around)
     # before's edges and vertices are as they were: every piece, shortened edge and face is new
     if not T.valid_where_changed(solid, shape, shells_known=True, edges_kept=True):  # through topology, where spies look
         log.debug("in place: the rebuilt faces do not make a valid solid; splitting instead")
