@@ -589,26 +589,31 @@ def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shap
     table = adjacency(solid)
     old = adjacency(before).faces
     faces = table.faces
-    new = [TopoDS.Face_s(faces.FindKey(i)) for i in range(1, faces.Extent() + 1) if not old.Contains(faces.FindKey(i))]
+    new = [TopoDS.Face_s(face) for face in (faces.FindKey(i) for i in range(1, faces.Extent() + 1))
+           if not old.Contains(face)]
     blends = [face for face in new if is_blend_face(face)]
     edges = TopTools_IndexedMapOfShape()
     for face in blends:
         TopExp.MapShapes_s(face, TopAbs_EDGE, edges)
     if not edges.Extent():
         return
-    selection = sorted((table.edge_index(edges.FindKey(i)), TopoDS.Edge_s(edges.FindKey(i)))
-                       for i in range(1, edges.Extent() + 1))
+    # the blends' edges by their place among them: the result's edge list (a map of all
+    # its edges, 1.5 ms on a part of a thousand faces) only names one in the message
+    selection = [(k, TopoDS.Edge_s(edges.FindKey(k + 1))) for k in range(edges.Extent())]
     looser = max(1.0, tol / DEFAULT_TOL)
     around = adjacency(compound(new))  # the blends' edges lie between new faces: their map, not the whole solid's
     report = edges_continuity(selection, lambda edge: [(table.face_index(f), f)
                                                        for f in faces_of_edge_among(solid, around, edge)],
-                              table.edges.Extent(), gap_limit=DEFAULT_GAP_LIMIT * looser,
+                              len(selection), gap_limit=DEFAULT_GAP_LIMIT * looser,
                               angle_limit=DEFAULT_ANGLE_LIMIT * looser)
     if not report.ok:
+        def named(k: Optional[int]) -> Optional[int]:  # the edge's index in the result
+            return None if k is None else table.edge_index(selection[k][1])
+
         raise TopologyError(
             f"a blend meets its neighbour beyond the continuity limits: gap {report.worst_gap:.3g} "
-            f"(limit {report.gap_limit:.3g}) at edge {report.worst_gap_edge}, normal angle "
-            f"{report.worst_angle:.3g} rad (limit {report.angle_limit:.3g}) at edge {report.worst_angle_edge} "
+            f"(limit {report.gap_limit:.3g}) at edge {named(report.worst_gap_edge)}, normal angle "
+            f"{report.worst_angle:.3g} rad (limit {report.angle_limit:.3g}) at edge {named(report.worst_angle_edge)} "
             f"of the result; nothing is returned"
         )
 

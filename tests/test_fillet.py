@@ -623,8 +623,13 @@ def test_blends_past_the_continuity_limits_are_not_returned(monkeypatch):
     report = continuity(loose)
     assert report.worst_gap > GAP or report.worst_angle > ANGLE  # a real defect at the default limits
     _check_blend_continuity(loose.wrapped, 1e-4, part.wrapped)  # within what tol = 1e-4 allows
-    with pytest.raises(vr.TopologyError, match="beyond the continuity limits"):
+    with pytest.raises(vr.TopologyError, match="beyond the continuity limits") as info:
         _check_blend_continuity(loose.wrapped, 1e-7, part.wrapped)
+    # the message names the worst edges by their index in the result, as continuity() does
+    import re
+
+    named = [int(k) for k in re.findall(r"at edge (\d+)", str(info.value))]
+    assert named == [report.worst_gap_edge, report.worst_angle_edge]
 
 
 def _pcurves_given_to_the_split(monkeypatch, surface_type, linkages_only: bool = False) -> list:
