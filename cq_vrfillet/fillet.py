@@ -597,8 +597,9 @@ def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shap
         TopExp.MapShapes_s(face, TopAbs_EDGE, edges)
     if not edges.Extent():
         return
-    # the blends' edges by their place among them: the result's edge list (a map of all
-    # its edges, 1.5 ms on a part of a thousand faces) only names one in the message
+    # the blends' edges by their place among them (the report stays here, its edge count
+    # theirs): the result's edge list (a map of all its edges, 1.5 ms on a part of a
+    # thousand faces) only names one in the message
     selection = [(k, TopoDS.Edge_s(edges.FindKey(k + 1))) for k in range(edges.Extent())]
     looser = max(1.0, tol / DEFAULT_TOL)
     around = adjacency(compound(new))  # the blends' edges lie between new faces: their map, not the whole solid's

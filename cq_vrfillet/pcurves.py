@@ -279,13 +279,14 @@ _OFF_GRID = ((np.arange(65) + 0.381966) / 65.0).tolist()  # probe fractions off 
 def faces_of_edge_among(solid: TopoDS_Shape, around, edge: TopoDS_Edge) -> List[TopoDS_Face]:
     """The solid's faces at ``edge``: from ``around`` (the adjacency of some of its faces,
     a change's new faces, or None) where it has the edge between two of them (or as a
-    seam of one), else from the solid's own map.  A blend's edges lie between new faces; on a part of a thousand
-    faces mapping every edge's faces costs 4.4 ms."""
+    seam of one), else from the solid's own map.  A blend's edges lie between new faces;
+    on a part of a thousand faces mapping every edge's faces costs about 2 ms."""
     if around is not None:
         found = around.faces_of_edge(edge)
         if len(found) == 2 or (len(found) == 1 and BRep_Tool.IsClosed_s(edge, found[0])):  # or a seam's one face
             return found
     return adjacency(solid).faces_of_edge(edge)
+
 
 #: how far a blend boundary's pcurve on a base face may miss the feet of its 3-D curve
 #: (:func:`sharpen_pcurves`), model units

@@ -109,7 +109,8 @@ def shells_closed_where_changed(solid: TopoDS_Shape, before_shells: Sequence[Top
         return False
     for faces, kept_map, added in zip(before_shells, kept, new):
         runs: dict = {}  # an edge's key: [the edge, its runs forward, its runs reversed] in solid less before
-        gone = [faces.FindKey(i) for i in range(1, faces.Extent() + 1) if not kept_map.Contains(faces.FindKey(i))]
+        gone = [face for face in (faces.FindKey(i) for i in range(1, faces.Extent() + 1))
+                if not kept_map.Contains(face)]
         if not (all(count(face, -1, runs) for face in gone) and all(count(face, 1, runs) for face in added)):
             return shells_closed(solid)
         for edge, forward, backward in runs.values():
