@@ -23,7 +23,8 @@ l_Q(β) = (u, v)(β) keep the point correspondence of the spine:
 4. the parameters corrected by Newton's method as Plass and Stone (1983) do: every
    data point is projected onto the current curve and the curve is fitted again;
 5. the number of control points found by bisection (binary search) so that the
-   error stays within the tolerance.
+   error stays within the tolerance, to within 5 % of the smallest count that does
+   (``_COUNT_SLACK``).
 
 The error is measured in model units, through the surfaces: at the parameter β_i
 where a data point projects, |O(β_i) − O_i|, |P(l_P(β_i)) − P(s_i, t_i)| and
@@ -85,6 +86,8 @@ _GROWTH = 1.5  # how fast the control-point cap grows at least between densifica
 # ... and at most: the count where a cubic's error, ∝ count^-4, meets the target from the
 # round's, with a margin (Sect. 6.2's bisection then searches below it)
 _JUMP, _JUMP_MARGIN = 4.0, 1.1
+# Sect. 6.2's bisection of the count ends within this fraction above the smallest passing one
+_COUNT_SLACK = 0.05
 # A base surface less than C^_SMOOTH across a knot line makes the spine less than C2
 # where a foot crosses it: a fit knot goes there (see knot_lines).
 _SMOOTH = 3
@@ -1141,8 +1144,9 @@ def _failing_intervals(is_data: FloatArray, record_error: FloatArray, tol: float
 
 
 def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimate: Optional[Tuple[int, float]],
-                            target_error: float) -> "_Attempt":
-    """The fit of the smallest passing number of control points, from a passing one.
+                            target_error: float, slack: float = _COUNT_SLACK) -> "_Attempt":
+    """The fit of the smallest passing number of control points, from a passing one,
+    to within ``slack``.
 
     Bracketed as by the bisection of Sect. 6.2, each trial placed where the error's
     power law through the bracket's ends meets the target (a bisection step after three
@@ -1150,8 +1154,13 @@ def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimat
     convention below the minimum count, and the law runs through ``estimate`` instead:
     (count, error) of a failing fit on part of the data, a guess at the law, not an end
     of the bracket.  Without a usable estimate the first trial is the minimum count.
-    Either way the search ends on a passing count whose predecessor fails (or on the
-    minimum), so where the error falls with the count both land on the same count.
+    The search ends when a failing count lies within ``slack`` of the passing one,
+    max(1, ⌊slack · high⌋) below it (or on the minimum), and each trial is at least
+    that far below the passing end, so that a failing trial closes the bracket: near
+    the target the error is not monotone in the count to a control point or two, and a
+    law through two close trials predicts the next a step away, one trial a control
+    point.  The count is the fit's own business (the blend's rows are sampled apart from
+    its knots), so a few per cent more of them cost nothing downstream.
 
     Args:
         evaluate: the trial fit of a count, an :class:`_Attempt`, given the attempt whose
@@ -1161,7 +1170,12 @@ def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimat
         passing: an attempt that meets ``target_error``.
         estimate: (count, worst error) of a failing attempt on fewer data, or None.
         target_error: the sampled error to meet, model units.
+        slack: how far above the smallest passing count the search may end, as a
+            fraction of the count.
     """
+    def step(high: int) -> int:  # the bracket's width at which the search ends
+        return max(1, int(slack * high))
+
     result = passing
     high = result.curve.control_points.shape[0]
     low = minimum - 1  # "fails" by convention: no knot vector has fewer control points
@@ -1176,7 +1190,7 @@ def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimat
         else:
             low, low_error = minimum, first.worst
     sides: List[bool] = []  # whether each trial passed
-    while high - low > 1:
+    while high - low > step(high):
         # the law through the ends is off when three trials in a row fell on one side
         wandering = len(sides) >= 3 and len(set(sides[-3:])) == 1
         middle = None if wandering else _power_law_count(low, low_error, high, result.worst, target_error)
@@ -1185,6 +1199,7 @@ def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimat
             middle = None if middle is None else min(high - 1, max(low + 1, middle))
         if middle is None:  # the minimum first while no trial has failed
             middle = minimum if math.isinf(low_error) else (low + high) // 2
+        middle = max(low + 1, min(middle, high - step(high)))
         attempt = evaluate(middle, passing)
         sides.append(attempt.worst <= target_error)
         if sides[-1]:

@@ -60,52 +60,69 @@ def _fit_calls(name: str) -> list:
 
 
 def _counting(monkeypatch) -> list:
-    """The control-point counts of the trial fits, in order, as fit_spine makes them."""
+    """(control-point count, worst error over the data and check points) of the trial
+    fits, in order, as fit_spine makes them."""
     original = fit_module._fit_count
     counts: list = []
 
     def counting(count, *args, **kwargs):
-        counts.append(count)
-        return original(count, *args, **kwargs)
+        made = original(count, *args, **kwargs)
+        counts.append((count, max(float(made[2].max(initial=0.0)), float(made[3].max(initial=0.0)))))
+        return made
 
     monkeypatch.setattr(fit_module, "_fit_count", counting)
     return counts
 
 
+def _search_trials(trials: list, target: float) -> list:
+    """The count search's trials: those after the first passing fit (the densification
+    rounds' fits fail until one passes, and the search starts from it)."""
+    first = next(k for k, (_, worst) in enumerate(trials) if worst <= target)
+    return trials[first + 1:]
+
+
 @pytest.mark.parametrize("name", _BENCHMARKS + ("Bézier pair",))
-def test_count_search_from_the_estimate_ends_on_the_count_of_the_search_from_the_minimum(name, monkeypatch):
+def test_count_search_from_the_estimate_ends_as_near_the_smallest_count_as_the_search_from_the_minimum(
+        name, monkeypatch):
     """The search started from the last failing densification round and the reference
-    search (the minimum count first) give the same fit bit for bit, none of the trials at
-    the minimum count, fewer of them over the case's fits (near the target the error is
-    not quite monotone in the count, so either search may wander a trial or two on one
-    fit: 9 against 8 on one of the two cylinders' fits, 7 against 10 on the other); the
-    count passes and one fewer fails."""
-    counts = _counting(monkeypatch)
+    search (the minimum count first) both end on a passing count with one of their own
+    failing trials at most the slack below it (``fit._COUNT_SLACK`` of the count: the
+    search's stopping rule, measured on the trials' errors), within that slack of each
+    other; none of the estimate's trials is at the minimum count, and they are fewer
+    over the case's fits."""
+    trials = _counting(monkeypatch)
     original = fit_module._smallest_passing_count
     fast_total = reference_total = 0
     for args, kwargs in _fit_calls(name):
-        counts.clear()
+        trials.clear()
         fast = fit_module.fit_spine(*args, **kwargs)
-        fast_trials = list(counts)
+        fast_trials = list(trials)
 
         def from_the_minimum(evaluate, minimum, passing, estimate, target_error):
             return original(evaluate, minimum, passing, None, target_error)
 
         monkeypatch.setattr(fit_module, "_smallest_passing_count", from_the_minimum)
-        counts.clear()
+        trials.clear()
         reference = fit_module.fit_spine(*args, **kwargs)
-        reference_trials = list(counts)
+        reference_trials = list(trials)
         monkeypatch.setattr(fit_module, "_smallest_passing_count", original)
 
-        assert fast.control_point_count == reference.control_point_count
-        assert np.array_equal(fast.curve.control_points, reference.curve.control_points)
-        assert np.array_equal(fast.params, reference.params)
-        assert fast.error == reference.error <= 0.8 * fast.tol
-        fast_total, reference_total = fast_total + len(fast_trials), reference_total + len(reference_trials)
+        target = 0.8 * fast.tol  # the sampled error the fit holds (fit._SAMPLED_FRACTION)
         minimum = fit_module.minimum_count([], fast.closed)
-        assert minimum in reference_trials and minimum not in fast_trials
-        # the search ended on a boundary: one control point fewer fails
-        assert fast.control_point_count - 1 in fast_trials
+        searches = []
+        for fit, made in ((fast, fast_trials), (reference, reference_trials)):
+            assert fit.error <= target
+            count = fit.control_point_count
+            slack = max(1, int(fit_module._COUNT_SLACK * count))
+            search = _search_trials(made, target)
+            searches.append(search)
+            failing = [c for c, worst in search if worst > target]
+            assert count == minimum or any(count - slack <= c < count for c in failing)
+            assert all(worst > target for c, worst in search if c < count - slack)  # below: all failed
+        assert abs(fast.control_point_count - reference.control_point_count) <= \
+            max(1, int(fit_module._COUNT_SLACK * max(fast.control_point_count, reference.control_point_count)))
+        fast_total, reference_total = fast_total + len(searches[0]), reference_total + len(searches[1])
+        assert minimum in (c for c, _ in searches[1]) and minimum not in (c for c, _ in searches[0])
     assert fast_total < reference_total
 
 
