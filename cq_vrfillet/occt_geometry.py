@@ -177,11 +177,16 @@ def blend_geom_surface(blend: BlendSurface) -> Geom_BSplineSurface:
     poles = TColgp_Array2OfPnt(1, 3, 1, n_poles)
     weights = TColStd_Array2OfReal(1, 3, 1, n_poles)
     set_pole, set_weight = poles.SetValue, weights.SetValue
+    # one point written over and copied in (SetValue copies): a quarter less than a
+    # gp_Pnt made for each pole
+    pole = gp_Pnt()
+    set_coord = pole.SetCoord
     rows = zip(np.asarray(blend.poles[:, :n_poles], dtype=float).tolist(),
                np.asarray(blend.weights[:, :n_poles], dtype=float).tolist())
     for i, (pole_row, weight_row) in enumerate(rows, 1):
-        for j, (xyz, w) in enumerate(zip(pole_row, weight_row), 1):
-            set_pole(i, j, gp_Pnt(*xyz))
+        for j, ((x, y, z), w) in enumerate(zip(pole_row, weight_row), 1):
+            set_coord(x, y, z)
+            set_pole(i, j, pole)
             set_weight(i, j, w)
     return Geom_BSplineSurface(poles, weights, _real_array([0.0, 1.0]), _real_array(v_knots),
                                _int_array([3, 3]), _int_array(v_mults), 2, blend.degree, False, blend.periodic)
@@ -204,8 +209,11 @@ def geom2d_curve(knots: FloatArray, coefficients: FloatArray, degree: int, perio
     values, mults, n_poles = occt_knots(knots, degree, periodic)
     poles = TColgp_Array1OfPnt2d(1, n_poles)
     set_pole = poles.SetValue
+    pole = gp_Pnt2d()  # written over and copied in, as in blend_geom_surface
+    set_coord = pole.SetCoord
     for j, (x, y) in enumerate(np.asarray(coefficients, dtype=float)[:n_poles, :2].tolist(), 1):
-        set_pole(j, gp_Pnt2d(x, y))
+        set_coord(x, y)
+        set_pole(j, pole)
     curve = Geom2d_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)
     _remember(curve, knots, coefficients, degree, periodic, values, mults, n_poles, 2)
     return curve
@@ -217,8 +225,11 @@ def geom_curve(knots: FloatArray, coefficients: FloatArray, degree: int, periodi
     values, mults, n_poles = occt_knots(knots, degree, periodic)
     poles = TColgp_Array1OfPnt(1, n_poles)
     set_pole = poles.SetValue
+    pole = gp_Pnt()  # written over and copied in, as in blend_geom_surface
+    set_coord = pole.SetCoord
     for j, (x, y, z) in enumerate(np.asarray(coefficients, dtype=float)[:n_poles, :3].tolist(), 1):
-        set_pole(j, gp_Pnt(x, y, z))
+        set_coord(x, y, z)
+        set_pole(j, pole)
     curve = Geom_BSplineCurve(poles, _real_array(values), _int_array(mults), degree, periodic)
     _remember(curve, knots, coefficients, degree, periodic, values, mults, n_poles, 3)
     return curve

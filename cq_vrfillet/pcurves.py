@@ -238,8 +238,11 @@ def _pcurve_on_plane(spline, poles: FloatArray, plane, target: float):
     if np.abs(offsets @ normal).max() > target:
         return None
     poles2d = TColgp_Array1OfPnt2d(1, len(poles))
+    set_pole, pole = poles2d.SetValue, gp_Pnt2d()  # one point written over and copied in
+    set_coord = pole.SetCoord
     for i, (u, v) in enumerate(zip((offsets @ x_axis).tolist(), (offsets @ y_axis).tolist()), 1):
-        poles2d.SetValue(i, gp_Pnt2d(u, v))
+        set_coord(u, v)
+        set_pole(i, pole)
     if spline.IsRational():
         planar = Geom2d_BSplineCurve(poles2d, spline.Weights(), spline.Knots(), spline.Multiplicities(),
                                      spline.Degree(), spline.IsPeriodic())
