@@ -231,7 +231,11 @@ def _on_face_all_round(surface: Surface, uv: FloatArray, origin: FloatArray, dir
     """Whether a foot circle about the axis lies on the face: on a plane (square to the
     axis), when the circle meets none of the face's edges and one of its points is on
     it (``FaceTrim.circle_clear``: a plate of 90 hole wires took 144 classifications a
-    rim); else, and where that cannot be said, each of its samples ``uv`` on the face."""
+    rim); on a surface whose parameter along the circle is periodic and the other one
+    constant on it (a parallel: a cylinder's, cone's or torus's about their axis), when
+    that line meets none of the face's edges but its seams and its middle is on it
+    (``FaceTrim.period_line_clear``: 73 classifications a rim's wall before); else, and
+    where that cannot be said, each of its samples ``uv`` on the face."""
     trim = getattr(surface, "trim", None)
     if isinstance(surface, Plane) and hasattr(trim, "circle_clear"):
         centre_3d = origin + float((foot - origin) @ direction) * direction
@@ -239,6 +243,21 @@ def _on_face_all_round(surface: Surface, uv: FloatArray, origin: FloatArray, dir
         clear = trim.circle_clear(tuple(centre), float(np.linalg.norm(on_circle - centre)), tol)
         if clear is not None:
             return clear and surface.contains(uv[0])
+    if hasattr(trim, "period_line_clear"):
+        for column in (0, 1):
+            period = surface.periods[1 - column]
+            values = uv[:, column]
+            if period is None or np.ptp(values) > 1e-12 * max(1.0, float(np.abs(values).max())):
+                continue
+            value = float(values[0])
+            # the parameter along the line in its own units: tol over the speed across it
+            speed = float(np.linalg.norm(surface.derivatives(uv[:1]).du[0] if column == 0
+                                         else surface.derivatives(uv[:1]).dv[0]))
+            clear = trim.period_line_clear(column, value, period, tol / max(speed, 1e-300))
+            if clear is not None:
+                u0, u1, v0, v1 = trim.box
+                middle = (value, 0.5 * (v0 + v1)) if column == 0 else (0.5 * (u0 + u1), value)
+                return clear and surface.contains(middle)
     return all(surface.contains(pair) for pair in uv)
 
 

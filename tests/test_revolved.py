@@ -336,3 +336,75 @@ def test_circle_clear_on_a_plate_with_holes():
     angles = np.linspace(0.0, 2.0 * np.pi, 144, endpoint=False) + np.pi / 144  # 1.25° either side of it
     samples = np.c_[centre[0] + 1.6 * np.cos(angles), centre[1] + 1.6 * np.sin(angles)]
     assert all(top.contains(p) for p in samples)  # the samples alone miss the small hole
+
+
+def test_period_line_clear_on_a_post_with_a_small_cross_hole():
+    """``FaceTrim.period_line_clear`` on the wall of a post of radius 3 and height 6 with
+    a cross hole of radius 0.03 at height 4: a parallel at height 2 meets no edge (the
+    wall's seam is crossed, not met), and its middle is on the wall; one at height 4
+    meets the small hole, which the 72 samples of a ring's feet (0.26 apart round the
+    wall) all miss; one at height 7, above the wall, meets nothing and lies off it; a
+    parallel of a half-round wall leaves its box (False)."""
+    from cq_vrfillet.revolved import _on_face_all_round
+    from cq_vrfillet.surfaces.occt import from_face
+
+    post = (cq.Workplane().circle(3).extrude(6)
+            .cut(cq.Workplane("YZ").workplane(offset=-5).center(0.0, 4.0).circle(0.03).extrude(10)))
+    wall = from_face(post.faces("%CYLINDER").val())
+    trim = wall.trim
+    assert wall.periods[0] is not None and wall.periods[1] is None  # u round the axis, v along it
+    period = wall.periods[0]
+    v = {z: float(wall.project_points(np.array([[3.0, 0.0, z]]), np.zeros((1, 2)))[0, 1]) for z in (2.0, 4.0, 7.0)}
+    assert trim.period_line_clear(1, v[2.0], period, 1e-9) is True
+    assert trim.period_line_clear(1, v[4.0], period, 1e-9) is False
+    assert trim.period_line_clear(1, v[7.0], period, 1e-9) is True
+    u0, u1, _, _ = trim.box
+    angles = u0 + (u1 - u0) * (np.arange(72) + 0.5) / 72  # 5° apart, 2.5° off the hole's ±x
+    samples = np.c_[angles, np.full(72, v[4.0])]
+    assert all(wall.contains(p) for p in samples)  # the samples alone miss the small hole
+    # the ring's check: clear and on the wall at height 2; the small hole at 4; off the wall at 7
+    origin, axis = np.zeros(3), np.array([0.0, 0.0, 1.0])
+    for z, expected in ((2.0, True), (4.0, False), (7.0, False)):
+        uv = np.c_[angles, np.full(72, v[z])]
+        assert _on_face_all_round(wall, uv, origin, axis, np.array([3.0, 0.0, z]), 1e-7) is expected
+    half = from_face(cq.Workplane().circle(3).extrude(6).cut(cq.Workplane().center(0.0, -5.0).rect(10, 10)
+                                                                    .extrude(6)).faces("%CYLINDER").val())
+    assert half.trim.period_line_clear(1, v[2.0], period, 1e-9) is False
+
+
+def test_a_face_of_many_wires_is_classified_by_the_wires_near_the_point():
+    """A plate's top with 12 holes, once its boundary is known (after ``circle_clear``):
+    ``contains`` classifies by the wires whose boxes hold the point, without building
+    the whole face's classifier while at most four sets of wires are asked for, and
+    agrees with that classifier at 2000 points across the face and at 48 points on,
+    just inside and just outside the edges of three holes; points by a fourth and fifth
+    hole go past the four sets, and the whole classifier answers from then on."""
+    from cq_vrfillet.surfaces.occt import FaceTrim, from_face
+
+    centres = [(x, y) for x in (-4.5, -1.5, 1.5, 4.5) for y in (-2.0, 0.0, 2.0)]
+    plate = cq.Workplane().box(12, 8, 2).faces(">Z").workplane().pushPoints(centres).hole(0.8)
+    top = from_face(plate.faces(">Z").val())
+    near, whole = top.trim, FaceTrim(top.trim._face)
+    centre = tuple(top.project_points(np.array([[-4.5, -2.0, 1.0]]), np.zeros((1, 2)))[0])
+    assert near.circle_clear(centre, 0.6, 1e-9) is True  # the boundary is read
+    assert len(near._boundary.wires) == 13
+    u0, u1, v0, v1 = near.box
+    rng = np.random.default_rng(3)
+    across = [(u0 + (u1 - u0) * a, v0 + (v1 - v0) * b) for a, b in rng.random((2000, 2))]
+    hole_boxes = [top.project_points(np.array([[x, y, 1.0]]), np.zeros((1, 2)))[0] for x, y in centres]
+    # away from the holes' boxes: one set of wires, the outer one's
+    across = [p for p in across if all(max(abs(p[0] - c[0]), abs(p[1] - c[1])) > 0.41 for c in hole_boxes)]
+
+    def round_hole(k):
+        cu, cv = hole_boxes[k]
+        return [(cu + f * 0.4 * np.cos(a), cv + f * 0.4 * np.sin(a))
+                for a in np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False) for f in (0.999, 1.0, 1.001)]
+
+    points = across + round_hole(0) + round_hole(5) + round_hole(11)
+    answers = [near.contains(u, v) for u, v in points]
+    assert near._built is None and len(near._near) == 4  # the whole face's classifier never built
+    assert answers == [whole.contains(u, v) for u, v in points]
+    assert 0 < sum(answers) < len(answers)
+    beyond = round_hole(3) + round_hole(7)
+    assert [near.contains(u, v) for u, v in beyond] == [whole.contains(u, v) for u, v in beyond]
+    assert near._built is not None

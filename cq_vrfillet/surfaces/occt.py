@@ -24,7 +24,7 @@ from OCP.GeomAbs import GeomAbs_CurveType, GeomAbs_SurfaceType
 from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.BRep import BRep_Tool
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
-from OCP.TopAbs import TopAbs_Orientation, TopAbs_State
+from OCP.TopAbs import TopAbs_Orientation, TopAbs_State, TopAbs_WIRE
 from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 
 from ..errors import ProjectionError, SurfaceError, raised_by_occt
@@ -53,6 +53,12 @@ def as_topods_face(face: Any) -> TopoDS_Face:
 _ON_FACE = frozenset((TopAbs_State.TopAbs_IN.value, TopAbs_State.TopAbs_ON.value))
 
 
+#: faces of more wires than this may be classified by the wires near the point
+#: (:meth:`FaceTrim._near_classifier`), at most _NEAR_CLASSIFIERS sets of them a face
+_FEW_WIRES_CLASSIFIED = 8
+_NEAR_CLASSIFIERS = 4
+
+
 class FaceTrim:
     """The boundary of a face in its parameter plane (OCCT's 2-D classifier, built when
     first asked: most evaluators an insertion makes, for pcurves and projections, never
@@ -62,8 +68,9 @@ class FaceTrim:
         self._face = face
         self._tol = tol
         self._built: Optional[BRepTopAdaptor_FClass2d] = None
-        self._boundary: Optional[Tuple[list, list, Tuple[float, float, float, float]]] = None
-        self._curve_boxes: Optional[np.ndarray] = None  # the curved edges' 2-D boxes, for circle_clear
+        self._boundary: Optional[_Boundary] = None
+        self._wire_boxes: Optional[tuple] = None  # (wires' 2-D boxes, the outer one's index), or () for none
+        self._near: dict = {}  # classifiers of some of the wires, by the wires' indices (_near_classifier)
 
     @property
     def _classifier(self) -> BRepTopAdaptor_FClass2d:
@@ -71,20 +78,106 @@ class FaceTrim:
             self._built = BRepTopAdaptor_FClass2d(self._face, self._tol)
         return self._built
 
+    def _pieces(self) -> Optional["_Boundary"]:
+        """The face's boundary pieces (read once), or None where an edge has no pcurve."""
+        if self._boundary is None:
+            self._boundary = _boundary_pieces(self._face)
+        return self._boundary if self._boundary.complete else None
+
+    @property
+    def box(self) -> Tuple[float, float, float, float]:
+        """The face's parameter box (u0, u1, v0, v1), from its pcurves."""
+        if self._boundary is None:
+            self._boundary = _boundary_pieces(self._face)
+        return self._boundary.box
+
     def contains(self, u: float, v: float, tol: float = 1e-9) -> bool:
+        if self._built is None and self._boundary is not None and self._boundary.complete:
+            # the boundary is known (circle_clear, period_line_clear, crossings): a face of
+            # many wires is classified by its wires whose boxes hold the point
+            classifier = self._near_classifier(float(u), float(v))
+            if classifier is not None:
+                return classifier is not False and classifier.Perform(gp_Pnt2d(u, v), True).value in _ON_FACE
         return self._classifier.Perform(gp_Pnt2d(u, v), True).value in _ON_FACE
+
+    def _near_classifier(self, u: float, v: float):
+        """For a face of more than _FEW_WIRES_CLASSIFIED wires: False when (u, v) lies
+        outside the outer wire's box, else the classifier of a face on the same surface
+        with only the wires whose boxes hold it (kept by that set of wires); None when
+        the face has few wires, no wire's box holds all the others' (no outer wire to
+        tell by boxes: a periodic face), or many sets were asked for (the whole face's
+        classifier then serves).
+
+        A wire whose box does not hold the point does not hold the point, so the face's
+        answer is this smaller face's: the point is on the face when it is inside the
+        outer wire and outside every hole (the states agree but for IN against ON on a
+        hole's edge, where both are on the face).  The whole classifier of a plate of 90
+        hole wires costs 3.5 ms to build, one of a wire or two a tenth of a ms."""
+        if self._wire_boxes is None:
+            boundary = self._boundary
+            count = len(boundary.wires)
+            if count <= _FEW_WIRES_CLASSIFIED:
+                self._wire_boxes = ()
+                return None
+            # the wires' boxes (rows u0, v0, u1, v1): their segments' ends and curves' boxes
+            ends = np.array(boundary.segments, dtype=float).reshape(-1, 2, 2)
+            pieces_low = np.vstack([ends.min(axis=1), boundary.curve_boxes[:, :2]])
+            pieces_high = np.vstack([ends.max(axis=1), boundary.curve_boxes[:, 2:]])
+            owners = np.array(boundary.wire_of_segment + boundary.wire_of_curve, dtype=int)
+            boxes = np.full((count, 4), [np.inf, np.inf, -np.inf, -np.inf])
+            np.minimum.at(boxes[:, :2], owners, pieces_low)
+            np.maximum.at(boxes[:, 2:], owners, pieces_high)
+            u0, u1, v0, v1 = boundary.box
+            margin = 1e-9 * max(1.0, abs(u0), abs(u1), abs(v0), abs(v1)) + 10.0 * self._tol
+            boxes[:, :2] -= margin
+            boxes[:, 2:] += margin
+            holds_all = np.flatnonzero(np.all(boxes[:, None, :2] <= boxes[None, :, :2], axis=(1, 2)) &
+                                       np.all(boxes[:, None, 2:] >= boxes[None, :, 2:], axis=(1, 2)))
+            self._wire_boxes = (boxes, int(holds_all[0])) if holds_all.size == 1 else ()
+        if not self._wire_boxes:
+            return None
+        boxes, outer = self._wire_boxes
+        holding = (boxes[:, 0] <= u) & (u <= boxes[:, 2]) & (boxes[:, 1] <= v) & (v <= boxes[:, 3])
+        if not holding[outer]:
+            return False
+        key = tuple(np.flatnonzero(holding).tolist())
+        classifier = self._near.get(key)
+        if classifier is None:
+            if len(self._near) >= _NEAR_CLASSIFIERS:
+                return None
+            from OCP.BRep import BRep_Builder
+            from OCP.TopLoc import TopLoc_Location
+
+            from OCP.TopoDS import TopoDS_Iterator
+
+            # the classifier reads the face turned forward, and its wires as that face holds them
+            forward = self._face.Oriented(TopAbs_Orientation.TopAbs_FORWARD)
+            wires, iterator = [], TopoDS_Iterator(forward)
+            while iterator.More():
+                if iterator.Value().ShapeType() == TopAbs_WIRE:
+                    wires.append(iterator.Value())
+                iterator.Next()
+            location = TopLoc_Location()
+            surface = BRep_Tool.Surface_s(self._face, location)
+            builder, face = BRep_Builder(), TopoDS_Face()
+            builder.MakeFace(face, surface, location, BRep_Tool.Tolerance_s(self._face))
+            for k in key:
+                builder.Add(face, wires[k])
+            classifier = self._near[key] = BRepTopAdaptor_FClass2d(face, self._tol)
+        return classifier
 
     def crossings(self, origin: Tuple[float, float], rate: Tuple[float, float]) -> Optional[List[float]]:
         """Where the line origin + λ rate of the parameter plane meets the face's boundary:
         the λ of every point it has in common with an edge's pcurve, ascending.
-        None when that is not known: an edge runs along the line, or OCCT's intersector
-        fails on a pcurve.  A line's pcurve is met in closed form, any other by
+        None when that is not known: an edge runs along the line, OCCT's intersector
+        fails on a pcurve, or an edge has no pcurve on the face.  A line's pcurve is met in closed form, any other by
         ``Geom2dAPI_InterCurveCurve`` with the line trimmed to the face's parameter box.
         Points where the line only touches the boundary are among them: the caller tells
         a crossing by the classifier on either side."""
-        if self._boundary is None:
-            self._boundary = _boundary_pieces(self._face)
-        segments, curves, box = self._boundary
+        boundary = self._pieces()
+        if boundary is None:
+            return None
+        segments, curves, box = boundary.segments, boundary.curves, boundary.box
         ou, ov = float(origin[0]), float(origin[1])
         du, dv = float(rate[0]), float(rate[1])
         dd = du * du + dv * dv
@@ -122,10 +215,12 @@ class FaceTrim:
         """Whether the segment from ``start`` to ``end`` of the parameter plane meets the
         face's boundary nowhere but within ``tol`` of its ends: no edge crosses it, none
         runs along it past its ends (an edge on its line that only touches an end, as a
-        straight side it continues, is no meeting).  None when OCCT's intersector fails."""
-        if self._boundary is None:
-            self._boundary = _boundary_pieces(self._face)
-        segments, curves, _ = self._boundary
+        straight side it continues, is no meeting).  None when OCCT's intersector fails
+        (or an edge has no pcurve on the face)."""
+        boundary = self._pieces()
+        if boundary is None:
+            return None
+        segments, curves = boundary.segments, boundary.curves
         su, sv = float(start[0]), float(start[1])
         du, dv = float(end[0]) - su, float(end[1]) - sv
         length = math.hypot(du, dv)
@@ -168,10 +263,11 @@ class FaceTrim:
         face or off it all round, as one of its points does.  Straight edges in closed
         form; curved ones by ``Geom2dAPI_InterCurveCurve``, those whose 2-D boxes (made
         once, kept with the boundary) come within ``tol`` of the circle's box only.  None
-        when OCCT's intersector fails."""
-        if self._boundary is None:
-            self._boundary = _boundary_pieces(self._face)
-        segments, curves, _ = self._boundary
+        when OCCT's intersector fails (or an edge has no pcurve on the face)."""
+        boundary = self._pieces()
+        if boundary is None:
+            return None
+        segments, curves = boundary.segments, boundary.curves
         cu, cv = float(centre[0]), float(centre[1])
         for (au, av), (bu, bv) in segments:
             eu, ev = bu - au, bv - av
@@ -184,15 +280,55 @@ class FaceTrim:
             from OCP.Geom2d import Geom2d_Circle
             from OCP.gp import gp_Ax2d, gp_Dir2d
 
-            if self._curve_boxes is None:
-                self._curve_boxes = _curve_boxes(curves)
             reach = radius + tol
-            boxes = self._curve_boxes
+            boxes = boundary.curve_boxes
             close = np.flatnonzero((boxes[:, 0] <= cu + reach) & (boxes[:, 2] >= cu - reach) &
                                    (boxes[:, 1] <= cv + reach) & (boxes[:, 3] >= cv - reach))
             if close.size:
                 circle = Geom2d_Circle(gp_Ax2d(gp_Pnt2d(cu, cv), gp_Dir2d(1.0, 0.0)), radius)
                 met = _meetings(circle, [curves[k] for k in close], max(tol, self._tol))
+                if met is None:
+                    return None
+                if met[1] or met[0]:
+                    return False
+        return True
+
+    def period_line_clear(self, column: int, value: float, period: float, tol: float) -> Optional[bool]:
+        """Whether the line where parameter ``column`` (0: u, 1: v) is ``value``, run once
+        round the other, periodic parameter, meets none of the face's edges but its
+        seams: then it lies on the face or off it all round, as one of its points does (a
+        seam is crossed without leaving the face).  A parallel of a surface of revolution
+        is such a line.  False when the face's parameter box spans less than ``period``
+        in the other parameter (the line leaves it); the edges in closed form where their
+        pcurves are straight, the others by ``Geom2dAPI_InterCurveCurve`` where their 2-D
+        boxes reach ``value``; None when OCCT's intersector fails (or an edge has no
+        pcurve on the face).  ``tol`` is in the
+        units of ``column``'s parameter."""
+        boundary = self._pieces()
+        if boundary is None:
+            return None
+        segments, curves, box = boundary.segments, boundary.curves, boundary.box
+        seam_segments, seam_curves = boundary.seam_segments, boundary.seam_curves
+        other = 1 - column
+        lo, hi = box[2 * other], box[2 * other + 1]
+        if hi - lo < period * (1.0 - 1e-9):
+            return False
+        x = float(value)
+        # the line runs across the whole box: a straight edge meets it where it reaches x
+        for ((au, av), (bu, bv)), seam in zip(segments, seam_segments):
+            a, b = (au, bu) if column == 0 else (av, bv)
+            if not seam and min(a, b) - tol <= x <= max(a, b) + tol:
+                return False
+        inner = [k for k, seam in enumerate(seam_curves) if not seam]
+        if inner:
+            from OCP.GCE2d import GCE2d_MakeSegment
+
+            boxes = boundary.curve_boxes  # rows (u0, v0, u1, v1)
+            close = [k for k in inner if boxes[k, column] - tol <= x <= boxes[k, column + 2] + tol]
+            if close:
+                ends = [(x, lo - 1.0), (x, hi + 1.0)] if column == 0 else [(lo - 1.0, x), (hi + 1.0, x)]
+                line = GCE2d_MakeSegment(gp_Pnt2d(*ends[0]), gp_Pnt2d(*ends[1])).Value()
+                met = _meetings(line, [curves[k] for k in close], max(tol, self._tol))
                 if met is None:
                     return None
                 if met[1] or met[0]:
@@ -260,28 +396,79 @@ def _meetings(line, curves: list, tol: float) -> Optional[Tuple[List[Tuple[float
     return points, along
 
 
-def _boundary_pieces(face: TopoDS_Face) -> Tuple[list, list, Tuple[float, float, float, float]]:
-    """The face's edges in its parameter plane, for :meth:`FaceTrim.crossings`: the
-    straight ones as segments ((u, v) of each end), the others as trimmed pcurves; and the
-    face's parameter box (u0, u1, v0, v1)."""
-    from OCP.BRepAdaptor import BRepAdaptor_Curve2d
-    from OCP.Geom2d import Geom2d_TrimmedCurve
-    from OCP.TopAbs import TopAbs_EDGE
-    from OCP.TopExp import TopExp_Explorer
+@dataclass(frozen=True)
+class _Boundary:
+    """A face's edges in its parameter plane (:func:`_boundary_pieces`): the straight ones
+    as ``segments`` ((u, v) of each end), the others as trimmed pcurves (``curves``);
+    for each, whether it is a seam (an edge closed on the face: its two pcurves are both
+    listed) and the index in ``wires`` of the wire that holds it; the curves' 2-D boxes;
+    and the face's parameter ``box`` (u0, u1, v0, v1), the union of the pieces' boxes
+    (it holds ``BRepTools.UVBounds``' box, and on faces bounded by B-spline pcurves may
+    pass it by their poles' hull: by up to 2e-3 of the box on 16 of 11752.stp's 1018
+    faces, equal to 1e-9 on the others)."""
 
-    segments, curves = [], []
-    explorer = TopExp_Explorer(face, TopAbs_EDGE)
-    while explorer.More():
-        edge = TopoDS.Edge_s(explorer.Current())
-        explorer.Next()
-        adaptor = BRepAdaptor_Curve2d(edge, face)
-        first, last = adaptor.FirstParameter(), adaptor.LastParameter()
-        if adaptor.GetType() == GeomAbs_CurveType.GeomAbs_Line:
-            segments.append((adaptor.Value(first).Coord(), adaptor.Value(last).Coord()))
-        else:
-            curves.append(Geom2d_TrimmedCurve(BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0), first, last))
-    box = BRepTools.UVBounds_s(face)
-    return segments, curves, tuple(float(x) for x in box)
+    segments: list
+    curves: list
+    curve_boxes: np.ndarray  # the curves' 2-D boxes, rows (u0, v0, u1, v1)
+    box: Tuple[float, float, float, float]
+    seam_segments: list
+    seam_curves: list
+    wire_of_segment: list
+    wire_of_curve: list
+    wires: list
+    complete: bool  # every edge had a pcurve on the face (else the boundary answers nothing)
+
+
+def _boundary_pieces(face: TopoDS_Face) -> _Boundary:
+    """The face's edges in its parameter plane, wire by wire, for :class:`FaceTrim`.
+
+    Each pcurve is read once (``BRep_Tool.CurveOnSurface`` and its range, without an
+    adaptor), and the face's box is that of its pieces: ``BRepTools.UVBounds`` walked
+    the edges again, 3 ms of a plate of 90 hole wires' 6.7."""
+    from OCP.Geom2d import Geom2d_Line, Geom2d_TrimmedCurve
+    from OCP.TopoDS import TopoDS_Iterator
+
+    segments, curves, seam_segments, seam_curves, wire_of_segment, wire_of_curve, wires = [], [], [], [], [], [], []
+    complete = True
+    # the wires as the face holds them, each edge as its wire holds it (orientation and
+    # location composed), which is how TopExp_Explorer would give them
+    outer = TopoDS_Iterator(face)
+    while outer.More():
+        wire = outer.Value()
+        outer.Next()
+        if wire.ShapeType() != TopAbs_WIRE:
+            continue
+        k = len(wires)
+        wires.append(wire)
+        inner = TopoDS_Iterator(wire)
+        while inner.More():
+            edge = TopoDS.Edge_s(inner.Value())
+            inner.Next()
+            pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0)
+            if pcurve is None:
+                complete = False
+                continue
+            first, last = BRep_Tool.Range_s(edge, face)
+            seam = BRep_Tool.IsClosed_s(edge, face)
+            basis = pcurve.BasisCurve() if isinstance(pcurve, Geom2d_TrimmedCurve) else pcurve
+            if isinstance(basis, Geom2d_Line):
+                segments.append((pcurve.Value(first).Coord(), pcurve.Value(last).Coord()))
+                seam_segments.append(seam)
+                wire_of_segment.append(k)
+            else:
+                curves.append(Geom2d_TrimmedCurve(pcurve, first, last))
+                seam_curves.append(seam)
+                wire_of_curve.append(k)
+    curve_boxes = _curve_boxes(curves)
+    ends = np.array([end for segment in segments for end in segment], dtype=float).reshape(-1, 2)
+    low = np.vstack([ends, curve_boxes[:, :2]])
+    high = np.vstack([ends, curve_boxes[:, 2:]])
+    if low.shape[0]:
+        box = (float(low[:, 0].min()), float(high[:, 0].max()), float(low[:, 1].min()), float(high[:, 1].max()))
+    else:
+        box = tuple(float(x) for x in BRepTools.UVBounds_s(face))
+    return _Boundary(segments, curves, curve_boxes, box, seam_segments, seam_curves, wire_of_segment,
+                     wire_of_curve, wires, complete)
 
 
 def _frame(ax3: Any) -> Frame:
