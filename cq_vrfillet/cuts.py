@@ -69,9 +69,10 @@ def _plane_crossing(surface: Geom_BSplineSurface, plane) -> Optional[Tuple[Float
     """
     if surface.IsUPeriodic() or surface.IsVPeriodic():
         return None
-    nu, nv = surface.NbUPoles(), surface.NbVPoles()
-    poles = np.array([[surface.Pole(i, j).Coord() for j in range(1, nv + 1)] for i in range(1, nu + 1)])
-    weights = np.array([[surface.Weight(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+    from .occt_geometry import surface_poles
+
+    poles, weights = surface_poles(surface)
+    nv = weights.shape[1]
     frame = plane.Position()
     origin, normal = np.array(frame.Location().Coord()), np.array(frame.Direction().Coord())
     heights = weights * ((poles - origin) @ normal)  # (nu, nv)

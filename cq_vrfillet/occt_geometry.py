@@ -76,9 +76,30 @@ def remember_arrays(curve, knots: FloatArray, poles: FloatArray, degree: int, pe
         _known.popitem(last=False)
 
 
+#: The poles (nu, nv, 3) and weights (nu, nv) of the blend surfaces
+#: :func:`blend_geom_surface` made, by the id of the OCP object, held as ``_known`` holds
+#: curves: reading a blend's 3 × 129 poles and weights back cost a millisecond a call.
+_known_surfaces: "OrderedDict[int, Tuple[object, Tuple[FloatArray, FloatArray]]]" = OrderedDict()
+
+
 def forget_curves() -> None:
-    """Let go of the curves :func:`known_arrays` holds."""
+    """Let go of the curves :func:`known_arrays` holds, and the surfaces
+    :func:`surface_poles` does."""
     _known.clear()
+    _known_surfaces.clear()
+
+
+def surface_poles(surface: Geom_BSplineSurface) -> Tuple[FloatArray, FloatArray]:
+    """A B-spline surface's poles (nu, nv, 3) and weights (nu, nv) as OCCT holds them
+    (a periodic direction's distinct poles): a blend's this module made (read-only
+    arrays), else read from OCCT a call per pole."""
+    entry = _known_surfaces.get(id(surface))
+    if entry is not None and entry[0] is surface:
+        return entry[1]
+    nu, nv = surface.NbUPoles(), surface.NbVPoles()
+    poles = np.array([[surface.Pole(i, j).Coord() for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+    weights = np.array([[surface.Weight(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+    return poles, weights
 
 
 def known_arrays(spline) -> Optional[Tuple[FloatArray, FloatArray, Optional[FloatArray], int, bool]]:
@@ -188,8 +209,15 @@ def blend_geom_surface(blend: BlendSurface) -> Geom_BSplineSurface:
             set_coord(x, y, z)
             set_pole(i, j, pole)
             set_weight(i, j, w)
-    return Geom_BSplineSurface(poles, weights, _real_array([0.0, 1.0]), _real_array(v_knots),
-                               _int_array([3, 3]), _int_array(v_mults), 2, blend.degree, False, blend.periodic)
+    surface = Geom_BSplineSurface(poles, weights, _real_array([0.0, 1.0]), _real_array(v_knots),
+                                  _int_array([3, 3]), _int_array(v_mults), 2, blend.degree, False, blend.periodic)
+    kept = (np.array(blend.poles[:, :n_poles], dtype=float), np.array(blend.weights[:, :n_poles], dtype=float))
+    for arr in kept:
+        arr.setflags(write=False)
+    _known_surfaces[id(surface)] = (surface, kept)
+    while len(_known_surfaces) > _KNOWN_KEPT:
+        _known_surfaces.popitem(last=False)
+    return surface
 
 
 def blend_linkage_curve(surface: Geom_BSplineSurface, blend: BlendSurface, alpha: float):

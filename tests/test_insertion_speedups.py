@@ -387,6 +387,39 @@ def test_the_arrays_kept_of_the_curves_made_are_what_occt_holds(make, monkeypatc
         assert weights is None or np.array_equal(weights, occt[2])
 
 
+@pytest.mark.parametrize("make", [box_edge, top_ring, l_block_inner_edge], ids=["box edge", "ring", "L edge"])
+def test_the_poles_kept_of_the_blend_surfaces_made_are_what_occt_holds(make, monkeypatch):
+    """The poles and weights kept for each blend surface (``occt_geometry.surface_poles``,
+    which the plane cut reads) are what reading the surface back from OCCT pole by pole
+    gives, exactly; a surface the package did not make (a copy) is read; and
+    ``vr_fillet`` lets go of them when it returns."""
+    from cq_vrfillet import occt_geometry
+
+    made = []
+    original = occt_geometry.blend_geom_surface
+
+    def recorded(blend):
+        surface = original(blend)
+        made.append((surface, occt_geometry.surface_poles(surface)))
+        return surface
+
+    from cq_vrfillet import fillet as fillet_module
+
+    monkeypatch.setattr(occt_geometry, "blend_geom_surface", recorded)
+    monkeypatch.setattr(fillet_module, "blend_geom_surface", recorded)
+    workplane = make()
+    vr_fillet(workplane.findSolid().wrapped, [e.wrapped for e in workplane.vals()], laws.constant(0.5))
+    assert made, "no blend surface was made"
+    assert not occt_geometry._known_surfaces
+    for surface, (poles, weights) in made:
+        nu, nv = surface.NbUPoles(), surface.NbVPoles()
+        read = np.array([[surface.Pole(i, j).Coord() for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+        read_weights = np.array([[surface.Weight(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
+        assert np.array_equal(poles, read) and np.array_equal(weights, read_weights)
+        copy_poles, copy_weights = occt_geometry.surface_poles(surface.Copy())
+        assert np.array_equal(copy_poles, read) and np.array_equal(copy_weights, read_weights)
+
+
 def test_a_planar_caps_side_is_the_planes_section(monkeypatch):
     """At the rib's toe the cap's sides run across the plate along the rib's side planes:
     the line where the two planes meet (``topology._planes_side``) gives the same side
