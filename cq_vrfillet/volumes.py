@@ -294,8 +294,11 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
     rational = weights is not None and _unequal(weights)
     if rational:
         poles = np.c_[poles * weights[:, None], weights]
-    curve = BSpline(knots, poles, degree, extrapolate="periodic" if periodic else False)
-    breaks = np.unique(knots[degree:count + 1])
+    # the arrays are an OCCT curve's, which holds them valid: scipy's checks are skipped
+    curve = BSpline.construct_fast(np.ascontiguousarray(knots, dtype=float), np.ascontiguousarray(poles, dtype=float),
+                                   int(degree), extrapolate="periodic" if periodic else False)
+    inner_knots = knots[degree:count + 1]  # non-decreasing: the distinct ones start each run
+    breaks = inner_knots[np.r_[True, np.diff(inner_knots) > 0.0]]
     if periodic:  # the knots of every period the range meets
         period = high - low
         shifts = np.arange(np.floor((t0 - low) / period), np.ceil((t1 - low) / period) + 1)
