@@ -286,11 +286,7 @@ class FaceTrim:
                                    (boxes[:, 1] <= cv + reach) & (boxes[:, 3] >= cv - reach))
             if close.size:
                 circle = Geom2d_Circle(gp_Ax2d(gp_Pnt2d(cu, cv), gp_Dir2d(1.0, 0.0)), radius)
-                met = _meetings(circle, [curves[k] for k in close], max(tol, self._tol))
-                if met is None:
-                    return None
-                if met[1] or met[0]:
-                    return False
+                return _meets_none(circle, [curves[k] for k in close], max(tol, self._tol))
         return True
 
     def period_line_clear(self, column: int, value: float, period: float, tol: float) -> Optional[bool]:
@@ -328,11 +324,7 @@ class FaceTrim:
             if close:
                 ends = [(x, lo - 1.0), (x, hi + 1.0)] if column == 0 else [(lo - 1.0, x), (hi + 1.0, x)]
                 line = GCE2d_MakeSegment(gp_Pnt2d(*ends[0]), gp_Pnt2d(*ends[1])).Value()
-                met = _meetings(line, [curves[k] for k in close], max(tol, self._tol))
-                if met is None:
-                    return None
-                if met[1] or met[0]:
-                    return False
+                return _meets_none(line, [curves[k] for k in close], max(tol, self._tol))
         return True
 
     def first_exit(self, origin: Tuple[float, float], rate: Tuple[float, float], after: float, until: float,
@@ -394,6 +386,15 @@ def _meetings(line, curves: list, tol: float) -> Optional[Tuple[List[Tuple[float
         along = along or meeting.NbSegments() > 0
         points.extend(meeting.Point(i).Coord() for i in range(1, meeting.NbPoints() + 1))
     return points, along
+
+
+def _meets_none(curve, curves: list, tol: float) -> Optional[bool]:
+    """Whether a 2-D curve meets none of ``curves`` (:func:`_meetings`): no point in
+    common, no segment along; None when OCCT's intersector fails."""
+    met = _meetings(curve, curves, tol)
+    if met is None:
+        return None
+    return not (met[0] or met[1])
 
 
 @dataclass(frozen=True)
