@@ -251,8 +251,8 @@ def _on_face_all_round(surface: Surface, uv: FloatArray, origin: FloatArray, dir
                 continue
             value = float(values[0])
             # the parameter along the line in its own units: tol over the speed across it
-            speed = float(np.linalg.norm(surface.derivatives(uv[:1]).du[0] if column == 0
-                                         else surface.derivatives(uv[:1]).dv[0]))
+            partials = surface.derivatives(uv[:1])
+            speed = float(np.linalg.norm((partials.du if column == 0 else partials.dv)[0]))
             clear = trim.period_line_clear(column, value, period, tol / max(speed, 1e-300))
             if clear is not None:
                 u0, u1, v0, v1 = trim.box

@@ -25,7 +25,7 @@ from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.BRep import BRep_Tool
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 from OCP.TopAbs import TopAbs_Orientation, TopAbs_State, TopAbs_WIRE
-from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
+from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Iterator, TopoDS_Shape
 
 from ..errors import ProjectionError, SurfaceError, raised_by_occt
 from .analytic import Cone, Cylinder, Frame, Plane, Sphere, Torus
@@ -78,18 +78,21 @@ class FaceTrim:
             self._built = BRepTopAdaptor_FClass2d(self._face, self._tol)
         return self._built
 
-    def _pieces(self) -> Optional["_Boundary"]:
-        """The face's boundary pieces (read once), or None where an edge has no pcurve."""
+    def _read(self) -> "_Boundary":
+        """The face's boundary pieces, read once."""
         if self._boundary is None:
             self._boundary = _boundary_pieces(self._face)
-        return self._boundary if self._boundary.complete else None
+        return self._boundary
+
+    def _pieces(self) -> Optional["_Boundary"]:
+        """:meth:`_read`'s pieces, or None where an edge has no pcurve."""
+        boundary = self._read()
+        return boundary if boundary.complete else None
 
     @property
     def box(self) -> Tuple[float, float, float, float]:
         """The face's parameter box (u0, u1, v0, v1), from its pcurves."""
-        if self._boundary is None:
-            self._boundary = _boundary_pieces(self._face)
-        return self._boundary.box
+        return self._read().box
 
     def contains(self, u: float, v: float, tol: float = 1e-9) -> bool:
         if self._built is None and self._boundary is not None and self._boundary.complete:
@@ -148,8 +151,6 @@ class FaceTrim:
             from OCP.BRep import BRep_Builder
             from OCP.TopLoc import TopLoc_Location
 
-            from OCP.TopoDS import TopoDS_Iterator
-
             # the classifier reads the face turned forward, and its wires as that face holds them
             forward = self._face.Oriented(TopAbs_Orientation.TopAbs_FORWARD)
             wires, iterator = [], TopoDS_Iterator(forward)
@@ -170,8 +171,9 @@ class FaceTrim:
         """Where the line origin + λ rate of the parameter plane meets the face's boundary:
         the λ of every point it has in common with an edge's pcurve, ascending.
         None when that is not known: an edge runs along the line, OCCT's intersector
-        fails on a pcurve, or an edge has no pcurve on the face.  A line's pcurve is met in closed form, any other by
-        ``Geom2dAPI_InterCurveCurve`` with the line trimmed to the face's parameter box.
+        fails on a pcurve, or an edge has no pcurve on the face.  A line's pcurve is met
+        in closed form, any other by ``Geom2dAPI_InterCurveCurve`` with the line trimmed
+        to the face's parameter box.
         Points where the line only touches the boundary are among them: the caller tells
         a crossing by the classifier on either side."""
         boundary = self._pieces()
@@ -427,7 +429,6 @@ def _boundary_pieces(face: TopoDS_Face) -> _Boundary:
     adaptor), and the face's box is that of its pieces: ``BRepTools.UVBounds`` walked
     the edges again, 3 ms of a plate of 90 hole wires' 6.7."""
     from OCP.Geom2d import Geom2d_Line, Geom2d_TrimmedCurve
-    from OCP.TopoDS import TopoDS_Iterator
 
     segments, curves, seam_segments, seam_curves, wire_of_segment, wire_of_curve, wires = [], [], [], [], [], [], []
     complete = True
