@@ -240,7 +240,7 @@ def _interpolate_rows_on(sections: CrossSections, periodic: bool, knots: FloatAr
 
 def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic: bool, *,
                         tol: float = 1e-8, samples: int = 8, max_samples: int = 65536,
-                        degree: int = 3) -> BlendSurface:
+                        degree: int = 3, affine: bool = False) -> BlendSurface:
     """Sweep the cross-section arc along the linkage curves into one rational surface.
 
     Args:
@@ -253,6 +253,12 @@ def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic:
             the next number is what the errors' decay (h^4, h^3) predicts for an eighth
             of them (:func:`_predicted_sections`), within the budget.
         max_samples: the budget of cross sections.
+        affine: the curves are affine in β and P, Q planes (a straight spine's fit,
+            :func:`cq_vrfillet.fit.straight_fit`).  Each section is then the first one
+            moved along a line in proportion to β, its arc unchanged (θ and r are
+            constant), so the homogeneous rows are affine in β and the cubic through
+            the first ``samples`` sections reproduces them to rounding: they are not
+            measured between the sites, and ``boundary_error`` is 0.
 
     Raises:
         BlendError: when ``tol`` is not met within ``max_samples`` cross sections.
@@ -271,6 +277,8 @@ def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic:
             beta = np.linspace(0.0, 1.0, n + 1)
             sections = cross_sections(P, Q, curves, beta)
             knots, poles, weights = _interpolate_rows(sections, periodic, degree)
+        if affine and not periodic:
+            return BlendSurface(knots, poles, weights, periodic, degree, 0.0)
         surface = BlendSurface(knots, poles, weights, periodic, degree, math.inf)
         check = (beta[:-1] + beta[1:]) * 0.5
         exact = cross_sections(P, Q, curves, check)

@@ -468,11 +468,13 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     # a ring between coaxial surfaces of revolution has its curves in closed form, and a
     # spine between two planes is a line: no fit
     fit = ring_curves(setup.P, setup.Q, spine, local_tol)
+    straight = straight_fit(setup.P, setup.Q, spine, kind, local_tol) if fit is None else None
     if fit is None:
-        fit = straight_fit(setup.P, setup.Q, spine, kind, local_tol)
+        fit = straight
     if fit is None:
         fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
-    blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=min(local_tol, row_tol * scale))
+    blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=min(local_tol, row_tol * scale),
+                                affine=straight is not None)
     face = make_blend_face(blend_geom_surface(blend), blend=blend)
     if isinstance(fit, RingCurves):  # its linkage edges are those circles, with their own pcurves
         face = dataclasses.replace(face, circles=fit.contact_circles(local_tol))

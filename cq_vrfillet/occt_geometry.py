@@ -185,10 +185,14 @@ def _real_array(values: FloatArray) -> TColStd_Array1OfReal:
 
 
 def _int_array(values: FloatArray) -> TColStd_Array1OfInteger:
+    """Integers (a knot vector's multiplicities) as an OCCT array: filled with 1 in OCCT's
+    own loop, then each other value set (a curve of 870 spans has two, its ends)."""
+    values = np.asarray(values).astype(int)
     arr = TColStd_Array1OfInteger(1, len(values))
+    arr.Init(1)
     set_value = arr.SetValue
-    for i, x in enumerate(np.asarray(values).astype(int).tolist(), 1):
-        set_value(i, x)
+    for i in np.flatnonzero(values != 1).tolist():
+        set_value(i + 1, int(values[i]))
     return arr
 
 

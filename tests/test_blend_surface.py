@@ -75,7 +75,15 @@ def test_the_rows_hold_the_tolerance_between_the_sites(monkeypatch, name):
 
 def test_a_straight_blend_takes_the_first_sections(monkeypatch):
     """Two planes: the rows are straight lines and the weight constant, so the first 8
-    sections hold them to round-off (the old rule kept 65)."""
-    ((*_, surface),) = _swept(monkeypatch, box_edge, 1.0)
+    sections hold them to round-off (the old rule kept 65).  vr_fillet builds it as
+    affine, unmeasured between the sites: measured here at 4001 parameters, its rows
+    and boundary normals are the exact sections' to round-off, as the measuring rule
+    finds on the same curves."""
+    ((P, Q, curves, periodic, tol, surface),) = _swept(monkeypatch, box_edge, 1.0)
     assert surface.poles.shape[1] == 9
-    assert surface.boundary_error < 1e-13
+    exact = blend_module.cross_sections(P, Q, curves, np.linspace(0.0, 1.0, 4001))
+    error, turn = blend_module._boundary_errors(surface, exact)
+    assert error < 1e-13 and turn < 1e-12, (error, turn)
+    measured = build_blend_surface(P, Q, curves, periodic, tol=tol)
+    assert measured.boundary_error < 1e-13
+    np.testing.assert_allclose(measured.poles, surface.poles, rtol=0.0, atol=1e-15)
