@@ -357,30 +357,44 @@ class _Walker:
         Between an inside sample and an outside one the feet move almost linearly in
         their parameter planes, so the fraction where the segment joining them leaves a
         face (found by bisection on the cheap ``contains``) predicts the step to the end
-        to second order; each prediction is refined and replaces the end of the bracket
-        on its side, until two predictions agree within ``boundary_tol``.  After the
-        first, each bisection starts from a window about the last prediction (1e-6 of
-        the step, then ten times the square of the last move over the step), if the
-        window brackets the crossing: the classifier calls are most of a march's cost
-        near a trimmed face.  Plain bisection on the step takes over if that does not
-        settle.
+        to second order.  Each prediction is refined and replaces the end of the bracket
+        on its side; from the second on, the feet's line runs through the last two
+        refined predictions (a secant: the predictions tend to land on one side, and a
+        line from the bracket's far end would gain only a constant factor a round).
+        The search ends when a prediction agrees within ``boundary_tol`` with the last
+        one and that landed on the faces (it is the end, not refined again), or when the
+        bracket is closed to 2 ``boundary_tol``.  After the first, each bisection starts
+        from a window about the last prediction (1e-6 of the step, then ten times the
+        square of the last move over the step), if the window brackets the crossing: the
+        classifier calls are most of a march's cost near a trimmed face.  Plain
+        bisection on the step takes over if that does not settle.
         """
         tol = self.opts.boundary_tol
         lo_h, lo_state, lo_iter = 0.0, state, 0
         hi_h, hi_state = h_out, outside
         previous = None
         spread = 0.0  # how far the next prediction is expected from the last
+        landed: List[Tuple[float, FloatArray]] = []  # the refined predictions (step, feet), the last two
         P, Q = self.P, self.Q
         for _ in range(12):
             a, b = 0.0, 1.0
-            # the feet on the segment in floats: lo + m (hi − lo), as the arrays would give it
-            s0, t0, u0, v0 = lo_state[3:7].tolist()
-            ds, dt, du, dv = (hi_state[3:7] - lo_state[3:7]).tolist()
+            span = hi_h - lo_h
 
             def on_faces(m: float) -> bool:
                 return P.contains((s0 + m * ds, t0 + m * dt)) and Q.contains((u0 + m * du, v0 + m * dv))
 
-            span = hi_h - lo_h
+            # the feet on the segment in floats: lo + m (hi − lo), as the arrays would give it,
+            # or on the secant through the last two predictions where it crosses over the bracket
+            s0, t0, u0, v0 = lo_state[3:7].tolist()
+            ds, dt, du, dv = (hi_state[3:7] - lo_state[3:7]).tolist()
+            if len(landed) == 2 and landed[0][0] != landed[1][0] and span > 0.0:
+                (h1, feet1), (h2, feet2) = landed
+                rate = (feet2 - feet1) / (h2 - h1)
+                saved = s0, t0, u0, v0, ds, dt, du, dv
+                s0, t0, u0, v0 = (feet1 + (lo_h - h1) * rate).tolist()
+                ds, dt, du, dv = (span * rate).tolist()
+                if not (on_faces(0.0) and not on_faces(1.0)):
+                    s0, t0, u0, v0, ds, dt, du, dv = saved
             crossing = None
             if span > 0.0:  # where the faces' boundaries say, when they can
                 crossing = _exit_on_segment(P, Q, (s0, t0, u0, v0), (ds, dt, du, dv), self.opts.min_step / span)
@@ -398,6 +412,10 @@ class _Walker:
                 else:
                     b = m
             estimate = lo_h + a * span
+            if previous is not None and abs(estimate - previous) <= tol:
+                if lo_h == previous:  # the last prediction is on the faces: the end
+                    return lo_state, self.tangent(lo_state, tangent), lo_iter
+                estimate = max(lo_h, min(estimate, previous) - tol)  # just short of the one that left
             try:
                 trial, n_iter = self._step_to(state, tangent, estimate)
             except RefinementError:
@@ -406,8 +424,9 @@ class _Walker:
                 lo_h, lo_state, lo_iter = estimate, trial, n_iter
             else:
                 hi_h, hi_state = estimate, trial
-            if previous is not None and abs(estimate - previous) <= tol:
+            if hi_h - lo_h <= 2.0 * tol:
                 return lo_state, self.tangent(lo_state, tangent), lo_iter
+            landed = landed[-1:] + [(estimate, trial[3:7])]
             # the feet's straight-line model errs to second order, so the next prediction
             # moves by about the square of this move over the step (after the first, try
             # 1e-6 of the step); a window that does not bracket the crossing is not used

@@ -448,3 +448,25 @@ def test_face_trim_builds_its_classifier_when_first_asked(occt_faces):
             state = eager.Perform(gp_Pnt2d(u, v), True)
             assert trim.contains(u, v) == (state in (TopAbs_State.TopAbs_IN, TopAbs_State.TopAbs_ON))
         assert trim._built is not None
+
+
+@pytest.mark.parametrize("method", ["march", "trace"])
+@pytest.mark.parametrize("law", [laws.constant(3.0), laws.arc_length(3.0), laws.power(3.0, 2.0)],
+                         ids=lambda law: law.name)
+def test_the_end_search_on_a_bare_patch_stops_at_its_domain(method, law):
+    """Fig. 11's Bézier patches without a face: the end search bisects their domain test
+    along the feet's secant.  At each end both feet are on their patches (the domain
+    test's band is 1e-9) and one lies within 2e-9 of an edge of its square (the
+    search's tolerance is 3e-10 of step length), and the march and the trace end at
+    the same points."""
+    floor, wall = surfaces.bezier_surface(BEZIER_FLOOR), surfaces.bezier_surface(BEZIER_WALL)
+    start = intersection_point(floor, wall, (1.0, 0.0, 0.5))
+    run = vr.march_spine if method == "march" else vr.trace_spine_hd
+    spine = run(floor, wall, law, start)
+    other = (vr.trace_spine_hd if method == "march" else vr.march_spine)(floor, wall, law, start)
+    assert not spine.closed
+    for end in (0, -1):
+        feet = np.r_[spine.foot_p[end], spine.foot_q[end]]
+        assert floor.contains(feet[:2]) and wall.contains(feet[2:]), feet
+        assert np.min(np.abs(np.minimum(feet, 1.0 - feet))) < 2e-9, feet
+        assert np.linalg.norm(spine.points[end] - other.points[end]) < 1e-6
