@@ -1,7 +1,8 @@
 """vr_fillet against OCCT's BRepFilletAPI_MakeFillet on the same edges of the same solids.
 
 Two sections, each timed as medians of repeated runs in this one process, ours and
-then OCCT's for each row, so a shared machine's load falls on both alike:
+then OCCT's for each row, so a shared machine's load falls on both alike; each side
+runs once untimed first (``WARM_UP``: both are slower on a solid's first runs):
 
 1. Constant law: ``vr_fillet(solid, edges, laws.constant(R))`` against
    ``BRepFilletAPI_MakeFillet`` with ``Add(R, edge)``.  Columns: the medians, their
@@ -181,9 +182,19 @@ class StageClock:
             setattr(fillet_module, name, fn)
 
 
+#: Each side runs once untimed before its timed runs.  The first runs on a solid are slow
+#: on both sides, OCCT's most: its fillet of the 30° plate took 7.2 and 5.9 ms on its
+#: first two runs and 2.5 ms from the third on (ours 54 ms, then 42), so a median of
+#: three timed runs from the first was the second run's, twice the steady cost.
+WARM_UP = 1
+
+
 def time_runs(fn: Callable[[], object], repeats: int):
-    """Median seconds of ``repeats`` runs, the median share of the numeric stages, the last result."""
+    """Median seconds of ``repeats`` runs after one untimed run (:data:`WARM_UP`), the
+    median share of the numeric stages, the last result."""
     times, shares, result = [], [], None
+    for _ in range(WARM_UP):
+        fn()
     for _ in range(repeats):
         with StageClock() as clock:
             t0 = time.perf_counter()
@@ -195,8 +206,14 @@ def time_runs(fn: Callable[[], object], repeats: int):
 
 
 def time_occt(fn: Callable[[], object], repeats: int):
-    """Median seconds of OCCT runs and the last result, or NaN and the exception it raised."""
+    """Median seconds of ``repeats`` OCCT runs after one untimed run (:data:`WARM_UP`) and
+    the last result, or NaN and the exception it raised."""
     times, result = [], None
+    try:
+        for _ in range(WARM_UP):
+            fn()
+    except Exception as exc:  # OCCT's StdFail_NotDone and friends
+        return math.nan, exc
     for _ in range(repeats):
         t0 = time.perf_counter()
         try:
@@ -343,7 +360,7 @@ def _continuity(shape: TopoDS_Shape) -> str:
 # -- the two sections -----------------------------------------------------------------
 
 def constant_section(cases: Sequence[Case], repeats: int) -> None:
-    print(f"constant law, medians of {repeats}: ours = vr_fillet(laws.constant(R)), OCCT = BRepFilletAPI_MakeFillet(R)")
+    print(f"constant law, medians of {repeats} after {WARM_UP} untimed: ours = vr_fillet(laws.constant(R)), OCCT = BRepFilletAPI_MakeFillet(R)")
     print(f"{'case':24s} {'R':>6s} {'ours s':>8s} {'OCCT s':>8s} {'ours/OCCT':>10s} {'numeric':>8s} "
           f"{'distance':>9s} {'gap':>8s} {'angle':>8s}")
     for case in cases:
@@ -356,11 +373,11 @@ def constant_section(cases: Sequence[Case], repeats: int) -> None:
         else:
             occt_columns = (f"{t_occt:8.4f} {t_ours / t_occt:10.1f} {share:8.0%} "
                             f"{blend_distance(ours, theirs[1]):9.1e}")
-        print(f"{case.name:24s} {case.radius:6.3f} {t_ours:8.3f} {occt_columns} {_continuity(ours)}", flush=True)
+        print(f"{case.name:24s} {case.radius:6.3f} {t_ours:8.4f} {occt_columns} {_continuity(ours)}", flush=True)
 
 
 def theta_section(cases: Sequence[Case], repeats: int) -> None:
-    print(f"\nθ laws, medians of {repeats}: OCCT = BRepFilletAPI_MakeFillet with (relative parameter, radius) "
+    print(f"\nθ laws, medians of {repeats} after {WARM_UP} untimed: OCCT = BRepFilletAPI_MakeFillet with (relative parameter, radius) "
           f"pairs from our spine")
     print(f"{'case':24s} {'law':22s} {'r range':>13s} {'ours s':>8s} {'OCCT s':>8s} {'ours/OCCT':>10s} "
           f"{'distance':>9s} {'gap':>8s} {'angle':>8s} {'OCCT gap':>8s} {'OCCT ang':>8s}")
@@ -379,7 +396,7 @@ def theta_section(cases: Sequence[Case], repeats: int) -> None:
             plan = radius_plan(solid, edges, [record.spine for record in records])
             radii = [r for pairs in plan.values() for _, r in pairs]
             t_occt, theirs = time_occt(lambda: occt_variable(solid, edges, plan), repeats)
-            head = f"{case.name:24s} {law.name:22s} {min(radii):6.3f}-{max(radii):6.3f} {t_ours:8.3f}"
+            head = f"{case.name:24s} {law.name:22s} {min(radii):6.3f}-{max(radii):6.3f} {t_ours:8.4f}"
             if isinstance(theirs, Exception):
                 print(f"{head} {'OCCT failed':>19s} {'':>9s} {_continuity(ours)} ({type(theirs).__name__})",
                       flush=True)
