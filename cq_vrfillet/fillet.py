@@ -468,11 +468,9 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     # a ring between coaxial surfaces of revolution has its curves in closed form, and a
     # spine between two planes is a line: no fit
     fit = ring_curves(setup.P, setup.Q, spine, local_tol)
-    straight = straight_fit(setup.P, setup.Q, spine, kind, local_tol) if fit is None else None
+    straight = None if fit is not None else straight_fit(setup.P, setup.Q, spine, kind, local_tol)
     if fit is None:
-        fit = straight
-    if fit is None:
-        fit = fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
+        fit = straight if straight is not None else fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
     blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=min(local_tol, row_tol * scale),
                                 affine=straight is not None)
     face = make_blend_face(blend_geom_surface(blend), blend=blend)

@@ -376,28 +376,27 @@ class _Walker:
         spread = 0.0  # how far the next prediction is expected from the last
         landed: List[Tuple[float, FloatArray]] = []  # the refined predictions (step, feet), the last two
         P, Q = self.P, self.Q
+        line: Tuple[float, ...] = ()  # the feet over the bracket, (s, t, u, v) + m (ds, dt, du, dv), in floats
+
+        def on_faces(m: float) -> bool:
+            s0, t0, u0, v0, ds, dt, du, dv = line
+            return P.contains((s0 + m * ds, t0 + m * dt)) and Q.contains((u0 + m * du, v0 + m * dv))
+
         for _ in range(12):
             a, b = 0.0, 1.0
             span = hi_h - lo_h
-
-            def on_faces(m: float) -> bool:
-                return P.contains((s0 + m * ds, t0 + m * dt)) and Q.contains((u0 + m * du, v0 + m * dv))
-
-            # the feet on the segment in floats: lo + m (hi − lo), as the arrays would give it,
-            # or on the secant through the last two predictions where it crosses over the bracket
-            s0, t0, u0, v0 = lo_state[3:7].tolist()
-            ds, dt, du, dv = (hi_state[3:7] - lo_state[3:7]).tolist()
+            # the segment lo + m (hi − lo), as the arrays would give it, or the secant through
+            # the last two predictions where it leaves the faces over the bracket
+            line = (*lo_state[3:7].tolist(), *(hi_state[3:7] - lo_state[3:7]).tolist())
             if len(landed) == 2 and landed[0][0] != landed[1][0] and span > 0.0:
                 (h1, feet1), (h2, feet2) = landed
                 rate = (feet2 - feet1) / (h2 - h1)
-                saved = s0, t0, u0, v0, ds, dt, du, dv
-                s0, t0, u0, v0 = (feet1 + (lo_h - h1) * rate).tolist()
-                ds, dt, du, dv = (span * rate).tolist()
+                segment, line = line, (*(feet1 + (lo_h - h1) * rate).tolist(), *(span * rate).tolist())
                 if not (on_faces(0.0) and not on_faces(1.0)):
-                    s0, t0, u0, v0, ds, dt, du, dv = saved
+                    line = segment
             crossing = None
             if span > 0.0:  # where the faces' boundaries say, when they can
-                crossing = _exit_on_segment(P, Q, (s0, t0, u0, v0), (ds, dt, du, dv), self.opts.min_step / span)
+                crossing = _exit_on_segment(P, Q, line[:4], line[4:], self.opts.min_step / span)
             if crossing is not None:
                 a = b = crossing
             elif previous is not None and span > 0.0:  # bisect around the last prediction, if it brackets the crossing
