@@ -372,7 +372,6 @@ class _Walker:
         tol = self.opts.boundary_tol
         lo_h, lo_state, lo_iter = 0.0, state, 0
         hi_h, hi_state = h_out, outside
-        previous = None
         spread = 0.0  # how far the next prediction is expected from the last
         landed: List[Tuple[float, FloatArray]] = []  # the refined predictions (step, feet), the last two
         P, Q = self.P, self.Q
@@ -385,6 +384,7 @@ class _Walker:
         for _ in range(12):
             a, b = 0.0, 1.0
             span = hi_h - lo_h
+            previous = landed[-1][0] if landed else None  # the last prediction's step
             # the segment lo + m (hi − lo), as the arrays would give it, or the secant through
             # the last two predictions where it leaves the faces over the bracket
             line = (*lo_state[3:7].tolist(), *(hi_state[3:7] - lo_state[3:7]).tolist())
@@ -433,7 +433,6 @@ class _Walker:
                 spread = max(10.0 * (estimate - previous) ** 2 / span, 0.05 * tol)
             else:
                 spread = max(1e-6 * span, 0.05 * tol)
-            previous = estimate
         while hi_h - lo_h > tol:
             mid = 0.5 * (lo_h + hi_h)
             try:

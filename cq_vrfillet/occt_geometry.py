@@ -206,16 +206,14 @@ def blend_geom_surface(blend: BlendSurface) -> Geom_BSplineSurface:
     # gp_Pnt made for each pole
     pole = gp_Pnt()
     set_coord = pole.SetCoord
-    rows = zip(np.asarray(blend.poles[:, :n_poles], dtype=float).tolist(),
-               np.asarray(blend.weights[:, :n_poles], dtype=float).tolist())
-    for i, (pole_row, weight_row) in enumerate(rows, 1):
+    kept = (np.array(blend.poles[:, :n_poles], dtype=float), np.array(blend.weights[:, :n_poles], dtype=float))
+    for i, (pole_row, weight_row) in enumerate(zip(kept[0].tolist(), kept[1].tolist()), 1):
         for j, ((x, y, z), w) in enumerate(zip(pole_row, weight_row), 1):
             set_coord(x, y, z)
             set_pole(i, j, pole)
             set_weight(i, j, w)
     surface = Geom_BSplineSurface(poles, weights, _real_array([0.0, 1.0]), _real_array(v_knots),
                                   _int_array([3, 3]), _int_array(v_mults), 2, blend.degree, False, blend.periodic)
-    kept = (np.array(blend.poles[:, :n_poles], dtype=float), np.array(blend.weights[:, :n_poles], dtype=float))
     for arr in kept:
         arr.setflags(write=False)
     _known_surfaces[id(surface)] = (surface, kept)
