@@ -28,6 +28,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/spine.py
 	$(PY) benchmarks/planar.py
 	$(PY) benchmarks/vs_occt.py
+	$(PY) benchmarks/stages.py
 	$(PY) benchmarks/scaling.py
 	$(PY) benchmarks/memory.py
 
