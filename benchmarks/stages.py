@@ -165,7 +165,7 @@ def main(argv=None) -> int:
         profiles.append((case.name, m))
         print(f"{case.name:24s} {m['total']:6.1f} {m['occt']:6.2f} {m['total'] / m['occt']:6.1f} "
               + " ".join(f"{m[c]:9.2f}" for c in COLUMNS) + f" {m['py_calls']:9.0f} {m['c_calls']:8.0f}", flush=True)
-    print("\neach stage against OCCT's whole fillet (stage ms / OCCT ms), and microseconds a Python call")
+    print("\neach stage against OCCT's whole fillet (stage ms / OCCT ms), and microseconds a call (Python and C)")
     print(f"{'case':24s} " + " ".join(f"{c[:9]:>9s}" for c in COLUMNS) + f" {'µs/call':>8s}")
     for name, m in profiles:
         print(f"{name:24s} " + " ".join(f"{m[c] / m['occt']:9.2f}" for c in COLUMNS)

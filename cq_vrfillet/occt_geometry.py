@@ -93,13 +93,20 @@ def surface_poles(surface: Geom_BSplineSurface) -> Tuple[FloatArray, FloatArray]
     """A B-spline surface's poles (nu, nv, 3) and weights (nu, nv) as OCCT holds them
     (a periodic direction's distinct poles): a blend's this module made (read-only
     arrays), else read from OCCT a call per pole."""
-    entry = _known_surfaces.get(id(surface))
-    if entry is not None and entry[0] is surface:
-        return entry[1]
+    known = known_surface_arrays(surface)
+    if known is not None:
+        return known
     nu, nv = surface.NbUPoles(), surface.NbVPoles()
     poles = np.array([[surface.Pole(i, j).Coord() for j in range(1, nv + 1)] for i in range(1, nu + 1)])
     weights = np.array([[surface.Weight(i, j) for j in range(1, nv + 1)] for i in range(1, nu + 1)])
     return poles, weights
+
+
+def known_surface_arrays(surface: Geom_BSplineSurface) -> Optional[Tuple[FloatArray, FloatArray]]:
+    """:func:`surface_poles` of a blend surface this module made (read-only arrays), or
+    None for any other surface (none is read from OCCT)."""
+    entry = _known_surfaces.get(id(surface))
+    return entry[1] if entry is not None and entry[0] is surface else None
 
 
 def known_arrays(spline) -> Optional[Tuple[FloatArray, FloatArray, Optional[FloatArray], int, bool]]:

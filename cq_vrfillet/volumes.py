@@ -50,6 +50,8 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
         if share is None:
             share = _curved_share(face, x0)
         if share is None:
+            share = turned_share(face, x0)
+        if share is None:
             share = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), point, eps).Mass()
         total += share
     return float(total)
@@ -417,6 +419,187 @@ def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
     return None if twice is None else twice / 3.0
 
 
+# -- a ring's blend -------------------------------------------------------------------------
+def turned_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol: float = 1e-12) -> Optional[float]:
+    """The share ∫ (x − x0)·n dA / 3 of a whole ring blend, from one of its spans.
+
+    A blend between coaxial surfaces of revolution (:mod:`cq_vrfillet.revolved`) is a
+    rational B-spline, quadratic across (u ∈ [0, 1], three rows of poles) and periodic
+    cubic along v on uniform simple knots, whose m poles along each row are one pole
+    turned about the axis by 2π/m, with one weight a row: each of its m spans is the
+    first one turned (:func:`turned_axis` measures that on the poles).  About a point c of
+    the axis the integrand is the same on every span, so the share about c is m times
+    one span's, and the vector area ∫ n dA is m times the span's component along the axis;
+    the share about x0 is then share(c) + (c − x0)·A/3.  On the span, with τ ∈ [0, 1] its
+    parameter, the weights do not change along v, so S is a cubic in τ and the integrand
+    (S − c)·(S_u × S_τ) of degree 8: 6 Gauss–Legendre nodes along are exact, and across
+    (the rational arc) rules of 16 and 32 nodes must agree to ``rel``.  OCCT's adaptive
+    rule takes about 1 ms on a ring's blend of 245 spans, this about a tenth of that.
+
+    Only for a face that is the whole surface: unplaced, every edge a seam or a line on
+    u = 0 or u = 1 (as a ring blend's are), both present; and only for a surface whose
+    arrays this package made (:func:`cq_vrfillet.occt_geometry.known_surface_arrays`).
+    None otherwise, and where the poles are not turned to ``tol`` of the surface's size.
+
+    Args:
+        face: the face, oriented as in its solid.
+        near: the point x0, shape (3,).
+        rel: the agreement of the two rules across, relative to the span's ∫ |f|.
+        tol: how closely the poles must repeat under the turn, relative to their extent.
+    """
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.GeomAbs import GeomAbs_BSplKnotDistribution
+    from OCP.TopAbs import TopAbs_REVERSED
+    from OCP.TopLoc import TopLoc_Location
+
+    from .occt_geometry import known_surface_arrays
+
+    location = TopLoc_Location()
+    surface = BRep_Tool.Surface_s(face, location)
+    if not (location.IsIdentity() and isinstance(surface, Geom_BSplineSurface)):
+        return None
+    if not (surface.IsVPeriodic() and not surface.IsUPeriodic() and surface.UDegree() == 2
+            and surface.NbUPoles() == 3 and surface.VDegree() == 3 and surface.IsCNv(2)
+            and surface.VKnotDistribution() == GeomAbs_BSplKnotDistribution.GeomAbs_Uniform):
+        return None
+    arrays = known_surface_arrays(surface)
+    if arrays is None or not _whole_strip(face, tol):
+        return None
+    poles, weights = arrays
+    axis = turned_axis(poles, weights, tol)
+    if axis is None:
+        return None
+    centre, direction = axis
+    m = poles.shape[1]
+    twice, twice_coarse, size, normal_sum = _first_span(poles[:, :4], weights[:, :4], centre)
+    if not abs(twice - twice_coarse) <= rel * max(size, 1e-300):
+        return None
+    sign = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
+    x0 = np.asarray(near, dtype=float)
+    # Σ over the m turned spans of ∫ n: the component along the axis, m times
+    axial_area = m * float(normal_sum @ direction)
+    return sign * (m * twice + axial_area * float((centre - x0) @ direction)) / 3.0
+
+
+def _first_span(poles: FloatArray, weights: FloatArray, centre: FloatArray
+                ) -> Tuple[float, float, float, FloatArray]:
+    """On the span of the uniform cubic B-spline along v whose poles are ``poles`` (3, 4, 3)
+    and weights (3, 4), quadratic Bézier across: ∫ (S − c)·(S_u × S_τ) by 32 and by 16
+    Gauss–Legendre nodes across (6 along, exact: see :func:`turned_share`), ∫ |that|, and
+    ∫ S_u × S_τ, shape (3,)."""
+    homogeneous = np.concatenate([poles * weights[..., None], weights[..., None]], axis=2)  # (3, 4, 4)
+    along, along_slopes = _SPAN_BASIS[0] @ homogeneous, _SPAN_BASIS[1] @ homogeneous  # (3, nτ, 4)
+    bern, bern_u, cell, fine_nodes = _ACROSS  # both rules' nodes across, the fine one's first
+    h = np.tensordot(bern, along, 1)  # (nu, nτ, 4)
+    h_u = np.tensordot(bern_u, along, 1)
+    h_t = np.tensordot(bern, along_slopes, 1)
+    w = h[..., 3:]
+    point = h[..., :3] / w
+    d_u = (h_u[..., :3] - point * h_u[..., 3:]) / w
+    d_t = (h_t[..., :3] - point * h_t[..., 3:]) / w
+    normal = np.stack([d_u[..., 1] * d_t[..., 2] - d_u[..., 2] * d_t[..., 1],
+                       d_u[..., 2] * d_t[..., 0] - d_u[..., 0] * d_t[..., 2],
+                       d_u[..., 0] * d_t[..., 1] - d_u[..., 1] * d_t[..., 0]], axis=-1)
+    weighted = cell * ((point - centre) * normal).sum(axis=-1)
+    fine, coarse = float(weighted[:fine_nodes].sum()), float(weighted[fine_nodes:].sum())
+    size = float(np.abs(weighted[:fine_nodes]).sum())
+    return fine, coarse, size, (cell[:fine_nodes, :, None] * normal[:fine_nodes]).sum(axis=(0, 1))
+
+
+def _span_basis(count: int) -> Tuple[FloatArray, FloatArray, FloatArray]:
+    """The uniform cubic B-spline basis on one span and its slopes at ``count``
+    Gauss–Legendre nodes of [0, 1], shapes (count, 4), and the nodes' weights."""
+    tau, weights = _gauss_legendre(count)
+    tau, weights = 0.5 * (tau + 1.0), 0.5 * weights
+    basis = np.stack([(1 - tau) ** 3, 3 * tau ** 3 - 6 * tau ** 2 + 4, -3 * tau ** 3 + 3 * tau ** 2 + 3 * tau + 1,
+                      tau ** 3], axis=1) / 6.0
+    slopes = np.stack([-3 * (1 - tau) ** 2, 9 * tau ** 2 - 12 * tau, -9 * tau ** 2 + 6 * tau + 3,
+                       3 * tau ** 2], axis=1) / 6.0
+    return basis, slopes, weights
+
+
+def _across(counts: Tuple[int, ...], along_weights: FloatArray) -> Tuple[FloatArray, FloatArray, FloatArray, int]:
+    """The quadratic Bernstein basis and its slopes at the Gauss–Legendre nodes of [0, 1]
+    of each count in turn, stacked (shapes (Σ counts, 3)), the tensor rules' cell weights
+    (Σ counts, len(along_weights)), and the first count."""
+    rows = []
+    for count in counts:
+        u, weights = _gauss_legendre(count)
+        u, weights = 0.5 * (u + 1.0), 0.5 * weights
+        rows.append((np.stack([(1 - u) ** 2, 2 * u * (1 - u), u ** 2], axis=1),
+                     np.stack([-2 * (1 - u), 2 - 4 * u, 2 * u], axis=1), weights[:, None] * along_weights[None, :]))
+    bern, bern_u, cell = (np.concatenate(parts) for parts in zip(*rows))
+    return bern, bern_u, cell, counts[0]
+
+
+_SPAN_BASIS = _span_basis(6)
+_ACROSS = _across((32, 16), _SPAN_BASIS[2])
+
+
+def turned_axis(poles: FloatArray, weights: FloatArray, tol: float = 1e-12
+                ) -> Optional[Tuple[FloatArray, FloatArray]]:
+    """(a point of the axis, its unit direction), shapes (3,), about which the poles
+    (rows, m, 3) along each row are one pole turned by 2π/m, one way or the other, each
+    row with one weight (rows, m); None when they are not, to ``tol`` of their extent."""
+    m = poles.shape[1]
+    if m < 4 or np.abs(weights - weights[:, :1]).max() > 1e-13 * np.abs(weights).max():
+        return None
+    extent = float(np.ptp(poles.reshape(-1, 3), axis=0).max())
+    limit = tol * max(extent, 1e-300)
+    centre = poles[0].mean(axis=0)  # the centroid of m points equally spaced on a circle: its centre
+    spread = poles[0] - centre
+    direction = np.linalg.eigh(spread.T @ spread)[1][:, 0]  # the normal of the row's plane
+    following = np.roll(poles, -1, axis=1)
+    offsets = poles - centre
+    axial = (offsets @ direction)[..., None] * direction
+    radial = offsets - axial
+    ortho = np.stack([direction[1] * radial[..., 2] - direction[2] * radial[..., 1],
+                      direction[2] * radial[..., 0] - direction[0] * radial[..., 2],
+                      direction[0] * radial[..., 1] - direction[1] * radial[..., 0]], axis=-1)
+    angle = 2.0 * math.pi / m
+    for turn in (angle, -angle):
+        turned = centre + axial + math.cos(turn) * radial + math.sin(turn) * ortho
+        if np.abs(turned - following).max() <= limit:
+            return centre, direction
+    return None
+
+
+def _whole_strip(face: TopoDS_Face, tol: float) -> bool:
+    """Whether a face is its V-periodic surface whole: its edges seams (or degenerate)
+    and lines on u = 0 or u = 1 (Geom2d lines along v, or B-splines with every pole on
+    one of them), with both of those and a seam among them."""
+    from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
+    from OCP.TopExp import TopExp_Explorer
+
+    found = set()
+    explorer = TopExp_Explorer(face, TopAbs_EDGE)
+    while explorer.More():
+        edge = TopoDS.Edge_s(explorer.Current())
+        explorer.Next()
+        if BRep_Tool.Degenerated_s(edge):
+            continue
+        if BRep_Tool.IsClosed_s(edge, face):
+            found.add("seam")
+            continue
+        pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0)
+        if isinstance(pcurve, Geom2d_Line):
+            line = pcurve.Lin2d()
+            if abs(line.Direction().X()) > tol:
+                return False
+            us = [line.Location().X()]
+        elif isinstance(pcurve, Geom2d_BSplineCurve):
+            us = [pcurve.Pole(i).X() for i in range(1, pcurve.NbPoles() + 1)]
+        else:
+            return False
+        for side in (0.0, 1.0):
+            if all(abs(u - side) <= tol for u in us):
+                found.add(side)
+                break
+        else:
+            return False
+    return found == {"seam", 0.0, 1.0}
+
+
 def _long_pcurve(face: TopoDS_Face, many: int) -> bool:
     """Whether one of the face's pcurves is a B-spline of at least ``many`` poles."""
     from OCP.Geom2d import Geom2d_BSplineCurve
@@ -683,6 +866,10 @@ def shares_about(faces: Sequence[TopoDS_Face], points: Sequence[FloatArray], nea
     x0 = np.asarray(near, dtype=float)
     total = 0.0
     for face, point in zip(faces, points):
+        turned = turned_share(face, x0)  # exact about any point
+        if turned is not None:
+            total += turned
+            continue
         x1 = np.asarray(point, dtype=float)
         box = face_boxes([face])[0]
         far = float(np.linalg.norm(x1 - x0)) > FAR * float(np.linalg.norm(box[3:] - box[:3]))

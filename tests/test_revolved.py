@@ -408,3 +408,90 @@ def test_a_face_of_many_wires_is_classified_by_the_wires_near_the_point():
     beyond = round_hole(3) + round_hole(7)
     assert [near.contains(u, v) for u, v in beyond] == [whole.contains(u, v) for u, v in beyond]
     assert near._built is not None
+
+
+def _shares_taken(monkeypatch, make, law):
+    """Each blend face whose volume share the insertion took through ``turned_share`` while
+    the blend's arrays were known: (face, the point, what turned_share gave, OCCT's
+    adaptive rule at eps 1e-13 about that point and about two far points, and
+    turned_share about those)."""
+    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+    from OCP.gp import gp_Pnt
+
+    from cq_vrfillet import volumes
+    from cq_vrfillet.check import is_blend_face
+
+    original = volumes.turned_share
+    taken = []
+
+    def spy(face, near, *args, **kwargs):
+        share = original(face, near, *args, **kwargs)
+        if is_blend_face(face):
+            points = [np.asarray(near, dtype=float), np.array([40.0, -70.0, 30.0]), np.array([900.0, 300.0, -500.0])]
+            occt = [BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*p.tolist()), 1e-13).Mass()
+                    for p in points]
+            taken.append((face, share, occt, [original(face, p) for p in points]))
+        return share
+
+    monkeypatch.setattr(volumes, "turned_share", spy)
+    selection = make()
+    result = vr.vr_fillet(selection.findSolid().wrapped, [e.wrapped for e in selection.vals()], law)
+    return result, taken
+
+
+@pytest.mark.parametrize("name", list(RINGS))
+@pytest.mark.parametrize("law", [laws.constant(0.8), laws.chord(1.2)], ids=["constant", "chord"])
+def test_a_ring_blends_share_from_one_span_is_occts(monkeypatch, name, law):
+    """A ring's blend is its first span turned m times about the axis, so its volume
+    share is m times that span's, moved from the axis to any point by its axial vector
+    area (``volumes.turned_share``).  Against OCCT's adaptive rule at eps 1e-13 about the
+    insertion's point and two far ones: within 1e-10 of the share (OCCT's own rule at
+    the insertion's 1e-8 is off by up to 1e-8 there)."""
+    make, _ = RINGS[name]
+    _, taken = _shares_taken(monkeypatch, make, law)
+    assert taken
+    for face, share, occt, ours in taken:
+        assert share is not None and share == ours[0]
+        for reference, value in zip(occt, ours):
+            assert value is not None
+            assert abs(value - reference) <= 1e-10 * max(1.0, abs(reference)), (name, value, reference)
+
+
+def test_the_turned_share_declines_what_is_not_a_whole_ring_blend(monkeypatch):
+    """Not a ring (the cylinder on the 30° plate: closed, its poles not turned copies),
+    not our surface (a copy of a ring's, whose arrays no one keeps), not the whole
+    surface (a face on half of a ring's), poles turned but one moved by 1e-9 of the
+    part, or weights that change along a row: None, and OCCT's rule takes the share."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+
+    from cq_vrfillet import volumes
+    from cq_vrfillet.occt_geometry import known_surface_arrays
+
+    _, plate = _shares_taken(monkeypatch, cylinder_on_plate_ring, laws.constant(1.0))
+    assert plate and all(share is None for _, share, _, _ in plate)
+
+    declined = []
+    original = volumes.turned_share
+
+    def spy(face, near, *args, **kwargs):
+        share = original(face, near, *args, **kwargs)
+        surface = BRep_Tool.Surface_s(face)
+        arrays = known_surface_arrays(surface) if share is not None else None
+        if arrays is not None:
+            copy = BRepBuilderAPI_MakeFace(surface.Copy(), 1e-7).Face()
+            half = BRepBuilderAPI_MakeFace(surface, 0.0, 1.0, 0.0, 0.5, 1e-7).Face()
+            poles, weights = (np.array(a) for a in arrays)
+            assert volumes.turned_axis(poles, weights) is not None
+            moved = poles.copy()
+            moved[1, 7, 0] += 1e-9 * np.ptp(poles.reshape(-1, 3), axis=0).max()
+            uneven = weights.copy()
+            uneven[1, 3] *= 1.0 + 1e-9
+            declined.append((original(copy, near), original(half, near), volumes.turned_axis(moved, weights),
+                             volumes.turned_axis(poles, uneven)))
+        return share
+
+    monkeypatch.setattr(volumes, "turned_share", spy)
+    selection = top_ring()
+    vr.vr_fillet(selection.findSolid().wrapped, [e.wrapped for e in selection.vals()], laws.constant(1.0))
+    assert declined and all(value is None for row in declined for value in row)
