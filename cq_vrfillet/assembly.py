@@ -114,33 +114,56 @@ def _region_solid(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region
     return _assembled(before, untouched, sewn), sewing
 
 
-def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: Sequence[TopoDS_Face],
-               settled: Sequence[Tuple[TopoDS_Face, int]] = ()) -> Optional[TopoDS_Shape]:
+def _assembled(before: TopoDS_Shape, untouched: Optional[Sequence[TopoDS_Face]], region: Sequence[TopoDS_Face],
+               settled: Sequence[Tuple[TopoDS_Face, int]] = (),
+               removed: Optional[TopTools_IndexedMapOfShape] = None) -> Optional[TopoDS_Shape]:
     """The solid whose shells are ``before``'s untouched faces, as they are, the
     ``settled`` faces, as they are, each in the shell its index names (the k-th shell of
     ``before``), and the ``region`` faces, which share their edges with each other and
     with those, turned to match them (:func:`_oriented_like`); None when that is
-    contradictory or a shell so made is not closed and coherent."""
+    contradictory or a shell so made is not closed and coherent.  The untouched faces are
+    ``untouched``, or (``untouched`` None) every face of ``before`` but those of
+    ``removed``: a few faces looked up for each of a large part's thousand, where a list
+    of the thousand is looked up in every shell."""
     from OCP.BRep import BRep_Builder
     from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
 
     # the untouched faces as oriented in the solid, by shell (all shells are rebuilt
-    # forward, so their faces keep the orientation they had in the solid)
+    # forward, so their faces keep the orientation they had in the solid), and the faces
+    # each shell loses
     shell_maps = []
     for shell in subshapes(before, TopAbs_SHELL):
         shell_map = TopTools_IndexedMapOfShape()
         TopExp.MapShapes_s(shell, TopAbs_FACE, shell_map)
         shell_maps.append(shell_map)
-    groups: List[List[TopoDS_Face]] = [[] for _ in shell_maps]
-    kept_maps = [TopTools_IndexedMapOfShape() for _ in shell_maps]
-    group_of = {}
-    for face in untouched:
-        k = next((k for k, shell_map in enumerate(shell_maps) if shell_map.Contains(face)), -1)
-        if k < 0:
-            return None
-        groups[k].append(face)
-        kept_maps[k].Add(face)
-        group_of[hash(face)] = k
+    groups: List[List[TopoDS_Shape]] = [[] for _ in shell_maps]
+    gone: List[List[TopoDS_Shape]] = [[] for _ in shell_maps]
+    if untouched is None:
+        for shell_map, kept, went in zip(shell_maps, groups, gone):
+            is_removed = removed.Contains
+            for face in (shell_map.FindKey(i) for i in range(1, shell_map.Extent() + 1)):
+                (went if is_removed(face) else kept).append(face)
+
+        def shell_of(face: TopoDS_Shape) -> int:  # of an untouched face of before, else -1
+            if removed.Contains(face):
+                return -1
+            return next((k for k, shell_map in enumerate(shell_maps) if shell_map.Contains(face)), -1)
+    else:
+        group_of = {}
+        kept_maps = [TopTools_IndexedMapOfShape() for _ in shell_maps]
+        for face in untouched:
+            k = next((k for k, shell_map in enumerate(shell_maps) if shell_map.Contains(face)), -1)
+            if k < 0:
+                return None
+            groups[k].append(face)
+            kept_maps[k].Add(face)
+            group_of[hash(face)] = k
+        for shell_map, kept_map, went in zip(shell_maps, kept_maps, gone):
+            went.extend(face for face in (shell_map.FindKey(i) for i in range(1, shell_map.Extent() + 1))
+                        if not kept_map.Contains(face))
+
+        def shell_of(face: TopoDS_Shape) -> int:
+            return group_of.get(hash(face), -1)
     for face, k in settled:
         groups[k].append(face)
     if not all(groups):
@@ -150,9 +173,9 @@ def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: S
     for face in region:
         for edge in subshapes(face, TopAbs_EDGE):
             for neighbour in table.faces_of_edge(edge):
-                if hash(neighbour) in group_of:
+                if not border.Contains(neighbour) and shell_of(neighbour) >= 0:
                     border.Add(neighbour)
-    fixed = [(TopoDS.Face_s(border.FindKey(i)), group_of[hash(border.FindKey(i))])
+    fixed = [(TopoDS.Face_s(border.FindKey(i)), shell_of(border.FindKey(i)))
              for i in range(1, border.Extent() + 1)] + list(settled)
     oriented = _oriented_like(fixed, region)
     if oriented is None:
@@ -174,7 +197,7 @@ def _assembled(before: TopoDS_Shape, untouched: Sequence[TopoDS_Face], region: S
     added: List[List[TopoDS_Face]] = [[] for _ in shell_maps]
     for face, k in list(settled) + oriented:
         added[k].append(face)
-    return solid if shells_closed_where_changed(solid, shell_maps, kept_maps, added, table.edges) else None
+    return solid if shells_closed_where_changed(solid, shell_maps, gone, added, table.edges) else None
 
 
 #: from this many faces on, a solid's shells are checked where they changed

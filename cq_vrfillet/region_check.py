@@ -73,12 +73,13 @@ def shells_closed(shape: TopoDS_Shape) -> bool:
 
 
 def shells_closed_where_changed(solid: TopoDS_Shape, before_shells: Sequence[TopTools_IndexedMapOfShape],
-                                kept: Sequence[TopTools_IndexedMapOfShape], new: Sequence[Sequence[TopoDS_Face]],
+                                gone: Sequence[Sequence[TopoDS_Shape]], new: Sequence[Sequence[TopoDS_Face]],
                                 before_edges: TopTools_IndexedMapOfShape) -> bool:
-    """:func:`shells_closed` of ``solid``, whose k-th shell is made of faces of the k-th
-    shell of a closed, coherent solid ``before`` (those in ``kept[k]``, as they are in
-    ``before``) and of the faces ``new[k]`` (as they are in ``solid``); ``before_shells[k]``
-    maps that shell's faces as they are in ``before``, ``before_edges`` its edges.
+    """:func:`shells_closed` of ``solid``, whose k-th shell is made of the faces of the
+    k-th shell of a closed, coherent solid ``before`` less ``gone[k]`` (the others as they
+    are in ``before``) and of the faces ``new[k]`` (as they are in ``solid``);
+    ``before_shells[k]`` maps that shell's faces as they are in ``before``, ``before_edges``
+    its edges.
 
     In ``before`` each edge but a degenerate one was run once each way (by its two
     faces, or twice by a seam's one face).  The faces that went take their runs of their
@@ -107,11 +108,9 @@ def shells_closed_where_changed(solid: TopoDS_Shape, before_shells: Sequence[Top
 
     if len(subshapes(solid, TopAbs_SHELL)) != len(before_shells):
         return False
-    for faces, kept_map, added in zip(before_shells, kept, new):
+    for went, added in zip(gone, new):
         runs: dict = {}  # an edge's key: [the edge, its runs forward, its runs reversed] in solid less before
-        gone = [face for face in (faces.FindKey(i) for i in range(1, faces.Extent() + 1))
-                if not kept_map.Contains(face)]
-        if not (all(count(face, -1, runs) for face in gone) and all(count(face, 1, runs) for face in added)):
+        if not (all(count(face, -1, runs) for face in went) and all(count(face, 1, runs) for face in added)):
             return shells_closed(solid)
         for edge, forward, backward in runs.values():
             if BRep_Tool.Degenerated_s(TopoDS.Edge_s(edge)):

@@ -505,6 +505,8 @@ def test_the_shell_check_where_changed_says_what_the_whole_shell_check_says(case
     on each solid it judged (all closed), and on the same solid with one new face left
     out (an open shell) or turned over (an incoherent one) it refuses as BRepCheck_Shell
     does."""
+    from OCP.TopTools import TopTools_IndexedMapOfShape
+
     from cq_vrfillet.region_check import shells_closed, shells_closed_where_changed
     from test_real_part import _rims
 
@@ -518,17 +520,23 @@ def test_the_shell_check_where_changed_says_what_the_whole_shell_check_says(case
         solid, edges, radius = _in_place_cases()[case]()
         vr.vr_fillet(solid, edges, laws.constant(radius))
     assert calls
-    for (solid, before_shells, kept, new, before_edges), answer in calls:
+    for (solid, before_shells, gone, new, before_edges), answer in calls:
         assert answer is True and shells_closed(solid)
-        kept_faces = [[TopoDS.Face_s(m.FindKey(i)) for i in range(1, m.Extent() + 1)] for m in kept]
+        kept_faces = []
+        for shell_map, went in zip(before_shells, gone):
+            went_map = TopTools_IndexedMapOfShape()
+            for face in went:
+                went_map.Add(face)
+            kept_faces.append([TopoDS.Face_s(shell_map.FindKey(i)) for i in range(1, shell_map.Extent() + 1)
+                               if not went_map.Contains(shell_map.FindKey(i))])
         for k, added in enumerate(new):
             for j in range(len(added)):
                 for faces in ([f for i, f in enumerate(added) if i != j],
                               [f if i != j else TopoDS.Face_s(f.Reversed()) for i, f in enumerate(added)]):
                     changed = [faces if i == k else list(other) for i, other in enumerate(new)]
-                    broken = _solid_of_shells([kept_faces[i] + changed[i] for i in range(len(kept))])
+                    broken = _solid_of_shells([kept_faces[i] + changed[i] for i in range(len(gone))])
                     assert not shells_closed(broken)
-                    assert not shells_closed_where_changed(broken, before_shells, kept, changed, before_edges)
+                    assert not shells_closed_where_changed(broken, before_shells, gone, changed, before_edges)
 
 
 @pytest.mark.parametrize("case", list(_in_place_cases()) + ["ten rims"])

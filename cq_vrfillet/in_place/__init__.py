@@ -63,7 +63,7 @@ import numpy as np
 
 from OCP.BRep import BRep_Tool
 from OCP.Geom import Geom_Plane
-from OCP.TopAbs import TopAbs_FACE, TopAbs_FORWARD, TopAbs_SHELL
+from OCP.TopAbs import TopAbs_FORWARD, TopAbs_SHELL
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
 
@@ -222,7 +222,6 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     base_map = TopTools_IndexedMapOfShape()
     for face in base + [end.face for end in ends]:
         base_map.Add(face)
-    untouched = [f for f in subshapes(shape, TopAbs_FACE) if not base_map.Contains(f)]
     shells = [_face_map(shell) for shell in subshapes(shape, TopAbs_SHELL)]
     settled = []
     for old, new in new_faces:
@@ -230,7 +229,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         if k < 0:
             return None
         settled.append((new, k))
-    solid = T._assembled(shape, untouched, blend_faces, settled)
+    solid = T._assembled(shape, None, blend_faces, settled, removed=base_map)
     if solid is None:
         log.debug("in place: the rebuilt faces do not make a closed shell; splitting instead")
         return None
