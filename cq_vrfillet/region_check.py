@@ -143,7 +143,7 @@ def _shells_keep_their_sense(shape: TopoDS_Shape, before_faces: TopTools_Indexed
 
 
 def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape, shells_known: bool = False,
-                        edges_kept: bool = False) -> bool:
+                        edges_kept: bool = False, new_faces: Optional[Sequence[TopoDS_Face]] = None) -> bool:
     """``BRepCheck_Analyzer``'s verdict where ``shape`` differs from ``before``, and its shells whole.
 
     The faces looked at are :func:`changed_region`'s: the new faces, and the untouched
@@ -184,6 +184,9 @@ def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape, shells_known:
     only what they read in ``before``, so their checks are ``before``'s and are not
     run: the region is the new faces, and of each only its new wires with the wires
     near them (on 11752.stp's ten rims, 186 faces and 177 kept hole wires fewer).
+    ``new_faces``, with ``edges_kept``: the faces of ``shape`` that ``before`` does not
+    have, as ``shape`` holds them, from the caller that made them (the in-place
+    insertion), so that they are not looked for among a large part's thousand (1 ms).
     """
     from OCP.BRepCheck import BRepCheck_NoError, BRepCheck_Solid
 
@@ -196,7 +199,7 @@ def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape, shells_known:
         check.Minimum()
         if any(status != BRepCheck_NoError for status in check.Status()):
             return False
-    checks = _region_checks(shape, before, before_faces, edges_kept)
+    checks = _region_checks(shape, before, before_faces, edges_kept, new_faces)
     # on OCCT's thread pool: the same verdict, 0.6 of the time on a large part's region
     if checks.analysed and not BRepCheck_Analyzer(_compound(checks.analysed), True, True).IsValid():
         return False
@@ -227,7 +230,7 @@ class _RegionChecks:
 
 
 def _region_checks(shape: TopoDS_Shape, before: TopoDS_Shape, before_faces: TopTools_IndexedMapOfShape,
-                   edges_kept: bool = False) -> _RegionChecks:
+                   edges_kept: bool = False, new_faces: Optional[Sequence[TopoDS_Face]] = None) -> _RegionChecks:
     """The checks of :func:`valid_where_changed` for each face of :func:`changed_region`.
 
     A face of few wires is checked whole.  An untouched face: the wires through a vertex of
@@ -239,8 +242,10 @@ def _region_checks(shape: TopoDS_Shape, before: TopoDS_Shape, before_faces: TopT
     With ``edges_kept`` (before's edges and vertices as they were) the region is the new
     faces alone, and a new face's kept wires away from its new ones are not checked in
     its context: they read the same surface, location, sense, edges and vertices as in
-    the face of ``before`` they come from."""
-    if edges_kept:
+    the face of ``before`` they come from; ``new_faces``, when given, are those faces."""
+    if edges_kept and new_faces is not None:
+        region, border = list(new_faces), None
+    elif edges_kept:
         faces = adjacency(shape).faces
         region = [TopoDS.Face_s(face) for face in (faces.FindKey(i) for i in range(1, faces.Extent() + 1))
                   if not before_faces.Contains(face)]

@@ -261,12 +261,20 @@ def _face_at(shape: TopoDS_Shape, axis: int, side: float) -> TopoDS_Shape:
 
 def _recording_checks(monkeypatch) -> list:
     """Every (shape, before, answer) the insertions ask of ``valid_where_changed``: the
-    real function, called where the package calls it."""
+    real function, called where the package calls it.  Where the caller names the new
+    faces (the in-place insertion), they are the faces of ``shape`` that ``before`` does
+    not have, each once, as ``shape`` holds them (the same orientation)."""
     calls = []
     check = topology.valid_where_changed
 
-    def recorded(shape, before, shells_known=False, edges_kept=False):
-        answer = check(shape, before, shells_known, edges_kept)
+    def recorded(shape, before, shells_known=False, edges_kept=False, new_faces=None):
+        if new_faces is not None:
+            found = _new_faces(shape, before)
+            assert len(new_faces) == len(found)
+            for face in found:
+                (named,) = [f for f in new_faces if f.IsSame(face)]
+                assert named.Orientation() == face.Orientation()
+        answer = check(shape, before, shells_known, edges_kept, new_faces)
         calls.append((shape, before, answer))
         return answer
 

@@ -235,13 +235,15 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         return None
     in_solid = _face_map(solid)
     blend_faces = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in blend_faces]
+    rebuilt = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(new))) for _, new in new_faces]
     # the blends' edges lie between the new faces: their map, not the whole solid's
-    around = adjacency(_compound(blend_faces + [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(new)))
-                                                for _, new in new_faces]))
+    around = adjacency(_compound(blend_faces + rebuilt))
     for face in blend_faces:
         T.sharpen_pcurves(solid, face, joins=join_edges, around=around)
-    # before's edges and vertices are as they were: every piece, shortened edge and face is new
-    if not T.valid_where_changed(solid, shape, shells_known=True, edges_kept=True):  # through topology, where spies look
+    # before's edges and vertices are as they were: every piece, shortened edge and face is
+    # new, and the new faces are the blends and the rebuilt faces
+    if not T.valid_where_changed(solid, shape, shells_known=True, edges_kept=True,  # through topology, where spies look
+                                 new_faces=blend_faces + rebuilt):
         log.debug("in place: the rebuilt faces do not make a valid solid; splitting instead")
         return None
     # the change: the blends' shares less the strips' (the faces' other wires cancel)
