@@ -481,7 +481,7 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
         if not isinstance(fit, RingCurves):  # the rows' knots and points, whose feet the pcurves go through
             rows = (blend.knots, lambda alpha, beta: blend.evaluate([alpha], beta)[0])
         face = with_linkage_pcurves(face, fit, setup.face_p, setup.face_q, rows=rows)
-    return face, _inside_point(blend, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
+    return face, _inside_point(face.surface, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
 
 
 def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]], topo_edges: Sequence[TopoDS_Edge],
@@ -884,10 +884,14 @@ def _theta_at(setup: Any) -> float:
     return angle_between(n_p, n_q)
 
 
-def _inside_point(blend: Any, fit: Any, edge: TopoDS_Edge) -> np.ndarray:
-    """A point of the blend's middle cross section nearest the edge's midpoint."""
+def _inside_point(surface: Any, fit: Any, edge: TopoDS_Edge) -> np.ndarray:
+    """A point of the blend's middle cross section nearest the edge's midpoint: at the
+    nearest of 129 ball centres along β, then of 33 between that one's neighbours (to
+    1/2048 of β, as 2001 samples found it, at a twelfth of the evaluations), on the
+    blend's OCCT surface (u = α, v = β)."""
     mid = edge_point_and_tangent(edge, 0.5)[0]
-    beta = np.linspace(0.0, 1.0, 2001)
-    centres = fit.centre(beta)
-    best = float(beta[int(np.argmin(np.linalg.norm(centres - mid, axis=1)))])
-    return blend.evaluate([0.5], [best])[0, 0]
+    coarse = np.linspace(0.0, 1.0, 129)
+    k = int(np.argmin(np.linalg.norm(fit.centre(coarse) - mid, axis=1)))
+    fine = np.linspace(coarse[max(k - 1, 0)], coarse[min(k + 1, coarse.size - 1)], 33)
+    best = float(fine[int(np.argmin(np.linalg.norm(fit.centre(fine) - mid, axis=1)))])
+    return np.array(surface.Value(0.5, best).Coord())
