@@ -128,7 +128,8 @@ def test_the_shapefix_fallback_does_not_change_the_callers_solid(monkeypatch):
     from cq_vrfillet import assembly, topology
 
     for module in (topology, assembly):  # the in-place and stitched paths', the sewn path's
-        monkeypatch.setattr(module, "valid_where_changed", lambda shape, before, shells_known=False, edges_kept=False: False)
+        monkeypatch.setattr(module, "valid_where_changed",
+                            lambda shape, before, shells_known=False, edges_kept=False, new_faces=None: False)
     case = {"family": "cylinder_plate", "dims": {"plate": 20.0, "thickness": 3.6181, "incline": 38.3834,
                                                  "radius": 1.5, "height": 6.0},
             "focus": False, "picks": [83, 83, 83], "law": {"name": "constant", "r0": 1.0, "c": 1.0},

@@ -303,8 +303,8 @@ def test_rib_toe_whose_linkage_runs_on_past_the_end_faces(radius, monkeypatch):
     checks = []
     original = topology.valid_where_changed
 
-    def recorded(shape, before, shells_known=False, edges_kept=False):
-        checks.append(original(shape, before, shells_known, edges_kept))
+    def recorded(shape, before, shells_known=False, edges_kept=False, new_faces=None):
+        checks.append(original(shape, before, shells_known, edges_kept, new_faces))
         return checks[-1]
 
     monkeypatch.setattr(topology, "valid_where_changed", recorded)
