@@ -52,6 +52,8 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
         if share is None:
             share = turned_share(face, x0)
         if share is None:
+            share = straight_share(face, x0)
+        if share is None:
             share = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), point, eps).Mass()
         total += share
     return float(total)
@@ -533,6 +535,7 @@ def _across(counts: Tuple[int, ...], along_weights: FloatArray) -> Tuple[FloatAr
 
 
 _SPAN_BASIS = _span_basis(6)
+_ARC = _across((32, 16), np.ones(1))
 _ACROSS = _across((32, 16), _SPAN_BASIS[2])
 
 
@@ -598,6 +601,125 @@ def _whole_strip(face: TopoDS_Face, tol: float) -> bool:
         else:
             return False
     return found == {"seam", 0.0, 1.0}
+
+
+# -- a straight blend ------------------------------------------------------------------------
+def straight_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol: float = 1e-12) -> Optional[float]:
+    """The share ∫ (x − x0)·n dA / 3 of a straight blend trimmed square, from its first
+    cross section.
+
+    A blend between two planes (:func:`cq_vrfillet.fit.straight_fit`) is a rational
+    B-spline, quadratic across (u ∈ [0, 1], three rows of poles) and cubic along v, whose
+    poles along each row are the first one moved along one direction D in proportion to
+    the knots' Greville abscissae γ_j, with one weight a row (:func:`straight_direction`
+    measures that on the poles).  A B-spline reproduces a linear function from its values
+    at the Greville abscissae, so the surface is S(u, v) = A(u) + (v − γ_0) D, A the
+    rational arc of the first poles: an extrusion.  Its normal A'(u) × D is square to D,
+    so over the rectangle [0, 1] × [v0, v1] the share is (v1 − v0) ∫ (A − x0)·(A' × D) du / 3,
+    by Gauss–Legendre rules of 16 and 32 nodes that must agree to ``rel``.  OCCT's
+    adaptive rule takes about 0.3 ms on a box edge's blend, this a tenth of that.
+
+    Only for a face whose edges all lie on the sides of one such rectangle of its surface
+    (lines or B-splines with every pole there), unplaced, of a surface whose arrays this
+    package made (:func:`cq_vrfillet.occt_geometry.known_surface_arrays`); None otherwise,
+    and where the poles are not so moved to ``tol`` of their extent.
+    """
+    from OCP.BRepTools import BRepTools
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.TopAbs import TopAbs_REVERSED
+    from OCP.TopLoc import TopLoc_Location
+
+    from .occt_geometry import known_surface_arrays
+
+    location = TopLoc_Location()
+    surface = BRep_Tool.Surface_s(face, location)
+    if not (location.IsIdentity() and isinstance(surface, Geom_BSplineSurface)):
+        return None
+    if surface.IsUPeriodic() or surface.IsVPeriodic() or surface.UDegree() != 2 or surface.NbUPoles() != 3:
+        return None
+    arrays = known_surface_arrays(surface)
+    if arrays is None:
+        return None
+    poles, weights = arrays
+    flat = surface.VKnotSequence()
+    knots = np.array([flat.Value(i) for i in range(flat.Lower(), flat.Upper() + 1)])
+    direction = straight_direction(poles, weights, knots, surface.VDegree(), tol)
+    if direction is None:
+        return None
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    if abs(u0) > tol or abs(u1 - 1.0) > tol or not _on_rectangle(face, (0.0, 1.0, v0, v1), tol):
+        return None
+    bern, bern_u, cells, fine_nodes = _ARC
+    cell = cells[:, 0]
+    homogeneous = np.c_[poles[:, 0] * weights[:, :1], weights[:, :1]]  # (3, 4): the first cross section
+    h, h_u = bern @ homogeneous, bern_u @ homogeneous
+    w = h[:, 3:]
+    point = h[:, :3] / w
+    slope = (h_u[:, :3] - point * h_u[:, 3:]) / w
+    normal = np.cross(slope, direction)
+    weighted = cell * ((point - np.asarray(near, dtype=float)) * normal).sum(axis=1)
+    fine, coarse = float(weighted[:fine_nodes].sum()), float(weighted[fine_nodes:].sum())
+    if not abs(fine - coarse) <= rel * max(float(np.abs(weighted[:fine_nodes]).sum()), 1e-300):
+        return None
+    sign = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
+    return sign * (v1 - v0) * fine / 3.0
+
+
+def straight_direction(poles: FloatArray, weights: FloatArray, knots: FloatArray, degree: int,
+                       tol: float = 1e-12) -> Optional[FloatArray]:
+    """D, shape (3,), such that the poles (rows, n, 3) along each row are its first pole
+    moved by (γ_j − γ_0) D, γ the Greville abscissae of the full knot vector ``knots``
+    of the given degree, each row with one weight (rows, n); None when they are not, to
+    ``tol`` of their extent."""
+    n = poles.shape[1]
+    if n < 2 or knots.size != n + degree + 1 or \
+            np.abs(weights - weights[:, :1]).max() > 1e-13 * np.abs(weights).max():
+        return None
+    greville = np.array([knots[j + 1:j + degree + 1].mean() for j in range(n)])
+    run = greville - greville[0]
+    if run[-1] <= 0.0:
+        return None
+    direction = (poles[0, -1] - poles[0, 0]) / run[-1]
+    extent = float(np.ptp(poles.reshape(-1, 3), axis=0).max())
+    moved = poles[:, :1] + run[None, :, None] * direction
+    if np.abs(moved - poles).max() > tol * max(extent, 1e-300):
+        return None
+    return direction
+
+
+def _on_rectangle(face: TopoDS_Face, box: Tuple[float, float, float, float], tol: float) -> bool:
+    """Whether every edge of a face lies on a side of the parameter rectangle ``box``
+    (u0, u1, v0, v1): its pcurve a line along that side, or a B-spline with every pole on
+    it; each side taken (so the boundary is the rectangle's)."""
+    from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
+    from OCP.TopExp import TopExp_Explorer
+
+    u0, u1, v0, v1 = box
+    sides = ((0, u0), (0, u1), (1, v0), (1, v1))  # (coordinate, value)
+    found = set()
+    explorer = TopExp_Explorer(face, TopAbs_EDGE)
+    while explorer.More():
+        edge = TopoDS.Edge_s(explorer.Current())
+        explorer.Next()
+        if BRep_Tool.Degenerated_s(edge):
+            continue
+        pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0)
+        if isinstance(pcurve, Geom2d_Line):
+            line = pcurve.Lin2d()
+            location, along = line.Location().Coord(), line.Direction().Coord()
+            points = [location]
+            across = [abs(along[1]) <= tol, abs(along[0]) <= tol]  # runs along u (v fixed), along v (u fixed)
+        elif isinstance(pcurve, Geom2d_BSplineCurve):
+            points = [pcurve.Pole(i).Coord() for i in range(1, pcurve.NbPoles() + 1)]
+            across = [True, True]
+        else:
+            return False
+        side = next((k for k, (c, value) in enumerate(sides)
+                     if across[1 - c] and all(abs(p[c] - value) <= tol * max(1.0, abs(value)) for p in points)), None)
+        if side is None:
+            return False
+        found.add(side)
+    return found == {0, 1, 2, 3}
 
 
 def _long_pcurve(face: TopoDS_Face, many: int) -> bool:
@@ -866,7 +988,9 @@ def shares_about(faces: Sequence[TopoDS_Face], points: Sequence[FloatArray], nea
     x0 = np.asarray(near, dtype=float)
     total = 0.0
     for face, point in zip(faces, points):
-        turned = turned_share(face, x0)  # exact about any point
+        turned = turned_share(face, x0)  # exact about any point, as straight_share is
+        if turned is None:
+            turned = straight_share(face, x0)
         if turned is not None:
             total += turned
             continue

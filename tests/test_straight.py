@@ -177,3 +177,87 @@ def test_fillets_with_the_straight_spine_are_the_marched_spine_fillets(make, mon
     assert a.isValid() and b.isValid()
     assert len(a.Faces()) == len(b.Faces())
     assert volume(straight) == pytest.approx(volume(marched), rel=1e-12)
+
+
+def _slanted_ends():
+    """A trapezoid prism's top front edge: between two planes, its end faces slanted at
+    about 63° to it, so that they cut the blend along curves that are no iso-lines."""
+    solid = cq.Workplane("XY").polyline([(0, 0), (10, 0), (8, 4), (2, 4)]).close().extrude(3).val()
+    edge = [e for e in solid.Edges() if abs(e.Center().y) < 1e-9 and abs(e.Center().z - 3) < 1e-9]
+    return solid, edge[0]
+
+
+def _straight_shares(monkeypatch, make, law):
+    """Each blend face whose volume share went through ``straight_share`` during one
+    vr_fillet: (what it gave about the insertion's point, OCCT's adaptive rule at eps
+    1e-13 about that point and two far ones, straight_share about those, the face's
+    surface arrays while they were known)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+    from OCP.gp import gp_Pnt
+
+    from cq_vrfillet import volumes
+    from cq_vrfillet.check import is_blend_face
+    from cq_vrfillet.occt_geometry import known_surface_arrays
+
+    original = volumes.straight_share
+    taken = []
+
+    def spy(face, near, *args, **kwargs):
+        share = original(face, near, *args, **kwargs)
+        if is_blend_face(face):
+            points = [np.asarray(near, dtype=float), np.array([40.0, -70.0, 30.0]), np.array([900.0, 300.0, -500.0])]
+            occt = [BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*p.tolist()), 1e-13).Mass()
+                    for p in points]
+            surface = BRep_Tool.Surface_s(face)
+            taken.append((face, share, occt, [original(face, p) for p in points], surface,
+                          known_surface_arrays(surface)))
+        return share
+
+    monkeypatch.setattr(volumes, "straight_share", spy)
+    solid, edge = make()
+    vr_fillet(solid, [edge], law)
+    return taken
+
+
+@pytest.mark.parametrize("law", [laws.constant(1.0), laws.chord(1.5)], ids=lambda law: law.name)
+@pytest.mark.parametrize("part", ["box", "L block (concave)", "wedge"])
+def test_a_straight_blends_share_from_its_first_section_is_occts(monkeypatch, part, law):
+    """A blend between two planes is its first cross section moved along a line, and
+    trimmed square by end faces square to the edge: its volume share is the arc's
+    integral times the length (``volumes.straight_share``).  Against OCCT's adaptive rule
+    at eps 1e-13 about the insertion's point and two far ones: within 1e-10."""
+    taken = _straight_shares(monkeypatch, PARTS[part], law)
+    assert taken
+    for face, share, occt, ours, _, _ in taken:
+        assert share is not None and share == ours[0]
+        for reference, value in zip(occt, ours):
+            assert abs(value - reference) <= 1e-10 * max(1.0, abs(reference)), (part, value, reference)
+
+
+def test_the_straight_share_declines_what_is_not_a_square_straight_blend(monkeypatch):
+    """End faces that cut the blend obliquely (no iso-lines), a face on half of a straight
+    blend's surface across, poles moved off the line by 1e-9 of the part, and weights that
+    change along a row: None (OCCT's rule takes the share)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+
+    from cq_vrfillet import volumes
+
+    slanted = _straight_shares(monkeypatch, _slanted_ends, laws.constant(1.0))
+    assert slanted and all(share is None for _, share, _, _, _, _ in slanted)
+    monkeypatch.undo()
+
+    ((face, share, _, _, surface, arrays),) = _straight_shares(monkeypatch, _box, laws.constant(1.0))
+    assert share is not None and arrays is not None
+    half = BRepBuilderAPI_MakeFace(surface, 0.0, 0.5, 0.2, 0.8, 1e-7).Face()
+    assert volumes.straight_share(half, np.zeros(3)) is None
+    poles, weights = (np.array(a) for a in arrays)
+    flat = surface.VKnotSequence()
+    knots = np.array([flat.Value(i) for i in range(flat.Lower(), flat.Upper() + 1)])
+    assert volumes.straight_direction(poles, weights, knots, surface.VDegree()) is not None
+    moved = poles.copy()
+    moved[2, 4, 1] += 1e-9 * np.ptp(poles.reshape(-1, 3), axis=0).max()
+    uneven = weights.copy()
+    uneven[1, 5] *= 1.0 + 1e-9
+    assert volumes.straight_direction(moved, weights, knots, surface.VDegree()) is None
+    assert volumes.straight_direction(poles, uneven, knots, surface.VDegree()) is None
