@@ -330,8 +330,7 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
     from .surfaces.occt import closed_form, from_face
 
     blend_surface = BRep_Tool.Surface_s(blend_face)
-    c1_knots = any(blend_surface.VMultiplicity(i) >= blend_surface.VDegree() - 1
-                   for i in range(2, blend_surface.NbVKnots()))
+    c1_knots = not blend_surface.IsCNv(2)  # an interior knot of multiplicity degree − 1 or more
     if c1_knots:  # long boundaries over a wavy B-spline wall need more points, piece by piece
         max_samples = max(max_samples, 4097)
     builder = BRep_Builder()
