@@ -569,12 +569,19 @@ def turned_axis(poles: FloatArray, weights: FloatArray, tol: float = 1e-12
 
 def _whole_strip(face: TopoDS_Face, tol: float) -> bool:
     """Whether a face is its V-periodic surface whole: its edges seams (or degenerate)
-    and lines on u = 0 or u = 1 (Geom2d lines along v, or B-splines with every pole on
-    one of them), with both of those and a seam among them."""
+    and lines on u = 0 or u = 1, with both of those and a seam among them."""
+    return _sides_taken(face, ((0, 0.0), (0, 1.0)), tol) == {0, 1, "seam"}
+
+
+def _sides_taken(face: TopoDS_Face, sides: Sequence[Tuple[int, float]], tol: float) -> Optional[set]:
+    """The sides of the face's parameter plane its edges lie on: each side (coordinate 0
+    for u, 1 for v; its value) by its index, and "seam" for a seam; degenerate edges left
+    out.  An edge lies on a side when its pcurve is a line along it, or a B-spline with
+    every pole on it (the curve lies in the poles' hull).  None when an edge lies on none."""
     from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
     from OCP.TopExp import TopExp_Explorer
 
-    found = set()
+    found: set = set()
     explorer = TopExp_Explorer(face, TopAbs_EDGE)
     while explorer.More():
         edge = TopoDS.Edge_s(explorer.Current())
@@ -587,20 +594,21 @@ def _whole_strip(face: TopoDS_Face, tol: float) -> bool:
         pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0)
         if isinstance(pcurve, Geom2d_Line):
             line = pcurve.Lin2d()
-            if abs(line.Direction().X()) > tol:
-                return False
-            us = [line.Location().X()]
+            location, along = line.Location().Coord(), line.Direction().Coord()
+            points = [location]
+            runs_along = [abs(along[1]) <= tol, abs(along[0]) <= tol]  # along u (v fixed), along v (u fixed)
         elif isinstance(pcurve, Geom2d_BSplineCurve):
-            us = [pcurve.Pole(i).X() for i in range(1, pcurve.NbPoles() + 1)]
+            points = [pcurve.Pole(i).Coord() for i in range(1, pcurve.NbPoles() + 1)]
+            runs_along = [True, True]
         else:
-            return False
-        for side in (0.0, 1.0):
-            if all(abs(u - side) <= tol for u in us):
-                found.add(side)
-                break
-        else:
-            return False
-    return found == {"seam", 0.0, 1.0}
+            return None
+        side = next((k for k, (c, value) in enumerate(sides)
+                     if runs_along[1 - c] and all(abs(p[c] - value) <= tol * max(1.0, abs(value)) for p in points)),
+                    None)
+        if side is None:
+            return None
+        found.add(side)
+    return found
 
 
 # -- a straight blend ------------------------------------------------------------------------
@@ -689,37 +697,9 @@ def straight_direction(poles: FloatArray, weights: FloatArray, knots: FloatArray
 
 def _on_rectangle(face: TopoDS_Face, box: Tuple[float, float, float, float], tol: float) -> bool:
     """Whether every edge of a face lies on a side of the parameter rectangle ``box``
-    (u0, u1, v0, v1): its pcurve a line along that side, or a B-spline with every pole on
-    it; each side taken (so the boundary is the rectangle's)."""
-    from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
-    from OCP.TopExp import TopExp_Explorer
-
+    (u0, u1, v0, v1), each side taken (so the boundary is the rectangle's)."""
     u0, u1, v0, v1 = box
-    sides = ((0, u0), (0, u1), (1, v0), (1, v1))  # (coordinate, value)
-    found = set()
-    explorer = TopExp_Explorer(face, TopAbs_EDGE)
-    while explorer.More():
-        edge = TopoDS.Edge_s(explorer.Current())
-        explorer.Next()
-        if BRep_Tool.Degenerated_s(edge):
-            continue
-        pcurve = BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0)
-        if isinstance(pcurve, Geom2d_Line):
-            line = pcurve.Lin2d()
-            location, along = line.Location().Coord(), line.Direction().Coord()
-            points = [location]
-            across = [abs(along[1]) <= tol, abs(along[0]) <= tol]  # runs along u (v fixed), along v (u fixed)
-        elif isinstance(pcurve, Geom2d_BSplineCurve):
-            points = [pcurve.Pole(i).Coord() for i in range(1, pcurve.NbPoles() + 1)]
-            across = [True, True]
-        else:
-            return False
-        side = next((k for k, (c, value) in enumerate(sides)
-                     if across[1 - c] and all(abs(p[c] - value) <= tol * max(1.0, abs(value)) for p in points)), None)
-        if side is None:
-            return False
-        found.add(side)
-    return found == {0, 1, 2, 3}
+    return _sides_taken(face, ((0, u0), (0, u1), (1, v0), (1, v1)), tol) == {0, 1, 2, 3}
 
 
 def _long_pcurve(face: TopoDS_Face, many: int) -> bool:

@@ -167,3 +167,35 @@ def check_spine() -> Callable:
         return defects
 
     return check
+
+
+def recording_shares(monkeypatch, name: str) -> list:
+    """Each blend face whose volume share goes through ``cq_vrfillet.volumes.<name>``
+    (``turned_share``, ``straight_share``) while its arrays are known, recorded by a spy:
+    (the face, what the function gave about the insertion's point, OCCT's adaptive rule at
+    eps 1e-13 about that point and two far ones, the function about those, the face's
+    surface and its arrays)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+    from OCP.gp import gp_Pnt
+
+    from cq_vrfillet import volumes
+    from cq_vrfillet.check import is_blend_face
+    from cq_vrfillet.occt_geometry import known_surface_arrays
+
+    original = getattr(volumes, name)
+    taken = []
+
+    def spy(face, near, *args, **kwargs):
+        share = original(face, near, *args, **kwargs)
+        if is_blend_face(face):
+            points = [np.asarray(near, dtype=float), np.array([40.0, -70.0, 30.0]), np.array([900.0, 300.0, -500.0])]
+            occt = [BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*p.tolist()), 1e-13).Mass()
+                    for p in points]
+            surface = BRep_Tool.Surface_s(face)
+            taken.append((face, share, occt, [original(face, p) for p in points], surface,
+                          known_surface_arrays(surface)))
+        return share
+
+    monkeypatch.setattr(volumes, name, spy)
+    return taken

@@ -23,6 +23,7 @@ from cq_vrfillet.check import blend_faces, continuity, law_residuals
 from cq_vrfillet.edges import edge_surfaces
 from cq_vrfillet.revolved import RingCurves, common_axis, ring_curves, ring_spine
 from cq_vrfillet.topology import volume
+from conftest import recording_shares
 from test_fillet import ANGLE, GAP, cylinder_on_plate_ring, top_ring
 
 
@@ -411,29 +412,9 @@ def test_a_face_of_many_wires_is_classified_by_the_wires_near_the_point():
 
 
 def _shares_taken(monkeypatch, make, law):
-    """Each blend face whose volume share the insertion took through ``turned_share`` while
-    the blend's arrays were known: (face, the point, what turned_share gave, OCCT's
-    adaptive rule at eps 1e-13 about that point and about two far points, and
-    turned_share about those)."""
-    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
-    from OCP.gp import gp_Pnt
-
-    from cq_vrfillet import volumes
-    from cq_vrfillet.check import is_blend_face
-
-    original = volumes.turned_share
-    taken = []
-
-    def spy(face, near, *args, **kwargs):
-        share = original(face, near, *args, **kwargs)
-        if is_blend_face(face):
-            points = [np.asarray(near, dtype=float), np.array([40.0, -70.0, 30.0]), np.array([900.0, 300.0, -500.0])]
-            occt = [BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*p.tolist()), 1e-13).Mass()
-                    for p in points]
-            taken.append((face, share, occt, [original(face, p) for p in points]))
-        return share
-
-    monkeypatch.setattr(volumes, "turned_share", spy)
+    """The result, and each blend face whose share went through ``turned_share``
+    (:func:`conftest.recording_shares`)."""
+    taken = recording_shares(monkeypatch, "turned_share")
     selection = make()
     result = vr.vr_fillet(selection.findSolid().wrapped, [e.wrapped for e in selection.vals()], law)
     return result, taken
@@ -450,7 +431,7 @@ def test_a_ring_blends_share_from_one_span_is_occts(monkeypatch, name, law):
     make, _ = RINGS[name]
     _, taken = _shares_taken(monkeypatch, make, law)
     assert taken
-    for face, share, occt, ours in taken:
+    for face, share, occt, ours, _, _ in taken:
         assert share is not None and share == ours[0]
         for reference, value in zip(occt, ours):
             assert value is not None
@@ -469,7 +450,7 @@ def test_the_turned_share_declines_what_is_not_a_whole_ring_blend(monkeypatch):
     from cq_vrfillet.occt_geometry import known_surface_arrays
 
     _, plate = _shares_taken(monkeypatch, cylinder_on_plate_ring, laws.constant(1.0))
-    assert plate and all(share is None for _, share, _, _ in plate)
+    assert plate and all(share is None for _, share, _, _, _, _ in plate)
 
     declined = []
     original = volumes.turned_share

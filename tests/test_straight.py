@@ -19,6 +19,7 @@ from cq_vrfillet.fillet import vr_fillet
 from cq_vrfillet.straight import straight_spine
 from cq_vrfillet.volumes import volume
 
+from conftest import recording_shares
 from test_fillet import box_edge
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "examples"))
@@ -188,33 +189,9 @@ def _slanted_ends():
 
 
 def _straight_shares(monkeypatch, make, law):
-    """Each blend face whose volume share went through ``straight_share`` during one
-    vr_fillet: (what it gave about the insertion's point, OCCT's adaptive rule at eps
-    1e-13 about that point and two far ones, straight_share about those, the face's
-    surface arrays while they were known)."""
-    from OCP.BRep import BRep_Tool
-    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
-    from OCP.gp import gp_Pnt
-
-    from cq_vrfillet import volumes
-    from cq_vrfillet.check import is_blend_face
-    from cq_vrfillet.occt_geometry import known_surface_arrays
-
-    original = volumes.straight_share
-    taken = []
-
-    def spy(face, near, *args, **kwargs):
-        share = original(face, near, *args, **kwargs)
-        if is_blend_face(face):
-            points = [np.asarray(near, dtype=float), np.array([40.0, -70.0, 30.0]), np.array([900.0, 300.0, -500.0])]
-            occt = [BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*p.tolist()), 1e-13).Mass()
-                    for p in points]
-            surface = BRep_Tool.Surface_s(face)
-            taken.append((face, share, occt, [original(face, p) for p in points], surface,
-                          known_surface_arrays(surface)))
-        return share
-
-    monkeypatch.setattr(volumes, "straight_share", spy)
+    """Each blend face whose share went through ``straight_share`` during one vr_fillet
+    (:func:`conftest.recording_shares`)."""
+    taken = recording_shares(monkeypatch, "straight_share")
     solid, edge = make()
     vr_fillet(solid, [edge], law)
     return taken
