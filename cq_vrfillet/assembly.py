@@ -139,8 +139,8 @@ def _assembled(before: TopoDS_Shape, untouched: Optional[Sequence[TopoDS_Face]],
     groups: List[List[TopoDS_Shape]] = [[] for _ in shell_maps]
     gone: List[List[TopoDS_Shape]] = [[] for _ in shell_maps]
     if untouched is None:
+        is_removed = removed.Contains
         for shell_map, kept, went in zip(shell_maps, groups, gone):
-            is_removed = removed.Contains
             for face in (shell_map.FindKey(i) for i in range(1, shell_map.Extent() + 1)):
                 (went if is_removed(face) else kept).append(face)
 

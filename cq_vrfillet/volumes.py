@@ -50,9 +50,7 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
         if share is None:
             share = _curved_share(face, x0)
         if share is None:
-            share = turned_share(face, x0)
-        if share is None:
-            share = straight_share(face, x0)
+            share = _symmetric_share(face, x0)
         if share is None:
             share = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), point, eps).Mass()
         total += share
@@ -421,7 +419,15 @@ def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
     return None if twice is None else twice / 3.0
 
 
-# -- a ring's blend -------------------------------------------------------------------------
+# -- blends that are one span turned, or one section moved ----------------------------------
+def _symmetric_share(face: TopoDS_Face, near: FloatArray) -> Optional[float]:
+    """:func:`turned_share` of a ring's blend, or :func:`straight_share` of a straight one,
+    or None."""
+    share = turned_share(face, near)
+    return straight_share(face, near) if share is None else share
+
+
+
 def turned_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol: float = 1e-12) -> Optional[float]:
     """The share ∫ (x − x0)·n dA / 3 of a whole ring blend, from one of its spans.
 
@@ -968,11 +974,9 @@ def shares_about(faces: Sequence[TopoDS_Face], points: Sequence[FloatArray], nea
     x0 = np.asarray(near, dtype=float)
     total = 0.0
     for face, point in zip(faces, points):
-        turned = turned_share(face, x0)  # exact about any point, as straight_share is
-        if turned is None:
-            turned = straight_share(face, x0)
-        if turned is not None:
-            total += turned
+        symmetric = _symmetric_share(face, x0)  # exact about any point
+        if symmetric is not None:
+            total += symmetric
             continue
         x1 = np.asarray(point, dtype=float)
         box = face_boxes([face])[0]
