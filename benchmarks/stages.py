@@ -144,6 +144,9 @@ def profile_case(case: "vs_occt.Case", repeats: int) -> Dict[str, float]:
     return medians
 
 
+#: the checks of the result that OCCT's fillet does not make: its validity where it
+#: changed, the sign of its volume change, every blend's continuity
+VERIFY = ("valid", "shares", "continuity")
 COLUMNS = [stage for stage, _, _ in STAGES[:-3]] + ["insertion"] + [p for p, _, _ in INSERTION_PARTS] + \
     ["continuity", "tolerance", "other"]
 
@@ -165,11 +168,13 @@ def main(argv=None) -> int:
         profiles.append((case.name, m))
         print(f"{case.name:24s} {m['total']:6.1f} {m['occt']:6.2f} {m['total'] / m['occt']:6.1f} "
               + " ".join(f"{m[c]:9.2f}" for c in COLUMNS) + f" {m['py_calls']:9.0f} {m['c_calls']:8.0f}", flush=True)
-    print("\neach stage against OCCT's whole fillet (stage ms / OCCT ms), and microseconds a call (Python and C)")
-    print(f"{'case':24s} " + " ".join(f"{c[:9]:>9s}" for c in COLUMNS) + f" {'µs/call':>8s}")
+    print("\neach stage against OCCT's whole fillet (stage ms / OCCT ms); 'verify': the result's checks together "
+          "(valid + shares + continuity); and microseconds a call (Python and C)")
+    print(f"{'case':24s} " + " ".join(f"{c[:9]:>9s}" for c in COLUMNS) + f" {'verify':>8s} {'µs/call':>8s}")
     for name, m in profiles:
+        verify = sum(m[c] for c in VERIFY) / m["occt"]
         print(f"{name:24s} " + " ".join(f"{m[c] / m['occt']:9.2f}" for c in COLUMNS)
-              + f" {1e3 * m['total'] / (m['py_calls'] + m['c_calls']):8.2f}")
+              + f" {verify:8.2f} {1e3 * m['total'] / (m['py_calls'] + m['c_calls']):8.2f}")
     print(f"\n(total {time.perf_counter() - start:.0f} s; medians on a shared machine: read the ratios)")
     return 0
 

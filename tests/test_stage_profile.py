@@ -32,6 +32,7 @@ def test_the_stages_are_disjoint_parts_of_the_call(name):
     profile = stages.profile_case(case, repeats=2)
     for (module, fn), original in originals.items():  # put back as they were
         assert getattr(importlib.import_module(module), fn) is original
+    assert set(stages.VERIFY) <= set(stages.COLUMNS)  # the result's checks are columns of the table
     top = [stage for stage, _, _ in stages.STAGES]
     assert profile["other"] >= 0.0  # no stage counted inside another's time
     assert sum(profile[stage] for stage in top) <= profile["total"] * (1 + 1e-9)
