@@ -24,6 +24,8 @@ assembly   the shell and solid made of the faces (``topology._assembled``)
 continuity the result's blends against their neighbours (``_check_blend_continuity``)
 tolerance  the default tolerance's bounding box (``default_tolerance``)
 other      the rest of the call: selection, chains, setups, inside points, bookkeeping
+verify     (second table) valid + shares + continuity: the checks of the result that
+           OCCT's fillet does not make, against its whole fillet
 ========== =================================================================================
 
 Run: ``python benchmarks/stages.py [--repeats N] [--case SUBSTRING]`` (``make bench`` does).
