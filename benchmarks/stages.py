@@ -35,18 +35,18 @@ Times are medians on a shared machine: read the ratios to OCCT's time in the sam
 from __future__ import annotations
 
 import argparse
-import importlib
 import statistics
 import sys
 import time
 from pathlib import Path
-from typing import Callable, Dict, List, Sequence, Tuple
+from typing import Callable, Dict, List, Tuple
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import vs_occt  # noqa: E402
 from cq_vrfillet import laws  # noqa: E402
 from cq_vrfillet.fillet import vr_fillet  # noqa: E402
+from vs_occt import StageTimers  # noqa: E402
 
 #: (stage, module, function names): the top-level stages, whose sum with "other" is the call
 STAGES: Tuple[Tuple[str, str, Tuple[str, ...]], ...] = (
@@ -66,44 +66,6 @@ INSERTION_PARTS: Tuple[Tuple[str, str, Tuple[str, ...]], ...] = (
     ("shares", "cq_vrfillet.topology", ("_share",)),
     ("assembly", "cq_vrfillet.topology", ("_assembled",)),
 )
-
-
-class StageTimers:
-    """While active, the stages' functions are wrapped in their modules by timers that add
-    their seconds to ``seconds[stage]`` (the outermost call only, when they nest)."""
-
-    def __init__(self, stages: Sequence[Tuple[str, str, Tuple[str, ...]]]) -> None:
-        self.stages = stages
-        self.seconds: Dict[str, float] = {}
-        self._depth: Dict[str, int] = {}
-        self._saved: List[Tuple[object, str, Callable]] = []
-
-    def _timed(self, stage: str, fn: Callable) -> Callable:
-        def timed(*args, **kwargs):
-            self._depth[stage] = self._depth.get(stage, 0) + 1
-            t0 = time.perf_counter()
-            try:
-                return fn(*args, **kwargs)
-            finally:
-                self._depth[stage] -= 1
-                if self._depth[stage] == 0:
-                    self.seconds[stage] = self.seconds.get(stage, 0.0) + time.perf_counter() - t0
-        return timed
-
-    def __enter__(self) -> "StageTimers":
-        self.seconds = {stage: 0.0 for stage, _, _ in self.stages}
-        for stage, module_name, names in self.stages:
-            module = importlib.import_module(module_name)
-            for name in names:
-                fn = getattr(module, name)  # AttributeError: a stage renamed, fix the table above
-                self._saved.append((module, name, fn))
-                setattr(module, name, self._timed(stage, fn))
-        return self
-
-    def __exit__(self, *exc) -> None:
-        for module, name, fn in reversed(self._saved):
-            setattr(module, name, fn)
-        self._saved.clear()
 
 
 def python_calls(fn: Callable[[], object]) -> Tuple[int, int]:

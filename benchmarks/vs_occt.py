@@ -33,6 +33,7 @@ Issue 5 carries the target (ratio ≤ 1); this measures where we are.
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
 import statistics
 import sys
@@ -64,7 +65,6 @@ from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec  # noqa: E402
 
 from cq_vrfillet import laws  # noqa: E402
 from cq_vrfillet.check import blend_faces, continuity  # noqa: E402
-from cq_vrfillet import fillet as fillet_module  # noqa: E402
 from cq_vrfillet.fillet import vr_fillet  # noqa: E402
 from cq_vrfillet.laws import RadiusLaw  # noqa: E402
 from test_fillet import (box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe, top_ring,  # noqa: E402
@@ -76,6 +76,9 @@ import fig11_bezier  # noqa: E402
 Prepared = Tuple[TopoDS_Shape, List[TopoDS_Edge]]
 
 NUMERIC_STAGES = ("march_spine", "fit_spine", "build_blend_surface")
+#: the numeric stages as one stage of :class:`StageTimers`: the names ``vr_fillet`` calls
+#: in ``cq_vrfillet.fillet``, whose time together is the "numeric" column
+NUMERIC = (("numeric", "cq_vrfillet.fillet", NUMERIC_STAGES),)
 
 
 class OcctFailed(Exception):
@@ -151,35 +154,42 @@ if PART_11752.exists():  # the shared real part, where it is present
 
 # -- timing ---------------------------------------------------------------------------
 
-class StageClock:
-    """Seconds spent in the numeric stages during vr_fillet calls: while active, the names
-    ``vr_fillet`` calls (``march_spine``, ``fit_spine``, ``build_blend_surface`` in
-    ``cq_vrfillet.fillet``) are wrapped by timers, so the timed runs give the share
-    themselves, with no profiler's overhead.  ``seconds`` stays 0 if a stage is renamed."""
+class StageTimers:
+    """While active, the stages' functions are wrapped in their modules by timers that add
+    their seconds to ``seconds[stage]`` (the outermost call only, when they nest)."""
 
-    def __init__(self) -> None:
-        self.seconds = 0.0
-        self._saved: Dict[str, Callable] = {}
+    def __init__(self, stages: Sequence[Tuple[str, str, Tuple[str, ...]]]) -> None:
+        self.stages = stages
+        self.seconds: Dict[str, float] = {}
+        self._depth: Dict[str, int] = {}
+        self._saved: List[Tuple[object, str, Callable]] = []
 
-    def _timed(self, fn: Callable) -> Callable:
+    def _timed(self, stage: str, fn: Callable) -> Callable:
         def timed(*args, **kwargs):
+            self._depth[stage] = self._depth.get(stage, 0) + 1
             t0 = time.perf_counter()
             try:
                 return fn(*args, **kwargs)
             finally:
-                self.seconds += time.perf_counter() - t0
+                self._depth[stage] -= 1
+                if self._depth[stage] == 0:
+                    self.seconds[stage] = self.seconds.get(stage, 0.0) + time.perf_counter() - t0
         return timed
 
-    def __enter__(self) -> "StageClock":
-        for name in NUMERIC_STAGES:
-            if hasattr(fillet_module, name):
-                self._saved[name] = getattr(fillet_module, name)
-                setattr(fillet_module, name, self._timed(self._saved[name]))
+    def __enter__(self) -> "StageTimers":
+        self.seconds = {stage: 0.0 for stage, _, _ in self.stages}
+        for stage, module_name, names in self.stages:
+            module = importlib.import_module(module_name)
+            for name in names:
+                fn = getattr(module, name)  # AttributeError: a stage renamed, fix its table
+                self._saved.append((module, name, fn))
+                setattr(module, name, self._timed(stage, fn))
         return self
 
     def __exit__(self, *exc) -> None:
-        for name, fn in self._saved.items():
-            setattr(fillet_module, name, fn)
+        for module, name, fn in reversed(self._saved):
+            setattr(module, name, fn)
+        self._saved.clear()
 
 
 #: Each side runs once untimed before its timed runs.  The first runs on a solid are slow
@@ -196,12 +206,12 @@ def time_runs(fn: Callable[[], object], repeats: int):
     for _ in range(WARM_UP):
         fn()
     for _ in range(repeats):
-        with StageClock() as clock:
+        with StageTimers(NUMERIC) as clock:
             t0 = time.perf_counter()
             result = fn()
             seconds = time.perf_counter() - t0
         times.append(seconds)
-        shares.append(clock.seconds / seconds)
+        shares.append(clock.seconds["numeric"] / seconds)
     return statistics.median(times), statistics.median(shares), result
 
 
