@@ -428,6 +428,25 @@ def _symmetric_share(face: TopoDS_Face, near: FloatArray) -> Optional[float]:
 
 
 
+def _our_blend(face: TopoDS_Face) -> Optional[Tuple[object, FloatArray, FloatArray]]:
+    """A blend face's surface as this package made it, with its poles (3, n, 3) and
+    weights (3, n) (:func:`cq_vrfillet.occt_geometry.known_surface_arrays`): an unplaced
+    rational B-spline, quadratic across (u ∈ [0, 1], three rows of poles, not periodic);
+    None for any other face."""
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.TopLoc import TopLoc_Location
+
+    from .occt_geometry import known_surface_arrays
+
+    location = TopLoc_Location()
+    surface = BRep_Tool.Surface_s(face, location)
+    if not (location.IsIdentity() and isinstance(surface, Geom_BSplineSurface)) or surface.IsUPeriodic() \
+            or surface.UDegree() != 2 or surface.NbUPoles() != 3:
+        return None
+    arrays = known_surface_arrays(surface)
+    return None if arrays is None else (surface, *arrays)
+
+
 def turned_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol: float = 1e-12) -> Optional[float]:
     """The share ∫ (x − x0)·n dA / 3 of a whole ring blend, from one of its spans.
 
@@ -455,25 +474,17 @@ def turned_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol: f
         rel: the agreement of the two rules across, relative to the span's ∫ |f|.
         tol: how closely the poles must repeat under the turn, relative to their extent.
     """
-    from OCP.Geom import Geom_BSplineSurface
     from OCP.GeomAbs import GeomAbs_BSplKnotDistribution
     from OCP.TopAbs import TopAbs_REVERSED
-    from OCP.TopLoc import TopLoc_Location
 
-    from .occt_geometry import known_surface_arrays
-
-    location = TopLoc_Location()
-    surface = BRep_Tool.Surface_s(face, location)
-    if not (location.IsIdentity() and isinstance(surface, Geom_BSplineSurface)):
+    found = _our_blend(face)
+    if found is None:
         return None
-    if not (surface.IsVPeriodic() and not surface.IsUPeriodic() and surface.UDegree() == 2
-            and surface.NbUPoles() == 3 and surface.VDegree() == 3 and surface.IsCNv(2)
-            and surface.VKnotDistribution() == GeomAbs_BSplKnotDistribution.GeomAbs_Uniform):
+    surface, poles, weights = found
+    if not (surface.IsVPeriodic() and surface.VDegree() == 3 and surface.IsCNv(2)
+            and surface.VKnotDistribution() == GeomAbs_BSplKnotDistribution.GeomAbs_Uniform
+            and _whole_strip(face, tol)):
         return None
-    arrays = known_surface_arrays(surface)
-    if arrays is None or not _whole_strip(face, tol):
-        return None
-    poles, weights = arrays
     axis = turned_axis(poles, weights, tol)
     if axis is None:
         return None
@@ -501,10 +512,7 @@ def _first_span(poles: FloatArray, weights: FloatArray, centre: FloatArray
     h = np.tensordot(bern, along, 1)  # (nu, nτ, 4)
     h_u = np.tensordot(bern_u, along, 1)
     h_t = np.tensordot(bern, along_slopes, 1)
-    w = h[..., 3:]
-    point = h[..., :3] / w
-    d_u = (h_u[..., :3] - point * h_u[..., 3:]) / w
-    d_t = (h_t[..., :3] - point * h_t[..., 3:]) / w
+    point, d_u, d_t = _cartesian(h, h_u, h_t)
     normal = np.stack([d_u[..., 1] * d_t[..., 2] - d_u[..., 2] * d_t[..., 1],
                        d_u[..., 2] * d_t[..., 0] - d_u[..., 0] * d_t[..., 2],
                        d_u[..., 0] * d_t[..., 1] - d_u[..., 1] * d_t[..., 0]], axis=-1)
@@ -512,6 +520,14 @@ def _first_span(poles: FloatArray, weights: FloatArray, centre: FloatArray
     fine, coarse = float(weighted[:fine_nodes].sum()), float(weighted[fine_nodes:].sum())
     size = float(np.abs(weighted[:fine_nodes]).sum())
     return fine, coarse, size, (cell[:fine_nodes, :, None] * normal[:fine_nodes]).sum(axis=(0, 1))
+
+
+def _cartesian(h: FloatArray, *slopes: FloatArray) -> Tuple[FloatArray, ...]:
+    """Points and first derivatives from homogeneous ones (..., 4): p = h / w and
+    p' = (h' − p w') / w for each of ``slopes``."""
+    w = h[..., 3:]
+    point = h[..., :3] / w
+    return (point, *((slope[..., :3] - point * slope[..., 3:]) / w for slope in slopes))
 
 
 def _span_basis(count: int) -> Tuple[FloatArray, FloatArray, FloatArray]:
@@ -639,22 +655,12 @@ def straight_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol:
     and where the poles are not so moved to ``tol`` of their extent.
     """
     from OCP.BRepTools import BRepTools
-    from OCP.Geom import Geom_BSplineSurface
     from OCP.TopAbs import TopAbs_REVERSED
-    from OCP.TopLoc import TopLoc_Location
 
-    from .occt_geometry import known_surface_arrays
-
-    location = TopLoc_Location()
-    surface = BRep_Tool.Surface_s(face, location)
-    if not (location.IsIdentity() and isinstance(surface, Geom_BSplineSurface)):
+    found = _our_blend(face)
+    if found is None or found[0].IsVPeriodic():
         return None
-    if surface.IsUPeriodic() or surface.IsVPeriodic() or surface.UDegree() != 2 or surface.NbUPoles() != 3:
-        return None
-    arrays = known_surface_arrays(surface)
-    if arrays is None:
-        return None
-    poles, weights = arrays
+    surface, poles, weights = found
     flat = surface.VKnotSequence()
     knots = np.array([flat.Value(i) for i in range(flat.Lower(), flat.Upper() + 1)])
     direction = straight_direction(poles, weights, knots, surface.VDegree(), tol)
@@ -666,10 +672,7 @@ def straight_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol:
     bern, bern_u, cells, fine_nodes = _ARC
     cell = cells[:, 0]
     homogeneous = np.c_[poles[:, 0] * weights[:, :1], weights[:, :1]]  # (3, 4): the first cross section
-    h, h_u = bern @ homogeneous, bern_u @ homogeneous
-    w = h[:, 3:]
-    point = h[:, :3] / w
-    slope = (h_u[:, :3] - point * h_u[:, 3:]) / w
+    point, slope = _cartesian(bern @ homogeneous, bern_u @ homogeneous)
     normal = np.cross(slope, direction)
     weighted = cell * ((point - np.asarray(near, dtype=float)) * normal).sum(axis=1)
     fine, coarse = float(weighted[:fine_nodes].sum()), float(weighted[fine_nodes:].sum())
