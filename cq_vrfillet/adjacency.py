@@ -25,10 +25,12 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from OCP.BRep import BRep_Tool
+from OCP.BRepBndLib import BRepBndLib
+from OCP.Bnd import Bnd_Box
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
 from OCP.TopExp import TopExp
-from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape, TopTools_ListOfShape
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
 
 FloatArray = np.ndarray
 
@@ -192,9 +194,6 @@ def face_boxes(faces: Sequence[TopoDS_Shape]) -> np.ndarray:
     tolerances included); each computed once and then kept (by the face, which the cache
     holds, so that its address cannot be reused while the entry lives) until
     :func:`forget`."""
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
     rows = []
     for face in faces:
         key = hash(face)  # of the TShape and location: a face turned the other way has the same box

@@ -18,15 +18,18 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing
+from OCP.BRep import BRep_Builder
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy, BRepBuilderAPI_MakeSolid, BRepBuilderAPI_Sewing
 from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.BRepLib import BRepLib
+from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
 from OCP.ShapeFix import ShapeFix_Shape, ShapeFix_Solid
 from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID
-from OCP.TopExp import TopExp
-from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
+from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopTools import TopTools_IndexedMapOfShape
+from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape, TopoDS_Shell, TopoDS_Solid
 
 from .adjacency import adjacency
 from .brep import compound as _compound
@@ -40,8 +43,6 @@ def _sewing(faces: Sequence[TopoDS_Face], tol: float) -> BRepBuilderAPI_Sewing:
     accept the gaps they already declare: a part read from STEP has edges far looser
     than ours, and OCCT approximates a section curve to a tolerance that grows with the
     part's size."""
-    from OCP.ShapeAnalysis import ShapeAnalysis_ShapeTolerance
-
     measure = ShapeAnalysis_ShapeTolerance()
     for face in faces:
         measure.AddTolerance(face, TopAbs_EDGE)
@@ -60,8 +61,6 @@ def _oriented_like(fixed: Sequence[Tuple[TopoDS_Face, int]], loose: Sequence[Top
     ``fixed`` need only hold the faces that share edges with loose ones.  None where
     that is contradictory (a face agrees with one neighbour and not another, or joins
     two groups) or a loose face is not reached."""
-    from OCP.TopExp import TopExp_Explorer
-
     def edges_of(face: TopoDS_Face) -> dict:
         runs: dict = {}
         explorer = TopExp_Explorer(face, TopAbs_EDGE)
@@ -125,9 +124,6 @@ def _assembled(before: TopoDS_Shape, untouched: Optional[Sequence[TopoDS_Face]],
     ``untouched``, or (``untouched`` None) every face of ``before`` but those of
     ``removed``: a few faces looked up for each of a large part's thousand, where a list
     of the thousand is looked up in every shell."""
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Shell, TopoDS_Solid
-
     # the untouched faces as oriented in the solid, by shell (all shells are rebuilt
     # forward, so their faces keep the orientation they had in the solid), and the faces
     # each shell loses
@@ -235,8 +231,6 @@ def _copied_together(shape: TopoDS_Shape, faces: Sequence[TopoDS_Face]) -> Tuple
     """Deep copies of ``shape`` and of ``faces``, made by one ``BRepBuilderAPI_Copy``, so
     that the copies share the sub-shapes the originals share (a face of ``shape`` among
     ``faces`` is the copy's own face, an edge the split left is shared with its pieces)."""
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_Copy
-
     copier = BRepBuilderAPI_Copy(_compound([shape, *faces]), True, False)
     return copier.ModifiedShape(shape), [TopoDS.Face_s(copier.ModifiedShape(face)) for face in faces]
 
@@ -287,8 +281,6 @@ def _sew_solid(faces: Sequence[TopoDS_Face], tol: float, what: str, shells_expec
 
 def _what_fails(shape: TopoDS_Shape, sewing: BRepBuilderAPI_Sewing) -> str:
     """Which sub-shapes of an invalid result fail, and where: for the error message."""
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-
     def where(edge: TopoDS_Shape) -> str:
         curve = BRepAdaptor_Curve(TopoDS.Edge_s(edge))
         a = np.round(curve.Value(curve.FirstParameter()).Coord(), 4).tolist()

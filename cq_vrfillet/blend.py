@@ -22,7 +22,9 @@ from typing import Protocol, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy import sparse
 from scipy.interpolate import BSpline, make_interp_spline
+from scipy.sparse import linalg as sparse_linalg
 
 from .errors import BlendError
 from .surfaces.base import Surface
@@ -220,9 +222,6 @@ def piecewise_sites(breaks: FloatArray, n: int, periodic: bool) -> tuple:
 
 def _interpolate_rows_on(sections: CrossSections, periodic: bool, knots: FloatArray) -> tuple:
     """:func:`_interpolate_rows` on a given cubic knot vector (:func:`piecewise_sites`)."""
-    from scipy import sparse
-    from scipy.sparse import linalg as sparse_linalg
-
     k = 3
     data = _homogeneous_rows(sections)  # (n, 12)
     x = sections.beta

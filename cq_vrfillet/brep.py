@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import List, Sequence
 
+from OCP.BRep import BRep_Builder
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
 from OCP.TopExp import TopExp
-from OCP.TopoDS import TopoDS, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
+from OCP.TopoDS import TopoDS, TopoDS_Compound, TopoDS_Shape
 
 
 def subshapes(shape: TopoDS_Shape, kind) -> List[TopoDS_Shape]:
@@ -21,9 +22,6 @@ def subshapes(shape: TopoDS_Shape, kind) -> List[TopoDS_Shape]:
 
 def compound(shapes: Sequence[TopoDS_Shape]) -> TopoDS_Shape:
     """The shapes as one compound (shared, not copied)."""
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Compound
-
     made = TopoDS_Compound()
     builder = BRep_Builder()
     builder.MakeCompound(made)

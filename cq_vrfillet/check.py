@@ -46,12 +46,16 @@ from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 import numpy as np
 
 from OCP.BRep import BRep_Tool
-from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Curve2d as Curve2d, BRepAdaptor_Surface
+from OCP.BRepTools import BRepTools
+from OCP.Geom import Geom_BSplineSurface
+from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
 from OCP.GeomAbs import GeomAbs_SurfaceType
+from OCP.GeomLProp import GeomLProp_SLProps
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED
 from OCP.TopExp import TopExp
-from OCP.TopoDS import TopoDS, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_IndexedMapOfShape
+from OCP.TopoDS import TopoDS, TopoDS_Shape
 from OCP.gp import gp_Pnt, gp_Vec
 
 from .errors import SelectionError
@@ -490,8 +494,6 @@ class LawResidual:
 def _blend_faces_of(shape: Any, faces: Optional[Iterable[int]]):
     """(index, face, surface, its parameter box) of the given face indices, or of every
     face :func:`blend_faces` finds."""
-    from OCP.BRepTools import BRepTools
-
     face_map = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(_topods(shape), TopAbs_FACE, face_map)
     for index in (list(faces) if faces is not None else blend_faces(shape)):
@@ -503,8 +505,6 @@ def _section_ends(surface: Any, v: float) -> Tuple[Tuple[np.ndarray, np.ndarray,
     """A blend's cross section at β = v: for each end M = B(0, v), N = B(1, v) its point,
     its unit normal and how far along that normal the two normal lines come closest
     (least squares: where they meet, at the ball centre)."""
-    from OCP.GeomLProp import GeomLProp_SLProps
-
     ends = []
     for u in (0.0, 1.0):
         props = GeomLProp_SLProps(surface, u, v, 1, 1e-12)
@@ -526,8 +526,6 @@ def blend_faces(shape: Any) -> List[int]:
 
 def is_blend_face(face: Any) -> bool:
     """Whether a face is one :func:`blend_faces` counts as ours."""
-    from OCP.Geom import Geom_BSplineSurface
-
     surface = BRep_Tool.Surface_s(TopoDS.Face_s(_topods(face)))
     if isinstance(surface, Geom_BSplineSurface) or surface.DynamicType().Name() == "Geom_BSplineSurface":
         bs = surface if isinstance(surface, Geom_BSplineSurface) else Geom_BSplineSurface.DownCast(surface)
@@ -583,9 +581,6 @@ BALL_SIDE_LIMIT = 1.0 - 1e-6
 
 def ball_sides(shape: Any, faces: Optional[Iterable[int]] = None, sections: int = 7) -> List[BallSide]:
     """The :class:`BallSide` of blend faces (default: every face :func:`blend_faces` finds)."""
-    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
-    from OCP.GeomLProp import GeomLProp_SLProps
-
     ancestors = TopTools_IndexedDataMapOfShapeListOfShape()
     TopExp.MapShapesAndAncestors_s(_topods(shape), TopAbs_EDGE, TopAbs_FACE, ancestors)
     results = []
@@ -619,8 +614,6 @@ def ball_sides(shape: Any, faces: Optional[Iterable[int]] = None, sections: int 
 
 def _contact_faces(blend: Any, ancestors: Any) -> Tuple[List[Any], List[Any]]:
     """The faces across a blend face's contact edges (its pcurves at u = 0 and u = 1)."""
-    from OCP.BRepAdaptor import BRepAdaptor_Curve2d as Curve2d
-
     found: Tuple[List[Any], List[Any]] = ([], [])
     edges = TopTools_IndexedMapOfShape()
     TopExp.MapShapes_s(blend, TopAbs_EDGE, edges)

@@ -15,18 +15,24 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, List, Optional, Tuple
 
 import numpy as np
+from scipy.interpolate import BSpline, make_interp_spline
 
-from OCP.BRep import BRep_Tool
+from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Section
+from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace
-from OCP.Geom import Geom_BSplineSurface
+from OCP.Bnd import Bnd_Box
+from OCP.Geom import Geom_BSplineSurface, Geom_Plane
+from OCP.Geom2d import Geom2d_Line
+from OCP.GeomInt import GeomInt_IntSS
 from OCP.TopAbs import TopAbs_EDGE
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS_Edge, TopoDS_Face, TopoDS_Shape
-from OCP.gp import gp_Pnt2d
+from OCP.gp import gp_Dir2d, gp_Pnt2d
 
 from .brep import subshapes
 from .errors import TopologyError
+from .occt_geometry import geom2d_curve, geom_curve, read_curve_arrays, remember_arrays, surface_poles
 
 if TYPE_CHECKING:
     from .topology import BlendFace
@@ -69,8 +75,6 @@ def _plane_crossing(surface: Geom_BSplineSurface, plane) -> Optional[Tuple[Float
     """
     if surface.IsUPeriodic() or surface.IsVPeriodic():
         return None
-    from .occt_geometry import surface_poles
-
     poles, weights = surface_poles(surface)
     nv = weights.shape[1]
     frame = plane.Position()
@@ -114,11 +118,6 @@ def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7,
     crossing is not one graph over the strip, Newton does not settle, or the target is
     not met: the caller intersects in general.
     """
-    from OCP.BRep import BRep_Builder
-    from scipy.interpolate import BSpline, make_interp_spline
-
-    from .occt_geometry import geom2d_curve, geom_curve
-
     surface = blend.surface
     crossing = _plane_crossing(surface, plane)
     if crossing is None:
@@ -195,12 +194,6 @@ def _cross_section_on_plane(surface: Geom_BSplineSurface, beta: float, origin: F
     General Fuse splits faces by 3 poles of degree 2 faster.  The edge's tolerance is
     the 1e-7 the interpolated curve gets at least.
     """
-    from OCP.BRep import BRep_Builder
-    from OCP.Geom2d import Geom2d_Line
-    from OCP.gp import gp_Dir2d
-
-    from .occt_geometry import read_curve_arrays, remember_arrays
-
     section = surface.VIso(beta)
     knots, poles, weights, degree, periodic = read_curve_arrays(section)
     if np.abs((poles - origin) @ normal).max() > 1e-12 * max(1.0, float(np.abs(poles).max())):
@@ -225,10 +218,6 @@ def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> 
     pcurves; the B-rep section remains the fallback.
     """
     import math
-
-    from OCP.BRep import BRep_Builder
-    from OCP.Geom import Geom_Plane
-    from OCP.GeomInt import GeomInt_IntSS
 
     end_surface = BRep_Tool.Surface_s(end_face)
     if isinstance(end_surface, Geom_Plane):
@@ -264,9 +253,6 @@ def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> 
 
 def _untrimmed_face(face: TopoDS_Face, shape: TopoDS_Shape) -> TopoDS_Face:
     """A face on the whole surface of ``face`` (bounded to a few times the part's size)."""
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
     box = Bnd_Box()
     BRepBndLib.Add_s(shape, box)
     xmin, ymin, zmin, xmax, ymax, zmax = box.Get()

@@ -21,24 +21,34 @@ from typing import Any, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepBndLib import BRepBndLib
+from OCP.Bnd import Bnd_Box
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopExp import TopExp
-from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
+from OCP.gp import gp_Pnt, gp_Vec
 
 from .adjacency import adjacency, forget
 from .blend import build_blend_surface
-from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces
+from .brep import compound
+from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
+from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces, faces_of_edge
 from .errors import BallFitError, OverlapError, RefinementError, SelectionError, SpineError, VRFilletError
 from .fit import fit_spine, straight_fit
 from .laws import RadiusLaw
 from .march import march_spine
-from .occt_geometry import blend_geom_surface
+from .occt_geometry import blend_geom_surface, forget_curves
+from .pcurves import faces_of_edge_among
 from .revolved import RingCurves, common_axis, ring_curves, ring_spine
-from .straight import straight_spine
 from .spine import _angle_between, ball_curvature_ratio
-from .topology import (CornerError, TopologyError, chain_end_vertices, distance, insert_blend_chain, make_blend_face,
-                       point_vertex, subshapes, with_linkage_pcurves)
+from .straight import straight_spine
+from .surfaces.occt import from_face
+from .topology import (CornerError, TopologyError, chain_end, chain_end_vertices, distance, edges_at_vertex,
+                       insert_blend_chain, make_blend_face, point_vertex, subshapes, with_linkage_pcurves)
+from .vec import angle_between
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -91,9 +101,6 @@ def default_tolerance(shape: Any) -> float:
     what a fit of double-precision spine samples reaches.  Scaling a part by k then scales
     every blend by k, to within the tolerance.
     """
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
     box = Bnd_Box()
     BRepBndLib.Add_s(_topods(shape), box)
     if box.IsVoid():
@@ -160,11 +167,6 @@ def _shared_vertex(a: TopoDS_Edge, b: TopoDS_Edge):
 
 def _tangent_at(a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any, angle: float = 1e-3) -> bool:
     """Whether two edges sharing ``vertex`` continue each other tangentially there."""
-    from OCP.BRep import BRep_Tool
-
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-    from OCP.gp import gp_Pnt, gp_Vec
-
     point = BRep_Tool.Pnt_s(vertex)
     directions = []
     for edge in (a, b):
@@ -181,8 +183,6 @@ def _tangent_at(a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any, angle: float = 1e-3
 def _continues_across(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any) -> bool:
     """Whether b continues a tangentially at ``vertex`` along one common face (the other
     face changes there, tangent-continuously: a rounded box's top loop)."""
-    from .edges import faces_of_edge
-
     if not any(v.IsSame(vertex) for v in subshapes(a, TopAbs_VERTEX)) or \
             not any(v.IsSame(vertex) for v in subshapes(b, TopAbs_VERTEX)):
         return False
@@ -193,8 +193,6 @@ def _continues_across(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, verte
 
 
 def _common_face(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge]):
-    from .edges import faces_of_edge
-
     candidates = faces_of_edge(solid, chain[0])
     for face in candidates:
         if all(any(face.IsSame(f) for f in faces_of_edge(solid, e)) for e in chain):
@@ -203,8 +201,6 @@ def _common_face(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge]):
 
 
 def _same_faces(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge) -> bool:
-    from .edges import faces_of_edge
-
     fa, fb = faces_of_edge(solid, a), faces_of_edge(solid, b)
     return len(fa) == len(fb) == 2 and all(any(x.IsSame(y) for y in fb) for x in fa)
 
@@ -213,8 +209,6 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
     """Group the selected edges into spines: edges meeting at a vertex between the same two
     faces continue one spine (a tangent chain, e.g. a ring split at a seam); edges meeting
     between different faces need a corner patch and raise."""
-    from OCP.BRep import BRep_Tool
-
     parent = list(range(len(edges)))
 
     def root(i: int) -> int:
@@ -250,8 +244,6 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
 def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoDS_Edge]:
     """Extend a selection along its tangent chain, as OCCT's fillet does: edges that
     continue it at a vertex between the same two faces (a ring split at seams) join it."""
-    from .topology import chain_end_vertices, edges_at_vertex
-
     chain = list(chain)
     for _ in range(adjacency(solid).edges.Extent()):  # each round adds an edge, or it is done
         grown = False
@@ -271,10 +263,6 @@ def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoD
 def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: str) -> None:
     """Each end of an open chain must meet exactly one more face (the one that trims the
     blend), and must not go on tangentially into an edge the chain could not take."""
-    from OCP.BRep import BRep_Tool
-
-    from .topology import chain_end, chain_end_vertices, edges_at_vertex
-
     for vertex in chain_end_vertices(chain):
         k, _, others = chain_end(solid, chain, vertex)
         p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
@@ -295,8 +283,6 @@ def _forgetting_adjacency(function):
     """``function`` run with the adjacency cache (and the arrays of the curves made,
     :func:`cq_vrfillet.occt_geometry.known_arrays`, and the faces' evaluators,
     :func:`cq_vrfillet.edges.edge_surfaces`) empty as it starts and ends."""
-    from .occt_geometry import forget_curves
-
     def forget_all() -> None:
         forget()  # the adjacency maps, the face boxes, the setups' evaluators
         forget_curves()
@@ -581,11 +567,6 @@ def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shap
     (gap 1e-7, normal angle 1e-6 rad at the default tolerance, growing with ``tol``);
     a result that does not is never returned.  The blends are among the faces
     ``before`` did not have; their edges are measured through the result's cached maps."""
-    from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
-
-    from .brep import compound
-    from .pcurves import faces_of_edge_among
-
     table = adjacency(solid)
     old = adjacency(before).faces
     faces = table.faces
@@ -629,10 +610,6 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
     face.  At the ends of an open chain the end segments run on past the end vertex by
     ``margin`` and the end faces trim them, as for a single edge."""
     from dataclasses import replace
-
-    from OCP.BRep import BRep_Tool
-
-    from .topology import chain_end_vertices
 
     common = _common_face(current, chain)
     if common is None:
@@ -800,10 +777,6 @@ def _check_ball_fits(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: A
                      setup: Any = None) -> None:
     """The spine must close with a closed chain, and end at the chain's end vertices otherwise;
     at the middle of the edge both contact points must lie on their faces."""
-    from OCP.BRep import BRep_Tool
-
-    from .topology import chain_end_vertices
-
     if setup is not None:
         mid = setup.point
         k = int(np.argmin(np.linalg.norm(spine.points - mid, axis=1)))
@@ -841,11 +814,6 @@ def _clears_end_faces(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], spine: 
     there (on the far side of its surface from the edge's middle), so the blend crosses
     it whole.  The margin is measured from where the first foot leaves its face; an end
     face at a slant to the edge needs the other foot carried further than that."""
-    from OCP.BRep import BRep_Tool
-
-    from .surfaces.occt import from_face
-    from .topology import chain_end, chain_end_vertices
-
     for vertex in chain_end_vertices(chain):
         _, _, others = chain_end(solid, chain, vertex)
         if len(others) != 1:
@@ -877,8 +845,6 @@ def _check_sharp(theta: float) -> None:
 
 
 def _theta_at(setup: Any) -> float:
-    from .vec import angle_between
-
     n_p = setup.P.normal(setup.P.project(setup.point).uv)
     n_q = setup.Q.normal(setup.Q.project(setup.point).uv)
     return angle_between(n_p, n_q)

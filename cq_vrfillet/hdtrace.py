@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 from .errors import RefinementError
 from .follow import MarchOptions, Refiner, follow_spine
 from .laws import RadiusLaw
-from .spine import Spine, spine_system
+from .spine import Spine, spine_system, spine_system_batch
 from .surfaces.base import Surface
 
 FloatArray = np.ndarray
@@ -69,8 +69,6 @@ def newton_to_spine_batch(P: Surface, Q: Surface, law: RadiusLaw, predicted: Flo
         but one, shape (n, 8, 9): at a converged state's within its last step (below
         ``tol``), for its tangent without evaluating the system again.
     """
-    from .spine import spine_system_batch
-
     predicted = np.asarray(predicted, dtype=float)
     state = predicted.copy()
     done = np.zeros(len(state), dtype=bool)

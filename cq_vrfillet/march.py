@@ -35,8 +35,8 @@ from typing import Any, Callable, Optional, Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import ProjectionError, RefinementError
-from .follow import MarchOptions, Refiner, follow_spine
+from .errors import ProjectionError, RefinementError, VRFilletError
+from .follow import MarchOptions, Refiner, follow_spine, seed_state
 from .laws import RadiusLaw
 from .planar import Ray, cycle_tangent_to_rays
 from .planar.errors import PlanarError
@@ -312,9 +312,6 @@ def refined_start(P: Surface, Q: Surface, law: RadiusLaw, start: Any, march_opti
         options (``march_options``' :class:`MarchOptions` fields, others ignored) resolved
         from the seed's radius; None where seeding or refining fails (the march then says why).
     """
-    from .errors import VRFilletError
-    from .follow import seed_state
-
     fields = MarchOptions.__dataclass_fields__
     try:
         guess, hint = seed_state(P, Q, law, start)

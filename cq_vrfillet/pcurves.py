@@ -20,15 +20,30 @@ import math
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
+from scipy.interpolate import BSpline, make_interp_spline, make_lsq_spline
 
-from OCP.BRep import BRep_Tool
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepTools import BRepTools
+from OCP.Bnd import Bnd_Box
+from OCP.Geom import Geom_BSplineCurve, Geom_Circle, Geom_Line, Geom_Plane, Geom_TrimmedCurve
+from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Circle, Geom2d_Line
+from OCP.GeomAbs import GeomAbs_CurveType, GeomAbs_Shape, GeomAbs_SurfaceType
+from OCP.GeomConvert import GeomConvert
+from OCP.TColStd import TColStd_Array1OfReal
+from OCP.TColgp import TColgp_Array1OfPnt2d
 from OCP.TopAbs import TopAbs_EDGE
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape
-from OCP.gp import gp_Pnt2d
+from OCP.gp import gp_Ax2, gp_Ax22d, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 
 from .adjacency import adjacency, boxes_meet, face_boxes
+from .blend import piecewise_sites
 from .brep import subshapes
+from .occt_geometry import bspline_curve_arrays, geom2d_curve, known_arrays, remember_arrays
+from .surfaces.analytic import Cone, Cylinder, Sphere, Torus
+from .surfaces.occt import closed_form, from_face
 
 FloatArray = np.ndarray
 
@@ -49,15 +64,6 @@ def _give_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Shape], t
     the surface through the pcurve.  A tool needing more than ``max_spans`` is left to
     the splitter.
     """
-    from OCP.BRep import BRep_Builder
-    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
-    from OCP.BRepTools import BRepTools
-    from OCP.GeomAbs import GeomAbs_SurfaceType
-
-    from .occt_geometry import geom2d_curve
-    from .surfaces.analytic import Cone, Cylinder, Sphere, Torus
-    from .surfaces.occt import from_face
-
     builder = BRep_Builder()
     curves = []
     for tool in tools:
@@ -106,11 +112,6 @@ def _give_planar_pcurves(faces: Sequence[TopoDS_Face], tools: Sequence[TopoDS_Sh
     x = ±573.88) took 24 of the 36 pcurves given on its 10 hole rims, which they never
     use.  The edge's poles are read once for all its planes (a rim's linkage has 256).
     """
-    from OCP.BRep import BRep_Builder
-    from OCP.BRepBndLib import BRepBndLib
-    from OCP.Bnd import Bnd_Box
-    from OCP.Geom import Geom_Line, Geom_Plane
-
     planes = [face for face in faces if isinstance(BRep_Tool.Surface_s(face), Geom_Plane)]
     if not planes:
         return
@@ -145,8 +146,6 @@ def _fitted_pcurve(surface, curve, t0: float, t1: float, target: float, max_span
     edge's own are (a contact curve turns fast where its spine does); periodic
     parameters are unwrapped along the edge and moved by whole periods to the face's
     middle."""
-    from scipy.interpolate import make_lsq_spline
-
     ends = np.r_[t0, _c1_breaks(curve, t0, t1), t1]  # the edge curve's knots, ends included
     spans = 4
     while spans <= max_spans:
@@ -186,8 +185,6 @@ def _planar_pcurve(edge: TopoDS_Edge, face: TopoDS_Face, target: float = 1e-9, w
     or the curve strays from it by more than ``target``.  ``whole``: of the edge's
     whole curve (valid on the edge's range too), not of the segment the edge uses.
     """
-    from OCP.Geom import Geom_Plane
-
     surface = BRep_Tool.Surface_s(face)
     if not isinstance(surface, Geom_Plane):
         return None
@@ -199,9 +196,6 @@ def _edge_spline(edge: TopoDS_Edge, whole: bool):
     """The edge's B-spline curve, located (in the frame of the faces' surfaces): its whole
     curve, or (not ``whole``) the segment it uses, converted with the same parameter;
     None for a curve of another kind or a segment whose parameter moved."""
-    from OCP.Geom import Geom_TrimmedCurve
-    from OCP.GeomConvert import GeomConvert
-
     curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)  # located: in the frame of the face's surface
     if curve is None or curve.DynamicType().Name() != "Geom_BSplineCurve":
         return None
@@ -216,8 +210,6 @@ def _edge_spline(edge: TopoDS_Edge, whole: bool):
 
 def _poles(spline) -> FloatArray:
     """A B-spline curve's poles, shape (n, 3)."""
-    from .occt_geometry import known_arrays
-
     known = known_arrays(spline)
     if known is not None and known[1].shape[1] == 3:  # a periodic one's wrap left out
         return known[1][:known[1].shape[0] - known[3]] if known[4] else known[1]
@@ -227,11 +219,6 @@ def _poles(spline) -> FloatArray:
 def _pcurve_on_plane(spline, poles: FloatArray, plane, target: float):
     """:func:`_planar_pcurve` of a B-spline with poles ``poles`` (n, 3) on a Geom_Plane, or
     None when a pole lies farther than ``target`` from it."""
-    from OCP.Geom2d import Geom2d_BSplineCurve
-    from OCP.TColgp import TColgp_Array1OfPnt2d
-
-    from .occt_geometry import known_arrays, remember_arrays
-
     frame = plane.Position()
     x_axis, y_axis, normal = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))
     offsets = poles - np.array(frame.Location().Coord())
@@ -262,9 +249,6 @@ def _line_on_plane(line, ends: Tuple[float, float], plane, target: float):
     parameters ``ends`` within ``target`` of the plane): the 2-D line through its origin's
     (u, v) along its direction's, in the same parameter (the plane's parameters are
     lengths along orthonormal axes); else None."""
-    from OCP.Geom2d import Geom2d_Line
-    from OCP.gp import gp_Dir2d
-
     frame = plane.Position()
     x_axis, y_axis, normal = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))
     position = line.Position()
@@ -321,14 +305,6 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
     measured against the curve a sharp pcurve would be redone with 65, 129, 257 and
     513 points in vain.  The edge's tolerance covers the curve's distance from the face.
     """
-    from OCP.BRep import BRep_Builder
-    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
-    from scipy.interpolate import make_interp_spline
-
-    from .blend import piecewise_sites
-    from .occt_geometry import geom2d_curve
-    from .surfaces.occt import closed_form, from_face
-
     blend_surface = BRep_Tool.Surface_s(blend_face)
     c1_knots = not blend_surface.IsCNv(2)  # an interior knot of multiplicity degree − 1 or more
     if c1_knots:  # long boundaries over a wavy B-spline wall need more points, piece by piece
@@ -413,9 +389,6 @@ def _sampler(adaptor, edge: TopoDS_Edge, face: Optional[TopoDS_Face], made: dict
     B-spline evaluation where the curve is a B-spline without a location (a blend's
     boundary row, a fitted pcurve), else point by point through OCCT.  The evaluators
     are kept in ``made`` by curve (the pieces of one linkage share theirs)."""
-    from OCP.Geom import Geom_BSplineCurve
-    from OCP.Geom2d import Geom2d_BSplineCurve
-
     location = TopLoc_Location()
     if face is None:
         spline = BRep_Tool.Curve_s(edge, location, 0.0, 1.0)
@@ -435,10 +408,6 @@ def _sampler(adaptor, edge: TopoDS_Edge, face: Optional[TopoDS_Face], made: dict
 def _scipy_points(spline):
     """An OCCT B-spline curve (3-D or 2-D) as a function of an array of parameters giving
     its points, by scipy's evaluation (a rational one's homogeneous poles divided out)."""
-    from scipy.interpolate import BSpline
-
-    from .occt_geometry import bspline_curve_arrays
-
     knots, poles, weights, degree, periodic = bspline_curve_arrays(spline)
     rational = weights is not None
     if rational:
@@ -459,10 +428,6 @@ def _conic_points(adaptor, ts: FloatArray) -> FloatArray:
     circle's in closed form (numpy), a B-spline's of few poles (a cut arc's three) by
     scipy (and so a B-spline this package made, whose arrays it keeps: a blend's boundary
     row), any other's point by point through OCCT."""
-    from OCP.GeomAbs import GeomAbs_CurveType
-
-    from .occt_geometry import known_arrays
-
     kind = adaptor.GetType()
     ts = np.asarray(ts, dtype=float)[:, None]
     if kind == GeomAbs_CurveType.GeomAbs_Line:
@@ -490,9 +455,6 @@ def _each(adaptor, ts: FloatArray) -> FloatArray:
 def _c1_breaks(curve, t0: float, t1: float) -> FloatArray:
     """The parameters inside (t0, t1) where an edge's 3-D curve is less than C2 (a blend
     boundary has double knots where the fit has them), shape (K,)."""
-    from OCP.GeomAbs import GeomAbs_Shape
-    from OCP.TColStd import TColStd_Array1OfReal
-
     n = curve.NbIntervals(GeomAbs_Shape.GeomAbs_C2)
     if n <= 1:
         return np.zeros(0)
@@ -506,9 +468,6 @@ def _c1_breaks(curve, t0: float, t1: float) -> FloatArray:
 def circle_curve(circle: tuple):
     """The ``Geom_Circle`` of a circle (centre, unit axis, unit direction to its point at
     t = 0, radius), its parameter t the angle about the axis."""
-    from OCP.Geom import Geom_Circle
-    from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
-
     centre, axis, x_dir, radius = circle
     return Geom_Circle(gp_Ax2(gp_Pnt(*np.asarray(centre, dtype=float).tolist()), gp_Dir(*np.asarray(axis).tolist()),
                               gp_Dir(*np.asarray(x_dir).tolist())), float(radius))
@@ -524,12 +483,6 @@ def circle_pcurve(face: TopoDS_Face, circle: tuple, target: float = 1e-9):
     u runs with the angle, ±1 a radian, at constant v (``Geom2d_Line``).  Either is
     checked at 16 points against the circle, to ``target`` times max(1, radius); None
     when it misses (another surface, another axis)."""
-    from OCP.Geom import Geom_Plane
-    from OCP.Geom2d import Geom2d_Circle, Geom2d_Line
-    from OCP.gp import gp_Ax22d, gp_Dir2d
-
-    from .surfaces.occt import closed_form
-
     centre, axis, x_dir, radius = circle
     y_dir = np.cross(axis, x_dir)
 

@@ -14,13 +14,21 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from OCP.BRep import BRep_Tool
-from OCP.BRepCheck import BRepCheck_Analyzer
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_SOLID, TopAbs_VERTEX
-from OCP.TopExp import TopExp
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve2d
+from OCP.BRepCheck import (BRepCheck_Analyzer, BRepCheck_Edge, BRepCheck_NoError, BRepCheck_Shell, BRepCheck_Solid,
+                           BRepCheck_Vertex, BRepCheck_Wire)
+from OCP.BRepTools import BRepTools
+from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
+from OCP.Bnd import Bnd_Box2d
+from OCP.BndLib import BndLib_Add2dCurve
+from OCP.Precision import Precision
+from OCP.TopAbs import (TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_IN, TopAbs_OUT, TopAbs_REVERSED, TopAbs_SHELL,
+                        TopAbs_SOLID, TopAbs_VERTEX)
+from OCP.TopExp import TopExp, TopExp_Explorer
 from OCP.TopLoc import TopLoc_Location
-from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 from OCP.TopTools import TopTools_IndexedMapOfShape
+from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Iterator, TopoDS_Shape
 
 from .adjacency import adjacency
 from .brep import compound as _compound
@@ -63,8 +71,6 @@ def shells_closed(shape: TopoDS_Shape) -> bool:
     """Whether every shell of ``shape`` is closed (each edge between two of its faces)
     and coherently oriented: ``BRepCheck_Shell``, the part of the analyzer's check that
     is about the whole shell, costs milliseconds on a part of a thousand faces."""
-    from OCP.BRepCheck import BRepCheck_NoError, BRepCheck_Shell
-
     for shell in subshapes(shape, TopAbs_SHELL):
         check = BRepCheck_Shell(TopoDS.Shell_s(shell))
         if check.Closed(False) != BRepCheck_NoError or check.Orientation(False) != BRepCheck_NoError:
@@ -91,9 +97,6 @@ def shells_closed_where_changed(solid: TopoDS_Shape, before_shells: Sequence[Top
     fail.  Only the gone and the new faces are walked; ``BRepCheck_Shell`` walks every
     face (7 ms on 11752.stp's three shells of 1018 faces).  A shell with an internal or
     external edge among those is left to :func:`shells_closed`."""
-    from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
-    from OCP.TopExp import TopExp_Explorer
-
     def count(face: TopoDS_Shape, sign: int, runs: dict) -> bool:
         explorer = TopExp_Explorer(face, TopAbs_EDGE)
         while explorer.More():
@@ -126,8 +129,6 @@ def _shells_keep_their_sense(shape: TopoDS_Shape, before_faces: TopTools_Indexed
     """Whether each shell of ``shape`` has a face of ``before`` in it turned as it was
     there: a coherent shell is then as much the right way out (outer shell or void) as
     in ``before``."""
-    from OCP.TopExp import TopExp_Explorer
-
     for shell in subshapes(shape, TopAbs_SHELL):
         explorer = TopExp_Explorer(shell, TopAbs_FACE)
         while explorer.More():
@@ -188,8 +189,6 @@ def valid_where_changed(shape: TopoDS_Shape, before: TopoDS_Shape, shells_known:
     have, as ``shape`` holds them, from the caller that made them (the in-place
     insertion), so that they are not looked for among a large part's thousand (1 ms).
     """
-    from OCP.BRepCheck import BRepCheck_NoError, BRepCheck_Solid
-
     if shape.ShapeType() != TopAbs_SOLID or not (shells_known or shells_closed(shape)):
         return False
     before_faces = TopTools_IndexedMapOfShape()
@@ -289,8 +288,6 @@ def _region_checks(shape: TopoDS_Shape, before: TopoDS_Shape, before_faces: TopT
 def _wires(face: TopoDS_Face) -> List[TopoDS_Shape]:
     """The wires of a face as its checks meet them (orientation and location composed),
     each as often as the face holds it."""
-    from OCP.TopoDS import TopoDS_Iterator
-
     wires = []
     iterator = TopoDS_Iterator(face)
     while iterator.More():
@@ -309,8 +306,6 @@ def _surface_at(face: TopoDS_Face) -> Tuple[object, TopLoc_Location]:
 def _edge_key(wire: TopoDS_Shape, edges: TopTools_IndexedMapOfShape) -> Optional[Tuple[Tuple[int, int], ...]]:
     """A wire as BRepCheck sees it in its face: its edges, by index in ``edges``, each with
     its orientation there; None when an edge is not in ``edges``."""
-    from OCP.TopoDS import TopoDS_Iterator
-
     key = []
     iterator = TopoDS_Iterator(wire)
     while iterator.More():
@@ -328,8 +323,6 @@ def _parent_candidates(wires: Sequence[TopoDS_Shape], before: TopoDS_Shape
     their surfaces (:func:`_surface_at`): those holding the first edge of one of the
     wires.  A kept wire's edges are its old face's, so that face is among them; mapping
     every face of a part of a thousand takes milliseconds."""
-    from OCP.TopoDS import TopoDS_Iterator
-
     table = adjacency(before)
     found = TopTools_IndexedMapOfShape()
     for wire in wires:
@@ -349,8 +342,6 @@ def _kept_wires(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], parents: Seque
     kept).  The face it was cut from has the same surface (the same handle), location and
     sense, and the most such wires.  None when there is no such face or when a wire
     repeats (BRepCheck must see that)."""
-    from OCP.BRepTools import BRepTools
-
     surface, location = _surface_at(face)
     best = None
     for old, (old_surface, old_location) in parents:
@@ -374,8 +365,6 @@ def _kept_wires(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], parents: Seque
 def _outer_index(face: TopoDS_Face, wires: Sequence[TopoDS_Shape]) -> int:
     """The index in ``wires`` of the face's outer wire (``BRepTools.OuterWire``: the wire
     whose 2-D box holds the others', as a valid face's outer wire does)."""
-    from OCP.BRepTools import BRepTools
-
     outer = BRepTools.OuterWire_s(face)
     return next((k for k, wire in enumerate(wires) if wire.IsEqual(outer)),
                 next(k for k, wire in enumerate(wires) if wire.IsSame(outer)))
@@ -390,12 +379,6 @@ def _pcurve_boxes(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], pieces: Sequ
     cannot bound (it meets every box).  The wires in ``whole`` (old wires, whose edges
     have their pcurves) get one box, ``BRepTools.UVBounds`` of the wire: a fifth of the
     time on a plate of 90 holes."""
-    from OCP.Bnd import Bnd_Box2d
-    from OCP.BndLib import BndLib_Add2dCurve
-    from OCP.BRepAdaptor import BRepAdaptor_Curve2d
-    from OCP.BRepTools import BRepTools
-    from OCP.TopoDS import TopoDS_Iterator
-
     boxes: List[Optional[np.ndarray]] = []
     whole = set(whole).difference(pieces)
     for k, wire in enumerate(wires):
@@ -483,13 +466,6 @@ def _inside(face: TopoDS_Face, outer: TopoDS_Shape, wires: Sequence[TopoDS_Shape
     ``BRepTopAdaptor_FClass2d`` on a face of the outer wire alone, which has the infinite
     point outside it.  The wires are those :func:`_meeting` leaves out: away from the outer
     wire, so one point stands for the whole wire."""
-    from OCP.BRep import BRep_Builder
-    from OCP.BRepAdaptor import BRepAdaptor_Curve2d
-    from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
-    from OCP.Precision import Precision
-    from OCP.TopAbs import TopAbs_FORWARD, TopAbs_IN, TopAbs_OUT
-    from OCP.TopoDS import TopoDS_Iterator
-
     alone = TopoDS.Face_s(face.EmptyCopied())
     BRep_Builder().Add(alone, outer)
     alone.Orientation(TopAbs_FORWARD)  # as ClassifyWires makes it, the wire turned as in the face
@@ -513,8 +489,6 @@ def _with_wires(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], chosen: Sequen
     their edges and vertices as on the face (they read the face's surface, location, sense
     and tolerance, not its other wires), and the face's check of its wires against each
     other on their pairs only."""
-    from OCP.BRep import BRep_Builder
-
     if len(chosen) == len(wires):
         return face
     piece = TopoDS.Face_s(face.EmptyCopied())
@@ -532,8 +506,6 @@ def _valid_in(face: TopoDS_Face, wires: Sequence[TopoDS_Shape]) -> bool:
     curve, its range and flags right and its pcurve on the face within its tolerance of the
     3-D curve; each vertex within its tolerance of the ends of each of its edges' curves and
     of its points on the face."""
-    from OCP.BRepCheck import BRepCheck_Edge, BRepCheck_NoError, BRepCheck_Vertex, BRepCheck_Wire
-
     def clear(statuses) -> bool:  # BRepCheck::Add drops NoError when it adds a fault
         return statuses.IsEmpty() or (statuses.Size() == 1 and statuses.First() == BRepCheck_NoError)
 

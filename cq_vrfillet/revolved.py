@@ -28,7 +28,10 @@ from typing import Any, Optional, Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .blend import CrossSections, cross_sections
+from .follow import _as_point_and_hint
 from .laws import RadiusLaw
+from .march import refined_start
 from .spine import Spine
 from .surfaces.analytic import Cone, Cylinder, Plane, Sphere, Torus
 from .surfaces.base import Surface
@@ -71,8 +74,6 @@ class RingCurves:
         """The blend's cross sections at β (:func:`cq_vrfillet.blend.cross_sections`): the
         one at β = 0, found once, turned about the axis (the configuration is invariant
         under that rotation), its weight the same all round."""
-        from .blend import CrossSections, cross_sections
-
         first = self.__dict__.get("_first_section")
         if first is None:  # cached on the frozen instance: the curves do not change
             first = cross_sections(self.P, self.Q, _AtZero(self), np.zeros(1))
@@ -286,9 +287,6 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
         axis, the refined point lies on it, a turned foot leaves its face or its
         surface, or the refinement fails: the march then decides.
     """
-    from .follow import _as_point_and_hint
-    from .march import refined_start
-
     axis = common_axis(P, Q, axis_tol)
     if axis is None:
         return None

@@ -37,32 +37,51 @@ from dataclasses import dataclass
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
+from scipy.interpolate import make_lsq_spline
 
-from OCP.BRep import BRep_Tool
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Splitter
-from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
+from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepBuilderAPI import (BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeVertex,
+                                BRepBuilderAPI_MakeWire)
 from OCP.BRepCheck import BRepCheck_Analyzer
+from OCP.BRepClass import BRepClass_FaceClassifier
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepLib import BRepLib
-from OCP.Geom import Geom_BSplineSurface
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_VERTEX
+from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
+from OCP.Bnd import Bnd_Box
+from OCP.BndLib import BndLib_Add3dCurve
+from OCP.Geom import Geom_BSplineSurface, Geom_Line, Geom_Plane
+from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
+from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
+from OCP.GeomAbs import GeomAbs_SurfaceType
+from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
+from OCP.TColgp import TColgp_Array1OfPnt2d
+from OCP.TopAbs import (TopAbs_EDGE, TopAbs_FACE, TopAbs_FORWARD, TopAbs_IN, TopAbs_ON, TopAbs_REVERSED, TopAbs_SHELL,
+                        TopAbs_VERTEX, TopAbs_WIRE)
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
-from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
 from OCP.TopTools import TopTools_IndexedMapOfShape, TopTools_ListOfShape
-from OCP.gp import gp_Pnt, gp_Pnt2d
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex, TopoDS_Wire
+from OCP.gp import gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d, gp_Vec
 
+from . import in_place
 from .adjacency import adjacency, boxes_meet, face_boxes, list_items
-from .brep import compound as _compound
-from .brep import subshapes
-from .region_check import valid_where_changed
-from .volumes import faces_volume, shares_about, volume
-from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
-from .vec import angle_between
-from .blend import BlendSurface
 from .assembly import _assembled, _copied_together, _sew_solid
+from .blend import BlendSurface
+from .brep import compound as _compound, subshapes
 from .cuts import _cut_edges, _section_edges, _untrimmed_face
-from .pcurves import _give_pcurves, _give_planar_pcurves, _planar_pcurve, _poles, sharpen_pcurves
+from .edges import _evaluator, faces_of_edge
+from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
+from .occt_geometry import blend_linkage_curve, geom2d_curve
+from .pcurves import (PCURVE_TARGET, _give_pcurves, _give_planar_pcurves, _planar_pcurve, _poles, circle_curve,
+                      circle_pcurve, sharpen_pcurves)
+from .region_check import valid_where_changed
+from .surfaces.base import wrap_near
+from .surfaces.occt import closed_form, from_face
+from .vec import angle_between
+from .volumes import faces_volume, shares_about, volume
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -81,9 +100,6 @@ def distance(a: TopoDS_Shape, b: TopoDS_Shape) -> float:
 def _touches(face: TopoDS_Shape, vertex: TopoDS_Shape, tol: float) -> bool:
     """Whether a vertex lies within tol of a face; a bounding-box test first, since the
     exact distance to a B-spline face costs milliseconds."""
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
     box = Bnd_Box()
     BRepBndLib.Add_s(face, box, False)
     box.Enlarge(tol)
@@ -93,8 +109,6 @@ def _touches(face: TopoDS_Shape, vertex: TopoDS_Shape, tol: float) -> bool:
 
 
 def point_vertex(point: FloatArray) -> TopoDS_Vertex:
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
-
     return BRepBuilderAPI_MakeVertex(gp_Pnt(*np.asarray(point, dtype=float).tolist())).Vertex()
 
 
@@ -131,8 +145,6 @@ def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7, blend: Opti
     """The blend face of its OCCT surface, with its linkage edges, the iso-curves α = 0
     and 1; ``blend``: the surface's numpy description, whose rows those curves are (kept
     for reading them back, :func:`cq_vrfillet.occt_geometry.known_arrays`)."""
-    from .occt_geometry import blend_linkage_curve
-
     v0, v1 = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
     face = BRepBuilderAPI_MakeFace(surface, 0.0, 1.0, v0, v1, tol).Face()
     curves = [surface.UIso(a) if blend is None else blend_linkage_curve(surface, blend, a) for a in (0.0, 1.0)]
@@ -169,14 +181,6 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
     probes, to first order that miss: the Bézier pair's), else it goes through the feet
     too, by Newton on the face's patches (a Bézier wall's).
     """
-    from OCP.BRepAdaptor import BRepAdaptor_Surface
-    from OCP.GeomAbs import GeomAbs_SurfaceType
-
-    from .edges import _evaluator
-    from .occt_geometry import geom2d_curve
-    from .pcurves import PCURVE_TARGET
-    from .surfaces.occt import closed_form
-
     fitted = getattr(curves, "curve", None)
     if rows is not None:  # the rows' own knots (a C1 break's twice)
         inner = np.asarray(rows[0], dtype=float)
@@ -227,8 +231,6 @@ def _row_misses(surface, alpha: float, on_face, probes: FloatArray, uv: FloatArr
     face at the pcurve's parameters ``uv`` at ``probes``: the largest distance, and the
     largest part of it along the face (to first order the distance from the pcurve's point
     to the foot of the row's: the pcurve's own miss, which no pcurve of the row's feet has)."""
-    from OCP.gp import gp_Vec
-
     where, d_u, d_v = gp_Pnt(), gp_Vec(), gp_Vec()
     rows, feet, normals = [], [], []
     for t, (u, v) in zip(probes.tolist(), uv.tolist()):
@@ -246,8 +248,6 @@ def _row_misses(surface, alpha: float, on_face, probes: FloatArray, uv: FloatArr
 def _row_feet(surface, points: FloatArray, uv: FloatArray) -> FloatArray:
     """The feet of a blend row's points on a base surface (its closed form or evaluator)
     from the linkage's parameters ``uv``, on their periodic branch, shape (n, 2)."""
-    from .surfaces.base import wrap_near
-
     feet = surface.project_points(points, uv, extend=True)
     for column, period in enumerate(surface.periods):
         feet[:, column] = wrap_near(feet[:, column], uv[:, column], period)
@@ -258,9 +258,6 @@ def _pcurve_through(face: TopoDS_Face, on_face, ts: FloatArray, uv: FloatArray, 
     """The least-squares cubic on ``knots`` through the parameters ``uv`` at ``ts`` (a
     periodic parameter unwrapped along them and moved by whole periods to the face's
     middle), a scipy B-spline; None where the samples do not pin the knots."""
-    from OCP.BRepTools import BRepTools
-    from scipy.interpolate import make_lsq_spline
-
     uv = np.array(uv, dtype=float)
     u_min, u_max, v_min, v_max = BRepTools.UVBounds_s(face)
     for column, (periodic, period, middle) in enumerate(
@@ -304,8 +301,6 @@ def _give_linkage_pcurves(blends: Sequence[BlendFace], tools: Sequence[TopoDS_Sh
     """Before the split: each blend's linkage tool edges (``tools[2i]``, ``tools[2i + 1]``)
     get the pcurves the blend carries (:func:`with_linkage_pcurves`) on their base faces,
     where those are among the reached faces and the pcurve is within 10 ``tol``."""
-    from OCP.BRep import BRep_Builder
-
     reached_map = TopTools_IndexedMapOfShape()
     for face in reached:
         reached_map.Add(face)
@@ -327,10 +322,6 @@ def _circle_linkages(blends: Sequence[BlendFace], tools: List[TopoDS_Shape], alo
     (:func:`cq_vrfillet.pcurves.circle_pcurve`), as the in-place path makes them
     (:func:`cq_vrfillet.in_place.pieces._cut_linkage`): the two give the same solid.  A
     linkage that lies on no reached face that way keeps its B-spline."""
-    from OCP.BRep import BRep_Builder
-
-    from .pcurves import circle_curve, circle_pcurve
-
     builder = BRep_Builder()
     for k in range(2 * len(blends)):  # the linkages come first among the tools
         tool = tools[k]
@@ -357,11 +348,6 @@ def _tool_boxes(tools: Sequence[TopoDS_Shape], tol: float, pieces: int = 24) -> 
     """Boxes around the tools, (n, 6) rows of xmin, ymin, zmin, xmax, ymax, zmax: an edge
     in ``pieces`` boxes along its parameter (each holds its piece of curve, from the
     curve's poles where it has them), any other shape in one box; enlarged by 10 tol."""
-    from OCP.Bnd import Bnd_Box
-    from OCP.BndLib import BndLib_Add3dCurve
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-    from OCP.BRepBndLib import BRepBndLib
-
     rows = []
     for tool in tools:
         if tool.ShapeType() == TopAbs_EDGE and not BRep_Tool.Degenerated_s(TopoDS.Edge_s(tool)):
@@ -423,8 +409,6 @@ def chain_end(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], vertex: TopoDS_
     """At an end vertex of a chain: the index of the chain's edge ending there, that
     edge's two faces, and the other faces at the vertex (one, the end face, unless the
     vertex is a corner)."""
-    from .edges import faces_of_edge
-
     k = next(i for i, e in enumerate(chain) if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
     own = faces_of_edge(shape, chain[k])
     others = [f for f in faces_at_vertex(shape, vertex) if not any(f.IsSame(g) for g in own)]
@@ -452,8 +436,6 @@ IN_PLACE = True
 
 
 def _in_place(shape, chain, blends, owners, inside_points, tol, ends, sides=None):
-    from . import in_place
-
     return in_place.insert_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol, ends,
                                     sides or {}, points=inside_points)
 
@@ -635,9 +617,6 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
 
 def _linkage_boxes(blends: Sequence[BlendFace]) -> List[Tuple]:
     """Each blend's two linkage edges' bounding boxes (``BRepBndLib.Add``, no triangulation)."""
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
     boxes = []
     for blend in blends:
         pair = (Bnd_Box(), Bnd_Box())
@@ -655,9 +634,6 @@ def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], to
     fillets): OverlapError, naming the two blends by their positions.  ``linkage_boxes``:
     :func:`_linkage_boxes` of the blends, made once for all strips of an insertion (ten
     rims' strips boxed the other nine's 256-pole linkages 180 times)."""
-    from OCP.Bnd import Bnd_Box
-    from OCP.BRepBndLib import BRepBndLib
-
     box = Bnd_Box()
     BRepBndLib.Add_s(strip, box, False)
     box.Enlarge(tol)
@@ -731,8 +707,6 @@ def _blend_parameters(surface: Geom_BSplineSurface, point: FloatArray, tol: floa
     ``GeomAPI_ProjectPointOnSurf`` samples the whole surface first (2 ms on a blend of
     64 spans).  A point on the surface has one (α, β) there, so this is the projection.
     """
-    from OCP.gp import gp_Vec
-
     target = np.asarray(point, dtype=float)
     x, y, z = target.tolist()
     knots = [surface.VKnot(i) for i in range(1, surface.NbVKnots() + 1)]
@@ -807,10 +781,6 @@ def _straight_linkage(edge: TopoDS_Edge) -> Optional[Tuple[TopoDS_Edge, float, f
     about a quarter less than with the 9-pole cubic.  The edge keeps the range it had,
     mapped, and its tolerance.
     """
-    from OCP.BRep import BRep_Builder
-    from OCP.Geom import Geom_Line
-    from OCP.gp import gp_Dir
-
     curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
     if curve is None or curve.DynamicType().Name() != "Geom_BSplineCurve" or curve.IsPeriodic():
         return None
@@ -862,11 +832,6 @@ def _trimmed_blend(blend: BlendFace, cuts: Sequence[Sequence[TopoDS_Edge]], insi
     curve has no pcurve on the blend or does not cross the strip, or the face built is
     not valid: the caller then splits the blend by the end faces instead.
     """
-    from OCP.BRep import BRep_Builder
-    from OCP.Geom2d import Geom2d_Line
-    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
-    from OCP.gp import gp_Dir2d
-
     surface = blend.surface
     found = _blend_parameters(surface, inside_point)
     if found is None:  # not on the surface: the nearest point, found by OCCT's global search
@@ -994,8 +959,6 @@ def _arc_between(cut: TopoDS_Edge, first: TopoDS_Vertex, last: TopoDS_Vertex, su
     """A cut curve made an edge from vertex ``first`` (at its first parameter) to ``last``,
     with its pcurve on the blend's ``surface``; None if a vertex is not at its end within
     the vertex's tolerance, or the cut has no pcurve there."""
-    from OCP.BRep import BRep_Builder
-
     t0, t1 = BRep_Tool.Range_s(cut)
     curve = BRep_Tool.Curve_s(cut, 0.0, 1.0)
     if curve is None:
@@ -1022,10 +985,6 @@ def _end_face_with_arc(face: TopoDS_Face, arc: TopoDS_Edge, corner: TopoDS_Verte
     arc, which gets its pcurve on the face's plane.  This is the face the cap and the end
     face make when merged, with every other edge as it was; None when the face is not a
     plane or its boundary does not go so."""
-    from OCP.BRep import BRep_Builder
-    from OCP.BRepTools import BRepTools_WireExplorer
-    from OCP.TopAbs import TopAbs_REVERSED, TopAbs_WIRE
-
     pcurve = _planar_pcurve(arc, face)
     if pcurve is None:
         return None
@@ -1071,8 +1030,6 @@ def _images(splitter: BRepAlgoAPI_Splitter, edge: TopoDS_Edge, result_edges: Top
             ) -> List[TopoDS_Edge]:
     """The edges of the split's result that a tool edge became (itself when not split),
     each forward along its curve."""
-    from OCP.TopAbs import TopAbs_FORWARD
-
     found = _pieces(splitter, edge)
     return [TopoDS.Edge_s(e.Oriented(TopAbs_FORWARD)) for e in found if result_edges.Contains(e)]
 
@@ -1099,8 +1056,6 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
     other than two ends, or a piece is not where its parameters say it is: the caller
     sews the blend in then.
     """
-    from OCP.BRep import BRep_Builder
-
     surface = blend.surface
     location = TopLoc_Location()
     builder = BRep_Builder()
@@ -1164,9 +1119,6 @@ def _stitched_blend(blend: BlendFace, splitter: BRepAlgoAPI_Splitter, result_edg
 def closed_wire(loop: Sequence[TopoDS_Edge], chained: bool = True):
     """The edges as one closed wire; with ``chained``, None unless it closes through
     shared vertices, each edge ending where the next begins."""
-    from OCP.BRep import BRep_Builder
-    from OCP.TopoDS import TopoDS_Wire
-
     for this, after in zip(loop, list(loop[1:]) + list(loop[:1])):
         if chained and not TopExp.LastVertex_s(this, True).IsSame(TopExp.FirstVertex_s(after, True)):
             return None
@@ -1184,10 +1136,6 @@ def closed_blend_seam(surface: Geom_BSplineSurface, first_p: TopoDS_Vertex, firs
     """The seam of a blend closed along β: its cross section at the first β, from the
     vertex on the P side to the one on the Q side, with its two pcurves (β first and
     last); None where the surface is not closed along β or the edge cannot be made."""
-    from OCP.BRep import BRep_Builder
-    from OCP.Geom2d import Geom2d_Line
-    from OCP.gp import gp_Dir2d
-
     if not surface.IsVClosed():
         return None
     v_first, v_last = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
@@ -1209,10 +1157,6 @@ def bounded_blend_face(surface: Geom_BSplineSurface, sides: Sequence[Sequence[To
     reversed; each end an (edge, whether it runs from α = 0).  The pieces get their
     exact pcurves on the blend (iso-lines α = 0 and 1; ``along`` as in
     :func:`_stitched_blend`).  None when the loop does not close through shared vertices."""
-    from OCP.BRep import BRep_Builder
-    from OCP.Geom2d import Geom2d_Line
-    from OCP.gp import gp_Dir2d
-
     location = TopLoc_Location()
     builder = BRep_Builder()
     for alpha, side, (scale, shift) in zip((0.0, 1.0), sides, along):
@@ -1239,10 +1183,6 @@ def bounded_blend_face(surface: Geom_BSplineSurface, sides: Sequence[Sequence[To
 def _iso_segment(alpha: float, t0: float, t1: float, scale: float, shift: float):
     """The pcurve (α, (t − shift) / scale) for t in [t0, t1] on a blend: a degree-1
     B-spline, exact (an affine map of t)."""
-    from OCP.Geom2d import Geom2d_BSplineCurve
-    from OCP.TColgp import TColgp_Array1OfPnt2d
-    from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
-
     poles = TColgp_Array1OfPnt2d(1, 2)
     knots = TColStd_Array1OfReal(1, 2)
     mults = TColStd_Array1OfInteger(1, 2)
@@ -1270,10 +1210,6 @@ def _check_cut_across(shape: TopoDS_Shape, blend: BlendFace, cut: Sequence[TopoD
     Both would otherwise fail later, as an open sewn shell or a cap's side not found.
     Returns the cut curves' ends that lie off the end face (on a base face: where a cap
     will fill the corner, :func:`_check_covered_end` judges them when none does)."""
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-    from OCP.BRepClass import BRepClass_FaceClassifier
-    from OCP.TopAbs import TopAbs_IN, TopAbs_ON
-
     reached = _sides_reached(blend.surface, cut)
     if reached is None:
         return []
@@ -1353,8 +1289,6 @@ def _sharpest_meeting(end_face: TopoDS_Face, base_faces: Sequence[TopoDS_Face], 
                       ) -> Tuple[float, int]:
     """The smallest angle, in degrees, between the end face and a base face at the corner
     (their normals there, either way round), and that base face's index."""
-    from .surfaces.occt import from_face
-
     end_surface = from_face(end_face)
     end_normal = end_surface.normal(end_surface.project(corner).uv)
     angles = []
@@ -1389,9 +1323,6 @@ def _missing_cap_sides(shape: TopoDS_Shape, end_face: TopoDS_Face, vertex: TopoD
     the end face's surface with that face, trimmed to the vertex and the cut curve's end,
     and it must split the base face too.
     """
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-    from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
-
     corner = np.array(BRep_Tool.Pnt_s(vertex).Coord())
     ends = []
     for edge in cut:
@@ -1439,11 +1370,6 @@ def _planes_side(end_face: TopoDS_Face, base: TopoDS_Face, corner: FloatArray, e
     only at its ends, :meth:`~cq_vrfillet.surfaces.occt.FaceTrim.segment_clear`, and its
     middle is on the face: what the section's one edge through both points says).  None
     otherwise: the section decides."""
-    from OCP.Geom import Geom_Line, Geom_Plane
-    from OCP.gp import gp_Dir
-
-    from .surfaces.occt import from_face
-
     planes = [BRep_Tool.Surface_s(face) for face in (end_face, base)]
     if not all(isinstance(plane, Geom_Plane) for plane in planes):
         return None
@@ -1488,8 +1414,6 @@ def _end_overrun(shape: TopoDS_Shape, end_face: TopoDS_Face, corner: FloatArray,
 
 
 def _edge_midpoint(edge: TopoDS_Edge) -> TopoDS_Vertex:
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-
     curve = BRepAdaptor_Curve(edge)
     mid = curve.Value(0.5 * (curve.FirstParameter() + curve.LastParameter()))
     return point_vertex(np.array(mid.Coord()))
@@ -1535,9 +1459,6 @@ def _ends_at(edge: TopoDS_Edge, point: TopoDS_Vertex, tol: float) -> bool:
 
 
 def _on_surface(edge: TopoDS_Edge, face: TopoDS_Face, tol: float) -> bool:
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-    from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
-
     curve = BRepAdaptor_Curve(edge)
     surface = BRep_Tool.Surface_s(face)
     for frac in (0.25, 0.5, 0.75):

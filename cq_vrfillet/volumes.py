@@ -10,14 +10,24 @@ import math
 from typing import Optional, Sequence, Tuple
 
 import numpy as np
+from scipy.interpolate import BSpline
 
 from OCP.BRep import BRep_Tool
-from OCP.BRepGProp import BRepGProp
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
+from OCP.BRepGProp import BRepGProp, BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+from OCP.BRepTools import BRepTools
 from OCP.GProp import GProp_GProps
-from OCP.TopAbs import TopAbs_EDGE
-from OCP.TopExp import TopExp
+from OCP.Geom import Geom_BSplineSurface, Geom_CylindricalSurface, Geom_Plane
+from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
+from OCP.GeomAbs import GeomAbs_BSplKnotDistribution, GeomAbs_CurveType
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FORWARD, TopAbs_REVERSED
+from OCP.TopExp import TopExp, TopExp_Explorer
+from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
-from OCP.gp import gp_Pnt
+from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec, gp_Vec2d
+
+from .adjacency import face_boxes
+from .occt_geometry import bspline_curve_arrays, known_surface_arrays
 
 
 FloatArray = np.ndarray
@@ -38,8 +48,6 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
     holds (:func:`_curved_share`); the other faces' come from OCCT's adaptive rule
     (relative error ``eps`` a face), as do the planes and cylinders those leave.  Raises
     what OCCT's adaptive rule raises."""
-    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
-
     # one face at a time about the one point: BRepGProp.VolumeProperties on an open set
     # of faces takes its own reference and is not additive (one face alone gives 0)
     x0 = np.asarray(near, dtype=float)
@@ -68,8 +76,6 @@ def _planar_share(face: TopoDS_Face, near: FloatArray) -> Optional[float]:
     The plane's parameters are lengths along its frame's X and Y directions (its frame
     may be left-handed: the parameters' normal is X × Y, not the frame's direction).
     """
-    from OCP.Geom import Geom_Plane
-
     surface = BRep_Tool.Surface_s(face)  # located: in the frame the face is placed in
     if not isinstance(surface, Geom_Plane) or abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15:
         return None
@@ -115,10 +121,6 @@ def _boundary(face: TopoDS_Face) -> Optional[Tuple[list, dict]]:
     -1 where it arrives.  None for an internal, external or degenerated edge, a face
     without edges, or a boundary whose pieces do not leave each vertex as often as they
     arrive at it."""
-    from OCP.BRepAdaptor import BRepAdaptor_Curve2d
-    from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
-    from OCP.TopExp import TopExp_Explorer
-
     pieces = []  # (pcurve, sense along the face's boundary, its first and last points)
     ends = {}  # a vertex's hash: the pcurves' ends at it
     balance = collections.Counter()  # a vertex's hash: boundary pieces leaving it less those arriving
@@ -148,8 +150,6 @@ def _boundary(face: TopoDS_Face) -> Optional[Tuple[list, dict]]:
 def _swept_area(pieces: list, ends: dict) -> Optional[float]:
     """½ ∮ (u dv − v du) over :func:`_boundary`'s pieces, about a point of the boundary;
     None for a pcurve of a kind not integrated here, or a zero area."""
-    from OCP.GeomAbs import GeomAbs_CurveType
-
     kinds = GeomAbs_CurveType
     cu, cv = next(iter(ends.values()))[0][0]  # the centre: a point of the boundary
     twice = 0.0  # ∮ (p − centre) × dp
@@ -278,10 +278,6 @@ def _bspline_spans(spline, t0: float, t1: float, centre: FloatArray):
     degree, whether it is rational (weights equal to 1e-14 are not) and its poles about
     ``centre`` (of one period), shape (count, 2).  None where the range leaves a
     non-periodic spline's."""
-    from scipy.interpolate import BSpline
-
-    from .occt_geometry import bspline_curve_arrays
-
     if not spline.IsPeriodic() and spline.NbPoles() <= _FEW_POLES:
         return _few_pole_spans(spline, t0, t1, centre)
     knots, raw_poles, weights, degree, periodic = bspline_curve_arrays(spline)  # one period when periodic
@@ -344,8 +340,6 @@ _FEW_POLES = 16
 def _few_pole_spans(spline, t0: float, t1: float, centre: FloatArray):
     """:func:`_bspline_spans` for a non-periodic B-spline of few poles (a straight
     blend's linkage pcurve has four), evaluated by OCCT's ``D1`` at each node."""
-    from OCP.gp import gp_Pnt2d, gp_Vec2d
-
     degree, count = spline.Degree(), spline.NbPoles()
     inside = _within(t0, t1, spline.FirstParameter(), spline.LastParameter())
     if inside is None:
@@ -396,9 +390,6 @@ def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
     where the pcurves' ends at a vertex lie more than ``closure`` of the domain's size
     apart (F dv then depends on how the gap is bridged).
     """
-    from OCP.BRepTools import BRepTools
-    from OCP.Geom import Geom_CylindricalSurface
-
     surface = BRep_Tool.Surface_s(face)  # located: in the frame the face is placed in
     if not isinstance(surface, Geom_CylindricalSurface) or \
             abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15 or \
@@ -433,11 +424,6 @@ def _our_blend(face: TopoDS_Face) -> Optional[Tuple[object, FloatArray, FloatArr
     weights (3, n) (:func:`cq_vrfillet.occt_geometry.known_surface_arrays`): an unplaced
     rational B-spline, quadratic across (u ∈ [0, 1], three rows of poles, not periodic);
     None for any other face."""
-    from OCP.Geom import Geom_BSplineSurface
-    from OCP.TopLoc import TopLoc_Location
-
-    from .occt_geometry import known_surface_arrays
-
     location = TopLoc_Location()
     surface = BRep_Tool.Surface_s(face, location)
     if not (location.IsIdentity() and isinstance(surface, Geom_BSplineSurface)) or surface.IsUPeriodic() \
@@ -474,9 +460,6 @@ def turned_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol: f
         rel: the agreement of the two rules across, relative to the span's ∫ |f|.
         tol: how closely the poles must repeat under the turn, relative to their extent.
     """
-    from OCP.GeomAbs import GeomAbs_BSplKnotDistribution
-    from OCP.TopAbs import TopAbs_REVERSED
-
     found = _our_blend(face)
     if found is None:
         return None
@@ -600,9 +583,6 @@ def _sides_taken(face: TopoDS_Face, sides: Sequence[Tuple[int, float]], tol: flo
     for u, 1 for v; its value) by its index, and "seam" for a seam; degenerate edges left
     out.  An edge lies on a side when its pcurve is a line along it, or a B-spline with
     every pole on it (the curve lies in the poles' hull).  None when an edge lies on none."""
-    from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
-    from OCP.TopExp import TopExp_Explorer
-
     found: set = set()
     explorer = TopExp_Explorer(face, TopAbs_EDGE)
     while explorer.More():
@@ -654,9 +634,6 @@ def straight_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol:
     package made (:func:`cq_vrfillet.occt_geometry.known_surface_arrays`); None otherwise,
     and where the poles are not so moved to ``tol`` of their extent.
     """
-    from OCP.BRepTools import BRepTools
-    from OCP.TopAbs import TopAbs_REVERSED
-
     found = _our_blend(face)
     if found is None or found[0].IsVPeriodic():
         return None
@@ -713,9 +690,6 @@ def _on_rectangle(face: TopoDS_Face, box: Tuple[float, float, float, float], tol
 
 def _long_pcurve(face: TopoDS_Face, many: int) -> bool:
     """Whether one of the face's pcurves is a B-spline of at least ``many`` poles."""
-    from OCP.Geom2d import Geom2d_BSplineCurve
-    from OCP.TopExp import TopExp_Explorer
-
     explorer = TopExp_Explorer(face, TopAbs_EDGE)
     while explorer.More():
         pcurve = BRep_Tool.CurveOnSurface_s(TopoDS.Edge_s(explorer.Current()), face, 0.0, 1.0)
@@ -729,8 +703,6 @@ def _cylinder_green(surface, pieces: list, bounds: Tuple[float, float, float, fl
                     rel: float, closure: float) -> Optional[float]:
     """∮ F dv on a cylinder (:func:`_curved_share`) over :func:`_boundary`'s pieces, in
     the domain ``bounds`` (u0, u1, v0, v1)."""
-    from OCP.GeomAbs import GeomAbs_CurveType
-
     kinds = GeomAbs_CurveType
     frame = surface.Position()
     radius = surface.Radius()
@@ -839,13 +811,6 @@ def vector_area(face: TopoDS_Face, rel: float = 1e-12) -> Optional[FloatArray]:
     ∫ (x − x0)·n dA = ∫ (x − x1)·n dA + (x1 − x0)·∫ n dA: a blend far from the point a
     joint insertion takes its shares about has its share taken about its own point.
     """
-    from OCP.BRepAdaptor import BRepAdaptor_Curve
-    from OCP.GeomAbs import GeomAbs_CurveType
-    from OCP.TopAbs import TopAbs_REVERSED
-    from OCP.TopExp import TopExp_Explorer
-
-    from .occt_geometry import bspline_curve_arrays
-
     kinds = GeomAbs_CurveType
     total = np.zeros(3)
     explorer = TopExp_Explorer(face, TopAbs_EDGE)
@@ -885,8 +850,6 @@ def vector_area(face: TopoDS_Face, rel: float = 1e-12) -> Optional[FloatArray]:
 def _adaptor_sweep_vector(curve, t0: float, t1: float, rel: float, max_nodes: int = 256) -> Optional[FloatArray]:
     """∫ x × x' dt along any curve through its adaptor, point by point: Gauss–Legendre on
     eight pieces, the nodes doubled until two rules agree to ``rel`` of the magnitude."""
-    from OCP.gp import gp_Vec
-
     point, tangent = gp_Pnt(), gp_Vec()
     breaks = np.linspace(t0, t1, 9)
 
@@ -922,8 +885,6 @@ def _bspline_sweep_vector(arrays, t0: float, t1: float, rel: float, max_nodes: i
     """∫ x × x' dt of a 3-D B-spline (``bspline_curve_arrays``) over [t0, t1]: Gauss–
     Legendre on each span, from degree + 1 nodes (exact for a polynomial one) doubled
     until two rules agree to ``rel`` of the integral of |x × x'| (a rational one)."""
-    from scipy.interpolate import BSpline
-
     knots, poles, weights, degree, periodic = arrays
     rational = weights is not None and _unequal(weights)
     coefficients = np.c_[poles * weights[:, None], weights] if rational else poles
@@ -972,8 +933,6 @@ def shares_about(faces: Sequence[TopoDS_Face], points: Sequence[FloatArray], nea
     ring's circles 4e-9 from its rows), so the moved share misses a tensor Gauss rule's
     by about as much as OCCT's rule about the far point does (1e-6 against 5e-7 mm³ on a
     share of 1038 mm³, half a metre away): the volume change is judged by its sign."""
-    from .adjacency import face_boxes
-
     x0 = np.asarray(near, dtype=float)
     total = 0.0
     for face, point in zip(faces, points):

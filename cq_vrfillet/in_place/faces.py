@@ -8,18 +8,19 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from OCP.BRep import BRep_Builder, BRep_Tool
-from OCP.BRepAdaptor import BRepAdaptor_Curve
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
 from OCP.BRepTools import BRepTools
 from OCP.Geom import Geom_Plane
 from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
 from OCP.TopAbs import TopAbs_FACE, TopAbs_FORWARD, TopAbs_REVERSED
-from OCP.TopExp import TopExp
+from OCP.TopExp import TopExp, TopExp as Explorer
 from OCP.TopLoc import TopLoc_Location
-from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
 from OCP.TopTools import TopTools_IndexedMapOfShape
-from OCP.gp import gp_Pnt, gp_Vec2d
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
+from OCP.gp import gp_Pnt, gp_Vec, gp_Vec2d
 
 from .. import topology as T
+from ..occt_geometry import known_arrays, remember_arrays
 from .pieces import _Pieces
 from .plan import Side, _Corner, _Run, _ordered_edges
 
@@ -192,8 +193,6 @@ def _same_way(run: _Run, side: _Pieces) -> bool:
 
 
 def _vec():
-    from OCP.gp import gp_Vec
-
     return gp_Vec()
 
 
@@ -201,8 +200,6 @@ def _periods(face: TopoDS_Face) -> Tuple[float, float]:
     """The face's periods in u and v (0 where not periodic), as its adaptor sees them: a
     trimmed cylinder (``Geom_RectangularTrimmedSurface``, as STEP files give them) has its
     basis's period, which the trimmed surface itself does not report."""
-    from OCP.BRepAdaptor import BRepAdaptor_Surface
-
     adaptor = BRepAdaptor_Surface(face, False)
     return (adaptor.UPeriod() if adaptor.IsUPeriodic() else 0.0, adaptor.VPeriod() if adaptor.IsVPeriodic() else 0.0)
 
@@ -240,8 +237,6 @@ def _translated(pcurve, shift: List[float]):
     """A pcurve moved by whole periods; a B-spline whose arrays this package keeps keeps
     them moved too (the volume shares and the sharpening read them: 875 poles through
     OCCT a call each took 2 ms)."""
-    from ..occt_geometry import known_arrays, remember_arrays
-
     moved = pcurve.Translated(gp_Vec2d(*shift))
     known = known_arrays(pcurve)
     if known is not None:
@@ -251,8 +246,6 @@ def _translated(pcurve, shift: List[float]):
 
 
 def _face_map(shape: TopoDS_Shape) -> TopTools_IndexedMapOfShape:
-    from OCP.TopExp import TopExp as Explorer
-
     found = TopTools_IndexedMapOfShape()
     Explorer.MapShapes_s(shape, TopAbs_FACE, found)
     return found

@@ -11,12 +11,14 @@ import numpy as np
 
 from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+from OCP.Geom import Geom_Plane
+from OCP.Geom2d import Geom2d_Line
 from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
 from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Vertex
-from OCP.gp import gp_Pnt
+from OCP.gp import gp_Dir2d, gp_Pnt, gp_Pnt2d
 
 from .. import topology as T
 from ..pcurves import circle_curve
@@ -56,9 +58,6 @@ def _join_edge(first, beta_first: float, second, beta_second: float, at_p: TopoD
     """The cross section two blends share at a join: the first's row at β, from its P side
     to its Q side, with its pcurves on both blends (their iso-lines there) and a tolerance
     that covers the second's row; None where the rows lie more than 10 tol apart."""
-    from OCP.Geom2d import Geom2d_Line
-    from OCP.gp import gp_Dir2d, gp_Pnt2d
-
     row = first.surface.VIso(beta_first)
     other = second.surface.VIso(beta_second)
     gap = max(row.Value(float(a)).Distance(other.Value(float(a))) for a in np.linspace(0.0, 1.0, 17))
@@ -105,8 +104,6 @@ def _side_edge(template: TopoDS_Edge, vertex: TopoDS_Vertex, at: TopoDS_Vertex, 
 def _give_pcurve_on(arc: TopoDS_Edge, cut: TopoDS_Edge, face: TopoDS_Face) -> bool:
     """The cut curve's pcurve on the end face's surface given to its arc edge (a plane's
     is made when asked); False when there is none."""
-    from OCP.Geom import Geom_Plane
-
     location = TopLoc_Location()
     surface = BRep_Tool.Surface_s(face, location)
     pcurve = BRep_Tool.CurveOnSurface_s(cut, surface, location, 0.0, 0.0)

@@ -17,15 +17,22 @@ from typing import Any, List, Optional, Tuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.BRepTools import BRepTools
 from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
-from OCP.GeomAbs import GeomAbs_CurveType, GeomAbs_SurfaceType
+from OCP.Bnd import Bnd_Box2d
+from OCP.BndLib import BndLib_Add2dCurve
+from OCP.Geom import Geom_BSplineSurface
+from OCP.Geom2d import Geom2d_Line, Geom2d_TrimmedCurve
+from OCP.Geom2dAPI import Geom2dAPI_InterCurveCurve
+from OCP.Geom2dAdaptor import Geom2dAdaptor_Curve
 from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
-from OCP.BRep import BRep_Tool
-from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
+from OCP.GeomAbs import GeomAbs_CurveType, GeomAbs_SurfaceType
+from OCP.GeomConvert import GeomConvert
 from OCP.TopAbs import TopAbs_Orientation, TopAbs_State, TopAbs_WIRE
 from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Iterator, TopoDS_Shape
+from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 
 from ..errors import ProjectionError, SurfaceError, raised_by_occt
 from .analytic import Cone, Cylinder, Frame, Plane, Sphere, Torus
@@ -358,10 +365,6 @@ class FaceTrim:
 
 def _curve_boxes(curves: list) -> np.ndarray:
     """The 2-D boxes of trimmed pcurves (``BndLib_Add2dCurve``), rows (u0, v0, u1, v1)."""
-    from OCP.Bnd import Bnd_Box2d
-    from OCP.BndLib import BndLib_Add2dCurve
-    from OCP.Geom2dAdaptor import Geom2dAdaptor_Curve
-
     rows = []
     for curve in curves:
         box = Bnd_Box2d()
@@ -374,8 +377,6 @@ def _meetings(line, curves: list, tol: float) -> Optional[Tuple[List[Tuple[float
     """Where a 2-D line (or segment) meets each of the pcurves ``curves``
     (``Geom2dAPI_InterCurveCurve`` at ``tol``): the points, and whether some curve runs
     along it (a segment in common); None when OCCT's intersector fails."""
-    from OCP.Geom2dAPI import Geom2dAPI_InterCurveCurve
-
     points: List[Tuple[float, float]] = []
     along = False
     for curve in curves:
@@ -428,8 +429,6 @@ def _boundary_pieces(face: TopoDS_Face) -> _Boundary:
     Each pcurve is read once (``BRep_Tool.CurveOnSurface`` and its range, without an
     adaptor), and the face's box is that of its pieces: ``BRepTools.UVBounds`` walked
     the edges again, 3 ms of a plate of 90 hole wires' 6.7."""
-    from OCP.Geom2d import Geom2d_Line, Geom2d_TrimmedCurve
-
     segments, curves, seam_segments, seam_curves, wire_of_segment, wire_of_curve, wires = [], [], [], [], [], [], []
     complete = True
     # the wires as the face holds them, each edge as its wire holds it (orientation and
@@ -604,9 +603,6 @@ class _Patches:
 def _patches_of(topo: TopoDS_Face, adaptor: Any) -> Optional[_Patches]:
     """The polynomial patches of a B-spline or Bézier face, checked against OCCT's own
     evaluation at a few points; None for other faces or when they do not agree."""
-    from OCP.Geom import Geom_BSplineSurface
-    from OCP.GeomConvert import GeomConvert
-
     kind = adaptor.GetType()
     if kind not in (_ST.GeomAbs_BSplineSurface, _ST.GeomAbs_BezierSurface, _ST.GeomAbs_SurfaceOfExtrusion):
         return None
