@@ -12,8 +12,8 @@ import logging
 
 from . import laws, planar, surfaces
 from .errors import (BallFitError, BlendError, BudgetExceededError, CornerError, FitError, LawError, OverlapError,
-                     ProjectionError, RefinementError, SelectionError, SpineError, StepTooSmallError, SurfaceError,
-                     ThetaSingularityError, TopologyError, VRFilletError)
+                     ProjectionError, RefinementError, SelectionError, SpineError, StepFileError, StepTooSmallError,
+                     SurfaceError, ThetaSingularityError, TopologyError, VRFilletError)
 from .follow import MarchOptions
 from .hdtrace import trace_spine_hd
 from .laws import RadiusLaw
@@ -24,6 +24,7 @@ try:  # the OCCT side: the fillet, its check and the CadQuery method
     from . import check
     from .cadquery_plugin import register as _register_cadquery, vrfillet_op
     from .fillet import vr_fillet
+    from .records import export_step, import_step
 except ImportError as _missing:  # pragma: no cover - without OCP/cadquery the numeric core still works
     logging.getLogger("cq_vrfillet").debug("OCCT front ends unavailable: %s", _missing)
 else:
@@ -37,5 +38,5 @@ __all__ = [
     "laws", "planar", "surfaces", "check", "vr_fillet", "vrfillet_op", "RadiusLaw", "Spine", "MarchOptions", "march_spine", "trace_spine_hd",
     "spine_system", "VRFilletError", "LawError", "SurfaceError", "ProjectionError", "SelectionError",
     "SpineError", "BallFitError", "OverlapError", "RefinementError", "StepTooSmallError", "ThetaSingularityError", "BudgetExceededError",
-    "FitError", "BlendError", "TopologyError", "CornerError",
+    "FitError", "BlendError", "TopologyError", "CornerError", "StepFileError", "export_step", "import_step",
 ]

@@ -37,6 +37,7 @@ faces record their law; for now that section is always empty.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import operator
@@ -59,6 +60,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Shape
 from OCP.gp import gp_Pnt, gp_Vec
 
 from .errors import SelectionError
+from .records import recorded_law
 
 __all__ = ["EdgeContinuity", "SkippedEdge", "ContinuityReport", "continuity", "edge_index", "BallSide", "ball_sides"]
 
@@ -68,6 +70,8 @@ DEFAULT_TANGENT_ANGLE = math.radians(5.0)
 DEFAULT_SAMPLES = 32
 DEFAULT_GAP_LIMIT = 1e-7
 DEFAULT_ANGLE_LIMIT = 1e-6
+DEFAULT_LAW_LIMIT = 1e-7
+DEFAULT_LAW_SECTIONS = 33
 
 _SURFACE_NAMES = {
     GeomAbs_SurfaceType.GeomAbs_Plane: "plane",
@@ -160,8 +164,9 @@ class ContinuityReport:
             index of its edge (0.0 and None when no edge was measured).
         worst_angle, worst_angle_edge: likewise for the normal angle, radians.
         gap_limit, angle_limit, tangent_angle, samples: the settings used.
-        law_residuals: the radius-law residuals of blend faces that record their law.
-            Reserved: always empty until blend faces carry their law.
+        law_residuals: the :class:`LawResidual` of each blend face whose law is
+            recorded, in face-index order.
+        law_limit: the largest acceptable relative law residual.
     """
 
     edges: Tuple[EdgeContinuity, ...]
@@ -178,11 +183,19 @@ class ContinuityReport:
     tangent_angle: float
     samples: int
     law_residuals: Tuple[Any, ...] = field(default=())
+    law_limit: float = DEFAULT_LAW_LIMIT
 
     @property
     def ok(self) -> bool:
-        """True when the worst gap and the worst angle are within their limits."""
-        return self.worst_gap <= self.gap_limit and self.worst_angle <= self.angle_limit
+        """True when the worst gap, the worst angle and every law residual are within
+        their limits."""
+        return (self.worst_gap <= self.gap_limit and self.worst_angle <= self.angle_limit
+                and not self.law_violations)
+
+    @property
+    def law_violations(self) -> Tuple[Any, ...]:
+        """The blend faces whose recorded law's residual passes ``law_limit``."""
+        return tuple(r for r in self.law_residuals if not r.law <= self.law_limit)
 
     @property
     def violations(self) -> Tuple[EdgeContinuity, ...]:
@@ -199,7 +212,7 @@ class ContinuityReport:
                 "angle": self.worst_angle,
                 "angle_edge": self.worst_angle_edge,
             },
-            "limits": {"gap": self.gap_limit, "angle": self.angle_limit},
+            "limits": {"gap": self.gap_limit, "angle": self.angle_limit, "law": self.law_limit},
             "settings": {"tangent_angle": self.tangent_angle, "samples": self.samples},
             "counts": {
                 "edges": self.edges_total,
@@ -208,11 +221,12 @@ class ContinuityReport:
                 "sharp": self.sharp,
                 "skipped": len(self.skipped),
                 "violations": len(self.violations),
+                "law_violations": len(self.law_violations),
             },
             "violations": [e.index for e in self.violations],
             "edges": [e.to_dict() for e in self.edges],
             "skipped": [s.to_dict() for s in self.skipped],
-            "law_residuals": list(self.law_residuals),
+            "law_residuals": [r.to_dict() for r in self.law_residuals],
         }
 
 
@@ -302,8 +316,10 @@ def continuity(
     gap_limit: float = DEFAULT_GAP_LIMIT,
     angle_limit: float = DEFAULT_ANGLE_LIMIT,
     edges: Optional[Iterable[Any]] = None,
+    law_limit: float = DEFAULT_LAW_LIMIT,
 ) -> ContinuityReport:
-    """Measure G0 and G1 continuity across every tangent edge of a shape.
+    """Measure G0 and G1 continuity across every tangent edge of a shape, and the radius
+    law of every blend face whose law is recorded.
 
     Args:
         shape: a cq Shape, a build123d Shape or a ``TopoDS_Shape`` (solid, shell,
@@ -315,9 +331,16 @@ def continuity(
         angle_limit: the largest acceptable normal angle, radians.
         edges: optionally restrict the check to these edges: indices into
             ``shape.Edges()`` and/or edge objects of the shape.
+        law_limit: the largest acceptable relative law residual |r − law(θ)| / r of a
+            blend face whose law is recorded (:mod:`cq_vrfillet.records`).
 
     Returns:
         A :class:`ContinuityReport`; ``report.ok`` when no limit is passed.
+
+    Example:
+        >>> part = cq.Workplane().box(20, 20, 5).edges("|Z").vrfillet(vr.laws.chord(3.0))  # doctest: +SKIP
+        >>> continuity(part.val()).law_residuals[0].law < 1e-7  # doctest: +SKIP
+        True
 
     Raises:
         SelectionError: for a non-shape input, a bad edge index or a foreign edge.
@@ -326,7 +349,8 @@ def continuity(
     if int(samples) != samples or samples < 2:
         raise ValueError(f"samples must be an integer ≥ 2, got {samples!r}")
     samples = int(samples)
-    for name, value in (("tangent_angle", tangent_angle), ("gap_limit", gap_limit), ("angle_limit", angle_limit)):
+    for name, value in (("tangent_angle", tangent_angle), ("gap_limit", gap_limit), ("angle_limit", angle_limit),
+                        ("law_limit", law_limit)):
         if not value >= 0.0:
             raise ValueError(f"{name} must be ≥ 0, got {value!r}")
 
@@ -347,7 +371,14 @@ def continuity(
         return [(fi, TopoDS.Face_s(face_map.FindKey(fi + 1))) for fi in indices]
 
     selection = [(m - 1, TopoDS.Edge_s(edge_map.FindKey(m))) for m in _selected(edges, edge_map)]
-    return _report(selection, faces_of, edge_map.Extent(), tangent_angle, samples, gap_limit, angle_limit)
+    report = _report(selection, faces_of, edge_map.Extent(), tangent_angle, samples, gap_limit, angle_limit)
+    residuals = []
+    for index in range(face_map.Extent()):
+        face = TopoDS.Face_s(face_map.FindKey(index + 1))
+        law = recorded_law(face) if is_blend_face(face) else None
+        if law is not None:
+            residuals.append(_law_residual(index, face, law, DEFAULT_LAW_SECTIONS))
+    return dataclasses.replace(report, law_residuals=tuple(residuals), law_limit=float(law_limit))
 
 
 def edges_continuity(edges: Sequence[Tuple[int, Any]], faces_of, edges_total: int, *,
@@ -485,10 +516,11 @@ class LawResidual:
     skew: float
     radius: Tuple[float, float]
     theta: Tuple[float, float]
+    law_name: str = ""
 
     def to_dict(self) -> Dict[str, Any]:
         return {"face": self.face, "sections": self.sections, "law": self.law, "skew": self.skew,
-                "radius": list(self.radius), "theta": list(self.theta)}
+                "radius": list(self.radius), "theta": list(self.theta), "law_name": self.law_name}
 
 
 def _blend_faces_of(shape: Any, faces: Optional[Iterable[int]]):
@@ -534,24 +566,30 @@ def is_blend_face(face: Any) -> bool:
 
 
 def law_residuals(shape: Any, law: Any, faces: Optional[Iterable[int]] = None,
-                  sections: int = 33) -> List[LawResidual]:
-    """The radius-law residual of blend faces (default: every face :func:`blend_faces` finds)."""
-    results = []
-    for index, face, surface, (u0, u1, v0, v1) in _blend_faces_of(shape, faces):
-        worst_law = worst_skew = 0.0
-        radii, thetas = [], []
-        for v in np.linspace(v0, v1, sections):
-            (m, n_m, a), (p, n_n, b) = _section_ends(surface, float(v))
-            s_m, s_n = m + a * n_m, p + b * n_n
-            radius = 0.5 * (abs(a) + abs(b))
-            theta = float(np.arctan2(np.linalg.norm(np.cross(n_m, n_n)), float(n_m @ n_n)))
-            worst_skew = max(worst_skew, float(np.linalg.norm(s_m - s_n)))
-            worst_law = max(worst_law, abs(radius - float(law(theta))) / radius)
-            radii.append(radius)
-            thetas.append(theta)
-        results.append(LawResidual(index, sections, worst_law, worst_skew, (min(radii), max(radii)),
-                                   (min(thetas), max(thetas))))
-    return results
+                  sections: int = DEFAULT_LAW_SECTIONS) -> List[LawResidual]:
+    """The residual of the radius law ``law`` on blend faces (default: every face
+    :func:`blend_faces` finds), whatever law they record."""
+    return [_law_residual(index, face, law, sections) for index, face, _, _ in _blend_faces_of(shape, faces)]
+
+
+def _law_residual(index: int, face: Any, law: Any, sections: int) -> LawResidual:
+    """One blend face's :class:`LawResidual` against ``law``, over ``sections`` cross
+    sections evenly over its β range, ends included."""
+    surface = BRep_Tool.Surface_s(face)
+    _, _, v0, v1 = BRepTools.UVBounds_s(face)
+    worst_law = worst_skew = 0.0
+    radii, thetas = [], []
+    for v in np.linspace(v0, v1, sections):
+        (m, n_m, a), (p, n_n, b) = _section_ends(surface, float(v))
+        s_m, s_n = m + a * n_m, p + b * n_n
+        radius = 0.5 * (abs(a) + abs(b))
+        theta = float(np.arctan2(np.linalg.norm(np.cross(n_m, n_n)), float(n_m @ n_n)))
+        worst_skew = max(worst_skew, float(np.linalg.norm(s_m - s_n)))
+        worst_law = max(worst_law, abs(radius - float(law(theta))) / radius)
+        radii.append(radius)
+        thetas.append(theta)
+    return LawResidual(index, sections, worst_law, worst_skew, (min(radii), max(radii)), (min(thetas), max(thetas)),
+                       getattr(law, "name", ""))
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,12 @@ Subcommands:
                    [--csv OUT.csv]         march (or trace) the spine of edge N of a STEP part;
                                            a JSON summary on stdout
     vrfillet fillet IN.step --edges SELECTOR --law NAME:VALUE[:P] [--kind K] -o OUT.step
+                                           each blend face of OUT.step named by its law
     vrfillet check FILE.step [--law NAME:VALUE]   continuity report (JSON); exit 1 past a limit
-    vrfillet check FILE.step [--gap-limit G] [--angle-limit A] [--tangent-angle DEG] [--samples N]
-                                           the continuity report of the tangent edges as JSON;
+    vrfillet check FILE.step [--gap-limit G] [--angle-limit A] [--law-limit L] [--tangent-angle DEG]
+                   [--samples N]           the continuity report of the tangent edges as JSON,
+                                           with the law residual of every blend face named by
+                                           its law (a file vrfillet fillet or export_step wrote);
                                            exit 0 when within the limits, 1 when one is passed,
                                            2 when the file cannot be read
 """
@@ -118,16 +121,18 @@ def _cmd_check(args: argparse.Namespace) -> int:
     if args.samples < 2:
         print(f"vrfillet: --samples must be at least 2, got {args.samples}", file=sys.stderr)
         return 2
-    try:
-        shape = cq.importers.importStep(args.file).val()
-    except Exception as exc:  # cadquery raises ValueError; OCCT may raise its own failures
+    from .records import import_step
+
+    try:  # with the laws its blend faces are named by, when export_step wrote it
+        shape = import_step(args.file)
+    except Exception as exc:  # StepFileError; OCCT may raise its own failures
         print(f"vrfillet: cannot read STEP file {args.file!r}: {exc}", file=sys.stderr)
         return 2
     if not isinstance(shape, cq.Shape) or shape.wrapped.IsNull():
         print(f"vrfillet: STEP file {args.file!r} holds no shape", file=sys.stderr)
         return 2
     report = continuity(shape, tangent_angle=math.radians(args.tangent_angle), samples=args.samples,
-                        gap_limit=args.gap_limit, angle_limit=args.angle_limit)
+                        gap_limit=args.gap_limit, angle_limit=args.angle_limit, law_limit=args.law_limit)
     out = report.to_dict()
     ok = report.ok
     from .check import BALL_SIDE_LIMIT, ball_sides
@@ -173,7 +178,9 @@ def _cmd_fillet(args: argparse.Namespace) -> int:
 
     solid = part.findSolid()
     result = cq.Shape.cast(vr_fillet(solid, edges, law, kind=args.kind, tol=args.tol))
-    cq.exporters.export(cq.Workplane().add(result), args.output)
+    from .records import export_step
+
+    export_step(result, args.output)  # each blend face named by its law, for vrfillet check
     report = continuity(result)
     summary = {
         "input": args.file, "output": args.output, "edges": len(edges), "law": law.name, "kind": args.kind,
@@ -208,7 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_check.add_argument("--tangent-angle", type=float, default=5.0,
                          help="edges whose face normals agree within this angle, in degrees, are checked (5)")
     p_check.add_argument("--samples", type=int, default=32, help="samples per edge (32)")
-    p_check.add_argument("--law", help="also measure this radius law (NAME:VALUE) on the blend faces")
+    p_check.add_argument("--law", help="also measure this radius law (NAME:VALUE) on every blend face "
+                                       "(the laws the file's faces are named by are measured anyway)")
     p_check.add_argument("--r-max", type=float, default=None, help="the law's r_max (sets ε)")
     p_check.add_argument("--law-limit", type=float, default=1e-7, help="largest relative law residual (1e-7)")
     p_check.set_defaults(run=_cmd_check)

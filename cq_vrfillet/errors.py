@@ -92,6 +92,10 @@ class TopologyError(VRFilletError):
     """The blend could not be put into the solid (splitting, sewing or validity failed)."""
 
 
+class StepFileError(VRFilletError):
+    """A STEP file could not be written or read, or names a blend face's law that is none."""
+
+
 class CornerError(VRFilletError):
     """The edge ends at a vertex where a corner patch would be needed (not supported yet)."""
 

@@ -28,7 +28,7 @@ from OCP.Bnd import Bnd_Box
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_SOLID, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopTools import TopTools_IndexedMapOfShape
-from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Shape
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape
 from OCP.gp import gp_Pnt, gp_Vec
 
 from .adjacency import adjacency, forget
@@ -42,6 +42,7 @@ from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface, forget_curves
 from .pcurves import faces_of_edge_among
+from .records import record_law
 from .revolved import RingCurves, common_axis, ring_curves, ring_spine
 from .spine import _angle_between, ball_curvature_ratio
 from .straight import straight_spine
@@ -380,7 +381,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     # whole solid; each built on the last one's solid, so the result is checked
     if current.ShapeType() != TopAbs_SOLID:
         raise TopologyError("the filleted result is not one solid")
-    _check_blend_continuity(current, tol, solid)
+    record_law(_check_blend_continuity(current, tol, solid), law)  # continuity() measures its residual
     log.debug("vr_fillet: %d chain(s) filleted", len(chains))
     return current
 
@@ -562,11 +563,12 @@ def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]
     return result
 
 
-def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shape) -> None:
+def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shape) -> List[TopoDS_Face]:
     """The blends must meet their neighbours within the continuity limits of issue 3
     (gap 1e-7, normal angle 1e-6 rad at the default tolerance, growing with ``tol``);
     a result that does not is never returned.  The blends are among the faces
-    ``before`` did not have; their edges are measured through the result's cached maps."""
+    ``before`` did not have; their edges are measured through the result's cached maps.
+    Returns the blend faces."""
     table = adjacency(solid)
     old = adjacency(before).faces
     faces = table.faces
@@ -577,7 +579,7 @@ def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shap
     for face in blends:
         TopExp.MapShapes_s(face, TopAbs_EDGE, edges)
     if not edges.Extent():
-        return
+        return blends
     # the blends' edges by their place among them (the report stays here, its edge count
     # theirs): the result's edge list (a map of all its edges, 1.5 ms on a part of a
     # thousand faces) only names one in the message
@@ -598,6 +600,7 @@ def _check_blend_continuity(solid: TopoDS_Shape, tol: float, before: TopoDS_Shap
             f"{report.worst_angle:.3g} rad (limit {report.angle_limit:.3g}) at edge {named(report.worst_angle_edge)} "
             f"of the result; nothing is returned"
         )
+    return blends
 
 
 def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: RadiusLaw,

@@ -18,6 +18,7 @@ Example:
 from __future__ import annotations
 
 import math
+import re
 from typing import Callable, Optional, Union
 
 import numpy as np
@@ -35,6 +36,7 @@ __all__ = [
     "circular_distance",
     "power",
     "chord",
+    "from_record",
 ]
 
 ThetaFunction = Callable[[np.ndarray], np.ndarray]
@@ -63,7 +65,7 @@ class RadiusLaw:
             negative or non-finite somewhere on (0, π).
     """
 
-    __slots__ = ("_c", "_f", "_df", "_eps", "_name", "_constant")
+    __slots__ = ("_c", "_f", "_df", "_eps", "_name", "_constant", "_record")
 
     def __init__(
         self,
@@ -116,6 +118,7 @@ class RadiusLaw:
         object.__setattr__(self, "_eps", eps)
         object.__setattr__(self, "_name", name)
         object.__setattr__(self, "_constant", constant)
+        object.__setattr__(self, "_record", None)
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError("RadiusLaw is immutable")
@@ -142,6 +145,14 @@ class RadiusLaw:
         (0, π) it is validated on (and f' is 0 there when given), as ``constant(R)``'s.
         The march then steps along Sect. 5.1's constant-radius tangent, n_P × n_Q."""
         return self._constant
+
+    @property
+    def record(self) -> Optional[str]:
+        """The law as text naming its constructor and exact parameters, e.g.
+        ``arc_length(L=1.0, eps=0.16666666666666666)``, from which :func:`from_record`
+        makes the same law again (the floats written as ``repr`` writes them); None for a
+        law given by its own f (``RadiusLaw(c, f)``), which no text holds."""
+        return self._record
 
     @property
     def name(self) -> str:
@@ -206,21 +217,24 @@ def _positive(value: float, what: str, law: str) -> float:
 def constant(R: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
     """Constant radius, r = R."""
     R = _positive(R, "R", "constant")
-    return RadiusLaw(R, lambda th: np.ones_like(th), lambda th: np.zeros_like(th), eps, r_max, f"constant(R={R:g})")
+    law = RadiusLaw(R, lambda th: np.ones_like(th), lambda th: np.zeros_like(th), eps, r_max, f"constant(R={R:g})")
+    return _recorded(law, "constant", R=R)
 
 
 def arc_length(L: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
     """Constant arc length L of the cross-section arc from M to N: r = L / θ."""
     L = _positive(L, "L", "arc_length")
-    return RadiusLaw(L, lambda th: th, lambda th: np.ones_like(th), eps, r_max, f"arc_length(L={L:g})")
+    law = RadiusLaw(L, lambda th: th, lambda th: np.ones_like(th), eps, r_max, f"arc_length(L={L:g})")
+    return _recorded(law, "arc_length", L=L)
 
 
 def circular_area(A: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
     """Constant area A of the circular sector M S N: r = sqrt(2 A / θ)."""
     A = _positive(A, "A", "circular_area")
-    return RadiusLaw(
+    law = RadiusLaw(
         math.sqrt(2.0 * A), np.sqrt, lambda th: 0.5 / np.sqrt(th), eps, r_max, f"circular_area(A={A:g})"
     )
+    return _recorded(law, "circular_area", A=A)
 
 
 def area(A: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
@@ -235,25 +249,28 @@ def area(A: float, *, eps: Optional[float] = None, r_max: Optional[float] = None
         dg = 0.5 / np.cos(0.5 * th) ** 2 - 0.5
         return dg / (2.0 * np.sqrt(g))
 
-    return RadiusLaw(math.sqrt(A), f, df, eps, r_max, f"area(A={A:g})")
+    law = RadiusLaw(math.sqrt(A), f, df, eps, r_max, f"area(A={A:g})")
+    return _recorded(law, "area", A=A)
 
 
 def range_distance(D: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
     """Constant distance D from the tangent lines' intersection O to a contact point: r = D / tan(θ/2)."""
     D = _positive(D, "D", "range_distance")
-    return RadiusLaw(
+    law = RadiusLaw(
         D, lambda th: np.tan(0.5 * th), lambda th: 0.5 / np.cos(0.5 * th) ** 2, eps, r_max,
         f"range_distance(D={D:g})",
     )
+    return _recorded(law, "range_distance", D=D)
 
 
 def circular_distance(Dc: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
     """Constant distance Dc from O to the ball centre S: r = Dc cos(θ/2)."""
     Dc = _positive(Dc, "Dc", "circular_distance")
-    return RadiusLaw(
+    law = RadiusLaw(
         Dc, lambda th: 1.0 / np.cos(0.5 * th), lambda th: 0.5 * np.sin(0.5 * th) / np.cos(0.5 * th) ** 2,
         eps, r_max, f"circular_distance(Dc={Dc:g})",
     )
+    return _recorded(law, "circular_distance", Dc=Dc)
 
 
 def power(c: float, p: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
@@ -262,14 +279,66 @@ def power(c: float, p: float, *, eps: Optional[float] = None, r_max: Optional[fl
     p = float(p)
     if not math.isfinite(p):
         raise LawError(f"radius law power: the exponent p must be finite, got {p!r}")
-    return RadiusLaw(
+    law = RadiusLaw(
         c, lambda th: th ** p, lambda th: p * th ** (p - 1.0), eps, r_max, f"power(c={c:g}, p={p:g})"
     )
+    return _recorded(law, "power", c=c, p=p)
 
 
 def chord(W: float, *, eps: Optional[float] = None, r_max: Optional[float] = None) -> RadiusLaw:
     """Constant distance W between the two contact points (constant width): r = W / (2 sin(θ/2))."""
     W = _positive(W, "W", "chord")
-    return RadiusLaw(
+    law = RadiusLaw(
         W, lambda th: 2.0 * np.sin(0.5 * th), lambda th: np.cos(0.5 * th), eps, r_max, f"chord(W={W:g})"
     )
+    return _recorded(law, "chord", W=W)
+
+
+# -- records: a law as text, and back (a STEP file's blend faces carry theirs) ---------
+def _recorded(law: RadiusLaw, constructor: str, **params: float) -> RadiusLaw:
+    """``law`` with its :attr:`RadiusLaw.record`: the constructor's name and parameters."""
+    values = [f"{key}={float(value)!r}" for key, value in params.items()]
+    if law.eps > 0.0:
+        values.append(f"eps={law.eps!r}")
+    object.__setattr__(law, "_record", f"{constructor}({', '.join(values)})")
+    return law
+
+
+#: the named constructors a record may name, and their parameters in order
+_CONSTRUCTORS = {
+    "constant": (constant, ("R",)),
+    "arc_length": (arc_length, ("L",)),
+    "circular_area": (circular_area, ("A",)),
+    "area": (area, ("A",)),
+    "range_distance": (range_distance, ("D",)),
+    "circular_distance": (circular_distance, ("Dc",)),
+    "power": (power, ("c", "p")),
+    "chord": (chord, ("W",)),
+}
+_RECORD = re.compile(r"(\w+)\((.*)\)")
+
+
+def from_record(text: str) -> RadiusLaw:
+    """The law a :attr:`RadiusLaw.record` names, e.g. ``from_record("chord(W=1.5)")``.
+
+    Raises:
+        LawError: when ``text`` names no constructor of this module, its parameters are
+            not that constructor's (and an optional ``eps``), or a value is no number
+            the constructor takes.
+    """
+    found = _RECORD.fullmatch(text.strip()) if isinstance(text, str) else None
+    if found is None or found.group(1) not in _CONSTRUCTORS:
+        raise LawError(f"not a radius law record: {text!r} (expected e.g. 'arc_length(L=1.0)', one of "
+                       f"{', '.join(_CONSTRUCTORS)})")
+    make, names = _CONSTRUCTORS[found.group(1)]
+    pairs = [item.split("=", 1) for item in found.group(2).split(",") if item.strip()]
+    keys = [pair[0].strip() for pair in pairs]
+    if any(len(pair) != 2 for pair in pairs) or keys not in (list(names), list(names) + ["eps"]):
+        raise LawError(f"not a radius law record: {text!r} ({found.group(1)} takes "
+                       f"{', '.join(f'{n}=' for n in names)} and optionally eps=)")
+    try:
+        values = [float(pair[1]) for pair in pairs]
+    except ValueError:
+        raise LawError(f"not a radius law record: {text!r} (a value is no number)") from None
+    eps = values[len(names)] if len(values) > len(names) else None
+    return make(*values[:len(names)], eps=eps)

@@ -17,6 +17,7 @@ from typing import Any, Dict, Optional
 import cadquery as cq
 
 from cq_vrfillet.check import blend_faces, continuity, law_residuals
+from cq_vrfillet.records import export_step, import_step
 from cq_vrfillet.topology import volume
 
 OUT = Path(__file__).resolve().parent.parent / "out"
@@ -65,16 +66,19 @@ def measure(before, after, law=None, step: Optional[Path] = None, seconds: float
     if step is not None:
         step = Path(step)
         step.parent.mkdir(parents=True, exist_ok=True)
-        cq.exporters.export(cq.Workplane().add(after), str(step))
-        back = cq.importers.importStep(str(step)).val()
+        named = export_step(after, step)  # each blend face named by its law
+        back = import_step(step)  # and the laws read back with the part
         v2 = volume(back.wrapped)
+        back_report = continuity(back)
         out["step"] = {
             "path": str(step.relative_to(OUT.parent)) if step.is_relative_to(OUT.parent) else str(step),
             "valid": bool(back.isValid()),
             "faces": len(back.Faces()),
             "volume": v2,
             "volume_rel_change": abs(v2 - v1) / abs(v1),
-            "worst_gap": continuity(back).worst_gap,
+            "worst_gap": back_report.worst_gap,
+            "faces_named_by_law": named,
+            "worst_law_residual": max((r.law for r in back_report.law_residuals), default=float("nan")),
         }
     out["within_limits"] = bool(out["valid"] and report.worst_gap <= GAP and report.worst_angle <= ANGLE
                                 and not (out["worst_law_residual"] > LAW))

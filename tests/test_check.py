@@ -233,11 +233,11 @@ def test_report_to_dict_is_json():
     data = json.loads(json.dumps(report.to_dict()))
     assert data["ok"] is False
     assert data["counts"] == {"edges": 7, "considered": 7, "tangent": 1, "sharp": 0, "skipped": 6,
-                              "violations": 1}
+                              "violations": 1, "law_violations": 0}
     assert data["worst"]["angle"] == pytest.approx(math.radians(2.0), abs=1e-12)
     assert data["violations"] == [data["edges"][0]["index"]]
     assert data["law_residuals"] == []
-    assert data["limits"] == {"gap": 1e-7, "angle": 1e-6}
+    assert data["limits"] == {"gap": 1e-7, "angle": 1e-6, "law": 1e-7}
 
 
 # -- a real STEP part ---------------------------------------------------------------------

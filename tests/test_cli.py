@@ -84,6 +84,27 @@ def test_fillet_then_check_a_step_box(tmp_path, capsys):
     capsys.readouterr()
 
 
+def test_check_measures_the_laws_the_file_names(tmp_path, capsys):
+    """`vrfillet fillet` names each blend face of its output by its law, so `vrfillet
+    check` measures the law without being told it: four residuals against chord(W=3),
+    within 1e-7.  The same file with its faces' names changed to chord(W=3.3) fails the
+    check (exit 1) on the law alone: residual 0.3 / 3 on each face, edges tangent."""
+    source, target = tmp_path / "box.step", tmp_path / "filleted.step"
+    cq.exporters.export(cq.Workplane().box(20, 20, 5), str(source))
+    assert main(["fillet", str(source), "--edges", "|Z", "--law", "chord:3", "-o", str(target)]) == 0
+    capsys.readouterr()
+    assert main(["check", str(target)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert [r["law_name"] for r in report["law_residuals"]] == ["chord(W=3)"] * 4
+    assert report["ok"] and max(r["law"] for r in report["law_residuals"]) <= 1e-7
+    renamed = tmp_path / "renamed.step"
+    renamed.write_text(target.read_text().replace("chord(W=3.0)", "chord(W=3.3)"))
+    assert main(["check", str(renamed)]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["counts"]["law_violations"] == 4 and report["counts"]["violations"] == 0
+    assert [r["law"] for r in report["law_residuals"]] == pytest.approx([0.1] * 4, rel=1e-9)
+
+
 def test_fillet_reports_an_empty_selection(tmp_path, capsys):
     source = tmp_path / "box.step"
     cq.exporters.export(cq.Workplane().box(2, 2, 2), str(source))

@@ -453,7 +453,7 @@ def test_vr_fillet_of_a_wavy_occt_wall_is_valid_and_tangent():
     sampled on uniform parameters, need thousands of sections across the C1 knots."""
     import cadquery as cq
 
-    from cq_vrfillet.check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, continuity
+    from cq_vrfillet.check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, DEFAULT_LAW_LIMIT, continuity
     from cq_vrfillet.fillet import DEFAULT_TOL
 
     solid, edge = occt_wavy_wall(periods=2, degree=5)
@@ -466,9 +466,10 @@ def test_vr_fillet_of_a_wavy_occt_wall_is_valid_and_tangent():
     assert record.fit.error <= tol
     assert record.fit.control_point_count < 200  # measured 119; on uniform knots 506
     looser = tol / DEFAULT_TOL
-    report = continuity(result, gap_limit=DEFAULT_GAP_LIMIT * looser, angle_limit=DEFAULT_ANGLE_LIMIT * looser)
-    assert report.ok, (report.worst_gap, report.worst_angle)
-    assert report.edges  # the blend's tangent edges were measured
+    report = continuity(result, gap_limit=DEFAULT_GAP_LIMIT * looser, angle_limit=DEFAULT_ANGLE_LIMIT * looser,
+                        law_limit=DEFAULT_LAW_LIMIT * looser)
+    assert report.ok, (report.worst_gap, report.worst_angle, [r.law for r in report.law_residuals])
+    assert report.edges and report.law_residuals  # the blend's tangent edges and its law were measured
 
 
 
