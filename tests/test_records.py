@@ -149,3 +149,16 @@ def test_bad_step_input_is_named(tmp_path):
     good.write_text(good.read_text().replace("cq_vrfillet law: chord(W=3.0)", "cq_vrfillet law: chord(W=x)"))
     with pytest.raises(StepFileError, match=r"names no law .*chord\(W=x\)"):
         vr.import_step(good)
+
+
+def test_build123d_parts_keep_their_laws_too(tmp_path):
+    """A build123d Part filleted in algebra mode: its four blends record chord(W=3), and
+    export_step names the four."""
+    import build123d as bd
+
+    from cq_vrfillet.build123d import vr_fillet
+
+    part = vr_fillet(bd.Box(20, 20, 5).edges().filter_by(bd.Axis.Z), laws.chord(3.0))
+    report = continuity(part)
+    assert [r.law_name for r in report.law_residuals] == ["chord(W=3)"] * 4 and report.ok
+    assert vr.export_step(part, tmp_path / "part.step") == 4
