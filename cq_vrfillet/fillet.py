@@ -242,6 +242,27 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
     return list(groups.values())
 
 
+def _one_chain_a_loop(solid: TopoDS_Shape, chains: List[List[int]], edges: Sequence[TopoDS_Edge]) -> List[List[int]]:
+    """The chains with those that one tangent chain holds made one: two edges of a rounded
+    box's bottom loop, apart in the selection, are filleted by the one blend of the loop
+    (:func:`_complete_chain`), as OCCT's fillet makes one contour of them."""
+    if len(chains) < 2:
+        return chains
+    merged: List[List[int]] = []
+    held: List[TopTools_IndexedMapOfShape] = []
+    for chain in chains:
+        completed = TopTools_IndexedMapOfShape()
+        for edge in _complete_chain(solid, [edges[i] for i in chain]):
+            completed.Add(edge)
+        k = next((k for k, other in enumerate(held) if any(other.Contains(edges[i]) for i in chain)), None)
+        if k is None:
+            merged.append(list(chain))
+            held.append(completed)
+        else:
+            merged[k].extend(chain)
+    return merged
+
+
 def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoDS_Edge]:
     """Extend a selection along its tangent chain, as OCCT's fillet does: edges that
     continue it at a vertex between the same two faces (a ring split at seams) join it."""
@@ -356,7 +377,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         if i < 0:
             p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
             raise SelectionError(f"the edge at {p} is not an edge of the shape")
-    chains = _chains(solid, topo_edges, indices)
+    chains = _one_chain_a_loop(solid, _chains(solid, topo_edges, indices), topo_edges)
     current = solid
     march_options = {"max_turn": MARCH_TURN, **user_options}
     ring_options = {"max_turn": RING_TURN, "max_step": math.inf, **user_options}

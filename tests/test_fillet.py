@@ -256,6 +256,22 @@ def test_one_edge_of_a_tangent_loop_fillets_the_whole_loop():
     assert result.isValid() and len(blend_faces(result)) == 8
 
 
+def test_edges_apart_on_one_tangent_loop_make_one_blend():
+    """Two arcs of a rounded box's bottom loop, apart in the selection, are one tangent
+    chain: the loop's one blend fillets both (OCCT's fillet makes one contour of them
+    too), the solid that one of them alone gives: the same faces and volume to 1e-12,
+    and OCCT's volume to 1e-6."""
+    rounded = cq.Workplane().box(10.5, 9.2, 5.7).edges("|Z").fillet(2.35)
+    arcs = rounded.faces("<Z").edges("%CIRCLE").edges(">Y")
+    assert len(arcs.vals()) == 2
+    both = arcs.vrfillet(laws.constant(1.0)).val()
+    one = arcs.edges(">X").vrfillet(laws.constant(1.0)).val()
+    assert both.isValid() and len(blend_faces(both)) == len(blend_faces(one)) == 8
+    assert len(both.Faces()) == len(one.Faces())
+    assert volume(both.wrapped) == pytest.approx(volume(one.wrapped), rel=1e-12)
+    assert volume(both.wrapped) == pytest.approx(volume(arcs.fillet(1.0).val().wrapped), rel=1e-6)
+
+
 def half_rounded_top_chain():
     """A box with one vertical edge rounded: its top edges at +Y and +X continue each other
     over the arc along the top face while the side face changes (plane, cylinder, plane),
