@@ -206,9 +206,14 @@ def _named_faces(shapes, label: TDF_Label) -> List[Tuple[TopoDS_Shape, str]]:
     shapes.GetComponents_s(label, components, True)
     for k in range(1, subs.Length() + 1):
         sub = subs.Value(k)
-        shape = shapes.GetShape_s(sub)
+        # OCP's FindAttribute crashes on a label without the attribute (a colour's, in
+        # other systems' files): asked first
+        if not sub.IsAttribute(TDataStd_Name.GetID_s()):
+            continue
         name = TDataStd_Name()
-        if shape.ShapeType() == TopAbs_FACE and sub.FindAttribute(TDataStd_Name.GetID_s(), name):
+        shape = shapes.GetShape_s(sub)
+        if sub.FindAttribute(TDataStd_Name.GetID_s(), name) and not shape.IsNull() \
+                and shape.ShapeType() == TopAbs_FACE:
             found.append((TopoDS.Face_s(shape), name.Get().ToExtString()))
     for k in range(1, components.Length() + 1):
         referred = TDF_Label()

@@ -105,6 +105,21 @@ def test_check_measures_the_laws_the_file_names(tmp_path, capsys):
     assert [r["law"] for r in report["law_residuals"]] == pytest.approx([0.1] * 4, rel=1e-9)
 
 
+def test_check_reads_a_step_file_of_another_system(capsys):
+    """`vrfillet check` on 11752.stp, written by another system with colours on its faces'
+    labels: it reads the part (it crashed in OCP's attribute lookup before), finds the
+    part's own boundaries beyond the limits (a gap of 4.2e-3, exit 1) and no law named."""
+    from pathlib import Path
+
+    part = Path("/work/shared/parts/11752.stp")
+    if not part.exists():
+        pytest.skip(f"{part} not present")
+    assert main(["check", str(part)]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report["worst"]["gap"] == pytest.approx(4.2e-3, rel=0.05)
+    assert report["law_residuals"] == [] and report["counts"]["edges"] > 2000
+
+
 def test_fillet_reports_an_empty_selection(tmp_path, capsys):
     source = tmp_path / "box.step"
     cq.exporters.export(cq.Workplane().box(2, 2, 2), str(source))

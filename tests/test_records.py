@@ -162,3 +162,18 @@ def test_build123d_parts_keep_their_laws_too(tmp_path):
     report = continuity(part)
     assert [r.law_name for r in report.law_residuals] == ["chord(W=3)"] * 4 and report.ok
     assert vr.export_step(part, tmp_path / "part.step") == 4
+
+
+def test_a_step_file_of_another_system_reads_as_cadquery_reads_it():
+    """11752.stp, written by another CAD system with colours on its faces' labels (OCP's
+    FindAttribute crashed on those before it was asked whether they hold a name): the
+    same solid as CadQuery's reader gives, 1018 faces, the same volume, no law named."""
+    from pathlib import Path
+
+    part = Path("/work/shared/parts/11752.stp")
+    if not part.exists():
+        pytest.skip(f"{part} not present")
+    ours, theirs = vr.import_step(part), cq.importers.importStep(str(part)).val()
+    assert len(ours.Faces()) == len(theirs.Faces()) == 1018
+    assert ours.Volume() == pytest.approx(theirs.Volume(), rel=1e-12)
+    assert not any(records.recorded_law(face) for face in ours.Faces())
