@@ -42,6 +42,7 @@ from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface, forget_curves
 from .pcurves import faces_of_edge_among
+from .mitres import Mitre, insert_mitred_blends, mitre_possible
 from .records import record_law
 from .revolved import RingCurves, common_axis, ring_curves, ring_spine
 from .spine import _angle_between, ball_curvature_ratio
@@ -206,11 +207,16 @@ def _same_faces(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge) -> bool:
     return len(fa) == len(fb) == 2 and all(any(x.IsSame(y) for y in fb) for x in fa)
 
 
-def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence[int]) -> List[List[int]]:
+def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence[int]
+            ) -> Tuple[List[List[int]], List[Tuple[int, int, Any]]]:
     """Group the selected edges into spines: edges meeting at a vertex between the same two
-    faces continue one spine (a tangent chain, e.g. a ring split at a seam); edges meeting
-    between different faces need a corner patch and raise."""
+    faces continue one spine (a tangent chain, e.g. a ring split at a seam).  Edges
+    meeting at a vertex of three faces that share one of them, the third edge there not
+    selected, end in a mitre (:mod:`cq_vrfillet.mitres`): those are returned as (edge a,
+    edge b, vertex).  Other edges meeting between different faces need a corner patch
+    and raise."""
     parent = list(range(len(edges)))
+    mitres: List[Tuple[int, int, Any]] = []
 
     def root(i: int) -> int:
         while parent[i] != i:
@@ -232,6 +238,10 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
                     f"different faces: a blend that passes from one pair of faces to another is not "
                     f"supported yet; fillet them in separate calls"
                 )
+            selected_there = sum(1 for e in edges if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
+            if selected_there == 2 and mitre_possible(solid, edges[a], edges[b], vertex):
+                mitres.append((a, b, vertex))
+                continue
             raise CornerError(
                 f"edges {indices[a]} and {indices[b]} meet at the vertex at {p}: a corner patch "
                 f"would be needed there (not supported yet); fillet them in separate calls"
@@ -239,7 +249,7 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
     groups: dict = {}
     for i in range(len(edges)):
         groups.setdefault(root(i), []).append(i)
-    return list(groups.values())
+    return list(groups.values()), mitres
 
 
 def _one_chain_a_loop(solid: TopoDS_Shape, chains: List[List[int]], edges: Sequence[TopoDS_Edge]) -> List[List[int]]:
@@ -377,7 +387,8 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         if i < 0:
             p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
             raise SelectionError(f"the edge at {p} is not an edge of the shape")
-    chains = _one_chain_a_loop(solid, _chains(solid, topo_edges, indices), topo_edges)
+    chains, mitres = _chains(solid, topo_edges, indices)
+    chains = _one_chain_a_loop(solid, chains, topo_edges)
     current = solid
     march_options = {"max_turn": MARCH_TURN, **user_options}
     ring_options = {"max_turn": RING_TURN, "max_step": math.inf, **user_options}
@@ -387,7 +398,11 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     row_tol = min(tol, floor)
     args = (law, kind, tol, margin, march_options, ring_options, row_tol)
     first_record = len(records) if records is not None else 0
-    for group in _groups(solid, chains, topo_edges):
+    mitred_groups = _mitred(chains, mitres)
+    for group, group_mitres in mitred_groups:  # blends that end in mitres go in together, first
+        current = _fillet_mitred(current, group, group_mitres, topo_edges, indices, records, args)
+    mitred = {i for group, _ in mitred_groups for chain in group for i in chain}
+    for group in _groups(solid, [chain for chain in chains if chain[0] not in mitred], topo_edges):
         done = None
         if len(group) > 1:
             done = _fillet_chains_at_once(current, group, topo_edges, indices, records, args)
@@ -490,6 +505,58 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
             rows = (blend.knots, lambda alpha, beta: blend.evaluate([alpha], beta)[0])
         face = with_linkage_pcurves(face, fit, setup.face_p, setup.face_q, rows=rows)
     return face, _inside_point(face.surface, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
+
+
+def _mitred(chains: Sequence[Sequence[int]], mitres: Sequence[Tuple[int, int, Any]]
+            ) -> List[Tuple[List[Sequence[int]], List[Tuple[int, int, Any]]]]:
+    """The chains that meet in mitres, in groups of those joined by them (a box's top loop
+    is one group of four), each with its mitres."""
+    chain_of = {i: k for k, chain in enumerate(chains) for i in chain}
+    parent = list(range(len(chains)))
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            k = parent[k]
+        return k
+
+    for a, b, _ in mitres:
+        parent[root(chain_of[b])] = root(chain_of[a])
+    groups: dict = {}
+    for a, b, vertex in mitres:
+        groups.setdefault(root(chain_of[a]), []).append((a, b, vertex))
+    return [([chains[k] for k in range(len(chains)) if root(k) == key], found) for key, found in groups.items()]
+
+
+def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]], mitres: Sequence[Tuple[int, int, Any]],
+                   topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int], records: Optional[List[BlendRecord]],
+                   args: tuple) -> TopoDS_Shape:
+    """Chains whose blends meet in mitres, made and put into the solid together
+    (:func:`cq_vrfillet.mitres.insert_mitred_blends`)."""
+    solid = current
+    made = []
+    for chain in chains:
+        index, where = _where(chain, topo_edges, indices)
+        completed = _complete_chain(solid, [_find_image(solid, topo_edges[i], 1e-6) for i in chain])
+        if not all(_same_faces(solid, completed[0], e) for e in completed[1:]):
+            raise CornerError(f"{where}: a chain across faces that ends in a mitre is not supported yet; fillet "
+                              f"its edges in separate calls")
+        made.append(_prepare(solid, completed, index, where, args))
+    where = " and ".join(m.where for m in made)
+    if len({m.convex for m in made}) != 1:
+        raise CornerError(f"{where}: convex and concave blends meeting in a mitre are not supported yet; fillet "
+                          f"them in separate calls")
+    chain_of = {i: k for k, chain in enumerate(chains) for i in chain}
+    edges, owners = [], []
+    for k, m in enumerate(made):
+        edges += m.chain
+        owners += [k] * len(m.chain)
+    result, change = insert_mitred_blends(solid, edges, [m.face for m in made], owners, [m.inside for m in made],
+                                          [Mitre(v, chain_of[a], chain_of[b]) for a, b, v in mitres], where=where)
+    _check_volume_moved(change, made[0].convex, where)
+    if records is not None:
+        records.extend(m.record for m in made)
+    log.debug("%s: %d mitred blends put in, volume change %.9g", where, len(made), change)
+    return result
 
 
 def _fillet_chains_in_turn(current: TopoDS_Shape, chains: Sequence[Sequence[int]], topo_edges: Sequence[TopoDS_Edge],

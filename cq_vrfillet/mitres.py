@@ -1,0 +1,186 @@
+"""Blends that meet at a corner of three faces, each trimmed by the other: a mitre.
+
+Two selected edges that meet at a vertex of three faces, sharing one of them (the top
+face of a box at one of its corners, the two top edges there), and whose third edge (the
+box's vertical edge) is not selected, need no corner patch: their blends cross each
+other along a curve, the *mitre*, from where their contact curves cross on the shared
+face to where their contact curves on the two other faces reach the third edge.  Each
+blend ends at the mitre, the shared face loses its corner to the two contact curves, the
+two other faces lose their strips down to the point on the third edge, and the third
+edge is shortened to it.  OCCT's fillet of a box's top loop is made so too (its mitres
+are ellipses).
+
+That topology holds when the two blends' contact curves on the other faces reach the
+third edge at one point: at a box's corner, when the two radii are equal there (every
+law gives the same radius at the same angle, so a prism's top loop qualifies).  Where
+they do not, the blends' crossing ends elsewhere, a corner patch would be needed, and
+:class:`~cq_vrfillet.errors.CornerError` says so, naming the vertex.
+
+The blends go into the solid together, by the General Fuse of the faces their linkage
+curves and end cuts reach (as :func:`cq_vrfillet.topology.insert_blend_chain` does on
+its split path): each strip along a chain edge goes, each blend is split by its
+mitres (and its end cuts) and keeps its middle, and the faces are sewn and checked.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import List, Sequence, Tuple
+
+import numpy as np
+
+from OCP.BRep import BRep_Tool
+from OCP.BRepAlgoAPI import BRepAlgoAPI_Section
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_VERTEX
+from OCP.TopTools import TopTools_IndexedMapOfShape
+from OCP.TopoDS import TopoDS_Edge, TopoDS_Shape, TopoDS_Vertex
+
+from . import topology as T
+from .brep import compound, subshapes
+from .cuts import _cut_edges
+from .errors import CornerError, TopologyError
+from .volumes import volume
+
+__all__ = ["Mitre", "mitre_possible", "insert_mitred_blends"]
+
+log = logging.getLogger("cq_vrfillet")
+
+
+class Mitre:
+    """Two blends (their indices) meeting at a vertex of the solid."""
+
+    __slots__ = ("vertex", "first", "second")
+
+    def __init__(self, vertex: TopoDS_Vertex, first: int, second: int) -> None:
+        self.vertex, self.first, self.second = vertex, first, second
+
+
+def mitre_possible(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: TopoDS_Vertex) -> bool:
+    """Whether two edges meeting at ``vertex`` can end in a mitre there: the vertex has
+    three edges and three faces, and the two edges share exactly one face."""
+    if len(T.edges_at_vertex(solid, vertex)) != 3 or len(T.faces_at_vertex(solid, vertex)) != 3:
+        return False
+    faces_a, faces_b = T.faces_of_edge(solid, a), T.faces_of_edge(solid, b)
+    return sum(1 for f in faces_a if any(f.IsSame(g) for g in faces_b)) == 1
+
+
+def _third_edge(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: TopoDS_Vertex) -> TopoDS_Edge:
+    return next(e for e in T.edges_at_vertex(solid, vertex) if not e.IsSame(a) and not e.IsSame(b))
+
+
+def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_Edge], owners: Sequence[int],
+                 mitre: Mitre, tol: float, where: str) -> List[TopoDS_Edge]:
+    """The mitre's edges: the crossing of the two blend faces, with pcurves on both.
+
+    It must run from the shared face to the third edge at the vertex; where it does not
+    reach that edge (the two radii differ at the corner) a corner patch would be needed."""
+    first, second = blends[mitre.first], blends[mitre.second]
+    section = BRepAlgoAPI_Section(first.face, second.face, False)
+    section.ComputePCurveOn1(True)
+    section.ComputePCurveOn2(True)
+    section.Approximation(True)
+    section.Build()
+    point = np.round(BRep_Tool.Pnt_s(mitre.vertex).Coord(), 6).tolist()
+    edges = subshapes(section.Shape(), TopAbs_EDGE) if section.IsDone() else []
+    if not edges:
+        raise CornerError(f"{where}: the blends meeting at the vertex at {point} do not cross each other there; "
+                          f"a corner patch would be needed (not supported yet)")
+    a = next(e for i, e in enumerate(chain) if owners[i] == mitre.first
+             and any(v.IsSame(mitre.vertex) for v in subshapes(e, TopAbs_VERTEX)))
+    b = next(e for i, e in enumerate(chain) if owners[i] == mitre.second
+             and any(v.IsSame(mitre.vertex) for v in subshapes(e, TopAbs_VERTEX)))
+    third = _third_edge(solid, a, b, mitre.vertex)
+    ends = [v for e in edges for v in subshapes(e, TopAbs_VERTEX)]
+    reach = min((T.distance(third, v) for v in ends), default=float("inf"))
+    if reach > max(10.0 * tol, 1e-6):
+        raise CornerError(
+            f"{where}: the blends meeting at the vertex at {point} cross each other, but not down to the edge between "
+            f"their other faces ({reach:.3g} short of it): their contact curves reach that edge at different points "
+            f"(the radii or the faces' angles differ at the corner), and a corner patch would be needed there (not "
+            f"supported yet); fillet the edges in separate calls"
+        )
+    return edges
+
+
+def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
+                         inside_points: Sequence[np.ndarray], mitres: Sequence[Mitre], tol: float = 1e-6,
+                         where: str = "") -> Tuple[TopoDS_Shape, float]:
+    """Put blends that meet in mitres into the solid: the new solid and its volume less
+    the old one's.
+
+    ``chain``: the edges the blends replace, ``owners[i]`` the blend of ``chain[i]``
+    (:class:`cq_vrfillet.topology.BlendFace`, each untrimmed past its edge's ends);
+    ``mitres``: where two of them meet.  The chain's other ends are cut by their end
+    faces as an open chain's are (:func:`cq_vrfillet.topology.insert_blend_chain`),
+    where the end face covers the corner between the vertex and the cut; an end face
+    that does not (a cap would be needed beside a mitre) raises CornerError."""
+    cuts: List[List[TopoDS_Edge]] = [[] for _ in blends]
+    for mitre in mitres:
+        edges = _mitre_edges(shape, blends, chain, owners, mitre, tol, where)
+        cuts[mitre.first] += edges
+        cuts[mitre.second] += edges
+    tools: List[TopoDS_Shape] = []
+    for blend in blends:
+        tools += [blend.linkage_p, blend.linkage_q]
+    corners = []  # an open end's vertex and cut: the end face's corner between them goes
+    at_ends = [(vertex, T.chain_end(shape, chain, vertex)) for vertex in T.chain_end_vertices(chain)]
+    for vertex, (k, own, others) in at_ends:
+        point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
+        if len(others) != 1:
+            raise CornerError(f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} "
+                              f"faces meet; a corner patch would be needed there (not supported yet)")
+        sharing = [v for v, (_, _, theirs) in at_ends
+                   if not v.IsSame(vertex) and any(f.IsSame(others[0]) for f in theirs)]
+        blend = blends[owners[k]]
+        cut = T._own_cuts(_cut_edges(blend, others[0], shape), vertex, sharing)
+        if not cut:
+            raise TopologyError(f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
+                                f"march the spine with a larger margin")
+        off_end = T._check_cut_across(shape, blend, cut, others[0], own, point, tol, where)
+        arc_mid = T._edge_midpoint(min(cut, key=lambda e: T.distance(e, vertex)))
+        if not T._touches(others[0], arc_mid, tol):
+            raise CornerError(f"{where}: the end face at {np.round(point, 6).tolist()} does not cover the blend's "
+                              f"corner there, and a cap beside a mitre is not supported yet; fillet the edges in "
+                              f"separate calls")
+        T._check_covered_end(shape, others[0], off_end, point, tol, where)
+        tools += cut
+        cuts[owners[k]] += cut
+        corners.append((vertex, cut))
+    reached, untouched = T._reached(shape, tools, tol)
+    T._give_linkage_pcurves(blends, tools, reached, tol)
+    T._give_pcurves(reached, tools, tol)
+    T._give_planar_pcurves(reached, tools)
+    splitter = T._splitter(compound(reached), tools, tol * 0.1)
+    split = splitter.Shape()
+    # the split's history tells the pieces that go: a strip holds (a piece of) a chain
+    # edge, an end face's corner its end vertex and (a piece of) the cut there
+    strips = {hash(image) for edge in chain for image in T._pieces(splitter, edge)}
+    corner_keys = [({hash(v) for v in T._pieces(splitter, vertex)},
+                    {hash(image) for edge in cut for image in T._pieces(splitter, edge)}) for vertex, cut in corners]
+    kept = list(untouched)
+    for face in subshapes(split, TopAbs_FACE):
+        edge_keys = {hash(edge) for edge in subshapes(face, TopAbs_EDGE)}
+        vertex_keys = {hash(v) for v in subshapes(face, TopAbs_VERTEX)}
+        if edge_keys & strips or any(ck & edge_keys and vk & vertex_keys for vk, ck in corner_keys):
+            continue
+        kept.append(face)
+    for blend, inside_point, blend_cuts in zip(blends, inside_points, cuts):
+        pieces = subshapes(T._split(blend.face, blend_cuts, tol * 0.1), TopAbs_FACE)
+        inside = T.point_vertex(inside_point)
+        kept.append(min(pieces, key=lambda f: T.distance(f, inside)))
+    before, kept = T._copied_together(shape, kept)  # sewing changes what it touches in place
+    untouched_map = TopTools_IndexedMapOfShape()
+    for face in kept[:len(untouched)]:
+        untouched_map.Add(face)
+
+    def sharpen(solid: TopoDS_Shape) -> None:  # the blends' pcurves on their base faces, before the check
+        changed = [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
+        for blend, inside_point in zip(blends, inside_points):
+            face = T._blend_face(changed, T.point_vertex(inside_point), tol, blend.surface)
+            if face is not None:
+                T.sharpen_pcurves(solid, face)
+
+    solid = T._sew_solid(kept, tol, where, len(subshapes(before, TopAbs_SHELL)), unify=False, before=before,
+                         untouched=len(untouched), finish=sharpen)
+    log.debug("%s: %d blends in %d mitres put in", where, len(blends), len(mitres))
+    return solid, volume(solid) - volume(shape)

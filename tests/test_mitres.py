@@ -1,0 +1,151 @@
+"""Blends meeting in mitres at corners of three faces (mitres.py): a box's top loop, two
+adjacent top edges, prisms with convex and reflex corners, a pocket's floor; against
+OCCT's fillet of the same edges, and the corners that still need a patch."""
+
+from __future__ import annotations
+
+import math
+
+import cadquery as cq
+import numpy as np
+import pytest
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+from OCP.BRepClass import BRepClass_FaceClassifier
+from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+from OCP.BRepTools import BRepTools
+from OCP.GeomAbs import GeomAbs_SurfaceType
+from OCP.TopAbs import TopAbs_IN
+from OCP.gp import gp_Pnt2d
+
+import cq_vrfillet as vr
+from cq_vrfillet import laws
+from cq_vrfillet.check import blend_faces, continuity
+from cq_vrfillet.errors import CornerError
+from cq_vrfillet.topology import volume
+
+RIGHT = math.pi / 2
+
+
+def _box():
+    return cq.Workplane().box(10, 8, 4)
+
+
+def _pentagon():
+    return cq.Workplane().polygon(5, 10).extrude(3)
+
+
+def _l_prism():  # one reflex corner
+    return cq.Workplane().polyline([(0, 0), (8, 0), (8, 3), (4, 3), (4, 7), (0, 7)]).close().extrude(3)
+
+
+def _pocket():
+    return cq.Workplane().box(12, 10, 4).faces(">Z").workplane().rect(6, 5).cutBlind(-2)
+
+
+def _wedge():  # its top face meets its two slanted sides at other angles than its ends
+    return cq.Workplane("XZ").polyline([(0, 0), (8, 0), (6, 3), (1, 3)]).close().extrude(-5)
+
+
+def _inside_distance(ours: cq.Shape, theirs: cq.Shape) -> float:
+    """The largest distance from points inside our blend faces (a 9 × 17 grid over each
+    face's parameter box, those the face's boundary holds: a mitred blend's box runs past
+    its mitres) to OCCT's fillet faces."""
+    fillets = [f for f in theirs.Faces()
+               if BRepAdaptor_Surface(f.wrapped).GetType() != GeomAbs_SurfaceType.GeomAbs_Plane]
+    worst, inside = 0.0, 0
+    for index in blend_faces(ours):
+        face = ours.Faces()[index].wrapped
+        u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+        surface = BRepAdaptor_Surface(face)
+        for u in np.linspace(u0, u1, 9)[1:-1]:
+            for v in np.linspace(v0, v1, 17)[1:-1]:
+                if BRepClass_FaceClassifier(face, gp_Pnt2d(u, v), 1e-9).State() != TopAbs_IN:
+                    continue
+                inside += 1
+                vertex = BRepBuilderAPI_MakeVertex(surface.Value(u, v)).Vertex()
+                worst = max(worst, min(BRepExtrema_DistShapeShape(vertex, f.wrapped).Value() for f in fillets))
+    assert inside > 0
+    return worst
+
+
+def _assert_like_occt(ours: cq.Shape, theirs: cq.Shape, law, blends: int) -> None:
+    assert ours.isValid() and len(blend_faces(ours)) == blends
+    assert len(ours.Faces()) == len(theirs.Faces())
+    assert volume(ours.wrapped) == pytest.approx(volume(theirs.wrapped), rel=1e-8)
+    report = continuity(ours)
+    assert report.ok and report.edges  # the blends' contact edges tangent, within 1e-7 and 1e-6 rad
+    assert [r.law_name for r in report.law_residuals] == [law.name] * blends
+    assert _inside_distance(ours, theirs) <= 1e-6
+
+
+@pytest.mark.parametrize("law", [laws.constant(1.0), laws.chord(1.5), laws.arc_length(1.0, r_max=6.0)],
+                         ids=["constant", "chord", "arc-eps"])
+@pytest.mark.parametrize("selector", [">Z", "<Z"])
+def test_a_boxs_top_and_bottom_loops_end_in_mitres(selector, law):
+    """A box's four top (or bottom) edges: each blend ends at the mitres it shares with its
+    two neighbours, as OCCT's fillet of the same edges does (its mitres are ellipses): the
+    same faces, the volume to 1e-8, our blends on OCCT's to 1e-6, the contact edges
+    tangent and the law kept.  Every edge is at 90°, so each θ law is OCCT's radius
+    law(π/2)."""
+    ours = _box().edges(selector).vrfillet(law).val()
+    theirs = _box().edges(selector).fillet(float(law(RIGHT))).val()
+    _assert_like_occt(ours, theirs, law, 4)
+    for index in blend_faces(ours):  # two contact edges and two mitres, as OCCT's cylinders
+        assert len(ours.Faces()[index].Edges()) == 4
+
+
+@pytest.mark.parametrize("law", [laws.constant(1.0), laws.chord(1.5)], ids=["constant", "chord"])
+def test_two_adjacent_top_edges_meet_in_a_mitre_and_end_on_their_end_faces(law):
+    """Two top edges of a box meeting at a corner: one mitre there, and each blend's other
+    end cut by its end face as a single edge's is."""
+    pick = lambda: _box().edges(">Z").edges(">X or >Y")  # noqa: E731
+    assert len(pick().vals()) == 2
+    _assert_like_occt(pick().vrfillet(law).val(), pick().fillet(float(law(RIGHT))).val(), law, 2)
+
+
+@pytest.mark.parametrize("make, selector, blends", [
+    (_pentagon, ">Z", 5), (_l_prism, ">Z", 6), (_l_prism, "<Z", 6), (_pocket, ">Z[1]", 4),
+], ids=["pentagon", "L-prism-top", "L-prism-bottom", "pocket-floor"])
+def test_prism_loops_with_convex_reflex_and_concave_corners(make, selector, blends):
+    """The top loop of a pentagonal prism (corners of 108°), both loops of an L-shaped
+    prism (a reflex corner of 270° among five of 90°), and the floor of a pocket (concave
+    edges, the blends adding material): like OCCT's fillet of the same loops."""
+    law = laws.constant(0.6)
+    ours = make().faces(selector).edges().vrfillet(law).val()
+    theirs = make().faces(selector).edges().fillet(0.6).val()
+    _assert_like_occt(ours, theirs, law, blends)
+    if make is _pocket:
+        assert volume(ours.wrapped) > volume(make().findSolid().wrapped)  # material added
+
+
+def test_a_corner_whose_contact_curves_part_still_needs_a_patch():
+    """A wedge's top loop: at each corner the top face meets a slanted side and an end at
+    different angles, so the two balls' contacts reach the corner's third edge at
+    different heights (0.101 apart with r = 0.6) and no mitre closes the corner: a
+    CornerError names the vertex and the gap, and the part is untouched."""
+    part = _wedge()
+    before = volume(part.findSolid().wrapped)
+    with pytest.raises(CornerError, match=r"vertex at \[6\.0, 0\.0, 3\.0\].*0\.101 short of it.*corner patch"):
+        part.faces(">Z").edges().vrfillet(laws.constant(0.6))
+    assert volume(part.findSolid().wrapped) == before
+
+
+def test_three_edges_at_a_corner_still_need_a_patch():
+    """Three selected edges at one vertex of a box (its top edges at +X and +Y and the
+    vertical edge between them): a corner patch, refused by name."""
+    box = _box()
+    corner = box.edges(">Z").edges(">X or >Y").vals() + box.edges("|Z").edges(">X and >Y").vals()
+    assert len(corner) == 3
+    with pytest.raises(CornerError, match="corner patch"):
+        vr.vr_fillet(box.findSolid(), corner, laws.constant(0.5))
+
+
+def test_a_mitred_loop_survives_a_step_round_trip(tmp_path):
+    ours = _box().edges(">Z").vrfillet(laws.chord(1.5)).val()
+    path = tmp_path / "mitred.step"
+    assert vr.export_step(ours, path) == 4
+    back = vr.import_step(path)
+    assert back.isValid() and len(back.Faces()) == len(ours.Faces())
+    assert volume(back.wrapped) == pytest.approx(volume(ours.wrapped), rel=1e-12)
+    assert continuity(back).ok
