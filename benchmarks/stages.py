@@ -17,7 +17,7 @@ surface    the blend surface, its OCCT B-spline and face (``build_blend_surface`
            ``blend_geom_surface``, ``make_blend_face``)
 pcurves    the linkage curves' pcurves on curved base faces (``with_linkage_pcurves``)
 checks     the spine's checks before the sweep: ends, ball sides, ball fits, end faces
-insertion  the blends put into the solid (``insert_blend_chain``); of it:
+insertion  the blends put into the solid (``insert_blend_chain``, ``insert_mitred_blends``); of it:
 valid      OCCT's checks where the solid changed (``topology.valid_where_changed``)
 shares     the volume change's shares of the new faces (``topology._share``)
 assembly   the shell and solid made of the faces (``topology._assembled``)
@@ -56,7 +56,7 @@ STAGES: Tuple[Tuple[str, str, Tuple[str, ...]], ...] = (
     ("pcurves", "cq_vrfillet.fillet", ("with_linkage_pcurves",)),
     ("checks", "cq_vrfillet.fillet", ("_check_chain_ends", "_check_ball_sides", "_check_ball_fits",
                                       "_clears_end_faces")),
-    ("insertion", "cq_vrfillet.fillet", ("insert_blend_chain",)),
+    ("insertion", "cq_vrfillet.fillet", ("insert_blend_chain", "insert_mitred_blends")),
     ("continuity", "cq_vrfillet.fillet", ("_check_blend_continuity",)),
     ("tolerance", "cq_vrfillet.fillet", ("default_tolerance",)),
 )

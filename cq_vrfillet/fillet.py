@@ -550,8 +550,14 @@ def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]], mitre
     for k, m in enumerate(made):
         edges += m.chain
         owners += [k] * len(m.chain)
-    result, change = insert_mitred_blends(solid, edges, [m.face for m in made], owners, [m.inside for m in made],
-                                          [Mitre(v, chain_of[a], chain_of[b]) for a, b, v in mitres], where=where)
+    try:
+        result, change = insert_mitred_blends(solid, edges, [m.face for m in made], owners, [m.inside for m in made],
+                                              [Mitre(v, chain_of[a], chain_of[b]) for a, b, v in mitres], where=where)
+    except OverlapError as exc:  # name the two blends
+        a, b = (made[k] for k in sorted(exc.blends))
+        raise OverlapError(f"{a.where} and {b.where}: their fillets would overlap on a face between them (each "
+                           f"reaches into the strip the other removes): the faces there are narrower than the two "
+                           f"fillets together — use a smaller law", exc.blends) from None
     _check_volume_moved(change, made[0].convex, where)
     if records is not None:
         records.extend(m.record for m in made)

@@ -30,6 +30,8 @@ from typing import List, Sequence, Tuple
 import numpy as np
 
 from OCP.BRep import BRep_Tool
+from OCP.BRepBndLib import BRepBndLib
+from OCP.Bnd import Bnd_Box
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Section
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_VERTEX
 from OCP.TopTools import TopTools_IndexedMapOfShape
@@ -38,7 +40,7 @@ from OCP.TopoDS import TopoDS_Edge, TopoDS_Shape, TopoDS_Vertex
 from . import topology as T
 from .brep import compound, subshapes
 from .cuts import _cut_edges
-from .errors import CornerError, TopologyError
+from .errors import CornerError, OverlapError, TopologyError
 from .volumes import volume
 
 __all__ = ["Mitre", "mitre_possible", "insert_mitred_blends"]
@@ -154,15 +156,24 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     split = splitter.Shape()
     # the split's history tells the pieces that go: a strip holds (a piece of) a chain
     # edge, an end face's corner its end vertex and (a piece of) the cut there
-    strips = {hash(image) for edge in chain for image in T._pieces(splitter, edge)}
+    strip_owner = {hash(image): owners[i] for i, edge in enumerate(chain) for image in T._pieces(splitter, edge)}
     corner_keys = [({hash(v) for v in T._pieces(splitter, vertex)},
                     {hash(image) for edge in cut for image in T._pieces(splitter, edge)}) for vertex, cut in corners]
+    partners = {k: {k} for k in range(len(blends))}  # a blend, and those it meets in mitres
+    for mitre in mitres:
+        partners[mitre.first].add(mitre.second)
+        partners[mitre.second].add(mitre.first)
+    linkage_boxes = T._linkage_boxes(blends)
     kept = list(untouched)
     for face in subshapes(split, TopAbs_FACE):
         edge_keys = {hash(edge) for edge in subshapes(face, TopAbs_EDGE)}
         vertex_keys = {hash(v) for v in subshapes(face, TopAbs_VERTEX)}
-        if edge_keys & strips or any(ck & edge_keys and vk & vertex_keys for vk, ck in corner_keys):
+        strip_of = {strip_owner[key] for key in edge_keys if key in strip_owner}
+        if strip_of:  # a strip that held a chain edge: no other blend's linkage but a mitre partner's on it
+            _check_apart(face, strip_of, partners, blends, linkage_boxes, tol, where)
             continue
+        if any(ck & edge_keys and vk & vertex_keys for vk, ck in corner_keys):
+            continue  # an end face's corner, cut away
         kept.append(face)
     for blend, inside_point, blend_cuts in zip(blends, inside_points, cuts):
         pieces = subshapes(T._split(blend.face, blend_cuts, tol * 0.1), TopAbs_FACE)
@@ -184,3 +195,23 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
                          untouched=len(untouched), finish=sharpen)
     log.debug("%s: %d blends in %d mitres put in", where, len(blends), len(mitres))
     return solid, volume(solid) - volume(shape)
+
+
+def _check_apart(strip, owners: set, partners: dict, blends: Sequence, linkage_boxes: Sequence, tol: float,
+                 where: str) -> None:
+    """A strip is bounded by its edges and its own blends' linkage curves; another blend's
+    linkage on it, unless that blend meets one of the owners in a mitre (whose contact
+    curves touch the strip at the mitre's foot on the third edge), means two blends
+    overlap (two edges of a face narrower than both fillets): OverlapError, naming the two
+    blends by their positions, as :func:`cq_vrfillet.topology._check_apart` does."""
+    allowed = set().union(*(partners[k] for k in owners))
+    box = Bnd_Box()
+    BRepBndLib.Add_s(strip, box, False)
+    box.Enlarge(tol)
+    for k, blend in enumerate(blends):
+        if k in allowed:
+            continue
+        for linkage, other in zip((blend.linkage_p, blend.linkage_q), linkage_boxes[k]):
+            if not box.IsOut(other) and T.distance(strip, linkage) < tol:
+                raise OverlapError(f"{where}: two blends of one call overlap on a face (each reaches into the "
+                                   f"strip the other removes)", (min(owners), k))

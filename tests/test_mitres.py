@@ -149,3 +149,23 @@ def test_a_mitred_loop_survives_a_step_round_trip(tmp_path):
     assert back.isValid() and len(back.Faces()) == len(ours.Faces())
     assert volume(back.wrapped) == pytest.approx(volume(ours.wrapped), rel=1e-12)
     assert continuity(back).ok
+
+
+def test_blends_of_a_face_narrower_than_both_overlap_beside_their_mitres():
+    """A plate 2 thick: the vertical edge at a corner and the top and bottom edges of the
+    face beside it, which meet it in two mitres.  With r = 1 the top and bottom blends
+    meet on that face, each reaching into the strip the other removes: OverlapError,
+    naming the two (not a blend whose ball touches the other blend, as the fuzz found);
+    with r = 0.9 the three fillet into a valid, tangent solid."""
+    def pick():
+        plate = cq.Workplane().box(30, 30, 2)
+        return plate.findSolid(), (plate.edges("<X").edges(">Z or <Z").vals()
+                                   + plate.edges("|Z").edges("<X and <Y").vals())
+
+    solid, edges = pick()
+    assert len(edges) == 3
+    with pytest.raises(vr.OverlapError, match=r"edge \d+ .* and edge \d+ .*would overlap"):
+        vr.vr_fillet(solid, edges, laws.constant(1.0))
+    result = cq.Shape.cast(vr.vr_fillet(solid, edges, laws.constant(0.9)))
+    assert result.isValid() and len(blend_faces(result)) == 3 and continuity(result).ok
+    assert all(side.worst < 1.0 - 1e-6 for side in vr.check.ball_sides(result))
