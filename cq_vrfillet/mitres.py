@@ -39,8 +39,7 @@ from OCP.TopoDS import TopoDS_Edge, TopoDS_Shape, TopoDS_Vertex
 
 from . import topology as T
 from .brep import compound, subshapes
-from .cuts import _cut_edges
-from .errors import CornerError, OverlapError, TopologyError
+from .errors import CornerError, OverlapError
 from .volumes import volume
 
 __all__ = ["Mitre", "mitre_possible", "insert_mitred_blends"]
@@ -126,28 +125,15 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         tools += [blend.linkage_p, blend.linkage_q]
     corners = []  # an open end's vertex and cut: the end face's corner between them goes
     at_ends = [(vertex, T.chain_end(shape, chain, vertex)) for vertex in T.chain_end_vertices(chain)]
-    for vertex, (k, own, others) in at_ends:
-        point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
-        if len(others) != 1:
-            raise CornerError(f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} "
-                              f"faces meet; a corner patch would be needed there (not supported yet)")
-        sharing = [v for v, (_, _, theirs) in at_ends
-                   if not v.IsSame(vertex) and any(f.IsSame(others[0]) for f in theirs)]
-        blend = blends[owners[k]]
-        cut = T._own_cuts(_cut_edges(blend, others[0], shape), vertex, sharing)
-        if not cut:
-            raise TopologyError(f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
-                                f"march the spine with a larger margin")
-        off_end = T._check_cut_across(shape, blend, cut, others[0], own, point, tol, where)
-        arc_mid = T._edge_midpoint(min(cut, key=lambda e: T.distance(e, vertex)))
-        if not T._touches(others[0], arc_mid, tol):
-            raise CornerError(f"{where}: the end face at {np.round(point, 6).tolist()} does not cover the blend's "
-                              f"corner there, and a cap beside a mitre is not supported yet; fillet the edges in "
-                              f"separate calls")
-        T._check_covered_end(shape, others[0], off_end, point, tol, where)
-        tools += cut
-        cuts[owners[k]] += cut
-        corners.append((vertex, cut))
+    for vertex, (k, _, _) in at_ends:
+        end = T.open_end(shape, at_ends, vertex, owners[k], blends[owners[k]], tol, where)
+        if not end.covered:
+            point = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
+            raise CornerError(f"{where}: the end face at {point} does not cover the blend's corner there, and a cap "
+                              f"beside a mitre is not supported yet; fillet the edges in separate calls")
+        tools += end.cut
+        cuts[owners[k]] += end.cut
+        corners.append((vertex, end.cut))
     reached, untouched = T._reached(shape, tools, tol)
     T._give_linkage_pcurves(blends, tools, reached, tol)
     T._give_pcurves(reached, tools, tol)

@@ -429,6 +429,41 @@ class _ChainEnd:
     cut: Tuple[TopoDS_Edge, ...]
 
 
+def open_end(shape: TopoDS_Shape, at_ends: Sequence, vertex: TopoDS_Vertex, owner: int, blend: BlendFace,
+             tol: float, where: str) -> "_ChainEnd":
+    """An open chain's end at ``vertex``: the end face there cut by the blend, checked.
+
+    ``at_ends``: every end of the chain as (vertex, :func:`chain_end` there), so that the
+    cuts of two ends on one end face are told apart; ``owner``: the index of ``blend``,
+    the blend of the edge ending there.  The end face either covers the corner between
+    the vertex and the cut curve (a box's side at a convex edge, a pocket's floor at a
+    concave one: that corner piece goes) or does not reach it (a plate under a boss's
+    convex edge, an L-block's side at its concave edge: a cap on the end face's surface
+    fills it), as the end's ``covered`` says.  CornerError where more than three faces
+    meet at the vertex; TopologyError where the blend does not reach the end face or the
+    end face cannot hold the cut."""
+    _, own, others = next(end for v, end in at_ends if v.IsSame(vertex))
+    point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
+    if len(others) != 1:
+        raise CornerError(
+            f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} faces "
+            f"meet; a corner patch would be needed there (not supported yet)"
+        )
+    sharing = [v for v, (_, _, theirs) in at_ends if not v.IsSame(vertex) and any(f.IsSame(others[0]) for f in theirs)]
+    cut = _own_cuts(_cut_edges(blend, others[0], shape), vertex, sharing)
+    if not cut:
+        raise TopologyError(
+            f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
+            f"march the spine with a larger margin"
+        )
+    off_end = _check_cut_across(shape, blend, cut, others[0], own, point, tol, where)
+    arc_mid = _edge_midpoint(min(cut, key=lambda e: distance(e, vertex)))
+    end = _ChainEnd(vertex, others[0], owner, arc_mid, _touches(others[0], arc_mid, tol), tuple(cut))
+    if end.covered:
+        _check_covered_end(shape, end.face, off_end, point, tol, where)
+    return end
+
+
 #: chains go in with the faces around them rebuilt in place (:mod:`cq_vrfillet.in_place`)
 #: before the General Fuse is tried (which takes what that declines); off, for the tests
 #: that compare the two
@@ -469,34 +504,12 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
     end_sides: dict = {}  # an end vertex's key: those sides
     if not closed:
         at_ends = [(vertex, chain_end(shape, chain, vertex)) for vertex in chain_end_vertices(chain)]
-        for vertex, (k, own, others) in at_ends:
-            point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
-            if len(others) != 1:
-                raise CornerError(
-                    f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} faces "
-                    f"meet; a corner patch would be needed there (not supported yet)"
-                )
-            sharing = [v for v, (_, _, theirs) in at_ends
-                       if not v.IsSame(vertex) and any(f.IsSame(others[0]) for f in theirs)]
-            cut = _own_cuts(_cut_edges(blends[owners[k]], others[0], shape), vertex, sharing)
-            if not cut:
-                raise TopologyError(
-                    f"{where}: the blend does not reach the end face at {np.round(point, 6).tolist()}; "
-                    f"march the spine with a larger margin"
-                )
-            off_end = _check_cut_across(shape, blends[owners[k]], cut, others[0], own, point, tol, where)
-            # the end face either covers the corner between the vertex and the cut curve (a
-            # box's side at a convex edge, a pocket's floor at a concave one: that corner
-            # piece goes) or does not reach it (a plate under a boss's convex edge, an
-            # L-block's side at its concave edge: a cap on the end face's surface fills it)
-            arc_mid = _edge_midpoint(min(cut, key=lambda e: distance(e, vertex)))
-            end = _ChainEnd(vertex, others[0], owners[k], arc_mid, _touches(others[0], arc_mid, tol), tuple(cut))
-            if end.covered:
-                _check_covered_end(shape, end.face, off_end, point, tol, where)
+        for vertex, (k, own, _) in at_ends:
+            end = open_end(shape, at_ends, vertex, owners[k], blends[owners[k]], tol, where)
             ends.append(end)
-            tools.extend(cut)
+            tools.extend(end.cut)
             if not end.covered:
-                sides = _missing_cap_sides(shape, end.face, vertex, cut, own, tol, where)
+                sides = _missing_cap_sides(shape, end.face, vertex, list(end.cut), own, tol, where)
                 tools.extend(sides)
                 sided = sided or bool(sides)
                 end_sides[hash(vertex)] = sides
