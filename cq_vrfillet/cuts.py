@@ -12,6 +12,7 @@ intersects the two surfaces, with the B-rep section of the two faces as the fall
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, List, Optional, Tuple
 
 import numpy as np
@@ -217,38 +218,47 @@ def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> 
     bounds its distance to both surfaces, measured through the intersection's own
     pcurves; the B-rep section remains the fallback.
     """
-    import math
-
     end_surface = BRep_Tool.Surface_s(end_face)
     if isinstance(end_surface, Geom_Plane):
         edge = _plane_cut_edge(blend, end_surface)
         if edge is not None:
             return [edge]
-    intersection = GeomInt_IntSS(blend.surface, end_surface, 1e-7, True, True, True)
-    edges: List[TopoDS_Edge] = []
-    if intersection.IsDone():
-        builder = BRep_Builder()
-        for i in range(1, intersection.NbLines() + 1):
-            curve = intersection.Line(i)
-            t0, t1 = curve.FirstParameter(), curve.LastParameter()
-            if not (math.isfinite(t0) and math.isfinite(t1)) or not \
-                    (intersection.HasLineOnS1(i) and intersection.HasLineOnS2(i)):
-                edges = []
-                break
-            deviation = 0.0
-            for t in np.linspace(t0, t1, 33):
-                point = curve.Value(float(t))
-                for surface, pcurve in ((blend.surface, intersection.LineOnS1(i)),
-                                        (end_surface, intersection.LineOnS2(i))):
-                    uv = pcurve.Value(float(t))
-                    deviation = max(deviation, point.Distance(surface.Value(uv.X(), uv.Y())))
-            edge = BRepBuilderAPI_MakeEdge(curve).Edge()
-            builder.UpdateEdge(edge, max(2.0 * deviation, 1e-7))
-            # its pcurve on the blend's surface, for trimming the blend without a split
-            builder.UpdateEdge(edge, intersection.LineOnS1(i), blend.surface, TopLoc_Location(),
-                               max(2.0 * deviation, 1e-7))
-            edges.append(edge)
+    edges = surface_crossings(blend.surface, end_surface)
     return edges or _section_edges(blend.face, _untrimmed_face(end_face, shape))
+
+
+def surface_crossings(first, second, on_both: bool = False) -> List[TopoDS_Edge]:
+    """The curves where two surfaces cross (``GeomInt_IntSS``), each an edge whose
+    tolerance bounds its distance to both surfaces (measured at 33 points through the
+    intersection's own pcurves), with its pcurve on ``first`` (and on ``second`` too,
+    ``on_both``); empty when the intersection fails or a curve is unbounded or lacks a
+    pcurve."""
+    intersection = GeomInt_IntSS(first, second, 1e-7, True, True, True)
+    edges: List[TopoDS_Edge] = []
+    if not intersection.IsDone():
+        return edges
+    builder = BRep_Builder()
+    for i in range(1, intersection.NbLines() + 1):
+        curve = intersection.Line(i)
+        t0, t1 = curve.FirstParameter(), curve.LastParameter()
+        if not (math.isfinite(t0) and math.isfinite(t1)) or not \
+                (intersection.HasLineOnS1(i) and intersection.HasLineOnS2(i)):
+            return []
+        deviation = 0.0
+        for t in np.linspace(t0, t1, 33):
+            point = curve.Value(float(t))
+            for surface, pcurve in ((first, intersection.LineOnS1(i)), (second, intersection.LineOnS2(i))):
+                uv = pcurve.Value(float(t))
+                deviation = max(deviation, point.Distance(surface.Value(uv.X(), uv.Y())))
+        tolerance = max(2.0 * deviation, 1e-7)
+        edge = BRepBuilderAPI_MakeEdge(curve).Edge()
+        builder.UpdateEdge(edge, tolerance)
+        # its pcurve on the blend's surface, for trimming the blend without a split
+        builder.UpdateEdge(edge, intersection.LineOnS1(i), first, TopLoc_Location(), tolerance)
+        if on_both:
+            builder.UpdateEdge(edge, intersection.LineOnS2(i), second, TopLoc_Location(), tolerance)
+        edges.append(edge)
+    return edges
 
 
 def _untrimmed_face(face: TopoDS_Face, shape: TopoDS_Shape) -> TopoDS_Face:

@@ -39,6 +39,7 @@ from OCP.TopoDS import TopoDS_Edge, TopoDS_Shape, TopoDS_Vertex
 
 from . import topology as T
 from .brep import compound, subshapes
+from .cuts import surface_crossings
 from .errors import CornerError, OverlapError
 from .volumes import volume
 
@@ -76,13 +77,15 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
     It must run from the shared face to the third edge at the vertex; where it does not
     reach that edge (the two radii differ at the corner) a corner patch would be needed."""
     first, second = blends[mitre.first], blends[mitre.second]
-    section = BRepAlgoAPI_Section(first.face, second.face, False)
-    section.ComputePCurveOn1(True)
-    section.ComputePCurveOn2(True)
-    section.Approximation(True)
-    section.Build()
+    edges = surface_crossings(first.surface, second.surface, on_both=True)  # a few ms; the B-rep section's 20
+    if not edges:
+        section = BRepAlgoAPI_Section(first.face, second.face, False)
+        section.ComputePCurveOn1(True)
+        section.ComputePCurveOn2(True)
+        section.Approximation(True)
+        section.Build()
+        edges = subshapes(section.Shape(), TopAbs_EDGE) if section.IsDone() else []
     point = np.round(BRep_Tool.Pnt_s(mitre.vertex).Coord(), 6).tolist()
-    edges = subshapes(section.Shape(), TopAbs_EDGE) if section.IsDone() else []
     if not edges:
         raise CornerError(f"{where}: the blends meeting at the vertex at {point} do not cross each other there; "
                           f"a corner patch would be needed (not supported yet)")
@@ -115,11 +118,11 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     faces as an open chain's are (:func:`cq_vrfillet.topology.insert_blend_chain`),
     where the end face covers the corner between the vertex and the cut; an end face
     that does not (a cap would be needed beside a mitre) raises CornerError."""
-    cuts: List[List[TopoDS_Edge]] = [[] for _ in blends]
+    cuts: List[List[List[TopoDS_Edge]]] = [[] for _ in blends]  # each blend's cut curves, end by end
     for mitre in mitres:
         edges = _mitre_edges(shape, blends, chain, owners, mitre, tol, where)
-        cuts[mitre.first] += edges
-        cuts[mitre.second] += edges
+        cuts[mitre.first].append(edges)
+        cuts[mitre.second].append(edges)
     tools: List[TopoDS_Shape] = []
     for blend in blends:
         tools += [blend.linkage_p, blend.linkage_q]
@@ -132,7 +135,7 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
             raise CornerError(f"{where}: the end face at {point} does not cover the blend's corner there, and a cap "
                               f"beside a mitre is not supported yet; fillet the edges in separate calls")
         tools += end.cut
-        cuts[owners[k]] += end.cut
+        cuts[owners[k]].append(list(end.cut))
         corners.append((vertex, end.cut))
     reached, untouched = T._reached(shape, tools, tol)
     T._give_linkage_pcurves(blends, tools, reached, tol)
@@ -150,19 +153,22 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         partners[mitre.first].add(mitre.second)
         partners[mitre.second].add(mitre.first)
     linkage_boxes = T._linkage_boxes(blends)
-    kept = list(untouched)
+    kept, dropped = list(untouched), []
     for face in subshapes(split, TopAbs_FACE):
         edge_keys = {hash(edge) for edge in subshapes(face, TopAbs_EDGE)}
         vertex_keys = {hash(v) for v in subshapes(face, TopAbs_VERTEX)}
         strip_of = {strip_owner[key] for key in edge_keys if key in strip_owner}
         if strip_of:  # a strip that held a chain edge: no other blend's linkage but a mitre partner's on it
             _check_apart(face, strip_of, partners, blends, linkage_boxes, tol, where)
-            continue
-        if any(ck & edge_keys and vk & vertex_keys for vk, ck in corner_keys):
-            continue  # an end face's corner, cut away
-        kept.append(face)
+            dropped.append(face)
+        elif any(ck & edge_keys and vk & vertex_keys for vk, ck in corner_keys):
+            dropped.append(face)  # an end face's corner, cut away
+        else:
+            kept.append(face)
     for blend, inside_point, blend_cuts in zip(blends, inside_points, cuts):
-        pieces = subshapes(T._split(blend.face, blend_cuts, tol * 0.1), TopAbs_FACE)
+        # split by its cut curves (a face built from their intersection pcurves instead,
+        # 5 ms less a blend, put the volume change 1.3e-8 off the solids' difference)
+        pieces = subshapes(T._split(blend.face, [e for cut in blend_cuts for e in cut], tol * 0.1), TopAbs_FACE)
         inside = T.point_vertex(inside_point)
         kept.append(min(pieces, key=lambda f: T.distance(f, inside)))
     before, kept = T._copied_together(shape, kept)  # sewing changes what it touches in place
@@ -170,16 +176,29 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     for face in kept[:len(untouched)]:
         untouched_map.Add(face)
 
-    def sharpen(solid: TopoDS_Shape) -> None:  # the blends' pcurves on their base faces, before the check
+    def blends_in(solid: TopoDS_Shape) -> List:
         changed = [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
-        for blend, inside_point in zip(blends, inside_points):
-            face = T._blend_face(changed, T.point_vertex(inside_point), tol, blend.surface)
-            if face is not None:
-                T.sharpen_pcurves(solid, face)
+        return [T._blend_face(changed, T.point_vertex(p), tol, blend.surface) for blend, p in zip(blends, inside_points)]
+
+    def sharpen(solid: TopoDS_Shape) -> None:  # the blends' pcurves on their base faces, before the check
+        faces = [face for face in blends_in(solid) if face is not None]
+        # a mitre lies between two blends, on each by the intersection's pcurve: no base face's
+        mitre_edges = [edge for face in faces for edge in subshapes(face, TopAbs_EDGE)
+                       if sum(1 for other in faces if any(edge.IsSame(e) for e in subshapes(other, TopAbs_EDGE))) > 1]
+        for face in faces:
+            T.sharpen_pcurves(solid, face, joins=mitre_edges)
 
     solid = T._sew_solid(kept, tol, where, len(subshapes(before, TopAbs_SHELL)), unify=False, before=before,
                          untouched=len(untouched), finish=sharpen)
     log.debug("%s: %d blends in %d mitres put in", where, len(blends), len(mitres))
+    # the change: the blends' shares less the dropped pieces' (the kept pieces of the split
+    # faces keep their surfaces, boundaries and sides of the matter: their shares cancel)
+    near = np.asarray(inside_points[0], dtype=float)
+    blend_faces = blends_in(solid)
+    if all(face is not None for face in blend_faces):
+        blends_share, dropped_share = T._share(blend_faces, near, inside_points), T._share(dropped, near)
+        if blends_share is not None and dropped_share is not None:
+            return solid, blends_share - dropped_share
     return solid, volume(solid) - volume(shape)
 
 
