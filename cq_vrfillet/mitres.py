@@ -31,6 +31,7 @@ import numpy as np
 
 from OCP.BRep import BRep_Tool
 from OCP.BRepBndLib import BRepBndLib
+from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.Bnd import Bnd_Box
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Section
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_VERTEX
@@ -97,13 +98,28 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
     ends = [v for e in edges for v in subshapes(e, TopAbs_VERTEX)]
     reach = min((T.distance(third, v) for v in ends), default=float("inf"))
     if reach > max(10.0 * tol, 1e-6):
+        apart = _feet_apart(third, first, second)
+        why = (f"their contact curves reach that edge {apart:.3g} apart (the radii or the faces' angles differ at "
+               f"the corner)" if apart > max(10.0 * tol, 1e-6) else
+               f"their contact curves meet on that edge (within {apart:.3g}), but OCCT's crossing of the two blends "
+               f"ends short of it")
         raise CornerError(
             f"{where}: the blends meeting at the vertex at {point} cross each other, but not down to the edge between "
-            f"their other faces ({reach:.3g} short of it): their contact curves reach that edge at different points "
-            f"(the radii or the faces' angles differ at the corner), and a corner patch would be needed there (not "
+            f"their other faces ({reach:.3g} short of it): {why}, and a corner patch would be needed there (not "
             f"supported yet); fillet the edges in separate calls"
         )
     return edges
+
+
+def _feet_apart(third: TopoDS_Edge, first, second) -> float:
+    """How far apart the two blends' contact curves reach the third edge: each blend's
+    linkage nearest that edge (the one on the face beside it) meets it at a point."""
+    feet = []
+    for blend in (first, second):
+        nearest = min((BRepExtrema_DistShapeShape(linkage, third) for linkage in (blend.linkage_p, blend.linkage_q)),
+                      key=lambda found: found.Value())
+        feet.append(np.array(nearest.PointOnShape1(1).Coord()))
+    return float(np.linalg.norm(feet[0] - feet[1]))
 
 
 def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
