@@ -42,7 +42,7 @@ from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface, forget_curves
 from .pcurves import faces_of_edge_among
-from .mitres import Mitre, insert_mitred_blends, mitre_possible
+from .mitres import Mitre, insert_mitred_blends, mitre_possible, sphere_corner_possible
 from .records import record_law
 from .revolved import RingCurves, common_axis, ring_curves, ring_spine
 from .spine import _angle_between, ball_curvature_ratio
@@ -208,15 +208,17 @@ def _same_faces(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge) -> bool:
 
 
 def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence[int]
-            ) -> Tuple[List[List[int]], List[Tuple[int, int, Any]]]:
+            ) -> Tuple[List[List[int]], List[Tuple[Tuple[int, ...], Any]]]:
     """Group the selected edges into spines: edges meeting at a vertex between the same two
-    faces continue one spine (a tangent chain, e.g. a ring split at a seam).  Edges
-    meeting at a vertex of three faces that share one of them, the third edge there not
-    selected, end in a mitre (:mod:`cq_vrfillet.mitres`): those are returned as (edge a,
-    edge b, vertex).  Other edges meeting between different faces need a corner patch
-    and raise."""
+    faces continue one spine (a tangent chain, e.g. a ring split at a seam).  Where
+    spines end at one vertex without continuing each other, they meet at a *junction*
+    (:mod:`cq_vrfillet.mitres`), returned as (their edges, the vertex): two edges at a
+    vertex of three faces that share one of them, the third edge there not selected, end
+    in a mitre; the three edges of a vertex of three planes end on a sphere there.  Other
+    edges meeting between different faces need a corner patch and raise."""
     parent = list(range(len(edges)))
-    mitres: List[Tuple[int, int, Any]] = []
+    junctions: List[Tuple[Tuple[int, ...], Any]] = []
+    at_corner: set = set()
 
     def root(i: int) -> int:
         while parent[i] != i:
@@ -238,9 +240,14 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
                     f"different faces: a blend that passes from one pair of faces to another is not "
                     f"supported yet; fillet them in separate calls"
                 )
-            selected_there = sum(1 for e in edges if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
-            if selected_there == 2 and mitre_possible(solid, edges[a], edges[b], vertex):
-                mitres.append((a, b, vertex))
+            there = [i for i, e in enumerate(edges) if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX))]
+            if len(there) == 2 and mitre_possible(solid, edges[a], edges[b], vertex):
+                junctions.append(((a, b), vertex))
+                continue
+            if len(there) == 3 and sphere_corner_possible(solid, vertex):
+                if hash(vertex) not in at_corner:
+                    at_corner.add(hash(vertex))
+                    junctions.append((tuple(there), vertex))
                 continue
             raise CornerError(
                 f"edges {indices[a]} and {indices[b]} meet at the vertex at {p}: a corner patch "
@@ -249,7 +256,7 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
     groups: dict = {}
     for i in range(len(edges)):
         groups.setdefault(root(i), []).append(i)
-    return list(groups.values()), mitres
+    return list(groups.values()), junctions
 
 
 def _one_chain_a_loop(solid: TopoDS_Shape, chains: List[List[int]], edges: Sequence[TopoDS_Edge]) -> List[List[int]]:
@@ -507,10 +514,11 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     return face, _inside_point(face.surface, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
 
 
-def _mitred(chains: Sequence[Sequence[int]], mitres: Sequence[Tuple[int, int, Any]]
-            ) -> List[Tuple[List[Sequence[int]], List[Tuple[int, int, Any]]]]:
-    """The chains that meet in mitres, in groups of those joined by them (a box's top loop
-    is one group of four), each with its mitres."""
+def _mitred(chains: Sequence[Sequence[int]], junctions: Sequence[Tuple[Tuple[int, ...], Any]]
+            ) -> List[Tuple[List[Sequence[int]], List[Tuple[Tuple[int, ...], Any]]]]:
+    """The chains that meet at junctions (mitres, sphere corners), in groups of those
+    joined by them (a box's top loop is one group of four, its twelve edges one of
+    twelve), each with its junctions."""
     chain_of = {i: k for k, chain in enumerate(chains) for i in chain}
     parent = list(range(len(chains)))
 
@@ -519,15 +527,17 @@ def _mitred(chains: Sequence[Sequence[int]], mitres: Sequence[Tuple[int, int, An
             k = parent[k]
         return k
 
-    for a, b, _ in mitres:
-        parent[root(chain_of[b])] = root(chain_of[a])
+    for edges, _ in junctions:
+        for i in edges[1:]:
+            parent[root(chain_of[i])] = root(chain_of[edges[0]])
     groups: dict = {}
-    for a, b, vertex in mitres:
-        groups.setdefault(root(chain_of[a]), []).append((a, b, vertex))
+    for junction in junctions:
+        groups.setdefault(root(chain_of[junction[0][0]]), []).append(junction)
     return [([chains[k] for k in range(len(chains)) if root(k) == key], found) for key, found in groups.items()]
 
 
-def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]], mitres: Sequence[Tuple[int, int, Any]],
+def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
+                   mitres: Sequence[Tuple[Tuple[int, ...], Any]],
                    topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int], records: Optional[List[BlendRecord]],
                    args: tuple) -> TopoDS_Shape:
     """Chains whose blends meet in mitres, made and put into the solid together
@@ -541,7 +551,8 @@ def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]], mitre
             raise CornerError(f"{where}: a chain across faces that ends in a mitre is not supported yet; fillet "
                               f"its edges in separate calls")
         made.append(_prepare(solid, completed, index, where, args))
-    where = " and ".join(m.where for m in made)
+    where = " and ".join(m.where for m in made) if len(made) <= 3 else \
+        f"{made[0].where} and the {len(made) - 1} other edges it meets at corners"
     if len({m.convex for m in made}) != 1:
         raise CornerError(f"{where}: convex and concave blends meeting in a mitre are not supported yet; fillet "
                           f"them in separate calls")
@@ -552,7 +563,8 @@ def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]], mitre
         owners += [k] * len(m.chain)
     try:
         result, change = insert_mitred_blends(solid, edges, [m.face for m in made], owners, [m.inside for m in made],
-                                              [Mitre(v, chain_of[a], chain_of[b]) for a, b, v in mitres], where=where)
+                                              [Mitre(v, *(chain_of[i] for i in edges)) for edges, v in mitres],
+                                              where=where)
     except OverlapError as exc:  # name the two blends
         a, b = (made[k] for k in sorted(exc.blends))
         raise OverlapError(f"{a.where} and {b.where}: their fillets would overlap on a face between them (each "

@@ -1,4 +1,5 @@
-"""Blends that meet at a corner of three faces, each trimmed by the other: a mitre.
+"""Blends that meet at a corner of three faces: each trimmed by the other (a mitre), or
+three ended on a sphere.
 
 Two selected edges that meet at a vertex of three faces, sharing one of them (the top
 face of a box at one of its corners, the two top edges there), and whose third edge (the
@@ -16,6 +17,13 @@ law gives the same radius at the same angle, so a prism's top loop qualifies).  
 they do not, the blends' crossing ends elsewhere, a corner patch would be needed, and
 :class:`~cq_vrfillet.errors.CornerError` says so, naming the vertex.
 
+The three edges of a vertex of three planes (a box's corner, all its edges selected) end
+on the ball that touches the three planes there, where the three balls are one: each
+blend ends at its cross section through that ball's centre (an iso-line of its surface),
+and the piece of the sphere the three arcs bound closes the corner, as OCCT's fillet's
+sphere faces do.  That holds when the three radii are one there (a constant law at any
+such corner, any law at a box's right angles); where they differ, CornerError gives them.
+
 The blends go into the solid together, by the General Fuse of the faces their linkage
 curves and end cuts reach (as :func:`cq_vrfillet.topology.insert_blend_chain` does on
 its split path): each strip along a chain edge goes, each blend is split by its
@@ -25,23 +33,31 @@ mitres (and its end cuts) and keeps its middle, and the faces are sewn and check
 from __future__ import annotations
 
 import logging
+import math
 from typing import List, Sequence, Tuple
 
 import numpy as np
 
-from OCP.BRep import BRep_Tool
+from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.Bnd import Bnd_Box
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Section
+from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+from OCP.BRepPrimAPI import BRepPrimAPI_MakeSphere
+from OCP.Geom import Geom_Plane
+from OCP.Geom2d import Geom2d_Line
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_VERTEX
+from OCP.TopLoc import TopLoc_Location
 from OCP.TopTools import TopTools_IndexedMapOfShape
-from OCP.TopoDS import TopoDS_Edge, TopoDS_Shape, TopoDS_Vertex
+from OCP.TopoDS import TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
+from OCP.gp import gp_Ax2, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 
 from . import topology as T
 from .brep import compound, subshapes
 from .cuts import surface_crossings
 from .errors import CornerError, OverlapError
+from .surfaces.occt import from_face
 from .volumes import volume
 
 __all__ = ["Mitre", "mitre_possible", "insert_mitred_blends"]
@@ -50,12 +66,29 @@ log = logging.getLogger("cq_vrfillet")
 
 
 class Mitre:
-    """Two blends (their indices) meeting at a vertex of the solid."""
+    """Blends (their indices) meeting at a vertex of the solid: two in a mitre, three on
+    the sphere of a corner of three planes."""
 
-    __slots__ = ("vertex", "first", "second")
+    __slots__ = ("vertex", "blends")
 
-    def __init__(self, vertex: TopoDS_Vertex, first: int, second: int) -> None:
-        self.vertex, self.first, self.second = vertex, first, second
+    def __init__(self, vertex: TopoDS_Vertex, *blends: int) -> None:
+        self.vertex, self.blends = vertex, tuple(blends)
+
+    @property
+    def first(self) -> int:
+        return self.blends[0]
+
+    @property
+    def second(self) -> int:
+        return self.blends[1]
+
+
+def sphere_corner_possible(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> bool:
+    """Whether the three edges of ``vertex`` can end on one sphere there: the vertex has
+    three edges and three faces, all planes (a box's corner)."""
+    faces = T.faces_at_vertex(solid, vertex)
+    return len(T.edges_at_vertex(solid, vertex)) == 3 and len(faces) == 3 and \
+        all(isinstance(BRep_Tool.Surface_s(face), Geom_Plane) for face in faces)
 
 
 def mitre_possible(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: TopoDS_Vertex) -> bool:
@@ -135,7 +168,14 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     where the end face covers the corner between the vertex and the cut; an end face
     that does not (a cap would be needed beside a mitre) raises CornerError."""
     cuts: List[List[List[TopoDS_Edge]]] = [[] for _ in blends]  # each blend's cut curves, end by end
+    patches: List[TopoDS_Face] = []  # the corners' spheres
     for mitre in mitres:
+        if len(mitre.blends) == 3:
+            arcs, patch = _sphere_corner(shape, blends, mitre, tol, where)
+            for k, arc in zip(mitre.blends, arcs):
+                cuts[k].append([arc])
+            patches.append(patch)
+            continue
         edges = _mitre_edges(shape, blends, chain, owners, mitre, tol, where)
         cuts[mitre.first].append(edges)
         cuts[mitre.second].append(edges)
@@ -166,8 +206,8 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
                     {hash(image) for edge in cut for image in T._pieces(splitter, edge)}) for vertex, cut in corners]
     partners = {k: {k} for k in range(len(blends))}  # a blend, and those it meets in mitres
     for mitre in mitres:
-        partners[mitre.first].add(mitre.second)
-        partners[mitre.second].add(mitre.first)
+        for k in mitre.blends:
+            partners[k].update(mitre.blends)
     linkage_boxes = T._linkage_boxes(blends)
     kept, dropped = list(untouched), []
     for face in subshapes(split, TopAbs_FACE):
@@ -187,6 +227,7 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         pieces = subshapes(T._split(blend.face, [e for cut in blend_cuts for e in cut], tol * 0.1), TopAbs_FACE)
         inside = T.point_vertex(inside_point)
         kept.append(min(pieces, key=lambda f: T.distance(f, inside)))
+    kept += patches
     before, kept = T._copied_together(shape, kept)  # sewing changes what it touches in place
     untouched_map = TopTools_IndexedMapOfShape()
     for face in kept[:len(untouched)]:
@@ -194,7 +235,8 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
 
     def blends_in(solid: TopoDS_Shape) -> List:
         changed = [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
-        return [T._blend_face(changed, T.point_vertex(p), tol, blend.surface) for blend, p in zip(blends, inside_points)]
+        return [T._blend_face(changed, T.point_vertex(point), tol, blend.surface)
+                for blend, point in zip(blends, inside_points)]
 
     def sharpen(solid: TopoDS_Shape) -> None:  # the blends' pcurves on their base faces, before the check
         faces = [face for face in blends_in(solid) if face is not None]
@@ -211,11 +253,11 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     # faces keep their surfaces, boundaries and sides of the matter: their shares cancel)
     near = np.asarray(inside_points[0], dtype=float)
     blend_faces = blends_in(solid)
-    if all(face is not None for face in blend_faces):
+    if all(face is not None for face in blend_faces) and not patches:
         blends_share, dropped_share = T._share(blend_faces, near, inside_points), T._share(dropped, near)
         if blends_share is not None and dropped_share is not None:
             return solid, blends_share - dropped_share
-    return solid, volume(solid) - volume(shape)
+    return solid, volume(solid) - volume(shape)  # with the corners' spheres among the new faces: whole
 
 
 def _check_apart(strip, owners: set, partners: dict, blends: Sequence, linkage_boxes: Sequence, tol: float,
@@ -236,3 +278,98 @@ def _check_apart(strip, owners: set, partners: dict, blends: Sequence, linkage_b
             if not box.IsOut(other) and T.distance(strip, linkage) < tol:
                 raise OverlapError(f"{where}: two blends of one call overlap on a face (each reaches into the "
                                    f"strip the other removes)", (min(owners), k))
+
+
+def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Mitre, tol: float, where: str
+                   ) -> Tuple[List[TopoDS_Edge], TopoDS_Face]:
+    """Three blends ending at a corner of three planes on the ball that touches all three:
+    each blend's cross section through that ball's centre (an iso-line of its surface,
+    its pcurve exact), and the piece of the sphere the three arcs bound.
+
+    The ball's centre S lies r inside each plane (the planes' normals n_i point out of
+    the solid: n_i · S = n_i · p_i − r); each blend's section there is the one whose two
+    ends lie r from S.  The three radii must be one (any law on a box's edges, all at
+    90°): where they differ, or a section does not lie on that sphere, a corner patch of
+    another kind would be needed and CornerError says so."""
+    point = np.round(BRep_Tool.Pnt_s(corner.vertex).Coord(), 6).tolist()
+    faces = T.faces_at_vertex(solid, corner.vertex)
+    normals, offsets = [], []
+    for face in faces:
+        plane = from_face(face)
+        normal = plane.normal(np.zeros(2))
+        normals.append(normal)
+        offsets.append(float(normal @ plane.value(np.zeros(2))))
+    arcs_radius = [_section_radius(blends[k].surface) for k in corner.blends]
+    if max(arcs_radius) - min(arcs_radius) > max(10.0 * tol, 1e-6) * max(1.0, max(arcs_radius)):
+        raise CornerError(f"{where}: the three blends at the vertex at {point} have radii "
+                          f"{', '.join(f'{r:.6g}' for r in arcs_radius)} there; one sphere cannot end them (a corner "
+                          f"patch of another kind would be needed, not supported yet)")
+    radius = float(np.mean(arcs_radius))
+    centre = np.linalg.solve(np.array(normals), np.array(offsets) - radius)
+    builder = BRep_Builder()
+    arcs, samples = [], []
+    for k in corner.blends:
+        surface = blends[k].surface
+        beta = _section_through(surface, centre, radius)
+        arc = BRepBuilderAPI_MakeEdge(surface.VIso(beta), 0.0, 1.0).Edge()
+        builder.UpdateEdge(arc, Geom2d_Line(gp_Pnt2d(0.0, beta), gp_Dir2d(1.0, 0.0)), surface, TopLoc_Location(), 1e-7)
+        arcs.append(arc)
+        samples += [surface.Value(alpha, beta).Coord() for alpha in np.linspace(0.0, 1.0, 9)]
+    # the sphere through the arcs (least squares, from the planes' ball): its centre within
+    # the fits' error of S, so that the arcs lie on it to that error
+    samples = np.array(samples)
+    for _ in range(5):
+        offsets_ = samples - centre
+        lengths = np.linalg.norm(offsets_, axis=1)
+        step, *_ = np.linalg.lstsq(-offsets_ / lengths[:, None], radius - lengths, rcond=None)
+        centre = centre - step
+    miss = float(np.abs(np.linalg.norm(samples - centre, axis=1) - radius).max())
+    if miss > max(10.0 * tol, 1e-6) * max(1.0, radius):
+        raise CornerError(f"{where}: the blends' sections at the vertex at {point} do not lie on one sphere "
+                          f"({miss:.3g} off); a corner patch of another kind would be needed (not supported yet)")
+    corner_point = np.array(BRep_Tool.Pnt_s(corner.vertex).Coord())
+    away = corner_point - centre
+    away /= np.linalg.norm(away)
+    # the sphere's seam and poles turned away from the patch: its X axis from the corner
+    # through the centre, its axis across
+    across = np.cross(away, normals[0])
+    if np.linalg.norm(across) < 1e-6:
+        across = np.cross(away, normals[1])
+    across /= np.linalg.norm(across)
+    sphere = BRepPrimAPI_MakeSphere(gp_Ax2(gp_Pnt(*centre.tolist()), gp_Dir(*across.tolist()),
+                                           gp_Dir(*(-away).tolist())), radius).Shape()
+    pieces = subshapes(T._split(subshapes(sphere, TopAbs_FACE)[0], arcs, tol * 0.1), TopAbs_FACE)
+    towards = T.point_vertex(centre + radius * away)
+    return arcs, min(pieces, key=lambda face: T.distance(face, towards))
+
+
+def _section_radius(surface) -> float:
+    """A blend's cross-section radius in the middle of its surface (constant between
+    planes): the circle through the section's ends and middle."""
+    beta = 0.5 * (surface.VKnot(1) + surface.VKnot(surface.NbVKnots()))
+    a, b, c = (np.array(surface.Value(alpha, beta).Coord()) for alpha in (0.0, 0.5, 1.0))
+    ab, ac = b - a, c - a
+    cross = np.cross(ab, ac)
+    return float(np.linalg.norm(ab) * np.linalg.norm(ac) * np.linalg.norm(c - b) / (2.0 * np.linalg.norm(cross)))
+
+
+def _section_through(surface, centre: np.ndarray, radius: float) -> float:
+    """The β whose cross section's two ends lie ``radius`` from ``centre``: the nearest of
+    401 samples, then a golden-section search of (|B(0, β) − S| − r)² + (|B(1, β) − S| − r)²."""
+    v0, v1 = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
+    target = gp_Pnt(*centre.tolist())
+
+    def miss(beta: float) -> float:
+        return sum((target.Distance(surface.Value(alpha, beta)) - radius) ** 2 for alpha in (0.0, 1.0))
+
+    betas = np.linspace(v0, v1, 401)
+    k = int(np.argmin([miss(float(b)) for b in betas]))
+    lo, hi = float(betas[max(k - 1, 0)]), float(betas[min(k + 1, len(betas) - 1)])
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(80):
+        m1, m2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+        if miss(m1) < miss(m2):
+            hi = m2
+        else:
+            lo = m1
+    return 0.5 * (lo + hi)

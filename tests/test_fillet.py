@@ -209,8 +209,8 @@ def test_invoke_form_and_build123d_front_ends():
 def test_errors_name_what_is_wrong():
     with pytest.raises(vr.SelectionError, match="no edges selected"):
         cq.Workplane().box(2, 2, 2).vrfillet(laws.constant(0.2))
-    with pytest.raises(CornerError, match="meet at the vertex"):  # three edges at a corner (a box's top
-        cq.Workplane().box(4, 4, 4).edges(">Z or >X").vrfillet(laws.constant(0.5))  # loop ends in mitres)
+    with pytest.raises(CornerError, match="have radii 0.850651, 0.707107, 0.707107 there; one sphere cannot"):
+        cq.Workplane().polygon(5, 10).extrude(3).edges().vrfillet(laws.chord(1.0))  # 108° and 90° edges at a corner
     with pytest.raises(vr.SelectionError, match="kind"):
         box_edge().vrfillet(laws.constant(0.5), kind="elliptic")
     assert issubclass(CornerError, vr.VRFilletError)

@@ -36,8 +36,8 @@ def box_top_loop():
     return cq.Workplane().box(4, 4, 4).edges(">Z")
 
 
-def box_corner():  # three edges at each of two vertices: a corner patch
-    return cq.Workplane().box(4, 4, 4).edges(">Z or >X")
+def box_corner():  # a pentagonal prism's corners, where a chord law's three radii differ: a corner patch
+    return cq.Workplane().polygon(5, 10).extrude(3).edges()
 
 
 def ring_on_inclined_plate():
@@ -50,7 +50,7 @@ CALLS = [
     pytest.param(box_edge, laws.arc_length(1.0), None, id="box-edge-valid"),
     pytest.param(box_edge, laws.constant(50.0), vr.VRFilletError, id="box-edge-ball-too-big"),
     pytest.param(box_top_loop, laws.constant(0.5), None, id="box-top-loop-mitred"),
-    pytest.param(box_corner, laws.constant(0.5), vr.VRFilletError, id="box-corner-refused"),
+    pytest.param(box_corner, laws.chord(1.0), vr.VRFilletError, id="prism-corner-refused"),
     pytest.param(box_edge, laws.chord(1.0), vr.SelectionError, id="box-edge-bad-kind"),
     pytest.param(ring_on_inclined_plate, laws.chord(1.5), None, id="ring-valid"),
     pytest.param(ring_on_inclined_plate, laws.constant(40.0), vr.VRFilletError, id="ring-ball-too-big"),
@@ -82,8 +82,8 @@ def test_core_call_leaves_its_arguments_unchanged():
     vr.vr_fillet(solid, [edge], laws.arc_length(1.0))
     with pytest.raises(vr.SelectionError):
         vr.vr_fillet(solid, [edge], laws.arc_length(1.0), kind="elliptic")
-    with pytest.raises(vr.VRFilletError):  # every edge: three at each corner
-        vr.vr_fillet(solid, solid.Edges(), laws.constant(0.5))
+    with pytest.raises(vr.VRFilletError):  # every edge, with a ball too big for the box
+        vr.vr_fillet(solid, solid.Edges(), laws.constant(50.0))
     assert fc.snapshot(solid) == before and fc.brep_hash(edge.wrapped) == edge_before
 
 

@@ -131,14 +131,48 @@ def test_a_corner_whose_contact_curves_part_still_needs_a_patch():
     assert volume(part.findSolid().wrapped) == before
 
 
-def test_three_edges_at_a_corner_still_need_a_patch():
-    """Three selected edges at one vertex of a box (its top edges at +X and +Y and the
-    vertical edge between them): a corner patch, refused by name."""
-    box = _box()
-    corner = box.edges(">Z").edges(">X or >Y").vals() + box.edges("|Z").edges(">X and >Y").vals()
-    assert len(corner) == 3
-    with pytest.raises(CornerError, match="corner patch"):
-        vr.vr_fillet(box.findSolid(), corner, laws.constant(0.5))
+@pytest.mark.parametrize("law", [laws.constant(1.0), laws.chord(1.5), laws.arc_length(1.0, r_max=6.0)],
+                         ids=["constant", "chord", "arc-eps"])
+def test_a_boxs_twelve_edges_end_on_spheres_at_its_corners(law):
+    """Every edge of a box: at each corner the three blends end on the ball that touches
+    the three faces, and a piece of that sphere closes the corner, as OCCT's fillet of the
+    twelve edges does (eight sphere faces): the same faces, the volume to 1e-8, our
+    blends on OCCT's to 1e-6, tangent (the spheres' boundaries too) and the law kept."""
+    ours = _box().edges().vrfillet(law).val()
+    theirs = _box().edges().fillet(float(law(RIGHT))).val()
+    _assert_like_occt(ours, theirs, law, 12)
+    spheres = [f for f in ours.Faces() if f.geomType() == "SPHERE"]
+    assert len(spheres) == 8 and all(len(f.Edges()) == 3 for f in spheres)
+
+
+@pytest.mark.parametrize("make, pick, blends", [
+    (_box, lambda w: w.edges(">Z or |Z"), 8),
+    (_box, lambda w: w.edges(">Z").edges(">X or >Y").add(w.edges("|Z").edges(">X and >Y")), 3),
+    (_pentagon, lambda w: w.edges(), 15),
+    (_wedge, lambda w: w.edges(), 12),
+], ids=["box-top-and-sides", "box-one-corner", "pentagon-all", "wedge-all"])
+def test_corners_of_three_planes_with_one_radius_end_on_a_sphere(make, pick, blends):
+    """Sphere corners beside mitres and open ends (a box's top loop with its vertical
+    edges), alone (the three edges of one corner), and at corners whose edges are not at
+    right angles (a pentagonal prism's, a wedge's: a constant radius is one radius there):
+    like OCCT's fillet of the same edges."""
+    law = laws.constant(0.6)
+    _assert_like_occt(pick(make()).vrfillet(law).val(), pick(make()).fillet(0.6).val(), law, blends)
+
+
+def test_corners_that_one_sphere_cannot_close_are_refused_by_name():
+    """A chord law on a pentagonal prism's edges gives the vertical edges (108°) another
+    radius than the top and bottom ones (90°): no ball touches the three faces with both
+    radii, and CornerError gives the three radii at the named vertex.  An L-shaped
+    prism's reflex vertical edge is concave among convex ones: refused too.  The parts
+    are untouched."""
+    prism = _pentagon()
+    before = volume(prism.findSolid().wrapped)
+    with pytest.raises(CornerError, match=r"vertex at \[5\.0, 0\.0, 0\.0\] have radii 0\.850651, 0\.707107, 0\.707107"):
+        prism.edges().vrfillet(laws.chord(1.0))
+    assert volume(prism.findSolid().wrapped) == before
+    with pytest.raises(CornerError, match="convex and concave blends"):
+        _l_prism().edges().vrfillet(laws.constant(0.6))
 
 
 def test_a_mitred_loop_survives_a_step_round_trip(tmp_path):
