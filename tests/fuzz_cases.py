@@ -343,11 +343,18 @@ def crossing_blends(shape) -> Optional[tuple]:
     for k, i in enumerate(ours):
         for j in ours[k + 1:]:
             if any(a.isSame(b) for a in faces[i].Edges() for b in faces[j].Edges()):
-                continue  # neighbours in a chain meet along their common section
+                continue  # neighbours in a chain meet along their common section (or a mitre)
+            shared = [v.toTuple() for v in faces[i].Vertices() if any(v.isSame(w) for w in faces[j].Vertices())]
             tool = BRepExtrema_DistShapeShape(faces[i].wrapped, faces[j].wrapped)
             tool.Perform()
-            if tool.IsDone() and tool.Value() < 1e-7:
-                return (i, j)
+            if not (tool.IsDone() and tool.Value() < 1e-7):
+                continue
+            # two blends of a sphere corner touch at one point, a vertex of both: meeting
+            # only there is no crossing
+            points = [tool.PointOnShape1(n).Coord() for n in range(1, tool.NbSolution() + 1)]
+            if shared and all(min(math.dist(p, q) for q in shared) < 1e-7 for p in points):
+                continue
+            return (i, j)
     return None
 
 

@@ -17,6 +17,7 @@ from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.TopAbs import TopAbs_IN
 from OCP.gp import gp_Pnt2d
+from fuzz_cases import crossing_blends
 
 import cq_vrfillet as vr
 from cq_vrfillet import laws
@@ -143,6 +144,7 @@ def test_a_boxs_twelve_edges_end_on_spheres_at_its_corners(law):
     _assert_like_occt(ours, theirs, law, 12)
     spheres = [f for f in ours.Faces() if f.geomType() == "SPHERE"]
     assert len(spheres) == 8 and all(len(f.Edges()) == 3 for f in spheres)
+    assert crossing_blends(ours) is None  # two blends of a corner touch at one vertex only
 
 
 @pytest.mark.parametrize("make, pick, blends", [
@@ -157,7 +159,9 @@ def test_corners_of_three_planes_with_one_radius_end_on_a_sphere(make, pick, ble
     right angles (a pentagonal prism's, a wedge's: a constant radius is one radius there):
     like OCCT's fillet of the same edges."""
     law = laws.constant(0.6)
-    _assert_like_occt(pick(make()).vrfillet(law).val(), pick(make()).fillet(0.6).val(), law, blends)
+    ours = pick(make()).vrfillet(law).val()
+    _assert_like_occt(ours, pick(make()).fillet(0.6).val(), law, blends)
+    assert crossing_blends(ours) is None
 
 
 def test_corners_that_one_sphere_cannot_close_are_refused_by_name():
