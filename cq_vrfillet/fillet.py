@@ -42,7 +42,7 @@ from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface, forget_curves
 from .pcurves import faces_of_edge_among
-from .mitres import Mitre, insert_mitred_blends, mitre_possible, sphere_corner_possible
+from .mitres import Junction, insert_mitred_blends, mitre_possible, sphere_corner_possible
 from .records import record_law
 from .revolved import RingCurves, common_axis, ring_curves, ring_spine
 from .spine import _angle_between, ball_curvature_ratio
@@ -563,7 +563,7 @@ def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
         owners += [k] * len(m.chain)
     try:
         result, change = insert_mitred_blends(solid, edges, [m.face for m in made], owners, [m.inside for m in made],
-                                              [Mitre(v, *(chain_of[i] for i in edges)) for edges, v in mitres],
+                                              [Junction(v, *(chain_of[i] for i in edges)) for edges, v in mitres],
                                               where=where)
     except OverlapError as exc:  # name the two blends
         a, b = (made[k] for k in sorted(exc.blends))

@@ -60,12 +60,12 @@ from .errors import CornerError, OverlapError
 from .surfaces.occt import from_face
 from .volumes import volume
 
-__all__ = ["Mitre", "mitre_possible", "insert_mitred_blends"]
+__all__ = ["Junction", "mitre_possible", "sphere_corner_possible", "insert_mitred_blends"]
 
 log = logging.getLogger("cq_vrfillet")
 
 
-class Mitre:
+class Junction:
     """Blends (their indices) meeting at a vertex of the solid: two in a mitre, three on
     the sphere of a corner of three planes."""
 
@@ -105,7 +105,7 @@ def _third_edge(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: Top
 
 
 def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_Edge], owners: Sequence[int],
-                 mitre: Mitre, tol: float, where: str) -> List[TopoDS_Edge]:
+                 mitre: Junction, tol: float, where: str) -> List[TopoDS_Edge]:
     """The mitre's edges: the crossing of the two blend faces, with pcurves on both.
 
     It must run from the shared face to the third edge at the vertex; where it does not
@@ -156,14 +156,16 @@ def _feet_apart(third: TopoDS_Edge, first, second) -> float:
 
 
 def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
-                         inside_points: Sequence[np.ndarray], mitres: Sequence[Mitre], tol: float = 1e-6,
+                         inside_points: Sequence[np.ndarray], mitres: Sequence[Junction], tol: float = 1e-6,
                          where: str = "") -> Tuple[TopoDS_Shape, float]:
     """Put blends that meet in mitres into the solid: the new solid and its volume less
     the old one's.
 
     ``chain``: the edges the blends replace, ``owners[i]`` the blend of ``chain[i]``
     (:class:`cq_vrfillet.topology.BlendFace`, each untrimmed past its edge's ends);
-    ``mitres``: where two of them meet.  The chain's other ends are cut by their end
+    ``mitres``: where two of them meet in a mitre, or three on a corner's sphere
+    (:func:`_sphere_corner`, whose sphere piece joins the new faces; the volume change
+    is then the two solids' difference).  The chain's other ends are cut by their end
     faces as an open chain's are (:func:`cq_vrfillet.topology.insert_blend_chain`),
     where the end face covers the corner between the vertex and the cut; an end face
     that does not (a cap would be needed beside a mitre) raises CornerError."""
@@ -280,7 +282,7 @@ def _check_apart(strip, owners: set, partners: dict, blends: Sequence, linkage_b
                                    f"strip the other removes)", (min(owners), k))
 
 
-def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Mitre, tol: float, where: str
+def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol: float, where: str
                    ) -> Tuple[List[TopoDS_Edge], TopoDS_Face]:
     """Three blends ending at a corner of three planes on the ball that touches all three:
     each blend's cross section through that ball's centre (an iso-line of its surface,
