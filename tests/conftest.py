@@ -169,6 +169,21 @@ def check_spine() -> Callable:
     return check
 
 
+def recorded_returns(monkeypatch, module, name: str) -> list:
+    """What ``module.<name>`` returns on each call while the test runs, in order (a spy
+    put in its place)."""
+    original = getattr(module, name)
+    taken = []
+
+    def spy(*args, **kwargs):
+        made = original(*args, **kwargs)
+        taken.append(made)
+        return made
+
+    monkeypatch.setattr(module, name, spy)
+    return taken
+
+
 def recording_shares(monkeypatch, name: str) -> list:
     """Each blend face whose volume share goes through ``cq_vrfillet.volumes.<name>``
     (``turned_share``, ``straight_share``) while its arrays are known, recorded by a spy:

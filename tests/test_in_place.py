@@ -30,6 +30,7 @@ from OCP.BRepCheck import BRepCheck_Analyzer
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
 from test_fillet import (GAP, ANGLE, box_edge, cylinder_on_plate_ring, l_block_inner_edge, rib_toe, top_ring,
                          two_cylinder_rings)
+from conftest import recorded_returns
 from test_insertion_speedups import slanted_end_edge
 from test_revolved import boss_foot_ring, cone_rim, sphere_on_cylinder
 
@@ -157,16 +158,7 @@ CASES = {
 
 def _in_place_calls(monkeypatch) -> list:
     """What each in-place insertion returns (None where it declines), recorded."""
-    taken = []
-    original = in_place.insert_in_place
-
-    def spy(*args, **kwargs):
-        made = original(*args, **kwargs)
-        taken.append(made)
-        return made
-
-    monkeypatch.setattr(in_place, "insert_in_place", spy)
-    return taken
+    return recorded_returns(monkeypatch, in_place, "insert_in_place")
 
 
 def _many_spans(shape, most: int = 512) -> bool:

@@ -17,6 +17,7 @@ from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.TopAbs import TopAbs_IN
 from OCP.gp import gp_Pnt2d
+from conftest import recorded_returns
 from fuzz_cases import crossing_blends
 
 import cq_vrfillet as vr
@@ -216,15 +217,7 @@ def test_the_mitred_insertions_volume_change_is_the_solids(make, selector, monke
     volumes integrated whole: the same to 1e-9 of the change, its sign the blends'."""
     from cq_vrfillet import fillet as fillet_module
 
-    seen = []
-    real = fillet_module.insert_mitred_blends
-
-    def spy(*args, **kwargs):
-        result = real(*args, **kwargs)
-        seen.append(result)
-        return result
-
-    monkeypatch.setattr(fillet_module, "insert_mitred_blends", spy)
+    seen = recorded_returns(monkeypatch, fillet_module, "insert_mitred_blends")
     part = make()
     before = volume(part.findSolid().wrapped)
     result = part.faces(selector).edges().vrfillet(laws.constant(0.6)).val()
