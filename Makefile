@@ -20,6 +20,7 @@ demo: $(STAMP)
 	$(PY) examples/fig11_bezier.py
 	$(PY) examples/fig12_two_cylinders.py
 	$(PY) examples/bracket.py
+	$(PY) examples/corners.py
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -10,17 +10,17 @@ r = W / (2 sin(θ/2)).
 - convex: the two long top edges of the upright, the two short vertical edges at the
   plate's free end, and the two holes' upper rims (closed edges: ring blends).
 
-The edges were chosen so that no two share a vertex (edges meeting at a vertex would
-need a corner patch: ``CornerError``).  Every one of them has θ = 90°, so r = √2 on all
+The edges were chosen so that no two share a vertex (edges meeting at corners end in
+mitres or on spheres: ``examples/corners.py``).  Every one of them has θ = 90°, so r = √2 on all
 and OCCT's own constant fillet of the same edges with r = √2 is the reference volume.
 The result is exported to STEP and read back; validity, face count, volume and
 continuity are checked again on the re-imported solid.
 
-One more edge is tried and reported, not hidden: the rib's toe (the 4 mm concave edge
-where the rib's sloping face meets the plate, θ = 45°).  Its blend has to run past the
-rib's side faces, whose caps lie outside those faces' boundaries; at the time of
-writing ``vrfillet`` refuses it with ``TopologyError`` (the solid fails
-BRepCheck_Analyzer) while OCCT's constant fillet of it succeeds.
+One more edge is tried and reported: the rib's toe (the 4 mm concave edge where the
+rib's sloping face meets the plate, θ = 45°), on the filleted part.  Its blend has to
+run past the rib's side faces, whose caps lie outside those faces' boundaries; the
+example prints whether ``vrfillet`` fillets it (it does now; it once raised
+``TopologyError``) and whether OCCT's constant fillet of it is valid.
 
 Writes ``out/bracket.step``, ``out/bracket.png`` and ``out/bracket.json``.
 

@@ -1,0 +1,83 @@
+"""Corners: blends that meet in mitres and on spheres, against OCCT's fillet of the same edges.
+
+Three parts, each filleted in one ``vrfillet`` call:
+
+- a box's top loop (``box.edges(">Z")``) with ``chord(3.0)``: at each corner the two top
+  edges' blends cross along a mitre, the vertical edge there stays sharp;
+- every edge of a box (``box.edges()``) with ``arc_length(1.0)``: at each corner the three
+  blends end on the ball that touches the three faces, and a piece of its sphere closes
+  the corner;
+- every edge of a pentagonal prism with ``constant(0.6)``: mitres nowhere, spheres at its
+  ten corners, whose edges meet at 108° and 90°.
+
+Every edge of the boxes is at 90°, so each θ law is OCCT's constant radius law(π/2) there:
+OCCT's fillet of the same edges is the reference volume.  The results are written to STEP
+with each blend face named by its law (``vr.export_step``) and read back
+(``vr.import_step``), and the continuity check measures the laws on the faces read back.
+
+Writes ``out/corners_lid.step``, ``out/corners_box.step``, ``out/corners_prism.step``,
+``out/corners.png`` and ``out/corners.json``.
+
+Run: ``python examples/corners.py`` (``make demo`` does).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import cadquery as cq  # noqa: E402
+
+from cq_vrfillet import laws  # noqa: E402
+from cq_vrfillet.topology import volume  # noqa: E402
+
+from _render import render_panels  # noqa: E402
+from _report import OUT, measure, summary_line, write_json  # noqa: E402
+
+# (name, file stem, the part, its edges, the law)
+PARTS = [
+    ("box top loop, 4 mitres", "corners_lid", lambda: cq.Workplane().box(20, 14, 6), lambda wp: wp.edges(">Z"),
+     laws.chord(3.0)),
+    ("box, 12 edges, 8 spheres", "corners_box", lambda: cq.Workplane().box(20, 14, 6), lambda wp: wp.edges(),
+     laws.arc_length(1.0)),
+    ("pentagonal prism, 15 edges", "corners_prism", lambda: cq.Workplane().polygon(5, 16).extrude(5),
+     lambda wp: wp.edges(), laws.constant(0.6)),
+]
+
+
+def main() -> int:
+    OUT.mkdir(exist_ok=True)
+    report, panels, ok = {}, [], True
+    for name, stem, make, pick, law in PARTS:
+        part = make()
+        start = time.perf_counter()
+        filleted = pick(part).vrfillet(law)
+        seconds = time.perf_counter() - start
+        m = measure(part, filleted, law, step=OUT / f"{stem}.step", seconds=seconds)
+        m["law"] = law.name
+        radius = float(law(math.pi / 2))  # the boxes' edges are at 90°; the prism's law is constant
+        occt = pick(make()).fillet(radius).val()
+        m["occt_constant_fillet"] = {"radius": radius, "valid": bool(occt.isValid()), "faces": len(occt.Faces()),
+                                     "volume_rel_diff": abs(m["volume_after"] - volume(occt.wrapped))
+                                     / volume(occt.wrapped)}
+        report[name] = m
+        print(summary_line(name, m))
+        print(f"  OCCT fillet(r = {radius:.6f}): {len(occt.Faces())} faces, volume relative difference "
+              f"{m['occt_constant_fillet']['volume_rel_diff']:.1e}; STEP read back: {m['step']['faces_named_by_law']} "
+              f"faces named by their law, worst law residual {m['step']['worst_law_residual']:.1e}")
+        ok = ok and m["valid"] and m["within_limits"] and m["step"]["valid"] and \
+            m["faces_after"] == len(occt.Faces())
+        panels.append({"shape": filleted.val(), "view": (30.0, -55.0), "title": name, "zoom": 0.95})
+    render_panels(panels, OUT / "corners.png", columns=3, panel_size=(4.0, 3.4),
+                  suptitle="Corners: mitres (left), spheres (middle, right); blends orange, corner spheres grey")
+    write_json(OUT / "corners.json", report)
+    print(f"wrote {OUT / 'corners.png'} and {OUT / 'corners.json'}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
