@@ -130,8 +130,8 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
     third = _third_edge(solid, a, b, mitre.vertex)
     ends = [v for e in edges for v in subshapes(e, TopAbs_VERTEX)]
     reach = min((T.distance(third, v) for v in ends), default=float("inf"))
-    if reach > max(10.0 * tol, 1e-6):
-        apart = _feet_apart(third, first, second)
+    apart = _feet_apart(third, first, second)
+    if reach > max(10.0 * tol, 1e-6) or apart > max(10.0 * tol, 1e-6):
         why = (f"their contact curves reach that edge {apart:.3g} apart (the radii or the faces' angles differ at "
                f"the corner)" if apart > max(10.0 * tol, 1e-6) else
                f"their contact curves meet on that edge (within {apart:.3g}), but OCCT's crossing of the two blends "
