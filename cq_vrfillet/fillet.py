@@ -536,6 +536,14 @@ def _mitred(chains: Sequence[Sequence[int]], junctions: Sequence[Tuple[Tuple[int
     return [([chains[k] for k in range(len(chains)) if root(k) == key], found) for key, found in groups.items()]
 
 
+def _overlap_named(exc: OverlapError, made: Sequence["_Prepared"]) -> OverlapError:
+    """An insertion's OverlapError (the two blends by their positions) naming their edges."""
+    a, b = (made[k] for k in sorted(exc.blends))
+    return OverlapError(f"{a.where} and {b.where}: their fillets would overlap on a face between them (each reaches "
+                        f"into the strip the other removes): the faces there are narrower than the two fillets "
+                        f"together — use a smaller law", exc.blends)
+
+
 def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
                    mitres: Sequence[Tuple[Tuple[int, ...], Any]],
                    topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int], records: Optional[List[BlendRecord]],
@@ -566,10 +574,7 @@ def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
                                               [Junction(v, *(chain_of[i] for i in edges)) for edges, v in mitres],
                                               where=where)
     except OverlapError as exc:  # name the two blends
-        a, b = (made[k] for k in sorted(exc.blends))
-        raise OverlapError(f"{a.where} and {b.where}: their fillets would overlap on a face between them (each "
-                           f"reaches into the strip the other removes): the faces there are narrower than the two "
-                           f"fillets together — use a smaller law", exc.blends) from None
+        raise _overlap_named(exc, made) from None
     _check_volume_moved(change, made[0].convex, where)
     if records is not None:
         records.extend(m.record for m in made)
@@ -656,10 +661,7 @@ def _fillet_chains_at_once(current: TopoDS_Shape, chains: Sequence[Sequence[int]
                                             made[0].index, where=made[0].where, apart=True)
         _check_volume_moved(change, made[0].convex, made[0].where)
     except OverlapError as exc:  # one at a time would not help: the second ball would roll onto the first blend
-        a, b = (made[k] for k in sorted(exc.blends))
-        raise OverlapError(f"{a.where} and {b.where}: their fillets would overlap on a face between them (each "
-                           f"reaches into the strip the other removes): the faces there are narrower than the two "
-                           f"fillets together — use a smaller law", exc.blends) from None
+        raise _overlap_named(exc, made) from None
     except (TopologyError, CornerError) as exc:
         log.debug("joint insertion of %d chains failed (%s); inserting them in turn", len(made), exc)
         return None

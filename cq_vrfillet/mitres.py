@@ -39,9 +39,7 @@ from typing import List, Sequence, Tuple
 import numpy as np
 
 from OCP.BRep import BRep_Builder, BRep_Tool
-from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
-from OCP.Bnd import Bnd_Box
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Section
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
 from OCP.BRepPrimAPI import BRepPrimAPI_MakeSphere
@@ -56,7 +54,7 @@ from OCP.gp import gp_Ax2, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 from . import topology as T
 from .brep import compound, subshapes
 from .cuts import surface_crossings
-from .errors import CornerError, OverlapError
+from .errors import CornerError
 from .surfaces.occt import from_face
 from .volumes import volume
 
@@ -217,7 +215,8 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         vertex_keys = {hash(v) for v in subshapes(face, TopAbs_VERTEX)}
         strip_of = {strip_owner[key] for key in edge_keys if key in strip_owner}
         if strip_of:  # a strip that held a chain edge: no other blend's linkage but a mitre partner's on it
-            _check_apart(face, strip_of, partners, blends, linkage_boxes, tol, where)
+            T._check_apart(face, min(strip_of), blends, tol, where, linkage_boxes,
+                           allowed=set().union(*(partners[k] for k in strip_of)))
             dropped.append(face)
         elif any(ck & edge_keys and vk & vertex_keys for vk, ck in corner_keys):
             dropped.append(face)  # an end face's corner, cut away
@@ -260,26 +259,6 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         if blends_share is not None and dropped_share is not None:
             return solid, blends_share - dropped_share
     return solid, volume(solid) - volume(shape)  # with the corners' spheres among the new faces: whole
-
-
-def _check_apart(strip, owners: set, partners: dict, blends: Sequence, linkage_boxes: Sequence, tol: float,
-                 where: str) -> None:
-    """A strip is bounded by its edges and its own blends' linkage curves; another blend's
-    linkage on it, unless that blend meets one of the owners in a mitre (whose contact
-    curves touch the strip at the mitre's foot on the third edge), means two blends
-    overlap (two edges of a face narrower than both fillets): OverlapError, naming the two
-    blends by their positions, as :func:`cq_vrfillet.topology._check_apart` does."""
-    allowed = set().union(*(partners[k] for k in owners))
-    box = Bnd_Box()
-    BRepBndLib.Add_s(strip, box, False)
-    box.Enlarge(tol)
-    for k, blend in enumerate(blends):
-        if k in allowed:
-            continue
-        for linkage, other in zip((blend.linkage_p, blend.linkage_q), linkage_boxes[k]):
-            if not box.IsOut(other) and T.distance(strip, linkage) < tol:
-                raise OverlapError(f"{where}: two blends of one call overlap on a face (each reaches into the "
-                                   f"strip the other removes)", (min(owners), k))
 
 
 def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol: float, where: str

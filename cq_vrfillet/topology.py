@@ -640,19 +640,22 @@ def _linkage_boxes(blends: Sequence[BlendFace]) -> List[Tuple]:
 
 
 def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], tol: float, where: str,
-                 linkage_boxes: Optional[Sequence[Tuple]] = None) -> None:
+                 linkage_boxes: Optional[Sequence[Tuple]] = None, allowed: Optional[set] = None) -> None:
     """A strip that held a sharp edge is bounded by that edge and its own blend's
     linkage curve; another blend's linkage curve on it means the two blends overlap (two
     rims closer than their fillets are wide, two edges of a face narrower than both
     fillets): OverlapError, naming the two blends by their positions.  ``linkage_boxes``:
     :func:`_linkage_boxes` of the blends, made once for all strips of an insertion (ten
-    rims' strips boxed the other nine's 256-pole linkages 180 times)."""
+    rims' strips boxed the other nine's 256-pole linkages 180 times).  ``allowed``: the
+    blends whose linkages may lie on the strip (default the owner alone; a corner's strip
+    also meets the blends its owners meet in mitres, :mod:`cq_vrfillet.mitres`)."""
+    allowed = {owner} if allowed is None else allowed
     box = Bnd_Box()
     BRepBndLib.Add_s(strip, box, False)
     box.Enlarge(tol)
     boxes = linkage_boxes if linkage_boxes is not None else _linkage_boxes(blends)
     for k, blend in enumerate(blends):
-        if k == owner:
+        if k in allowed:
             continue
         for linkage, other in zip((blend.linkage_p, blend.linkage_q), boxes[k]):
             if not box.IsOut(other) and distance(strip, linkage) < tol:
