@@ -34,9 +34,10 @@ from __future__ import annotations
 
 import logging
 import math
-from typing import List, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
+from scipy.interpolate import make_interp_spline
 
 from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
@@ -46,15 +47,17 @@ from OCP.BRepPrimAPI import BRepPrimAPI_MakeSphere
 from OCP.Geom import Geom_Plane
 from OCP.Geom2d import Geom2d_Line
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_VERTEX
+from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopTools import TopTools_IndexedMapOfShape
 from OCP.TopoDS import TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
-from OCP.gp import gp_Ax2, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
+from OCP.gp import gp_Ax2, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d, gp_Vec
 
 from . import topology as T
 from .brep import compound, subshapes
 from .cuts import surface_crossings
 from .errors import CornerError
+from .occt_geometry import geom2d_curve, geom_curve
 from .surfaces.occt import from_face
 from .volumes import volume
 
@@ -107,9 +110,20 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
     """The mitre's edges: the crossing of the two blend faces, with pcurves on both.
 
     It must run from the shared face to the third edge at the vertex; where it does not
-    reach that edge (the two radii differ at the corner) a corner patch would be needed."""
+    reach that edge (the two radii differ at the corner) a corner patch would be needed.
+    Traced by :func:`_traced_mitre` (a millisecond or two); where that does not settle,
+    intersected as geometry (``GeomInt_IntSS``, 9 ms) or as faces, and judged."""
     first, second = blends[mitre.first], blends[mitre.second]
-    edges = surface_crossings(first.surface, second.surface, on_both=True)  # a few ms; the B-rep section's 20
+    a = next(e for i, e in enumerate(chain) if owners[i] == mitre.first
+             and any(v.IsSame(mitre.vertex) for v in subshapes(e, TopAbs_VERTEX)))
+    b = next(e for i, e in enumerate(chain) if owners[i] == mitre.second
+             and any(v.IsSame(mitre.vertex) for v in subshapes(e, TopAbs_VERTEX)))
+    third = _third_edge(solid, a, b, mitre.vertex)
+    limit = max(10.0 * tol, 1e-6)
+    traced = _traced_mitre(first.surface, second.surface, np.array(BRep_Tool.Pnt_s(mitre.vertex).Coord()), limit)
+    if traced is not None and T.distance(third, T.point_vertex(traced[1])) <= limit:
+        return [traced[0]]
+    edges = surface_crossings(first.surface, second.surface, on_both=True)
     if not edges:
         section = BRepAlgoAPI_Section(first.face, second.face, False)
         section.ComputePCurveOn1(True)
@@ -121,17 +135,12 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
     if not edges:
         raise CornerError(f"{where}: the blends meeting at the vertex at {point} do not cross each other there; "
                           f"a corner patch would be needed (not supported yet)")
-    a = next(e for i, e in enumerate(chain) if owners[i] == mitre.first
-             and any(v.IsSame(mitre.vertex) for v in subshapes(e, TopAbs_VERTEX)))
-    b = next(e for i, e in enumerate(chain) if owners[i] == mitre.second
-             and any(v.IsSame(mitre.vertex) for v in subshapes(e, TopAbs_VERTEX)))
-    third = _third_edge(solid, a, b, mitre.vertex)
     ends = [v for e in edges for v in subshapes(e, TopAbs_VERTEX)]
     reach = min((T.distance(third, v) for v in ends), default=float("inf"))
     apart = _feet_apart(third, first, second)
-    if reach > max(10.0 * tol, 1e-6) or apart > max(10.0 * tol, 1e-6):
+    if reach > limit or apart > limit:
         why = (f"their contact curves reach that edge {apart:.3g} apart (the radii or the faces' angles differ at "
-               f"the corner)" if apart > max(10.0 * tol, 1e-6) else
+               f"the corner)" if apart > limit else
                f"their contact curves meet on that edge (within {apart:.3g}), but OCCT's crossing of the two blends "
                f"ends short of it")
         raise CornerError(
@@ -140,6 +149,139 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
             f"supported yet); fillet the edges in separate calls"
         )
     return edges
+
+
+class _Evaluator:
+    """A surface's point and first partials at (u, v), into arrays (``D1`` into gp objects
+    kept for the purpose)."""
+
+    __slots__ = ("d1", "point", "du", "dv")
+
+    def __init__(self, surface) -> None:
+        self.d1, self.point, self.du, self.dv = surface.D1, gp_Pnt(), gp_Vec(), gp_Vec()
+
+    def __call__(self, u: float, v: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        self.d1(u, v, self.point, self.du, self.dv)
+        return np.array(self.point.Coord()), np.array(self.du.Coord()), np.array(self.dv.Coord())
+
+
+def _linkages_crossing(first: _Evaluator, a: float, second: _Evaluator, b: float, beta_a: float, beta_b: float
+                       ) -> Tuple[float, float, float]:
+    """Where the iso-lines α = ``a`` of one blend and α = ``b`` of the other come nearest
+    (Gauss–Newton from the given β's): (β on the first, β on the second, their distance)."""
+    for _ in range(40):
+        pa, _, va = first(a, beta_a)
+        pb, _, vb = second(b, beta_b)
+        step = np.linalg.lstsq(np.column_stack([va, -vb]), pb - pa, rcond=None)[0]
+        beta_a, beta_b = beta_a + float(step[0]), beta_b + float(step[1])
+        if abs(step).max() <= 1e-14 * (1.0 + abs(beta_a) + abs(beta_b)):
+            break
+    return beta_a, beta_b, float(np.linalg.norm(first(a, beta_a)[0] - second(b, beta_b)[0]))
+
+
+def _on_both(first: _Evaluator, alpha_a: float, second: _Evaluator, guess: np.ndarray) -> Optional[np.ndarray]:
+    """Newton on first(α_a, β_a) = second(α_b, β_b) for (β_a, α_b, β_b), from ``guess``;
+    None when it does not settle."""
+    y = guess
+    for _ in range(20):
+        pa, _, va = first(alpha_a, float(y[0]))
+        pb, ub, vb = second(float(y[1]), float(y[2]))
+        try:
+            step = np.linalg.solve(np.column_stack([va, -ub, -vb]), pb - pa)
+        except np.linalg.LinAlgError:
+            return None
+        y = y + step
+        if abs(step).max() <= 1e-13:
+            return y
+    return None
+
+
+def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int = 13, degree: int = 7,
+                  target: float = 5e-8, max_samples: int = 97) -> Optional[Tuple[TopoDS_Edge, np.ndarray]]:
+    """The mitre of two blend surfaces meeting at a corner near ``vertex``, traced: the
+    edge, with its pcurves on both, and its end on the third edge.
+
+    The two blends' linkage curves on the shared face cross at a point X, where the two
+    surfaces touch (both are tangent to that face); their linkages on the two other
+    faces meet at a point F (on the third edge, where the corner is a mitre).  Of the
+    four pairs of linkage curves, X's is the one whose surfaces' normals agree where
+    they cross, and F's the other two sides.  The mitre runs across the first blend
+    from X (α = a) to F (α = 1 − a): at Chebyshev–Lobatto values s of α = a + (1 − 2a)s
+    the point on both is found by Newton in (β_a, α_b, β_b), from F towards X, each from
+    the quadratic through the three before (the surfaces touch at X, where the Jacobian
+    is singular and the other branch of their crossing starts: X itself is the
+    linkages' crossing).  The 3-D points and both (α, β) pairs are interpolated by one
+    B-spline of ``degree`` in s; the count doubles until the curve and both surfaces
+    along its pcurves agree within ``target`` halfway between samples, as the end cuts'
+    curves do (:func:`cq_vrfillet.cuts._plane_cut_edge`).  None when the linkages do not
+    meet so (within ``limit``), Newton does not settle, or the target is not met: the
+    caller intersects in general and names what is wrong."""
+    evaluate = (_Evaluator(first), _Evaluator(second))
+    nearest = {}
+    for k, surface in enumerate((first, second)):
+        v0, v1 = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
+        betas = np.linspace(v0, v1, 33)
+        for alpha in (0.0, 1.0):
+            points = np.array([surface.Value(alpha, float(beta)).Coord() for beta in betas])
+            nearest[k, alpha] = float(betas[int(np.argmin(np.linalg.norm(points - vertex, axis=1)))])
+    touching, meeting = [], {}
+    for a in (0.0, 1.0):
+        for b in (0.0, 1.0):
+            beta_a, beta_b, apart = _linkages_crossing(evaluate[0], a, evaluate[1], b, nearest[0, a], nearest[1, b])
+            if apart > limit:
+                continue
+            _, ua, va = evaluate[0](a, beta_a)
+            _, ub, vb = evaluate[1](b, beta_b)
+            normal_a, normal_b = np.cross(ua, va), np.cross(ub, vb)
+            sine = np.linalg.norm(np.cross(normal_a, normal_b)) / (np.linalg.norm(normal_a) * np.linalg.norm(normal_b))
+            meeting[a, b] = np.array([beta_a, b, beta_b])
+            if sine < 1e-6:
+                touching.append((a, b))
+    if len(touching) != 1 or (1.0 - touching[0][0], 1.0 - touching[0][1]) not in meeting:
+        return None
+    a, b = touching[0]
+    at_x, towards_f = meeting[a, b], meeting[1.0 - a, 1.0 - b]
+    n = samples
+    while True:
+        s = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n))
+        alpha = a + (1.0 - 2.0 * a) * s
+        found: List[Optional[np.ndarray]] = [None] * n
+        found[0] = at_x
+        found[-1] = _on_both(evaluate[0], float(alpha[-1]), evaluate[1], towards_f)
+        for k in range(n - 2, 0, -1):
+            if found[k + 1] is None:
+                return None
+            if k >= n - 3:  # along the line to X
+                guess = found[k + 1] + (at_x - found[k + 1]) * (s[k + 1] - s[k]) / s[k + 1]
+            else:  # the quadratic through the three before
+                (s0, s1, s2), (y0, y1, y2), t = s[k + 1:k + 4], found[k + 1:k + 4], s[k]
+                guess = (y0 * ((t - s1) * (t - s2) / ((s0 - s1) * (s0 - s2))) +
+                         y1 * ((t - s0) * (t - s2) / ((s1 - s0) * (s1 - s2))) +
+                         y2 * ((t - s0) * (t - s1) / ((s2 - s0) * (s2 - s1))))
+            found[k] = _on_both(evaluate[0], float(alpha[k]), evaluate[1], guess)
+        if found[1] is None or abs(found[-1][1] - (1.0 - b)) > 1e-9:
+            return None
+        pairs = np.array(found)
+        points = np.array([evaluate[0](float(al), float(y[0]))[0] for al, y in zip(alpha, pairs)])
+        spline = make_interp_spline(s, np.column_stack([points, alpha, pairs]), k=degree)
+        halfway = spline(0.5 * (s[:-1] + s[1:]))
+        deviation = 0.0
+        for row in halfway.tolist():
+            for point in (first.Value(row[3], row[4]), second.Value(row[5], row[6])):
+                deviation = max(deviation, point.Distance(gp_Pnt(*row[:3])))
+        if deviation <= target:
+            break
+        if 2 * n - 1 > max_samples:
+            return None
+        n = 2 * n - 1
+    tolerance = max(2.0 * deviation, 1e-7)
+    edge = BRepBuilderAPI_MakeEdge(geom_curve(spline.t, spline.c, degree, False)).Edge()
+    builder = BRep_Builder()
+    builder.UpdateEdge(edge, tolerance)
+    for surface, columns in ((first, slice(3, 5)), (second, slice(5, 7))):
+        builder.UpdateEdge(edge, geom2d_curve(spline.t, spline.c[:, columns], degree, False), surface,
+                           TopLoc_Location(), tolerance)
+    return edge, points[-1]
 
 
 def _feet_apart(third: TopoDS_Edge, first, second) -> float:
@@ -223,11 +365,12 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         else:
             kept.append(face)
     for blend, inside_point, blend_cuts in zip(blends, inside_points, cuts):
-        # split by its cut curves (a face built from their intersection pcurves instead,
-        # 5 ms less a blend, put the volume change 1.3e-8 off the solids' difference)
-        pieces = subshapes(T._split(blend.face, [e for cut in blend_cuts for e in cut], tol * 0.1), TopAbs_FACE)
-        inside = T.point_vertex(inside_point)
-        kept.append(min(pieces, key=lambda f: T.distance(f, inside)))
+        bounded = _bounded_blend(blend, blend_cuts)
+        if bounded is None:  # split by its cut curves
+            pieces = subshapes(T._split(blend.face, [e for cut in blend_cuts for e in cut], tol * 0.1), TopAbs_FACE)
+            inside = T.point_vertex(inside_point)
+            bounded = min(pieces, key=lambda f: T.distance(f, inside))
+        kept.append(bounded)
     kept += patches
     before, kept = T._copied_together(shape, kept)  # sewing changes what it touches in place
     untouched_map = TopTools_IndexedMapOfShape()
@@ -259,6 +402,43 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         if blends_share is not None and dropped_share is not None:
             return solid, blends_share - dropped_share
     return solid, volume(solid) - volume(shape)  # with the corners' spheres among the new faces: whole
+
+
+def _bounded_blend(blend, cuts: Sequence[Sequence[TopoDS_Edge]]) -> Optional[TopoDS_Face]:
+    """The blend face between its two cut curves, each one edge across it whose pcurve on
+    the blend runs from one side to the other (a mitre, a sphere corner's arc, an end
+    face's cut): the sides are its linkage curves between the cuts' ends, through the
+    cuts' own vertices (:func:`cq_vrfillet.topology.bounded_blend_face`).  None for
+    other cuts (the caller splits the blend by them)."""
+    if len(cuts) != 2 or any(len(cut) != 1 for cut in cuts):
+        return None
+    surface = blend.surface
+    ends = []
+    for (edge,) in cuts:
+        location = TopLoc_Location()
+        pcurve, t0, t1 = BRep_Tool.CurveOnSurface_s(edge, surface, location, 0.0, 0.0), *BRep_Tool.Range_s(edge)
+        if pcurve is None:
+            return None
+        first, last = pcurve.Value(t0), pcurve.Value(t1)
+        if abs(first.X()) > 1e-9 and abs(first.X() - 1.0) > 1e-9 or abs(first.X() + last.X() - 1.0) > 1e-9:
+            return None  # not across: from α = 0 to 1 or back
+        from_p = abs(first.X()) <= 1e-9
+        vertices = (TopExp.FirstVertex_s(edge, True), TopExp.LastVertex_s(edge, True))
+        at_p, at_q = (first, last) if from_p else (last, first)
+        v_p, v_q = vertices if from_p else vertices[::-1]
+        ends.append(((at_p.Y(), v_p), (at_q.Y(), v_q), edge, from_p))
+    low, high = sorted(ends, key=lambda end: end[0][0])
+    sides = []
+    for linkage, k in ((blend.linkage_p, 0), (blend.linkage_q, 1)):
+        (beta_low, vertex_low), (beta_high, vertex_high) = low[k], high[k]
+        if not beta_low < beta_high:
+            return None
+        maker = BRepBuilderAPI_MakeEdge(BRep_Tool.Curve_s(linkage, 0.0, 0.0), vertex_low, vertex_high, beta_low,
+                                        beta_high)
+        if not maker.IsDone():
+            return None
+        sides.append([maker.Edge()])
+    return T.bounded_blend_face(surface, sides, [(low[2], low[3]), (high[2], high[3])])
 
 
 def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol: float, where: str

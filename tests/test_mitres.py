@@ -225,3 +225,60 @@ def test_the_mitred_insertions_volume_change_is_the_solids(make, selector, monke
     whole = volume(result.wrapped) - before
     assert change == pytest.approx(whole, rel=1e-9)
     assert (change < 0) == (make is _box)
+
+
+@pytest.mark.parametrize("law", [laws.constant(1.0), laws.chord(1.5)], ids=["constant", "chord"])
+@pytest.mark.parametrize("make, selector", [(_box, ">Z"), (_pentagon, ">Z"), (_pocket, ">Z[1]")],
+                         ids=["box-top", "pentagon-top", "pocket-floor"])
+def test_the_traced_mitre_lies_on_both_blends_and_is_occts_crossing(make, selector, law, monkeypatch):
+    """Each mitre traced by Newton (mitres._traced_mitre): at 65 points of the edge its
+    curve and both blend surfaces along its pcurves agree within the edge's tolerance
+    (at most 1e-7), the curve lies within 1e-7 of OCCT's own crossing of the two surfaces
+    (GeomInt_IntSS), it starts where both surfaces touch (their normals within 1e-6 rad)
+    and ends on an edge of the part."""
+    from OCP.BRep import BRep_Tool
+    from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
+    from OCP.GeomInt import GeomInt_IntSS
+    from OCP.GeomLProp import GeomLProp_SLProps
+    from OCP.TopLoc import TopLoc_Location
+
+    from cq_vrfillet import mitres
+
+    original, seen = mitres._traced_mitre, []
+
+    def spy(first, second, *args, **kwargs):
+        made = original(first, second, *args, **kwargs)
+        seen.append((first, second, made))
+        return made
+
+    monkeypatch.setattr(mitres, "_traced_mitre", spy)
+    part = make()
+    part.faces(selector).edges().vrfillet(law)
+    corners = {"box-top": 4, "pentagon-top": 5, "pocket-floor": 4}
+    assert len(seen) == corners[{_box: "box-top", _pentagon: "pentagon-top", _pocket: "pocket-floor"}[make]]
+    part_edges = [e.wrapped for e in part.edges().vals()]
+    for first, second, made in seen:
+        assert made is not None
+        edge, end = made
+        tolerance = BRep_Tool.Tolerance_s(edge)
+        assert tolerance <= 1e-7
+        curve, t0, t1 = BRep_Tool.Curve_s(edge, 0.0, 0.0), *BRep_Tool.Range_s(edge)
+        crossing = GeomInt_IntSS(first, second, 1e-7, True, False, False)
+        lines = [crossing.Line(i) for i in range(1, crossing.NbLines() + 1)]
+        assert lines
+        for t in np.linspace(t0, t1, 65):
+            point = curve.Value(float(t))
+            for surface in (first, second):
+                uv = BRep_Tool.CurveOnSurface_s(edge, surface, TopLoc_Location(), 0.0, 0.0).Value(float(t))
+                assert point.Distance(surface.Value(uv.X(), uv.Y())) <= tolerance
+            nearest = min(GeomAPI_ProjectPointOnCurve(point, line).LowerDistance() for line in lines
+                          if GeomAPI_ProjectPointOnCurve(point, line).NbPoints())
+            assert nearest <= 1e-7
+        normals = []
+        for surface in (first, second):
+            uv = BRep_Tool.CurveOnSurface_s(edge, surface, TopLoc_Location(), 0.0, 0.0).Value(t0)
+            normals.append(np.array(GeomLProp_SLProps(surface, uv.X(), uv.Y(), 1, 1e-9).Normal().Coord()))
+        assert np.linalg.norm(np.cross(*normals)) <= 1e-6
+        assert np.allclose(end, curve.Value(t1).Coord(), atol=1e-12)
+        assert min(BRepExtrema_DistShapeShape(BRepBuilderAPI_MakeVertex(curve.Value(t1)).Vertex(), e).Value()
+                   for e in part_edges) <= 1e-9
