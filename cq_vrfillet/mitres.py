@@ -38,20 +38,21 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
+from scipy.optimize import brentq
 
 from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepAlgoAPI import BRepAlgoAPI_Section
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
 from OCP.BRepPrimAPI import BRepPrimAPI_MakeSphere
-from OCP.Geom import Geom_Plane
+from OCP.Geom import Geom_Plane, Geom_SphericalSurface
 from OCP.Geom2d import Geom2d_Line
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopTools import TopTools_IndexedMapOfShape
-from OCP.TopoDS import TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
-from OCP.gp import gp_Ax2, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d, gp_Vec
+from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
+from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d, gp_Vec
 
 from . import topology as T
 from .brep import compound, subshapes
@@ -311,9 +312,11 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     that does not (a cap would be needed beside a mitre) raises CornerError."""
     cuts: List[List[List[TopoDS_Edge]]] = [[] for _ in blends]  # each blend's cut curves, end by end
     patches: List[TopoDS_Face] = []  # the corners' spheres
+    exact_arcs = True  # every sphere's arcs with their pcurves on it (else the split's, sharpened)
     for mitre in mitres:
         if len(mitre.blends) == 3:
-            arcs, patch = _sphere_corner(shape, blends, mitre, tol, where)
+            arcs, patch, exact = _sphere_corner(shape, blends, mitre, tol, where)
+            exact_arcs = exact_arcs and exact
             for k, arc in zip(mitre.blends, arcs):
                 cuts[k].append([arc])
             patches.append(patch)
@@ -377,31 +380,48 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     for face in kept[:len(untouched)]:
         untouched_map.Add(face)
 
+    def changed_faces(solid: TopoDS_Shape) -> List[TopoDS_Face]:
+        return [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
+
     def blends_in(solid: TopoDS_Shape) -> List:
-        changed = [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
+        changed = changed_faces(solid)
         return [T._blend_face(changed, T.point_vertex(point), tol, blend.surface)
                 for blend, point in zip(blends, inside_points)]
 
+    def spheres_in(solid: TopoDS_Shape) -> List[TopoDS_Face]:
+        return [f for f in changed_faces(solid) if isinstance(BRep_Tool.Surface_s(f), Geom_SphericalSurface)]
+
     def sharpen(solid: TopoDS_Shape) -> None:  # the blends' pcurves on their base faces, before the check
         faces = [face for face in blends_in(solid) if face is not None]
-        # a mitre lies between two blends, on each by the intersection's pcurve: no base face's
-        mitre_edges = [edge for face in faces for edge in subshapes(face, TopAbs_EDGE)
-                       if sum(1 for other in faces if any(edge.IsSame(e) for e in subshapes(other, TopAbs_EDGE))) > 1]
+        # a mitre lies between two blends, on each by its traced (or the intersection's)
+        # pcurve, and a sphere's arc made by _sphere_patch has its pcurve on the sphere:
+        # no base face's
+        between = faces + (spheres_in(solid) if exact_arcs else [])
+        joins = [edge for face in faces for edge in subshapes(face, TopAbs_EDGE)
+                 if sum(1 for other in between if any(edge.IsSame(e) for e in subshapes(other, TopAbs_EDGE))) > 1]
         for face in faces:
-            T.sharpen_pcurves(solid, face, joins=mitre_edges)
+            T.sharpen_pcurves(solid, face, joins=joins)
 
     solid = T._sew_solid(kept, tol, where, len(subshapes(before, TopAbs_SHELL)), unify=False, before=before,
                          untouched=len(untouched), finish=sharpen)
     log.debug("%s: %d blends in %d mitres put in", where, len(blends), len(mitres))
-    # the change: the blends' shares less the dropped pieces' (the kept pieces of the split
-    # faces keep their surfaces, boundaries and sides of the matter: their shares cancel)
+    # the change: the new faces' shares (the blends', each about its own point, the
+    # spheres' and the kept pieces' of the split faces) less the reached faces'.  (The
+    # dropped pieces' shares instead of the reached and kept faces' assume the split's
+    # pieces tile their faces: on a pentagonal prism's top they do to 1.1e-8 of the
+    # share, and the change was 1.8e-8 off the solids' difference.)
     near = np.asarray(inside_points[0], dtype=float)
     blend_faces = blends_in(solid)
-    if all(face is not None for face in blend_faces) and not patches:
-        blends_share, dropped_share = T._share(blend_faces, near, inside_points), T._share(dropped, near)
-        if blends_share is not None and dropped_share is not None:
-            return solid, blends_share - dropped_share
-    return solid, volume(solid) - volume(shape)  # with the corners' spheres among the new faces: whole
+    if all(face is not None for face in blend_faces):
+        blend_set = TopTools_IndexedMapOfShape()
+        for face in blend_faces:
+            blend_set.Add(face)
+        others = [face for face in changed_faces(solid) if not blend_set.Contains(face)]
+        blends_share = T._share(blend_faces, near, inside_points)
+        others_share, reached_share = T._share(others, near), T._share(reached, near)
+        if blends_share is not None and others_share is not None and reached_share is not None:
+            return solid, blends_share + others_share - reached_share
+    return solid, volume(solid) - volume(shape)
 
 
 def _bounded_blend(blend, cuts: Sequence[Sequence[TopoDS_Edge]]) -> Optional[TopoDS_Face]:
@@ -442,7 +462,7 @@ def _bounded_blend(blend, cuts: Sequence[Sequence[TopoDS_Edge]]) -> Optional[Top
 
 
 def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol: float, where: str
-                   ) -> Tuple[List[TopoDS_Edge], TopoDS_Face]:
+                   ) -> Tuple[List[TopoDS_Edge], TopoDS_Face, bool]:
     """Three blends ending at a corner of three planes on the ball that touches all three:
     each blend's cross section through that ball's centre (an iso-line of its surface,
     its pcurve exact), and the piece of the sphere the three arcs bound.
@@ -467,18 +487,11 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
                           f"patch of another kind would be needed, not supported yet)")
     radius = float(np.mean(arcs_radius))
     centre = np.linalg.solve(np.array(normals), np.array(offsets) - radius)
-    builder = BRep_Builder()
-    arcs, samples = [], []
-    for k in corner.blends:
-        surface = blends[k].surface
-        beta = _section_through(surface, centre, radius)
-        arc = BRepBuilderAPI_MakeEdge(surface.VIso(beta), 0.0, 1.0).Edge()
-        builder.UpdateEdge(arc, Geom2d_Line(gp_Pnt2d(0.0, beta), gp_Dir2d(1.0, 0.0)), surface, TopLoc_Location(), 1e-7)
-        arcs.append(arc)
-        samples += [surface.Value(alpha, beta).Coord() for alpha in np.linspace(0.0, 1.0, 9)]
+    sections = [(blends[k].surface, _section_through(blends[k].surface, centre)) for k in corner.blends]
     # the sphere through the arcs (least squares, from the planes' ball): its centre within
     # the fits' error of S, so that the arcs lie on it to that error
-    samples = np.array(samples)
+    samples = np.array([surface.Value(alpha, beta).Coord() for surface, beta in sections
+                        for alpha in np.linspace(0.0, 1.0, 9)])
     for _ in range(5):
         offsets_ = samples - centre
         lengths = np.linalg.norm(offsets_, axis=1)
@@ -497,11 +510,105 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
     if np.linalg.norm(across) < 1e-6:
         across = np.cross(away, normals[1])
     across /= np.linalg.norm(across)
-    sphere = BRepPrimAPI_MakeSphere(gp_Ax2(gp_Pnt(*centre.tolist()), gp_Dir(*across.tolist()),
-                                           gp_Dir(*(-away).tolist())), radius).Shape()
+    frame = gp_Ax2(gp_Pnt(*centre.tolist()), gp_Dir(*across.tolist()), gp_Dir(*(-away).tolist()))
+    made = _sphere_patch(sections, Geom_SphericalSurface(gp_Ax3(frame), radius), centre, radius)
+    if made is not None:
+        return (*made, True)
+    builder = BRep_Builder()
+    arcs = []
+    for surface, beta in sections:
+        arc = BRepBuilderAPI_MakeEdge(surface.VIso(beta), 0.0, 1.0).Edge()
+        builder.UpdateEdge(arc, Geom2d_Line(gp_Pnt2d(0.0, beta), gp_Dir2d(1.0, 0.0)), surface, TopLoc_Location(), 1e-7)
+        arcs.append(arc)
+    sphere = BRepPrimAPI_MakeSphere(frame, radius).Shape()
     pieces = subshapes(T._split(subshapes(sphere, TopAbs_FACE)[0], arcs, tol * 0.1), TopAbs_FACE)
     towards = T.point_vertex(centre + radius * away)
-    return arcs, min(pieces, key=lambda face: T.distance(face, towards))
+    return arcs, min(pieces, key=lambda face: T.distance(face, towards)), False
+
+
+def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", centre: np.ndarray, radius: float,
+                  samples: int = 13, degree: int = 7, target: float = 1e-10, max_samples: int = 97
+                  ) -> Optional[Tuple[List[TopoDS_Edge], TopoDS_Face]]:
+    """The sphere's piece bounded by the three blends' cross sections (blend surface, β)
+    at a corner, and the arcs as edges: each with its exact pcurve on its blend (the
+    line β) and on the sphere the interpolation of its points' radial feet in (u, v), at
+    Chebyshev–Lobatto values of α, doubling until within ``target`` of the feet halfway;
+    the arcs' ends meeting on a face share one vertex.  The edges' tolerance covers the
+    arcs' distance from the sphere (at least 1e-7).  None where the arcs do not close
+    one loop (the caller splits the whole sphere by them)."""
+    frame = sphere.Position()
+    axes = np.array([frame.XDirection().Coord(), frame.YDirection().Coord(), frame.Direction().Coord()])
+    curves = [surface.VIso(beta) for surface, beta in sections]
+    ends = [[np.array(curve.Value(alpha).Coord()) for alpha in (0.0, 1.0)] for curve in curves]
+    # each arc's end and the end of another arc it meets: one vertex
+    vertex_of: dict = {}
+    builder = BRep_Builder()
+    for k in range(3):
+        for j in range(2):
+            if (k, j) in vertex_of:
+                continue
+            gap, other = min((float(np.linalg.norm(ends[k][j] - ends[m][i])), (m, i))
+                             for m in range(3) if m != k for i in range(2))
+            if other in vertex_of or gap > 1e-6 * max(1.0, radius):
+                return None
+            vertex = T.point_vertex(0.5 * (ends[k][j] + ends[other[0]][other[1]]))
+            builder.UpdateVertex(vertex, max(gap, 1e-7))
+            vertex_of[k, j] = vertex_of[other] = vertex
+    arcs, loops = [], []
+    for k, (curve, (surface, beta)) in enumerate(zip(curves, sections)):
+        n = samples
+        while True:
+            alpha = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n))
+            points = np.array([curve.Value(float(a)).Coord() for a in alpha])
+            directions = (points - centre) @ axes.T
+            directions /= np.linalg.norm(directions, axis=1)[:, None]
+            uv = np.column_stack([np.arctan2(directions[:, 1], directions[:, 0]) % (2.0 * math.pi),
+                                  np.arcsin(np.clip(directions[:, 2], -1.0, 1.0))])
+            spline = make_interp_spline(alpha, uv, k=degree)
+            halfway = 0.5 * (alpha[:-1] + alpha[1:])
+            feet = np.array([curve.Value(float(a)).Coord() for a in halfway]) - centre
+            feet = centre + radius * feet / np.linalg.norm(feet, axis=1)[:, None]
+            on_sphere = np.array([sphere.Value(u, v).Coord() for u, v in spline(halfway).tolist()])
+            deviation = float(np.linalg.norm(on_sphere - feet, axis=1).max())
+            if deviation <= target:
+                break
+            if 2 * n - 1 > max_samples:
+                return None
+            n = 2 * n - 1
+        off = float(np.abs(np.linalg.norm(points - centre, axis=1) - radius).max())
+        tolerance = max(2.0 * (off + deviation), 1e-7)
+        maker = BRepBuilderAPI_MakeEdge(curve, vertex_of[k, 0], vertex_of[k, 1], 0.0, 1.0)
+        if not maker.IsDone():
+            return None
+        arc = maker.Edge()
+        builder.UpdateEdge(arc, tolerance)
+        builder.UpdateEdge(arc, Geom2d_Line(gp_Pnt2d(0.0, beta), gp_Dir2d(1.0, 0.0)), surface, TopLoc_Location(),
+                           tolerance)
+        builder.UpdateEdge(arc, geom2d_curve(spline.t, spline.c, degree, False), sphere, TopLoc_Location(),
+                           tolerance)
+        arcs.append(arc)
+        loops.append(spline(np.linspace(0.0, 1.0, 17)))
+    # the loop: each arc from the vertex the one before ends at; counter-clockwise in (u, v)
+    order, forward = [0], [True]
+    while len(order) < 3:
+        k, last = order[-1], vertex_of[order[-1], 1 if forward[-1] else 0]
+        m, j = next((m, j) for m in range(3) if m not in order for j in range(2) if vertex_of[m, j].IsSame(last))
+        order.append(m)
+        forward.append(j == 0)
+    if not vertex_of[order[-1], 1 if forward[-1] else 0].IsSame(vertex_of[order[0], 0]):
+        return None
+    polygon = np.vstack([loops[k] if ahead else loops[k][::-1] for k, ahead in zip(order, forward)])
+    area = 0.5 * float(np.sum(polygon[:, 0] * np.roll(polygon[:, 1], -1) - np.roll(polygon[:, 0], -1) * polygon[:, 1]))
+    loop = [arcs[k] if ahead else TopoDS.Edge_s(arcs[k].Reversed()) for k, ahead in zip(order, forward)]
+    if area < 0.0:
+        loop = [TopoDS.Edge_s(edge.Reversed()) for edge in reversed(loop)]
+    wire = T.closed_wire(loop)
+    if wire is None:
+        return None
+    face = TopoDS_Face()
+    builder.MakeFace(face, sphere, TopLoc_Location(), 1e-7)
+    builder.Add(face, wire)
+    return arcs, face
 
 
 def _section_radius(surface) -> float:
@@ -514,23 +621,31 @@ def _section_radius(surface) -> float:
     return float(np.linalg.norm(ab) * np.linalg.norm(ac) * np.linalg.norm(c - b) / (2.0 * np.linalg.norm(cross)))
 
 
-def _section_through(surface, centre: np.ndarray, radius: float) -> float:
-    """The β whose cross section's two ends lie ``radius`` from ``centre``: the nearest of
-    401 samples, then a golden-section search of (|B(0, β) − S| − r)² + (|B(1, β) − S| − r)²."""
+def _section_through(surface, centre: np.ndarray) -> float:
+    """The β whose cross section's two ends come nearest ``centre`` (the ball's centre S).
+
+    Each linkage curve lies on a face the ball touches, so it passes through the foot
+    of S on that face, its point nearest S (|B(α, β) − S| ≥ r along it, equal there):
+    β is the root of g(β) = Σ (B(α, β) − S) · ∂B/∂β(α, β) over α = 0 and 1, the
+    derivative of half the two squared distances, by Brent's method between the
+    neighbours of the least of 33 samples.  (A golden-section search of the distances'
+    miss from r found β only to the square root of the rounding: 2.6e-8 of the sphere's
+    share at a pentagonal prism's corners.)"""
     v0, v1 = surface.VKnot(1), surface.VKnot(surface.NbVKnots())
-    target = gp_Pnt(*centre.tolist())
+    evaluate = _Evaluator(surface)
 
-    def miss(beta: float) -> float:
-        return sum((target.Distance(surface.Value(alpha, beta)) - radius) ** 2 for alpha in (0.0, 1.0))
+    def slope(beta: float) -> float:
+        total = 0.0
+        for alpha in (0.0, 1.0):
+            point, _, along = evaluate(alpha, beta)
+            total += float((point - centre) @ along)
+        return total
 
-    betas = np.linspace(v0, v1, 401)
-    k = int(np.argmin([miss(float(b)) for b in betas]))
+    betas = np.linspace(v0, v1, 33)
+    sums = [sum(float(np.sum((np.array(surface.Value(alpha, float(b)).Coord()) - centre) ** 2)) for alpha in (0.0, 1.0))
+            for b in betas]
+    k = int(np.argmin(sums))
     lo, hi = float(betas[max(k - 1, 0)]), float(betas[min(k + 1, len(betas) - 1)])
-    ratio = (math.sqrt(5.0) - 1.0) / 2.0
-    for _ in range(80):
-        m1, m2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
-        if miss(m1) < miss(m2):
-            hi = m2
-        else:
-            lo = m1
-    return 0.5 * (lo + hi)
+    if slope(lo) * slope(hi) > 0.0:
+        return float(betas[k])  # no crossing there: the caller finds the sections off the sphere
+    return float(brentq(slope, lo, hi, xtol=1e-15 * max(1.0, abs(v0), abs(v1)), rtol=1e-15))

@@ -210,21 +210,24 @@ def test_blends_of_a_face_narrower_than_both_overlap_beside_their_mitres():
     assert all(side.worst < 1.0 - 1e-6 for side in vr.check.ball_sides(result))
 
 
-@pytest.mark.parametrize("make, selector", [(_box, ">Z"), (_pocket, ">Z[1]")], ids=["box-top", "pocket-floor"])
+@pytest.mark.parametrize("make, selector", [(_box, ">Z"), (_pocket, ">Z[1]"), (_box, None), (_pentagon, None)],
+                         ids=["box-top", "pocket-floor", "box-all", "pentagon-all"])
 def test_the_mitred_insertions_volume_change_is_the_solids(make, selector, monkeypatch):
-    """The change the insertion reports (the blends' shares less the dropped strips',
-    each about a point near the change) against the difference of the two solids'
-    volumes integrated whole: the same to 1e-9 of the change, its sign the blends'."""
+    """The change the insertion reports (the blends' and the corners' spheres' shares
+    less the dropped strips', each about a point near the change) against the
+    difference of the two solids' volumes integrated whole: the same to 1e-9 of the
+    change, its sign the blends'."""
     from cq_vrfillet import fillet as fillet_module
 
     seen = recorded_returns(monkeypatch, fillet_module, "insert_mitred_blends")
     part = make()
     before = volume(part.findSolid().wrapped)
-    result = part.faces(selector).edges().vrfillet(laws.constant(0.6)).val()
+    edges = part.faces(selector).edges() if selector else part.edges()
+    result = edges.vrfillet(laws.constant(0.6)).val()
     ((solid, change),) = seen
     whole = volume(result.wrapped) - before
     assert change == pytest.approx(whole, rel=1e-9)
-    assert (change < 0) == (make is _box)
+    assert (change < 0) == (make is not _pocket)
 
 
 @pytest.mark.parametrize("law", [laws.constant(1.0), laws.chord(1.5)], ids=["constant", "chord"])
