@@ -140,6 +140,7 @@ CASES = [
     Case("two cylinders R3 ∪ R2", lambda: _selected(two_cylinder_rings()), 0.5,
          (laws.arc_length(1.0, r_max=8.0), laws.chord(0.8))),
     Case("box top loop, 4 mitres", lambda: _selected(cq.Workplane().box(10, 8, 4).edges(">Z")), 1.0),
+    Case("box 12 edges, 8 spheres", lambda: _selected(cq.Workplane().box(10, 8, 4).edges()), 1.0),
     Case("bracket convex edge", _bracket([bracket_example.EDGES["convex upright top, inner"]]), math.sqrt(2.0)),
     Case("bracket concave edge", _bracket([bracket_example.EDGES["concave plate/upright, front piece"]]),
          math.sqrt(2.0)),

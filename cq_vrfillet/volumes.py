@@ -17,7 +17,7 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
 from OCP.BRepGProp import BRepGProp, BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
 from OCP.BRepTools import BRepTools
 from OCP.GProp import GProp_GProps
-from OCP.Geom import Geom_BSplineSurface, Geom_CylindricalSurface, Geom_Plane
+from OCP.Geom import Geom_BSplineSurface, Geom_CylindricalSurface, Geom_Plane, Geom_SphericalSurface
 from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
 from OCP.GeomAbs import GeomAbs_BSplKnotDistribution, GeomAbs_CurveType
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FORWARD, TopAbs_REVERSED
@@ -57,6 +57,8 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
         share = _planar_share(face, x0)
         if share is None:
             share = _curved_share(face, x0)
+        if share is None:
+            share = _sphere_share(face, x0)
         if share is None:
             share = _symmetric_share(face, x0)
         if share is None:
@@ -408,6 +410,80 @@ def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
         return None
     twice = _cylinder_green(surface, pieces, (u0, u1, v0, v1), near, rel, closure)
     return None if twice is None else twice / 3.0
+
+
+def _sphere_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, rel: float = 1e-14
+                  ) -> Optional[float]:
+    """A sphere's ∫ (x − x0)·n dA / 3 by Green's theorem in its parameter plane, as
+    :func:`_curved_share` takes a cylinder's: ∮ F dv over the face's pcurves, F = ∫ f du.
+
+    On S = C + R d, d = cos v (cos u X + sin u Y) + sin v Z, S_u × S_v = s R² cos v d with
+    s = (X × Y)·Z, so with c = C − x0 and c_X = c·X (and so on)
+    f = s R² (R cos v + cos² v (c_X cos u + c_Y sin u) + c_Z sin v cos v) and
+    F = s R² (R u cos v + cos² v (c_X sin u − c_Y cos u) + c_Z u sin v cos v), in closed
+    form; along each pcurve (line, circle, ellipse, B-spline) a Gauss–Legendre rule on
+    each span, doubled until two rules agree to ``rel`` of the integral of |F dv| over
+    the face.  A corner's sphere (:mod:`cq_vrfillet.mitres`) is bounded by three
+    pcurves of degree 7, where OCCT's adaptive rule at eps 1e-8 costs about 3 ms.  None
+    for another surface, a location that scales, a pcurve of another kind, a rule that
+    does not settle, or a boundary that does not close (as for :func:`_curved_share`)."""
+    surface = BRep_Tool.Surface_s(face)
+    if not isinstance(surface, Geom_SphericalSurface) or \
+            abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15:
+        return None
+    boundary = _boundary(face)
+    if boundary is None:
+        return None
+    pieces, ends = boundary
+    gap = max(min(math.dist(point, other) for other, sense in points if sense != leaving)
+              for points in ends.values() for point, leaving in points)
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    if gap > closure * max(u1 - u0, v1 - v0):
+        return None
+    frame = surface.Position()
+    radius = surface.Radius()
+    x, y, z = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))
+    c = np.array(frame.Location().Coord()) - near
+    cx, cy, cz = float(c @ x), float(c @ y), float(c @ z)
+    scale = float(np.cross(x, y) @ z) * radius * radius
+
+    def inner(u: FloatArray, v: FloatArray) -> FloatArray:  # F(u, v) = ∫ f du
+        cos_v, sin_v = np.cos(v), np.sin(v)
+        return scale * (radius * u * cos_v + cos_v * cos_v * (cx * np.sin(u) - cy * np.cos(u)) + cz * u * sin_v * cos_v)
+
+    floor = radius * radius * (radius * max(abs(u0), abs(u1)) + abs(cx) + abs(cy) + abs(cz) * max(abs(u0), abs(u1))
+                               ) * (v1 - v0)
+    kinds = GeomAbs_CurveType
+    total = 0.0
+    for curve, sense, first, last in pieces:
+        kind, t0, t1 = curve.GetType(), curve.FirstParameter(), curve.LastParameter()
+        if kind == kinds.GeomAbs_Line:
+            line = curve.Line()
+            (ou, ov), (du, dv) = line.Location().Coord(), line.Direction().Coord()
+            if dv == 0.0:
+                continue  # along u: dv = 0
+            points, start = _line_points(ou, ov, du, dv, t0, t1), 4
+        elif kind in (kinds.GeomAbs_Circle, kinds.GeomAbs_Ellipse):
+            points, start = _conic_points(curve, kind == kinds.GeomAbs_Circle, t0, t1), 6
+        elif kind == kinds.GeomAbs_BSplineCurve:
+            spans = _bspline_spans(curve.BSpline(), t0, t1, np.zeros(2))
+            if spans is None:
+                return None
+            points, degree, _, _ = spans
+            start = degree + 1
+        else:
+            return None
+
+        def rule(nodes_per_span: int, points=points) -> Tuple[float, float]:
+            value, slope, weights = points(nodes_per_span)
+            integrand = inner(value[:, 0], value[:, 1]) * slope[:, 1] * weights
+            return float(integrand.sum()), float(np.abs(integrand).sum())
+
+        along = _refined(rule, start, rel, 256, floor)
+        if along is None:
+            return None
+        total += sense * along
+    return total / 3.0
 
 
 # -- blends that are one span turned, or one section moved ----------------------------------

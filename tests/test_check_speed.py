@@ -315,3 +315,22 @@ def test_cylinder_shares_along_oblique_pcurves_are_occts_rule(loop):
             assert share is not None
             assert share == pytest.approx(occt_share(turned, x0), rel=1e-11)
     assert abs(volumes._curved_share(face, NEAR, many=0)) > 0.1
+
+
+@pytest.mark.parametrize("make", [lambda: cq.Workplane().box(10, 8, 4),
+                                  lambda: cq.Workplane().polygon(5, 10).extrude(3)], ids=["box", "pentagon"])
+def test_sphere_shares_are_occts_rule(make):
+    """A sphere's share by Green's theorem over its pcurves (``volumes._sphere_share``):
+    the corners' spheres of a box's and a pentagonal prism's twelve and fifteen edges
+    filleted (three degree-7 pcurves each), turned either way and about two points,
+    against OCCT's adaptive rule at eps 1e-13, to 1e-11 of the face's area."""
+    part = make().edges().vrfillet(laws.constant(0.6))
+    spheres = [f.wrapped for f in part.faces().vals() if f.geomType() == "SPHERE"]
+    assert spheres
+    for face in spheres:
+        for turned in (face, TopoDS.Face_s(face.Reversed())):
+            for x0 in (NEAR, NEAR + np.array([3.0, -2.0, 5.0])):
+                ours = volumes._sphere_share(turned, x0)
+                theirs = BRepGProp_Vinert(BRepGProp_Face(turned), BRepGProp_Domain(turned), gp_Pnt(*x0.tolist()),
+                                          1e-13).Mass()
+                assert ours is not None and ours == pytest.approx(theirs, abs=1e-11 * cq.Face(face).Area())

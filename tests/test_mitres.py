@@ -285,3 +285,53 @@ def test_the_traced_mitre_lies_on_both_blends_and_is_occts_crossing(make, select
         assert np.allclose(end, curve.Value(t1).Coord(), atol=1e-12)
         assert min(BRepExtrema_DistShapeShape(BRepBuilderAPI_MakeVertex(curve.Value(t1)).Vertex(), e).Value()
                    for e in part_edges) <= 1e-9
+
+
+@pytest.mark.parametrize("make", [_box, _pentagon], ids=["box", "pentagon"])
+def test_a_corners_sphere_is_the_spherical_triangle_of_the_three_faces_normals(make, monkeypatch):
+    """Each corner's sphere piece made directly (mitres._sphere_patch): its area is the
+    ball's radius squared times the solid angle of the triangle of the three faces'
+    outward normals (where the ball touches them; Van Oosterom and Strackee's formula)
+    to 1e-9, its three arcs meet it along their pcurves on the sphere within their
+    tolerance (at most 1e-7), and the arcs share their vertices."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    from OCP.TopExp import TopExp
+
+    from cq_vrfillet import mitres
+
+    original, seen = mitres._sphere_patch, []
+
+    def spy(sections, sphere, centre, radius, *args, **kwargs):
+        made = original(sections, sphere, centre, radius, *args, **kwargs)
+        seen.append((sphere, centre, radius, made))
+        return made
+
+    monkeypatch.setattr(mitres, "_sphere_patch", spy)
+    part = make()
+    faces = part.faces().vals()
+    part.edges().vrfillet(laws.constant(0.6))
+    assert len(seen) == (8 if make is _box else 10)
+    for sphere, centre, radius, made in seen:
+        assert made is not None
+        arcs, patch = made
+        # the three faces the ball touches: those whose planes lie r from its centre
+        normals = [np.array(f.normalAt().toTuple()) for f in faces
+                   if abs(np.dot(np.array(f.normalAt().toTuple()), np.array(f.Center().toTuple()) - centre) - radius)
+                   < 1e-9]
+        assert len(normals) == 3
+        a, b, c = normals
+        solid_angle = 2.0 * math.atan2(abs(np.dot(a, np.cross(b, c))), 1.0 + a @ b + b @ c + c @ a)
+        properties = GProp_GProps()
+        BRepGProp.SurfaceProperties_s(patch, properties)
+        assert properties.Mass() == pytest.approx(radius ** 2 * solid_angle, rel=1e-9)
+        vertices = [v for arc in arcs for v in (TopExp.FirstVertex_s(arc), TopExp.LastVertex_s(arc))]
+        assert all(sum(1 for w in vertices if v.IsSame(w)) == 2 for v in vertices)
+        for arc in arcs:
+            tolerance = BRep_Tool.Tolerance_s(arc)
+            assert tolerance <= 1e-7
+            curve, pcurve = BRep_Tool.Curve_s(arc, 0.0, 0.0), BRep_Tool.CurveOnSurface_s(arc, patch, 0.0, 0.0)
+            for t in np.linspace(0.0, 1.0, 33):
+                uv = pcurve.Value(float(t))
+                assert curve.Value(float(t)).Distance(sphere.Value(uv.X(), uv.Y())) <= tolerance
