@@ -54,6 +54,7 @@ from OCP.TopTools import TopTools_IndexedMapOfShape
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape, TopoDS_Vertex
 from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d, gp_Vec
 
+from . import in_place
 from . import topology as T
 from .brep import compound, subshapes
 from .cuts import surface_crossings
@@ -62,7 +63,7 @@ from .occt_geometry import geom2d_curve, geom_curve
 from .surfaces.occt import from_face
 from .volumes import volume
 
-__all__ = ["Junction", "mitre_possible", "sphere_corner_possible", "insert_mitred_blends"]
+__all__ = ["Junction", "TracedMitre", "mitre_possible", "sphere_corner_possible", "insert_mitred_blends"]
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -107,8 +108,9 @@ def _third_edge(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: Top
 
 
 def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_Edge], owners: Sequence[int],
-                 mitre: Junction, tol: float, where: str) -> List[TopoDS_Edge]:
-    """The mitre's edges: the crossing of the two blend faces, with pcurves on both.
+                 mitre: Junction, tol: float, where: str) -> Tuple[List[TopoDS_Edge], Optional[TracedMitre]]:
+    """The mitre's edges: the crossing of the two blend faces, with pcurves on both; and
+    the traced mitre where it was traced.
 
     It must run from the shared face to the third edge at the vertex; where it does not
     reach that edge (the two radii differ at the corner) a corner patch would be needed.
@@ -122,8 +124,8 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
     third = _third_edge(solid, a, b, mitre.vertex)
     limit = max(10.0 * tol, 1e-6)
     traced = _traced_mitre(first.surface, second.surface, np.array(BRep_Tool.Pnt_s(mitre.vertex).Coord()), limit)
-    if traced is not None and T.distance(third, T.point_vertex(traced[1])) <= limit:
-        return [traced[0]]
+    if traced is not None and T.distance(third, T.point_vertex(traced.end)) <= limit:
+        return [traced.edge], traced
     edges = surface_crossings(first.surface, second.surface, on_both=True)
     if not edges:
         section = BRepAlgoAPI_Section(first.face, second.face, False)
@@ -149,7 +151,22 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
             f"their other faces ({reach:.3g} short of it): {why}, and a corner patch would be needed there (not "
             f"supported yet); fillet the edges in separate calls"
         )
-    return edges
+    return edges, None
+
+
+class TracedMitre:
+    """A mitre traced by :func:`_traced_mitre`: its ``edge`` (from the shared face to the
+    third edge, its pcurves on both blend ``surfaces``), its ``end`` on the third edge; for
+    each of the two blends the β where it meets the blend's P side and its Q side
+    (``betas``), the blend's side on the shared face (``touching``: 0 for P, 1 for Q),
+    and whether the edge runs from the blend's P side (``from_p``)."""
+
+    __slots__ = ("edge", "end", "surfaces", "betas", "touching", "from_p")
+
+    def __init__(self, edge: TopoDS_Edge, end: np.ndarray, surfaces: Tuple, betas: Tuple, touching: Tuple[int, int]
+                 ) -> None:
+        self.edge, self.end, self.surfaces, self.betas, self.touching = edge, end, surfaces, betas, touching
+        self.from_p = (touching[0] == 0, touching[1] == 0)
 
 
 class _Evaluator:
@@ -198,9 +215,10 @@ def _on_both(first: _Evaluator, alpha_a: float, second: _Evaluator, guess: np.nd
 
 
 def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int = 13, degree: int = 7,
-                  target: float = 5e-8, max_samples: int = 97) -> Optional[Tuple[TopoDS_Edge, np.ndarray]]:
+                  target: float = 5e-8, max_samples: int = 97) -> Optional[TracedMitre]:
     """The mitre of two blend surfaces meeting at a corner near ``vertex``, traced: the
-    edge, with its pcurves on both, and its end on the third edge.
+    edge, with its pcurves on both, its end on the third edge, and where it meets each
+    blend's sides (:class:`TracedMitre`).
 
     The two blends' linkage curves on the shared face cross at a point X, where the two
     surfaces touch (both are tangent to that face); their linkages on the two other
@@ -282,7 +300,11 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
     for surface, columns in ((first, slice(3, 5)), (second, slice(5, 7))):
         builder.UpdateEdge(edge, geom2d_curve(spline.t, spline.c[:, columns], degree, False), surface,
                            TopLoc_Location(), tolerance)
-    return edge, points[-1]
+    # each blend's β on its shared-face side (at X) and on its other side (at F), as (on P, on Q)
+    at_f = found[-1]
+    first_betas = (float(at_x[0]), float(at_f[0])) if a == 0.0 else (float(at_f[0]), float(at_x[0]))
+    second_betas = (float(at_x[2]), float(at_f[2])) if b == 0.0 else (float(at_f[2]), float(at_x[2]))
+    return TracedMitre(edge, points[-1], (first, second), (first_betas, second_betas), (int(a), int(b)))
 
 
 def _feet_apart(third: TopoDS_Edge, first, second) -> float:
@@ -313,6 +335,7 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     cuts: List[List[List[TopoDS_Edge]]] = [[] for _ in blends]  # each blend's cut curves, end by end
     patches: List[TopoDS_Face] = []  # the corners' spheres
     exact_arcs = True  # every sphere's arcs with their pcurves on it (else the split's, sharpened)
+    mitred = []  # each mitre as (vertex, first blend, second blend, its TracedMitre or None)
     for mitre in mitres:
         if len(mitre.blends) == 3:
             arcs, patch, exact = _sphere_corner(shape, blends, mitre, tol, where)
@@ -321,16 +344,19 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
                 cuts[k].append([arc])
             patches.append(patch)
             continue
-        edges = _mitre_edges(shape, blends, chain, owners, mitre, tol, where)
+        edges, traced = _mitre_edges(shape, blends, chain, owners, mitre, tol, where)
+        mitred.append((mitre.vertex, mitre.first, mitre.second, traced))
         cuts[mitre.first].append(edges)
         cuts[mitre.second].append(edges)
     tools: List[TopoDS_Shape] = []
     for blend in blends:
         tools += [blend.linkage_p, blend.linkage_q]
     corners = []  # an open end's vertex and cut: the end face's corner between them goes
+    ends = []
     at_ends = [(vertex, T.chain_end(shape, chain, vertex)) for vertex in T.chain_end_vertices(chain)]
     for vertex, (k, _, _) in at_ends:
         end = T.open_end(shape, at_ends, vertex, owners[k], blends[owners[k]], tol, where)
+        ends.append(end)
         if not end.covered:
             point = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
             raise CornerError(f"{where}: the end face at {point} does not cover the blend's corner there, and a cap "
@@ -338,6 +364,13 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         tools += end.cut
         cuts[owners[k]].append(list(end.cut))
         corners.append((vertex, end.cut))
+    if T.IN_PLACE and not patches and all(traced is not None for *_, traced in mitred) and \
+            all(len(cut) == 1 for _, cut in corners):
+        made = in_place.insert_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol,
+                                        ends, {}, points=inside_points, mitres=mitred)
+        if made is not None:
+            log.debug("%s: %d blends in %d mitres put in place", where, len(blends), len(mitres))
+            return made
     reached, untouched = T._reached(shape, tools, tol)
     T._give_linkage_pcurves(blends, tools, reached, tol)
     T._give_pcurves(reached, tools, tol)

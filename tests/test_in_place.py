@@ -130,6 +130,18 @@ CASES = {
                                           .fillet(1.5).faces(cq.selectors.NearestToPointSelector((0, 0, 0)))
                                           .edges()), laws.constant(0.6)),
     "bracket's eight edges": (_bracket, laws.constant(2.0 ** 0.5)),
+    # blends meeting in mitres (mitres.py), each joined to the next by its traced mitre
+    "box's top loop in mitres": (_selection(lambda: cq.Workplane().box(10, 8, 4).edges(">Z")), laws.constant(1.0)),
+    "box's bottom loop in mitres, chord": (_selection(lambda: cq.Workplane().box(10, 8, 4).edges("<Z")),
+                                           laws.chord(1.5)),
+    "L prism's top in mitres (a reflex corner)": (_selection(lambda: cq.Workplane().polyline(
+        [(0, 0), (8, 0), (8, 3), (4, 3), (4, 7), (0, 7)]).close().extrude(3).faces(">Z").edges()), laws.constant(0.6)),
+    "pocket's floor in mitres (concave)": (_selection(lambda: cq.Workplane().box(12, 10, 4).faces(">Z").workplane()
+                                                      .rect(6, 5).cutBlind(-2).faces(">Z[1]").edges()),
+                                           laws.constant(0.6)),
+    "two top edges in one mitre, two open ends": (_selection(lambda: (lambda wp: wp.newObject(
+        [e for e in wp.vals() if e.Center().x > 4.9 or e.Center().y > 3.9]))(cq.Workplane().box(10, 8, 4).edges(">Z"))),
+        laws.constant(1.0)),
     # open chains whose two ends one end face cuts: each end its own cut curve
     "post's edge under an inclined plate": (_fuzz(
         {"family": "cylinder_plate", "dims": {"plate": 21.4217, "thickness": 5.7803, "incline": 22.1516,

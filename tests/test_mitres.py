@@ -262,7 +262,7 @@ def test_the_traced_mitre_lies_on_both_blends_and_is_occts_crossing(make, select
     part_edges = [e.wrapped for e in part.edges().vals()]
     for first, second, made in seen:
         assert made is not None
-        edge, end = made
+        edge, end = made.edge, made.end
         tolerance = BRep_Tool.Tolerance_s(edge)
         assert tolerance <= 1e-7
         curve, t0, t1 = BRep_Tool.Curve_s(edge, 0.0, 0.0), *BRep_Tool.Range_s(edge)
@@ -335,3 +335,40 @@ def test_a_corners_sphere_is_the_spherical_triangle_of_the_three_faces_normals(m
             for t in np.linspace(0.0, 1.0, 33):
                 uv = pcurve.Value(float(t))
                 assert curve.Value(float(t)).Distance(sphere.Value(uv.X(), uv.Y())) <= tolerance
+
+
+@pytest.mark.parametrize("make, selector, law", [(_box, ">Z", laws.constant(1.0)), (_pentagon, ">Z", laws.constant(1.0)),
+                                                 (_pentagon, "<Z", laws.chord(1.5)), (_l_prism, ">Z", laws.constant(0.6))],
+                         ids=["box-top", "pentagon-top", "pentagon-bottom-chord", "l-prism-top"])
+def test_mitred_loops_go_in_place_and_meet_occts_volume(make, selector, law, monkeypatch):
+    """A loop of mitred blends is put in with its faces rebuilt in place (in_place, the
+    mitres as joins): the in-place path is taken, the solid is valid, and its volume is
+    OCCT's fillet's of the same radius (every law gives one radius on a prism's right
+    angles) to 1e-9 of the change, each as the sum of its faces' shares at eps 1e-13.
+    (The General Fuse path's pieces of a pentagon's oblique sides tile their faces only
+    to about 1e-8, and its volume is 4.6e-8 off OCCT's there.)"""
+    from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
+    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+    from OCP.gp import gp_Pnt
+
+    from cq_vrfillet import in_place
+    from cq_vrfillet.topology import subshapes
+    from OCP.TopAbs import TopAbs_FACE
+
+    def faces_sum(shape) -> float:
+        return sum(BRepGProp_Vinert(BRepGProp_Face(f), BRepGProp_Domain(f), gp_Pnt(0.0, 0.0, 1.0), 1e-13).Mass()
+                   for f in subshapes(shape, TopAbs_FACE))
+
+    taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
+    part = make()
+    solid, edges = part.findSolid().wrapped, [e.wrapped for e in part.faces(selector).edges().vals()]
+    ours = vr.vr_fillet(solid, edges, law)
+    assert taken and all(made is not None for made in taken)
+    assert cq.Shape.cast(ours).isValid()
+    radius = float(law(RIGHT))
+    fillet = BRepFilletAPI_MakeFillet(solid)
+    for edge in edges:
+        fillet.Add(radius, edge)
+    theirs = fillet.Shape()
+    before = faces_sum(solid)
+    assert abs(faces_sum(ours) - faces_sum(theirs)) <= 1e-9 * abs(faces_sum(theirs) - before)

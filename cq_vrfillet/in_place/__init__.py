@@ -75,15 +75,16 @@ from ..volumes import volume
 from .faces import _face_map, _rebuilt_face
 from ..pcurves import circle_pcurve
 from .pieces import (_Pieces, _cut_linkage, _cut_open_linkage, _give_pcurve_on, _join_edge, _join_vertices,
-                     _shortened, _side_edge)
-from .plan import (Side, _joins, _plan, _plan_corners, _side_of, _strips_apart)
+                     _mitre_edge, _shortened, _side_edge)
+from .plan import (Side, _joins, _meeting_sides, _plan, _plan_corners, _side_of, _strips_apart)
 
 log = logging.getLogger("cq_vrfillet")
 
 
 def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
                     near: np.ndarray, tol: float, ends: Sequence = (), sides: Optional[dict] = None,
-                    points: Optional[Sequence[np.ndarray]] = None) -> Optional[Tuple[TopoDS_Shape, float]]:
+                    points: Optional[Sequence[np.ndarray]] = None, mitres: Sequence = ()
+                    ) -> Optional[Tuple[TopoDS_Shape, float]]:
     """Chains replaced by their blends with the faces around them rebuilt in place (the
     module docstring); the new solid and its volume less the old one's, or None for the
     General Fuse path.  ``blends`` are :class:`topology.BlendFace`; ``owners[i]`` the blend
@@ -94,7 +95,10 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     the cap's sides across a base face where the end face stops short of the blend (a
     rib's toe: ``topology._missing_cap_sides``), each joining the vertex to the linkage's
     end there.  ``points``: a point of each blend (its inside point), about which its
-    share of the volume change is taken (``near`` for all when not given)."""
+    share of the volume change is taken (``near`` for all when not given).  ``mitres``:
+    where two blends meet in a mitre (:mod:`cq_vrfillet.mitres`), as (vertex, first
+    blend, second blend, :class:`cq_vrfillet.mitres.TracedMitre`): a join whose edge is
+    the traced mitre, its sides meeting as it says."""
     table = adjacency(shape)
     # an open chain's ends: where its cut curve crosses the blend's two sides, by vertex
     # (the end, its cut's β on P and Q, the cut, whether it runs from P, the cap's sides there)
@@ -105,10 +109,11 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             return None
         beta_p, beta_q, cut, forward = crossing
         end_at[hash(end.vertex)] = (end, (beta_p, beta_q), cut, forward, list((sides or {}).get(hash(end.vertex), ())))
-    joins = _joins(chain, owners, blends)
+    joins = _joins(chain, owners, blends, mitres)
     if joins is None:
         return None
-    join_at = {key: dict(pair) for key, pair in joins.items()}  # a join's vertex key: {blend: β of its end}
+    join_at = {key: dict(pair) for key, pair in joins.items()}  # a join's vertex key: {blend: its end's β on P, Q}
+    meets = _meeting_sides(joins, mitres)
     # each blend has two ends (an open chain's ends or joins), or none and its own seam
     ended = [0] * len(blends)
     for b in [end.blend for end in ends] + [b for pair in joins.values() for b, _ in pair]:
@@ -168,7 +173,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
 
     # the linkage curves cut into pieces at those crossings and at each blend's seam
     pieces: Dict[Side, "_Pieces"] = {}
-    shared = _join_vertices(joins, blends, shorten, tol)  # (blend, side): {β: the vertex it shares there}
+    shared = _join_vertices(joins, meets, blends, shorten, tol)  # (blend, side): {β: the vertex it shares there}
     if shared is None:
         return None
     for b, blend in enumerate(blends):
@@ -214,7 +219,8 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             return None
         new_faces.append((face, rebuilt[0]))
         strips.append(rebuilt[1])
-    made = _bounded_blends(blends, pieces, ends, end_at, arcs_of, joins, join_at, ended, tol)
+    made = _bounded_blends(blends, pieces, ends, end_at, arcs_of, joins, join_at, ended, tol,
+                           {hash(vertex): traced for vertex, _, _, traced in mitres})
     if made is None:
         return None
     blend_faces, join_edges = made
@@ -256,15 +262,26 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
 
 
 def _bounded_blends(blends, pieces: Dict[Side, "_Pieces"], ends, end_at: dict, arcs_of: dict, joins: dict,
-                    join_at: dict, ended: List[int], tol: float
+                    join_at: dict, ended: List[int], tol: float, mitred: Optional[dict] = None
                     ) -> Optional[Tuple[List[TopoDS_Face], List[TopoDS_Edge]]]:
     """Each blend's face, bounded by its linkage pieces and, at each end, its cut curve or
-    the cross section it shares with the next blend at a join (the lower β first), or its
-    own seam; with the joins' edges.  None where an edge or a face cannot be made."""
-    join_edges = {}  # a join's vertex key: the cross section its two blends share there
-    for key, ((a, beta_a), (b, beta_b)) in joins.items():
-        made = _join_edge(blends[a], beta_a, blends[b], beta_b, pieces[(a, 0)].vertex_at(beta_a),
-                          pieces[(a, 1)].vertex_at(beta_a), tol)
+    the edge it shares with the next blend at a join (a cross section, or the traced
+    mitre of ``mitred``, by vertex key; the lower β first), or its own seam; with the
+    joins' edges.  None where an edge or a face cannot be made."""
+    mitred = mitred or {}
+    join_edges = {}  # a join's vertex key: the cross section or mitre its two blends share there
+    runs_from_p = {}  # (a join's vertex key, blend): whether its edge runs from the blend's P side
+    for key, ((a, betas_a), (b, betas_b)) in joins.items():
+        if key in mitred:
+            traced = mitred[key]
+            start = traced.touching[0]  # the first blend's side on the shared face, where the mitre starts
+            made = _mitre_edge(traced, pieces[(a, start)].vertex_at(betas_a[start]),
+                               pieces[(a, 1 - start)].vertex_at(betas_a[1 - start]))
+            runs_from_p[key, a], runs_from_p[key, b] = traced.from_p
+        else:
+            made = _join_edge(blends[a], betas_a[0], blends[b], betas_b[0], pieces[(a, 0)].vertex_at(betas_a[0]),
+                              pieces[(a, 1)].vertex_at(betas_a[1]), tol)
+            runs_from_p[key, a] = runs_from_p[key, b] = True
         if made is None:
             return None
         join_edges[key] = made
@@ -274,7 +291,8 @@ def _bounded_blends(blends, pieces: Dict[Side, "_Pieces"], ends, end_at: dict, a
         if ended[b]:
             mine = [(sum(end_at[hash(end.vertex)][1]) / 2.0, arcs_of[hash(end.vertex)].arc, end_at[hash(end.vertex)][3])
                     for end in ends if end.blend == b]
-            mine += [(join_at[key][b], join_edges[key], True) for key in joins if b in join_at[key]]
+            mine += [(sum(join_at[key][b]) / 2.0, join_edges[key], runs_from_p[key, b])
+                     for key in joins if b in join_at[key]]
             ends_made = [(edge, forward) for _, edge, forward in sorted(mine, key=lambda e: e[0])]
         else:
             seam = T.closed_blend_seam(blend.surface, p_side.vertices[0], q_side.vertices[0])

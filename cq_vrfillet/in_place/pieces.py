@@ -25,32 +25,58 @@ from ..pcurves import circle_curve
 from .plan import Side
 
 
-def _join_vertices(joins: dict, blends, shorten: dict, tol: float) -> Optional[Dict[Side, Dict[float, TopoDS_Vertex]]]:
-    """At each join, one vertex a side for the two blends' linkage pieces (and the edge
+def _join_vertices(joins: dict, meets: dict, blends, shorten: dict, tol: float
+                   ) -> Optional[Dict[Side, Dict[float, TopoDS_Vertex]]]:
+    """At each join, one vertex for each pair of its two blends' sides that meet there
+    (``meets``, :func:`.plan._meeting_sides`) for their linkage pieces (and the edge
     between their faces shortened to it): at the middle of the two linkage ends, its
-    tolerance covering them and that edge's end; None where those lie more than 10 tol
-    apart (the two blends' end rows are not one cross section)."""
+    tolerance covering them and that edge's end; None where those lie more than 5 tol
+    apart (the two blends' ends do not meet)."""
     builder = BRep_Builder()
     shared: Dict[Side, Dict[float, TopoDS_Vertex]] = {}
-    for key, ((a, beta_a), (b, beta_b)) in joins.items():
-        for side in (0, 1):
+    for key, ((a, betas_a), (b, betas_b)) in joins.items():
+        for side_a, side_b in meets[key]:
             ends = [np.array(BRep_Tool.Curve_s(blend.linkage_p if side == 0 else blend.linkage_q, 0.0, 1.0)
-                             .Value(beta).Coord()) for blend, beta in ((blends[a], beta_a), (blends[b], beta_b))]
+                             .Value(betas[side]).Coord())
+                    for blend, betas, side in ((blends[a], betas_a, side_a), (blends[b], betas_b, side_b))]
             middle = 0.5 * (ends[0] + ends[1])
             reach = float(np.linalg.norm(ends[0] - ends[1])) / 2.0
             for edge, moved in shorten.values():  # the edge the two faces share, ending here
-                if key in moved and moved[key][0][1] == side:
+                if key in moved and moved[key][0] in ((a, side_a), (b, side_b)):
                     curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
                     reach = max(reach, float(np.linalg.norm(np.array(curve.Value(moved[key][2]).Coord()) - middle)))
             if reach > 5.0 * tol:
                 return None
-            linkages = [blend.linkage_p if side == 0 else blend.linkage_q for blend in (blends[a], blends[b])]
+            linkages = [blend.linkage_p if side == 0 else blend.linkage_q
+                        for blend, side in ((blends[a], side_a), (blends[b], side_b))]
             tolerance = max(1e-7, 1.5 * reach, *(BRep_Tool.Tolerance_s(linkage) for linkage in linkages))
             vertex = TopoDS_Vertex()
             builder.MakeVertex(vertex, gp_Pnt(*middle.tolist()), tolerance)
-            shared.setdefault((a, side), {})[beta_a] = vertex
-            shared.setdefault((b, side), {})[beta_b] = vertex
+            shared.setdefault((a, side_a), {})[betas_a[side_a]] = vertex
+            shared.setdefault((b, side_b), {})[betas_b[side_b]] = vertex
     return shared
+
+
+def _mitre_edge(traced, at_start: TopoDS_Vertex, at_end: TopoDS_Vertex) -> Optional[TopoDS_Edge]:
+    """A traced mitre (:class:`cq_vrfillet.mitres.TracedMitre`) as an edge between the two
+    vertices its ends share with the linkage pieces (where the linkages cross on the
+    shared face, where they meet on the third edge), with its curve, its pcurves on both
+    blends and its tolerance; None where the edge cannot be made."""
+    edge = traced.edge
+    curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+    t0, t1 = BRep_Tool.Range_s(edge)
+    maker = BRepBuilderAPI_MakeEdge(curve, at_start, at_end, t0, t1)
+    if not maker.IsDone():
+        return None
+    made = maker.Edge()
+    tolerance = BRep_Tool.Tolerance_s(edge)
+    builder = BRep_Builder()
+    builder.UpdateEdge(made, tolerance)
+    for surface in traced.surfaces:
+        location = TopLoc_Location()
+        builder.UpdateEdge(made, BRep_Tool.CurveOnSurface_s(edge, surface, location, 0.0, 0.0), surface, location,
+                           tolerance)
+    return made
 
 
 def _join_edge(first, beta_first: float, second, beta_second: float, at_p: TopoDS_Vertex, at_q: TopoDS_Vertex,

@@ -52,7 +52,7 @@ def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[
                 for k, (neighbour, vertex) in enumerate(((run.before, run.start), (run.after, run.end))):
                     if neighbour is None:  # a join with the next blend, or a loop of one blend
                         if hash(vertex) in join_at:
-                            run.betas[k] = join_at[hash(vertex)][run.side[0]]
+                            run.betas[k] = join_at[hash(vertex)][run.side[0]][run.side[1]]
                             breaks.setdefault(run.side, []).append(run.betas[k])
                         continue
                     beta = _register(blends, run.side, neighbour, vertex, end_at, join_at, tol, breaks, shorten,
@@ -107,11 +107,17 @@ def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, j
 # -- which side, runs, crossings ---------------------------------------------------------
 
 
-def _joins(chain, owners, blends) -> Optional[Dict[int, Tuple[Tuple[int, float], Tuple[int, float]]]]:
-    """Where two blends of a chain across faces meet at a cross section: for each chain
-    vertex between edges of two blends, (blend, β of its end there) for both, by vertex
-    key; the end is the one whose P-side point is the nearer to the vertex (by half at
-    least).  None where that end is not clear, or three blends meet at a vertex."""
+def _joins(chain, owners, blends, mitres: Sequence = ()
+           ) -> Optional[Dict[int, Tuple[Tuple[int, Tuple[float, float]], Tuple[int, Tuple[float, float]]]]]:
+    """Where two blends of a chain meet: for each chain vertex between edges of two blends,
+    (blend, (β of its end on its P side, on its Q side)) for both, by vertex key.
+
+    At a cross section (a chain across faces) the two β's are one, the end whose P-side
+    point is the nearer to the vertex (by half at least).  At a mitre
+    (:class:`cq_vrfillet.mitres.TracedMitre`, with ``mitres`` as (vertex, first blend,
+    second blend, the traced mitre)) they are where the mitre meets each side.  None
+    where an end is not clear, or three blends meet at a vertex."""
+    mitred = {hash(vertex): (first, second, traced) for vertex, first, second, traced in mitres}
     at_vertex: Dict[int, Tuple[TopoDS_Vertex, set]] = {}
     for edge, owner in zip(chain, owners):
         for vertex in (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge)):
@@ -122,6 +128,12 @@ def _joins(chain, owners, blends) -> Optional[Dict[int, Tuple[Tuple[int, float],
             continue
         if len(found) > 2:
             return None
+        if key in mitred:
+            first, second, traced = mitred[key]
+            if found != {first, second}:
+                return None
+            joins[key] = ((first, traced.betas[0]), (second, traced.betas[1]))
+            continue
         point = BRep_Tool.Pnt_s(vertex)
         sides = []
         for b in sorted(found):
@@ -131,9 +143,21 @@ def _joins(chain, owners, blends) -> Optional[Dict[int, Tuple[Tuple[int, float],
             near, far = sorted(((curve.Value(beta).Distance(point), beta) for beta in ends))
             if not near[0] < 0.5 * far[0]:
                 return None
-            sides.append((b, near[1]))
+            sides.append((b, (near[1], near[1])))
         joins[key] = tuple(sides)
     return joins
+
+
+def _meeting_sides(joins: dict, mitres: Sequence = ()) -> Dict[int, Tuple[Tuple[int, int], Tuple[int, int]]]:
+    """At each join, which sides of its two blends meet at one vertex: (first's side,
+    second's side) twice.  At a cross section P meets P and Q meets Q; at a mitre the two
+    sides on the shared face meet where their linkages cross, the other two on the third
+    edge."""
+    meets = {key: ((0, 0), (1, 1)) for key in joins}
+    for vertex, _, _, traced in mitres:
+        a, b = traced.touching
+        meets[hash(vertex)] = ((a, b), (1 - a, 1 - b))
+    return meets
 
 
 def _side_of(face: TopoDS_Face, blend, tol: float) -> Optional[int]:
@@ -305,8 +329,8 @@ def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex,
             breaks.setdefault(side, []).append(beta)
             inserts[(hash(neighbour), hash(vertex))] = (side, beta, template)
             return beta
-    elif hash(vertex) in join_at:  # a join: the blend's end row meets the edge between the next faces
-        crossing = _end_crossing(blends[b], alpha, neighbour, join_at[hash(vertex)][b], tol)
+    elif hash(vertex) in join_at:  # a join: the blend's end meets the edge between the next faces
+        crossing = _end_crossing(blends[b], alpha, neighbour, join_at[hash(vertex)][b][alpha], tol)
     else:
         crossing = _linkage_crossing(blends[b], alpha, neighbour, vertex, tol)
     if crossing is None:
