@@ -63,7 +63,7 @@ from .occt_geometry import geom2d_curve, geom_curve
 from .surfaces.occt import from_face
 from .volumes import volume
 
-__all__ = ["Junction", "TracedMitre", "mitre_possible", "sphere_corner_possible", "insert_mitred_blends"]
+__all__ = ["Junction", "SphereCorner", "TracedMitre", "mitre_possible", "sphere_corner_possible", "insert_mitred_blends"]
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -169,6 +169,22 @@ class TracedMitre:
         self.from_p = (touching[0] == 0, touching[1] == 0)
 
 
+class SphereCorner:
+    """Three blends ended on a corner's sphere (:func:`_sphere_corner`): the corner's
+    ``vertex``, its three ``blends`` (indices), each one's ``arcs`` edge (by blend) and
+    section β (``betas``, as (on P, on Q): the same), the sphere's piece (``patch``); where
+    the arcs were made with their pcurves on the sphere (``exact``), ``meets``: at each
+    of the arcs' three shared vertices, the two blends' sides ((blend, side) twice) and
+    the vertex."""
+
+    __slots__ = ("vertex", "blends", "arcs", "betas", "patch", "exact", "meets")
+
+    def __init__(self, vertex: TopoDS_Vertex, blends: Tuple[int, ...], arcs: dict, betas: dict,
+                 patch: TopoDS_Face, exact: bool, meets: Sequence = ()) -> None:
+        self.vertex, self.blends, self.arcs, self.betas = vertex, blends, arcs, betas
+        self.patch, self.exact, self.meets = patch, exact, list(meets)
+
+
 class _Evaluator:
     """A surface's point and first partials at (u, v), into arrays (``D1`` into gp objects
     kept for the purpose)."""
@@ -198,12 +214,16 @@ def _linkages_crossing(first: _Evaluator, a: float, second: _Evaluator, b: float
 
 
 def _on_both(first: _Evaluator, alpha_a: float, second: _Evaluator, guess: np.ndarray) -> Optional[np.ndarray]:
-    """Newton on first(α_a, β_a) = second(α_b, β_b) for (β_a, α_b, β_b), from ``guess``;
-    None when it does not settle."""
+    """Newton on first(α_a, β_a) = second(α_b, β_b) for (β_a, α_b, β_b), from ``guess``,
+    until the step is below 1e-13 or the two points are within 1e-13 of each other (near
+    the point where the surfaces touch the Jacobian is nearly singular, and the steps
+    stall at rounding's size over its conditioning); None when neither settles."""
     y = guess
     for _ in range(20):
         pa, _, va = first(alpha_a, float(y[0]))
         pb, ub, vb = second(float(y[1]), float(y[2]))
+        if float(np.abs(pb - pa).max()) <= 1e-13 * (1.0 + float(np.abs(pa).max())):
+            return y
         try:
             step = np.linalg.solve(np.column_stack([va, -ub, -vb]), pb - pa)
         except np.linalg.LinAlgError:
@@ -214,8 +234,8 @@ def _on_both(first: _Evaluator, alpha_a: float, second: _Evaluator, guess: np.nd
     return None
 
 
-def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int = 13, degree: int = 7,
-                  target: float = 5e-8, max_samples: int = 97) -> Optional[TracedMitre]:
+def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int = 17, degree: int = 7,
+                  target: float = 1e-9, max_samples: int = 97) -> Optional[TracedMitre]:
     """The mitre of two blend surfaces meeting at a corner near ``vertex``, traced: the
     edge, with its pcurves on both, its end on the third edge, and where it meets each
     blend's sides (:class:`TracedMitre`).
@@ -232,7 +252,9 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
     linkages' crossing).  The 3-D points and both (α, β) pairs are interpolated by one
     B-spline of ``degree`` in s; the count doubles until the curve and both surfaces
     along its pcurves agree within ``target`` halfway between samples, as the end cuts'
-    curves do (:func:`cq_vrfillet.cuts._plane_cut_edge`).  None when the linkages do not
+    curves do (:func:`cq_vrfillet.cuts._plane_cut_edge`).  A box's mitres agree within
+    1e-8 at 13 samples, 4.7e-10 at 17 and 1.3e-11 at 25; at 5e-8 (13 samples) a
+    pentagonal prism's mitred top moved its volume by 3.8e-8 (1.7e-8 of the change).  None when the linkages do not
     meet so (within ``limit``), Newton does not settle, or the target is not met: the
     caller intersects in general and names what is wrong."""
     evaluate = (_Evaluator(first), _Evaluator(second))
@@ -336,13 +358,15 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     patches: List[TopoDS_Face] = []  # the corners' spheres
     exact_arcs = True  # every sphere's arcs with their pcurves on it (else the split's, sharpened)
     mitred = []  # each mitre as (vertex, first blend, second blend, its TracedMitre or None)
+    spheres: List[SphereCorner] = []
     for mitre in mitres:
         if len(mitre.blends) == 3:
-            arcs, patch, exact = _sphere_corner(shape, blends, mitre, tol, where)
-            exact_arcs = exact_arcs and exact
-            for k, arc in zip(mitre.blends, arcs):
-                cuts[k].append([arc])
-            patches.append(patch)
+            corner = _sphere_corner(shape, blends, mitre, tol, where)
+            exact_arcs = exact_arcs and corner.exact
+            for k in mitre.blends:
+                cuts[k].append([corner.arcs[k]])
+            patches.append(corner.patch)
+            spheres.append(corner)
             continue
         edges, traced = _mitre_edges(shape, blends, chain, owners, mitre, tol, where)
         mitred.append((mitre.vertex, mitre.first, mitre.second, traced))
@@ -364,10 +388,10 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         tools += end.cut
         cuts[owners[k]].append(list(end.cut))
         corners.append((vertex, end.cut))
-    if T.IN_PLACE and not patches and all(traced is not None for *_, traced in mitred) and \
+    if T.IN_PLACE and exact_arcs and all(traced is not None for *_, traced in mitred) and \
             all(len(cut) == 1 for _, cut in corners):
         made = in_place.insert_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol,
-                                        ends, {}, points=inside_points, mitres=mitred)
+                                        ends, {}, points=inside_points, mitres=mitred, corners=spheres)
         if made is not None:
             log.debug("%s: %d blends in %d mitres put in place", where, len(blends), len(mitres))
             return made
@@ -495,7 +519,7 @@ def _bounded_blend(blend, cuts: Sequence[Sequence[TopoDS_Edge]]) -> Optional[Top
 
 
 def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol: float, where: str
-                   ) -> Tuple[List[TopoDS_Edge], TopoDS_Face, bool]:
+                   ) -> SphereCorner:
     """Three blends ending at a corner of three planes on the ball that touches all three:
     each blend's cross section through that ball's centre (an iso-line of its surface,
     its pcurve exact), and the piece of the sphere the three arcs bound.
@@ -544,9 +568,12 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
         across = np.cross(away, normals[1])
     across /= np.linalg.norm(across)
     frame = gp_Ax2(gp_Pnt(*centre.tolist()), gp_Dir(*across.tolist()), gp_Dir(*(-away).tolist()))
+    betas = {k: (beta, beta) for k, (_, beta) in zip(corner.blends, sections)}
     made = _sphere_patch(sections, Geom_SphericalSurface(gp_Ax3(frame), radius), centre, radius)
     if made is not None:
-        return (*made, True)
+        arcs, patch, shared = made
+        meets = [((corner.blends[k], j), (corner.blends[m], i), vertex) for (k, j), (m, i), vertex in shared]
+        return SphereCorner(corner.vertex, corner.blends, dict(zip(corner.blends, arcs)), betas, patch, True, meets)
     builder = BRep_Builder()
     arcs = []
     for surface, beta in sections:
@@ -556,19 +583,22 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
     sphere = BRepPrimAPI_MakeSphere(frame, radius).Shape()
     pieces = subshapes(T._split(subshapes(sphere, TopAbs_FACE)[0], arcs, tol * 0.1), TopAbs_FACE)
     towards = T.point_vertex(centre + radius * away)
-    return arcs, min(pieces, key=lambda face: T.distance(face, towards)), False
+    return SphereCorner(corner.vertex, corner.blends, dict(zip(corner.blends, arcs)), betas,
+                        min(pieces, key=lambda face: T.distance(face, towards)), False)
 
 
 def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", centre: np.ndarray, radius: float,
                   samples: int = 13, degree: int = 7, target: float = 1e-10, max_samples: int = 97
-                  ) -> Optional[Tuple[List[TopoDS_Edge], TopoDS_Face]]:
+                  ) -> Optional[Tuple[List[TopoDS_Edge], TopoDS_Face, List[Tuple]]]:
     """The sphere's piece bounded by the three blends' cross sections (blend surface, β)
     at a corner, and the arcs as edges: each with its exact pcurve on its blend (the
     line β) and on the sphere the interpolation of its points' radial feet in (u, v), at
     Chebyshev–Lobatto values of α, doubling until within ``target`` of the feet halfway;
     the arcs' ends meeting on a face share one vertex.  The edges' tolerance covers the
-    arcs' distance from the sphere (at least 1e-7).  None where the arcs do not close
-    one loop (the caller splits the whole sphere by them)."""
+    arcs' distance from the sphere (at least 1e-7).  Returns the arcs, the piece, and at
+    each shared vertex the two arcs' ends ((arc, 0 or 1 for α), twice) and the vertex;
+    None where the arcs do not close one loop (the caller splits the whole sphere by
+    them)."""
     frame = sphere.Position()
     axes = np.array([frame.XDirection().Coord(), frame.YDirection().Coord(), frame.Direction().Coord()])
     curves = [surface.VIso(beta) for surface, beta in sections]
@@ -641,7 +671,12 @@ def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", ce
     face = TopoDS_Face()
     builder.MakeFace(face, sphere, TopLoc_Location(), 1e-7)
     builder.Add(face, wire)
-    return arcs, face
+    shared = []
+    for (k, j), vertex in vertex_of.items():
+        other = next(end for end, found in vertex_of.items() if end[0] != k and found.IsSame(vertex))
+        if k < other[0]:
+            shared.append(((k, j), other, vertex))
+    return arcs, face, shared
 
 
 def _section_radius(surface) -> float:

@@ -139,6 +139,8 @@ CASES = {
     "pocket's floor in mitres (concave)": (_selection(lambda: cq.Workplane().box(12, 10, 4).faces(">Z").workplane()
                                                       .rect(6, 5).cutBlind(-2).faces(">Z[1]").edges()),
                                            laws.constant(0.6)),
+    "box's twelve edges on eight spheres": (_selection(lambda: cq.Workplane().box(10, 8, 4).edges()),
+                                            laws.constant(1.0)),
     "two top edges in one mitre, two open ends": (_selection(lambda: (lambda wp: wp.newObject(
         [e for e in wp.vals() if e.Center().x > 4.9 or e.Center().y > 3.9]))(cq.Workplane().box(10, 8, 4).edges(">Z"))),
         laws.constant(1.0)),

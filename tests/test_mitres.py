@@ -214,19 +214,21 @@ def test_blends_of_a_face_narrower_than_both_overlap_beside_their_mitres():
                          ids=["box-top", "pocket-floor", "box-all", "pentagon-all"])
 def test_the_mitred_insertions_volume_change_is_the_solids(make, selector, monkeypatch):
     """The change the insertion reports (the blends' and the corners' spheres' shares
-    less the dropped strips', each about a point near the change) against the
-    difference of the two solids' volumes integrated whole: the same to 1e-9 of the
-    change, its sign the blends'."""
+    less the strips', each about a point near the change) against the difference of
+    the two solids' volumes integrated whole (eps 1e-13: at 1e-9 a box's is 1.4e-8 off):
+    the same to 5e-9 of the change (a mitred blend's share comes from OCCT's adaptive
+    rule at ``topology.SHARE_EPS``, 1e-8 of the share about its own point; a box's top
+    measures 1.3e-9), its sign the blends'."""
     from cq_vrfillet import fillet as fillet_module
 
     seen = recorded_returns(monkeypatch, fillet_module, "insert_mitred_blends")
     part = make()
-    before = volume(part.findSolid().wrapped)
+    before = volume(part.findSolid().wrapped, 1e-13)
     edges = part.faces(selector).edges() if selector else part.edges()
     result = edges.vrfillet(laws.constant(0.6)).val()
     ((solid, change),) = seen
-    whole = volume(result.wrapped) - before
-    assert change == pytest.approx(whole, rel=1e-9)
+    whole = volume(result.wrapped, 1e-13) - before
+    assert change == pytest.approx(whole, rel=5e-9)
     assert (change < 0) == (make is not _pocket)
 
 
@@ -315,7 +317,7 @@ def test_a_corners_sphere_is_the_spherical_triangle_of_the_three_faces_normals(m
     assert len(seen) == (8 if make is _box else 10)
     for sphere, centre, radius, made in seen:
         assert made is not None
-        arcs, patch = made
+        arcs, patch, _ = made
         # the three faces the ball touches: those whose planes lie r from its centre
         normals = [np.array(f.normalAt().toTuple()) for f in faces
                    if abs(np.dot(np.array(f.normalAt().toTuple()), np.array(f.Center().toTuple()) - centre) - radius)
@@ -337,16 +339,50 @@ def test_a_corners_sphere_is_the_spherical_triangle_of_the_three_faces_normals(m
                 assert curve.Value(float(t)).Distance(sphere.Value(uv.X(), uv.Y())) <= tolerance
 
 
-@pytest.mark.parametrize("make, selector, law", [(_box, ">Z", laws.constant(1.0)), (_pentagon, ">Z", laws.constant(1.0)),
-                                                 (_pentagon, "<Z", laws.chord(1.5)), (_l_prism, ">Z", laws.constant(0.6))],
-                         ids=["box-top", "pentagon-top", "pentagon-bottom-chord", "l-prism-top"])
-def test_mitred_loops_go_in_place_and_meet_occts_volume(make, selector, law, monkeypatch):
-    """A loop of mitred blends is put in with its faces rebuilt in place (in_place, the
-    mitres as joins): the in-place path is taken, the solid is valid, and its volume is
-    OCCT's fillet's of the same radius (every law gives one radius on a prism's right
-    angles) to 1e-9 of the change, each as the sum of its faces' shares at eps 1e-13.
-    (The General Fuse path's pieces of a pentagon's oblique sides tile their faces only
-    to about 1e-8, and its volume is 4.6e-8 off OCCT's there.)"""
+def _box_top_loop_exact(r: float) -> float:
+    """The volume of the 10 × 8 × 4 box with its top loop rounded to radius r, mitred: the
+    four edges' prisms of section (1 − π/4) r² over the loop's 36, less their overlaps
+    at the four corners, ∫₀ʳ (r − √(r² − t²))² dt = r³ (5/3 − π/2) each."""
+    return 320.0 - ((1.0 - math.pi / 4.0) * r * r * 36.0 - 4.0 * r ** 3 * (5.0 / 3.0 - math.pi / 2.0))
+
+
+def _rounded_box_exact(r: float) -> float:
+    """The volume of the 10 × 8 × 4 box with all its edges rounded to radius r: the box
+    shrunk by r on every side, swept by the ball (Steiner's formula)."""
+    a, b, c = 10.0 - 2.0 * r, 8.0 - 2.0 * r, 4.0 - 2.0 * r
+    return a * b * c + 2.0 * r * (a * b + b * c + c * a) + math.pi * r * r * (a + b + c) + 4.0 / 3.0 * math.pi * r ** 3
+
+
+@pytest.mark.parametrize("make, selector, law, exact", [
+    (_box, ">Z", laws.constant(1.0), _box_top_loop_exact(1.0)),
+    (_box, ">Z", laws.chord(1.5), _box_top_loop_exact(1.5 / math.sqrt(2.0))),
+    (_pentagon, ">Z", laws.constant(1.0), None), (_pentagon, "<Z", laws.chord(1.5), None),
+    (_l_prism, ">Z", laws.constant(0.6), None)],
+    ids=["box-top", "box-top-chord", "pentagon-top", "pentagon-bottom-chord", "l-prism-top"])
+def test_mitred_loops_go_in_place_and_meet_occts_volume(make, selector, law, exact, monkeypatch):
+    _assert_in_place_like_occt(make, selector, law, monkeypatch, exact)
+
+
+@pytest.mark.parametrize("make, law, exact", [(_box, laws.constant(1.0), _rounded_box_exact(1.0)),
+                                              (_box, laws.chord(1.5), _rounded_box_exact(1.5 / math.sqrt(2.0))),
+                                              (_pentagon, laws.constant(0.8), None)],
+                         ids=["box", "box-chord", "pentagon"])
+def test_corners_on_spheres_go_in_place_and_meet_occts_volume(make, law, exact, monkeypatch):
+    """All edges of a box and of a pentagonal prism, their corners on spheres: put in
+    place (in_place, each corner a join of three blends whose edges are the sphere's
+    arcs), valid, and of OCCT's fillet's volume (as below)."""
+    _assert_in_place_like_occt(make, None, law, monkeypatch, exact)
+
+
+def _assert_in_place_like_occt(make, selector, law, monkeypatch, exact=None) -> None:
+    """Blends meeting in mitres or on spheres are put in with their faces rebuilt in place
+    (in_place, the mitres and corners as joins): the in-place path is taken, the solid
+    is valid, and its volume is OCCT's fillet's of the same radius (every law gives one
+    radius on a prism's right angles) to 2e-9 of the change, each as the sum of its
+    faces' shares at eps 1e-13; where the exact volume is known (a box's), ours is that
+    to 1e-10 of the change.  (OCCT's box top loop is 1.1e-9 of the change off its exact
+    volume, ours 6e-11; the General Fuse path's pieces of a pentagon's oblique sides
+    tile their faces only to about 1e-8, and its volume is 4.6e-8 off OCCT's there.)"""
     from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
     from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
     from OCP.gp import gp_Pnt
@@ -361,7 +397,8 @@ def test_mitred_loops_go_in_place_and_meet_occts_volume(make, selector, law, mon
 
     taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
     part = make()
-    solid, edges = part.findSolid().wrapped, [e.wrapped for e in part.faces(selector).edges().vals()]
+    selected = part.faces(selector).edges() if selector else part.edges()
+    solid, edges = part.findSolid().wrapped, [e.wrapped for e in selected.vals()]
     ours = vr.vr_fillet(solid, edges, law)
     assert taken and all(made is not None for made in taken)
     assert cq.Shape.cast(ours).isValid()
@@ -370,5 +407,7 @@ def test_mitred_loops_go_in_place_and_meet_occts_volume(make, selector, law, mon
     for edge in edges:
         fillet.Add(radius, edge)
     theirs = fillet.Shape()
-    before = faces_sum(solid)
-    assert abs(faces_sum(ours) - faces_sum(theirs)) <= 1e-9 * abs(faces_sum(theirs) - before)
+    before, after = faces_sum(solid), faces_sum(ours)
+    assert abs(after - faces_sum(theirs)) <= 2e-9 * abs(faces_sum(theirs) - before)
+    if exact is not None:
+        assert abs(after - exact) <= 1e-10 * abs(exact - before)

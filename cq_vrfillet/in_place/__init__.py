@@ -83,7 +83,7 @@ log = logging.getLogger("cq_vrfillet")
 
 def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
                     near: np.ndarray, tol: float, ends: Sequence = (), sides: Optional[dict] = None,
-                    points: Optional[Sequence[np.ndarray]] = None, mitres: Sequence = ()
+                    points: Optional[Sequence[np.ndarray]] = None, mitres: Sequence = (), corners: Sequence = ()
                     ) -> Optional[Tuple[TopoDS_Shape, float]]:
     """Chains replaced by their blends with the faces around them rebuilt in place (the
     module docstring); the new solid and its volume less the old one's, or None for the
@@ -98,7 +98,9 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     share of the volume change is taken (``near`` for all when not given).  ``mitres``:
     where two blends meet in a mitre (:mod:`cq_vrfillet.mitres`), as (vertex, first
     blend, second blend, :class:`cq_vrfillet.mitres.TracedMitre`): a join whose edge is
-    the traced mitre, its sides meeting as it says."""
+    the traced mitre, its sides meeting as it says.  ``corners``: where three blends end
+    on a sphere (:class:`cq_vrfillet.mitres.SphereCorner`): a join of three whose edges
+    are the sphere's arcs, through their own vertices, the sphere's piece a new face."""
     table = adjacency(shape)
     # an open chain's ends: where its cut curve crosses the blend's two sides, by vertex
     # (the end, its cut's β on P and Q, the cut, whether it runs from P, the cap's sides there)
@@ -109,11 +111,11 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             return None
         beta_p, beta_q, cut, forward = crossing
         end_at[hash(end.vertex)] = (end, (beta_p, beta_q), cut, forward, list((sides or {}).get(hash(end.vertex), ())))
-    joins = _joins(chain, owners, blends, mitres)
+    joins = _joins(chain, owners, blends, mitres, corners)
     if joins is None:
         return None
     join_at = {key: dict(pair) for key, pair in joins.items()}  # a join's vertex key: {blend: its end's β on P, Q}
-    meets = _meeting_sides(joins, mitres)
+    meets = _meeting_sides(joins, mitres, corners)
     # each blend has two ends (an open chain's ends or joins), or none and its own seam
     ended = [0] * len(blends)
     for b in [end.blend for end in ends] + [b for pair in joins.values() for b, _ in pair]:
@@ -173,7 +175,8 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
 
     # the linkage curves cut into pieces at those crossings and at each blend's seam
     pieces: Dict[Side, "_Pieces"] = {}
-    shared = _join_vertices(joins, meets, blends, shorten, tol)  # (blend, side): {β: the vertex it shares there}
+    given = {(hash(corner.vertex), side): vertex for corner in corners for side, _, vertex in corner.meets}
+    shared = _join_vertices(joins, meets, blends, shorten, tol, given)  # (blend, side): {β: the vertex it shares there}
     if shared is None:
         return None
     for b, blend in enumerate(blends):
@@ -220,7 +223,8 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         new_faces.append((face, rebuilt[0]))
         strips.append(rebuilt[1])
     made = _bounded_blends(blends, pieces, ends, end_at, arcs_of, joins, join_at, ended, tol,
-                           {hash(vertex): traced for vertex, _, _, traced in mitres})
+                           {hash(vertex): traced for vertex, _, _, traced in mitres},
+                           {hash(corner.vertex): corner for corner in corners})
     if made is None:
         return None
     blend_faces, join_edges = made
@@ -235,63 +239,73 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         if k < 0:
             return None
         settled.append((new, k))
-    solid = T._assembled(shape, None, blend_faces, settled, removed=base_map)
+    patches = [corner.patch for corner in corners]
+    solid = T._assembled(shape, None, blend_faces + patches, settled, removed=base_map)
     if solid is None:
         log.debug("in place: the rebuilt faces do not make a closed shell; splitting instead")
         return None
     in_solid = _face_map(solid)
     blend_faces = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(face))) for face in blend_faces]
     rebuilt = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(new))) for _, new in new_faces]
+    patches = [TopoDS.Face_s(in_solid.FindKey(in_solid.FindIndex(patch))) for patch in patches]
     # the blends' edges lie between the new faces: their map, not the whole solid's
-    around = adjacency(_compound(blend_faces + rebuilt))
+    around = adjacency(_compound(blend_faces + rebuilt + patches))
     for face in blend_faces:
         T.sharpen_pcurves(solid, face, joins=join_edges, around=around)
     # before's edges and vertices are as they were: every piece, shortened edge and face is
     # new, and the new faces are the blends and the rebuilt faces
     if not T.valid_where_changed(solid, shape, shells_known=True, edges_kept=True,  # through topology, where spies look
-                                 new_faces=blend_faces + rebuilt):
+                                 new_faces=blend_faces + rebuilt + patches):
         log.debug("in place: the rebuilt faces do not make a valid solid; splitting instead")
         return None
-    # the change: the blends' shares less the strips' (the faces' other wires cancel)
-    # each blend's share about its own point when far (a joint insertion's blends may lie apart)
+    # the change: the blends' and spheres' shares less the strips' (the faces' other wires
+    # cancel); each blend's share about its own point when far (a joint insertion's blends
+    # may lie apart)
     blends_share = T._share(blend_faces, near, points)
     strips_share = T._share(strips, near)
-    if blends_share is None or strips_share is None:
+    patches_share = T._share(patches, near) if patches else 0.0
+    if blends_share is None or strips_share is None or patches_share is None:
         return solid, volume(solid) - volume(shape)
-    return solid, blends_share - strips_share
+    return solid, blends_share + patches_share - strips_share
 
 
 def _bounded_blends(blends, pieces: Dict[Side, "_Pieces"], ends, end_at: dict, arcs_of: dict, joins: dict,
-                    join_at: dict, ended: List[int], tol: float, mitred: Optional[dict] = None
-                    ) -> Optional[Tuple[List[TopoDS_Face], List[TopoDS_Edge]]]:
+                    join_at: dict, ended: List[int], tol: float, mitred: Optional[dict] = None,
+                    cornered: Optional[dict] = None) -> Optional[Tuple[List[TopoDS_Face], List[TopoDS_Edge]]]:
     """Each blend's face, bounded by its linkage pieces and, at each end, its cut curve or
-    the edge it shares with the next blend at a join (a cross section, or the traced
-    mitre of ``mitred``, by vertex key; the lower β first), or its own seam; with the
-    joins' edges.  None where an edge or a face cannot be made."""
-    mitred = mitred or {}
-    join_edges = {}  # a join's vertex key: the cross section or mitre its two blends share there
-    runs_from_p = {}  # (a join's vertex key, blend): whether its edge runs from the blend's P side
-    for key, ((a, betas_a), (b, betas_b)) in joins.items():
+    its edge at a join (the cross section it shares with the next blend, the traced mitre
+    of ``mitred``, or its arc on a sphere of ``cornered``, by vertex key; the lower β
+    first), or its own seam; with the joins' edges (their pcurves exact).  None where an
+    edge or a face cannot be made."""
+    mitred, cornered = mitred or {}, cornered or {}
+    edge_of = {}  # (a join's vertex key, blend): the blend's edge there
+    from_p = {}  # (a join's vertex key, blend): whether that edge runs from the blend's P side
+    for key, entries in joins.items():
+        if key in cornered:
+            for k, _ in entries:
+                edge_of[key, k], from_p[key, k] = cornered[key].arcs[k], True
+            continue
+        (a, betas_a), (b, betas_b) = entries
         if key in mitred:
             traced = mitred[key]
             start = traced.touching[0]  # the first blend's side on the shared face, where the mitre starts
             made = _mitre_edge(traced, pieces[(a, start)].vertex_at(betas_a[start]),
                                pieces[(a, 1 - start)].vertex_at(betas_a[1 - start]))
-            runs_from_p[key, a], runs_from_p[key, b] = traced.from_p
+            from_p[key, a], from_p[key, b] = traced.from_p
         else:
             made = _join_edge(blends[a], betas_a[0], blends[b], betas_b[0], pieces[(a, 0)].vertex_at(betas_a[0]),
                               pieces[(a, 1)].vertex_at(betas_a[1]), tol)
-            runs_from_p[key, a] = runs_from_p[key, b] = True
+            from_p[key, a] = from_p[key, b] = True
         if made is None:
             return None
-        join_edges[key] = made
+        edge_of[key, a] = edge_of[key, b] = made
     blend_faces = []
     for b, blend in enumerate(blends):
         p_side, q_side = pieces[(b, 0)], pieces[(b, 1)]
         if ended[b]:
             mine = [(sum(end_at[hash(end.vertex)][1]) / 2.0, arcs_of[hash(end.vertex)].arc, end_at[hash(end.vertex)][3])
                     for end in ends if end.blend == b]
-            mine += [(sum(join_at[key][b]) / 2.0, join_edges[key], runs_from_p[key, b])
+            mine += [(sum(join_at[key][b]) / 2.0, edge_of[key, b], from_p[key, b])
                      for key in joins if b in join_at[key]]
             ends_made = [(edge, forward) for _, edge, forward in sorted(mine, key=lambda e: e[0])]
         else:
@@ -304,4 +318,4 @@ def _bounded_blends(blends, pieces: Dict[Side, "_Pieces"], ends, end_at: dict, a
         if made is None:
             return None
         blend_faces.append(made)
-    return blend_faces, list(join_edges.values())
+    return blend_faces, list({hash(edge): edge for edge in edge_of.values()}.values())

@@ -25,20 +25,21 @@ from ..pcurves import circle_curve
 from .plan import Side
 
 
-def _join_vertices(joins: dict, meets: dict, blends, shorten: dict, tol: float
+def _join_vertices(joins: dict, meets: dict, blends, shorten: dict, tol: float, given: Optional[dict] = None
                    ) -> Optional[Dict[Side, Dict[float, TopoDS_Vertex]]]:
-    """At each join, one vertex for each pair of its two blends' sides that meet there
+    """At each join, one vertex for each pair of its blends' sides that meet there
     (``meets``, :func:`.plan._meeting_sides`) for their linkage pieces (and the edge
     between their faces shortened to it): at the middle of the two linkage ends, its
-    tolerance covering them and that edge's end; None where those lie more than 5 tol
-    apart (the two blends' ends do not meet)."""
+    tolerance covering them and that edge's end, or the one ``given`` for (join key,
+    one of the sides) (a sphere corner's arcs' own); None where those lie more than 5
+    tol apart (the blends' ends do not meet)."""
     builder = BRep_Builder()
     shared: Dict[Side, Dict[float, TopoDS_Vertex]] = {}
-    for key, ((a, betas_a), (b, betas_b)) in joins.items():
-        for side_a, side_b in meets[key]:
-            ends = [np.array(BRep_Tool.Curve_s(blend.linkage_p if side == 0 else blend.linkage_q, 0.0, 1.0)
-                             .Value(betas[side]).Coord())
-                    for blend, betas, side in ((blends[a], betas_a, side_a), (blends[b], betas_b, side_b))]
+    for key, pairs in meets.items():
+        betas = dict(joins[key])
+        for (a, side_a), (b, side_b) in pairs:
+            ends = [np.array(BRep_Tool.Curve_s(blends[k].linkage_p if side == 0 else blends[k].linkage_q, 0.0, 1.0)
+                             .Value(betas[k][side]).Coord()) for k, side in ((a, side_a), (b, side_b))]
             middle = 0.5 * (ends[0] + ends[1])
             reach = float(np.linalg.norm(ends[0] - ends[1])) / 2.0
             for edge, moved in shorten.values():  # the edge the two faces share, ending here
@@ -47,13 +48,15 @@ def _join_vertices(joins: dict, meets: dict, blends, shorten: dict, tol: float
                     reach = max(reach, float(np.linalg.norm(np.array(curve.Value(moved[key][2]).Coord()) - middle)))
             if reach > 5.0 * tol:
                 return None
-            linkages = [blend.linkage_p if side == 0 else blend.linkage_q
-                        for blend, side in ((blends[a], side_a), (blends[b], side_b))]
-            tolerance = max(1e-7, 1.5 * reach, *(BRep_Tool.Tolerance_s(linkage) for linkage in linkages))
-            vertex = TopoDS_Vertex()
-            builder.MakeVertex(vertex, gp_Pnt(*middle.tolist()), tolerance)
-            shared.setdefault((a, side_a), {})[betas_a[side_a]] = vertex
-            shared.setdefault((b, side_b), {})[betas_b[side_b]] = vertex
+            vertex = (given or {}).get((key, (a, side_a)))
+            if vertex is None:
+                linkages = [blends[k].linkage_p if side == 0 else blends[k].linkage_q
+                            for k, side in ((a, side_a), (b, side_b))]
+                tolerance = max(1e-7, 1.5 * reach, *(BRep_Tool.Tolerance_s(linkage) for linkage in linkages))
+                vertex = TopoDS_Vertex()
+                builder.MakeVertex(vertex, gp_Pnt(*middle.tolist()), tolerance)
+            shared.setdefault((a, side_a), {})[betas[a][side_a]] = vertex
+            shared.setdefault((b, side_b), {})[betas[b][side_b]] = vertex
     return shared
 
 

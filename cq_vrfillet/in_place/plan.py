@@ -107,17 +107,21 @@ def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, j
 # -- which side, runs, crossings ---------------------------------------------------------
 
 
-def _joins(chain, owners, blends, mitres: Sequence = ()
-           ) -> Optional[Dict[int, Tuple[Tuple[int, Tuple[float, float]], Tuple[int, Tuple[float, float]]]]]:
-    """Where two blends of a chain meet: for each chain vertex between edges of two blends,
-    (blend, (β of its end on its P side, on its Q side)) for both, by vertex key.
+def _joins(chain, owners, blends, mitres: Sequence = (), corners: Sequence = ()
+           ) -> Optional[Dict[int, Tuple[Tuple[int, Tuple[float, float]], ...]]]:
+    """Where blends of a chain meet: for each chain vertex between edges of two blends (or
+    three, at a sphere corner), (blend, (β of its end on its P side, on its Q side)) for
+    each, by vertex key.
 
     At a cross section (a chain across faces) the two β's are one, the end whose P-side
     point is the nearer to the vertex (by half at least).  At a mitre
     (:class:`cq_vrfillet.mitres.TracedMitre`, with ``mitres`` as (vertex, first blend,
-    second blend, the traced mitre)) they are where the mitre meets each side.  None
-    where an end is not clear, or three blends meet at a vertex."""
+    second blend, the traced mitre)) they are where the mitre meets each side; at a
+    sphere corner (:class:`cq_vrfillet.mitres.SphereCorner`, in ``corners``) each blend's
+    is its section through the ball's centre.  None where an end is not clear, or three
+    blends meet at a vertex other than a sphere corner's."""
     mitred = {hash(vertex): (first, second, traced) for vertex, first, second, traced in mitres}
+    cornered = {hash(corner.vertex): corner for corner in corners}
     at_vertex: Dict[int, Tuple[TopoDS_Vertex, set]] = {}
     for edge, owner in zip(chain, owners):
         for vertex in (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge)):
@@ -125,6 +129,12 @@ def _joins(chain, owners, blends, mitres: Sequence = ()
     joins = {}
     for key, (vertex, found) in at_vertex.items():
         if len(found) < 2:
+            continue
+        if key in cornered:
+            corner = cornered[key]
+            if found != set(corner.blends):
+                return None
+            joins[key] = tuple((k, corner.betas[k]) for k in corner.blends)
             continue
         if len(found) > 2:
             return None
@@ -148,15 +158,20 @@ def _joins(chain, owners, blends, mitres: Sequence = ()
     return joins
 
 
-def _meeting_sides(joins: dict, mitres: Sequence = ()) -> Dict[int, Tuple[Tuple[int, int], Tuple[int, int]]]:
-    """At each join, which sides of its two blends meet at one vertex: (first's side,
-    second's side) twice.  At a cross section P meets P and Q meets Q; at a mitre the two
-    sides on the shared face meet where their linkages cross, the other two on the third
-    edge."""
-    meets = {key: ((0, 0), (1, 1)) for key in joins}
-    for vertex, _, _, traced in mitres:
+def _meeting_sides(joins: dict, mitres: Sequence = (), corners: Sequence = ()) -> Dict[int, List[Tuple[Side, Side]]]:
+    """At each join, the sides of its blends that meet at one vertex, in pairs.  At a cross
+    section P meets P and Q meets Q; at a mitre the two sides on the shared face meet
+    where their linkages cross, the other two on the third edge; at a sphere corner the
+    two sides on each of its three faces, where the ball touches it."""
+    meets: Dict[int, List[Tuple[Side, Side]]] = {}
+    for key, entries in joins.items():
+        (a, _), (b, _) = entries[:2]
+        meets[key] = [((a, 0), (b, 0)), ((a, 1), (b, 1))]
+    for vertex, first, second, traced in mitres:
         a, b = traced.touching
-        meets[hash(vertex)] = ((a, b), (1 - a, 1 - b))
+        meets[hash(vertex)] = [((first, a), (second, b)), ((first, 1 - a), (second, 1 - b))]
+    for corner in corners:
+        meets[hash(corner.vertex)] = [(one, other) for one, other, _ in corner.meets]
     return meets
 
 
@@ -423,7 +438,7 @@ def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict) -> b
     blend's chain edges and linkages do not meet (else the General Fuse path, which
     measures the strips and names an overlap), but for two blends joined at a cross
     section, which meet there."""
-    joined = {frozenset(b for b, _ in sides) for sides in joins.values()}
+    joined = {frozenset((b, c)) for sides in joins.values() for b, _ in sides for c, _ in sides if b != c}
     if len(blends) < 2:
         return True
     boxes = []
