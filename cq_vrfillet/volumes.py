@@ -453,15 +453,23 @@ def _sphere_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
 
     floor = radius * radius * (radius * max(abs(u0), abs(u1)) + abs(cx) + abs(cy) + abs(cz) * max(abs(u0), abs(u1))
                                ) * (v1 - v0)
+    total = _boundary_integral(pieces, lambda value, slope: inner(value[:, 0], value[:, 1]) * slope[:, 1], floor, rel)
+    return None if total is None else total / 3.0
+
+
+def _boundary_integral(pieces: list, integrand, floor: float, rel: float) -> Optional[float]:
+    """∮ over :func:`_boundary`'s pieces (each with the sense the face gives it) of
+    ``integrand(p, p')`` dt, p the pcurve's points (m, 2) and p' its slopes: a
+    Gauss–Legendre rule on each span of each pcurve (line, circle, ellipse, B-spline),
+    doubled until two rules agree to ``rel`` of ``floor`` and the integral of its
+    magnitude; None for a pcurve of another kind or a rule that does not settle."""
     kinds = GeomAbs_CurveType
     total = 0.0
-    for curve, sense, first, last in pieces:
+    for curve, sense, _, _ in pieces:
         kind, t0, t1 = curve.GetType(), curve.FirstParameter(), curve.LastParameter()
         if kind == kinds.GeomAbs_Line:
             line = curve.Line()
             (ou, ov), (du, dv) = line.Location().Coord(), line.Direction().Coord()
-            if dv == 0.0:
-                continue  # along u: dv = 0
             points, start = _line_points(ou, ov, du, dv, t0, t1), 4
         elif kind in (kinds.GeomAbs_Circle, kinds.GeomAbs_Ellipse):
             points, start = _conic_points(curve, kind == kinds.GeomAbs_Circle, t0, t1), 6
@@ -476,14 +484,14 @@ def _sphere_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
 
         def rule(nodes_per_span: int, points=points) -> Tuple[float, float]:
             value, slope, weights = points(nodes_per_span)
-            integrand = inner(value[:, 0], value[:, 1]) * slope[:, 1] * weights
-            return float(integrand.sum()), float(np.abs(integrand).sum())
+            weighted = integrand(value, slope) * weights
+            return float(weighted.sum()), float(np.abs(weighted).sum())
 
         along = _refined(rule, start, rel, 256, floor)
         if along is None:
             return None
         total += sense * along
-    return total / 3.0
+    return total
 
 
 # -- blends that are one span turned, or one section moved ----------------------------------
@@ -721,7 +729,7 @@ def straight_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol:
         return None
     u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
     if abs(u0) > tol or abs(u1 - 1.0) > tol or not _on_rectangle(face, (0.0, 1.0, v0, v1), tol):
-        return None
+        return _straight_green(face, poles, weights, direction, near, rel)
     bern, bern_u, cells, fine_nodes = _ARC
     cell = cells[:, 0]
     homogeneous = np.c_[poles[:, 0] * weights[:, :1], weights[:, :1]]  # (3, 4): the first cross section
@@ -733,6 +741,44 @@ def straight_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol:
         return None
     sign = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
     return sign * (v1 - v0) * fine / 3.0
+
+
+def _straight_green(face: TopoDS_Face, poles: FloatArray, weights: FloatArray, direction: FloatArray,
+                    near: FloatArray, rel: float) -> Optional[float]:
+    """:func:`straight_share` of a straight blend trimmed otherwise (a mitre, a slanted end
+    cut): on the extrusion S = A(u) + (v − γ_0) D the integrand f = (S − x0)·(S_u × S_v)
+    = (A − x0)·(A' × D) does not depend on v, so by Green's theorem its integral over
+    the face's domain is ∮ −v f(u) du over the face's pcurves (:func:`_boundary_integral`),
+    the arc A in closed form (one rational quadratic span).  None where the boundary is
+    not of the kinds integrated or does not close."""
+    boundary = _boundary(face)
+    if boundary is None:
+        return None
+    pieces, ends = boundary
+    gap = max(min(math.dist(point, other) for other, sense in points if sense != leaving)
+              for points in ends.values() for point, leaving in points)
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    if gap > 1e-12 * max(u1 - u0, v1 - v0):
+        return None
+    homogeneous = np.c_[poles[:, 0] * weights[:, :1], weights[:, :1]]  # (3, 4): the first cross section
+    x0 = np.asarray(near, dtype=float)
+
+    h0, h1, h2 = homogeneous
+    dx, dy, dz = direction.tolist()
+
+    def f(u: FloatArray) -> FloatArray:  # (A − x0)·(A' × D), the cross product by components
+        w = 1.0 - u
+        h = np.outer(w * w, h0) + np.outer(2.0 * u * w, h1) + np.outer(u * u, h2)
+        dh = np.outer(-2.0 * w, h0) + np.outer(2.0 - 4.0 * u, h1) + np.outer(2.0 * u, h2)
+        point = h[:, :3] / h[:, 3:]
+        slope = (dh[:, :3] - point * dh[:, 3:]) / h[:, 3:]
+        sx, sy, sz = slope[:, 0], slope[:, 1], slope[:, 2]
+        px, py, pz = point[:, 0] - x0[0], point[:, 1] - x0[1], point[:, 2] - x0[2]
+        return px * (sy * dz - sz * dy) + py * (sz * dx - sx * dz) + pz * (sx * dy - sy * dx)
+
+    size = float(np.abs(f(np.linspace(0.0, 1.0, 9))).max()) * max(abs(v0), abs(v1), v1 - v0)
+    total = _boundary_integral(pieces, lambda value, slope: -value[:, 1] * f(value[:, 0]) * slope[:, 0], size, rel)
+    return None if total is None else total / 3.0
 
 
 def straight_direction(poles: FloatArray, weights: FloatArray, knots: FloatArray, degree: int,

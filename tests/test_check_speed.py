@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from OCP.BRep import BRep_Tool
 from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+from OCP.BRepTools import BRepTools
 from OCP.Geom import Geom_CylindricalSurface
 from OCP.TopAbs import TopAbs_FACE, TopAbs_VERTEX
 from OCP.TopoDS import TopoDS
@@ -334,3 +335,32 @@ def test_sphere_shares_are_occts_rule(make):
                 theirs = BRepGProp_Vinert(BRepGProp_Face(turned), BRepGProp_Domain(turned), gp_Pnt(*x0.tolist()),
                                           1e-13).Mass()
                 assert ours is not None and ours == pytest.approx(theirs, abs=1e-11 * cq.Face(face).Area())
+
+
+@pytest.mark.parametrize("make, selector", [(lambda: cq.Workplane().box(10, 8, 4), ">Z"),
+                                            (lambda: cq.Workplane().polygon(5, 10).extrude(3), "<Z"),
+                                            (lambda: cq.Workplane().box(12, 10, 4).faces(">Z").workplane()
+                                             .rect(6, 5).cutBlind(-2), ">Z[1]")],
+                         ids=["box-top", "pentagon-bottom", "pocket-floor"])
+def test_straight_shares_of_mitred_blends_are_occts_rule(make, selector, monkeypatch):
+    """A straight blend trimmed by its mitres (not square): its share by Green's theorem
+    over its pcurves (``volumes._straight_green``, through ``straight_share``), taken on
+    every blend face an insertion integrates, turned either way and about its point,
+    against OCCT's adaptive rule at eps 1e-13, to 1e-11 of the share."""
+    original, checked = topology._share, []
+
+    def spy(faces, near, points=None):
+        for face in faces:
+            if volumes._our_blend(face) is None or volumes._on_rectangle(face, BRepTools.UVBounds_s(face), 1e-12):
+                continue
+            for turned in (face, TopoDS.Face_s(face.Reversed())):
+                ours = volumes.straight_share(turned, near)
+                theirs = BRepGProp_Vinert(BRepGProp_Face(turned), BRepGProp_Domain(turned), gp_Pnt(*near.tolist()),
+                                          1e-13).Mass()
+                assert ours is not None and ours == pytest.approx(theirs, rel=1e-11, abs=1e-12)
+                checked.append(face)
+        return original(faces, near, points)
+
+    monkeypatch.setattr(topology, "_share", spy)
+    make().faces(selector).edges().vrfillet(laws.chord(1.2))
+    assert len(checked) >= 8

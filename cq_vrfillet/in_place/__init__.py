@@ -34,6 +34,15 @@ section their linkage pieces share one vertex a side (:func:`_join_vertices`), a
 the common face through joins gives way to the blends' pieces in turn, and the join's
 row is one edge of both blends, an iso-line on each (:func:`_join_edge`).
 
+Blends that meet in a mitre at a corner of three faces (:mod:`cq_vrfillet.mitres`) are
+joined the same way: on the shared face their linkage pieces share the vertex where the
+linkages cross, on the two other faces the vertex where they meet on the third edge
+(which is shortened to it), and the join's edge is the traced mitre, with its pcurves on
+both blends; each blend meets it at its own β on each side.  Three blends ending on a
+corner's sphere make a join of three: on each of the corner's faces two linkage pieces
+share the vertex where the ball touches it (the sphere's arcs' own), each blend ends at
+its arc, and the sphere's piece is a new face.
+
 The linkage curves are cut into pieces at those crossings and, for a closed chain, at the
 blend's own seam (its first cross section), so that every face around a piece shares its
 edge and vertices; the blend face is bounded by the pieces and its seam or cut curves
