@@ -368,6 +368,26 @@ def _few_pole_spans(spline, t0: float, t1: float, centre: FloatArray):
 
 
 # -- curved faces ---------------------------------------------------------------------------
+def _closed_boundary(face: TopoDS_Face, closure: float
+                     ) -> Optional[Tuple[list, Tuple[float, float, float, float]]]:
+    """:func:`_boundary`'s pieces of a face and its parameter box (u0, u1, v0, v1), or None
+    where the pcurves' ends at a vertex lie more than ``closure`` of the domain's size
+    apart (an integral over the boundary then depends on how the gap is bridged).  A
+    seam's vertex is met at both ends of the period: each end is measured against the
+    nearest end where the boundary goes the other way."""
+    boundary = _boundary(face)
+    if boundary is None:
+        return None
+    pieces, ends = boundary
+    gap = max(min(math.dist(point, other) for other, sense in points if sense != leaving)
+              for points in ends.values() for point, leaving in points)
+    bounds = BRepTools.UVBounds_s(face)  # the domain's size (a loop of one edge has one corner)
+    u0, u1, v0, v1 = bounds
+    if gap > closure * max(u1 - u0, v1 - v0):
+        return None
+    return pieces, bounds
+
+
 def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, rel: float = 1e-14,
                   many: int = 128) -> Optional[float]:
     """A cylinder's ∫ (x − x0)·n dA / 3 by Green's theorem in its parameter plane: with
@@ -397,18 +417,11 @@ def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
             abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15 or \
             not (many <= 0 or _long_pcurve(face, many)):
         return None
-    boundary = _boundary(face)
-    if boundary is None:
+    closed = _closed_boundary(face, closure)
+    if closed is None:
         return None
-    pieces, ends = boundary
-    # a seam's vertex is met at both ends of the period: each end against the nearest end
-    # where the boundary goes the other way
-    gap = max(min(math.dist(point, other) for other, sense in points if sense != leaving)
-              for points in ends.values() for point, leaving in points)
-    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)  # the domain's size (a loop of one edge has one corner)
-    if gap > closure * max(u1 - u0, v1 - v0):
-        return None
-    twice = _cylinder_green(surface, pieces, (u0, u1, v0, v1), near, rel, closure)
+    pieces, bounds = closed
+    twice = _cylinder_green(surface, pieces, bounds, near, rel, closure)
     return None if twice is None else twice / 3.0
 
 
@@ -431,15 +444,10 @@ def _sphere_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
     if not isinstance(surface, Geom_SphericalSurface) or \
             abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15:
         return None
-    boundary = _boundary(face)
-    if boundary is None:
+    closed = _closed_boundary(face, closure)
+    if closed is None:
         return None
-    pieces, ends = boundary
-    gap = max(min(math.dist(point, other) for other, sense in points if sense != leaving)
-              for points in ends.values() for point, leaving in points)
-    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
-    if gap > closure * max(u1 - u0, v1 - v0):
-        return None
+    pieces, (u0, u1, v0, v1) = closed
     frame = surface.Position()
     radius = surface.Radius()
     x, y, z = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))
@@ -457,16 +465,19 @@ def _sphere_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
     return None if total is None else total / 3.0
 
 
-def _boundary_integral(pieces: list, integrand, floor: float, rel: float) -> Optional[float]:
+def _boundary_integral(pieces: list, integrand, floor: float, rel: float, closed_form=None) -> Optional[float]:
     """∮ over :func:`_boundary`'s pieces (each with the sense the face gives it) of
     ``integrand(p, p')`` dt, p the pcurve's points (m, 2) and p' its slopes: a
     Gauss–Legendre rule on each span of each pcurve (line, circle, ellipse, B-spline),
     doubled until two rules agree to ``rel`` of ``floor`` and the integral of its
-    magnitude; None for a pcurve of another kind or a rule that does not settle."""
+    magnitude; None for a pcurve of another kind or a rule that does not settle.
+    ``closed_form(curve, kind, t0, t1, spans)``, when given, may give a piece's integral
+    instead (``spans``: a B-spline's :func:`_bspline_spans`, else None), or None."""
     kinds = GeomAbs_CurveType
     total = 0.0
     for curve, sense, _, _ in pieces:
         kind, t0, t1 = curve.GetType(), curve.FirstParameter(), curve.LastParameter()
+        spans = None
         if kind == kinds.GeomAbs_Line:
             line = curve.Line()
             (ou, ov), (du, dv) = line.Location().Coord(), line.Direction().Coord()
@@ -478,9 +489,13 @@ def _boundary_integral(pieces: list, integrand, floor: float, rel: float) -> Opt
             if spans is None:
                 return None
             points, degree, _, _ = spans
-            start = degree + 1
+            start = degree + 1  # its spans are short (a linkage's hundreds): half the nodes agree already
         else:
             return None
+        known = None if closed_form is None else closed_form(curve, kind, t0, t1, spans)
+        if known is not None:
+            total += sense * known
+            continue
 
         def rule(nodes_per_span: int, points=points) -> Tuple[float, float]:
             value, slope, weights = points(nodes_per_span)
@@ -751,15 +766,10 @@ def _straight_green(face: TopoDS_Face, poles: FloatArray, weights: FloatArray, d
     the face's domain is ∮ −v f(u) du over the face's pcurves (:func:`_boundary_integral`),
     the arc A in closed form (one rational quadratic span).  None where the boundary is
     not of the kinds integrated or does not close."""
-    boundary = _boundary(face)
-    if boundary is None:
+    closed = _closed_boundary(face, 1e-12)
+    if closed is None:
         return None
-    pieces, ends = boundary
-    gap = max(min(math.dist(point, other) for other, sense in points if sense != leaving)
-              for points in ends.values() for point, leaving in points)
-    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
-    if gap > 1e-12 * max(u1 - u0, v1 - v0):
-        return None
+    pieces, (u0, u1, v0, v1) = closed
     homogeneous = np.c_[poles[:, 0] * weights[:, :1], weights[:, :1]]  # (3, 4): the first cross section
     x0 = np.asarray(near, dtype=float)
 
@@ -839,49 +849,28 @@ def _cylinder_green(surface, pieces: list, bounds: Tuple[float, float, float, fl
     # the size of ∮ |F dv| over the face: the floor of each piece's rule
     u0, u1, v0, v1 = bounds
     floor = radius * (abs(ca) + abs(cb) + radius * max(abs(u0), abs(u1))) * (v1 - v0)
-    total = 0.0
-    for curve, sense, first, last in pieces:
-        kind, t0, t1 = curve.GetType(), curve.FirstParameter(), curve.LastParameter()
+
+    def closed_form(curve, kind, t0: float, t1: float, spans) -> Optional[float]:
         if kind == kinds.GeomAbs_Line:
             line = curve.Line()
-            (ou, ov), (du, dv) = line.Location().Coord(), line.Direction().Coord()
+            (ou, _), (du, dv) = line.Location().Coord(), line.Direction().Coord()
             if dv == 0.0:
-                continue  # along u: dv = 0
+                return 0.0  # along u: dv = 0
             if du == 0.0:  # along v: F is constant there
-                total += sense * float(inner(np.array([ou]))[0]) * dv * (t1 - t0)
-                continue
-            points, start = _line_points(ou, ov, du, dv, t0, t1), 4
-        elif kind in (kinds.GeomAbs_Circle, kinds.GeomAbs_Ellipse):
-            points, start = _conic_points(curve, kind == kinds.GeomAbs_Circle, t0, t1), 6
+                return float(inner(np.array([ou]))[0]) * dv * (t1 - t0)
         elif kind == kinds.GeomAbs_BSplineCurve:
             # along u at one v but for rounding: |∫ F dv| ≤ max |F| times the curve's
             # variation in v, at most its poles' (positive weights), and the curve lies in
             # its poles' hull; left out when that is as small a part of the whole as a gap
-            # let through
-            spline = curve.BSpline()
-            spans = _bspline_spans(spline, t0, t1, np.zeros(2))
-            if spans is None:
-                return None
-            points, degree, _, poles = spans
-            start = degree + 1  # its spans are short (a linkage's hundreds): half the nodes agree already
-            # (a periodic one's range may run through parts of several periods)
+            # let through (a periodic one's range may run through parts of several periods)
+            spline, poles = curve.BSpline(), spans[3]
             periods = math.ceil((t1 - t0) / spline.Period()) + 1 if spline.IsPeriodic() else 1
             most_F = radius * (abs(ca) + abs(cb) + radius * float(np.abs(poles[:, 0]).max()))
             if most_F * periods * float(np.abs(np.diff(poles[:, 1])).sum()) <= closure * floor:
-                continue
-        else:
-            return None
+                return 0.0
+        return None
 
-        def rule(nodes_per_span: int, points=points) -> Tuple[float, float]:
-            value, slope, weights = points(nodes_per_span)
-            integrand = inner(value[:, 0]) * slope[:, 1] * weights
-            return float(integrand.sum()), float(np.abs(integrand).sum())
-
-        along = _refined(rule, start, rel, 256, floor)
-        if along is None:
-            return None
-        total += sense * along
-    return total
+    return _boundary_integral(pieces, lambda value, slope: inner(value[:, 0]) * slope[:, 1], floor, rel, closed_form)
 
 
 def _line_points(ou: float, ov: float, du: float, dv: float, t0: float, t1: float):

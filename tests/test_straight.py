@@ -212,26 +212,39 @@ def test_a_straight_blends_share_from_its_first_section_is_occts(monkeypatch, pa
             assert abs(value - reference) <= 1e-10 * max(1.0, abs(reference)), (part, value, reference)
 
 
-def test_the_straight_share_declines_what_is_not_a_square_straight_blend(monkeypatch):
-    """End faces that cut the blend obliquely (no iso-lines), a face on half of a straight
-    blend's surface across, poles moved off the line by 1e-9 of the part, and weights that
-    change along a row: None (OCCT's rule takes the share)."""
+def test_a_straight_blend_trimmed_otherwise_takes_its_share_by_greens_theorem(monkeypatch):
+    """End faces that cut the blend obliquely (no iso-lines), and a face on half of a
+    straight blend's surface across: the share by Green's theorem over the face's
+    pcurves (``volumes._straight_green``), against OCCT's adaptive rule at eps 1e-13
+    about the insertion's point and two far ones, within 1e-10.  Poles moved off the
+    line by 1e-9 of the part, and weights that change along a row: None (OCCT's rule
+    takes the share)."""
     from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+    from OCP.gp import gp_Pnt
 
     from cq_vrfillet import volumes
 
     slanted = _straight_shares(monkeypatch, _slanted_ends, laws.constant(1.0))
-    assert slanted and all(share is None for _, share, _, _, _, _ in slanted)
+    assert slanted
+    for face, share, occt, ours, _, _ in slanted:
+        assert share is not None and share == ours[0]
+        for reference, value in zip(occt, ours):
+            assert abs(value - reference) <= 1e-10 * max(1.0, abs(reference)), (value, reference)
     monkeypatch.undo()
 
     ((face, share, _, _, surface, arrays),) = _straight_shares(monkeypatch, _box, laws.constant(1.0))
     assert share is not None and arrays is not None
     half = BRepBuilderAPI_MakeFace(surface, 0.0, 0.5, 0.2, 0.8, 1e-7).Face()
-    assert volumes.straight_share(half, np.zeros(3)) is None
     poles, weights = (np.array(a) for a in arrays)
     flat = surface.VKnotSequence()
     knots = np.array([flat.Value(i) for i in range(flat.Lower(), flat.Upper() + 1)])
-    assert volumes.straight_direction(poles, weights, knots, surface.VDegree()) is not None
+    direction = volumes.straight_direction(poles, weights, knots, surface.VDegree())
+    assert direction is not None
+    x0 = np.array([1.0, -2.0, 3.0])
+    theirs = BRepGProp_Vinert(BRepGProp_Face(half), BRepGProp_Domain(half), gp_Pnt(*x0.tolist()), 1e-13).Mass()
+    ours = volumes._straight_green(half, poles, weights, direction, x0, 1e-13)
+    assert ours == pytest.approx(theirs, rel=1e-10, abs=1e-12)
     moved = poles.copy()
     moved[2, 4, 1] += 1e-9 * np.ptp(poles.reshape(-1, 3), axis=0).max()
     uneven = weights.copy()
