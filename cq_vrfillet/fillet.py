@@ -159,12 +159,14 @@ def _find_image(solid: TopoDS_Shape, original: TopoDS_Edge, tol: float) -> TopoD
     return found
 
 
-def _shared_vertex(a: TopoDS_Edge, b: TopoDS_Edge):
+def _shared_vertices(a: TopoDS_Edge, b: TopoDS_Edge) -> List[Any]:
+    """The vertices two edges share: none, one, or both ends (two edges closing a loop,
+    a D-shaped face's arc and line)."""
+    shared = []
     for va in subshapes(a, TopAbs_VERTEX):
-        for vb in subshapes(b, TopAbs_VERTEX):
-            if va.IsSame(vb):
-                return va
-    return None
+        if any(va.IsSame(vb) for vb in subshapes(b, TopAbs_VERTEX)) and not any(va.IsSame(v) for v in shared):
+            shared.append(va)
+    return shared
 
 
 def _tangent_at(a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any, angle: float = 1e-3) -> bool:
@@ -225,34 +227,32 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
             i = parent[i]
         return i
 
-    for a in range(len(edges)):
-        for b in range(a + 1, len(edges)):
-            vertex = _shared_vertex(edges[a], edges[b])
-            if vertex is None:
-                continue
-            if _same_faces(solid, edges[a], edges[b]) or _continues_across(solid, edges[a], edges[b], vertex):
-                parent[root(b)] = root(a)
-                continue
-            p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
-            if _tangent_at(edges[a], edges[b], vertex):
-                raise CornerError(
-                    f"edges {indices[a]} and {indices[b]} continue each other tangentially at {p} but between "
-                    f"different faces: a blend that passes from one pair of faces to another is not "
-                    f"supported yet; fillet them in separate calls"
-                )
-            there = [i for i, e in enumerate(edges) if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX))]
-            if len(there) == 2 and mitre_possible(solid, edges[a], edges[b], vertex):
-                junctions.append(((a, b), vertex))
-                continue
-            if len(there) == 3 and sphere_corner_possible(solid, vertex):
-                if hash(vertex) not in at_corner:
-                    at_corner.add(hash(vertex))
-                    junctions.append((tuple(there), vertex))
-                continue
+    pairs = [(a, b, vertex) for a in range(len(edges)) for b in range(a + 1, len(edges))
+             for vertex in _shared_vertices(edges[a], edges[b])]
+    for a, b, vertex in pairs:
+        if _same_faces(solid, edges[a], edges[b]) or _continues_across(solid, edges[a], edges[b], vertex):
+            parent[root(b)] = root(a)
+            continue
+        p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
+        if _tangent_at(edges[a], edges[b], vertex):
             raise CornerError(
-                f"edges {indices[a]} and {indices[b]} meet at the vertex at {p}: a corner patch "
-                f"would be needed there (not supported yet); fillet them in separate calls"
+                f"edges {indices[a]} and {indices[b]} continue each other tangentially at {p} but between "
+                f"different faces: a blend that passes from one pair of faces to another is not "
+                f"supported yet; fillet them in separate calls"
             )
+        there = [i for i, e in enumerate(edges) if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX))]
+        if len(there) == 2 and mitre_possible(solid, edges[a], edges[b], vertex):
+            junctions.append(((a, b), vertex))
+            continue
+        if len(there) == 3 and sphere_corner_possible(solid, vertex):
+            if hash(vertex) not in at_corner:
+                at_corner.add(hash(vertex))
+                junctions.append((tuple(there), vertex))
+            continue
+        raise CornerError(
+            f"edges {indices[a]} and {indices[b]} meet at the vertex at {p}: a corner patch "
+            f"would be needed there (not supported yet); fillet them in separate calls"
+        )
     groups: dict = {}
     for i in range(len(edges)):
         groups.setdefault(root(i), []).append(i)

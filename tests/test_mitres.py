@@ -411,3 +411,28 @@ def _assert_in_place_like_occt(make, selector, law, monkeypatch, exact=None) -> 
     assert abs(after - faces_sum(theirs)) <= 2e-9 * abs(faces_sum(theirs) - before)
     if exact is not None:
         assert abs(after - exact) <= 1e-10 * abs(exact - before)
+
+
+def _d_shaft():  # a shaft with a flat: its top loop an arc and a line meeting at two sharp corners
+    return cq.Workplane().circle(5).extrude(8).cut(cq.Workplane().center(4, 0).rect(2, 12).extrude(8))
+
+
+@pytest.mark.parametrize("law", [laws.constant(0.8), laws.chord(1.0)], ids=["constant", "chord"])
+def test_a_d_shafts_top_loop_of_two_edges_meets_in_two_mitres(law, monkeypatch):
+    """A flat on a round shaft: the top loop is an arc and a line that share both their
+    vertices, so the two blends meet in two mitres (before, the second vertex was taken
+    for an open end and the sewn shell came out open).  Put in place, valid, tangent,
+    with OCCT's face count; for the constant law, OCCT's volume to 1e-8 of the change."""
+    from cq_vrfillet import in_place
+
+    taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
+    part = _d_shaft()
+    before = volume(part.findSolid().wrapped, 1e-12)
+    ours = part.edges(">Z").vrfillet(law).val()
+    assert taken and all(made is not None for made in taken)
+    assert ours.isValid() and len(blend_faces(ours)) == 2 and continuity(ours).ok
+    theirs = part.edges(">Z").fillet(float(law(RIGHT))).val()
+    assert len(ours.Faces()) == len(theirs.Faces())
+    if law.name.startswith("constant"):
+        change = volume(theirs.wrapped, 1e-12) - before
+        assert abs(volume(ours.wrapped, 1e-12) - before - change) <= 1e-8 * abs(change)
