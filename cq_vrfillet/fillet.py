@@ -551,28 +551,38 @@ def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
     """Chains whose blends meet in mitres, made and put into the solid together
     (:func:`cq_vrfillet.mitres.insert_mitred_blends`)."""
     solid = current
-    made = []
+    law, kind, tol, margin, march_options, _, row_tol = args
+    made: List[_Prepared] = []
+    blend_of = {}  # a selected edge's index: its blend's
+    across = False  # a chain across faces among them: its blends join at cross sections
+    wheres: List[str] = []
     for chain in chains:
         index, where = _where(chain, topo_edges, indices)
+        wheres.append(where)
         completed = _complete_chain(solid, [_find_image(solid, topo_edges[i], 1e-6) for i in chain])
-        if not all(_same_faces(solid, completed[0], e) for e in completed[1:]):
-            raise CornerError(f"{where}: a chain across faces that ends in a mitre is not supported yet; fillet "
-                              f"its edges in separate calls")
-        made.append(_prepare(solid, completed, index, where, args))
-    where = " and ".join(m.where for m in made) if len(made) <= 3 else \
-        f"{made[0].where} and the {len(made) - 1} other edges it meets at corners"
+        if all(_same_faces(solid, completed[0], e) for e in completed[1:]):
+            blend_of.update({i: len(made) for i in chain})
+            made.append(_prepare(solid, completed, index, where, args))
+            continue
+        across = True
+        parts = _prepare_across(solid, completed, law, kind, tol, row_tol, where, index, margin, march_options)
+        for i in chain:
+            image = _find_image(solid, topo_edges[i], 1e-6)
+            blend_of[i] = len(made) + next(k for k, part in enumerate(parts) if part.chain[0].IsSame(image))
+        made.extend(parts)
+    where = " and ".join(wheres) if len(wheres) <= 3 else \
+        f"{wheres[0]} and the {len(wheres) - 1} other chains it meets at corners"
     if len({m.convex for m in made}) != 1:
         raise CornerError(f"{where}: convex and concave blends meeting in a mitre are not supported yet; fillet "
                           f"them in separate calls")
-    chain_of = {i: k for k, chain in enumerate(chains) for i in chain}
     edges, owners = [], []
     for k, m in enumerate(made):
         edges += m.chain
         owners += [k] * len(m.chain)
     try:
         result, change = insert_mitred_blends(solid, edges, [m.face for m in made], owners, [m.inside for m in made],
-                                              [Junction(v, *(chain_of[i] for i in edges)) for edges, v in mitres],
-                                              where=where)
+                                              [Junction(v, *(blend_of[i] for i in edges)) for edges, v in mitres],
+                                              where=where, in_place_only=across)
     except OverlapError as exc:  # name the two blends
         raise _overlap_named(exc, made) from None
     _check_volume_moved(change, made[0].convex, where)
@@ -717,9 +727,27 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
                          margin: Optional[float], march_options: dict) -> TopoDS_Shape:
     """A tangent chain along one face whose other face changes tangent-continuously from
     edge to edge (a rounded box's top loop, or part of it): one spine segment and one
-    blend face per edge, each running exactly up to where its foot crosses onto the next
-    face.  At the ends of an open chain the end segments run on past the end vertex by
-    ``margin`` and the end faces trim them, as for a single edge."""
+    blend face per edge (:func:`_prepare_across`), put in together."""
+    parts = _prepare_across(current, chain, law, kind, tol, row_tol, where, index, margin, march_options)
+    convexity = {part.convex for part in parts}
+    if len(convexity) != 1:
+        raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
+    ends = chain_end_vertices(chain)
+    result, change = insert_blend_chain(current, chain, [part.face for part in parts], [part.inside for part in parts],
+                                        list(range(len(chain))), not ends, index, where=where)
+    _check_volume_moved(change, convexity.pop(), where)
+    if records is not None:
+        records.extend(part.record for part in parts)
+    return result
+
+
+def _prepare_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: RadiusLaw, kind: str, tol: float,
+                    row_tol: float, where: str, index: int, margin: Optional[float], march_options: dict
+                    ) -> List[_Prepared]:
+    """The blends of a chain across faces, one per edge, each running exactly up to where
+    its foot crosses onto the next face; at the ends of an open chain the end segments run
+    on past the end vertex by ``margin``, for the end faces (or the mitres there) to trim
+    them, as for a single edge."""
     from dataclasses import replace
 
     common = _common_face(current, chain)
@@ -727,7 +755,7 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
         raise CornerError(f"{where}: the tangent chain has no face in common along it; not supported yet")
     _check_chain_ends(current, chain, where)
     ends = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in chain_end_vertices(chain)]
-    blends, insides, convexity = [], [], set()
+    parts = []
     for edge in chain:
         vertices = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in subshapes(edge, TopAbs_VERTEX)]
         outer = [p for p in vertices if any(np.linalg.norm(p - e) < 1e-9 for e in ends)]
@@ -755,17 +783,8 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
         except VRFilletError as exc:
             _prefix(exc, where)
             raise
-        convexity.add(setup.convex)
-        blends.append(face)
-        insides.append(inside)
-        if records is not None:
-            records.append(record)
-    if len(convexity) != 1:
-        raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
-    result, change = insert_blend_chain(current, chain, blends, insides, list(range(len(chain))), not ends, index,
-                                where=where)
-    _check_volume_moved(change, convexity.pop(), where)
-    return result
+        parts.append(_Prepared([edge], face, inside, False, setup.convex, index, where, record))
+    return parts
 
 
 def _trim_past_join(P: Any, Q: Any, spine: Any, outer: np.ndarray, inner: Optional[np.ndarray]) -> Any:

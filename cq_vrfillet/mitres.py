@@ -342,7 +342,7 @@ def _feet_apart(third: TopoDS_Edge, first, second) -> float:
 
 def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
                          inside_points: Sequence[np.ndarray], mitres: Sequence[Junction], tol: float = 1e-6,
-                         where: str = "") -> Tuple[TopoDS_Shape, float]:
+                         where: str = "", in_place_only: bool = False) -> Tuple[TopoDS_Shape, float]:
     """Put blends that meet in mitres into the solid: the new solid and its volume less
     the old one's.
 
@@ -395,6 +395,10 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         if made is not None:
             log.debug("%s: %d blends in %d mitres put in place", where, len(blends), len(mitres))
             return made
+    if in_place_only:
+        raise CornerError(f"{where}: the blends of a chain across faces that ends in a mitre could not be put in "
+                          f"with the faces around them rebuilt, and no other way is supported yet; fillet the "
+                          f"chain and the edges it meets in separate calls")
     reached, untouched = T._reached(shape, tools, tol)
     T._give_linkage_pcurves(blends, tools, reached, tol)
     T._give_pcurves(reached, tools, tol)

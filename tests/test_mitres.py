@@ -436,3 +436,29 @@ def test_a_d_shafts_top_loop_of_two_edges_meets_in_two_mitres(law, monkeypatch):
     if law.name.startswith("constant"):
         change = volume(theirs.wrapped, 1e-12) - before
         assert abs(volume(ours.wrapped, 1e-12) - before - change) <= 1e-8 * abs(change)
+
+
+@pytest.mark.parametrize("rounded", ["|Z and >X", "|Z and (>X or >Y)"], ids=["two-rounded", "three-rounded"])
+@pytest.mark.parametrize("law", [laws.constant(0.8), laws.chord(1.0)], ids=["constant", "chord"])
+def test_chains_across_faces_end_in_mitres(rounded, law, monkeypatch):
+    """A box with two (or three) of its vertical edges rounded: its top loop is a chain
+    across faces (line, arc, line, …, one blend an edge, joined at cross sections) whose
+    ends meet the loop's other edges (or each other) in mitres at the sharp corners.
+    Before, a CornerError; now in place, valid, tangent, every law kept, with OCCT's
+    face count and (constant law) OCCT's volume to 1e-8 of the change."""
+    from cq_vrfillet import in_place
+
+    taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
+    part = cq.Workplane().box(10, 8, 4).edges(rounded).fillet(1.5)
+    before = volume(part.findSolid().wrapped, 1e-12)
+    ours = part.edges(">Z").vrfillet(law).val()
+    assert taken and all(made is not None for made in taken)
+    edges = len(part.edges(">Z").vals())
+    report = continuity(ours)
+    assert ours.isValid() and len(blend_faces(ours)) == edges and report.ok
+    assert [r.law_name for r in report.law_residuals] == [law.name] * edges
+    theirs = part.edges(">Z").fillet(float(law(RIGHT))).val()
+    assert len(ours.Faces()) == len(theirs.Faces())
+    if law.name.startswith("constant"):
+        change = volume(theirs.wrapped, 1e-12) - before
+        assert abs(volume(ours.wrapped, 1e-12) - before - change) <= 1e-8 * abs(change)
