@@ -592,12 +592,14 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
 
 
 def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", centre: np.ndarray, radius: float,
-                  samples: int = 13, degree: int = 7, target: float = 1e-10, max_samples: int = 97
+                  samples: int = 21, degree: int = 7, target: float = 1e-9, max_samples: int = 161
                   ) -> Optional[Tuple[List[TopoDS_Edge], TopoDS_Face, List[Tuple]]]:
     """The sphere's piece bounded by the three blends' cross sections (blend surface, β)
     at a corner, and the arcs as edges: each with its exact pcurve on its blend (the
     line β) and on the sphere the interpolation of its points' radial feet in (u, v), at
-    Chebyshev–Lobatto values of α, doubling until within ``target`` of the feet halfway;
+    Chebyshev–Lobatto values of α, doubling until within ``target`` of the feet halfway
+    (the 1e-9 the base faces' pcurves are held to, ``pcurves.PCURVE_TARGET``: 21 samples
+    meet it on a box's and a pentagonal prism's corners, where 13 needed 25 for 1e-10);
     the arcs' ends meeting on a face share one vertex.  The edges' tolerance covers the
     arcs' distance from the sphere (at least 1e-7).  Returns the arcs, the piece, and at
     each shared vertex the two arcs' ends ((arc, 0 or 1 for α), twice) and the vertex;
