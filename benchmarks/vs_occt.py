@@ -141,9 +141,9 @@ CASES = [
          (laws.arc_length(1.0, r_max=8.0), laws.chord(0.8))),
     Case("box top loop, 4 mitres", lambda: _selected(cq.Workplane().box(10, 8, 4).edges(">Z")), 1.0),
     Case("box 12 edges, 8 spheres", lambda: _selected(cq.Workplane().box(10, 8, 4).edges()), 1.0),
-    Case("D-shaft top loop, 2 mitres", lambda: _selected(cq.Workplane().circle(5).extrude(8).cut(
+    Case("D-shaft loop, 2 mitres", lambda: _selected(cq.Workplane().circle(5).extrude(8).cut(
         cq.Workplane().center(4, 0).rect(2, 12).extrude(8)).edges(">Z")), 0.8),
-    Case("rounded box top, across + mitres", lambda: _selected(cq.Workplane().box(10, 8, 4).edges("|Z and >X")
+    Case("round box top, mitres", lambda: _selected(cq.Workplane().box(10, 8, 4).edges("|Z and >X")
                                                                 .fillet(1.5).edges(">Z")), 0.8),
     Case("bracket convex edge", _bracket([bracket_example.EDGES["convex upright top, inner"]]), math.sqrt(2.0)),
     Case("bracket concave edge", _bracket([bracket_example.EDGES["concave plate/upright, front piece"]]),
