@@ -670,19 +670,30 @@ def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], to
 SHARE_EPS = 1e-8
 
 
-def _share(faces: Sequence[TopoDS_Face], near: FloatArray, points: Optional[Sequence[FloatArray]] = None
-           ) -> Optional[float]:
+def _share(faces: Sequence[TopoDS_Face], near: FloatArray, points: Optional[Sequence[FloatArray]] = None,
+           closure: float = 1e-12) -> Optional[float]:
     """:func:`faces_volume`, or None where OCCT's adaptive rule trips on a face; with
     ``points`` (one a face), each face's share taken about its own point when far and
-    moved to ``near`` (:func:`cq_vrfillet.volumes.shares_about`)."""
+    moved to ``near`` (:func:`cq_vrfillet.volumes.shares_about`).  ``closure``: as for
+    :func:`cq_vrfillet.volumes.faces_volume`."""
     try:
         if points is not None and len(points) == len(faces):
             return shares_about(faces, points, near, SHARE_EPS)
-        return faces_volume(faces, near, SHARE_EPS)
+        return faces_volume(faces, near, SHARE_EPS, closure)
     except Exception as exc:  # noqa: BLE001 - OCCT's own failures only
         if not raised_by_occt(exc):
             raise
         return None
+
+
+#: how far the pcurves of an in-place insertion's strip may miss each other at a vertex
+#: for its planar share in closed form: at a join of a chain across faces the two blends'
+#: linkage pieces end within the fit's error of one cross section (7e-10 on a rounded
+#: box's top loop), so their pcurves miss by that.  Bridged either way the area moves by
+#: at most the gap times the face's size, held to this part of the area (there 1.2e-10
+#: to 8.9e-10 of OCCT's rule at eps 1e-13), under the 1e-8 that rule is held to
+#: (SHARE_EPS); OCCT's rule took 5 ms on such a strip
+STRIP_CLOSURE = 1e-9
 
 
 def _volume_change(before: TopoDS_Shape, after: TopoDS_Shape, untouched: Sequence[TopoDS_Face],

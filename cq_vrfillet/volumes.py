@@ -40,21 +40,23 @@ def volume(shape: TopoDS_Shape, eps: float = 1e-9) -> float:
     return float(props.Mass())
 
 
-def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e-9) -> float:
+def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e-9, closure: float = 1e-12
+                 ) -> float:
     """Σ ∫ (x − x0)·n dA / 3 over faces (oriented as in their solid), x0 = ``near``: by the
     divergence theorem a closed solid's volume for any x0, and for the faces a change
     replaces, that change's share.  A plane's share is closed-form
     (:func:`_planar_share`), a cylinder's a 1-D rule on its pcurves refined until it
     holds (:func:`_curved_share`); the other faces' come from OCCT's adaptive rule
-    (relative error ``eps`` a face), as do the planes and cylinders those leave.  Raises
-    what OCCT's adaptive rule raises."""
+    (relative error ``eps`` a face), as do the planes and cylinders those leave.
+    ``closure``: how far a plane's pcurves may miss each other at a vertex
+    (:func:`_signed_area`).  Raises what OCCT's adaptive rule raises."""
     # one face at a time about the one point: BRepGProp.VolumeProperties on an open set
     # of faces takes its own reference and is not additive (one face alone gives 0)
     x0 = np.asarray(near, dtype=float)
     point = gp_Pnt(*x0.tolist())
     total = 0.0
     for face in faces:
-        share = _planar_share(face, x0)
+        share = _planar_share(face, x0, closure)
         if share is None:
             share = _curved_share(face, x0)
         if share is None:
@@ -67,13 +69,14 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
     return float(total)
 
 
-def _planar_share(face: TopoDS_Face, near: FloatArray) -> Optional[float]:
+def _planar_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12) -> Optional[float]:
     """A planar face's ∫ (x − x0)·n dA / 3: on a plane (x − x0)·n is the plane's signed
     distance from x0 along the face's outward normal, so the share is that distance
     times the face's area / 3, the area a 1-D integral over the face's pcurves
     (:func:`_signed_area`).  OCCT's adaptive rule integrates the same plane in 2-D and
     costs 6 ms on a strip bounded by a 512-span B-spline.  None when the face is not a
-    plane, its location scales, or an edge's pcurve is of a kind not integrated here.
+    plane, its location scales, an edge's pcurve is of a kind not integrated here, or
+    the boundary does not close to ``closure`` (:func:`_signed_area`).
 
     The plane's parameters are lengths along its frame's X and Y directions (its frame
     may be left-handed: the parameters' normal is X × Y, not the frame's direction).
@@ -85,7 +88,7 @@ def _planar_share(face: TopoDS_Face, near: FloatArray) -> Optional[float]:
     origin = np.array(frame.Location().Coord())
     (xx, xy, xz), (yx, yy, yz) = frame.XDirection().Coord(), frame.YDirection().Coord()
     normal = np.array([xy * yz - xz * yy, xz * yx - xx * yz, xx * yy - xy * yx])  # D1u × D1v
-    area = _signed_area(face)
+    area = _signed_area(face, closure)
     if area is None:
         return None
     return float((origin - near) @ normal) * area / 3.0

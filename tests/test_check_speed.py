@@ -50,9 +50,9 @@ def _shares_taken(make, radius: float):
     seen = []
     original = topology.faces_volume
 
-    def record(faces, near, eps=1e-9):
+    def record(faces, near, eps=1e-9, closure=1e-12):
         seen.extend((f, np.asarray(near, dtype=float)) for f in faces)
-        return original(faces, near, eps)
+        return original(faces, near, eps, closure)
 
     wp = make()
     topology.faces_volume = record
@@ -349,7 +349,7 @@ def test_straight_shares_of_mitred_blends_are_occts_rule(make, selector, monkeyp
     against OCCT's adaptive rule at eps 1e-13, to 1e-11 of the share."""
     original, checked = topology._share, []
 
-    def spy(faces, near, points=None):
+    def spy(faces, near, points=None, closure=1e-12):
         for face in faces:
             if volumes._our_blend(face) is None or volumes._on_rectangle(face, BRepTools.UVBounds_s(face), 1e-12):
                 continue
@@ -359,8 +359,34 @@ def test_straight_shares_of_mitred_blends_are_occts_rule(make, selector, monkeyp
                                           1e-13).Mass()
                 assert ours is not None and ours == pytest.approx(theirs, rel=1e-11, abs=1e-12)
                 checked.append(face)
-        return original(faces, near, points)
+        return original(faces, near, points, closure)
 
     monkeypatch.setattr(topology, "_share", spy)
     make().faces(selector).edges().vrfillet(laws.chord(1.2))
     assert len(checked) >= 8
+
+
+@pytest.mark.parametrize("rounded", ["|Z", "|Z and >X"], ids=["closed-loop", "ending-in-mitres"])
+def test_strips_across_joins_take_their_planar_share_in_closed_form(rounded, monkeypatch):
+    """A chain across faces (a rounded box's top loop, closed or ending in mitres): at its
+    joins the two blends' linkage pieces end within the fit's error of one cross
+    section, so the top face's strip has pcurves that miss each other by about 7e-10.
+    Held to ``topology.STRIP_CLOSURE`` instead of 1e-12, its planar share is closed-form
+    (not OCCT's rule, 5 ms), and agrees with OCCT's rule at eps 1e-13 to 1e-9 of it."""
+    original, checked = topology._share, []
+
+    def spy(faces, near, points=None, closure=1e-12):
+        if closure == topology.STRIP_CLOSURE:
+            for face in faces:
+                if BRep_Tool.Surface_s(face).__class__.__name__ != "Geom_Plane":
+                    continue
+                ours = volumes._planar_share(face, near, closure)
+                theirs = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*near.tolist()),
+                                          1e-13).Mass()
+                assert ours is not None and ours == pytest.approx(theirs, rel=1e-9, abs=1e-10)
+                checked.append(volumes._planar_share(face, near) is None)  # declined at 1e-12
+        return original(faces, near, points, closure)
+
+    monkeypatch.setattr(topology, "_share", spy)
+    cq.Workplane().box(10, 8, 4).edges(rounded).fillet(1.5).edges(">Z").vrfillet(laws.constant(0.8))
+    assert checked and any(checked)

@@ -261,9 +261,9 @@ def test_planar_shares_of_an_insertion(make, monkeypatch):
     seen = []
     original = topology.faces_volume
 
-    def record(faces, near, eps=1e-9):
+    def record(faces, near, eps=1e-9, closure=1e-12):
         seen.extend((f, np.asarray(near, dtype=float)) for f in faces)
-        return original(faces, near, eps)
+        return original(faces, near, eps, closure)
 
     monkeypatch.setattr(topology, "faces_volume", record)
     wp = make()
