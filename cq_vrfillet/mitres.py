@@ -349,11 +349,18 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     ``chain``: the edges the blends replace, ``owners[i]`` the blend of ``chain[i]``
     (:class:`cq_vrfillet.topology.BlendFace`, each untrimmed past its edge's ends);
     ``mitres``: where two of them meet in a mitre, or three on a corner's sphere
-    (:func:`_sphere_corner`, whose sphere piece joins the new faces; the volume change
-    is then the two solids' difference).  The chain's other ends are cut by their end
-    faces as an open chain's are (:func:`cq_vrfillet.topology.insert_blend_chain`),
-    where the end face covers the corner between the vertex and the cut; an end face
-    that does not (a cap would be needed beside a mitre) raises CornerError."""
+    (:func:`_sphere_corner`, whose sphere piece joins the new faces).  The chain's other
+    ends are cut by their end faces as an open chain's are
+    (:func:`cq_vrfillet.topology.insert_blend_chain`), where the end face covers the
+    corner between the vertex and the cut; an end face that does not (a cap would be
+    needed beside a mitre) raises CornerError.
+
+    The blends go in with the faces around them rebuilt in place
+    (:func:`cq_vrfillet.in_place.insert_in_place`, the mitres and corners as joins) where
+    every mitre was traced and every sphere made with its arcs' pcurves; else, or where
+    that declines, by the General Fuse of the faces the linkage curves and end cuts
+    reach, each blend bounded by its cuts (:func:`_bounded_blend`), and sewing.  The
+    volume change is the new faces' shares less the reached faces'."""
     cuts: List[List[List[TopoDS_Edge]]] = [[] for _ in blends]  # each blend's cut curves, end by end
     patches: List[TopoDS_Face] = []  # the corners' spheres
     exact_arcs = True  # every sphere's arcs with their pcurves on it (else the split's, sharpened)
@@ -415,18 +422,15 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         for k in mitre.blends:
             partners[k].update(mitre.blends)
     linkage_boxes = T._linkage_boxes(blends)
-    kept, dropped = list(untouched), []
+    kept = list(untouched)
     for face in subshapes(split, TopAbs_FACE):
         edge_keys = {hash(edge) for edge in subshapes(face, TopAbs_EDGE)}
         vertex_keys = {hash(v) for v in subshapes(face, TopAbs_VERTEX)}
         strip_of = {strip_owner[key] for key in edge_keys if key in strip_owner}
-        if strip_of:  # a strip that held a chain edge: no other blend's linkage but a mitre partner's on it
+        if strip_of:  # a strip that held a chain edge goes: no other blend's linkage but a mitre partner's on it
             T._check_apart(face, min(strip_of), blends, tol, where, linkage_boxes,
                            allowed=set().union(*(partners[k] for k in strip_of)))
-            dropped.append(face)
-        elif any(ck & edge_keys and vk & vertex_keys for vk, ck in corner_keys):
-            dropped.append(face)  # an end face's corner, cut away
-        else:
+        elif not any(ck & edge_keys and vk & vertex_keys for vk, ck in corner_keys):  # (an end face's corner goes)
             kept.append(face)
     for blend, inside_point, blend_cuts in zip(blends, inside_points, cuts):
         bounded = _bounded_blend(blend, blend_cuts)
