@@ -394,6 +394,12 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         if i < 0:
             p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
             raise SelectionError(f"the edge at {p} is not an edge of the shape")
+    for k, e in enumerate(topo_edges):  # before the corners are judged: a seam beside a rim is no corner
+        count = len(faces_of_edge(solid, e))
+        if count != 2:
+            where = _where([k], topo_edges, indices)[1]
+            p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
+            raise SelectionError(f"{where}: edge at {p} bounds {count} face(s) of the shape; a fillet needs exactly two")
     chains, mitres = _chains(solid, topo_edges, indices)
     chains = _one_chain_a_loop(solid, chains, topo_edges)
     current = solid

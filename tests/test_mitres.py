@@ -462,3 +462,16 @@ def test_chains_across_faces_end_in_mitres(rounded, law, monkeypatch):
     if law.name.startswith("constant"):
         change = volume(theirs.wrapped, 1e-12) - before
         assert abs(volume(ours.wrapped, 1e-12) - before - change) <= 1e-8 * abs(change)
+
+
+def test_a_seam_beside_a_rim_is_named_as_a_seam_not_a_corner():
+    """A cylinder's seam line selected with its top rim: the seam bounds one face (the
+    cylinder, on both sides), so the SelectionError names it, before the two edges'
+    shared vertex could be judged a corner (it was a CornerError: a cone's seam and rim,
+    32 of the fuzz's calls); the part is untouched."""
+    part = cq.Workplane().circle(3).extrude(5)
+    before = volume(part.findSolid().wrapped)
+    seam = [e for e in part.edges().vals() if e.geomType() == "LINE"]
+    with pytest.raises(vr.SelectionError, match=r"edge \d+ \(midpoint \[3\.0, 0\.0, 2\.5\]\): .*bounds 1 face\(s\)"):
+        vr.vr_fillet(part.val(), seam + part.edges(">Z").vals(), laws.constant(0.5))
+    assert volume(part.findSolid().wrapped) == before
