@@ -1,6 +1,6 @@
 """Corners: blends that meet in mitres and on spheres, against OCCT's fillet of the same edges.
 
-Three parts, each filleted in one ``vrfillet`` call:
+Five parts, each filleted in one ``vrfillet`` call:
 
 - a box's top loop (``box.edges(">Z")``) with ``chord(3.0)``: at each corner the two top
   edges' blends cross along a mitre, the vertical edge there stays sharp;
@@ -8,15 +8,21 @@ Three parts, each filleted in one ``vrfillet`` call:
   blends end on the ball that touches the three faces, and a piece of its sphere closes
   the corner;
 - every edge of a pentagonal prism with ``constant(0.6)``: mitres nowhere, spheres at its
-  ten corners, whose edges meet at 108° and 90°.
+  ten corners, whose edges meet at 108° and 90°;
+- the top loop of a shaft with a flat (a D-shaft) with ``chord(1.2)``: an arc and a line
+  that share both their vertices, so their blends meet in two mitres;
+- the top loop of a box with its two right vertical edges rounded, with
+  ``arc_length(1.2)``: a chain across faces (line, arc, line, arc, line), one blend an
+  edge, joined at cross sections, whose ends meet the left edge's blend in mitres.
 
-Every edge of the boxes is at 90°, so each θ law is OCCT's constant radius law(π/2) there:
+Every selected edge is at 90°, so each θ law is OCCT's constant radius law(π/2) there:
 OCCT's fillet of the same edges is the reference volume.  The results are written to STEP
 with each blend face named by its law (``vr.export_step``) and read back
 (``vr.import_step``), and the continuity check measures the laws on the faces read back.
 
 Writes ``out/corners_lid.step``, ``out/corners_box.step``, ``out/corners_prism.step``,
-``out/corners.png`` and ``out/corners.json``.
+``out/corners_shaft.step``, ``out/corners_rounded.step``, ``out/corners.png`` and
+``out/corners.json``.
 
 Run: ``python examples/corners.py`` (``make demo`` does).
 """
@@ -46,6 +52,12 @@ PARTS = [
      laws.arc_length(1.0)),
     ("pentagonal prism, 15 edges", "corners_prism", lambda: cq.Workplane().polygon(5, 16).extrude(5),
      lambda wp: wp.edges(), laws.constant(0.6)),
+    ("D-shaft top loop, 2 mitres", "corners_shaft",
+     lambda: cq.Workplane().circle(8).extrude(12).cut(cq.Workplane().center(7, 0).rect(4, 20).extrude(12)),
+     lambda wp: wp.edges(">Z"), laws.chord(1.2)),
+    ("rounded box top, across + mitres", "corners_rounded",
+     lambda: cq.Workplane().box(20, 14, 6).edges("|Z and >X").fillet(3.0), lambda wp: wp.edges(">Z"),
+     laws.arc_length(1.2)),
 ]
 
 
@@ -59,7 +71,7 @@ def main() -> int:
         seconds = time.perf_counter() - start
         m = measure(part, filleted, law, step=OUT / f"{stem}.step", seconds=seconds)
         m["law"] = law.name
-        radius = float(law(math.pi / 2))  # the boxes' edges are at 90°; the prism's law is constant
+        radius = float(law(math.pi / 2))  # the edges are at 90° but the prism's, whose law is constant
         occt = pick(make()).fillet(radius).val()
         m["occt_constant_fillet"] = {"radius": radius, "valid": bool(occt.isValid()), "faces": len(occt.Faces()),
                                      "volume_rel_diff": abs(m["volume_after"] - volume(occt.wrapped))
@@ -73,7 +85,8 @@ def main() -> int:
             m["faces_after"] == len(occt.Faces())
         panels.append({"shape": filleted.val(), "view": (30.0, -55.0), "title": name, "zoom": 0.95})
     render_panels(panels, OUT / "corners.png", columns=3, panel_size=(4.0, 3.4),
-                  suptitle="Corners: mitres (left), spheres (middle, right); blends orange, corner spheres grey")
+                  suptitle="Corners: mitres, spheres, a D-shaft's two mitres, a chain across faces ending in mitres; "
+                           "blends orange, corner spheres grey")
     write_json(OUT / "corners.json", report)
     print(f"wrote {OUT / 'corners.png'} and {OUT / 'corners.json'}")
     return 0 if ok else 1
