@@ -251,8 +251,9 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
     is singular and the other branch of their crossing starts: X itself is the
     linkages' crossing).  The 3-D points and both (α, β) pairs are interpolated by one
     B-spline of ``degree`` in s; the count doubles until the curve and both surfaces
-    along its pcurves agree within ``target`` halfway between samples, as the end cuts'
-    curves do (:func:`cq_vrfillet.cuts._plane_cut_edge`).  A box's mitres agree within
+    along its pcurves agree within ``target`` (times the mitre's chord, where that is
+    over 1: the same samples at 1000 times the size) halfway between samples, as the end
+    cuts' curves do (:func:`cq_vrfillet.cuts._plane_cut_edge`).  A box's mitres agree within
     1e-8 at 13 samples, 4.7e-10 at 17 and 1.3e-11 at 25; at 5e-8 (13 samples) a
     pentagonal prism's mitred top moved its volume by 3.8e-8 (1.7e-8 of the change).  None when the linkages do not
     meet so (within ``limit``), Newton does not settle, or the target is not met: the
@@ -282,6 +283,10 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
         return None
     a, b = touching[0]
     at_x, towards_f = meeting[a, b], meeting[1.0 - a, 1.0 - b]
+    # the target holds at unit size and grows with the mitre's (its chord X to F): the
+    # interpolation's error scales with the part, the samples it takes do not
+    reach = float(np.linalg.norm(evaluate[0](a, float(at_x[0]))[0] - evaluate[0](1.0 - a, float(towards_f[0]))[0]))
+    target *= max(1.0, reach)
     n = samples
     while True:
         s = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n))
@@ -609,6 +614,7 @@ def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", ce
     each shared vertex the two arcs' ends ((arc, 0 or 1 for α), twice) and the vertex;
     None where the arcs do not close one loop (the caller splits the whole sphere by
     them)."""
+    target *= max(1.0, radius)  # the interpolation's error scales with the part, its samples do not
     frame = sphere.Position()
     axes = np.array([frame.XDirection().Coord(), frame.YDirection().Coord(), frame.Direction().Coord()])
     curves = [surface.VIso(beta) for surface, beta in sections]

@@ -475,3 +475,28 @@ def test_a_seam_beside_a_rim_is_named_as_a_seam_not_a_corner():
     with pytest.raises(vr.SelectionError, match=r"edge \d+ \(midpoint \[3\.0, 0\.0, 2\.5\]\): .*bounds 1 face\(s\)"):
         vr.vr_fillet(part.val(), seam + part.edges(">Z").vals(), laws.constant(0.5))
     assert volume(part.findSolid().wrapped) == before
+
+
+@pytest.mark.parametrize("scale", [0.001, 1000.0], ids=["small", "large"])
+def test_mitres_at_a_thousandth_and_a_thousand_times_the_size(scale, monkeypatch):
+    """The same corners scaled: a box's mitred top loop is its exact volume to 1e-9 of
+    the change at 0.001× and at 1000× (OCCT's fillet is 3e-6 off at 0.001×), and a
+    D-shaft's two mitres are traced and go in place at both sizes (at 1000× the trace's
+    absolute target once failed it, and the General Fuse path left an open shell)."""
+    from cq_vrfillet import in_place, mitres
+
+    traced = recorded_returns(monkeypatch, mitres, "_traced_mitre")
+    taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
+    box = cq.Workplane().box(10 * scale, 8 * scale, 4 * scale)
+    r = 0.8 * scale
+    exact = -((1.0 - math.pi / 4.0) * r * r * 36.0 * scale - 4.0 * r ** 3 * (5.0 / 3.0 - math.pi / 2.0))
+    before = volume(box.findSolid().wrapped, 1e-13)
+    ours = box.edges(">Z").vrfillet(laws.constant(r)).val()
+    assert ours.isValid()
+    assert abs(volume(ours.wrapped, 1e-13) - before - exact) <= 1e-9 * abs(exact)
+    shaft = cq.Workplane().circle(5 * scale).extrude(8 * scale).cut(
+        cq.Workplane().center(4 * scale, 0).rect(2 * scale, 12 * scale).extrude(8 * scale))
+    result = shaft.edges(">Z").vrfillet(laws.constant(r)).val()
+    assert result.isValid() and len(result.Faces()) == len(shaft.edges(">Z").fillet(r).val().Faces())
+    assert len(traced) == 6 and all(made is not None for made in traced)
+    assert len(taken) == 2 and all(made is not None for made in taken)
