@@ -565,15 +565,15 @@ def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
     for chain in chains:
         index, where = _where(chain, topo_edges, indices)
         wheres.append(where)
-        completed = _complete_chain(solid, [_find_image(solid, topo_edges[i], 1e-6) for i in chain])
+        images = [_find_image(solid, topo_edges[i], 1e-6) for i in chain]
+        completed = _complete_chain(solid, images)
         if all(_same_faces(solid, completed[0], e) for e in completed[1:]):
             blend_of.update({i: len(made) for i in chain})
             made.append(_prepare(solid, completed, index, where, args))
             continue
         across = True
         parts = _prepare_across(solid, completed, law, kind, tol, row_tol, where, index, margin, march_options)
-        for i in chain:
-            image = _find_image(solid, topo_edges[i], 1e-6)
+        for i, image in zip(chain, images):
             blend_of[i] = len(made) + next(k for k, part in enumerate(parts) if part.chain[0].IsSame(image))
         made.extend(parts)
     where = " and ".join(wheres) if len(wheres) <= 3 else \

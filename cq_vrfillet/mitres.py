@@ -453,20 +453,18 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     def changed_faces(solid: TopoDS_Shape) -> List[TopoDS_Face]:
         return [f for f in subshapes(solid, TopAbs_FACE) if not untouched_map.Contains(f)]
 
-    def blends_in(solid: TopoDS_Shape) -> List:
-        changed = changed_faces(solid)
+    def blends_in(changed: Sequence[TopoDS_Face]) -> List:
         return [T._blend_face(changed, T.point_vertex(point), tol, blend.surface)
                 for blend, point in zip(blends, inside_points)]
 
-    def spheres_in(solid: TopoDS_Shape) -> List[TopoDS_Face]:
-        return [f for f in changed_faces(solid) if isinstance(BRep_Tool.Surface_s(f), Geom_SphericalSurface)]
-
     def sharpen(solid: TopoDS_Shape) -> None:  # the blends' pcurves on their base faces, before the check
-        faces = [face for face in blends_in(solid) if face is not None]
+        changed = changed_faces(solid)
+        faces = [face for face in blends_in(changed) if face is not None]
         # a mitre lies between two blends, on each by its traced (or the intersection's)
         # pcurve, and a sphere's arc made by _sphere_patch has its pcurve on the sphere:
         # no base face's
-        between = faces + (spheres_in(solid) if exact_arcs else [])
+        spheres = [f for f in changed if isinstance(BRep_Tool.Surface_s(f), Geom_SphericalSurface)]
+        between = faces + (spheres if exact_arcs else [])
         joins = [edge for face in faces for edge in subshapes(face, TopAbs_EDGE)
                  if sum(1 for other in between if any(edge.IsSame(e) for e in subshapes(other, TopAbs_EDGE))) > 1]
         for face in faces:
@@ -481,12 +479,13 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     # pieces tile their faces: on a pentagonal prism's top they do to 1.1e-8 of the
     # share, and the change was 1.8e-8 off the solids' difference.)
     near = np.asarray(inside_points[0], dtype=float)
-    blend_faces = blends_in(solid)
+    changed = changed_faces(solid)
+    blend_faces = blends_in(changed)
     if all(face is not None for face in blend_faces):
         blend_set = TopTools_IndexedMapOfShape()
         for face in blend_faces:
             blend_set.Add(face)
-        others = [face for face in changed_faces(solid) if not blend_set.Contains(face)]
+        others = [face for face in changed if not blend_set.Contains(face)]
         blends_share = T._share(blend_faces, near, inside_points)
         others_share, reached_share = T._share(others, near), T._share(reached, near)
         if blends_share is not None and others_share is not None and reached_share is not None:
