@@ -514,7 +514,7 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
         face = dataclasses.replace(face, circles=fit.contact_circles(local_tol))
     if not all(face.circles):  # the linkage curves as pcurves on curved base faces
         rows = None
-        if not isinstance(fit, RingCurves):  # the rows' knots and points, whose feet the pcurves go through
+        if not (isinstance(fit, RingCurves) and fit.closed):  # the rows' knots and points, whose feet the pcurves go through
             rows = (blend.knots, lambda alpha, beta: blend.evaluate([alpha], beta)[0])
         face = with_linkage_pcurves(face, fit, setup.face_p, setup.face_q, rows=rows)
     return face, _inside_point(face.surface, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)

@@ -141,6 +141,13 @@ def read_curve_arrays(spline) -> Tuple[FloatArray, FloatArray, Optional[FloatArr
     return knots, poles, weights, degree, periodic
 
 
+def greville(knots: FloatArray, degree: int, count: int) -> FloatArray:
+    """The Greville abscissae of a B-spline's ``count`` poles: the means of ``degree``
+    successive knots of its full knot vector ``knots``, from the second one on."""
+    windows = np.lib.stride_tricks.sliding_window_view(np.asarray(knots, dtype=float)[1:], degree)
+    return windows[:count].mean(axis=1)
+
+
 def occt_knots(knots: FloatArray, degree: int, periodic: bool) -> Tuple[FloatArray, FloatArray, int]:
     """Distinct knots, multiplicities and the number of distinct poles of a scipy spline.
 

@@ -42,7 +42,8 @@ FloatArray = np.ndarray
 
 @dataclass(frozen=True)
 class RingCurves:
-    """The exact centre and linkage curves of a ring about an axis, β ∈ [0, 1) once round.
+    """The exact centre and linkage curves of a ring about an axis: β ∈ [0, 1) once round,
+    or along an arc of the ring, β ∈ [0, 1] turning by ``span``.
 
     Attributes:
         P, Q: the base surfaces.
@@ -51,6 +52,8 @@ class RingCurves:
         turn: +1 or −1, the sense of rotation about ``axis`` in which β grows (that of
             the marched spine).
         radius: the ball's radius (constant), model units.
+        span: the angle turned from β = 0 to β = 1, radians: 2π once round, less along
+            an arc (an open spine's, from its first sample to its last).
     """
 
     P: Surface
@@ -64,10 +67,16 @@ class RingCurves:
     guess_q: FloatArray
     turn: float
     radius: float
+    span: float = 2.0 * math.pi
+
+    @property
+    def closed(self) -> bool:
+        """Whether the curves go once round (β = 1 is β = 0), not along an arc of them."""
+        return self.span == 2.0 * math.pi
 
     def _rotated(self, point: FloatArray, beta: ArrayLike) -> FloatArray:
-        """``point`` turned about the axis by 2πβ (Rodrigues), shape (len(beta), 3)."""
-        angle = self.turn * 2.0 * math.pi * np.atleast_1d(np.asarray(beta, dtype=float))
+        """``point`` turned about the axis by β times the span (Rodrigues), shape (len(beta), 3)."""
+        angle = self.turn * self.span * np.atleast_1d(np.asarray(beta, dtype=float))
         return _turned(point, self.origin, self.axis, angle)
 
     def sections(self, beta: ArrayLike):
@@ -79,7 +88,7 @@ class RingCurves:
             first = cross_sections(self.P, self.Q, _AtZero(self), np.zeros(1))
             object.__setattr__(self, "_first_section", first)
         beta = np.atleast_1d(np.asarray(beta, dtype=float))
-        angle = self.turn * 2.0 * math.pi * beta
+        angle = self.turn * self.span * beta
         # the four points and two directions turned together (Rodrigues), shape (n, 6, 3)
         vectors = np.array([first.p0[0], first.p1[0], first.p2[0], first.centre[0], first.normal_p[0],
                             first.normal_q[0]])
@@ -96,7 +105,10 @@ class RingCurves:
     def contact_circles(self, tol: float) -> Tuple[Optional[tuple], Optional[tuple]]:
         """The contact circles on P and Q as (centre, unit axis, unit direction to the point
         at β = 0, radius), the axis turned so that the angle about it is 2πβ; None for a
-        contact point within ``tol`` of the axis (a sphere's pole)."""
+        contact point within ``tol`` of the axis (a sphere's pole), and both None for
+        curves along an arc (the linkage edges are then the blend's rows)."""
+        if not self.closed:
+            return None, None
         axis = self.turn * self.axis
         made = []
         for foot in (self.foot_p0, self.foot_q0):
@@ -188,18 +200,23 @@ def common_axis(P: Surface, Q: Surface, tol: float) -> Optional[Tuple[FloatArray
 
 
 def ring_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optional[RingCurves]:
-    """The exact curves of a closed spine between coaxial surfaces of revolution, or None.
+    """The exact curves of a spine between coaxial surfaces of revolution, or None.
+
+    A closed spine is the whole circle; an open one (a partial ring: an arc edge between
+    a plane and a cylinder, a rounded corner's segment of a chain across faces) is the
+    arc of it from its first sample to its last, which must turn one way about the
+    axis by less than once round.
 
     Args:
         P, Q: the base surfaces, normals towards the ball.
-        spine: the marched spine (closed).
+        spine: the marched spine.
         tol: how far any sample may lie from the circle through the first, model units.
 
     Returns:
         The curves, or None when the surfaces are not coaxial surfaces of revolution or
-        the spine is not that circle.
+        the spine is not that circle or an arc of it.
     """
-    if not spine.closed or len(spine) < 4:
+    if len(spine) < (4 if spine.closed else 3):
         return None
     axis = common_axis(P, Q, tol)
     if axis is None:
@@ -216,15 +233,32 @@ def ring_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optional[Ri
     if max(abs(float((x - origin) @ meridian)) for x in (on_p, on_q)) > tol:
         return None  # the contact points are not in the centre's meridian plane
     turn = 1.0 if float((spine.points[1] - spine.points[0]) @ meridian) >= 0.0 else -1.0
+    span = 2.0 * math.pi
+    if not spine.closed:
+        span = _swept_angle(radial / distances[:, None], direction, turn)
+        if span is None:
+            return None
     curves = RingCurves(P, Q, origin, direction, spine.points[0], on_p, on_q,
                         np.asarray(spine.foot_p[0], dtype=float), np.asarray(spine.foot_q[0], dtype=float),
-                        turn, float(spine.radius[0]))
+                        turn, float(spine.radius[0]), span)
     # the contact circles must lie on their surfaces (they do on a surface of revolution)
     beta = np.linspace(0.0, 1.0, 17)
     for surface, uv, foot in ((P, curves.linkage_p(beta), on_p), (Q, curves.linkage_q(beta), on_q)):
         if float(np.linalg.norm(surface.value(uv) - curves._rotated(foot, beta), axis=1).max()) > tol:
             return None
     return curves
+
+
+def _swept_angle(radial: FloatArray, axis: FloatArray, turn: float) -> Optional[float]:
+    """The angle from the first of the unit radial directions (n, 3) to the last, turning
+    by ``turn`` about the unit ``axis``; None unless each turns on from the one before
+    it, by less than once round in all."""
+    first = radial[0]
+    angles = np.arctan2(turn * (np.cross(first, radial) @ axis), radial @ first)
+    swept = np.unwrap(angles)
+    if not (np.all(np.diff(swept) > 0.0) and 0.0 < swept[-1] < 2.0 * math.pi):
+        return None
+    return float(swept[-1])
 
 
 def _on_face_all_round(surface: Surface, uv: FloatArray, origin: FloatArray, direction: FloatArray,

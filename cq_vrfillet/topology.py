@@ -74,7 +74,7 @@ from .brep import compound as _compound, subshapes
 from .cuts import _cut_edges, _section_edges, _untrimmed_face
 from .edges import _evaluator, faces_of_edge
 from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
-from .occt_geometry import blend_linkage_curve, geom2d_curve
+from .occt_geometry import blend_linkage_curve, geom2d_curve, greville
 from .pcurves import (PCURVE_TARGET, _give_pcurves, _give_planar_pcurves, _planar_pcurve, _poles, circle_curve,
                       circle_pcurve, sharpen_pcurves)
 from .region_check import valid_where_changed
@@ -821,12 +821,12 @@ def _straight_linkage(edge: TopoDS_Edge) -> Optional[Tuple[TopoDS_Edge, float, f
         return None
     poles = _poles(curve)
     knots = _knot_vector_of_curve(curve)
-    greville = np.array([knots[i + 1:i + degree + 1].mean() for i in range(n)])
+    abscissae = greville(knots, degree, n)
     start, end = poles[0], poles[-1]
     length = float(np.linalg.norm(end - start))
-    if length <= 0.0 or not (greville[0] == k0 and greville[-1] == k1):
+    if length <= 0.0 or not (abscissae[0] == k0 and abscissae[-1] == k1):
         return None
-    on_chord = start + np.outer((greville - k0) / (k1 - k0), end - start)
+    on_chord = start + np.outer((abscissae - k0) / (k1 - k0), end - start)
     if np.linalg.norm(poles - on_chord, axis=1).max() > 1e-12 * max(1.0, float(np.abs(poles).max())):
         return None
     scale = length / (k1 - k0)

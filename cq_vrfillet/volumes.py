@@ -27,7 +27,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec, gp_Vec2d
 
 from .adjacency import face_boxes
-from .occt_geometry import bspline_curve_arrays, known_surface_arrays
+from .occt_geometry import bspline_curve_arrays, greville, known_surface_arrays
 
 
 FloatArray = np.ndarray
@@ -804,8 +804,8 @@ def straight_direction(poles: FloatArray, weights: FloatArray, knots: FloatArray
     if n < 2 or knots.size != n + degree + 1 or \
             np.abs(weights - weights[:, :1]).max() > 1e-13 * np.abs(weights).max():
         return None
-    greville = np.array([knots[j + 1:j + degree + 1].mean() for j in range(n)])
-    run = greville - greville[0]
+    abscissae = greville(knots, degree, n)
+    run = abscissae - abscissae[0]
     if run[-1] <= 0.0:
         return None
     direction = (poles[0, -1] - poles[0, 0]) / run[-1]
