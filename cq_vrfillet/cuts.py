@@ -5,7 +5,7 @@ curve from its P side (α = 0) to its Q side (α = 1), which bounds the blend th
 becomes an edge of the end face.  On a plane the cut is found directly: the blend's
 cross section itself where the plane holds one (``_cross_section_on_plane``), else the
 plane's crossings at Chebyshev–Lobatto values of α, interpolated by one B-spline with
-its pcurve on the blend (``_plane_cut_edge``).  On other surfaces ``GeomInt_IntSS``
+its pcurve on the blend (``_plane_cut_edges``).  On other surfaces ``GeomInt_IntSS``
 intersects the two surfaces, with the B-rep section of the two faces as the fallback
 (``_cut_edges``).
 """
@@ -60,19 +60,22 @@ def _knot_vector(surface: Geom_BSplineSurface, along_u: bool) -> FloatArray:
     return np.repeat([knot(i) for i in range(1, count + 1)], [multiplicity(i) for i in range(1, count + 1)])
 
 
-def _plane_crossing(surface: Geom_BSplineSurface, plane) -> Optional[Tuple[FloatArray, float, float, float]]:
-    """Where a blend's surface crosses a plane, as one graph β(α) over the whole strip, if
-    it provably does.
+def _plane_crossings(surface: Geom_BSplineSurface, plane) -> Optional[Tuple[FloatArray, List[Tuple[float, float, float]]]]:
+    """Where a blend's surface crosses a plane, each crossing one graph β(α) over the
+    whole strip, if it provably is.
 
     The signed distance to the plane is g(α, β) / w(α, β) with w > 0 the surface's
     weight and g the B-spline of the coefficients h_ij = w_ij (P_ij − O)·n.  A β span
-    whose coefficients (all α rows) are of one sign holds no zero (convex hull); where
-    the spans that are not lie in one range and the coefficients' differences along β
-    there are of one sign, ∂g/∂β keeps that sign, and where g takes the opposite signs
-    at the range's two ends, for every α, each α has exactly one β on the plane.
+    whose coefficients (all α rows) are of one sign holds no zero (convex hull).  The
+    spans that are not make runs of neighbouring spans, one per crossing (an arc's blend
+    whose two ends lie on one plane, a half ring's on the meridian plane it ends on,
+    crosses it twice).  Where a run's coefficients' differences along β are of one
+    sign, ∂g/∂β keeps that sign there, and where g takes the opposite signs at the
+    run's two ends, for every α, each α has exactly one β on the plane in the run.
 
-    Returns h, shape (nu, nv); the sign of ∂g/∂β (±1); and the β range [β_lo, β_hi]
-    that holds the crossing.  None when the test fails (the caller intersects in general).
+    Returns h, shape (nu, nv), and for each crossing the sign of ∂g/∂β (±1) and the β
+    range [β_lo, β_hi] that holds it.  None when the test fails for any of them or
+    nothing crosses (the caller intersects in general).
     """
     if surface.IsUPeriodic() or surface.IsVPeriodic():
         return None
@@ -88,46 +91,66 @@ def _plane_crossing(surface: Geom_BSplineSurface, plane) -> Optional[Tuple[Float
     crossed = np.flatnonzero(~one_sign)
     if not crossed.size:
         return None
-    lo, hi = int(crossed[0]), int(crossed[-1])
-    rises = np.diff(heights[:, lo:hi + degree + 1], axis=1)
-    sense = 1.0 if (rises > margin).all() else -1.0 if (rises < -margin).all() else 0.0
-    # the first coefficient of span lo and the last of span hi are the values at the
-    # bracket's ends (the surface's clamped ends) or lie in a span of one sign there
-    if not sense or not ((sense * heights[:, lo] < -margin).all() and (sense * heights[:, hi + degree] > margin).all()):
-        return None
     v_knots = _knot_vector(surface, False)
-    return heights, sense, float(v_knots[lo + degree]), float(v_knots[hi + degree + 1])
+    found = []
+    for run in np.split(crossed, np.flatnonzero(np.diff(crossed) > 1) + 1):
+        lo, hi = int(run[0]), int(run[-1])
+        rises = np.diff(heights[:, lo:hi + degree + 1], axis=1)
+        sense = 1.0 if (rises > margin).all() else -1.0 if (rises < -margin).all() else 0.0
+        # the first coefficient of span lo and the last of span hi are the values at the
+        # run's ends (the surface's clamped ends) or lie in a span of one sign there
+        if not sense or not ((sense * heights[:, lo] < -margin).all() and
+                             (sense * heights[:, hi + degree] > margin).all()):
+            return None
+        found.append((sense, float(v_knots[lo + degree]), float(v_knots[hi + degree + 1])))
+    return heights, found
 
 
-def _plane_cut_edge(blend: BlendFace, plane, samples: int = 13, degree: int = 7, target: float = 5e-8,
-                    max_samples: int = 193) -> Optional[TopoDS_Edge]:
-    """The curve where the untrimmed blend crosses a plane, in the blend's parameter α.
+def _plane_cut_edges(blend: BlendFace, plane, samples: int = 13, degree: int = 7, target: float = 5e-8,
+                     max_samples: int = 193) -> Optional[List[TopoDS_Edge]]:
+    """The curves where the untrimmed blend crosses a plane, each in the blend's
+    parameter α (one per crossing of :func:`_plane_crossings`).
 
     Where the plane holds a whole cross section (:func:`_cross_section_on_plane`), that
     one, through the crossing at α = ½: one Newton solve.  Else at ``samples``
     Chebyshev–Lobatto values of α ∈ [0, 1] the β on the plane is found by safeguarded
-    Newton steps on g(α, β) (see :func:`_plane_crossing`), all α at once; the 3-D points (exact surface points on the plane) and the (α, β) pairs are
-    interpolated by one B-spline of ``degree`` in α, which gives the edge's 3-D curve
-    (its poles are affine combinations of points on the plane, so it lies on the plane)
-    and its pcurve on the blend in the same parameter.  The sample count doubles until
-    the curve and the surface along the pcurve agree within ``target`` halfway between
-    samples; the edge's tolerance is twice that deviation (at least 1e-7), as for
-    :func:`_cut_edges`'s curves.  Few spans of a high degree, not many of a low one:
-    OCCT's General Fuse works span by span (arc lengths, boxes), and 13 samples of
-    degree 7 (6 spans) come within 1.1e-8 on the test suite's blends, where 33 of
-    degree 5 on evenly spaced α (28 spans) cost the split ~10 % more.  None when the
-    crossing is not one graph over the strip, Newton does not settle, or the target is
-    not met: the caller intersects in general.
+    Newton steps on g(α, β), all α at once; the 3-D points (exact surface points on
+    the plane) and the (α, β) pairs are interpolated by one B-spline of ``degree`` in
+    α, which gives the edge's 3-D curve (its poles are affine combinations of points on
+    the plane, so it lies on the plane) and its pcurve on the blend in the same
+    parameter.  The sample count doubles until the curve and the surface along the
+    pcurve agree within ``target`` halfway between samples; the edge's tolerance is
+    twice that deviation (at least 1e-7), as for :func:`_cut_edges`'s curves.  Few
+    spans of a high degree, not many of a low one: OCCT's General Fuse works span by
+    span (arc lengths, boxes), and 13 samples of degree 7 (6 spans) come within 1.1e-8
+    on the test suite's blends, where 33 of degree 5 on evenly spaced α (28 spans) cost
+    the split ~10 % more.  None when a crossing is not one graph over the strip, Newton
+    does not settle, or the target is not met: the caller intersects in general.
     """
     surface = blend.surface
-    crossing = _plane_crossing(surface, plane)
-    if crossing is None:
+    crossings = _plane_crossings(surface, plane)
+    if crossings is None:
         return None
-    heights, sense, beta_lo, beta_hi = crossing
+    heights, found = crossings
     u_knots = _knot_vector(surface, True)
     v_knots = _knot_vector(surface, False)
     frame = plane.Position()
     origin, normal = np.array(frame.Location().Coord()), np.array(frame.Direction().Coord())
+    edges = []
+    for sense, beta_lo, beta_hi in found:
+        edge = _crossing_edge(surface, heights, sense, beta_lo, beta_hi, u_knots, v_knots, origin, normal,
+                              samples, degree, target, max_samples)
+        if edge is None:
+            return None
+        edges.append(edge)
+    return edges
+
+
+def _crossing_edge(surface: Geom_BSplineSurface, heights: FloatArray, sense: float, beta_lo: float, beta_hi: float,
+                   u_knots: FloatArray, v_knots: FloatArray, origin: FloatArray, normal: FloatArray,
+                   samples: int, degree: int, target: float, max_samples: int) -> Optional[TopoDS_Edge]:
+    """One crossing of :func:`_plane_cut_edges`, in the β range [beta_lo, beta_hi] where
+    g rises with ``sense``."""
 
     def on_plane(alpha: FloatArray) -> Optional[FloatArray]:
         """The β on the plane at each α, by safeguarded Newton steps; None if they do not settle."""
@@ -189,9 +212,9 @@ def _cross_section_on_plane(surface: Geom_BSplineSurface, beta: float, origin: F
     Where a plane holds a whole cross section (a box's end face across a straight edge,
     the ball's rolling plane there) that iso-line is the crossing, and exactly: a
     rational quadratic arc on the blend in its parameter α, so its pcurve there is the
-    line β = ``beta``.  (It is the one crossing when :func:`_plane_crossing` has shown
+    line β = ``beta``.  (It is the one crossing when :func:`_plane_crossings` has shown
     that every α has one β on the plane.)  The interpolated curve of
-    :func:`_plane_cut_edge` comes within ~1e-8 of it with 13 poles of degree 7; the
+    :func:`_plane_cut_edges` comes within ~1e-8 of it with 13 poles of degree 7; the
     General Fuse splits faces by 3 poles of degree 2 faster.  The edge's tolerance is
     the 1e-7 the interpolated curve gets at least.
     """
@@ -211,8 +234,9 @@ def _cross_section_on_plane(surface: Geom_BSplineSurface, beta: float, origin: F
 def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> List[TopoDS_Edge]:
     """The curves where the untrimmed blend crosses the surface of an end face.
 
-    On a plane that the blend provably crosses once from side to side, the curve
-    computed directly (:func:`_plane_cut_edge`, a fraction of a millisecond).  Else
+    On a plane that the blend provably crosses from side to side (once, or at each end of
+    an arc), the curves computed directly (:func:`_plane_cut_edges`, a fraction of a
+    millisecond).  Else
     intersected as geometry (``GeomInt_IntSS``: a few milliseconds, where the B-rep
     section of the two faces costs a hundred), each curve made an edge whose tolerance
     bounds its distance to both surfaces, measured through the intersection's own
@@ -220,9 +244,9 @@ def _cut_edges(blend: BlendFace, end_face: TopoDS_Face, shape: TopoDS_Shape) -> 
     """
     end_surface = BRep_Tool.Surface_s(end_face)
     if isinstance(end_surface, Geom_Plane):
-        edge = _plane_cut_edge(blend, end_surface)
-        if edge is not None:
-            return [edge]
+        edges = _plane_cut_edges(blend, end_surface)
+        if edges is not None:
+            return edges
     edges = surface_crossings(blend.surface, end_surface)
     return edges or _section_edges(blend.face, _untrimmed_face(end_face, shape))
 

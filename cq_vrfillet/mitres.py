@@ -253,7 +253,7 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
     B-spline of ``degree`` in s; the count doubles until the curve and both surfaces
     along its pcurves agree within ``target`` (times the mitre's chord, where that is
     over 1: the same samples at 1000 times the size) halfway between samples, as the end
-    cuts' curves do (:func:`cq_vrfillet.cuts._plane_cut_edge`).  A box's mitres agree within
+    cuts' curves do (:func:`cq_vrfillet.cuts._plane_cut_edges`).  A box's mitres agree within
     1e-8 at 13 samples, 4.7e-10 at 17 and 1.3e-11 at 25; at 5e-8 (13 samples) a
     pentagonal prism's mitred top moved its volume by 3.8e-8 (1.7e-8 of the change).  None when the linkages do not
     meet so (within ``limit``), Newton does not settle, or the target is not met: the

@@ -449,7 +449,8 @@ def open_end(shape: TopoDS_Shape, at_ends: Sequence, vertex: TopoDS_Vertex, owne
             f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} faces "
             f"meet; a corner patch would be needed there (not supported yet)"
         )
-    sharing = [v for v, (_, _, theirs) in at_ends if not v.IsSame(vertex) and any(f.IsSame(others[0]) for f in theirs)]
+    sharing = [v for v, (_, _, theirs) in at_ends
+               if not v.IsSame(vertex) and any(_one_surface(f, others[0], tol) for f in theirs)]
     cut = _own_cuts(_cut_edges(blend, others[0], shape), vertex, sharing)
     if not cut:
         raise TopologyError(
@@ -1326,13 +1327,27 @@ def _sharpest_meeting(end_face: TopoDS_Face, base_faces: Sequence[TopoDS_Face], 
     return min(angles)
 
 
+def _one_surface(a: TopoDS_Face, b: TopoDS_Face, tol: float) -> bool:
+    """Whether two faces lie on one surface, so that it cuts a blend wherever either
+    does: the same face, or two planes that coincide (a plate's side face cut in two by
+    a boss through it)."""
+    if a.IsSame(b):
+        return True
+    first, second = BRep_Tool.Surface_s(a), BRep_Tool.Surface_s(b)
+    if not (isinstance(first, Geom_Plane) and isinstance(second, Geom_Plane)):
+        return False
+    one, other = first.Pln(), second.Pln()
+    return one.Axis().IsParallel(other.Axis(), 1e-12) and one.Distance(other.Location()) <= tol
+
+
 def _own_cuts(cut: Sequence[TopoDS_Edge], vertex: TopoDS_Vertex, sharing: Sequence[TopoDS_Vertex]
               ) -> List[TopoDS_Edge]:
     """The cut curves of an open chain's end at ``vertex``: where the chain's other end
-    vertices in ``sharing`` are cut by the same end face (a post through an inclined plate,
-    filleted where it meets the plate's underside, ends on both sides on its own end
-    plane), the face cuts the blend at each end, and each end keeps the curves nearer to
-    it than to those vertices.  Each end then has its one curve, and the insertion can
+    vertices in ``sharing`` are cut by the same end face or one on its surface (a post
+    through an inclined plate, filleted where it meets the plate's underside, ends on
+    both sides on its own end plane; a half boss's foot on a plate's two side faces
+    either side of it), the surface cuts the blend at each end, and each end keeps the
+    curves nearer to it than to those vertices.  Each end then has its one curve, and the insertion can
     rebuild the faces in place instead of splitting them by the General Fuse."""
     if len(cut) < 2 or not sharing:
         return list(cut)

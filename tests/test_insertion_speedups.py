@@ -1,6 +1,6 @@
 """The B-rep insertion's shortcuts against the general OCCT operations they stand in for.
 
-A blend ending on a plane is cut by a curve computed directly (``_plane_cut_edge``)
+A blend ending on a plane is cut by a curve computed directly (``_plane_cut_edges``)
 instead of by ``GeomInt_IntSS``: it must be the same curve, with the same ends, and
 an edge tolerance that bounds its true distance to both surfaces.
 """
@@ -74,8 +74,9 @@ def test_plane_cut_is_the_intersection_curve(make, law):
     ends = _plane_ends(make, law)
     assert len(ends) == 2
     for blend, plane in ends:
-        edge = cuts._plane_cut_edge(blend, plane)
-        assert edge is not None
+        edges = cuts._plane_cut_edges(blend, plane)
+        assert edges is not None and len(edges) == 1
+        edge = edges[0]
         ours = BRepAdaptor_Curve(edge)
         t0, t1 = ours.FirstParameter(), ours.LastParameter()
         intersection = GeomInt_IntSS(blend.surface, plane, 1e-7, True, True, True)
@@ -128,12 +129,12 @@ def test_a_plane_that_does_not_cross_the_strip_once_falls_back():
     middle, across, along = gp_Pnt(), gp_Vec(), gp_Vec()
     surface.D1(0.5, 0.5, middle, across, along)
     lengthwise = Geom_Plane(gp_Ax3(middle, gp_Dir(across.Crossed(along).Crossed(along))))  # holds n and ∂S/∂β
-    assert cuts._plane_crossing(surface, lengthwise) is None
-    assert cuts._plane_cut_edge(blend, lengthwise) is None
+    assert cuts._plane_crossings(surface, lengthwise) is None
+    assert cuts._plane_cut_edges(blend, lengthwise) is None
     face = BRepBuilderAPI_MakeFace(lengthwise, -100.0, 100.0, -100.0, 100.0, 1e-7).Face()
     assert cuts._cut_edges(blend, face, face)  # GeomInt_IntSS's curve along the blend
     beside = Geom_Plane(gp_Ax3(gp_Pnt(0.0, 0.0, 100.0), gp_Dir(0.0, 0.0, 1.0)))
-    assert cuts._plane_crossing(surface, beside) is None
+    assert cuts._plane_crossings(surface, beside) is None
 
 
 def _trimmed_blend_inputs(make, law):

@@ -445,8 +445,11 @@ def test_chains_across_faces_end_in_mitres(rounded, law, monkeypatch):
     across faces (line, arc, line, …, one blend an edge, joined at cross sections) whose
     ends meet the loop's other edges (or each other) in mitres at the sharp corners.
     Before, a CornerError; now in place, valid, tangent, every law kept, with OCCT's
-    face count and (constant law) OCCT's volume to 1e-8 of the change."""
+    face count and (constant law) OCCT's volume to 1e-8 of the change.  Each arc's blend
+    is swept along the exact curves of its quarter of a ring (``RingCurves``, turning
+    π/2 to 1e-8, where the march finds the joins), not fitted."""
     from cq_vrfillet import in_place
+    from cq_vrfillet.revolved import RingCurves
 
     taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
     part = cq.Workplane().box(10, 8, 4).edges(rounded).fillet(1.5)
@@ -462,6 +465,11 @@ def test_chains_across_faces_end_in_mitres(rounded, law, monkeypatch):
     if law.name.startswith("constant"):
         change = volume(theirs.wrapped, 1e-12) - before
         assert abs(volume(ours.wrapped, 1e-12) - before - change) <= 1e-8 * abs(change)
+    records = []
+    vr.vr_fillet(part.findSolid(), part.edges(">Z").vals(), law, records=records)
+    arcs = [record.fit for record in records if isinstance(record.fit, RingCurves)]
+    assert len(arcs) == len(part.edges(">Z").edges("%CIRCLE").vals())
+    assert all(not arc.closed and abs(arc.span - 0.5 * math.pi) <= 1e-8 for arc in arcs)
 
 
 def test_a_seam_beside_a_rim_is_named_as_a_seam_not_a_corner():

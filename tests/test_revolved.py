@@ -476,3 +476,165 @@ def test_the_turned_share_declines_what_is_not_a_whole_ring_blend(monkeypatch):
     selection = top_ring()
     vr.vr_fillet(selection.findSolid().wrapped, [e.wrapped for e in selection.vals()], laws.constant(1.0))
     assert declined and all(value is None for row in declined for value in row)
+
+
+# -- partial rings: an open spine along an arc between coaxial surfaces -------------------------
+def d_shaft_arc():
+    """A D-shaft's top arc alone (a cylinder of radius 5, 8 high, with a flat at x = 3):
+    convex, between the top plane and the cylinder, ending on the flat at both ends."""
+    part = cq.Workplane().circle(5).extrude(8).cut(cq.Workplane().center(4, 0).rect(2, 12).extrude(8))
+    return part.edges(">Z").edges("%CIRCLE")
+
+
+def half_boss_foot():
+    """A cylinder of radius 3 whose axis lies in a plate's side face x = 10, through the
+    plate: its foot on the plate's top is a half circle, concave, ending on the side
+    face's two pieces either side of the cylinder (one plane)."""
+    part = cq.Workplane().box(20, 20, 4).union(cq.Workplane().center(10, 0).circle(3).extrude(8).translate((0, 0, -2)))
+    return part.edges(cq.selectors.NearestToPointSelector((7, 0, 2)))
+
+
+def _d_arc_removed(r: float) -> float:
+    """The volume a fillet of radius r removes from the D-shaft's top arc, in closed form
+    up to one quadrature: the cross section's spandrel (ρ from 5 − r to 5) turned through
+    the angles where x = ρ cos φ ≤ 3, ∫ h(ρ) ρ (2π − 2 arccos(3/ρ)) dρ, with
+    ρ = 5 − r + r sin t, h = r − r cos t."""
+    from scipy.integrate import quad
+
+    def integrand(t):
+        rho = 5.0 - r + r * math.sin(t)
+        return (r - r * math.cos(t)) * rho * (2.0 * math.pi - 2.0 * math.acos(3.0 / rho)) * r * math.cos(t)
+
+    return quad(integrand, 0.0, math.pi / 2.0, epsabs=0.0, epsrel=1e-13, limit=200)[0]
+
+
+def _half_foot_added(r: float) -> float:
+    """The volume a fillet of radius r adds at the half boss's foot, by Pappus: the
+    spandrel r²(1 − π/4), whose centroid lies r (10 − 3π)/(12 − 3π) from the corner,
+    turned through π about the cylinder's axis (radius 3)."""
+    return math.pi * r * r * (1.0 - math.pi / 4.0) * (3.0 + r * (10.0 - 3.0 * math.pi) / (12.0 - 3.0 * math.pi))
+
+
+PARTIAL = {"D-shaft arc": (d_shaft_arc, lambda r: -_d_arc_removed(r), (0.0, 0.0), 5.0, 8.0, True),
+           "half boss foot": (half_boss_foot, _half_foot_added, (10.0, 0.0), 3.0, 2.0, False)}
+
+
+@pytest.mark.parametrize("name", list(PARTIAL))
+@pytest.mark.parametrize("law", [laws.constant(0.8), laws.chord(1.2)], ids=["constant", "chord"])
+def test_partial_ring_is_swept_along_its_exact_arc(name, law, monkeypatch):
+    """An arc edge between coaxial surfaces: its spine is an arc of the ring's circle, so
+    the blend is swept along the exact curves over the angle the spine turns
+    (``RingCurves.span``), not fitted.  The blend's points (41 × 401 of its domain) lie
+    on the torus r from the spine's circle within 1e-9; the solid is valid, meets its
+    faces within the continuity limits, r = law(θ); its volume change is the closed
+    form's within 2e-9 of it, and the fitted path's (march, 7-D fit, sweep) within 1e-8."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepTools import BRepTools
+
+    make, exact, (cx, cy), rim, height, convex = PARTIAL[name]
+    selection = make()
+    solid = selection.findSolid()
+    records = []
+    ours = cq.Shape.cast(vr.vr_fillet(solid, selection.vals(), law, records=records))
+    fit = records[0].fit
+    assert isinstance(fit, RingCurves) and not fit.closed and 0.5 * math.pi < fit.span < 2.0 * math.pi
+    r = float(records[0].spine.radius[0])
+    assert ours.isValid() and len(blend_faces(ours)) == 1
+    report = continuity(ours)
+    assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
+    assert max(res.law for res in law_residuals(ours, law)) <= 1e-9
+    # the blend is the torus about the spine's circle (radius rim ∓ r, height ∓ r)
+    centre_rho, centre_z = (rim - r, height - r) if convex else (rim + r, height + r)
+    face = ours.Faces()[blend_faces(ours)[0]].wrapped
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face)
+    surface = BRep_Tool.Surface_s(face)
+    points = np.array([surface.Value(float(u), float(v)).Coord()
+                       for u in np.linspace(u0, u1, 41) for v in np.linspace(v0, v1, 401)])
+    rho = np.hypot(points[:, 0] - cx, points[:, 1] - cy)
+    assert np.abs(np.hypot(rho - centre_rho, points[:, 2] - centre_z) - r).max() < 1e-9
+    change = volume(ours.wrapped, eps=1e-13) - volume(solid.wrapped, eps=1e-13)
+    error = abs(change - exact(r))
+    assert error <= 2e-9 * abs(exact(r))
+    _fit_only(monkeypatch)
+    fitted_records = []
+    fitted = vr.vr_fillet(solid, selection.vals(), law, records=fitted_records)
+    assert not isinstance(fitted_records[0].fit, RingCurves)
+    fitted_change = volume(fitted, eps=1e-13) - volume(solid.wrapped, eps=1e-13)
+    assert fitted_change == pytest.approx(change, rel=1e-8)
+
+
+def test_partial_ring_curves_run_from_the_first_sample_to_the_last():
+    """The curves of an open spine along an arc: β = 0 and β = 1 are its first and last
+    samples (centre and feet to 1e-12), each sample lies on them at the β of its angle,
+    and the span is the angle between the ends about the axis.  A spine that turns back,
+    or one sample of it, has no such curves."""
+    from dataclasses import replace
+
+    from cq_vrfillet.revolved import _swept_angle
+
+    selection = d_shaft_arc()
+    setup = edge_surfaces(selection.findSolid().wrapped, selection.val().wrapped)
+    spine = vr.march_spine(setup.P, setup.Q, laws.constant(0.8), selection.val().wrapped)
+    assert not spine.closed
+    curves = ring_curves(setup.P, setup.Q, spine, 1e-9)
+    assert curves is not None and not curves.closed
+    angles = np.unwrap(np.arctan2(spine.points[:, 1], spine.points[:, 0]))
+    assert curves.span == pytest.approx(abs(angles[-1] - angles[0]), abs=1e-12)
+    beta = np.abs(angles - angles[0]) / curves.span
+    assert np.abs(curves.centre(beta) - spine.points).max() < 1e-12 * 10.0
+    assert np.abs(setup.P.value(curves.linkage_p(beta)) - setup.P.value(spine.foot_p)).max() < 1e-12 * 10.0
+    assert np.abs(setup.Q.value(curves.linkage_q(beta)) - setup.Q.value(spine.foot_q)).max() < 1e-12 * 10.0
+    assert curves.contact_circles(1e-9) == (None, None)  # the linkage edges are the rows
+    order = np.r_[0, 2, 1, np.arange(3, len(spine))]
+    turned_back = replace(spine, points=spine.points[order], foot_p=spine.foot_p[order],
+                          foot_q=spine.foot_q[order], tangents=spine.tangents[order],
+                          radius=spine.radius[order], theta=spine.theta[order])
+    assert ring_curves(setup.P, setup.Q, turned_back, 1e-9) is None
+    radial = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+    assert _swept_angle(radial, np.array([0.0, 0.0, 1.0]), 1.0) == pytest.approx(math.pi, abs=1e-15)
+    assert _swept_angle(radial, np.array([0.0, 0.0, 1.0]), -1.0) is None
+
+
+def test_an_arc_ending_twice_on_one_plane_is_cut_there_directly():
+    """The half boss's blend crosses the plate's side plane at both its ends: the direct
+    cut finds both crossings (``cuts._plane_cut_edges``), each a curve on the plane and
+    on the blend, and each end keeps its own, though the side face is two faces either
+    side of the cylinder (``topology._one_surface``).  No edge of the result is wider
+    than 2e-7 (GeomInt_IntSS's curves there had 5e-6)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve
+
+    from cq_vrfillet import cuts
+    from cq_vrfillet import topology as T
+
+    selection = half_boss_foot()
+    solid = selection.findSolid()
+    seen = []
+    original = T._cut_edges
+
+    def spy(blend, end_face, shape):
+        made = original(blend, end_face, shape)
+        plane = BRep_Tool.Surface_s(end_face)
+        seen.append((blend, plane, cuts._plane_cut_edges(blend, plane), made))
+        return made
+
+    with pytest.MonkeyPatch.context() as patched:
+        patched.setattr(T, "_cut_edges", spy)
+        ends = []
+        original_end = T.open_end
+        patched.setattr(T, "open_end", lambda *args, **kwargs: ends.append(original_end(*args, **kwargs)) or ends[-1])
+        result = vr.vr_fillet(solid, selection.vals(), laws.constant(0.8))
+    assert len(seen) == 2 and len(ends) == 2
+    for blend, plane, direct, made in seen:
+        assert direct is not None and len(direct) == 2 and len(made) == 2
+        for edge in direct:
+            curve = BRepAdaptor_Curve(edge)
+            pcurve = BRep_Tool.CurveOnSurface_s(edge, blend.surface, cq.occ_impl.shapes.TopLoc_Location(), 0.0, 0.0)
+            for t in np.linspace(curve.FirstParameter(), curve.LastParameter(), 51):
+                point = curve.Value(float(t))
+                assert plane.Pln().Distance(point) < 1e-12 * 10.0
+                uv = pcurve.Value(float(t))
+                assert point.Distance(blend.surface.Value(uv.X(), uv.Y())) <= BRep_Tool.Tolerance_s(edge)
+    assert all(len(end.cut) == 1 for end in ends)
+    assert ends[0].cut[0] is not ends[1].cut[0]
+    assert max(BRep_Tool.Tolerance_s(e.wrapped) for e in cq.Shape.cast(result).Edges()) <= 2e-7

@@ -4,7 +4,7 @@ valid solids, and continuity no worse.
 
 - A blend ending on a plane that holds one of its cross sections is cut by that
   iso-line of the blend (``_cross_section_on_plane``), where the reference interpolates
-  the crossing (``_plane_cut_edge``'s degree-7 curve).
+  the crossing (``_plane_cut_edges``' degree-7 curve).
 - A straight linkage curve run at constant speed goes to the split as a line
   (``_straight_linkage``), with its parameter's map from the blend's β for the blend's
   pcurves, where the reference splits by the cubic B-spline.
@@ -99,10 +99,10 @@ def test_cross_section_cut_is_the_interpolated_cut(make, law, monkeypatch):
     ends = _plane_ends(make, law)
     assert len(ends) == 2
     for blend, plane in ends:
-        fast = cuts._plane_cut_edge(blend, plane)
+        (fast,) = cuts._plane_cut_edges(blend, plane)
         with monkeypatch.context() as patched:
             _without_sections(patched)
-            reference = cuts._plane_cut_edge(blend, plane)
+            (reference,) = cuts._plane_cut_edges(blend, plane)
         fast_curve, ref_curve = BRep_Tool.Curve_s(fast, 0.0, 1.0), BRep_Tool.Curve_s(reference, 0.0, 1.0)
         assert (fast_curve.Degree(), fast_curve.NbPoles()) == (2, 3)  # the rational quadratic arc
         assert ref_curve.NbPoles() > 3
@@ -123,7 +123,7 @@ def test_a_slanted_end_plane_holds_no_cross_section():
     """An end plane at 18° to the edge's normal plane crosses the blend obliquely: the
     iso-line test refuses it, and the curve is interpolated."""
     ends = _plane_ends(slanted_end_edge, laws.constant(1.0))
-    curves = [BRep_Tool.Curve_s(cuts._plane_cut_edge(blend, plane), 0.0, 1.0) for blend, plane in ends]
+    curves = [BRep_Tool.Curve_s(cuts._plane_cut_edges(blend, plane)[0], 0.0, 1.0) for blend, plane in ends]
     assert sorted(c.NbPoles() for c in curves)[1] > 3
     slanted = [(blend, plane) for (blend, plane), c in zip(ends, curves) if c.NbPoles() > 3]
     blend, plane = slanted[0]
