@@ -145,6 +145,9 @@ CASES = [
         cq.Workplane().center(4, 0).rect(2, 12).extrude(8)).edges(">Z")), 0.8),
     Case("round box top, mitres", lambda: _selected(cq.Workplane().box(10, 8, 4).edges("|Z and >X")
                                                                 .fillet(1.5).edges(">Z")), 0.8),
+    Case("slot top loop", lambda: _selected(cq.Workplane().slot2D(10, 4).extrude(3).edges(">Z")), 0.5),
+    Case("rounded rect top loop", lambda: _selected(cq.Workplane().rect(10, 6).extrude(3).edges("|Z").fillet(1.0)
+                                                    .edges(">Z")), 0.5),
     Case("bracket convex edge", _bracket([bracket_example.EDGES["convex upright top, inner"]]), math.sqrt(2.0)),
     Case("bracket concave edge", _bracket([bracket_example.EDGES["concave plate/upright, front piece"]]),
          math.sqrt(2.0)),

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, Tuple
+from typing import Optional, Protocol, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -159,13 +159,17 @@ def _poles_and_weights(coefficients: FloatArray) -> tuple:
     return (coeffs[..., :3] / coeffs[..., 3:]).transpose(1, 0, 2), coeffs[..., 3].T
 
 
-def _interpolate_rows(sections: CrossSections, periodic: bool, degree: int) -> tuple:
+def _interpolate_rows(sections: CrossSections, periodic: bool, degree: int,
+                      end_slopes: Optional[FloatArray] = None) -> tuple:
+    """The rows' interpolating spline: periodic, or clamped to the exact slopes at the two
+    ends where they are given ((2, 12), d/dβ of the homogeneous rows), else not-a-knot."""
     data = _homogeneous_rows(sections)  # (n, 12)
     if periodic:
         data[-1] = data[0]
         knots, coefficients = periodic_interpolation(sections.beta, data, degree)
     else:
-        spline = make_interp_spline(sections.beta, data, k=degree)
+        ends = None if end_slopes is None else ([(1, end_slopes[0])], [(1, end_slopes[1])])
+        spline = make_interp_spline(sections.beta, data, k=degree, bc_type=ends)
         knots, coefficients = spline.t, spline.c
     return (knots, *_poles_and_weights(coefficients))
 
@@ -275,7 +279,11 @@ def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic:
         else:
             beta = np.linspace(0.0, 1.0, n + 1)
             sections = cross_sections(P, Q, curves, beta)
-            knots, poles, weights = _interpolate_rows(sections, periodic, degree)
+            # exact slopes at an open blend's ends, where the curves know them (a partial
+            # ring's): its ends meet the next blend of a chain across faces tangentially
+            slopes = None if periodic or degree != 3 or not hasattr(curves, "row_slopes") else \
+                curves.row_slopes(sections)[[0, -1]]
+            knots, poles, weights = _interpolate_rows(sections, periodic, degree, slopes)
         if affine and not periodic:
             return BlendSurface(knots, poles, weights, periodic, degree, 0.0)
         surface = BlendSurface(knots, poles, weights, periodic, degree, math.inf)

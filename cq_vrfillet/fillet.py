@@ -49,7 +49,7 @@ from .spine import _angle_between, ball_curvature_ratio
 from .straight import straight_spine
 from .surfaces.occt import from_face
 from .topology import (CornerError, TopologyError, chain_end, chain_end_vertices, distance, edges_at_vertex,
-                       insert_blend_chain, make_blend_face, point_vertex, subshapes, with_linkage_pcurves)
+                       insert_blend_chain, make_blend_face, point_vertex, subshapes, with_arc_pcurves, with_linkage_pcurves)
 from .vec import angle_between
 
 log = logging.getLogger("cq_vrfillet")
@@ -494,16 +494,21 @@ def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, 
 
 
 def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: TopoDS_Edge,
-           index: int, row_tol: float) -> Tuple[Any, np.ndarray, BlendRecord]:
+           index: int, row_tol: float, tighter: float = 1.0) -> Tuple[Any, np.ndarray, BlendRecord]:
     """Fit a spine and sweep its blend face: the face, a point of its middle cross
     section, and the record.  ``tol`` is held relative to the radius below r = 1: the
     law residual is relative, so small radii need a finer absolute fit; ``row_tol`` (at
-    most ``tol``) likewise holds the surface's rows to the linkage curves."""
+    most ``tol``) likewise holds the surface's rows to the linkage curves.  ``tighter``
+    divides both for fitted curves (the joins of a chain across faces), not for a
+    ring's exact ones, whose end sections and slopes there are exact
+    (``RingCurves.row_slopes``)."""
     scale = min(1.0, float(spine.radius.min()))
     local_tol = tol * scale
     # a ring between coaxial surfaces of revolution has its curves in closed form, and a
     # spine between two planes is a line: no fit
     fit = ring_curves(setup.P, setup.Q, spine, local_tol)
+    if fit is None:
+        tol, row_tol, local_tol = tol / tighter, row_tol / tighter, local_tol / tighter
     straight = None if fit is not None else straight_fit(setup.P, setup.Q, spine, kind, local_tol)
     if fit is None:
         fit = straight if straight is not None else fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)
@@ -513,10 +518,14 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     if isinstance(fit, RingCurves):  # its linkage edges are those circles, with their own pcurves
         face = dataclasses.replace(face, circles=fit.contact_circles(local_tol))
     if not all(face.circles):  # the linkage curves as pcurves on curved base faces
-        rows = None
-        if not (isinstance(fit, RingCurves) and fit.closed):  # the rows' knots and points, whose feet the pcurves go through
-            rows = (blend.knots, lambda alpha, beta: blend.evaluate([alpha], beta)[0])
-        face = with_linkage_pcurves(face, fit, setup.face_p, setup.face_q, rows=rows)
+        arcs = with_arc_pcurves(face, fit, setup.face_p, setup.face_q) if isinstance(fit, RingCurves) else None
+        if arcs is not None:  # a partial ring's: exact, along the parallels its contact arcs are
+            face = arcs
+        else:
+            rows = None
+            if not (isinstance(fit, RingCurves) and fit.closed):  # the rows' knots and points, whose feet the pcurves go through
+                rows = (blend.knots, lambda alpha, beta: blend.evaluate([alpha], beta)[0])
+            face = with_linkage_pcurves(face, fit, setup.face_p, setup.face_q, rows=rows)
     return face, _inside_point(face.surface, fit, edge), BlendRecord(index, law, kind, setup.convex, spine, fit, blend)
 
 
@@ -785,7 +794,7 @@ def _prepare_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: Ra
             _check_ball_fits(current, [edge], spine, run_past, setup)
             # the segments' ends, where the blend meets the next face, need a tighter fit to
             # keep the normal angle there within 1e-6 rad (measured: 2.8e-6 at tol / 3)
-            face, inside, record = _sweep(setup, law, kind, spine, tol / 30.0, edge, index, row_tol / 30.0)
+            face, inside, record = _sweep(setup, law, kind, spine, tol / 3.0, edge, index, row_tol / 3.0, tighter=10.0)
         except VRFilletError as exc:
             _prefix(exc, where)
             raise

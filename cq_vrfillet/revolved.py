@@ -102,6 +102,18 @@ class RingCurves:
         p0, p1, p2, centre, normal_p, normal_q = (turned[:, k] for k in range(6))
         return CrossSections(beta, p0, p1, p2, np.full(beta.size, first.weight[0]), centre, normal_p, normal_q)
 
+    def row_slopes(self, sections) -> FloatArray:
+        """d/dβ of the homogeneous rows (P0, 1), (w1·P1, w1), (P2, 1) of the cross sections
+        (:func:`cq_vrfillet.blend._homogeneous_rows`), shape (n, 12): each point turns
+        about the axis at the rate turn · span, the weights stay."""
+        rate = self.turn * self.span
+        slopes = np.zeros((len(sections.beta), 12))
+        for k, (points, weight) in enumerate(((sections.p0, 1.0), (sections.p1, sections.weight[:, None]),
+                                              (sections.p2, 1.0))):
+            slopes[:, 4 * k:4 * k + 3] = rate * weight * cross(np.broadcast_to(self.axis, points.shape),
+                                                               points - self.origin)
+        return slopes
+
     def contact_circles(self, tol: float) -> Tuple[Optional[tuple], Optional[tuple]]:
         """The contact circles on P and Q as (centre, unit axis, unit direction to the point
         at β = 0, radius), the axis turned so that the angle about it is 2πβ; None for a
@@ -109,6 +121,11 @@ class RingCurves:
         curves along an arc (the linkage edges are then the blend's rows)."""
         if not self.closed:
             return None, None
+        return self.contact_arcs(tol)
+
+    def contact_arcs(self, tol: float) -> Tuple[Optional[tuple], Optional[tuple]]:
+        """The circles the contact curves run on, as :meth:`contact_circles` gives them,
+        also along an arc: the angle about the turned axis is then β times the span."""
         axis = self.turn * self.axis
         made = []
         for foot in (self.foot_p0, self.foot_q0):

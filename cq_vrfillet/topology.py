@@ -226,6 +226,53 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
     return dataclasses.replace(blend, pcurves=(made[0], made[1]))
 
 
+def with_arc_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: TopoDS_Face) -> Optional[BlendFace]:
+    """The blend of a partial ring (:class:`cq_vrfillet.revolved.RingCurves` along an arc)
+    with the exact pcurves of its contact arcs on curved base faces, or None.
+
+    Each contact curve is an arc of a parallel of its surface of revolution
+    (:func:`cq_vrfillet.pcurves.circle_pcurve`): u runs with the angle at constant v, and
+    the angle is β times the span, so the pcurve in β is the line from (u0, v0) to
+    (u0 ± span, v0), a degree-1 B-spline on [0, 1], moved by whole periods to the face's
+    middle.  Its tolerance is twice the largest distance of the blend's row from the face
+    along it (:func:`_row_misses`: the rows interpolate the arcs to about 1e-10).  None
+    where a curved face does not hold its arc as a parallel (the caller fits instead);
+    planes get theirs before the split, as for :func:`with_linkage_pcurves`."""
+    arcs = curves.contact_arcs(1e-12)
+    probes = (np.arange(65) + 0.381966) / 65.0
+    made = []
+    for alpha, face, arc in ((0.0, face_p, arcs[0]), (1.0, face_q, arcs[1])):
+        on_face = BRepAdaptor_Surface(face, False)
+        if on_face.GetType() == GeomAbs_SurfaceType.GeomAbs_Plane:
+            made.append(None)
+            continue
+        line = circle_pcurve(face, arc) if arc is not None else None
+        if not isinstance(line, Geom2d_Line):
+            return None
+        start = np.array(line.Value(0.0).Coord())
+        end = np.array(line.Value(curves.span).Coord())
+        if on_face.IsUPeriodic():
+            u_min, u_max, _, _ = BRepTools.UVBounds_s(face)
+            period = on_face.UPeriod()
+            shift = period * round((0.5 * (u_min + u_max) - 0.5 * (start[0] + end[0])) / period)
+            start[0] += shift
+            end[0] += shift
+        points = TColgp_Array1OfPnt2d(1, 2)
+        points.SetValue(1, gp_Pnt2d(*start.tolist()))
+        points.SetValue(2, gp_Pnt2d(*end.tolist()))
+        knots = TColStd_Array1OfReal(1, 2)
+        knots.SetValue(1, 0.0)
+        knots.SetValue(2, 1.0)
+        multiplicities = TColStd_Array1OfInteger(1, 2)
+        multiplicities.SetValue(1, 2)
+        multiplicities.SetValue(2, 2)
+        pcurve = Geom2d_BSplineCurve(points, knots, multiplicities, 1)
+        uv = start + np.outer(probes, end - start)
+        deviation, _ = _row_misses(blend.surface, alpha, on_face, probes, uv)
+        made.append((face, pcurve, 2.0 * deviation))
+    return dataclasses.replace(blend, pcurves=(made[0], made[1]))
+
+
 def _row_misses(surface, alpha: float, on_face, probes: FloatArray, uv: FloatArray) -> Tuple[float, float]:
     """How far a blend's boundary row (α = ``alpha`` of its surface) lies from the base
     face at the pcurve's parameters ``uv`` at ``probes``: the largest distance, and the

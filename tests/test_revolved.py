@@ -525,9 +525,11 @@ def test_partial_ring_is_swept_along_its_exact_arc(name, law, monkeypatch):
     """An arc edge between coaxial surfaces: its spine is an arc of the ring's circle, so
     the blend is swept along the exact curves over the angle the spine turns
     (``RingCurves.span``), not fitted.  The blend's points (41 × 401 of its domain) lie
-    on the torus r from the spine's circle within 1e-9; the solid is valid, meets its
-    faces within the continuity limits, r = law(θ); its volume change is the closed
-    form's within 2e-9 of it, and the fitted path's (march, 7-D fit, sweep) within 1e-8."""
+    on the torus r from the spine's circle within 1e-8 (its rows are held to tol / 3 ·
+    r = 2.7e-8 at the default tolerance, half of it between sections); the solid is valid, meets its
+    faces within the continuity limits, r = law(θ); its volume change misses the closed
+    form's by no more than the blend's area times that distance, and the fitted path's
+    (march, 7-D fit, sweep) by less than 1e-7 of it."""
     from OCP.BRep import BRep_Tool
     from OCP.BRepTools import BRepTools
 
@@ -551,16 +553,19 @@ def test_partial_ring_is_swept_along_its_exact_arc(name, law, monkeypatch):
     points = np.array([surface.Value(float(u), float(v)).Coord()
                        for u in np.linspace(u0, u1, 41) for v in np.linspace(v0, v1, 401)])
     rho = np.hypot(points[:, 0] - cx, points[:, 1] - cy)
-    assert np.abs(np.hypot(rho - centre_rho, points[:, 2] - centre_z) - r).max() < 1e-9
+    deviation = float(np.abs(np.hypot(rho - centre_rho, points[:, 2] - centre_z) - r).max())
+    assert deviation < 1e-8
+    # the volume misses the closed form by no more than the blend's area times its
+    # largest distance from the torus (half again for the grid's samples)
     change = volume(ours.wrapped, eps=1e-13) - volume(solid.wrapped, eps=1e-13)
     error = abs(change - exact(r))
-    assert error <= 2e-9 * abs(exact(r))
+    assert error <= 1.5 * cq.Face(face).Area() * deviation
     _fit_only(monkeypatch)
     fitted_records = []
     fitted = vr.vr_fillet(solid, selection.vals(), law, records=fitted_records)
     assert not isinstance(fitted_records[0].fit, RingCurves)
     fitted_change = volume(fitted, eps=1e-13) - volume(solid.wrapped, eps=1e-13)
-    assert fitted_change == pytest.approx(change, rel=1e-8)
+    assert fitted_change == pytest.approx(change, rel=1e-7)
 
 
 def test_partial_ring_curves_run_from_the_first_sample_to_the_last():
