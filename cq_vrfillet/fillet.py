@@ -44,7 +44,7 @@ from .occt_geometry import blend_geom_surface, forget_curves
 from .pcurves import faces_of_edge_among
 from .mitres import Junction, insert_mitred_blends, mitre_possible, sphere_corner_possible
 from .records import record_law
-from .revolved import RingCurves, common_axis, ring_curves, ring_spine
+from .revolved import RingCurves, arc_spine, common_axis, ring_curves, ring_spine
 from .spine import _angle_between, ball_curvature_ratio
 from .straight import straight_spine
 from .surfaces.occt import from_face
@@ -848,8 +848,11 @@ def _march(solid: TopoDS_Shape, setup: Any, law: RadiusLaw, edge: TopoDS_Edge, m
            march_options: dict) -> Any:
     """:func:`march_spine` between the edge's faces; a march that fails where its balls
     already cut through a face (see :func:`_check_ball_sides`) is reported as that.
-    Between two planes the spine is a line and needs no march (:func:`straight_spine`)."""
+    Between two planes the spine is a line and needs no march (:func:`straight_spine`),
+    between coaxial surfaces of revolution an arc (:func:`arc_spine`)."""
     spine = straight_spine(setup.P, setup.Q, law, edge, margin=margin, **march_options)
+    if spine is None:
+        spine = arc_spine(setup.P, setup.Q, law, edge, margin=margin, **march_options)
     if spine is not None:
         return spine
     try:

@@ -389,3 +389,133 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
     steps_taken[0] = steps
     return Spine(points, feet[0], feet[1], tangents, np.full(n, state[7]), np.full(n, state[8]), True,
                  steps_taken, ("closed",), "ring")
+
+
+def arc_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: float = 1e-9,
+              **march_options: Any) -> Optional[Spine]:
+    """The open spine of a partial ring between coaxial surfaces of revolution, without a
+    march: the arc of the ring's circle over which both feet stay on their faces, and
+    the margin past each end, as the march's would run.
+
+    As for :func:`ring_spine`, one point is refined onto the spine by the march's own
+    procedure and every sample is it turned about the axis.  The ends are where a foot
+    leaves its face, found as :func:`cq_vrfillet.straight.straight_spine` finds them: on
+    a surface whose parameter u runs with the angle about the axis at constant v (a
+    cylinder's, a cone's or a torus's parallels) the foot's path is the line
+    (u0 ± λ, v0) of the parameter plane, met with the face's boundary
+    (:meth:`cq_vrfillet.surfaces.occt.FaceTrim.first_exit`, each meeting confirmed by the
+    classifier either side); on a plane the whole foot circle must clear the face's
+    edges (``circle_clear``), so that foot never leaves.  The samples are at most
+    ``max_turn`` apart, the ends exact, and the margin (``margin``, model units along
+    the spine) is turned past each end.
+
+    Returns:
+        The spine (open, ``method`` "ring"), or None where this does not apply or cannot
+        tell: no common axis, the refinement fails, the refined point lies on the axis or
+        both feet on the edge, a foot whose face this cannot trace (a plane whose foot
+        circle meets its edges, another surface), an exit the classifier does not
+        confirm, or no exit at all (a whole ring).  The march then decides.
+    """
+    axis = common_axis(P, Q, axis_tol)
+    if axis is None:
+        return None
+    origin, direction = axis
+    started = refined_start(P, Q, law, start, march_options)
+    if started is None:
+        return None
+    state, steps, hint, options = started
+
+    def radial(point: FloatArray) -> FloatArray:
+        offset = np.asarray(point, dtype=float) - origin
+        return offset - (offset @ direction) * direction
+
+    centre = state[:3]
+    feet_uv = (np.asarray(state[3:5], dtype=float), np.asarray(state[5:7], dtype=float))
+    foot_p, foot_q = P.value(feet_uv[0]), Q.value(feet_uv[1])
+    rho = float(np.linalg.norm(radial(centre)))
+    if rho <= axis_tol or float(np.linalg.norm(foot_p - foot_q)) <= axis_tol:
+        return None
+    seed = radial(_as_point_and_hint(start)[0])
+    if any(float(radial(point) @ seed) <= 0.0 for point in (centre, foot_p, foot_q)):
+        return None  # the ball across the axis (see ring_spine)
+    forward = np.cross(direction, radial(centre))
+    turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
+    scale = max(1.0, float(np.abs(centre).max()))
+    ends = []
+    for sense in (1.0, -1.0):  # along the spine's direction, then against it
+        end: Tuple[float, str] = (math.inf, "")
+        for surface, uv0, foot, name in ((P, feet_uv[0], foot_p, "boundary of P"),
+                                         (Q, feet_uv[1], foot_q, "boundary of Q")):
+            exit_at = _foot_exit(surface, uv0, foot, origin, direction, sense * turn, options, scale)
+            if exit_at is None:
+                return None
+            if exit_at < end[0]:
+                end = (exit_at, name)
+        if end[0] == math.inf:
+            return None  # never leaves: a whole ring
+        ends.append(end)
+    (forward_angle, forward_end), (backward_angle, backward_end) = ends
+    if forward_angle + backward_angle >= 2.0 * math.pi - options.max_turn:
+        return None
+    beyond = options.margin / rho  # the margin, as an angle about the axis
+    angles = np.concatenate([-_turns(backward_angle, beyond, options.max_turn)[:0:-1],
+                             _turns(forward_angle, beyond, options.max_turn)])
+    turned = turn * angles
+    points = _turned(centre, origin, direction, turned)
+    feet = []
+    for surface, uv0, foot in ((P, feet_uv[0], foot_p), (Q, feet_uv[1], foot_q)):
+        on_surface = _turned(foot, origin, direction, turned)
+        uv = np.array(surface.project_points(on_surface, np.tile(uv0, (len(turned), 1)), extend=True), dtype=float)
+        if float(np.linalg.norm(surface.value(uv) - on_surface, axis=1).max()) > 10.0 * options.tol * scale:
+            return None
+        for column, period in enumerate(surface.periods):
+            if period is not None:  # unwrapped, as the march gives them
+                uv[:, column] = np.unwrap(uv[:, column], period=period)
+        feet.append(uv)
+    tangents = _turned(turn * forward / np.linalg.norm(forward), np.zeros(3), direction, turned)
+    n = len(angles)
+    iterations = np.zeros(n)
+    iterations[int(np.argmin(np.abs(angles)))] = steps
+    return Spine(points, feet[0], feet[1], tangents, np.full(n, state[7]), np.full(n, state[8]), False,
+                 iterations, (backward_end, forward_end), "ring")
+
+
+def _turns(end: float, beyond: float, max_turn: float) -> FloatArray:
+    """The angles of the samples one way from the start: 0 to ``end`` in equal turns of
+    at most ``max_turn``, then on ``beyond`` past it likewise."""
+    to_end = np.linspace(0.0, end, max(1, int(math.ceil(end / max_turn - 1e-9))) + 1)
+    if beyond <= 0.0:
+        return to_end
+    past = np.linspace(end, end + beyond, max(1, int(math.ceil(beyond / max_turn - 1e-9))) + 1)
+    return np.concatenate([to_end, past[1:]])
+
+
+def _foot_exit(surface: Surface, uv0: FloatArray, foot: FloatArray, origin: FloatArray, direction: FloatArray,
+               sense: float, options: Any, scale: float) -> Optional[float]:
+    """The angle the foot turns by (``sense``: ±1 about ``direction``) before it leaves its
+    face; ``math.inf`` if it never does; None where that cannot be told here."""
+    trim = getattr(surface, "trim", None)
+    if trim is None:
+        return None
+    if isinstance(surface, Plane):
+        if not hasattr(trim, "circle_clear"):
+            return None
+        centre_3d = origin + float((foot - origin) @ direction) * direction
+        centre, on_circle = surface.project_points(np.array([centre_3d, foot]), np.zeros((2, 2)))
+        clear = trim.circle_clear(tuple(centre), float(np.linalg.norm(on_circle - centre)), options.tol * scale)
+        return math.inf if clear else None
+    if not hasattr(trim, "first_exit") or surface.periods[0] is None or surface.periods[1] is not None:
+        return None
+    # the foot's parameters half a radian on: u runs with the angle (±1 a radian), v stays
+    ahead = _turned(foot, origin, direction, np.array([0.5 * sense]))
+    uv = np.array(surface.project_points(ahead, uv0[None, :], extend=True), dtype=float)[0]
+    period = surface.periods[0]
+    du = (float(uv[0]) - float(uv0[0]) + 0.5 * period) % period - 0.5 * period
+    rate = du / 0.5
+    if abs(abs(rate) - 1.0) > 1e-9 or abs(float(uv[1]) - float(uv0[1])) > 1e-9 * max(1.0, abs(float(uv0[1]))):
+        return None
+    u_min, u_max = trim.box[0], trim.box[1]
+    start_u = float(uv0[0]) + period * math.floor((0.5 * (u_min + u_max) - float(uv0[0])) / period + 0.5)
+    if not surface.contains((start_u, float(uv0[1]))):
+        return None
+    return trim.first_exit((start_u, float(uv0[1])), (rate, 0.0), options.min_step, 2.0 * math.pi, options.min_step)

@@ -366,13 +366,25 @@ def test_straight_shares_of_mitred_blends_are_occts_rule(make, selector, monkeyp
     assert len(checked) >= 8
 
 
-@pytest.mark.parametrize("rounded", ["|Z", "|Z and >X"], ids=["closed-loop", "ending-in-mitres"])
-def test_strips_across_joins_take_their_planar_share_in_closed_form(rounded, monkeypatch):
-    """A chain across faces (a rounded box's top loop, closed or ending in mitres): at its
-    joins the two blends' linkage pieces end within the fit's error of one cross
-    section, so the top face's strip has pcurves that miss each other by about 7e-10.
-    Held to ``topology.STRIP_CLOSURE`` instead of 1e-12, its planar share is closed-form
-    (not OCCT's rule, 5 ms), and agrees with OCCT's rule at eps 1e-13 to 1e-9 of it."""
+def _tapered_rounded_box():
+    """A box drafted by 8° with its four slanted side edges rounded: the top loop's arcs
+    lie on the rounds' cylinders, whose axes are slanted (not coaxial with the top): fitted."""
+    drafted = cq.Workplane().rect(10, 8).extrude(4, taper=8)
+    return drafted.edges(cq.selectors.BoxSelector((-6, -5, 0.5), (6, 5, 3.5))).fillet(1.5)
+
+
+@pytest.mark.parametrize("make, fitted", [
+    (lambda: cq.Workplane().box(10, 8, 4).edges("|Z").fillet(1.5), False),
+    (lambda: cq.Workplane().box(10, 8, 4).edges("|Z and >X").fillet(1.5), False),
+    (_tapered_rounded_box, True)], ids=["closed-loop", "ending-in-mitres", "tapered"])
+def test_strips_across_joins_take_their_planar_share_in_closed_form(make, fitted, monkeypatch):
+    """A chain across faces (a rounded box's top loop, closed or ending in mitres; a
+    drafted one's): its top face's strip is bounded by the blends' linkage pieces, which
+    end at the joins within the fit's error of one cross section, about 7e-10 where the
+    arcs' blends are fitted (the drafted box's).  Held to ``topology.STRIP_CLOSURE``
+    instead of 1e-12, its planar share is closed-form there (not OCCT's rule, 5 ms), and
+    agrees with OCCT's rule at eps 1e-13 to 1e-9 of it.  Where the arcs are partial rings
+    (exact curves, ``RingCurves``) the pieces close to 1e-12 as well."""
     original, checked = topology._share, []
 
     def spy(faces, near, points=None, closure=1e-12):
@@ -388,5 +400,5 @@ def test_strips_across_joins_take_their_planar_share_in_closed_form(rounded, mon
         return original(faces, near, points, closure)
 
     monkeypatch.setattr(topology, "_share", spy)
-    cq.Workplane().box(10, 8, 4).edges(rounded).fillet(1.5).edges(">Z").vrfillet(laws.constant(0.8))
-    assert checked and any(checked)
+    make().edges(">Z").vrfillet(laws.constant(0.8))
+    assert checked and any(checked) == fitted

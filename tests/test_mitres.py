@@ -447,7 +447,7 @@ def test_chains_across_faces_end_in_mitres(rounded, law, monkeypatch):
     Before, a CornerError; now in place, valid, tangent, every law kept, with OCCT's
     face count and (constant law) OCCT's volume to 1e-8 of the change.  Each arc's blend
     is swept along the exact curves of its quarter of a ring (``RingCurves``, turning
-    π/2 to 1e-8, where the march finds the joins), not fitted."""
+    π/2 to 1e-8), turned from one point (``arc_spine``), not marched and fitted."""
     from cq_vrfillet import in_place
     from cq_vrfillet.revolved import RingCurves
 
@@ -470,6 +470,7 @@ def test_chains_across_faces_end_in_mitres(rounded, law, monkeypatch):
     arcs = [record.fit for record in records if isinstance(record.fit, RingCurves)]
     assert len(arcs) == len(part.edges(">Z").edges("%CIRCLE").vals())
     assert all(not arc.closed and abs(arc.span - 0.5 * math.pi) <= 1e-8 for arc in arcs)
+    assert all(record.spine.method == "ring" for record in records if isinstance(record.fit, RingCurves))
 
 
 def test_a_seam_beside_a_rim_is_named_as_a_seam_not_a_corner():

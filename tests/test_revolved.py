@@ -643,3 +643,70 @@ def test_an_arc_ending_twice_on_one_plane_is_cut_there_directly():
     assert all(len(end.cut) == 1 for end in ends)
     assert ends[0].cut[0] is not ends[1].cut[0]
     assert max(BRep_Tool.Tolerance_s(e.wrapped) for e in cq.Shape.cast(result).Edges()) <= 2e-7
+
+
+def slot_arc():
+    """A slot's semicircular end at its top: an arc between the top plane and the end's
+    half cylinder, the segment of a chain across faces (its feet leave the half cylinder
+    where it meets the slot's sides)."""
+    part = cq.Workplane().slot2D(10, 4).extrude(3)
+    return part.edges(">Z").edges("%CIRCLE")
+
+
+def rounded_corner_arc():
+    """A quarter arc at the top of a rounded rectangle's corner."""
+    part = cq.Workplane().rect(10, 6).extrude(3).edges("|Z").fillet(1.0)
+    return part.edges(">Z").edges("%CIRCLE")
+
+
+@pytest.mark.parametrize("make", [slot_arc, rounded_corner_arc], ids=["slot", "rounded-corner"])
+@pytest.mark.parametrize("law", [laws.constant(0.5), laws.chord(1.0)], ids=["constant", "chord"])
+def test_arc_spine_is_the_marched_spine(make, law, check_spine):
+    """A partial ring's open spine turned from one refined point (``arc_spine``): every
+    sample satisfies the spine conditions to 1e-9, consecutive samples turn by at most
+    max_turn, its ends are the march's (the same faces left, the end points within 1e-8)
+    and with a margin it runs that far past each end along the circle; the march's
+    samples all lie on its circle (1e-9), with its r and θ."""
+    from cq_vrfillet.revolved import arc_spine
+
+    selection = make()
+    solid, edge = selection.findSolid().wrapped, selection.val().wrapped
+    setup = edge_surfaces(solid, edge)
+    for margin in (0.0, 0.4):
+        spine = arc_spine(setup.P, setup.Q, law, edge, margin=margin)
+        assert spine is not None and not spine.closed and spine.method == "ring"
+        check_spine(setup.P, setup.Q, law, spine)
+        cosines = np.clip(np.sum(spine.tangents[1:] * spine.tangents[:-1], axis=1), -1.0, 1.0)
+        assert np.arccos(cosines).max() <= math.radians(4.0) + 1e-12
+        marched = vr.march_spine(setup.P, setup.Q, law, edge, margin=margin)
+        assert spine.end_reasons == marched.end_reasons
+        origin, axis = common_axis(setup.P, setup.Q, 1e-9)
+        offset = marched.points - origin
+        height = offset @ axis
+        distance = np.linalg.norm(offset - height[:, None] * axis, axis=1)
+        start = spine.points[0] - origin
+        assert np.abs(height - start @ axis).max() < 1e-9
+        assert np.abs(distance - np.linalg.norm(start - (start @ axis) * axis)).max() < 1e-9
+        assert np.abs(marched.radius - spine.radius[0]).max() < 1e-9
+        if margin == 0.0:
+            for k in (0, -1):
+                assert np.linalg.norm(spine.points[k] - marched.points[k]) < 1e-8
+        else:  # a margin along the circle past each end of the spine without one
+            bare = arc_spine(setup.P, setup.Q, law, edge)
+            rho = float(np.linalg.norm(start - (start @ axis) * axis))
+            for k in (0, -1):
+                chord = float(np.linalg.norm(spine.points[k] - bare.points[k]))
+                assert chord == pytest.approx(2.0 * rho * math.sin(margin / (2.0 * rho)), rel=1e-9)
+
+
+def test_arc_spine_declines_what_it_cannot_trace():
+    """A D-shaft's top arc: the foot circle on the top plane meets the flat, which this
+    does not trace (the march finds where); a whole ring (no exit): None."""
+    from cq_vrfillet.revolved import arc_spine
+
+    selection = d_shaft_arc()
+    setup = edge_surfaces(selection.findSolid().wrapped, selection.val().wrapped)
+    assert arc_spine(setup.P, setup.Q, laws.constant(0.8), selection.val().wrapped) is None
+    ring = top_ring()
+    setup = edge_surfaces(ring.findSolid().wrapped, ring.val().wrapped)
+    assert arc_spine(setup.P, setup.Q, laws.constant(0.8), ring.val().wrapped) is None
