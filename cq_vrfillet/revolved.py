@@ -404,17 +404,17 @@ def arc_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: floa
     cylinder's, a cone's or a torus's parallels) the foot's path is the line
     (u0 ± λ, v0) of the parameter plane, met with the face's boundary
     (:meth:`cq_vrfillet.surfaces.occt.FaceTrim.first_exit`, each meeting confirmed by the
-    classifier either side); on a plane the whole foot circle must clear the face's
-    edges (``circle_clear``), so that foot never leaves.  The samples are at most
+    classifier either side); on a plane the foot's circle in the plane's parameters is
+    met with the face's boundary likewise (``FaceTrim.circle_exit``).  The samples are at most
     ``max_turn`` apart, the ends exact, and the margin (``margin``, model units along
     the spine) is turned past each end.
 
     Returns:
         The spine (open, ``method`` "ring"), or None where this does not apply or cannot
         tell: no common axis, the refinement fails, the refined point lies on the axis or
-        both feet on the edge, a foot whose face this cannot trace (a plane whose foot
-        circle meets its edges, another surface), an exit the classifier does not
-        confirm, or no exit at all (a whole ring).  The march then decides.
+        both feet on the edge, a foot whose face this cannot trace (a surface whose
+        parameters do not run with the angle), an exit the classifier does not confirm,
+        or no exit at all (a whole ring).  The march then decides.
     """
     axis = common_axis(P, Q, axis_tol)
     if axis is None:
@@ -498,12 +498,16 @@ def _foot_exit(surface: Surface, uv0: FloatArray, foot: FloatArray, origin: Floa
     if trim is None:
         return None
     if isinstance(surface, Plane):
-        if not hasattr(trim, "circle_clear"):
+        if not hasattr(trim, "circle_exit"):
             return None
+        # the foot circle in the plane's parameters (orthonormal), anticlockwise there when
+        # the plane's normal runs with the axis
         centre_3d = origin + float((foot - origin) @ direction) * direction
         centre, on_circle = surface.project_points(np.array([centre_3d, foot]), np.zeros((2, 2)))
-        clear = trim.circle_clear(tuple(centre), float(np.linalg.norm(on_circle - centre)), options.tol * scale)
-        return math.inf if clear else None
+        radius = float(np.linalg.norm(on_circle - centre))
+        start = math.atan2(float(on_circle[1] - centre[1]), float(on_circle[0] - centre[0]))
+        along = 1.0 if float(surface.frame.z_dir @ direction) > 0.0 else -1.0
+        return trim.circle_exit(tuple(centre), radius, start, sense * along, options.min_step / max(radius, 1e-300))
     if not hasattr(trim, "first_exit") or surface.periods[0] is None or surface.periods[1] is not None:
         return None
     # the foot's parameters half a radian on: u runs with the angle (±1 a radian), v stays

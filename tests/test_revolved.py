@@ -339,6 +339,35 @@ def test_circle_clear_on_a_plate_with_holes():
     assert all(top.contains(p) for p in samples)  # the samples alone miss the small hole
 
 
+def test_circle_exit_on_a_plate_with_holes():
+    """``FaceTrim.circle_exit`` on the same plate: the circle of radius 2.5 about the first
+    hole, from the angle where it points along +x, leaves the face where it enters the
+    second hole (radius 1 about (3, 0)): at the angle whose point is 1 from that centre,
+    either way round, to 1e-12; the circle of radius 1.3 never leaves (inf); the one of
+    radius 1.6 leaves at the small hole (radius 0.02 about a point of it), turning a
+    quarter turn towards it less the angle of the hole's rim."""
+    from cq_vrfillet.surfaces.occt import from_face
+
+    plate = (cq.Workplane().box(12, 8, 2).faces(">Z").workplane()
+             .pushPoints([(0, 0), (3, 0)]).hole(2.0).faces(">Z").workplane().center(0, 1.6).hole(0.04))
+    top = from_face(plate.faces(">Z").val())
+    centre = top.project_points(np.array([[0.0, 0.0, 1.0]]), np.zeros((1, 2)))[0]
+    other = top.project_points(np.array([[3.0, 0.0, 1.0]]), np.zeros((1, 2)))[0]
+    small = top.project_points(np.array([[0.0, 1.6, 1.0]]), np.zeros((1, 2)))[0]
+    trim = top.trim
+    to_other = math.atan2(*(other - centre)[::-1])
+    # the second hole's rim seen from the first hole's centre at radius 2.5: cos φ from the triangle
+    half = math.acos((2.5 ** 2 + 3.0 ** 2 - 1.0) / (2.0 * 2.5 * 3.0))
+    for sense in (1.0, -1.0):
+        turned = trim.circle_exit(tuple(centre), 2.5, to_other + math.pi, sense, 1e-9)
+        assert turned == pytest.approx(math.pi - half, abs=1e-12)
+    assert trim.circle_exit(tuple(centre), 1.3, 0.0, 1.0, 1e-9) == math.inf
+    to_small = math.atan2(*(small - centre)[::-1])
+    half_small = 2.0 * math.asin(0.02 / (2.0 * 1.6))  # the small hole's rim, its centre on the circle
+    turned = trim.circle_exit(tuple(centre), 1.6, to_small - 0.5 * math.pi, 1.0, 1e-9)
+    assert turned == pytest.approx(0.5 * math.pi - half_small, abs=1e-12)
+
+
 def test_period_line_clear_on_a_post_with_a_small_cross_hole():
     """``FaceTrim.period_line_clear`` on the wall of a post of radius 3 and height 6 with
     a cross hole of radius 0.03 at height 4: a parallel at height 2 meets no edge (the
@@ -659,14 +688,18 @@ def rounded_corner_arc():
     return part.edges(">Z").edges("%CIRCLE")
 
 
-@pytest.mark.parametrize("make", [slot_arc, rounded_corner_arc], ids=["slot", "rounded-corner"])
+@pytest.mark.parametrize("make", [slot_arc, rounded_corner_arc, d_shaft_arc, half_boss_foot],
+                         ids=["slot", "rounded-corner", "d-shaft", "half-boss"])
 @pytest.mark.parametrize("law", [laws.constant(0.5), laws.chord(1.0)], ids=["constant", "chord"])
 def test_arc_spine_is_the_marched_spine(make, law, check_spine):
     """A partial ring's open spine turned from one refined point (``arc_spine``): every
     sample satisfies the spine conditions to 1e-9, consecutive samples turn by at most
     max_turn, its ends are the march's (the same faces left, the end points within 1e-8)
     and with a margin it runs that far past each end along the circle; the march's
-    samples all lie on its circle (1e-9), with its r and θ."""
+    samples all lie on its circle (1e-9), with its r and θ.  The ends are where a foot
+    leaves its face: along a cylinder's parallel (the slot's, the rounded corner's), or
+    along a circle of the top plane where it meets the D-shaft's flat or the plate's
+    side (``FaceTrim.circle_exit``), that foot there on the edge's line to 1e-12."""
     from cq_vrfillet.revolved import arc_spine
 
     selection = make()
@@ -691,6 +724,10 @@ def test_arc_spine_is_the_marched_spine(make, law, check_spine):
         if margin == 0.0:
             for k in (0, -1):
                 assert np.linalg.norm(spine.points[k] - marched.points[k]) < 1e-8
+                surface, feet, face = ((setup.P, spine.foot_p, setup.face_p) if spine.end_reasons[k] == "boundary of P"
+                                       else (setup.Q, spine.foot_q, setup.face_q))
+                foot = cq.Vertex.makeVertex(*surface.value(feet[k]).tolist())
+                assert min(foot.distance(e) for e in cq.Face(face).Edges()) < 1e-12 * 10.0
         else:  # a margin along the circle past each end of the spine without one
             bare = arc_spine(setup.P, setup.Q, law, edge)
             rho = float(np.linalg.norm(start - (start @ axis) * axis))
@@ -700,13 +737,11 @@ def test_arc_spine_is_the_marched_spine(make, law, check_spine):
 
 
 def test_arc_spine_declines_what_it_cannot_trace():
-    """A D-shaft's top arc: the foot circle on the top plane meets the flat, which this
-    does not trace (the march finds where); a whole ring (no exit): None."""
+    """A whole ring (no foot leaves its face) and a pair that is not coaxial (the
+    cylinder on the 30° plate): None, and the ring's or the march's path decides."""
     from cq_vrfillet.revolved import arc_spine
 
-    selection = d_shaft_arc()
-    setup = edge_surfaces(selection.findSolid().wrapped, selection.val().wrapped)
-    assert arc_spine(setup.P, setup.Q, laws.constant(0.8), selection.val().wrapped) is None
-    ring = top_ring()
-    setup = edge_surfaces(ring.findSolid().wrapped, ring.val().wrapped)
-    assert arc_spine(setup.P, setup.Q, laws.constant(0.8), ring.val().wrapped) is None
+    for make in (top_ring, cylinder_on_plate_ring):
+        selection = make()
+        setup = edge_surfaces(selection.findSolid().wrapped, selection.val().wrapped)
+        assert arc_spine(setup.P, setup.Q, laws.constant(0.8), selection.val().wrapped) is None

@@ -336,6 +336,68 @@ class FaceTrim:
                 return _meets_none(line, [curves[k] for k in close], max(tol, self._tol))
         return True
 
+    def circle_exit(self, centre: Tuple[float, float], radius: float, start: float, sense: float,
+                    probe: float) -> Optional[float]:
+        """How far (an angle in (``probe``, 2π]) the point of the parameter plane's circle
+        about ``centre`` turns from the angle ``start`` (``sense`` ±1: anticlockwise or
+        clockwise) before it leaves the face, as :meth:`first_exit` tells it for a line:
+        the circle met with each edge (straight ones in closed form, the others by
+        ``Geom2dAPI_InterCurveCurve``), each meeting taken where the classifier finds the
+        circle on the face ``probe`` before it and off it ``probe`` after.  ``math.inf``
+        when it stays on the face all round; None when that is not known (OCCT's
+        intersector fails, an edge runs along the circle, the circle is off the face
+        before a meeting)."""
+        boundary = self._pieces()
+        if boundary is None:
+            return None
+        cu, cv = float(centre[0]), float(centre[1])
+        turns = []  # the angles of the meetings, from start in the sense of turning
+
+        def add(pu: float, pv: float) -> None:
+            angle = math.atan2(pv - cv, pu - cu)
+            turns.append((sense * (angle - start)) % (2.0 * math.pi))
+
+        for (au, av), (bu, bv) in boundary.segments:
+            eu, ev = bu - au, bv - av
+            wu, wv = au - cu, av - cv
+            aa = eu * eu + ev * ev
+            if aa <= 0.0:
+                continue
+            half_b = wu * eu + wv * ev
+            c = wu * wu + wv * wv - radius * radius
+            disc = half_b * half_b - aa * c
+            if disc < 0.0:
+                continue
+            root = math.sqrt(disc)
+            slack = self._tol / math.sqrt(aa)
+            for mu in ((-half_b - root) / aa, (-half_b + root) / aa):
+                if -slack <= mu <= 1.0 + slack:
+                    add(au + mu * eu, av + mu * ev)
+        if boundary.curves:
+            from OCP.Geom2d import Geom2d_Circle
+            from OCP.gp import gp_Ax2d, gp_Dir2d
+
+            circle = Geom2d_Circle(gp_Ax2d(gp_Pnt2d(cu, cv), gp_Dir2d(1.0, 0.0)), radius)
+            met = _meetings(circle, boundary.curves, self._tol)
+            if met is None or met[1]:
+                return None
+            for pu, pv in met[0]:
+                add(pu, pv)
+
+        def on(turned: float) -> bool:
+            angle = start + sense * turned
+            return self.contains(cu + radius * math.cos(angle), cv + radius * math.sin(angle))
+
+        for turned in sorted(turns):
+            if turned <= probe:
+                continue
+            if on(turned + probe):
+                continue  # touches the boundary here and goes on on the face
+            if not on(turned - probe):
+                return None
+            return turned
+        return math.inf
+
     def first_exit(self, origin: Tuple[float, float], rate: Tuple[float, float], after: float, until: float,
                    probe: float) -> Optional[float]:
         """The first λ in (after, until] at which the line origin + λ rate leaves the face:
