@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional, Protocol, Tuple
+from typing import Protocol, Tuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -159,17 +159,13 @@ def _poles_and_weights(coefficients: FloatArray) -> tuple:
     return (coeffs[..., :3] / coeffs[..., 3:]).transpose(1, 0, 2), coeffs[..., 3].T
 
 
-def _interpolate_rows(sections: CrossSections, periodic: bool, degree: int,
-                      end_slopes: Optional[FloatArray] = None) -> tuple:
-    """The rows' interpolating spline: periodic, or clamped to the exact slopes at the two
-    ends where they are given ((2, 12), d/dβ of the homogeneous rows), else not-a-knot."""
+def _interpolate_rows(sections: CrossSections, periodic: bool, degree: int) -> tuple:
     data = _homogeneous_rows(sections)  # (n, 12)
     if periodic:
         data[-1] = data[0]
         knots, coefficients = periodic_interpolation(sections.beta, data, degree)
     else:
-        ends = None if end_slopes is None else ([(1, end_slopes[0])], [(1, end_slopes[1])])
-        spline = make_interp_spline(sections.beta, data, k=degree, bc_type=ends)
+        spline = make_interp_spline(sections.beta, data, k=degree)
         knots, coefficients = spline.t, spline.c
     return (knots, *_poles_and_weights(coefficients))
 
@@ -276,14 +272,16 @@ def build_blend_surface(P: Surface, Q: Surface, curves: LinkageCurves, periodic:
             beta, knots = piecewise_sites(breaks, n, periodic)
             sections = cross_sections(P, Q, curves, beta)
             knots, poles, weights = _interpolate_rows_on(sections, periodic, knots)
+        elif not periodic and degree == 3 and hasattr(curves, "turned_rows"):
+            # a partial ring's rows: every span the first one turned, through every
+            # section (``RingCurves.turned_rows``), as a whole ring's periodic rows are
+            beta = np.linspace(0.0, 1.0, n + 1)
+            knots, coefficients = curves.turned_rows(n)
+            poles, weights = _poles_and_weights(coefficients)
         else:
             beta = np.linspace(0.0, 1.0, n + 1)
             sections = cross_sections(P, Q, curves, beta)
-            # exact slopes at an open blend's ends, where the curves know them (a partial
-            # ring's): its ends meet the next blend of a chain across faces tangentially
-            slopes = None if periodic or degree != 3 or not hasattr(curves, "row_slopes") else \
-                curves.row_slopes(sections)[[0, -1]]
-            knots, poles, weights = _interpolate_rows(sections, periodic, degree, slopes)
+            knots, poles, weights = _interpolate_rows(sections, periodic, degree)
         if affine and not periodic:
             return BlendSurface(knots, poles, weights, periodic, degree, 0.0)
         surface = BlendSurface(knots, poles, weights, periodic, degree, math.inf)

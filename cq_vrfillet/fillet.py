@@ -500,8 +500,8 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     law residual is relative, so small radii need a finer absolute fit; ``row_tol`` (at
     most ``tol``) likewise holds the surface's rows to the linkage curves.  ``tighter``
     divides both for fitted curves (the joins of a chain across faces), not for a
-    ring's exact ones, whose end sections and slopes there are exact
-    (``RingCurves.row_slopes``)."""
+    ring's exact ones, whose end sections are exact and whose every span is the first
+    one turned (``RingCurves.turned_rows``)."""
     scale = min(1.0, float(spine.radius.min()))
     local_tol = tol * scale
     # a ring between coaxial surfaces of revolution has its curves in closed form, and a

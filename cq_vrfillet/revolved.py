@@ -102,17 +102,40 @@ class RingCurves:
         p0, p1, p2, centre, normal_p, normal_q = (turned[:, k] for k in range(6))
         return CrossSections(beta, p0, p1, p2, np.full(beta.size, first.weight[0]), centre, normal_p, normal_q)
 
-    def row_slopes(self, sections) -> FloatArray:
-        """d/dβ of the homogeneous rows (P0, 1), (w1·P1, w1), (P2, 1) of the cross sections
-        (:func:`cq_vrfillet.blend._homogeneous_rows`), shape (n, 12): each point turns
-        about the axis at the rate turn · span, the weights stay."""
-        rate = self.turn * self.span
-        slopes = np.zeros((len(sections.beta), 12))
-        for k, (points, weight) in enumerate(((sections.p0, 1.0), (sections.p1, sections.weight[:, None]),
-                                              (sections.p2, 1.0))):
-            slopes[:, 4 * k:4 * k + 3] = rate * weight * cross(np.broadcast_to(self.axis, points.shape),
-                                                               points - self.origin)
-        return slopes
+    def turned_rows(self, n: int) -> Tuple[FloatArray, FloatArray]:
+        """The blend's rows along an arc as one cubic on n uniform spans whose every span is
+        the first one turned: (clamped knots, coefficients (n + 3, 12) of the homogeneous
+        rows (P0, 1), (w1·P1, w1), (P2, 1)).
+
+        A uniform cubic whose poles are one pole turned k times, Q_k = M^k Q_0 (M the
+        turn by span / n about the axis, on homogeneous points), is carried into itself
+        by M, a span at a time; at its knots it is (Q_{k−1} + 4 Q_k + Q_{k+1}) / 6, so
+        with Q_0 = 6 (M⁻¹ + 4 + M)⁻¹ H_0 it passes through every section turned from the
+        first one, H_0, as the periodic rows of a whole ring do.  The spline runs a span
+        past each end (knots spaced evenly beyond [0, 1]); inserting 0 and 1 three times
+        each (Boehm) clamps it to [0, 1] without changing it there, and changes only the
+        three poles at each end."""
+        first = self.__dict__.get("_first_section")
+        if first is None:
+            self.sections(np.zeros(1))
+            first = self.__dict__["_first_section"]
+        weight = float(first.weight[0])
+        rows = np.array([[*first.p0[0], 1.0], [*(weight * first.p1[0]), weight], [*first.p2[0], 1.0]])  # (3, 4)
+        angle = self.turn * self.span / n
+        turn = _homogeneous_turn(self.origin, self.axis, angle)
+        inverse = _homogeneous_turn(self.origin, self.axis, -angle)
+        start = 6.0 * np.linalg.solve(inverse + 4.0 * np.eye(4) + turn, rows.T).T  # (3, 4): Q_0 of each row
+        powers = [np.linalg.matrix_power(turn, k) if k >= 0 else np.linalg.matrix_power(inverse, -k)
+                  for k in range(-2, n + 3)]
+        poles = np.stack([start @ power.T for power in powers])  # (n + 5, 3, 4): a span beyond each end
+        h = 1.0 / n
+        knots = h * np.arange(-4, n + 5, dtype=float)
+        knots[4], knots[n + 4] = 0.0, 1.0
+        coefficients = poles.reshape(n + 5, 12)
+        for x in (0.0, 1.0):
+            for _ in range(3):
+                knots, coefficients = _inserted(knots, coefficients, x)
+        return knots[4:n + 11], coefficients[4:n + 7]
 
     def contact_circles(self, tol: float) -> Tuple[Optional[tuple], Optional[tuple]]:
         """The contact circles on P and Q as (centre, unit axis, unit direction to the point
@@ -162,6 +185,31 @@ class _AtZero:
 
     def linkage_q(self, beta: ArrayLike) -> FloatArray:
         return self.ring.linkage_q(beta)
+
+
+def _homogeneous_turn(origin: FloatArray, axis: FloatArray, angle: float) -> FloatArray:
+    """The turn by ``angle`` about the axis through ``origin`` along the unit ``axis``, as
+    a 4 × 4 matrix on homogeneous points (w x, w): w x' = R (w x) + w (o − R o)."""
+    x, y, z = axis
+    cross_matrix = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    rotation = np.eye(3) + math.sin(angle) * cross_matrix + (1.0 - math.cos(angle)) * (cross_matrix @ cross_matrix)
+    matrix = np.eye(4)
+    matrix[:3, :3] = rotation
+    matrix[:3, 3] = origin - rotation @ origin
+    return matrix
+
+
+def _inserted(knots: FloatArray, coefficients: FloatArray, x: float, degree: int = 3
+              ) -> Tuple[FloatArray, FloatArray]:
+    """The spline with the knot ``x`` inserted once more (Boehm): the same curve, one more
+    coefficient.  ``x`` must lie inside the knots' span."""
+    span = int(np.searchsorted(knots, x, side="right")) - 1
+    made = [coefficients[i] for i in range(span - degree + 1)]
+    for i in range(span - degree + 1, span + 1):
+        alpha = (x - knots[i]) / (knots[i + degree] - knots[i])
+        made.append((1.0 - alpha) * coefficients[i - 1] + alpha * coefficients[i])
+    made.extend(coefficients[i - 1] for i in range(span + 1, len(coefficients) + 1))
+    return np.insert(knots, span + 1, x), np.array(made)
 
 
 def _turned(point: FloatArray, origin: FloatArray, axis: FloatArray, angle: FloatArray) -> FloatArray:

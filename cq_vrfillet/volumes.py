@@ -514,10 +514,13 @@ def _boundary_integral(pieces: list, integrand, floor: float, rel: float, closed
 
 # -- blends that are one span turned, or one section moved ----------------------------------
 def _symmetric_share(face: TopoDS_Face, near: FloatArray) -> Optional[float]:
-    """:func:`turned_share` of a ring's blend, or :func:`straight_share` of a straight one,
-    or None."""
-    share = turned_share(face, near)
-    return straight_share(face, near) if share is None else share
+    """:func:`turned_share` of a ring's blend, :func:`arc_turned_share` of a partial ring's,
+    or :func:`straight_share` of a straight one, or None."""
+    for rule in (turned_share, arc_turned_share, straight_share):
+        share = rule(face, near)
+        if share is not None:
+            return share
+    return None
 
 
 
@@ -583,6 +586,104 @@ def turned_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol: f
     # Σ over the m turned spans of ∫ n: the component along the axis, m times
     axial_area = m * float(normal_sum @ direction)
     return sign * (m * twice + axial_area * float((centre - x0) @ direction)) / 3.0
+
+
+def arc_turned_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, tol: float = 1e-12
+                     ) -> Optional[float]:
+    """The share ∫ (x − x0)·n dA / 3 of a partial ring's blend, whole, from one of its spans.
+
+    A partial ring's rows (:meth:`cq_vrfillet.revolved.RingCurves.turned_rows`) are a
+    cubic along v on n uniform spans, clamped, each span the one before it turned about
+    the axis by one angle a: the poles away from the three at each end are one pole
+    turned, with one weight a row.  :func:`_turn_of_poles` measures that on the poles,
+    and the end spans are compared with an inner one turned, at 5 × 4 points, to ``tol``
+    of the surface's size.  About a point c of the axis each span's share is then the
+    same, so the face's is n times an inner span's (by :func:`_first_span`'s rule), and
+    its vector area is the span's turned by each multiple of a; the share about x0 is
+    share(c) + (c − x0)·A / 3.
+
+    Only for a face that is its whole surface (unplaced, its edges on the sides of
+    [0, 1] × [0, 1]: a chain across faces' arc, cut at cross sections), of a surface
+    this package made (:func:`cq_vrfillet.occt_geometry.known_surface_arrays`) with at
+    least 8 spans; None otherwise.
+    """
+    found = _our_blend(face)
+    if found is None:
+        return None
+    surface, poles, weights = found
+    if surface.IsVPeriodic() or surface.VDegree() != 3 or surface.NbVKnots() < 9:
+        return None
+    n = surface.NbVKnots() - 1
+    knots = np.array([surface.VKnot(i) for i in range(1, n + 2)])
+    inner = [surface.VMultiplicity(i) for i in range(2, n + 1)]
+    if abs(knots[0]) > tol or abs(knots[-1] - 1.0) > tol or any(k != 1 for k in inner) or \
+            np.abs(np.diff(knots) - 1.0 / n).max() > tol or poles.shape[1] != n + 3:
+        return None
+    if not _on_rectangle(face, (0.0, 1.0, 0.0, 1.0), tol):
+        return None
+    turn = _turn_of_poles(poles[:, 3:n], weights[:, 3:n], tol)
+    if turn is None:
+        return None
+    centre, direction, angle = turn
+    extent = float(np.ptp(poles.reshape(-1, 3), axis=0).max())
+    # the end spans are the inner ones turned too (the clamping changed their poles only)
+    u = np.linspace(0.0, 1.0, 4)
+    tau = np.linspace(0.0, 1.0, 5)
+    h = 1.0 / n
+    for end, inner_span in ((0, 3), (n - 1, n - 4)):
+        ends = np.array([[surface.Value(a, (end + t) * h).Coord() for t in tau] for a in u])
+        inner_points = np.array([[surface.Value(a, (inner_span + t) * h).Coord() for t in tau] for a in u])
+        back = _rotated(inner_points.reshape(-1, 3), centre, direction, (end - inner_span) * angle)
+        if np.abs(back - ends.reshape(-1, 3)).max() > tol * max(extent, 1e-300):
+            return None
+    twice, twice_coarse, size, normal_sum = _first_span(poles[:, 3:7], weights[:, 3:7], centre)
+    if not abs(twice - twice_coarse) <= rel * max(size, 1e-300):
+        return None
+    # the n spans' vector areas: the inner span's (span 3) turned by (k − 3) a
+    area = _rotated(np.tile(normal_sum, (n, 1)), np.zeros(3), direction, (np.arange(n) - 3) * angle).sum(axis=0)
+    sign = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
+    x0 = np.asarray(near, dtype=float)
+    return sign * (n * twice + float(area @ (centre - x0))) / 3.0
+
+
+def _turn_of_poles(poles: FloatArray, weights: FloatArray, tol: float
+                   ) -> Optional[Tuple[FloatArray, FloatArray, float]]:
+    """(a point of the axis, its unit direction, the angle) of the turn that takes each pole
+    (rows, k, 3) along each row to the next, each row with one weight; None when there is
+    none to ``tol`` of the poles' extent (at least 4 poles a row)."""
+    k = poles.shape[1]
+    if k < 4 or np.abs(weights - weights[:, :1]).max() > 1e-13 * np.abs(weights).max():
+        return None
+    extent = float(np.ptp(poles.reshape(-1, 3), axis=0).max())
+    limit = tol * max(extent, 1e-300)
+    row = poles[int(np.argmax(np.linalg.norm(poles[:, 1] - poles[:, 0], axis=1)))]  # the widest-turning row
+    a, b, c = row[0], row[1], row[2]
+    normal = np.cross(b - a, c - b)
+    length = float(np.linalg.norm(normal))
+    if length <= limit * max(float(np.linalg.norm(b - a)), 1e-300):
+        return None
+    direction = normal / length
+    # the circle through a, b, c: its centre in their plane
+    ab, ac = b - a, c - a
+    cross_ab_ac = np.cross(ab, ac)
+    centre = a + (np.cross(cross_ab_ac, ab) * (ac @ ac) + np.cross(ac, cross_ab_ac) * (ab @ ab)) / \
+        (2.0 * float(cross_ab_ac @ cross_ab_ac))
+    ra, rb = a - centre, b - centre
+    angle = math.atan2(float(np.cross(ra, rb) @ direction), float(ra @ rb))
+    turned = _rotated(poles[:, :-1].reshape(-1, 3), centre, direction, np.array([angle]))
+    if np.abs(turned - poles[:, 1:].reshape(-1, 3)).max() > limit:
+        return None
+    return centre, direction, angle
+
+
+def _rotated(points: FloatArray, centre: FloatArray, direction: FloatArray, angle) -> FloatArray:
+    """Each point (n, 3) turned about the axis through ``centre`` along the unit
+    ``direction`` by ``angle`` (one, or one for each point: Rodrigues)."""
+    angle = np.broadcast_to(np.asarray(angle, dtype=float), (points.shape[0],))[:, None]
+    offset = points - centre
+    along = (offset @ direction)[:, None] * direction
+    radial = offset - along
+    return centre + along + np.cos(angle) * radial + np.sin(angle) * np.cross(direction, radial)
 
 
 def _first_span(poles: FloatArray, weights: FloatArray, centre: FloatArray

@@ -745,3 +745,122 @@ def test_arc_spine_declines_what_it_cannot_trace():
         selection = make()
         setup = edge_surfaces(selection.findSolid().wrapped, selection.val().wrapped)
         assert arc_spine(setup.P, setup.Q, laws.constant(0.8), selection.val().wrapped) is None
+
+
+
+PARTIAL_LOOPS = {"slot": lambda: cq.Workplane().slot2D(10, 4).extrude(3).edges(">Z"),
+                 "rounded rectangle": lambda: cq.Workplane().rect(10, 6).extrude(3).edges("|Z").fillet(1.0).edges(">Z"),
+                 "rounded box, mitres": lambda: cq.Workplane().box(10, 8, 4).edges("|Z and >X").fillet(1.5).edges(">Z")}
+
+
+@pytest.mark.parametrize("name", list(PARTIAL_LOOPS))
+@pytest.mark.parametrize("law", [laws.constant(0.5), laws.chord(1.0)], ids=["constant", "chord"])
+def test_a_partial_rings_share_from_one_span_is_occts(monkeypatch, name, law):
+    """A partial ring's blend in a chain across faces is its whole surface, each of whose
+    uniform spans is the one before it turned (``RingCurves.turned_rows``), so its share
+    is n times an inner span's, moved by its vector area (``volumes.arc_turned_share``).
+    On each arc's blend: about the insertion's point, OCCT's adaptive rule at eps 1e-13
+    within 1e-10 of the share; about two far ones, that share moved by the vector area
+    its edges bound (``volumes.vector_area``), within 1e-10.  (OCCT's rule about the far
+    points moves by 1e-8 from eps 1e-11 to 1e-13: its vector area is 1e-10 off the
+    edges', ours 1e-12.)"""
+    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+    from OCP.gp import gp_Pnt
+
+    from cq_vrfillet import volumes
+
+    original = volumes.arc_turned_share
+    near, far = np.array([1.0, 2.0, 3.0]), [np.array([40.0, -70.0, 30.0]), np.array([900.0, 300.0, -500.0])]
+    checked = []
+
+    def spy(face, point, *args, **kwargs):  # while the surface's arrays are known
+        share = original(face, point, *args, **kwargs)
+        if share is not None:
+            reference = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*near.tolist()),
+                                         1e-13).Mass()
+            at_near = original(face, near)
+            assert abs(at_near - reference) <= 1e-10 * max(1.0, abs(reference)), (name, at_near, reference)
+            area = volumes.vector_area(face)
+            for x in far:
+                moved = reference + float((near - x) @ area) / 3.0
+                value = original(face, x)
+                assert abs(value - moved) <= 1e-10 * max(1.0, abs(moved)), (name, value, moved)
+            checked.append(face)
+        return share
+
+    monkeypatch.setattr(volumes, "arc_turned_share", spy)
+    selection = PARTIAL_LOOPS[name]()
+    vr.vr_fillet(selection.findSolid().wrapped, [e.wrapped for e in selection.vals()], law)
+    assert len(checked) == len(selection.edges("%CIRCLE").vals())
+
+
+def test_the_arc_turned_share_declines_what_is_not_a_whole_turned_arc(monkeypatch):
+    """A drafted box's arcs (fitted, their spans not turned copies) and a D-shaft arc's
+    blend (trimmed at its ends by cuts, not its whole surface): None, OCCT's rule takes
+    them.  A partial ring's surface as made gives OCCT's share on a face of the whole
+    surface, and None once one pole of an end span (which the check of the inner poles
+    does not see) is moved by 1e-9 of the part."""
+    from dataclasses import replace
+
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+    from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+    from OCP.gp import gp_Pnt
+
+    from cq_vrfillet import volumes
+    from cq_vrfillet.occt_geometry import blend_geom_surface
+    from test_check_speed import _tapered_rounded_box
+
+    from cq_vrfillet.check import is_blend_face
+
+    original, taken = volumes.arc_turned_share, []
+    monkeypatch.setattr(volumes, "arc_turned_share", lambda face, point, *args, **kwargs: taken.append(
+        (is_blend_face(face), original(face, point, *args, **kwargs))) or taken[-1][1])
+    drafted = _tapered_rounded_box().edges(">Z")
+    vr.vr_fillet(drafted.findSolid().wrapped, [e.wrapped for e in drafted.vals()], laws.constant(0.8))
+    d_arc = d_shaft_arc()
+    vr.vr_fillet(d_arc.findSolid().wrapped, [e.wrapped for e in d_arc.vals()], laws.constant(0.8))
+    assert sum(blend for blend, _ in taken) >= 5 and all(share is None for _, share in taken)
+    monkeypatch.setattr(volumes, "arc_turned_share", original)
+
+    records = []
+    loop = PARTIAL_LOOPS["slot"]()
+    vr.vr_fillet(loop.findSolid().wrapped, [e.wrapped for e in loop.vals()], laws.constant(0.5), records=records)
+    blend = next(r.blend for r in records if isinstance(r.fit, RingCurves))
+    near = np.array([1.0, 2.0, 3.0])
+    for moved in (False, True):
+        poles = np.array(blend.poles)
+        if moved:
+            poles[1, 1] += 1e-9 * float(np.ptp(poles.reshape(-1, 3), axis=0).max())
+        face = BRepBuilderAPI_MakeFace(blend_geom_surface(replace(blend, poles=poles)), 1e-7).Face()
+        share = volumes.arc_turned_share(face, near)
+        if moved:
+            assert share is None
+        else:
+            occt = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*near.tolist()), 1e-13).Mass()
+            assert share is not None and abs(share - occt) <= 1e-10 * max(1.0, abs(occt))
+
+
+@pytest.mark.parametrize("name, radius", [("rounded rectangle", 0.95), ("rounded box, mitres", 1.1), ("slot", 1.5)])
+def test_a_ball_nearly_as_wide_as_the_arcs_joins_in_place(monkeypatch, name, radius):
+    """Balls of 0.95 of a rounded rectangle's corner radius, 0.73 of a rounded box's and
+    0.75 of a slot's end: the arc's blend is short, and at each join its P linkage's far
+    end lies nearly as close to the join's vertex as its near end.  The join's side is
+    told by the end sections' planes, in one of which the vertex lies
+    (``in_place.plan._end_distances``); before, the linkages' ends were compared and
+    the insertion fell back to the General Fuse (the rounded box's chain ending in
+    mitres raised a CornerError).  In place, valid, tangent, with OCCT's faces and its
+    volume to 1e-8 of the change."""
+    from conftest import recorded_returns
+    from cq_vrfillet import in_place
+
+    taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
+    selection = PARTIAL_LOOPS[name]()
+    before = volume(selection.findSolid().wrapped, 1e-13)
+    ours = cq.Shape.cast(vr.vr_fillet(selection.findSolid().wrapped, [e.wrapped for e in selection.vals()],
+                                      laws.constant(radius)))
+    assert taken and all(made is not None for made in taken)
+    assert ours.isValid() and continuity(ours).ok
+    theirs = selection.fillet(radius).val()
+    assert len(ours.Faces()) == len(theirs.Faces())
+    change = volume(theirs.wrapped, 1e-13) - before
+    assert abs(volume(ours.wrapped, 1e-13) - before - change) <= 1e-8 * abs(change)

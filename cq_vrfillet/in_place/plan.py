@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from typing import Dict, List, Optional, Sequence, Tuple
 
+import numpy as np
+
 from OCP.BRep import BRep_Tool
 from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepTools import BRepTools_WireExplorer
@@ -144,18 +146,32 @@ def _joins(chain, owners, blends, mitres: Sequence = (), corners: Sequence = ()
                 return None
             joins[key] = ((first, traced.betas[0]), (second, traced.betas[1]))
             continue
-        point = BRep_Tool.Pnt_s(vertex)
+        point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
         sides = []
         for b in sorted(found):
             surface = blends[b].surface
+            if surface.IsVPeriodic():
+                return None  # a closed blend has no ends to join
             ends = (surface.VKnot(1), surface.VKnot(surface.NbVKnots()))
-            curve = BRep_Tool.Curve_s(blends[b].linkage_p, 0.0, 1.0)
-            near, far = sorted(((curve.Value(beta).Distance(point), beta) for beta in ends))
+            near, far = sorted(zip(_end_distances(surface, point), ends))
             if not near[0] < 0.5 * far[0]:
                 return None
             sides.append((b, (near[1], near[1])))
         joins[key] = tuple(sides)
     return joins
+
+
+def _end_distances(surface, point: np.ndarray) -> Tuple[float, float]:
+    """How far ``point`` (a join's vertex, on the chain's sharp edge) lies from each end
+    of a blend: from the middle pole of its end cross section, where the tangent lines
+    at the section's two contact points meet, which is the sharp edge's point in the
+    section's plane.  A blend's linkage ends can lie nearly as far from the vertex at
+    one end as at the other (a ball nearly as wide as a rounded corner), and a half
+    ring's two end sections lie in one plane; its middle poles stay one at the vertex,
+    one across the arc."""
+    middle = (surface.NbUPoles() + 1) // 2
+    return tuple(float(np.linalg.norm(np.array(surface.Pole(middle, column).Coord()) - point))
+                 for column in (1, surface.NbVPoles()))
 
 
 def _meeting_sides(joins: dict, mitres: Sequence = (), corners: Sequence = ()) -> Dict[int, List[Tuple[Side, Side]]]:
