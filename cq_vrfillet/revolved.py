@@ -125,9 +125,14 @@ class RingCurves:
         turn = _homogeneous_turn(self.origin, self.axis, angle)
         inverse = _homogeneous_turn(self.origin, self.axis, -angle)
         start = 6.0 * np.linalg.solve(inverse + 4.0 * np.eye(4) + turn, rows.T).T  # (3, 4): Q_0 of each row
-        powers = [np.linalg.matrix_power(turn, k) if k >= 0 else np.linalg.matrix_power(inverse, -k)
-                  for k in range(-2, n + 3)]
-        poles = np.stack([start @ power.T for power in powers])  # (n + 5, 3, 4): a span beyond each end
+        # Q_k = M^k Q_0 for k = −2 … n + 2 (a span beyond each end): each row's point turned
+        # k times, its weight kept
+        angles = angle * np.arange(-2, n + 3, dtype=float)
+        poles = np.empty((n + 5, 3, 4))
+        for row in range(3):
+            w = start[row, 3]
+            poles[:, row, :3] = w * _turned(start[row, :3] / w, self.origin, self.axis, angles)
+            poles[:, row, 3] = w
         h = 1.0 / n
         knots = h * np.arange(-4, n + 5, dtype=float)
         knots[4], knots[n + 4] = 0.0, 1.0
