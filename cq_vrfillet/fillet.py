@@ -515,11 +515,14 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     blend = build_blend_surface(setup.P, setup.Q, fit, spine.closed, tol=min(local_tol, row_tol * scale),
                                 affine=straight is not None)
     face = make_blend_face(blend_geom_surface(blend), blend=blend)
-    if isinstance(fit, RingCurves):  # its linkage edges are those circles, with their own pcurves
-        face = dataclasses.replace(face, circles=fit.contact_circles(local_tol))
-    if not all(face.circles):  # the linkage curves as pcurves on curved base faces
-        arcs = with_arc_pcurves(face, fit, setup.face_p, setup.face_q) if isinstance(fit, RingCurves) else None
-        if arcs is not None:  # a partial ring's: exact, along the parallels its contact arcs are
+    if isinstance(fit, RingCurves):  # its linkage edges are those circles (or arcs), with their own pcurves
+        face = dataclasses.replace(face, circles=fit.contact_arcs(local_tol), circle_scale=fit.span)
+    partial = isinstance(fit, RingCurves) and not fit.closed
+    if partial or not all(face.circles):  # the linkage curves as pcurves on curved base faces
+        # a partial ring's arcs may still go in as the blend's rows (where an insertion
+        # cannot take the arcs): their exact pcurves along the parallels
+        arcs = with_arc_pcurves(face, fit, setup.face_p, setup.face_q) if partial else None
+        if arcs is not None:
             face = arcs
         else:
             rows = None

@@ -128,8 +128,9 @@ class BlendFace:
     ``pcurves``: for each linkage edge, None or (the base face, the edge's pcurve there,
     the tolerance that covers it), from :func:`with_linkage_pcurves`.  ``circles``: for
     each linkage, None or the circle it is (a ring's contact circle,
-    :meth:`cq_vrfillet.revolved.RingCurves.contact_circles`): (centre, unit axis, unit
-    direction to its point at β = 0, radius), its angle about the axis 2πβ.
+    :meth:`cq_vrfillet.revolved.RingCurves.contact_arcs`): (centre, unit axis, unit
+    direction to its point at β = 0, radius), its angle about the axis
+    ``circle_scale`` · β (2π for a whole ring, the span of a partial one's arc).
     """
 
     surface: Geom_BSplineSurface
@@ -138,6 +139,7 @@ class BlendFace:
     linkage_q: TopoDS_Edge
     pcurves: Tuple[Optional[tuple], Optional[tuple]] = (None, None)
     circles: Tuple[Optional[tuple], Optional[tuple]] = (None, None)
+    circle_scale: float = 2.0 * math.pi
 
 
 def make_blend_face(surface: Geom_BSplineSurface, tol: float = 1e-7, blend: Optional[BlendSurface] = None
@@ -364,8 +366,8 @@ def _give_linkage_pcurves(blends: Sequence[BlendFace], tools: Sequence[TopoDS_Sh
 
 def _circle_linkages(blends: Sequence[BlendFace], tools: List[TopoDS_Shape], along: List[Tuple[float, float]],
                      reached: Sequence[TopoDS_Face]) -> None:
-    """A ring's linkage tools (``blend.circles``) made the circles they are, t = 2πβ
-    (``along``), each with its exact pcurves on the reached faces it lies on
+    """A ring's linkage tools (``blend.circles``) made the circles they are, t = s β with
+    s the blend's ``circle_scale`` (``along``), each with its exact pcurves on the reached faces it lies on
     (:func:`cq_vrfillet.pcurves.circle_pcurve`), as the in-place path makes them
     (:func:`cq_vrfillet.in_place.pieces._cut_linkage`): the two give the same solid.  A
     linkage that lies on no reached face that way keeps its B-spline."""
@@ -380,7 +382,8 @@ def _circle_linkages(blends: Sequence[BlendFace], tools: List[TopoDS_Shape], alo
         if not found:
             continue
         first, last = BRep_Tool.Range_s(TopoDS.Edge_s(tool))
-        maker = BRepBuilderAPI_MakeEdge(circle_curve(circle), 2.0 * math.pi * first, 2.0 * math.pi * last)
+        scale = blends[k // 2].circle_scale
+        maker = BRepBuilderAPI_MakeEdge(circle_curve(circle), scale * first, scale * last)
         if not maker.IsDone():
             continue
         edge = maker.Edge()
@@ -388,7 +391,7 @@ def _circle_linkages(blends: Sequence[BlendFace], tools: List[TopoDS_Shape], alo
         builder.UpdateEdge(edge, tolerance)
         for face, pcurve in found:
             builder.UpdateEdge(edge, pcurve, face, tolerance)
-        tools[k], along[k] = edge, (2.0 * math.pi, 0.0)
+        tools[k], along[k] = edge, (scale, 0.0)
 
 
 def _tool_boxes(tools: Sequence[TopoDS_Shape], tol: float, pieces: int = 24) -> FloatArray:

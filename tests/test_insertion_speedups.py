@@ -232,7 +232,7 @@ def test_a_pcurve_that_hits_the_feet_is_kept_though_the_curve_leaves_the_face(mo
 
     from cq_vrfillet.revolved import RingCurves
 
-    monkeypatch.setattr(RingCurves, "contact_circles", lambda self, tol: (None, None))
+    monkeypatch.setattr(RingCurves, "contact_arcs", lambda self, tol: (None, None))
     wp = top_ring()
     result = vr_fillet(wp.findSolid().wrapped, [e.wrapped for e in wp.vals()], laws.constant(1.0))
     (blend,) = [f for f in topology.subshapes(result, TopAbs_FACE) if is_blend_face(f)]

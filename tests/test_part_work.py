@@ -166,7 +166,7 @@ def test_planar_pcurves_given_where_the_edge_comes(make, monkeypatch):
     ``BlendFace.circles``, whose pcurves are made otherwise)."""
     from cq_vrfillet.revolved import RingCurves
 
-    monkeypatch.setattr(RingCurves, "contact_circles", lambda self, tol: (None, None))
+    monkeypatch.setattr(RingCurves, "contact_arcs", lambda self, tol: (None, None))
     pairs = {"near": 0, "far": 0}
     original = topology._give_planar_pcurves
 

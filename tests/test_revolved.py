@@ -761,9 +761,11 @@ def test_a_partial_rings_share_from_one_span_is_occts(monkeypatch, name, law):
     is n times an inner span's, moved by its vector area (``volumes.arc_turned_share``).
     On each arc's blend: about the insertion's point, OCCT's adaptive rule at eps 1e-13
     within 1e-10 of the share; about two far ones, that share moved by the vector area
-    its edges bound (``volumes.vector_area``), within 1e-10.  (OCCT's rule about the far
+    the surface's iso-lines bound over its domain (``volumes.vector_area``), within 1e-10.  (OCCT's rule about the far
     points moves by 1e-8 from eps 1e-11 to 1e-13: its vector area is 1e-10 off the
     edges', ours 1e-12.)"""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
     from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
     from OCP.gp import gp_Pnt
 
@@ -780,7 +782,11 @@ def test_a_partial_rings_share_from_one_span_is_occts(monkeypatch, name, law):
                                          1e-13).Mass()
             at_near = original(face, near)
             assert abs(at_near - reference) <= 1e-10 * max(1.0, abs(reference)), (name, at_near, reference)
-            area = volumes.vector_area(face)
+            # the vector area its surface bounds over [0, 1] × [0, 1] (its iso-lines: the
+            # face's own edges are the contact arcs, within 1e-9 of its rows)
+            whole = BRepBuilderAPI_MakeFace(BRep_Tool.Surface_s(face), 1e-7).Face()
+            whole.Orientation(face.Orientation())
+            area = volumes.vector_area(whole)
             for x in far:
                 moved = reference + float((near - x) @ area) / 3.0
                 value = original(face, x)
@@ -864,3 +870,54 @@ def test_a_ball_nearly_as_wide_as_the_arcs_joins_in_place(monkeypatch, name, rad
     assert len(ours.Faces()) == len(theirs.Faces())
     change = volume(theirs.wrapped, 1e-13) - before
     assert abs(volume(ours.wrapped, 1e-13) - before - change) <= 1e-8 * abs(change)
+
+
+@pytest.mark.parametrize("name", ["slot", "rounded rectangle", "D-shaft arc"])
+def test_partial_ring_linkage_edges_are_arcs_of_its_contact_circles(name, tmp_path):
+    """A partial ring's linkage edges, put in place, are arcs of its contact circles
+    (``Geom_Circle``, t = span · β: ``in_place.pieces._cut_open_linkage``), as a whole
+    ring's are: through their pcurves the base faces meet them to 1e-12 of the part's
+    size at 64 parameters, the blend within the edge's tolerance and 1e-8.  A STEP file
+    keeps them circles, of a valid solid with the same volume (1e-9)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+    from OCP.Geom import Geom_Circle
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopoDS import TopoDS
+
+    from cq_vrfillet.adjacency import adjacency
+    from cq_vrfillet.brep import subshapes
+
+    selection = d_shaft_arc() if name == "D-shaft arc" else PARTIAL_LOOPS[name]()
+    records = []
+    result = vr.vr_fillet(selection.findSolid().wrapped, [e.wrapped for e in selection.vals()], laws.constant(0.5),
+                          records=records)
+    rings = [(k, r.fit) for k, r in enumerate(records) if isinstance(r.fit, RingCurves)]
+    assert rings and all(not fit.closed for _, fit in rings)
+    radii = sorted(c[3] for _, fit in rings for c in fit.contact_arcs(1e-9))
+    table = adjacency(result)
+    arcs = []
+    for index in blend_faces(result):
+        blend = TopoDS.Face_s(table.faces.FindKey(index + 1))
+        for edge in map(TopoDS.Edge_s, subshapes(blend, TopAbs_EDGE)):
+            curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+            if not isinstance(curve, Geom_Circle):
+                continue
+            arcs.append(curve.Radius())
+            adaptor = BRepAdaptor_Curve(edge)
+            ts = np.linspace(adaptor.FirstParameter(), adaptor.LastParameter(), 64)
+            for face in table.faces_of_edge(edge):
+                pcurve = BRepAdaptor_Curve2d(edge, face)
+                on = BRepAdaptor_Surface(face, False)
+                gap = max(adaptor.Value(float(t)).Distance(on.Value(*pcurve.Value(float(t)).Coord())) for t in ts)
+                assert gap <= (min(1e-8, BRep_Tool.Tolerance_s(edge)) if face.IsSame(blend) else 1e-12 * 10.0)
+    assert len(arcs) == 2 * len(rings)
+    assert all(min(abs(r - c) for c in radii) <= 1e-12 * r for r in arcs)
+    path = tmp_path / "partial.step"
+    shape = cq.Shape.cast(result)
+    cq.exporters.export(cq.Workplane().add(shape), str(path))
+    back = cq.importers.importStep(str(path)).val()
+    assert back.isValid() and volume(back.wrapped) == pytest.approx(volume(result), rel=1e-9)
+    read = sorted(e.radius() for e in back.Edges() if e.geomType() == "CIRCLE")
+    written = sorted(e.radius() for e in shape.Edges() if e.geomType() == "CIRCLE")
+    assert len(read) == len(written) and np.allclose(read, written, rtol=1e-9, atol=0.0)

@@ -156,7 +156,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     circled: Dict[Side, Dict[int, object]] = {}
     for b, blend in enumerate(blends):
         for side, circle in enumerate(blend.circles):
-            if circle is not None and not ended[b]:
+            if circle is not None:
                 on = [faces[key] for key, found in sides_of.items() if (b, side) in found]
                 made = {hash(face): circle_pcurve(face, circle) for face in on}
                 if on and all(pcurve is not None for pcurve in made.values()):
@@ -194,7 +194,8 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
                             for key, found in sides_of.items() if (b, side) in found)
             mine = breaks.get((b, side), [])
             made = (_cut_linkage(blend, side, mine, tol, circled.get((b, side))) if not ended[b] else
-                    _cut_open_linkage(blend, side, mine, tol, on_planes, shared.get((b, side), {})))
+                    _cut_open_linkage(blend, side, mine, tol, on_planes, shared.get((b, side), {}),
+                                      circled.get((b, side))))
             if made is None:
                 return None
             pieces[(b, side)] = made

@@ -223,12 +223,16 @@ def _vertices_at(curve, betas: Sequence[float], tolerance: float) -> List[TopoDS
 
 
 def _cut_open_linkage(blend, side: int, crossings: List[float], tol: float, on_planes: bool,
-                      shared: Optional[Dict[float, TopoDS_Vertex]] = None) -> Optional[_Pieces]:
+                      shared: Optional[Dict[float, TopoDS_Vertex]] = None,
+                      circle_pcurves: Optional[Dict[int, object]] = None) -> Optional[_Pieces]:
     """An open chain's linkage curve between its two ends' crossings (or joins): one piece;
     on planes, a straight one is made a line (``topology._straight_linkage``), as the
     General Fuse path makes it: kept a B-spline, a box edge's solid moved its volume by
     4.9e-9 in a STEP round trip (as a line, 5e-14).  At a join the piece ends at the
-    vertex it shares with the next blend's (``shared``, by β)."""
+    vertex it shares with the next blend's (``shared``, by β).  Given the exact pcurves
+    of the circle the linkage runs on (a partial ring's, ``blend.circles``) on its base
+    faces, by face key, the piece is an arc of that circle, t = ``blend.circle_scale`` β,
+    as :func:`_cut_linkage` makes a whole ring's."""
     linkage = blend.linkage_p if side == 0 else blend.linkage_q
     curve = BRep_Tool.Curve_s(linkage, 0.0, 1.0)
     betas: List[float] = []
@@ -239,16 +243,22 @@ def _cut_open_linkage(blend, side: int, crossings: List[float], tol: float, on_p
         return None
     edge_tol = BRep_Tool.Tolerance_s(linkage)
     builder = BRep_Builder()
-    vertices = _vertices_at(curve, betas, edge_tol)
+    scale = 1.0
+    if circle_pcurves:
+        curve, scale = circle_curve(blend.circles[side]), blend.circle_scale
+    vertices = _vertices_at(curve, [scale * beta for beta in betas], edge_tol)
     for k, beta in enumerate(betas):
         for at, vertex in (shared or {}).items():
             if abs(at - beta) <= 1e-12:
                 vertices[k] = vertex
-    maker = BRepBuilderAPI_MakeEdge(curve, vertices[0], vertices[1], betas[0], betas[1])
+    maker = BRepBuilderAPI_MakeEdge(curve, vertices[0], vertices[1], scale * betas[0], scale * betas[1])
     if not maker.IsDone():
         return None
     edge = maker.Edge()
     builder.UpdateEdge(edge, edge_tol)
+    if circle_pcurves:
+        return _Pieces(BRepBuilderAPI_MakeEdge(curve).Edge(), betas, vertices, [edge], None, (scale, 0.0),
+                       circle_pcurves)
     along = (1.0, 0.0)
     straight = T._straight_linkage(edge) if on_planes else None
     if straight is not None:  # a line, as the General Fuse path gives it
