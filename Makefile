@@ -21,6 +21,7 @@ demo: $(STAMP)
 	$(PY) examples/fig12_two_cylinders.py
 	$(PY) examples/bracket.py
 	$(PY) examples/corners.py
+	$(PY) examples/arcs.py
 
 test: $(STAMP)
 	$(PY) -m pytest -q
