@@ -921,4 +921,3 @@ def test_partial_ring_linkage_edges_are_arcs_of_its_contact_circles(name, tmp_pa
     read = sorted(e.radius() for e in back.Edges() if e.geomType() == "CIRCLE")
     written = sorted(e.radius() for e in shape.Edges() if e.geomType() == "CIRCLE")
     assert len(read) == len(written) and np.allclose(read, written, rtol=1e-9, atol=0.0)
-
