@@ -366,6 +366,42 @@ def _on_face_all_round(surface: Surface, uv: FloatArray, origin: FloatArray, dir
     return all(surface.contains(pair) for pair in uv)
 
 
+def _turned_start(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: float, march_options: dict
+                  ) -> Optional[Tuple[FloatArray, FloatArray, FloatArray, int, Any, FloatArray, float]]:
+    """The refined point a ring's or an arc's spine is turned from: (a point of the
+    common axis, its direction, the refined state, its refinement's iterations, the
+    march's options, axis × the centre's radial offset, and the sense ±1 the spine turns
+    in about the axis: the way the start's direction hint points, as the march would go).
+    None where there is no common axis, the refinement fails, the centre lies on the axis,
+    both feet lie on the edge (faces that meet tangentially, θ = 0: no ring to roll), or
+    the ball lies across the axis from the edge: a radius wider than a convex rim puts
+    the refined point there, touching the far wall (the equations hold there too), and
+    the march then stops with its own error."""
+    axis = common_axis(P, Q, axis_tol)
+    if axis is None:
+        return None
+    origin, direction = axis
+    started = refined_start(P, Q, law, start, march_options)
+    if started is None:
+        return None
+    state, steps, hint, options = started
+
+    def radial(point: FloatArray) -> FloatArray:
+        offset = np.asarray(point, dtype=float) - origin
+        return offset - (offset @ direction) * direction
+
+    centre = state[:3]
+    foot_p, foot_q = P.value(state[3:5]), Q.value(state[5:7])
+    if float(np.linalg.norm(radial(centre))) <= axis_tol or float(np.linalg.norm(foot_p - foot_q)) <= axis_tol:
+        return None
+    seed = radial(_as_point_and_hint(start)[0])
+    if any(float(radial(point) @ seed) <= 0.0 for point in (centre, foot_p, foot_q)):
+        return None
+    forward = np.cross(direction, radial(centre))
+    turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
+    return origin, direction, state, steps, options, forward, turn
+
+
 def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: float, *, max_turn: float,
                **march_options: Any) -> Optional[Spine]:
     """The closed spine of a ring between coaxial surfaces of revolution, without a march.
@@ -391,32 +427,12 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
         axis, the refined point lies on it, a turned foot leaves its face or its
         surface, or the refinement fails: the march then decides.
     """
-    axis = common_axis(P, Q, axis_tol)
-    if axis is None:
+    turned = _turned_start(P, Q, law, start, axis_tol, march_options)
+    if turned is None:
         return None
-    origin, direction = axis
-    started = refined_start(P, Q, law, start, march_options)
-    if started is None:
-        return None
-    state, steps, hint, options = started
-    def radial(point: FloatArray) -> FloatArray:
-        offset = np.asarray(point, dtype=float) - origin
-        return offset - (offset @ direction) * direction
-
+    origin, direction, state, steps, options, forward, turn = turned
     centre = state[:3]
     foot_p, foot_q = P.value(state[3:5]), Q.value(state[5:7])
-    if float(np.linalg.norm(radial(centre))) <= axis_tol:
-        return None
-    if float(np.linalg.norm(foot_p - foot_q)) <= axis_tol:
-        return None  # both feet on the edge: faces that meet tangentially (θ = 0), no ring to roll
-    # the ball on the edge's side of the axis: a radius wider than a convex rim puts the
-    # refined point across the axis, touching the far wall (the equations hold there
-    # too); the march then stops with its own error
-    seed = radial(_as_point_and_hint(start)[0])
-    if any(float(radial(point) @ seed) <= 0.0 for point in (centre, foot_p, foot_q)):
-        return None
-    forward = np.cross(direction, radial(centre))
-    turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
     n = max(8, int(math.ceil(2.0 * math.pi / max_turn - 1e-9)))
     # the feet are found all round at four times the samples, each on its surface and on
     # its face (on a plane the whole foot circle: _on_face_all_round): a face that ends
@@ -469,30 +485,14 @@ def arc_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: floa
         parameters do not run with the angle), an exit the classifier does not confirm,
         or no exit at all (a whole ring).  The march then decides.
     """
-    axis = common_axis(P, Q, axis_tol)
-    if axis is None:
+    turned = _turned_start(P, Q, law, start, axis_tol, march_options)
+    if turned is None:
         return None
-    origin, direction = axis
-    started = refined_start(P, Q, law, start, march_options)
-    if started is None:
-        return None
-    state, steps, hint, options = started
-
-    def radial(point: FloatArray) -> FloatArray:
-        offset = np.asarray(point, dtype=float) - origin
-        return offset - (offset @ direction) * direction
-
+    origin, direction, state, steps, options, forward, turn = turned
     centre = state[:3]
     feet_uv = (np.asarray(state[3:5], dtype=float), np.asarray(state[5:7], dtype=float))
     foot_p, foot_q = P.value(feet_uv[0]), Q.value(feet_uv[1])
-    rho = float(np.linalg.norm(radial(centre)))
-    if rho <= axis_tol or float(np.linalg.norm(foot_p - foot_q)) <= axis_tol:
-        return None
-    seed = radial(_as_point_and_hint(start)[0])
-    if any(float(radial(point) @ seed) <= 0.0 for point in (centre, foot_p, foot_q)):
-        return None  # the ball across the axis (see ring_spine)
-    forward = np.cross(direction, radial(centre))
-    turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
+    rho = float(np.linalg.norm(forward))  # forward = axis × the centre's radial offset
     scale = max(1.0, float(np.abs(centre).max()))
     ends = []
     for sense in (1.0, -1.0):  # along the spine's direction, then against it

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from pathlib import Path
 from typing import Any, Dict, Optional
 
@@ -83,6 +84,26 @@ def measure(before, after, law=None, step: Optional[Path] = None, seconds: float
     out["within_limits"] = bool(out["valid"] and report.worst_gap <= GAP and report.worst_angle <= ANGLE
                                 and not (out["worst_law_residual"] > LAW))
     return out
+
+
+def fillet_against_occt(make, pick, law, step: Path):
+    """``pick(make()).vrfillet(law)`` timed and measured (:func:`measure`, through
+    ``step``), beside OCCT's fillet of the same edges with the radius the law gives at
+    90° (every edge of these parts is at 90°, or the law is constant): (the filleted
+    workplane, the measurements with ``law`` and ``occt_constant_fillet`` added, OCCT's
+    solid)."""
+    part = make()
+    start = time.perf_counter()
+    filleted = pick(part).vrfillet(law)
+    seconds = time.perf_counter() - start
+    m = measure(part, filleted, law, step=step, seconds=seconds)
+    m["law"] = law.name
+    radius = float(law(math.pi / 2))
+    occt = pick(make()).fillet(radius).val()
+    m["occt_constant_fillet"] = {"radius": radius, "valid": bool(occt.isValid()), "faces": len(occt.Faces()),
+                                 "volume_rel_diff": abs(m["volume_after"] - volume(occt.wrapped))
+                                 / volume(occt.wrapped)}
+    return filleted, m, occt
 
 
 def summary_line(name: str, m: Dict[str, Any]) -> str:

@@ -26,9 +26,7 @@ Run: ``python examples/arcs.py`` (``make demo`` does).
 
 from __future__ import annotations
 
-import math
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -36,10 +34,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import cadquery as cq  # noqa: E402
 
 from cq_vrfillet import laws  # noqa: E402
-from cq_vrfillet.topology import volume  # noqa: E402
 
 from _render import render_panels  # noqa: E402
-from _report import OUT, measure, summary_line, write_json  # noqa: E402
+from _report import OUT, fillet_against_occt, summary_line, write_json  # noqa: E402
 
 
 # (name, file stem, the part, its edges, the law)
@@ -64,23 +61,13 @@ def main() -> int:
     OUT.mkdir(exist_ok=True)
     report, panels, ok = {}, [], True
     for name, stem, make, pick, law in PARTS:
-        part = make()
-        start = time.perf_counter()
-        filleted = pick(part).vrfillet(law)
-        seconds = time.perf_counter() - start
-        m = measure(part, filleted, law, step=OUT / f"{stem}.step", seconds=seconds)
-        m["law"] = law.name
-        radius = float(law(math.pi / 2))
-        occt = pick(make()).fillet(radius).val()
-        m["occt_constant_fillet"] = {"radius": radius, "valid": bool(occt.isValid()), "faces": len(occt.Faces()),
-                                     "volume_rel_diff": abs(m["volume_after"] - volume(occt.wrapped))
-                                     / volume(occt.wrapped)}
+        filleted, m, occt = fillet_against_occt(make, pick, law, OUT / f"{stem}.step")
         back = cq.importers.importStep(str(OUT / f"{stem}.step")).val()
-        m["circle_edges"] = {"before": _circles(part.val()), "after": _circles(filleted.val()),
+        m["circle_edges"] = {"before": _circles(make().val()), "after": _circles(filleted.val()),
                              "read_back": _circles(back)}
         report[name] = m
         print(summary_line(name, m))
-        print(f"  OCCT fillet(r = {radius:.6f}): {len(occt.Faces())} faces, volume relative difference "
+        print(f"  OCCT fillet(r = {m['occt_constant_fillet']['radius']:.6f}): {len(occt.Faces())} faces, volume relative difference "
               f"{m['occt_constant_fillet']['volume_rel_diff']:.1e}; circles among the edges "
               f"{m['circle_edges']['before']} -> {m['circle_edges']['after']} "
               f"({m['circle_edges']['read_back']} read back from STEP)")

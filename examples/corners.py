@@ -29,9 +29,7 @@ Run: ``python examples/corners.py`` (``make demo`` does).
 
 from __future__ import annotations
 
-import math
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -39,10 +37,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import cadquery as cq  # noqa: E402
 
 from cq_vrfillet import laws  # noqa: E402
-from cq_vrfillet.topology import volume  # noqa: E402
 
 from _render import render_panels  # noqa: E402
-from _report import OUT, measure, summary_line, write_json  # noqa: E402
+from _report import OUT, fillet_against_occt, summary_line, write_json  # noqa: E402
 
 # (name, file stem, the part, its edges, the law)
 PARTS = [
@@ -65,20 +62,10 @@ def main() -> int:
     OUT.mkdir(exist_ok=True)
     report, panels, ok = {}, [], True
     for name, stem, make, pick, law in PARTS:
-        part = make()
-        start = time.perf_counter()
-        filleted = pick(part).vrfillet(law)
-        seconds = time.perf_counter() - start
-        m = measure(part, filleted, law, step=OUT / f"{stem}.step", seconds=seconds)
-        m["law"] = law.name
-        radius = float(law(math.pi / 2))  # the edges are at 90° but the prism's, whose law is constant
-        occt = pick(make()).fillet(radius).val()
-        m["occt_constant_fillet"] = {"radius": radius, "valid": bool(occt.isValid()), "faces": len(occt.Faces()),
-                                     "volume_rel_diff": abs(m["volume_after"] - volume(occt.wrapped))
-                                     / volume(occt.wrapped)}
+        filleted, m, occt = fillet_against_occt(make, pick, law, OUT / f"{stem}.step")
         report[name] = m
         print(summary_line(name, m))
-        print(f"  OCCT fillet(r = {radius:.6f}): {len(occt.Faces())} faces, volume relative difference "
+        print(f"  OCCT fillet(r = {m['occt_constant_fillet']['radius']:.6f}): {len(occt.Faces())} faces, volume relative difference "
               f"{m['occt_constant_fillet']['volume_rel_diff']:.1e}; STEP read back: {m['step']['faces_named_by_law']} "
               f"faces named by their law, worst law residual {m['step']['worst_law_residual']:.1e}")
         ok = ok and m["valid"] and m["within_limits"] and m["step"]["valid"] and \

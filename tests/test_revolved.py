@@ -172,7 +172,6 @@ def test_ring_linkage_edges_are_its_contact_circles(name, tmp_path):
     STEP file they stay circles (the same radii), of a valid solid with the same volume
     (1e-9)."""
     from OCP.BRep import BRep_Tool
-    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from OCP.Geom import Geom_Circle
     from OCP.Geom2d import Geom2d_Circle, Geom2d_Line
     from OCP.TopAbs import TopAbs_EDGE
@@ -195,23 +194,37 @@ def test_ring_linkage_edges_are_its_contact_circles(name, tmp_path):
         curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
         assert isinstance(curve, Geom_Circle)
         circles.append(curve.Radius())
-        adaptor = BRepAdaptor_Curve(edge)
-        ts = np.linspace(adaptor.FirstParameter(), adaptor.LastParameter(), 64)
+        _meets_its_faces(edge, blend, table)
         for face in table.faces_of_edge(edge):
-            pcurve = BRepAdaptor_Curve2d(edge, face)
-            on = BRepAdaptor_Surface(face, False)
-            gap = max(adaptor.Value(float(t)).Distance(on.Value(*pcurve.Value(float(t)).Coord())) for t in ts)
-            if face.IsSame(blend):
-                assert gap <= min(1e-8, BRep_Tool.Tolerance_s(edge))
-            else:
+            if not face.IsSame(blend):
                 assert isinstance(BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 0.0), (Geom2d_Circle, Geom2d_Line))
-                assert gap <= 1e-12 * 10.0
     # each contact circle, whole or in arcs (cut where it crosses a base face's seam)
     assert all(min(abs(r - c) for c in radii) <= 1e-12 * r for r in circles)
     assert all(min(abs(r - c) for r in circles) <= 1e-12 * c for c in radii)
     # a STEP file keeps them circles: read back, a valid solid of the same volume whose
     # circles include the contact circles' radii
-    path = tmp_path / "ring.step"
+    _step_keeps_circles(result, tmp_path / "ring.step")
+
+
+def _meets_its_faces(edge, blend, table) -> None:
+    """Through its pcurves each face meets the edge's curve at 64 parameters: a base face
+    to 1e-12 of the part's size, the blend within the edge's tolerance and 1e-8 (its
+    boundary rows interpolate the circle between cross sections)."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
+
+    adaptor = BRepAdaptor_Curve(edge)
+    ts = np.linspace(adaptor.FirstParameter(), adaptor.LastParameter(), 64)
+    for face in table.faces_of_edge(edge):
+        pcurve = BRepAdaptor_Curve2d(edge, face)
+        on = BRepAdaptor_Surface(face, False)
+        gap = max(adaptor.Value(float(t)).Distance(on.Value(*pcurve.Value(float(t)).Coord())) for t in ts)
+        assert gap <= (min(1e-8, BRep_Tool.Tolerance_s(edge)) if face.IsSame(blend) else 1e-12 * 10.0)
+
+
+def _step_keeps_circles(result, path) -> None:
+    """Written to STEP and read back: a valid solid of the same volume (1e-9), with the
+    same circles among its edges (radii to 1e-9)."""
     shape = cq.Shape.cast(result)
     cq.exporters.export(cq.Workplane().add(shape), str(path))
     back = cq.importers.importStep(str(path)).val()
@@ -880,7 +893,6 @@ def test_partial_ring_linkage_edges_are_arcs_of_its_contact_circles(name, tmp_pa
     size at 64 parameters, the blend within the edge's tolerance and 1e-8.  A STEP file
     keeps them circles, of a valid solid with the same volume (1e-9)."""
     from OCP.BRep import BRep_Tool
-    from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
     from OCP.Geom import Geom_Circle
     from OCP.TopAbs import TopAbs_EDGE
     from OCP.TopoDS import TopoDS
@@ -904,20 +916,7 @@ def test_partial_ring_linkage_edges_are_arcs_of_its_contact_circles(name, tmp_pa
             if not isinstance(curve, Geom_Circle):
                 continue
             arcs.append(curve.Radius())
-            adaptor = BRepAdaptor_Curve(edge)
-            ts = np.linspace(adaptor.FirstParameter(), adaptor.LastParameter(), 64)
-            for face in table.faces_of_edge(edge):
-                pcurve = BRepAdaptor_Curve2d(edge, face)
-                on = BRepAdaptor_Surface(face, False)
-                gap = max(adaptor.Value(float(t)).Distance(on.Value(*pcurve.Value(float(t)).Coord())) for t in ts)
-                assert gap <= (min(1e-8, BRep_Tool.Tolerance_s(edge)) if face.IsSame(blend) else 1e-12 * 10.0)
+            _meets_its_faces(edge, blend, table)
     assert len(arcs) == 2 * len(rings)
     assert all(min(abs(r - c) for c in radii) <= 1e-12 * r for r in arcs)
-    path = tmp_path / "partial.step"
-    shape = cq.Shape.cast(result)
-    cq.exporters.export(cq.Workplane().add(shape), str(path))
-    back = cq.importers.importStep(str(path)).val()
-    assert back.isValid() and volume(back.wrapped) == pytest.approx(volume(result), rel=1e-9)
-    read = sorted(e.radius() for e in back.Edges() if e.geomType() == "CIRCLE")
-    written = sorted(e.radius() for e in shape.Edges() if e.geomType() == "CIRCLE")
-    assert len(read) == len(written) and np.allclose(read, written, rtol=1e-9, atol=0.0)
+    _step_keeps_circles(result, tmp_path / "partial.step")
