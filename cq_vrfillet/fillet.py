@@ -521,7 +521,7 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     if partial or not all(face.circles):  # the linkage curves as pcurves on curved base faces
         # a partial ring's arcs may still go in as the blend's rows (where an insertion
         # cannot take the arcs): their exact pcurves along the parallels
-        arcs = with_arc_pcurves(face, fit, setup.face_p, setup.face_q) if partial else None
+        arcs = with_arc_pcurves(face, setup.face_p, setup.face_q) if partial else None
         if arcs is not None:
             face = arcs
         else:

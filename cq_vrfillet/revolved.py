@@ -35,7 +35,7 @@ from .march import refined_start
 from .spine import Spine
 from .surfaces.analytic import Cone, Cylinder, Plane, Sphere, Torus
 from .surfaces.base import Surface
-from .vec import cross
+from .vec import cross, turned
 
 FloatArray = np.ndarray
 
@@ -77,7 +77,7 @@ class RingCurves:
     def _rotated(self, point: FloatArray, beta: ArrayLike) -> FloatArray:
         """``point`` turned about the axis by β times the span (Rodrigues), shape (len(beta), 3)."""
         angle = self.turn * self.span * np.atleast_1d(np.asarray(beta, dtype=float))
-        return _turned(point, self.origin, self.axis, angle)
+        return turned(point, self.origin, self.axis, angle)
 
     def sections(self, beta: ArrayLike):
         """The blend's cross sections at β (:func:`cq_vrfillet.blend.cross_sections`): the
@@ -98,8 +98,8 @@ class RingCurves:
         along = (offset @ self.axis)[:, None] * self.axis
         radial = offset - along
         ortho = cross(np.broadcast_to(self.axis, radial.shape), radial)
-        turned = (origins + along)[None] + np.cos(angle)[:, None, None] * radial + np.sin(angle)[:, None, None] * ortho
-        p0, p1, p2, centre, normal_p, normal_q = (turned[:, k] for k in range(6))
+        moved = (origins + along)[None] + np.cos(angle)[:, None, None] * radial + np.sin(angle)[:, None, None] * ortho
+        p0, p1, p2, centre, normal_p, normal_q = (moved[:, k] for k in range(6))
         return CrossSections(beta, p0, p1, p2, np.full(beta.size, first.weight[0]), centre, normal_p, normal_q)
 
     def turned_rows(self, n: int) -> Tuple[FloatArray, FloatArray]:
@@ -131,7 +131,7 @@ class RingCurves:
         poles = np.empty((n + 5, 3, 4))
         for row in range(3):
             w = start[row, 3]
-            poles[:, row, :3] = w * _turned(start[row, :3] / w, self.origin, self.axis, angles)
+            poles[:, row, :3] = w * turned(start[row, :3] / w, self.origin, self.axis, angles)
             poles[:, row, 3] = w
         h = 1.0 / n
         knots = h * np.arange(-4, n + 5, dtype=float)
@@ -142,18 +142,11 @@ class RingCurves:
                 knots, coefficients = _inserted(knots, coefficients, x)
         return knots[4:n + 11], coefficients[4:n + 7]
 
-    def contact_circles(self, tol: float) -> Tuple[Optional[tuple], Optional[tuple]]:
-        """The contact circles on P and Q as (centre, unit axis, unit direction to the point
-        at β = 0, radius), the axis turned so that the angle about it is 2πβ; None for a
-        contact point within ``tol`` of the axis (a sphere's pole), and both None for
-        curves along an arc (the linkage edges are then the blend's rows)."""
-        if not self.closed:
-            return None, None
-        return self.contact_arcs(tol)
-
     def contact_arcs(self, tol: float) -> Tuple[Optional[tuple], Optional[tuple]]:
-        """The circles the contact curves run on, as :meth:`contact_circles` gives them,
-        also along an arc: the angle about the turned axis is then β times the span."""
+        """The circles the contact curves run on, P's and Q's, as (centre, unit axis, unit
+        direction to the point at β = 0, radius), the axis turned so that the angle about
+        it is β times the span (2πβ once round); None for a contact point within ``tol``
+        of the axis (a sphere's pole)."""
         axis = self.turn * self.axis
         made = []
         for foot in (self.foot_p0, self.foot_q0):
@@ -215,16 +208,6 @@ def _inserted(knots: FloatArray, coefficients: FloatArray, x: float, degree: int
         made.append((1.0 - alpha) * coefficients[i - 1] + alpha * coefficients[i])
     made.extend(coefficients[i - 1] for i in range(span + 1, len(coefficients) + 1))
     return np.insert(knots, span + 1, x), np.array(made)
-
-
-def _turned(point: FloatArray, origin: FloatArray, axis: FloatArray, angle: FloatArray) -> FloatArray:
-    """``point`` (or a direction, with ``origin`` zero) turned about the axis through
-    ``origin`` along the unit ``axis`` by each of ``angle`` (radians), shape (len(angle), 3)."""
-    offset = np.asarray(point, dtype=float) - origin
-    along = (offset @ axis) * axis
-    radial = offset - along
-    ortho = cross(axis, radial)
-    return origin + along + np.cos(angle)[:, None] * radial + np.sin(angle)[:, None] * ortho
 
 
 def _axis_of(surface: Surface) -> Tuple[Optional[FloatArray], Optional[FloatArray]]:
@@ -427,10 +410,10 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
         axis, the refined point lies on it, a turned foot leaves its face or its
         surface, or the refinement fails: the march then decides.
     """
-    turned = _turned_start(P, Q, law, start, axis_tol, march_options)
-    if turned is None:
+    started = _turned_start(P, Q, law, start, axis_tol, march_options)
+    if started is None:
         return None
-    origin, direction, state, steps, options, forward, turn = turned
+    origin, direction, state, steps, options, forward, turn = started
     centre = state[:3]
     foot_p, foot_q = P.value(state[3:5]), Q.value(state[5:7])
     n = max(8, int(math.ceil(2.0 * math.pi / max_turn - 1e-9)))
@@ -441,7 +424,7 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
     scale = max(1.0, float(np.abs(centre).max()))
     feet = []
     for surface, uv0, foot in ((P, state[3:5], foot_p), (Q, state[5:7], foot_q)):
-        on_surface = _turned(foot, origin, direction, fine)
+        on_surface = turned(foot, origin, direction, fine)
         uv = np.array(surface.project_points(on_surface, np.tile(uv0, (len(fine), 1)), extend=True), dtype=float)
         if float(np.linalg.norm(surface.value(uv) - on_surface, axis=1).max()) > 10.0 * options.tol * scale:
             return None
@@ -452,8 +435,8 @@ def ring_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: flo
                 uv[:, column] = np.unwrap(uv[:, column], period=period)
         feet.append(uv[::4])
     angle = fine[::4]
-    points = _turned(centre, origin, direction, angle)
-    tangents = _turned(turn * forward / np.linalg.norm(forward), np.zeros(3), direction, angle)
+    points = turned(centre, origin, direction, angle)
+    tangents = turned(turn * forward / np.linalg.norm(forward), np.zeros(3), direction, angle)
     steps_taken = np.zeros(n)
     steps_taken[0] = steps
     return Spine(points, feet[0], feet[1], tangents, np.full(n, state[7]), np.full(n, state[8]), True,
@@ -485,10 +468,10 @@ def arc_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: floa
         parameters do not run with the angle), an exit the classifier does not confirm,
         or no exit at all (a whole ring).  The march then decides.
     """
-    turned = _turned_start(P, Q, law, start, axis_tol, march_options)
-    if turned is None:
+    started = _turned_start(P, Q, law, start, axis_tol, march_options)
+    if started is None:
         return None
-    origin, direction, state, steps, options, forward, turn = turned
+    origin, direction, state, steps, options, forward, turn = started
     centre = state[:3]
     feet_uv = (np.asarray(state[3:5], dtype=float), np.asarray(state[5:7], dtype=float))
     foot_p, foot_q = P.value(feet_uv[0]), Q.value(feet_uv[1])
@@ -513,19 +496,19 @@ def arc_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: floa
     beyond = options.margin / rho  # the margin, as an angle about the axis
     angles = np.concatenate([-_turns(backward_angle, beyond, options.max_turn)[:0:-1],
                              _turns(forward_angle, beyond, options.max_turn)])
-    turned = turn * angles
-    points = _turned(centre, origin, direction, turned)
+    signed = turn * angles
+    points = turned(centre, origin, direction, signed)
     feet = []
     for surface, uv0, foot in ((P, feet_uv[0], foot_p), (Q, feet_uv[1], foot_q)):
-        on_surface = _turned(foot, origin, direction, turned)
-        uv = np.array(surface.project_points(on_surface, np.tile(uv0, (len(turned), 1)), extend=True), dtype=float)
+        on_surface = turned(foot, origin, direction, signed)
+        uv = np.array(surface.project_points(on_surface, np.tile(uv0, (len(signed), 1)), extend=True), dtype=float)
         if float(np.linalg.norm(surface.value(uv) - on_surface, axis=1).max()) > 10.0 * options.tol * scale:
             return None
         for column, period in enumerate(surface.periods):
             if period is not None:  # unwrapped, as the march gives them
                 uv[:, column] = np.unwrap(uv[:, column], period=period)
         feet.append(uv)
-    tangents = _turned(turn * forward / np.linalg.norm(forward), np.zeros(3), direction, turned)
+    tangents = turned(turn * forward / np.linalg.norm(forward), np.zeros(3), direction, signed)
     n = len(angles)
     iterations = np.zeros(n)
     iterations[int(np.argmin(np.abs(angles)))] = steps
@@ -564,7 +547,7 @@ def _foot_exit(surface: Surface, uv0: FloatArray, foot: FloatArray, origin: Floa
     if not hasattr(trim, "first_exit") or surface.periods[0] is None or surface.periods[1] is not None:
         return None
     # the foot's parameters half a radian on: u runs with the angle (±1 a radian), v stays
-    ahead = _turned(foot, origin, direction, np.array([0.5 * sense]))
+    ahead = turned(foot, origin, direction, np.array([0.5 * sense]))
     uv = np.array(surface.project_points(ahead, uv0[None, :], extend=True), dtype=float)[0]
     period = surface.periods[0]
     du = (float(uv[0]) - float(uv0[0]) + 0.5 * period) % period - 0.5 * period

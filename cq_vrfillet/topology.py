@@ -228,9 +228,10 @@ def with_linkage_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: 
     return dataclasses.replace(blend, pcurves=(made[0], made[1]))
 
 
-def with_arc_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: TopoDS_Face) -> Optional[BlendFace]:
-    """The blend of a partial ring (:class:`cq_vrfillet.revolved.RingCurves` along an arc)
-    with the exact pcurves of its contact arcs on curved base faces, or None.
+def with_arc_pcurves(blend: BlendFace, face_p: TopoDS_Face, face_q: TopoDS_Face) -> Optional[BlendFace]:
+    """The blend of a partial ring (its contact arcs ``blend.circles``, the angle about
+    each ``blend.circle_scale`` β) with the exact pcurves of those arcs on curved base
+    faces, or None.
 
     Each contact curve is an arc of a parallel of its surface of revolution
     (:func:`cq_vrfillet.pcurves.circle_pcurve`): u runs with the angle at constant v, and
@@ -240,10 +241,9 @@ def with_arc_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: Topo
     along it (:func:`_row_misses`: the rows interpolate the arcs to about 1e-10).  None
     where a curved face does not hold its arc as a parallel (the caller fits instead);
     planes get theirs before the split, as for :func:`with_linkage_pcurves`."""
-    arcs = curves.contact_arcs(1e-12)
     probes = (np.arange(65) + 0.381966) / 65.0
     made = []
-    for alpha, face, arc in ((0.0, face_p, arcs[0]), (1.0, face_q, arcs[1])):
+    for alpha, face, arc in ((0.0, face_p, blend.circles[0]), (1.0, face_q, blend.circles[1])):
         on_face = BRepAdaptor_Surface(face, False)
         if on_face.GetType() == GeomAbs_SurfaceType.GeomAbs_Plane:
             made.append(None)
@@ -252,7 +252,7 @@ def with_arc_pcurves(blend: BlendFace, curves, face_p: TopoDS_Face, face_q: Topo
         if not isinstance(line, Geom2d_Line):
             return None
         start = np.array(line.Value(0.0).Coord())
-        end = np.array(line.Value(curves.span).Coord())
+        end = np.array(line.Value(blend.circle_scale).Coord())
         if on_face.IsUPeriodic():
             u_min, u_max, _, _ = BRepTools.UVBounds_s(face)
             period = on_face.UPeriod()

@@ -34,3 +34,16 @@ def angle_between(a: FloatArray, b: FloatArray) -> float:
 def angles_between(a: FloatArray, b: FloatArray) -> FloatArray:
     """:func:`angle_between` row by row for (n, 3) arrays, shape (n,)."""
     return np.arctan2(np.linalg.norm(cross(a, b), axis=1), np.einsum("ij,ij->i", a, b))
+
+
+def turned(points: FloatArray, origin: FloatArray, axis: FloatArray, angles) -> FloatArray:
+    """Points (n, 3), or one point (3,), turned about the axis through ``origin`` along the
+    unit ``axis`` by ``angles`` (radians: one, or one a point, or several for one point;
+    Rodrigues), shape (max(n, len(angles)), 3).  A direction turns with ``origin`` zero."""
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    angles = np.atleast_1d(np.asarray(angles, dtype=float))[:, None]
+    offset = points - origin
+    along = (offset @ axis)[:, None] * axis
+    radial = offset - along
+    ortho = cross(np.broadcast_to(axis, radial.shape), radial)
+    return origin + along + np.cos(angles) * radial + np.sin(angles) * ortho

@@ -28,6 +28,7 @@ from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec, gp_Vec2d
 
 from .adjacency import face_boxes
 from .occt_geometry import bspline_curve_arrays, greville, known_surface_arrays
+from .vec import turned
 
 
 FloatArray = np.ndarray
@@ -633,14 +634,14 @@ def arc_turned_share(face: TopoDS_Face, near: FloatArray, rel: float = 1e-13, to
     for end, inner_span in ((0, 3), (n - 1, n - 4)):
         ends = np.array([[surface.Value(a, (end + t) * h).Coord() for t in tau] for a in u])
         inner_points = np.array([[surface.Value(a, (inner_span + t) * h).Coord() for t in tau] for a in u])
-        back = _rotated(inner_points.reshape(-1, 3), centre, direction, (end - inner_span) * angle)
+        back = turned(inner_points.reshape(-1, 3), centre, direction, (end - inner_span) * angle)
         if np.abs(back - ends.reshape(-1, 3)).max() > tol * max(extent, 1e-300):
             return None
     twice, twice_coarse, size, normal_sum = _first_span(poles[:, 3:7], weights[:, 3:7], centre)
     if not abs(twice - twice_coarse) <= rel * max(size, 1e-300):
         return None
     # the n spans' vector areas: the inner span's (span 3) turned by (k − 3) a
-    area = _rotated(np.tile(normal_sum, (n, 1)), np.zeros(3), direction, (np.arange(n) - 3) * angle).sum(axis=0)
+    area = turned(normal_sum, np.zeros(3), direction, (np.arange(n) - 3) * angle).sum(axis=0)
     sign = -1.0 if face.Orientation() == TopAbs_REVERSED else 1.0
     x0 = np.asarray(near, dtype=float)
     return sign * (n * twice + float(area @ (centre - x0))) / 3.0
@@ -670,20 +671,10 @@ def _turn_of_poles(poles: FloatArray, weights: FloatArray, tol: float
         (2.0 * float(cross_ab_ac @ cross_ab_ac))
     ra, rb = a - centre, b - centre
     angle = math.atan2(float(np.cross(ra, rb) @ direction), float(ra @ rb))
-    turned = _rotated(poles[:, :-1].reshape(-1, 3), centre, direction, np.array([angle]))
-    if np.abs(turned - poles[:, 1:].reshape(-1, 3)).max() > limit:
+    moved = turned(poles[:, :-1].reshape(-1, 3), centre, direction, angle)
+    if np.abs(moved - poles[:, 1:].reshape(-1, 3)).max() > limit:
         return None
     return centre, direction, angle
-
-
-def _rotated(points: FloatArray, centre: FloatArray, direction: FloatArray, angle) -> FloatArray:
-    """Each point (n, 3) turned about the axis through ``centre`` along the unit
-    ``direction`` by ``angle`` (one, or one for each point: Rodrigues)."""
-    angle = np.broadcast_to(np.asarray(angle, dtype=float), (points.shape[0],))[:, None]
-    offset = points - centre
-    along = (offset @ direction)[:, None] * direction
-    radial = offset - along
-    return centre + along + np.cos(angle) * radial + np.sin(angle) * np.cross(direction, radial)
 
 
 def _first_span(poles: FloatArray, weights: FloatArray, centre: FloatArray

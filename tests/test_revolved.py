@@ -164,7 +164,7 @@ def test_turned_sections_are_the_sections_from_the_surfaces(name):
 @pytest.mark.parametrize("name", list(RINGS))
 def test_ring_linkage_edges_are_its_contact_circles(name, tmp_path):
     """In the solid, a ring's two linkage edges are its contact circles (``Geom_Circle``,
-    the radii of ``RingCurves.contact_circles``), with exact pcurves on the base faces
+    the radii of ``RingCurves.contact_arcs``), with exact pcurves on the base faces
     (a circle on a plane, a parallel's line on a surface of revolution): through them
     each base face meets the edge's curve to 1e-12 of the part's size at 64 parameters;
     through its pcurve the blend meets it within the edge's tolerance and 1e-8 (the
@@ -184,7 +184,7 @@ def test_ring_linkage_edges_are_its_contact_circles(name, tmp_path):
     selection = make()
     records = []
     result = vr.vr_fillet(selection.findSolid(), selection.vals(), laws.chord(1.2), records=records)
-    radii = sorted(c[3] for c in records[0].fit.contact_circles(1e-9))
+    radii = sorted(c[3] for c in records[0].fit.contact_arcs(1e-9))
     table = adjacency(result)
     blend = TopoDS.Face_s(table.faces.FindKey(blend_faces(result)[0] + 1))
     circles = []
@@ -613,7 +613,8 @@ def test_partial_ring_is_swept_along_its_exact_arc(name, law, monkeypatch):
 def test_partial_ring_curves_run_from_the_first_sample_to_the_last():
     """The curves of an open spine along an arc: β = 0 and β = 1 are its first and last
     samples (centre and feet to 1e-12), each sample lies on them at the β of its angle,
-    and the span is the angle between the ends about the axis.  A spine that turns back,
+    the span is the angle between the ends about the axis, and the contact arcs' points
+    at t = span · β are the linkages'.  A spine that turns back,
     or one sample of it, has no such curves."""
     from dataclasses import replace
 
@@ -631,7 +632,13 @@ def test_partial_ring_curves_run_from_the_first_sample_to_the_last():
     assert np.abs(curves.centre(beta) - spine.points).max() < 1e-12 * 10.0
     assert np.abs(setup.P.value(curves.linkage_p(beta)) - setup.P.value(spine.foot_p)).max() < 1e-12 * 10.0
     assert np.abs(setup.Q.value(curves.linkage_q(beta)) - setup.Q.value(spine.foot_q)).max() < 1e-12 * 10.0
-    assert curves.contact_circles(1e-9) == (None, None)  # the linkage edges are the rows
+    # the contact arcs: the circle's point at t = span · β is the linkage's at β (1e-12)
+    from cq_vrfillet.pcurves import circle_curve
+
+    for arc, surface, linkage in zip(curves.contact_arcs(1e-9), (setup.P, setup.Q), (curves.linkage_p, curves.linkage_q)):
+        circle = circle_curve(arc)
+        on_circle = np.array([circle.Value(float(curves.span * b)).Coord() for b in beta])
+        assert np.abs(on_circle - surface.value(linkage(beta))).max() < 1e-12 * 10.0
     order = np.r_[0, 2, 1, np.arange(3, len(spine))]
     turned_back = replace(spine, points=spine.points[order], foot_p=spine.foot_p[order],
                           foot_q=spine.foot_q[order], tangents=spine.tangents[order],
