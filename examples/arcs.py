@@ -1,6 +1,6 @@
 """Arcs: partial rings, against OCCT's fillet of the same edges.
 
-Three parts whose fillets run along arcs between coaxial surfaces of revolution (a plane
+Four parts whose fillets run along arcs between coaxial surfaces of revolution (a plane
 and a cylinder about its normal), each filleted in one ``vrfillet`` call:
 
 - a slot's top loop with ``chord(1.4)``: two lines and two semicircles, a chain across
@@ -8,7 +8,9 @@ and a cylinder about its normal), each filleted in one ``vrfillet`` call:
 - a rounded rectangle's top loop with ``arc_length(1.2)``: four lines and four quarter
   arcs, with a ball nearly as wide as the corners (0.76 of their radius 1);
 - a D-shaft's top arc alone with ``chord(1.2)``: an open edge whose blend ends on the
-  flat at both ends.
+  flat at both ends;
+- a half boss's foot with ``constant(0.8)``: a concave half circle on a plate's top,
+  capped at both ends on the plate's side, which the cylinder passes through.
 
 Each arc's blend is swept along the ring's exact curves over the angle its spine turns,
 the spine turned from one refined point, not marched, and its linkage edges are arcs of
@@ -19,7 +21,7 @@ law (``vr.export_step``) and read back (``vr.import_step``); the circles among t
 edges are counted on both sides of the round trip.
 
 Writes ``out/arcs_slot.step``, ``out/arcs_rounded.step``, ``out/arcs_shaft.step``,
-``out/arcs.png`` and ``out/arcs.json``.
+``out/arcs_boss.step``, ``out/arcs.png`` and ``out/arcs.json``.
 
 Run: ``python examples/arcs.py`` (``make demo`` does).
 """
@@ -39,6 +41,11 @@ from _render import render_panels  # noqa: E402
 from _report import OUT, fillet_against_occt, summary_line, write_json  # noqa: E402
 
 
+def _half_boss() -> cq.Workplane:
+    plate = cq.Workplane().box(40, 30, 6)
+    return plate.union(cq.Workplane().center(20, 0).circle(5).extrude(14).translate((0, 0, -3)))
+
+
 # (name, file stem, the part, its edges, the law)
 PARTS = [
     ("slot top loop", "arcs_slot", lambda: cq.Workplane().slot2D(24, 10).extrude(5), lambda wp: wp.edges(">Z"),
@@ -49,6 +56,8 @@ PARTS = [
     ("D-shaft top arc", "arcs_shaft",
      lambda: cq.Workplane().circle(8).extrude(12).cut(cq.Workplane().center(7, 0).rect(4, 20).extrude(12)),
      lambda wp: wp.edges(">Z").edges("%CIRCLE"), laws.chord(1.2)),
+    ("half boss foot", "arcs_boss", _half_boss, lambda wp: wp.edges(cq.selectors.NearestToPointSelector((15, 0, 3))),
+     laws.constant(0.8)),
 ]
 
 
@@ -74,7 +83,7 @@ def main() -> int:
         ok = ok and m["valid"] and m["within_limits"] and m["step"]["valid"] and \
             m["faces_after"] == len(occt.Faces()) and m["circle_edges"]["read_back"] == m["circle_edges"]["after"]
         panels.append({"shape": filleted.val(), "view": (30.0, -55.0), "title": name, "zoom": 0.95})
-    render_panels(panels, OUT / "arcs.png", columns=3, panel_size=(4.0, 3.4),
+    render_panels(panels, OUT / "arcs.png", columns=2, panel_size=(4.0, 3.4),
                   suptitle="Arcs: partial rings in chains across faces and alone; blends orange")
     write_json(OUT / "arcs.json", report)
     print(f"wrote {OUT / 'arcs.png'} and {OUT / 'arcs.json'}")

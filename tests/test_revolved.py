@@ -927,3 +927,42 @@ def test_partial_ring_linkage_edges_are_arcs_of_its_contact_circles(name, tmp_pa
     assert len(arcs) == 2 * len(rings)
     assert all(min(abs(r - c) for c in radii) <= 1e-12 * r for r in arcs)
     _step_keeps_circles(result, tmp_path / "partial.step")
+
+
+def test_a_capped_arc_goes_in_place_and_leaves_no_edge_inside_a_face(monkeypatch):
+    """The half boss's foot, capped at both ends on the plate's side plane: the caps'
+    sides run up the cylinder from the plate's top to the blend, and get their pcurves
+    there (``in_place`` gives them as it gives the linkages theirs).  Before, they had
+    none, the rebuilt cylinder's wire could not be walked (BRepCheck_UnorientableShape),
+    and the General Fuse took over, leaving the Q linkage's overhang past each cap
+    inside the cylinder face (two edges that face alone bounded, which a STEP file
+    dropped).  Now in place and valid; every edge bounds two faces (the cylinder's seam
+    bounds it alone); the STEP file reads back the same edges, of the same volume."""
+    import collections
+
+    from OCP.BRep import BRep_Tool
+    from OCP.TopAbs import TopAbs_EDGE
+    from OCP.TopoDS import TopoDS
+
+    from conftest import recorded_returns
+    from cq_vrfillet import in_place
+    from cq_vrfillet.adjacency import adjacency
+    from cq_vrfillet.brep import subshapes
+
+    taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
+    selection = half_boss_foot()
+    result = vr.vr_fillet(selection.findSolid().wrapped, [e.wrapped for e in selection.vals()], laws.constant(0.8))
+    assert taken and all(made is not None for made in taken)
+    assert cq.Shape.cast(result).isValid()
+    table = adjacency(result)
+    for edge in map(TopoDS.Edge_s, subshapes(result, TopAbs_EDGE)):
+        around = table.faces_of_edge(edge)
+        assert len(around) == 2 or (len(around) == 1 and BRep_Tool.IsClosed_s(edge, around[0]))
+    import tempfile
+    from pathlib import Path
+
+    path = Path(tempfile.mkdtemp()) / "boss.step"
+    _step_keeps_circles(result, path)
+    back = cq.importers.importStep(str(path)).val()
+    kinds = collections.Counter(e.geomType() for e in cq.Shape.cast(result).Edges())
+    assert collections.Counter(e.geomType() for e in back.Edges()) == kinds

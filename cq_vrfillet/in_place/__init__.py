@@ -215,6 +215,9 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         if made is None:
             return None
         side_edges[(edge_key, vertex_key)] = made
+    # a cap's side across a curved base face (a half boss's cylinder, up from the plate's
+    # top to the blend) needs its pcurve there, as the linkages got theirs
+    T._give_pcurves(base, list(side_edges.values()), tol)
     shortened, cut_off = {}, {}
     for key, (edge, moved) in shorten.items():
         new = _shortened(edge, {v: pieces[s].vertex_at(beta) for v, (s, beta, t, gap) in moved.items()},
