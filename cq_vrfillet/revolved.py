@@ -79,14 +79,20 @@ class RingCurves:
         angle = self.turn * self.span * np.atleast_1d(np.asarray(beta, dtype=float))
         return turned(point, self.origin, self.axis, angle)
 
+    def _first_section(self):
+        """The cross section at β = 0, found from the surfaces once and kept on the frozen
+        instance (the curves do not change)."""
+        first = self.__dict__.get("_first")
+        if first is None:
+            first = cross_sections(self.P, self.Q, _AtZero(self), np.zeros(1))
+            object.__setattr__(self, "_first", first)
+        return first
+
     def sections(self, beta: ArrayLike):
         """The blend's cross sections at β (:func:`cq_vrfillet.blend.cross_sections`): the
         one at β = 0, found once, turned about the axis (the configuration is invariant
         under that rotation), its weight the same all round."""
-        first = self.__dict__.get("_first_section")
-        if first is None:  # cached on the frozen instance: the curves do not change
-            first = cross_sections(self.P, self.Q, _AtZero(self), np.zeros(1))
-            object.__setattr__(self, "_first_section", first)
+        first = self._first_section()
         beta = np.atleast_1d(np.asarray(beta, dtype=float))
         angle = self.turn * self.span * beta
         # the four points and two directions turned together (Rodrigues), shape (n, 6, 3)
@@ -115,10 +121,7 @@ class RingCurves:
         past each end (knots spaced evenly beyond [0, 1]); inserting 0 and 1 three times
         each (Boehm) clamps it to [0, 1] without changing it there, and changes only the
         three poles at each end."""
-        first = self.__dict__.get("_first_section")
-        if first is None:
-            self.sections(np.zeros(1))
-            first = self.__dict__["_first_section"]
+        first = self._first_section()
         weight = float(first.weight[0])
         rows = np.array([[*first.p0[0], 1.0], [*(weight * first.p1[0]), weight], [*first.p2[0], 1.0]])  # (3, 4)
         angle = self.turn * self.span / n
@@ -314,6 +317,15 @@ def _swept_angle(radial: FloatArray, axis: FloatArray, turn: float) -> Optional[
     return float(swept[-1])
 
 
+def _circle_on_plane(surface: Plane, foot: FloatArray, origin: FloatArray, direction: FloatArray
+                     ) -> Tuple[FloatArray, FloatArray]:
+    """The circle a foot on a plane square to the axis runs on, in the plane's parameters:
+    its centre and the foot, each (2,)."""
+    centre = origin + float((foot - origin) @ direction) * direction
+    found = surface.project_points(np.array([centre, foot]), np.zeros((2, 2)))
+    return found[0], found[1]
+
+
 def _on_face_all_round(surface: Surface, uv: FloatArray, origin: FloatArray, direction: FloatArray,
                        foot: FloatArray, tol: float) -> bool:
     """Whether a foot circle about the axis lies on the face: on a plane (square to the
@@ -326,8 +338,7 @@ def _on_face_all_round(surface: Surface, uv: FloatArray, origin: FloatArray, dir
     where that cannot be said, each of its samples ``uv`` on the face."""
     trim = getattr(surface, "trim", None)
     if isinstance(surface, Plane) and hasattr(trim, "circle_clear"):
-        centre_3d = origin + float((foot - origin) @ direction) * direction
-        centre, on_circle = surface.project_points(np.array([centre_3d, foot]), np.zeros((2, 2)))
+        centre, on_circle = _circle_on_plane(surface, foot, origin, direction)
         clear = trim.circle_clear(tuple(centre), float(np.linalg.norm(on_circle - centre)), tol)
         if clear is not None:
             return clear and surface.contains(uv[0])
@@ -538,8 +549,7 @@ def _foot_exit(surface: Surface, uv0: FloatArray, foot: FloatArray, origin: Floa
             return None
         # the foot circle in the plane's parameters (orthonormal), anticlockwise there when
         # the plane's normal runs with the axis
-        centre_3d = origin + float((foot - origin) @ direction) * direction
-        centre, on_circle = surface.project_points(np.array([centre_3d, foot]), np.zeros((2, 2)))
+        centre, on_circle = _circle_on_plane(surface, foot, origin, direction)
         radius = float(np.linalg.norm(on_circle - centre))
         start = math.atan2(float(on_circle[1] - centre[1]), float(on_circle[0] - centre[0]))
         along = 1.0 if float(surface.frame.z_dir @ direction) > 0.0 else -1.0

@@ -4,7 +4,6 @@ cross sections, and the caps' sides."""
 
 from __future__ import annotations
 
-import math
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -174,7 +173,7 @@ def _cut_linkage(blend, side: int, crossings: List[float], tol: float,
     """A closed linkage curve cut at its crossings (and at the blend's seam).  Given the
     exact pcurves of the circle the linkage is (a ring's, ``blend.circles``) on the base
     faces it runs on, by face key (:func:`cq_vrfillet.pcurves.circle_pcurve`), the pieces
-    are arcs of that circle, t = 2πβ: exact in the solid and its STEP file, and OCCT's
+    are arcs of that circle, t = 2πβ (its ``circle_scale`` β): exact in the solid and its STEP file, and OCCT's
     checks, areas and volumes of a circle are closed forms where those of the blend's
     242-span row are not."""
     linkage = blend.linkage_p if side == 0 else blend.linkage_q
@@ -195,7 +194,7 @@ def _cut_linkage(blend, side: int, crossings: List[float], tol: float,
     along = (1.0, 0.0)
     if circle_pcurves:
         curve = circle_curve(blend.circles[side])
-        along = (2.0 * math.pi, 0.0)
+        along = (blend.circle_scale, 0.0)
         linkage = BRepBuilderAPI_MakeEdge(curve).Edge()  # the whole circle, for its direction
     scale = along[0]
     vertices = _vertices_at(curve, [scale * beta for beta in betas], edge_tol)
