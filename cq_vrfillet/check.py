@@ -241,18 +241,41 @@ class _FaceEvaluator:
         self._d1 = gp_Pnt(), gp_Vec(), gp_Vec()  # D1's outputs, written over at each call
 
     def point_and_normal(self, u: float, v: float) -> Tuple[Tuple[float, float, float], Optional[Tuple[float, float, float]]]:
+        points, normals = self.points_and_normals([(u, v)])
+        return points[0], normals[0]
+
+    def along(self, pcurve, lo: float, hi: float, fractions: Sequence[float]
+              ) -> Tuple[List[Tuple[float, float, float]], List[Optional[Tuple[float, float, float]]]]:
+        """The points and normals at a pcurve's points at these fractions of its range [lo, hi]."""
+        value = pcurve.Value
+        return self.points_and_normals([value(lo + fraction * (hi - lo)).Coord() for fraction in fractions])
+
+    def points_and_normals(self, uvs: Iterable[Tuple[float, float]]
+                           ) -> Tuple[List[Tuple[float, float, float]], List[Optional[Tuple[float, float, float]]]]:
+        """The points and oriented unit normals (None where singular) at parameter pairs.
+
+        gp_Vec's Crossed and Magnitude in Python floats, the same operations in the same
+        order (a third of the calls into OCCT: 4080 evaluations a box edge's 30 fillets),
+        in one loop: an edge's 32 samples on two faces are most of the check, and a
+        Python call a sample was a tenth of it."""
+        surface_d1 = self.surface.D1
         p, du, dv = self._d1
-        self.surface.D1(u, v, p, du, dv)
-        # gp_Vec's Crossed and Magnitude in Python floats, the same operations in the same
-        # order (a third of the calls into OCCT: 4080 evaluations a box edge's 30 fillets)
-        (ux, uy, uz), (vx, vy, vz) = du.Coord(), dv.Coord()
-        nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
-        size = math.sqrt(nx * nx + ny * ny + nz * nz)
-        if size <= _SINGULAR_NORMAL * math.sqrt(ux * ux + uy * uy + uz * uz) * math.sqrt(vx * vx + vy * vy + vz * vz) \
-                or size == 0.0:
-            return p.Coord(), None
-        s = self.sign / size
-        return p.Coord(), (nx * s, ny * s, nz * s)
+        sign, singular, sqrt = self.sign, _SINGULAR_NORMAL, math.sqrt
+        points: List[Tuple[float, float, float]] = []
+        normals: List[Optional[Tuple[float, float, float]]] = []
+        for u, v in uvs:
+            surface_d1(u, v, p, du, dv)
+            (ux, uy, uz), (vx, vy, vz) = du.Coord(), dv.Coord()
+            nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+            size = sqrt(nx * nx + ny * ny + nz * nz)
+            points.append(p.Coord())
+            if size <= singular * sqrt(ux * ux + uy * uy + uz * uz) * sqrt(vx * vx + vy * vy + vz * vz) \
+                    or size == 0.0:
+                normals.append(None)
+            else:
+                s = sign / size
+                normals.append((nx * s, ny * s, nz * s))
+        return points, normals
 
 
 def _angle(a: Sequence[float], b: Sequence[float]) -> float:
@@ -261,10 +284,6 @@ def _angle(a: Sequence[float], b: Sequence[float]) -> float:
     cy = a[2] * b[0] - a[0] * b[2]
     cz = a[0] * b[1] - a[1] * b[0]
     return math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
-
-
-def _distance(a: Sequence[float], b: Sequence[float]) -> float:
-    return math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2)
 
 
 def _topods(shape: Any) -> TopoDS_Shape:
@@ -475,13 +494,24 @@ def _measure_edge(edge, index: int, face_indices: Sequence[int], evaluator, tang
     if n1 is None or n2 is None or _angle(n1, n2) > tangent_angle:
         return None
 
+    fractions = [k / (samples - 1) for k in range(samples)]
+    (points_1, normals_1), (points_2, normals_2) = (face.along(pcurve, lo, hi, fractions)
+                                                    for face, pcurve, (lo, hi) in sides)
     max_gap = 0.0
     max_angle = 0.0
-    for k in range(samples):
-        (x1, n1), (x2, n2) = at(k / (samples - 1))
-        max_gap = max(max_gap, _distance(x1, x2))
+    sqrt, atan2 = math.sqrt, math.atan2
+    for x1, n1, x2, n2 in zip(points_1, normals_1, points_2, normals_2):
+        # the distance, and _angle written out (the same operations in the same order)
+        gap = sqrt((x1[0] - x2[0]) ** 2 + (x1[1] - x2[1]) ** 2 + (x1[2] - x2[2]) ** 2)
+        if gap > max_gap:
+            max_gap = gap
         if n1 is not None and n2 is not None:
-            max_angle = max(max_angle, _angle(n1, n2))
+            cx = n1[1] * n2[2] - n1[2] * n2[1]
+            cy = n1[2] * n2[0] - n1[0] * n2[2]
+            cz = n1[0] * n2[1] - n1[1] * n2[0]
+            angle = atan2(sqrt(cx * cx + cy * cy + cz * cz), n1[0] * n2[0] + n1[1] * n2[1] + n1[2] * n2[2])
+            if angle > max_angle:
+                max_angle = angle
 
     curve = BRepAdaptor_Curve(edge)
     mid = curve.Value(0.5 * (curve.FirstParameter() + curve.LastParameter()))

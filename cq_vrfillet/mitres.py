@@ -725,8 +725,13 @@ def _section_through(surface, centre: np.ndarray) -> float:
         return total
 
     betas = np.linspace(v0, v1, 33)
-    sums = [sum(float(np.sum((np.array(surface.Value(alpha, float(b)).Coord()) - centre) ** 2)) for alpha in (0.0, 1.0))
-            for b in betas]
+    cx, cy, cz = (float(c) for c in centre)
+
+    def squared(alpha: float, beta: float) -> float:  # |B(α, β) − S|², in floats
+        x, y, z = surface.Value(alpha, beta).Coord()
+        return (x - cx) ** 2 + (y - cy) ** 2 + (z - cz) ** 2
+
+    sums = [squared(0.0, b) + squared(1.0, b) for b in betas.tolist()]
     k = int(np.argmin(sums))
     lo, hi = float(betas[max(k - 1, 0)]), float(betas[min(k + 1, len(betas) - 1)])
     if slope(lo) * slope(hi) > 0.0:

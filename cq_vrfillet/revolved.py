@@ -203,14 +203,14 @@ def _homogeneous_turn(origin: FloatArray, axis: FloatArray, angle: float) -> Flo
 def _inserted(knots: FloatArray, coefficients: FloatArray, x: float, degree: int = 3
               ) -> Tuple[FloatArray, FloatArray]:
     """The spline with the knot ``x`` inserted once more (Boehm): the same curve, one more
-    coefficient.  ``x`` must lie inside the knots' span."""
+    coefficient.  ``x`` must lie inside the knots' span.  Only the ``degree`` coefficients
+    i = span − degree + 1 … span change, each a blend of coefficients i − 1 and i."""
     span = int(np.searchsorted(knots, x, side="right")) - 1
-    made = [coefficients[i] for i in range(span - degree + 1)]
-    for i in range(span - degree + 1, span + 1):
-        alpha = (x - knots[i]) / (knots[i + degree] - knots[i])
-        made.append((1.0 - alpha) * coefficients[i - 1] + alpha * coefficients[i])
-    made.extend(coefficients[i - 1] for i in range(span + 1, len(coefficients) + 1))
-    return np.insert(knots, span + 1, x), np.array(made)
+    i = np.arange(span - degree + 1, span + 1)
+    alpha = ((x - knots[i]) / (knots[i + degree] - knots[i]))[:, None]
+    blended = (1.0 - alpha) * coefficients[i - 1] + alpha * coefficients[i]
+    made = np.concatenate([coefficients[:span - degree + 1], blended, coefficients[span:]])
+    return np.insert(knots, span + 1, x), made
 
 
 def _axis_of(surface: Surface) -> Tuple[Optional[FloatArray], Optional[FloatArray]]:
