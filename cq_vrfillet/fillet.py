@@ -36,6 +36,7 @@ from .blend import build_blend_surface
 from .brep import compound
 from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces, faces_of_edge
+from .elliptic import ellipse_curves, ellipse_spine
 from .errors import BallFitError, OverlapError, RefinementError, SelectionError, SpineError, VRFilletError
 from .fit import fit_spine, straight_fit
 from .laws import RadiusLaw
@@ -472,6 +473,10 @@ def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, 
             march_options = ring_options
             # a ring's spine is one refined point turned about the axis (no march)
             spine = ring_spine(setup.P, setup.Q, law, edge, tol, **march_options)
+        elif not chain_end_vertices(chain_edges):
+            # and a constant ball's between a plane and an oblique cylinder the ellipse
+            # through one refined point
+            spine = ellipse_spine(setup.P, setup.Q, law, edge, **march_options)
         theta_mid = _theta_at(setup)
         _check_sharp(theta_mid)
         r_mid = float(law(theta_mid))
@@ -504,9 +509,12 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     one turned (``RingCurves.turned_rows``)."""
     scale = min(1.0, float(spine.radius.min()))
     local_tol = tol * scale
-    # a ring between coaxial surfaces of revolution has its curves in closed form, and a
-    # spine between two planes is a line: no fit
+    # a ring between coaxial surfaces of revolution has its curves in closed form, as has
+    # a constant ball's between a plane and an oblique cylinder (an ellipse), and a spine
+    # between two planes is a line: no fit
     fit = ring_curves(setup.P, setup.Q, spine, local_tol)
+    if fit is None:
+        fit = ellipse_curves(setup.P, setup.Q, spine, local_tol)
     if fit is None:
         tol, row_tol, local_tol = tol / tighter, row_tol / tighter, local_tol / tighter
     straight = None if fit is not None else straight_fit(setup.P, setup.Q, spine, kind, local_tol)

@@ -50,11 +50,17 @@ def _fit_calls(name: str) -> list:
                 calls.append((args, kwargs))
                 return original(*args, **kwargs)
 
+            # the plate's constant ball has exact curves (an ellipse, cq_vrfillet.elliptic):
+            # its marched spine fitted instead, as before them
+            exact = fillet_module.ellipse_curves, fillet_module.ellipse_spine
             fillet_module.fit_spine = recording
+            fillet_module.ellipse_curves = lambda *args: None
+            fillet_module.ellipse_spine = lambda *args, **kwargs: None
             try:
                 vr.vr_fillet(solid, edges, laws.constant(case.radius))
             finally:
                 fillet_module.fit_spine = original
+                fillet_module.ellipse_curves, fillet_module.ellipse_spine = exact
             _CALLS[name] = calls
     return _CALLS[name]
 
