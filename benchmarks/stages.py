@@ -10,10 +10,10 @@ runs go (the names are looked up in their modules at run time, so wrapping them 
 times every call; a stage that calls itself is counted once):
 
 ========== =================================================================================
-spine      the march, or the straight, ring or ellipse spine (``fillet._march``,
-           ``ring_spine``, ``ellipse_spine``)
+spine      the march, or the straight, ring or cylinder spine (``fillet._march``,
+           ``ring_spine``, ``cylinder_spine``)
 fit        the 7-D fit of centre and linkage curves (``fit_spine``, ``straight_fit``,
-           ``ring_curves``, ``ellipse_curves``)
+           ``ring_curves``, ``cylinder_curves``)
 surface    the blend surface, its OCCT B-spline and face (``build_blend_surface``,
            ``blend_geom_surface``, ``make_blend_face``)
 pcurves    the linkage curves' pcurves on curved base faces (``with_linkage_pcurves``)
@@ -51,8 +51,8 @@ from vs_occt import StageTimers  # noqa: E402
 
 #: (stage, module, function names): the top-level stages, whose sum with "other" is the call
 STAGES: Tuple[Tuple[str, str, Tuple[str, ...]], ...] = (
-    ("spine", "cq_vrfillet.fillet", ("_march", "ring_spine", "ellipse_spine")),
-    ("fit", "cq_vrfillet.fillet", ("fit_spine", "straight_fit", "ring_curves", "ellipse_curves")),
+    ("spine", "cq_vrfillet.fillet", ("_march", "ring_spine", "cylinder_spine")),
+    ("fit", "cq_vrfillet.fillet", ("fit_spine", "straight_fit", "ring_curves", "cylinder_curves")),
     ("surface", "cq_vrfillet.fillet", ("build_blend_surface", "blend_geom_surface", "make_blend_face")),
     ("pcurves", "cq_vrfillet.fillet", ("with_linkage_pcurves",)),
     ("checks", "cq_vrfillet.fillet", ("_check_chain_ends", "_check_ball_sides", "_check_ball_fits",

@@ -35,8 +35,8 @@ from .adjacency import adjacency, forget
 from .blend import build_blend_surface
 from .brep import compound
 from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
+from .cylindrical import cylinder_curves, cylinder_spine
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces, faces_of_edge
-from .elliptic import ellipse_curves, ellipse_spine
 from .errors import BallFitError, OverlapError, RefinementError, SelectionError, SpineError, VRFilletError
 from .fit import fit_spine, straight_fit
 from .laws import RadiusLaw
@@ -62,8 +62,9 @@ KINDS = ("spherical", "circular")
 class BlendRecord:
     """What was made for one edge: the law, the spine, the fit, for reports and checks.
 
-    ``fit`` is the :class:`cq_vrfillet.fit.SpineFit`, or for a ring between coaxial
-    surfaces of revolution the exact :class:`cq_vrfillet.revolved.RingCurves`.
+    ``fit`` is the :class:`cq_vrfillet.fit.SpineFit`, or the exact curves: for a ring
+    between coaxial surfaces of revolution :class:`cq_vrfillet.revolved.RingCurves`, for
+    a constant ball round a cylinder :class:`cq_vrfillet.cylindrical.CylinderCurves`.
     """
 
     edge_index: int
@@ -474,9 +475,9 @@ def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, 
             # a ring's spine is one refined point turned about the axis (no march)
             spine = ring_spine(setup.P, setup.Q, law, edge, tol, **march_options)
         elif not chain_end_vertices(chain_edges):
-            # and a constant ball's between a plane and an oblique cylinder the ellipse
-            # through one refined point
-            spine = ellipse_spine(setup.P, setup.Q, law, edge, **march_options)
+            # and a constant ball's round a cylinder against a plane, a cylinder or a
+            # sphere the curve through one refined point where their offsets meet
+            spine = cylinder_spine(setup.P, setup.Q, law, edge, **march_options)
         theta_mid = _theta_at(setup)
         _check_sharp(theta_mid)
         r_mid = float(law(theta_mid))
@@ -510,11 +511,11 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     scale = min(1.0, float(spine.radius.min()))
     local_tol = tol * scale
     # a ring between coaxial surfaces of revolution has its curves in closed form, as has
-    # a constant ball's between a plane and an oblique cylinder (an ellipse), and a spine
-    # between two planes is a line: no fit
+    # a constant ball's round a cylinder against a plane, a cylinder or a sphere (where
+    # their offsets meet: cylindrical.py), and a spine between two planes is a line: no fit
     fit = ring_curves(setup.P, setup.Q, spine, local_tol)
     if fit is None:
-        fit = ellipse_curves(setup.P, setup.Q, spine, local_tol)
+        fit = cylinder_curves(setup.P, setup.Q, spine, local_tol)
     if fit is None:
         tol, row_tol, local_tol = tol / tighter, row_tol / tighter, local_tol / tighter
     straight = None if fit is not None else straight_fit(setup.P, setup.Q, spine, kind, local_tol)

@@ -50,17 +50,17 @@ def _fit_calls(name: str) -> list:
                 calls.append((args, kwargs))
                 return original(*args, **kwargs)
 
-            # the plate's constant ball has exact curves (an ellipse, cq_vrfillet.elliptic):
-            # its marched spine fitted instead, as before them
-            exact = fillet_module.ellipse_curves, fillet_module.ellipse_spine
+            # the plates' and the cylinders' constant balls have exact curves
+            # (cq_vrfillet.cylindrical): their marched spines fitted instead, as before them
+            exact = fillet_module.cylinder_curves, fillet_module.cylinder_spine
             fillet_module.fit_spine = recording
-            fillet_module.ellipse_curves = lambda *args: None
-            fillet_module.ellipse_spine = lambda *args, **kwargs: None
+            fillet_module.cylinder_curves = lambda *args: None
+            fillet_module.cylinder_spine = lambda *args, **kwargs: None
             try:
                 vr.vr_fillet(solid, edges, laws.constant(case.radius))
             finally:
                 fillet_module.fit_spine = original
-                fillet_module.ellipse_curves, fillet_module.ellipse_spine = exact
+                fillet_module.cylinder_curves, fillet_module.cylinder_spine = exact
             _CALLS[name] = calls
     return _CALLS[name]
 

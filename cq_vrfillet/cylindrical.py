@@ -1,0 +1,384 @@
+"""The exact curves of a ball of constant radius rolling round a cylinder.
+
+A ball of radius r that touches a cylinder of radius R has its centre on the coaxial
+cylinder of radius b = R ± r.  In the cylinder's own frame (O, X, Y, Z) that centre is
+
+    S(t, h) = O + b e(t) + h Z,    e(t) = cos t X + sin t Y,
+
+and its foot on the cylinder, the point nearest it, is O + R e(t) + h Z: the face's
+parameters (u, v) = (t, h) themselves.  Where the ball also touches a plane, another
+cylinder or a sphere, its centre lies on that surface moved by r as well (a plane, a
+cylinder of radius R' ± r about the same axis, a sphere of radius R' ± r about the same
+centre), and at each angle t the height h is a root of
+
+- a plane n · x = c:                    n · (O + b e(t)) + h n · Z = c,  linear in h;
+- a cylinder about O', Z' of radius b':  |⊥(O + b e(t) + h Z − O')|² = b'², ⊥ square
+  to Z', quadratic in h;
+- a sphere about c of radius b':         |O + b e(t) + h Z − c|² = b'², quadratic in h,
+
+the quadratic's root being the one the spine is on (:attr:`CylinderCurves.branch`).  So
+a spine that goes round the cylinder once, or along an arc of it, turning one way about
+its axis, is S(t, h(t)) with t linear in β, and its contact curves are (t, h(t)) on the
+cylinder and the centre's feet on the other surface (a projection in closed form): no
+fit (Sect. 6.2 fits spines that have no closed form).  A cylinder standing on a sloping
+plate meets it in an ellipse, S(t) = C + a cos φ e1 + b sin φ e2 with a = b / |n · Z|,
+and two cylinders whose axes cross at right angles in the curve (±√(b'² − b² sin² t),
+b sin t, b cos t) about the thinner one.
+
+These curves apply to a spine whose samples lie on that curve, which a radius law that
+is constant along it gives.  The angle between the normals changes round a cylinder
+that is not coaxial with the other surface (coaxial ones make rings:
+:mod:`cq_vrfillet.revolved`), so a law of that angle gives a varying radius, and such a
+spine is marched and fitted.  The blend is swept along these curves as along a fit's
+(:func:`cq_vrfillet.blend.build_blend_surface` and
+:func:`cq_vrfillet.topology.with_linkage_pcurves` need only the three curves).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, List, Optional, Tuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .laws import RadiusLaw
+from .march import refined_start
+from .spine import Spine
+from .surfaces.analytic import Cylinder, Plane, Sphere
+from .surfaces.base import Surface
+from .vec import angles_between
+
+FloatArray = np.ndarray
+
+#: the smallest |n · Z| of a plane's normal against the axis, and the smallest squared
+#: sine between two cylinders' axes, for which the height is solved for: nearer
+#: parallel, the curve runs out to lines and the height grows without bound
+_OBLIQUE = 1e-3
+
+
+@dataclass(frozen=True)
+class _Offset:
+    """The other surface moved by r: a plane n · x = c (``kind`` "plane", ``point`` a
+    point of it), a cylinder of radius ``radius`` about the axis through ``point`` along
+    ``direction``, or a sphere of that radius about ``point``."""
+
+    kind: str
+    point: FloatArray
+    direction: FloatArray
+    radius: float
+
+    def coefficients(self, base: FloatArray, axis: FloatArray) -> Tuple[FloatArray, FloatArray, FloatArray]:
+        """(C, B, D) of C h² + 2 B h + D = 0 for the heights h at which base + h · axis
+        lies on this surface, each shape (n,); a plane's C is 0 (then B h = −D / 2)."""
+        d = base - self.point
+        n = base.shape[0]
+        if self.kind == "plane":
+            normal = self.direction
+            return np.zeros(n), np.full(n, 0.5 * float(axis @ normal)), d @ normal
+        if self.kind == "cylinder":
+            along = self.direction
+            d = d - np.outer(d @ along, along)
+            axis = axis - float(axis @ along) * along
+        return np.full(n, float(axis @ axis)), d @ axis, np.einsum("ij,ij->i", d, d) - self.radius ** 2
+
+    def heights(self, base: FloatArray, axis: FloatArray, branch: float) -> Tuple[FloatArray, FloatArray]:
+        """The heights on the root ``branch`` (±1; the plane's one root whatever it is),
+        and the discriminant B² − C D (where it is negative the line misses the surface:
+        NaN heights), each shape (n,)."""
+        C, B, D = self.coefficients(base, axis)
+        if self.kind == "plane":
+            return -0.5 * D / B, np.ones_like(B)
+        disc = B * B - C * D
+        with np.errstate(invalid="ignore"):
+            return (-B + branch * np.sqrt(disc)) / C, disc
+
+
+def _offset_of(surface: Surface, centre: FloatArray, axis: FloatArray) -> Optional[_Offset]:
+    """The surface moved to pass through the ball's centre ``centre`` (by r along its
+    normal), if it is a plane, a cylinder or a sphere whose equation a line along the
+    cylinder's ``axis`` cuts well (not parallel to the plane or to the other axis)."""
+    frame = getattr(surface, "frame", None)
+    if isinstance(surface, Plane):
+        if abs(float(frame.z_dir @ axis)) < _OBLIQUE:
+            return None
+        return _Offset("plane", np.asarray(centre, dtype=float), frame.z_dir, 0.0)
+    if isinstance(surface, Cylinder):
+        along = frame.z_dir
+        if 1.0 - float(along @ axis) ** 2 < _OBLIQUE ** 2:
+            return None
+        d = centre - frame.origin
+        return _Offset("cylinder", frame.origin, along, float(np.linalg.norm(d - (d @ along) * along)))
+    if isinstance(surface, Sphere):
+        return _Offset("sphere", frame.origin, frame.z_dir, float(np.linalg.norm(centre - frame.origin)))
+    return None
+
+
+@dataclass(frozen=True)
+class CylinderCurves:
+    """The exact centre and linkage curves of a spine round a cylinder: β ∈ [0, 1) once
+    round, or along an arc; the angle t = start + turn · span · β about its axis.
+
+    Attributes:
+        P, Q: the base surfaces; ``on_p``: whether the cylinder is P (else Q).
+        cylinder: that cylinder; its frame is the curves' (O, X, Y, Z).
+        offset: the other surface moved by r (:class:`_Offset`).
+        b: the radius of the cylinder the centre runs on, R ± r.
+        branch: the root of the height's quadratic the spine is on, ±1.
+        start, turn, span: t at β = 0; the sense, ±1, in which t grows with β (the
+            marched spine's); the angle it turns from β = 0 to 1 (2π once round).
+        first, drift: the other surface's foot parameters at β = 0 and their change to
+            β = 1 on the branch the march unwrapped, shape (2,) each: the projections'
+            guesses keep that branch.
+    """
+
+    P: Surface
+    Q: Surface
+    on_p: bool
+    cylinder: Cylinder
+    offset: _Offset
+    b: float
+    branch: float
+    start: float
+    turn: float
+    span: float
+    first: FloatArray
+    drift: FloatArray
+
+    @property
+    def closed(self) -> bool:
+        """Whether the curves go once round (β = 1 is β = 0), not along an arc."""
+        return self.span == 2.0 * math.pi
+
+    def angle(self, beta: ArrayLike) -> FloatArray:
+        """t at β, shape (n,)."""
+        return self.start + self.turn * self.span * np.atleast_1d(np.asarray(beta, dtype=float))
+
+    def _on_cylinder(self, beta: ArrayLike) -> Tuple[FloatArray, FloatArray]:
+        """(t, h) at β, shape (n, 2), and the centres S, shape (n, 3)."""
+        t = self.angle(beta)
+        frame = self.cylinder.frame
+        base = frame.origin + self.b * (np.cos(t)[:, None] * frame.x_dir + np.sin(t)[:, None] * frame.y_dir)
+        h, _ = self.offset.heights(base, frame.z_dir, self.branch)
+        return np.column_stack([t, h]), base + h[:, None] * frame.z_dir
+
+    def centre(self, beta: ArrayLike) -> FloatArray:
+        """The ball's centre S(β), shape (n, 3)."""
+        return self._on_cylinder(beta)[1]
+
+    def _other(self, beta: ArrayLike) -> FloatArray:
+        beta = np.atleast_1d(np.asarray(beta, dtype=float))
+        surface = self.Q if self.on_p else self.P
+        guesses = self.first + beta[:, None] * self.drift  # on the march's branch
+        return surface.project_points(self.centre(beta), guesses, extend=True)
+
+    def linkage_p(self, beta: ArrayLike) -> FloatArray:
+        """The contact curve on P in its parameters, shape (n, 2)."""
+        return self._on_cylinder(beta)[0] if self.on_p else self._other(beta)
+
+    def linkage_q(self, beta: ArrayLike) -> FloatArray:
+        """The contact curve on Q in its parameters, shape (n, 2)."""
+        return self._other(beta) if self.on_p else self._on_cylinder(beta)[0]
+
+
+def _drift(feet: FloatArray, periods, closed: bool) -> FloatArray:
+    """The change of each foot parameter from β = 0 to β = 1 on the march's branch: the
+    whole periods a closed spine's periodic parameter gains (the rest go back to where
+    they began), or an open spine's change from its first sample to its last."""
+    change = feet[-1] - feet[0]
+    if not closed:
+        return change
+    drift = np.zeros(2)
+    for column, period in enumerate(periods):
+        if period is not None:
+            drift[column] = period * round(float(change[column]) / period)
+    return drift
+
+
+def _cylinders(P: Surface, Q: Surface) -> List[Tuple[bool, Cylinder, Surface]]:
+    """(the cylinder is P, the cylinder, the other surface) for each cylinder of the pair."""
+    return [(on_p, cylinder, other) for on_p, cylinder, other in ((True, P, Q), (False, Q, P))
+            if isinstance(cylinder, Cylinder)]
+
+
+def _branch(offset: _Offset, base: FloatArray, axis: FloatArray, height: float) -> float:
+    """The root (±1) whose height at ``base`` (1, 3) is nearer ``height``."""
+    plus, _ = offset.heights(base, axis, 1.0)
+    minus, _ = offset.heights(base, axis, -1.0)
+    return 1.0 if abs(float(plus[0]) - height) <= abs(float(minus[0]) - height) else -1.0
+
+
+def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optional[CylinderCurves]:
+    """The exact curves of a spine round a cylinder against a plane, a cylinder or a
+    sphere, or None.
+
+    The spine's ball must keep one radius, its centres lie at one distance from the
+    cylinder's axis, their angles about it turn one way (by less than once round on an
+    open spine), and each centre must be the curve's point at its own angle within
+    ``tol``, on one root of the height; and the ball must touch both surfaces at its
+    centre's feet, r away, at 17 points along the curves.  Where both surfaces are
+    cylinders, the one the spine goes round is taken.
+
+    Args:
+        P, Q: the base surfaces, normals towards the ball.
+        spine: the marched spine.
+        tol: how far a sample may lie from the curve, model units.
+
+    Returns:
+        The curves, or None when no cylinder of the pair and moved other surface meet
+        in such a curve through the spine's samples.
+    """
+    if len(spine) < (4 if spine.closed else 3) or np.ptp(spine.radius) > tol:
+        return None
+    points = spine.points
+    for on_p, cylinder, other in _cylinders(P, Q):
+        frame = cylinder.frame
+        offset = _offset_of(other, points[0], frame.z_dir)
+        if offset is None:
+            continue
+        local = points - frame.origin
+        x, y, h = local @ frame.x_dir, local @ frame.y_dir, local @ frame.z_dir
+        distances = np.hypot(x, y)
+        if np.ptp(distances) > tol or distances[0] <= tol:
+            continue
+        t = np.unwrap(np.arctan2(y, x))
+        steps = np.diff(t)
+        turn = 1.0 if steps[0] > 0.0 else -1.0
+        if not np.all(turn * steps > 0.0):
+            continue  # not round this cylinder (two cylinders: the spine goes round the other)
+        b = float(distances.mean())
+        base = frame.origin + b * (np.cos(t)[:, None] * frame.x_dir + np.sin(t)[:, None] * frame.y_dir)
+        branch = _branch(offset, base[:1], frame.z_dir, float(h[0]))
+        heights, _ = offset.heights(base, frame.z_dir, branch)
+        if not float(np.max(np.abs(heights - h), initial=0.0)) <= tol:  # NaN: off the root
+            continue
+        span = 2.0 * math.pi
+        if not spine.closed:
+            span = float(turn * (t[-1] - t[0]))
+            if not 0.0 < span < 2.0 * math.pi:
+                continue
+        feet = np.asarray(spine.foot_q if on_p else spine.foot_p, dtype=float)
+        own = np.asarray(spine.foot_p if on_p else spine.foot_q, dtype=float)
+        curves = CylinderCurves(P, Q, on_p, cylinder, offset, b, branch, float(own[0, 0]), turn, span, feet[0],
+                                _drift(feet, other.periods, spine.closed))
+        if _touches(curves, float(spine.radius.mean()), tol) and (spine.closed or _ends_kept(curves, spine, tol)):
+            return curves
+    return None
+
+
+def _touches(curves: CylinderCurves, r: float, tol: float) -> bool:
+    """Whether the ball touches both surfaces at its centre's feet, r away, at 17 points."""
+    beta = np.linspace(0.0, 1.0, 17)
+    centres = curves.centre(beta)
+    if not np.all(np.isfinite(centres)):
+        return False
+    for surface, uv in ((curves.P, curves.linkage_p(beta)), (curves.Q, curves.linkage_q(beta))):
+        if not float(np.max(np.abs(np.linalg.norm(surface.value(uv) - centres, axis=1) - r))) <= tol:
+            return False
+    return True
+
+
+def _ends_kept(curves: CylinderCurves, spine: Spine, tol: float) -> bool:
+    """Whether an arc's ends are the spine's first and last feet."""
+    for surface, feet, uv in ((curves.P, spine.foot_p, curves.linkage_p([0.0, 1.0])),
+                              (curves.Q, spine.foot_q, curves.linkage_q([0.0, 1.0]))):
+        ends = surface.value(np.asarray(feet, dtype=float)[[0, -1]])
+        if float(np.max(np.linalg.norm(surface.value(uv) - ends, axis=1))) > tol:
+            return False
+    return True
+
+
+def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_turn: float,
+                   **march_options: Any) -> Optional[Spine]:
+    """The closed spine round a cylinder against a plane, a cylinder or a sphere,
+    without a march.
+
+    The start is seeded and refined onto the spine by Sect. 5.2, as the march's first
+    point (:func:`cq_vrfillet.march.refined_start`).  Its radius r fixes the curve
+    through it: the centre's cylinder (b, its distance from the axis), the other
+    surface moved through it, and the root of the height it is on.  The samples are the
+    curve's points at n = ⌈2π / max_turn⌉ (at least 8) equal steps of the angle, running
+    the way the start's direction hint points.  It is the spine when the height has a
+    root all round (at four times the samples), the ball of radius r touches both
+    surfaces at its feet there, each foot lies on its face, and the law gives r at each
+    sample's angle θ between the normals: a constant law (θ changes round the curve, so
+    another law's spine is not this curve, and the march follows it).  Where both
+    surfaces are cylinders, the one the curve goes round is taken.
+
+    Args:
+        P, Q: the base surfaces, normals towards the ball.
+        law: the radius law.
+        start: the B-rep edge (or a point of it), as :func:`cq_vrfillet.march_spine` takes.
+        max_turn: the largest step of the angle between samples, radians.
+        **march_options: :class:`cq_vrfillet.follow.MarchOptions` fields (``tol`` ...).
+
+    Returns:
+        The spine (closed, ``method`` "cylinder"), or None where no such curve holds:
+        the march then decides.
+    """
+    candidates = _cylinders(P, Q)
+    if not candidates:
+        return None
+    started = refined_start(P, Q, law, start, march_options)
+    if started is None:
+        return None
+    state, steps, hint, options = started
+    centre, r = state[:3], float(state[7])
+    scale = max(1.0, float(np.abs(centre).max()))
+    limit = options.tol * scale
+    n = max(8, int(math.ceil(2.0 * math.pi / max_turn - 1e-9)))
+    for on_p, cylinder, other in candidates:
+        frame = cylinder.frame
+        offset = _offset_of(other, centre, frame.z_dir)
+        if offset is None:
+            continue
+        local = centre - frame.origin
+        x, y, h0 = float(local @ frame.x_dir), float(local @ frame.y_dir), float(local @ frame.z_dir)
+        b = math.hypot(x, y)
+        if b <= limit:
+            continue
+        t0 = float(state[3] if on_p else state[5])  # the foot's angle, on the march's branch
+        base0 = frame.origin + b * (math.cos(t0) * frame.x_dir + math.sin(t0) * frame.y_dir)
+        branch = _branch(offset, base0[None], frame.z_dir, h0)
+        # the way the hint points: the curve's tangent at t0 by a central difference
+        ahead = []
+        for dt in (1e-6, -1e-6):
+            base = frame.origin + b * (math.cos(t0 + dt) * frame.x_dir + math.sin(t0 + dt) * frame.y_dir)
+            height, _ = offset.heights(base[None], frame.z_dir, branch)
+            ahead.append(base + float(height[0]) * frame.z_dir)
+        forward = ahead[0] - ahead[1]
+        turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
+        t = t0 + turn * 2.0 * math.pi * np.arange(4 * n) / (4 * n)
+        base = frame.origin + b * (np.cos(t)[:, None] * frame.x_dir + np.sin(t)[:, None] * frame.y_dir)
+        heights, disc = offset.heights(base, frame.z_dir, branch)
+        if not (np.all(disc > 0.0) and abs(float(heights[0]) - h0) <= limit):
+            continue  # the line along the axis leaves the other surface: not round this cylinder
+        points = base + heights[:, None] * frame.z_dir
+        own = np.column_stack([t, heights])
+        surface = Q if on_p else P
+        guess = state[5:7] if on_p else state[3:5]
+        found = np.array(surface.project_points(points, np.tile(guess, (len(t), 1)), extend=True), dtype=float)
+        for column, period in enumerate(surface.periods):
+            if period is not None:  # unwrapped from the start's branch, as the march gives them
+                found[:, column] = np.unwrap(found[:, column], period=period)
+        feet_p, feet_q = (own, found) if on_p else (found, own)
+        offsets = []
+        for face, uv in ((P, feet_p), (Q, feet_q)):
+            to_centre = points - face.value(uv)
+            if float(np.abs(np.linalg.norm(to_centre, axis=1) - r).max()) > 10.0 * limit:
+                break
+            if not all(face.contains(pair) for pair in uv):
+                return None  # a foot leaves its face: the march finds where
+            offsets.append(to_centre[::4])
+        else:
+            theta = angles_between(offsets[0], offsets[1])
+            if float(np.abs(np.asarray(law(theta), dtype=float) - r).max()) > limit:
+                return None  # the law's radius changes round the curve: the march follows it
+            tangents = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)  # central differences
+            tangents = tangents[::4] / np.linalg.norm(tangents[::4], axis=1, keepdims=True)
+            steps_taken = np.zeros(n)
+            steps_taken[0] = steps
+            return Spine(points[::4], feet_p[::4], feet_q[::4], tangents, np.full(n, r), theta, True,
+                         steps_taken, ("closed",), "cylinder")
+    return None

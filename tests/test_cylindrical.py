@@ -1,0 +1,233 @@
+"""A ball of constant radius round a cylinder: exact curves where the offsets meet, no fit.
+
+Its centre runs where the cylinder of radius R ± r meets the other surface moved by r:
+a plane (an ellipse), another cylinder or a sphere (:mod:`cq_vrfillet.cylindrical`).
+The tests hold the curves to those offsets written from the parts' own dimensions (and
+the plates' ellipses to their closed-form semi-axes), the march's samples to the
+curves, the feet to the ball's radius and the faces' normals, the blend's points to the
+ball, the result to the general path (march, fit, sweep), and leave a law of θ, whose
+radius changes round the cylinder, to the fit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import cadquery as cq
+import cq_vrfillet as vr
+from cq_vrfillet import fillet as fillet_module
+from cq_vrfillet import laws
+from cq_vrfillet.check import blend_faces, continuity, law_residuals
+from cq_vrfillet.cylindrical import CylinderCurves
+from cq_vrfillet.edges import edge_surfaces
+from cq_vrfillet.march import march_spine
+from cq_vrfillet.topology import volume
+from test_fillet import ANGLE, GAP, cylinder_on_plate_ring, two_cylinder_rings
+
+
+def _plate(tilt: float):
+    return cq.Workplane().box(40, 40, 4).translate((0, 0, -2)).rotate((0, 0, 0), (0, 1, 0), tilt)
+
+
+def hole_through_plate():
+    """A hole of radius 2.5 drilled upright through a plate sloping at 40°: its top rim
+    (convex) is an ellipse."""
+    part = _plate(40.0).cut(cq.Workplane().circle(2.5).extrude(40).translate((0, 0, -20)))
+    top = max(part.edges("%ELLIPSE").vals(), key=lambda e: e.Center().z)
+    return part.newObject([top])
+
+
+def half_boss_on_plate():
+    """Half a cylinder (radius 3, its flat side through the axis) standing on a plate
+    sloping at 30°: the elliptic arc at its foot is an open chain, its ends on the flat."""
+    half = cq.Workplane().circle(3).extrude(20).translate((0, 0, -10)).intersect(
+        cq.Workplane().box(10, 10, 40).translate((5, 0, 0)))
+    part = _plate(30.0).union(half)
+    arcs = [e for e in part.edges("%ELLIPSE").vals() if abs(e.Center().z) < 3.0 and e.Center().x > 0.0]
+    return part.newObject(arcs)
+
+
+def one_cylinder_ring():
+    """Two cylinders, R3 about z and R2 about x, fused: one of the two loops where they meet."""
+    loops = two_cylinder_rings()
+    return loops.newObject([max(loops.vals(), key=lambda e: e.Center().x)])
+
+
+def ball_on_post():
+    """A sphere of radius 4 about (1, 0, 0) fused to a post of radius 2 about z: the
+    upper loop where they meet, z = √(11 + 2x) on the post."""
+    part = cq.Workplane().circle(2).extrude(20).translate((0, 0, -10)).union(
+        cq.Workplane().sphere(4).translate((1, 0, 0)))
+    loops = [e for e in part.edges().vals() if e.IsClosed() and 2.0 < e.Center().z < 5.0]
+    assert len(loops) == 1
+    return part.newObject(loops)
+
+
+def _plane_offset(tilt: float):
+    """The plate's top face through the origin, normal (sin tilt, 0, cos tilt)."""
+    normal = np.array([math.sin(math.radians(tilt)), 0.0, math.cos(math.radians(tilt))])
+    return lambda x, r: np.abs(x @ normal) - r
+
+
+def _axis_offset(origin, axis, radius: float):
+    origin, axis = np.asarray(origin, dtype=float), np.asarray(axis, dtype=float)
+
+    def miss(x, r):
+        d = x - origin
+        return np.linalg.norm(d - np.outer(d @ axis, axis), axis=1) - (radius + r)
+    return miss
+
+
+def _sphere_offset(centre, radius: float):
+    return lambda x, r: np.linalg.norm(x - np.asarray(centre, dtype=float), axis=1) - (radius + r)
+
+
+Z_AXIS = _axis_offset((0, 0, 0), (0, 0, 1), 3.0)
+#: name: (selection, convex, ball radius, closed, the offsets the centre lies on (each
+#: x, r -> its miss), a plate's tilt and its cylinder's radius (the ellipse) or None)
+PARTS = {
+    "boss on a 30° plate": (cylinder_on_plate_ring, False, 1.0, True, (_plane_offset(30.0), Z_AXIS), (30.0, 3.0)),
+    "hole through a 40° plate": (hole_through_plate, True, 0.6, True,
+                                 (_plane_offset(40.0), _axis_offset((0, 0, 0), (0, 0, 1), 2.5)), (40.0, 2.5)),
+    "half boss on a 30° plate": (half_boss_on_plate, False, 0.8, False, (_plane_offset(30.0), Z_AXIS), (30.0, 3.0)),
+    "two cylinders R3 ∪ R2": (one_cylinder_ring, False, 0.5, True,
+                              (Z_AXIS, _axis_offset((0, 0, 0), (1, 0, 0), 2.0)), None),
+    "ball on a post": (ball_on_post, False, 0.7, True,
+                       (_axis_offset((0, 0, 0), (0, 0, 1), 2.0), _sphere_offset((1, 0, 0), 4.0)), None),
+}
+
+
+def _filleted(name: str, law, **kwargs):
+    make, convex, *_ = PARTS[name]
+    selection = make()
+    records = []
+    result = cq.Shape.cast(vr.vr_fillet(selection.findSolid(), selection.vals(), law, records=records, **kwargs))
+    return selection, result, records
+
+
+def _fit_only(monkeypatch):
+    """The general path: the spine marched, the curves fitted."""
+    monkeypatch.setattr(fillet_module, "cylinder_curves", lambda *args: None)
+    monkeypatch.setattr(fillet_module, "cylinder_spine", lambda *args, **kwargs: None)
+
+
+def _curve_parameters(curves: CylinderCurves, points: np.ndarray) -> np.ndarray:
+    """β of points of the curve, from their angle about the cylinder's axis (within
+    [0, 1) round a closed curve; an arc's points past its ends outside [0, 1])."""
+    frame = curves.cylinder.frame
+    local = points - frame.origin
+    turned = curves.turn * (np.arctan2(local @ frame.y_dir, local @ frame.x_dir) - curves.start)
+    turned = np.mod(turned + math.pi, 2.0 * math.pi) - math.pi
+    if curves.closed:
+        turned = np.mod(turned, 2.0 * math.pi)
+    return turned / curves.span
+
+
+@pytest.mark.parametrize("name", list(PARTS))
+def test_the_curves_are_where_the_offsets_meet(name):
+    """At 400 points the centre lies on both offsets (within 1e-11), a plate's on the
+    ellipse of semi-axes R + r and (R + r) / cos(tilt); a closed spine is the curve's (no
+    march), and each sample of the march, run on its own, is the curves' centre at its
+    own angle within 1e-9; the ball touches both faces at its feet (|S − foot| = r
+    within 1e-11, S − foot along the face's normal within 1e-9 rad), and its foot's
+    angle on the cylinder is linear in β."""
+    _, convex, r, closed, offsets, plate = PARTS[name]
+    selection, result, records = _filleted(name, laws.constant(r))
+    (record,) = records
+    curves = record.fit
+    assert isinstance(curves, CylinderCurves) and curves.closed == closed
+    assert record.spine.method == ("cylinder" if closed else "march")
+    beta = np.linspace(0.0, 1.0, 400, endpoint=not closed)
+    centres = curves.centre(beta)
+    for miss in offsets:
+        assert float(np.abs(miss(centres, r)).max()) <= 1e-11
+    if plate is not None:  # the ellipse about the axis's crossing of the centres' plane
+        tilt, R = plate
+        normal = np.array([math.sin(math.radians(tilt)), 0.0, math.cos(math.radians(tilt))])
+        middle = (centres[0] @ normal) / normal[2] * np.array([0.0, 0.0, 1.0])
+        minor = np.cross([0.0, 0.0, 1.0], normal)
+        minor /= np.linalg.norm(minor)
+        major = np.cross(minor, normal)
+        b = R + r  # the ball at a boss's foot lies outside the cylinder, at a hole's rim in the material
+        a = b / math.cos(math.radians(tilt))
+        local = centres - middle
+        assert curves.b == pytest.approx(b, abs=1e-9)
+        assert float(np.abs((local @ major / a) ** 2 + (local @ minor / b) ** 2 - 1.0).max()) <= 1e-11
+    setup = edge_surfaces(selection.findSolid().wrapped, selection.vals()[0].wrapped)
+    marched = march_spine(setup.P, setup.Q, laws.constant(r), selection.vals()[0].wrapped,
+                          max_turn=fillet_module.MARCH_TURN, margin=r)
+    at = _curve_parameters(curves, marched.points)
+    inside = (at >= 0.0) & (at <= 1.0)  # an arc's march runs on past its ends by the margin
+    assert int(inside.sum()) >= 10
+    assert float(np.linalg.norm(curves.centre(at[inside]) - marched.points[inside], axis=1).max()) <= 1e-9
+    for surface, uv in ((curves.P, curves.linkage_p(beta)), (curves.Q, curves.linkage_q(beta))):
+        to_centre = centres - surface.value(uv)
+        reach = np.linalg.norm(to_centre, axis=1)
+        assert float(np.abs(reach - r).max()) <= 1e-11
+        sines = np.linalg.norm(np.cross(to_centre / reach[:, None], surface.normal(uv)), axis=1)
+        assert float(sines.max()) <= 1e-9
+    angles = (curves.linkage_p(beta) if curves.on_p else curves.linkage_q(beta))[:, 0]
+    assert float(np.ptp(np.diff(angles))) <= 1e-12
+
+
+def test_the_two_cylinders_curve_goes_round_the_thinner_one():
+    """Two cylinders whose axes cross at right angles: the curve is parametrised by the
+    angle about the thinner one (x² + y² = 3.5², y² + z² = 2.5², x = √(3.5² − 2.5² sin² t)),
+    and the closed form's points at the curves' angles are the curves' centres to 1e-11."""
+    _, result, records = _filleted("two cylinders R3 ∪ R2", laws.constant(0.5))
+    curves = records[0].fit
+    assert abs(float(curves.cylinder.frame.z_dir @ np.array([1.0, 0.0, 0.0]))) == pytest.approx(1.0)
+    beta = np.linspace(0.0, 1.0, 300, endpoint=False)
+    centres = curves.centre(beta)
+    frame = curves.cylinder.frame
+    local = centres - frame.origin
+    t = np.arctan2(local @ frame.y_dir, local @ frame.x_dir)
+    sideways = np.array([frame.x_dir, frame.y_dir]).T @ np.array([np.cos(t), np.sin(t)])  # (3, n)
+    across = 2.5 * sideways.T
+    along = np.sign(centres[:, 0:1]) * np.sqrt(3.5 ** 2 - across[:, 1:2] ** 2) * np.array([[1.0, 0.0, 0.0]])
+    assert float(np.linalg.norm(across + along - centres, axis=1).max()) <= 1e-11
+
+
+@pytest.mark.parametrize("name", list(PARTS))
+def test_the_blend_is_the_rolling_ball_and_equals_the_fitted_one(name, monkeypatch):
+    """The result is valid, one blend face, moves the volume the right way, meets its
+    faces within the continuity limits and keeps the law to 1e-8; every point of the
+    blend on a 9 × 801 grid lies r from the ball's centre at its β within the tolerance
+    (1e-7); and the general path's result (march, fit, sweep) has the same volume within
+    the blend's area times twice the tolerance (each surface within it of the true one)."""
+    _, convex, r, *_ = PARTS[name]
+    law = laws.constant(r)
+    selection, ours, records = _filleted(name, law)
+    solid = selection.findSolid()
+    (record,) = records
+    assert isinstance(record.fit, CylinderCurves)
+    before = volume(solid.wrapped)
+    assert ours.isValid() and len(blend_faces(ours)) == 1
+    assert (volume(ours.wrapped) < before) if convex else (volume(ours.wrapped) > before)
+    report = continuity(ours)
+    assert report.edges and report.worst_gap <= GAP and report.worst_angle <= ANGLE
+    assert max(res.law for res in law_residuals(ours, law)) <= 1e-8  # measured 2e-10 to 3.3e-9
+    beta = np.linspace(0.0, 1.0, 801)
+    points = record.blend.evaluate(np.linspace(0.0, 1.0, 9), beta)
+    miss = np.abs(np.linalg.norm(points - record.fit.centre(beta)[None], axis=2) - r)
+    assert float(miss.max()) <= 1e-7
+    _fit_only(monkeypatch)
+    fitted_records = []
+    fitted = cq.Shape.cast(vr.vr_fillet(solid, selection.vals(), law, records=fitted_records))
+    assert not isinstance(fitted_records[0].fit, CylinderCurves) and fitted_records[0].spine.method == "march"
+    area = sum(ours.Faces()[i].Area() for i in blend_faces(ours))
+    assert abs(volume(ours.wrapped) - volume(fitted.wrapped)) <= area * 2e-7
+
+
+@pytest.mark.parametrize("name", ["boss on a 30° plate", "two cylinders R3 ∪ R2"])
+def test_a_law_of_theta_is_left_to_the_fit(name):
+    """Round a cylinder not coaxial with the other surface the angle between the normals
+    changes, so a chord law's radius does too and its spine is no such curve: it is
+    marched and fitted, and the result is valid."""
+    selection, result, records = _filleted(name, laws.chord(1.0))
+    assert not isinstance(records[0].fit, CylinderCurves) and records[0].spine.method == "march"
+    assert float(np.ptp(records[0].spine.radius)) > 0.05
+    assert result.isValid() and volume(result.wrapped) > volume(selection.findSolid().wrapped)
