@@ -363,6 +363,12 @@ class Sphere(_ClosedForm):
         u = _angle(y, x, None if guess is None else guess[0])
         return u, math.atan2(z, math.hypot(x, y))
 
+    def project_points(self, points: ArrayLike, guesses: ArrayLike, extend: bool = False) -> np.ndarray:
+        d = np.asarray(points, dtype=float) - self.frame.origin
+        x, y, z = d @ self.frame.x_dir, d @ self.frame.y_dir, d @ self.frame.z_dir
+        u = wrap_near(np.arctan2(y, x), np.asarray(guesses, dtype=float)[:, 0], TWO_PI)
+        return np.column_stack([u, np.arctan2(z, np.hypot(x, y))])
+
 
 @dataclass(frozen=True)
 class Torus(_ClosedForm):
