@@ -203,7 +203,7 @@ def test_analytic_projection_of_surface_points_is_identity(analytic_pair):
 
 
 def test_projecting_many_points_agrees_with_one_at_a_time(analytic_pair):
-    """project_points (a closed form on the whole array for planes, cylinders and spheres, one
+    """project_points (a closed form on the whole array for the analytic surfaces, one
     projection each elsewhere) gives what project gives point by point, on the branch of
     each point's guess."""
     name, _, surface, samples, offset = analytic_pair

@@ -317,6 +317,21 @@ class Cone(_ClosedForm):
             u = wrap_near(u, guess_u, TWO_PI)
         return u, v
 
+    def project_points(self, points: ArrayLike, guesses: ArrayLike, extend: bool = False) -> np.ndarray:
+        """:meth:`_closest_parameters` on the whole array: of the two nappes' generators in
+        the point's meridian plane, the nearer."""
+        d = np.asarray(points, dtype=float) - self.frame.origin
+        x, y, z = d @ self.frame.x_dir, d @ self.frame.y_dir, d @ self.frame.z_dir
+        sa, ca = math.sin(self.semi_angle), math.cos(self.semi_angle)
+        rho = np.hypot(x, y)
+        guess_u = np.asarray(guesses, dtype=float)[:, 0]
+        u0 = wrap_near(np.arctan2(y, x), guess_u, TWO_PI)
+        near_v, near_gap = (rho - self.radius) * sa + z * ca, np.abs((rho - self.radius) * ca - z * sa)
+        far_v, far_gap = (-rho - self.radius) * sa + z * ca, np.abs((-rho - self.radius) * ca - z * sa)
+        far = far_gap < near_gap - 1e-15
+        u = wrap_near(np.where(far, u0 + math.pi, u0), guess_u, TWO_PI)
+        return np.column_stack([u, np.where(far, far_v, near_v)])
+
 
 @dataclass(frozen=True)
 class Sphere(_ClosedForm):
@@ -422,3 +437,11 @@ class Torus(_ClosedForm):
         if guess is not None:
             v = wrap_near(v, guess[1], TWO_PI)
         return u, v
+
+    def project_points(self, points: ArrayLike, guesses: ArrayLike, extend: bool = False) -> np.ndarray:
+        d = np.asarray(points, dtype=float) - self.frame.origin
+        x, y, z = d @ self.frame.x_dir, d @ self.frame.y_dir, d @ self.frame.z_dir
+        guesses = np.asarray(guesses, dtype=float)
+        u = wrap_near(np.arctan2(y, x), guesses[:, 0], TWO_PI)
+        v = wrap_near(np.arctan2(z, np.hypot(x, y) - self.major_radius), guesses[:, 1], TWO_PI)
+        return np.column_stack([u, v])
