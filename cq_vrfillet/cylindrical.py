@@ -1,4 +1,4 @@
-"""The exact curves of a ball of constant radius rolling round a cylinder.
+"""The exact curves of a ball of constant radius rolling round a cylinder or a cone.
 
 A ball of radius r that touches a cylinder of radius R has its centre on the coaxial
 cylinder of radius b = R ± r.  In the cylinder's own frame (O, X, Y, Z) that centre is
@@ -6,7 +6,10 @@ cylinder of radius b = R ± r.  In the cylinder's own frame (O, X, Y, Z) that ce
     S(t, h) = O + b e(t) + h Z,    e(t) = cos t X + sin t Y,
 
 and its foot on the cylinder, the point nearest it, is O + R e(t) + h Z: the face's
-parameters (u, v) = (t, h) themselves.  Where the ball also touches a plane, another
+parameters (u, v) = (t, h) themselves.  A cone, P(u, v) = O + (R + v sin a) e(u) +
+v cos a Z, likewise: the centre at distance d = ±r along its normal cos a e − sin a Z
+is O + (R + d cos a) e(t) − d sin a Z + v (sin a e(t) + cos a Z), its foot at (t, v),
+and v takes the part of h below.  Where the ball also touches a plane, another
 cylinder or a sphere, its centre lies on that surface moved by r as well (a plane, a
 cylinder of radius R' ± r about the same axis, a sphere of radius R' ± r about the same
 centre), and at each angle t the height h is a root of
@@ -46,7 +49,7 @@ from numpy.typing import ArrayLike
 from .laws import RadiusLaw
 from .march import refined_start
 from .spine import Spine
-from .surfaces.analytic import Cylinder, Plane, Sphere
+from .surfaces.analytic import Cone, Cylinder, Plane, Sphere
 from .surfaces.base import Surface
 from .vec import angles_between
 
@@ -71,42 +74,45 @@ class _Offset:
 
     def coefficients(self, base: FloatArray, axis: FloatArray) -> Tuple[FloatArray, FloatArray, FloatArray]:
         """(C, B, D) of C h² + 2 B h + D = 0 for the heights h at which base + h · axis
-        lies on this surface, each shape (n,); a plane's C is 0 (then B h = −D / 2)."""
+        lies on this surface, each shape (n,): ``axis`` one direction (3,) or one a row
+        (n, 3), a cone's generators; a plane's C is 0 (then B h = −D / 2)."""
         d = base - self.point
-        n = base.shape[0]
+        axis = np.broadcast_to(axis, base.shape)
         if self.kind == "plane":
             normal = self.direction
-            return np.zeros(n), np.full(n, 0.5 * float(axis @ normal)), d @ normal
+            return np.zeros(base.shape[0]), 0.5 * (axis @ normal), d @ normal
         if self.kind == "cylinder":
             along = self.direction
             d = d - np.outer(d @ along, along)
-            axis = axis - float(axis @ along) * along
-        return np.full(n, float(axis @ axis)), d @ axis, np.einsum("ij,ij->i", d, d) - self.radius ** 2
+            axis = axis - np.outer(axis @ along, along)
+        return (np.einsum("ij,ij->i", axis, axis), np.einsum("ij,ij->i", d, axis),
+                np.einsum("ij,ij->i", d, d) - self.radius ** 2)
 
     def heights(self, base: FloatArray, axis: FloatArray, branch: float) -> Tuple[FloatArray, FloatArray]:
         """The heights on the root ``branch`` (±1; the plane's one root whatever it is),
         and the discriminant B² − C D (where it is negative the line misses the surface:
         NaN heights), each shape (n,)."""
         C, B, D = self.coefficients(base, axis)
-        if self.kind == "plane":
-            return -0.5 * D / B, np.ones_like(B)
-        disc = B * B - C * D
-        with np.errstate(invalid="ignore"):
+        with np.errstate(invalid="ignore", divide="ignore"):  # no root: NaN or inf, which the callers refuse
+            if self.kind == "plane":
+                return -0.5 * D / B, np.ones_like(B)
+            disc = B * B - C * D
             return (-B + branch * np.sqrt(disc)) / C, disc
 
 
-def _offset_of(surface: Surface, centre: FloatArray, axis: FloatArray) -> Optional[_Offset]:
+def _offset_of(surface: Surface, centre: FloatArray, axis: Optional[FloatArray]) -> Optional[_Offset]:
     """The surface moved to pass through the ball's centre ``centre`` (by r along its
-    normal), if it is a plane, a cylinder or a sphere whose equation a line along the
-    cylinder's ``axis`` cuts well (not parallel to the plane or to the other axis)."""
+    normal), if it is a plane, a cylinder or a sphere whose equation a line along a
+    cylinder's ``axis`` cuts well (not parallel to the plane or to the other axis; a
+    cone's generators turn, None: the curves' checks find where they do not)."""
     frame = getattr(surface, "frame", None)
     if isinstance(surface, Plane):
-        if abs(float(frame.z_dir @ axis)) < _OBLIQUE:
+        if axis is not None and abs(float(frame.z_dir @ axis)) < _OBLIQUE:
             return None
         return _Offset("plane", np.asarray(centre, dtype=float), frame.z_dir, 0.0)
     if isinstance(surface, Cylinder):
         along = frame.z_dir
-        if 1.0 - float(along @ axis) ** 2 < _OBLIQUE ** 2:
+        if axis is not None and 1.0 - float(along @ axis) ** 2 < _OBLIQUE ** 2:
             return None
         d = centre - frame.origin
         return _Offset("cylinder", frame.origin, along, float(np.linalg.norm(d - (d @ along) * along)))
@@ -116,15 +122,58 @@ def _offset_of(surface: Surface, centre: FloatArray, axis: FloatArray) -> Option
 
 
 @dataclass(frozen=True)
+class _Round:
+    """A cylinder or a cone, P(u, v) = O + (R + v sin a) e(u) + v cos a Z (a = 0 for a
+    cylinder, whose v is the height), and the points at signed distance d from it along
+    its normal N(u) = cos a e(u) − sin a Z: O + (R + d cos a) e(u) − d sin a Z + v g(u),
+    g(u) = sin a e(u) + cos a Z, whose foot on it is at (u, v)."""
+
+    surface: Surface
+    radius: float
+    sine: float
+    cosine: float
+
+    @staticmethod
+    def of(surface: Surface) -> Optional["_Round"]:
+        if isinstance(surface, Cylinder):
+            return _Round(surface, float(surface.radius), 0.0, 1.0)
+        if isinstance(surface, Cone):
+            return _Round(surface, float(surface.radius), math.sin(surface.semi_angle), math.cos(surface.semi_angle))
+        return None
+
+    @property
+    def axis(self) -> Optional[FloatArray]:
+        """The fixed direction of a cylinder's lines (a cone's turn: None)."""
+        return self.surface.frame.z_dir if self.sine == 0.0 else None
+
+    def local(self, points: FloatArray) -> Tuple[FloatArray, FloatArray, FloatArray]:
+        """The points' angle about the axis (−π, π], parameter v along the generator and
+        signed distance d from the surface, each shape (n,)."""
+        frame = self.surface.frame
+        offset = points - frame.origin
+        x, y, z = offset @ frame.x_dir, offset @ frame.y_dir, offset @ frame.z_dir
+        out = np.hypot(x, y) - self.radius
+        return np.arctan2(y, x), out * self.sine + z * self.cosine, out * self.cosine - z * self.sine
+
+    def lines(self, t: FloatArray, distance: float) -> Tuple[FloatArray, FloatArray]:
+        """The points at v = 0 and the unit directions g of the lines at distance d at the
+        angles t, each shape (n, 3)."""
+        frame = self.surface.frame
+        e = np.cos(t)[:, None] * frame.x_dir + np.sin(t)[:, None] * frame.y_dir
+        base = frame.origin + (self.radius + distance * self.cosine) * e - distance * self.sine * frame.z_dir
+        return base, self.sine * e + self.cosine * frame.z_dir
+
+
+@dataclass(frozen=True)
 class CylinderCurves:
     """The exact centre and linkage curves of a spine round a cylinder: β ∈ [0, 1) once
     round, or along an arc; the angle t = start + turn · span · β about its axis.
 
     Attributes:
-        P, Q: the base surfaces; ``on_p``: whether the cylinder is P (else Q).
-        cylinder: that cylinder; its frame is the curves' (O, X, Y, Z).
+        P, Q: the base surfaces; ``on_p``: whether the cylinder (or cone) is P (else Q).
+        round: that cylinder or cone (:class:`_Round`); its frame is the curves' (O, X, Y, Z).
         offset: the other surface moved by r (:class:`_Offset`).
-        b: the radius of the cylinder the centre runs on, R ± r.
+        distance: the ball centre's signed distance from the cylinder or cone, ±r.
         branch: the root of the height's quadratic the spine is on, ±1.
         start, turn, span: t at β = 0; the sense, ±1, in which t grows with β (the
             marched spine's); the angle it turns from β = 0 to 1 (2π once round).
@@ -136,9 +185,9 @@ class CylinderCurves:
     P: Surface
     Q: Surface
     on_p: bool
-    cylinder: Cylinder
+    round: _Round
     offset: _Offset
-    b: float
+    distance: float
     branch: float
     start: float
     turn: float
@@ -155,13 +204,22 @@ class CylinderCurves:
         """t at β, shape (n,)."""
         return self.start + self.turn * self.span * np.atleast_1d(np.asarray(beta, dtype=float))
 
+    @property
+    def cylinder(self) -> Surface:
+        """The cylinder or cone the curves go round."""
+        return self.round.surface
+
+    @property
+    def b(self) -> float:
+        """A cylinder's: the radius of the cylinder the centre runs on, R ± r."""
+        return self.round.radius + self.distance * self.round.cosine
+
     def _on_cylinder(self, beta: ArrayLike) -> Tuple[FloatArray, FloatArray]:
-        """(t, h) at β, shape (n, 2), and the centres S, shape (n, 3)."""
+        """(t, v) at β, shape (n, 2), and the centres S, shape (n, 3)."""
         t = self.angle(beta)
-        frame = self.cylinder.frame
-        base = frame.origin + self.b * (np.cos(t)[:, None] * frame.x_dir + np.sin(t)[:, None] * frame.y_dir)
-        h, _ = self.offset.heights(base, frame.z_dir, self.branch)
-        return np.column_stack([t, h]), base + h[:, None] * frame.z_dir
+        base, along = self.round.lines(t, self.distance)
+        v, _ = self.offset.heights(base, along, self.branch)
+        return np.column_stack([t, v]), base + v[:, None] * along
 
     def centre(self, beta: ArrayLike) -> FloatArray:
         """The ball's centre S(β), shape (n, 3)."""
@@ -196,29 +254,33 @@ def _drift(feet: FloatArray, periods, closed: bool) -> FloatArray:
     return drift
 
 
-def _cylinders(P: Surface, Q: Surface) -> List[Tuple[bool, Cylinder, Surface]]:
-    """(the cylinder is P, the cylinder, the other surface) for each cylinder of the pair."""
-    return [(on_p, cylinder, other) for on_p, cylinder, other in ((True, P, Q), (False, Q, P))
-            if isinstance(cylinder, Cylinder)]
+def _rounds(P: Surface, Q: Surface) -> List[Tuple[bool, _Round, Surface]]:
+    """(it is P, the cylinder or cone, the other surface) for each cylinder or cone of the pair."""
+    found = []
+    for on_p, surface, other in ((True, P, Q), (False, Q, P)):
+        made = _Round.of(surface)
+        if made is not None:
+            found.append((on_p, made, other))
+    return found
 
 
 def _branch(offset: _Offset, base: FloatArray, axis: FloatArray, height: float) -> float:
-    """The root (±1) whose height at ``base`` (1, 3) is nearer ``height``."""
+    """The root (±1) whose height at ``base`` (1, 3) along ``axis`` (1, 3) is nearer ``height``."""
     plus, _ = offset.heights(base, axis, 1.0)
     minus, _ = offset.heights(base, axis, -1.0)
     return 1.0 if abs(float(plus[0]) - height) <= abs(float(minus[0]) - height) else -1.0
 
 
 def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optional[CylinderCurves]:
-    """The exact curves of a spine round a cylinder against a plane, a cylinder or a
-    sphere, or None.
+    """The exact curves of a spine round a cylinder or a cone against a plane, a
+    cylinder or a sphere, or None.
 
     The spine's ball must keep one radius, its centres lie at one distance from the
-    cylinder's axis, their angles about it turn one way (by less than once round on an
-    open spine), and each centre must be the curve's point at its own angle within
+    cylinder or cone, their angles about its axis turn one way (by less than once round
+    on an open spine), and each centre must be the curve's point at its own angle within
     ``tol``, on one root of the height; and the ball must touch both surfaces at its
-    centre's feet, r away, at 17 points along the curves.  Where both surfaces are
-    cylinders, the one the spine goes round is taken.
+    centre's feet, r away, at 17 points along the curves.  Where both surfaces could be
+    gone round, the one the spine goes round is taken.
 
     Args:
         P, Q: the base surfaces, normals towards the ball.
@@ -226,32 +288,29 @@ def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optiona
         tol: how far a sample may lie from the curve, model units.
 
     Returns:
-        The curves, or None when no cylinder of the pair and moved other surface meet
-        in such a curve through the spine's samples.
+        The curves, or None when no cylinder or cone of the pair and moved other surface
+        meet in such a curve through the spine's samples.
     """
     if len(spine) < (4 if spine.closed else 3) or np.ptp(spine.radius) > tol:
         return None
     points = spine.points
-    for on_p, cylinder, other in _cylinders(P, Q):
-        frame = cylinder.frame
-        offset = _offset_of(other, points[0], frame.z_dir)
+    for on_p, round_, other in _rounds(P, Q):
+        offset = _offset_of(other, points[0], round_.axis)
         if offset is None:
             continue
-        local = points - frame.origin
-        x, y, h = local @ frame.x_dir, local @ frame.y_dir, local @ frame.z_dir
-        distances = np.hypot(x, y)
-        if np.ptp(distances) > tol or distances[0] <= tol:
+        t, v, d = round_.local(points)
+        if np.ptp(d) > tol:
             continue
-        t = np.unwrap(np.arctan2(y, x))
+        t = np.unwrap(t)
         steps = np.diff(t)
         turn = 1.0 if steps[0] > 0.0 else -1.0
         if not np.all(turn * steps > 0.0):
-            continue  # not round this cylinder (two cylinders: the spine goes round the other)
-        b = float(distances.mean())
-        base = frame.origin + b * (np.cos(t)[:, None] * frame.x_dir + np.sin(t)[:, None] * frame.y_dir)
-        branch = _branch(offset, base[:1], frame.z_dir, float(h[0]))
-        heights, _ = offset.heights(base, frame.z_dir, branch)
-        if not float(np.max(np.abs(heights - h), initial=0.0)) <= tol:  # NaN: off the root
+            continue  # not round this one (two cylinders: the spine goes round the other)
+        distance = float(d.mean())
+        base, along = round_.lines(t, distance)
+        branch = _branch(offset, base[:1], along[:1], float(v[0]))
+        heights, _ = offset.heights(base, along, branch)
+        if not float(np.max(np.abs(heights - v), initial=0.0)) <= tol:  # NaN: off the root
             continue
         span = 2.0 * math.pi
         if not spine.closed:
@@ -260,19 +319,20 @@ def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optiona
                 continue
         feet = np.asarray(spine.foot_q if on_p else spine.foot_p, dtype=float)
         own = np.asarray(spine.foot_p if on_p else spine.foot_q, dtype=float)
-        curves = CylinderCurves(P, Q, on_p, cylinder, offset, b, branch, float(own[0, 0]), turn, span, feet[0],
-                                _drift(feet, other.periods, spine.closed))
+        curves = CylinderCurves(P, Q, on_p, round_, offset, distance, branch, float(own[0, 0]), turn, span,
+                                feet[0], _drift(feet, other.periods, spine.closed))
         if _touches(curves, float(spine.radius.mean()), tol) and (spine.closed or _ends_kept(curves, spine, tol)):
             return curves
     return None
 
 
 def _touches(curves: CylinderCurves, r: float, tol: float) -> bool:
-    """Whether the ball touches both surfaces at its centre's feet, r away, at 17 points."""
+    """Whether the ball touches both surfaces at its centre's feet, r away, at 17 points,
+    and the height has its root at 257 (a cone's generator may turn parallel to a plane)."""
+    if not np.all(np.isfinite(curves.centre(np.linspace(0.0, 1.0, 257)))):
+        return False
     beta = np.linspace(0.0, 1.0, 17)
     centres = curves.centre(beta)
-    if not np.all(np.isfinite(centres)):
-        return False
     for surface, uv in ((curves.P, curves.linkage_p(beta)), (curves.Q, curves.linkage_q(beta))):
         if not float(np.max(np.abs(np.linalg.norm(surface.value(uv) - centres, axis=1) - r))) <= tol:
             return False
@@ -291,20 +351,20 @@ def _ends_kept(curves: CylinderCurves, spine: Spine, tol: float) -> bool:
 
 def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_turn: float,
                    **march_options: Any) -> Optional[Spine]:
-    """The closed spine round a cylinder against a plane, a cylinder or a sphere,
-    without a march.
+    """The closed spine round a cylinder or a cone against a plane, a cylinder or a
+    sphere, without a march.
 
     The start is seeded and refined onto the spine by Sect. 5.2, as the march's first
     point (:func:`cq_vrfillet.march.refined_start`).  Its radius r fixes the curve
-    through it: the centre's cylinder (b, its distance from the axis), the other
-    surface moved through it, and the root of the height it is on.  The samples are the
+    through it: the centre's distance from the cylinder or cone, the other surface moved
+    through it, and the root of the height it is on.  The samples are the
     curve's points at n = ⌈2π / max_turn⌉ (at least 8) equal steps of the angle, running
     the way the start's direction hint points.  It is the spine when the height has a
     root all round (at four times the samples), the ball of radius r touches both
     surfaces at its feet there, each foot lies on its face, and the law gives r at each
     sample's angle θ between the normals: a constant law (θ changes round the curve, so
     another law's spine is not this curve, and the march follows it).  Where both
-    surfaces are cylinders, the one the curve goes round is taken.
+    surfaces could be gone round, the one the curve goes round is taken.
 
     Args:
         P, Q: the base surfaces, normals towards the ball.
@@ -317,7 +377,7 @@ def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_tu
         The spine (closed, ``method`` "cylinder"), or None where no such curve holds:
         the march then decides.
     """
-    candidates = _cylinders(P, Q)
+    candidates = _rounds(P, Q)
     if not candidates:
         return None
     started = refined_start(P, Q, law, start, march_options)
@@ -328,33 +388,30 @@ def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_tu
     scale = max(1.0, float(np.abs(centre).max()))
     limit = options.tol * scale
     n = max(8, int(math.ceil(2.0 * math.pi / max_turn - 1e-9)))
-    for on_p, cylinder, other in candidates:
-        frame = cylinder.frame
-        offset = _offset_of(other, centre, frame.z_dir)
+    for on_p, round_, other in candidates:
+        offset = _offset_of(other, centre, round_.axis)
         if offset is None:
             continue
-        local = centre - frame.origin
-        x, y, h0 = float(local @ frame.x_dir), float(local @ frame.y_dir), float(local @ frame.z_dir)
-        b = math.hypot(x, y)
-        if b <= limit:
-            continue
+        _, (v0,), (distance,) = round_.local(centre[None])
+        if round_.radius + distance * round_.cosine <= limit and round_.sine == 0.0:
+            continue  # the centre on a cylinder's axis
         t0 = float(state[3] if on_p else state[5])  # the foot's angle, on the march's branch
-        base0 = frame.origin + b * (math.cos(t0) * frame.x_dir + math.sin(t0) * frame.y_dir)
-        branch = _branch(offset, base0[None], frame.z_dir, h0)
+        base0, along0 = round_.lines(np.array([t0]), float(distance))
+        branch = _branch(offset, base0, along0, float(v0))
         # the way the hint points: the curve's tangent at t0 by a central difference
         ahead = []
         for dt in (1e-6, -1e-6):
-            base = frame.origin + b * (math.cos(t0 + dt) * frame.x_dir + math.sin(t0 + dt) * frame.y_dir)
-            height, _ = offset.heights(base[None], frame.z_dir, branch)
-            ahead.append(base + float(height[0]) * frame.z_dir)
+            base, along = round_.lines(np.array([t0 + dt]), float(distance))
+            height, _ = offset.heights(base, along, branch)
+            ahead.append(base[0] + float(height[0]) * along[0])
         forward = ahead[0] - ahead[1]
         turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
         t = t0 + turn * 2.0 * math.pi * np.arange(4 * n) / (4 * n)
-        base = frame.origin + b * (np.cos(t)[:, None] * frame.x_dir + np.sin(t)[:, None] * frame.y_dir)
-        heights, disc = offset.heights(base, frame.z_dir, branch)
-        if not (np.all(disc > 0.0) and abs(float(heights[0]) - h0) <= limit):
-            continue  # the line along the axis leaves the other surface: not round this cylinder
-        points = base + heights[:, None] * frame.z_dir
+        base, along = round_.lines(t, float(distance))
+        heights, disc = offset.heights(base, along, branch)
+        if not (np.all(disc > 0.0) and np.all(np.isfinite(heights)) and abs(float(heights[0]) - v0) <= limit):
+            continue  # the lines leave the other surface: the curve does not go round this one
+        points = base + heights[:, None] * along
         own = np.column_stack([t, heights])
         surface = Q if on_p else P
         guess = state[5:7] if on_p else state[3:5]

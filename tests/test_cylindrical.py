@@ -1,7 +1,8 @@
-"""A ball of constant radius round a cylinder: exact curves where the offsets meet, no fit.
+"""A ball of constant radius round a cylinder or a cone: exact curves where the offsets meet, no fit.
 
-Its centre runs where the cylinder of radius R ± r meets the other surface moved by r:
-a plane (an ellipse), another cylinder or a sphere (:mod:`cq_vrfillet.cylindrical`).
+Its centre runs where the cylinder of radius R ± r (or the cone moved by r) meets the
+other surface moved by r: a plane (an ellipse), another cylinder or a sphere
+(:mod:`cq_vrfillet.cylindrical`).
 The tests hold the curves to those offsets written from the parts' own dimensions (and
 the plates' ellipses to their closed-form semi-axes), the march's samples to the
 curves, the feet to the ball's radius and the faces' normals, the blend's points to the
@@ -66,6 +67,23 @@ def ball_on_post():
     return part.newObject(loops)
 
 
+def cone_on_plate():
+    """A cone frustum (radius 4 at z = −10, 2 at z = 10) standing through a plate
+    sloping at 30°: the concave loop at its foot."""
+    part = _plate(30.0).union(cq.Workplane().add(cq.Solid.makeCone(4, 2, 20, pnt=cq.Vector(0, 0, -10))))
+    loops = [e for e in part.edges().vals() if e.IsClosed() and abs(e.Center().z) < 3.0 and e.geomType() != "CIRCLE"]
+    assert len(loops) == 1
+    return part.newObject(loops)
+
+
+def _cone_offset(r_point: float, slope: float):
+    """The cone ρ = r_point − slope · z about z: a point's distance from its generator line."""
+    def miss(x, r):
+        rho = np.hypot(x[:, 0], x[:, 1])
+        return np.abs(rho + slope * x[:, 2] - r_point) / math.hypot(1.0, slope) - r
+    return miss
+
+
 def _plane_offset(tilt: float):
     """The plate's top face through the origin, normal (sin tilt, 0, cos tilt)."""
     normal = np.array([math.sin(math.radians(tilt)), 0.0, math.cos(math.radians(tilt))])
@@ -97,6 +115,7 @@ PARTS = {
                               (Z_AXIS, _axis_offset((0, 0, 0), (1, 0, 0), 2.0)), None),
     "ball on a post": (ball_on_post, False, 0.7, True,
                        (_axis_offset((0, 0, 0), (0, 0, 1), 2.0), _sphere_offset((1, 0, 0), 4.0)), None),
+    "cone on a 30° plate": (cone_on_plate, False, 0.8, True, (_plane_offset(30.0), _cone_offset(3.0, 0.1)), None),
 }
 
 
@@ -222,7 +241,7 @@ def test_the_blend_is_the_rolling_ball_and_equals_the_fitted_one(name, monkeypat
     assert abs(volume(ours.wrapped) - volume(fitted.wrapped)) <= area * 2e-7
 
 
-@pytest.mark.parametrize("name", ["boss on a 30° plate", "two cylinders R3 ∪ R2"])
+@pytest.mark.parametrize("name", ["boss on a 30° plate", "two cylinders R3 ∪ R2", "cone on a 30° plate"])
 def test_a_law_of_theta_is_left_to_the_fit(name):
     """Round a cylinder not coaxial with the other surface the angle between the normals
     changes, so a chord law's radius does too and its spine is no such curve: it is
