@@ -55,9 +55,9 @@ from .vec import angles_between
 
 FloatArray = np.ndarray
 
-#: the smallest |n · Z| of a plane's normal against the axis, and the smallest squared
-#: sine between two cylinders' axes, for which the height is solved for: nearer
-#: parallel, the curve runs out to lines and the height grows without bound
+#: the smallest |n · Z| of a plane's normal against a cylinder's axis, and the smallest
+#: sine of the angle between two cylinders' axes, for which the height is solved for:
+#: nearer parallel, the curve runs out to lines and the height grows without bound
 _OBLIQUE = 1e-3
 
 
@@ -166,12 +166,12 @@ class _Round:
 
 @dataclass(frozen=True)
 class CylinderCurves:
-    """The exact centre and linkage curves of a spine round a cylinder: β ∈ [0, 1) once
+    """The exact centre and linkage curves of a spine round a cylinder or a cone: β ∈ [0, 1) once
     round, or along an arc; the angle t = start + turn · span · β about its axis.
 
     Attributes:
         P, Q: the base surfaces; ``on_p``: whether the cylinder (or cone) is P (else Q).
-        round: that cylinder or cone (:class:`_Round`); its frame is the curves' (O, X, Y, Z).
+        around: that cylinder or cone (:class:`_Round`); its frame is the curves' (O, X, Y, Z).
         offset: the other surface moved by r (:class:`_Offset`).
         distance: the ball centre's signed distance from the cylinder or cone, ±r.
         branch: the root of the height's quadratic the spine is on, ±1.
@@ -185,7 +185,7 @@ class CylinderCurves:
     P: Surface
     Q: Surface
     on_p: bool
-    round: _Round
+    around: _Round
     offset: _Offset
     distance: float
     branch: float
@@ -205,19 +205,19 @@ class CylinderCurves:
         return self.start + self.turn * self.span * np.atleast_1d(np.asarray(beta, dtype=float))
 
     @property
-    def cylinder(self) -> Surface:
+    def surface_around(self) -> Surface:
         """The cylinder or cone the curves go round."""
-        return self.round.surface
+        return self.around.surface
 
     @property
     def b(self) -> float:
         """A cylinder's: the radius of the cylinder the centre runs on, R ± r."""
-        return self.round.radius + self.distance * self.round.cosine
+        return self.around.radius + self.distance * self.around.cosine
 
     def _on_cylinder(self, beta: ArrayLike) -> Tuple[FloatArray, FloatArray]:
         """(t, v) at β, shape (n, 2), and the centres S, shape (n, 3)."""
         t = self.angle(beta)
-        base, along = self.round.lines(t, self.distance)
+        base, along = self.around.lines(t, self.distance)
         v, _ = self.offset.heights(base, along, self.branch)
         return np.column_stack([t, v]), base + v[:, None] * along
 
@@ -294,11 +294,11 @@ def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optiona
     if len(spine) < (4 if spine.closed else 3) or np.ptp(spine.radius) > tol:
         return None
     points = spine.points
-    for on_p, round_, other in _rounds(P, Q):
-        offset = _offset_of(other, points[0], round_.axis)
+    for on_p, around, other in _rounds(P, Q):
+        offset = _offset_of(other, points[0], around.axis)
         if offset is None:
             continue
-        t, v, d = round_.local(points)
+        t, v, d = around.local(points)
         if np.ptp(d) > tol:
             continue
         t = np.unwrap(t)
@@ -307,7 +307,7 @@ def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optiona
         if not np.all(turn * steps > 0.0):
             continue  # not round this one (two cylinders: the spine goes round the other)
         distance = float(d.mean())
-        base, along = round_.lines(t, distance)
+        base, along = around.lines(t, distance)
         branch = _branch(offset, base[:1], along[:1], float(v[0]))
         heights, _ = offset.heights(base, along, branch)
         if not float(np.max(np.abs(heights - v), initial=0.0)) <= tol:  # NaN: off the root
@@ -319,7 +319,7 @@ def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optiona
                 continue
         feet = np.asarray(spine.foot_q if on_p else spine.foot_p, dtype=float)
         own = np.asarray(spine.foot_p if on_p else spine.foot_q, dtype=float)
-        curves = CylinderCurves(P, Q, on_p, round_, offset, distance, branch, float(own[0, 0]), turn, span,
+        curves = CylinderCurves(P, Q, on_p, around, offset, distance, branch, float(own[0, 0]), turn, span,
                                 feet[0], _drift(feet, other.periods, spine.closed))
         if _touches(curves, float(spine.radius.mean()), tol) and (spine.closed or _ends_kept(curves, spine, tol)):
             return curves
@@ -388,26 +388,26 @@ def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_tu
     scale = max(1.0, float(np.abs(centre).max()))
     limit = options.tol * scale
     n = max(8, int(math.ceil(2.0 * math.pi / max_turn - 1e-9)))
-    for on_p, round_, other in candidates:
-        offset = _offset_of(other, centre, round_.axis)
+    for on_p, around, other in candidates:
+        offset = _offset_of(other, centre, around.axis)
         if offset is None:
             continue
-        _, (v0,), (distance,) = round_.local(centre[None])
-        if round_.radius + distance * round_.cosine <= limit and round_.sine == 0.0:
+        _, (v0,), (distance,) = around.local(centre[None])
+        if around.radius + distance * around.cosine <= limit and around.sine == 0.0:
             continue  # the centre on a cylinder's axis
         t0 = float(state[3] if on_p else state[5])  # the foot's angle, on the march's branch
-        base0, along0 = round_.lines(np.array([t0]), float(distance))
+        base0, along0 = around.lines(np.array([t0]), float(distance))
         branch = _branch(offset, base0, along0, float(v0))
         # the way the hint points: the curve's tangent at t0 by a central difference
         ahead = []
         for dt in (1e-6, -1e-6):
-            base, along = round_.lines(np.array([t0 + dt]), float(distance))
+            base, along = around.lines(np.array([t0 + dt]), float(distance))
             height, _ = offset.heights(base, along, branch)
             ahead.append(base[0] + float(height[0]) * along[0])
         forward = ahead[0] - ahead[1]
         turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
         t = t0 + turn * 2.0 * math.pi * np.arange(4 * n) / (4 * n)
-        base, along = round_.lines(t, float(distance))
+        base, along = around.lines(t, float(distance))
         heights, disc = offset.heights(base, along, branch)
         if not (np.all(disc > 0.0) and np.all(np.isfinite(heights)) and abs(float(heights[0]) - v0) <= limit):
             continue  # the lines leave the other surface: the curve does not go round this one

@@ -136,7 +136,7 @@ def _fit_only(monkeypatch):
 def _curve_parameters(curves: CylinderCurves, points: np.ndarray) -> np.ndarray:
     """β of points of the curve, from their angle about the cylinder's axis (within
     [0, 1) round a closed curve; an arc's points past its ends outside [0, 1])."""
-    frame = curves.cylinder.frame
+    frame = curves.surface_around.frame
     local = points - frame.origin
     turned = curves.turn * (np.arctan2(local @ frame.y_dir, local @ frame.x_dir) - curves.start)
     turned = np.mod(turned + math.pi, 2.0 * math.pi) - math.pi
@@ -198,10 +198,10 @@ def test_the_two_cylinders_curve_goes_round_the_thinner_one():
     and the closed form's points at the curves' angles are the curves' centres to 1e-11."""
     _, result, records = _filleted("two cylinders R3 ∪ R2", laws.constant(0.5))
     curves = records[0].fit
-    assert abs(float(curves.cylinder.frame.z_dir @ np.array([1.0, 0.0, 0.0]))) == pytest.approx(1.0)
+    assert abs(float(curves.surface_around.frame.z_dir @ np.array([1.0, 0.0, 0.0]))) == pytest.approx(1.0)
     beta = np.linspace(0.0, 1.0, 300, endpoint=False)
     centres = curves.centre(beta)
-    frame = curves.cylinder.frame
+    frame = curves.surface_around.frame
     local = centres - frame.origin
     t = np.arctan2(local @ frame.y_dir, local @ frame.x_dir)
     sideways = np.array([frame.x_dir, frame.y_dir]).T @ np.array([np.cos(t), np.sin(t)])  # (3, n)
