@@ -377,7 +377,8 @@ def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_tu
         The spine (closed, ``method`` "cylinder"), or None where no such curve holds:
         the march then decides.
     """
-    candidates = _rounds(P, Q)
+    candidates = [(on_p, around, other) for on_p, around, other in _rounds(P, Q)
+                  if isinstance(other, (Plane, Cylinder, Sphere))]
     if not candidates:
         return None
     started = refined_start(P, Q, law, start, march_options)
