@@ -505,9 +505,10 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     section, and the record.  ``tol`` is held relative to the radius below r = 1: the
     law residual is relative, so small radii need a finer absolute fit; ``row_tol`` (at
     most ``tol``) likewise holds the surface's rows to the linkage curves.  ``tighter``
-    divides both for fitted curves (the joins of a chain across faces), not for a
-    ring's exact ones, whose end sections are exact and whose every span is the first
-    one turned (``RingCurves.turned_rows``)."""
+    divides both for fitted curves and for the exact ones round a cylinder (the joins of
+    a chain across faces: the rows' slopes at their ends are the interpolation's), not
+    for a ring's, whose end sections are exact and whose every span is the first one
+    turned (``RingCurves.turned_rows``)."""
     scale = min(1.0, float(spine.radius.min()))
     local_tol = tol * scale
     # a ring between coaxial surfaces of revolution has its curves in closed form, as has
@@ -515,9 +516,8 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     # their offsets meet: cylindrical.py), and a spine between two planes is a line: no fit
     fit = ring_curves(setup.P, setup.Q, spine, local_tol)
     if fit is None:
-        fit = cylinder_curves(setup.P, setup.Q, spine, local_tol)
-    if fit is None:
         tol, row_tol, local_tol = tol / tighter, row_tol / tighter, local_tol / tighter
+        fit = cylinder_curves(setup.P, setup.Q, spine, local_tol)
     straight = None if fit is not None else straight_fit(setup.P, setup.Q, spine, kind, local_tol)
     if fit is None:
         fit = straight if straight is not None else fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)

@@ -250,3 +250,55 @@ def test_a_law_of_theta_is_left_to_the_fit(name):
     assert not isinstance(records[0].fit, CylinderCurves) and records[0].spine.method == "march"
     assert float(np.ptp(records[0].spine.radius)) > 0.05
     assert result.isValid() and volume(result.wrapped) > volume(selection.findSolid().wrapped)
+
+
+def rounded_post_on_plate(tilt: float = 30.0):
+    """A post 8 × 6 with its vertical edges rounded (radius 1.5) standing through a plate
+    sloping at ``tilt``: its foot is one chain across faces, four elliptic arcs round the
+    corners' cylinders and four lines."""
+    post = cq.Workplane().rect(8, 6).extrude(20).translate((0, 0, -10)).edges("|Z").fillet(1.5)
+    part = _plate(tilt).union(post)
+    normal = cq.Vector(math.sin(math.radians(tilt)), 0.0, math.cos(math.radians(tilt)))
+    top = next(f for f in part.faces().vals() if f.geomType() == "PLANE"
+               and abs(f.normalAt().dot(normal) - 1.0) < 1e-9 and abs(f.Center().dot(normal)) < 1e-6)
+    return part.newObject([e for wire in top.innerWires() for e in wire.Edges()])
+
+
+def test_a_rounded_posts_foot_on_a_sloping_plate_joins_its_arcs_round_the_corners(monkeypatch):
+    """The foot of a rounded post on a 30° plate, a chain across faces: its four arcs
+    round the corners' cylinders take the exact curves, its four lines the straight fit.
+    The result is valid and meets its faces within the continuity limits, the arcs'
+    blends lie r from their balls' centres within 1e-7, and the volume is the general
+    path's within the blends' area times twice the tolerance."""
+    law = laws.constant(0.6)
+    selection = rounded_post_on_plate()
+    solid = selection.findSolid()
+    records = []
+    ours = cq.Shape.cast(vr.vr_fillet(solid, selection.vals(), law, records=records))
+    arcs = [r for r in records if isinstance(r.fit, CylinderCurves)]
+    assert len(arcs) == 4 and len(records) == 8
+    assert ours.isValid() and len(blend_faces(ours)) == 8
+    report = continuity(ours)
+    assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
+    beta = np.linspace(0.0, 1.0, 401)
+    for record in arcs:
+        points = record.blend.evaluate(np.linspace(0.0, 1.0, 9), beta)
+        assert float(np.abs(np.linalg.norm(points - record.fit.centre(beta)[None], axis=2) - 0.6).max()) <= 1e-7
+    _fit_only(monkeypatch)
+    fitted = cq.Shape.cast(vr.vr_fillet(solid, selection.vals(), law))
+    area = sum(ours.Faces()[i].Area() for i in blend_faces(ours))
+    assert abs(volume(ours.wrapped) - volume(fitted.wrapped)) <= area * 2e-7
+
+
+def test_a_theta_law_round_a_rounded_posts_foot_on_a_sloping_plate_is_refused():
+    """On the sloping plate the angle between a corner's cylinder and the plate starts to
+    change right at each join with a side, where along the side it stays put: a law of
+    that angle changes the radius at a slope that jumps there, so the rolling ball's
+    blend has a crease at each join.  It is refused with a TopologyError, and the part
+    is as it was."""
+    selection = rounded_post_on_plate()
+    solid = selection.findSolid()
+    before = volume(solid.wrapped)
+    with pytest.raises(vr.TopologyError):
+        vr.vr_fillet(solid, selection.vals(), laws.chord(0.8))
+    assert volume(solid.wrapped) == before
