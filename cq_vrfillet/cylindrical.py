@@ -29,12 +29,20 @@ and two cylinders whose axes cross at right angles in the curve (±√(b'² − 
 b sin t, b cos t) about the thinner one.
 
 These curves apply to a spine whose samples lie on that curve, which a radius law that
-is constant along it gives.  The angle between the normals changes round a cylinder
+is constant along it gives.  The angle θ between the normals changes round a cylinder
 that is not coaxial with the other surface (coaxial ones make rings:
-:mod:`cq_vrfillet.revolved`), so a law of that angle gives a varying radius, and such a
-spine is marched and fitted.  The blend is swept along these curves as along a fit's
-(:func:`cq_vrfillet.blend.build_blend_surface` and
-:func:`cq_vrfillet.topology.with_linkage_pcurves` need only the three curves).
+:mod:`cq_vrfillet.revolved`), so a law of that angle gives a varying radius.  Against a
+plane θ is still known at each angle t before the radius is: the direction from the
+foot on the cylinder or cone to the centre is ±N(t), the normal along its generator at
+t, and from the foot on the plane ± its normal n, whatever the radius, so θ(t) is the
+angle between those two and r(t) = law(θ(t)) (:func:`theta_round_plane`).  The centre
+is then at distance ±r(t) from the cylinder or cone, on the plane moved by r(t): still
+a line along the generator cut by a plane, linear in h, and the curves stay exact.
+Against another cylinder or a sphere the other normal turns with the centre's place on
+it, and such a spine is marched and fitted.  The blend is swept along these curves as
+along a fit's (:func:`cq_vrfillet.blend.build_blend_surface` and
+:func:`cq_vrfillet.topology.with_linkage_pcurves` need only the three curves), about
+the centres of the cross sections its kind takes (:meth:`CylinderCurves.centre`).
 """
 
 from __future__ import annotations
@@ -88,14 +96,16 @@ class _Offset:
         return (np.einsum("ij,ij->i", axis, axis), np.einsum("ij,ij->i", d, axis),
                 np.einsum("ij,ij->i", d, d) - self.radius ** 2)
 
-    def heights(self, base: FloatArray, axis: FloatArray, branch: float) -> Tuple[FloatArray, FloatArray]:
+    def heights(self, base: FloatArray, axis: FloatArray, branch: float, lift: Optional[FloatArray] = None
+                ) -> Tuple[FloatArray, FloatArray]:
         """The heights on the root ``branch`` (±1; the plane's one root whatever it is),
         and the discriminant B² − C D (where it is negative the line misses the surface:
-        NaN heights), each shape (n,)."""
+        NaN heights), each shape (n,).  ``lift``: a plane moved on along its normal by
+        that much at each line (a radius that changes along the curves), shape (n,)."""
         C, B, D = self.coefficients(base, axis)
         with np.errstate(invalid="ignore", divide="ignore"):  # no root: NaN or inf, which the callers refuse
             if self.kind == "plane":
-                return -0.5 * D / B, np.ones_like(B)
+                return -0.5 * (D if lift is None else D - lift) / B, np.ones_like(B)
             disc = B * B - C * D
             return (-B + branch * np.sqrt(disc)) / C, disc
 
@@ -155,13 +165,21 @@ class _Round:
         out = np.hypot(x, y) - self.radius
         return np.arctan2(y, x), out * self.sine + z * self.cosine, out * self.cosine - z * self.sine
 
-    def lines(self, t: FloatArray, distance: float) -> Tuple[FloatArray, FloatArray]:
-        """The points at v = 0 and the unit directions g of the lines at distance d at the
-        angles t, each shape (n, 3)."""
+    def lines(self, t: FloatArray, distance) -> Tuple[FloatArray, FloatArray]:
+        """The points at v = 0 and the unit directions g of the lines at distance d (one,
+        or one an angle) at the angles t, each shape (n, 3)."""
         frame = self.surface.frame
         e = np.cos(t)[:, None] * frame.x_dir + np.sin(t)[:, None] * frame.y_dir
-        base = frame.origin + (self.radius + distance * self.cosine) * e - distance * self.sine * frame.z_dir
+        d = np.asarray(distance, dtype=float)[..., None]
+        base = frame.origin + (self.radius + d * self.cosine) * e - d * self.sine * frame.z_dir
         return base, self.sine * e + self.cosine * frame.z_dir
+
+    def normals(self, t: FloatArray) -> FloatArray:
+        """The unit normals N(t) = cos a e(t) − sin a Z along its generators at the angles t,
+        shape (n, 3)."""
+        frame = self.surface.frame
+        e = np.cos(t)[:, None] * frame.x_dir + np.sin(t)[:, None] * frame.y_dir
+        return self.cosine * e - self.sine * frame.z_dir
 
 
 @dataclass(frozen=True)
@@ -180,6 +198,17 @@ class CylinderCurves:
         first, drift: the other surface's foot parameters at β = 0 and their change to
             β = 1 on the branch the march unwrapped, shape (2,) each: the projections'
             guesses keep that branch.
+        law: None for a ball of one radius, r = |distance|; or the radius law of θ, where
+            the other surface is a plane: θ(t), the angle between the directions to the
+            centre from the cylinder's foot, ±N(t), and from the plane's, ``side`` · n, is
+            the angle between those two fixed directions at t, and r(t) = law(θ(t)); the
+            centre lies r(t) from both, on the plane ``offset`` moved on by side · (r(t) −
+            |distance|) (``distance`` is then the one at β = 0).
+        side: with a law, the side of the plane the ball is on, ±1 along its normal n.
+        kind: with a law, the blend's cross sections (Sect. 6.1): "spherical", each in
+            the plane through the feet normal to the spine, about O = S + ((M − S)·T̂) T̂;
+            "circular", the ball's great circle through the feet, about O = S.  A ball of
+            one radius has its feet in the plane normal to the spine: O = S either way.
     """
 
     P: Surface
@@ -194,6 +223,9 @@ class CylinderCurves:
     span: float
     first: FloatArray
     drift: FloatArray
+    law: Optional[RadiusLaw] = None
+    side: float = 1.0
+    kind: str = "spherical"
 
     @property
     def closed(self) -> bool:
@@ -214,22 +246,51 @@ class CylinderCurves:
         """A cylinder's: the radius of the cylinder the centre runs on, R ± r."""
         return self.around.radius + self.distance * self.around.cosine
 
+    def radius(self, beta: ArrayLike) -> FloatArray:
+        """The ball's radius r(β), shape (n,)."""
+        return self._radii(self.angle(beta))
+
+    def _radii(self, t: FloatArray) -> FloatArray:
+        if self.law is None:
+            return np.full(t.shape, abs(self.distance))
+        return np.broadcast_to(np.asarray(self.law(theta_round_plane(self.around, self.distance, self.side,
+                                                                   self.offset.direction, t)), dtype=float),
+                               t.shape)
+
     def _on_cylinder(self, beta: ArrayLike) -> Tuple[FloatArray, FloatArray]:
         """(t, v) at β, shape (n, 2), and the centres S, shape (n, 3)."""
         t = self.angle(beta)
-        base, along = self.around.lines(t, self.distance)
-        v, _ = self.offset.heights(base, along, self.branch)
-        return np.column_stack([t, v]), base + v[:, None] * along
+        points, v, _, _ = _round_points(self.around, self.offset, self.branch, t, self.distance, self.law,
+                                        None if self.law is None else self.side)
+        return np.column_stack([t, v]), points
+
+    def ball_centre(self, beta: ArrayLike) -> FloatArray:
+        """The ball's centre S(β), the spine's point, shape (n, 3)."""
+        return self._on_cylinder(beta)[1]
 
     def centre(self, beta: ArrayLike) -> FloatArray:
-        """The ball's centre S(β), shape (n, 3)."""
-        return self._on_cylinder(beta)[1]
+        """The centre O(β) of the blend's cross section (:attr:`kind`), shape (n, 3): the
+        ball's centre S(β), or, for a spherical blend whose radius changes, S moved
+        along the spine's unit tangent T̂ by (M − S)·T̂, M the foot on the cylinder or cone
+        (S − d N), T̂ by a five-point difference of S in the angle (its error h⁴, h = 1e-3
+        radians, and its rounding's 1e-16 |S| / h, each about 1e-12 of the part)."""
+        beta = np.atleast_1d(np.asarray(beta, dtype=float))
+        centres = self.ball_centre(beta)
+        if self.law is None or self.kind == "circular":
+            return centres
+        h = 1e-3 / (self.span * self.turn)  # β's step for 1e-3 radians of t
+        near = [self.ball_centre(beta + k * h) for k in (-2.0, -1.0, 1.0, 2.0)]
+        tangent = (near[0] - 8.0 * near[1] + 8.0 * near[2] - near[3])
+        tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+        t = self.angle(beta)
+        to_foot = -math.copysign(1.0, self.distance) * self._radii(t)[:, None] * self.around.normals(t)
+        return centres + np.einsum("ij,ij->i", to_foot, tangent)[:, None] * tangent
 
     def _other(self, beta: ArrayLike) -> FloatArray:
         beta = np.atleast_1d(np.asarray(beta, dtype=float))
         surface = self.Q if self.on_p else self.P
         guesses = self.first + beta[:, None] * self.drift  # on the march's branch
-        return surface.project_points(self.centre(beta), guesses, extend=True)
+        return surface.project_points(self.ball_centre(beta), guesses, extend=True)
 
     def linkage_p(self, beta: ArrayLike) -> FloatArray:
         """The contact curve on P in its parameters, shape (n, 2)."""
@@ -238,6 +299,17 @@ class CylinderCurves:
     def linkage_q(self, beta: ArrayLike) -> FloatArray:
         """The contact curve on Q in its parameters, shape (n, 2)."""
         return self._other(beta) if self.on_p else self._on_cylinder(beta)[0]
+
+
+def theta_round_plane(around: _Round, distance: float, side: float, normal: FloatArray, t: FloatArray
+                      ) -> FloatArray:
+    """θ at the angles t of a ball touching a cylinder or cone (its centre on the side of
+    ``distance``'s sign) and a plane of unit normal ``normal`` (on its ``side``, ±1): the
+    angle between ±N(t), the direction from the foot on the cylinder to the centre, and
+    side · n, the one from the foot on the plane, whatever the radius, shape (n,)."""
+    towards_round = math.copysign(1.0, distance) * around.normals(np.atleast_1d(t))
+    return angles_between(towards_round, np.broadcast_to(side * np.asarray(normal, dtype=float),
+                                                         towards_round.shape))
 
 
 def _drift(feet: FloatArray, periods, closed: bool) -> FloatArray:
@@ -271,7 +343,8 @@ def _branch(offset: _Offset, base: FloatArray, axis: FloatArray, height: float) 
     return 1.0 if abs(float(plus[0]) - height) <= abs(float(minus[0]) - height) else -1.0
 
 
-def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optional[CylinderCurves]:
+def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float, law: Optional[RadiusLaw] = None,
+                    kind: str = "spherical") -> Optional[CylinderCurves]:
     """The exact curves of a spine round a cylinder or a cone against a plane, a
     cylinder or a sphere, or None.
 
@@ -280,36 +353,56 @@ def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optiona
     on an open spine), and each centre must be the curve's point at its own angle within
     ``tol``, on one root of the height; and the ball must touch both surfaces at its
     centre's feet, r away, at 17 points along the curves.  Where both surfaces could be
-    gone round, the one the spine goes round is taken.
+    gone round, the one the spine goes round is taken.  A ball whose radius changes
+    along the spine, by ``law``, likewise, where the other surface is a plane: each
+    sample's distance from the cylinder or cone is then law(θ(t)) at its own angle t
+    (:func:`theta_round_plane`), within ``tol``.
 
     Args:
         P, Q: the base surfaces, normals towards the ball.
         spine: the marched spine.
         tol: how far a sample may lie from the curve, model units.
+        law: the spine's radius law (needed only where the radius changes).
+        kind: the blend's cross sections where it does (:attr:`CylinderCurves.kind`).
 
     Returns:
         The curves, or None when no cylinder or cone of the pair and moved other surface
         meet in such a curve through the spine's samples.
     """
-    if len(spine) < (4 if spine.closed else 3) or np.ptp(spine.radius) > tol:
+    varying = bool(np.ptp(spine.radius) > tol)
+    if len(spine) < (4 if spine.closed else 3) or (varying and law is None):
         return None
     points = spine.points
     for on_p, around, other in _rounds(P, Q):
+        if varying and not isinstance(other, Plane):
+            continue  # θ round the cylinder changes with the centre's place on the other surface
         offset = _offset_of(other, points[0], around.axis)
         if offset is None:
             continue
         t, v, d = around.local(points)
-        if np.ptp(d) > tol:
-            continue
         t = np.unwrap(t)
         steps = np.diff(t)
         turn = 1.0 if steps[0] > 0.0 else -1.0
         if not np.all(turn * steps > 0.0):
             continue  # not round this one (two cylinders: the spine goes round the other)
-        distance = float(d.mean())
-        base, along = around.lines(t, distance)
+        side = 1.0
+        if varying:
+            foot = other.value(np.asarray(spine.foot_q if on_p else spine.foot_p, dtype=float)[:1])[0]
+            side = 1.0 if float((points[0] - foot) @ offset.direction) >= 0.0 else -1.0
+            distance = float(d[0])
+            radii = np.asarray(law(theta_round_plane(around, distance, side, offset.direction, t)), dtype=float)
+            if not float(np.max(np.abs(math.copysign(1.0, distance) * radii - d))) <= tol:
+                continue
+            base, along = around.lines(t, math.copysign(1.0, distance) * radii)
+            lift = side * (radii - abs(distance))
+        else:
+            if np.ptp(d) > tol:
+                continue
+            distance = float(d.mean())
+            base, along = around.lines(t, distance)
+            lift = None
         branch = _branch(offset, base[:1], along[:1], float(v[0]))
-        heights, _ = offset.heights(base, along, branch)
+        heights, _ = offset.heights(base, along, branch, lift)
         if not float(np.max(np.abs(heights - v), initial=0.0)) <= tol:  # NaN: off the root
             continue
         span = 2.0 * math.pi
@@ -320,19 +413,21 @@ def cylinder_curves(P: Surface, Q: Surface, spine: Spine, tol: float) -> Optiona
         feet = np.asarray(spine.foot_q if on_p else spine.foot_p, dtype=float)
         own = np.asarray(spine.foot_p if on_p else spine.foot_q, dtype=float)
         curves = CylinderCurves(P, Q, on_p, around, offset, distance, branch, float(own[0, 0]), turn, span,
-                                feet[0], _drift(feet, other.periods, spine.closed))
-        if _touches(curves, float(spine.radius.mean()), tol) and (spine.closed or _ends_kept(curves, spine, tol)):
+                                feet[0], _drift(feet, other.periods, spine.closed), law if varying else None, side,
+                                kind)
+        if _touches(curves, tol) and (spine.closed or _ends_kept(curves, spine, tol)):
             return curves
     return None
 
 
-def _touches(curves: CylinderCurves, r: float, tol: float) -> bool:
-    """Whether the ball touches both surfaces at its centre's feet, r away, at 17 points,
-    and the height has its root at 257 (a cone's generator may turn parallel to a plane)."""
-    if not np.all(np.isfinite(curves.centre(np.linspace(0.0, 1.0, 257)))):
+def _touches(curves: CylinderCurves, tol: float) -> bool:
+    """Whether the ball touches both surfaces at its centre's feet, r(β) away, at 17
+    points, and the height has its root at 257 (a cone's generator may turn parallel to
+    a plane)."""
+    if not np.all(np.isfinite(curves.ball_centre(np.linspace(0.0, 1.0, 257)))):
         return False
     beta = np.linspace(0.0, 1.0, 17)
-    centres = curves.centre(beta)
+    centres, r = curves.ball_centre(beta), curves.radius(beta)
     for surface, uv in ((curves.P, curves.linkage_p(beta)), (curves.Q, curves.linkage_q(beta))):
         if not float(np.max(np.abs(np.linalg.norm(surface.value(uv) - centres, axis=1) - r))) <= tol:
             return False
@@ -349,6 +444,24 @@ def _ends_kept(curves: CylinderCurves, spine: Spine, tol: float) -> bool:
     return True
 
 
+def _round_points(around: _Round, offset: _Offset, branch: float, t: FloatArray, distance: float,
+                  law: RadiusLaw, side: Optional[float]) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The centres round a cylinder or cone at the angles t, shape (n, 3), their heights
+    on it, the discriminants (:meth:`_Offset.heights`) and the radii, each (n,): of the
+    ball at signed ``distance`` from it, or, with the plane's ``side``, of law(θ(t)) (the
+    plane ``offset``, through the centre at |distance|, moved on by the change)."""
+    if side is None:
+        radii = np.full(t.shape, abs(distance))
+        base, along = around.lines(t, distance)
+        heights, disc = offset.heights(base, along, branch)
+    else:
+        radii = np.broadcast_to(np.asarray(law(theta_round_plane(around, distance, side, offset.direction, t)),
+                                           dtype=float), t.shape)
+        base, along = around.lines(t, math.copysign(1.0, distance) * radii)
+        heights, disc = offset.heights(base, along, branch, side * (radii - abs(distance)))
+    return base + heights[:, None] * along, heights, disc, radii
+
+
 def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_turn: float,
                    **march_options: Any) -> Optional[Spine]:
     """The closed spine round a cylinder or a cone against a plane, a cylinder or a
@@ -362,9 +475,11 @@ def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_tu
     the way the start's direction hint points.  It is the spine when the height has a
     root all round (at four times the samples), the ball of radius r touches both
     surfaces at its feet there, each foot lies on its face, and the law gives r at each
-    sample's angle θ between the normals: a constant law (θ changes round the curve, so
-    another law's spine is not this curve, and the march follows it).  Where both
-    surfaces could be gone round, the one the curve goes round is taken.
+    sample's angle θ between the normals: a constant law, or against a plane any law,
+    whose r(t) = law(θ(t)) at each angle t is known before the curve is
+    (:func:`theta_round_plane`); against a cylinder or a sphere θ moves with the
+    radius, another law's spine is not this curve, and the march follows it.  Where
+    both surfaces could be gone round, the one the curve goes round is taken.
 
     Args:
         P, Q: the base surfaces, normals towards the ball.
@@ -394,25 +509,25 @@ def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_tu
         if offset is None:
             continue
         _, (v0,), (distance,) = around.local(centre[None])
+        distance = float(distance)
         if around.radius + distance * around.cosine <= limit and around.sine == 0.0:
             continue  # the centre on a cylinder's axis
         t0 = float(state[3] if on_p else state[5])  # the foot's angle, on the march's branch
-        base0, along0 = around.lines(np.array([t0]), float(distance))
+        base0, along0 = around.lines(np.array([t0]), distance)
         branch = _branch(offset, base0, along0, float(v0))
+        side = None  # against a plane, a law of θ's radius by the angle (θ is the angle's alone)
+        if isinstance(other, Plane) and not law.is_constant:
+            foot = other.value(np.asarray(state[5:7] if on_p else state[3:5], dtype=float)[None])[0]
+            side = 1.0 if float((centre - foot) @ offset.direction) >= 0.0 else -1.0
         # the way the hint points: the curve's tangent at t0 by a central difference
-        ahead = []
-        for dt in (1e-6, -1e-6):
-            base, along = around.lines(np.array([t0 + dt]), float(distance))
-            height, _ = offset.heights(base, along, branch)
-            ahead.append(base[0] + float(height[0]) * along[0])
+        ahead = [_round_points(around, offset, branch, np.array([t0 + dt]), distance, law, side)[0][0]
+                 for dt in (1e-6, -1e-6)]
         forward = ahead[0] - ahead[1]
         turn = -1.0 if hint is not None and float(forward @ hint) < 0.0 else 1.0
         t = t0 + turn * 2.0 * math.pi * np.arange(4 * n) / (4 * n)
-        base, along = around.lines(t, float(distance))
-        heights, disc = offset.heights(base, along, branch)
+        points, heights, disc, radii = _round_points(around, offset, branch, t, distance, law, side)
         if not (np.all(disc > 0.0) and np.all(np.isfinite(heights)) and abs(float(heights[0]) - v0) <= limit):
             continue  # the lines leave the other surface: the curve does not go round this one
-        points = base + heights[:, None] * along
         own = np.column_stack([t, heights])
         surface = Q if on_p else P
         guess = state[5:7] if on_p else state[3:5]
@@ -424,19 +539,19 @@ def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_tu
         offsets = []
         for face, uv in ((P, feet_p), (Q, feet_q)):
             to_centre = points - face.value(uv)
-            if float(np.abs(np.linalg.norm(to_centre, axis=1) - r).max()) > 10.0 * limit:
+            if float(np.abs(np.linalg.norm(to_centre, axis=1) - radii).max()) > 10.0 * limit:
                 break
             if not all(face.contains(pair) for pair in uv):
                 return None  # a foot leaves its face: the march finds where
             offsets.append(to_centre[::4])
         else:
             theta = angles_between(offsets[0], offsets[1])
-            if float(np.abs(np.asarray(law(theta), dtype=float) - r).max()) > limit:
+            if float(np.abs(np.asarray(law(theta), dtype=float) - radii[::4]).max()) > limit:
                 return None  # the law's radius changes round the curve: the march follows it
             tangents = np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)  # central differences
             tangents = tangents[::4] / np.linalg.norm(tangents[::4], axis=1, keepdims=True)
             steps_taken = np.zeros(n)
             steps_taken[0] = steps
-            return Spine(points[::4], feet_p[::4], feet_q[::4], tangents, np.full(n, r), theta, True,
+            return Spine(points[::4], feet_p[::4], feet_q[::4], tangents, np.array(radii[::4]), theta, True,
                          steps_taken, ("closed",), "cylinder")
     return None

@@ -64,7 +64,8 @@ class BlendRecord:
 
     ``fit`` is the :class:`cq_vrfillet.fit.SpineFit`, or the exact curves: for a ring
     between coaxial surfaces of revolution :class:`cq_vrfillet.revolved.RingCurves`, for
-    a constant ball round a cylinder :class:`cq_vrfillet.cylindrical.CylinderCurves`.
+    a ball round a cylinder or a cone, of one radius or of a law of θ against a plane,
+    :class:`cq_vrfillet.cylindrical.CylinderCurves`.
     """
 
     edge_index: int
@@ -476,7 +477,8 @@ def _prepare(current: TopoDS_Shape, chain_edges: List[TopoDS_Edge], index: int, 
             spine = ring_spine(setup.P, setup.Q, law, edge, tol, **march_options)
         elif not chain_end_vertices(chain_edges):
             # and a constant ball's round a cylinder against a plane, a cylinder or a
-            # sphere the curve through one refined point where their offsets meet
+            # sphere (any law's against a plane) the curve through one refined point
+            # where their offsets meet
             spine = cylinder_spine(setup.P, setup.Q, law, edge, **march_options)
         theta_mid = _theta_at(setup)
         _check_sharp(theta_mid)
@@ -513,11 +515,12 @@ def _sweep(setup: Any, law: RadiusLaw, kind: str, spine: Any, tol: float, edge: 
     local_tol = tol * scale
     # a ring between coaxial surfaces of revolution has its curves in closed form, as has
     # a constant ball's round a cylinder against a plane, a cylinder or a sphere (where
-    # their offsets meet: cylindrical.py), and a spine between two planes is a line: no fit
+    # their offsets meet: cylindrical.py; any law's against a plane), and a spine between
+    # two planes is a line: no fit
     fit = ring_curves(setup.P, setup.Q, spine, local_tol)
     if fit is None:
         tol, row_tol, local_tol = tol / tighter, row_tol / tighter, local_tol / tighter
-        fit = cylinder_curves(setup.P, setup.Q, spine, local_tol)
+        fit = cylinder_curves(setup.P, setup.Q, spine, local_tol, law, kind)
     straight = None if fit is not None else straight_fit(setup.P, setup.Q, spine, kind, local_tol)
     if fit is None:
         fit = straight if straight is not None else fit_spine(setup.P, setup.Q, law, spine, kind=kind, tol=local_tol)

@@ -241,11 +241,127 @@ def test_the_blend_is_the_rolling_ball_and_equals_the_fitted_one(name, monkeypat
     assert abs(volume(ours.wrapped) - volume(fitted.wrapped)) <= area * 2e-7
 
 
-@pytest.mark.parametrize("name", ["boss on a 30° plate", "two cylinders R3 ∪ R2", "cone on a 30° plate"])
-def test_a_law_of_theta_is_left_to_the_fit(name):
-    """Round a cylinder not coaxial with the other surface the angle between the normals
-    changes, so a chord law's radius does too and its spine is no such curve: it is
-    marched and fitted, and the result is valid."""
+#: the parts whose other surface is a plane: θ round the cylinder or cone is the angle's alone
+AGAINST_A_PLANE = ["boss on a 30° plate", "hole through a 40° plate", "half boss on a 30° plate",
+                   "cone on a 30° plate"]
+
+
+def _theta_law_case(name: str, law, kind: str = "spherical"):
+    """The part filleted with a law of θ and kind, its record, and the curves' samples:
+    β at 801 points, the ball's centres and radii, the feet on P and Q."""
+    selection, result, records = _filleted(name, law, kind=kind)
+    (record,) = records
+    curves = record.fit
+    assert isinstance(curves, CylinderCurves) and curves.law is law
+    beta = np.linspace(0.0, 1.0, 801)
+    return selection, result, record, beta, curves.ball_centre(beta), curves.radius(beta)
+
+
+@pytest.mark.parametrize("name", AGAINST_A_PLANE)
+def test_a_law_of_theta_against_a_plane_has_exact_curves(name):
+    """Against a plane, the angle θ between the directions from the feet to the centre is
+    the angle between the plane's normal and the cylinder's (or cone's) at the same angle
+    about the axis, so a chord law's radius r(t) = law(θ(t)) is known at each angle and
+    the curves are exact as for one radius.  At 801 points the centre lies on the plane
+    and on the cylinder or cone, each moved by r (within 1e-11), r changes (by more than
+    0.3), |S − foot| = r within 1e-11, S − foot is along each face's normal within 1e-9
+    rad, and r = law(θ) with θ the angle between those two vectors, to 1e-12; a closed
+    spine is the curves' (no march), and each sample of the march, run on its own, lies
+    on the curves at its own angle, with its radius, within 1e-9."""
+    _, convex, r0, closed, offsets, _ = PARTS[name]
+    law = laws.chord(1.0)
+    selection, result, record, beta, centres, radii = _theta_law_case(name, law)
+    curves = record.fit
+    assert record.spine.method == ("cylinder" if closed else "march")
+    assert float(np.ptp(radii)) > 0.3
+    for miss in offsets:
+        assert float(np.abs(miss(centres, radii)).max()) <= 1e-11
+    to_feet = []
+    for surface, uv in ((curves.P, curves.linkage_p(beta)), (curves.Q, curves.linkage_q(beta))):
+        to_centre = centres - surface.value(uv)
+        reach = np.linalg.norm(to_centre, axis=1)
+        assert float(np.abs(reach - radii).max()) <= 1e-11
+        sines = np.linalg.norm(np.cross(to_centre / reach[:, None], surface.normal(uv)), axis=1)
+        assert float(sines.max()) <= 1e-9
+        to_feet.append(to_centre / reach[:, None])
+    theta = np.arccos(np.clip(np.einsum("ij,ij->i", *to_feet), -1.0, 1.0))
+    assert float(np.abs(law(theta) - radii).max()) <= 1e-12
+    setup = edge_surfaces(selection.findSolid().wrapped, selection.vals()[0].wrapped)
+    marched = march_spine(setup.P, setup.Q, law, selection.vals()[0].wrapped,
+                          max_turn=fillet_module.MARCH_TURN, margin=r0)
+    at = _curve_parameters(curves, marched.points)
+    inside = (at >= 0.0) & (at <= 1.0)
+    assert int(inside.sum()) >= 10
+    assert float(np.linalg.norm(curves.ball_centre(at[inside]) - marched.points[inside], axis=1).max()) <= 1e-9
+    assert float(np.abs(curves.radius(at[inside]) - marched.radius[inside]).max()) <= 1e-9
+
+
+@pytest.mark.parametrize("name", AGAINST_A_PLANE)
+def test_a_spherical_blend_of_a_law_of_theta_lies_on_the_rolling_balls_envelope(name, monkeypatch):
+    """A spherical blend's cross sections are the circles where the ball touches the
+    envelope of the balls: normal to the spine, about O = S + ((M − S)·T̂) T̂.  Measured at
+    801 points with S' and r' by central differences of step 1e-5 in β (not the curves'
+    own five-point rule in the angle): both feet satisfy the envelope's condition
+    (X − S)·S' + r r' = 0 within 1e-8 of |S'|, the blend's rows lie in the planes normal
+    to the spine through O within 1e-7, and r' ≠ 0 moved O off S by more than 0.01
+    (constant radii keep O = S); the result is valid, one blend face,
+    meets its faces within the continuity limits, keeps the law to 1e-8 (measured on the
+    faces), and has the general path's volume (march, fit, sweep) within the blend's area
+    times twice the tolerance."""
+    law = laws.chord(1.0)
+    selection, ours, record, _, _, _ = _theta_law_case(name, law)
+    curves = record.fit
+    beta, h = np.linspace(0.0, 1.0, 801), 1e-5
+    centres, radii = curves.ball_centre(beta), curves.radius(beta)
+    slope = (curves.ball_centre(beta + h) - curves.ball_centre(beta - h)) / (2.0 * h)
+    rate = (curves.radius(beta + h) - curves.radius(beta - h)) / (2.0 * h)
+    for uv, surface in ((curves.linkage_p(beta), curves.P), (curves.linkage_q(beta), curves.Q)):
+        envelope = np.einsum("ij,ij->i", surface.value(uv) - centres, slope) + radii * rate
+        assert float(np.abs(envelope / np.linalg.norm(slope, axis=1)).max()) <= 1e-8
+    unit = slope / np.linalg.norm(slope, axis=1, keepdims=True)
+    middle = curves.centre(beta)
+    assert float(np.linalg.norm(middle - centres, axis=1).max()) > 0.01
+    rows = record.blend.evaluate(np.linspace(0.0, 1.0, 9), beta)
+    off_plane = np.einsum("aij,ij->ai", rows - middle[None], unit)
+    assert float(np.abs(off_plane[:, 1:-1]).max()) <= 1e-7
+    solid = selection.findSolid()
+    assert ours.isValid() and len(blend_faces(ours)) == 1
+    report = continuity(ours)
+    assert report.edges and report.worst_gap <= GAP and report.worst_angle <= ANGLE
+    assert max(res.law for res in law_residuals(ours, law)) <= 1e-8
+    _fit_only(monkeypatch)
+    fitted_records = []
+    fitted = cq.Shape.cast(vr.vr_fillet(solid, selection.vals(), law, records=fitted_records))
+    assert not isinstance(fitted_records[0].fit, CylinderCurves)
+    area = sum(ours.Faces()[i].Area() for i in blend_faces(ours))
+    assert abs(volume(ours.wrapped) - volume(fitted.wrapped)) <= area * 2e-7
+
+
+def test_a_circular_blend_of_a_law_of_theta_is_the_balls_great_circles(monkeypatch):
+    """kind="circular": each cross section is the ball's great circle through its feet,
+    about S: the blend's points on a 9 × 801 grid lie r(β) from S(β) within 1e-7, and the
+    volume is the general path's (fitted, circular) within the blend's area times twice
+    the tolerance, and differs from the spherical blend's by more than that."""
+    law = laws.arc_length(1.0)
+    name = "boss on a 30° plate"
+    selection, ours, record, beta, centres, radii = _theta_law_case(name, law, kind="circular")
+    assert float(np.abs(record.fit.centre(beta) - centres).max()) == 0.0
+    points = record.blend.evaluate(np.linspace(0.0, 1.0, 9), beta)
+    assert float(np.abs(np.linalg.norm(points - centres[None], axis=2) - radii[None]).max()) <= 1e-7
+    assert ours.isValid()
+    area = sum(ours.Faces()[i].Area() for i in blend_faces(ours))
+    _, spherical, _ = _filleted(name, law)
+    assert abs(volume(ours.wrapped) - volume(spherical.wrapped)) > area * 2e-7
+    _fit_only(monkeypatch)
+    fitted = cq.Shape.cast(vr.vr_fillet(selection.findSolid(), selection.vals(), law, kind="circular"))
+    assert abs(volume(ours.wrapped) - volume(fitted.wrapped)) <= area * 2e-7
+
+
+@pytest.mark.parametrize("name", ["two cylinders R3 ∪ R2", "ball on a post"])
+def test_a_law_of_theta_against_a_cylinder_or_a_sphere_is_left_to_the_fit(name):
+    """Against another cylinder or a sphere the other normal turns with the centre's place
+    on it, so θ is no function of the angle alone: a chord law's spine is marched and
+    fitted, and the result is valid."""
     selection, result, records = _filleted(name, laws.chord(1.0))
     assert not isinstance(records[0].fit, CylinderCurves) and records[0].spine.method == "march"
     assert float(np.ptp(records[0].spine.radius)) > 0.05
