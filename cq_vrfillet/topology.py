@@ -737,16 +737,6 @@ def _share(faces: Sequence[TopoDS_Face], near: FloatArray, points: Optional[Sequ
         return None
 
 
-#: how far the pcurves of an in-place insertion's strip may miss each other at a vertex
-#: for its planar share in closed form: at a join of a chain across faces the two blends'
-#: linkage pieces end within the fit's error of one cross section (7e-10 on a rounded
-#: box's top loop), so their pcurves miss by that.  Bridged either way the area moves by
-#: at most the gap times the face's size, held to this part of the area (there 1.2e-10
-#: to 8.9e-10 of OCCT's rule at eps 1e-13), under the 1e-8 that rule is held to
-#: (SHARE_EPS); OCCT's rule took 5 ms on such a strip
-STRIP_CLOSURE = 1e-9
-
-
 def _volume_change(before: TopoDS_Shape, after: TopoDS_Shape, untouched: Sequence[TopoDS_Face],
                    old_share: Optional[float], near: FloatArray) -> float:
     """The volume of ``after`` less that of ``before``: the share of the faces that are not

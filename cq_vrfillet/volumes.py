@@ -7,7 +7,7 @@ from __future__ import annotations
 import collections
 import functools
 import math
-from typing import Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.interpolate import BSpline
@@ -17,7 +17,8 @@ from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
 from OCP.BRepGProp import BRepGProp, BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
 from OCP.BRepTools import BRepTools
 from OCP.GProp import GProp_GProps
-from OCP.Geom import Geom_BSplineSurface, Geom_CylindricalSurface, Geom_Plane, Geom_SphericalSurface
+from OCP.Geom import (Geom_BSplineSurface, Geom_CylindricalSurface, Geom_Plane, Geom_RectangularTrimmedSurface,
+                      Geom_SphericalSurface)
 from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
 from OCP.GeomAbs import GeomAbs_BSplKnotDistribution, GeomAbs_CurveType
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FORWARD, TopAbs_REVERSED
@@ -70,6 +71,16 @@ def faces_volume(faces: Sequence[TopoDS_Face], near: FloatArray, eps: float = 1e
     return float(total)
 
 
+def _untrimmed(face: TopoDS_Face):
+    """The face's surface, located (in the frame the face is placed in), and the surface a
+    rectangular trim restricts if it is one (a boolean leaves a cylinder so): the same
+    parameters, which the pcurves bound anyway."""
+    surface = BRep_Tool.Surface_s(face)
+    while isinstance(surface, Geom_RectangularTrimmedSurface):
+        surface = surface.BasisSurface()
+    return surface
+
+
 def _planar_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12) -> Optional[float]:
     """A planar face's ∫ (x − x0)·n dA / 3: on a plane (x − x0)·n is the plane's signed
     distance from x0 along the face's outward normal, so the share is that distance
@@ -82,7 +93,7 @@ def _planar_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12) -
     The plane's parameters are lengths along its frame's X and Y directions (its frame
     may be left-handed: the parameters' normal is X × Y, not the frame's direction).
     """
-    surface = BRep_Tool.Surface_s(face)  # located: in the frame the face is placed in
+    surface = _untrimmed(face)
     if not isinstance(surface, Geom_Plane) or abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15:
         return None
     frame = surface.Position()
@@ -104,20 +115,27 @@ def _signed_area(face: TopoDS_Face, closure: float = 1e-12) -> Optional[float]:
     (:func:`_bspline_swept`), about a point of the boundary so that far-away parameters
     do not cancel.
 
+    Where the pcurves' ends at a vertex miss each other, the loop is closed by the
+    segment from the end that arrives there to the end that leaves (:func:`_bridges`):
+    the area is then that of a closed loop, whatever the point it is taken about, and
+    any other way round the gap g changes it by a sliver of the order of g².  (Without
+    the segments the area moved by g times the distance to that point: a blend's cut
+    vertices, where its linkage pcurve meets the next edge's within 4e-9 of the
+    tolerance, left the face to OCCT's 2-D rule, 21 ms on a plate round a rounded post.)
+
     None for an edge of another kind, an internal, external or degenerated edge, a face
-    without edges, or a boundary that does not close: where the pcurves' ends at a
-    vertex lie a gap g apart (a STEP part has faces whose pcurves miss by 5e-4 mm with
-    edges of tolerance 1e-7), the loop's area depends on how the gap is bridged, and
-    OCCT's rule bridges it its own way (its result then differs by up to 6e-6); the
-    boundary counts as closed when g times the face's size is at most ``closure`` of its
-    area (432 of the part's 452 planes are, and there the two agree to 1e-13).
+    without edges, or a boundary that does not close: the squares of its gaps summed
+    more than ``closure`` of its area.  A STEP part has faces whose pcurves miss by 5e-4
+    mm with edges of tolerance 1e-7; OCCT's rule bridges those gaps its own way (its
+    result differs by up to 6e-6), and they stay with it.
     """
     boundary = _boundary(face)
     if boundary is None:
         return None
     pieces, ends = boundary
-    area = _swept_area(pieces, ends)
-    return area if area is not None and _closes(ends, area, closure) else None
+    bridges = _bridges(ends)
+    area = _swept_area(pieces, ends, bridges)
+    return area if area is not None and _closes(bridges, area, closure) else None
 
 
 def _boundary(face: TopoDS_Face) -> Optional[Tuple[list, dict]]:
@@ -153,12 +171,29 @@ def _boundary(face: TopoDS_Face) -> Optional[Tuple[list, dict]]:
     return pieces, ends
 
 
-def _swept_area(pieces: list, ends: dict) -> Optional[float]:
-    """½ ∮ (u dv − v du) over :func:`_boundary`'s pieces, about a point of the boundary;
-    None for a pcurve of a kind not integrated here, or a zero area."""
+def _bridges(ends: dict) -> List[Tuple[Tuple[float, float], Tuple[float, float]]]:
+    """The segments that close :func:`_boundary`'s loop where its pcurves miss: at each
+    vertex, each end where the boundary arrives to the nearest end where it leaves (any
+    other pairing of the ends at a vertex changes an integral over the loop by the
+    order of the gaps squared), as ((u, v) arriving, (u, v) leaving)."""
+    bridges = []
+    for points in ends.values():
+        leaving = [point for point, sense in points if sense > 0]
+        for arriving in (point for point, sense in points if sense < 0):
+            k = min(range(len(leaving)), key=lambda i: math.dist(arriving, leaving[i]))
+            bridges.append((arriving, leaving.pop(k)))
+    return bridges
+
+
+def _swept_area(pieces: list, ends: dict, bridges: Sequence = ()) -> Optional[float]:
+    """½ ∮ (u dv − v du) over :func:`_boundary`'s pieces and the ``bridges`` across its
+    gaps (:func:`_bridges`), about a point of the boundary; None for a pcurve of a kind
+    not integrated here, or a zero area."""
     kinds = GeomAbs_CurveType
     cu, cv = next(iter(ends.values()))[0][0]  # the centre: a point of the boundary
     twice = 0.0  # ∮ (p − centre) × dp
+    for (u0, v0), (u1, v1) in bridges:
+        twice += (u0 - cu) * (v1 - cv) - (v0 - cv) * (u1 - cu)
     for curve, sense, (u0, v0), (u1, v1) in pieces:
         kind, t0, t1 = curve.GetType(), curve.FirstParameter(), curve.LastParameter()
         if kind == kinds.GeomAbs_Line:
@@ -220,13 +255,10 @@ def _arc_swept(spline, t0: float, t1: float, centre: FloatArray, rel: float = 1e
     return float(c[0] * step[1] - c[1] * step[0]) + radius * radius * angle
 
 
-def _closes(ends: dict, area: float, closure: float) -> bool:
-    """Whether the pcurves' ends at each vertex lie within a gap g of each other such that
-    g times the domain's size is at most ``closure`` of its ``area``."""
-    corners = np.array([point for points in ends.values() for point, _ in points])
-    gap = max(math.dist(points[0][0], point) for points in ends.values() for point, _ in points[1:])
-    size = max(float(np.ptp(corners, axis=0).max()), math.sqrt(abs(area)))
-    return gap * size <= closure * abs(area)
+def _closes(bridges: Sequence, area: float, closure: float) -> bool:
+    """Whether the squares of the gaps the ``bridges`` close sum to at most ``closure`` of
+    the loop's ``area``: the order of what another way round them could change."""
+    return sum(math.dist(a, b) ** 2 for a, b in bridges) <= closure * abs(area)
 
 
 @functools.lru_cache(maxsize=None)
@@ -373,23 +405,23 @@ def _few_pole_spans(spline, t0: float, t1: float, centre: FloatArray):
 
 # -- curved faces ---------------------------------------------------------------------------
 def _closed_boundary(face: TopoDS_Face, closure: float
-                     ) -> Optional[Tuple[list, Tuple[float, float, float, float]]]:
-    """:func:`_boundary`'s pieces of a face and its parameter box (u0, u1, v0, v1), or None
-    where the pcurves' ends at a vertex lie more than ``closure`` of the domain's size
-    apart (an integral over the boundary then depends on how the gap is bridged).  A
-    seam's vertex is met at both ends of the period: each end is measured against the
-    nearest end where the boundary goes the other way."""
+                     ) -> Optional[Tuple[list, Tuple[float, float, float, float], list]]:
+    """:func:`_boundary`'s pieces of a face, its parameter box (u0, u1, v0, v1) and the
+    :func:`_bridges` that close its gaps (a seam's vertex is met at both ends of the
+    period: each end is bridged to the nearest end where the boundary goes the other
+    way), or None where the squares of the gaps sum to more than ``closure`` of the box's
+    area (an integral over the boundary then depends on more than a sliver of the order
+    of g² at each gap g: see :func:`_signed_area`)."""
     boundary = _boundary(face)
     if boundary is None:
         return None
     pieces, ends = boundary
-    gap = max(min(math.dist(point, other) for other, sense in points if sense != leaving)
-              for points in ends.values() for point, leaving in points)
+    bridges = _bridges(ends)
     bounds = BRepTools.UVBounds_s(face)  # the domain's size (a loop of one edge has one corner)
     u0, u1, v0, v1 = bounds
-    if gap > closure * max(u1 - u0, v1 - v0):
+    if sum(math.dist(a, b) ** 2 for a, b in bridges) > closure * (u1 - u0) * (v1 - v0):
         return None
-    return pieces, bounds
+    return pieces, bounds, bridges
 
 
 def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, rel: float = 1e-14,
@@ -416,7 +448,7 @@ def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
     where the pcurves' ends at a vertex lie more than ``closure`` of the domain's size
     apart (F dv then depends on how the gap is bridged).
     """
-    surface = BRep_Tool.Surface_s(face)  # located: in the frame the face is placed in
+    surface = _untrimmed(face)
     if not isinstance(surface, Geom_CylindricalSurface) or \
             abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15 or \
             not (many <= 0 or _long_pcurve(face, many)):
@@ -424,8 +456,8 @@ def _curved_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
     closed = _closed_boundary(face, closure)
     if closed is None:
         return None
-    pieces, bounds = closed
-    twice = _cylinder_green(surface, pieces, bounds, near, rel, closure)
+    pieces, bounds, bridges = closed
+    twice = _cylinder_green(surface, pieces, bounds, near, rel, closure, bridges)
     return None if twice is None else twice / 3.0
 
 
@@ -444,14 +476,14 @@ def _sphere_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
     pcurves of degree 7, where OCCT's adaptive rule at eps 1e-8 costs about 3 ms.  None
     for another surface, a location that scales, a pcurve of another kind, a rule that
     does not settle, or a boundary that does not close (as for :func:`_curved_share`)."""
-    surface = BRep_Tool.Surface_s(face)
+    surface = _untrimmed(face)
     if not isinstance(surface, Geom_SphericalSurface) or \
             abs(face.Location().Transformation().ScaleFactor() - 1.0) > 1e-15:
         return None
     closed = _closed_boundary(face, closure)
     if closed is None:
         return None
-    pieces, (u0, u1, v0, v1) = closed
+    pieces, (u0, u1, v0, v1), bridges = closed
     frame = surface.Position()
     radius = surface.Radius()
     x, y, z = (np.array(d.Coord()) for d in (frame.XDirection(), frame.YDirection(), frame.Direction()))
@@ -465,20 +497,32 @@ def _sphere_share(face: TopoDS_Face, near: FloatArray, closure: float = 1e-12, r
 
     floor = radius * radius * (radius * max(abs(u0), abs(u1)) + abs(cx) + abs(cy) + abs(cz) * max(abs(u0), abs(u1))
                                ) * (v1 - v0)
-    total = _boundary_integral(pieces, lambda value, slope: inner(value[:, 0], value[:, 1]) * slope[:, 1], floor, rel)
+    total = _boundary_integral(pieces, lambda value, slope: inner(value[:, 0], value[:, 1]) * slope[:, 1], floor, rel,
+                               bridges=bridges)
     return None if total is None else total / 3.0
 
 
-def _boundary_integral(pieces: list, integrand, floor: float, rel: float, closed_form=None) -> Optional[float]:
+def _boundary_integral(pieces: list, integrand, floor: float, rel: float, closed_form=None,
+                       bridges: Sequence = ()) -> Optional[float]:
     """∮ over :func:`_boundary`'s pieces (each with the sense the face gives it) of
     ``integrand(p, p')`` dt, p the pcurve's points (m, 2) and p' its slopes: a
     Gauss–Legendre rule on each span of each pcurve (line, circle, ellipse, B-spline),
     doubled until two rules agree to ``rel`` of ``floor`` and the integral of its
     magnitude; None for a pcurve of another kind or a rule that does not settle.
     ``closed_form(curve, kind, t0, t1, spans)``, when given, may give a piece's integral
-    instead (``spans``: a B-spline's :func:`_bspline_spans`, else None), or None."""
+    instead (``spans``: a B-spline's :func:`_bspline_spans`, else None), or None.  The
+    ``bridges`` across the boundary's gaps (:func:`_bridges`) add their segments' own,
+    by a rule of 4 nodes (they are as short as the gaps)."""
     kinds = GeomAbs_CurveType
     total = 0.0
+    if bridges:
+        nodes, weights = _gauss_legendre(4)
+        t, w = 0.5 * (nodes + 1.0), 0.5 * weights
+        for a, b in bridges:
+            a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+            step = b - a
+            if step.any():
+                total += float((integrand(a + t[:, None] * step, np.broadcast_to(step, (t.size, 2))) * w).sum())
     for curve, sense, _, _ in pieces:
         kind, t0, t1 = curve.GetType(), curve.FirstParameter(), curve.LastParameter()
         spans = None
@@ -864,7 +908,7 @@ def _straight_green(face: TopoDS_Face, poles: FloatArray, weights: FloatArray, d
     closed = _closed_boundary(face, 1e-12)
     if closed is None:
         return None
-    pieces, (u0, u1, v0, v1) = closed
+    pieces, (u0, u1, v0, v1), bridges = closed
     homogeneous = np.c_[poles[:, 0] * weights[:, :1], weights[:, :1]]  # (3, 4): the first cross section
     x0 = np.asarray(near, dtype=float)
 
@@ -882,7 +926,8 @@ def _straight_green(face: TopoDS_Face, poles: FloatArray, weights: FloatArray, d
         return px * (sy * dz - sz * dy) + py * (sz * dx - sx * dz) + pz * (sx * dy - sy * dx)
 
     size = float(np.abs(f(np.linspace(0.0, 1.0, 9))).max()) * max(abs(v0), abs(v1), v1 - v0)
-    total = _boundary_integral(pieces, lambda value, slope: -value[:, 1] * f(value[:, 0]) * slope[:, 0], size, rel)
+    total = _boundary_integral(pieces, lambda value, slope: -value[:, 1] * f(value[:, 0]) * slope[:, 0], size, rel,
+                               bridges=bridges)
     return None if total is None else total / 3.0
 
 
@@ -927,9 +972,9 @@ def _long_pcurve(face: TopoDS_Face, many: int) -> bool:
 
 
 def _cylinder_green(surface, pieces: list, bounds: Tuple[float, float, float, float], near: FloatArray,
-                    rel: float, closure: float) -> Optional[float]:
-    """∮ F dv on a cylinder (:func:`_curved_share`) over :func:`_boundary`'s pieces, in
-    the domain ``bounds`` (u0, u1, v0, v1)."""
+                    rel: float, closure: float, bridges: Sequence = ()) -> Optional[float]:
+    """∮ F dv on a cylinder (:func:`_curved_share`) over :func:`_boundary`'s pieces and
+    the ``bridges`` across its gaps, in the domain ``bounds`` (u0, u1, v0, v1)."""
     kinds = GeomAbs_CurveType
     frame = surface.Position()
     radius = surface.Radius()
@@ -965,7 +1010,8 @@ def _cylinder_green(surface, pieces: list, bounds: Tuple[float, float, float, fl
                 return 0.0
         return None
 
-    return _boundary_integral(pieces, lambda value, slope: inner(value[:, 0]) * slope[:, 1], floor, rel, closed_form)
+    return _boundary_integral(pieces, lambda value, slope: inner(value[:, 0]) * slope[:, 1], floor, rel, closed_form,
+                              bridges)
 
 
 def _line_points(ou: float, ov: float, du: float, dv: float, t0: float, t1: float):

@@ -16,6 +16,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import cadquery as cq
+import math
+
 import numpy as np
 import pytest
 from OCP.BRep import BRep_Tool
@@ -381,24 +383,24 @@ def test_strips_across_joins_take_their_planar_share_in_closed_form(make, fitted
     """A chain across faces (a rounded box's top loop, closed or ending in mitres; a
     drafted one's): its top face's strip is bounded by the blends' linkage pieces, which
     end at the joins within the fit's error of one cross section, about 7e-10 where the
-    arcs' blends are fitted (the drafted box's).  Held to ``topology.STRIP_CLOSURE``
-    instead of 1e-12, its planar share is closed-form there (not OCCT's rule, 5 ms), and
-    agrees with OCCT's rule at eps 1e-13 to 1e-9 of it.  Where the arcs are partial rings
-    (exact curves, ``RingCurves``) the pieces close to 1e-12 as well."""
-    original, checked = topology._share, []
+    arcs' blends are fitted (the drafted box's).  The loop is closed across those gaps
+    (``volumes._bridges``), so its planar share is closed-form there (not OCCT's rule,
+    5 ms), and agrees with OCCT's rule at eps 1e-13 to 1e-9 of it.  Where the arcs are
+    partial rings (exact curves, ``RingCurves``) the pieces close to 1e-12."""
+    original, gaps = topology._share, []
 
     def spy(faces, near, points=None, closure=1e-12):
-        if closure == topology.STRIP_CLOSURE:
-            for face in faces:
-                if BRep_Tool.Surface_s(face).__class__.__name__ != "Geom_Plane":
-                    continue
-                ours = volumes._planar_share(face, near, closure)
-                theirs = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*near.tolist()),
-                                          1e-13).Mass()
-                assert ours is not None and ours == pytest.approx(theirs, rel=1e-9, abs=1e-10)
-                checked.append(volumes._planar_share(face, near) is None)  # declined at 1e-12
+        for face in faces:
+            if BRep_Tool.Surface_s(face).__class__.__name__ != "Geom_Plane":
+                continue
+            ours = volumes._planar_share(face, near, closure)
+            theirs = BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*near.tolist()),
+                                      1e-13).Mass()
+            assert ours is not None and ours == pytest.approx(theirs, rel=1e-9, abs=1e-10)
+            _, ends = volumes._boundary(face)
+            gaps.append(max(math.dist(a, b) for a, b in volumes._bridges(ends)))
         return original(faces, near, points, closure)
 
     monkeypatch.setattr(topology, "_share", spy)
     make().edges(">Z").vrfillet(laws.constant(0.8))
-    assert checked and any(checked) == fitted
+    assert gaps and (max(gaps) > 1e-11) == fitted

@@ -14,6 +14,7 @@ OCCT's rule.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import cadquery as cq
@@ -24,7 +25,7 @@ from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepAdaptor import BRepAdaptor_Curve2d
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeFace, BRepBuilderAPI_MakeWire
-from OCP.BRepGProp import BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
+from OCP.BRepGProp import BRepGProp, BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
 from OCP.BRepLib import BRepLib
 from OCP.GC import GC_MakeCircle
 from OCP.GCE2d import GCE2d_MakeSegment
@@ -32,6 +33,7 @@ from OCP.Geom import Geom_Plane
 from OCP.Geom2d import Geom2d_Circle
 from OCP.Geom2dAPI import Geom2dAPI_Interpolate
 from OCP.Geom2dConvert import Geom2dConvert
+from OCP.GProp import GProp_GProps
 from OCP.GeomConvert import GeomConvert
 from OCP.TColgp import TColgp_HArray1OfPnt2d
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_WIRE
@@ -78,6 +80,13 @@ def two_blocks_with_holes():
 def occt_share(face, near, eps=1e-9) -> float:
     """OCCT's adaptive rule for ∫ (x − x0)·n dA / 3 over one face (what faces_volume used)."""
     return BRepGProp_Vinert(BRepGProp_Face(face), BRepGProp_Domain(face), gp_Pnt(*near.tolist()), eps).Mass()
+
+
+def surface_area(face, eps=1e-13) -> float:
+    """OCCT's adaptive rule for a face's area."""
+    props = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(face, props, eps)
+    return float(props.Mass())
 
 
 def planes_of(shape):
@@ -278,23 +287,91 @@ def test_planar_shares_of_an_insertion(make, monkeypatch):
             assert share == pytest.approx(occt_share(face, x0), rel=1e-12, abs=1e-13)
 
 
-def test_planar_share_leaves_unclosed_pcurves_to_occt():
-    """11752.stp has planes whose pcurves miss each other at a vertex by 5e-4 mm (edge
-    tolerance 1e-7): their area depends on how the gap is bridged, and OCCT's rule differs
-    from Green's by up to 6e-6.  Those fall back; every other plane agrees to 1e-12."""
+def test_planar_share_bridges_fine_gaps_and_leaves_wide_ones_to_occt():
+    """11752.stp has planes whose pcurves miss each other at a vertex: by 4.7e-9 and
+    5.2e-9 on sixteen copies of two faces (mirrored and turned), by 2.7e-4 to 5e-4 mm on
+    four others (edge tolerance 1e-7).  Green's theorem closes the fine gaps with
+    segments (``volumes._bridges``; the rest of the loop changes by the order of g²):
+    the copies' areas agree with each other to 1e-12 of them, where OCCT's rule splits
+    them in two by 1e-9 of them (its result moves with the copy's orientation).  The
+    wide gaps fall back to OCCT's rule; every plane without a gap agrees with it to 1e-12."""
     if not PART.exists():
         pytest.skip(f"{PART} not present")
     part = cq.importers.importStep(str(PART)).val().wrapped
-    left = 0
+    left, bridged = 0, []
     for face in planes_of(part):
         share = volumes._planar_share(face, NEAR)
         reference = occt_share(face, NEAR)
         if share is None:
             left += 1
             assert topology.faces_volume([face], NEAR) == reference
-        else:
+            continue
+        _, ends = volumes._boundary(face)
+        gap = max(math.dist(a, b) for a, b in volumes._bridges(ends))
+        if gap <= 1e-11:
             assert share == pytest.approx(reference, rel=1e-12)
-    assert 4 <= left <= 40  # the faces with gaps, not every face with a B-spline edge
+        else:
+            assert share == pytest.approx(reference, rel=1e-9)
+            bridged.append((abs(volumes._signed_area(face)), surface_area(face)))
+    assert 4 <= left <= 10  # the wide gaps only
+    assert len(bridged) == 16
+    ours, theirs = np.array(bridged).T
+    for copies in (ours < ours.mean(), ours > ours.mean()):  # the two faces, 8 copies each
+        assert int(copies.sum()) == 8
+        assert float(np.ptp(ours[copies])) <= 1e-12 * float(ours[copies].mean())
+        assert float(np.ptp(theirs[copies])) > 1e-9 * float(theirs[copies].mean())
+
+
+def test_shares_of_the_faces_round_a_rounded_posts_foot():
+    """The foot of a rounded post on a 30° plate, filleted (a chain across faces): the
+    blends' linkage pcurves meet the next edges' within 1e-10 to 5e-9, and each plane's
+    and cylinder's share is closed-form across those gaps, within 1e-9 of OCCT's rule
+    at eps 1e-13 (which does not close them); and the faces square to y, in mirrored
+    pairs, have the same areas to 1e-12 of them (OCCT's rule gives the post's two above
+    the plate areas 2.2e-10 of them apart)."""
+    from test_cylindrical import rounded_post_on_plate
+
+    selection = rounded_post_on_plate()
+    result = vr_fillet(selection.findSolid().wrapped, [e.wrapped for e in selection.vals()], laws.constant(0.6))
+    faces = topology.subshapes(result, TopAbs_FACE)
+    gaps, sides = [], []
+    for face in faces:
+        surface = BRep_Tool.Surface_s(face)
+        if isinstance(surface, Geom_Plane):
+            share = volumes._planar_share(face, NEAR)
+        elif surface.__class__.__name__ == "Geom_CylindricalSurface":
+            share = volumes._curved_share(face, NEAR, many=0)
+        else:
+            continue
+        assert share is not None
+        assert share == pytest.approx(occt_share(face, NEAR, 1e-13), rel=1e-9, abs=1e-10)
+        _, ends = volumes._boundary(face)
+        gaps.append(max(math.dist(a, b) for a, b in volumes._bridges(ends)))
+        if isinstance(surface, Geom_Plane) and abs(abs(surface.Position().Direction().Y()) - 1.0) < 1e-12:
+            sides.append(abs(volumes._signed_area(face)))  # the faces square to y, in mirrored pairs
+    assert max(gaps) > 1e-9
+    sides.sort()  # the plate's two, and the post's below and above it, two each
+    assert len(sides) == 6
+    for first, second in zip(sides[::2], sides[1::2]):
+        assert first == pytest.approx(second, rel=1e-12)
+
+
+def test_a_trimmed_cylinders_share_is_its_cylinders():
+    """A boolean leaves the half boss's round side as a rectangular trim of a cylinder:
+    the same parameters, so its share is the cylinder's, closed-form, within 1e-11 of
+    OCCT's rule at eps 1e-13 (before, OCCT's rule took it, 7 ms)."""
+    from OCP.Geom import Geom_RectangularTrimmedSurface
+    from test_cylindrical import half_boss_on_plate
+
+    solid = half_boss_on_plate().findSolid().wrapped
+    trimmed = [f for f in topology.subshapes(solid, TopAbs_FACE)
+               if isinstance(BRep_Tool.Surface_s(f), Geom_RectangularTrimmedSurface)]
+    assert trimmed
+    for face in trimmed:
+        for turned in (face, TopoDS.Face_s(face.Reversed())):
+            share = volumes._curved_share(turned, NEAR, many=0)
+            assert share is not None
+            assert share == pytest.approx(occt_share(turned, NEAR, 1e-13), rel=1e-11)
 
 
 def test_kept_face_boxes_are_fresh_ones(monkeypatch):

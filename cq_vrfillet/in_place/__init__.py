@@ -275,7 +275,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     # cancel); each blend's share about its own point when far (a joint insertion's blends
     # may lie apart)
     blends_share = T._share(blend_faces, near, points)
-    strips_share = T._share(strips, near, closure=T.STRIP_CLOSURE)
+    strips_share = T._share(strips, near)
     patches_share = T._share(patches, near) if patches else 0.0
     if blends_share is None or strips_share is None or patches_share is None:
         return solid, volume(solid) - volume(shape)
