@@ -500,7 +500,7 @@ def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_tu
     if started is None:
         return None
     state, steps, hint, options = started
-    centre, r = state[:3], float(state[7])
+    centre = state[:3]
     scale = max(1.0, float(np.abs(centre).max()))
     limit = options.tol * scale
     n = max(8, int(math.ceil(2.0 * math.pi / max_turn - 1e-9)))
