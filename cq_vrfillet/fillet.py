@@ -35,7 +35,7 @@ from .adjacency import adjacency, forget
 from .blend import build_blend_surface
 from .brep import compound
 from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
-from .cylindrical import cylinder_curves, cylinder_spine
+from .cylindrical import cylinder_arc_spine, cylinder_curves, cylinder_spine
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces, faces_of_edge
 from .errors import BallFitError, OverlapError, RefinementError, SelectionError, SpineError, VRFilletError
 from .fit import fit_spine, straight_fit
@@ -864,10 +864,14 @@ def _march(solid: TopoDS_Shape, setup: Any, law: RadiusLaw, edge: TopoDS_Edge, m
     """:func:`march_spine` between the edge's faces; a march that fails where its balls
     already cut through a face (see :func:`_check_ball_sides`) is reported as that.
     Between two planes the spine is a line and needs no march (:func:`straight_spine`),
-    between coaxial surfaces of revolution an arc (:func:`arc_spine`)."""
+    between coaxial surfaces of revolution an arc (:func:`arc_spine`), round a cylinder
+    or cone against a plane, a cylinder or a sphere an arc where their offsets meet
+    (:func:`cylinder_arc_spine`)."""
     spine = straight_spine(setup.P, setup.Q, law, edge, margin=margin, **march_options)
     if spine is None:
         spine = arc_spine(setup.P, setup.Q, law, edge, margin=margin, **march_options)
+    if spine is None:
+        spine = cylinder_arc_spine(setup.P, setup.Q, law, edge, margin=margin, **march_options)
     if spine is not None:
         return spine
     try:

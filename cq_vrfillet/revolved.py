@@ -505,8 +505,8 @@ def arc_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: floa
     if forward_angle + backward_angle >= 2.0 * math.pi - options.max_turn:
         return None
     beyond = options.margin / rho  # the margin, as an angle about the axis
-    angles = np.concatenate([-_turns(backward_angle, beyond, options.max_turn)[:0:-1],
-                             _turns(forward_angle, beyond, options.max_turn)])
+    angles = np.concatenate([-sample_angles(backward_angle, beyond, options.max_turn)[:0:-1],
+                             sample_angles(forward_angle, beyond, options.max_turn)])
     signed = turn * angles
     points = turned(centre, origin, direction, signed)
     feet = []
@@ -527,7 +527,7 @@ def arc_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, axis_tol: floa
                  iterations, (backward_end, forward_end), "ring")
 
 
-def _turns(end: float, beyond: float, max_turn: float) -> FloatArray:
+def sample_angles(end: float, beyond: float, max_turn: float) -> FloatArray:
     """The angles of the samples one way from the start: 0 to ``end`` in equal turns of
     at most ``max_turn``, then on ``beyond`` past it likewise."""
     to_end = np.linspace(0.0, end, max(1, int(math.ceil(end / max_turn - 1e-9))) + 1)

@@ -22,7 +22,7 @@ import cq_vrfillet as vr
 from cq_vrfillet import fillet as fillet_module
 from cq_vrfillet import laws
 from cq_vrfillet.check import blend_faces, continuity, law_residuals
-from cq_vrfillet.cylindrical import CylinderCurves
+from cq_vrfillet.cylindrical import CylinderCurves, cylinder_arc_spine
 from cq_vrfillet.edges import edge_surfaces
 from cq_vrfillet.march import march_spine
 from cq_vrfillet.topology import volume
@@ -131,6 +131,7 @@ def _fit_only(monkeypatch):
     """The general path: the spine marched, the curves fitted."""
     monkeypatch.setattr(fillet_module, "cylinder_curves", lambda *args: None)
     monkeypatch.setattr(fillet_module, "cylinder_spine", lambda *args, **kwargs: None)
+    monkeypatch.setattr(fillet_module, "cylinder_arc_spine", lambda *args, **kwargs: None)
 
 
 def _curve_parameters(curves: CylinderCurves, points: np.ndarray) -> np.ndarray:
@@ -158,7 +159,7 @@ def test_the_curves_are_where_the_offsets_meet(name):
     (record,) = records
     curves = record.fit
     assert isinstance(curves, CylinderCurves) and curves.closed == closed
-    assert record.spine.method == ("cylinder" if closed else "march")
+    assert record.spine.method == "cylinder"  # a closed one's or an arc's: not marched
     beta = np.linspace(0.0, 1.0, 400, endpoint=not closed)
     centres = curves.centre(beta)
     for miss in offsets:
@@ -241,6 +242,58 @@ def test_the_blend_is_the_rolling_ball_and_equals_the_fitted_one(name, monkeypat
     assert abs(volume(ours.wrapped) - volume(fitted.wrapped)) <= area * 2e-7
 
 
+def _arc_edges():
+    """(name, part, edge, radius) of arcs round a cylinder against a plane: the half
+    boss's foot, and two of the rounded post's corners on the 30° plate."""
+    half = half_boss_on_plate()
+    post = rounded_post_on_plate()
+    solid = post.findSolid().wrapped
+    arcs = [e for e in post.vals() if e.geomType() != "LINE"][:2]
+    return [("half boss", half.findSolid().wrapped, half.vals()[0].wrapped, 0.8)] + \
+        [(f"rounded post corner {k}", solid, e.wrapped, 0.6) for k, e in enumerate(arcs)]
+
+
+@pytest.mark.parametrize("law_name", ["constant", "chord"])
+def test_an_arc_round_a_cylinder_is_not_marched(law_name):
+    """An open arc's spine is the curve through the refined start, between where a foot
+    leaves its face (``cylindrical.cylinder_arc_spine``): every sample satisfies the spine's
+    equations (|S − foot| = r within 1e-11, S − foot along the normals within 1e-9 rad,
+    r = law(θ) to 1e-12), the samples turn at most the march's 10° about the axis, the
+    feet stay on their faces between the ends and leave them past each, where the
+    march, run on its own, finds its ends within 1e-9, and the spine runs on past each
+    end by the margin (the centre's arc length; the samples' chords, of up to 10°, fall
+    short of it by at most 1.3e-3 of it)."""
+    for name, solid, edge, r in _arc_edges():
+        law = laws.constant(r) if law_name == "constant" else laws.chord(1.0)
+        setup = edge_surfaces(solid, edge)
+        ours = cylinder_arc_spine(setup.P, setup.Q, law, edge, max_turn=fillet_module.MARCH_TURN, margin=r)
+        assert ours is not None and ours.method == "cylinder" and not ours.closed, name
+        sines = []
+        for surface, uv in ((setup.P, ours.foot_p), (setup.Q, ours.foot_q)):
+            to_centre = ours.points - surface.value(uv)
+            reach = np.linalg.norm(to_centre, axis=1)
+            assert float(np.abs(reach - ours.radius).max()) <= 1e-11, name
+            sines.append(np.linalg.norm(np.cross(to_centre / reach[:, None], surface.normal(uv)), axis=1))
+        assert float(np.max(sines)) <= 1e-9, name
+        assert float(np.abs(law(ours.theta) - ours.radius).max()) <= 1e-12, name
+        around = setup.P if isinstance(setup.P, vr.surfaces.Cylinder) else setup.Q
+        local = ours.points - around.frame.origin
+        angles = np.unwrap(np.arctan2(local @ around.frame.y_dir, local @ around.frame.x_dir))
+        assert float(np.abs(np.diff(angles)).max()) <= fillet_module.MARCH_TURN * (1.0 + 1e-9), name
+        marched = march_spine(setup.P, setup.Q, law, edge, max_turn=fillet_module.MARCH_TURN, margin=r)
+        for spine in (ours, marched):
+            on = np.array([setup.P.contains(p) and setup.Q.contains(q) for p, q in zip(spine.foot_p, spine.foot_q)])
+            first, last = int(np.argmax(on)), len(on) - 1 - int(np.argmax(on[::-1]))
+            assert on[first:last + 1].all() and 0 < first and last < len(on) - 1, name
+            if spine is ours:
+                ends = ours.points[[first, last]]
+                steps = np.linalg.norm(np.diff(ours.points, axis=0), axis=1)
+                for beyond in (steps[:first].sum(), steps[last:].sum()):  # chords of up to 10°: short by ≤ 1.3e-3
+                    assert beyond == pytest.approx(r, rel=3e-3) and beyond <= r, name
+            else:
+                assert float(np.linalg.norm(spine.points[[first, last]] - ends, axis=1).max()) <= 1e-9, name
+
+
 #: the parts whose other surface is a plane: θ round the cylinder or cone is the angle's alone
 AGAINST_A_PLANE = ["boss on a 30° plate", "hole through a 40° plate", "half boss on a 30° plate",
                    "cone on a 30° plate"]
@@ -272,7 +325,7 @@ def test_a_law_of_theta_against_a_plane_has_exact_curves(name):
     law = laws.chord(1.0)
     selection, result, record, beta, centres, radii = _theta_law_case(name, law)
     curves = record.fit
-    assert record.spine.method == ("cylinder" if closed else "march")
+    assert record.spine.method == "cylinder"  # a closed one's or an arc's: not marched
     assert float(np.ptp(radii)) > 0.3
     for miss in offsets:
         assert float(np.abs(miss(centres, radii)).max()) <= 1e-11
