@@ -35,7 +35,8 @@ from .adjacency import adjacency, forget
 from .blend import build_blend_surface
 from .brep import compound
 from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
-from .cylindrical import cylinder_arc_spine, cylinder_curves, cylinder_spine
+from .cylindrical import cylinder_curves
+from .cylindrical_spines import cylinder_arc_spine, cylinder_spine
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces, faces_of_edge
 from .errors import BallFitError, OverlapError, RefinementError, SelectionError, SpineError, VRFilletError
 from .fit import fit_spine, straight_fit

@@ -322,9 +322,10 @@ class Spine:
         end_reasons: why each end stopped ("closed", "boundary of P", "boundary of Q").
         method: "march" (R^3, Sect. 5), "trace" (R^9, Sect. 4), "ring" (one marched
             point turned about the axis of coaxial surfaces: :func:`cq_vrfillet.revolved.ring_spine`),
-            "cylinder" (the curve through one marched point where a constant ball's
-            offsets of a cylinder and a plane, cylinder or sphere meet:
-            :func:`cq_vrfillet.cylindrical.cylinder_spine`), or "straight"
+            "cylinder" (the curve through one marched point where the ball's offsets
+            of a cylinder and a plane, cylinder or sphere meet, round once or along an
+            arc: :func:`cq_vrfillet.cylindrical_spines.cylinder_spine`,
+            :func:`cq_vrfillet.cylindrical_spines.cylinder_arc_spine`), or "straight"
             (one marched point moved along the line between two planes:
             :func:`cq_vrfillet.straight.straight_spine`).
     """

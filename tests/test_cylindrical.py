@@ -22,7 +22,8 @@ import cq_vrfillet as vr
 from cq_vrfillet import fillet as fillet_module
 from cq_vrfillet import laws
 from cq_vrfillet.check import blend_faces, continuity, law_residuals
-from cq_vrfillet.cylindrical import CylinderCurves, cylinder_arc_spine
+from cq_vrfillet.cylindrical import CylinderCurves
+from cq_vrfillet.cylindrical_spines import cylinder_arc_spine
 from cq_vrfillet.edges import edge_surfaces
 from cq_vrfillet.march import march_spine
 from cq_vrfillet.topology import volume
@@ -256,7 +257,7 @@ def _arc_edges():
 @pytest.mark.parametrize("law_name", ["constant", "chord"])
 def test_an_arc_round_a_cylinder_is_not_marched(law_name):
     """An open arc's spine is the curve through the refined start, between where a foot
-    leaves its face (``cylindrical.cylinder_arc_spine``): every sample satisfies the spine's
+    leaves its face (``cylindrical_spines.cylinder_arc_spine``): every sample satisfies the spine's
     equations (|S − foot| = r within 1e-11, S − foot along the normals within 1e-9 rad,
     r = law(θ) to 1e-12), the samples turn at most the march's 10° about the axis, the
     feet stay on their faces between the ends and leave them past each, where the
