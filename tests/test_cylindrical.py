@@ -147,6 +147,21 @@ def _curve_parameters(curves: CylinderCurves, points: np.ndarray) -> np.ndarray:
     return turned / curves.span
 
 
+def _touching(pairs, centres, radii):
+    """Assert that each (surface, feet) pair's points lie ``radii`` from ``centres``
+    within 1e-11, along the surface's normal within 1e-9 rad; the unit vectors from the
+    feet to the centres, one array a pair."""
+    directions = []
+    for surface, uv in pairs:
+        to_centre = centres - surface.value(uv)
+        reach = np.linalg.norm(to_centre, axis=1)
+        assert float(np.abs(reach - radii).max()) <= 1e-11
+        sines = np.linalg.norm(np.cross(to_centre / reach[:, None], surface.normal(uv)), axis=1)
+        assert float(sines.max()) <= 1e-9
+        directions.append(to_centre / reach[:, None])
+    return directions
+
+
 @pytest.mark.parametrize("name", list(PARTS))
 def test_the_curves_are_where_the_offsets_meet(name):
     """At 400 points the centre lies on both offsets (within 1e-11), a plate's on the
@@ -184,12 +199,7 @@ def test_the_curves_are_where_the_offsets_meet(name):
     inside = (at >= 0.0) & (at <= 1.0)  # an arc's march runs on past its ends by the margin
     assert int(inside.sum()) >= 10
     assert float(np.linalg.norm(curves.centre(at[inside]) - marched.points[inside], axis=1).max()) <= 1e-9
-    for surface, uv in ((curves.P, curves.linkage_p(beta)), (curves.Q, curves.linkage_q(beta))):
-        to_centre = centres - surface.value(uv)
-        reach = np.linalg.norm(to_centre, axis=1)
-        assert float(np.abs(reach - r).max()) <= 1e-11
-        sines = np.linalg.norm(np.cross(to_centre / reach[:, None], surface.normal(uv)), axis=1)
-        assert float(sines.max()) <= 1e-9
+    _touching(((curves.P, curves.linkage_p(beta)), (curves.Q, curves.linkage_q(beta))), centres, r)
     angles = (curves.linkage_p(beta) if curves.on_p else curves.linkage_q(beta))[:, 0]
     assert float(np.ptp(np.diff(angles))) <= 1e-12
 
@@ -269,13 +279,7 @@ def test_an_arc_round_a_cylinder_is_not_marched(law_name):
         setup = edge_surfaces(solid, edge)
         ours = cylinder_arc_spine(setup.P, setup.Q, law, edge, max_turn=fillet_module.MARCH_TURN, margin=r)
         assert ours is not None and ours.method == "cylinder" and not ours.closed, name
-        sines = []
-        for surface, uv in ((setup.P, ours.foot_p), (setup.Q, ours.foot_q)):
-            to_centre = ours.points - surface.value(uv)
-            reach = np.linalg.norm(to_centre, axis=1)
-            assert float(np.abs(reach - ours.radius).max()) <= 1e-11, name
-            sines.append(np.linalg.norm(np.cross(to_centre / reach[:, None], surface.normal(uv)), axis=1))
-        assert float(np.max(sines)) <= 1e-9, name
+        _touching(((setup.P, ours.foot_p), (setup.Q, ours.foot_q)), ours.points, ours.radius)
         assert float(np.abs(law(ours.theta) - ours.radius).max()) <= 1e-12, name
         around = setup.P if isinstance(setup.P, vr.surfaces.Cylinder) else setup.Q
         local = ours.points - around.frame.origin
@@ -330,14 +334,7 @@ def test_a_law_of_theta_against_a_plane_has_exact_curves(name):
     assert float(np.ptp(radii)) > 0.3
     for miss in offsets:
         assert float(np.abs(miss(centres, radii)).max()) <= 1e-11
-    to_feet = []
-    for surface, uv in ((curves.P, curves.linkage_p(beta)), (curves.Q, curves.linkage_q(beta))):
-        to_centre = centres - surface.value(uv)
-        reach = np.linalg.norm(to_centre, axis=1)
-        assert float(np.abs(reach - radii).max()) <= 1e-11
-        sines = np.linalg.norm(np.cross(to_centre / reach[:, None], surface.normal(uv)), axis=1)
-        assert float(sines.max()) <= 1e-9
-        to_feet.append(to_centre / reach[:, None])
+    to_feet = _touching(((curves.P, curves.linkage_p(beta)), (curves.Q, curves.linkage_q(beta))), centres, radii)
     theta = np.arccos(np.clip(np.einsum("ij,ij->i", *to_feet), -1.0, 1.0))
     assert float(np.abs(law(theta) - radii).max()) <= 1e-12
     setup = edge_surfaces(selection.findSolid().wrapped, selection.vals()[0].wrapped)
