@@ -48,7 +48,7 @@ def cylinder_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, *, max_tu
     surfaces at its feet there, each foot lies on its face, and the law gives r at each
     sample's angle θ between the normals: a constant law, or against a plane any law,
     whose r(t) = law(θ(t)) at each angle t is known before the curve is
-    (:func:`theta_round_plane`); against a cylinder or a sphere θ moves with the
+    (:func:`cq_vrfillet.cylindrical.theta_round_plane`); against a cylinder or a sphere θ moves with the
     radius, another law's spine is not this curve, and the march follows it.  Where
     both surfaces could be gone round, the one the curve goes round is taken.
 

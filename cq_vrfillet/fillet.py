@@ -163,12 +163,12 @@ def _find_image(solid: TopoDS_Shape, original: TopoDS_Edge, tol: float) -> TopoD
     return found
 
 
-def _shared_vertices(a: TopoDS_Edge, b: TopoDS_Edge) -> List[Any]:
-    """The vertices two edges share: none, one, or both ends (two edges closing a loop,
-    a D-shaped face's arc and line)."""
+def _shared_vertices(a: Sequence[Any], b: Sequence[Any]) -> List[Any]:
+    """The vertices two edges share, of their vertices ``a`` and ``b``: none, one, or both
+    ends (two edges closing a loop, a D-shaped face's arc and line)."""
     shared = []
-    for va in subshapes(a, TopAbs_VERTEX):
-        if any(va.IsSame(vb) for vb in subshapes(b, TopAbs_VERTEX)) and not any(va.IsSame(v) for v in shared):
+    for va in a:
+        if any(va.IsSame(vb) for vb in b) and not any(va.IsSame(v) for v in shared):
             shared.append(va)
     return shared
 
@@ -188,11 +188,15 @@ def _tangent_at(a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any, angle: float = 1e-3
     return directions[0].CrossMagnitude(directions[1]) < angle * directions[0].Magnitude() * directions[1].Magnitude()
 
 
+def _has_vertex(edge: TopoDS_Edge, vertex: Any) -> bool:
+    """Whether ``vertex`` is one of the edge's two end vertices."""
+    return TopExp.FirstVertex_s(edge).IsSame(vertex) or TopExp.LastVertex_s(edge).IsSame(vertex)
+
+
 def _continues_across(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any) -> bool:
     """Whether b continues a tangentially at ``vertex`` along one common face (the other
     face changes there, tangent-continuously: a rounded box's top loop)."""
-    if not any(v.IsSame(vertex) for v in subshapes(a, TopAbs_VERTEX)) or \
-            not any(v.IsSame(vertex) for v in subshapes(b, TopAbs_VERTEX)):
+    if not (_has_vertex(a, vertex) and _has_vertex(b, vertex)):
         return False
     fa, fb = faces_of_edge(solid, a), faces_of_edge(solid, b)
     if not (len(fa) == len(fb) == 2 and sum(any(x.IsSame(y) for y in fb) for x in fa) == 1):
@@ -231,8 +235,9 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
             i = parent[i]
         return i
 
+    vertices = [subshapes(e, TopAbs_VERTEX) for e in edges]
     pairs = [(a, b, vertex) for a in range(len(edges)) for b in range(a + 1, len(edges))
-             for vertex in _shared_vertices(edges[a], edges[b])]
+             for vertex in _shared_vertices(vertices[a], vertices[b])]
     for a, b, vertex in pairs:
         if _same_faces(solid, edges[a], edges[b]) or _continues_across(solid, edges[a], edges[b], vertex):
             parent[root(b)] = root(a)
@@ -244,7 +249,7 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
                 f"different faces: a blend that passes from one pair of faces to another is not "
                 f"supported yet; fillet them in separate calls"
             )
-        there = [i for i, e in enumerate(edges) if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX))]
+        there = [i for i in range(len(edges)) if any(v.IsSame(vertex) for v in vertices[i])]
         if len(there) == 2 and mitre_possible(solid, edges[a], edges[b], vertex):
             junctions.append(((a, b), vertex))
             continue
@@ -291,11 +296,12 @@ def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoD
     for _ in range(adjacency(solid).edges.Extent()):  # each round adds an edge, or it is done
         grown = False
         for vertex in chain_end_vertices(chain):
+            ending = [e for e in chain if _has_vertex(e, vertex)]  # the one that ends there
             for candidate in edges_at_vertex(solid, vertex):
                 if any(candidate.IsSame(e) for e in chain):
                     continue
                 if _same_faces(solid, candidate, chain[0]) or \
-                        any(_continues_across(solid, candidate, e, vertex) for e in chain):
+                        any(_continues_across(solid, candidate, e, vertex) for e in ending):
                     chain.append(candidate)
                     grown = True
         if not grown:
