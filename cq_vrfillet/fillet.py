@@ -35,7 +35,7 @@ from .adjacency import adjacency, forget
 from .blend import build_blend_surface
 from .brep import compound
 from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
-from .cylindrical import cylinder_curves
+from .cylindrical import CylinderCurves, cylinder_curves
 from .cylindrical_spines import cylinder_arc_spine, cylinder_spine
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces, faces_of_edge
 from .errors import BallFitError, OverlapError, RefinementError, SelectionError, SpineError, VRFilletError
@@ -766,6 +766,8 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
     edge to edge (a rounded box's top loop, or part of it): one spine segment and one
     blend face per edge (:func:`_prepare_across`), put in together."""
     parts = _prepare_across(current, chain, law, kind, tol, row_tol, where, index, margin, march_options)
+    if not law.is_constant:
+        _check_radius_slopes(parts, where)
     convexity = {part.convex for part in parts}
     if len(convexity) != 1:
         raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
@@ -776,6 +778,64 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
     if records is not None:
         records.extend(part.record for part in parts)
     return result
+
+
+#: the largest jump of dr/ds (the radius's rate along the spine) at a join of a chain
+#: across faces that is let through to the sweep: the blends' sections either side then
+#: turn by about that much against each other, and the continuity check allows 1e-6 rad
+#: (the slopes are measured on exact curves, to about 1e-8)
+SLOPE_JUMP_LIMIT = 1e-4
+
+
+def _radius_slope(record: BlendRecord, join: np.ndarray) -> Optional[Tuple[float, np.ndarray]]:
+    """dr/ds at the end of a segment's spine nearer ``join`` (a ball centre), s running
+    towards the join, and that end's ball centre; None where it is not known to better
+    than 1e-8 (a fitted spine whose radius changes: its samples are up to 10° apart)."""
+    spine = record.spine
+    ends = spine.points[[0, -1]]
+    nearer = int(np.argmin(np.linalg.norm(ends - join, axis=1)))
+    if float(np.ptp(spine.radius)) <= 1e-12 * max(1.0, float(np.abs(spine.radius).max())):
+        return 0.0, ends[nearer]
+    fit = record.fit
+    if not isinstance(fit, CylinderCurves):
+        return None
+    beta, inward = (0.0, 1.0) if nearer == 0 else (1.0, -1.0)
+    h = 1e-6
+    at = np.array([beta, beta + inward * h])
+    centres, radii = fit.ball_centre(at), fit.radius(at)
+    run = float(np.linalg.norm(centres[1] - centres[0]))
+    return float(radii[0] - radii[1]) / run, centres[0]  # towards the end: inward reversed
+
+
+def _check_radius_slopes(parts: Sequence[_Prepared], where: str) -> None:
+    """At each join of a chain across faces, the radius's rate along the spine must carry
+    on: where a law of θ keeps r fixed along one segment (θ stays put between two planes)
+    and changes it at once along the next (a cylinder's θ changes from its first point on),
+    the rolling ball's blend has a crease at the join, which no blend face can follow.
+    Raises a TopologyError that names the join and both rates."""
+    for first, second in zip(parts, list(parts[1:]) + list(parts[:1])):
+        if first is second:
+            continue
+        a, b = first.record, second.record
+        ends_b = b.spine.points[[0, -1]]
+        near = ends_b[int(np.argmin([float(np.linalg.norm(a.spine.points[[0, -1]] - e, axis=1).min()) for e in ends_b]))]
+        slope_a, slope_b = _radius_slope(a, near), _radius_slope(b, near)
+        if slope_a is None or slope_b is None:
+            continue
+        (rate_a, at_a), (rate_b, at_b) = slope_a, slope_b
+        if float(np.linalg.norm(at_a - at_b)) > 1e-6 * max(1.0, float(np.abs(at_a).max())):
+            continue  # these two do not meet (an open chain's two ends)
+        jump = abs(rate_a + rate_b)  # each towards the join: along the chain, one is reversed
+        if jump > SLOPE_JUMP_LIMIT:
+            point = np.round(at_a, 6).tolist()
+            mid_a, mid_b = (np.round(edge_point_and_tangent(part.chain[0])[0], 6).tolist() for part in (first, second))
+            raise TopologyError(
+                f"{where}: the law's radius changes at a rate along the spine that jumps where the edge "
+                f"with its midpoint at {mid_a} meets the one with its midpoint at {mid_b} (the ball's centre "
+                f"there at {point}): dr/ds is {rate_a + 0.0:.3g} arriving and {0.0 - rate_b:.3g} leaving, so the rolling "
+                f"ball's blend has a crease there that no blend face can follow; use a constant law on this "
+                f"chain, or fillet the edges in separate calls"
+            )
 
 
 def _prepare_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: RadiusLaw, kind: str, tol: float,

@@ -13,6 +13,7 @@ radius changes round the cylinder, to the fit.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -461,11 +462,15 @@ def test_a_theta_law_round_a_rounded_posts_foot_on_a_sloping_plate_is_refused():
     """On the sloping plate the angle between a corner's cylinder and the plate starts to
     change right at each join with a side, where along the side it stays put: a law of
     that angle changes the radius at a slope that jumps there, so the rolling ball's
-    blend has a crease at each join.  It is refused with a TopologyError, and the part
-    is as it was."""
+    blend has a crease at each join.  It is refused before the sweep, for either kind,
+    with a TopologyError that names the join and the two rates (the arc's, measured on
+    its exact curves, and the side's 0), and the part is as it was."""
     selection = rounded_post_on_plate()
     solid = selection.findSolid()
     before = volume(solid.wrapped)
-    with pytest.raises(vr.TopologyError):
-        vr.vr_fillet(solid, selection.vals(), laws.chord(0.8))
+    for kind in ("spherical", "circular"):
+        with pytest.raises(vr.TopologyError, match=r"crease") as caught:
+            vr.vr_fillet(solid, selection.vals(), laws.chord(0.8), kind=kind)
+        rates = [float(x) for x in re.findall(r"dr/ds is (\S+) arriving and (\S+) leaving", str(caught.value))[0]]
+        assert min(abs(r) for r in rates) == 0.0 and max(abs(r) for r in rates) > 0.01
     assert volume(solid.wrapped) == before
