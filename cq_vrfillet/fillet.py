@@ -35,7 +35,7 @@ from .adjacency import adjacency, forget
 from .blend import build_blend_surface
 from .brep import compound
 from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
-from .cylindrical import CylinderCurves, cylinder_curves
+from .cylindrical import cylinder_curves
 from .cylindrical_spines import cylinder_arc_spine, cylinder_spine
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces, faces_of_edge
 from .errors import BallFitError, OverlapError, RefinementError, SelectionError, SpineError, VRFilletError
@@ -47,7 +47,7 @@ from .pcurves import faces_of_edge_among
 from .mitres import Junction, insert_mitred_blends, mitre_possible, sphere_corner_possible
 from .records import record_law
 from .revolved import RingCurves, arc_spine, common_axis, ring_curves, ring_spine
-from .spine import _angle_between, ball_curvature_ratio
+from .spine import _angle_between, ball_curvature_ratio, spine_system, spine_tangent
 from .straight import straight_spine
 from .surfaces.occt import from_face
 from .topology import (CornerError, TopologyError, chain_end, chain_end_vertices, distance, edges_at_vertex,
@@ -457,6 +457,9 @@ class _Prepared:
     index: int
     where: str
     record: BlendRecord
+    #: a segment of a chain across faces: each end's ball centre and dr/ds there, s
+    #: running towards that end (:func:`_end_rates`)
+    end_rates: Tuple[Tuple[np.ndarray, float], ...] = ()
 
 
 def _where(chain: Sequence[int], topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int]) -> Tuple[int, str]:
@@ -604,6 +607,8 @@ def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
             continue
         across = True
         parts = _prepare_across(solid, completed, law, kind, tol, row_tol, where, index, margin, march_options)
+        if not law.is_constant:
+            _check_radius_slopes(parts, where)
         for i, image in zip(chain, images):
             blend_of[i] = len(made) + next(k for k, part in enumerate(parts) if part.chain[0].IsSame(image))
         made.extend(parts)
@@ -781,30 +786,23 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
 
 
 #: the largest jump of dr/ds (the radius's rate along the spine) at a join of a chain
-#: across faces that is let through to the sweep: the blends' sections either side then
-#: turn by about that much against each other, and the continuity check allows 1e-6 rad
-#: (the slopes are measured on exact curves, to about 1e-8)
+#: across faces that is let through to the sweep: the spine turns there by about that
+#: much, and so do the blends' sections either side, where the continuity check allows
+#: 1e-6 rad (the rates come from the R^9 tangent at the spines' end samples)
 SLOPE_JUMP_LIMIT = 1e-4
 
 
-def _radius_slope(record: BlendRecord, join: np.ndarray) -> Optional[Tuple[float, np.ndarray]]:
-    """dr/ds at the end of a segment's spine nearer ``join`` (a ball centre), s running
-    towards the join, and that end's ball centre; None where it is not known to better
-    than 1e-8 (a fitted spine whose radius changes: its samples are up to 10° apart)."""
-    spine = record.spine
-    ends = spine.points[[0, -1]]
-    nearer = int(np.argmin(np.linalg.norm(ends - join, axis=1)))
-    if float(np.ptp(spine.radius)) <= 1e-12 * max(1.0, float(np.abs(spine.radius).max())):
-        return 0.0, ends[nearer]
-    fit = record.fit
-    if not isinstance(fit, CylinderCurves):
-        return None
-    beta, inward = (0.0, 1.0) if nearer == 0 else (1.0, -1.0)
-    h = 1e-6
-    at = np.array([beta, beta + inward * h])
-    centres, radii = fit.ball_centre(at), fit.radius(at)
-    run = float(np.linalg.norm(centres[1] - centres[0]))
-    return float(radii[0] - radii[1]) / run, centres[0]  # towards the end: inward reversed
+def _end_rates(P: Any, Q: Any, law: RadiusLaw, spine: Any) -> Tuple[Tuple[np.ndarray, float], ...]:
+    """Each end of an open spine: its ball centre and dr/ds there, s running towards that
+    end, from the spine's tangent in R^9 (the null vector of the Jacobian of eqs. 2–9 at
+    the end sample, its spatial part of unit length: Sect. 5.1), as exact as the sample."""
+    states = spine.states
+    rates = []
+    for end, inner in ((0, 1), (-1, -2)):
+        _, jacobian = spine_system(P, Q, law, states[end])
+        tangent = spine_tangent(jacobian, states[end, :3] - states[inner, :3])
+        rates.append((states[end, :3].copy(), float(tangent[7])))
+    return tuple(rates)
 
 
 def _check_radius_slopes(parts: Sequence[_Prepared], where: str) -> None:
@@ -814,27 +812,23 @@ def _check_radius_slopes(parts: Sequence[_Prepared], where: str) -> None:
     the rolling ball's blend has a crease at the join, which no blend face can follow.
     Raises a TopologyError that names the join and both rates."""
     for first, second in zip(parts, list(parts[1:]) + list(parts[:1])):
-        if first is second:
+        if first is second or not first.end_rates or not second.end_rates:
             continue
-        a, b = first.record, second.record
-        ends_b = b.spine.points[[0, -1]]
-        near = ends_b[int(np.argmin([float(np.linalg.norm(a.spine.points[[0, -1]] - e, axis=1).min()) for e in ends_b]))]
-        slope_a, slope_b = _radius_slope(a, near), _radius_slope(b, near)
-        if slope_a is None or slope_b is None:
-            continue
-        (rate_a, at_a), (rate_b, at_b) = slope_a, slope_b
-        if float(np.linalg.norm(at_a - at_b)) > 1e-6 * max(1.0, float(np.abs(at_a).max())):
+        scale = max(1.0, float(np.abs(first.end_rates[0][0]).max()))
+        meeting = [(a, b) for a in first.end_rates for b in second.end_rates
+                   if float(np.linalg.norm(a[0] - b[0])) <= 1e-6 * scale]
+        if not meeting:
             continue  # these two do not meet (an open chain's two ends)
-        jump = abs(rate_a + rate_b)  # each towards the join: along the chain, one is reversed
-        if jump > SLOPE_JUMP_LIMIT:
-            point = np.round(at_a, 6).tolist()
+        (at, rate_a), (_, rate_b) = meeting[0]
+        if abs(rate_a + rate_b) > SLOPE_JUMP_LIMIT:  # each towards the join: along the chain, one reversed
+            point = np.round(at, 6).tolist()
             mid_a, mid_b = (np.round(edge_point_and_tangent(part.chain[0])[0], 6).tolist() for part in (first, second))
             raise TopologyError(
                 f"{where}: the law's radius changes at a rate along the spine that jumps where the edge "
                 f"with its midpoint at {mid_a} meets the one with its midpoint at {mid_b} (the ball's centre "
-                f"there at {point}): dr/ds is {rate_a + 0.0:.3g} arriving and {0.0 - rate_b:.3g} leaving, so the rolling "
-                f"ball's blend has a crease there that no blend face can follow; use a constant law on this "
-                f"chain, or fillet the edges in separate calls"
+                f"there at {point}): dr/ds is {rate_a + 0.0:.4g} arriving and {0.0 - rate_b:.4g} leaving, so the "
+                f"rolling ball's blend has a crease there that no blend face can follow; use a constant law on "
+                f"this chain, or fillet the edges in separate calls"
             )
 
 
@@ -880,7 +874,8 @@ def _prepare_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: Ra
         except VRFilletError as exc:
             _prefix(exc, where)
             raise
-        parts.append(_Prepared([edge], face, inside, False, setup.convex, index, where, record))
+        rates = () if law.is_constant else _end_rates(P, Q, law, spine)
+        parts.append(_Prepared([edge], face, inside, False, setup.convex, index, where, record, rates))
     return parts
 
 

@@ -23,9 +23,9 @@ import cq_vrfillet as vr
 from cq_vrfillet import fillet as fillet_module
 from cq_vrfillet import laws
 from cq_vrfillet.check import blend_faces, continuity, law_residuals
-from cq_vrfillet.cylindrical import CylinderCurves
+from cq_vrfillet.cylindrical import CylinderCurves, cylinder_curves
 from cq_vrfillet.cylindrical_spines import cylinder_arc_spine
-from cq_vrfillet.edges import edge_surfaces
+from cq_vrfillet.edges import edge_point_and_tangent, edge_surfaces
 from cq_vrfillet.march import march_spine
 from cq_vrfillet.topology import volume
 from test_fillet import ANGLE, GAP, cylinder_on_plate_ring, two_cylinder_rings
@@ -463,14 +463,32 @@ def test_a_theta_law_round_a_rounded_posts_foot_on_a_sloping_plate_is_refused():
     change right at each join with a side, where along the side it stays put: a law of
     that angle changes the radius at a slope that jumps there, so the rolling ball's
     blend has a crease at each join.  It is refused before the sweep, for either kind,
-    with a TopologyError that names the join and the two rates (the arc's, measured on
-    its exact curves, and the side's 0), and the part is as it was."""
+    with a TopologyError that names the join and the two rates dr/ds, taken from the
+    spines' tangents in R^9: the side's 0 (within 1e-12), and the arc's, which is the
+    rate on the arc's exact curves at that end (by a difference of 1e-6 in β) to the
+    message's four digits; and the part is as it was."""
+    law = laws.chord(0.8)
     selection = rounded_post_on_plate()
     solid = selection.findSolid()
     before = volume(solid.wrapped)
     for kind in ("spherical", "circular"):
         with pytest.raises(vr.TopologyError, match=r"crease") as caught:
-            vr.vr_fillet(solid, selection.vals(), laws.chord(0.8), kind=kind)
-        rates = [float(x) for x in re.findall(r"dr/ds is (\S+) arriving and (\S+) leaving", str(caught.value))[0]]
-        assert min(abs(r) for r in rates) == 0.0 and max(abs(r) for r in rates) > 0.01
+            vr.vr_fillet(solid, selection.vals(), law, kind=kind)
+        message = str(caught.value)
+        rates = sorted((float(x) for x in re.findall(r"dr/ds is (\S+) arriving and (\S+) leaving", message)[0]),
+                       key=abs)
+        assert abs(rates[0]) <= 1e-12 and abs(rates[1]) > 0.01
+    named = np.array([float(x) for x in re.findall(r"midpoint at \[([^]]*)\] meets", message)[0].split(",")])
+    arc = min((e for e in selection.vals() if e.geomType() != "LINE"),
+              key=lambda e: float(np.linalg.norm(edge_point_and_tangent(e.wrapped)[0] - named)))
+    assert float(np.linalg.norm(edge_point_and_tangent(arc.wrapped)[0] - named)) <= 1e-5
+    setup = edge_surfaces(solid.wrapped, arc.wrapped)
+    spine = march_spine(setup.P, setup.Q, law, arc.wrapped, max_turn=fillet_module.MARCH_TURN)
+    curves = cylinder_curves(setup.P, setup.Q, spine, 1e-9, law)
+    assert isinstance(curves, CylinderCurves)
+    ends = []
+    for beta, inward in ((0.0, 1e-6), (1.0, -1e-6)):
+        centres, radii = curves.ball_centre([beta, beta + inward]), curves.radius([beta, beta + inward])
+        ends.append(abs(float(radii[0] - radii[1])) / float(np.linalg.norm(centres[0] - centres[1])))
+    assert min(abs(rate - abs(rates[1])) for rate in ends) <= 2e-4 * abs(rates[1])  # four digits
     assert volume(solid.wrapped) == before
