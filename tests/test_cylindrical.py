@@ -1,13 +1,16 @@
-"""A ball of constant radius round a cylinder or a cone: exact curves where the offsets meet, no fit.
+"""A ball round a cylinder or a cone: exact curves where the offsets meet, no fit.
 
 Its centre runs where the cylinder of radius R ± r (or the cone moved by r) meets the
 other surface moved by r: a plane (an ellipse), another cylinder or a sphere
-(:mod:`cq_vrfillet.cylindrical`).
+(:mod:`cq_vrfillet.cylindrical`); against a plane r may follow a law of θ, whose θ is
+the angle about the axis's alone.  Closed spines and open arcs are not marched
+(:mod:`cq_vrfillet.cylindrical_spines`).
 The tests hold the curves to those offsets written from the parts' own dimensions (and
-the plates' ellipses to their closed-form semi-axes), the march's samples to the
-curves, the feet to the ball's radius and the faces' normals, the blend's points to the
-ball, the result to the general path (march, fit, sweep), and leave a law of θ, whose
-radius changes round the cylinder, to the fit.
+the plates' ellipses to their closed-form semi-axes), the march's samples and ends to
+the curves, the feet to the ball's radius and the faces' normals, a law of θ to its
+values and to the envelope of the balls, the blend's points to the ball, the result to
+the general path (march, fit, sweep), and leave a law of θ against a cylinder or a
+sphere to the fit; and a chain whose radius rate jumps at a join is refused.
 """
 
 from __future__ import annotations
@@ -78,6 +81,18 @@ def cone_on_plate():
     return part.newObject(loops)
 
 
+def half_cone_on_plate():
+    """Half the cone frustum of :func:`cone_on_plate` (its flat side through the axis)
+    standing on the plate sloping at 30°: the conic arc at its foot is an open chain."""
+    half = cq.Workplane().add(cq.Solid.makeCone(4, 2, 20, pnt=cq.Vector(0, 0, -10))).intersect(
+        cq.Workplane().box(10, 10, 40).translate((5, 0, 0)))
+    part = _plate(30.0).union(half)
+    arcs = [e for e in part.edges().vals() if abs(e.Center().z) < 3.0 and e.Center().x > 0.5
+            and e.geomType() != "LINE"]
+    assert len(arcs) == 1
+    return part.newObject(arcs)
+
+
 def _cone_offset(r_point: float, slope: float):
     """The cone ρ = r_point − slope · z about z: a point's distance from its generator line."""
     def miss(x, r):
@@ -118,6 +133,8 @@ PARTS = {
     "ball on a post": (ball_on_post, False, 0.7, True,
                        (_axis_offset((0, 0, 0), (0, 0, 1), 2.0), _sphere_offset((1, 0, 0), 4.0)), None),
     "cone on a 30° plate": (cone_on_plate, False, 0.8, True, (_plane_offset(30.0), _cone_offset(3.0, 0.1)), None),
+    "half cone on a 30° plate": (half_cone_on_plate, False, 0.8, False,
+                                 (_plane_offset(30.0), _cone_offset(3.0, 0.1)), None),
 }
 
 
@@ -255,13 +272,15 @@ def test_the_blend_is_the_rolling_ball_and_equals_the_fitted_one(name, monkeypat
 
 
 def _arc_edges():
-    """(name, part, edge, radius) of arcs round a cylinder against a plane: the half
-    boss's foot, and two of the rounded post's corners on the 30° plate."""
-    half = half_boss_on_plate()
+    """(name, part, edge, radius) of arcs round a cylinder or a cone against a plane: the
+    half boss's and the half cone's feet, and two of the rounded post's corners on the
+    30° plate."""
+    half, cone = half_boss_on_plate(), half_cone_on_plate()
     post = rounded_post_on_plate()
     solid = post.findSolid().wrapped
     arcs = [e for e in post.vals() if e.geomType() != "LINE"][:2]
-    return [("half boss", half.findSolid().wrapped, half.vals()[0].wrapped, 0.8)] + \
+    return [("half boss", half.findSolid().wrapped, half.vals()[0].wrapped, 0.8),
+            ("half cone", cone.findSolid().wrapped, cone.vals()[0].wrapped, 0.8)] + \
         [(f"rounded post corner {k}", solid, e.wrapped, 0.6) for k, e in enumerate(arcs)]
 
 
@@ -282,7 +301,7 @@ def test_an_arc_round_a_cylinder_is_not_marched(law_name):
         assert ours is not None and ours.method == "cylinder" and not ours.closed, name
         _touching(((setup.P, ours.foot_p), (setup.Q, ours.foot_q)), ours.points, ours.radius)
         assert float(np.abs(law(ours.theta) - ours.radius).max()) <= 1e-12, name
-        around = setup.P if isinstance(setup.P, vr.surfaces.Cylinder) else setup.Q
+        around = setup.P if isinstance(setup.P, (vr.surfaces.Cylinder, vr.surfaces.Cone)) else setup.Q
         local = ours.points - around.frame.origin
         angles = np.unwrap(np.arctan2(local @ around.frame.y_dir, local @ around.frame.x_dir))
         assert float(np.abs(np.diff(angles)).max()) <= fillet_module.MARCH_TURN * (1.0 + 1e-9), name
@@ -302,7 +321,7 @@ def test_an_arc_round_a_cylinder_is_not_marched(law_name):
 
 #: the parts whose other surface is a plane: θ round the cylinder or cone is the angle's alone
 AGAINST_A_PLANE = ["boss on a 30° plate", "hole through a 40° plate", "half boss on a 30° plate",
-                   "cone on a 30° plate"]
+                   "cone on a 30° plate", "half cone on a 30° plate"]
 
 
 def _theta_law_case(name: str, law, kind: str = "spherical"):
