@@ -252,11 +252,8 @@ class CylinderCurves:
         return self._radii(self.angle(beta))
 
     def _radii(self, t: FloatArray) -> FloatArray:
-        if self.law is None:
-            return np.full(t.shape, abs(self.distance))
-        return np.broadcast_to(np.asarray(self.law(theta_round_plane(self.around, self.distance, self.side,
-                                                                   self.offset.direction, t)), dtype=float),
-                               t.shape)
+        return radii_at(self.around, self.distance, self.law, None if self.law is None else self.side,
+                        self.offset.direction, t)
 
     def _on_cylinder(self, beta: ArrayLike) -> Tuple[FloatArray, FloatArray]:
         """(t, v) at β, shape (n, 2), and the centres S, shape (n, 3)."""
@@ -445,19 +442,27 @@ def _ends_kept(curves: CylinderCurves, spine: Spine, tol: float) -> bool:
     return True
 
 
+def radii_at(around: Round, distance: float, law: Optional[RadiusLaw], side: Optional[float],
+             normal: FloatArray, t: FloatArray) -> FloatArray:
+    """The ball's radius at the angles t, shape (n,): |distance| for one radius (``side``
+    None), else law(θ(t)) against the plane of unit ``normal`` (:func:`theta_round_plane`)."""
+    if side is None:
+        return np.full(t.shape, abs(distance))
+    return np.broadcast_to(np.asarray(law(theta_round_plane(around, distance, side, normal, t)), dtype=float),
+                           t.shape)
+
+
 def round_points(around: Round, offset: Offset, branch: float, t: FloatArray, distance: float,
                   law: RadiusLaw, side: Optional[float]) -> Tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """The centres round a cylinder or cone at the angles t, shape (n, 3), their heights
     on it, the discriminants (:meth:`Offset.heights`) and the radii, each (n,): of the
     ball at signed ``distance`` from it, or, with the plane's ``side``, of law(θ(t)) (the
     plane ``offset``, through the centre at |distance|, moved on by the change)."""
+    radii = radii_at(around, distance, law, side, offset.direction, t)
     if side is None:
-        radii = np.full(t.shape, abs(distance))
         base, along = around.lines(t, distance)
         heights, disc = offset.heights(base, along, branch)
     else:
-        radii = np.broadcast_to(np.asarray(law(theta_round_plane(around, distance, side, offset.direction, t)),
-                                           dtype=float), t.shape)
         base, along = around.lines(t, math.copysign(1.0, distance) * radii)
         heights, disc = offset.heights(base, along, branch, side * (radii - abs(distance)))
     return base + heights[:, None] * along, heights, disc, radii

@@ -457,9 +457,6 @@ class _Prepared:
     index: int
     where: str
     record: BlendRecord
-    #: a segment of a chain across faces: each end's ball centre and dr/ds there, s
-    #: running towards that end (:func:`_end_rates`)
-    end_rates: Tuple[Tuple[np.ndarray, float], ...] = ()
 
 
 def _where(chain: Sequence[int], topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int]) -> Tuple[int, str]:
@@ -607,8 +604,6 @@ def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
             continue
         across = True
         parts = _prepare_across(solid, completed, law, kind, tol, row_tol, where, index, margin, march_options)
-        if not law.is_constant:
-            _check_radius_slopes(parts, where)
         for i, image in zip(chain, images):
             blend_of[i] = len(made) + next(k for k, part in enumerate(parts) if part.chain[0].IsSame(image))
         made.extend(parts)
@@ -771,8 +766,6 @@ def _fillet_chain_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], la
     edge to edge (a rounded box's top loop, or part of it): one spine segment and one
     blend face per edge (:func:`_prepare_across`), put in together."""
     parts = _prepare_across(current, chain, law, kind, tol, row_tol, where, index, margin, march_options)
-    if not law.is_constant:
-        _check_radius_slopes(parts, where)
     convexity = {part.convex for part in parts}
     if len(convexity) != 1:
         raise CornerError(f"{where}: the chain is convex in places and concave in others; not supported yet")
@@ -805,18 +798,20 @@ def _end_rates(P: Any, Q: Any, law: RadiusLaw, spine: Any) -> Tuple[Tuple[np.nda
     return tuple(rates)
 
 
-def _check_radius_slopes(parts: Sequence[_Prepared], where: str) -> None:
+def _check_radius_slopes(parts: Sequence[_Prepared], rates: Sequence[Tuple[Tuple[np.ndarray, float], ...]],
+                         where: str) -> None:
     """At each join of a chain across faces, the radius's rate along the spine must carry
     on: where a law of θ keeps r fixed along one segment (θ stays put between two planes)
     and changes it at once along the next (a cylinder's θ changes from its first point on),
     the rolling ball's blend has a crease at the join, which no blend face can follow.
-    Raises a TopologyError that names the join and both rates."""
-    for first, second in zip(parts, list(parts[1:]) + list(parts[:1])):
-        if first is second or not first.end_rates or not second.end_rates:
-            continue
-        scale = max(1.0, float(np.abs(first.end_rates[0][0]).max()))
-        meeting = [(a, b) for a in first.end_rates for b in second.end_rates
-                   if float(np.linalg.norm(a[0] - b[0])) <= 1e-6 * scale]
+    ``rates``: each part's :func:`_end_rates`.  Raises a TopologyError that names the join
+    and both rates."""
+    count = len(parts)
+    for k in range(count if count > 1 else 0):
+        first, second = parts[k], parts[(k + 1) % count]
+        rates_a, rates_b = rates[k], rates[(k + 1) % count]
+        scale = max(1.0, float(np.abs(rates_a[0][0]).max()))
+        meeting = [(a, b) for a in rates_a for b in rates_b if float(np.linalg.norm(a[0] - b[0])) <= 1e-6 * scale]
         if not meeting:
             continue  # these two do not meet (an open chain's two ends)
         (at, rate_a), (_, rate_b) = meeting[0]
@@ -838,7 +833,8 @@ def _prepare_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: Ra
     """The blends of a chain across faces, one per edge, each running exactly up to where
     its foot crosses onto the next face; at the ends of an open chain the end segments run
     on past the end vertex by ``margin``, for the end faces (or the mitres there) to trim
-    them, as for a single edge."""
+    them, as for a single edge.  With a law of θ the radius's rate must carry on across
+    each join (:func:`_check_radius_slopes`)."""
     from dataclasses import replace
 
     common = _common_face(current, chain)
@@ -846,7 +842,7 @@ def _prepare_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: Ra
         raise CornerError(f"{where}: the tangent chain has no face in common along it; not supported yet")
     _check_chain_ends(current, chain, where)
     ends = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in chain_end_vertices(chain)]
-    parts = []
+    parts, rates = [], []
     for edge in chain:
         vertices = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in subshapes(edge, TopAbs_VERTEX)]
         outer = [p for p in vertices if any(np.linalg.norm(p - e) < 1e-9 for e in ends)]
@@ -874,8 +870,11 @@ def _prepare_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: Ra
         except VRFilletError as exc:
             _prefix(exc, where)
             raise
-        rates = () if law.is_constant else _end_rates(P, Q, law, spine)
-        parts.append(_Prepared([edge], face, inside, False, setup.convex, index, where, record, rates))
+        parts.append(_Prepared([edge], face, inside, False, setup.convex, index, where, record))
+        if not law.is_constant:
+            rates.append(_end_rates(P, Q, law, spine))
+    if not law.is_constant:
+        _check_radius_slopes(parts, rates, where)
     return parts
 
 
