@@ -14,7 +14,11 @@ are ellipses).
 That topology holds when the two blends' contact curves on the other faces reach the
 third edge at one point: at a box's corner, when the two radii are equal there (every
 law gives the same radius at the same angle, so a prism's top loop qualifies).  Where
-they do not, the blends' crossing ends elsewhere, a corner patch would be needed, and
+they reach it apart (a law of θ at a corner of 108° and 90°, a wedge's top loop), the
+mitre is set back (:class:`Setback`): it runs across the blend that reaches the third
+edge nearer the vertex to that blend's far contact curve, and the other blend ends there
+and along its cut by that curve's face, down to the third edge.  Where neither way
+closes the corner, a corner patch would be needed, and
 :class:`~cq_vrfillet.errors.CornerError` says so, naming the vertex.
 
 The three edges of a vertex of three planes (a box's corner, all its edges selected) end
@@ -24,10 +28,12 @@ and the piece of the sphere the three arcs bound closes the corner, as OCCT's fi
 sphere faces do.  That holds when the three radii are one there (a constant law at any
 such corner, any law at a box's right angles); where they differ, CornerError gives them.
 
-The blends go into the solid together, by the General Fuse of the faces their linkage
-curves and end cuts reach (as :func:`cq_vrfillet.topology.insert_blend_chain` does on
-its split path): each strip along a chain edge goes, each blend is split by its
-mitres (and its end cuts) and keeps its middle, and the faces are sewn and checked.
+The blends go into the solid together, with the faces around them rebuilt in place
+(:mod:`cq_vrfillet.in_place`: the mitres, setbacks and spheres as joins); where that
+declines, by the General Fuse of the faces their linkage curves and cuts reach (as
+:func:`cq_vrfillet.topology.insert_blend_chain` does on its split path): each strip
+along a chain edge goes, each blend is bounded by (or split by) its mitres and end cuts,
+and the faces are sewn and checked.
 """
 
 from __future__ import annotations
@@ -47,6 +53,7 @@ from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
 from OCP.BRepPrimAPI import BRepPrimAPI_MakeSphere
 from OCP.Geom import Geom_Plane, Geom_SphericalSurface
 from OCP.Geom2d import Geom2d_Line
+from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
@@ -57,7 +64,8 @@ from OCP.gp import gp_Ax2, gp_Ax3, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d, gp_Vec
 from . import in_place
 from . import topology as T
 from .brep import compound, subshapes
-from .cuts import surface_crossings
+from .check import DEFAULT_TANGENT_ANGLE
+from .cuts import _cut_edges, surface_crossings
 from .errors import CornerError
 from .occt_geometry import geom2d_curve, geom_curve
 from .surfaces.occt import from_face
@@ -108,13 +116,15 @@ def _third_edge(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: Top
 
 
 def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_Edge], owners: Sequence[int],
-                 mitre: Junction, tol: float, where: str) -> Tuple[List[TopoDS_Edge], Optional[TracedMitre]]:
-    """The mitre's edges: the crossing of the two blend faces, with pcurves on both; and
-    the traced mitre where it was traced.
+                 mitre: Junction, tol: float, where: str
+                 ) -> Tuple[List[TopoDS_Edge], Optional[TracedMitre], Optional[Setback]]:
+    """The mitre's edges: the crossing of the two blend faces, with pcurves on both; the
+    traced mitre where it was traced; and the setback where the radii differ there.
 
-    It must run from the shared face to the third edge at the vertex; where it does not
-    reach that edge (the two radii differ at the corner) a corner patch would be needed.
-    Traced by :func:`_traced_mitre` (a millisecond or two); where that does not settle,
+    It must run from the shared face to the third edge at the vertex, or, where the two
+    blends' contact curves reach that edge apart (the radii differ at the corner), to
+    the nearer one's far contact curve (:func:`_setback_mitre`).  Traced by
+    :func:`_traced_mitre` (a millisecond or two); where that does not settle,
     intersected as geometry (``GeomInt_IntSS``, 9 ms) or as faces, and judged."""
     first, second = blends[mitre.first], blends[mitre.second]
     a = next(e for i, e in enumerate(chain) if owners[i] == mitre.first
@@ -123,9 +133,20 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
              and any(v.IsSame(mitre.vertex) for v in subshapes(e, TopAbs_VERTEX)))
     third = _third_edge(solid, a, b, mitre.vertex)
     limit = max(10.0 * tol, 1e-6)
+    point = np.round(BRep_Tool.Pnt_s(mitre.vertex).Coord(), 6).tolist()
     traced = _traced_mitre(first.surface, second.surface, np.array(BRep_Tool.Pnt_s(mitre.vertex).Coord()), limit)
     if traced is not None and T.distance(third, T.point_vertex(traced.end)) <= limit:
-        return [traced.edge], traced
+        _check_crease(traced.edge, first.surface, second.surface, f"{where}: the blends meeting at the vertex at "
+                      f"{point} cross")
+        return [traced.edge], traced, None
+    if _feet_apart(third, first, second) > limit:
+        setback = _setback_mitre(solid, blends, (mitre.first, mitre.second), (a, b), mitre.vertex, third, limit)
+        if setback is not None:
+            _check_crease(setback.mitre.edge, *setback.mitre.surfaces, f"{where}: the blends meeting at the vertex "
+                          f"at {point} cross")
+            _check_crease(setback.cut, blends[setback.long].surface, setback.face_surface,
+                          f"{where}: at the vertex at {point} the wider blend is cut by the face beside the other")
+            return [setback.mitre.edge], None, setback
     edges = surface_crossings(first.surface, second.surface, on_both=True)
     if not edges:
         section = BRepAlgoAPI_Section(first.face, second.face, False)
@@ -134,7 +155,6 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
         section.Approximation(True)
         section.Build()
         edges = subshapes(section.Shape(), TopAbs_EDGE) if section.IsDone() else []
-    point = np.round(BRep_Tool.Pnt_s(mitre.vertex).Coord(), 6).tolist()
     if not edges:
         raise CornerError(f"{where}: the blends meeting at the vertex at {point} do not cross each other there; "
                           f"a corner patch would be needed (not supported yet)")
@@ -151,7 +171,7 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
             f"their other faces ({reach:.3g} short of it): {why}, and a corner patch would be needed there (not "
             f"supported yet); fillet the edges in separate calls"
         )
-    return edges, None
+    return edges, None, None
 
 
 class TracedMitre:
@@ -161,12 +181,14 @@ class TracedMitre:
     (``betas``), the blend's side on the shared face (``touching``: 0 for P, 1 for Q),
     and whether the edge runs from the blend's P side (``from_p``)."""
 
-    __slots__ = ("edge", "end", "surfaces", "betas", "touching", "from_p")
+    __slots__ = ("edge", "end", "surfaces", "betas", "touching", "from_p", "end_alpha")
 
-    def __init__(self, edge: TopoDS_Edge, end: np.ndarray, surfaces: Tuple, betas: Tuple, touching: Tuple[int, int]
-                 ) -> None:
+    def __init__(self, edge: TopoDS_Edge, end: np.ndarray, surfaces: Tuple, betas: Tuple, touching: Tuple[int, int],
+                 end_alpha: Optional[float] = None) -> None:
         self.edge, self.end, self.surfaces, self.betas, self.touching = edge, end, surfaces, betas, touching
         self.from_p = (touching[0] == 0, touching[1] == 0)
+        #: the second blend's α at the mitre's end: its far side's (1 or 0), or inside it for a setback
+        self.end_alpha = float(1 - touching[1]) if end_alpha is None else float(end_alpha)
 
 
 class SphereCorner:
@@ -235,7 +257,7 @@ def _on_both(first: _Evaluator, alpha_a: float, second: _Evaluator, guess: np.nd
 
 
 def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int = 17, degree: int = 7,
-                  target: float = 1e-9, max_samples: int = 97) -> Optional[TracedMitre]:
+                  target: float = 1e-9, max_samples: int = 97, setback: bool = False) -> Optional[TracedMitre]:
     """The mitre of two blend surfaces meeting at a corner near ``vertex``, traced: the
     edge, with its pcurves on both, its end on the third edge, and where it meets each
     blend's sides (:class:`TracedMitre`).
@@ -257,7 +279,14 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
     1e-8 at 13 samples, 4.7e-10 at 17 and 1.3e-11 at 25; at 5e-8 (13 samples) a
     pentagonal prism's mitred top moved its volume by 3.8e-8 (1.7e-8 of the change).  None when the linkages do not
     meet so (within ``limit``), Newton does not settle, or the target is not met: the
-    caller intersects in general and names what is wrong."""
+    caller intersects in general and names what is wrong.
+
+    ``setback``: the mitre of a corner whose two radii differ (:func:`_setback_mitre`):
+    the first blend reaches the third edge nearer the vertex than the second, so the
+    linkages on the two other faces do not meet, and the mitre ends where the first
+    blend's far linkage (α = 1 − a) crosses the second blend, inside it (0 < α_b < 1):
+    Newton from where the two far linkages come nearest.  None where that point is not
+    inside the second blend (the blends the other way round)."""
     evaluate = (_Evaluator(first), _Evaluator(second))
     nearest = {}
     for k, surface in enumerate((first, second)):
@@ -266,10 +295,11 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
         for alpha in (0.0, 1.0):
             points = np.array([surface.Value(alpha, float(beta)).Coord() for beta in betas])
             nearest[k, alpha] = float(betas[int(np.argmin(np.linalg.norm(points - vertex, axis=1)))])
-    touching, meeting = [], {}
+    touching, meeting, nearest_pair = [], {}, {}
     for a in (0.0, 1.0):
         for b in (0.0, 1.0):
             beta_a, beta_b, apart = _linkages_crossing(evaluate[0], a, evaluate[1], b, nearest[0, a], nearest[1, b])
+            nearest_pair[a, b] = np.array([beta_a, b, beta_b])
             if apart > limit:
                 continue
             _, ua, va = evaluate[0](a, beta_a)
@@ -279,10 +309,10 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
             meeting[a, b] = np.array([beta_a, b, beta_b])
             if sine < 1e-6:
                 touching.append((a, b))
-    if len(touching) != 1 or (1.0 - touching[0][0], 1.0 - touching[0][1]) not in meeting:
+    if len(touching) != 1 or ((1.0 - touching[0][0], 1.0 - touching[0][1]) in meeting) == setback:
         return None
     a, b = touching[0]
-    at_x, towards_f = meeting[a, b], meeting[1.0 - a, 1.0 - b]
+    at_x, towards_f = meeting[a, b], (nearest_pair if setback else meeting)[1.0 - a, 1.0 - b]
     # the target holds at unit size and grows with the mitre's (its chord X to F): the
     # interpolation's error scales with the part, the samples it takes do not
     reach = float(np.linalg.norm(evaluate[0](a, float(at_x[0]))[0] - evaluate[0](1.0 - a, float(towards_f[0]))[0]))
@@ -305,9 +335,15 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
                          y1 * ((t - s0) * (t - s2) / ((s1 - s0) * (s1 - s2))) +
                          y2 * ((t - s0) * (t - s1) / ((s2 - s0) * (s2 - s1))))
             found[k] = _on_both(evaluate[0], float(alpha[k]), evaluate[1], guess)
-        if found[1] is None or abs(found[-1][1] - (1.0 - b)) > 1e-9:
+        if found[1] is None:
             return None
         pairs = np.array(found)
+        if setback:  # inside the second blend all along, its end well away from its far side
+            if not (pairs[:, 1].min() >= -1e-9 and pairs[:, 1].max() <= 1.0 + 1e-9 and
+                    min(found[-1][1], 1.0 - found[-1][1]) > 1e-6):
+                return None
+        elif abs(found[-1][1] - (1.0 - b)) > 1e-9:
+            return None
         points = np.array([evaluate[0](float(al), float(y[0]))[0] for al, y in zip(alpha, pairs)])
         spline = make_interp_spline(s, np.column_stack([points, alpha, pairs]), k=degree)
         halfway = spline(0.5 * (s[:-1] + s[1:]))
@@ -331,7 +367,8 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
     at_f = found[-1]
     first_betas = (float(at_x[0]), float(at_f[0])) if a == 0.0 else (float(at_f[0]), float(at_x[0]))
     second_betas = (float(at_x[2]), float(at_f[2])) if b == 0.0 else (float(at_f[2]), float(at_x[2]))
-    return TracedMitre(edge, points[-1], (first, second), (first_betas, second_betas), (int(a), int(b)))
+    return TracedMitre(edge, points[-1], (first, second), (first_betas, second_betas), (int(a), int(b)),
+                       float(at_f[1]))
 
 
 def _feet_apart(third: TopoDS_Edge, first, second) -> float:
@@ -343,6 +380,131 @@ def _feet_apart(third: TopoDS_Edge, first, second) -> float:
                       key=lambda found: found.Value())
         feet.append(np.array(nearest.PointOnShape1(1).Coord()))
     return float(np.linalg.norm(feet[0] - feet[1]))
+
+
+def _check_crease(edge: TopoDS_Edge, first, second, what: str) -> None:
+    """Raise CornerError where two surfaces cross along ``edge`` at less than the
+    continuity check's tangent angle at its parameter midpoint (a mitre at a corner
+    whose faces are nearly flush): that check would take the crease for a tangent edge
+    and hold it to 1e-6 rad along its length, and refuse the whole fillet after it."""
+    t0, t1 = BRep_Tool.Range_s(edge)
+    t = 0.5 * (t0 + t1)
+    curve = BRep_Tool.Curve_s(edge, 0.0, 0.0)
+    normals = []
+    for surface in (first, second):
+        pcurve = BRep_Tool.CurveOnSurface_s(edge, surface, TopLoc_Location(), 0.0, 0.0)
+        if pcurve is not None:
+            uv = pcurve.Value(t)
+            u, v = uv.X(), uv.Y()
+        else:
+            projection = GeomAPI_ProjectPointOnSurf(curve.Value(t), surface)
+            if projection.NbPoints() < 1:
+                return
+            u, v = projection.LowerDistanceParameters()
+        point, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
+        surface.D1(u, v, point, du, dv)
+        normals.append(np.cross(du.Coord(), dv.Coord()))
+    cosine = abs(float(normals[0] @ normals[1])) / float(np.linalg.norm(normals[0]) * np.linalg.norm(normals[1]))
+    angle = math.acos(min(1.0, cosine))
+    if angle < DEFAULT_TANGENT_ANGLE:
+        raise CornerError(f"{what} at only {math.degrees(angle):.3g}° in the middle (the corner's faces are nearly "
+                          f"flush there): the continuity check cannot tell a crease that shallow from a tangent "
+                          f"edge (below {math.degrees(DEFAULT_TANGENT_ANGLE):.3g}°): such a corner is not "
+                          f"supported yet")
+
+
+class Setback:
+    """A mitre at a corner whose two radii differ (:func:`_setback_mitre`): the corner's
+    ``vertex`` and ``third`` edge; the blend that reaches that edge nearer the vertex
+    (``short``, an index) and the other (``long``); the traced ``mitre`` across the short
+    one; the long one's ``cut`` by the short one's other face (whose surface is
+    ``face_surface``), from the mitre's end to the long one's far side; and that side's
+    ``foot`` on the third edge."""
+
+    __slots__ = ("vertex", "third", "short", "long", "mitre", "cut", "foot", "face_surface")
+
+    def __init__(self, vertex: TopoDS_Vertex, third: TopoDS_Edge, short: int, long: int, mitre: TracedMitre,
+                 cut: TopoDS_Edge, foot: np.ndarray, face_surface) -> None:
+        self.vertex, self.third, self.short, self.long = vertex, third, short, long
+        self.mitre, self.cut, self.foot, self.face_surface = mitre, cut, foot, face_surface
+
+
+def _setback_mitre(solid: TopoDS_Shape, blends: Sequence, pair: Tuple[int, int], edges: Tuple[TopoDS_Edge, TopoDS_Edge],
+                   vertex: TopoDS_Vertex, third: TopoDS_Edge, limit: float) -> Optional[Setback]:
+    """Two blends meeting at a corner whose contact curves on the two other faces reach
+    the third edge apart (a law of θ where the faces' angles differ, or two radii).
+
+    The one that reaches it nearer the vertex (the short one) ends at the mitre, which
+    runs across it from the shared face to its contact curve on its other face F: there
+    that curve crosses the long blend, inside it.  The long blend ends at the mitre as
+    far as that point and then at its cut by F, down to its own far side, whose contact
+    curve meets the third edge there (the foot).  F keeps what lies beyond the short
+    blend's contact curve and the long one's cut; the third edge is shortened to the
+    foot.  OCCT's fillet of two box edges of different radii at a corner is made so.
+    None where neither blend's far contact curve crosses the other inside it, or the
+    cut does not run from the mitre's end to the third edge."""
+    point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
+    shared = [f for f in T.faces_of_edge(solid, edges[0]) if any(f.IsSame(g) for g in T.faces_of_edge(solid, edges[1]))]
+    for k in (0, 1):
+        short, long = pair[k], pair[1 - k]
+        traced = _traced_mitre(blends[short].surface, blends[long].surface, point, limit, setback=True)
+        if traced is None:
+            continue
+        face = next(f for f in T.faces_of_edge(solid, edges[k]) if not f.IsSame(shared[0]))
+        end = T.point_vertex(traced.end)
+        cuts = [e for e in _cut_edges(blends[long], face, solid) if T.distance(e, end) <= limit]
+        if len(cuts) != 1:
+            return None
+        cut = _cut_part(cuts[0], blends[long].surface, traced, limit)
+        if cut is None:
+            return None
+        edge, foot, beta_foot = cut
+        if T.distance(third, T.point_vertex(foot)) > limit:
+            return None
+        # the long blend's end β on its far side is the foot's (the mitre ends inside it)
+        far = 1 - traced.touching[1]
+        long_betas = list(traced.betas[1])
+        long_betas[far] = beta_foot
+        traced.betas = (traced.betas[0], tuple(long_betas))
+        return Setback(vertex, third, short, long, traced, edge, foot, BRep_Tool.Surface_s(face))
+    return None
+
+
+def _cut_part(cut: TopoDS_Edge, surface, traced: TracedMitre, limit: float
+              ) -> Optional[Tuple[TopoDS_Edge, np.ndarray, float]]:
+    """The part of the long blend's cut ``cut`` from the setback mitre's end to the long
+    blend's far side (α = 1 − the side the mitre starts from), starting at the mitre
+    edge's own end vertex, with the cut's pcurve on the blend; its far end point and
+    the blend's β there."""
+    curve = BRep_Tool.Curve_s(cut, 0.0, 0.0)
+    location = TopLoc_Location()
+    pcurve = BRep_Tool.CurveOnSurface_s(cut, surface, location, 0.0, 0.0)
+    if curve is None or pcurve is None:
+        return None
+    t0, t1 = BRep_Tool.Range_s(cut)
+    projection = GeomAPI_ProjectPointOnCurve(gp_Pnt(*traced.end.tolist()), curve, t0, t1)
+    if projection.NbPoints() < 1 or projection.LowerDistance() > limit:
+        return None
+    t_end = float(projection.LowerDistanceParameter())
+    far_side = 1.0 - traced.touching[1]
+    t_far = min((t0, t1), key=lambda t: abs(pcurve.Value(t).X() - far_side))
+    if abs(pcurve.Value(t_far).X() - far_side) > 1e-9 or abs(t_far - t_end) <= 1e-9 * max(1.0, abs(t1 - t0)):
+        return None
+    at_mitre = TopExp.LastVertex_s(traced.edge, True)
+    foot = np.array(curve.Value(t_far).Coord())
+    at_foot = T.point_vertex(foot)
+    tolerance = max(BRep_Tool.Tolerance_s(cut), float(projection.LowerDistance()) * 2.0)
+    builder = BRep_Builder()
+    builder.UpdateVertex(at_mitre, max(BRep_Tool.Tolerance_s(at_mitre), tolerance))
+    builder.UpdateVertex(at_foot, tolerance)
+    maker = (BRepBuilderAPI_MakeEdge(curve, at_mitre, at_foot, t_end, t_far) if t_end < t_far else
+             BRepBuilderAPI_MakeEdge(curve, at_foot, at_mitre, t_far, t_end))
+    if not maker.IsDone():
+        return None
+    edge = maker.Edge()
+    builder.UpdateEdge(edge, tolerance)
+    builder.UpdateEdge(edge, pcurve, surface, TopLoc_Location(), tolerance)
+    return edge, foot, float(pcurve.Value(t_far).Y())
 
 
 def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
@@ -370,6 +532,7 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     patches: List[TopoDS_Face] = []  # the corners' spheres
     exact_arcs = True  # every sphere's arcs with their pcurves on it (else the split's, sharpened)
     mitred = []  # each mitre as (vertex, first blend, second blend, its TracedMitre or None)
+    setbacks: List[Setback] = []  # the mitres whose radii differ (traced, but not put in place)
     spheres: List[SphereCorner] = []
     for mitre in mitres:
         if len(mitre.blends) == 3:
@@ -380,13 +543,22 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
             patches.append(corner.patch)
             spheres.append(corner)
             continue
-        edges, traced = _mitre_edges(shape, blends, chain, owners, mitre, tol, where)
-        mitred.append((mitre.vertex, mitre.first, mitre.second, traced))
-        cuts[mitre.first].append(edges)
-        cuts[mitre.second].append(edges)
+        edges, traced, setback = _mitre_edges(shape, blends, chain, owners, mitre, tol, where)
+        if setback is None:
+            mitred.append((mitre.vertex, mitre.first, mitre.second, traced))
+        else:  # traced across the short blend: that one first
+            mitred.append((mitre.vertex, setback.short, setback.long, setback.mitre))
+        if setback is None:
+            cuts[mitre.first].append(edges)
+            cuts[mitre.second].append(edges)
+        else:  # the short blend ends at the mitre, the long one at the mitre and its cut on from there
+            cuts[setback.short].append(edges)
+            cuts[setback.long].append(edges + [setback.cut])
+            setbacks.append(setback)
     tools: List[TopoDS_Shape] = []
     for blend in blends:
         tools += [blend.linkage_p, blend.linkage_q]
+    tools += [setback.cut for setback in setbacks]
     corners = []  # an open end's vertex and cut: the end face's corner between them goes
     ends = []
     at_ends = [(vertex, T.chain_end(shape, chain, vertex)) for vertex in T.chain_end_vertices(chain)]
@@ -403,7 +575,8 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     if T.IN_PLACE and exact_arcs and all(traced is not None for *_, traced in mitred) and \
             all(len(cut) == 1 for _, cut in corners):
         made = in_place.insert_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol,
-                                        ends, {}, points=inside_points, mitres=mitred, corners=spheres)
+                                        ends, {}, points=inside_points, mitres=mitred, corners=spheres,
+                                        setbacks=setbacks)
         if made is not None:
             log.debug("%s: %d blends in %d mitres put in place", where, len(blends), len(mitres))
             return made
@@ -422,6 +595,17 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     strip_owner = {hash(image): owners[i] for i, edge in enumerate(chain) for image in T._pieces(splitter, edge)}
     corner_keys = [({hash(v) for v in T._pieces(splitter, vertex)},
                     {hash(image) for edge in cut for image in T._pieces(splitter, edge)}) for vertex, cut in corners]
+    # at a setback the third edge goes from the vertex to the foot, and with it the
+    # pieces of the short blend's other face beside it (beyond its contact curve and the
+    # long blend's cut)
+    setback_keys = set()
+    for setback in setbacks:
+        origin = np.array(BRep_Tool.Pnt_s(setback.vertex).Coord())
+        reach = float(np.linalg.norm(setback.foot - origin))
+        for image in T._pieces(splitter, setback.third):
+            middle = np.array(BRep_Tool.Pnt_s(T._edge_midpoint(TopoDS.Edge_s(image))).Coord())
+            if np.linalg.norm(middle - origin) < reach:
+                setback_keys.add(hash(image))
     partners = {k: {k} for k in range(len(blends))}  # a blend, and those it meets in mitres
     for mitre in mitres:
         for k in mitre.blends:
@@ -435,7 +619,8 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         if strip_of:  # a strip that held a chain edge goes: no other blend's linkage but a mitre partner's on it
             T._check_apart(face, min(strip_of), blends, tol, where, linkage_boxes,
                            allowed=set().union(*(partners[k] for k in strip_of)))
-        elif not any(ck & edge_keys and vk & vertex_keys for vk, ck in corner_keys):  # (an end face's corner goes)
+        elif not any(ck & edge_keys and vk & vertex_keys for vk, ck in corner_keys) and \
+                not setback_keys & edge_keys:  # (an end face's corner goes, and a setback's)
             kept.append(face)
     for blend, inside_point, blend_cuts in zip(blends, inside_points, cuts):
         bounded = _bounded_blend(blend, blend_cuts)

@@ -1222,9 +1222,11 @@ def bounded_blend_face(surface: Geom_BSplineSurface, sides: Sequence[Sequence[To
                        along: Sequence[Tuple[float, float]] = ((1.0, 0.0), (1.0, 0.0))) -> Optional[TopoDS_Face]:
     """The blend face bounded counter-clockwise in (α, β) by its low end, the Q side's
     pieces (``sides[1]``, forward along β), its high end and the P side's pieces
-    reversed; each end an (edge, whether it runs from α = 0).  The pieces get their
-    exact pcurves on the blend (iso-lines α = 0 and 1; ``along`` as in
-    :func:`_stitched_blend`).  None when the loop does not close through shared vertices."""
+    reversed; each end an (edge, whether it runs from α = 0), or (a tuple of edges
+    running one after another across, whether they run from α = 0: a setback mitre and
+    the cut beside it).  The pieces get their exact pcurves on the blend (iso-lines
+    α = 0 and 1; ``along`` as in :func:`_stitched_blend`).  None when the loop does not
+    close through shared vertices."""
     location = TopLoc_Location()
     builder = BRep_Builder()
     for alpha, side, (scale, shift) in zip((0.0, 1.0), sides, along):
@@ -1234,10 +1236,14 @@ def bounded_blend_face(surface: Geom_BSplineSurface, sides: Sequence[Sequence[To
             else:  # β = (t − shift) / scale along the piece: one linear span
                 pcurve = _iso_segment(alpha, *BRep_Tool.Range_s(piece), scale, shift)
             builder.UpdateEdge(piece, pcurve, surface, location, BRep_Tool.Tolerance_s(piece))
+    def across(end, forward: bool, from_p: bool) -> List[TopoDS_Edge]:  # the end's edges run from P if from_p
+        edges = list(end) if isinstance(end, tuple) else [end]
+        return edges if forward == from_p else [TopoDS.Edge_s(e.Reversed()) for e in reversed(edges)]
+
     (low, low_forward), (high, high_forward) = ends_made
-    loop = [TopoDS.Edge_s(low if low_forward else low.Reversed())]
+    loop = across(low, low_forward, True)
     loop += sides[1]
-    loop.append(TopoDS.Edge_s(high.Reversed() if high_forward else high))
+    loop += across(high, high_forward, False)
     loop += [TopoDS.Edge_s(e.Reversed()) for e in reversed(sides[0])]
     wire = closed_wire(loop)
     if wire is None:

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any, Dict, Optional
 
 import cadquery as cq
+from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
 
 from cq_vrfillet.check import blend_faces, continuity, law_residuals
 from cq_vrfillet.records import export_step, import_step
@@ -86,21 +87,35 @@ def measure(before, after, law=None, step: Optional[Path] = None, seconds: float
     return out
 
 
-def fillet_against_occt(make, pick, law, step: Path):
+def fillet_against_occt(make, pick, law, step: Path, per_edge: bool = False):
     """``pick(make()).vrfillet(law)`` timed and measured (:func:`measure`, through
     ``step``), beside OCCT's fillet of the same edges with the radius the law gives at
-    90° (every edge of these parts is at 90°, or the law is constant): (the filleted
-    workplane, the measurements with ``law`` and ``occt_constant_fillet`` added, OCCT's
-    solid)."""
+    90° (every edge of these parts is at 90°, or the law is constant), or, ``per_edge``,
+    with each straight edge's own radius law(θ), θ the angle between its two planes'
+    normals: (the filleted workplane, the measurements with ``law`` and
+    ``occt_constant_fillet`` added, OCCT's solid)."""
     part = make()
     start = time.perf_counter()
     filleted = pick(part).vrfillet(law)
     seconds = time.perf_counter() - start
     m = measure(part, filleted, law, step=step, seconds=seconds)
     m["law"] = law.name
-    radius = float(law(math.pi / 2))
-    occt = pick(make()).fillet(radius).val()
-    m["occt_constant_fillet"] = {"radius": radius, "valid": bool(occt.isValid()), "faces": len(occt.Faces()),
+    if per_edge:
+        picked = pick(make())
+        maker = BRepFilletAPI_MakeFillet(picked.findSolid().wrapped)
+        radii = []
+        for edge in picked.vals():
+            n1, n2 = (f.normalAt(edge.Center()) for f in picked.findSolid().Faces()
+                      if any(e.isSame(edge) for e in f.Edges()))
+            radii.append(float(law(math.acos(max(-1.0, min(1.0, n1.dot(n2)))))))
+            maker.Add(radii[-1], edge.wrapped)
+        occt = cq.Shape.cast(maker.Shape())
+        radius = min(radii)
+    else:
+        radius = radii = float(law(math.pi / 2))
+        occt = pick(make()).fillet(radius).val()
+    m["occt_constant_fillet"] = {"radius": radius, "radii": radii, "valid": bool(occt.isValid()),
+                                 "faces": len(occt.Faces()),
                                  "volume_rel_diff": abs(m["volume_after"] - volume(occt.wrapped))
                                  / volume(occt.wrapped)}
     return filleted, m, occt

@@ -1,6 +1,7 @@
 """Blends meeting in mitres at corners of three faces (mitres.py): a box's top loop, two
-adjacent top edges, prisms with convex and reflex corners, a pocket's floor; against
-OCCT's fillet of the same edges, and the corners that still need a patch."""
+adjacent top edges, prisms with convex and reflex corners, a pocket's floor, corners
+whose two radii differ (the mitre set back); against OCCT's fillet of the same edges and
+what the fillets remove, and the corners that still need a patch."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from OCP.BRepAdaptor import BRepAdaptor_Surface
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
 from OCP.BRepClass import BRepClass_FaceClassifier
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
 from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.TopAbs import TopAbs_IN
@@ -121,15 +123,118 @@ def test_prism_loops_with_convex_reflex_and_concave_corners(make, selector, blen
         assert volume(ours.wrapped) > volume(make().findSolid().wrapped)  # material added
 
 
-def test_a_corner_whose_contact_curves_part_still_needs_a_patch():
-    """A wedge's top loop: at each corner the top face meets a slanted side and an end at
-    different angles, so the two balls' contacts reach the corner's third edge at
-    different heights (0.101 apart with r = 0.6) and no mitre closes the corner: a
-    CornerError names the vertex and the gap, and the part is untouched."""
-    part = _wedge()
+def _spandrel(solid: cq.Shape, edge: cq.Edge, radius: float, extend: float = 5.0):
+    """What a fillet of radius r removes along a straight convex edge between two planes,
+    run ``extend`` past both its ends: the kite of the edge's point, the two contact points
+    and the ball's centre in the plane normal to the edge, extruded along it, less the
+    ball's cylinder.  OCCT's booleans of planes and an exact cylinder: a way to the
+    volume that shares nothing with the blends'."""
+    a, b = np.array(edge.startPoint().toTuple()), np.array(edge.endPoint().toTuple())
+    d = (b - a) / np.linalg.norm(b - a)
+    middle = cq.Vector(*((a + b) / 2))
+    n1, n2 = (np.array(f.normalAt(middle).toTuple()) for f in solid.Faces() if any(e.isSame(edge) for e in f.Edges()))
+    inwards = -(n1 + n2) / np.linalg.norm(n1 + n2)
+    start = a - extend * d
+    centre = start + radius / math.cos(0.5 * math.acos(float(np.clip(n1 @ n2, -1.0, 1.0)))) * inwards
+    corners = [start, centre + radius * n1, centre, centre + radius * n2]
+    kite = cq.Wire.makePolygon([cq.Vector(*c) for c in corners], close=True)
+    length = float(np.linalg.norm(b - a)) + 2.0 * extend
+    prism = cq.Solid.extrudeLinear(kite, [], cq.Vector(*(d * length)))
+    ball = cq.Solid.makeCylinder(radius, length + 2.0, cq.Vector(*(centre - d)), cq.Vector(*d))
+    return prism.cut(ball)
+
+
+def _spandrels_removed(part: cq.Workplane, edges, radii) -> float:
+    """The volume the fillets of ``edges`` remove together, as the part's common with the
+    union of their :func:`_spandrel` pieces (at a corner they overlap)."""
+    solid = part.findSolid()
+    pieces = [_spandrel(solid, edge, r) for edge, r in zip(edges, radii)]
+    union = pieces[0].fuse(*pieces[1:]) if len(pieces) > 1 else pieces[0]
+    return volume(solid.intersect(union).wrapped)
+
+
+def _dihedral_theta(part: cq.Workplane, edge: cq.Edge) -> float:
+    """θ of a straight edge between two planes: the angle between their normals."""
+    middle = edge.Center()
+    n1, n2 = (np.array(f.normalAt(middle).toTuple()) for f in part.findSolid().Faces()
+              if any(e.isSame(edge) for e in f.Edges()))
+    return math.acos(float(np.clip(n1 @ n2, -1.0, 1.0)))
+
+
+def _pentagon_corner(w: cq.Workplane) -> cq.Workplane:
+    """A pentagonal prism's vertical edge at (5, 0) and the bottom edge beside it that
+    runs to +y: 108° and 90°."""
+    return w.edges(cq.selectors.BoxSelector((4.0, -0.1, 0.1), (5.1, 0.1, 2.9))).add(
+        w.edges(cq.selectors.BoxSelector((3.0, 0.1, -0.1), (5.1, 5.0, 0.1))))
+
+
+@pytest.mark.parametrize("make, pick, law, edges", [
+    (_wedge, lambda w: w.faces(">Z").edges(), laws.constant(0.6), 4),
+    (_wedge, lambda w: w.faces(">Z").edges(), laws.chord(1.0), 4),
+    (_pentagon, _pentagon_corner, laws.arc_length(1.0), 2),
+], ids=["wedge-top-constant", "wedge-top-chord", "pentagon-corner-arc-length"])
+def test_corners_whose_contact_curves_part_set_the_mitre_back(make, pick, law, edges, monkeypatch):
+    """A wedge's top loop, where the top face meets the slanted sides and the ends at
+    different angles, so the two balls' contacts reach each corner's third edge at
+    different heights (0.101 apart with r = 0.6), and a θ law at a pentagonal prism's
+    corner of 108° and 90°, whose two radii differ: the mitre runs across the blend
+    that reaches the third edge nearer the corner, to its far contact curve, and the
+    other blend ends there and along its cut by that curve's face (mitres.Setback).
+
+    Measured against what the fillets remove, by OCCT's booleans of each edge's kite
+    less its exact cylinder (:func:`_spandrels_removed`, nothing of ours): the volume to
+    2e-8 of the change (1.0e-9, 2.8e-9 and 7.8e-9 measured; OCCT's fillet of the same
+    radii 1.4e-8, 1.4e-8 and 4.2e-7 off it).  Against OCCT's fillet with each edge's own
+    radius, law(θ): the same faces, each blend with as many edges (a long blend has its
+    cut beside its mitre: five edges, or six between two such corners), and our blends
+    on OCCT's cylinders to 1e-6; the contact edges tangent and the law kept.  Put in
+    place (each setback a join whose long blend ends in two edges, its cut going into
+    the short blend's far face), and within 1e-10 of the change of the General Fuse
+    path's solid (1e-12 measured)."""
+    from cq_vrfillet import in_place, topology
+
+    picked = pick(make())
+    assert len(picked.vals()) == edges
+    thetas = [_dihedral_theta(picked, edge) for edge in picked.vals()]
+    taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
+    ours = picked.vrfillet(law).val()
+    assert taken and all(made is not None for made in taken)
+    monkeypatch.setattr(topology, "IN_PLACE", False)
+    fused = pick(make()).vrfillet(law).val()
+    occt = BRepFilletAPI_MakeFillet(picked.findSolid().wrapped)
+    for edge, theta in zip(picked.vals(), thetas):
+        occt.Add(float(law(theta)), edge.wrapped)
+    occt.Build()
+    theirs = cq.Shape.cast(occt.Shape())
+    assert ours.isValid() and len(blend_faces(ours)) == edges
+    assert len(ours.Faces()) == len(theirs.Faces())
+    ours_edges = sorted(len(ours.Faces()[k].Edges()) for k in blend_faces(ours))
+    theirs_edges = sorted(len(f.Edges()) for f in theirs.Faces() if f.geomType() != "PLANE")
+    assert ours_edges == theirs_edges and ours_edges[-1] > 4  # a long blend: its cut beside its mitre
+    before = volume(picked.findSolid().wrapped)
+    removed = _spandrels_removed(picked, picked.vals(), [float(law(t)) for t in thetas])
+    change = volume(ours.wrapped) - before
+    assert abs(change + removed) <= 2e-8 * removed
+    assert fused.isValid() and abs(volume(fused.wrapped) - before - change) <= 1e-10 * removed
+    report = continuity(ours)
+    assert report.ok and report.edges
+    assert [r.law_name for r in report.law_residuals] == [law.name] * edges
+    assert max(r.law for r in report.law_residuals) <= 1e-7
+    assert _inside_distance(ours, theirs) <= 1e-6
+
+
+def test_a_mitre_at_a_nearly_flush_corner_is_refused_before_the_sweep():
+    """Two top edges meeting at a corner of 175.4° (the side faces nearly flush): their
+    blends cross at 3.2° in the middle of the mitre and at 4.6° at its end, a crease
+    that the continuity check (tangent below 5° at an edge's middle) would hold to 1e-6
+    rad and refuse after the whole sweep.  CornerError names the vertex and the angle
+    first; the part is untouched."""
+    part = cq.Workplane().polyline([(0, 0), (10, 0), (10, 5), (5, 5.2), (0, 5)]).close().extrude(3)
+    picked = part.edges(cq.selectors.BoxSelector((0.5, 4.5, 2.9), (9.5, 5.5, 3.1)))
+    assert len(picked.vals()) == 2
     before = volume(part.findSolid().wrapped)
-    with pytest.raises(CornerError, match=r"vertex at \[6\.0, 0\.0, 3\.0\].*0\.101 short of it.*corner patch"):
-        part.faces(">Z").edges().vrfillet(laws.constant(0.6))
+    with pytest.raises(CornerError, match=r"vertex at \[5\.0, 5\.2, 3\.0\] cross at only 3\.2\d°.*nearly flush"):
+        picked.vrfillet(laws.constant(0.5))
     assert volume(part.findSolid().wrapped) == before
 
 

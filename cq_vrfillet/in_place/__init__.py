@@ -83,8 +83,8 @@ from .. import topology as T
 from ..volumes import volume
 from .faces import _face_map, _rebuilt_face
 from ..pcurves import circle_pcurve
-from .pieces import (_Pieces, _cut_linkage, _cut_open_linkage, _give_pcurve_on, _join_edge, _join_vertices,
-                     _mitre_edge, _shortened, _side_edge)
+from .pieces import (_Pieces, _cut_linkage, _cut_open_linkage, _give_pcurve_from, _give_pcurve_on, _join_edge,
+                     _join_vertices, _mitre_edge, _shortened, _side_edge)
 from .plan import (Side, _joins, _meeting_sides, _plan, _plan_corners, _side_of, _strips_apart)
 
 log = logging.getLogger("cq_vrfillet")
@@ -92,8 +92,8 @@ log = logging.getLogger("cq_vrfillet")
 
 def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: Sequence, owners: Sequence[int],
                     near: np.ndarray, tol: float, ends: Sequence = (), sides: Optional[dict] = None,
-                    points: Optional[Sequence[np.ndarray]] = None, mitres: Sequence = (), corners: Sequence = ()
-                    ) -> Optional[Tuple[TopoDS_Shape, float]]:
+                    points: Optional[Sequence[np.ndarray]] = None, mitres: Sequence = (), corners: Sequence = (),
+                    setbacks: Sequence = ()) -> Optional[Tuple[TopoDS_Shape, float]]:
     """Chains replaced by their blends with the faces around them rebuilt in place (the
     module docstring); the new solid and its volume less the old one's, or None for the
     General Fuse path.  ``blends`` are :class:`topology.BlendFace`; ``owners[i]`` the blend
@@ -109,8 +109,18 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     blend, second blend, :class:`cq_vrfillet.mitres.TracedMitre`): a join whose edge is
     the traced mitre, its sides meeting as it says.  ``corners``: where three blends end
     on a sphere (:class:`cq_vrfillet.mitres.SphereCorner`): a join of three whose edges
-    are the sphere's arcs, through their own vertices, the sphere's piece a new face."""
+    are the sphere's arcs, through their own vertices, the sphere's piece a new face.
+    ``setbacks``: the mitres among ``mitres`` whose radii differ
+    (:class:`cq_vrfillet.mitres.Setback`): the short blend's far side ends at the
+    mitre's end, the long one's on the third edge (shortened to it), and the long
+    blend's cut goes between the two, in the short one's far face and at the long
+    one's end beside the mitre."""
     table = adjacency(shape)
+    # at a setback: the short blend's far side, its β at the mitre's end, the setback
+    set_back = {}
+    for setback in setbacks:
+        far = 1 - setback.mitre.touching[0]
+        set_back[hash(setback.vertex)] = ((setback.short, far), setback.mitre.betas[0][far], setback)
     # an open chain's ends: where its cut curve crosses the blend's two sides, by vertex
     # (the end, its cut's β on P and Q, the cut, whether it runs from P, the cap's sides there)
     end_at: Dict[int, Tuple[object, Tuple[float, float], TopoDS_Edge, bool, List[TopoDS_Edge]]] = {}
@@ -124,7 +134,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     if joins is None:
         return None
     join_at = {key: dict(pair) for key, pair in joins.items()}  # a join's vertex key: {blend: its end's β on P, Q}
-    meets = _meeting_sides(joins, mitres, corners)
+    meets = _meeting_sides(joins, mitres, corners, set_back)
     # each blend has two ends (an open chain's ends or joins), or none and its own seam
     ended = [0] * len(blends)
     for b in [end.blend for end in ends] + [b for pair in joins.values() for b, _ in pair]:
@@ -170,7 +180,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
     T._give_planar_pcurves(base, tools)
 
     inserts: Dict[Tuple[int, int], tuple] = {}  # (edge key, vertex key): a cap's side to put in there
-    planned = _plan(base, owner_of, sides_of, blends, end_at, join_at, tol, inserts)
+    planned = _plan(base, owner_of, sides_of, blends, end_at, join_at, tol, inserts, set_back)
     if planned is None:
         return None
     plans, breaks, shorten = planned
@@ -208,7 +218,23 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         if corner.arc is None or not _give_pcurve_on(corner.arc, cut, end.face):
             return None
     side_edges: Dict[Tuple[int, int], TopoDS_Edge] = {}  # (edge key, vertex key): the side, from the vertex
+    # the same for a setback's cut, from the foot: the face it goes into (the short blend's far one), the edge
+    setback_edges: Dict[Tuple[int, int], Tuple[int, TopoDS_Edge]] = {}
+    setback_cuts: Dict[int, Tuple[int, TopoDS_Edge]] = {}  # by vertex key: the long blend, its cut there
     for (edge_key, vertex_key), (side, beta, template) in inserts.items():
+        if vertex_key in set_back:
+            setback = set_back[vertex_key][2]
+            far = 1 - setback.mitre.touching[1]
+            made = _side_edge(setback.cut, pieces[(setback.long, far)].vertex_at(setback.mitre.betas[1][far]),
+                              pieces[side].vertex_at(beta), tol)
+            if made is None or not _give_pcurve_from(made, setback.cut, blends[setback.long].surface):
+                return None
+            into = next((key for key, found in sides_of.items() if side in found), None)
+            if into is None:
+                return None
+            setback_edges[(edge_key, vertex_key)] = (into, made)
+            setback_cuts[vertex_key] = (setback.long, made)
+            continue
         end = end_at[vertex_key][0]
         made = _side_edge(template, TopoDS.Vertex_s(end.vertex.Oriented(TopAbs_FORWARD)),
                           pieces[side].vertex_at(beta), tol)
@@ -217,7 +243,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         side_edges[(edge_key, vertex_key)] = made
     # a cap's side across a curved base face (a half boss's cylinder, up from the plate's
     # top to the blend) needs its pcurve there, as the linkages got theirs
-    T._give_pcurves(base, list(side_edges.values()), tol)
+    T._give_pcurves(base, list(side_edges.values()) + [edge for _, edge in setback_edges.values()], tol)
     shortened, cut_off = {}, {}
     for key, (edge, moved) in shorten.items():
         new = _shortened(edge, {v: pieces[s].vertex_at(beta) for v, (s, beta, t, gap) in moved.items()},
@@ -230,14 +256,15 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
 
     new_faces, strips = [], []
     for face, wires in plans:
-        rebuilt = _rebuilt_face(face, wires, pieces, shortened, cut_off, side_edges)
+        rebuilt = _rebuilt_face(face, wires, pieces, shortened, cut_off, side_edges,
+                                {key: edge for key, (into, edge) in setback_edges.items() if into == hash(face)})
         if rebuilt is None:
             return None
         new_faces.append((face, rebuilt[0]))
         strips.append(rebuilt[1])
     made = _bounded_blends(blends, pieces, ends, end_at, arcs_of, joins, join_at, ended, tol,
                            {hash(vertex): traced for vertex, _, _, traced in mitres},
-                           {hash(corner.vertex): corner for corner in corners})
+                           {hash(corner.vertex): corner for corner in corners}, setback_cuts)
     if made is None:
         return None
     blend_faces, join_edges = made
@@ -284,13 +311,16 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
 
 def _bounded_blends(blends, pieces: Dict[Side, "_Pieces"], ends, end_at: dict, arcs_of: dict, joins: dict,
                     join_at: dict, ended: List[int], tol: float, mitred: Optional[dict] = None,
-                    cornered: Optional[dict] = None) -> Optional[Tuple[List[TopoDS_Face], List[TopoDS_Edge]]]:
+                    cornered: Optional[dict] = None, setback_cuts: Optional[dict] = None
+                    ) -> Optional[Tuple[List[TopoDS_Face], List[TopoDS_Edge]]]:
     """Each blend's face, bounded by its linkage pieces and, at each end, its cut curve or
     its edge at a join (the cross section it shares with the next blend, the traced mitre
     of ``mitred``, or its arc on a sphere of ``cornered``, by vertex key; the lower β
-    first), or its own seam; with the joins' edges (their pcurves exact).  None where an
-    edge or a face cannot be made."""
-    mitred, cornered = mitred or {}, cornered or {}
+    first), or its own seam; with the joins' edges (their pcurves exact).  At a setback
+    (``setback_cuts``: by vertex key, the long blend and its cut there, from the foot)
+    the long blend's end is the mitre and then its cut.  None where an edge or a face
+    cannot be made."""
+    mitred, cornered, setback_cuts = mitred or {}, cornered or {}, setback_cuts or {}
     edge_of = {}  # (a join's vertex key, blend): the blend's edge there
     from_p = {}  # (a join's vertex key, blend): whether that edge runs from the blend's P side
     for key, entries in joins.items():
@@ -312,6 +342,9 @@ def _bounded_blends(blends, pieces: Dict[Side, "_Pieces"], ends, end_at: dict, a
         if made is None:
             return None
         edge_of[key, a] = edge_of[key, b] = made
+        if key in setback_cuts:  # the long blend: from the shared face along the mitre, then its cut to its far side
+            long, cut = setback_cuts[key]
+            edge_of[key, long] = (made, TopoDS.Edge_s(cut.Reversed()))
     blend_faces = []
     for b, blend in enumerate(blends):
         p_side, q_side = pieces[(b, 0)], pieces[(b, 1)]
@@ -331,4 +364,5 @@ def _bounded_blends(blends, pieces: Dict[Side, "_Pieces"], ends, end_at: dict, a
         if made is None:
             return None
         blend_faces.append(made)
-    return blend_faces, list({hash(edge): edge for edge in edge_of.values()}.values())
+    joins_made = [edge for edge in edge_of.values() if not isinstance(edge, tuple)]
+    return blend_faces, list({hash(edge): edge for edge in joins_made}.values())

@@ -26,8 +26,8 @@ from .plan import Side, _Corner, _Run, _ordered_edges
 
 
 def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shortened: Dict[int, TopoDS_Edge],
-                  cut_off: Dict[int, Dict[int, TopoDS_Edge]], side_edges: Optional[dict] = None
-                  ) -> Optional[Tuple[TopoDS_Face, TopoDS_Face]]:
+                  cut_off: Dict[int, Dict[int, TopoDS_Edge]], side_edges: Optional[dict] = None,
+                  setback_edges: Optional[dict] = None) -> Optional[Tuple[TopoDS_Face, TopoDS_Face]]:
     """The face on its own surface with its changed wires rebuilt: each run replaced by
     the linkage pieces between its crossings (with their pcurves on the face, moved by
     whole periods into the face's parameter box), the edges beside runs shortened.
@@ -38,33 +38,43 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
     is the old face's less the new one's, without the unchanged wires (a plate's 90)
     and without the cancellation of two large shares of a face far from the reference
     point (3 rims of 11752.stp: 1.7e-5 of the change from whole faces by OCCT's rule,
-    where trimmed cylinders get no closed form)."""
+    where trimmed cylinders get no closed form).
+
+    ``side_edges`` and ``setback_edges``, by (edge key, vertex key): an edge that goes in
+    between a run's linkage pieces and the edge beside it at that vertex, from that
+    edge's end: a cap's side (the edge kept whole), or a setback mitre's long blend's
+    cut (the edge, the third one, shortened to the cut's foot)."""
     builder = BRep_Builder()
     location = TopLoc_Location()
     surface = BRep_Tool.Surface_s(face, location)
     face_key = hash(face)  # as the pieces know it
     orientation, face = face.Orientation(), TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))
-    side_edges = side_edges or {}
+    side_edges, setback_edges = side_edges or {}, setback_edges or {}
 
     def into(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> Optional[TopoDS_Edge]:
-        """A cap's side put in where ``edge`` meets ``vertex``, running away from it."""
-        made = side_edges.get((hash(edge), hash(vertex)))
+        """A cap's side or a setback's cut put in where ``edge`` meets ``vertex``, running
+        away from ``edge``'s end."""
+        made = side_edges.get((hash(edge), hash(vertex)), setback_edges.get((hash(edge), hash(vertex))))
         return None if made is None else TopoDS.Edge_s(made)
 
-    def tail(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> TopoDS_Edge:
-        """What the change takes beside ``edge`` up to ``vertex``, running towards it: the
-        piece cut off, or a cap's side."""
-        side = into(edge, vertex)
-        if side is not None:
-            return TopoDS.Edge_s(side.Reversed())
+    def piece_off(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> TopoDS_Edge:
         return TopoDS.Edge_s(cut_off[hash(edge)][hash(vertex)].Oriented(edge.Orientation()))
 
-    def head(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> TopoDS_Edge:
+    def tail(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> List[TopoDS_Edge]:
+        """What the change takes beside ``edge`` up to ``vertex``, running towards it: the
+        piece cut off, a cap's side, or a setback's cut and then the piece cut off."""
+        side = into(edge, vertex)
+        if side is None:
+            return [piece_off(edge, vertex)]
+        back = TopoDS.Edge_s(side.Reversed())
+        return [back, piece_off(edge, vertex)] if (hash(edge), hash(vertex)) in setback_edges else [back]
+
+    def head(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> List[TopoDS_Edge]:
         """The same from ``vertex`` along ``edge``, running away from it."""
         side = into(edge, vertex)
-        if side is not None:
-            return side
-        return TopoDS.Edge_s(cut_off[hash(edge)][hash(vertex)].Oriented(edge.Orientation()))
+        if side is None:
+            return [piece_off(edge, vertex)]
+        return [piece_off(edge, vertex), side] if (hash(edge), hash(vertex)) in setback_edges else [side]
 
     new, strip = TopoDS_Face(), TopoDS_Face()
     builder.MakeFace(new, surface, location, BRep_Tool.Tolerance_s(face))
@@ -113,8 +123,8 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
                         side = into(corner.after, corner.vertex)
                         if side is not None:  # ``after`` kept: back along the cap's side to the vertex
                             loop.append(TopoDS.Edge_s(side.Reversed()))
-                        strip_loops.append([tail(corner.before, corner.vertex), head(corner.after, corner.vertex),
-                                            TopoDS.Edge_s(arc.Reversed())])
+                        strip_loops.append(tail(corner.before, corner.vertex) + head(corner.after, corner.vertex) +
+                                           [TopoDS.Edge_s(arc.Reversed())])
                 elif id(run) not in done:
                     done.add(id(run))
                     side = pieces[run.side]
@@ -133,7 +143,7 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
                     first = next(r for r in runs if r.group == run.group)
                     if first.before is None:
                         return None
-                    strip_loops.append([tail(first.before, first.start)] + chain_edges + [head(run.after, run.end)]
+                    strip_loops.append(tail(first.before, first.start) + chain_edges + head(run.after, run.end)
                                        + [TopoDS.Edge_s(e.Reversed()) for e in reversed(linkage)])
         periods = _periods(face)
         for edge in loop:  # each piece's pcurve on this face

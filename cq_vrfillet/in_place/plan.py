@@ -29,11 +29,13 @@ Side = Tuple[int, int]  # (blend, 0 for its P side or 1 for its Q side)
 
 
 def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[int, set], blends, end_at: dict,
-          join_at: dict, tol: float, inserts: dict):
+          join_at: dict, tol: float, inserts: dict, set_back: Optional[dict] = None):
     """For each base face its wires, each with its runs of chain edges (None where none),
     the breaks of each linkage where it crosses the edges beside a run, and for each such
     edge where its ends move: (plans, breaks, shorten), or None where a wire holds runs of
-    two blends side by side or a crossing is missing."""
+    two blends side by side or a crossing is missing.  ``set_back``: by vertex key, the
+    short blend's far side at a setback mitre (:class:`cq_vrfillet.mitres.Setback`) and
+    its β at the mitre's end (see :func:`_register`)."""
     plans = []  # (face, [(wire, runs or None when the wire is unchanged)])
     breaks: Dict[Side, List[float]] = {}
     # an edge beside a run: (the edge, {vertex key: (side, β, t on the edge, gap)})
@@ -58,7 +60,7 @@ def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[
                             breaks.setdefault(run.side, []).append(run.betas[k])
                         continue
                     beta = _register(blends, run.side, neighbour, vertex, end_at, join_at, tol, breaks, shorten,
-                                     inserts)
+                                     inserts, set_back)
                     if beta is None:
                         return None
                     run.betas[k] = beta
@@ -174,18 +176,21 @@ def _end_distances(surface, point: np.ndarray) -> Tuple[float, float]:
                  for column in (1, surface.NbVPoles()))
 
 
-def _meeting_sides(joins: dict, mitres: Sequence = (), corners: Sequence = ()) -> Dict[int, List[Tuple[Side, Side]]]:
+def _meeting_sides(joins: dict, mitres: Sequence = (), corners: Sequence = (), set_back: Optional[dict] = None
+                   ) -> Dict[int, List[Tuple[Side, Side]]]:
     """At each join, the sides of its blends that meet at one vertex, in pairs.  At a cross
     section P meets P and Q meets Q; at a mitre the two sides on the shared face meet
-    where their linkages cross, the other two on the third edge; at a sphere corner the
-    two sides on each of its three faces, where the ball touches it."""
+    where their linkages cross, the other two on the third edge (but at a setback, whose
+    vertex keys ``set_back`` holds: those end apart); at a sphere corner the two sides on
+    each of its three faces, where the ball touches it."""
     meets: Dict[int, List[Tuple[Side, Side]]] = {}
     for key, entries in joins.items():
         (a, _), (b, _) = entries[:2]
         meets[key] = [((a, 0), (b, 0)), ((a, 1), (b, 1))]
     for vertex, first, second, traced in mitres:
         a, b = traced.touching
-        meets[hash(vertex)] = [((first, a), (second, b)), ((first, 1 - a), (second, 1 - b))]
+        meets[hash(vertex)] = [((first, a), (second, b))] + \
+            ([] if set_back and hash(vertex) in set_back else [((first, 1 - a), (second, 1 - b))])
     for corner in corners:
         meets[hash(corner.vertex)] = [(one, other) for one, other, _ in corner.meets]
     return meets
@@ -345,12 +350,21 @@ def _extremal_crossing(curve, b0: float, b1: float, other, t0: float, t1: float,
 
 
 def _register(blends, side: Side, neighbour: TopoDS_Edge, vertex: TopoDS_Vertex, end_at: dict, join_at: dict,
-              tol: float, breaks: Dict[Side, List[float]], shorten: dict, inserts: dict) -> Optional[float]:
+              tol: float, breaks: Dict[Side, List[float]], shorten: dict, inserts: dict,
+              set_back: Optional[dict] = None) -> Optional[float]:
     """Where the linkage on ``side`` crosses ``neighbour`` near ``vertex``, noted as a break
     of the linkage and as the new end of ``neighbour`` there; its β, or None.  At an open
     chain's end vertex the crossing is where the end's cut curve meets the blend's side
-    (exact on a plane), the edge's parameter there by projection."""
+    (exact on a plane), the edge's parameter there by projection.  At a setback mitre the
+    short blend's far side ends where the mitre does, off ``neighbour`` (the third edge,
+    which the long blend's side shortens): the break only, and the long blend's cut
+    noted in ``inserts`` to go between the two."""
     b, alpha = side
+    if set_back and hash(vertex) in set_back and set_back[hash(vertex)][0] == side:
+        beta = set_back[hash(vertex)][1]
+        breaks.setdefault(side, []).append(beta)
+        inserts[(hash(neighbour), hash(vertex))] = (side, beta, None)
+        return beta
     if hash(vertex) in end_at:
         beta = end_at[hash(vertex)][1][alpha]
         crossing = _end_crossing(blends[b], alpha, neighbour, beta, tol)
