@@ -223,6 +223,31 @@ def test_corners_whose_contact_curves_part_set_the_mitre_back(make, pick, law, e
     assert _inside_distance(ours, theirs) <= 1e-6
 
 
+def test_a_chain_across_faces_may_end_in_setback_mitres(monkeypatch):
+    """A wedge whose two front slanted edges are rounded (elliptic arcs on its top face):
+    the top loop is one chain across faces (line, arc, slanted line at each side, the
+    front line between) that meets the back edge at two corners where the top face
+    meets a slanted side and the back at different angles: two setback mitres, put in
+    place with the chain's joins.  Valid, tangent and the law kept, one blend an edge
+    (six; OCCT's fillet makes seven faces of them, three B-splines along the arcs); the
+    volume within 0.2 % of OCCT's, whose blends along elliptic arcs are its own
+    approximations (2.5e-3 from ours, as on one arc alone, with no corner)."""
+    from cq_vrfillet import in_place
+
+    wedge = cq.Workplane("XZ").polyline([(0, 0), (16, 0), (12, 6), (2, 6)]).close().extrude(-10)
+    rounded = wedge.edges(cq.selectors.BoxSelector((-1, -0.1, 0.1), (17, 0.1, 5.9))).fillet(1.5)
+    taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
+    law = laws.constant(0.6)
+    ours = rounded.faces(">Z").edges().vrfillet(law).val()
+    assert taken and all(made is not None for made in taken)
+    assert ours.isValid() and len(blend_faces(ours)) == 6
+    report = continuity(ours)
+    assert report.ok and [r.law_name for r in report.law_residuals] == [law.name] * 6
+    theirs = rounded.faces(">Z").edges().fillet(0.6).val()
+    before = volume(rounded.findSolid().wrapped)
+    assert volume(ours.wrapped) - before == pytest.approx(volume(theirs.wrapped) - before, rel=2e-3)
+
+
 def test_a_mitre_at_a_nearly_flush_corner_is_refused_before_the_sweep():
     """Two top edges meeting at a corner of 175.4° (the side faces nearly flush): their
     blends cross at 3.2° in the middle of the mitre and at 4.6° at its end, a crease
