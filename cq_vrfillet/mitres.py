@@ -561,25 +561,31 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     tools += [setback.cut for setback in setbacks]
     corners = []  # an open end's vertex and cut: the end face's corner between them goes
     ends = []
+    uncovered = []  # the ends whose end face does not cover the corner: a cap fills it, in place only
+    end_sides: dict = {}  # there, by vertex key: the cap's sides across a base face, if any
     at_ends = [(vertex, T.chain_end(shape, chain, vertex)) for vertex in T.chain_end_vertices(chain)]
-    for vertex, (k, _, _) in at_ends:
+    for vertex, (k, own, _) in at_ends:
         end = T.open_end(shape, at_ends, vertex, owners[k], blends[owners[k]], tol, where)
         ends.append(end)
         if not end.covered:
-            point = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
-            raise CornerError(f"{where}: the end face at {point} does not cover the blend's corner there, and a cap "
-                              f"beside a mitre is not supported yet; fillet the edges in separate calls")
+            uncovered.append(vertex)
+            end_sides[hash(vertex)] = T._missing_cap_sides(shape, end.face, vertex, list(end.cut), own, tol, where)
         tools += end.cut
         cuts[owners[k]].append(list(end.cut))
         corners.append((vertex, end.cut))
     if T.IN_PLACE and exact_arcs and all(traced is not None for *_, traced in mitred) and \
             all(len(cut) == 1 for _, cut in corners):
         made = in_place.insert_in_place(shape, chain, blends, owners, np.asarray(inside_points[0], dtype=float), tol,
-                                        ends, {}, points=inside_points, mitres=mitred, corners=spheres,
+                                        ends, end_sides, points=inside_points, mitres=mitred, corners=spheres,
                                         setbacks=setbacks)
         if made is not None:
             log.debug("%s: %d blends in %d mitres put in place", where, len(blends), len(mitres))
             return made
+    if uncovered:
+        point = np.round(BRep_Tool.Pnt_s(uncovered[0]).Coord(), 6).tolist()
+        raise CornerError(f"{where}: the end face at {point} does not cover the blend's corner there, and a cap "
+                          f"beside a mitre could not be put in with the faces around it rebuilt (no other way is "
+                          f"supported yet); fillet the edges in separate calls")
     if in_place_only:
         raise CornerError(f"{where}: the blends of a chain across faces that ends in a mitre could not be put in "
                           f"with the faces around them rebuilt, and no other way is supported yet; fillet the "

@@ -248,6 +248,28 @@ def test_a_chain_across_faces_may_end_in_setback_mitres(monkeypatch):
     assert volume(ours.wrapped) - before == pytest.approx(volume(theirs.wrapped) - before, rel=2e-3)
 
 
+@pytest.mark.parametrize("law", [laws.constant(0.6), laws.chord(1.0)], ids=["constant", "chord"])
+def test_a_mitre_beside_an_end_whose_face_needs_a_cap(law, monkeypatch):
+    """An L-shaped prism's top edges along x = 8 and along the inner side y = 3: they
+    meet in a mitre at (8, 3), and the inner one ends at the reflex corner (4, 3), whose
+    end face (the inner side x = 4) does not cover the blend's corner, so that face grows
+    over it (a cap).  Put in place with the mitre (before, CornerError); like OCCT's
+    fillet of the same edges: the same faces, the volume to 1e-8 (2e-10 and 4e-10 of the
+    change measured), our blends on OCCT's cylinders to 1e-6, tangent, the law kept."""
+    from cq_vrfillet import in_place
+
+    def pick():
+        part = _l_prism()
+        return part.edges(cq.selectors.BoxSelector((7.9, 0.1, 2.9), (8.1, 2.9, 3.1))).add(
+            part.edges(cq.selectors.BoxSelector((4.1, 2.9, 2.9), (7.9, 3.1, 3.1))))
+
+    assert len(pick().vals()) == 2
+    taken = recorded_returns(monkeypatch, in_place, "insert_in_place")
+    ours = pick().vrfillet(law).val()
+    assert taken and all(made is not None for made in taken)
+    _assert_like_occt(ours, pick().fillet(float(law(RIGHT))).val(), law, 2)
+
+
 def test_a_mitre_at_a_nearly_flush_corner_is_refused_before_the_sweep():
     """Two top edges meeting at a corner of 175.4° (the side faces nearly flush): their
     blends cross at 3.2° in the middle of the mitre and at 4.6° at its end, a crease
