@@ -181,14 +181,12 @@ class TracedMitre:
     (``betas``), the blend's side on the shared face (``touching``: 0 for P, 1 for Q),
     and whether the edge runs from the blend's P side (``from_p``)."""
 
-    __slots__ = ("edge", "end", "surfaces", "betas", "touching", "from_p", "end_alpha")
+    __slots__ = ("edge", "end", "surfaces", "betas", "touching", "from_p")
 
-    def __init__(self, edge: TopoDS_Edge, end: np.ndarray, surfaces: Tuple, betas: Tuple, touching: Tuple[int, int],
-                 end_alpha: Optional[float] = None) -> None:
+    def __init__(self, edge: TopoDS_Edge, end: np.ndarray, surfaces: Tuple, betas: Tuple, touching: Tuple[int, int]
+                 ) -> None:
         self.edge, self.end, self.surfaces, self.betas, self.touching = edge, end, surfaces, betas, touching
         self.from_p = (touching[0] == 0, touching[1] == 0)
-        #: the second blend's α at the mitre's end: its far side's (1 or 0), or inside it for a setback
-        self.end_alpha = float(1 - touching[1]) if end_alpha is None else float(end_alpha)
 
 
 class SphereCorner:
@@ -367,8 +365,7 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
     at_f = found[-1]
     first_betas = (float(at_x[0]), float(at_f[0])) if a == 0.0 else (float(at_f[0]), float(at_x[0]))
     second_betas = (float(at_x[2]), float(at_f[2])) if b == 0.0 else (float(at_f[2]), float(at_x[2]))
-    return TracedMitre(edge, points[-1], (first, second), (first_betas, second_betas), (int(a), int(b)),
-                       float(at_f[1]))
+    return TracedMitre(edge, points[-1], (first, second), (first_betas, second_betas), (int(a), int(b)))
 
 
 def _feet_apart(third: TopoDS_Edge, first, second) -> float:
@@ -532,7 +529,7 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     patches: List[TopoDS_Face] = []  # the corners' spheres
     exact_arcs = True  # every sphere's arcs with their pcurves on it (else the split's, sharpened)
     mitred = []  # each mitre as (vertex, first blend, second blend, its TracedMitre or None)
-    setbacks: List[Setback] = []  # the mitres whose radii differ (traced, but not put in place)
+    setbacks: List[Setback] = []  # the mitres set back (their contact curves reach the third edge apart)
     spheres: List[SphereCorner] = []
     for mitre in mitres:
         if len(mitre.blends) == 3:
@@ -546,12 +543,11 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
         edges, traced, setback = _mitre_edges(shape, blends, chain, owners, mitre, tol, where)
         if setback is None:
             mitred.append((mitre.vertex, mitre.first, mitre.second, traced))
-        else:  # traced across the short blend: that one first
-            mitred.append((mitre.vertex, setback.short, setback.long, setback.mitre))
-        if setback is None:
             cuts[mitre.first].append(edges)
             cuts[mitre.second].append(edges)
-        else:  # the short blend ends at the mitre, the long one at the mitre and its cut on from there
+        else:  # traced across the short blend (that one first), which ends at the mitre; the long
+            # one ends at the mitre and its cut on from there
+            mitred.append((mitre.vertex, setback.short, setback.long, setback.mitre))
             cuts[setback.short].append(edges)
             cuts[setback.long].append(edges + [setback.cut])
             setbacks.append(setback)

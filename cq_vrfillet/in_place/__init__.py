@@ -38,7 +38,12 @@ Blends that meet in a mitre at a corner of three faces (:mod:`cq_vrfillet.mitres
 joined the same way: on the shared face their linkage pieces share the vertex where the
 linkages cross, on the two other faces the vertex where they meet on the third edge
 (which is shortened to it), and the join's edge is the traced mitre, with its pcurves on
-both blends; each blend meets it at its own β on each side.  Three blends ending on a
+both blends; each blend meets it at its own β on each side.  A setback mitre (the two
+blends' contact curves reach the third edge apart, :class:`cq_vrfillet.mitres.Setback`)
+is such a join whose far sides do not meet: the short blend's ends where the mitre does,
+the long blend's on the third edge (shortened to it), and the long blend's cut between
+the two goes into the short blend's far face after the third edge, and ends the long
+blend beside the mitre.  Three blends ending on a
 corner's sphere make a join of three: on each of the corner's faces two linkage pieces
 share the vertex where the ball touches it (the sphere's arcs' own), each blend ends at
 its arc, and the sphere's piece is a new face.
