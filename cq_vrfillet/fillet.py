@@ -44,7 +44,7 @@ from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface, forget_curves
 from .pcurves import faces_of_edge_among
-from .mitres import Junction, insert_mitred_blends, mitre_possible, sphere_corner_possible
+from .mitres import Junction, insert_mitred_blends, mitre_possible, rolled_first, sphere_corner_possible
 from .records import record_law
 from .revolved import RingCurves, arc_spine, common_axis, ring_curves, ring_spine
 from .spine import _angle_between, ball_curvature_ratio, spine_system, spine_tangent
@@ -410,6 +410,10 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             where = _where([k], topo_edges, indices)[1]
             p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
             raise SelectionError(f"{where}: edge at {p} bounds {count} face(s) of the shape; a fillet needs exactly two")
+    first, corners = rolled_first(solid, topo_edges, law, tol)
+    if first:  # corners whose radii differ: those edges first, the others' blends rolling round theirs
+        return _fillet_rolled(solid, topo_edges, indices, first, corners, law, kind, tol, margin, records,
+                              user_options)
     chains, mitres = _chains(solid, topo_edges, indices)
     chains = _one_chain_a_loop(solid, chains, topo_edges)
     current = solid
@@ -443,6 +447,62 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     record_law(_check_blend_continuity(current, tol, solid), law)  # continuity() measures its residual
     log.debug("vr_fillet: %d chain(s) filleted", len(chains))
     return current
+
+
+def _fillet_rolled(solid: TopoDS_Shape, topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int],
+                   first: Sequence[int], corners: Sequence[Tuple[np.ndarray, int, float, float]], law: RadiusLaw,
+                   kind: str, tol: float, margin: Optional[float], records: Optional[List[BlendRecord]],
+                   options: dict) -> TopoDS_Shape:
+    """The edges ``first`` (:func:`cq_vrfillet.mitres.rolled_first`) filleted, then the
+    others on that solid: each a :func:`vr_fillet` call of its own, checked as any is.
+    The others' edges are found again shortened by the first blends
+    (:func:`_shortened_image`), and each one's tangent chain completes through the arcs
+    where those blends meet the faces (a prism's top loop through its rounded corners).
+    ``records`` get the caller's edge indices back where the second call's edge is one
+    of the caller's (an arc it added keeps the index it has in the first result), and
+    come in the caller's order.  An error of either call says which corner made the
+    order (``corners``, from ``rolled_first``), keeping its type."""
+    rest = [i for i in range(len(topo_edges)) if i not in set(first)]
+    point, odd, radius, others = corners[0]
+    more = f" (and {len(corners) - 1} more such corners)" if len(corners) > 1 else ""
+    many = len(first) > 1
+    said = (f"at the corner at {np.round(point, 6).tolist()}{more} edge {indices[odd]}'s radius is {radius:.6g} and "
+            f"its two neighbours' {others:.6g}, so no sphere closes it: the edge{'s' if many else ''} of the other "
+            f"radius went first, for the others to roll round {'their blends' if many else 'its blend'}, and then "
+            f"(edge numbers of the solid that step made)")
+    made: List[BlendRecord] = []
+    then: List[BlendRecord] = []
+    try:
+        current = vr_fillet(solid, [topo_edges[i] for i in first], law, kind, tol, margin=margin, records=made,
+                            **options)
+        images = [_shortened_image(current, topo_edges[i], tol) for i in rest]
+        back = {_edge_index(current, image): indices[i] for image, i in zip(images, rest)}
+        result = vr_fillet(current, images, law, kind, tol, margin=margin, records=then, **options)
+    except VRFilletError as exc:
+        _prefix(exc, said)
+        raise
+    if records is not None:  # in the caller's order, the arcs the second call added last
+        position = {index: k for k, index in enumerate(indices)}
+        records += sorted(made + [dataclasses.replace(r, edge_index=back.get(r.edge_index, r.edge_index))
+                                  for r in then], key=lambda r: position.get(r.edge_index, len(indices)))
+    return result
+
+
+def _shortened_image(solid: TopoDS_Shape, original: TopoDS_Edge, tol: float) -> TopoDS_Edge:
+    """The edge of a solid that is what an earlier blend left of ``original``: the
+    original itself, or an edge through its middle whose ends lie on it (shortened at
+    one end or both)."""
+    table = adjacency(solid)
+    if table.edge_index(original) >= 0:
+        return original
+    mid = point_vertex(edge_point_and_tangent(original, 0.5)[0])
+    reach = max(10.0 * tol, 1e-7)
+    for candidate in subshapes(solid, TopAbs_EDGE):
+        if distance(candidate, mid) < reach and \
+                all(distance(original, vertex) < reach for vertex in subshapes(candidate, TopAbs_VERTEX)):
+            return TopoDS.Edge_s(candidate)
+    raise TopologyError("an edge was consumed by the blends made before it in the same call (of the edges whose "
+                        "radius differs at a corner); fillet it in a call of its own, or with a smaller law")
 
 
 @dataclass(frozen=True)

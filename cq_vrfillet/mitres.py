@@ -54,7 +54,7 @@ from OCP.BRepPrimAPI import BRepPrimAPI_MakeSphere
 from OCP.Geom import Geom_Plane, Geom_SphericalSurface
 from OCP.Geom2d import Geom2d_Line
 from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
-from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_SHELL, TopAbs_VERTEX
+from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_REVERSED, TopAbs_SHELL, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
 from OCP.TopTools import TopTools_IndexedMapOfShape
@@ -66,12 +66,13 @@ from . import topology as T
 from .brep import compound, subshapes
 from .check import DEFAULT_TANGENT_ANGLE
 from .cuts import _cut_edges, surface_crossings
-from .errors import CornerError
+from .errors import CornerError, VRFilletError
 from .occt_geometry import geom2d_curve, geom_curve
 from .surfaces.occt import from_face
 from .volumes import volume
 
-__all__ = ["Junction", "SphereCorner", "TracedMitre", "mitre_possible", "sphere_corner_possible", "insert_mitred_blends"]
+__all__ = ["Junction", "SphereCorner", "TracedMitre", "Setback", "mitre_possible", "sphere_corner_possible",
+           "rolled_first", "insert_mitred_blends"]
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -100,6 +101,54 @@ def sphere_corner_possible(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> bool:
     faces = T.faces_at_vertex(solid, vertex)
     return len(T.edges_at_vertex(solid, vertex)) == 3 and len(faces) == 3 and \
         all(isinstance(BRep_Tool.Surface_s(face), Geom_Plane) for face in faces)
+
+
+def rolled_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], law, tol: float
+                 ) -> Tuple[List[int], List[Tuple[np.ndarray, int, float, float]]]:
+    """The selected edges to fillet before the others, so that the others' blends roll
+    round theirs: at a corner of three planes whose three selected edges' radii are not
+    one (:func:`sphere_corner_possible`, the radius law(θ) of each edge, θ the angle
+    between its two planes' normals) but two of them are, the edge of the other radius
+    (a pentagonal prism's vertical edge, at 108°, among its top and bottom ones at 90°).
+    Its blend made first, the two others at the corner are a chain across faces round
+    it (a line, the arc where the blend meets their common face, a line), as OCCT's
+    fillet of the three edges with those radii makes them (tori round the first blend).
+    Where all three radii differ, none: the sphere corner names them.  Returns those
+    edges' indices, and each such corner as (its point, the odd edge's index, its radius,
+    the two others')."""
+    at_vertex: dict = {}
+    for k, edge in enumerate(edges):
+        for vertex in subshapes(edge, TopAbs_VERTEX):
+            at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(k)
+    first, corners = set(), []
+    normals: dict = {}  # by face key: its plane's unit normal, out of the solid
+
+    def normal(face: TopoDS_Face) -> np.ndarray:
+        if hash(face) not in normals:
+            direction = np.array(BRep_Tool.Surface_s(face).Position().Direction().Coord())
+            normals[hash(face)] = -direction if face.Orientation() == TopAbs_REVERSED else direction
+        return normals[hash(face)]
+
+    for vertex, there in at_vertex.values():
+        if len(there) != 3 or not sphere_corner_possible(solid, vertex):
+            continue
+        radii = {}
+        for k in there:
+            n1, n2 = (normal(face) for face in T.faces_of_edge(solid, edges[k]))
+            theta = math.acos(max(-1.0, min(1.0, float(n1 @ n2))))
+            try:
+                radii[k] = float(law(theta))
+            except VRFilletError:
+                break
+        else:
+            apart = max(10.0 * tol, 1e-6) * max(1.0, max(radii.values()))
+            odd = [k for k in there if all(abs(radii[k] - radii[j]) > apart for j in there if j != k)]
+            if len(odd) == 1 and max(radii.values()) - min(radii.values()) > apart:
+                pair = [radii[k] for k in there if k != odd[0]]
+                if abs(pair[0] - pair[1]) <= apart:
+                    first.add(odd[0])
+                    corners.append((np.array(BRep_Tool.Pnt_s(vertex).Coord()), odd[0], radii[odd[0]], pair[0]))
+    return sorted(first), corners
 
 
 def mitre_possible(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: TopoDS_Vertex) -> bool:

@@ -1,6 +1,6 @@
 """Corners: blends that meet in mitres and on spheres, against OCCT's fillet of the same edges.
 
-Seven parts, each filleted in one ``vrfillet`` call:
+Eight parts, each filleted in one ``vrfillet`` call:
 
 - a box's top loop (``box.edges(">Z")``) with ``chord(3.0)``: at each corner the two top
   edges' blends cross along a mitre, the vertical edge there stays sharp;
@@ -20,17 +20,21 @@ Seven parts, each filleted in one ``vrfillet`` call:
   there and along its cut by the narrower one's far face);
 - a pentagonal prism's vertical edge and the bottom edge beside it with
   ``arc_length(1.5)``: 108° and 90°, so two radii (1.19 and 0.95) at one corner, again a
-  setback.
+  setback;
+- every edge of that prism with ``chord(1.5)``: at each corner the vertical edge's radius
+  (1.28) is not the top and bottom edges' (1.06), so no sphere closes it; the vertical
+  edges go first and the top and bottom loops roll round their blends (tori, as OCCT's).
 
 Every selected edge of the first five is at 90°, or the law is constant, so OCCT's fillet
-of the same edges with the radius law(π/2) is the reference volume; for the last, OCCT's
-fillet with each edge's own radius law(θ).  The results are written to STEP
+of the same edges with the radius law(π/2) is the reference volume; for the last two,
+OCCT's fillet with each edge's own radius law(θ).  The results are written to STEP
 with each blend face named by its law (``vr.export_step``) and read back
 (``vr.import_step``), and the continuity check measures the laws on the faces read back.
 
 Writes ``out/corners_lid.step``, ``out/corners_box.step``, ``out/corners_prism.step``,
 ``out/corners_shaft.step``, ``out/corners_rounded.step``, ``out/corners_wedge.step``,
-``out/corners_setback.step``, ``out/corners.png`` and ``out/corners.json``.
+``out/corners_setback.step``, ``out/corners_rolled.step``, ``out/corners.png`` and
+``out/corners.json``.
 
 Run: ``python examples/corners.py`` (``make demo`` does).
 """
@@ -69,9 +73,11 @@ PARTS = [
     ("prism corner, 108° and 90°, setback", "corners_setback", lambda: cq.Workplane().polygon(5, 16).extrude(5),
      lambda wp: wp.edges(cq.selectors.BoxSelector((7.0, -0.1, 0.1), (8.1, 0.1, 4.9))).add(
          wp.edges(cq.selectors.BoxSelector((4.0, 0.1, -0.1), (8.1, 8.0, 0.1)))), laws.arc_length(1.5)),
+    ("prism, 15 edges, two radii: rolled", "corners_rolled", lambda: cq.Workplane().polygon(5, 16).extrude(5),
+     lambda wp: wp.edges(), laws.chord(1.5)),
 ]
 #: the parts whose reference is OCCT's fillet with each edge's own radius law(θ)
-PER_EDGE = {"corners_setback"}
+PER_EDGE = {"corners_setback", "corners_rolled"}
 #: (elevation, azimuth) of the parts not seen from above at (30, -55): the prism's corner from below
 VIEWS = {"corners_setback": (-35.0, 20.0)}
 
@@ -93,7 +99,7 @@ def main() -> int:
         panels.append({"shape": filleted.val(), "view": VIEWS.get(stem, (30.0, -55.0)), "title": name, "zoom": 0.95})
     render_panels(panels, OUT / "corners.png", columns=3, panel_size=(4.0, 3.4),
                   suptitle="Corners: mitres, spheres, a D-shaft's two mitres, a chain across faces ending in mitres, "
-                           "setback mitres; blends orange, corner spheres grey")
+                           "setback mitres, rolled corners; blends orange, corner spheres grey")
     write_json(OUT / "corners.json", report)
     print(f"wrote {OUT / 'corners.png'} and {OUT / 'corners.json'}")
     return 0 if ok else 1

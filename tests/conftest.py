@@ -214,3 +214,14 @@ def recording_shares(monkeypatch, name: str) -> list:
 
     monkeypatch.setattr(volumes, name, spy)
     return taken
+
+
+def tetrahedron(a: float = 6.0, b: float = 8.0, c: float = 10.0):
+    """The solid corner x, y, z ≥ 0 cut by the plane x/a + y/b + z/c = 1: at its three
+    far vertices the edges meet their faces at three different angles."""
+    import cadquery as cq
+
+    corners = [cq.Vector(0, 0, 0), cq.Vector(a, 0, 0), cq.Vector(0, b, 0), cq.Vector(0, 0, c)]
+    faces = [cq.Face.makeFromWires(cq.Wire.makePolygon([corners[i] for i in three], close=True))
+             for three in ((0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3))]
+    return cq.Workplane().add(cq.Solid.makeSolid(cq.Shell.makeShell(faces)).fix())

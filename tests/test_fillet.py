@@ -14,6 +14,8 @@ from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.gp import gp_Pnt
 
+from conftest import tetrahedron
+
 import cq_vrfillet as vr
 from cq_vrfillet import laws, topology
 from cq_vrfillet.check import blend_faces, continuity, law_residuals
@@ -209,8 +211,8 @@ def test_invoke_form_and_build123d_front_ends():
 def test_errors_name_what_is_wrong():
     with pytest.raises(vr.SelectionError, match="no edges selected"):
         cq.Workplane().box(2, 2, 2).vrfillet(laws.constant(0.2))
-    with pytest.raises(CornerError, match="have radii 0.850651, 0.707107, 0.707107 there; one sphere cannot"):
-        cq.Workplane().polygon(5, 10).extrude(3).edges().vrfillet(laws.chord(1.0))  # 108° and 90° edges at a corner
+    with pytest.raises(CornerError, match="have radii 0.707107, 0.590749, 0.538973 there; one sphere cannot"):
+        tetrahedron().edges().vrfillet(laws.chord(1.0))  # three angles at a corner
     with pytest.raises(vr.SelectionError, match="kind"):
         box_edge().vrfillet(laws.constant(0.5), kind="elliptic")
     assert issubclass(CornerError, vr.VRFilletError)

@@ -10,6 +10,8 @@ from pathlib import Path
 import cadquery as cq
 import pytest
 
+from conftest import tetrahedron
+
 import cq_vrfillet as vr
 from cq_vrfillet import laws
 from cq_vrfillet.check import blend_faces
@@ -36,8 +38,12 @@ def box_top_loop():
     return cq.Workplane().box(4, 4, 4).edges(">Z")
 
 
-def box_corner():  # a pentagonal prism's corners, where a chord law's three radii differ: a corner patch
+def prism_corners():  # a pentagonal prism's corners, where a chord law's radii are two: the top and bottom rolled
     return cq.Workplane().polygon(5, 10).extrude(3).edges()
+
+
+def tetrahedron_corners():  # where a chord law's three radii differ: a corner patch
+    return tetrahedron().edges()
 
 
 def ring_on_inclined_plate():
@@ -50,7 +56,8 @@ CALLS = [
     pytest.param(box_edge, laws.arc_length(1.0), None, id="box-edge-valid"),
     pytest.param(box_edge, laws.constant(50.0), vr.VRFilletError, id="box-edge-ball-too-big"),
     pytest.param(box_top_loop, laws.constant(0.5), None, id="box-top-loop-mitred"),
-    pytest.param(box_corner, laws.chord(1.0), vr.VRFilletError, id="prism-corner-refused"),
+    pytest.param(tetrahedron_corners, laws.chord(1.0), vr.VRFilletError, id="tetrahedron-corner-refused"),
+    pytest.param(prism_corners, laws.chord(1.0), None, id="prism-corners-rolled"),
     pytest.param(box_edge, laws.chord(1.0), vr.SelectionError, id="box-edge-bad-kind"),
     pytest.param(ring_on_inclined_plate, laws.chord(1.5), None, id="ring-valid"),
     pytest.param(ring_on_inclined_plate, laws.constant(40.0), vr.VRFilletError, id="ring-ball-too-big"),

@@ -19,7 +19,7 @@ from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.TopAbs import TopAbs_IN
 from OCP.gp import gp_Pnt2d
-from conftest import recorded_returns
+from conftest import recorded_returns, tetrahedron
 from fuzz_cases import crossing_blends
 
 import cq_vrfillet as vr
@@ -318,18 +318,58 @@ def test_corners_of_three_planes_with_one_radius_end_on_a_sphere(make, pick, ble
 
 
 def test_corners_that_one_sphere_cannot_close_are_refused_by_name():
-    """A chord law on a pentagonal prism's edges gives the vertical edges (108°) another
-    radius than the top and bottom ones (90°): no ball touches the three faces with both
-    radii, and CornerError gives the three radii at the named vertex.  An L-shaped
+    """A chord law on a tetrahedron's edges (the corner of x, y, z ≥ 0 cut by an oblique
+    plane): at its far vertices the three edges meet their faces at three different
+    angles, so no ball touches the three faces and no two edges share a radius to roll
+    the third round; CornerError gives the three radii at the named vertex.  An L-shaped
     prism's reflex vertical edge is concave among convex ones: refused too.  The parts
     are untouched."""
-    prism = _pentagon()
-    before = volume(prism.findSolid().wrapped)
-    with pytest.raises(CornerError, match=r"vertex at \[5\.0, 0\.0, 0\.0\] have radii 0\.850651, 0\.707107, 0\.707107"):
-        prism.edges().vrfillet(laws.chord(1.0))
-    assert volume(prism.findSolid().wrapped) == before
+    corner = tetrahedron()
+    before = volume(corner.findSolid().wrapped)
+    with pytest.raises(CornerError, match=r"vertex at \[0\.0, 8\.0, 0\.0\] have radii 0\.707107, 0\.590749, 0\.538973"):
+        corner.edges().vrfillet(laws.chord(1.0))
+    assert volume(corner.findSolid().wrapped) == before
     with pytest.raises(CornerError, match="convex and concave blends"):
         _l_prism().edges().vrfillet(laws.constant(0.6))
+
+
+def test_corners_of_two_radii_roll_the_others_round_the_odd_edge():
+    """A chord law on every edge of a pentagonal prism: at each corner the vertical edge
+    (108°) has radius 0.851 and the top or bottom edges (90°) 0.707, so no sphere closes
+    it; the vertical edges are filleted first and the top and bottom loops then roll
+    round their blends (each a chain across faces: a line, the arc on the vertical
+    blend, a line, ...), as OCCT's fillet of the fifteen edges with those radii makes
+    them (its tori round the vertical cylinders).  The same 32 faces, our blends on
+    OCCT's to 1e-6 (3.7e-10 measured), tangent, the law kept on every blend face, and
+    the volume within the blends' area times the tolerance of OCCT's (6.9e-8 mm³
+    measured, 1e-8 of the change, against 68 mm² × 1e-7).
+    With c θ (r = 0.628 on the vertical edges, 0.785 on the others) the top balls would
+    be wider than the vertical blends curve: BallFitError, naming the corner, its two
+    radii and that the vertical edges went first; the part untouched."""
+    law = laws.chord(1.0)
+    prism = _pentagon()
+    records: list = []
+    ours = cq.Shape.cast(vr.vr_fillet(prism.findSolid(), prism.edges().vals(), law, records=records))
+    occt = BRepFilletAPI_MakeFillet(prism.findSolid().wrapped)
+    for edge in prism.edges().vals():
+        occt.Add(float(law(_dihedral_theta(prism, edge))), edge.wrapped)
+    occt.Build()
+    theirs = cq.Shape.cast(occt.Shape())
+    assert ours.isValid() and len(ours.Faces()) == len(theirs.Faces()) == 32
+    assert sorted({f.geomType() for f in theirs.Faces()}) == ["CYLINDER", "PLANE", "TORUS"]
+    blends = blend_faces(ours)
+    assert len(blends) == 25 and len(records) == 25  # 5 vertical, and 10 lines and 10 arcs in the two loops
+    report = continuity(ours)
+    assert report.ok and [r.law_name for r in report.law_residuals] == [law.name] * 25
+    area = sum(ours.Faces()[k].Area() for k in blends)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= area * 1e-7
+    assert _inside_distance(ours, theirs) <= 1e-6
+    before = volume(prism.findSolid().wrapped)
+    with pytest.raises(vr.BallFitError, match=r"at the corner at \[5\.0, 0\.0, 0\.0\] .*radius is 0\.628319 and its "
+                                              r"two neighbours' 0\.785398.*went first.*ball of radius 0\.785398 is "
+                                              r"wider"):
+        prism.edges().vrfillet(laws.power(0.5, -1.0))
+    assert volume(prism.findSolid().wrapped) == before
 
 
 def test_a_mitred_loop_survives_a_step_round_trip(tmp_path):
