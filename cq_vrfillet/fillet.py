@@ -356,7 +356,11 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         shape: the solid (cq / build123d shape or TopoDS_Shape); never modified.  The
             result shares with it the faces the fillet leaves untouched, as OCCT's own
             operations share what they do not change.
-        edges: edges of that solid (cq / build123d Edges or TopoDS_Edges).
+        edges: edges of that solid (cq / build123d Edges or TopoDS_Edges).  Edges meeting
+            at corners end in mitres (set back where their radii differ), on a sphere
+            (three at a corner of three planes, one radius), or, where two of three radii
+            at such a corner are one, with the odd edge filleted first and the others
+            rolling round its blend (:func:`_fillet_rolled`).
         law: the radius law r(θ).
         kind: "spherical" (cross sections normal to the spine) or "circular" (the
             great circle through the ball centre and its contact points).
