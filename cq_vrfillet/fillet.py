@@ -38,7 +38,8 @@ from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_
 from .cylindrical import cylinder_curves
 from .cylindrical_spines import cylinder_arc_spine, cylinder_spine
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces, faces_of_edge
-from .errors import BallFitError, OverlapError, RefinementError, SelectionError, SpineError, VRFilletError
+from .errors import (BallFitError, OverlapError, RefinementError, SelectionError, SpineError, StepTooSmallError,
+                     VRFilletError)
 from .fit import fit_spine, straight_fit
 from .laws import RadiusLaw
 from .march import march_spine
@@ -1004,7 +1005,7 @@ def _march(solid: TopoDS_Shape, setup: Any, law: RadiusLaw, edge: TopoDS_Edge, m
     except SpineError as exc:
         if exc.partial is not None and len(exc.partial):
             _check_ball_sides(solid, setup, exc.partial, cause=exc)
-        elif isinstance(exc, RefinementError):  # not even the start point refined
+        if isinstance(exc, (RefinementError, StepTooSmallError)):  # stuck from the start, or soon after
             _check_ball_sides_at_start(solid, setup, law, exc)
         raise
 
@@ -1039,9 +1040,10 @@ def _check_ball_sides(solid: TopoDS_Shape, setup: Any, spine: Any, cause: Option
         raise error
 
 
-def _check_ball_sides_at_start(solid: TopoDS_Shape, setup: Any, law: RadiusLaw, cause: RefinementError) -> None:
-    """Why the start point did not refine, when it is that the ball cannot touch a face
-    from one side there: the ball of the radius the edge's angle asks for, touching a
+def _check_ball_sides_at_start(solid: TopoDS_Shape, setup: Any, law: RadiusLaw, cause: SpineError) -> None:
+    """Why the start point did not refine, or the march's step fell below its floor, when
+    it is that the ball cannot touch a face from one side there (a ball wider than a
+    blend made first in the call, round which it was to roll): the ball of the radius the edge's angle asks for, touching a
     face at the edge's middle, is wider than that face curves towards it (r·κ ≥ 1, as
     :func:`_check_ball_sides`).  A ring fillet of radius 1 on a cone's top of radius
     0.3 is such a ball: the refinement circles about the axis."""

@@ -34,6 +34,7 @@ from .laws import RadiusLaw
 from .march import refined_start
 from .spine import Spine
 from .surfaces.analytic import Cone, Cylinder, Plane, Sphere, Torus
+from .surfaces.blends import StraightBlend
 from .surfaces.base import Surface
 from .vec import cross, turned
 
@@ -216,13 +217,16 @@ def _inserted(knots: FloatArray, coefficients: FloatArray, x: float, degree: int
 def _axis_of(surface: Surface) -> Tuple[Optional[FloatArray], Optional[FloatArray]]:
     """A point of the surface's axis of revolution and its direction (either None when
     any will do: a plane fixes only the direction, a sphere only a point); (None, None)
-    when the surface is not one of the analytic surfaces of revolution."""
+    when the surface is not one of the analytic surfaces of revolution (or one of our
+    straight blends, a cylinder)."""
     if isinstance(surface, Plane):
         return None, surface.frame.z_dir
     if isinstance(surface, (Cylinder, Cone, Torus)):
         return surface.frame.origin, surface.frame.z_dir
     if isinstance(surface, Sphere):
         return surface.frame.origin, None
+    if isinstance(surface, StraightBlend):  # our own blend between two planes: a cylinder
+        return surface.axis
     return None, None
 
 
@@ -554,6 +558,8 @@ def _foot_exit(surface: Surface, uv0: FloatArray, foot: FloatArray, origin: Floa
         start = math.atan2(float(on_circle[1] - centre[1]), float(on_circle[0] - centre[0]))
         along = 1.0 if float(surface.frame.z_dir @ direction) > 0.0 else -1.0
         return trim.circle_exit(tuple(centre), radius, start, sense * along, options.min_step / max(radius, 1e-300))
+    if isinstance(surface, StraightBlend) and hasattr(trim, "first_exit"):
+        return _straight_blend_exit(surface, trim, uv0, foot, origin, direction, sense, options)
     if not hasattr(trim, "first_exit") or surface.periods[0] is None or surface.periods[1] is not None:
         return None
     # the foot's parameters half a radian on: u runs with the angle (±1 a radian), v stays
@@ -569,3 +575,24 @@ def _foot_exit(surface: Surface, uv0: FloatArray, foot: FloatArray, origin: Floa
     if not surface.contains((start_u, float(uv0[1]))):
         return None
     return trim.first_exit((start_u, float(uv0[1])), (rate, 0.0), options.min_step, 2.0 * math.pi, options.min_step)
+
+
+def _straight_blend_exit(surface: StraightBlend, trim: Any, uv0: FloatArray, foot: FloatArray, origin: FloatArray,
+                         direction: FloatArray, sense: float, options: Any) -> Optional[float]:
+    """:func:`_foot_exit` on one of our straight blends, a cylinder about the axis whose
+    α runs with the angle at constant β, but not in proportion: the foot's path is the
+    line (α0 ± λ, β0) of the parameter plane, met with the face's boundary in α, and the
+    angle turned is φ(α) − φ(α0) there (:class:`StraightBlend`)."""
+    ahead = turned(foot, origin, direction, np.array([0.5 * sense]))
+    uv = np.array(surface.project_points(ahead, uv0[None, :]), dtype=float)[0]
+    if abs(float(uv[1]) - float(uv0[1])) > 1e-9 * max(1.0, abs(float(uv0[1]))) or uv[0] == uv0[0]:
+        return None
+    rate = 1.0 if uv[0] > uv0[0] else -1.0
+    if not surface.contains((float(uv0[0]), float(uv0[1]))):
+        return None
+    # α runs from −∞ to ∞ as the angle runs half a turn either side of the arc's middle
+    exit_at = trim.first_exit((float(uv0[0]), float(uv0[1])), (rate, 0.0), options.min_step, 1e6, options.min_step)
+    if exit_at is None or exit_at == math.inf:
+        return exit_at
+    phi = surface._angle(np.array([float(uv0[0]), float(uv0[0]) + rate * exit_at]))[0]
+    return abs(float(phi[1] - phi[0]))

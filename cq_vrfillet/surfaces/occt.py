@@ -36,6 +36,7 @@ from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec
 
 from ..errors import ProjectionError, SurfaceError, raised_by_occt
 from .analytic import Cone, Cylinder, Frame, Plane, Sphere, Torus
+from .blends import straight_blend
 from .base import (Domain, PointFloats, Projection, SurfaceBase, SurfaceDerivatives, Vec3, _newton_from,
                    derivatives_from_floats, flat_parameters, newton_project_batch)
 from .patches import PolynomialPatches
@@ -768,7 +769,8 @@ def from_face(face: Any, *, exact_occt: bool = False, trim_tol: float = 1e-9) ->
         trim_tol: the 2-D tolerance of the face-boundary classifier.
 
     Returns:
-        A numpy closed form for planes, cylinders, cones, spheres and tori, else an
+        A numpy closed form for planes, cylinders, cones, spheres and tori, and for our
+        own straight blends (:class:`cq_vrfillet.surfaces.blends.StraightBlend`), else an
         :class:`OCCTSurface`; ``contains`` tests the face's trimmed boundary.
 
     Example:
@@ -785,6 +787,8 @@ def from_face(face: Any, *, exact_occt: bool = False, trim_tol: float = 1e-9) ->
     kind = adaptor.GetType()
     if not exact_occt:
         closed = _closed_form(adaptor, kind, bounds, sense, trim)
+        if closed is None and kind == _ST.GeomAbs_BSplineSurface:  # one of our straight blends: a cylinder
+            closed = straight_blend(adaptor.BSpline(), bounds, sense, trim)
         if closed is not None:
             return closed
     period_u = adaptor.UPeriod() if adaptor.IsUPeriodic() else None
