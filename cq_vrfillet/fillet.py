@@ -46,7 +46,7 @@ from .march import march_spine
 from .occt_geometry import blend_geom_surface, forget_curves
 from .pcurves import faces_of_edge_among
 from .mitres import Junction, insert_mitred_blends, mitre_possible, rolled_first, sphere_corner_possible
-from .records import record_law
+from .records import record_law, recorded_law
 from .revolved import RingCurves, arc_spine, common_axis, ring_curves, ring_spine
 from .spine import _angle_between, ball_curvature_ratio, spine_system, spine_tangent
 from .straight import straight_spine
@@ -449,7 +449,9 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     # whole solid; each built on the last one's solid, so the result is checked
     if current.ShapeType() != TopAbs_SOLID:
         raise TopologyError("the filleted result is not one solid")
-    record_law(_check_blend_continuity(current, tol, solid), law)  # continuity() measures its residual
+    # continuity() measures the law's residual on the new blends; a blend of an earlier call
+    # that this one rebuilt as a base face (a rounded corner a loop rolls round) keeps its own
+    record_law([face for face in _check_blend_continuity(current, tol, solid) if recorded_law(face) is None], law)
     log.debug("vr_fillet: %d chain(s) filleted", len(chains))
     return current
 

@@ -10,12 +10,15 @@ import cadquery as cq
 import numpy as np
 import pytest
 
+from conftest import recorded_returns
+
 import cq_vrfillet as vr
-from cq_vrfillet import laws
+from cq_vrfillet import fillet, laws
 from cq_vrfillet.check import blend_faces
 from cq_vrfillet.revolved import common_axis
 from cq_vrfillet.surfaces.blends import StraightBlend
 from cq_vrfillet.surfaces.occt import OCCTSurface, from_face
+from cq_vrfillet.topology import volume
 
 
 def _blends(part: cq.Workplane):
@@ -94,3 +97,26 @@ def test_other_blends_stay_occts():
     sloped = _blends(rim.vrfillet(laws.constant(0.5)))
     for face in ring + sloped:
         assert not isinstance(from_face(face), StraightBlend)
+
+
+def test_a_top_loop_rolls_round_vrfillet_rounded_corners_as_round_occts(monkeypatch):
+    """A box's vertical edges rounded by vrfillet, then its top loop with a law of θ: the
+    loop's arcs lie between the top face and our straight blends, now cylinders with an
+    axis, so their spines are turned (``arc_spine``), not marched; the solid is valid and
+    tangent, and its volume that of the same top loop on OCCT's rounded corners to 1e-8
+    of the two steps' change (the two rounded corners agree to the blends' tolerance).
+    The rounded corners, rebuilt by the second call as its base faces, keep their own
+    law's record (before, they took the second call's, and the continuity check found
+    them 0.75 off it)."""
+    turned = recorded_returns(monkeypatch, fillet, "arc_spine")
+    law = laws.arc_length(1.2)
+    box = cq.Workplane().box(20, 14, 6)
+    ours = box.edges("|Z").vrfillet(laws.constant(3.0)).edges(">Z").vrfillet(law).val()
+    theirs = box.edges("|Z").fillet(3.0).edges(">Z").vrfillet(law).val()
+    assert sum(spine is not None for spine in turned) >= 4  # the four arcs of our rounded corners (and OCCT's)
+    report = vr.check.continuity(ours)
+    assert ours.isValid() and report.ok
+    names = sorted(r.law_name for r in report.law_residuals)
+    assert names.count(laws.constant(3.0).name) == 4 and names.count(law.name) == len(names) - 4 >= 8
+    change = volume(theirs.wrapped) - volume(box.val().wrapped)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 1e-8 * abs(change)
