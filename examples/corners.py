@@ -16,8 +16,8 @@ Eight parts, each filleted in one ``vrfillet`` call:
   edge, joined at cross sections, whose ends meet the left edge's blend in mitres;
 - a wedge's top loop with ``constant(0.8)``: the top face meets the slanted sides and the
   ends at different angles, so at each corner the two balls' contacts reach the vertical
-  edge apart and the mitre is set back (the narrower blend ends at it, the wider one
-  there and along its cut by the narrower one's far face);
+  edge apart and the mitre is set back (the blend whose contact reaches that edge nearer
+  the corner ends at it, the other there and along its cut by the first one's far face);
 - a pentagonal prism's vertical edge and the bottom edge beside it with
   ``arc_length(1.5)``: 108° and 90°, so two radii (1.19 and 0.95) at one corner, again a
   setback;
