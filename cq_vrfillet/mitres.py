@@ -194,7 +194,8 @@ def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_E
             _check_crease(setback.mitre.edge, *setback.mitre.surfaces, f"{where}: the blends meeting at the vertex "
                           f"at {point} cross")
             _check_crease(setback.cut, blends[setback.long].surface, setback.face_surface,
-                          f"{where}: at the vertex at {point} the wider blend is cut by the face beside the other")
+                          f"{where}: at the vertex at {point} one blend's cut by the other's far face crosses the "
+                          f"blend")
             return [setback.mitre.edge], None, setback
     edges = surface_crossings(first.surface, second.surface, on_both=True)
     if not edges:
@@ -447,9 +448,8 @@ def _check_crease(edge: TopoDS_Edge, first, second, what: str) -> None:
             if projection.NbPoints() < 1:
                 return
             u, v = projection.LowerDistanceParameters()
-        point, du, dv = gp_Pnt(), gp_Vec(), gp_Vec()
-        surface.D1(u, v, point, du, dv)
-        normals.append(np.cross(du.Coord(), dv.Coord()))
+        _, du, dv = _Evaluator(surface)(u, v)
+        normals.append(np.cross(du, dv))
     cosine = abs(float(normals[0] @ normals[1])) / float(np.linalg.norm(normals[0]) * np.linalg.norm(normals[1]))
     angle = math.acos(min(1.0, cosine))
     if angle < DEFAULT_TANGENT_ANGLE:

@@ -1236,6 +1236,7 @@ def bounded_blend_face(surface: Geom_BSplineSurface, sides: Sequence[Sequence[To
             else:  # β = (t − shift) / scale along the piece: one linear span
                 pcurve = _iso_segment(alpha, *BRep_Tool.Range_s(piece), scale, shift)
             builder.UpdateEdge(piece, pcurve, surface, location, BRep_Tool.Tolerance_s(piece))
+
     def across(end, forward: bool, from_p: bool) -> List[TopoDS_Edge]:  # the end's edges run from P if from_p
         edges = list(end) if isinstance(end, tuple) else [end]
         return edges if forward == from_p else [TopoDS.Edge_s(e.Reversed()) for e in reversed(edges)]
