@@ -150,7 +150,7 @@ def _spandrels_removed(part: cq.Workplane, edges, radii) -> float:
     solid = part.findSolid()
     pieces = [_spandrel(solid, edge, r) for edge, r in zip(edges, radii)]
     union = pieces[0].fuse(*pieces[1:]) if len(pieces) > 1 else pieces[0]
-    return volume(solid.intersect(union).wrapped)
+    return volume(solid.intersect(union).wrapped, 1e-13)
 
 
 def _dihedral_theta(part: cq.Workplane, edge: cq.Edge) -> float:
@@ -182,9 +182,11 @@ def test_corners_whose_contact_curves_part_set_the_mitre_back(make, pick, law, e
     other blend ends there and along its cut by that curve's face (mitres.Setback).
 
     Measured against what the fillets remove, by OCCT's booleans of each edge's kite
-    less its exact cylinder (:func:`_spandrels_removed`, nothing of ours): the volume to
-    2e-8 of the change (1.0e-9, 2.8e-9 and 7.8e-9 measured; OCCT's fillet of the same
-    radii 1.4e-8, 1.4e-8 and 4.2e-7 off it).  Against OCCT's fillet with each edge's own
+    less its exact cylinder (:func:`_spandrels_removed`, nothing of ours), each volume
+    by OCCT's adaptive rule at 1e-13 (at its default 1e-9 the rule itself is off by up to
+    4e-7 of a blend whose arc is wide): the volume to 2e-8 of the change (1.5e-10, 2.2e-9
+    and 8.8e-9 measured, the last from the prism's oblique end cut; OCCT's fillet of the
+    same radii 1.4e-8, 1.4e-8 and 4.2e-7 off it).  Against OCCT's fillet with each edge's own
     radius, law(θ): the same faces, each blend with as many edges (a long blend has its
     cut beside its mitre: five edges, or six between two such corners), and our blends
     on OCCT's cylinders to 1e-6; the contact edges tangent and the law kept.  Put in
@@ -211,11 +213,11 @@ def test_corners_whose_contact_curves_part_set_the_mitre_back(make, pick, law, e
     ours_edges = sorted(len(ours.Faces()[k].Edges()) for k in blend_faces(ours))
     theirs_edges = sorted(len(f.Edges()) for f in theirs.Faces() if f.geomType() != "PLANE")
     assert ours_edges == theirs_edges and ours_edges[-1] > 4  # a long blend: its cut beside its mitre
-    before = volume(picked.findSolid().wrapped)
+    before = volume(picked.findSolid().wrapped, 1e-13)
     removed = _spandrels_removed(picked, picked.vals(), [float(law(t)) for t in thetas])
-    change = volume(ours.wrapped) - before
+    change = volume(ours.wrapped, 1e-13) - before
     assert abs(change + removed) <= 2e-8 * removed
-    assert fused.isValid() and abs(volume(fused.wrapped) - before - change) <= 1e-10 * removed
+    assert fused.isValid() and abs(volume(fused.wrapped, 1e-13) - before - change) <= 1e-10 * removed
     report = continuity(ours)
     assert report.ok and report.edges
     assert [r.law_name for r in report.law_residuals] == [law.name] * edges
