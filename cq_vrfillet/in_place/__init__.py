@@ -88,8 +88,8 @@ from .. import topology as T
 from ..volumes import volume
 from .faces import _face_map, _rebuilt_face
 from ..pcurves import circle_pcurve
-from .pieces import (_Pieces, _cut_linkage, _cut_open_linkage, _give_pcurve_from, _give_pcurve_on, _join_edge,
-                     _join_vertices, _mitre_edge, _shortened, _side_edge)
+from .pieces import (_Pieces, _cut_linkage, _cut_open_linkage, _give_pcurve_on, _join_edge, _join_vertices,
+                     _mitre_edge, _shortened, _side_edge)
 from .plan import (Side, _joins, _meeting_sides, _plan, _plan_corners, _side_of, _strips_apart)
 
 log = logging.getLogger("cq_vrfillet")
@@ -232,7 +232,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             far = 1 - setback.mitre.touching[1]
             made = _side_edge(setback.cut, pieces[(setback.long, far)].vertex_at(setback.mitre.betas[1][far]),
                               pieces[side].vertex_at(beta), tol)
-            if made is None or not _give_pcurve_from(made, setback.cut, blends[setback.long].surface):
+            if made is None or not _give_pcurve_on(made, setback.cut, blends[setback.long].face):
                 return None
             into = next((key for key, found in sides_of.items() if side in found), None)
             if into is None:

@@ -129,16 +129,6 @@ def _side_edge(template: TopoDS_Edge, vertex: TopoDS_Vertex, at: TopoDS_Vertex, 
     return edge if forward else TopoDS.Edge_s(edge.Reversed())
 
 
-def _give_pcurve_from(edge: TopoDS_Edge, template: TopoDS_Edge, surface) -> bool:
-    """``template``'s pcurve on ``surface`` given to ``edge``, made on the template's own
-    curve (:func:`_side_edge`: the same parameter); False when it has none."""
-    pcurve = BRep_Tool.CurveOnSurface_s(template, surface, TopLoc_Location(), 0.0, 0.0)
-    if pcurve is None:
-        return False
-    BRep_Builder().UpdateEdge(edge, pcurve, surface, TopLoc_Location(), BRep_Tool.Tolerance_s(edge))
-    return True
-
-
 def _give_pcurve_on(arc: TopoDS_Edge, cut: TopoDS_Edge, face: TopoDS_Face) -> bool:
     """The cut curve's pcurve on the end face's surface given to its arc edge (a plane's
     is made when asked); False when there is none."""
