@@ -45,7 +45,8 @@ from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface, forget_curves
 from .pcurves import faces_of_edge_among
-from .mitres import Junction, insert_mitred_blends, mitre_possible, rolled_first, sphere_corner_possible
+from .mitres import (Junction, MixedCorner, insert_mitred_blends, mitre_possible, mixed_first, rolled_first,
+                     sphere_corner_possible)
 from .records import record_law, recorded_law
 from .revolved import RingCurves, arc_spine, common_axis, ring_curves, ring_spine
 from .spine import _angle_between, ball_curvature_ratio, spine_system, spine_tangent
@@ -361,7 +362,8 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             at corners end in mitres (set back where their radii differ), on a sphere
             (three at a corner of three planes, one radius), or, where two of three radii
             at such a corner are one, with the odd edge filleted first and the others
-            rolling round its blend (:func:`_fillet_rolled`).
+            rolling round its blend (:func:`_fillet_first`); three at a corner of convex
+            and concave edges likewise, the edge of the odd kind first.
         law: the radius law r(θ).
         kind: "spherical" (cross sections normal to the spine) or "circular" (the
             great circle through the ball centre and its contact points).
@@ -415,10 +417,15 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             where = _where([k], topo_edges, indices)[1]
             p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
             raise SelectionError(f"{where}: edge at {p} bounds {count} face(s) of the shape; a fillet needs exactly two")
-    first, corners = rolled_first(solid, topo_edges, law, tol)
-    if first:  # corners whose radii differ: those edges first, the others' blends rolling round theirs
-        return _fillet_rolled(solid, topo_edges, indices, first, corners, law, kind, tol, margin, records,
-                              user_options)
+    first, mixed = mixed_first(solid, topo_edges)
+    if first:  # edges of one tangent chain go together (the first call's chain would take the other)
+        first, mixed = mixed_first(solid, topo_edges, _tangent_links(solid, topo_edges))
+    said = _mixed_said(mixed, indices) if first else None
+    if not first:
+        first, corners = rolled_first(solid, topo_edges, law, tol)
+        said = _rolled_said(corners, indices) if first else None
+    if first:  # corners of both kinds, or whose radii differ: those edges first, the others rolling round them
+        return _fillet_first(solid, topo_edges, indices, first, said, law, kind, tol, margin, records, user_options)
     chains, mitres = _chains(solid, topo_edges, indices)
     chains = _one_chain_a_loop(solid, chains, topo_edges)
     current = solid
@@ -456,27 +463,54 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     return current
 
 
-def _fillet_rolled(solid: TopoDS_Shape, topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int],
-                   first: Sequence[int], corners: Sequence[Tuple[np.ndarray, int, float, float]], law: RadiusLaw,
-                   kind: str, tol: float, margin: Optional[float], records: Optional[List[BlendRecord]],
-                   options: dict) -> TopoDS_Shape:
-    """The edges ``first`` (:func:`cq_vrfillet.mitres.rolled_first`) filleted, then the
-    others on that solid: each a :func:`vr_fillet` call of its own, checked as any is.
-    The others' edges are found again shortened by the first blends
-    (:func:`_shortened_image`), and each one's tangent chain completes through the arcs
-    where those blends meet the faces (a prism's top loop through its rounded corners).
-    ``records`` get the caller's edge indices back where the second call's edge is one
-    of the caller's (an arc it added keeps the index it has in the first result), and
-    come in the caller's order.  An error of either call says which corner made the
-    order (``corners``, from ``rolled_first``), keeping its type."""
-    rest = [i for i in range(len(topo_edges)) if i not in set(first)]
+def _tangent_links(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge]) -> List[Tuple[int, int]]:
+    """Pairs of the selected edges that one tangent chain holds (:func:`_complete_chain`)."""
+    links = []
+    for k, edge in enumerate(edges):
+        held = TopTools_IndexedMapOfShape()
+        for other in _complete_chain(solid, [edge]):
+            held.Add(other)
+        links += [(k, j) for j in range(k + 1, len(edges)) if held.Contains(edges[j])]
+    return links
+
+
+def _rolled_said(corners: Sequence[Tuple[np.ndarray, int, float, float]], indices: Sequence[int]) -> str:
+    """Why :func:`cq_vrfillet.mitres.rolled_first`'s edges went first, for the errors."""
     point, odd, radius, others = corners[0]
     more = f" (and {len(corners) - 1} more such corners)" if len(corners) > 1 else ""
-    many = len(first) > 1
-    said = (f"at the corner at {np.round(point, 6).tolist()}{more} edge {indices[odd]}'s radius is {radius:.6g} and "
+    many = len({c[1] for c in corners}) > 1
+    return (f"at the corner at {np.round(point, 6).tolist()}{more} edge {indices[odd]}'s radius is {radius:.6g} and "
             f"its two neighbours' {others:.6g}, so no sphere closes it: the edge{'s' if many else ''} of the other "
             f"radius went first, for the others to roll round {'their blends' if many else 'its blend'}, and then "
             f"(edge numbers of the solid that step made)")
+
+
+def _mixed_said(corners: Sequence[MixedCorner], indices: Sequence[int]) -> str:
+    """Why :func:`cq_vrfillet.mitres.mixed_first`'s edges went first, for the errors."""
+    corner = corners[0]
+    kind, other = ("convex", "concave") if corner.convex else ("concave", "convex")
+    more = f" (and {len(corners) - 1} more such corners)" if len(corners) > 1 else ""
+    return (f"at the corner at {np.round(corner.point, 6).tolist()}{more} {kind} edge {indices[corner.odd]} meets "
+            f"{other} edges {indices[corner.pair[0]]} and {indices[corner.pair[1]]}: the {kind} edges joined to it "
+            f"went first, for the {other} ones to roll round their blends, and then (edge numbers of the solid that "
+            f"step made)")
+
+
+def _fillet_first(solid: TopoDS_Shape, topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int],
+                  first: Sequence[int], said: str, law: RadiusLaw, kind: str, tol: float, margin: Optional[float],
+                  records: Optional[List[BlendRecord]], options: dict) -> TopoDS_Shape:
+    """The edges ``first`` filleted, then the others on that solid: each a
+    :func:`vr_fillet` call of its own, checked as any is.  Corners put them first: of
+    three planes whose radii are two (:func:`cq_vrfillet.mitres.rolled_first`), or of
+    convex and concave edges (:func:`cq_vrfillet.mitres.mixed_first`).  The others'
+    edges are found again shortened by the first blends (:func:`_shortened_image`), and
+    each one's tangent chain completes through the arcs where those blends meet the
+    faces (a prism's top loop through its rounded corners, a boss's foot round its
+    rounded vertical edges).  ``records`` get the caller's edge indices back where the
+    second call's edge is one of the caller's (an arc it added keeps the index it has in
+    the first result), and come in the caller's order.  An error of either call is
+    prefixed with ``said`` (which corner made the order), keeping its type."""
+    rest = [i for i in range(len(topo_edges)) if i not in set(first)]
     made: List[BlendRecord] = []
     then: List[BlendRecord] = []
     try:
@@ -508,8 +542,8 @@ def _shortened_image(solid: TopoDS_Shape, original: TopoDS_Edge, tol: float) -> 
         if distance(candidate, mid) < reach and \
                 all(distance(original, vertex) < reach for vertex in subshapes(candidate, TopAbs_VERTEX)):
             return TopoDS.Edge_s(candidate)
-    raise TopologyError("an edge was consumed by the blends made before it in the same call (of the edges whose "
-                        "radius differs at a corner); fillet it in a call of its own, or with a smaller law")
+    raise TopologyError("an edge was consumed by the blends made before it in the same call (of the edges a "
+                        "corner put first); fillet it in a call of its own, or with a smaller law")
 
 
 @dataclass(frozen=True)

@@ -66,13 +66,14 @@ from . import topology as T
 from .brep import compound, subshapes
 from .check import DEFAULT_TANGENT_ANGLE
 from .cuts import _cut_edges, surface_crossings
+from .edges import edge_surfaces
 from .errors import CornerError, VRFilletError
 from .occt_geometry import geom2d_curve, geom_curve
 from .surfaces.occt import from_face
 from .volumes import volume
 
 __all__ = ["Junction", "SphereCorner", "TracedMitre", "Setback", "mitre_possible", "sphere_corner_possible",
-           "rolled_first", "insert_mitred_blends"]
+           "rolled_first", "MixedCorner", "mixed_first", "insert_mitred_blends"]
 
 log = logging.getLogger("cq_vrfillet")
 
@@ -149,6 +150,92 @@ def rolled_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], law, tol: fl
                     first.add(odd[0])
                     corners.append((np.array(BRep_Tool.Pnt_s(vertex).Coord()), odd[0], radii[odd[0]], pair[0]))
     return sorted(first), corners
+
+
+class MixedCorner:
+    """A vertex whose three edges are all selected, one convex and two concave or one
+    concave and two convex: ``odd`` (an index into the selected edges) is the one of the
+    other kind, ``pair`` the two others, ``convex`` says which kind ``odd`` is."""
+
+    __slots__ = ("point", "odd", "pair", "convex")
+
+    def __init__(self, point: np.ndarray, odd: int, pair: Tuple[int, int], convex: bool) -> None:
+        self.point, self.odd, self.pair, self.convex = point, odd, pair, convex
+
+
+def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], linked: Sequence[Tuple[int, int]] = ()
+                ) -> Tuple[List[int], List[MixedCorner]]:
+    """The selected edges to fillet before the others where convex and concave blends
+    meet at corners.  At a vertex whose three edges are selected, one of one kind and two
+    of the other (a boss's vertical edge at its foot, between the two concave edges
+    round the foot; an L-block's inner edge at its end, between the two convex edges of
+    the end face), the odd edge's blend is made first and the two others roll round it:
+    they and the arc where it meets their common face are then one chain across faces,
+    of their kind, as OCCT's fillet of the three edges makes them.
+
+    The odd edge goes with every edge joined to it by corners of one kind (a boss's
+    vertical edges with its top loop, whose corners are then spheres, not blends rolled
+    round blends of their own radius).  Those groups are made in the order the corners
+    ask; the first ones are returned, the caller fillets the rest on their result (where
+    the rest still meet at such corners, the same rule orders them again).  ``linked``:
+    pairs of edges of one tangent chain (apart in the selection, joined by edges that
+    continue them, as a boss's foot is round its rounded vertical edges), which go
+    together as the fillet of either makes both.  Returns
+    those edges' indices and the corners that put them first; none where no such corner
+    is.  Where the corners ask for an order round a loop (a group first at one corner and
+    after at another), CornerError names such a corner."""
+    kinds: List[Optional[bool]] = []
+    for edge in edges:
+        try:
+            kinds.append(edge_surfaces(solid, edge).convex)
+        except VRFilletError:
+            kinds.append(None)  # its own error comes from the fillet
+    at_vertex: dict = {}
+    for k, edge in enumerate(edges):
+        for vertex in subshapes(edge, TopAbs_VERTEX):
+            at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(k)
+    parent = list(range(len(edges)))
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            k = parent[k]
+        return k
+
+    for a, b in linked:
+        parent[root(a)] = root(b)
+    corners: List[MixedCorner] = []
+    for vertex, there in at_vertex.values():
+        known = [k for k in there if kinds[k] is not None]
+        for k in known[1:]:  # a group: edges joined by corners of one kind
+            for j in known:
+                if j != k and kinds[j] == kinds[k]:
+                    parent[root(k)] = root(j)
+        if len(there) != 3 or len(known) != 3 or len(T.edges_at_vertex(solid, vertex)) != 3:
+            continue
+        odd = [k for k in there if sum(kinds[j] == kinds[k] for j in there) == 1]
+        if len(odd) == 1:
+            pair = tuple(sorted(there - {odd[0]}))
+            corners.append(MixedCorner(np.array(BRep_Tool.Pnt_s(vertex).Coord()), odd[0], pair, bool(kinds[odd[0]])))
+    if not corners:
+        return [], []
+    before = {root(corner.odd) for corner in corners}  # groups that go before others
+    after = {root(corner.pair[0]) for corner in corners}  # and those that go after others
+    sources = before - after
+    if not sources:  # every group that goes before another goes after one too: a loop
+        corner = next(c for c in corners if root(c.odd) in after)
+        other = next(c for c in corners if root(c.pair[0]) == root(corner.odd))
+        raise CornerError(f"at the corner at {np.round(corner.point, 6).tolist()} the {_kind(corner.convex)} edge "
+                          f"between two {_kind(not corner.convex)} ones would be filleted first, for them to roll "
+                          f"round its blend, but at the corner at {np.round(other.point, 6).tolist()} the "
+                          f"{_kind(other.convex)} edge between two {_kind(not other.convex)} ones, joined to those "
+                          f"by corners of one kind, would go before it: no order closes both corners (a patch of "
+                          f"another kind would be needed, not supported yet); fillet the edges in separate calls")
+    first = sorted(k for k in range(len(edges)) if kinds[k] is not None and root(k) in sources)
+    return first, [c for c in corners if root(c.odd) in sources]
+
+
+def _kind(convex: bool) -> str:
+    return "convex" if convex else "concave"
 
 
 def mitre_possible(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: TopoDS_Vertex) -> bool:
@@ -772,9 +859,10 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
     each blend's cross section through that ball's centre (an iso-line of its surface,
     its pcurve exact), and the piece of the sphere the three arcs bound.
 
-    The ball's centre S lies r inside each plane (the planes' normals n_i point out of
-    the solid: n_i · S = n_i · p_i − r); each blend's section there is the one whose two
-    ends lie r from S.  The three radii must be one (any law on a box's edges, all at
+    The ball's centre S lies r inside each plane at a convex corner (the planes' normals
+    n_i point out of the solid: n_i · S = n_i · p_i − r), r outside at a concave one (a
+    pocket's floor: + r); each blend's section there is the one whose two ends lie r
+    from S.  The three radii must be one (any law on a box's edges, all at
     90°): where they differ, or a section does not lie on that sphere, a corner patch of
     another kind would be needed and CornerError says so."""
     point = np.round(BRep_Tool.Pnt_s(corner.vertex).Coord(), 6).tolist()
@@ -791,7 +879,12 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
                           f"{', '.join(f'{r:.6g}' for r in arcs_radius)} there; one sphere cannot end them (a corner "
                           f"patch of another kind would be needed, not supported yet)")
     radius = float(np.mean(arcs_radius))
-    centre = np.linalg.solve(np.array(normals), np.array(offsets) - radius)
+    # a convex corner's ball is inside the solid (the section's centre r inside the
+    # planes the blend touches), a concave one's (a pocket's floor) outside
+    middle = _middle_section(blends[corner.blends[0]].surface)[0]
+    heights = np.array(normals) @ middle - np.array(offsets)
+    side = 1.0 if heights[np.argmin(np.abs(np.abs(heights) - radius))] > 0.0 else -1.0
+    centre = np.linalg.solve(np.array(normals), np.array(offsets) + side * radius)
     sections = [(blends[k].surface, _section_through(blends[k].surface, centre)) for k in corner.blends]
     # the sphere through the arcs (least squares, from the planes' ball): its centre within
     # the fits' error of S, so that the arcs lie on it to that error
@@ -933,11 +1026,19 @@ def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", ce
 def _section_radius(surface) -> float:
     """A blend's cross-section radius in the middle of its surface (constant between
     planes): the circle through the section's ends and middle."""
+    return _middle_section(surface)[1]
+
+
+def _middle_section(surface) -> Tuple[np.ndarray, float]:
+    """The centre and radius of the circle through the ends and middle of a blend's
+    cross section in the middle of its surface."""
     beta = 0.5 * (surface.VKnot(1) + surface.VKnot(surface.NbVKnots()))
     a, b, c = (np.array(surface.Value(alpha, beta).Coord()) for alpha in (0.0, 0.5, 1.0))
     ab, ac = b - a, c - a
     cross = np.cross(ab, ac)
-    return float(np.linalg.norm(ab) * np.linalg.norm(ac) * np.linalg.norm(c - b) / (2.0 * np.linalg.norm(cross)))
+    squared = float(cross @ cross)
+    centre = a + (float(ac @ ac) * np.cross(cross, ab) + float(ab @ ab) * np.cross(ac, cross)) / (2.0 * squared)
+    return centre, float(np.linalg.norm(ab) * np.linalg.norm(ac) * np.linalg.norm(c - b) / (2.0 * math.sqrt(squared)))
 
 
 def _section_through(surface, centre: np.ndarray) -> float:

@@ -1,6 +1,6 @@
 """Corners: blends that meet in mitres and on spheres, against OCCT's fillet of the same edges.
 
-Eight parts, each filleted in one ``vrfillet`` call:
+Nine parts, each filleted in one ``vrfillet`` call:
 
 - a box's top loop (``box.edges(">Z")``) with ``chord(3.0)``: at each corner the two top
   edges' blends cross along a mitre, the vertical edge there stays sharp;
@@ -23,17 +23,23 @@ Eight parts, each filleted in one ``vrfillet`` call:
   setback;
 - every edge of that prism with ``chord(1.5)``: at each corner the vertical edge's radius
   (1.28) is not the top and bottom edges' (1.06), so no sphere closes it; the vertical
-  edges go first and the top and bottom loops roll round their blends (tori, as OCCT's).
+  edges go first and the top and bottom loops roll round their blends (tori, as OCCT's);
+- every edge of a plate with a boss and a pocket with ``chord(1.2)``: at the boss's foot
+  a convex vertical edge meets two concave ones, at the pocket's rim a concave vertical
+  edge two convex ones; the edges of the odd kind go first (the boss's sides with its
+  top, the pocket's sides with its floor, whose corners are concave spheres) and the
+  others roll round their blends.
 
-Every selected edge of the first five is at 90°, or the law is constant, so OCCT's fillet
-of the same edges with the radius law(π/2) is the reference volume; for the last two,
-OCCT's fillet with each edge's own radius law(θ).  The results are written to STEP
+Every selected edge of the first six and the last is at 90°, or the law is constant, so
+OCCT's fillet of the same edges with the radius law(π/2) is the reference volume; for the
+setback and the rolled prism, OCCT's fillet with each edge's own radius law(θ).  The results are written to STEP
 with each blend face named by its law (``vr.export_step``) and read back
 (``vr.import_step``), and the continuity check measures the laws on the faces read back.
 
 Writes ``out/corners_lid.step``, ``out/corners_box.step``, ``out/corners_prism.step``,
 ``out/corners_shaft.step``, ``out/corners_rounded.step``, ``out/corners_wedge.step``,
-``out/corners_setback.step``, ``out/corners_rolled.step``, ``out/corners.png`` and
+``out/corners_setback.step``, ``out/corners_rolled.step``, ``out/corners_mixed.step``,
+``out/corners.png`` and
 ``out/corners.json``.
 
 Run: ``python examples/corners.py`` (``make demo`` does).
@@ -75,6 +81,10 @@ PARTS = [
          wp.edges(cq.selectors.BoxSelector((4.0, 0.1, -0.1), (8.1, 8.0, 0.1)))), laws.arc_length(1.5)),
     ("prism, 15 edges, two radii: rolled", "corners_rolled", lambda: cq.Workplane().polygon(5, 16).extrude(5),
      lambda wp: wp.edges(), laws.chord(1.5)),
+    ("boss and pocket: convex and concave", "corners_mixed",
+     lambda: (cq.Workplane().box(30, 20, 5).faces(">Z").workplane().center(-7, 0).rect(8, 6).extrude(5)
+              .faces(">Z[-2]").workplane().center(14, 0).rect(8, 6).cutBlind(-3)),
+     lambda wp: wp.edges(), laws.chord(1.2)),
 ]
 #: the parts whose reference is OCCT's fillet with each edge's own radius law(θ)
 PER_EDGE = {"corners_setback", "corners_rolled"}
@@ -99,7 +109,8 @@ def main() -> int:
         panels.append({"shape": filleted.val(), "view": VIEWS.get(stem, (30.0, -55.0)), "title": name, "zoom": 0.95})
     render_panels(panels, OUT / "corners.png", columns=3, panel_size=(4.0, 3.4),
                   suptitle="Corners: mitres, spheres, a D-shaft's two mitres, a chain across faces ending in mitres, "
-                           "setback mitres, rolled corners; blends orange, corner spheres grey")
+                           "setback mitres, rolled corners, convex and concave corners; blends orange, corner "
+                           "spheres grey")
     write_json(OUT / "corners.json", report)
     print(f"wrote {OUT / 'corners.png'} and {OUT / 'corners.json'}")
     return 0 if ok else 1

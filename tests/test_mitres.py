@@ -55,8 +55,8 @@ def _inside_distance(ours: cq.Shape, theirs: cq.Shape) -> float:
     """The largest distance from points inside our blend faces (a 9 × 17 grid over each
     face's parameter box, those the face's boundary holds: a mitred blend's box runs past
     its mitres) to OCCT's fillet faces."""
-    fillets = [f for f in theirs.Faces()
-               if BRepAdaptor_Surface(f.wrapped).GetType() != GeomAbs_SurfaceType.GeomAbs_Plane]
+    plane = GeomAbs_SurfaceType.GeomAbs_Plane
+    fillets = cq.Compound.makeCompound([f for f in theirs.Faces() if BRepAdaptor_Surface(f.wrapped).GetType() != plane])
     worst, inside = 0.0, 0
     for index in blend_faces(ours):
         face = ours.Faces()[index].wrapped
@@ -68,7 +68,7 @@ def _inside_distance(ours: cq.Shape, theirs: cq.Shape) -> float:
                     continue
                 inside += 1
                 vertex = BRepBuilderAPI_MakeVertex(surface.Value(u, v)).Vertex()
-                worst = max(worst, min(BRepExtrema_DistShapeShape(vertex, f.wrapped).Value() for f in fillets))
+                worst = max(worst, BRepExtrema_DistShapeShape(vertex, fillets.wrapped).Value())
     assert inside > 0
     return worst
 
@@ -323,16 +323,13 @@ def test_corners_that_one_sphere_cannot_close_are_refused_by_name():
     """A chord law on a tetrahedron's edges (the corner of x, y, z ≥ 0 cut by an oblique
     plane): at its far vertices the three edges meet their faces at three different
     angles, so no ball touches the three faces and no two edges share a radius to roll
-    the third round; CornerError gives the three radii at the named vertex.  An L-shaped
-    prism's reflex vertical edge is concave among convex ones: refused too.  The parts
-    are untouched."""
+    the third round; CornerError gives the three radii at the named vertex.  The part is
+    untouched."""
     corner = tetrahedron()
     before = volume(corner.findSolid().wrapped)
     with pytest.raises(CornerError, match=r"vertex at \[0\.0, 8\.0, 0\.0\] have radii 0\.707107, 0\.590749, 0\.538973"):
         corner.edges().vrfillet(laws.chord(1.0))
     assert volume(corner.findSolid().wrapped) == before
-    with pytest.raises(CornerError, match="convex and concave blends"):
-        _l_prism().edges().vrfillet(laws.constant(0.6))
 
 
 def test_corners_of_two_radii_roll_the_others_round_the_odd_edge():
@@ -372,6 +369,90 @@ def test_corners_of_two_radii_roll_the_others_round_the_odd_edge():
                                               r"wider"):
         prism.edges().vrfillet(laws.power(0.5, -1.0))
     assert volume(prism.findSolid().wrapped) == before
+
+
+def _boss():  # a rectangular boss on a plate: convex vertical and top edges, a concave foot
+    return cq.Workplane().box(20, 20, 4).faces(">Z").workplane().rect(8, 6).extrude(5)
+
+
+def _step():  # an L-shaped block: one concave edge, ending at its two end faces
+    return cq.Workplane("XZ").polyline([(0, 0), (20, 0), (20, 5), (8, 5), (8, 12), (0, 12)]).close().extrude(-10)
+
+
+def _boss_on_step():  # a block on an L-block's step against its riser
+    return _step().union(cq.Workplane().box(4, 4, 3, centered=False).translate((8, 3, 5)))
+
+
+def _flush_boss():  # a block on a plate, flush with the plate's back face
+    return cq.Workplane().box(20, 20, 4).union(
+        cq.Workplane().box(6, 4, 5, centered=(True, False, False)).translate((0, 6, 2)))
+
+
+def _boss_edges(w: cq.Workplane, z0: float = 1.9, z1: float = 7.1) -> cq.Workplane:
+    return w.edges(cq.selectors.BoxSelector((-4.1, -3.1, z0), (4.1, 3.1, z1)))
+
+
+CONSTANT, CHORD = laws.constant(0.5), laws.chord(0.8)
+
+
+@pytest.mark.parametrize("make, pick, blends, spheres, law", [
+    (_boss, _boss_edges, 16, 4, CONSTANT),
+    (_boss, lambda w: _boss_edges(w, z1=6.9), 12, 0, CONSTANT),
+    (_boss, lambda w: w.edges(), 28, 12, CHORD),
+    (_step, lambda w: w.edges(), 20, 10, CONSTANT),
+    (_l_prism, lambda w: w.edges(), 20, 10, CHORD),
+    (_pocket, lambda w: w.edges(), 28, 12, CONSTANT),
+    (_pocket, lambda w: w.edges(cq.selectors.BoxSelector((-3.1, -2.6, -0.1), (3.1, 2.6, 1.9))), 8, 4, CHORD),
+    (_boss_on_step, lambda w: w.edges(), 36, 14, CONSTANT),
+], ids=["boss", "boss-sides-and-foot", "boss-every-edge", "step-every-edge", "l-prism-every-edge",
+        "pocket-every-edge", "pocket-sides-and-floor", "boss-on-step-every-edge"])
+def test_corners_of_convex_and_concave_edges_roll_the_pair_round_the_odd_one(make, pick, blends, spheres, law):
+    """Corners where one convex edge meets two concave ones (a boss's vertical edge at
+    its foot) or one concave two convex (an L-block's inner edge at its end face, an
+    L-prism's reflex edge at its top): the odd edge, with the edges of its kind joined
+    to it, is filleted first, and the pair then rolls round its blend as one chain
+    across faces (a boss's foot: line, arc, line ...), as OCCT's fillet of the same
+    edges makes them: the same faces, the volume to 1e-8, our blends on OCCT's to 1e-6,
+    tangent, the law kept on every blend.  Where three edges of one kind meet, a sphere
+    closes the corner, inside the solid at a convex corner and outside at a concave one
+    (a pocket's floor), as OCCT's do.  A block on an L-block's step against its riser
+    goes in three calls: the block's convex sides and top (its foot's corners ask), then
+    the concave edges (the step's inner edge at its end faces asks, and the block's foot
+    and its edges against the riser are joined to it), then the rest.  Every edge here
+    meets its faces at 90°, so OCCT's fillet gets the law's radius there."""
+    part = make()
+    ours = pick(part).vrfillet(law).val()
+    theirs = pick(part).fillet(float(law(RIGHT))).val()
+    _assert_like_occt(ours, theirs, law, blends)
+    assert len([f for f in ours.Faces() if f.geomType() == "SPHERE"]) == spheres
+
+
+def test_convex_and_concave_corners_that_ask_for_an_order_round_a_loop_are_refused_by_name():
+    """Every edge of a block on a plate, flush with the plate's back face: at the
+    block's front foot corners its convex vertical edges would go first, and at its back
+    ones (on the back face) the concave foot between two convex edges, which are joined
+    to the vertical ones by the block's top: no order closes both.  CornerError names
+    both corners, before any blend is made; the part is untouched."""
+    part = _flush_boss()
+    before = volume(part.findSolid().wrapped)
+    with pytest.raises(CornerError, match=r"at the corner at \[-?3\.0, 10\.0, 2\.0\] the concave edge between two "
+                                          r"convex ones .* at the corner at \[-?3\.0, 6\.0, 2\.0\] the convex edge"):
+        part.edges().vrfillet(laws.constant(0.5))
+    assert volume(part.findSolid().wrapped) == before
+
+
+def test_convex_and_concave_corners_of_two_selected_edges_are_refused_by_name():
+    """A boss's vertical edge and one edge of its foot, the foot's other edge there not
+    selected: no patch of ours closes that corner (OCCT's fillet makes one of its own
+    there); CornerError names both edges, and the part is untouched."""
+    part = _boss()
+    before = volume(part.findSolid().wrapped)
+    picked = part.edges(cq.selectors.BoxSelector((3.9, 2.9, 2.1), (4.1, 3.1, 8.9))).add(
+        part.edges(cq.selectors.BoxSelector((-4.1, 2.9, 1.9), (4.1, 3.1, 2.1))))
+    with pytest.raises(CornerError, match=r"edge \d+ \(midpoint \[4\.0, 3\.0, 4\.5\]\) and edge \d+ .*convex and "
+                                          r"concave blends meeting in a mitre"):
+        picked.vrfillet(laws.constant(0.5))
+    assert volume(part.findSolid().wrapped) == before
 
 
 def test_a_mitred_loop_survives_a_step_round_trip(tmp_path):
