@@ -34,13 +34,14 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("-j", "--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--json", help="write every outcome to this file")
-    parser.add_argument("--families", choices=("default", "tangent"), default="default",
-                        help="the parts drawn: the default families, or those with tangent chains across "
-                             "faces (rounded boxes, slots)")
+    parser.add_argument("--families", choices=("default", "tangent", "corner"), default="default",
+                        help="the parts drawn: the default families, those with tangent chains across "
+                             "faces (rounded boxes, slots), or those with corners of convex and concave "
+                             "edges (bosses, pockets, steps)")
     args = parser.parse_args(argv)
 
     start = time.time()
-    families = fc.FAMILIES if args.families == "default" else fc.TANGENT_FAMILIES
+    families = {"default": fc.FAMILIES, "tangent": fc.TANGENT_FAMILIES, "corner": fc.CORNER_FAMILIES}[args.families]
     cases = fc.sample_cases(args.cases, seed=args.seed, families=families)
     print(f"{len(cases)} cases drawn (seed {args.seed}) in {time.time() - start:.1f} s; "
           f"{args.workers} worker(s)", flush=True)

@@ -108,7 +108,7 @@ def main() -> int:
             m["faces_after"] == len(occt.Faces())
         panels.append({"shape": filleted.val(), "view": VIEWS.get(stem, (30.0, -55.0)), "title": name, "zoom": 0.95})
     render_panels(panels, OUT / "corners.png", columns=3, panel_size=(4.0, 3.4),
-                  suptitle="Corners: mitres, spheres, a D-shaft's two mitres, a chain across faces ending in mitres, "
+                  suptitle="Corners: mitres, spheres, a D-shaft's two mitres, a chain across faces ending in mitres,\n"
                            "setback mitres, rolled corners, convex and concave corners; blends orange, corner "
                            "spheres grey")
     write_json(OUT / "corners.json", report)

@@ -48,6 +48,11 @@ FAMILIES = ("box", "wedge", "cylinder_plate", "cone_plate", "two_cylinders", "co
 # rim): drawn by ``benchmarks/fuzz.py --families tangent`` (FAMILIES stays the default,
 # so that runs of one seed compare across sessions)
 TANGENT_FAMILIES = ("rounded_box", "slot_plate")
+# parts whose corners join convex and concave edges (a boss's foot, a pocket's rim, a
+# step's inner edge at its ends), their edges picked, every one, or the three at one
+# vertex: ``benchmarks/fuzz.py --families corner``
+CORNER_FAMILIES = ("boss_plate", "pocket_plate", "step_block")
+SELECTIONS = ("picks", "every", "vertex")
 LAW_NAMES = ("constant", "arc_length", "circular_area", "area", "range_distance", "circular_distance", "power",
              "chord")
 KINDS = ("spherical", "circular")
@@ -81,6 +86,18 @@ def parts(draw, families=FAMILIES) -> Dict[str, Any]:
         length, width = draw(_f(4, 16)), draw(_f(1.5, 6))
         dims = {"length": length, "width": width, "depth": draw(_f(1, 5)), "through": draw(st.booleans()),
                 "angle": draw(_f(0, 90))}
+    elif family in ("boss_plate", "pocket_plate"):
+        lx, ly = draw(_f(8, 30)), draw(_f(8, 30))
+        # the boss or pocket inside the plate, at least 0.5 from its sides
+        bx, by = round(lx * draw(_f(0.15, 0.7)), 4), round(ly * draw(_f(0.15, 0.7)), 4)
+        dims = {"lx": lx, "ly": ly, "lz": draw(_f(2, 8)), "bx": bx, "by": by,
+                "ox": round((lx / 2 - bx / 2 - 0.5) * draw(_f(-1, 1)), 4),
+                "oy": round((ly / 2 - by / 2 - 0.5) * draw(_f(-1, 1)), 4),
+                "depth": draw(_f(0.2, 0.85)) if family == "pocket_plate" else draw(_f(1, 8))}
+    elif family == "step_block":
+        width, height = draw(_f(6, 24)), draw(_f(4, 16))
+        dims = {"width": width, "height": height, "depth": draw(_f(3, 15)),
+                "sx": round(width * draw(_f(0.2, 0.8)), 4), "sz": round(height * draw(_f(0.2, 0.8)), 4)}
     elif family == "two_cylinders":
         r1 = draw(_f(2, 6))
         dims = {"r1": r1, "r2": round(r1 * draw(_f(0.3, 0.85)), 4), "angle": draw(_f(35, 90)),
@@ -127,8 +144,11 @@ def cases(draw, families=FAMILIES) -> Dict[str, Any]:
     part = draw(parts(families))
     n_edges = draw(st.sampled_from((1, 1, 1, 2, 3)))
     picks = draw(st.lists(st.integers(0, 10_000), min_size=n_edges, max_size=n_edges))
-    return {**part, "focus": draw(st.booleans()), "picks": picks, "law": draw(law_specs()),
+    case = {**part, "focus": draw(st.booleans()), "picks": picks, "law": draw(law_specs()),
             "kind": draw(st.sampled_from(KINDS)), "scale": 1.0}
+    if part["family"] in CORNER_FAMILIES:  # (the other families draw as they always did)
+        case["selection"] = draw(st.sampled_from(SELECTIONS))
+    return case
 
 
 def sample_cases(n: int, seed: int = 0, families=FAMILIES) -> List[Dict[str, Any]]:
@@ -209,6 +229,14 @@ def build_part(case: Dict[str, Any]):
                 .transformed(rotate=(0, 0, d["angle"])).slot2D(d["length"], d["width"])
                 .extrude(thickness + 1.0))
         wp = plate.cut(slot)
+    elif family in ("boss_plate", "pocket_plate"):
+        plate = cq.Workplane().box(d["lx"], d["ly"], d["lz"])
+        sketch = plate.faces(">Z").workplane().center(d["ox"], d["oy"]).rect(d["bx"], d["by"])
+        wp = sketch.extrude(d["depth"]) if family == "boss_plate" else sketch.cutBlind(-d["depth"] * d["lz"])
+    elif family == "step_block":
+        w, h, sx, sz = d["width"], d["height"], d["sx"], d["sz"]
+        wp = cq.Workplane("XZ").polyline([(0, 0), (w, 0), (w, sz), (sx, sz), (sx, h), (0, h)]).close() \
+            .extrude(-d["depth"])
     elif family == "two_cylinders":
         first = cq.Workplane("XY").circle(d["r1"]).extrude(d["length"] / 2, both=True)
         second = (cq.Workplane("YZ").circle(d["r2"]).extrude(d["length"] / 2, both=True)
@@ -253,6 +281,12 @@ def _candidates(solid) -> list:
 
 def select_edges(case: Dict[str, Any], solid) -> list:
     edges = solid.Edges()
+    selection = case.get("selection", "picks")
+    if selection == "every":
+        return edges
+    if selection == "vertex":  # the edges of the vertex the first pick names
+        vertex = solid.Vertices()[case["picks"][0] % len(solid.Vertices())]
+        return [e for e in edges if any(vertex.isSame(v) for v in e.Vertices())]
     pool = _candidates(solid) if case.get("focus") else []
     pool = pool or edges
     chosen = []
