@@ -180,20 +180,22 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], linked: Seque
     the rest still meet at such corners, the same rule orders them again).  ``linked``:
     pairs of edges of one tangent chain (apart in the selection, joined by edges that
     continue them, as a boss's foot is round its rounded vertical edges), which go
-    together as the fillet of either makes both.  Returns
-    those edges' indices and the corners that put them first; none where no such corner
-    is.  Where the corners ask for an order round a loop (a group first at one corner and
-    after at another), CornerError names such a corner."""
+    together as the fillet of either makes both.  Returns those edges' indices and the
+    corners that put them first; none where no such corner is.  Where the corners ask
+    for an order round a loop (a group first at one corner and after at another),
+    CornerError names both corners."""
+    at_vertex: dict = {}
+    for k, edge in enumerate(edges):
+        for vertex in subshapes(edge, TopAbs_VERTEX):
+            at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(k)
+    if all(len(there) < 3 for _, there in at_vertex.values()):
+        return [], []  # no vertex of three selected edges: no such corner
     kinds: List[Optional[bool]] = []
     for edge in edges:
         try:
             kinds.append(edge_surfaces(solid, edge).convex)
         except VRFilletError:
             kinds.append(None)  # its own error comes from the fillet
-    at_vertex: dict = {}
-    for k, edge in enumerate(edges):
-        for vertex in subshapes(edge, TopAbs_VERTEX):
-            at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(k)
     parent = list(range(len(edges)))
 
     def root(k: int) -> int:
