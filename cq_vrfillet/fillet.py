@@ -53,7 +53,7 @@ from .spine import _angle_between, ball_curvature_ratio, spine_system, spine_tan
 from .straight import straight_spine
 from .surfaces.occt import from_face
 from .topology import (CornerError, TopologyError, chain_end, chain_end_vertices, distance, edges_at_vertex,
-                       insert_blend_chain, make_blend_face, point_vertex, subshapes, with_arc_pcurves, with_linkage_pcurves)
+                       faces_at_vertex, insert_blend_chain, make_blend_face, point_vertex, subshapes, with_arc_pcurves, with_linkage_pcurves)
 from .vec import angle_between
 
 log = logging.getLogger("cq_vrfillet")
@@ -309,6 +309,22 @@ def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoD
         if not grown:
             return chain
     return chain
+
+
+def _check_joins(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: str) -> None:
+    """At each join of a chain across faces three faces meet: the common one and the two
+    the chain passes between.  A vertex of more (a turned hexagon's corner lying on the
+    turned cylinder, where two of its sides meet the rim too) would need their corners
+    cut by the blend where it passes: CornerError, naming the vertex."""
+    for k, edge in enumerate(chain):
+        for vertex in subshapes(edge, TopAbs_VERTEX):
+            if not any(_has_vertex(other, vertex) for other in chain[k + 1:]):
+                continue
+            count = len(faces_at_vertex(solid, vertex))
+            if count > 3:
+                p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
+                raise CornerError(f"{where} passes the vertex at {p}, where {count} faces meet: the blend would "
+                                  f"cut the corner of the others there, which is not supported yet")
 
 
 def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: str) -> None:
@@ -942,6 +958,7 @@ def _prepare_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: Ra
     if common is None:
         raise CornerError(f"{where}: the tangent chain has no face in common along it; not supported yet")
     _check_chain_ends(current, chain, where)
+    _check_joins(current, chain, where)
     ends = [np.array(BRep_Tool.Pnt_s(v).Coord()) for v in chain_end_vertices(chain)]
     parts, rates = [], []
     for edge in chain:

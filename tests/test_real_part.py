@@ -156,3 +156,20 @@ def test_sharp_plane_edges(part):
         mine = [edges.index(x) for i in blend_faces(result) for x in faces[i].Edges()]
         report = continuity(result, edges=mine)
         assert report.worst_gap <= GAP and report.worst_angle <= ANGLE
+
+
+def test_a_rim_round_a_turned_hexagon_is_refused_at_its_corners(part):
+    """11752.stp's edge 750: a 60° arc of a turned hexagon's rim, between its cylinder
+    (radius 7.33, the hexagon's corners lying on it) and the circular segment beyond one
+    flat.  Its tangent chain runs round the six arcs, each against another segment face,
+    and at each join two of the hexagon's sides meet the rim too: five faces at the
+    vertex, whose corners the blend would cut.  CornerError names the vertex and the
+    count (the call used to sew the result into one shell too many, a TopologyError
+    saying only that); the part is untouched."""
+    before = volume(part.wrapped)
+    edge = part.Edges()[750]
+    assert edge.geomType() == "CIRCLE" and abs(edge.radius() - 7.332348) < 1e-5
+    with pytest.raises(vr.CornerError, match=r"edge 750 .* passes the vertex at \[-587\.6925, -6\.35, -55\.071326\], "
+                                             r"where 5 faces meet"):
+        vr.vr_fillet(part, [edge], laws.constant(0.2))
+    assert volume(part.wrapped) == before
