@@ -727,8 +727,9 @@ def _fillet_mitred(current: TopoDS_Shape, chains: Sequence[Sequence[int]],
     where = " and ".join(wheres) if len(wheres) <= 3 else \
         f"{wheres[0]} and the {len(wheres) - 1} other chains it meets at corners"
     if len({m.convex for m in made}) != 1:
-        raise CornerError(f"{where}: convex and concave blends meeting in a mitre are not supported yet; fillet "
-                          f"them in separate calls")
+        raise CornerError(f"{where}: convex and concave blends meeting in a mitre are not supported yet (with the "
+                          f"corner's third edge selected too, the edge of the odd kind goes first and the others "
+                          f"roll round its blend); fillet them in separate calls")
     edges, owners = [], []
     for k, m in enumerate(made):
         edges += m.chain
