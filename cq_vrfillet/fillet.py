@@ -497,8 +497,7 @@ def _rolled_said(corners: Sequence[Tuple[np.ndarray, int, float, float]], indice
     many = len({c[1] for c in corners}) > 1
     return (f"at the corner at {np.round(point, 6).tolist()}{more} edge {indices[odd]}'s radius is {radius:.6g} and "
             f"its two neighbours' {others:.6g}, so no sphere closes it: the edge{'s' if many else ''} of the other "
-            f"radius went first, for the others to roll round {'their blends' if many else 'its blend'}, and then "
-            f"(edge numbers of the solid that step made)")
+            f"radius went first, for the others to roll round {'their blends' if many else 'its blend'}")
 
 
 def _mixed_said(corners: Sequence[MixedCorner], indices: Sequence[int]) -> str:
@@ -508,8 +507,7 @@ def _mixed_said(corners: Sequence[MixedCorner], indices: Sequence[int]) -> str:
     more = f" (and {len(corners) - 1} more such corners)" if len(corners) > 1 else ""
     return (f"at the corner at {np.round(corner.point, 6).tolist()}{more} {kind} edge {indices[corner.odd]} meets "
             f"{other} edges {indices[corner.pair[0]]} and {indices[corner.pair[1]]}: the {kind} edges joined to it "
-            f"went first, for the {other} ones to roll round their blends, and then (edge numbers of the solid that "
-            f"step made)")
+            f"went first, for the {other} ones to roll round their blends")
 
 
 def _fillet_first(solid: TopoDS_Shape, topo_edges: Sequence[TopoDS_Edge], indices: Sequence[int],
@@ -525,18 +523,23 @@ def _fillet_first(solid: TopoDS_Shape, topo_edges: Sequence[TopoDS_Edge], indice
     rounded vertical edges).  ``records`` get the caller's edge indices back where the
     second call's edge is one of the caller's (an arc it added keeps the index it has in
     the first result), and come in the caller's order.  An error of either call is
-    prefixed with ``said`` (which corner made the order), keeping its type."""
+    prefixed with ``said`` (which corner made the order) and which call it was, keeping
+    its type."""
     rest = [i for i in range(len(topo_edges)) if i not in set(first)]
     made: List[BlendRecord] = []
     then: List[BlendRecord] = []
     try:
         current = vr_fillet(solid, [topo_edges[i] for i in first], law, kind, tol, margin=margin, records=made,
                             **options)
+    except VRFilletError as exc:
+        _prefix(exc, f"{said}; of those")
+        raise
+    try:
         images = [_shortened_image(current, topo_edges[i], tol) for i in rest]
         back = {_edge_index(current, image): indices[i] for image, i in zip(images, rest)}
         result = vr_fillet(current, images, law, kind, tol, margin=margin, records=then, **options)
     except VRFilletError as exc:
-        _prefix(exc, said)
+        _prefix(exc, f"{said}, and then (edge numbers of the solid that step made)")
         raise
     if records is not None:  # in the caller's order, the arcs the second call added last
         position = {index: k for k, index in enumerate(indices)}

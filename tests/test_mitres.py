@@ -427,6 +427,34 @@ def test_corners_of_convex_and_concave_edges_roll_the_pair_round_the_odd_one(mak
     assert len([f for f in ours.Faces() if f.geomType() == "SPHERE"]) == spheres
 
 
+def test_a_drafted_bosss_corners_roll_round_tilted_blends_closer_to_the_ball_than_occts():
+    """A boss with 10° of draft, its twelve edges with a constant law: the sides lean, so
+    at the foot the concave chain rolls round tilted cylinders (its arcs there are
+    ellipses, its ball's curves in closed form), and the faces are OCCT's 31.  OCCT's
+    fillet is the looser one here: its boundaries gap by 7.3e-6 and turn by 1.4e-4 rad,
+    ours by 5.7e-11 and 5.5e-8; the two agree to that, blends within 1e-5 of each other
+    (7.8e-6 measured) and volumes within 2e-5 of the change (9.6e-6).  With a chord law
+    the leaning corners' radii differ (0.574 on the vertical edges, 0.622 on the top
+    ones), the top loop's ball would be wider than the vertical blends curve, and the
+    BallFitError says both orders that led there, the part untouched."""
+    part = cq.Workplane().box(20, 20, 4).faces(">Z").workplane().rect(8, 6).extrude(5, taper=10)
+    ours = _boss_edges(part).vrfillet(CONSTANT).val()
+    theirs = _boss_edges(part).fillet(0.5).val()
+    assert ours.isValid() and len(ours.Faces()) == len(theirs.Faces()) == 31
+    report = continuity(ours)
+    assert report.ok and report.worst_gap <= 1e-9 and report.worst_angle <= 1e-6
+    assert continuity(theirs).worst_gap > 1e-6  # OCCT's own blends stray
+    change = volume(ours.wrapped) - volume(part.findSolid().wrapped)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 2e-5 * abs(change)
+    assert _inside_distance(ours, theirs) <= 1e-5
+    before = volume(part.findSolid().wrapped)
+    with pytest.raises(vr.BallFitError, match=r"at the corner at \[-4\.0, -3\.0, 2\.0\] .*convex edge \d+ meets concave "
+                                              r"edges .*went first.*; of those: at the corner at .*radius is 0\.574412 "
+                                              r"and its two neighbours' 0\.62229.*is wider"):
+        _boss_edges(part).vrfillet(CHORD)
+    assert volume(part.findSolid().wrapped) == before
+
+
 def test_convex_and_concave_corners_that_ask_for_an_order_round_a_loop_are_refused_by_name():
     """Every edge of a block on a plate, flush with the plate's back face: at the
     block's front foot corners its convex vertical edges would go first, and at its back
