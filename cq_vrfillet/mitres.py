@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import logging
 import math
-from typing import List, Optional, Sequence, Tuple
+from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
@@ -66,7 +66,6 @@ from . import topology as T
 from .brep import compound, subshapes
 from .check import DEFAULT_TANGENT_ANGLE
 from .cuts import _cut_edges, surface_crossings
-from .edges import edge_surfaces
 from .errors import CornerError, VRFilletError
 from .occt_geometry import geom2d_curve, geom_curve
 from .surfaces.occt import from_face
@@ -163,8 +162,8 @@ class MixedCorner:
         self.point, self.odd, self.pair, self.convex = point, odd, pair, convex
 
 
-def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], linked: Sequence[Tuple[int, int]] = ()
-                ) -> Tuple[List[int], List[MixedCorner]]:
+def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Callable[[int], Optional[bool]],
+                linked: Sequence[Tuple[int, int]] = ()) -> Tuple[List[int], List[MixedCorner]]:
     """The selected edges to fillet before the others where convex and concave blends
     meet at corners.  At a vertex whose three edges are selected, one of one kind and two
     of the other (a boss's vertical edge at its foot, between the two concave edges
@@ -180,7 +179,8 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], linked: Seque
     the rest still meet at such corners, the same rule orders them again).  ``linked``:
     pairs of edges of one tangent chain (apart in the selection, joined by edges that
     continue them, as a boss's foot is round its rounded vertical edges), which go
-    together as the fillet of either makes both.  Returns those edges' indices and the
+    together as the fillet of either makes both.  ``kind_of(k)``: whether edge ``k`` is
+    convex, or None where that cannot be judged (its own error comes from the fillet).  Returns those edges' indices and the
     corners that put them first; none where no such corner is.  Where the corners ask
     for an order round a loop (a group first at one corner and after at another),
     CornerError names both corners."""
@@ -190,12 +190,7 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], linked: Seque
             at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(k)
     if all(len(there) < 3 for _, there in at_vertex.values()):
         return [], []  # no vertex of three selected edges: no such corner
-    kinds: List[Optional[bool]] = []
-    for edge in edges:
-        try:
-            kinds.append(edge_surfaces(solid, edge).convex)
-        except VRFilletError:
-            kinds.append(None)  # its own error comes from the fillet
+    kinds = [kind_of(k) for k in range(len(edges))]
     parent = list(range(len(edges)))
 
     def root(k: int) -> int:

@@ -388,6 +388,11 @@ def _flush_boss():  # a block on a plate, flush with the plate's back face
         cq.Workplane().box(6, 4, 5, centered=(True, False, False)).translate((0, 6, 2)))
 
 
+def _d_boss():  # a round boss with a flat on a plate: its corners are a cylinder's, a plane's and the plate's
+    return cq.Workplane().box(30, 30, 4).union(cq.Workplane().workplane(offset=2).circle(6).extrude(6).cut(
+        cq.Workplane().workplane(offset=2).center(5, 0).rect(4, 14).extrude(6)))
+
+
 def _boss_edges(w: cq.Workplane, z0: float = 1.9, z1: float = 7.1) -> cq.Workplane:
     return w.edges(cq.selectors.BoxSelector((-4.1, -3.1, z0), (4.1, 3.1, z1)))
 
@@ -404,8 +409,9 @@ CONSTANT, CHORD = laws.constant(0.5), laws.chord(0.8)
     (_pocket, lambda w: w.edges(), 28, 12, CONSTANT),
     (_pocket, lambda w: w.edges(cq.selectors.BoxSelector((-3.1, -2.6, -0.1), (3.1, 2.6, 1.9))), 8, 4, CHORD),
     (_boss_on_step, lambda w: w.edges(), 36, 14, CONSTANT),
+    (_d_boss, lambda w: w.edges(cq.selectors.BoxSelector((-7, -7, 1.9), (7, 7, 7.9))), 6, 0, CONSTANT),
 ], ids=["boss", "boss-sides-and-foot", "boss-every-edge", "step-every-edge", "l-prism-every-edge",
-        "pocket-every-edge", "pocket-sides-and-floor", "boss-on-step-every-edge"])
+        "pocket-every-edge", "pocket-sides-and-floor", "boss-on-step-every-edge", "d-boss-sides-and-foot"])
 def test_corners_of_convex_and_concave_edges_roll_the_pair_round_the_odd_one(make, pick, blends, spheres, law):
     """Corners where one convex edge meets two concave ones (a boss's vertical edge at
     its foot) or one concave two convex (an L-block's inner edge at its end face, an
@@ -415,11 +421,14 @@ def test_corners_of_convex_and_concave_edges_roll_the_pair_round_the_odd_one(mak
     edges makes them: the same faces, the volume to 1e-8, our blends on OCCT's to 1e-6,
     tangent, the law kept on every blend.  Where three edges of one kind meet, a sphere
     closes the corner, inside the solid at a convex corner and outside at a concave one
-    (a pocket's floor), as OCCT's do.  A block on an L-block's step against its riser
+    (a pocket's floor), as OCCT's do.  A D-shaped boss's flat's two vertical edges meet
+    its foot where a cylinder, a plane and the plate meet: its foot (an arc and a line)
+    rolls round them alike.  A block on an L-block's step against its riser
     goes in three calls: the block's convex sides and top (its foot's corners ask), then
     the concave edges (the step's inner edge at its end faces asks, and the block's foot
-    and its edges against the riser are joined to it), then the rest.  Every edge here
-    meets its faces at 90°, so OCCT's fillet gets the law's radius there."""
+    and its edges against the riser are joined to it), then the rest.  Where the law is
+    not constant every edge meets its faces at 90°, so OCCT's fillet gets the law's
+    radius there."""
     part = make()
     ours = pick(part).vrfillet(law).val()
     theirs = pick(part).fillet(float(law(RIGHT))).val()
@@ -467,6 +476,17 @@ def test_convex_and_concave_corners_that_ask_for_an_order_round_a_loop_are_refus
                                           r"convex ones .* at the corner at \[-?3\.0, 6\.0, 2\.0\] the convex edge"):
         part.edges().vrfillet(laws.constant(0.5))
     assert volume(part.findSolid().wrapped) == before
+
+
+def test_a_smooth_edge_at_a_corner_is_named_as_smooth_before_the_corner_is_judged():
+    """Every edge of a rounded-rectangle boss on a plate, its rounds' seams too: where a
+    seam meets the foot and the top loop, the corner's kinds cannot be judged, and the
+    call names the seam as a smooth edge (SelectionError), not the corner."""
+    part = cq.Workplane().box(30, 30, 4).union(cq.Workplane().workplane(offset=2).rect(10, 6).extrude(4)
+                                                .edges("|Z").fillet(1.5))
+    with pytest.raises(vr.SelectionError, match=r"edge \d+ \(midpoint \[-?\d\.\d+, -?\d\.\d+, 4\.0\]\): the edge is "
+                                                r"smooth"):
+        part.edges(cq.selectors.BoxSelector((-6, -4, 1.9), (6, 4, 6.1))).vrfillet(CONSTANT)
 
 
 def test_convex_and_concave_corners_of_two_selected_edges_are_refused_by_name():
