@@ -97,10 +97,16 @@ class Junction:
 
 def sphere_corner_possible(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> bool:
     """Whether the three edges of ``vertex`` can end on one sphere there: the vertex has
-    three edges and three faces, all planes (a box's corner)."""
-    faces = T.faces_at_vertex(solid, vertex)
-    return len(T.edges_at_vertex(solid, vertex)) == 3 and len(faces) == 3 and \
-        all(isinstance(BRep_Tool.Surface_s(face), Geom_Plane) for face in faces)
+    three edges and three faces (a box's corner, a D-shaped boss's top corners, whose
+    faces are two planes and a cylinder); the ball that touches all three is found when
+    the blends are made (:func:`_sphere_corner`)."""
+    return len(T.edges_at_vertex(solid, vertex)) == 3 and len(T.faces_at_vertex(solid, vertex)) == 3
+
+
+def _three_planes(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> bool:
+    """Whether ``vertex`` is a corner of three planes, of three edges."""
+    return sphere_corner_possible(solid, vertex) and \
+        all(isinstance(BRep_Tool.Surface_s(face), Geom_Plane) for face in T.faces_at_vertex(solid, vertex))
 
 
 def rolled_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], law, tol: float
@@ -130,7 +136,7 @@ def rolled_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], law, tol: fl
         return normals[hash(face)]
 
     for vertex, there in at_vertex.values():
-        if len(there) != 3 or not sphere_corner_possible(solid, vertex):
+        if len(there) != 3 or not _three_planes(solid, vertex):
             continue
         radii = {}
         for k in there:
@@ -852,7 +858,7 @@ def _bounded_blend(blend, cuts: Sequence[Sequence[TopoDS_Edge]]) -> Optional[Top
 
 def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol: float, where: str
                    ) -> SphereCorner:
-    """Three blends ending at a corner of three planes on the ball that touches all three:
+    """Three blends ending at a corner of three faces on the ball that touches all three:
     each blend's cross section through that ball's centre (an iso-line of its surface,
     its pcurve exact), and the piece of the sphere the three arcs bound.
 
@@ -863,13 +869,12 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
     90°): where they differ, or a section does not lie on that sphere, a corner patch of
     another kind would be needed and CornerError says so."""
     point = np.round(BRep_Tool.Pnt_s(corner.vertex).Coord(), 6).tolist()
-    faces = T.faces_at_vertex(solid, corner.vertex)
-    normals, offsets = [], []
-    for face in faces:
-        plane = from_face(face)
-        normal = plane.normal(np.zeros(2))
-        normals.append(normal)
-        offsets.append(float(normal @ plane.value(np.zeros(2))))
+    corner_point = np.array(BRep_Tool.Pnt_s(corner.vertex).Coord())
+    surfaces = [from_face(face) for face in T.faces_at_vertex(solid, corner.vertex)]
+    feet = [surface.project(corner_point).uv for surface in surfaces]
+    # the faces' tangent planes at the vertex (the planes themselves at a box's corner)
+    normals = [surface.normal(uv) for surface, uv in zip(surfaces, feet)]
+    offsets = [float(n @ surface.value(uv)) for n, surface, uv in zip(normals, surfaces, feet)]
     arcs_radius = [_section_radius(blends[k].surface) for k in corner.blends]
     if max(arcs_radius) - min(arcs_radius) > max(10.0 * tol, 1e-6) * max(1.0, max(arcs_radius)):
         raise CornerError(f"{where}: the three blends at the vertex at {point} have radii "
@@ -879,9 +884,17 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
     # a convex corner's ball is inside the solid (the section's centre r inside the
     # planes the blend touches), a concave one's (a pocket's floor) outside
     middle = _middle_section(blends[corner.blends[0]].surface)[0]
-    heights = np.array(normals) @ middle - np.array(offsets)
+    heights = []
+    for surface in surfaces:
+        uv = surface.project(middle).uv
+        heights.append(float(surface.normal(uv) @ (middle - surface.value(uv))))
+    heights = np.array(heights)
     side = 1.0 if heights[np.argmin(np.abs(np.abs(heights) - radius))] > 0.0 else -1.0
-    centre = np.linalg.solve(np.array(normals), np.array(offsets) + side * radius)
+    centre = _ball_touching(surfaces, feet, np.linalg.solve(np.array(normals), np.array(offsets) + side * radius),
+                            side * radius)
+    if centre is None:
+        raise CornerError(f"{where}: no ball of radius {radius:.6g} touches the three faces at the vertex at {point}; "
+                          f"a corner patch of another kind would be needed (not supported yet)")
     sections = [(blends[k].surface, _section_through(blends[k].surface, centre)) for k in corner.blends]
     # the sphere through the arcs (least squares, from the planes' ball): its centre within
     # the fits' error of S, so that the arcs lie on it to that error
@@ -896,7 +909,6 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
     if miss > max(10.0 * tol, 1e-6) * max(1.0, radius):
         raise CornerError(f"{where}: the blends' sections at the vertex at {point} do not lie on one sphere "
                           f"({miss:.3g} off); a corner patch of another kind would be needed (not supported yet)")
-    corner_point = np.array(BRep_Tool.Pnt_s(corner.vertex).Coord())
     away = corner_point - centre
     away /= np.linalg.norm(away)
     # the sphere's seam and poles turned away from the patch: its X axis from the corner
@@ -923,6 +935,32 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
     towards = T.point_vertex(centre + radius * away)
     return SphereCorner(corner.vertex, corner.blends, dict(zip(corner.blends, arcs)), betas,
                         min(pieces, key=lambda face: T.distance(face, towards)), False)
+
+
+def _ball_touching(surfaces: Sequence, feet: Sequence[np.ndarray], start: np.ndarray, height: float
+                   ) -> Optional[np.ndarray]:
+    """The centre of the ball whose distance from each surface along its normal is
+    ``height`` (−r inside a convex corner, + r outside a concave one), by Newton from
+    ``start`` (the answer between the faces' tangent planes at the vertex, exact between
+    planes), each surface's foot projected from the last; None where it does not settle."""
+    centre = np.array(start, dtype=float)
+    feet = [np.asarray(uv, dtype=float) for uv in feet]
+    scale = max(1.0, float(np.abs(centre).max()), abs(height))
+    for _ in range(30):
+        rows, misses = [], []
+        for k, surface in enumerate(surfaces):
+            feet[k] = surface.project(centre, feet[k], extend=True).uv
+            normal = surface.normal(feet[k])
+            rows.append(normal)
+            misses.append(float(normal @ (centre - surface.value(feet[k]))) - height)
+        try:
+            step = np.linalg.solve(np.array(rows), np.array(misses))
+        except np.linalg.LinAlgError:
+            return None
+        centre = centre - step
+        if float(np.abs(step).max()) <= 1e-14 * scale:
+            return centre
+    return centre if float(np.abs(step).max()) <= 1e-10 * scale else None
 
 
 def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", centre: np.ndarray, radius: float,

@@ -319,6 +319,27 @@ def test_corners_of_three_planes_with_one_radius_end_on_a_sphere(make, pick, ble
     assert crossing_blends(ours) is None
 
 
+def _d_shaft():
+    return cq.Workplane().circle(6).extrude(6).cut(cq.Workplane().center(5, 0).rect(4, 14).extrude(6))
+
+
+@pytest.mark.parametrize("make, blends", [(_d_shaft, 6), (lambda: _d_boss(), 20)], ids=["d-shaft", "d-boss-on-plate"])
+def test_corners_of_curved_faces_with_one_radius_end_on_a_sphere(make, blends):
+    """Every edge of a D-shaped shaft, and of a D-shaped boss on a plate, with a
+    constant law: at the corners where the flat, the round and an end face meet (a
+    cylinder and two planes), the ball touching all three is found by Newton from the
+    faces' tangent planes at the vertex, and a piece of its sphere closes the corner, as
+    OCCT's fillet's spheres do; at the boss's foot the concave chain rolls round the flat's
+    vertical blends.  The same faces and spheres as OCCT's, the volume to 1e-8, blends
+    within 1e-6 of OCCT's (1.9e-9 measured), tangent."""
+    part = make()
+    ours = part.edges().vrfillet(CONSTANT).val()
+    theirs = part.edges().fillet(0.5).val()
+    _assert_like_occt(ours, theirs, CONSTANT, blends)
+    spheres = [f for f in ours.Faces() if f.geomType() == "SPHERE"]
+    assert len(spheres) == len([f for f in theirs.Faces() if f.geomType() == "SPHERE"]) > 0
+
+
 def test_corners_that_one_sphere_cannot_close_are_refused_by_name():
     """A chord law on a tetrahedron's edges (the corner of x, y, z ≥ 0 cut by an oblique
     plane): at its far vertices the three edges meet their faces at three different
