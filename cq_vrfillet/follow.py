@@ -270,16 +270,25 @@ class _Walker:
 
     def _overshoot(self, states: List[FloatArray], tangents: List[FloatArray], iterations: List[int],
                    h: float) -> None:
-        """Go on past the end of a face for ``margin``, with the usual step control."""
+        """Go on past the end of a face for ``margin``, with the usual step control: the
+        step halved where the tangent turns too far and grown again where it turns little
+        (a step halved to 1e-6 at a face's kink, kept so, made 291 289 samples of a 0.2
+        overshoot on 11752.stp), within the samples' budget."""
         remaining = self.opts.margin
         h = min(h, remaining) if remaining > 0.0 else 0.0
         while remaining > 1e-12 * max(1.0, self.opts.margin):
+            if len(states) >= self.opts.max_samples:
+                log.debug("overshoot past the face end stopped at the samples' budget after %.6g of %.6g",
+                          self.opts.margin - remaining, self.opts.margin)
+                return
             state, tangent = states[-1], tangents[-1]
             step = min(h, remaining)
+            turn = math.inf
             try:
                 new_state, n_iter = self._step_to(state, tangent, step)
                 new_tangent = self.tangent(new_state, tangent)
-                ok = _angle_between(tangent[:3], new_tangent[:3]) <= self.opts.max_turn
+                turn = _angle_between(tangent[:3], new_tangent[:3])
+                ok = turn <= self.opts.max_turn
             except RefinementError:
                 ok = False
             if not ok:
@@ -293,6 +302,8 @@ class _Walker:
             tangents.append(new_tangent)
             iterations.append(n_iter)
             remaining -= step
+            if turn < self.opts.max_turn / 3.0:
+                h = min(1.5 * h, self.opts.max_step)
 
     def _cross_singular_point(self, states: List[FloatArray], tangents: List[FloatArray]
                               ) -> Optional[Tuple[FloatArray, FloatArray, int]]:

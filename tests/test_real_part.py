@@ -173,3 +173,18 @@ def test_a_rim_round_a_turned_hexagon_is_refused_at_its_corners(part):
                                              r"where 5 faces meet"):
         vr.vr_fillet(part, [edge], laws.constant(0.2))
     assert volume(part.wrapped) == before
+
+
+def test_a_march_past_a_face_end_grows_its_step_again(part):
+    """11752.stp's edge 1141 (1.0 long, between a cylinder and a B-spline face): the
+    march reaches the face's end with its step halved to about 1e-6 and goes on past it
+    for the margin (0.2).  That overshoot used to keep the small step, 291 289 samples
+    and a minute of march before a fit of them all; it grows its step again where the
+    tangent turns little, as the march does, and stays within the samples' budget.  The
+    spine still runs the margin past both ends: longer than the edge by about 0.4."""
+    edge = part.Edges()[1141]
+    setup = edge_surfaces(part, edge)
+    spine = vr.march_spine(setup.P, setup.Q, laws.constant(0.2), edge.wrapped, margin=0.2, max_turn=math.radians(10))
+    length = float(np.linalg.norm(np.diff(spine.points, axis=0), axis=1).sum())
+    assert len(spine) < 1000
+    assert length > edge.Length() + 0.3
