@@ -433,16 +433,26 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             where = _where([k], topo_edges, indices)[1]
             p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
             raise SelectionError(f"{where}: edge at {p} bounds {count} face(s) of the shape; a fillet needs exactly two")
-    kinds: dict = {}
+    setups: dict = {}
 
     def kind_of(k: int) -> Optional[bool]:
-        if k not in kinds:
-            kinds[k] = _edge_kind(solid, topo_edges[k], _where([k], topo_edges, indices)[1])
-        return kinds[k]
+        if k not in setups:
+            try:
+                setups[k] = edge_surfaces(solid, topo_edges[k])
+            except VRFilletError:  # the fillet names it
+                setups[k] = None
+        return None if setups[k] is None else setups[k].convex
 
-    first, mixed = mixed_first(solid, topo_edges, kind_of)
+    def sharp(k: int) -> None:
+        try:
+            _check_sharp(_theta_at(setups[k]))
+        except SelectionError as exc:
+            _prefix(exc, _where([k], topo_edges, indices)[1])
+            raise
+
+    first, mixed = mixed_first(solid, topo_edges, kind_of, sharp)
     if first:  # edges of one tangent chain go together (the first call's chain would take the other)
-        first, mixed = mixed_first(solid, topo_edges, kind_of, _tangent_links(solid, topo_edges))
+        first, mixed = mixed_first(solid, topo_edges, kind_of, sharp, _tangent_links(solid, topo_edges))
     said = _mixed_said(mixed, indices) if first else None
     if not first:
         first, corners = rolled_first(solid, topo_edges, law, tol)
@@ -484,21 +494,6 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     record_law([face for face in _check_blend_continuity(current, tol, solid) if recorded_law(face) is None], law)
     log.debug("vr_fillet: %d chain(s) filleted", len(chains))
     return current
-
-
-def _edge_kind(solid: TopoDS_Shape, edge: TopoDS_Edge, where: str) -> Optional[bool]:
-    """Whether an edge is convex; None where its faces cannot be judged (the fillet
-    names it).  A smooth edge raises SelectionError, naming it."""
-    try:
-        setup = edge_surfaces(solid, edge)
-    except VRFilletError:
-        return None
-    try:
-        _check_sharp(_theta_at(setup))
-    except SelectionError as exc:
-        _prefix(exc, where)
-        raise
-    return setup.convex
 
 
 def _tangent_links(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge]) -> List[Tuple[int, int]]:

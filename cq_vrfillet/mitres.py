@@ -169,7 +169,8 @@ class MixedCorner:
 
 
 def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Callable[[int], Optional[bool]],
-                linked: Sequence[Tuple[int, int]] = ()) -> Tuple[List[int], List[MixedCorner]]:
+                sharp: Callable[[int], None], linked: Sequence[Tuple[int, int]] = ()
+                ) -> Tuple[List[int], List[MixedCorner]]:
     """The selected edges to fillet before the others where convex and concave blends
     meet at corners.  At a vertex whose three edges are selected, one of one kind and two
     of the other (a boss's vertical edge at its foot, between the two concave edges
@@ -186,7 +187,9 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
     pairs of edges of one tangent chain (apart in the selection, joined by edges that
     continue them, as a boss's foot is round its rounded vertical edges), which go
     together as the fillet of either makes both.  ``kind_of(k)``: whether edge ``k`` is
-    convex, or None where that cannot be judged (its own error comes from the fillet).  Returns those edges' indices and the
+    convex, or None where that cannot be judged (its own error comes from the fillet);
+    ``sharp(k)`` raises for a smooth edge, whose kind means nothing, and is asked of the
+    edges of each such corner.  Returns those edges' indices and the
     corners that put them first; none where no such corner is.  Where the corners ask
     for an order round a loop (a group first at one corner and after at another),
     CornerError names both corners."""
@@ -217,6 +220,8 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
             continue
         odd = [k for k in there if sum(kinds[j] == kinds[k] for j in there) == 1]
         if len(odd) == 1:
+            for k in sorted(there):
+                sharp(k)
             pair = tuple(sorted(there - {odd[0]}))
             corners.append(MixedCorner(np.array(BRep_Tool.Pnt_s(vertex).Coord()), odd[0], pair, bool(kinds[odd[0]])))
     if not corners:
