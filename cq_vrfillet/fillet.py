@@ -53,7 +53,8 @@ from .spine import _angle_between, ball_curvature_ratio, spine_system, spine_tan
 from .straight import straight_spine
 from .surfaces.occt import from_face
 from .topology import (CornerError, TopologyError, chain_end, chain_end_vertices, distance, edges_at_vertex,
-                       faces_at_vertex, insert_blend_chain, make_blend_face, point_vertex, subshapes, with_arc_pcurves, with_linkage_pcurves)
+                       faces_at_vertex, insert_blend_chain, make_blend_face, point_vertex, subshapes, with_arc_pcurves,
+                       with_linkage_pcurves)
 from .vec import angle_between
 
 log = logging.getLogger("cq_vrfillet")
@@ -450,9 +451,8 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             _prefix(exc, _where([k], topo_edges, indices)[1])
             raise
 
-    first, mixed = mixed_first(solid, topo_edges, kind_of, sharp)
-    if first:  # edges of one tangent chain go together (the first call's chain would take the other)
-        first, mixed = mixed_first(solid, topo_edges, kind_of, sharp, _tangent_links(solid, topo_edges))
+    # edges of one tangent chain go together (the first call's chain would take the other)
+    first, mixed = mixed_first(solid, topo_edges, kind_of, sharp, lambda: _tangent_links(solid, topo_edges))
     said = _mixed_said(mixed, indices) if first else None
     if not first:
         first, corners = rolled_first(solid, topo_edges, law, tol)

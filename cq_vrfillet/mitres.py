@@ -169,7 +169,7 @@ class MixedCorner:
 
 
 def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Callable[[int], Optional[bool]],
-                sharp: Callable[[int], None], linked: Sequence[Tuple[int, int]] = ()
+                sharp: Callable[[int], None], linked: Callable[[], Sequence[Tuple[int, int]]] = tuple
                 ) -> Tuple[List[int], List[MixedCorner]]:
     """The selected edges to fillet before the others where convex and concave blends
     meet at corners.  At a vertex whose three edges are selected, one of one kind and two
@@ -183,8 +183,8 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
     vertical edges with its top loop, whose corners are then spheres, not blends rolled
     round blends of their own radius).  Those groups are made in the order the corners
     ask; the first ones are returned, the caller fillets the rest on their result (where
-    the rest still meet at such corners, the same rule orders them again).  ``linked``:
-    pairs of edges of one tangent chain (apart in the selection, joined by edges that
+    the rest still meet at such corners, the same rule orders them again).  ``linked()``,
+    asked where such a corner is: pairs of edges of one tangent chain (apart in the selection, joined by edges that
     continue them, as a boss's foot is round its rounded vertical edges), which go
     together as the fillet of either makes both.  ``kind_of(k)``: whether edge ``k`` is
     convex, or None where that cannot be judged (its own error comes from the fillet);
@@ -207,8 +207,6 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
             k = parent[k]
         return k
 
-    for a, b in linked:
-        parent[root(a)] = root(b)
     corners: List[MixedCorner] = []
     for vertex, there in at_vertex.values():
         known = [k for k in there if kinds[k] is not None]
@@ -226,6 +224,8 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
             corners.append(MixedCorner(np.array(BRep_Tool.Pnt_s(vertex).Coord()), odd[0], pair, bool(kinds[odd[0]])))
     if not corners:
         return [], []
+    for a, b in linked():
+        parent[root(a)] = root(b)
     before = {root(corner.odd) for corner in corners}  # groups that go before others
     after = {root(corner.pair[0]) for corner in corners}  # and those that go after others
     sources = before - after
