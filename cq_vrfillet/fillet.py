@@ -41,6 +41,7 @@ from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces, faces_
 from .errors import (BallFitError, OverlapError, RefinementError, SelectionError, SpineError, StepTooSmallError,
                      VRFilletError)
 from .fit import fit_spine, straight_fit
+from .groups import Groups
 from .laws import RadiusLaw
 from .march import march_spine
 from .occt_geometry import blend_geom_surface, forget_curves
@@ -227,23 +228,17 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
     spines end at one vertex without continuing each other, they meet at a *junction*
     (:mod:`cq_vrfillet.mitres`), returned as (their edges, the vertex): two edges at a
     vertex of three faces that share one of them, the third edge there not selected, end
-    in a mitre; the three edges of a vertex of three planes end on a sphere there.  Other
+    in a mitre; the three edges of a vertex of three faces end on a sphere there.  Other
     edges meeting between different faces need a corner patch and raise."""
-    parent = list(range(len(edges)))
+    spines = Groups(len(edges))
     junctions: List[Tuple[Tuple[int, ...], Any]] = []
     at_corner: set = set()
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            i = parent[i]
-        return i
-
     vertices = [subshapes(e, TopAbs_VERTEX) for e in edges]
     pairs = [(a, b, vertex) for a in range(len(edges)) for b in range(a + 1, len(edges))
              for vertex in _shared_vertices(vertices[a], vertices[b])]
     for a, b, vertex in pairs:
         if _same_faces(solid, edges[a], edges[b]) or _continues_across(solid, edges[a], edges[b], vertex):
-            parent[root(b)] = root(a)
+            spines.join(b, a)
             continue
         p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
         if _tangent_at(edges[a], edges[b], vertex):
@@ -267,7 +262,7 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
         )
     groups: dict = {}
     for i in range(len(edges)):
-        groups.setdefault(root(i), []).append(i)
+        groups.setdefault(spines.root(i), []).append(i)
     return list(groups.values()), junctions
 
 
@@ -694,20 +689,15 @@ def _mitred(chains: Sequence[Sequence[int]], junctions: Sequence[Tuple[Tuple[int
     joined by them (a box's top loop is one group of four, its twelve edges one of
     twelve), each with its junctions."""
     chain_of = {i: k for k, chain in enumerate(chains) for i in chain}
-    parent = list(range(len(chains)))
-
-    def root(k: int) -> int:
-        while parent[k] != k:
-            k = parent[k]
-        return k
-
+    joined = Groups(len(chains))
     for edges, _ in junctions:
         for i in edges[1:]:
-            parent[root(chain_of[i])] = root(chain_of[edges[0]])
+            joined.join(chain_of[i], chain_of[edges[0]])
     groups: dict = {}
     for junction in junctions:
-        groups.setdefault(root(chain_of[junction[0][0]]), []).append(junction)
-    return [([chains[k] for k in range(len(chains)) if root(k) == key], found) for key, found in groups.items()]
+        groups.setdefault(joined.root(chain_of[junction[0][0]]), []).append(junction)
+    return [([chains[k] for k in range(len(chains)) if joined.root(k) == key], found)
+            for key, found in groups.items()]
 
 
 def _overlap_named(exc: OverlapError, made: Sequence["_Prepared"]) -> OverlapError:

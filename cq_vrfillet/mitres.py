@@ -67,6 +67,7 @@ from .brep import compound, subshapes
 from .check import DEFAULT_TANGENT_ANGLE
 from .cuts import _cut_edges, surface_crossings
 from .errors import CornerError, VRFilletError
+from .groups import Groups
 from .occt_geometry import geom2d_curve, geom_curve
 from .surfaces.occt import from_face
 from .volumes import volume
@@ -200,20 +201,15 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
     if all(len(there) < 3 for _, there in at_vertex.values()):
         return [], []  # no vertex of three selected edges: no such corner
     kinds = [kind_of(k) for k in range(len(edges))]
-    parent = list(range(len(edges)))
-
-    def root(k: int) -> int:
-        while parent[k] != k:
-            k = parent[k]
-        return k
-
+    groups = Groups(len(edges))
+    root = groups.root
     corners: List[MixedCorner] = []
     for vertex, there in at_vertex.values():
         known = [k for k in there if kinds[k] is not None]
         for k in known[1:]:  # a group: edges joined by corners of one kind
             for j in known:
                 if j != k and kinds[j] == kinds[k]:
-                    parent[root(k)] = root(j)
+                    groups.join(k, j)
         if len(there) != 3 or len(known) != 3 or len(T.edges_at_vertex(solid, vertex)) != 3:
             continue
         odd = [k for k in there if sum(kinds[j] == kinds[k] for j in there) == 1]
@@ -225,7 +221,7 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
     if not corners:
         return [], []
     for a, b in linked():
-        parent[root(a)] = root(b)
+        groups.join(a, b)
     before = {root(corner.odd) for corner in corners}  # groups that go before others
     after = {root(corner.pair[0]) for corner in corners}  # and those that go after others
     sources = before - after
