@@ -372,7 +372,7 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
             operations share what they do not change.
         edges: edges of that solid (cq / build123d Edges or TopoDS_Edges).  Edges meeting
             at corners end in mitres (set back where their radii differ), on a sphere
-            (three at a corner of three planes, one radius), or, where two of three radii
+            (three at a corner of three faces, one radius), or, where two of three radii
             at such a corner are one, with the odd edge filleted first and the others
             rolling round its blend (:func:`_fillet_first`); three at a corner of convex
             and concave edges likewise, the edge of the odd kind first.

@@ -21,12 +21,17 @@ and along its cut by that curve's face, down to the third edge.  Where neither w
 closes the corner, a corner patch would be needed, and
 :class:`~cq_vrfillet.errors.CornerError` says so, naming the vertex.
 
-The three edges of a vertex of three planes (a box's corner, all its edges selected) end
-on the ball that touches the three planes there, where the three balls are one: each
+The three edges of a vertex of three faces (a box's corner, all its edges selected; a
+D-shaft's, of a cylinder and two planes) end on the ball that touches the three faces
+there, where the three balls are one, inside the solid or, at a concave corner (a
+pocket's floor), outside it: each
 blend ends at its cross section through that ball's centre (an iso-line of its surface),
 and the piece of the sphere the three arcs bound closes the corner, as OCCT's fillet's
 sphere faces do.  That holds when the three radii are one there (a constant law at any
 such corner, any law at a box's right angles); where they differ, CornerError gives them.
+Where the three edges are of both kinds (one convex among two concave, or the reverse),
+:func:`mixed_first` picks the odd one to go first instead, for the others to roll round
+its blend.
 
 The blends go into the solid together, with the faces around them rebuilt in place
 (:mod:`cq_vrfillet.in_place`: the mitres, setbacks and spheres as joins); where that
@@ -80,7 +85,7 @@ log = logging.getLogger("cq_vrfillet")
 
 class Junction:
     """Blends (their indices) meeting at a vertex of the solid: two in a mitre, three on
-    the sphere of a corner of three planes."""
+    the sphere of a corner of three faces."""
 
     __slots__ = ("vertex", "blends")
 
