@@ -272,7 +272,7 @@ class _Walker:
                    h: float) -> None:
         """Go on past the end of a face for ``margin``, with the usual step control: the
         step halved where the tangent turns too far and grown again where it turns little
-        (a step halved to 1e-6 at a face's kink, kept so, made 291 289 samples of a 0.2
+        (a step halved to 1e-6 at a face's end, kept so, made 291 289 samples of a 0.2
         overshoot on 11752.stp), within the samples' budget."""
         remaining = self.opts.margin
         h = min(h, remaining) if remaining > 0.0 else 0.0
