@@ -115,11 +115,20 @@ def _three_planes(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> bool:
         all(isinstance(BRep_Tool.Surface_s(face), Geom_Plane) for face in T.faces_at_vertex(solid, vertex))
 
 
+def _selected_at_vertices(edges: Sequence[TopoDS_Edge]) -> dict:
+    """By vertex key: (the vertex, the indices of the selected edges that end there)."""
+    at_vertex: dict = {}
+    for k, edge in enumerate(edges):
+        for vertex in subshapes(edge, TopAbs_VERTEX):
+            at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(k)
+    return at_vertex
+
+
 def rolled_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], law, tol: float
                  ) -> Tuple[List[int], List[Tuple[np.ndarray, int, float, float]]]:
     """The selected edges to fillet before the others, so that the others' blends roll
     round theirs: at a corner of three planes whose three selected edges' radii are not
-    one (:func:`sphere_corner_possible`, the radius law(θ) of each edge, θ the angle
+    one (:func:`_three_planes`, the radius law(θ) of each edge, θ the angle
     between its two planes' normals) but two of them are, the edge of the other radius
     (a pentagonal prism's vertical edge, at 108°, among its top and bottom ones at 90°).
     Its blend made first, the two others at the corner are a chain across faces round
@@ -128,10 +137,7 @@ def rolled_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], law, tol: fl
     Where all three radii differ, none: the sphere corner names them.  Returns those
     edges' indices, and each such corner as (its point, the odd edge's index, its radius,
     the two others')."""
-    at_vertex: dict = {}
-    for k, edge in enumerate(edges):
-        for vertex in subshapes(edge, TopAbs_VERTEX):
-            at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(k)
+    at_vertex = _selected_at_vertices(edges)
     first, corners = set(), []
     normals: dict = {}  # by face key: its plane's unit normal, out of the solid
 
@@ -189,20 +195,18 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
     vertical edges with its top loop, whose corners are then spheres, not blends rolled
     round blends of their own radius).  Those groups are made in the order the corners
     ask; the first ones are returned, the caller fillets the rest on their result (where
-    the rest still meet at such corners, the same rule orders them again).  ``linked()``,
-    asked where such a corner is: pairs of edges of one tangent chain (apart in the selection, joined by edges that
-    continue them, as a boss's foot is round its rounded vertical edges), which go
-    together as the fillet of either makes both.  ``kind_of(k)``: whether edge ``k`` is
-    convex, or None where that cannot be judged (its own error comes from the fillet);
-    ``sharp(k)`` raises for a smooth edge, whose kind means nothing, and is asked of the
-    edges of each such corner.  Returns those edges' indices and the
-    corners that put them first; none where no such corner is.  Where the corners ask
-    for an order round a loop (a group first at one corner and after at another),
-    CornerError names both corners."""
-    at_vertex: dict = {}
-    for k, edge in enumerate(edges):
-        for vertex in subshapes(edge, TopAbs_VERTEX):
-            at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(k)
+    the rest still meet at such corners, the same rule orders them again).
+
+    ``kind_of(k)``: whether edge ``k`` is convex, or None where that cannot be judged
+    (its own error comes from the fillet); ``sharp(k)`` raises for a smooth edge, whose
+    kind means nothing, and is asked of the edges of each such corner; ``linked()``,
+    asked where such a corner is: pairs of edges of one tangent chain (apart in the
+    selection, joined by edges that continue them, as a boss's foot is round its rounded
+    vertical edges), which go together as the fillet of either makes both.  Returns those
+    edges' indices and the corners that put them first; none where no such corner is.
+    Where the corners ask for an order round a loop (a group first at one corner and
+    after at another), CornerError names both corners."""
+    at_vertex = _selected_at_vertices(edges)
     if all(len(there) < 3 for _, there in at_vertex.values()):
         return [], []  # no vertex of three selected edges: no such corner
     kinds = [kind_of(k) for k in range(len(edges))]
@@ -881,7 +885,8 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
     # the faces' tangent planes at the vertex (the planes themselves at a box's corner)
     normals = [surface.normal(uv) for surface, uv in zip(surfaces, feet)]
     offsets = [float(n @ surface.value(uv)) for n, surface, uv in zip(normals, surfaces, feet)]
-    arcs_radius = [_section_radius(blends[k].surface) for k in corner.blends]
+    middles = [_middle_section(blends[k].surface) for k in corner.blends]
+    arcs_radius = [radius for _, radius in middles]
     if max(arcs_radius) - min(arcs_radius) > max(10.0 * tol, 1e-6) * max(1.0, max(arcs_radius)):
         raise CornerError(f"{where}: the three blends at the vertex at {point} have radii "
                           f"{', '.join(f'{r:.6g}' for r in arcs_radius)} there; one sphere cannot end them (a corner "
@@ -889,7 +894,7 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
     radius = float(np.mean(arcs_radius))
     # a convex corner's ball is inside the solid (the section's centre r inside the
     # planes the blend touches), a concave one's (a pocket's floor) outside
-    middle = _middle_section(blends[corner.blends[0]].surface)[0]
+    middle = middles[0][0]
     heights = []
     for surface in surfaces:
         uv = surface.project(middle).uv
@@ -1064,15 +1069,9 @@ def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", ce
     return arcs, face, shared
 
 
-def _section_radius(surface) -> float:
-    """A blend's cross-section radius in the middle of its surface (constant between
-    planes): the circle through the section's ends and middle."""
-    return _middle_section(surface)[1]
-
-
 def _middle_section(surface) -> Tuple[np.ndarray, float]:
     """The centre and radius of the circle through the ends and middle of a blend's
-    cross section in the middle of its surface."""
+    cross section in the middle of its surface (its radius constant between planes)."""
     beta = 0.5 * (surface.VKnot(1) + surface.VKnot(surface.NbVKnots()))
     a, b, c = (np.array(surface.Value(alpha, beta).Coord()) for alpha in (0.0, 0.5, 1.0))
     ab, ac = b - a, c - a
