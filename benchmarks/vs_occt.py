@@ -145,6 +145,7 @@ CASES = [
         cq.Workplane().center(4, 0).rect(2, 12).extrude(8)).edges(">Z")), 0.8),
     Case("round box top, mitres", lambda: _selected(cq.Workplane().box(10, 8, 4).edges("|Z and >X")
                                                                 .fillet(1.5).edges(">Z")), 0.8),
+    Case("tube, every edge", lambda: _selected(cq.Workplane().circle(10).circle(7).extrude(20).edges()), 0.5),
     Case("slot top loop", lambda: _selected(cq.Workplane().slot2D(10, 4).extrude(3).edges(">Z")), 0.5),
     Case("rounded rect top loop", lambda: _selected(cq.Workplane().rect(10, 6).extrude(3).edges("|Z").fillet(1.0)
                                                     .edges(">Z")), 0.5),

@@ -32,6 +32,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape
 from OCP.gp import gp_Pnt, gp_Vec
 
 from .adjacency import adjacency, forget
+from .apart import forget_samples
 from .blend import build_blend_surface
 from .brep import compound
 from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_blend_face
@@ -344,11 +345,13 @@ def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: 
 
 def _forgetting_adjacency(function):
     """``function`` run with the adjacency cache (and the arrays of the curves made,
-    :func:`cq_vrfillet.occt_geometry.known_arrays`, and the faces' evaluators,
-    :func:`cq_vrfillet.edges.edge_surfaces`) empty as it starts and ends."""
+    :func:`cq_vrfillet.occt_geometry.known_arrays`, the faces' evaluators,
+    :func:`cq_vrfillet.edges.edge_surfaces`, and the curves' samples,
+    :func:`cq_vrfillet.apart.curve_samples`) empty as it starts and ends."""
     def forget_all() -> None:
         forget()  # the adjacency maps, the face boxes, the setups' evaluators
         forget_curves()
+        forget_samples()
 
     @functools.wraps(function)
     def run(*args: Any, **kwargs: Any) -> Any:
@@ -360,7 +363,6 @@ def _forgetting_adjacency(function):
     return run
 
 
-@_forgetting_adjacency
 def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "spherical", tol: Optional[float] = None,
               *, margin: Optional[float] = None, records: Optional[List[BlendRecord]] = None,
               **user_options: Any) -> TopoDS_Shape:
@@ -370,7 +372,12 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         shape: the solid (cq / build123d shape or TopoDS_Shape); never modified.  The
             result shares with it the faces the fillet leaves untouched, as OCCT's own
             operations share what they do not change.
-        edges: edges of that solid (cq / build123d Edges or TopoDS_Edges).  Edges meeting
+        edges: edges of that solid (cq / build123d Edges or TopoDS_Edges).  Those with
+            nothing to round are left out, as OCCT's fillet leaves them out of
+            ``shape.edges()``: a seam (an edge bounding one face on both its sides, a
+            cylinder's line) or a degenerate edge (a cone's apex), and a smooth edge
+            (its faces tangent at its midpoint, a rounded box's line between a side and
+            a round); a SelectionError names them where nothing else is selected.  Edges meeting
             at corners end in mitres (set back where their radii differ), on a sphere
             (three at a corner of three faces, one radius), or, where two of three radii
             at such a corner are one, with the odd edge filleted first and the others
@@ -405,6 +412,16 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         >>> from OCP.BRepCheck import BRepCheck_Analyzer; BRepCheck_Analyzer(new).IsValid()
         True
     """
+    return _fillet(shape, edges, law, kind, tol, margin, records, user_options, leave_out=True)
+
+
+@_forgetting_adjacency
+def _fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str, tol: Optional[float],
+            margin: Optional[float], records: Optional[List[BlendRecord]], user_options: dict,
+            leave_out: bool = False) -> TopoDS_Shape:
+    """:func:`vr_fillet`; ``leave_out``: the selected edges with nothing to round are left
+    out (:func:`_roundable`), else each is a SelectionError (the later calls of
+    :func:`_fillet_first`, whose edges the caller's call kept)."""
     if not isinstance(law, RadiusLaw):
         raise SelectionError(f"law must be a cq_vrfillet RadiusLaw, got {type(law).__name__}")
     if kind not in KINDS:
@@ -423,31 +440,15 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
         if i < 0:
             p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
             raise SelectionError(f"the edge at {p} is not an edge of the shape")
-    for k, e in enumerate(topo_edges):  # before the corners are judged: a seam beside a rim is no corner
-        count = len(faces_of_edge(solid, e))
-        if count != 2:
-            where = _where([k], topo_edges, indices)[1]
-            p = np.round(edge_point_and_tangent(e)[0], 6).tolist()
-            raise SelectionError(f"{where}: edge at {p} bounds {count} face(s) of the shape; a fillet needs exactly two")
-    setups: dict = {}
+    # before the corners are judged: a seam beside a rim is no corner, a smooth edge has no kind
+    kept, setups = _roundable(solid, topo_edges, indices, leave_out)
+    topo_edges, indices = [topo_edges[k] for k in kept], [indices[k] for k in kept]
 
     def kind_of(k: int) -> Optional[bool]:
-        if k not in setups:
-            try:
-                setups[k] = edge_surfaces(solid, topo_edges[k])
-            except VRFilletError:  # the fillet names it
-                setups[k] = None
-        return None if setups[k] is None else setups[k].convex
-
-    def sharp(k: int) -> None:
-        try:
-            _check_sharp(_theta_at(setups[k]))
-        except SelectionError as exc:
-            _prefix(exc, _where([k], topo_edges, indices)[1])
-            raise
+        return None if setups[kept[k]] is None else setups[kept[k]].convex
 
     # edges of one tangent chain go together (the first call's chain would take the other)
-    first, mixed = mixed_first(solid, topo_edges, kind_of, sharp, lambda: _tangent_links(solid, topo_edges))
+    first, mixed = mixed_first(solid, topo_edges, kind_of, lambda: _tangent_links(solid, topo_edges))
     said = _mixed_said(mixed, indices) if first else None
     if not first:
         first, corners = rolled_first(solid, topo_edges, law, tol)
@@ -489,6 +490,50 @@ def vr_fillet(shape: Any, edges: Iterable[Any], law: RadiusLaw, kind: str = "sph
     record_law([face for face in _check_blend_continuity(current, tol, solid) if recorded_law(face) is None], law)
     log.debug("vr_fillet: %d chain(s) filleted", len(chains))
     return current
+
+
+def _roundable(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence[int], leave_out: bool
+               ) -> Tuple[List[int], dict]:
+    """The selected edges with something to round, by their place in ``edges``, and each
+    one's :func:`cq_vrfillet.edges.edge_surfaces` by that place (None where they cannot
+    be had: the fillet then names why).  An edge bounding one face (a seam, on both its
+    sides; a degenerate edge) and a smooth edge (:func:`_check_sharp` at its midpoint)
+    are left out where ``leave_out`` is true, as OCCT's fillet adds neither to a contour,
+    and said in the log; SelectionError, naming each, where none is left or ``leave_out``
+    is false, and for an edge of three or more faces (no fillet between two of them)."""
+    kept: List[int] = []
+    setups: dict = {}
+    refused: List[str] = []
+    for k, edge in enumerate(edges):
+        where = _where([k], edges, indices)[1]
+        count = len(faces_of_edge(solid, edge))
+        if count != 2:
+            p = np.round(edge_point_and_tangent(edge)[0], 6).tolist()
+            why = f"{where}: edge at {p} bounds {count} face(s) of the shape; a fillet needs exactly two"
+            if count != 1 or not leave_out:
+                raise SelectionError(why)
+            refused.append(why)
+            continue
+        try:
+            setups[k] = edge_surfaces(solid, edge)
+        except VRFilletError:  # the fillet names it
+            setups[k] = None
+        if setups[k] is not None:
+            try:
+                _check_sharp(_theta_at(setups[k]))
+            except SelectionError as exc:
+                _prefix(exc, where)
+                if not leave_out:
+                    raise
+                refused.append(str(exc))
+                continue
+        kept.append(k)
+    if not kept:
+        raise SelectionError(refused[0] if len(refused) == 1 else
+                             "no selected edge has anything to round: " + "; ".join(refused))
+    for why in refused:
+        log.info("vr_fillet leaves out %s", why)
+    return kept, setups
 
 
 def _tangent_links(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge]) -> List[Tuple[int, int]]:
@@ -541,15 +586,14 @@ def _fillet_first(solid: TopoDS_Shape, topo_edges: Sequence[TopoDS_Edge], indice
     made: List[BlendRecord] = []
     then: List[BlendRecord] = []
     try:
-        current = vr_fillet(solid, [topo_edges[i] for i in first], law, kind, tol, margin=margin, records=made,
-                            **options)
+        current = _fillet(solid, [topo_edges[i] for i in first], law, kind, tol, margin, made, options)
     except VRFilletError as exc:
         _prefix(exc, f"{said}; of those")
         raise
     try:
         images = [_shortened_image(current, topo_edges[i], tol) for i in rest]
         back = {_edge_index(current, image): indices[i] for image, i in zip(images, rest)}
-        result = vr_fillet(current, images, law, kind, tol, margin=margin, records=then, **options)
+        result = _fillet(current, images, law, kind, tol, margin, then, options)
     except VRFilletError as exc:
         _prefix(exc, f"{said}, and then (edge numbers of the solid that step made)")
         raise

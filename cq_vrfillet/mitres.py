@@ -181,7 +181,7 @@ class MixedCorner:
 
 
 def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Callable[[int], Optional[bool]],
-                sharp: Callable[[int], None], linked: Callable[[], Sequence[Tuple[int, int]]] = tuple
+                linked: Callable[[], Sequence[Tuple[int, int]]] = tuple
                 ) -> Tuple[List[int], List[MixedCorner]]:
     """The selected edges to fillet before the others where convex and concave blends
     meet at corners.  At a vertex whose three edges are selected, one of one kind and two
@@ -198,14 +198,13 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
     the rest still meet at such corners, the same rule orders them again).
 
     ``kind_of(k)``: whether edge ``k`` is convex, or None where that cannot be judged
-    (its own error comes from the fillet); ``sharp(k)`` raises for a smooth edge, whose
-    kind means nothing, and is asked of the edges of each such corner; ``linked()``,
-    asked where such a corner is: pairs of edges of one tangent chain (apart in the
-    selection, joined by edges that continue them, as a boss's foot is round its rounded
-    vertical edges), which go together as the fillet of either makes both.  Returns those
-    edges' indices and the corners that put them first; none where no such corner is.
-    Where the corners ask for an order round a loop (a group first at one corner and
-    after at another), CornerError names both corners."""
+    (its own error comes from the fillet; the edges are sharp, as the fillet keeps
+    them); ``linked()``, asked where such a corner is: pairs of edges of one tangent
+    chain (apart in the selection, joined by edges that continue them, as a boss's foot
+    is round its rounded vertical edges), which go together as the fillet of either
+    makes both.  Returns those edges' indices and the corners that put them first; none
+    where no such corner is.  Where the corners ask for an order round a loop (a group
+    first at one corner and after at another), CornerError names both corners."""
     at_vertex = _selected_at_vertices(edges)
     if all(len(there) < 3 for _, there in at_vertex.values()):
         return [], []  # no vertex of three selected edges: no such corner
@@ -223,8 +222,6 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
             continue
         odd = [k for k in there if sum(kinds[j] == kinds[k] for j in there) == 1]
         if len(odd) == 1:
-            for k in sorted(there):
-                sharp(k)
             pair = tuple(sorted(there - {odd[0]}))
             corners.append(MixedCorner(np.array(BRep_Tool.Pnt_s(vertex).Coord()), odd[0], pair, bool(kinds[odd[0]])))
     if not corners:

@@ -68,6 +68,7 @@ from OCP.gp import gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d, gp_Vec
 
 from . import in_place
 from .adjacency import adjacency, boxes_meet, face_boxes, list_items
+from .apart import certainly_apart
 from .assembly import _assembled, _copied_together, _sew_solid
 from .blend import BlendSurface
 from .brep import compound as _compound, subshapes
@@ -709,7 +710,7 @@ def _check_apart(strip: TopoDS_Face, owner: int, blends: Sequence[BlendFace], to
         if k in allowed:
             continue
         for linkage, other in zip((blend.linkage_p, blend.linkage_q), boxes[k]):
-            if not box.IsOut(other) and distance(strip, linkage) < tol:
+            if not box.IsOut(other) and not certainly_apart(strip, linkage, tol) and distance(strip, linkage) < tol:
                 raise OverlapError(f"{where}: two blends of one call overlap on a face (each reaches into the "
                                    f"strip the other removes)", (owner, k))
 

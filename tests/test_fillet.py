@@ -830,6 +830,47 @@ def test_a_smooth_edge_is_refused_by_name():
     assert volume(solid.wrapped) == before and solid.isValid()
 
 
+def test_smooth_edges_and_seams_among_others_are_left_out_as_occts_fillet_leaves_them(caplog):
+    """``edges()`` of a part with rounds and cylinders selects edges with nothing to
+    round: a rounded box's lines between a side and a round (smooth), a cylinder's seam.
+    OCCT's fillet makes no contour of them; neither do we.  The rounded box's top loop
+    with its four smooth lines is the top loop's fillet alone, the log names each edge
+    left out, and the selection of smooth edges alone stays a SelectionError (above)."""
+    part = cq.Workplane().box(10, 8, 4).edges("|Z").fillet(1.5)
+    solid = part.val()
+    loop = part.edges(">Z").vals()
+    smooth = [e for e in solid.Edges() if e.geomType() == "LINE" and abs(e.tangentAt(0.5).z) > 0.99]
+    with caplog.at_level("INFO", logger="cq_vrfillet"):
+        both = vr.vr_fillet(solid, loop + smooth, laws.constant(0.5))
+    alone = vr.vr_fillet(solid, loop, laws.constant(0.5))
+    assert cq.Shape.cast(both).isValid()
+    assert abs(volume(both) - volume(alone)) <= 1e-12 * volume(alone)
+    left_out = [r.getMessage() for r in caplog.records if "leaves out" in r.getMessage()]
+    assert len(left_out) == len(smooth) and all("smooth" in m and "rad apart" in m for m in left_out)
+    with pytest.raises(vr.SelectionError, match=r"no selected edge has anything to round: edge \d+ .*smooth.*; edge"):
+        vr.vr_fillet(solid, smooth, laws.constant(0.5))
+
+
+def test_every_edge_of_a_tube_is_occts_fillet_of_its_four_rims():
+    """A tube's ``edges()``: four rims and the seams of its two cylinders.  The seams are
+    left out; the four rims go in together, each blend's strip checked against the
+    others' linkage curves, which for coaxial rims lie inside each other's boxes (the
+    bounds of :mod:`cq_vrfillet.apart` keep OCCT's exact distance for the pairs they
+    cannot tell apart).  Volume and faces as OCCT's fillet of the same edges."""
+    from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
+    tube = cq.Workplane().circle(10).circle(7).extrude(20)
+    ours = tube.edges().vrfillet(laws.constant(0.5)).val()
+    occt = BRepFilletAPI_MakeFillet(tube.val().wrapped)
+    for edge in tube.edges().vals():
+        occt.Add(0.5, edge.wrapped)
+    theirs = cq.Shape.cast(occt.Shape())
+    assert ours.isValid() and theirs.isValid()
+    assert len(ours.Faces()) == len(theirs.Faces()) == 8
+    change = volume(tube.val().wrapped) - volume(theirs.wrapped)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 1e-7 * change
+    assert continuity(ours.wrapped).ok
+
+
 def test_a_ball_wider_than_a_cone_top_is_refused_by_name():
     """A ring fillet of radius 1 on the top rim of a cone whose top has radius 0.3: at the
     rim the cone's side curves around the axis with radius 0.3 / cos α, so a ball of

@@ -499,15 +499,23 @@ def test_convex_and_concave_corners_that_ask_for_an_order_round_a_loop_are_refus
     assert volume(part.findSolid().wrapped) == before
 
 
-def test_a_smooth_edge_at_a_corner_is_named_as_smooth_before_the_corner_is_judged():
-    """Every edge of a rounded-rectangle boss on a plate, its rounds' seams too: where a
-    seam meets the foot and the top loop, the corner's kinds cannot be judged, and the
-    call names the seam as a smooth edge (SelectionError), not the corner."""
+def test_every_edge_of_a_rounded_boss_leaves_out_its_smooth_seams_as_occts_fillet_does():
+    """Every edge of a rounded-rectangle boss on a plate, its rounds' seams too (where a
+    side meets a round, tangentially): the seams have nothing to round and are left out,
+    as OCCT's fillet leaves them out of its contours, so no corner is judged at their
+    ends, and the top loop and the foot go in as chains across faces.  The result has
+    OCCT's faces and volume (before: a SelectionError naming the first seam)."""
     part = cq.Workplane().box(30, 30, 4).union(cq.Workplane().workplane(offset=2).rect(10, 6).extrude(4)
                                                 .edges("|Z").fillet(1.5))
-    with pytest.raises(vr.SelectionError, match=r"edge \d+ \(midpoint \[-?\d\.\d+, -?\d\.\d+, 4\.0\]\): the edge is "
-                                                r"smooth"):
-        part.edges(cq.selectors.BoxSelector((-6, -4, 1.9), (6, 4, 6.1))).vrfillet(CONSTANT)
+    picked = part.edges(cq.selectors.BoxSelector((-6, -4, 1.9), (6, 4, 6.1)))
+    seams = [e for e in picked.vals() if e.geomType() == "LINE" and abs(e.tangentAt(0.5).z) > 0.99]
+    assert len(seams) == 8
+    ours = picked.vrfillet(CONSTANT).val()
+    occt = BRepFilletAPI_MakeFillet(part.findSolid().wrapped)
+    for edge in picked.vals():
+        occt.Add(0.5, edge.wrapped)
+    theirs = cq.Shape.cast(occt.Shape())
+    _assert_like_occt(ours, theirs, CONSTANT, len(picked.vals()) - len(seams))
 
 
 def test_convex_and_concave_corners_of_two_selected_edges_are_refused_by_name():
@@ -817,16 +825,23 @@ def test_chains_across_faces_end_in_mitres(rounded, law, monkeypatch):
     assert all(record.spine.method == "ring" for record in records if isinstance(record.fit, RingCurves))
 
 
-def test_a_seam_beside_a_rim_is_named_as_a_seam_not_a_corner():
+def test_a_seam_beside_a_rim_is_left_out_and_a_seam_alone_is_named():
     """A cylinder's seam line selected with its top rim: the seam bounds one face (the
-    cylinder, on both sides), so the SelectionError names it, before the two edges'
-    shared vertex could be judged a corner (it was a CornerError: a cone's seam and rim,
-    32 of the fuzz's calls); the part is untouched."""
+    cylinder, on both sides), so it is left out before the two edges' shared vertex
+    could be judged a corner (it was a CornerError: a cone's seam and rim, 32 of the
+    fuzz's calls), and the result is the rim's fillet alone.  Selected alone, the seam is
+    a SelectionError naming it, as OCCT's fillet has no contour there; the part is
+    untouched."""
     part = cq.Workplane().circle(3).extrude(5)
     before = volume(part.findSolid().wrapped)
     seam = [e for e in part.edges().vals() if e.geomType() == "LINE"]
+    rim = part.edges(">Z").vals()
+    both = vr.vr_fillet(part.val(), seam + rim, laws.constant(0.5))
+    alone = vr.vr_fillet(part.val(), rim, laws.constant(0.5))
+    assert cq.Shape.cast(both).isValid()
+    assert abs(volume(both) - volume(alone)) <= 1e-12 * before and volume(both) < before
     with pytest.raises(vr.SelectionError, match=r"edge \d+ \(midpoint \[3\.0, 0\.0, 2\.5\]\): .*bounds 1 face\(s\)"):
-        vr.vr_fillet(part.val(), seam + part.edges(">Z").vals(), laws.constant(0.5))
+        vr.vr_fillet(part.val(), seam, laws.constant(0.5))
     assert volume(part.findSolid().wrapped) == before
 
 
