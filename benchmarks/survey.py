@@ -38,6 +38,10 @@ from cq_vrfillet.topology import volume
 
 PART = Path(__file__).resolve().parents[2] / "shared" / "parts" / "11752.stp"
 
+#: where both made a solid, one whose volume difference is off the median difference by
+#: more than this share of it is listed on its own (a result far off the part's volume)
+OUTLIER = 0.5
+
 
 def _occt(solid, edge, radius: float):
     """OCCT's fillet of one edge: ("valid", its volume), ("invalid", None) or ("raised", None)."""
@@ -78,6 +82,7 @@ def main(argv=None) -> int:
 
     part = cq.importers.importStep(args.part).val()
     solid = part.wrapped
+    part_volume = volume(solid)
     edges = part.Edges()
     print(f"{args.part}: {len(part.Faces())} faces, {len(edges)} edges; every {args.step}th edge, "
           f"constant({args.radius})", flush=True)
@@ -104,12 +109,16 @@ def main(argv=None) -> int:
     print("\nours             OCCT      edges")
     for (ours, occt), count in sorted(pairs.items(), key=lambda item: -item[1]):
         print(f"{ours:16s} {occt:9s} {count:5d}")
-    both = [r["occt_volume"] - r["ours_volume"] for r in records if r["ours"] == r["occt"] == "valid"]
-    if both:
-        offset = statistics.median(both)
-        spread = max(abs(d - offset) for d in both)
-        print(f"\nboth valid: {len(both)}; OCCT's volume less ours: median {offset:.6g}, "
-              f"the others within {spread:.3g} of it")
+    valid = [r for r in records if r["ours"] == r["occt"] == "valid"]
+    if valid:
+        offset = statistics.median(r["occt_volume"] - r["ours_volume"] for r in valid)
+        apart = [r for r in valid if abs(r["occt_volume"] - r["ours_volume"] - offset) > OUTLIER * abs(offset)]
+        spread = max((abs(r["occt_volume"] - r["ours_volume"] - offset) for r in valid if r not in apart), default=0.0)
+        print(f"\nboth valid: {len(valid)}; OCCT's volume less ours: median {offset:.6g}, "
+              f"{len(valid) - len(apart)} within {spread:.3g} of it")
+        for r in apart:  # a valid solid of a volume far off: say whose it is, against the part's
+            print(f"  edge {r['edge']}: ours {r['ours_volume']:.6g}, OCCT's {r['occt_volume']:.6g} "
+                  f"(the part {part_volume:.6g})")
         ratio = statistics.median(r["ours_s"] / r["occt_s"] for r in records if r["ours"] == r["occt"] == "valid")
         print(f"time where both are valid: ours/OCCT median {ratio:.2f} (OCCT's includes BRepCheck_Analyzer "
               f"of its result)")

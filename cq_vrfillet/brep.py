@@ -4,11 +4,14 @@ from __future__ import annotations
 
 from typing import List, Sequence
 
-from OCP.BRep import BRep_Builder
+from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_VERTEX
 from OCP.TopExp import TopExp
 from OCP.TopTools import TopTools_IndexedMapOfShape
-from OCP.TopoDS import TopoDS, TopoDS_Compound, TopoDS_Shape
+from OCP.TopoDS import TopoDS, TopoDS_Compound, TopoDS_Edge, TopoDS_Face, TopoDS_Shape
+
+from .errors import TopologyError
 
 
 def subshapes(shape: TopoDS_Shape, kind) -> List[TopoDS_Shape]:
@@ -28,3 +31,14 @@ def compound(shapes: Sequence[TopoDS_Shape]) -> TopoDS_Shape:
     for shape in shapes:
         builder.Add(made, shape)
     return made
+
+
+def pcurve_adaptor(edge: TopoDS_Edge, face: TopoDS_Face) -> BRepAdaptor_Curve2d:
+    """The adaptor of an edge's pcurve on a face; TopologyError, naming the edge by its
+    middle, where it has none there (OCCT makes a plane's on the fly, no other's, and an
+    adaptor on a missing one reads freed memory: the process dies)."""
+    if BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0) is None:
+        curve = BRepAdaptor_Curve(edge)
+        middle = [round(c, 6) for c in curve.Value(0.5 * (curve.FirstParameter() + curve.LastParameter())).Coord()]
+        raise TopologyError(f"the edge through {middle} has no pcurve on a face it bounds")
+    return BRepAdaptor_Curve2d(edge, face)

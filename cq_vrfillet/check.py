@@ -47,7 +47,7 @@ from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 import numpy as np
 
 from OCP.BRep import BRep_Tool
-from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Curve2d as Curve2d, BRepAdaptor_Surface
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
 from OCP.BRepTools import BRepTools
 from OCP.Geom import Geom_BSplineSurface
 from OCP.GeomAPI import GeomAPI_ProjectPointOnSurf
@@ -59,6 +59,7 @@ from OCP.TopTools import TopTools_IndexedDataMapOfShapeListOfShape, TopTools_Ind
 from OCP.TopoDS import TopoDS, TopoDS_Shape
 from OCP.gp import gp_Pnt, gp_Vec
 
+from .brep import pcurve_adaptor
 from .errors import SelectionError
 from .records import recorded_law
 
@@ -471,7 +472,7 @@ def _measure_edge(edge, index: int, face_indices: Sequence[int], evaluator, tang
                   samples: int) -> Optional[EdgeContinuity]:
     """Sample one two-face edge; None when it is sharp (not tangent at its midpoint)."""
     first_face, second_face = evaluator(face_indices[0]), evaluator(face_indices[1])
-    pcurves = [BRepAdaptor_Curve2d(edge, f.face) for f in (first_face, second_face)]
+    pcurves = [pcurve_adaptor(edge, f.face) for f in (first_face, second_face)]
     ranges = [(c.FirstParameter(), c.LastParameter()) for c in pcurves]
     same_parameter = bool(BRep_Tool.SameParameter_s(edge))
     if same_parameter:
@@ -687,7 +688,7 @@ def _contact_faces(blend: Any, ancestors: Any) -> Tuple[List[Any], List[Any]]:
     TopExp.MapShapes_s(blend, TopAbs_EDGE, edges)
     for i in range(1, edges.Extent() + 1):
         edge = TopoDS.Edge_s(edges.FindKey(i))
-        pcurve = Curve2d(edge, blend)
+        pcurve = pcurve_adaptor(edge, blend)
         u = pcurve.Value(0.5 * (pcurve.FirstParameter() + pcurve.LastParameter())).X()
         side = 0 if abs(u) < 1e-7 else 1 if abs(u - 1.0) < 1e-7 else None
         if side is None or not ancestors.Contains(edge):

@@ -31,7 +31,7 @@ from OCP.TopTools import TopTools_IndexedMapOfShape
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Shape
 from OCP.gp import gp_Pnt, gp_Vec
 
-from .adjacency import adjacency, forget
+from .adjacency import adjacency, face_boxes, forget
 from .apart import forget_samples
 from .blend import build_blend_surface
 from .brep import compound
@@ -39,9 +39,10 @@ from .check import DEFAULT_ANGLE_LIMIT, DEFAULT_GAP_LIMIT, edges_continuity, is_
 from .cylindrical import cylinder_curves
 from .cylindrical_spines import cylinder_arc_spine, cylinder_spine
 from .edges import as_topods_edge, edge_point_and_tangent, edge_surfaces, faces_of_edge
-from .errors import (BallFitError, OverlapError, RefinementError, SelectionError, SpineError, StepTooSmallError,
-                     VRFilletError)
+from .errors import (BallFitError, BudgetExceededError, OverlapError, RefinementError, SelectionError, SpineError,
+                     StepTooSmallError, VRFilletError)
 from .fit import fit_spine, straight_fit
+from .follow import MarchOptions
 from .groups import Groups
 from .laws import RadiusLaw
 from .march import march_spine
@@ -1048,7 +1049,37 @@ def _prepare_across(current: TopoDS_Shape, chain: Sequence[TopoDS_Edge], law: Ra
             rates.append(_end_rates(P, Q, law, spine))
     if not law.is_constant:
         _check_radius_slopes(parts, rates, where)
+    _check_joins_meet(parts, tol, where)
     return parts
+
+
+def _check_joins_meet(parts: Sequence[_Prepared], tol: float, where: str) -> None:
+    """At each join of a chain across faces the two segments' balls must be one: each
+    segment's spine ends where its foot crosses onto the next face, and where the two
+    faces beside the common one meet tangentially there, both find the same ball.  Where
+    they meet at an angle at the ball's contact (a loft's walls, tangent only at the
+    circle on top), the balls lie apart and no blend closes the gap: CornerError, naming
+    the join and the gap, before the insertion sews an open shell."""
+    count = len(parts)
+    for k in range(count if count > 2 else count - 1):
+        a, b = parts[k], parts[(k + 1) % count]
+        shared = [v for v in subshapes(a.chain[0], TopAbs_VERTEX) if _has_vertex(b.chain[0], v)]
+        for vertex in shared:
+            at = np.array(BRep_Tool.Pnt_s(vertex).Coord())
+            ends = []
+            for part in (a, b):
+                points = part.record.spine.points
+                ends.append(min((points[0], points[-1]), key=lambda p: float(np.linalg.norm(p - at))))
+            gap = float(np.linalg.norm(ends[0] - ends[1]))
+            if gap > JOIN_GAP * tol:
+                raise CornerError(
+                    f"{where}: at the join at {np.round(at, 6).tolist()} the balls of the two segments lie {gap:.3g} "
+                    f"apart: the faces beside the common one meet at an angle where the balls touch them, so a "
+                    f"corner patch would be needed there (not supported yet)")
+
+
+#: the balls of two segments at a join of a chain across faces may lie this many tol apart
+JOIN_GAP = 100.0
 
 
 def _trim_past_join(P: Any, Q: Any, spine: Any, outer: np.ndarray, inner: Optional[np.ndarray]) -> Any:
@@ -1108,14 +1139,44 @@ def _march(solid: TopoDS_Shape, setup: Any, law: RadiusLaw, edge: TopoDS_Edge, m
         spine = cylinder_arc_spine(setup.P, setup.Q, law, edge, margin=margin, **march_options)
     if spine is not None:
         return spine
+    if "max_samples" not in march_options:  # a spine longer than its faces could hold is a runaway
+        march_options = {**march_options, "max_samples": _sample_budget(setup, law, margin)}
     try:
         return march_spine(setup.P, setup.Q, law, edge, margin=margin, **march_options)
     except SpineError as exc:
         if exc.partial is not None and len(exc.partial):
             _check_ball_sides(solid, setup, exc.partial, cause=exc)
+        if isinstance(exc, BudgetExceededError) and exc.partial is not None and len(exc.partial):
+            radii = exc.partial.radius
+            exc.args = (f"{exc.args[0]}; the ball's radius went from {float(radii[0]):.6g} to "
+                        f"{float(radii[-1]):.6g} along it (θ from {float(exc.partial.theta[0]):.4g} to "
+                        f"{float(exc.partial.theta[-1]):.4g} rad): a law whose radius grows as θ falls may want "
+                        f"an r_max",) + tuple(exc.args[1:])
         if isinstance(exc, (RefinementError, StepTooSmallError)):  # stuck from the start, or soon after
             _check_ball_sides_at_start(solid, setup, law, exc)
         raise
+
+
+#: the march's budget of samples in vr_fillet: this many, and SAMPLES_PER_RADIUS for each
+#: radius (at the edge's middle) along π times the diagonal of the two faces' boxes and the
+#: margins, at most march_spine's own budget
+BASE_SAMPLES, SAMPLES_PER_RADIUS = 1000, 20
+
+
+def _sample_budget(setup: Any, law: RadiusLaw, margin: float) -> int:
+    """The samples a march between an edge's faces may take in one direction: enough to go
+    round the faces' box a few times at a step of a twentieth of the radius, however the
+    spine turns within :data:`MARCH_TURN`, while a spine that runs away as θ falls towards
+    a zero of f, the ball growing without closing or leaving a face, ends in seconds
+    (a BudgetExceededError) rather than after the 20 000 samples of the march's own
+    budget (a minute between two cylinders)."""
+    rows = face_boxes([setup.face_p, setup.face_q])
+    diagonal = float(np.linalg.norm(rows[:, 3:].max(axis=0) - rows[:, :3].min(axis=0)))
+    radius = float(law(_theta_at(setup)))
+    full = MarchOptions.max_samples
+    if not (math.isfinite(radius) and radius > 0.0 and math.isfinite(diagonal)):
+        return full
+    return int(min(full, BASE_SAMPLES + SAMPLES_PER_RADIUS * (math.pi * diagonal + 2.0 * margin) / radius))
 
 
 #: r·κ at or above this is a ball cutting through its face (1 is the exact limit)

@@ -31,6 +31,7 @@ from OCP.Geom import Geom_BSplineCurve, Geom_Circle, Geom_Line, Geom_Plane, Geom
 from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Circle, Geom2d_Line
 from OCP.GeomAbs import GeomAbs_CurveType, GeomAbs_Shape, GeomAbs_SurfaceType
 from OCP.GeomConvert import GeomConvert
+from OCP.ShapeFix import ShapeFix_Edge
 from OCP.TColStd import TColStd_Array1OfReal
 from OCP.TColgp import TColgp_Array1OfPnt2d
 from OCP.TopAbs import TopAbs_EDGE
@@ -41,6 +42,7 @@ from OCP.gp import gp_Ax2, gp_Ax22d, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 from .adjacency import adjacency, boxes_meet, face_boxes
 from .blend import piecewise_sites
 from .brep import subshapes
+from .errors import TopologyError
 from .occt_geometry import bspline_curve_arrays, geom2d_curve, known_arrays, remember_arrays
 from .surfaces.analytic import Cone, Cylinder, Sphere, Torus
 from .surfaces.occt import closed_form, from_face
@@ -318,6 +320,7 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
         for face in faces_of_edge_among(solid, around, edge):
             if face.IsSame(blend_face):
                 continue
+            _ensure_pcurve(edge, face)
             curve = BRepAdaptor_Curve(edge)
             old = BRepAdaptor_Curve2d(edge, face)
             t0, t1 = curve.FirstParameter(), curve.LastParameter()
@@ -381,6 +384,21 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
             pcurve = geom2d_curve(spline.t, spline.c, 3, False)
             gap = float(np.linalg.norm(at - exact, axis=1).max())  # and the curve's distance from the face
             builder.UpdateEdge(edge, pcurve, face, max(gap, BRep_Tool.Tolerance_s(edge)))
+
+
+def _ensure_pcurve(edge: TopoDS_Edge, face: TopoDS_Face) -> None:
+    """Give an edge of a face a pcurve there where it has none (a mitre's edge on a
+    B-spline wall can come out of the split without one: OCCT makes a plane's on the fly,
+    no other's, and its adaptor on a missing one reads freed memory), projected by
+    ``ShapeFix_Edge``; TopologyError where that fails too."""
+    if BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0) is not None:
+        return
+    if not ShapeFix_Edge().FixAddPCurve(edge, face, False, BRep_Tool.Tolerance_s(edge)) \
+            and BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0) is None:
+        curve = BRepAdaptor_Curve(edge)
+        middle = np.round(curve.Value(0.5 * (curve.FirstParameter() + curve.LastParameter())).Coord(), 6).tolist()
+        raise TopologyError(f"an edge of a blend through {middle} has no pcurve on a face it bounds, and none could "
+                            f"be projected")
 
 
 def _sampler(adaptor, edge: TopoDS_Edge, face: Optional[TopoDS_Face], made: dict):

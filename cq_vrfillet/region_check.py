@@ -15,7 +15,6 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 
 from OCP.BRep import BRep_Builder, BRep_Tool
-from OCP.BRepAdaptor import BRepAdaptor_Curve2d
 from OCP.BRepCheck import (BRepCheck_Analyzer, BRepCheck_Edge, BRepCheck_NoError, BRepCheck_Shell, BRepCheck_Solid,
                            BRepCheck_Vertex, BRepCheck_Wire)
 from OCP.BRepTools import BRepTools
@@ -32,7 +31,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Iterator, TopoDS_Shape
 
 from .adjacency import adjacency
 from .brep import compound as _compound
-from .brep import subshapes
+from .brep import pcurve_adaptor, subshapes
 
 
 def changed_region(shape: TopoDS_Shape, before: TopoDS_Shape,
@@ -396,7 +395,7 @@ def _pcurve_boxes(face: TopoDS_Face, wires: Sequence[TopoDS_Shape], pieces: Sequ
         iterator = TopoDS_Iterator(wire)
         try:
             while iterator.More():
-                pcurve = BRepAdaptor_Curve2d(TopoDS.Edge_s(iterator.Value()), face)
+                pcurve = pcurve_adaptor(TopoDS.Edge_s(iterator.Value()), face)
                 t0, t1 = pcurve.FirstParameter(), pcurve.LastParameter()
                 for a, b in zip(cuts[:-1], cuts[1:]):
                     box = Bnd_Box2d()
@@ -474,7 +473,7 @@ def _inside(face: TopoDS_Face, outer: TopoDS_Shape, wires: Sequence[TopoDS_Shape
         if classifier.PerformInfinitePoint() != TopAbs_OUT:
             return False
         for wire in wires:
-            pcurve = BRepAdaptor_Curve2d(TopoDS.Edge_s(TopoDS_Iterator(wire).Value()), face)
+            pcurve = pcurve_adaptor(TopoDS.Edge_s(TopoDS_Iterator(wire).Value()), face)
             point = pcurve.Value(0.5 * (pcurve.FirstParameter() + pcurve.LastParameter()))
             if classifier.Perform(point, False) != TopAbs_IN:
                 return False

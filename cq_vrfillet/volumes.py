@@ -13,7 +13,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from OCP.BRep import BRep_Tool
-from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d
+from OCP.BRepAdaptor import BRepAdaptor_Curve
 from OCP.BRepGProp import BRepGProp, BRepGProp_Domain, BRepGProp_Face, BRepGProp_Vinert
 from OCP.BRepTools import BRepTools
 from OCP.GProp import GProp_GProps
@@ -28,6 +28,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Face, TopoDS_Shape
 from OCP.gp import gp_Pnt, gp_Pnt2d, gp_Vec, gp_Vec2d
 
 from .adjacency import face_boxes
+from .brep import pcurve_adaptor
 from .occt_geometry import bspline_curve_arrays, greville, known_surface_arrays
 from .vec import turned
 
@@ -155,7 +156,7 @@ def _boundary(face: TopoDS_Face) -> Optional[Tuple[list, dict]]:
         orientation = edge.Orientation()
         if orientation not in (TopAbs_FORWARD, TopAbs_REVERSED) or BRep_Tool.Degenerated_s(edge):
             return None
-        curve = BRepAdaptor_Curve2d(edge, face)
+        curve = pcurve_adaptor(edge, face)
         sense = 1.0 if orientation == TopAbs_FORWARD else -1.0
         first, last = (curve.Value(t).Coord() for t in (curve.FirstParameter(), curve.LastParameter()))
         start, end = (first, last) if sense > 0 else (last, first)

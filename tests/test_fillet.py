@@ -871,6 +871,67 @@ def test_every_edge_of_a_tube_is_occts_fillet_of_its_four_rims():
     assert continuity(ours.wrapped).ok
 
 
+def test_a_lofts_top_loop_on_bspline_walls_is_occts_fillet():
+    """The top loop of a loft from a square to a rectangle: four mitres between a plane
+    and four B-spline walls.  The split left the mitres' edges without pcurves on the
+    walls (OCCT makes a plane's on the fly, no other's), and reading one killed the
+    process; each now gets one projected (``pcurves._ensure_pcurve``), and the result is
+    valid, tangent, and OCCT's fillet's volume."""
+    from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
+    loft = cq.Workplane().rect(10, 10).workplane(offset=8).rect(6, 4).loft()
+    top = loft.faces(">Z").edges()
+    ours = top.vrfillet(laws.constant(0.5)).val()
+    occt = BRepFilletAPI_MakeFillet(loft.val().wrapped)
+    for edge in top.vals():
+        occt.Add(0.5, edge.wrapped)
+    theirs = cq.Shape.cast(occt.Shape())
+    assert ours.isValid() and theirs.isValid() and len(ours.Faces()) == len(theirs.Faces())
+    change = volume(loft.val().wrapped) - volume(theirs.wrapped)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 1e-6 * change
+    assert continuity(ours.wrapped).ok
+
+
+def test_a_chain_across_faces_whose_walls_meet_at_an_angle_at_the_balls_is_refused_by_name():
+    """The top loop of a loft from a square to a circle: five arcs between the top plane
+    and five B-spline walls, which meet tangentially at the circle but at an angle below
+    it, where the balls touch them.  Each segment's spine ends where its foot crosses
+    onto the next wall, and the two segments' balls at a join lie apart (0.05 here), so
+    no blend closes the gap.  A CornerError names the join and the gap (before: the
+    insertion sewed a shell with 16 free edges); the part is untouched."""
+    loft = cq.Workplane().rect(10, 10).workplane(offset=8).circle(4).loft()
+    before = volume(loft.val().wrapped)
+    with pytest.raises(CornerError, match=r"at the join at \[.*\] the balls of the two segments lie (\d\.\d+|\d\.\d+e-0[1-4]) apart"):
+        loft.faces(">Z").edges().vrfillet(laws.constant(0.8))
+    assert volume(loft.val().wrapped) == before
+
+
+def test_an_edge_without_a_pcurve_on_a_curved_face_is_a_topology_error_not_a_crash():
+    """OCCT's adaptor of a pcurve an edge does not have on a curved face reads freed
+    memory; ``brep.pcurve_adaptor`` names the edge instead."""
+    from cq_vrfillet.brep import pcurve_adaptor
+    edge = cq.Workplane().box(2, 2, 2).edges().vals()[0].wrapped
+    side = cq.Workplane().circle(3).extrude(5).faces("%CYLINDER").val().wrapped
+    with pytest.raises(vr.TopologyError, match=r"the edge through \[.*\] has no pcurve on a face it bounds"):
+        pcurve_adaptor(edge, side)
+
+
+def test_a_spine_that_runs_away_as_its_ball_grows_ends_within_its_faces_budget():
+    """Two cylinders at 59° with an area law (a fuzz case, tests/regressions): along the
+    chain θ falls towards 0.2 rad and the ball grows from 1.5 to over 11 without the
+    spine closing or a foot leaving its face.  The march's budget in vr_fillet follows
+    the faces' size (``fillet._sample_budget``), so the call ends in seconds, not after a
+    minute at 20 000 samples, with a BudgetExceededError that says how the ball grew."""
+    import json
+    import fuzz_cases as fc
+    from cq_vrfillet.fillet import BASE_SAMPLES, SAMPLES_PER_RADIUS
+    case = json.loads((fc.REGRESSIONS / "two_cylinders-ced655d4e3.json").read_text())["case"]
+    solid = fc.build_part(case)
+    with pytest.raises(vr.BudgetExceededError, match=r"the ball's radius went from 1\.53\d* to \d\d\.\d+") as info:
+        vr.vr_fillet(solid, fc.select_edges(case, solid), fc.make_law(case["law"], case["scale"]))
+    samples = len(info.value.partial)  # the budget of faces 15 across, for a ball of 1.5 at the start
+    assert BASE_SAMPLES < samples < BASE_SAMPLES + SAMPLES_PER_RADIUS * 2.0 * math.pi * 15.0 / 1.5 < 20000
+
+
 def test_a_ball_wider_than_a_cone_top_is_refused_by_name():
     """A ring fillet of radius 1 on the top rim of a cone whose top has radius 0.3: at the
     rim the cone's side curves around the axis with radius 0.3 / cos α, so a ball of
