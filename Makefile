@@ -33,6 +33,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/stages.py
 	$(PY) benchmarks/scaling.py
 	$(PY) benchmarks/memory.py
+	$(PY) benchmarks/everyday.py
 
 FUZZ_CASES ?= 2000
 fuzz: $(STAMP)
