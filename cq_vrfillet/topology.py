@@ -52,7 +52,7 @@ from OCP.BRepLib import BRepLib
 from OCP.BRepTools import BRepTools, BRepTools_WireExplorer
 from OCP.Bnd import Bnd_Box
 from OCP.BndLib import BndLib_Add3dCurve
-from OCP.Geom import Geom_BSplineSurface, Geom_Line, Geom_Plane
+from OCP.Geom import Geom_BSplineCurve, Geom_BSplineSurface, Geom_Line, Geom_Plane
 from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
 from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
 from OCP.GeomAbs import GeomAbs_SurfaceType
@@ -75,7 +75,7 @@ from .brep import compound as _compound, subshapes
 from .cuts import _cut_edges, _section_edges, _untrimmed_face
 from .edges import _evaluator, faces_of_edge
 from .errors import CornerError, OverlapError, TopologyError, raised_by_occt
-from .occt_geometry import blend_linkage_curve, geom2d_curve, greville
+from .occt_geometry import blend_linkage_curve, geom2d_curve, greville, known_arrays
 from .pcurves import (PCURVE_TARGET, _give_pcurves, _give_planar_pcurves, _planar_pcurve, _poles, circle_curve,
                       circle_pcurve, sharpen_pcurves)
 from .region_check import valid_where_changed
@@ -402,6 +402,10 @@ def _tool_boxes(tools: Sequence[TopoDS_Shape], tol: float, pieces: int = 24) -> 
     rows = []
     for tool in tools:
         if tool.ShapeType() == TopAbs_EDGE and not BRep_Tool.Degenerated_s(TopoDS.Edge_s(tool)):
+            by_poles = _pole_boxes(TopoDS.Edge_s(tool), pieces)
+            if by_poles is not None:
+                rows.extend(by_poles)
+                continue
             curve = BRepAdaptor_Curve(TopoDS.Edge_s(tool))
             ends = np.linspace(curve.FirstParameter(), curve.LastParameter(), pieces + 1)
             for a, b in zip(ends[:-1], ends[1:]):
@@ -414,6 +418,37 @@ def _tool_boxes(tools: Sequence[TopoDS_Shape], tol: float, pieces: int = 24) -> 
             rows.append(box.Get())
     boxes = np.array(rows, dtype=float).reshape(-1, 6)
     return boxes + np.array([-1, -1, -1, 1, 1, 1]) * 10.0 * tol
+
+
+def _pole_boxes(edge: TopoDS_Edge, pieces: int) -> Optional[FloatArray]:
+    """An edge's curve in ``pieces`` boxes along its parameter, from the poles of the
+    spans each piece crosses (a B-spline lies in the hull of the poles of its span, a
+    rational one's weights being positive): for a B-spline this package made (its arrays
+    known: a linkage curve of some 360 poles, whose 24 boxes cost OCCT 1.2 ms), without a
+    location, whose range lies within its knots; None otherwise (OCCT boxes the pieces)."""
+    location = TopLoc_Location()
+    curve = BRep_Tool.Curve_s(edge, location, 0.0, 1.0)
+    if not isinstance(curve, Geom_BSplineCurve) or not location.IsIdentity():
+        return None
+    known = known_arrays(curve)
+    if known is None:
+        return None
+    knots, poles, weights, degree, _ = known
+    if weights is not None and not float(weights.min()) > 0.0:
+        return None
+    first, last = BRep_Tool.Range_s(edge)
+    count = poles.shape[0]
+    if not (knots[degree] <= first < last <= knots[count]):
+        return None
+    ends = np.linspace(first, last, pieces + 1)
+    # the span each piece starts in (t_i <= a < t_i+1) and the one it ends in (t_j < b <= t_j+1)
+    starts = np.clip(np.searchsorted(knots, ends[:-1], side="right") - 1, degree, count - 1)
+    stops = np.clip(np.searchsorted(knots, ends[1:], side="left") - 1, degree, count - 1)
+    rows = []
+    for start, stop in zip(starts.tolist(), stops.tolist()):
+        held = poles[start - degree:max(start, stop) + 1]
+        rows.append(np.concatenate([held.min(axis=0), held.max(axis=0)]))
+    return np.array(rows)
 
 
 def _reached(shape: TopoDS_Shape, tools: Sequence[TopoDS_Shape], tol: float

@@ -295,3 +295,48 @@ def test_distinct_knots_are_the_one_by_one_walk():
     for knots in cases:
         (values, mults), (ref_values, ref_mults) = _distinct(knots), _distinct_one_by_one(knots)
         assert np.array_equal(values, ref_values) and np.array_equal(mults, ref_mults)
+
+
+def test_a_linkages_boxes_from_its_poles_hold_its_pieces_as_occts_do(monkeypatch):
+    """The tools' boxes of an insertion from the linkage curves' own poles
+    (``topology._pole_boxes``; OCCT's ``BndLib_Add3dCurve`` took 9 of a tube's 70 ms):
+    each of the 24 pieces of each linkage of a tube's four rims lies in its box (1001
+    points of each piece), each holds OCCT's box of its piece and is wider by less than
+    a quarter of the piece's chord, and the result is the one OCCT's boxes give."""
+    from OCP.BndLib import BndLib_Add3dCurve
+    from OCP.Bnd import Bnd_Box
+    from OCP.TopoDS import TopoDS
+    checked = []
+    original = topology._tool_boxes
+
+    def check_then_box(tools, tol, pieces=24):  # while the call knows its curves' arrays
+        for tool in tools:
+            if tool.ShapeType() != topology.TopAbs_EDGE:
+                continue
+            edge = TopoDS.Edge_s(tool)
+            boxes = topology._pole_boxes(edge, pieces)
+            if boxes is None:
+                continue
+            curve = BRepAdaptor_Curve(edge)
+            ends = np.linspace(curve.FirstParameter(), curve.LastParameter(), pieces + 1)
+            for k, box in enumerate(boxes):
+                points = np.array([curve.Value(t).Coord() for t in np.linspace(ends[k], ends[k + 1], 1001)])
+                assert (points >= box[:3] - 1e-12).all() and (points <= box[3:] + 1e-12).all()
+                occt = Bnd_Box()
+                BndLib_Add3dCurve.Add_s(curve, float(ends[k]), float(ends[k + 1]), 0.0, occt)
+                theirs = np.array(occt.Get())
+                chord = float(np.linalg.norm(points[-1] - points[0]))
+                assert (box[:3] <= theirs[:3] + 1e-7).all() and (box[3:] >= theirs[3:] - 1e-7).all()
+                assert np.abs(theirs - box).max() < 0.25 * chord  # the hull of the piece's poles, a little wider
+            checked.append(edge)
+        return original(tools, tol, pieces)
+
+    monkeypatch.setattr(topology, "_tool_boxes", check_then_box)
+    tube = cq.Workplane().circle(10).circle(7).extrude(20)
+    ours = tube.edges().vrfillet(laws.constant(0.5)).val()
+    assert len(checked) == 8
+    monkeypatch.setattr(topology, "_pole_boxes", lambda edge, pieces: None)
+    reference = tube.edges().vrfillet(laws.constant(0.5)).val()
+    assert abs(topology.volume(ours.wrapped) - topology.volume(reference.wrapped)) < 1e-12 * topology.volume(
+        reference.wrapped)
+    assert len(ours.Faces()) == len(reference.Faces()) and ours.isValid()
