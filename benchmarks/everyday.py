@@ -32,8 +32,9 @@ from cq_vrfillet.fillet import vr_fillet  # noqa: E402
 from cq_vrfillet.topology import volume  # noqa: E402
 
 
-def _occt(solid, edges, radius: float):
-    """OCCT's fillet: ("valid", its shape), ("invalid", None) or ("raised", None)."""
+def occt_outcome(solid, edges, radius: float):
+    """OCCT's fillet of the edges with one radius: ("valid", its shape), ("invalid",
+    None) or ("raised", None)."""
     maker = BRepFilletAPI_MakeFillet(solid)
     for edge in edges:
         maker.Add(radius, edge)
@@ -81,14 +82,14 @@ def main(argv=None) -> int:
         solid = picked.findSolid().wrapped
         edges = [e.wrapped for e in picked.vals()]
         ours, ours_shape, message = _ours(solid, edges, part.radius)
-        occt, occt_shape = _occt(solid, edges, part.radius)
+        occt, occt_shape = occt_outcome(solid, edges, part.radius)
         row = f"{part.name:40s} {len(edges):5d} {part.radius:5.2f} {ours:>16s} {occt:>8s}"
         if ours == "valid" and occt == "valid":
             counts["both valid"] += 1
             change = volume(solid) - volume(occt_shape)
             ours_report, occt_report = continuity(ours_shape), continuity(occt_shape)
             t_ours = _median_seconds(lambda: vr_fillet(solid, edges, laws.constant(part.radius)), args.repeats)
-            t_occt = _median_seconds(lambda: _occt(solid, edges, part.radius), args.repeats)
+            t_occt = _median_seconds(lambda: occt_outcome(solid, edges, part.radius), args.repeats)
             row += (f" {(volume(ours_shape) - volume(occt_shape)) / change:10.1e} {ours_report.worst_gap:8.1e} "
                     f"{ours_report.worst_angle:8.1e} {occt_report.worst_gap:8.1e} {occt_report.worst_angle:8.1e} "
                     f"{t_ours / t_occt:9.1f}")

@@ -27,9 +27,8 @@ import time
 from pathlib import Path
 
 import cadquery as cq
-from OCP.BRepCheck import BRepCheck_Analyzer
-from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
 
+from everyday import occt_outcome  # beside this script
 from cq_vrfillet import laws
 from cq_vrfillet.edges import faces_of_edge
 from cq_vrfillet.errors import VRFilletError
@@ -45,16 +44,8 @@ OUTLIER = 0.5
 
 def _occt(solid, edge, radius: float):
     """OCCT's fillet of one edge: ("valid", its volume), ("invalid", None) or ("raised", None)."""
-    maker = BRepFilletAPI_MakeFillet(solid)
-    maker.Add(radius, edge)
-    try:
-        maker.Build()
-        if not maker.IsDone():
-            return "raised", None
-        shape = maker.Shape()
-    except Exception:  # noqa: BLE001 - OCCT's StdFail_NotDone and kin, through OCP
-        return "raised", None
-    return ("valid", volume(shape)) if BRepCheck_Analyzer(shape).IsValid() else ("invalid", None)
+    outcome, shape = occt_outcome(solid, [edge], radius)
+    return outcome, (volume(shape) if shape is not None else None)
 
 
 def _ours(solid, edge, radius: float):

@@ -1061,6 +1061,8 @@ def _check_joins_meet(parts: Sequence[_Prepared], tol: float, where: str) -> Non
     circle on top), the balls lie apart and no blend closes the gap: CornerError, naming
     the join and the gap, before the insertion sews an open shell."""
     count = len(parts)
+    # each segment with the next, and the last with the first (which share no vertex
+    # unless the chain is closed); two segments are one pair, sharing one vertex or two
     for k in range(count if count > 2 else count - 1):
         a, b = parts[k], parts[(k + 1) % count]
         shared = [v for v in subshapes(a.chain[0], TopAbs_VERTEX) if _has_vertex(b.chain[0], v)]
@@ -1164,12 +1166,13 @@ BASE_SAMPLES, SAMPLES_PER_RADIUS = 1000, 20
 
 
 def _sample_budget(setup: Any, law: RadiusLaw, margin: float) -> int:
-    """The samples a march between an edge's faces may take in one direction: enough to go
-    round the faces' box a few times at a step of a twentieth of the radius, however the
-    spine turns within :data:`MARCH_TURN`, while a spine that runs away as θ falls towards
-    a zero of f, the ball growing without closing or leaving a face, ends in seconds
-    (a BudgetExceededError) rather than after the 20 000 samples of the march's own
-    budget (a minute between two cylinders)."""
+    """The samples a march between an edge's faces may take in one direction: a thousand,
+    and enough to go once round a circle as wide as the faces' box (and the margins) at a
+    step of a twentieth of the radius, where a spine turning by :data:`MARCH_TURN` at most
+    steps ten times that at least; a spine that runs away, its ball growing as θ falls
+    without the spine closing or leaving a face, ends in seconds (a BudgetExceededError)
+    rather than after the 20 000 samples of the march's own budget (a minute between two
+    cylinders)."""
     rows = face_boxes([setup.face_p, setup.face_q])
     diagonal = float(np.linalg.norm(rows[:, 3:].max(axis=0) - rows[:, :3].min(axis=0)))
     radius = float(law(_theta_at(setup)))

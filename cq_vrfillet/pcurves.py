@@ -41,8 +41,7 @@ from OCP.gp import gp_Ax2, gp_Ax22d, gp_Dir, gp_Dir2d, gp_Pnt, gp_Pnt2d
 
 from .adjacency import adjacency, boxes_meet, face_boxes
 from .blend import piecewise_sites
-from .brep import subshapes
-from .errors import TopologyError
+from .brep import pcurve_adaptor, subshapes
 from .occt_geometry import bspline_curve_arrays, geom2d_curve, known_arrays, remember_arrays
 from .surfaces.analytic import Cone, Cylinder, Sphere, Torus
 from .surfaces.occt import closed_form, from_face
@@ -320,9 +319,8 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
         for face in faces_of_edge_among(solid, around, edge):
             if face.IsSame(blend_face):
                 continue
-            _ensure_pcurve(edge, face)
             curve = BRepAdaptor_Curve(edge)
-            old = BRepAdaptor_Curve2d(edge, face)
+            old = _ensured_pcurve(edge, face)
             t0, t1 = curve.FirstParameter(), curve.LastParameter()
             o0, o1 = old.FirstParameter(), old.LastParameter()
             fractions = np.array(_OFF_GRID)  # between the blend's cross sections, where its rows are exact
@@ -386,19 +384,14 @@ def sharpen_pcurves(solid: TopoDS_Shape, blend_face: TopoDS_Face, samples: int =
             builder.UpdateEdge(edge, pcurve, face, max(gap, BRep_Tool.Tolerance_s(edge)))
 
 
-def _ensure_pcurve(edge: TopoDS_Edge, face: TopoDS_Face) -> None:
-    """Give an edge of a face a pcurve there where it has none (a mitre's edge on a
-    B-spline wall can come out of the split without one: OCCT makes a plane's on the fly,
-    no other's, and its adaptor on a missing one reads freed memory), projected by
-    ``ShapeFix_Edge``; TopologyError where that fails too."""
-    if BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0) is not None:
-        return
-    if not ShapeFix_Edge().FixAddPCurve(edge, face, False, BRep_Tool.Tolerance_s(edge)) \
-            and BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0) is None:
-        curve = BRepAdaptor_Curve(edge)
-        middle = np.round(curve.Value(0.5 * (curve.FirstParameter() + curve.LastParameter())).Coord(), 6).tolist()
-        raise TopologyError(f"an edge of a blend through {middle} has no pcurve on a face it bounds, and none could "
-                            f"be projected")
+def _ensured_pcurve(edge: TopoDS_Edge, face: TopoDS_Face) -> BRepAdaptor_Curve2d:
+    """The adaptor of an edge's pcurve on a face, the pcurve projected by ``ShapeFix_Edge``
+    where the edge has none there (a mitre's edge on a B-spline wall can come out of the
+    split without one: OCCT makes a plane's on the fly, no other's); TopologyError, naming
+    the edge, where none could be made (:func:`cq_vrfillet.brep.pcurve_adaptor`)."""
+    if BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0) is None:
+        ShapeFix_Edge().FixAddPCurve(edge, face, False, BRep_Tool.Tolerance_s(edge))
+    return pcurve_adaptor(edge, face)
 
 
 def _sampler(adaptor, edge: TopoDS_Edge, face: Optional[TopoDS_Face], made: dict):

@@ -875,7 +875,7 @@ def test_a_lofts_top_loop_on_bspline_walls_is_occts_fillet():
     """The top loop of a loft from a square to a rectangle: four mitres between a plane
     and four B-spline walls.  The split left the mitres' edges without pcurves on the
     walls (OCCT makes a plane's on the fly, no other's), and reading one killed the
-    process; each now gets one projected (``pcurves._ensure_pcurve``), and the result is
+    process; each now gets one projected (``pcurves._ensured_pcurve``), and the result is
     valid, tangent, and OCCT's fillet's volume."""
     from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
     loft = cq.Workplane().rect(10, 10).workplane(offset=8).rect(6, 4).loft()
