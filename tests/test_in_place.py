@@ -319,3 +319,33 @@ def test_pieces_meet_at_the_seam_and_the_crossings():
     lengths = [e.Length() for e in blend.Edges()]
     # the two contact circles (radii 2 and 3) and the seam, a quarter circle of radius 1
     assert sum(lengths) == pytest.approx(2 * math.pi * 2 + 2 * math.pi * 3 + math.pi / 2, rel=1e-6)
+
+
+def test_coaxial_rims_apart_go_in_place_as_the_general_fuse_makes_them(monkeypatch):
+    """A tube's four rims and a flange's: two rims on one annulus have boxes that hold
+    each other, but about their axis their bands (radius 9.5 to 10 and 7 to 7.5 on the
+    tube's top) lie apart (``plan._rings_apart``), so they go in place, where they went
+    to the General Fuse: the same faces and volume to round-off, valid, tangent."""
+    for part, radius in ((cq.Workplane().circle(10).circle(7).extrude(20), 0.5),
+                         (cq.Workplane().circle(20).extrude(4).faces(">Z").workplane().circle(8).extrude(15)
+                          .faces(">Z").workplane().hole(8), 1.0)):
+        taken = _in_place_calls(monkeypatch)
+        ours = vr.vr_fillet(part.val(), part.edges().vals(), laws.constant(radius))
+        assert taken and all(t is not None for t in taken)
+        monkeypatch.setattr(topology, "IN_PLACE", False)
+        fused = vr.vr_fillet(part.val(), part.edges().vals(), laws.constant(radius))
+        monkeypatch.setattr(topology, "IN_PLACE", True)
+        assert BRepCheck_Analyzer(ours).IsValid() and continuity(ours).ok
+        assert len(subshapes(ours, TopAbs_FACE)) == len(subshapes(fused, TopAbs_FACE))
+        assert abs(volume(ours) - volume(fused)) <= 1e-10 * volume(fused)
+
+
+def test_coaxial_rims_too_close_go_to_the_general_fuse_which_names_the_overlap(monkeypatch):
+    """A tube's wall 0.8 thick with rims of radius 0.5: each rim's fillet fits, but the
+    two bands on its top (9.5 to 10 and 9.2 to 9.7 about the axis) overlap, so the
+    in-place insertion declines and the General Fuse raises the OverlapError, as before."""
+    tube = cq.Workplane().circle(10).circle(9.2).extrude(20)
+    taken = _in_place_calls(monkeypatch)
+    with pytest.raises(vr.OverlapError):
+        vr.vr_fillet(tube.val(), tube.faces(">Z").edges().vals(), laws.constant(0.5))
+    assert taken and all(t is None for t in taken)

@@ -10,12 +10,14 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from OCP.BRep import BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
 from OCP.BRepBndLib import BRepBndLib
 from OCP.BRepTools import BRepTools_WireExplorer
 from OCP.Bnd import Bnd_Box
 from OCP.Extrema import Extrema_LocateExtPC
 from OCP.GeomAdaptor import GeomAdaptor_Curve
 from OCP.GeomAPI import GeomAPI_ExtremaCurveCurve, GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
+from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.TopAbs import TopAbs_FORWARD, TopAbs_WIRE
 from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Vertex, TopoDS_Wire
@@ -463,11 +465,13 @@ def _corner(face: TopoDS_Face, end, table, sides_of: Dict[int, set]) -> Optional
     return found
 
 
-def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict) -> bool:
+def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict, faces: Optional[dict] = None) -> bool:
     """Whether no two blends on one face could reach each other's strips: the boxes of each
-    blend's chain edges and linkages do not meet (else the General Fuse path, which
-    measures the strips and names an overlap), but for two blends joined at a cross
-    section, which meet there."""
+    blend's chain edges and linkages do not meet, or for two rings about one axis their
+    boxes in (radius, height) about it (:func:`_rings_apart`; a tube's rims, whose boxes
+    hold each other), else the General Fuse path, which measures the strips and names an
+    overlap; but for two blends joined at a cross section, which meet there.  ``faces``:
+    the base faces by their keys in ``sides_of``."""
     joined = {frozenset((b, c)) for sides in joins.values() for b, _ in sides for c, _ in sides if b != c}
     if len(blends) < 2:
         return True
@@ -484,5 +488,63 @@ def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict) -> b
             shared.setdefault(b, [])
         for b, _ in found:
             shared[b].extend(c for c, _ in found if c != b)
-    return not any(not boxes[b].IsOut(boxes[c]) for b, others in shared.items() for c in others
-                   if frozenset((b, c)) not in joined)
+    on = {}  # each blend's base faces
+    for key, found in sides_of.items():
+        for b, _ in found:
+            on.setdefault(b, []).append((faces or {}).get(key))
+    for b, others in shared.items():
+        for c in others:
+            if frozenset((b, c)) in joined or boxes[b].IsOut(boxes[c]):
+                continue
+            edges_b = [e for i, e in enumerate(chain) if owners[i] == b]
+            edges_c = [e for i, e in enumerate(chain) if owners[i] == c]
+            if not _rings_apart(blends[b], blends[c], edges_b, edges_c, on.get(b, []) + on.get(c, []), tol):
+                return False
+    return True
+
+
+#: base faces whose meridian about a ring's axis is a straight line
+_STRAIGHT_MERIDIANS = (GeomAbs_SurfaceType.GeomAbs_Plane, GeomAbs_SurfaceType.GeomAbs_Cylinder,
+                       GeomAbs_SurfaceType.GeomAbs_Cone)
+
+
+def _rings_apart(first, second, first_edges, second_edges, faces, tol: float) -> bool:
+    """Whether two ring blends (each linkage a circle, :attr:`topology.BlendFace.circles`)
+    about one axis lie apart: their boxes in (radius, height) about the axis, each of its
+    edge's points and its two contact circles, do not meet by 10 tol.  A blend's section
+    lies in the triangle of its edge point and its contacts, and its strips on its faces
+    run along their meridians, straight on a plane, a cylinder or a cone (``faces``, all
+    of which must be such), so each blend turned about the axis lies in its box turned."""
+    if any(circle is None for blend in (first, second) for circle in blend.circles):
+        return False
+    if any(face is None or BRepAdaptor_Surface(face).GetType() not in _STRAIGHT_MERIDIANS for face in faces):
+        return False
+    origin = np.asarray(first.circles[0][0], dtype=float)
+    axis = np.asarray(first.circles[0][1], dtype=float)
+    scale = max(1.0, float(np.abs(origin).max()))
+
+    def meridian(points: np.ndarray) -> np.ndarray:
+        offset = points - origin
+        height = offset @ axis
+        return np.c_[np.linalg.norm(offset - np.outer(height, axis), axis=1), height]
+
+    boxes = []
+    for blend, edges in ((first, first_edges), (second, second_edges)):
+        rows = []
+        for centre, direction, _, radius in blend.circles:
+            centre = np.asarray(centre, dtype=float)
+            off_axis = (centre - origin) - ((centre - origin) @ axis) * axis
+            if float(np.linalg.norm(np.cross(direction, axis))) > 1e-9 or float(np.linalg.norm(off_axis)) > 1e-9 * scale:
+                return False  # not about the same axis
+            rows.append((float(radius), float((centre - origin) @ axis)))
+        for edge in edges:
+            curve = BRepAdaptor_Curve(edge)
+            ts = np.linspace(curve.FirstParameter(), curve.LastParameter(), 9)
+            turned = meridian(np.array([curve.Value(t).Coord() for t in ts]))
+            if float(np.ptp(turned, axis=0).max()) > 1e-9 * scale:
+                return False  # the edge is no circle about the axis
+            rows.extend(map(tuple, turned))
+        rows = np.array(rows)
+        boxes.append((rows.min(axis=0), rows.max(axis=0)))
+    (low_a, high_a), (low_b, high_b) = boxes
+    return bool(((low_b - high_a) > 10.0 * tol).any() or ((low_a - high_b) > 10.0 * tol).any())
