@@ -115,7 +115,11 @@ def _surface_distances(surface: BRepAdaptor_Surface, points: FloatArray) -> Opti
         radial = np.sqrt(np.maximum(np.einsum("ij,ij->i", offset, offset) - height * height, 0.0))
         if kind == GeomAbs_SurfaceType.GeomAbs_Cylinder:
             return np.abs(radial - shape.Radius())
-        return np.abs(np.hypot(radial - shape.MajorRadius(), height) - shape.MinorRadius())
+        # the torus's meridian circle and its mirror across the axis (a spindle torus's
+        # reaches past the axis): the nearer of the two bounds the distance from below
+        minor, major = shape.MinorRadius(), shape.MajorRadius()
+        return np.minimum(np.abs(np.hypot(radial - major, height) - minor),
+                          np.abs(np.hypot(radial + major, height) - minor))
     return None
 
 

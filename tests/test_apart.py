@@ -70,3 +70,19 @@ def test_a_curves_samples_lie_on_it_and_their_gap_covers_it():
     dense = [(7.5 * math.cos(a), 7.5 * math.sin(a), 0.0) for a in (2 * math.pi * k / 4096 for k in range(4096))]
     worst = max(min(math.dist(p, q) for q in points) for p in dense)
     assert worst <= gap(points)
+
+
+@pytest.mark.parametrize("major, minor", [(6.0, 2.0), (1.0, 3.0)], ids=["ring-torus", "spindle-torus"])
+def test_a_tori_bound_is_below_occts_distance(major, minor):
+    """On a torus face, ring or spindle (whose meridian circle reaches past the axis), a
+    circle about the axis at several radii and heights: shown apart only where OCCT's
+    exact distance is over tol, and shown apart where it is clearly so."""
+    torus = cq.Solid.makeTorus(major, minor).Faces()[0].wrapped
+    shown = 0
+    for radius in (0.5, 2.0, 4.0, 9.0, 12.0):
+        for z in (-4.0, 0.0, 1.0, 5.0):
+            edge = _circle(radius, z, True)
+            if certainly_apart(torus, edge, TOL):
+                assert distance(torus, edge) > TOL
+                shown += 1
+    assert shown >= 8
