@@ -138,6 +138,57 @@ def drafted_rounded() -> cq.Workplane:
     return cq.Workplane().rect(10, 6).extrude(5, taper=10).edges("not(<Z or >Z)").fillet(1.0)
 
 
+def cup() -> cq.Workplane:
+    return cq.Workplane().circle(10).extrude(15).faces(">Z").shell(-1.5)
+
+
+def spline_profile() -> cq.Workplane:
+    return cq.Workplane().spline([(10, 5), (20, 0)], includeCurrent=True).lineTo(20, -8).lineTo(0, -8).close().extrude(6)
+
+
+def twisted() -> cq.Workplane:
+    return cq.Workplane().rect(10, 6).twistExtrude(10, 30)
+
+
+def mirrored_angle() -> cq.Workplane:
+    return (cq.Workplane("XZ").polyline([(0, 0), (10, 0), (10, 2), (2, 2), (2, 10), (0, 10)]).close().extrude(5)
+            .mirror("YZ", union=True))
+
+
+def partial_revolve() -> cq.Workplane:
+    return cq.Workplane("XZ").center(8, 0).rect(4, 8).revolve(270, (-8, 0, 0), (-8, 1, 0))
+
+
+def pentagon() -> cq.Workplane:
+    return cq.Workplane().polygon(5, 20).extrude(6)
+
+
+def slot_array() -> cq.Workplane:
+    return cq.Workplane().box(50, 30, 5).faces(">Z").workplane().rarray(15, 1, 3, 1).slot2D(12, 4, 90).cutThruAll()
+
+
+def boss_with_hole() -> cq.Workplane:
+    return cq.Workplane().box(30, 30, 5).faces(">Z").workplane().circle(6).extrude(10).faces(">Z").workplane().hole(5)
+
+
+def chamfered_corners() -> cq.Workplane:
+    return cq.Workplane().box(20, 20, 10).edges("|Z").chamfer(2)
+
+
+def sphere_on_box() -> cq.Workplane:
+    return cq.Workplane().box(20, 20, 10).union(cq.Workplane().sphere(6).translate((0, 0, 5)))
+
+
+def angled_hole() -> cq.Workplane:
+    return cq.Workplane().box(20, 20, 10).cut(cq.Workplane("YZ").circle(4).extrude(30, both=True)
+                                               .rotate((0, 0, 0), (0, 0, 1), 30).translate((0, 0, 5)))
+
+
+def equal_pipes() -> cq.Workplane:
+    return cq.Workplane().circle(5).extrude(20).union(
+        cq.Workplane("YZ").circle(5).extrude(10, both=True).translate((0, 0, 10)))
+
+
 def _every(w: cq.Workplane) -> cq.Workplane:
     return w.edges()
 
@@ -181,4 +232,18 @@ PARTS: List[Everyday] = [
     Everyday("keyed shaft, every edge", keyed_shaft, _every, 0.4),
     Everyday("counterbore grid, every edge", counterbore_grid, _every, 0.4),
     Everyday("drafted rounded block, top", drafted_rounded, _top, 0.5),
+    Everyday("cup, every edge", cup, _every, 0.5),
+    Everyday("spline profile, top", spline_profile, _top, 1.0),
+    Everyday("spline profile, every edge", spline_profile, _every, 0.8),
+    Everyday("twisted block, top", twisted, _top, 0.5),
+    Everyday("mirrored angle, every edge", mirrored_angle, _every, 0.5),
+    Everyday("partial revolution, every edge", partial_revolve, _every, 0.5),
+    Everyday("pentagonal prism, every edge", pentagon, _every, 1.0),
+    Everyday("row of slots, every edge", slot_array, _every, 0.5),
+    Everyday("boss with a hole, every edge", boss_with_hole, _every, 0.5),
+    Everyday("block with chamfered corners, top", chamfered_corners, _top, 0.8),
+    Everyday("sphere on a box, its foot", sphere_on_box, lambda w: w.edges("%CIRCLE"), 1.0),
+    Everyday("slanted hole through a block, every edge", angled_hole, _every, 0.5),
+    Everyday("equal pipes, their joint", equal_pipes,
+             lambda w: w.edges(cq.selectors.BoxSelector((-6, -6, 4), (6, 11, 16))), 1.0),
 ]

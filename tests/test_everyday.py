@@ -25,7 +25,8 @@ from cq_vrfillet.topology import volume
 CHECKED = ["plate with a hole, every edge", "rounded plate with holes, every edge", "slotted plate, every edge",
            "round boss, every edge", "tube, every edge", "flange, every edge", "cylinder, every edge",
            "hex nut, every edge", "revolved step, every edge", "shelled box, every edge",
-           "counterbore grid, every edge"]
+           "counterbore grid, every edge", "cup, every edge", "row of slots, every edge",
+           "boss with a hole, every edge", "partial revolution, every edge"]
 
 
 @pytest.mark.parametrize("name", CHECKED)
