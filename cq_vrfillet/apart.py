@@ -38,6 +38,7 @@ from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face
 from OCP.gp import gp_Pnt
 
 from .brep import subshapes
+from .vec import radial_and_height
 
 FloatArray = np.ndarray
 
@@ -101,18 +102,15 @@ def _surface_distances(surface: BRepAdaptor_Surface, points: FloatArray) -> Opti
     surface without one here."""
     kind = surface.GetType()
     if kind == GeomAbs_SurfaceType.GeomAbs_Plane:
-        plane = surface.Plane()
-        origin, normal = np.array(plane.Location().Coord()), np.array(plane.Axis().Direction().Coord())
+        origin, normal = _plane_frame(surface)
         return np.abs((points - origin) @ normal)
     if kind == GeomAbs_SurfaceType.GeomAbs_Sphere:
         sphere = surface.Sphere()
         return np.abs(np.linalg.norm(points - np.array(sphere.Location().Coord()), axis=1) - sphere.Radius())
     if kind in (GeomAbs_SurfaceType.GeomAbs_Cylinder, GeomAbs_SurfaceType.GeomAbs_Torus):
         shape = surface.Cylinder() if kind == GeomAbs_SurfaceType.GeomAbs_Cylinder else surface.Torus()
-        origin, axis = np.array(shape.Location().Coord()), np.array(shape.Axis().Direction().Coord())
-        offset = points - origin
-        height = offset @ axis
-        radial = np.sqrt(np.maximum(np.einsum("ij,ij->i", offset, offset) - height * height, 0.0))
+        radial, height = radial_and_height(points, np.array(shape.Location().Coord()),
+                                           np.array(shape.Axis().Direction().Coord()))
         if kind == GeomAbs_SurfaceType.GeomAbs_Cylinder:
             return np.abs(radial - shape.Radius())
         # the torus's meridian circle and its mirror across the axis (a spindle torus's
@@ -121,6 +119,12 @@ def _surface_distances(surface: BRepAdaptor_Surface, points: FloatArray) -> Opti
         return np.minimum(np.abs(np.hypot(radial - major, height) - minor),
                           np.abs(np.hypot(radial + major, height) - minor))
     return None
+
+
+def _plane_frame(surface: BRepAdaptor_Surface) -> "tuple[FloatArray, FloatArray]":
+    """A plane's point and unit normal, located."""
+    plane = surface.Plane()
+    return np.array(plane.Location().Coord()), np.array(plane.Axis().Direction().Coord())
 
 
 def certainly_apart(face: TopoDS_Face, edge: TopoDS_Edge, tol: float) -> bool:
@@ -136,8 +140,7 @@ def certainly_apart(face: TopoDS_Face, edge: TopoDS_Edge, tol: float) -> bool:
     if surface.GetType() != GeomAbs_SurfaceType.GeomAbs_Plane:
         return False
     # on the plane: the curve's projection against the face's boundary, sampled alike
-    plane = surface.Plane()
-    origin, normal = np.array(plane.Location().Coord()), np.array(plane.Axis().Direction().Coord())
+    origin, normal = _plane_frame(surface)
     projected = points - np.outer((points - origin) @ normal, normal)
     boundary = [curve_samples(TopoDS.Edge_s(e)) for e in subshapes(face, TopAbs_EDGE)]
     if not boundary:

@@ -54,3 +54,11 @@ def turned(points: FloatArray, origin: FloatArray, axis: FloatArray, angles) -> 
     radial = offset - along
     ortho = cross(np.broadcast_to(axis, radial.shape), radial)
     return origin + along + np.cos(angles) * radial + np.sin(angles) * ortho
+
+
+def radial_and_height(points: FloatArray, origin: FloatArray, axis: FloatArray) -> "tuple[FloatArray, FloatArray]":
+    """Points (n, 3) about the axis through ``origin`` along the unit ``axis``: their
+    distances from it and their heights along it, each shape (n,)."""
+    offset = np.atleast_2d(np.asarray(points, dtype=float)) - origin
+    height = offset @ axis
+    return np.linalg.norm(offset - np.outer(height, axis), axis=1), height

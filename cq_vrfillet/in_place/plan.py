@@ -25,6 +25,7 @@ from OCP.gp import gp_Pnt
 
 from ..brep import subshapes
 from ..errors import raised_by_occt
+from ..vec import radial_and_height
 
 
 Side = Tuple[int, int]  # (blend, 0 for its P side or 1 for its Q side)
@@ -465,7 +466,7 @@ def _corner(face: TopoDS_Face, end, table, sides_of: Dict[int, set]) -> Optional
     return found
 
 
-def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict, faces: Optional[dict] = None) -> bool:
+def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict, faces: dict) -> bool:
     """Whether no two blends on one face could reach each other's strips: the boxes of each
     blend's chain edges and linkages do not meet, or for two rings about one axis their
     boxes in (radius, height) about it (:func:`_rings_apart`; a tube's rims, whose boxes
@@ -475,10 +476,11 @@ def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict, face
     joined = {frozenset((b, c)) for sides in joins.values() for b, _ in sides for c, _ in sides if b != c}
     if len(blends) < 2:
         return True
+    edges_of = [[e for i, e in enumerate(chain) if owners[i] == b] for b in range(len(blends))]
     boxes = []
     for b, blend in enumerate(blends):
         box = Bnd_Box()
-        for edge in [e for i, e in enumerate(chain) if owners[i] == b] + [blend.linkage_p, blend.linkage_q]:
+        for edge in edges_of[b] + [blend.linkage_p, blend.linkage_q]:
             BRepBndLib.Add_s(edge, box, False)
         box.Enlarge(10.0 * tol)
         boxes.append(box)
@@ -491,14 +493,12 @@ def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict, face
     on = {}  # each blend's base faces
     for key, found in sides_of.items():
         for b, _ in found:
-            on.setdefault(b, []).append((faces or {}).get(key))
+            on.setdefault(b, []).append(faces.get(key))
     for b, others in shared.items():
         for c in others:
             if frozenset((b, c)) in joined or boxes[b].IsOut(boxes[c]):
                 continue
-            edges_b = [e for i, e in enumerate(chain) if owners[i] == b]
-            edges_c = [e for i, e in enumerate(chain) if owners[i] == c]
-            if not _rings_apart(blends[b], blends[c], edges_b, edges_c, on.get(b, []) + on.get(c, []), tol):
+            if not _rings_apart(blends[b], blends[c], edges_of[b], edges_of[c], on.get(b, []) + on.get(c, []), tol):
                 return False
     return True
 
@@ -523,24 +523,18 @@ def _rings_apart(first, second, first_edges, second_edges, faces, tol: float) ->
     axis = np.asarray(first.circles[0][1], dtype=float)
     scale = max(1.0, float(np.abs(origin).max()))
 
-    def meridian(points: np.ndarray) -> np.ndarray:
-        offset = points - origin
-        height = offset @ axis
-        return np.c_[np.linalg.norm(offset - np.outer(height, axis), axis=1), height]
-
     boxes = []
     for blend, edges in ((first, first_edges), (second, second_edges)):
         rows = []
         for centre, direction, _, radius in blend.circles:
-            centre = np.asarray(centre, dtype=float)
-            off_axis = (centre - origin) - ((centre - origin) @ axis) * axis
-            if float(np.linalg.norm(np.cross(direction, axis))) > 1e-9 or float(np.linalg.norm(off_axis)) > 1e-9 * scale:
+            off_axis, height = radial_and_height(centre, origin, axis)
+            if float(np.linalg.norm(np.cross(direction, axis))) > 1e-9 or float(off_axis[0]) > 1e-9 * scale:
                 return False  # not about the same axis
-            rows.append((float(radius), float((centre - origin) @ axis)))
+            rows.append((float(radius), float(height[0])))
         for edge in edges:
             curve = BRepAdaptor_Curve(edge)
             ts = np.linspace(curve.FirstParameter(), curve.LastParameter(), 9)
-            turned = meridian(np.array([curve.Value(t).Coord() for t in ts]))
+            turned = np.c_[radial_and_height(np.array([curve.Value(t).Coord() for t in ts]), origin, axis)]
             if float(np.ptp(turned, axis=0).max()) > 1e-9 * scale:
                 return False  # the edge is no circle about the axis
             rows.extend(map(tuple, turned))
