@@ -15,6 +15,7 @@ from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
 from OCP.BRepClass import BRepClass_FaceClassifier
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
+from OCP.BRepLProp import BRepLProp_SLProps
 from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.TopAbs import TopAbs_IN
@@ -483,6 +484,63 @@ def test_a_drafted_bosss_corners_roll_round_tilted_blends_closer_to_the_ball_tha
                                               r"and its two neighbours' 0\.62229.*is wider"):
         _boss_edges(part).vrfillet(CHORD)
     assert volume(part.findSolid().wrapped) == before
+
+
+def _ball_residual(face: cq.Face, r: float, offsets) -> float:
+    """The largest error, over interior points X of a blend face (a 9 × 17 grid of its
+    parameter box, those inside its boundary), of the rolling ball's conditions: its
+    centre C = X ± r n(X) (the sign that fits better) lies at the distances from its two
+    base surfaces that ``offsets(C)`` gives, as a pair of errors."""
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face.wrapped)
+    surface = BRepAdaptor_Surface(face.wrapped)
+    worst, inside = 0.0, 0
+    for u in np.linspace(u0, u1, 9)[1:-1]:
+        for v in np.linspace(v0, v1, 17)[1:-1]:
+            if BRepClass_FaceClassifier(face.wrapped, gp_Pnt2d(u, v), 1e-9).State() != TopAbs_IN:
+                continue
+            inside += 1
+            props = BRepLProp_SLProps(surface, u, v, 1, 1e-9)
+            point, normal = np.array(props.Value().Coord()), np.array(props.Normal().Coord())
+            worst = max(worst, min(float(np.abs(offsets(point + sign * r * normal)).max()) for sign in (1.0, -1.0)))
+    assert inside > 0
+    return worst
+
+
+def test_a_keyways_corners_roll_its_rims_round_its_ends_on_the_ball_where_occts_stray():
+    """Every edge of a shaft with a closed keyway (a pocket in its side): at each of the
+    keyway's four top corners its concave end edge goes first and the two convex rims
+    there (a line on a side wall, an arc of the end wall) roll round its blend, whose
+    ends are cut by the shaft's cylinder (the cut had no pcurve there, and the in-place
+    insertion declined it: a CornerError before).  The result has OCCT's 30 faces and
+    4 spheres and meets its faces within 2e-9 and 2e-7 rad.  On the rolled corner
+    blends, between the shaft (radius 6) and the end blend (radius 0.4 about a line
+    along y), every ball centre lies 5.6 from the shaft's axis and 0.8 from the end
+    blend's to 1e-8 (4.6e-10 measured); OCCT's corner blends there are 1.5e-3 off that
+    (its boundaries gap by 8.7e-6 and turn by 1.9e-4 rad), so the volumes agree only to
+    5e-4 of the change (2.0e-4)."""
+    shaft = cq.Workplane().circle(6).extrude(30).cut(cq.Workplane().box(3, 4, 12).translate((0, 5.5, 20)))
+    r = 0.4
+    ours = shaft.edges().vrfillet(laws.constant(r)).val()
+    theirs = shaft.edges().fillet(r).val()
+    assert ours.isValid() and len(ours.Faces()) == len(theirs.Faces()) == 30
+    assert len([f for f in ours.Faces() if f.geomType() == "SPHERE"]) == 4
+    report = continuity(ours)
+    assert report.ok and report.worst_gap <= 1e-8 and report.worst_angle <= 1e-6
+
+    def offsets(centre):  # from the shaft's axis (z) and from the end blend's axis nearest the centre
+        end_x, end_z = math.copysign(1.5 - r, centre[0]), (26.0 - r) if centre[2] > 20.0 else (14.0 + r)
+        return (math.hypot(centre[0], centre[1]) - (6.0 - r), math.hypot(centre[0] - end_x, centre[2] - end_z) - 2 * r)
+
+    def at_corners(shape):  # the blends within 0.3 of the keyway's top corners
+        corners = [(sx * 1.5, math.sqrt(36.0 - 2.25), z) for sx in (-1.0, 1.0) for z in (14.0, 26.0)]
+        return [f for f in shape.Faces() if f.geomType() != "PLANE" and f.geomType() != "SPHERE"
+                and min(np.linalg.norm(np.array(f.Center().toTuple()) - c) for c in corners) < 0.3]
+
+    rolled = at_corners(ours)
+    assert len(rolled) == 4 and all(_ball_residual(face, r, offsets) <= 1e-8 for face in rolled)
+    assert len(at_corners(theirs)) == 4 and all(_ball_residual(face, r, offsets) > 1e-4 for face in at_corners(theirs))
+    change = volume(ours.wrapped) - volume(shaft.findSolid().wrapped)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 5e-4 * abs(change)
 
 
 def test_convex_and_concave_corners_that_ask_for_an_order_round_a_loop_are_refused_by_name():

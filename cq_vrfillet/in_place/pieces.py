@@ -12,6 +12,7 @@ from OCP.BRep import BRep_Builder, BRep_Tool
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
 from OCP.Geom import Geom_Plane
 from OCP.Geom2d import Geom2d_Line
+from OCP.ShapeFix import ShapeFix_Edge
 from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve
 from OCP.TopAbs import TopAbs_FORWARD, TopAbs_REVERSED
 from OCP.TopExp import TopExp
@@ -131,12 +132,17 @@ def _side_edge(template: TopoDS_Edge, vertex: TopoDS_Vertex, at: TopoDS_Vertex, 
 
 def _give_pcurve_on(arc: TopoDS_Edge, cut: TopoDS_Edge, face: TopoDS_Face) -> bool:
     """The cut curve's pcurve on the end face's surface given to its arc edge (a plane's
-    is made when asked); False when there is none."""
+    is made when asked); where the cut has none there (a cut across a cylinder made by
+    intersecting it with a blend of an earlier call), one projected by ``ShapeFix_Edge``;
+    False when none could be made."""
     location = TopLoc_Location()
     surface = BRep_Tool.Surface_s(face, location)
     pcurve = BRep_Tool.CurveOnSurface_s(cut, surface, location, 0.0, 0.0)
     if pcurve is None:
-        return isinstance(BRep_Tool.Surface_s(face), Geom_Plane)
+        if isinstance(BRep_Tool.Surface_s(face), Geom_Plane):
+            return True
+        ShapeFix_Edge().FixAddPCurve(arc, face, False, BRep_Tool.Tolerance_s(arc))
+        return BRep_Tool.CurveOnSurface_s(arc, face, 0.0, 1.0) is not None
     BRep_Builder().UpdateEdge(arc, pcurve, surface, location, BRep_Tool.Tolerance_s(arc))
     return True
 
