@@ -462,7 +462,7 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
     # interpolation's error scales with the part, the samples it takes do not
     reach = float(np.linalg.norm(evaluate[0](a, float(at_x[0]))[0] - evaluate[0](1.0 - a, float(towards_f[0]))[0]))
     target *= max(1.0, reach)
-    n = samples
+    n, miss = samples, 0.0
     while True:
         s = 0.5 - 0.5 * np.cos(np.linspace(0.0, np.pi, n))
         alpha = a + (1.0 - 2.0 * a) * s
@@ -487,8 +487,11 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
             if not (pairs[:, 1].min() >= -1e-9 and pairs[:, 1].max() <= 1.0 + 1e-9 and
                     min(found[-1][1], 1.0 - found[-1][1]) > 1e-6):
                 return None
-        elif abs(found[-1][1] - (1.0 - b)) > 1e-9:
-            return None
+        elif abs(found[-1][1] - (1.0 - b)) > 1e-9:  # F off the second blend's far side: by how much?
+            end_alpha, end_beta = float(found[-1][1]), float(found[-1][2])
+            miss = second.Value(end_alpha, end_beta).Distance(second.Value(1.0 - b, end_beta))
+            if miss > limit:
+                return None
         points = np.array([evaluate[0](float(al), float(y[0]))[0] for al, y in zip(alpha, pairs)])
         spline = make_interp_spline(s, np.column_stack([points, alpha, pairs]), k=degree)
         halfway = spline(0.5 * (s[:-1] + s[1:]))
@@ -501,7 +504,7 @@ def _traced_mitre(first, second, vertex: np.ndarray, limit: float, samples: int 
         if 2 * n - 1 > max_samples:
             return None
         n = 2 * n - 1
-    tolerance = max(2.0 * deviation, 1e-7)
+    tolerance = max(2.0 * deviation, 1e-7, 2.0 * miss)
     edge = BRepBuilderAPI_MakeEdge(geom_curve(spline.t, spline.c, degree, False)).Edge()
     builder = BRep_Builder()
     builder.UpdateEdge(edge, tolerance)

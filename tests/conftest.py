@@ -7,6 +7,12 @@ from typing import Callable
 
 import numpy as np
 import pytest
+from OCP.BRepAdaptor import BRepAdaptor_Surface
+from OCP.BRepClass import BRepClass_FaceClassifier
+from OCP.BRepLProp import BRepLProp_SLProps
+from OCP.BRepTools import BRepTools
+from OCP.TopAbs import TopAbs_IN
+from OCP.gp import gp_Pnt2d
 
 import cq_vrfillet as vr
 from cq_vrfillet import laws, surfaces
@@ -225,3 +231,25 @@ def tetrahedron(a: float = 6.0, b: float = 8.0, c: float = 10.0):
     faces = [cq.Face.makeFromWires(cq.Wire.makePolygon([corners[i] for i in three], close=True))
              for three in ((0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3))]
     return cq.Workplane().add(cq.Solid.makeSolid(cq.Shell.makeShell(faces)).fix())
+
+
+def ball_residual(face, r: float, offsets) -> float:
+    """The largest error, over interior points X of a blend face (a ``cq.Face``; a 9 × 17
+    grid of its parameter box, those inside its boundary), of the rolling ball's
+    conditions: its centre C = X ± r n(X) (the sign that fits better) lies at the
+    distances from its two base surfaces that ``offsets(C)`` gives, as a pair of errors.
+    An independent check of a constant ball's blend: OCCT's evaluation of the face, and
+    the caller's own distances to the base surfaces."""
+    u0, u1, v0, v1 = BRepTools.UVBounds_s(face.wrapped)
+    surface = BRepAdaptor_Surface(face.wrapped)
+    worst, inside = 0.0, 0
+    for u in np.linspace(u0, u1, 9)[1:-1]:
+        for v in np.linspace(v0, v1, 17)[1:-1]:
+            if BRepClass_FaceClassifier(face.wrapped, gp_Pnt2d(u, v), 1e-9).State() != TopAbs_IN:
+                continue
+            inside += 1
+            props = BRepLProp_SLProps(surface, u, v, 1, 1e-9)
+            point, normal = np.array(props.Value().Coord()), np.array(props.Normal().Coord())
+            worst = max(worst, min(float(np.abs(offsets(point + sign * r * normal)).max()) for sign in (1.0, -1.0)))
+    assert inside > 0
+    return worst

@@ -891,6 +891,45 @@ def test_a_lofts_top_loop_on_bspline_walls_is_occts_fillet():
     assert continuity(ours.wrapped).ok
 
 
+def test_a_lofts_bottom_loop_mitres_its_bspline_walls_on_the_ball_where_occts_strays():
+    """The bottom loop of a loft from a square to a circle: five edges (one side in two,
+    across the walls' seam, a chain across faces) and four mitres between the plane and
+    the B-spline walls.  Two of the walls' far linkages meet on the corner edge only to
+    1.9e-8, and the traced mitre's end was held to 1e-9 there, so those mitres were not
+    traced and the chain across faces could not go in place (a CornerError); the end is
+    now held to the crossing's own limit, the edge's tolerance covering it
+    (``mitres._traced_mitre``).  The result has OCCT's faces and meets its faces within
+    1e-9 and 1e-7 rad; every ball centre of our blends lies 1 off the bottom and 1 from
+    its wall to 5e-8 (1.2e-8 measured: the spines' fit on the walls), OCCT's 9e-4 to
+    1.1e-3 off (its boundaries gap by 1.2e-5), so the volumes agree to 1e-3 of the
+    change (4.2e-4)."""
+    from conftest import ball_residual
+    loft = cq.Workplane().rect(10, 10).workplane(offset=8).circle(4).loft()
+    walls = [f for f in loft.val().Faces() if f.geomType() != "PLANE"]
+    r = 1.0
+    ours = loft.faces("<Z").edges().vrfillet(laws.constant(r)).val()
+    theirs = loft.faces("<Z").edges().fillet(r).val()
+    assert ours.isValid() and len(ours.Faces()) == len(theirs.Faces()) == 12
+    report = continuity(ours.wrapped)
+    assert report.ok and report.worst_gap <= 1e-9 and report.worst_angle <= 1e-7
+
+    def distance(shape, point) -> float:
+        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
+        return BRepExtrema_DistShapeShape(vertex, shape.wrapped).Value()
+
+    def residual(face) -> float:  # off the bottom and off its own wall (the one nearest the blend)
+        wall = min(walls, key=lambda w: distance(w, face.Center().toTuple()))
+        return ball_residual(face, r, lambda centre: (centre[2] - r, distance(wall, centre) - r))
+
+    ours_blends = [ours.Faces()[i] for i in blend_faces(ours)]
+    theirs_blends = [f for f in theirs.Faces() if f.geomType() != "PLANE" and f.Center().z < 1.5]
+    assert len(ours_blends) == len(theirs_blends) == 5
+    assert all(residual(face) <= 5e-8 for face in ours_blends)
+    assert all(residual(face) > 1e-4 for face in theirs_blends)
+    change = volume(ours.wrapped) - volume(loft.val().wrapped)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 1e-3 * abs(change)
+
+
 def test_a_chain_across_faces_whose_walls_meet_at_an_angle_at_the_balls_is_refused_by_name():
     """The top loop of a loft from a square to a circle: five arcs between the top plane
     and five B-spline walls, which meet tangentially at the circle but at an angle below

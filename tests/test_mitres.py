@@ -15,12 +15,11 @@ from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
 from OCP.BRepClass import BRepClass_FaceClassifier
 from OCP.BRepExtrema import BRepExtrema_DistShapeShape
 from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
-from OCP.BRepLProp import BRepLProp_SLProps
 from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.TopAbs import TopAbs_IN
 from OCP.gp import gp_Pnt2d
-from conftest import recorded_returns, tetrahedron
+from conftest import ball_residual, recorded_returns, tetrahedron
 from fuzz_cases import crossing_blends
 
 import cq_vrfillet as vr
@@ -486,26 +485,6 @@ def test_a_drafted_bosss_corners_roll_round_tilted_blends_closer_to_the_ball_tha
     assert volume(part.findSolid().wrapped) == before
 
 
-def _ball_residual(face: cq.Face, r: float, offsets) -> float:
-    """The largest error, over interior points X of a blend face (a 9 × 17 grid of its
-    parameter box, those inside its boundary), of the rolling ball's conditions: its
-    centre C = X ± r n(X) (the sign that fits better) lies at the distances from its two
-    base surfaces that ``offsets(C)`` gives, as a pair of errors."""
-    u0, u1, v0, v1 = BRepTools.UVBounds_s(face.wrapped)
-    surface = BRepAdaptor_Surface(face.wrapped)
-    worst, inside = 0.0, 0
-    for u in np.linspace(u0, u1, 9)[1:-1]:
-        for v in np.linspace(v0, v1, 17)[1:-1]:
-            if BRepClass_FaceClassifier(face.wrapped, gp_Pnt2d(u, v), 1e-9).State() != TopAbs_IN:
-                continue
-            inside += 1
-            props = BRepLProp_SLProps(surface, u, v, 1, 1e-9)
-            point, normal = np.array(props.Value().Coord()), np.array(props.Normal().Coord())
-            worst = max(worst, min(float(np.abs(offsets(point + sign * r * normal)).max()) for sign in (1.0, -1.0)))
-    assert inside > 0
-    return worst
-
-
 def test_a_keyways_corners_roll_its_rims_round_its_ends_on_the_ball_where_occts_stray():
     """Every edge of a shaft with a closed keyway (a pocket in its side): at each of the
     keyway's four top corners its concave end edge goes first and the two convex rims
@@ -537,10 +516,47 @@ def test_a_keyways_corners_roll_its_rims_round_its_ends_on_the_ball_where_occts_
                 and min(np.linalg.norm(np.array(f.Center().toTuple()) - c) for c in corners) < 0.3]
 
     rolled = at_corners(ours)
-    assert len(rolled) == 4 and all(_ball_residual(face, r, offsets) <= 1e-8 for face in rolled)
-    assert len(at_corners(theirs)) == 4 and all(_ball_residual(face, r, offsets) > 1e-4 for face in at_corners(theirs))
+    assert len(rolled) == 4 and all(ball_residual(face, r, offsets) <= 1e-8 for face in rolled)
+    assert len(at_corners(theirs)) == 4 and all(ball_residual(face, r, offsets) > 1e-4 for face in at_corners(theirs))
     change = volume(ours.wrapped) - volume(shaft.findSolid().wrapped)
     assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 5e-4 * abs(change)
+
+
+def test_a_gussets_foot_rolls_round_its_rounded_tips_on_the_ball_where_occts_strays():
+    """Every edge of an angle with a triangular gusset: at each of the gusset's tips its
+    convex side edge goes first, and its foot (concave: a line along the angle's face,
+    then a short arc round the side's blend, then a line along the hypotenuse's foot)
+    rolls round it as one chain.  The arc is so short that its far end lies nearly as
+    close to the join as its near one; its ends are told by the way its edge runs, from
+    that join to the next (``in_place.plan._joins``: a CornerError before).  The result
+    has OCCT's 56 faces and 12 spheres and meets its faces within 2e-9 and 2.1e-7 rad.
+    On the four arcs' blends every ball centre lies 0.5 off the angle's face and 1.0
+    from the tip blend's axis to 1e-8 (1.2e-10 measured); OCCT's corner blends there are
+    2.8e-2 off that, so the volumes agree only to 2e-3 of the change (1.2e-3)."""
+    part = cq.Workplane("XZ").polyline([(0, 0), (20, 0), (20, 3), (3, 3), (3, 20), (0, 20)]).close().extrude(10).union(
+        cq.Workplane("XZ").polyline([(3, 3), (12, 3), (3, 12)]).close().extrude(2).translate((0, -4, 0)))
+    r, root2 = 0.5, math.sqrt(2.0)
+    ours = part.edges().vrfillet(laws.constant(r)).val()
+    theirs = part.edges().fillet(r).val()
+    assert ours.isValid() and len(ours.Faces()) == len(theirs.Faces()) == 56
+    assert len([f for f in ours.Faces() if f.geomType() == "SPHERE"]) == 12
+    report = continuity(ours)
+    assert report.ok and report.worst_gap <= 1e-8 and report.worst_angle <= 1e-6
+
+    def offsets(centre):  # off the angle's face at the nearer tip, and from the gusset's side blend's axis
+        x, y, z = centre
+        side = -4.0 - r if y > -5.0 else -6.0 + r  # the side blend's axis: y there, and x + z = 15 - r √2
+        return ((z if z < x else x) - 3.0 - r, math.hypot(y - side, (x + z - 15.0 + r * root2) / root2) - 2 * r)
+
+    def at_tips(shape):
+        tips = [np.array(tip, dtype=float) for tip in ((12, -4, 3), (12, -6, 3), (3, -4, 12), (3, -6, 12))]
+        return [f for f in shape.Faces() if f.geomType() not in ("PLANE", "SPHERE")
+                and min(np.linalg.norm(np.array(f.Center().toTuple()) - tip) for tip in tips) < 1.0]
+
+    assert len(at_tips(ours)) == 4 and all(ball_residual(face, r, offsets) <= 1e-8 for face in at_tips(ours))
+    assert len(at_tips(theirs)) == 4 and all(ball_residual(face, r, offsets) > 1e-3 for face in at_tips(theirs))
+    change = volume(ours.wrapped) - volume(part.findSolid().wrapped)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 2e-3 * abs(change)
 
 
 def test_convex_and_concave_corners_that_ask_for_an_order_round_a_loop_are_refused_by_name():

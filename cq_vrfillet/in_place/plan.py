@@ -120,8 +120,13 @@ def _joins(chain, owners, blends, mitres: Sequence = (), corners: Sequence = ()
     three, at a sphere corner), (blend, (β of its end on its P side, on its Q side)) for
     each, by vertex key.
 
-    At a cross section (a chain across faces) the two β's are one, the end whose P-side
-    point is the nearer to the vertex (by half at least).  At a mitre
+    At a cross section (a chain across faces) the two β's are one, the blend's end at
+    the vertex.  Where the blend's edges run from this vertex to another, its ends go
+    the way of its edges: the pairing of its end sections with the two vertices
+    (:func:`_end_distances`) shorter by half at least than the crossed pairing (a short
+    arc round a small blend, whose far end lies nearly as close to the vertex as its
+    near one: a gusset's foot rolled round its rounded tip); else the end nearer the
+    vertex by half at least.  At a mitre
     (:class:`cq_vrfillet.mitres.TracedMitre`, with ``mitres`` as (vertex, first blend,
     second blend, the traced mitre)) they are where the mitre meets each side; at a
     sphere corner (:class:`cq_vrfillet.mitres.SphereCorner`, in ``corners``) each blend's
@@ -133,6 +138,7 @@ def _joins(chain, owners, blends, mitres: Sequence = (), corners: Sequence = ()
     for edge, owner in zip(chain, owners):
         for vertex in (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge)):
             at_vertex.setdefault(hash(vertex), (vertex, set()))[1].add(owner)
+    path_ends = _path_ends(chain, owners)
     joins = {}
     for key, (vertex, found) in at_vertex.items():
         if len(found) < 2:
@@ -158,12 +164,31 @@ def _joins(chain, owners, blends, mitres: Sequence = (), corners: Sequence = ()
             if surface.IsVPeriodic():
                 return None  # a closed blend has no ends to join
             ends = (surface.VKnot(1), surface.VKnot(surface.NbVKnots()))
+            other = [v for v in path_ends.get(b, ()) if not v.IsSame(vertex)]
+            if len(other) == 1:  # the blend's edges run from this vertex to that one: which way does it?
+                to_here = _end_distances(surface, point)
+                to_there = _end_distances(surface, np.array(BRep_Tool.Pnt_s(other[0]).Coord()))
+                along, against = to_here[0] + to_there[1], to_here[1] + to_there[0]
+                if not min(along, against) < 0.5 * max(along, against):
+                    return None
+                sides.append((b, (ends[0], ends[0]) if along < against else (ends[1], ends[1])))
+                continue
             near, far = sorted(zip(_end_distances(surface, point), ends))
             if not near[0] < 0.5 * far[0]:
                 return None
             sides.append((b, (near[1], near[1])))
         joins[key] = tuple(sides)
     return joins
+
+
+def _path_ends(chain, owners) -> Dict[int, List[TopoDS_Vertex]]:
+    """Each blend's edges' two end vertices (those of its edges' vertices that only one
+    of them has), by blend; none for a blend whose edges close."""
+    counted: Dict[int, Dict[int, list]] = {}
+    for edge, owner in zip(chain, owners):
+        for vertex in (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge)):
+            counted.setdefault(owner, {}).setdefault(hash(vertex), [vertex, 0])[1] += 1
+    return {b: [v for v, n in found.values() if n == 1] for b, found in counted.items()}
 
 
 def _end_distances(surface, point: np.ndarray) -> Tuple[float, float]:
