@@ -349,3 +349,53 @@ def test_coaxial_rims_too_close_go_to_the_general_fuse_which_names_the_overlap(m
     with pytest.raises(vr.OverlapError):
         vr.vr_fillet(tube.val(), tube.faces(">Z").edges().vals(), laws.constant(0.5))
     assert taken and all(t is None for t in taken)
+
+
+def test_a_slanted_holes_rims_beside_its_groove_go_in_place_on_the_ball(monkeypatch):
+    """A block with a hole slanted at 30° through it whose axis lies in the top face, so
+    the hole cuts a groove in the top, every edge: the hole's rims run across two side
+    faces each (chains across faces ending in mitres and spheres), and on the hole's
+    cylinder the rim on one side face and the groove's edge on the top have boxes that
+    meet, though their strips lie 1.75 apart.  Their strips' outlines on the cylinder
+    tell them apart (``plan._outlines_apart``; before, the in-place insertion declined
+    and the chain across faces could not go in: a CornerError).  In place, valid,
+    tangent; every blend's balls touch the two base faces nearest it to 1e-9 (4.5e-11
+    measured) and every sphere corner's centre lies r from three.  OCCT's fillet of the
+    same edges opens its boundaries by 1.4e-3 (its corners are not the ball's), so the
+    volumes agree only to 1e-3 of the change (5.8e-4)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.gp import gp_Pnt
+    from conftest import ball_residual
+
+    part = cq.Workplane().box(20, 20, 10).cut(cq.Workplane("YZ").circle(4).extrude(30, both=True)
+                                              .rotate((0, 0, 0), (0, 0, 1), 30).translate((0, 0, 5)))
+    base, r = part.val().Faces(), 0.5
+
+    def distance(face, point) -> float:
+        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
+        return BRepExtrema_DistShapeShape(vertex, face.wrapped).Value()
+
+    def nearest(point, count: int):
+        return sorted(base, key=lambda face: distance(face, point))[:count]
+
+    taken = _in_place_calls(monkeypatch)
+    ours = part.edges().vrfillet(laws.constant(r)).val()
+    assert taken and all(made is not None for made in taken)
+    assert ours.isValid() and continuity(ours).ok
+    for index in blend_faces(ours):
+        face = ours.Faces()[index]
+        two = nearest(face.Center().toTuple(), 2)
+        assert ball_residual(face, r, lambda centre: (distance(two[0], centre) - r, distance(two[1], centre) - r)) \
+            <= 1e-9
+    spheres = [BRepAdaptor_Surface(f.wrapped).Sphere() for f in ours.Faces() if f.geomType() == "SPHERE"]
+    assert len(spheres) == 12
+    for sphere in spheres:
+        centre = sphere.Location().Coord()
+        assert sphere.Radius() == pytest.approx(r, abs=1e-12)
+        assert all(abs(distance(face, centre) - r) <= 1e-9 for face in nearest(centre, 3))
+    theirs = part.edges().fillet(r).val()
+    assert continuity(theirs).worst_gap > 1e-4  # OCCT's own blends open
+    change = volume(ours.wrapped) - volume(part.val().wrapped)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 1e-3 * abs(change)

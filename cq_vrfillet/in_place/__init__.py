@@ -162,7 +162,7 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
             sides_of.setdefault(hash(face), set()).add((owners[i], side))
     if any(len({b for b, _ in found}) != len(found) for found in sides_of.values()):
         return None  # one face on both sides of a blend
-    if not _strips_apart(chain, owners, blends, sides_of, tol, joins, faces):
+    if not _strips_apart(chain, owners, blends, sides_of, tol, joins, faces, end_at):
         return None
     if any((end.blend, side) in sides_of.get(hash(end.face), ()) for end in ends for side in (0, 1)):
         return None  # an end face that is also a base face of its own blend

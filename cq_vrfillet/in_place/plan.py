@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from OCP.BRep import BRep_Tool
 from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Surface
@@ -491,13 +492,18 @@ def _corner(face: TopoDS_Face, end, table, sides_of: Dict[int, set]) -> Optional
     return found
 
 
-def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict, faces: dict) -> bool:
+def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict, faces: dict,
+                  end_at: Optional[dict] = None) -> bool:
     """Whether no two blends on one face could reach each other's strips: the boxes of each
     blend's chain edges and linkages do not meet, or for two rings about one axis their
     boxes in (radius, height) about it (:func:`_rings_apart`; a tube's rims, whose boxes
-    hold each other), else the General Fuse path, which measures the strips and names an
-    overlap; but for two blends joined at a cross section, which meet there.  ``faces``:
-    the base faces by their keys in ``sides_of``."""
+    hold each other), or the outlines of their strips on the face keep apart
+    (:func:`_outlines_apart`; a slanted hole's rims beside the groove it cuts in the top),
+    else the General Fuse path, which measures the strips and names an overlap; but for
+    two blends joined at a cross section, which meet there.  ``faces``: the base faces by
+    their keys in ``sides_of``; ``end_at``: the open ends by vertex key, as
+    :func:`cq_vrfillet.in_place.insert_in_place` holds them (the end, its β on P and Q,
+    ...)."""
     joined = {frozenset((b, c)) for sides in joins.values() for b, _ in sides for c, _ in sides if b != c}
     if len(blends) < 2:
         return True
@@ -519,13 +525,116 @@ def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict, face
     for key, found in sides_of.items():
         for b, _ in found:
             on.setdefault(b, []).append(faces.get(key))
+    outlines: Dict[Tuple[int, int], Optional[Tuple[np.ndarray, float]]] = {}
+    ends_of = _blend_ends(chain, joins, end_at or {})
     for b, others in shared.items():
         for c in others:
             if frozenset((b, c)) in joined or boxes[b].IsOut(boxes[c]):
                 continue
-            if not _rings_apart(blends[b], blends[c], edges_of[b], edges_of[c], on.get(b, []) + on.get(c, []), tol):
+            if _rings_apart(blends[b], blends[c], edges_of[b], edges_of[c], on.get(b, []) + on.get(c, []), tol):
+                continue
+            common = [key for key, found in sides_of.items() if {b, c} <= {k for k, _ in found}]
+            if not all(_outlines_apart(outlines, blends, edges_of, ends_of, sides_of[key], faces.get(key), b, c, tol)
+                       for key in common):
                 return False
     return True
+
+
+def _blend_ends(chain, joins: dict, end_at: dict) -> Dict[int, List[Tuple[np.ndarray, Tuple[float, float]]]]:
+    """Each blend's ends, by blend: (the vertex's point, the end's β on P and on Q), at
+    its joins and at the chain's open ends."""
+    points = {hash(v): v for edge in chain for v in (TopExp.FirstVertex_s(edge), TopExp.LastVertex_s(edge))}
+    ends: Dict[int, List[Tuple[np.ndarray, Tuple[float, float]]]] = {}
+    for key, pairs in joins.items():
+        for b, betas in pairs:
+            ends.setdefault(b, []).append((np.array(BRep_Tool.Pnt_s(points[key]).Coord()), betas))
+    for key, (end, betas, *_) in end_at.items():
+        ends.setdefault(end.blend, []).append((np.array(BRep_Tool.Pnt_s(end.vertex).Coord()), betas))
+    return ends
+
+
+def _outlines_apart(outlines: dict, blends, edges_of, ends_of, found: set, face: Optional[TopoDS_Face], b: int,
+                    c: int, tol: float) -> bool:
+    """Whether the strips of blends ``b`` and ``c`` on one face (``found``: its (blend,
+    side) pairs) lie apart: their outlines (:class:`_Outline`, kept in ``outlines`` by
+    (blend, side)) keep more than 10 tol apart, less how far each outline's curves may
+    stray from their samples, so the strips are apart or one holds the other; and
+    neither holds the other, for each one's chain edges lie farther from the other's
+    than that one's strip is wide (a hole's rim inside another's strip: its edges lie
+    within the strip's width of that strip's edges)."""
+    sides = {k: s for k, s in found}
+    made = []
+    for k in (b, c):
+        if (k, sides[k]) not in outlines:
+            outlines[(k, sides[k])] = _Outline.of(blends[k], sides[k], edges_of[k], ends_of.get(k, []), face)
+        made.append(outlines[(k, sides[k])])
+    first, second = made
+    if first is None or second is None:
+        return False
+    if _nearest(first.points, second.points) - first.reach - second.reach <= 10.0 * tol:
+        return False
+    edges_apart = _nearest(first.edge_points, second.edge_points) - first.edge_reach - second.edge_reach
+    return edges_apart > max(first.width, second.width) + 10.0 * tol
+
+
+def _nearest(points: np.ndarray, others: np.ndarray) -> float:
+    return float(cKDTree(others).query(points, k=1)[0].min())
+
+
+#: samples of each curve of a strip's outline (:class:`_Outline`)
+_OUTLINE_SAMPLES = 129
+
+
+class _Outline:
+    """Samples of the outline of a blend's strip on one of its base faces, and bounds.
+
+    The outline: its chain edges, its linkage there between its two ends' β (the whole
+    linkage where it has no ends: a ring's), and at each end the segment from the
+    vertex to the linkage's end, which the face's boundary or the join there follows
+    (on a curved face bent from it by at most a quarter of its length).  ``reach``: how
+    far the outline may lie from its samples ``points``, the curves between samples
+    taken as at most 1.5 times their chords (:mod:`cq_vrfillet.apart`); ``edge_points``
+    and ``edge_reach`` the same of the chain edges alone; ``width``: how far the strip
+    may lie from its chain edges, 1.5 times its linkage's greatest distance from them
+    plus the reaches (its cross curves run from edge to linkage)."""
+
+    def __init__(self, points, reach: float, edge_points, edge_reach: float, width: float) -> None:
+        self.points, self.reach = points, reach
+        self.edge_points, self.edge_reach, self.width = edge_points, edge_reach, width
+
+    @classmethod
+    def of(cls, blend, side: int, edges: Sequence[TopoDS_Edge], ends, face: Optional[TopoDS_Face]
+           ) -> Optional["_Outline"]:
+        """The outline of ``blend``'s strip on ``face``, its side ``side``; None where the
+        blend has neither two ends nor none."""
+        if len(ends) not in (0, 2) or face is None:
+            return None
+        linkage = BRepAdaptor_Curve(blend.linkage_p if side == 0 else blend.linkage_q)
+        if ends:
+            low, high = sorted(float(betas[side]) for _, betas in ends)
+        else:
+            low, high = linkage.FirstParameter(), linkage.LastParameter()
+        edge_samples = [_samples(BRepAdaptor_Curve(edge), None) for edge in edges]
+        edge_points = np.vstack([points for points, _ in edge_samples])
+        edge_reach = max(reach for _, reach in edge_samples)
+        along, linkage_reach = _samples(linkage, (low, high))
+        pieces, reach = [edge_points, along], max(edge_reach, linkage_reach)
+        planar = BRepAdaptor_Surface(face).GetType() == GeomAbs_SurfaceType.GeomAbs_Plane
+        for point, betas in ends:
+            at = np.array(linkage.Value(float(betas[side])).Coord())
+            length = float(np.linalg.norm(at - point))
+            pieces.append(point + np.linspace(0.0, 1.0, 17)[:, None] * (at - point))
+            reach = max(reach, 0.75 * length / 16 + (0.0 if planar else 0.25 * length))
+        width = 1.5 * float(cKDTree(edge_points).query(along, k=1)[0].max()) + edge_reach + linkage_reach
+        return cls(np.vstack(pieces), reach, edge_points, edge_reach, width)
+
+
+def _samples(curve: BRepAdaptor_Curve, span: Optional[Tuple[float, float]]) -> Tuple[np.ndarray, float]:
+    """A curve's points at equal steps of its parameter over ``span`` (its whole range when
+    None), and how far the curve may lie from them (0.75 of their longest chord)."""
+    t0, t1 = span if span is not None else (curve.FirstParameter(), curve.LastParameter())
+    points = np.array([curve.Value(float(t)).Coord() for t in np.linspace(t0, t1, _OUTLINE_SAMPLES)])
+    return points, 0.75 * float(np.linalg.norm(np.diff(points, axis=0), axis=1).max())
 
 
 #: base faces whose meridian about a ring's axis is a straight line
