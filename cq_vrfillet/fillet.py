@@ -332,6 +332,8 @@ def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: 
         k, _, others = chain_end(solid, chain, vertex)
         p = np.round(BRep_Tool.Pnt_s(vertex).Coord(), 6).tolist()
         for other in edges_at_vertex(solid, vertex):
+            if BRep_Tool.Degenerated_s(other):
+                continue  # a sphere's pole where the chain ends (a box less a sphere at its corner): no tangent
             if not any(other.IsSame(e) for e in chain) and _tangent_at(chain[k], other, vertex):
                 raise CornerError(
                     f"{where} continues tangentially at {p} into an edge that shares neither of its faces: "

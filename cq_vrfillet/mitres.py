@@ -101,12 +101,19 @@ class Junction:
         return self.blends[1]
 
 
+def _edges_at(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> List[TopoDS_Edge]:
+    """The edges at ``vertex`` but a degenerate one: a sphere's pole at a corner (a box
+    less a sphere centred on its corner, whose vertical edge ends at the pole) is a
+    corner of three edges and three faces."""
+    return [e for e in T.edges_at_vertex(solid, vertex) if not BRep_Tool.Degenerated_s(e)]
+
+
 def sphere_corner_possible(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> bool:
     """Whether the three edges of ``vertex`` can end on one sphere there: the vertex has
     three edges and three faces (a box's corner, a D-shaped boss's top corners, whose
     faces are two planes and a cylinder); the ball that touches all three is found when
     the blends are made (:func:`_sphere_corner`)."""
-    return len(T.edges_at_vertex(solid, vertex)) == 3 and len(T.faces_at_vertex(solid, vertex)) == 3
+    return len(_edges_at(solid, vertex)) == 3 and len(T.faces_at_vertex(solid, vertex)) == 3
 
 
 def _three_planes(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> bool:
@@ -218,7 +225,7 @@ def mixed_first(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], kind_of: Call
             for j in known:
                 if j != k and kinds[j] == kinds[k]:
                     groups.join(k, j)
-        if len(there) != 3 or len(known) != 3 or len(T.edges_at_vertex(solid, vertex)) != 3:
+        if len(there) != 3 or len(known) != 3 or len(_edges_at(solid, vertex)) != 3:
             continue
         odd = [k for k in there if sum(kinds[j] == kinds[k] for j in there) == 1]
         if len(odd) == 1:
@@ -251,14 +258,14 @@ def _kind(convex: bool) -> str:
 def mitre_possible(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: TopoDS_Vertex) -> bool:
     """Whether two edges meeting at ``vertex`` can end in a mitre there: the vertex has
     three edges and three faces, and the two edges share exactly one face."""
-    if len(T.edges_at_vertex(solid, vertex)) != 3 or len(T.faces_at_vertex(solid, vertex)) != 3:
+    if len(_edges_at(solid, vertex)) != 3 or len(T.faces_at_vertex(solid, vertex)) != 3:
         return False
     faces_a, faces_b = T.faces_of_edge(solid, a), T.faces_of_edge(solid, b)
     return sum(1 for f in faces_a if any(f.IsSame(g) for g in faces_b)) == 1
 
 
 def _third_edge(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: TopoDS_Vertex) -> TopoDS_Edge:
-    return next(e for e in T.edges_at_vertex(solid, vertex) if not e.IsSame(a) and not e.IsSame(b))
+    return next(e for e in _edges_at(solid, vertex) if not e.IsSame(a) and not e.IsSame(b))
 
 
 def _mitre_edges(solid: TopoDS_Shape, blends: Sequence, chain: Sequence[TopoDS_Edge], owners: Sequence[int],

@@ -484,7 +484,7 @@ def circle_curve(circle: tuple):
                               gp_Dir(*np.asarray(x_dir).tolist())), float(radius))
 
 
-def circle_pcurve(face: TopoDS_Face, circle: tuple, target: float = 1e-9):
+def circle_pcurve(face: TopoDS_Face, circle: tuple, target: float = 1e-9, span: Optional[Tuple[float, float]] = None):
     """The exact pcurve on ``face`` of a circle (centre, unit axis, unit direction to its
     point at t = 0, radius; its parameter t the angle about the axis), or None.
 
@@ -493,7 +493,12 @@ def circle_pcurve(face: TopoDS_Face, circle: tuple, target: float = 1e-9):
     revolution about the circle's axis (cylinder, cone, sphere, torus) it is a parallel:
     u runs with the angle, ±1 a radian, at constant v (``Geom2d_Line``).  Either is
     checked at 16 points against the circle, to ``target`` times max(1, radius); None
-    when it misses (another surface, another axis)."""
+    when it misses (another surface, another axis).
+
+    Given ``span`` (the range of t the pcurve must cover), a circle on such a surface
+    about another axis (a rim's contact circle on a sphere, whose axis is the rim's
+    plane's normal) gets a fitted one instead (:func:`_fitted_circle_pcurve`): OCCT's
+    projection of it misses by 1.2e-7 whatever tolerance it is asked for."""
     centre, axis, x_dir, radius = circle
     y_dir = np.cross(axis, x_dir)
 
@@ -518,10 +523,40 @@ def circle_pcurve(face: TopoDS_Face, circle: tuple, target: float = 1e-9):
         if period is None:
             return None
         turn = (float(np.unwrap(start[:, 0], period=period)[1]) - float(start[0, 0])) / 0.5
-        if abs(abs(turn) - 1.0) > 1e-9:
-            return None  # u does not run with the circle's angle
+        if abs(abs(turn) - 1.0) > 1e-9:  # u does not run with the circle's angle
+            return None if span is None else _fitted_circle_pcurve(surface, points, span, target * max(1.0, radius))
         pcurve = Geom2d_Line(gp_Pnt2d(float(start[0, 0]), float(start[0, 1])), gp_Dir2d(math.copysign(1.0, turn), 0.0))
     uv = np.array([pcurve.Value(float(t)).Coord() for t in ts])
     if float(np.linalg.norm(surface.value(uv) - points(ts), axis=1).max()) > target * max(1.0, radius):
-        return None
+        return None if span is None else _fitted_circle_pcurve(surface, points, span, target * max(1.0, radius))
     return pcurve
+
+
+#: the most samples a fitted circle pcurve takes (:func:`_fitted_circle_pcurve`)
+FITTED_CIRCLE_SAMPLES = 1025
+
+
+def _fitted_circle_pcurve(surface, points, span: Tuple[float, float], target: float):
+    """A circle's pcurve on a surface with closed-form parameters (``surface``:
+    :func:`cq_vrfillet.surfaces.occt.closed_form`), over ``span`` of its angle t: the
+    cubic interpolating its points' parameters (periodic ones unwrapped along t) at 17,
+    33, ... equal steps, until the surface along it meets the circle within ``target``
+    halfway between samples and at a third of the way; None where the circle's points do
+    not lie on the surface, or past ``FITTED_CIRCLE_SAMPLES`` (a circle through a
+    sphere's pole, where u jumps)."""
+    t0, t1 = float(span[0]), float(span[1])
+    count = 17
+    while count <= FITTED_CIRCLE_SAMPLES:
+        ts = np.linspace(t0, t1, count)
+        uv = surface.project_points(points(ts), np.zeros((count, 2)), extend=True)
+        if float(np.linalg.norm(surface.value(uv) - points(ts), axis=1).max()) > target:
+            return None  # the circle does not lie on the surface
+        for k, period in enumerate(surface.periods):
+            if period:
+                uv[:, k] = np.unwrap(uv[:, k], period=period)
+        spline = make_interp_spline(ts, uv, k=3)
+        between = np.r_[0.5 * (ts[:-1] + ts[1:]), ts[:-1] + (ts[1:] - ts[:-1]) / 3.0]
+        if float(np.linalg.norm(surface.value(spline(between)) - points(between), axis=1).max()) <= target:
+            return geom2d_curve(spline.t, spline.c, 3, False)
+        count = 2 * count - 1
+    return None

@@ -378,12 +378,12 @@ def _circle_linkages(blends: Sequence[BlendFace], tools: List[TopoDS_Shape], alo
         circle = blends[k // 2].circles[k % 2]
         if circle is None or along[k] != (1.0, 0.0):
             continue
-        found = [(face, circle_pcurve(face, circle)) for face in reached]
+        first, last = BRep_Tool.Range_s(TopoDS.Edge_s(tool))
+        scale = blends[k // 2].circle_scale
+        found = [(face, circle_pcurve(face, circle, span=(scale * first, scale * last))) for face in reached]
         found = [(face, pcurve) for face, pcurve in found if pcurve is not None]
         if not found:
             continue
-        first, last = BRep_Tool.Range_s(TopoDS.Edge_s(tool))
-        scale = blends[k // 2].circle_scale
         maker = BRepBuilderAPI_MakeEdge(circle_curve(circle), scale * first, scale * last)
         if not maker.IsDone():
             continue

@@ -18,7 +18,7 @@ from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
 from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.TopAbs import TopAbs_IN
-from OCP.gp import gp_Pnt2d
+from OCP.gp import gp_Pnt, gp_Pnt2d
 from conftest import ball_residual, recorded_returns, tetrahedron
 from fuzz_cases import crossing_blends
 
@@ -942,3 +942,80 @@ def test_mitres_at_a_thousandth_and_a_thousand_times_the_size(scale, monkeypatch
     assert result.isValid() and len(result.Faces()) == len(shaft.edges(">Z").fillet(r).val().Faces())
     assert len(traced) == 6 and all(made is not None for made in traced)
     assert len(taken) == 2 and all(made is not None for made in taken)
+
+
+def test_a_box_less_a_sphere_at_its_corner_rounds_every_edge_and_the_pole_corner():
+    """A box less a sphere centred on one of its corners, every edge: the box's vertical
+    edge there ends at the sphere's pole, a vertex of that edge, two rims and the
+    sphere's degenerate edge.  The degenerate edge is left out of the corner's edges
+    (``mitres._edges_at``, the chain end's tangent test) and out of the rebuilt sphere's
+    loop (``in_place.plan._through_poles``), so the corner is a sphere like the other
+    two; the rims' contact circles on the sphere are not its parallels, and get fitted
+    pcurves (``pcurves._fitted_circle_pcurve``: OCCT's projection missed by 1.1e-7,
+    past the continuity check's 1e-7).  A CornerError before.  Valid, tangent, every
+    blend on the ball to 1e-8 (1.9e-9 measured: the blends' rows), each corner sphere's
+    centre r from three faces to the continuity limit (the box's corners 3e-14, the rims'
+    4.3e-8: the sphere is fitted to the three blends' sections there); OCCT's volume to
+    2e-6 of the change (5.0e-7: its boundaries gap by 9.8e-6)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface as Adaptor
+    from conftest import ball_residual
+
+    part = cq.Workplane().box(10, 10, 10).cut(cq.Workplane().sphere(6).translate((5, 5, 5)))
+    base, r = part.val().Faces(), 0.5
+
+    def distance(face, point) -> float:
+        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
+        return BRepExtrema_DistShapeShape(vertex, face.wrapped).Value()
+
+    def nearest(point, count: int):
+        return sorted(base, key=lambda face: distance(face, point))[:count]
+
+    ours = part.edges().vrfillet(laws.constant(r)).val()
+    assert ours.isValid()
+    report = continuity(ours)
+    assert report.ok and report.worst_gap <= 1e-7 and report.worst_angle <= 1e-6
+    blends = [ours.Faces()[i] for i in blend_faces(ours)]
+    assert len(blends) == 15
+    for face in blends:
+        two = nearest(face.Center().toTuple(), 2)
+        assert ball_residual(face, r, lambda c: (distance(two[0], c) - r, distance(two[1], c) - r)) <= 1e-8
+    spheres = [Adaptor(f.wrapped).Sphere() for f in ours.Faces() if f.geomType() == "SPHERE"
+               and abs(Adaptor(f.wrapped).Sphere().Radius() - r) < 1e-9]
+    assert len(spheres) == 10  # the seven box corners left and three where the rims meet its edges
+    for sphere in spheres:
+        centre = sphere.Location().Coord()
+        assert all(abs(distance(face, centre) - r) <= 1e-7 for face in nearest(centre, 3))
+    theirs = part.edges().fillet(r).val()
+    change = volume(ours.wrapped) - volume(part.val().wrapped)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 2e-6 * abs(change)
+
+
+def test_a_rims_contact_circle_on_a_sphere_gets_a_pcurve_within_1e_9():
+    """A circle on a sphere about another axis than the sphere's (a rim's contact circle
+    on the sphere the rim is cut by) is not a parallel: ``circle_pcurve`` fits it over
+    the span asked for, the sphere along it within 1e-9 of the circle's radius of it at
+    1001 points (1.2e-9 measured);
+    OCCT's projection (``GeomProjLib.Curve2d``) misses by over 1e-7 at any tolerance
+    asked.  Without a span, and on a face the circle does not lie on, None."""
+    from OCP.GeomProjLib import GeomProjLib
+    from cq_vrfillet.pcurves import circle_curve, circle_pcurve
+
+    ball = cq.Workplane().sphere(6).translate((5, 5, 5)).val().Faces()[0]
+    d = 0.46
+    circle = (np.array([5.0, 5.0 - d, 5.0]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0]),
+              math.sqrt(36.0 - d * d))
+    span = (2.2, 3.9)
+    pcurve = circle_pcurve(ball.wrapped, circle, span=span)
+    assert pcurve is not None
+    surface = BRepAdaptor_Surface(ball.wrapped)
+    curve = circle_curve(circle)
+    ts = np.linspace(*span, 1001)
+    misses = [surface.Value(*pcurve.Value(float(t)).Coord()).Distance(curve.Value(float(t))) for t in ts]
+    assert max(misses) <= 1e-9 * circle[3]
+    from OCP.BRep import BRep_Tool
+    theirs = GeomProjLib.Curve2d_s(curve, span[0], span[1], BRep_Tool.Surface_s(ball.wrapped), 1e-11)
+    misses = [surface.Value(*theirs.Value(float(t)).Coord()).Distance(curve.Value(float(t))) for t in ts]
+    assert max(misses) > 1e-8
+    assert circle_pcurve(ball.wrapped, circle) is None
+    plate = cq.Workplane().box(20, 20, 1).faces(">Z").val()
+    assert circle_pcurve(plate.wrapped, circle, span=span) is None

@@ -173,7 +173,9 @@ def insert_in_place(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends: S
         for side, circle in enumerate(blend.circles):
             if circle is not None:
                 on = [faces[key] for key, found in sides_of.items() if (b, side) in found]
-                made = {hash(face): circle_pcurve(face, circle) for face in on}
+                span = (blend.circle_scale * blend.surface.VKnot(1),
+                        blend.circle_scale * blend.surface.VKnot(blend.surface.NbVKnots()))
+                made = {hash(face): circle_pcurve(face, circle, span=span) for face in on}
                 if on and all(pcurve is not None for pcurve in made.values()):
                     circled[(b, side)] = made
     # the other linkages' pcurves on the base faces, from which their pieces take theirs

@@ -49,7 +49,7 @@ def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[
         forward = TopoDS.Face_s(face.Oriented(TopAbs_FORWARD))  # its wires and edges as stored
         for wire in map(TopoDS.Wire_s, subshapes(forward, TopAbs_WIRE)):
             edges = _ordered_edges(wire, forward)
-            chain_at = [owner_of.get(hash(edge)) for edge in edges]
+            chain_at = _through_poles(edges, [owner_of.get(hash(edge)) for edge in edges], join_at)
             if all(b is None for b in chain_at):
                 wires.append((wire, None))
                 continue
@@ -71,6 +71,24 @@ def _plan(base: Sequence[TopoDS_Face], owner_of: Dict[int, int], sides_of: Dict[
             wires.append((wire, runs))
         plans.append((face, wires))
     return plans, breaks, shorten
+
+
+def _through_poles(edges: List[TopoDS_Edge], chain_at: List[Optional[int]], join_at: dict) -> List[Optional[int]]:
+    """The wire's edges' blends (``chain_at``), with a degenerate edge between two chain
+    edges that meet at a join there taken into the run before it: a sphere's pole where
+    two of its rims meet a third edge at a corner (a box less a sphere centred on its
+    corner).  The new face's loop goes round the corner by the blends' linkages and
+    leaves the pole out; the strip taken keeps it, between the two rims."""
+    n = len(edges)
+    made = list(chain_at)
+    for k, edge in enumerate(edges):
+        before, after = chain_at[k - 1], chain_at[(k + 1) % n]
+        if made[k] is None and n > 2 and BRep_Tool.Degenerated_s(edge) and before is not None and \
+                after is not None and before != after:
+            joined = join_at.get(hash(TopExp.FirstVertex_s(edge)), {})
+            if before in joined and after in joined:
+                made[k] = before
+    return made
 
 
 def _plan_corners(ends, table, sides_of: Dict[int, set], blends, end_at: dict, join_at: dict, tol: float,
