@@ -1211,27 +1211,29 @@ def _smallest_passing_count(evaluate, minimum: int, passing: "_Attempt", estimat
 
 def straight_fit(P: Surface, Q: Surface, spine: Spine, kind: str = "spherical", tol: float = 1e-7
                  ) -> Optional[SpineFit]:
-    """The exact fit of an open spine between two planes, or None.
+    """The exact fit of an open spine between two planes (or cylinders along it), or None.
 
     Between two planes the normals do not turn, so θ and with it r(θ) are constant for
     any law, and the spine is the straight line at distance r from both: the centres
     (O = S for either kind, the feet being square to the line) and the foot parameters
-    (affine on a plane) are affine in arc length.  The cubic Bézier on β ∈ [0, 1] with
-    its control points at thirds of the chord from the first state's 7-D data point to
-    the last one's is then that line, with β proportional to arc length (the chord-length
+    (affine on a plane, and on a cylinder whose axis the line runs along: a generator, u
+    fixed) are affine in arc length.  The cubic Bézier on β ∈ [0, 1] with its control
+    points at thirds of the chord from the first state's 7-D data point to the last
+    one's is then that line, with β proportional to arc length (the chord-length
     parameters of :func:`fit_spine`, exact on a line).
 
     The error is measured, as :func:`fit_spine` measures it, at every sample: each is an
     exact point of the spine from the march.  Both the spine and the fit are lines, so
     their distance along an interval is largest at its ends, the samples: no oracle
-    points are needed between them.  None when P or Q is not a plane, the spine is
-    closed or has fewer than two samples, or some sample misses the line by more than
-    ``_SAMPLED_FRACTION`` · ``tol`` (the march then did not find a straight spine, and
-    :func:`fit_spine` takes over).
+    points are needed between them.  None when P or Q is neither a plane nor a
+    cylinder, the spine is closed or has fewer than two samples, or some sample misses
+    the line by more than ``_SAMPLED_FRACTION`` · ``tol`` (the march then did not find a
+    straight spine, or a cylinder's axis does not run along it, and :func:`fit_spine`
+    takes over).
     """
-    from .surfaces.analytic import Plane
+    from .surfaces.analytic import Cylinder, Plane
 
-    if not (isinstance(P, Plane) and isinstance(Q, Plane)) or spine.closed or len(spine) < 2:
+    if not (isinstance(P, (Plane, Cylinder)) and isinstance(Q, (Plane, Cylinder))) or spine.closed or len(spine) < 2:
         return None
     states = spine.states
     foot_p, foot_q = P.value(states[:, 3:5]), Q.value(states[:, 5:7])

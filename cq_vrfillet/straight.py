@@ -1,9 +1,13 @@
-"""Spines between two planes: a line, found without a march.
+"""Spines between two planes (or a plane and a cylinder, or two cylinders, along the
+cylinders' axes): a line, found without a march.
 
 Between two planes the contact normals are the planes' normals everywhere, so θ is
 the same at every ball and r = r(θ) is constant whatever the law: the spine is the
 line where the two planes offset by r meet, along n_P × n_Q, and each foot runs along
-a line of its plane in step with the centre.  The march (Sect. 5) would step along that
+a line of its plane in step with the centre.  So it is where a cylinder's axis runs
+along n_P × n_Q (a D-shaft's flat, a keyway's side walls: the plane parallel to the
+axis): along its generators the cylinder's normal does not turn either, and its foot
+runs along one, u fixed and v (its height) in step with the centre.  The march (Sect. 5) would step along that
 line under its step control, refine each prediction onto it, and bisect its face
 classifiers for each end.  Here (:func:`straight_spine`) one point is refined onto the
 spine by the march's own procedure (Sect. 5.2); the samples lie where the march's steps
@@ -25,7 +29,7 @@ from .follow import MarchOptions
 from .laws import RadiusLaw
 from .march import refined_start
 from .spine import Spine
-from .surfaces.analytic import Plane
+from .surfaces.analytic import Cylinder, Plane
 from .surfaces.base import Surface
 from .vec import cross
 
@@ -36,8 +40,9 @@ def straight_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, **march_o
     """The spine between two trimmed planes, a line, without a march.
 
     Args:
-        P, Q: the base surfaces, normals towards the ball; both must be planes of
-            faces (:func:`cq_vrfillet.surfaces.from_face`) for this to apply.
+        P, Q: the base surfaces, normals towards the ball; both must be planes or
+            cylinders of faces (:func:`cq_vrfillet.surfaces.from_face`), each
+            cylinder's axis along the spine, for this to apply.
         law: the radius law.
         start: the B-rep edge (or a point of it), as :func:`cq_vrfillet.march_spine` takes.
         **march_options: :class:`cq_vrfillet.follow.MarchOptions` fields (``tol``,
@@ -48,12 +53,13 @@ def straight_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, **march_o
         it, the samples at the march's steps (the first ``step``, each next one half as
         long again up to ``max_step``: the march's tangents never turn on a line), the
         ends where a foot leaves its face, and the margin beyond.  None where this does
-        not apply or cannot tell: a surface is not a plane of a face, the refinement
+        not apply or cannot tell: a surface is not a plane or a cylinder along the
+        spine of a face, the refinement
         fails, the planes are parallel, a foot's line runs along an edge of its face or
         meets the boundary where the classifier disagrees, or the samples would exceed
         the march's budget.  The march then decides, and says what is wrong.
     """
-    if not (isinstance(P, Plane) and isinstance(Q, Plane)):
+    if not (isinstance(P, (Plane, Cylinder)) and isinstance(Q, (Plane, Cylinder))) or not _along_axes(P, Q):
         return None
     trims = (P.trim, Q.trim)
     if not all(hasattr(trim, "first_exit") for trim in trims):
@@ -72,9 +78,22 @@ def straight_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, **march_o
     direction = direction / length
     if hint is not None and float(direction @ hint) < 0.0:
         direction = -direction
-    # each foot's parameters run linearly with the centre (a plane's frame is orthonormal)
-    feet = [(np.asarray(state[3:5], dtype=float), np.array([direction @ P.frame.x_dir, direction @ P.frame.y_dir])),
-            (np.asarray(state[5:7], dtype=float), np.array([direction @ Q.frame.x_dir, direction @ Q.frame.y_dir]))]
+    # each foot's parameters run linearly with the centre (a plane's frame is orthonormal;
+    # on a cylinder along the spine the foot runs along its generator, v its height)
+    feet = []
+    for surface, uv in ((P, state[3:5]), (Q, state[5:7])):
+        frame = surface.frame
+        if isinstance(surface, Cylinder):
+            if float(np.linalg.norm(cross(frame.z_dir, direction))) > 1e-12:
+                return None  # its axis is not the spine's direction: no line
+            rate = np.array([0.0, direction @ frame.z_dir])
+            u0, u1 = surface.bounds[0], surface.bounds[1]  # the foot's angle in the face's range, as
+            uv = np.array([u0 + (float(uv[0]) - u0) % (2.0 * math.pi), float(uv[1])])  # its boundary has it
+            if uv[0] > u1 + 1e-9:
+                return None
+        else:
+            rate = np.array([direction @ frame.x_dir, direction @ frame.y_dir])
+        feet.append((np.asarray(uv, dtype=float), rate))
     if not (P.contains(state[3:5]) and Q.contains(state[5:7])):
         return None
     runs = []
@@ -96,6 +115,16 @@ def straight_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, **march_o
     iterations[len(backward) - 1] = steps
     return Spine(points, foot_p, foot_q, np.tile(direction, (n, 1)), np.full(n, radius), np.full(n, float(state[8])),
                  False, iterations, (backward_end, forward_end), "straight")
+
+
+def _along_axes(P: Surface, Q: Surface) -> bool:
+    """Whether a spine between two planes or cylinders can be a line along the cylinders'
+    axes: each plane's normal square to each axis, the axes parallel (before the start
+    is refined: a rim's cylinder and plane fail here at once)."""
+    axes = [s.frame.z_dir for s in (P, Q) if isinstance(s, Cylinder)]
+    normals = [s.frame.z_dir for s in (P, Q) if isinstance(s, Plane)]
+    return all(abs(float(n @ a)) <= 1e-12 for n in normals for a in axes) and \
+        all(float(np.linalg.norm(cross(a, b))) <= 1e-12 for a in axes for b in axes)
 
 
 def _first_exit(trims: Tuple[Any, Any], feet: List[Tuple[FloatArray, FloatArray]], sense: float,

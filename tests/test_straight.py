@@ -251,3 +251,47 @@ def test_a_straight_blend_trimmed_otherwise_takes_its_share_by_greens_theorem(mo
     uneven[1, 5] *= 1.0 + 1e-9
     assert volumes.straight_direction(moved, weights, knots, surface.VDegree()) is None
     assert volumes.straight_direction(poles, uneven, knots, surface.VDegree()) is None
+
+
+def _d_shaft_flat_area(R: float, d: float, r: float) -> float:
+    """The area a ball of radius r rounds off the corner of a disc of radius R cut by the
+    line x = d (the disc's part x ≤ d), by Green's theorem round its three sides: the
+    flat from the contact A up to the corner E, the disc's arc from E to the contact B,
+    and the ball's arc from B back to A."""
+    c = math.sqrt((R - r) ** 2 - (d - r) ** 2)  # the centre (d − r, c), R − r from the disc's
+    e = math.sqrt(R * R - d * d)
+
+    def arc(cx: float, cy: float, rho: float, a0: float, a1: float) -> float:
+        return rho * (cx * (math.sin(a1) - math.sin(a0)) - cy * (math.cos(a1) - math.cos(a0))) + rho * rho * (a1 - a0)
+
+    towards = math.atan2(c, d - r)
+    twice = d * e - d * c  # the flat, (d, c) to (d, e): x0 y1 − x1 y0
+    twice += arc(0.0, 0.0, R, math.atan2(e, d), towards)
+    twice += arc(d - r, c, r, towards, 0.0)
+    return 0.5 * twice
+
+
+@pytest.mark.parametrize("law", [laws.constant(0.8), laws.chord(1.2)], ids=lambda law: law.name)
+def test_a_d_shafts_flat_edges_are_lines_between_a_plane_and_a_cylinder(law, monkeypatch):
+    """A D-shaft's flat (x = 3 on a shaft of radius 5) meets the cylinder along two lines
+    parallel to its axis: along them neither normal turns, so the spine is a line found
+    without a march and fitted exactly (``straight_spine``, ``straight_fit`` with the
+    cylinder's foot on one generator), as between two planes.  The volume removed is
+    the exact prism's, twice the rounded corner's area (closed form) times the length,
+    to 1e-10 of it; with the straight spine switched off the march and the fit make the
+    same solid (1e-9)."""
+    shaft = cq.Workplane().circle(5).extrude(8).cut(cq.Workplane().center(5, 0).rect(4, 12).extrude(8))
+    flat = shaft.edges("|Z").vals()
+    assert len(flat) == 2 and all(e.geomType() == "LINE" for e in flat)
+    solid = shaft.findSolid().wrapped
+    records: list = []
+    ours = vr_fillet(solid, [e.wrapped for e in flat], law, records=records)
+    assert [record.spine.method for record in records] == ["straight", "straight"]
+    assert cq.Shape.cast(ours).isValid() and vr.check.continuity(cq.Shape.cast(ours)).ok
+    r = float(records[0].spine.radius[0])
+    exact = -2.0 * _d_shaft_flat_area(5.0, 3.0, r) * 8.0
+    change = volume(ours, 1e-13) - volume(solid, 1e-13)
+    assert abs(change - exact) <= 1e-10 * abs(exact)
+    monkeypatch.setattr(fillet_module, "straight_spine", lambda *args, **kwargs: None)
+    marched = vr_fillet(solid, [e.wrapped for e in flat], law)
+    assert abs(volume(marched, 1e-13) - volume(ours, 1e-13)) <= 1e-9 * abs(exact)
