@@ -253,7 +253,8 @@ def _chains(solid: TopoDS_Shape, edges: Sequence[TopoDS_Edge], indices: Sequence
         if len(there) == 2 and mitre_possible(solid, edges[a], edges[b], vertex):
             junctions.append(((a, b), vertex))
             continue
-        if len(there) == 3 and sphere_corner_possible(solid, vertex):
+        if len(there) in (3, 4) and sphere_corner_possible(solid, vertex) and \
+                len(there) == len(faces_at_vertex(solid, vertex)):
             if hash(vertex) not in at_corner:
                 at_corner.add(hash(vertex))
                 junctions.append((tuple(there), vertex))
@@ -339,11 +340,11 @@ def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: 
                     f"{where} continues tangentially at {p} into an edge that shares neither of its faces: "
                     f"a blend that passes onto two new faces at once is not supported yet"
                 )
-        if len(others) != 1:
+        if len(others) != 1 and not (len(others) == 2 and sphere_corner_possible(solid, vertex)):
             raise CornerError(
                 f"{where} ends at the vertex at {p} where {len(others) + 2} faces meet; a corner patch "
                 f"would be needed there (not supported yet)"
-            )
+            )  # (at a corner of four faces and four edges all four may end on a sphere)
 
 
 def _forgetting_adjacency(function):

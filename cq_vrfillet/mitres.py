@@ -109,16 +109,18 @@ def _edges_at(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> List[TopoDS_Edge]:
 
 
 def sphere_corner_possible(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> bool:
-    """Whether the three edges of ``vertex`` can end on one sphere there: the vertex has
-    three edges and three faces (a box's corner, a D-shaped boss's top corners, whose
-    faces are two planes and a cylinder); the ball that touches all three is found when
-    the blends are made (:func:`_sphere_corner`)."""
-    return len(_edges_at(solid, vertex)) == 3 and len(T.faces_at_vertex(solid, vertex)) == 3
+    """Whether the edges of ``vertex`` can end on one sphere there: the vertex has three
+    edges and three faces (a box's corner, a D-shaped boss's top corners, whose faces are
+    two planes and a cylinder), or four and four (where a chamfered loop meets a side
+    edge: two sides and two chamfers); the ball that touches them all is found when the
+    blends are made (:func:`_sphere_corner`), where four faces have one."""
+    count = len(_edges_at(solid, vertex))
+    return count in (3, 4) and len(T.faces_at_vertex(solid, vertex)) == count
 
 
 def _three_planes(solid: TopoDS_Shape, vertex: TopoDS_Vertex) -> bool:
     """Whether ``vertex`` is a corner of three planes, of three edges."""
-    return sphere_corner_possible(solid, vertex) and \
+    return sphere_corner_possible(solid, vertex) and len(_edges_at(solid, vertex)) == 3 and \
         all(isinstance(BRep_Tool.Surface_s(face), Geom_Plane) for face in T.faces_at_vertex(solid, vertex))
 
 
@@ -688,7 +690,7 @@ def insert_mitred_blends(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blen
     setbacks: List[Setback] = []  # the mitres set back (their contact curves reach the third edge apart)
     spheres: List[SphereCorner] = []
     for mitre in mitres:
-        if len(mitre.blends) == 3:
+        if len(mitre.blends) >= 3:
             corner = _sphere_corner(shape, blends, mitre, tol, where)
             exact_arcs = exact_arcs and corner.exact
             for k in mitre.blends:
@@ -908,10 +910,10 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
         heights.append(float(surface.normal(uv) @ (middle - surface.value(uv))))
     heights = np.array(heights)
     side = 1.0 if heights[np.argmin(np.abs(np.abs(heights) - radius))] > 0.0 else -1.0
-    centre = _ball_touching(surfaces, feet, np.linalg.solve(np.array(normals), np.array(offsets) + side * radius),
-                            side * radius)
+    start = np.linalg.lstsq(np.array(normals), np.array(offsets) + side * radius, rcond=None)[0]
+    centre = _ball_touching(surfaces, feet, start, side * radius)
     if centre is None:
-        raise CornerError(f"{where}: no ball of radius {radius:.6g} touches the three faces at the vertex at {point}; "
+        raise CornerError(f"{where}: no ball of radius {radius:.6g} touches the {len(surfaces)} faces at the vertex at {point}; "
                           f"a corner patch of another kind would be needed (not supported yet)")
     sections = [(blends[k].surface, _section_through(blends[k].surface, centre)) for k in corner.blends]
     # the sphere through the arcs (least squares, from the planes' ball): its centre within
@@ -960,7 +962,8 @@ def _ball_touching(surfaces: Sequence, feet: Sequence[np.ndarray], start: np.nda
     """The centre of the ball whose distance from each surface along its normal is
     ``height`` (−r inside a convex corner, + r outside a concave one), by Newton from
     ``start`` (the answer between the faces' tangent planes at the vertex, exact between
-    planes), each surface's foot projected from the last; None where it does not settle."""
+    planes), each surface's foot projected from the last (by least squares for four
+    faces); None where it does not settle or, of four, misses one by over 1e-9."""
     centre = np.array(start, dtype=float)
     feet = [np.asarray(uv, dtype=float) for uv in feet]
     scale = max(1.0, float(np.abs(centre).max()), abs(height))
@@ -972,20 +975,26 @@ def _ball_touching(surfaces: Sequence, feet: Sequence[np.ndarray], start: np.nda
             rows.append(normal)
             misses.append(float(normal @ (centre - surface.value(feet[k]))) - height)
         try:
-            step = np.linalg.solve(np.array(rows), np.array(misses))
+            step = np.linalg.lstsq(np.array(rows), np.array(misses), rcond=None)[0]
         except np.linalg.LinAlgError:
             return None
         centre = centre - step
         if float(np.abs(step).max()) <= 1e-14 * scale:
-            return centre
-    return centre if float(np.abs(step).max()) <= 1e-10 * scale else None
+            break
+    else:
+        if float(np.abs(step).max()) > 1e-10 * scale:
+            return None
+    # four faces: the ball must touch each (least squares settles where none touches all)
+    worst = max(abs(float(surface.normal(uv) @ (centre - surface.value(uv))) - height)
+                for surface, uv in ((s, s.project(centre, f, extend=True).uv) for s, f in zip(surfaces, feet)))
+    return centre if worst <= 1e-9 * scale else None
 
 
 def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", centre: np.ndarray, radius: float,
                   samples: int = 21, degree: int = 7, target: float = 1e-9, max_samples: int = 161
                   ) -> Optional[Tuple[List[TopoDS_Edge], TopoDS_Face, List[Tuple]]]:
-    """The sphere's piece bounded by the three blends' cross sections (blend surface, β)
-    at a corner, and the arcs as edges: each with its exact pcurve on its blend (the
+    """The sphere's piece bounded by the blends' cross sections (blend surface, β) at a
+    corner (three, or four), and the arcs as edges: each with its exact pcurve on its blend (the
     line β) and on the sphere the interpolation of its points' radial feet in (u, v), at
     Chebyshev–Lobatto values of α, doubling until within ``target`` of the feet halfway
     (the 1e-9 the base faces' pcurves are held to, ``pcurves.PCURVE_TARGET``: 21 samples
@@ -1003,12 +1012,13 @@ def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", ce
     # each arc's end and the end of another arc it meets: one vertex
     vertex_of: dict = {}
     builder = BRep_Builder()
-    for k in range(3):
+    count = len(sections)
+    for k in range(count):
         for j in range(2):
             if (k, j) in vertex_of:
                 continue
             gap, other = min((float(np.linalg.norm(ends[k][j] - ends[m][i])), (m, i))
-                             for m in range(3) if m != k for i in range(2))
+                             for m in range(count) if m != k for i in range(2))
             if other in vertex_of or gap > 1e-6 * max(1.0, radius):
                 return None
             vertex = T.point_vertex(0.5 * (ends[k][j] + ends[other[0]][other[1]]))
@@ -1050,9 +1060,13 @@ def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", ce
         loops.append(spline(np.linspace(0.0, 1.0, 17)))
     # the loop: each arc from the vertex the one before ends at; counter-clockwise in (u, v)
     order, forward = [0], [True]
-    while len(order) < 3:
+    while len(order) < count:
         k, last = order[-1], vertex_of[order[-1], 1 if forward[-1] else 0]
-        m, j = next((m, j) for m in range(3) if m not in order for j in range(2) if vertex_of[m, j].IsSame(last))
+        found = next(((m, j) for m in range(count) if m not in order for j in range(2)
+                      if vertex_of[m, j].IsSame(last)), None)
+        if found is None:
+            return None
+        m, j = found
         order.append(m)
         forward.append(j == 0)
     if not vertex_of[order[-1], 1 if forward[-1] else 0].IsSame(vertex_of[order[0], 0]):

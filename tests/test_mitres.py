@@ -1019,3 +1019,75 @@ def test_a_rims_contact_circle_on_a_sphere_gets_a_pcurve_within_1e_9():
     assert circle_pcurve(ball.wrapped, circle) is None
     plate = cq.Workplane().box(20, 20, 1).faces(">Z").val()
     assert circle_pcurve(plate.wrapped, circle, span=span) is None
+
+
+@pytest.mark.parametrize("name", ["box", "hexagonal prism"])
+def test_a_chamfered_top_then_every_edge_ends_four_blends_on_one_sphere(name, monkeypatch):
+    """A box's (or a hexagonal prism's) top edges chamfered, then every edge filleted:
+    where a side edge meets the chamfered loop four faces meet (two sides, two
+    chamfers) and four edges, and the chamfers being alike, one ball touches all four.
+    The four blends end on its sphere as three do at a corner of three faces
+    (``mitres._sphere_corner``, ``_sphere_patch``: a spherical quadrilateral).  Before,
+    a CornerError.  The result has OCCT's faces (42, 62), every blend on the ball to
+    1e-9 (1e-14 measured), every sphere's centre r from its three or four faces to 1e-9
+    (1e-13), and the General Fuse's insertion makes the in-place one's volume to 1e-7 of
+    the change (2.6e-10 on the box, 6.7e-8 on the prism, whose plain every edge differs
+    by 3.5e-8 the two ways).  OCCT closes the four-face corners with patches of its own, not
+    spheres: the volumes agree to 5e-4 of the change (1.6e-4 and 1.5e-5)."""
+    from OCP.BRepAdaptor import BRepAdaptor_Surface as Adaptor
+    from conftest import ball_residual
+    from cq_vrfillet import topology
+
+    part = (cq.Workplane().box(20, 14, 8) if name == "box" else cq.Workplane().polygon(6, 20).extrude(10))
+    part = part.faces(">Z").chamfer(1.5)
+    base, r = part.val().Faces(), 0.4
+    corners = {"box": 4, "hexagonal prism": 6}[name]
+
+    def distance(face, point) -> float:
+        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
+        return BRepExtrema_DistShapeShape(vertex, face.wrapped).Value()
+
+    def nearest(point, count: int):
+        return sorted(base, key=lambda face: distance(face, point))[:count]
+
+    ours = part.edges().vrfillet(laws.constant(r)).val()
+    theirs = part.edges().fillet(r).val()
+    assert ours.isValid() and len(ours.Faces()) == len(theirs.Faces())
+    assert continuity(ours).ok
+    for index in blend_faces(ours):
+        face = ours.Faces()[index]
+        two = nearest(face.Center().toTuple(), 2)
+        assert ball_residual(face, r, lambda c: (distance(two[0], c) - r, distance(two[1], c) - r)) <= 1e-9
+    spheres = [Adaptor(f.wrapped).Sphere() for f in ours.Faces() if f.geomType() == "SPHERE"]
+    assert len(spheres) == 3 * corners  # the bottom's corners, the top's and the four-face ones
+    four = 0
+    for sphere in spheres:
+        centre = sphere.Location().Coord()
+        distances = sorted(distance(face, centre) - r for face in base)
+        touching = sum(abs(d) <= 1e-9 for d in distances)
+        assert touching in (3, 4) and sphere.Radius() == pytest.approx(r, abs=1e-12)
+        four += touching == 4
+    assert four == corners
+    change = volume(ours.wrapped, 1e-13) - volume(part.val().wrapped, 1e-13)
+    monkeypatch.setattr(topology, "IN_PLACE", False)
+    fused = part.edges().vrfillet(laws.constant(r)).val()
+    assert fused.isValid() and len(fused.Faces()) == len(ours.Faces())
+    assert abs(volume(fused.wrapped, 1e-13) - volume(ours.wrapped, 1e-13)) <= 1e-7 * abs(change)
+    assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 5e-4 * abs(change)
+
+
+def test_a_pyramids_apex_ends_four_blends_on_a_sphere_where_one_ball_touches_its_faces():
+    """A square pyramid's every edge: its apex is a corner of four faces whose ball
+    exists, and the four blends end on its sphere, OCCT's 18 faces.  A rectangular
+    pyramid's faces slope two ways, no ball touches all four at the apex, and the
+    CornerError says so, naming the vertex; the part is untouched."""
+    square = cq.Workplane().add(cq.Solid.makeWedge(10, 6, 10, 5, 5, 5, 5))
+    ours = square.edges().vrfillet(laws.constant(0.3)).val()
+    assert ours.isValid() and continuity(ours).ok
+    assert len(ours.Faces()) == len(square.edges().fillet(0.3).val().Faces()) == 18
+    oblong = cq.Workplane().add(cq.Solid.makeWedge(10, 6, 8, 5, 4, 5, 4))
+    before = volume(oblong.val().wrapped)
+    with pytest.raises(CornerError, match=r"no ball of radius 0\.3 touches the 4 faces at the vertex at "
+                                          r"\[5\.0, 6\.0, 4\.0\]"):
+        oblong.edges().vrfillet(laws.constant(0.3))
+    assert volume(oblong.val().wrapped) == before
