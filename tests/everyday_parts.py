@@ -10,6 +10,7 @@ them), a face's edges, a direction's.
 
 from __future__ import annotations
 
+import math
 from typing import Callable, List, NamedTuple
 
 import cadquery as cq
@@ -189,6 +190,61 @@ def equal_pipes() -> cq.Workplane:
         cq.Workplane("YZ").circle(5).extrude(10, both=True).translate((0, 0, 10)))
 
 
+def oring_groove() -> cq.Workplane:
+    return cq.Workplane().circle(10).extrude(30).cut(
+        cq.Workplane("XZ").center(9, 15).rect(2, 3).revolve(360, (-9, 0, 0), (-9, 1, 0)))
+
+
+def rounded_shelled() -> cq.Workplane:
+    return cq.Workplane().box(30, 20, 10).edges("|Z").fillet(3).faces(">Z").shell(-1.5)
+
+
+def cross_hole_shaft() -> cq.Workplane:
+    return cq.Workplane().circle(8).extrude(30).cut(
+        cq.Workplane("YZ").circle(2.5).extrude(20, both=True).translate((0, 0, 15)))
+
+
+def bracket_with_holes() -> cq.Workplane:
+    return (bracket().faces("<Z").workplane(centerOption="CenterOfBoundBox").hole(5)
+            .faces("<X").workplane(centerOption="CenterOfBoundBox").hole(5))
+
+
+def star() -> cq.Workplane:
+    points = [((10 if k % 2 == 0 else 5) * math.cos(math.pi * k / 5), (10 if k % 2 == 0 else 5) * math.sin(math.pi * k / 5))
+              for k in range(10)]
+    return cq.Workplane().polyline(points).close().extrude(4)
+
+
+def dimple() -> cq.Workplane:
+    return cq.Workplane().box(20, 20, 10).cut(cq.Workplane().sphere(4).translate((0, 0, 7)))
+
+
+def flanged_tube() -> cq.Workplane:
+    return cq.Workplane().circle(15).circle(6).extrude(3).union(cq.Workplane().circle(9).circle(6).extrude(20))
+
+
+def t_slot() -> cq.Workplane:
+    return cq.Workplane().polyline([(-10, 0), (10, 0), (10, 10), (3, 10), (3, 7), (6, 7), (6, 3), (-6, 3), (-6, 7),
+                                    (-3, 7), (-3, 10), (-10, 10)]).close().extrude(30)
+
+
+def drafted_with_hole() -> cq.Workplane:
+    return cq.Workplane().rect(20, 14).extrude(8, taper=5).faces(">Z").workplane().hole(5)
+
+
+def chamfered_hex() -> cq.Workplane:
+    return cq.Workplane().polygon(6, 20).extrude(10).faces(">Z").chamfer(1.5)
+
+
+def chamfered_top() -> cq.Workplane:
+    return cq.Workplane().box(20, 14, 8).faces(">Z").chamfer(1.5)
+
+
+def boss_with_counterbore() -> cq.Workplane:
+    return (cq.Workplane().box(40, 40, 5).faces(">Z").workplane().circle(8).extrude(10)
+            .faces(">Z").workplane().cboreHole(5, 9, 4))
+
+
 def _every(w: cq.Workplane) -> cq.Workplane:
     return w.edges()
 
@@ -244,6 +300,18 @@ PARTS: List[Everyday] = [
     Everyday("block with chamfered corners, top", chamfered_corners, _top, 0.8),
     Everyday("sphere on a box, its foot", sphere_on_box, lambda w: w.edges("%CIRCLE"), 1.0),
     Everyday("slanted hole through a block, every edge", angled_hole, _every, 0.5),
+    Everyday("O-ring groove, every edge", oring_groove, _every, 0.3),
+    Everyday("rounded shelled box, every edge", rounded_shelled, _every, 0.4),
+    Everyday("shaft with a cross hole, every edge", cross_hole_shaft, _every, 0.5),
+    Everyday("bracket with holes, every edge", bracket_with_holes, _every, 0.8),
+    Everyday("star prism, every edge", star, _every, 0.4),
+    Everyday("box with a dimple, top", dimple, _top, 0.5),
+    Everyday("flanged tube, every edge", flanged_tube, _every, 0.5),
+    Everyday("T-slot extrusion, every edge", t_slot, _every, 0.4),
+    Everyday("drafted block with a hole, every edge", drafted_with_hole, _every, 0.5),
+    Everyday("chamfered hexagon, every edge", chamfered_hex, _every, 0.4),
+    Everyday("box with a chamfered top, every edge", chamfered_top, _every, 0.4),
+    Everyday("boss with a counterbore, every edge", boss_with_counterbore, _every, 0.5),
     Everyday("equal pipes, their joint", equal_pipes,
              lambda w: w.edges(cq.selectors.BoxSelector((-6, -6, 4), (6, 11, 16))), 1.0),
 ]

@@ -26,7 +26,8 @@ CHECKED = ["plate with a hole, every edge", "rounded plate with holes, every edg
            "round boss, every edge", "tube, every edge", "flange, every edge", "cylinder, every edge",
            "hex nut, every edge", "revolved step, every edge", "shelled box, every edge",
            "counterbore grid, every edge", "cup, every edge", "row of slots, every edge",
-           "boss with a hole, every edge", "partial revolution, every edge"]
+           "boss with a hole, every edge", "partial revolution, every edge", "bracket with holes, every edge",
+           "T-slot extrusion, every edge", "flanged tube, every edge"]
 
 
 @pytest.mark.parametrize("name", CHECKED)
