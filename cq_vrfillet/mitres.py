@@ -1,5 +1,5 @@
 """Blends that meet at a corner of three faces: each trimmed by the other (a mitre), or
-three ended on a sphere.
+three ended on a sphere (four, at a corner of four faces that one ball touches).
 
 Two selected edges that meet at a vertex of three faces, sharing one of them (the top
 face of a box at one of its corners, the two top edges there), and whose third edge (the
@@ -913,8 +913,8 @@ def _sphere_corner(solid: TopoDS_Shape, blends: Sequence, corner: Junction, tol:
     start = np.linalg.lstsq(np.array(normals), np.array(offsets) + side * radius, rcond=None)[0]
     centre = _ball_touching(surfaces, feet, start, side * radius)
     if centre is None:
-        raise CornerError(f"{where}: no ball of radius {radius:.6g} touches the {len(surfaces)} faces at the vertex at {point}; "
-                          f"a corner patch of another kind would be needed (not supported yet)")
+        raise CornerError(f"{where}: no ball of radius {radius:.6g} touches the {len(surfaces)} faces at the vertex "
+                          f"at {point}; a corner patch of another kind would be needed (not supported yet)")
     sections = [(blends[k].surface, _section_through(blends[k].surface, centre)) for k in corner.blends]
     # the sphere through the arcs (least squares, from the planes' ball): its centre within
     # the fits' error of S, so that the arcs lie on it to that error
@@ -994,9 +994,9 @@ def _sphere_patch(sections: Sequence[Tuple], sphere: "Geom_SphericalSurface", ce
                   samples: int = 21, degree: int = 7, target: float = 1e-9, max_samples: int = 161
                   ) -> Optional[Tuple[List[TopoDS_Edge], TopoDS_Face, List[Tuple]]]:
     """The sphere's piece bounded by the blends' cross sections (blend surface, β) at a
-    corner (three, or four), and the arcs as edges: each with its exact pcurve on its blend (the
-    line β) and on the sphere the interpolation of its points' radial feet in (u, v), at
-    Chebyshev–Lobatto values of α, doubling until within ``target`` of the feet halfway
+    corner (three, or four), and the arcs as edges: each with its exact pcurve on its
+    blend (the line β) and on the sphere the interpolation of its points' radial feet in
+    (u, v), at Chebyshev–Lobatto values of α, doubling until within ``target`` of the feet halfway
     (the 1e-9 the base faces' pcurves are held to, ``pcurves.PCURVE_TARGET``: 21 samples
     meet it on a box's and a pentagonal prism's corners, where 13 needed 25 for 1e-10);
     the arcs' ends meeting on a face share one vertex.  The edges' tolerance covers the

@@ -210,8 +210,8 @@ def bracket_with_holes() -> cq.Workplane:
 
 
 def star() -> cq.Workplane:
-    points = [((10 if k % 2 == 0 else 5) * math.cos(math.pi * k / 5), (10 if k % 2 == 0 else 5) * math.sin(math.pi * k / 5))
-              for k in range(10)]
+    radii = [10 if k % 2 == 0 else 5 for k in range(10)]
+    points = [(r * math.cos(math.pi * k / 5), r * math.sin(math.pi * k / 5)) for k, r in enumerate(radii)]
     return cq.Workplane().polyline(points).close().extrude(4)
 
 
