@@ -9,6 +9,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from OCP.BRep import BRep_Builder, BRep_Tool
+from OCP.BRepAdaptor import BRepAdaptor_Curve, BRepAdaptor_Curve2d, BRepAdaptor_Surface
 from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
 from OCP.Geom import Geom_Plane
 from OCP.Geom2d import Geom2d_Line
@@ -133,8 +134,9 @@ def _side_edge(template: TopoDS_Edge, vertex: TopoDS_Vertex, at: TopoDS_Vertex, 
 def _give_pcurve_on(arc: TopoDS_Edge, cut: TopoDS_Edge, face: TopoDS_Face) -> bool:
     """The cut curve's pcurve on the end face's surface given to its arc edge (a plane's
     is made when asked); where the cut has none there (a cut across a cylinder made by
-    intersecting it with a blend of an earlier call), one projected by ``ShapeFix_Edge``;
-    False when none could be made."""
+    intersecting it with a blend of an earlier call), one projected by ``ShapeFix_Edge``,
+    the edge's tolerance raised to cover its miss where the cut lies on the face only to
+    its intersection's accuracy; False when none could be made."""
     location = TopLoc_Location()
     surface = BRep_Tool.Surface_s(face, location)
     pcurve = BRep_Tool.CurveOnSurface_s(cut, surface, location, 0.0, 0.0)
@@ -142,9 +144,23 @@ def _give_pcurve_on(arc: TopoDS_Edge, cut: TopoDS_Edge, face: TopoDS_Face) -> bo
         if isinstance(BRep_Tool.Surface_s(face), Geom_Plane):
             return True
         ShapeFix_Edge().FixAddPCurve(arc, face, False, BRep_Tool.Tolerance_s(arc))
-        return BRep_Tool.CurveOnSurface_s(arc, face, 0.0, 1.0) is not None
+        if BRep_Tool.CurveOnSurface_s(arc, face, 0.0, 1.0) is None:
+            return False
+        miss = _pcurve_miss(arc, face)  # the cut's curve lies on the face only to its intersection's
+        if miss > BRep_Tool.Tolerance_s(arc):  # accuracy (2e-6 on a rim of 11752.stp): the edge covers it
+            BRep_Builder().UpdateEdge(arc, 2.0 * miss)
+        return True
     BRep_Builder().UpdateEdge(arc, pcurve, surface, location, BRep_Tool.Tolerance_s(arc))
     return True
+
+
+def _pcurve_miss(edge: TopoDS_Edge, face: TopoDS_Face, samples: int = 65) -> float:
+    """The largest distance, at ``samples`` parameters, between an edge's curve and the
+    face's surface along its pcurve there."""
+    curve, pcurve = BRepAdaptor_Curve(edge), BRepAdaptor_Curve2d(edge, face)
+    surface = BRepAdaptor_Surface(face)
+    ts = np.linspace(curve.FirstParameter(), curve.LastParameter(), samples)
+    return max(surface.Value(*pcurve.Value(float(t)).Coord()).Distance(curve.Value(float(t))) for t in ts)
 
 
 # -- the pieces and the shortened edges ----------------------------------------------------
