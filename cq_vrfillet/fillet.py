@@ -340,11 +340,11 @@ def _check_chain_ends(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: 
                     f"{where} continues tangentially at {p} into an edge that shares neither of its faces: "
                     f"a blend that passes onto two new faces at once is not supported yet"
                 )
-        if len(others) != 1 and not (len(others) == 2 and sphere_corner_possible(solid, vertex)):
+        if len(others) > 2:
             raise CornerError(
                 f"{where} ends at the vertex at {p} where {len(others) + 2} faces meet; a corner patch "
                 f"would be needed there (not supported yet)"
-            )  # (at a corner of four faces and four edges all four may end on a sphere)
+            )  # (at four faces: four edges may end on a sphere, or an end on two faces, judged later)
 
 
 def _forgetting_adjacency(function):

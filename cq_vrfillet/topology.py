@@ -54,6 +54,7 @@ from OCP.Bnd import Bnd_Box
 from OCP.BndLib import BndLib_Add3dCurve
 from OCP.Geom import Geom_BSplineCurve, Geom_BSplineSurface, Geom_Line, Geom_Plane
 from OCP.Geom2d import Geom2d_BSplineCurve, Geom2d_Line
+from OCP.Geom2dAPI import Geom2dAPI_InterCurveCurve
 from OCP.GeomAPI import GeomAPI_ProjectPointOnCurve, GeomAPI_ProjectPointOnSurf
 from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.TColStd import TColStd_Array1OfInteger, TColStd_Array1OfReal
@@ -513,6 +514,7 @@ class _ChainEnd:
     arc_mid: TopoDS_Vertex
     covered: bool
     cut: Tuple[TopoDS_Edge, ...]
+    faces: Tuple[TopoDS_Face, ...] = ()  # the end faces where two cut the blend (else just ``face``)
 
 
 def open_end(shape: TopoDS_Shape, at_ends: Sequence, vertex: TopoDS_Vertex, owner: int, blend: BlendFace,
@@ -530,6 +532,10 @@ def open_end(shape: TopoDS_Shape, at_ends: Sequence, vertex: TopoDS_Vertex, owne
     end face cannot hold the cut."""
     _, own, others = next(end for v, end in at_ends if v.IsSame(vertex))
     point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
+    if len(others) == 2:
+        two = _two_face_end(shape, blend, own, others, vertex, owner, tol)
+        if two is not None:
+            return two
     if len(others) != 1:
         raise CornerError(
             f"{where} ends at the vertex at {np.round(point, 6).tolist()} where {len(others) + 2} faces "
@@ -549,6 +555,84 @@ def open_end(shape: TopoDS_Shape, at_ends: Sequence, vertex: TopoDS_Vertex, owne
     if end.covered:
         _check_covered_end(shape, end.face, off_end, point, tol, where)
     return end
+
+
+def _two_face_end(shape: TopoDS_Shape, blend: BlendFace, own: Sequence[TopoDS_Face], others: Sequence[TopoDS_Face],
+                  vertex: TopoDS_Vertex, owner: int, tol: float) -> Optional["_ChainEnd"]:
+    """An open end at a vertex of four faces where each of the two end faces meets one
+    of the blend's base faces along an edge there (a chamfered loop above a side edge:
+    each chamfer above one side), both covering the corner: the blend cut by each end
+    face's surface from its base face's side to where the two cuts cross, on the edge
+    between the end faces.  None where it is not so (the caller names the corner)."""
+    table = adjacency(shape)
+    pairs = []  # (end face, the base face it meets along an edge at the vertex, that base face's side)
+    for end_face in others:
+        beside = [k for k, face in enumerate(own)
+                  if any(table.faces_of_edge(e) and any(f.IsSame(end_face) for f in table.faces_of_edge(e))
+                         for e in subshapes(face, TopAbs_EDGE) if _has_vertex_of(e, vertex))]
+        if len(beside) != 1:
+            return None
+        pairs.append((end_face, beside[0]))
+    if pairs[0][1] == pairs[1][1]:
+        return None
+    surface = blend.surface
+    cuts = []
+    for end_face, k in pairs:
+        found = [e for e in _cut_edges(blend, end_face, shape)
+                 if BRep_Tool.CurveOnSurface_s(e, surface, TopLoc_Location(), 0.0, 0.0) is not None]
+        if len(found) != 1:
+            return None
+        cuts.append(found[0])
+    side_of = {}  # the blend's side (α) lying on each base face: its linkage's end there
+    for k, face in enumerate(own):
+        alpha = 0.0 if distance(blend.linkage_p, face) <= distance(blend.linkage_q, face) else 1.0
+        side_of[k] = alpha
+    if side_of[0] == side_of[1]:
+        return None
+    pcurves = [BRep_Tool.CurveOnSurface_s(e, surface, TopLoc_Location(), 0.0, 0.0) for e in cuts]
+    meeting = Geom2dAPI_InterCurveCurve(pcurves[0], pcurves[1], 1e-9)
+    if meeting.NbPoints() != 1:
+        return None
+    crossing = meeting.Point(1)
+    pieces = []
+    builder = BRep_Builder()
+    at_x = np.array(surface.Value(crossing.X(), crossing.Y()).Coord())
+    middle = point_vertex(at_x)  # the two pieces' shared end, on the edge between the end faces
+    params, gap = [], 0.0
+    for edge in cuts:
+        t0, t1 = BRep_Tool.Range_s(edge)
+        curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+        t = GeomAPI_ProjectPointOnCurve(gp_Pnt(*at_x.tolist()), curve, t0, t1)
+        if t.NbPoints() == 0:
+            return None
+        params.append(t.LowerDistanceParameter())
+        gap = max(gap, t.LowerDistance())
+    builder.UpdateVertex(middle, max(2.0 * gap, 1e-7))
+    for (end_face, k), edge, pcurve, tm in zip(pairs, cuts, pcurves, params):
+        t0, t1 = BRep_Tool.Range_s(edge)
+        curve = BRep_Tool.Curve_s(edge, 0.0, 1.0)
+        ends = (pcurve.Value(t0).X(), pcurve.Value(t1).X())  # α at the edge's two ends
+        if abs(ends[0] - side_of[k]) < abs(ends[1] - side_of[k]):  # keep its side's half: to the crossing
+            outer = point_vertex(np.array(curve.Value(t0).Coord()))
+            maker = BRepBuilderAPI_MakeEdge(curve, outer, middle, t0, tm)
+        else:
+            outer = point_vertex(np.array(curve.Value(t1).Coord()))
+            maker = BRepBuilderAPI_MakeEdge(curve, middle, outer, tm, t1)
+        if not maker.IsDone():
+            return None
+        piece = maker.Edge()
+        tolerance = max(BRep_Tool.Tolerance_s(edge), 1e-7)
+        builder.UpdateEdge(piece, tolerance)
+        builder.UpdateEdge(piece, pcurve, surface, TopLoc_Location(), tolerance)
+        pieces.append(piece)
+    arc_mid = _edge_midpoint(pieces[0])
+    if not all(_touches(face, _edge_midpoint(piece), tol) for (face, _), piece in zip(pairs, pieces)):
+        return None  # an end face that does not cover its corner: a cap would be needed
+    return _ChainEnd(vertex, pairs[0][0], owner, arc_mid, True, tuple(pieces), (pairs[0][0], pairs[1][0]))
+
+
+def _has_vertex_of(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> bool:
+    return any(v.IsSame(vertex) for v in subshapes(edge, TopAbs_VERTEX))
 
 
 #: chains go in with the faces around them rebuilt in place (:mod:`cq_vrfillet.in_place`)
@@ -674,7 +758,8 @@ def insert_blend_chain(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], blends
             if mine:
                 piece = _trimmed_blend(blend, [end.cut for end in mine], inside_point)
                 if piece is None:  # the cut curves' pcurves do not bound a face: split by the end faces
-                    pieces = subshapes(_split(blend.face, [_untrimmed_face(end.face, shape) for end in mine],
+                    pieces = subshapes(_split(blend.face, [_untrimmed_face(face, shape) for end in mine
+                                                           for face in (end.faces or (end.face,))],
                                               tol * 0.1), TopAbs_FACE)
                     inside = point_vertex(inside_point)
                     piece = min(pieces, key=lambda f: distance(f, inside))

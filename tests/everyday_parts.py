@@ -312,6 +312,8 @@ PARTS: List[Everyday] = [
     Everyday("chamfered hexagon, every edge", chamfered_hex, _every, 0.4),
     Everyday("box with a chamfered top, every edge", chamfered_top, _every, 0.4),
     Everyday("boss with a counterbore, every edge", boss_with_counterbore, _every, 0.5),
+    Everyday("box with a chamfered top, its sides' edges", chamfered_top, lambda w: w.edges("|Z"), 0.4),
+    Everyday("chamfered hexagon, its sides' edges", chamfered_hex, lambda w: w.edges("|Z"), 0.4),
     Everyday("equal pipes, their joint", equal_pipes,
              lambda w: w.edges(cq.selectors.BoxSelector((-6, -6, 4), (6, 11, 16))), 1.0),
 ]

@@ -1091,3 +1091,64 @@ def test_an_end_face_along_the_blend_is_refused_by_name_and_its_advice_works():
     assert made.isValid() and volume(made.wrapped) < before
     ours = [e for e in continuity(made).edges if "bspline" in e.surface_types]  # not the prism's own 3° edge
     assert ours and max(e.max_gap for e in ours) <= 1e-7 and max(e.max_angle for e in ours) <= 1e-6
+
+
+@pytest.mark.parametrize("name", ["box", "box, chamfers 2 by 1", "hexagonal prism"])
+def test_side_edges_below_a_chamfered_top_end_on_both_chamfers(name):
+    """A part's top edges chamfered, then its side edges filleted (a common order): each
+    side edge ends at a vertex of four faces, its two sides and the two chamfers above
+    them, each chamfer meeting one side along an edge there.  The blend is cut by each
+    chamfer's plane from its side's contact curve to where the two cuts cross, on the
+    edge between the chamfers (``topology._two_face_end``), and both corners go (a
+    CornerError before).  Valid, OCCT's faces, the blends on the ball (its centre r from
+    both sides), the volume removed OCCT's fillet's to 1e-6 of it and, on the box, the
+    exact one to 3e-8 (the corners' squares less the ball's cylinders, cut by the part,
+    by OCCT's booleans: 1.4e-8 and 1.2e-8 measured, OCCT's fillet 1.6e-7 and 3.8e-7
+    off), each volume integrated face by face in closed
+    forms where the faces have them (``volumes.faces_volume``: OCCT's adaptive rule on
+    the whole solid strays by up to 6e-6 of the change here, on every corner but one)."""
+    from conftest import ball_residual
+    from OCP.TopAbs import TopAbs_FACE
+    from cq_vrfillet.volumes import faces_volume
+
+    r = 0.4
+    if name == "hexagonal prism":
+        part = cq.Workplane().polygon(6, 20).extrude(10).faces(">Z").chamfer(1.5)
+    else:
+        part = cq.Workplane().box(20, 14, 8).edges(">Z")
+        part = part.chamfer(2, 1) if "2 by 1" in name else part.chamfer(1.5)
+    sides = part.edges("|Z")
+    ours = sides.vrfillet(laws.constant(r)).val()
+    theirs = sides.fillet(r).val()
+    assert ours.isValid() and len(ours.Faces()) == len(theirs.Faces())
+    report = continuity(ours.wrapped)
+    assert report.ok and report.worst_gap <= 1e-9 and report.worst_angle <= 1e-9
+    base = part.val().Faces()
+
+    def distance(face, point) -> float:
+        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
+        return BRepExtrema_DistShapeShape(vertex, face.wrapped).Value()
+
+    for index in blend_faces(ours):
+        face = ours.Faces()[index]
+        two = sorted(base, key=lambda f: distance(f, face.Center().toTuple()))[:2]
+        assert ball_residual(face, r, lambda c: (distance(two[0], c) - r, distance(two[1], c) - r)) <= 1e-9
+    origin = np.zeros(3)
+
+    def removed(solid) -> float:
+        return (faces_volume(topology.subshapes(solid.wrapped, TopAbs_FACE), origin)
+                - faces_volume(topology.subshapes(part.val().wrapped, TopAbs_FACE), origin))
+
+    change = removed(ours)
+    assert abs(change - removed(theirs)) <= 1e-6 * abs(change)
+    if name != "hexagonal prism":  # the box's corners: squares r across less the ball's cylinders
+        regions = None
+        for sx in (-1.0, 1.0):
+            for sy in (-1.0, 1.0):
+                square = cq.Solid.makeBox(r, r, 30).translate(cq.Vector(10.0 - r if sx > 0 else -10.0,
+                                                                       7.0 - r if sy > 0 else -7.0, -15.0))
+                ball = cq.Solid.makeCylinder(r, 30, cq.Vector(sx * (10.0 - r), sy * (7.0 - r), -15.0))
+                region = square.cut(ball)
+                regions = region if regions is None else regions.fuse(region)
+        exact = -volume(part.val().intersect(regions).wrapped, 1e-13)
+        assert abs(change - exact) <= 3e-8 * abs(exact)
