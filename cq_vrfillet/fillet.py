@@ -56,8 +56,8 @@ from .spine import _angle_between, ball_curvature_ratio, spine_system, spine_tan
 from .straight import straight_spine
 from .surfaces.occt import from_face
 from .topology import (CornerError, TopologyError, chain_end, chain_end_vertices, distance, edges_at_vertex,
-                       faces_at_vertex, insert_blend_chain, make_blend_face, point_vertex, subshapes, with_arc_pcurves,
-                       with_linkage_pcurves)
+                       faces_at_vertex, has_vertex, insert_blend_chain, make_blend_face, point_vertex, subshapes,
+                       with_arc_pcurves, with_linkage_pcurves)
 from .vec import angle_between
 
 log = logging.getLogger("cq_vrfillet")
@@ -194,15 +194,10 @@ def _tangent_at(a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any, angle: float = 1e-3
     return directions[0].CrossMagnitude(directions[1]) < angle * directions[0].Magnitude() * directions[1].Magnitude()
 
 
-def _has_vertex(edge: TopoDS_Edge, vertex: Any) -> bool:
-    """Whether ``vertex`` is one of the edge's two end vertices."""
-    return TopExp.FirstVertex_s(edge).IsSame(vertex) or TopExp.LastVertex_s(edge).IsSame(vertex)
-
-
 def _continues_across(solid: TopoDS_Shape, a: TopoDS_Edge, b: TopoDS_Edge, vertex: Any) -> bool:
     """Whether b continues a tangentially at ``vertex`` along one common face (the other
     face changes there, tangent-continuously: a rounded box's top loop)."""
-    if not (_has_vertex(a, vertex) and _has_vertex(b, vertex)):
+    if not (has_vertex(a, vertex) and has_vertex(b, vertex)):
         return False
     fa, fb = faces_of_edge(solid, a), faces_of_edge(solid, b)
     if not (len(fa) == len(fb) == 2 and sum(any(x.IsSame(y) for y in fb) for x in fa) == 1):
@@ -297,7 +292,7 @@ def _complete_chain(solid: TopoDS_Shape, chain: List[TopoDS_Edge]) -> List[TopoD
     for _ in range(adjacency(solid).edges.Extent()):  # each round adds an edge, or it is done
         grown = False
         for vertex in chain_end_vertices(chain):
-            ending = [e for e in chain if _has_vertex(e, vertex)]  # the one that ends there
+            ending = [e for e in chain if has_vertex(e, vertex)]  # the one that ends there
             for candidate in edges_at_vertex(solid, vertex):
                 if any(candidate.IsSame(e) for e in chain):
                     continue
@@ -317,7 +312,7 @@ def _check_joins(solid: TopoDS_Shape, chain: Sequence[TopoDS_Edge], where: str) 
     cut by the blend where it passes: CornerError, naming the vertex."""
     for k, edge in enumerate(chain):
         for vertex in subshapes(edge, TopAbs_VERTEX):
-            if not any(_has_vertex(other, vertex) for other in chain[k + 1:]):
+            if not any(has_vertex(other, vertex) for other in chain[k + 1:]):
                 continue
             count = len(faces_at_vertex(solid, vertex))
             if count > 3:
@@ -1068,7 +1063,7 @@ def _check_joins_meet(parts: Sequence[_Prepared], tol: float, where: str) -> Non
     # unless the chain is closed); two segments are one pair, sharing one vertex or two
     for k in range(count if count > 2 else count - 1):
         a, b = parts[k], parts[(k + 1) % count]
-        shared = [v for v in subshapes(a.chain[0], TopAbs_VERTEX) if _has_vertex(b.chain[0], v)]
+        shared = [v for v in subshapes(a.chain[0], TopAbs_VERTEX) if has_vertex(b.chain[0], v)]
         for vertex in shared:
             at = np.array(BRep_Tool.Pnt_s(vertex).Coord())
             ends = []

@@ -491,12 +491,17 @@ def chain_end_vertices(chain: Sequence[TopoDS_Edge]) -> List[TopoDS_Vertex]:
     return [v for v, c in zip(ends, counts) if c == 1]
 
 
+def has_vertex(edge: TopoDS_Edge, vertex: TopoDS_Shape) -> bool:
+    """Whether ``vertex`` is one of the edge's two end vertices."""
+    return TopExp.FirstVertex_s(edge).IsSame(vertex) or TopExp.LastVertex_s(edge).IsSame(vertex)
+
+
 def chain_end(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], vertex: TopoDS_Vertex
               ) -> Tuple[int, List[TopoDS_Face], List[TopoDS_Face]]:
     """At an end vertex of a chain: the index of the chain's edge ending there, that
     edge's two faces, and the other faces at the vertex (one, the end face, unless the
     vertex is a corner)."""
-    k = next(i for i, e in enumerate(chain) if any(v.IsSame(vertex) for v in subshapes(e, TopAbs_VERTEX)))
+    k = next(i for i, e in enumerate(chain) if has_vertex(e, vertex))
     own = faces_of_edge(shape, chain[k])
     others = [f for f in faces_at_vertex(shape, vertex) if not any(f.IsSame(g) for g in own)]
     return k, own, others
@@ -565,11 +570,11 @@ def _two_face_end(shape: TopoDS_Shape, blend: BlendFace, own: Sequence[TopoDS_Fa
     face's surface from its base face's side to where the two cuts cross, on the edge
     between the end faces.  None where it is not so (the caller names the corner)."""
     table = adjacency(shape)
-    pairs = []  # (end face, the base face it meets along an edge at the vertex, that base face's side)
+    pairs = []  # (end face, the index in ``own`` of the base face it meets along an edge at the vertex)
     for end_face in others:
         beside = [k for k, face in enumerate(own)
-                  if any(table.faces_of_edge(e) and any(f.IsSame(end_face) for f in table.faces_of_edge(e))
-                         for e in subshapes(face, TopAbs_EDGE) if _has_vertex_of(e, vertex))]
+                  if any(any(f.IsSame(end_face) for f in table.faces_of_edge(e))
+                         for e in subshapes(face, TopAbs_EDGE) if has_vertex(e, vertex))]
         if len(beside) != 1:
             return None
         pairs.append((end_face, beside[0]))
@@ -629,10 +634,6 @@ def _two_face_end(shape: TopoDS_Shape, blend: BlendFace, own: Sequence[TopoDS_Fa
     if not all(_touches(face, _edge_midpoint(piece), tol) for (face, _), piece in zip(pairs, pieces)):
         return None  # an end face that does not cover its corner: a cap would be needed
     return _ChainEnd(vertex, pairs[0][0], owner, arc_mid, True, tuple(pieces), (pairs[0][0], pairs[1][0]))
-
-
-def _has_vertex_of(edge: TopoDS_Edge, vertex: TopoDS_Vertex) -> bool:
-    return any(v.IsSame(vertex) for v in subshapes(edge, TopAbs_VERTEX))
 
 
 #: chains go in with the faces around them rebuilt in place (:mod:`cq_vrfillet.in_place`)
