@@ -253,3 +253,27 @@ def ball_residual(face, r: float, offsets) -> float:
             worst = max(worst, min(float(np.abs(offsets(point + sign * r * normal)).max()) for sign in (1.0, -1.0)))
     assert inside > 0
     return worst
+
+
+def point_distance(shape, point) -> float:
+    """OCCT's distance from a point to a shape (a ``cq`` shape)."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
+    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
+    from OCP.gp import gp_Pnt
+
+    vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*[float(x) for x in point])).Vertex()
+    return BRepExtrema_DistShapeShape(vertex, shape.wrapped).Value()
+
+
+def nearest_faces(faces, point, count: int) -> list:
+    """The ``count`` faces nearest a point."""
+    return sorted(faces, key=lambda face: point_distance(face, point))[:count]
+
+
+def on_the_ball(face, base, r: float) -> float:
+    """:func:`ball_residual` of a constant ball's blend face against the two faces of
+    ``base`` (the part's, before the fillet) nearest the blend's centre: its two base
+    faces, trimmed, their distances OCCT's."""
+    two = nearest_faces(base, face.Center().toTuple(), 2)
+    return ball_residual(face, r, lambda centre: (point_distance(two[0], centre) - r,
+                                                  point_distance(two[1], centre) - r))

@@ -903,7 +903,7 @@ def test_a_lofts_bottom_loop_mitres_its_bspline_walls_on_the_ball_where_occts_st
     its wall to 5e-8 (1.2e-8 measured: the spines' fit on the walls), OCCT's 9e-4 to
     1.1e-3 off (its boundaries gap by 1.2e-5), so the volumes agree to 1e-3 of the
     change (4.2e-4)."""
-    from conftest import ball_residual
+    from conftest import ball_residual, nearest_faces, point_distance
     loft = cq.Workplane().rect(10, 10).workplane(offset=8).circle(4).loft()
     walls = [f for f in loft.val().Faces() if f.geomType() != "PLANE"]
     r = 1.0
@@ -913,13 +913,9 @@ def test_a_lofts_bottom_loop_mitres_its_bspline_walls_on_the_ball_where_occts_st
     report = continuity(ours.wrapped)
     assert report.ok and report.worst_gap <= 1e-9 and report.worst_angle <= 1e-7
 
-    def distance(shape, point) -> float:
-        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
-        return BRepExtrema_DistShapeShape(vertex, shape.wrapped).Value()
-
     def residual(face) -> float:  # off the bottom and off its own wall (the one nearest the blend)
-        wall = min(walls, key=lambda w: distance(w, face.Center().toTuple()))
-        return ball_residual(face, r, lambda centre: (centre[2] - r, distance(wall, centre) - r))
+        wall = nearest_faces(walls, face.Center().toTuple(), 1)[0]
+        return ball_residual(face, r, lambda centre: (centre[2] - r, point_distance(wall, centre) - r))
 
     ours_blends = [ours.Faces()[i] for i in blend_faces(ours)]
     theirs_blends = [f for f in theirs.Faces() if f.geomType() != "PLANE" and f.Center().z < 1.5]
@@ -1107,7 +1103,7 @@ def test_side_edges_below_a_chamfered_top_end_on_both_chamfers(name):
     off), each volume integrated face by face in closed
     forms where the faces have them (``volumes.faces_volume``: OCCT's adaptive rule on
     the whole solid strays by up to 6e-6 of the change here, on every corner but one)."""
-    from conftest import ball_residual
+    from conftest import on_the_ball
     from OCP.TopAbs import TopAbs_FACE
     from cq_vrfillet.volumes import faces_volume
 
@@ -1124,15 +1120,7 @@ def test_side_edges_below_a_chamfered_top_end_on_both_chamfers(name):
     report = continuity(ours.wrapped)
     assert report.ok and report.worst_gap <= 1e-9 and report.worst_angle <= 1e-9
     base = part.val().Faces()
-
-    def distance(face, point) -> float:
-        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
-        return BRepExtrema_DistShapeShape(vertex, face.wrapped).Value()
-
-    for index in blend_faces(ours):
-        face = ours.Faces()[index]
-        two = sorted(base, key=lambda f: distance(f, face.Center().toTuple()))[:2]
-        assert ball_residual(face, r, lambda c: (distance(two[0], c) - r, distance(two[1], c) - r)) <= 1e-9
+    assert all(on_the_ball(ours.Faces()[index], base, r) <= 1e-9 for index in blend_faces(ours))
     origin = np.zeros(3)
 
     def removed(solid) -> float:

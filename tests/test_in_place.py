@@ -364,37 +364,23 @@ def test_a_slanted_holes_rims_beside_its_groove_go_in_place_on_the_ball(monkeypa
     same edges opens its boundaries by 1.4e-3 (its corners are not the ball's), so the
     volumes agree only to 1e-3 of the change (5.8e-4)."""
     from OCP.BRepAdaptor import BRepAdaptor_Surface
-    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeVertex
-    from OCP.BRepExtrema import BRepExtrema_DistShapeShape
-    from OCP.gp import gp_Pnt
-    from conftest import ball_residual
+    from conftest import nearest_faces, on_the_ball, point_distance
 
     part = cq.Workplane().box(20, 20, 10).cut(cq.Workplane("YZ").circle(4).extrude(30, both=True)
                                               .rotate((0, 0, 0), (0, 0, 1), 30).translate((0, 0, 5)))
     base, r = part.val().Faces(), 0.5
 
-    def distance(face, point) -> float:
-        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
-        return BRepExtrema_DistShapeShape(vertex, face.wrapped).Value()
-
-    def nearest(point, count: int):
-        return sorted(base, key=lambda face: distance(face, point))[:count]
-
     taken = _in_place_calls(monkeypatch)
     ours = part.edges().vrfillet(laws.constant(r)).val()
     assert taken and all(made is not None for made in taken)
     assert ours.isValid() and continuity(ours).ok
-    for index in blend_faces(ours):
-        face = ours.Faces()[index]
-        two = nearest(face.Center().toTuple(), 2)
-        assert ball_residual(face, r, lambda centre: (distance(two[0], centre) - r, distance(two[1], centre) - r)) \
-            <= 1e-9
+    assert all(on_the_ball(ours.Faces()[index], base, r) <= 1e-9 for index in blend_faces(ours))
     spheres = [BRepAdaptor_Surface(f.wrapped).Sphere() for f in ours.Faces() if f.geomType() == "SPHERE"]
     assert len(spheres) == 12
     for sphere in spheres:
         centre = sphere.Location().Coord()
         assert sphere.Radius() == pytest.approx(r, abs=1e-12)
-        assert all(abs(distance(face, centre) - r) <= 1e-9 for face in nearest(centre, 3))
+        assert all(abs(point_distance(face, centre) - r) <= 1e-9 for face in nearest_faces(base, centre, 3))
     theirs = part.edges().fillet(r).val()
     assert continuity(theirs).worst_gap > 1e-4  # OCCT's own blends open
     change = volume(ours.wrapped) - volume(part.val().wrapped)

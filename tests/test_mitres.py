@@ -18,7 +18,7 @@ from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
 from OCP.BRepTools import BRepTools
 from OCP.GeomAbs import GeomAbs_SurfaceType
 from OCP.TopAbs import TopAbs_IN
-from OCP.gp import gp_Pnt, gp_Pnt2d
+from OCP.gp import gp_Pnt2d
 from conftest import ball_residual, recorded_returns, tetrahedron
 from fuzz_cases import crossing_blends
 
@@ -958,17 +958,10 @@ def test_a_box_less_a_sphere_at_its_corner_rounds_every_edge_and_the_pole_corner
     4.3e-8: the sphere is fitted to the three blends' sections there); OCCT's volume to
     2e-6 of the change (5.0e-7: its boundaries gap by 9.8e-6)."""
     from OCP.BRepAdaptor import BRepAdaptor_Surface as Adaptor
-    from conftest import ball_residual
+    from conftest import nearest_faces, on_the_ball, point_distance
 
     part = cq.Workplane().box(10, 10, 10).cut(cq.Workplane().sphere(6).translate((5, 5, 5)))
     base, r = part.val().Faces(), 0.5
-
-    def distance(face, point) -> float:
-        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
-        return BRepExtrema_DistShapeShape(vertex, face.wrapped).Value()
-
-    def nearest(point, count: int):
-        return sorted(base, key=lambda face: distance(face, point))[:count]
 
     ours = part.edges().vrfillet(laws.constant(r)).val()
     assert ours.isValid()
@@ -976,15 +969,13 @@ def test_a_box_less_a_sphere_at_its_corner_rounds_every_edge_and_the_pole_corner
     assert report.ok and report.worst_gap <= 1e-7 and report.worst_angle <= 1e-6
     blends = [ours.Faces()[i] for i in blend_faces(ours)]
     assert len(blends) == 15
-    for face in blends:
-        two = nearest(face.Center().toTuple(), 2)
-        assert ball_residual(face, r, lambda c: (distance(two[0], c) - r, distance(two[1], c) - r)) <= 1e-8
+    assert all(on_the_ball(face, base, r) <= 1e-8 for face in blends)
     spheres = [Adaptor(f.wrapped).Sphere() for f in ours.Faces() if f.geomType() == "SPHERE"
                and abs(Adaptor(f.wrapped).Sphere().Radius() - r) < 1e-9]
     assert len(spheres) == 10  # the seven box corners left and three where the rims meet its edges
     for sphere in spheres:
         centre = sphere.Location().Coord()
-        assert all(abs(distance(face, centre) - r) <= 1e-7 for face in nearest(centre, 3))
+        assert all(abs(point_distance(face, centre) - r) <= 1e-7 for face in nearest_faces(base, centre, 3))
     theirs = part.edges().fillet(r).val()
     change = volume(ours.wrapped) - volume(part.val().wrapped)
     assert abs(volume(ours.wrapped) - volume(theirs.wrapped)) <= 2e-6 * abs(change)
@@ -1035,7 +1026,7 @@ def test_a_chamfered_top_then_every_edge_ends_four_blends_on_one_sphere(name, mo
     by 3.5e-8 the two ways).  OCCT closes the four-face corners with patches of its own, not
     spheres: the volumes agree to 5e-4 of the change (1.6e-4 and 1.5e-5)."""
     from OCP.BRepAdaptor import BRepAdaptor_Surface as Adaptor
-    from conftest import ball_residual
+    from conftest import on_the_ball, point_distance
     from cq_vrfillet import topology
 
     part = (cq.Workplane().box(20, 14, 8) if name == "box" else cq.Workplane().polygon(6, 20).extrude(10))
@@ -1043,27 +1034,17 @@ def test_a_chamfered_top_then_every_edge_ends_four_blends_on_one_sphere(name, mo
     base, r = part.val().Faces(), 0.4
     corners = {"box": 4, "hexagonal prism": 6}[name]
 
-    def distance(face, point) -> float:
-        vertex = BRepBuilderAPI_MakeVertex(gp_Pnt(*point)).Vertex()
-        return BRepExtrema_DistShapeShape(vertex, face.wrapped).Value()
-
-    def nearest(point, count: int):
-        return sorted(base, key=lambda face: distance(face, point))[:count]
-
     ours = part.edges().vrfillet(laws.constant(r)).val()
     theirs = part.edges().fillet(r).val()
     assert ours.isValid() and len(ours.Faces()) == len(theirs.Faces())
     assert continuity(ours).ok
-    for index in blend_faces(ours):
-        face = ours.Faces()[index]
-        two = nearest(face.Center().toTuple(), 2)
-        assert ball_residual(face, r, lambda c: (distance(two[0], c) - r, distance(two[1], c) - r)) <= 1e-9
+    assert all(on_the_ball(ours.Faces()[index], base, r) <= 1e-9 for index in blend_faces(ours))
     spheres = [Adaptor(f.wrapped).Sphere() for f in ours.Faces() if f.geomType() == "SPHERE"]
     assert len(spheres) == 3 * corners  # the bottom's corners, the top's and the four-face ones
     four = 0
     for sphere in spheres:
         centre = sphere.Location().Coord()
-        distances = sorted(distance(face, centre) - r for face in base)
+        distances = sorted(point_distance(face, centre) - r for face in base)
         touching = sum(abs(d) <= 1e-9 for d in distances)
         assert touching in (3, 4) and sphere.Radius() == pytest.approx(r, abs=1e-12)
         four += touching == 4
