@@ -24,6 +24,7 @@ from OCP.TopExp import TopExp
 from OCP.TopoDS import TopoDS, TopoDS_Edge, TopoDS_Face, TopoDS_Vertex, TopoDS_Wire
 from OCP.gp import gp_Pnt
 
+from .. import apart
 from ..brep import subshapes
 from ..errors import raised_by_occt
 from ..vec import radial_and_height
@@ -543,7 +544,7 @@ def _strips_apart(chain, owners, blends, sides_of, tol: float, joins: dict, face
     for key, found in sides_of.items():
         for b, _ in found:
             on.setdefault(b, []).append(faces.get(key))
-    outlines: Dict[Tuple[int, int], Optional[Tuple[np.ndarray, float]]] = {}
+    outlines: Dict[Tuple[int, int], Optional["_Outline"]] = {}
     ends_of = _blend_ends(chain, joins, end_at or {})
     for b, others in shared.items():
         for c in others:
@@ -596,6 +597,7 @@ def _outlines_apart(outlines: dict, blends, edges_of, ends_of, found: set, face:
 
 
 def _nearest(points: np.ndarray, others: np.ndarray) -> float:
+    """The least distance between two sets of points."""
     return float(cKDTree(others).query(points, k=1)[0].min())
 
 
@@ -641,18 +643,19 @@ class _Outline:
         for point, betas in ends:
             at = np.array(linkage.Value(float(betas[side])).Coord())
             length = float(np.linalg.norm(at - point))
-            pieces.append(point + np.linspace(0.0, 1.0, 17)[:, None] * (at - point))
-            reach = max(reach, 0.75 * length / 16 + (0.0 if planar else 0.25 * length))
+            segment = point + np.linspace(0.0, 1.0, 17)[:, None] * (at - point)
+            pieces.append(segment)
+            reach = max(reach, apart.gap(segment) + (0.0 if planar else 0.25 * length))
         width = 1.5 * float(cKDTree(edge_points).query(along, k=1)[0].max()) + edge_reach + linkage_reach
         return cls(np.vstack(pieces), reach, edge_points, edge_reach, width)
 
 
 def _samples(curve: BRepAdaptor_Curve, span: Optional[Tuple[float, float]]) -> Tuple[np.ndarray, float]:
     """A curve's points at equal steps of its parameter over ``span`` (its whole range when
-    None), and how far the curve may lie from them (0.75 of their longest chord)."""
+    None), and how far the curve may lie from them (:func:`cq_vrfillet.apart.gap`)."""
     t0, t1 = span if span is not None else (curve.FirstParameter(), curve.LastParameter())
     points = np.array([curve.Value(float(t)).Coord() for t in np.linspace(t0, t1, _OUTLINE_SAMPLES)])
-    return points, 0.75 * float(np.linalg.norm(np.diff(points, axis=0), axis=1).max())
+    return points, apart.gap(points)
 
 
 #: base faces whose meridian about a ring's axis is a straight line
