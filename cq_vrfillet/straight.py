@@ -7,9 +7,9 @@ line where the two planes offset by r meet, along n_P × n_Q, and each foot runs
 a line of its plane in step with the centre.  So it is where a cylinder's axis runs
 along n_P × n_Q (a D-shaft's flat, a keyway's side walls: the plane parallel to the
 axis): along its generators the cylinder's normal does not turn either, and its foot
-runs along one, u fixed and v (its height) in step with the centre.  The march (Sect. 5) would step along that
-line under its step control, refine each prediction onto it, and bisect its face
-classifiers for each end.  Here (:func:`straight_spine`) one point is refined onto the
+runs along one, u fixed and v (its height) in step with the centre.  The march (Sect.
+5) would step along that line under its step control, refine each prediction onto it,
+and bisect its face classifiers for each end.  Here (:func:`straight_spine`) one point is refined onto the
 spine by the march's own procedure (Sect. 5.2); the samples lie where the march's steps
 would put them; and each end is where the first foot leaves its face, the foot's line
 met with the face's boundary in its parameter plane
@@ -83,9 +83,7 @@ def straight_spine(P: Surface, Q: Surface, law: RadiusLaw, start: Any, **march_o
     feet = []
     for surface, uv in ((P, state[3:5]), (Q, state[5:7])):
         frame = surface.frame
-        if isinstance(surface, Cylinder):
-            if float(np.linalg.norm(cross(frame.z_dir, direction))) > 1e-12:
-                return None  # its axis is not the spine's direction: no line
+        if isinstance(surface, Cylinder):  # its axis along the spine (_along_axes)
             rate = np.array([0.0, direction @ frame.z_dir])
             u0, u1 = surface.bounds[0], surface.bounds[1]  # the foot's angle in the face's range, as
             uv = np.array([u0 + (float(uv[0]) - u0) % (2.0 * math.pi), float(uv[1])])  # its boundary has it
