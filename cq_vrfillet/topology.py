@@ -511,7 +511,8 @@ def chain_end(shape: TopoDS_Shape, chain: Sequence[TopoDS_Edge], vertex: TopoDS_
 class _ChainEnd:
     """One end of an open chain: its vertex, the end face there, the blend that owns the
     end edge, the middle of the blend's cut curve, and whether the end face covers the
-    corner between the vertex and that curve."""
+    corner between the vertex and that curve; where two end faces end it (``faces``,
+    :func:`_two_face_end`), the first of them, the cut one piece on each."""
 
     vertex: TopoDS_Vertex
     face: TopoDS_Face
@@ -532,8 +533,9 @@ def open_end(shape: TopoDS_Shape, at_ends: Sequence, vertex: TopoDS_Vertex, owne
     the vertex and the cut curve (a box's side at a convex edge, a pocket's floor at a
     concave one: that corner piece goes) or does not reach it (a plate under a boss's
     convex edge, an L-block's side at its concave edge: a cap on the end face's surface
-    fills it), as the end's ``covered`` says.  CornerError where more than three faces
-    meet at the vertex; TopologyError where the blend does not reach the end face or the
+    fills it), as the end's ``covered`` says.  At a vertex of four faces, two end faces
+    may end it together (:func:`_two_face_end`); CornerError where they cannot, or more
+    faces meet there; TopologyError where the blend does not reach the end face or the
     end face cannot hold the cut."""
     _, own, others = next(end for v, end in at_ends if v.IsSame(vertex))
     point = np.array(BRep_Tool.Pnt_s(vertex).Coord())
