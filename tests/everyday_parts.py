@@ -245,6 +245,53 @@ def boss_with_counterbore() -> cq.Workplane:
             .faces(">Z").workplane().cboreHole(5, 9, 4))
 
 
+def bent_sheet() -> cq.Workplane:
+    return cq.Workplane("XZ").polyline([(0, 0), (20, 0), (20, 2), (2, 2), (2, 15), (0, 15)]).close().extrude(10)
+
+
+def knob() -> cq.Workplane:
+    return (cq.Workplane().circle(10).extrude(5).faces(">Z").workplane().circle(4).extrude(10)
+            .faces(">Z").workplane().polygon(6, 5).cutBlind(-6))
+
+
+def square_hole_grid() -> cq.Workplane:
+    return cq.Workplane().box(60, 40, 4).faces(">Z").workplane().rarray(10, 10, 5, 3).rect(4, 4).cutThruAll()
+
+
+def standoff() -> cq.Workplane:
+    return cq.Workplane().polygon(6, 10).extrude(12).faces(">Z").workplane().hole(3).faces("<Z").workplane().hole(3, 4)
+
+
+def spoked_wheel() -> cq.Workplane:
+    wheel = cq.Workplane().circle(20).circle(16).extrude(4).union(cq.Workplane().circle(5).extrude(4))
+    for k in range(4):
+        wheel = wheel.union(cq.Workplane().rect(34, 3).extrude(4).rotate((0, 0, 0), (0, 0, 1), 45 * k))
+    return wheel
+
+
+def clevis() -> cq.Workplane:
+    return (cq.Workplane().box(20, 12, 16).faces(">Z").workplane().rect(20, 6).cutBlind(-10)
+            .faces(">Y").workplane().center(0, 3).hole(4))
+
+
+def elliptic_cam() -> cq.Workplane:
+    return cq.Workplane().ellipse(10, 6).extrude(5).faces(">Z").workplane().hole(4)
+
+
+def enclosure() -> cq.Workplane:
+    return (cq.Workplane().box(40, 30, 20).edges("|Z").fillet(4).faces(">Z").shell(-2)
+            .faces("<Z").workplane(centerOption="CenterOfBoundBox").rarray(20, 15, 2, 2).hole(3))
+
+
+def slanted_slot_pocket() -> cq.Workplane:
+    return cq.Workplane().box(30, 20, 10).faces(">Z").workplane().slot2D(15, 5, 30).cutBlind(-4)
+
+
+def stepped_shaft() -> cq.Workplane:
+    return (cq.Workplane().circle(5).extrude(10).faces(">Z").workplane().circle(3.5).extrude(8)
+            .faces(">Z").workplane().circle(2).extrude(5))
+
+
 def _every(w: cq.Workplane) -> cq.Workplane:
     return w.edges()
 
@@ -314,6 +361,16 @@ PARTS: List[Everyday] = [
     Everyday("boss with a counterbore, every edge", boss_with_counterbore, _every, 0.5),
     Everyday("box with a chamfered top, its sides' edges", chamfered_top, lambda w: w.edges("|Z"), 0.4),
     Everyday("chamfered hexagon, its sides' edges", chamfered_hex, lambda w: w.edges("|Z"), 0.4),
+    Everyday("bent sheet, every edge", bent_sheet, _every, 0.5),
+    Everyday("knob with a hex socket, every edge", knob, _every, 0.3),
+    Everyday("plate with a grid of square holes, top", square_hole_grid, _top, 0.4),
+    Everyday("hex standoff, every edge", standoff, _every, 0.3),
+    Everyday("spoked wheel, top", spoked_wheel, _top, 0.3),
+    Everyday("clevis, every edge", clevis, _every, 0.5),
+    Everyday("elliptic cam, every edge", elliptic_cam, _every, 0.5),
+    Everyday("enclosure, every edge", enclosure, _every, 0.4),
+    Everyday("slanted slot pocket, every edge", slanted_slot_pocket, _every, 0.5),
+    Everyday("stepped shaft, every edge", stepped_shaft, _every, 0.4),
     Everyday("equal pipes, their joint", equal_pipes,
              lambda w: w.edges(cq.selectors.BoxSelector((-6, -6, 4), (6, 11, 16))), 1.0),
 ]
