@@ -1072,3 +1072,53 @@ def test_a_pyramids_apex_ends_four_blends_on_a_sphere_where_one_ball_touches_its
                                           r"\[5\.0, 6\.0, 4\.0\]"):
         oblong.edges().vrfillet(laws.constant(0.3))
     assert volume(oblong.val().wrapped) == before
+
+
+def test_a_spoke_meets_a_hub_in_a_mitre_whose_caps_lie_on_the_rim_and_a_spoke():
+    """A spoked wheel's top: one arc of its hub between two spokes and the spokes' two
+    top edges beside it.  Each spoke edge meets the hub arc in a mitre (their third edge,
+    the spoke's foot on the hub, not selected) and ends at the rim's inner cylinder,
+    which does not cover the blend's corner there: a cap on the cylinder fills it, and
+    its side across the cylinder had no pcurve there, so the rebuilt cylinder face was
+    not valid and the call a CornerError.  The side now gets a projected one
+    (``in_place.pieces._projected_pcurve``).  Valid, OCCT's 38 faces, tangent, the hub
+    arc's blend on the ball (4.7 from the axis, 0.3 below the top) to 1e-9 (8e-12
+    measured), the volume removed OCCT's to 1e-5 of it (1.6e-6: the cut across the
+    rim's cylinder lies on it only to its intersection's 2e-6)."""
+    from OCP.BRepFilletAPI import BRepFilletAPI_MakeFillet
+    from OCP.TopAbs import TopAbs_FACE
+    from conftest import ball_residual, on_the_ball
+    from cq_vrfillet.topology import subshapes
+    from cq_vrfillet.volumes import faces_volume
+    from everyday_parts import spoked_wheel
+
+    wheel = spoked_wheel()
+    r = 0.3
+    top = wheel.faces(">Z").edges().vals()
+    hub = [e for e in top if e.geomType() == "CIRCLE" and abs(e.radius() - 5.0) < 1e-9]
+    arc = min(hub, key=lambda e: np.linalg.norm(np.array(e.positionAt(0.5).toTuple()) - (-1.9134, -4.6194, 4.0)))
+    ends = [np.array(p.toTuple()) for p in (arc.startPoint(), arc.endPoint())]
+    spokes = [e for e in top if e.geomType() == "LINE" and
+              min(np.linalg.norm(np.array(p.toTuple()) - q) for p in (e.startPoint(), e.endPoint()) for q in ends) < 1e-9]
+    assert len(spokes) == 2
+    picked = [arc] + spokes
+    ours = cq.Shape.cast(vr.vr_fillet(wheel.val().wrapped, [e.wrapped for e in picked], laws.constant(r)))
+    occt = BRepFilletAPI_MakeFillet(wheel.val().wrapped)
+    for edge in picked:
+        occt.Add(r, edge.wrapped)
+    theirs = cq.Shape.cast(occt.Shape())
+    assert ours.isValid() and len(ours.Faces()) == len(theirs.Faces()) == 38
+    assert continuity(ours).ok
+    base = wheel.val().Faces()
+    blends = [ours.Faces()[i] for i in blend_faces(ours)]
+    round_hub = [f for f in blends if abs(math.hypot(*f.Center().toTuple()[:2]) - 4.85) < 0.2]
+    assert len(round_hub) == 1
+    assert ball_residual(round_hub[0], r, lambda c: (c[2] - (4.0 - r), math.hypot(c[0], c[1]) - (5.0 - r))) <= 1e-9
+    assert all(on_the_ball(face, base, r) <= 1e-9 for face in blends if face is not round_hub[0])
+    origin = np.zeros(3)
+
+    def removed(shape) -> float:
+        return (faces_volume(subshapes(shape.wrapped, TopAbs_FACE), origin)
+                - faces_volume(subshapes(wheel.val().wrapped, TopAbs_FACE), origin))
+
+    assert abs(removed(ours) - removed(theirs)) <= 1e-5 * abs(removed(theirs))

@@ -21,7 +21,7 @@ from OCP.gp import gp_Pnt, gp_Vec, gp_Vec2d
 
 from .. import topology as T
 from ..occt_geometry import known_arrays, remember_arrays
-from .pieces import _Pieces
+from .pieces import _Pieces, _projected_pcurve
 from .plan import Side, _Corner, _Run, _ordered_edges
 
 
@@ -146,8 +146,13 @@ def _rebuilt_face(face: TopoDS_Face, wires, pieces: Dict[Side, _Pieces], shorten
                     strip_loops.append(tail(first.before, first.start) + chain_edges + head(run.after, run.end)
                                        + [TopoDS.Edge_s(e.Reversed()) for e in reversed(linkage)])
         periods = _periods(face)
-        for edge in loop:  # each piece's pcurve on this face
-            if _pcurve_on(edge, surface, location, bounds, periods, pieces, face_key) is False:
+        planar = isinstance(surface, Geom_Plane)
+        for edge in loop:  # each piece's pcurve on this face; a cap's side across it its own (or projected)
+            given = _pcurve_on(edge, surface, location, bounds, periods, pieces, face_key)
+            if given is False:
+                return None
+            if given is None and not planar and BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0) is None and \
+                    not _projected_pcurve(edge, face):
                 return None
         rebuilt = T.closed_wire(loop)
         if rebuilt is None:

@@ -141,16 +141,22 @@ def _give_pcurve_on(arc: TopoDS_Edge, cut: TopoDS_Edge, face: TopoDS_Face) -> bo
     surface = BRep_Tool.Surface_s(face, location)
     pcurve = BRep_Tool.CurveOnSurface_s(cut, surface, location, 0.0, 0.0)
     if pcurve is None:
-        if isinstance(BRep_Tool.Surface_s(face), Geom_Plane):
-            return True
-        ShapeFix_Edge().FixAddPCurve(arc, face, False, BRep_Tool.Tolerance_s(arc))
-        if BRep_Tool.CurveOnSurface_s(arc, face, 0.0, 1.0) is None:
-            return False
-        miss = _pcurve_miss(arc, face)  # the cut's curve lies on the face only to its intersection's
-        if miss > BRep_Tool.Tolerance_s(arc):  # accuracy (2e-6 on a rim of 11752.stp): the edge covers it
-            BRep_Builder().UpdateEdge(arc, 2.0 * miss)
-        return True
+        return isinstance(BRep_Tool.Surface_s(face), Geom_Plane) or _projected_pcurve(arc, face)
     BRep_Builder().UpdateEdge(arc, pcurve, surface, location, BRep_Tool.Tolerance_s(arc))
+    return True
+
+
+def _projected_pcurve(edge: TopoDS_Edge, face: TopoDS_Face) -> bool:
+    """An edge given a pcurve on a curved face where it has none, projected by
+    ``ShapeFix_Edge``, its tolerance raised to cover its miss where the curve lies on the
+    face only to an intersection's accuracy (a cut's: 2e-6 on a rim of 11752.stp); False
+    when none could be made."""
+    ShapeFix_Edge().FixAddPCurve(edge, face, False, BRep_Tool.Tolerance_s(edge))
+    if BRep_Tool.CurveOnSurface_s(edge, face, 0.0, 1.0) is None:
+        return False
+    miss = _pcurve_miss(edge, face)
+    if miss > BRep_Tool.Tolerance_s(edge):
+        BRep_Builder().UpdateEdge(edge, 2.0 * miss)
     return True
 
 
