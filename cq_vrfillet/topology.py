@@ -590,12 +590,10 @@ def _two_face_end(shape: TopoDS_Shape, blend: BlendFace, own: Sequence[TopoDS_Fa
         if len(found) != 1:
             return None
         cuts.append(found[0])
-    side_of = {}  # the blend's side (α) lying on each base face: its linkage's end there
-    for k, face in enumerate(own):
-        alpha = 0.0 if distance(blend.linkage_p, face) <= distance(blend.linkage_q, face) else 1.0
-        side_of[k] = alpha
-    if side_of[0] == side_of[1]:
+    sides = [in_place.plan._side_of(face, blend, tol) for face in own]  # the blend's side (α) on each base face
+    if None in sides or sides[0] == sides[1]:
         return None
+    side_of = {k: float(side) for k, side in enumerate(sides)}
     pcurves = [BRep_Tool.CurveOnSurface_s(e, surface, TopLoc_Location(), 0.0, 0.0) for e in cuts]
     meeting = Geom2dAPI_InterCurveCurve(pcurves[0], pcurves[1], 1e-9)
     if meeting.NbPoints() != 1:
